@@ -1,0 +1,57 @@
+cmake_minimum_required(VERSION 3.20)
+project(fabsim VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(FABSIM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(FABSIM_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(FABSIM_BUILD_BENCH "Build the Google Benchmark programs" ON)
+
+find_package(TBB REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)
+find_package(PNG REQUIRED)
+find_library(OPENVDB_LIBRARY openvdb REQUIRED)
+find_path(OPENVDB_INCLUDE_DIR openvdb/openvdb.h REQUIRED)
+
+add_library(fabsim_warnings INTERFACE)
+target_compile_options(fabsim_warnings INTERFACE -Wall -Wextra -Wpedantic)
+if(FABSIM_SANITIZE)
+  target_compile_options(fabsim_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
+                                                   -fno-sanitize-recover=undefined)
+  target_link_options(fabsim_warnings INTERFACE -fsanitize=address,undefined)
+endif()
+
+# One folder = one module = one library target. Dependencies point one way:
+# core <- fab, io <- solver <- scene <- cli.
+add_library(fabsim_core
+  src/fabsim/core/MacGrid.cc
+  src/fabsim/core/Motion.cc
+  src/fabsim/core/Particles.cc
+  src/fabsim/core/Shape.cc)
+target_include_directories(fabsim_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(fabsim_core PUBLIC TBB::tbb PRIVATE fabsim_warnings)
+
+add_library(fabsim_solver
+  src/fabsim/solver/Advection.cc
+  src/fabsim/solver/Boundary.cc
+  src/fabsim/solver/Extrapolation.cc
+  src/fabsim/solver/Forces.cc
+  src/fabsim/solver/LiquidSurface.cc
+  src/fabsim/solver/PressureSolver.cc
+  src/fabsim/solver/Projection.cc
+  src/fabsim/solver/Seeding.cc
+  src/fabsim/solver/Simulation.cc
+  src/fabsim/solver/Transfer.cc)
+target_link_libraries(fabsim_solver PUBLIC fabsim_core PRIVATE fabsim_warnings)
+
+if(FABSIM_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

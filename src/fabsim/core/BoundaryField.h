@@ -1,0 +1,57 @@
+/// @brief A boundary frozen at one instant: where it is and which velocity it imposes.
+///
+/// Both kinematic solids and FABs reach the pressure projection through this interface
+/// [SS17 Sec. 4.1]: a solid imposes the velocity of its shape, a FAB the velocity of its
+/// *material*. Implementations are immutable and thread-safe.
+#pragma once
+
+#include "fabsim/core/Math.h"
+#include "fabsim/core/Motion.h"
+#include "fabsim/core/Shape.h"
+
+#include <memory>
+#include <vector>
+
+namespace fabsim {
+
+class BoundaryField {
+public:
+    virtual ~BoundaryField() = default;
+    /// Signed distance (m), negative inside the boundary.
+    virtual double signedDistance(const Vec3d& xyz) const = 0;
+    /// Velocity (m/s) that the boundary imposes on liquid faces it covers.
+    virtual Vec3d velocity(const Vec3d& xyz) const = 0;
+    /// Box enclosing the inside (may be infinite).
+    virtual Aabb bounds() const = 0;
+    /// Upper bound of |velocity| over the boundary's support, for the CFL condition.
+    virtual double maxSpeed() const = 0;
+};
+
+using BoundaryList = std::vector<std::shared_ptr<const BoundaryField>>;
+
+/// A rigidly moving shape evaluated at one instant; its velocity is the shape velocity.
+class RigidBoundary final : public BoundaryField {
+public:
+    RigidBoundary(const MovingShape& shape, double t) : mShape(shape), mState(shape.motion.at(t)) {}
+    double signedDistance(const Vec3d& xyz) const override { return mShape.signedDistance(mState, xyz); }
+    Vec3d velocity(const Vec3d& xyz) const override { return mShape.motion.pointVelocity(mState, xyz); }
+    Aabb bounds() const override { return mShape.bounds(mState); }
+    double maxSpeed() const override
+    {
+        const Aabb b = bounds();
+        double s = length(mState.linearVelocity);
+        if (b.isEmpty() || !std::isfinite(b.min[0]) || !std::isfinite(b.max[0])) return s;
+        for (int c = 0; c < 8; ++c) {
+            const Vec3d corner((c & 1) ? b.max[0] : b.min[0], (c & 2) ? b.max[1] : b.min[1],
+                               (c & 4) ? b.max[2] : b.min[2]);
+            s = std::max(s, length(velocity(corner)));
+        }
+        return s;
+    }
+
+private:
+    const MovingShape& mShape;
+    RigidState mState;
+};
+
+} // namespace fabsim

@@ -1,0 +1,21 @@
+/// @brief Allocation of the MAC grid fields.
+#include "fabsim/core/MacGrid.h"
+
+namespace fabsim {
+
+void MacGrid::reset(const GridSpec& spec)
+{
+    mSpec = spec;
+    mVelocity.resize(spec);
+    mTransferred.resize(spec);
+    mWeight.resize(spec);
+    mOpen.resize(spec, 1.0);
+    mBoundaryVelocity.resize(spec);
+    mValid.resize(spec);
+    mSolidPhi.resize(spec.nodeResolution(), 1e30);
+    mSolidOwner.resize(spec.nodeResolution(), -1);
+    mLiquidPhi.resize(spec.resolution, 1e30);
+    mPressure.resize(spec.resolution);
+}
+
+} // namespace fabsim

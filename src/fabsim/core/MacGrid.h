@@ -1,0 +1,155 @@
+/// @brief Staggered (MAC) grid over a box domain [Harlow & Welch 1965; Bridson 2008 ch. 2].
+///
+/// Cell (i, j, k) spans origin + dx * [i, i+1] x [j, j+1] x [k, k+1]. The velocity component
+/// along `axis` lives on the faces normal to that axis, at origin + dx * (ijk + 0.5 - 0.5 e_axis),
+/// so its array has one extra layer along `axis`. Pressure and the liquid signed distance live at
+/// cell centres; the solid signed distance lives at cell corners (nodes), which is where the
+/// variational face fractions [Batty et al. 2007] are computed from.
+///
+/// Stages touch the grid only through this class, so a sparse or tiled grid can replace the
+/// dense arrays later without changing them (see docs/architecture.md).
+#pragma once
+
+#include "fabsim/core/Array3.h"
+#include "fabsim/core/Math.h"
+
+#include <cstdint>
+
+namespace fabsim {
+
+/// Where the grid is and how fine it is. dx in metres.
+struct GridSpec {
+    Vec3i resolution{1, 1, 1};
+    double dx = 1.0;
+    Vec3d origin{0, 0, 0};
+
+    Vec3d extent() const { return {resolution[0] * dx, resolution[1] * dx, resolution[2] * dx}; }
+    Vec3d maxCorner() const { return origin + extent(); }
+    size_t cellCount() const { return size_t(resolution[0]) * resolution[1] * resolution[2]; }
+    Vec3i faceResolution(int axis) const
+    {
+        Vec3i r = resolution;
+        r[axis] += 1;
+        return r;
+    }
+    Vec3i nodeResolution() const { return {resolution[0] + 1, resolution[1] + 1, resolution[2] + 1}; }
+
+    Vec3d cellCenter(int i, int j, int k) const
+    {
+        return origin + Vec3d(i + 0.5, j + 0.5, k + 0.5) * dx;
+    }
+    Vec3d faceCenter(int axis, int i, int j, int k) const
+    {
+        Vec3d p = cellCenter(i, j, k);
+        p[axis] -= 0.5 * dx;
+        return p;
+    }
+    Vec3d node(int i, int j, int k) const { return origin + Vec3d(i, j, k) * dx; }
+    /// World position to continuous cell-index coordinates (cell centres at integer + 0.5).
+    Vec3d worldToIndex(const Vec3d& xyz) const { return (xyz - origin) / dx; }
+    Vec3i cellOf(const Vec3d& xyz) const
+    {
+        const Vec3d f = worldToIndex(xyz);
+        Vec3i c;
+        for (int a = 0; a < 3; ++a) c[a] = std::clamp(int(std::floor(f[a])), 0, resolution[a] - 1);
+        return c;
+    }
+};
+
+/// Face-centred vector field: one `Array3` per component.
+struct FaceField {
+    Array3<double> component[3];
+
+    void resize(const GridSpec& spec, double value = 0.0)
+    {
+        for (int a = 0; a < 3; ++a) component[a].resize(spec.faceResolution(a), value);
+    }
+    Array3<double>& operator[](int axis) { return component[axis]; }
+    const Array3<double>& operator[](int axis) const { return component[axis]; }
+};
+
+/// Per-face flags (e.g. which face velocities are known).
+struct FaceMask {
+    Array3<uint8_t> component[3];
+
+    void resize(const GridSpec& spec, uint8_t value = 0)
+    {
+        for (int a = 0; a < 3; ++a) component[a].resize(spec.faceResolution(a), value);
+    }
+    Array3<uint8_t>& operator[](int axis) { return component[axis]; }
+    const Array3<uint8_t>& operator[](int axis) const { return component[axis]; }
+};
+
+/// The simulation grid: velocities, transfer weights, boundary data and pressure.
+class MacGrid {
+public:
+    MacGrid() = default;
+    explicit MacGrid(const GridSpec& spec) { reset(spec); }
+
+    void reset(const GridSpec& spec);
+    const GridSpec& spec() const { return mSpec; }
+    double voxelSize() const { return mSpec.dx; }
+
+    /// Face velocity (m/s), the state the stages transform.
+    FaceField& velocity() { return mVelocity; }
+    const FaceField& velocity() const { return mVelocity; }
+    /// Face velocity right after particle-to-grid, kept for the FLIP update.
+    FaceField& transferredVelocity() { return mTransferred; }
+    const FaceField& transferredVelocity() const { return mTransferred; }
+    /// Sum of kernel weights per face after particle-to-grid (0 = no particle nearby).
+    FaceField& transferWeight() { return mWeight; }
+    const FaceField& transferWeight() const { return mWeight; }
+    /// 1 where the face velocity is known (transferred, projected or extrapolated).
+    FaceMask& valid() { return mValid; }
+    const FaceMask& valid() const { return mValid; }
+
+    /// Open (non-solid) fraction of each face in [0, 1] [Batty et al. 2007].
+    FaceField& openFraction() { return mOpen; }
+    const FaceField& openFraction() const { return mOpen; }
+    /// Velocity prescribed by the boundary (kinematic solid or FAB material velocity) per face.
+    FaceField& boundaryVelocity() { return mBoundaryVelocity; }
+    const FaceField& boundaryVelocity() const { return mBoundaryVelocity; }
+    /// Signed distance to the union of solids at cell corners (negative inside), metres.
+    Array3<double>& solidPhi() { return mSolidPhi; }
+    const Array3<double>& solidPhi() const { return mSolidPhi; }
+    /// Index of the boundary closest to each corner (-1: none), set with `solidPhi`.
+    Array3<int16_t>& solidOwner() { return mSolidOwner; }
+    const Array3<int16_t>& solidOwner() const { return mSolidOwner; }
+
+    /// Signed distance to the liquid surface at cell centres (negative in liquid), metres.
+    Array3<double>& liquidPhi() { return mLiquidPhi; }
+    const Array3<double>& liquidPhi() const { return mLiquidPhi; }
+    /// Pressure at cell centres (Pa); zero outside the liquid.
+    Array3<double>& pressure() { return mPressure; }
+    const Array3<double>& pressure() const { return mPressure; }
+
+    /// Trilinear interpolation of one face-centred component at a world position.
+    static double sampleComponent(const GridSpec& spec, const Array3<double>& field, int axis,
+                                  const Vec3d& xyz)
+    {
+        Vec3d ijk = spec.worldToIndex(xyz) - Vec3d(0.5);
+        ijk[axis] += 0.5;
+        return field.sampleLinear(ijk);
+    }
+    /// Trilinear interpolation of a face field at a world position.
+    static Vec3d sample(const GridSpec& spec, const FaceField& field, const Vec3d& xyz)
+    {
+        return {sampleComponent(spec, field[0], 0, xyz), sampleComponent(spec, field[1], 1, xyz),
+                sampleComponent(spec, field[2], 2, xyz)};
+    }
+    Vec3d sampleVelocity(const Vec3d& xyz) const { return sample(mSpec, mVelocity, xyz); }
+    /// Liquid signed distance at a world position (trilinear between cell centres).
+    double sampleLiquidPhi(const Vec3d& xyz) const
+    {
+        return mLiquidPhi.sampleLinear(mSpec.worldToIndex(xyz) - Vec3d(0.5));
+    }
+
+private:
+    GridSpec mSpec;
+    FaceField mVelocity, mTransferred, mWeight, mOpen, mBoundaryVelocity;
+    FaceMask mValid;
+    Array3<double> mSolidPhi, mLiquidPhi, mPressure;
+    Array3<int16_t> mSolidOwner;
+};
+
+} // namespace fabsim

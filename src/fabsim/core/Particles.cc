@@ -1,0 +1,106 @@
+/// @brief Particle storage, compaction and counting sort by cell.
+///
+/// Threading: `sortByCell` computes cell indices and applies the permutation in parallel (TBB);
+/// the counting pass is sequential and O(cells + particles).
+#include "fabsim/core/Particles.h"
+
+#include <tbb/parallel_for.h>
+
+namespace fabsim {
+
+void Particles::setHasAffine(bool on)
+{
+    mHasAffine = on;
+    if (on) mAffine.resize(mPosition.size());
+    else mAffine.clear();
+}
+
+void Particles::reserve(size_t n)
+{
+    mPosition.reserve(n);
+    mVelocity.reserve(n);
+    if (mHasAffine) mAffine.reserve(n);
+}
+
+void Particles::clear()
+{
+    mPosition.clear();
+    mVelocity.clear();
+    mAffine.clear();
+}
+
+void Particles::append(const Vec3d& x, const Vec3d& v, const Mat3d& c)
+{
+    mPosition.push_back(x);
+    mVelocity.push_back(v);
+    if (mHasAffine) mAffine.push_back(c);
+}
+
+void Particles::append(const Particles& other)
+{
+    mPosition.insert(mPosition.end(), other.mPosition.begin(), other.mPosition.end());
+    mVelocity.insert(mVelocity.end(), other.mVelocity.begin(), other.mVelocity.end());
+    if (!mHasAffine) return;
+    if (other.mHasAffine) mAffine.insert(mAffine.end(), other.mAffine.begin(), other.mAffine.end());
+    else mAffine.resize(mPosition.size());
+}
+
+size_t Particles::removeFlagged(const std::vector<uint8_t>& flags)
+{
+    size_t out = 0;
+    for (size_t n = 0; n < mPosition.size(); ++n) {
+        if (flags[n]) continue;
+        if (out != n) {
+            mPosition[out] = mPosition[n];
+            mVelocity[out] = mVelocity[n];
+            if (mHasAffine) mAffine[out] = mAffine[n];
+        }
+        ++out;
+    }
+    const size_t removed = mPosition.size() - out;
+    mPosition.resize(out);
+    mVelocity.resize(out);
+    if (mHasAffine) mAffine.resize(out);
+    return removed;
+}
+
+namespace {
+template <typename T>
+void applyOrder(std::vector<T>& values, const std::vector<uint32_t>& order, std::vector<T>& scratch)
+{
+    scratch.resize(values.size());
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, values.size(), 4096),
+                      [&](const tbb::blocked_range<size_t>& r) {
+                          for (size_t n = r.begin(); n != r.end(); ++n) scratch[n] = values[order[n]];
+                      });
+    values.swap(scratch);
+}
+} // namespace
+
+void Particles::sortByCell(const GridSpec& spec, std::vector<uint32_t>& cellStart)
+{
+    const size_t n = size();
+    const size_t cells = spec.cellCount();
+    mCellOf.resize(n);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t p = r.begin(); p != r.end(); ++p) {
+            const Vec3i c = spec.cellOf(mPosition[p]);
+            mCellOf[p] = uint32_t(c[0] + spec.resolution[0] * (c[1] + spec.resolution[1] * c[2]));
+        }
+    });
+    cellStart.assign(cells + 1, 0);
+    for (size_t p = 0; p < n; ++p) ++cellStart[mCellOf[p] + 1];
+    for (size_t c = 0; c < cells; ++c) cellStart[c + 1] += cellStart[c];
+    mOrder.resize(n);
+    {
+        // Stable scatter: `next` walks each cell's slot range in particle order.
+        std::vector<uint32_t>& next = mScratchIndex;
+        next.assign(cellStart.begin(), cellStart.end() - 1);
+        for (size_t p = 0; p < n; ++p) mOrder[next[mCellOf[p]]++] = uint32_t(p);
+    }
+    applyOrder(mPosition, mOrder, mScratchVec);
+    applyOrder(mVelocity, mOrder, mScratchVec);
+    if (mHasAffine) applyOrder(mAffine, mOrder, mScratchMat);
+}
+
+} // namespace fabsim

@@ -1,0 +1,55 @@
+/// @brief Liquid particles stored as a structure of arrays, plus cell binning.
+///
+/// Each attribute is its own contiguous array so that a stage streams only what it reads
+/// (advection reads position and velocity, never the APIC matrix). `sortByCell` reorders all
+/// attributes by cell, z-slowest, which gives particle-to-grid its cache locality and makes a
+/// z-slab of cells a contiguous particle range (used for race-free parallel scatter).
+#pragma once
+
+#include "fabsim/core/MacGrid.h"
+#include "fabsim/core/Math.h"
+
+#include <cstdint>
+#include <vector>
+
+namespace fabsim {
+
+class Particles {
+public:
+    size_t size() const { return mPosition.size(); }
+    bool empty() const { return mPosition.empty(); }
+    /// Whether the APIC affine matrix C is stored (only for the APIC transfer).
+    bool hasAffine() const { return mHasAffine; }
+    void setHasAffine(bool on);
+
+    std::vector<Vec3d>& position() { return mPosition; }
+    const std::vector<Vec3d>& position() const { return mPosition; }
+    std::vector<Vec3d>& velocity() { return mVelocity; }
+    const std::vector<Vec3d>& velocity() const { return mVelocity; }
+    /// APIC affine velocity matrix C (1/s); empty unless `hasAffine()`.
+    std::vector<Mat3d>& affine() { return mAffine; }
+    const std::vector<Mat3d>& affine() const { return mAffine; }
+
+    void reserve(size_t n);
+    void clear();
+    void append(const Vec3d& x, const Vec3d& v, const Mat3d& c = Mat3d());
+    /// Append all of `other`'s particles (C is zero when `other` has none).
+    void append(const Particles& other);
+    /// Remove particles whose flag is non-zero, keeping the order of the rest. Returns count removed.
+    size_t removeFlagged(const std::vector<uint8_t>& flags);
+
+    /// Reorder by cell index (z slowest) and fill `cellStart` (size cellCount + 1) so that cell c
+    /// holds particles [cellStart[c], cellStart[c + 1]). Stable, so the order is deterministic.
+    void sortByCell(const GridSpec& spec, std::vector<uint32_t>& cellStart);
+
+private:
+    std::vector<Vec3d> mPosition, mVelocity;
+    std::vector<Mat3d> mAffine;
+    bool mHasAffine = false;
+    // Scratch for sortByCell, kept between steps so sorting does not allocate.
+    std::vector<uint32_t> mCellOf, mOrder, mScratchIndex;
+    std::vector<Vec3d> mScratchVec;
+    std::vector<Mat3d> mScratchMat;
+};
+
+} // namespace fabsim

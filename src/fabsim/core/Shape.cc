@@ -1,0 +1,175 @@
+/// @brief Analytic signed-distance primitives and CSG [Quilez, "distance functions"; Hart 1996].
+#include "fabsim/core/Shape.h"
+
+#include "fabsim/core/Error.h"
+
+namespace fabsim {
+
+Vec3d Shape::normal(const Vec3d& p, double h) const
+{
+    Vec3d g;
+    for (int a = 0; a < 3; ++a) {
+        Vec3d lo = p, hi = p;
+        lo[a] -= h;
+        hi[a] += h;
+        g[a] = signedDistance(hi) - signedDistance(lo);
+    }
+    return normalized(g);
+}
+
+namespace {
+
+class Box final : public Shape {
+public:
+    Box(const Vec3d& min, const Vec3d& max) : mCenter((min + max) * 0.5), mHalf((max - min) * 0.5) {}
+    double signedDistance(const Vec3d& p) const override
+    {
+        const Vec3d q = cwiseAbs(p - mCenter) - mHalf;
+        const Vec3d outside = cwiseMax(q, Vec3d(0.0));
+        return length(outside) + std::min(maxComponent(q), 0.0);
+    }
+    Aabb bounds() const override { return {mCenter - mHalf, mCenter + mHalf}; }
+
+private:
+    Vec3d mCenter, mHalf;
+};
+
+class Sphere final : public Shape {
+public:
+    Sphere(const Vec3d& c, double r) : mCenter(c), mRadius(r) {}
+    double signedDistance(const Vec3d& p) const override { return length(p - mCenter) - mRadius; }
+    Aabb bounds() const override { return {mCenter - Vec3d(mRadius), mCenter + Vec3d(mRadius)}; }
+
+private:
+    Vec3d mCenter;
+    double mRadius;
+};
+
+class HalfSpace final : public Shape {
+public:
+    HalfSpace(const Vec3d& p, const Vec3d& n) : mPoint(p), mNormal(normalized(n)) {}
+    double signedDistance(const Vec3d& p) const override { return dot(p - mPoint, mNormal); }
+    Aabb bounds() const override
+    {
+        // Finite only along an axis-aligned normal, e.g. the water level plane of Fig. 12b.
+        Aabb b = Aabb::infinite();
+        for (int a = 0; a < 3; ++a) {
+            if (std::abs(mNormal[a]) != 1.0) continue;
+            if (mNormal[a] > 0) b.max[a] = mPoint[a];
+            else b.min[a] = mPoint[a];
+        }
+        return b;
+    }
+
+private:
+    Vec3d mPoint, mNormal;
+};
+
+class Union final : public Shape {
+public:
+    explicit Union(std::vector<ShapePtr> s) : mShapes(std::move(s)) {}
+    double signedDistance(const Vec3d& p) const override
+    {
+        double d = std::numeric_limits<double>::infinity();
+        for (const ShapePtr& s : mShapes) d = std::min(d, s->signedDistance(p));
+        return d;
+    }
+    Aabb bounds() const override
+    {
+        Aabb b;
+        for (const ShapePtr& s : mShapes) b = b.united(s->bounds());
+        return b;
+    }
+
+private:
+    std::vector<ShapePtr> mShapes;
+};
+
+class Intersection final : public Shape {
+public:
+    explicit Intersection(std::vector<ShapePtr> s) : mShapes(std::move(s)) {}
+    double signedDistance(const Vec3d& p) const override
+    {
+        double d = -std::numeric_limits<double>::infinity();
+        for (const ShapePtr& s : mShapes) d = std::max(d, s->signedDistance(p));
+        return d;
+    }
+    Aabb bounds() const override
+    {
+        Aabb b = Aabb::infinite();
+        for (const ShapePtr& s : mShapes) b = b.intersected(s->bounds());
+        return b;
+    }
+
+private:
+    std::vector<ShapePtr> mShapes;
+};
+
+class Difference final : public Shape {
+public:
+    Difference(ShapePtr a, ShapePtr b) : mA(std::move(a)), mB(std::move(b)) {}
+    double signedDistance(const Vec3d& p) const override
+    {
+        return std::max(mA->signedDistance(p), -mB->signedDistance(p));
+    }
+    Aabb bounds() const override { return mA->bounds(); }
+
+private:
+    ShapePtr mA, mB;
+};
+
+class Offset final : public Shape {
+public:
+    Offset(ShapePtr s, double d) : mShape(std::move(s)), mDistance(d) {}
+    double signedDistance(const Vec3d& p) const override { return mShape->signedDistance(p) - mDistance; }
+    Aabb bounds() const override
+    {
+        const Aabb b = mShape->bounds();
+        return mDistance > 0 ? b.expanded(mDistance) : b;
+    }
+
+private:
+    ShapePtr mShape;
+    double mDistance;
+};
+
+} // namespace
+
+ShapePtr makeBox(const Vec3d& min, const Vec3d& max) { return std::make_shared<Box>(min, max); }
+ShapePtr makeSphere(const Vec3d& c, double r) { return std::make_shared<Sphere>(c, r); }
+ShapePtr makeHalfSpace(const Vec3d& p, const Vec3d& n) { return std::make_shared<HalfSpace>(p, n); }
+ShapePtr makeUnion(std::vector<ShapePtr> s)
+{
+    return s.size() == 1 ? s.front() : std::make_shared<Union>(std::move(s));
+}
+ShapePtr makeIntersection(std::vector<ShapePtr> s)
+{
+    return s.size() == 1 ? s.front() : std::make_shared<Intersection>(std::move(s));
+}
+ShapePtr makeDifference(ShapePtr a, ShapePtr b) { return std::make_shared<Difference>(std::move(a), std::move(b)); }
+ShapePtr makeOffset(ShapePtr s, double d) { return std::make_shared<Offset>(std::move(s), d); }
+
+SampledSdf::SampledSdf(Array3<float> values, const Vec3d& origin, double voxelSize)
+    : mValues(std::move(values)), mOrigin(origin), mVoxelSize(voxelSize)
+{
+    if (mValues.count() == 0) throw InternalError("SampledSdf: no samples");
+    const Vec3i n = mValues.size();
+    mSampleBox = {origin, origin + Vec3d(n[0] - 1, n[1] - 1, n[2] - 1) * voxelSize};
+    for (int k = 0; k < n[2]; ++k)
+        for (int j = 0; j < n[1]; ++j)
+            for (int i = 0; i < n[0]; ++i) {
+                if (mValues(i, j, k) >= 0.f) continue;
+                const Vec3d p = origin + Vec3d(i, j, k) * voxelSize;
+                mInsideBounds.min = cwiseMin(mInsideBounds.min, p - Vec3d(voxelSize));
+                mInsideBounds.max = cwiseMax(mInsideBounds.max, p + Vec3d(voxelSize));
+            }
+}
+
+double SampledSdf::signedDistance(const Vec3d& p) const
+{
+    const Vec3d clamped = cwiseMin(cwiseMax(p, mSampleBox.min), mSampleBox.max);
+    const double inside = mValues.sampleLinear((clamped - mOrigin) / mVoxelSize);
+    return inside + length(p - clamped);
+}
+
+} // namespace fabsim

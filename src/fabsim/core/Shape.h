@@ -1,0 +1,85 @@
+/// @brief Signed-distance shapes: analytic primitives, CSG, offsets and sampled grids.
+///
+/// Convention: `signedDistance` is negative inside, positive outside, in metres. Primitives
+/// return exact distances; CSG combinations return the usual min/max bounds, which are exact
+/// near the surface and lower bounds away from it (enough for inside tests, push-out and face
+/// fractions, which only use values within a few voxels of the surface).
+/// All shapes are immutable after construction, so queries are thread-safe.
+#pragma once
+
+#include "fabsim/core/Array3.h"
+#include "fabsim/core/Math.h"
+
+#include <limits>
+#include <memory>
+#include <vector>
+
+namespace fabsim {
+
+struct Aabb {
+    Vec3d min{std::numeric_limits<double>::infinity()};
+    Vec3d max{-std::numeric_limits<double>::infinity()};
+
+    static Aabb infinite()
+    {
+        const double inf = std::numeric_limits<double>::infinity();
+        return {Vec3d(-inf), Vec3d(inf)};
+    }
+    bool isEmpty() const { return min[0] > max[0] || min[1] > max[1] || min[2] > max[2]; }
+    Aabb united(const Aabb& o) const { return {cwiseMin(min, o.min), cwiseMax(max, o.max)}; }
+    Aabb intersected(const Aabb& o) const { return {cwiseMax(min, o.min), cwiseMin(max, o.max)}; }
+    Aabb expanded(double d) const { return {min - Vec3d(d), max + Vec3d(d)}; }
+    bool contains(const Vec3d& p) const
+    {
+        return p[0] >= min[0] && p[1] >= min[1] && p[2] >= min[2] && p[0] <= max[0] && p[1] <= max[1] &&
+               p[2] <= max[2];
+    }
+};
+
+class Shape {
+public:
+    virtual ~Shape() = default;
+    /// Signed distance in metres, negative inside.
+    virtual double signedDistance(const Vec3d& xyz) const = 0;
+    /// Box containing the inside of the shape (possibly infinite, e.g. a half-space).
+    virtual Aabb bounds() const = 0;
+
+    bool isInside(const Vec3d& xyz) const { return signedDistance(xyz) < 0.0; }
+    /// Outward unit normal from a central difference of the distance with step h.
+    Vec3d normal(const Vec3d& xyz, double h) const;
+};
+
+using ShapePtr = std::shared_ptr<const Shape>;
+
+ShapePtr makeBox(const Vec3d& min, const Vec3d& max);
+ShapePtr makeSphere(const Vec3d& center, double radius);
+/// Half-space {x : (x - point) . normal < 0}: the side the normal points away from.
+ShapePtr makeHalfSpace(const Vec3d& point, const Vec3d& normal);
+ShapePtr makeUnion(std::vector<ShapePtr> shapes);
+ShapePtr makeIntersection(std::vector<ShapePtr> shapes);
+/// `a` minus `b`.
+ShapePtr makeDifference(ShapePtr a, ShapePtr b);
+/// Dilate (distance > 0) or erode (distance < 0) by `distance` metres.
+ShapePtr makeOffset(ShapePtr shape, double distance);
+
+/// A signed distance sampled on a regular grid (from a mesh or a VDB level set), trilinear
+/// between samples. Values at sample (i, j, k) sit at origin + voxelSize * (i, j, k).
+/// Outside the sampled box the distance is continued by the distance to the box, which keeps
+/// the sign right as long as the box encloses the surface with some padding.
+class SampledSdf final : public Shape {
+public:
+    SampledSdf(Array3<float> values, const Vec3d& origin, double voxelSize);
+    double signedDistance(const Vec3d& xyz) const override;
+    Aabb bounds() const override { return mInsideBounds; }
+    double voxelSize() const { return mVoxelSize; }
+    const Array3<float>& values() const { return mValues; }
+    const Vec3d& origin() const { return mOrigin; }
+
+private:
+    Array3<float> mValues;
+    Vec3d mOrigin;
+    double mVoxelSize;
+    Aabb mSampleBox, mInsideBounds;
+};
+
+} // namespace fabsim

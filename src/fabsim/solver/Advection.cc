@@ -1,0 +1,51 @@
+/// @brief RK2 particle advection and solid push-out.
+#include "fabsim/solver/Advection.h"
+
+#include "fabsim/core/Parallel.h"
+
+namespace fabsim::advection {
+
+Vec3d pushOut(const Vec3d& x, const BoundaryList& solids, const GridSpec& spec, double margin)
+{
+    Vec3d p = x;
+    for (const auto& solid : solids) {
+        const double d = solid->signedDistance(p);
+        if (d >= margin) continue;
+        // Central-difference normal; a few Newton-like steps handle curved surfaces.
+        for (int iter = 0; iter < 3; ++iter) {
+            const double di = solid->signedDistance(p);
+            if (di >= margin) break;
+            Vec3d g;
+            const double h = 0.25 * spec.dx;
+            for (int a = 0; a < 3; ++a) {
+                Vec3d lo = p, hi = p;
+                lo[a] -= h;
+                hi[a] += h;
+                g[a] = solid->signedDistance(hi) - solid->signedDistance(lo);
+            }
+            const Vec3d n = normalized(g);
+            if (dot(n, n) == 0.0) break;
+            p += n * (margin - di);
+        }
+    }
+    const double eps = 1e-3 * spec.dx;
+    const Vec3d lo = spec.origin + Vec3d(eps), hi = spec.maxCorner() - Vec3d(eps);
+    return cwiseMin(cwiseMax(p, lo), hi);
+}
+
+void moveParticles(Particles& particles, const MacGrid& grid, const BoundaryList& solids, double dt,
+                   StageTimes* times)
+{
+    ScopedStageTimer timer(times, Stage::Advection);
+    const GridSpec& spec = grid.spec();
+    const double margin = 0.01 * spec.dx;
+    std::vector<Vec3d>& xs = particles.position();
+    parallelFor(0, particles.size(), [&](size_t p) {
+        const Vec3d x0 = xs[p];
+        const Vec3d mid = x0 + grid.sampleVelocity(x0) * (0.5 * dt);
+        const Vec3d x1 = x0 + grid.sampleVelocity(mid) * dt;
+        xs[p] = pushOut(x1, solids, spec, margin);
+    }, 2048);
+}
+
+} // namespace fabsim::advection

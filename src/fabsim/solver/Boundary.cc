@@ -1,0 +1,121 @@
+/// @brief Solid/FAB rasterisation: node distances, face fractions and face velocities.
+#include "fabsim/solver/Boundary.h"
+
+#include "fabsim/core/Parallel.h"
+
+#include <limits>
+
+namespace fabsim::boundary {
+
+namespace {
+
+constexpr double kFar = 1e30;
+
+/// Area fraction of a triangle where the linear interpolant of (a, b, c) is negative.
+double triangleFractionInside(double a, double b, double c)
+{
+    const int negatives = (a < 0) + (b < 0) + (c < 0);
+    if (negatives == 0) return 0.0;
+    if (negatives == 3) return 1.0;
+    // Sort so that the lone vertex (the one with the sign of the minority) comes first.
+    if (negatives == 1) {
+        if (b < 0) std::swap(a, b);
+        else if (c < 0) std::swap(a, c);
+        return a * a / ((a - b) * (a - c));
+    }
+    if (b >= 0) std::swap(a, b);
+    else if (c >= 0) std::swap(a, c);
+    return 1.0 - a * a / ((a - b) * (a - c));
+}
+
+/// Node index range [lo, hi) that can see boundary `b` within `band` metres.
+void nodeRange(const GridSpec& spec, const Aabb& bounds, double band, Vec3i& lo, Vec3i& hi)
+{
+    const Vec3i n = spec.nodeResolution();
+    for (int a = 0; a < 3; ++a) {
+        const double mn = (bounds.min[a] - band - spec.origin[a]) / spec.dx;
+        const double mx = (bounds.max[a] + band - spec.origin[a]) / spec.dx;
+        lo[a] = std::isfinite(mn) ? std::clamp(int(std::floor(mn)), 0, n[a]) : 0;
+        hi[a] = std::isfinite(mx) ? std::clamp(int(std::ceil(mx)) + 1, 0, n[a]) : n[a];
+    }
+}
+
+} // namespace
+
+double areaFractionInside(double p00, double p10, double p01, double p11)
+{
+    const double pc = 0.25 * (p00 + p10 + p01 + p11);
+    return 0.25 * (triangleFractionInside(p00, p10, pc) + triangleFractionInside(p10, p11, pc) +
+                   triangleFractionInside(p11, p01, pc) + triangleFractionInside(p01, p00, pc));
+}
+
+void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times)
+{
+    ScopedStageTimer timer(times, Stage::Boundary);
+    const GridSpec& spec = grid.spec();
+    const double dx = spec.dx;
+    Array3<double>& phi = grid.solidPhi();
+    phi.fill(kFar);
+    // Which boundary is closest at each node, so face velocities come from the right object.
+    Array3<int16_t>& owner = grid.solidOwner();
+    owner.fill(-1);
+    for (size_t b = 0; b < boundaries.size(); ++b) {
+        const BoundaryField& field = *boundaries[b];
+        Vec3i lo, hi;
+        nodeRange(spec, field.bounds(), 3.0 * dx, lo, hi);
+        if (lo[0] >= hi[0] || lo[1] >= hi[1] || lo[2] >= hi[2]) continue;
+        tbb::parallel_for(tbb::blocked_range<int>(lo[2], hi[2], 1), [&](const tbb::blocked_range<int>& r) {
+            for (int k = r.begin(); k != r.end(); ++k)
+                for (int j = lo[1]; j < hi[1]; ++j)
+                    for (int i = lo[0]; i < hi[0]; ++i) {
+                        const double d = field.signedDistance(spec.node(i, j, k));
+                        if (d < phi(i, j, k)) {
+                            phi(i, j, k) = d;
+                            owner(i, j, k) = int16_t(b);
+                        }
+                    }
+        });
+    }
+
+    for (int axis = 0; axis < 3; ++axis) {
+        Array3<double>& open = grid.openFraction()[axis];
+        Array3<double>& ub = grid.boundaryVelocity()[axis];
+        const Vec3i n = open.size();
+        const int b1 = (axis + 1) % 3, b2 = (axis + 2) % 3;
+        parallelForLayers(n[2], [&](int k) {
+            for (int j = 0; j < n[1]; ++j)
+                for (int i = 0; i < n[0]; ++i) {
+                    const Vec3i f(i, j, k);
+                    const size_t idx = open.index(i, j, k);
+                    if (f[axis] == 0 || f[axis] == spec.resolution[axis]) {
+                        open[idx] = 0.0; // closed domain wall
+                        ub[idx] = 0.0;
+                        continue;
+                    }
+                    double corner[4];
+                    int nearest = -1;
+                    double nearestPhi = std::numeric_limits<double>::infinity();
+                    for (int c = 0; c < 4; ++c) {
+                        Vec3i node = f;
+                        node[b1] += c & 1;
+                        node[b2] += (c >> 1) & 1;
+                        corner[c] = phi(node[0], node[1], node[2]);
+                        if (corner[c] < nearestPhi) {
+                            nearestPhi = corner[c];
+                            nearest = owner(node[0], node[1], node[2]);
+                        }
+                    }
+                    if (nearestPhi >= dx) {
+                        open[idx] = 1.0;
+                        ub[idx] = 0.0;
+                        continue;
+                    }
+                    open[idx] = 1.0 - areaFractionInside(corner[0], corner[1], corner[2], corner[3]);
+                    ub[idx] = nearest >= 0 ? boundaries[size_t(nearest)]->velocity(spec.faceCenter(axis, i, j, k))[axis]
+                                           : 0.0;
+                }
+        });
+    }
+}
+
+} // namespace fabsim::boundary

@@ -1,0 +1,24 @@
+/// @brief Rasterise boundaries (kinematic solids, FABs) onto the MAC grid for the projection.
+///
+/// Fills `solidPhi` at cell corners (the minimum over all boundaries), the open face fraction
+/// [Batty, Bertails & Bridson 2007, Sec. 3] from those corners, and the boundary velocity at each
+/// covered face, taken from the boundary closest to the face. The domain box itself is a closed
+/// wall: its outer faces are fully closed with zero velocity.
+///
+/// Threading: nodes and faces are filled in parallel over z-layers.
+#pragma once
+
+#include "fabsim/core/BoundaryField.h"
+#include "fabsim/core/MacGrid.h"
+#include "fabsim/core/Timing.h"
+
+namespace fabsim::boundary {
+
+/// Fraction of the unit square where the bilinear-ish interpolant of the corner values is
+/// negative, from four triangles around the centre (exact for linear fields). Corners in
+/// order (0,0), (1,0), (0,1), (1,1).
+double areaFractionInside(double p00, double p10, double p01, double p11);
+
+void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times = nullptr);
+
+} // namespace fabsim::boundary

@@ -1,0 +1,164 @@
+/// @brief Zhu-Bridson particle surface with mirrored domain walls; volume and height probes.
+#include "fabsim/solver/LiquidSurface.h"
+
+#include "fabsim/core/Parallel.h"
+
+#include <limits>
+
+namespace fabsim::surface {
+
+namespace {
+
+/// Reflect an out-of-range cell index back into [0, n), flipping the coordinate `x` across
+/// the wall each time (so thin slabs one cell thick mirror repeatedly).
+inline int mirrorCell(int c, int n, double& x, double lo, double hi)
+{
+    while (c < 0 || c >= n) {
+        if (c < 0) {
+            c = -1 - c;
+            x = 2.0 * lo - x;
+        } else {
+            c = 2 * n - 1 - c;
+            x = 2.0 * hi - x;
+        }
+    }
+    return c;
+}
+
+inline int mirrorIndex(int c, int n)
+{
+    double unused = 0;
+    return mirrorCell(c, n, unused, 0, 0);
+}
+
+/// counts[c] = number of occupied cells in the (2h+1)^3 box around c (walls mirrored).
+void boxCount(const std::vector<uint32_t>& cellStart, const Vec3i& res, int h, Array3<uint16_t>& counts,
+              Array3<uint16_t>& scratch)
+{
+    counts.resize(res);
+    scratch.resize(res);
+    parallelFor(0, counts.count(), [&](size_t c) { counts[c] = cellStart[c + 1] > cellStart[c]; }, 8192);
+    Array3<uint16_t>* src = &counts;
+    Array3<uint16_t>* dst = &scratch;
+    for (int axis = 0; axis < 3; ++axis) {
+        parallelForLayers(res[2], [&](int k) {
+            for (int j = 0; j < res[1]; ++j)
+                for (int i = 0; i < res[0]; ++i) {
+                    Vec3i c(i, j, k);
+                    const int centre = c[axis];
+                    uint16_t sum = 0;
+                    for (int d = -h; d <= h; ++d) {
+                        c[axis] = mirrorIndex(centre + d, res[axis]);
+                        sum += (*src)(c[0], c[1], c[2]);
+                    }
+                    (*dst)(i, j, k) = sum;
+                }
+        });
+        std::swap(src, dst);
+    }
+    if (src != &counts) counts = *src;
+}
+
+} // namespace
+
+void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cellStart, MacGrid& grid,
+                    const Params& params, StageTimes* times)
+{
+    ScopedStageTimer timer(times, Stage::Surface);
+    const GridSpec& spec = grid.spec();
+    const Vec3i res = spec.resolution;
+    const double dx = spec.dx;
+    const double R = params.kernelRadius * dx;
+    const double r = params.particleRadius * dx;
+    const int h = int(std::ceil(params.kernelRadius));
+    const int full = (2 * h + 1) * (2 * h + 1) * (2 * h + 1);
+    Array3<uint16_t> counts, scratch;
+    boxCount(cellStart, res, h, counts, scratch);
+    const Vec3d lo = spec.origin, hi = spec.maxCorner();
+    const std::vector<Vec3d>& xs = particles.position();
+    Array3<double>& phi = grid.liquidPhi();
+    const double invR2 = 1.0 / (R * R);
+
+    parallelForLayers(res[2], [&](int k) {
+        for (int j = 0; j < res[1]; ++j)
+            for (int i = 0; i < res[0]; ++i) {
+                const int count = counts(i, j, k);
+                if (count == 0) {
+                    phi(i, j, k) = R;
+                    continue;
+                }
+                if (count == full) {
+                    phi(i, j, k) = -r;
+                    continue;
+                }
+                const Vec3d x = spec.cellCenter(i, j, k);
+                double wsum = 0;
+                Vec3d wx(0.0);
+                for (int dk = -h; dk <= h; ++dk)
+                    for (int dj = -h; dj <= h; ++dj)
+                        for (int di = -h; di <= h; ++di) {
+                            // Mirror flags per axis: a reflected cell holds reflected particles.
+                            double fx = 0, fy = 0, fz = 0;
+                            const int ci = mirrorCell(i + di, res[0], fx, 0, 0);
+                            const int cj = mirrorCell(j + dj, res[1], fy, 0, 0);
+                            const int ck = mirrorCell(k + dk, res[2], fz, 0, 0);
+                            const size_t c = size_t(ci) + size_t(res[0]) * (size_t(cj) + size_t(res[1]) * ck);
+                            const bool mirrored = ci != i + di || cj != j + dj || ck != k + dk;
+                            for (uint32_t p = cellStart[c]; p < cellStart[c + 1]; ++p) {
+                                Vec3d xp = xs[p];
+                                if (mirrored) {
+                                    double px = xp[0], py = xp[1], pz = xp[2];
+                                    mirrorCell(i + di, res[0], px, lo[0], hi[0]);
+                                    mirrorCell(j + dj, res[1], py, lo[1], hi[1]);
+                                    mirrorCell(k + dk, res[2], pz, lo[2], hi[2]);
+                                    xp = Vec3d(px, py, pz);
+                                }
+                                const Vec3d d = xp - x;
+                                const double s2 = dot(d, d) * invR2;
+                                if (s2 >= 1.0) continue;
+                                const double t = 1.0 - s2;
+                                const double w = t * t * t;
+                                wsum += w;
+                                wx += xp * w;
+                            }
+                        }
+                phi(i, j, k) = wsum > 0 ? length(x - wx / wsum) - r : R;
+            }
+    });
+}
+
+double liquidVolume(const MacGrid& grid)
+{
+    const Array3<double>& phi = grid.liquidPhi();
+    const double dx = grid.voxelSize();
+    const double cells = parallelSum<double>(0, phi.count(), [&](size_t c) {
+        return std::clamp(0.5 - phi[c] / dx, 0.0, 1.0);
+    });
+    return cells * dx * dx * dx;
+}
+
+double surfaceHeightAbove(const MacGrid& grid, const Vec3d& probe)
+{
+    const GridSpec& spec = grid.spec();
+    const double dx = spec.dx;
+    const double zLo = spec.origin[2] + 0.5 * dx, zHi = spec.maxCorner()[2] - 0.5 * dx;
+    const auto phiAt = [&](double z) { return grid.sampleLiquidPhi({probe[0], probe[1], z}); };
+    const double z0 = std::clamp(probe[2], zLo, zHi);
+    const double phi0 = phiAt(z0);
+    const int direction = phi0 < 0 ? 1 : -1; // liquid: look up for air; air: look down for liquid
+    double zPrev = z0, phiPrev = phi0;
+    // March in half-voxel steps, then place the crossing by linear interpolation.
+    for (double z = z0 + direction * 0.5 * dx; z >= zLo - 1e-12 && z <= zHi + 1e-12; z += direction * 0.5 * dx) {
+        const double p = phiAt(z);
+        if ((p < 0) != (phiPrev < 0)) {
+            const double zc = zPrev + (z - zPrev) * phiPrev / (phiPrev - p);
+            return zc - probe[2];
+        }
+        zPrev = z;
+        phiPrev = p;
+    }
+    if (phi0 < 0) return zHi + 0.5 * dx - probe[2]; // liquid up to the lid
+    return std::numeric_limits<double>::quiet_NaN();
+}
+
+} // namespace fabsim::surface

@@ -1,0 +1,38 @@
+/// @brief Liquid signed distance at cell centres from particles [Zhu & Bridson 2005, Sec. 4].
+///
+/// phi(x) = |x - xbar(x)| - r, where xbar is the kernel-weighted mean of the particles within
+/// radius R, with k(s) = max(0, (1 - s^2)^3). Unlike a union of spheres it gives a flat surface
+/// for a flat block of jittered particles, which the ghost-fluid free-surface condition
+/// [Enright, Nguyen, Gibou & Fedkiw 2003] needs to reach second order.
+/// The domain walls act as mirrors, so the surface does not sag next to a wall.
+///
+/// Only cells within R of both an occupied and an empty cell are evaluated; cells deep in the
+/// liquid get -r and cells far from any particle get +R. Threading: parallel over z-layers.
+#pragma once
+
+#include "fabsim/core/MacGrid.h"
+#include "fabsim/core/Particles.h"
+#include "fabsim/core/Timing.h"
+
+#include <cstdint>
+#include <vector>
+
+namespace fabsim::surface {
+
+struct Params {
+    double kernelRadius = 2.0;    ///< R, in voxels
+    double particleRadius = 0.49; ///< r, in voxels; 0.49 puts the zero level of a flat block on its top
+};
+
+void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cellStart, MacGrid& grid,
+                    const Params& params, StageTimes* times = nullptr);
+
+/// Liquid volume (m^3) from the cell-centred distance: sum of clamp(1/2 - phi/dx, 0, 1) dx^3.
+double liquidVolume(const MacGrid& grid);
+
+/// Height (m, along z) of the free surface above the point `probe`: the first liquid-to-air
+/// crossing going up from the probe, or minus the distance down to the first air-to-liquid
+/// crossing if the probe is in air. NaN if the column holds no liquid.
+double surfaceHeightAbove(const MacGrid& grid, const Vec3d& probe);
+
+} // namespace fabsim::surface

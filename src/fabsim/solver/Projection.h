@@ -1,0 +1,38 @@
+/// @brief Pressure projection with a free surface and fractional solid boundaries.
+///
+/// Solves the variational pressure Poisson problem of [Batty, Bertails & Bridson 2007]: each
+/// face is weighted by its open fraction w, and the boundary supplies (1 - w) of the flux at its
+/// own velocity u_b. At the free surface the ghost-fluid condition [Enright et al. 2003;
+/// Gibou et al. 2002] places p = 0 at the interpolated interface: for a liquid cell i next to an
+/// air cell j, theta = phi_i / (phi_i - phi_j) and the diagonal gains w / theta.
+///
+/// Unknowns are p_hat = dt p / (rho dx); the face update is u -= p_hat_j - p_hat_i. The pressure
+/// field (Pa) is stored on the grid. Boundary faces (inside kinematic solids or FABs) carry u_b;
+/// this is where a FAB's material velocity enters the solve [SS17 Sec. 4.1].
+#pragma once
+
+#include "fabsim/core/MacGrid.h"
+#include "fabsim/core/Timing.h"
+#include "fabsim/solver/PressureSolver.h"
+
+namespace fabsim::projection {
+
+struct Params {
+    double density = 1000.0;     ///< rho, kg/m^3
+    double tolerance = 1e-6;     ///< CG relative max-norm residual
+    int maxIterations = 1000;
+    double minTheta = 0.01;      ///< clamp of the ghost-fluid interface fraction
+};
+
+/// Project `grid.velocity()` to be divergence-free in the liquid. Marks projected faces valid.
+pressure::SolveReport makeIncompressible(MacGrid& grid, double dt, const Params& params,
+                                         pressure::PcgSolver& solver, StageTimes* times = nullptr);
+
+/// Weighted divergence (1/s) of the liquid cell (i, j, k): sum over faces of
+/// +/- (w u + (1 - w) u_b) / dx, the quantity the projection drives to zero.
+double cellDivergence(const MacGrid& grid, int i, int j, int k);
+
+/// Largest |cellDivergence| over liquid cells.
+double maxLiquidDivergence(const MacGrid& grid);
+
+} // namespace fabsim::projection

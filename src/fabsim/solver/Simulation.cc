@@ -1,0 +1,115 @@
+/// @brief The time step as a list of stages [SS17 Fig. 5], and CFL sub-stepping.
+#include "fabsim/solver/Simulation.h"
+
+#include "fabsim/core/Error.h"
+#include "fabsim/core/Parallel.h"
+#include "fabsim/solver/Advection.h"
+#include "fabsim/solver/Boundary.h"
+#include "fabsim/solver/Extrapolation.h"
+#include "fabsim/solver/Forces.h"
+
+namespace fabsim {
+
+Simulation::Simulation(SimulationParams params, std::vector<KinematicSolid> solids)
+    : mParams(std::move(params)), mSolids(std::move(solids)), mGrid(mParams.grid)
+{
+    mParticles.setHasAffine(mParams.transfer.scheme == transfer::Scheme::Apic);
+}
+
+BoundaryList Simulation::solidsAt(double t) const
+{
+    BoundaryList list;
+    list.reserve(mSolids.size());
+    for (const KinematicSolid& s : mSolids) list.push_back(std::make_shared<RigidBoundary>(s.shape, t));
+    return list;
+}
+
+size_t Simulation::addLiquid(const Shape& shape, const Vec3d& velocity)
+{
+    return seeding::seedShape(mParticles, mParams.grid, shape, velocity, solidsAt(mTime), mParams.seeding);
+}
+
+StepReport Simulation::advance(double dt)
+{
+    StepReport report;
+    report.dt = dt;
+    StageTimes* times = &mTimes;
+    const double tEnd = mTime + dt;
+    const int layers = mParams.extrapolationLayers > 0 ? mParams.extrapolationLayers
+                                                       : int(std::ceil(mParams.cfl)) + 2;
+    const BoundaryList solids = solidsAt(tEnd);
+
+    {
+        ScopedStageTimer timer(times, Stage::Sort);
+        mParticles.sortByCell(mParams.grid, mCellStart);
+    }
+    transfer::particlesToGrid(mParticles, mCellStart, mGrid, mParams.transfer, times);
+    extrapolation::extrapolateVelocity(mGrid, 2, times);
+    mGrid.transferredVelocity() = mGrid.velocity(); // u* before forces, for the FLIP increment
+    forces::applyGravity(mGrid, mParams.gravity, dt, times);
+    surface::buildLiquidSdf(mParticles, mCellStart, mGrid, mParams.surface, times);
+    // Boundary value solve [SS17 Fig. 5 step 3]: FAB material velocities join the solids here (issue #3).
+    boundary::rasterize(solids, mGrid, times);
+    report.pressure = projection::makeIncompressible(mGrid, dt, mParams.pressure, mPressureSolver, times);
+    extrapolation::extrapolateVelocity(mGrid, layers, times);
+    extrapolation::applyBoundaryVelocity(mGrid, times);
+    transfer::gridToParticles(mGrid, mParticles, mParams.transfer, times);
+    advection::moveParticles(mParticles, mGrid, solids, dt, times);
+    // Material set update [SS17 Fig. 5 step 6]: FAB deletion and seeding go here (issue #3).
+    mTime = tEnd;
+    return report;
+}
+
+double Simulation::maxParticleSpeed() const
+{
+    const std::vector<Vec3d>& v = mParticles.velocity();
+    return std::sqrt(parallelMax<double>(0, v.size(), 0.0, [&](size_t p) { return dot(v[p], v[p]); }));
+}
+
+double Simulation::cflTimeStep() const
+{
+    double speed = maxParticleSpeed();
+    for (const auto& s : solidsAt(mTime)) speed = std::max(speed, s->maxSpeed());
+    // sqrt(|g| dx) bounds the speed gravity adds within a step [Bridson 2008, Sec. 3.1].
+    speed += std::sqrt(length(mParams.gravity) * mParams.grid.dx);
+    return speed > 0 ? mParams.cfl * mParams.grid.dx / speed : std::numeric_limits<double>::infinity();
+}
+
+FrameReport Simulation::advanceFrame(const std::function<void(const StepReport&, double)>& onSubstep)
+{
+    FrameReport frame;
+    const double frameDt = 1.0 / mParams.frameRate;
+    const double minDt = frameDt / mParams.maxSubsteps, maxDt = frameDt / mParams.minSubsteps;
+    const StageTimes before = mTimes;
+    double done = 0.0;
+    while (frameDt - done > 1e-9 * frameDt) {
+        const double remaining = frameDt - done;
+        double dt = std::clamp(cflTimeStep(), minDt, maxDt);
+        if (frame.substeps + 1 >= mParams.maxSubsteps || dt >= remaining) dt = remaining;
+        else if (dt > 0.5 * remaining) dt = 0.5 * remaining; // avoid a sliver step at frame end
+        const double speed = maxParticleSpeed();
+        frame.maxCfl = std::max(frame.maxCfl, speed * dt / mParams.grid.dx);
+        const StepReport step = advance(dt);
+        done += dt;
+        ++frame.substeps;
+        frame.pressureIterations += step.pressure.iterations;
+        frame.maxPressureIterations = std::max(frame.maxPressureIterations, step.pressure.iterations);
+        frame.maxPressureResidual = std::max(frame.maxPressureResidual, step.pressure.residual);
+        frame.pressureConverged = frame.pressureConverged && step.pressure.converged;
+        frame.seeded += step.seeded;
+        frame.deleted += step.deleted;
+        if (onSubstep) onSubstep(step, done / frameDt);
+    }
+    frame.maxSpeed = maxParticleSpeed();
+    for (size_t s = 0; s < frame.times.seconds.size(); ++s)
+        frame.times.seconds[s] = mTimes.seconds[s] - before.seconds[s];
+    return frame;
+}
+
+void Simulation::updateSurface()
+{
+    mParticles.sortByCell(mParams.grid, mCellStart);
+    surface::buildLiquidSdf(mParticles, mCellStart, mGrid, mParams.surface);
+}
+
+} // namespace fabsim

@@ -1,0 +1,104 @@
+/// @brief The liquid time step: FLIP/PIC/APIC on a MAC grid, shaped like [SS17 Fig. 5].
+///
+/// `advance(dt)` lists the stages in physical order. The FAB method touches exactly two of
+/// them (boundary value solve and material set update, [SS17 Sec. 4.1]); see
+/// docs/architecture.md. `advanceFrame` is the CFL sub-stepping loop around `advance`.
+#pragma once
+
+#include "fabsim/core/BoundaryField.h"
+#include "fabsim/core/MacGrid.h"
+#include "fabsim/core/Motion.h"
+#include "fabsim/core/Particles.h"
+#include "fabsim/core/Timing.h"
+#include "fabsim/solver/Projection.h"
+#include "fabsim/solver/LiquidSurface.h"
+#include "fabsim/solver/Seeding.h"
+#include "fabsim/solver/Transfer.h"
+
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace fabsim {
+
+/// Everything that shapes the time step; plain data with documented defaults.
+struct SimulationParams {
+    GridSpec grid;
+    Vec3d gravity{0.0, 0.0, -9.81};  ///< m/s^2, z up
+    transfer::Params transfer;
+    projection::Params pressure;
+    surface::Params surface;
+    seeding::Params seeding;
+    double cfl = 1.0;                ///< max cells a particle may cross per substep
+    int minSubsteps = 1;             ///< per frame
+    int maxSubsteps = 16;            ///< per frame; the CFL is exceeded rather than taking more
+    int extrapolationLayers = 0;     ///< 0 = ceil(cfl) + 2
+    double frameRate = 24.0;         ///< frames per second
+};
+
+/// A kinematic solid: a keyframed rigid shape; the liquid sees its shape velocity.
+struct KinematicSolid {
+    std::string name;
+    MovingShape shape;
+};
+
+struct StepReport {
+    double dt = 0;
+    pressure::SolveReport pressure;
+    size_t seeded = 0, deleted = 0;
+};
+
+struct FrameReport {
+    int substeps = 0;
+    int pressureIterations = 0;    ///< summed over substeps
+    int maxPressureIterations = 0; ///< largest single solve
+    double maxPressureResidual = 0;
+    bool pressureConverged = true;
+    double maxSpeed = 0;           ///< m/s, particles at the end of the frame
+    double maxCfl = 0;             ///< largest cells-per-substep actually taken
+    size_t seeded = 0, deleted = 0;
+    StageTimes times;
+};
+
+class Simulation {
+public:
+    Simulation(SimulationParams params, std::vector<KinematicSolid> solids);
+
+    const SimulationParams& params() const { return mParams; }
+    Particles& particles() { return mParticles; }
+    const Particles& particles() const { return mParticles; }
+    const MacGrid& grid() const { return mGrid; }
+    MacGrid& grid() { return mGrid; }
+    const std::vector<KinematicSolid>& solids() const { return mSolids; }
+    double time() const { return mTime; }
+    void setTime(double t) { mTime = t; }
+
+    /// Seed liquid inside `shape` (outside the solids at the current time).
+    size_t addLiquid(const Shape& shape, const Vec3d& velocity);
+
+    /// One substep of length dt (s).
+    StepReport advance(double dt);
+    /// Substep until the next frame boundary; `onSubstep(report, fractionOfFrameDone)` after each.
+    FrameReport advanceFrame(const std::function<void(const StepReport&, double)>& onSubstep = {});
+
+    /// Largest particle speed (m/s).
+    double maxParticleSpeed() const;
+    /// Rebuild the liquid signed distance from the particles (for outputs between steps).
+    void updateSurface();
+    /// The solids evaluated at time t, in the form the stages consume.
+    BoundaryList solidsAt(double t) const;
+
+private:
+    double cflTimeStep() const;
+
+    SimulationParams mParams;
+    std::vector<KinematicSolid> mSolids;
+    Particles mParticles;
+    MacGrid mGrid;
+    pressure::PcgSolver mPressureSolver;
+    std::vector<uint32_t> mCellStart;
+    double mTime = 0.0;
+    StageTimes mTimes;
+};
+
+} // namespace fabsim

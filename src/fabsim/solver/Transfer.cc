@@ -1,0 +1,145 @@
+/// @brief PIC / FLIP / APIC transfers on a MAC grid with quadratic B-splines [Jiang et al. 2015].
+#include "fabsim/solver/Transfer.h"
+
+#include "fabsim/core/Parallel.h"
+
+namespace fabsim::transfer {
+
+namespace {
+
+constexpr int kSlabLayers = 3;
+
+/// Scatter particles [begin, end) into the momentum/weight arrays of every axis.
+void scatterRange(const Particles& particles, size_t begin, size_t end, const GridSpec& spec, bool apic,
+                  FaceField& momentum, FaceField& weight)
+{
+    const double dx = spec.dx;
+    const std::vector<Vec3d>& xs = particles.position();
+    const std::vector<Vec3d>& vs = particles.velocity();
+    for (size_t p = begin; p < end; ++p) {
+        const Vec3d& xp = xs[p];
+        for (int axis = 0; axis < 3; ++axis) {
+            Array3<double>& mom = momentum[axis];
+            Array3<double>& wsum = weight[axis];
+            const Vec3i n = mom.size();
+            const Vec3d g = faceGridCoord(spec, axis, xp);
+            const QuadraticWeights wx(g[0]), wy(g[1]), wz(g[2]);
+            const double vp = vs[p][axis];
+            // APIC: the node receives v_a + C_a . (x_i - x_p), with x_i - x_p = dx (node - g).
+            const Vec3d c = apic ? particles.affine()[p].row(axis) * dx : Vec3d(0.0);
+            for (int c2 = 0; c2 < 3; ++c2) {
+                const int k = wz.base + c2;
+                if (k < 0 || k >= n[2]) continue;
+                for (int c1 = 0; c1 < 3; ++c1) {
+                    const int j = wy.base + c1;
+                    if (j < 0 || j >= n[1]) continue;
+                    const double wyz = wy.w[c1] * wz.w[c2];
+                    const double ayz = c[1] * (j - g[1]) + c[2] * (k - g[2]);
+                    for (int c0 = 0; c0 < 3; ++c0) {
+                        const int i = wx.base + c0;
+                        if (i < 0 || i >= n[0]) continue;
+                        const double w = wx.w[c0] * wyz;
+                        const size_t idx = mom.index(i, j, k);
+                        mom[idx] += w * (vp + c[0] * (i - g[0]) + ayz);
+                        wsum[idx] += w;
+                    }
+                }
+            }
+        }
+    }
+}
+
+} // namespace
+
+void particlesToGrid(const Particles& particles, const std::vector<uint32_t>& cellStart, MacGrid& grid,
+                     const Params& params, StageTimes* times)
+{
+    ScopedStageTimer timer(times, Stage::ParticlesToGrid);
+    const GridSpec& spec = grid.spec();
+    FaceField& momentum = grid.velocity();
+    FaceField& weight = grid.transferWeight();
+    for (int axis = 0; axis < 3; ++axis) {
+        momentum[axis].fill(0.0);
+        weight[axis].fill(0.0);
+    }
+    const bool apic = params.scheme == Scheme::Apic && particles.hasAffine();
+    const int nz = spec.resolution[2];
+    const size_t layerCells = size_t(spec.resolution[0]) * spec.resolution[1];
+    const int slabs = (nz + kSlabLayers - 1) / kSlabLayers;
+    for (int colour = 0; colour < 2; ++colour) {
+        const int count = (slabs - colour + 1) / 2;
+        tbb::parallel_for(tbb::blocked_range<int>(0, count, 1), [&](const tbb::blocked_range<int>& r) {
+            for (int s = r.begin(); s != r.end(); ++s) {
+                const int slab = 2 * s + colour;
+                const int k0 = slab * kSlabLayers, k1 = std::min(nz, k0 + kSlabLayers);
+                scatterRange(particles, cellStart[k0 * layerCells], cellStart[k1 * layerCells], spec, apic,
+                             momentum, weight);
+            }
+        });
+    }
+    for (int axis = 0; axis < 3; ++axis) {
+        Array3<double>& u = momentum[axis];
+        const Array3<double>& w = weight[axis];
+        Array3<uint8_t>& valid = grid.valid()[axis];
+        parallelFor(0, u.count(), [&](size_t n) {
+            const bool has = w[n] > 1e-12;
+            u[n] = has ? u[n] / w[n] : 0.0;
+            valid[n] = has;
+        }, 8192);
+    }
+}
+
+void gridToParticles(const MacGrid& grid, Particles& particles, const Params& params, StageTimes* times)
+{
+    ScopedStageTimer timer(times, Stage::GridToParticles);
+    const GridSpec& spec = grid.spec();
+    const double dx = spec.dx;
+    const bool apic = params.scheme == Scheme::Apic && particles.hasAffine();
+    const bool flip = params.scheme == Scheme::Flip;
+    const double r = params.flipRatio;
+    std::vector<Vec3d>& xs = particles.position();
+    std::vector<Vec3d>& vs = particles.velocity();
+    parallelFor(0, particles.size(), [&](size_t p) {
+        const Vec3d& xp = xs[p];
+        Vec3d vNew, vOld;
+        Mat3d c;
+        for (int axis = 0; axis < 3; ++axis) {
+            const Array3<double>& u = grid.velocity()[axis];
+            const Array3<double>& u0 = grid.transferredVelocity()[axis];
+            const Vec3i n = u.size();
+            const Vec3d g = faceGridCoord(spec, axis, xp);
+            const QuadraticWeights wx(g[0]), wy(g[1]), wz(g[2]);
+            double sum = 0, sumOld = 0, wsum = 0;
+            Vec3d grad(0.0);
+            for (int c2 = 0; c2 < 3; ++c2) {
+                const int k = wz.base + c2;
+                if (k < 0 || k >= n[2]) continue;
+                for (int c1 = 0; c1 < 3; ++c1) {
+                    const int j = wy.base + c1;
+                    if (j < 0 || j >= n[1]) continue;
+                    for (int c0 = 0; c0 < 3; ++c0) {
+                        const int i = wx.base + c0;
+                        if (i < 0 || i >= n[0]) continue;
+                        const double w = wx.w[c0] * wy.w[c1] * wz.w[c2];
+                        const size_t idx = u.index(i, j, k);
+                        const double ui = u[idx];
+                        sum += w * ui;
+                        wsum += w;
+                        if (flip) sumOld += w * u0[idx];
+                        if (apic) grad += Vec3d(i - g[0], j - g[1], k - g[2]) * (w * ui);
+                    }
+                }
+            }
+            // Stencils clipped by the domain boundary are renormalised so constants stay exact.
+            const double inv = wsum > 0 ? 1.0 / wsum : 0.0;
+            vNew[axis] = sum * inv;
+            vOld[axis] = sumOld * inv;
+            if (apic) c.setRow(axis, grad * (4.0 * inv / dx));
+        }
+        if (flip) vs[p] = (vs[p] + vNew - vOld) * r + vNew * (1.0 - r);
+        else vs[p] = vNew;
+        if (apic) particles.affine()[p] = c;
+    }, 2048);
+}
+
+} // namespace fabsim::transfer

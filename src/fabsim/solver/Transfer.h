@@ -1,0 +1,63 @@
+/// @brief Particle <-> grid velocity transfers: PIC, FLIP and APIC [Jiang et al. 2015].
+///
+/// All three use the quadratic B-spline kernel N(x) on each staggered component grid. APIC
+/// carries an affine matrix C per particle; with the quadratic kernel D = dx^2/4 I, so
+/// C_p = (4/dx^2) sum_i w_ip u_i (x_i - x_p)^T [Jiang et al. 2015, eq. 10 and Sec. 5.3].
+/// FLIP blends PIC with the grid increment: v_p <- r (v_p + u^{n+1}(x_p) - u^*(x_p)) + (1-r) u^{n+1}(x_p)
+/// [Zhu & Bridson 2005]. The scheme is a value, not a subclass.
+///
+/// Threading: particle-to-grid scatters in parallel without atomics by colouring z-slabs three
+/// cells thick (a particle's quadratic stencil spans at most 6 node layers, so slabs s and s+2
+/// never share nodes); particles must be sorted by cell first. The sum order is fixed, so the
+/// result does not depend on the thread count. Grid-to-particle is embarrassingly parallel.
+#pragma once
+
+#include "fabsim/core/MacGrid.h"
+#include "fabsim/core/Particles.h"
+#include "fabsim/core/Timing.h"
+
+#include <cstdint>
+#include <vector>
+
+namespace fabsim::transfer {
+
+enum class Scheme { Pic, Flip, Apic };
+
+struct Params {
+    Scheme scheme = Scheme::Apic;
+    double flipRatio = 0.97; ///< r in [0, 1]; only used by FLIP
+};
+
+/// Quadratic B-spline weights for a point at continuous node coordinate g: nodes base..base+2.
+struct QuadraticWeights {
+    int base;
+    double w[3];
+
+    explicit QuadraticWeights(double g)
+    {
+        base = int(std::floor(g - 0.5));
+        const double f = g - base; // in [0.5, 1.5)
+        w[0] = 0.5 * (1.5 - f) * (1.5 - f);
+        w[1] = 0.75 - (f - 1.0) * (f - 1.0);
+        w[2] = 0.5 * (f - 0.5) * (f - 0.5);
+    }
+};
+
+/// Continuous node coordinate of world point `xyz` on the component grid of `axis`.
+inline Vec3d faceGridCoord(const GridSpec& spec, int axis, const Vec3d& xyz)
+{
+    Vec3d g = spec.worldToIndex(xyz) - Vec3d(0.5);
+    g[axis] += 0.5;
+    return g;
+}
+
+/// Rasterise particle momentum to faces: fills velocity, transferWeight and valid.
+/// `cellStart` comes from `Particles::sortByCell` on the same grid.
+void particlesToGrid(const Particles& particles, const std::vector<uint32_t>& cellStart, MacGrid& grid,
+                     const Params& params, StageTimes* times = nullptr);
+
+/// Interpolate grid velocities back to particles (and C for APIC).
+void gridToParticles(const MacGrid& grid, Particles& particles, const Params& params,
+                     StageTimes* times = nullptr);
+
+} // namespace fabsim::transfer
