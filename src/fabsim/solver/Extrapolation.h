@@ -14,6 +14,14 @@
 
 namespace fabsim::extrapolation {
 
+/// Extend `field` from faces with `known` set into up to `layers` rings of unknown faces,
+/// restricted to faces where `allowed` is set (null: everywhere). Updates `known`.
+/// With `linearFirstLayer`, the first ring uses 2 u_1 - u_2 along each axis where two known
+/// faces line up (exact for linear fields), and the mean of the neighbours elsewhere.
+void extrapolate(Array3<double>& field, Array3<uint8_t>& known, int layers, const Array3<uint8_t>* allowed = nullptr,
+                 bool linearFirstLayer = false);
+
+/// Extrapolate all velocity components from the valid faces.
 void extrapolateVelocity(MacGrid& grid, int layers, StageTimes* times = nullptr);
 void applyBoundaryVelocity(MacGrid& grid, StageTimes* times = nullptr);
 

@@ -129,11 +129,26 @@ void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cel
 
 double liquidVolume(const MacGrid& grid)
 {
+    // phi is a distance only near its zero level (inside it saturates at -r), so cells near the
+    // surface are integrated by 4^3 trilinear subsamples and the rest by their sign.
+    const GridSpec& spec = grid.spec();
     const Array3<double>& phi = grid.liquidPhi();
-    const double dx = grid.voxelSize();
+    const Vec3i res = spec.resolution;
+    const double dx = spec.dx;
+    constexpr int kSub = 4;
     const double cells = parallelSum<double>(0, phi.count(), [&](size_t c) {
-        return std::clamp(0.5 - phi[c] / dx, 0.0, 1.0);
-    });
+        if (phi[c] >= 1.5 * dx) return 0.0;
+        if (phi[c] <= -1.5 * dx) return 1.0;
+        const int i = int(c % res[0]), j = int((c / res[0]) % res[1]), k = int(c / (size_t(res[0]) * res[1]));
+        int inside = 0;
+        for (int sk = 0; sk < kSub; ++sk)
+            for (int sj = 0; sj < kSub; ++sj)
+                for (int si = 0; si < kSub; ++si) {
+                    const Vec3d ijk(i + (si + 0.5) / kSub - 0.5, j + (sj + 0.5) / kSub - 0.5, k + (sk + 0.5) / kSub - 0.5);
+                    inside += phi.sampleLinear(ijk) < 0.0;
+                }
+        return double(inside) / (kSub * kSub * kSub);
+    }, 1024);
     return cells * dx * dx * dx;
 }
 

@@ -8,6 +8,8 @@
 ///
 /// Only cells within R of both an occupied and an empty cell are evaluated; cells deep in the
 /// liquid get -r and cells far from any particle get +R. Threading: parallel over z-layers.
+/// @note phi follows every sub-voxel irregularity of the particles, and the ghost-fluid pressure
+/// follows phi: see seeding::Params::surfaceBand for why seeding keeps surface particles layered.
 #pragma once
 
 #include "fabsim/core/MacGrid.h"
@@ -20,14 +22,14 @@
 namespace fabsim::surface {
 
 struct Params {
-    double kernelRadius = 2.0;    ///< R, in voxels
-    double particleRadius = 0.49; ///< r, in voxels; 0.49 puts the zero level of a flat block on its top
+    double kernelRadius = 1.5;    ///< R, in voxels
+    double particleRadius = 0.441; ///< r, in voxels; puts the zero level of a layered flat block (R = 1.5) on its top
 };
 
 void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cellStart, MacGrid& grid,
                     const Params& params, StageTimes* times = nullptr);
 
-/// Liquid volume (m^3) from the cell-centred distance: sum of clamp(1/2 - phi/dx, 0, 1) dx^3.
+/// Liquid volume (m^3) enclosed by the zero level of the cell-centred distance.
 double liquidVolume(const MacGrid& grid);
 
 /// Height (m, along z) of the free surface above the point `probe`: the first liquid-to-air

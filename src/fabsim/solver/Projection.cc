@@ -2,6 +2,7 @@
 #include "fabsim/solver/Projection.h"
 
 #include "fabsim/core/Parallel.h"
+#include "fabsim/solver/Extrapolation.h"
 
 namespace fabsim::projection {
 
@@ -145,19 +146,15 @@ pressure::SolveReport makeIncompressible(MacGrid& grid, double dt, const Params&
         Array3<double>& u = grid.velocity()[axis];
         Array3<uint8_t>& valid = grid.valid()[axis];
         const Array3<double>& open = grid.openFraction()[axis];
-        const Array3<double>& weight = grid.transferWeight()[axis];
         const Vec3i n = u.size();
+        Array3<double> increment(n, 0.0);
+        Array3<uint8_t> projected(n, 0), weighted(n, 0);
         parallelForLayers(n[2], [&](int k) {
             for (int j = 0; j < n[1]; ++j)
                 for (int i = 0; i < n[0]; ++i) {
                     const Vec3i f(i, j, k);
-                    // Faces away from the liquid keep the transferred velocity (ballistic spray,
-                    // and APIC's momentum stays with the particles); the rest is extrapolated.
-                    valid(i, j, k) = weight(i, j, k) > 0.0;
-                    if (f[axis] == 0 || f[axis] == res[axis] || open(i, j, k) == 0.0) {
-                        valid(i, j, k) = 0;
-                        continue;
-                    }
+                    weighted(i, j, k) = grid.transferWeight()[axis](i, j, k) > 0.0;
+                    if (f[axis] == 0 || f[axis] == res[axis] || open(i, j, k) == 0.0) continue;
                     Vec3i lo = f;
                     lo[axis] -= 1;
                     const int32_t rl = row(lo[0], lo[1], lo[2]), rh = row(i, j, k);
@@ -170,10 +167,26 @@ pressure::SolveReport makeIncompressible(MacGrid& grid, double dt, const Params&
                         ph = pl * (1.0 - 1.0 / ghostTheta(phiL, phiH, params.minTheta));
                     if (rh >= 0 && rl < 0 && phiL >= 0.0)
                         pl = ph * (1.0 - 1.0 / ghostTheta(phiH, phiL, params.minTheta));
-                    u(i, j, k) -= ph - pl;
-                    valid(i, j, k) = 1;
+                    increment(i, j, k) = -(ph - pl);
+                    projected(i, j, k) = 1;
                 }
         });
+        // Faces just outside the liquid that particles still reach keep their transferred
+        // velocity plus the pressure increment of the nearest projected faces. Replacing them
+        // by extrapolated velocities instead would smear the particles' momentum (and APIC's
+        // angular momentum) at every free surface; keeping u* alone would keep gravity's
+        // increment that the pressure cancels in the liquid (a tank at rest would not be).
+        // The increment is a pressure gradient, smooth across the surface: extrapolate it
+        // linearly one ring out (it grows like e^{kz} under a wave; a constant would lag).
+        Array3<uint8_t> reached = projected;
+        extrapolation::extrapolate(increment, reached, 2, &weighted, true);
+        parallelFor(0, u.count(), [&](size_t c) {
+            const Vec3i f(int(c % n[0]), int((c / n[0]) % n[1]), int(c / (size_t(n[0]) * n[1])));
+            const bool wall = f[axis] == 0 || f[axis] == res[axis] || open[c] == 0.0;
+            u[c] += reached[c] ? increment[c] : 0.0;
+            // Weighted faces beyond the reach of the liquid (spray) keep u*: ballistic.
+            valid[c] = !wall && (reached[c] || weighted[c]);
+        }, 8192);
     }
     return report;
 }

@@ -15,18 +15,35 @@ size_t seedShape(Particles& particles, const GridSpec& spec, const Shape& shape,
         lo[a] = std::clamp(int(std::floor((bounds.min[a] - spec.origin[a]) / spec.dx)), 0, spec.resolution[a]);
         hi[a] = std::clamp(int(std::ceil((bounds.max[a] - spec.origin[a]) / spec.dx)), 0, spec.resolution[a]);
     }
+    const double layer = spec.dx / std::max(1.0, std::round(std::cbrt(double(params.particlesPerCell))));
     // Seed per z-layer in parallel, then concatenate in layer order for determinism.
     std::vector<std::vector<Vec3d>> layers(size_t(std::max(0, hi[2] - lo[2])));
     tbb::parallel_for(lo[2], hi[2], [&](int k) {
         std::vector<Vec3d>& out = layers[size_t(k - lo[2])];
         for (int j = lo[1]; j < hi[1]; ++j)
-            for (int i = lo[0]; i < hi[0]; ++i)
-                forEachSeedPoint(spec, {i, j, k}, params, [&](const Vec3d& x) {
-                    if (!shape.isInside(x)) return;
+            for (int i = lo[0]; i < hi[0]; ++i) {
+                const Vec3d centre = spec.cellCenter(i, j, k);
+                const double d = shape.signedDistance(centre);
+                if (d > spec.dx) continue; // no stratum centre can be inside
+                const bool nearSurface = d > -params.surfaceBand * spec.dx;
+                const Vec3d normal = nearSurface ? shape.normal(centre, 0.5 * spec.dx) : Vec3d(0.0);
+                seeding::Params local = params;
+                if (nearSurface) local.jitter *= params.surfaceJitter;
+                forEachSeedPoint(spec, {i, j, k}, local, normal, [&](Vec3d x) {
+                    double dist = shape.signedDistance(x);
+                    if (dist >= 0.0) return;
+                    if (nearSurface) {
+                        // Snap onto the layers at -(m + 1/2) h below the surface, h = dx / s, so the
+                        // layers follow the surface instead of the grid's staircase.
+                        const double snapped = -(std::floor(-dist / layer) + 0.5) * layer;
+                        x += shape.normal(x, 0.25 * spec.dx) * (snapped - dist);
+                        if (shape.signedDistance(x) >= 0.0) return;
+                    }
                     for (const auto& solid : solids)
                         if (solid->signedDistance(x) <= 0.0) return;
                     out.push_back(x);
                 });
+            }
     });
     size_t added = 0;
     for (const auto& layer : layers) added += layer.size();

@@ -89,6 +89,39 @@ void particlesToGrid(const Particles& particles, const std::vector<uint32_t>& ce
     }
 }
 
+namespace {
+
+/// One axis of a clipped quadratic stencil: in-range weights renormalised, their mean node
+/// position and variance (node units). For a full stencil mean = g and variance = 1/4.
+struct AxisStencil {
+    int base = 0, first = 0, last = -1;
+    double w[3] = {0, 0, 0};
+    double mean = 0, variance = 0;
+
+    AxisStencil(double g, int n)
+    {
+        const QuadraticWeights q(g);
+        base = q.base;
+        double sum = 0;
+        for (int c = 0; c < 3; ++c) {
+            const int node = base + c;
+            if (node < 0 || node >= n) continue;
+            w[c] = q.w[c];
+            sum += w[c];
+            if (last < first) first = c;
+            last = c;
+        }
+        if (sum <= 0) return;
+        for (int c = first; c <= last; ++c) {
+            w[c] /= sum;
+            mean += w[c] * (base + c);
+        }
+        for (int c = first; c <= last; ++c) variance += w[c] * (base + c - mean) * (base + c - mean);
+    }
+};
+
+} // namespace
+
 void gridToParticles(const MacGrid& grid, Particles& particles, const Params& params, StageTimes* times)
 {
     ScopedStageTimer timer(times, Stage::GridToParticles);
@@ -108,33 +141,37 @@ void gridToParticles(const MacGrid& grid, Particles& particles, const Params& pa
             const Array3<double>& u0 = grid.transferredVelocity()[axis];
             const Vec3i n = u.size();
             const Vec3d g = faceGridCoord(spec, axis, xp);
-            const QuadraticWeights wx(g[0]), wy(g[1]), wz(g[2]);
-            double sum = 0, sumOld = 0, wsum = 0;
+            // Stencils clipped by the domain are renormalised per axis, so constants stay
+            // exact, and the APIC gradient is centred on the kept nodes' mean with their own
+            // variance (D_p of [Jiang et al. 2015] for the clipped kernel): a constant field
+            // then gives C = 0 at walls too, which keeps APIC stable there.
+            const AxisStencil sx(g[0], n[0]), sy(g[1], n[1]), sz(g[2], n[2]);
+            double sum = 0, sumOld = 0;
             Vec3d grad(0.0);
-            for (int c2 = 0; c2 < 3; ++c2) {
-                const int k = wz.base + c2;
-                if (k < 0 || k >= n[2]) continue;
-                for (int c1 = 0; c1 < 3; ++c1) {
-                    const int j = wy.base + c1;
-                    if (j < 0 || j >= n[1]) continue;
-                    for (int c0 = 0; c0 < 3; ++c0) {
-                        const int i = wx.base + c0;
-                        if (i < 0 || i >= n[0]) continue;
-                        const double w = wx.w[c0] * wy.w[c1] * wz.w[c2];
+            for (int c2 = sz.first; c2 <= sz.last; ++c2) {
+                const int k = sz.base + c2;
+                for (int c1 = sy.first; c1 <= sy.last; ++c1) {
+                    const int j = sy.base + c1;
+                    const double wyz = sy.w[c1] * sz.w[c2];
+                    for (int c0 = sx.first; c0 <= sx.last; ++c0) {
+                        const int i = sx.base + c0;
+                        const double w = sx.w[c0] * wyz;
                         const size_t idx = u.index(i, j, k);
                         const double ui = u[idx];
                         sum += w * ui;
-                        wsum += w;
                         if (flip) sumOld += w * u0[idx];
-                        if (apic) grad += Vec3d(i - g[0], j - g[1], k - g[2]) * (w * ui);
+                        if (apic) grad += Vec3d(i - sx.mean, j - sy.mean, k - sz.mean) * (w * ui);
                     }
                 }
             }
-            // Stencils clipped by the domain boundary are renormalised so constants stay exact.
-            const double inv = wsum > 0 ? 1.0 / wsum : 0.0;
-            vNew[axis] = sum * inv;
-            vOld[axis] = sumOld * inv;
-            if (apic) c.setRow(axis, grad * (4.0 * inv / dx));
+            vNew[axis] = sum;
+            vOld[axis] = sumOld;
+            if (apic) {
+                const double var[3] = {sx.variance, sy.variance, sz.variance};
+                Vec3d row;
+                for (int d = 0; d < 3; ++d) row[d] = var[d] > 1e-12 ? grad[d] / (var[d] * dx) : 0.0;
+                c.setRow(axis, row);
+            }
         }
         if (flip) vs[p] = (vs[p] + vNew - vOld) * r + vNew * (1.0 - r);
         else vs[p] = vNew;
