@@ -46,6 +46,7 @@ add_library(fabsim_solver
   src/fabsim/solver/LiquidSurface.cc
   src/fabsim/solver/PressureSolver.cc
   src/fabsim/solver/Projection.cc
+  src/fabsim/solver/Reseeding.cc
   src/fabsim/solver/Seeding.cc
   src/fabsim/solver/Simulation.cc
   src/fabsim/solver/Transfer.cc)

@@ -22,8 +22,8 @@
 namespace fabsim::surface {
 
 struct Params {
-    double kernelRadius = 1.5;    ///< R, in voxels
-    double particleRadius = 0.441; ///< r, in voxels; puts the zero level of a layered flat block (R = 1.5) on its top
+    double kernelRadius = 2.0;    ///< R, in voxels
+    double particleRadius = 0.54; ///< r, in voxels; puts the zero level of a layered flat block (R = 2) on its top
 };
 
 void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cellStart, MacGrid& grid,

@@ -8,9 +8,6 @@ namespace fabsim::projection {
 
 namespace {
 
-/// A cell takes part in the solve if it is liquid and at least one of its faces is open.
-bool isLiquid(const MacGrid& grid, int i, int j, int k) { return grid.liquidPhi()(i, j, k) < 0.0; }
-
 double openFlux(const MacGrid& grid, int axis, const Vec3i& f)
 {
     const double w = grid.openFraction()[axis](f[0], f[1], f[2]);
@@ -21,6 +18,22 @@ double openFlux(const MacGrid& grid, int axis, const Vec3i& f)
 double ghostTheta(double phiLiquid, double phiAir, double minTheta)
 {
     return std::max(minTheta, phiLiquid / (phiLiquid - phiAir));
+}
+
+bool hasOpenFace(const MacGrid& grid, int i, int j, int k)
+{
+    for (int axis = 0; axis < 3; ++axis) {
+        Vec3i hi(i, j, k);
+        hi[axis] += 1;
+        if (grid.openFraction()[axis](i, j, k) > 0.0 || grid.openFraction()[axis](hi[0], hi[1], hi[2]) > 0.0)
+            return true;
+    }
+    return false;
+}
+
+Vec3i cellOfIndex(size_t c, const Vec3i& n)
+{
+    return {int(c % n[0]), int((c / n[0]) % n[1]), int(c / (size_t(n[0]) * n[1]))};
 }
 
 } // namespace
@@ -40,62 +53,40 @@ double maxLiquidDivergence(const MacGrid& grid)
 {
     const Vec3i res = grid.spec().resolution;
     return parallelMax<double>(0, grid.spec().cellCount(), 0.0, [&](size_t c) {
-        const int i = int(c % res[0]), j = int((c / res[0]) % res[1]), k = int(c / (size_t(res[0]) * res[1]));
-        double openSum = 0;
-        for (int axis = 0; axis < 3; ++axis) {
-            Vec3i hi(i, j, k);
-            hi[axis] += 1;
-            openSum += grid.openFraction()[axis](i, j, k) + grid.openFraction()[axis](hi[0], hi[1], hi[2]);
-        }
-        if (!isLiquid(grid, i, j, k) || openSum == 0.0) return 0.0;
-        return std::abs(cellDivergence(grid, i, j, k));
+        const Vec3i ijk = cellOfIndex(c, res);
+        if (grid.liquidPhi()[c] >= 0.0 || !hasOpenFace(grid, ijk[0], ijk[1], ijk[2])) return 0.0;
+        return std::abs(cellDivergence(grid, ijk[0], ijk[1], ijk[2]));
     });
 }
 
-pressure::SolveReport makeIncompressible(MacGrid& grid, double dt, const Params& params,
-                                         pressure::PcgSolver& solver, StageTimes* times)
+void buildSystem(const MacGrid& grid, const Params& params, PoissonSystem& system)
 {
-    ScopedStageTimer timer(times, Stage::Projection);
-    const GridSpec& spec = grid.spec();
-    const Vec3i res = spec.resolution;
+    const Vec3i res = grid.spec().resolution;
     const Array3<double>& phi = grid.liquidPhi();
+    Array3<int32_t>& row = system.row;
+    pressure::PoissonMatrix& A = system.matrix;
 
-    // 1. Number the unknowns in natural order: liquid cells with at least one open face.
-    static_assert(sizeof(int32_t) == 4);
-    Array3<int32_t> row(res, -1);
+    // Natural ordering (x fastest): liquid cells with at least one open face.
+    row.resize(res, -1);
     int32_t unknowns = 0;
-    for (int k = 0; k < res[2]; ++k)
-        for (int j = 0; j < res[1]; ++j)
-            for (int i = 0; i < res[0]; ++i) {
-                if (phi(i, j, k) >= 0.0) continue;
-                double open = 0;
-                for (int axis = 0; axis < 3; ++axis) {
-                    Vec3i hi(i, j, k);
-                    hi[axis] += 1;
-                    open += grid.openFraction()[axis](i, j, k) + grid.openFraction()[axis](hi[0], hi[1], hi[2]);
-                }
-                if (open > 0.0) row(i, j, k) = unknowns++;
-            }
-
-    // 2. Assemble the matrix and the right-hand side b = -div(u*).
-    pressure::PoissonMatrix A;
+    for (size_t c = 0; c < row.count(); ++c) {
+        const Vec3i ijk = cellOfIndex(c, res);
+        if (phi[c] < 0.0 && hasOpenFace(grid, ijk[0], ijk[1], ijk[2])) row[c] = unknowns++;
+    }
     A.resize(size_t(unknowns));
-    std::vector<double> b(size_t(unknowns), 0.0);
     parallelForLayers(res[2], [&](int k) {
         for (int j = 0; j < res[1]; ++j)
             for (int i = 0; i < res[0]; ++i) {
                 const int32_t r = row(i, j, k);
                 if (r < 0) continue;
-                double diag = 0, rhs = 0;
+                double diag = 0;
                 for (int axis = 0; axis < 3; ++axis)
                     for (int side = 0; side < 2; ++side) {
                         Vec3i f(i, j, k), n(i, j, k);
                         if (side == 1) f[axis] += 1;
                         n[axis] += side == 1 ? 1 : -1;
                         const double w = grid.openFraction()[axis](f[0], f[1], f[2]);
-                        rhs -= (side == 1 ? 1.0 : -1.0) * openFlux(grid, axis, f);
-                        if (w == 0.0) continue;
-                        // Open faces on the domain boundary do not exist (the walls are closed).
+                        if (w == 0.0) continue; // closed face (solid, FAB or domain wall)
                         const int32_t nr = row(n[0], n[1], n[2]);
                         if (nr >= 0) {
                             diag += w;
@@ -108,82 +99,108 @@ pressure::SolveReport makeIncompressible(MacGrid& grid, double dt, const Params&
                         } else if (phi(n[0], n[1], n[2]) >= 0.0) {
                             diag += w / ghostTheta(phi(i, j, k), phi(n[0], n[1], n[2]), params.minTheta);
                         }
-                        // A liquid neighbour without unknowns is sealed by solids: no coupling.
                     }
                 A.diag[r] = diag;
-                b[r] = rhs;
             }
     });
+    // Preconditioner blocks: equal ranges of z-layers, independent of the thread count.
     const int blocks = std::clamp(res[2] / 16, 1, 8);
-    A.blockStart.resize(size_t(blocks) + 1);
-    for (int blk = 0; blk <= blocks; ++blk) {
-        const int k = res[2] * blk / blocks;
-        // First unknown at or after layer k.
-        int32_t first = unknowns;
-        for (int kk = k; kk < res[2] && first == unknowns; ++kk)
-            for (int j = 0; j < res[1] && first == unknowns; ++j)
-                for (int i = 0; i < res[0]; ++i)
-                    if (row(i, j, kk) >= 0) {
-                        first = row(i, j, kk);
-                        break;
-                    }
-        A.blockStart[size_t(blk)] = blk == blocks ? unknowns : first;
+    A.blockStart.assign(size_t(blocks) + 1, unknowns);
+    for (int blk = 0; blk < blocks; ++blk) {
+        const size_t firstCell = row.index(0, 0, res[2] * blk / blocks);
+        for (size_t c = firstCell; c < row.count(); ++c)
+            if (row[c] >= 0) {
+                A.blockStart[size_t(blk)] = row[c];
+                break;
+            }
     }
+}
 
-    // 3. Solve for p_hat.
-    std::vector<double> p;
-    const pressure::SolveReport report =
-        solver.solve(A, b, p, {params.tolerance, params.maxIterations});
-
-    // 4. Subtract the pressure gradient on open faces next to liquid; store the pressure in Pa.
-    const double toPascal = params.density * spec.dx / dt;
-    Array3<double>& pressureField = grid.pressure();
-    parallelFor(0, pressureField.count(), [&](size_t c) {
-        const int32_t r = row[c];
-        pressureField[c] = r >= 0 ? p[size_t(r)] * toPascal : 0.0;
-    }, 8192);
+void faceGradient(const MacGrid& grid, const PoissonSystem& system, const std::vector<double>& q,
+                  double minTheta, FaceField& minusGradient, FaceMask& projected)
+{
+    const GridSpec& spec = grid.spec();
+    const Vec3i res = spec.resolution;
+    const Array3<double>& phi = grid.liquidPhi();
+    const Array3<int32_t>& row = system.row;
+    minusGradient.resize(spec, 0.0);
+    projected.resize(spec, 0);
     for (int axis = 0; axis < 3; ++axis) {
-        Array3<double>& u = grid.velocity()[axis];
-        Array3<uint8_t>& valid = grid.valid()[axis];
         const Array3<double>& open = grid.openFraction()[axis];
-        const Vec3i n = u.size();
-        Array3<double> increment(n, 0.0);
-        Array3<uint8_t> projected(n, 0), weighted(n, 0);
+        Array3<double>& g = minusGradient[axis];
+        const Vec3i n = g.size();
         parallelForLayers(n[2], [&](int k) {
             for (int j = 0; j < n[1]; ++j)
                 for (int i = 0; i < n[0]; ++i) {
                     const Vec3i f(i, j, k);
-                    weighted(i, j, k) = grid.transferWeight()[axis](i, j, k) > 0.0;
                     if (f[axis] == 0 || f[axis] == res[axis] || open(i, j, k) == 0.0) continue;
                     Vec3i lo = f;
                     lo[axis] -= 1;
                     const int32_t rl = row(lo[0], lo[1], lo[2]), rh = row(i, j, k);
                     if (rl < 0 && rh < 0) continue;
                     const double phiL = phi(lo[0], lo[1], lo[2]), phiH = phi(i, j, k);
-                    double pl = rl >= 0 ? p[size_t(rl)] : 0.0;
-                    double ph = rh >= 0 ? p[size_t(rh)] : 0.0;
-                    // Ghost pressure from the interface at theta (p = 0 there).
-                    if (rl >= 0 && rh < 0 && phiH >= 0.0)
-                        ph = pl * (1.0 - 1.0 / ghostTheta(phiL, phiH, params.minTheta));
-                    if (rh >= 0 && rl < 0 && phiL >= 0.0)
-                        pl = ph * (1.0 - 1.0 / ghostTheta(phiH, phiL, params.minTheta));
-                    increment(i, j, k) = -(ph - pl);
-                    projected(i, j, k) = 1;
+                    double ql = rl >= 0 ? q[size_t(rl)] : 0.0;
+                    double qh = rh >= 0 ? q[size_t(rh)] : 0.0;
+                    // Ghost value from the interface at theta, where q = 0.
+                    if (rl >= 0 && rh < 0 && phiH >= 0.0) qh = ql * (1.0 - 1.0 / ghostTheta(phiL, phiH, minTheta));
+                    if (rh >= 0 && rl < 0 && phiL >= 0.0) ql = qh * (1.0 - 1.0 / ghostTheta(phiH, phiL, minTheta));
+                    g(i, j, k) = -(qh - ql);
+                    projected[axis](i, j, k) = 1;
                 }
         });
+    }
+}
+
+pressure::SolveReport makeIncompressible(MacGrid& grid, double dt, const Params& params,
+                                         pressure::PcgSolver& solver, PoissonSystem& system, StageTimes* times)
+{
+    ScopedStageTimer timer(times, Stage::Projection);
+    const GridSpec& spec = grid.spec();
+    const Vec3i res = spec.resolution;
+    buildSystem(grid, params, system);
+
+    // Right-hand side b = -div(u*) with boundary fluxes [Batty et al. 2007, eq. 8].
+    std::vector<double> b(system.matrix.size(), 0.0);
+    parallelFor(0, system.row.count(), [&](size_t c) {
+        const int32_t r = system.row[c];
+        if (r < 0) return;
+        const Vec3i ijk = cellOfIndex(c, res);
+        b[size_t(r)] = -cellDivergence(grid, ijk[0], ijk[1], ijk[2]) * spec.dx;
+    }, 4096);
+
+    std::vector<double> p;
+    const pressure::SolveReport report = solver.solve(system.matrix, b, p, {params.tolerance, params.maxIterations});
+
+    const double toPascal = params.density * spec.dx / dt;
+    Array3<double>& pressureField = grid.pressure();
+    parallelFor(0, pressureField.count(), [&](size_t c) {
+        const int32_t r = system.row[c];
+        pressureField[c] = r >= 0 ? p[size_t(r)] * toPascal : 0.0;
+    }, 8192);
+
+    FaceField increment;
+    FaceMask projected;
+    faceGradient(grid, system, p, params.minTheta, increment, projected);
+    for (int axis = 0; axis < 3; ++axis) {
+        Array3<double>& u = grid.velocity()[axis];
+        Array3<uint8_t>& valid = grid.valid()[axis];
+        const Array3<double>& open = grid.openFraction()[axis];
+        const Vec3i n = u.size();
+        Array3<uint8_t> weighted(n, 0);
+        parallelFor(0, u.count(), [&](size_t c) { weighted[c] = grid.transferWeight()[axis][c] > 0.0; }, 8192);
         // Faces just outside the liquid that particles still reach keep their transferred
         // velocity plus the pressure increment of the nearest projected faces. Replacing them
         // by extrapolated velocities instead would smear the particles' momentum (and APIC's
         // angular momentum) at every free surface; keeping u* alone would keep gravity's
         // increment that the pressure cancels in the liquid (a tank at rest would not be).
-        // The increment is a pressure gradient, smooth across the surface: extrapolate it
-        // linearly one ring out (it grows like e^{kz} under a wave; a constant would lag).
-        Array3<uint8_t> reached = projected;
-        extrapolation::extrapolate(increment, reached, 2, &weighted, true);
+        // The increment is a pressure gradient, smooth across the surface, so the first ring
+        // is extrapolated linearly (under a wave it grows like e^{kz}; a constant would lag).
+        Array3<uint8_t> reached = projected[axis];
+        extrapolation::extrapolate(increment[axis], reached, 2, &weighted, true);
         parallelFor(0, u.count(), [&](size_t c) {
-            const Vec3i f(int(c % n[0]), int((c / n[0]) % n[1]), int(c / (size_t(n[0]) * n[1])));
+            const Vec3i f = cellOfIndex(c, n);
             const bool wall = f[axis] == 0 || f[axis] == res[axis] || open[c] == 0.0;
-            u[c] += reached[c] ? increment[c] : 0.0;
+            u[c] += reached[c] ? increment[axis][c] : 0.0;
             // Weighted faces beyond the reach of the liquid (spray) keep u*: ballistic.
             valid[c] = !wall && (reached[c] || weighted[c]);
         }, 8192);

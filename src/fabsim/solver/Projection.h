@@ -24,15 +24,31 @@ struct Params {
     double minTheta = 0.01;      ///< clamp of the ghost-fluid interface fraction
 };
 
+/// The discrete Poisson operator of the current liquid and boundary configuration; built by
+/// the projection and reused by the particle density correction.
+struct PoissonSystem {
+    pressure::PoissonMatrix matrix;
+    Array3<int32_t> row; ///< unknown index per cell, -1 outside the liquid
+};
+
+/// Number the liquid cells and assemble the matrix (open fractions, ghost-fluid diagonal).
+void buildSystem(const MacGrid& grid, const Params& params, PoissonSystem& system);
+
+/// Face values -(q_j - q_i) of a cell field q on open faces next to the liquid, using ghost
+/// values at the free surface; `projected` marks those faces.
+void faceGradient(const MacGrid& grid, const PoissonSystem& system, const std::vector<double>& q,
+                  double minTheta, FaceField& minusGradient, FaceMask& projected);
+
 /// Project `grid.velocity()` to be divergence-free in the liquid. Marks projected faces valid.
 pressure::SolveReport makeIncompressible(MacGrid& grid, double dt, const Params& params,
-                                         pressure::PcgSolver& solver, StageTimes* times = nullptr);
+                                         pressure::PcgSolver& solver, PoissonSystem& system,
+                                         StageTimes* times = nullptr);
 
 /// Weighted divergence (1/s) of the liquid cell (i, j, k): sum over faces of
 /// +/- (w u + (1 - w) u_b) / dx, the quantity the projection drives to zero.
 double cellDivergence(const MacGrid& grid, int i, int j, int k);
 
-/// Largest |cellDivergence| over liquid cells.
+/// Largest |cellDivergence| over liquid cells with an open face.
 double maxLiquidDivergence(const MacGrid& grid);
 
 } // namespace fabsim::projection

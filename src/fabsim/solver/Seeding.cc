@@ -25,8 +25,18 @@ size_t seedShape(Particles& particles, const GridSpec& spec, const Shape& shape,
                 const Vec3d centre = spec.cellCenter(i, j, k);
                 const double d = shape.signedDistance(centre);
                 if (d > spec.dx) continue; // no stratum centre can be inside
-                const bool nearSurface = d > -params.surfaceBand * spec.dx;
+                bool nearSurface = d > -params.surfaceBand * spec.dx;
                 const Vec3d normal = nearSurface ? shape.normal(centre, 0.5 * spec.dx) : Vec3d(0.0);
+                if (nearSurface) {
+                    // Only a free surface needs layers: where the nearest shape surface lies on a
+                    // domain wall or inside a solid, a regular lattice only invites aliasing
+                    // (lattice and jittered regions drift apart along their seam).
+                    const Vec3d foot = centre - normal * d;
+                    const Aabb inner{spec.origin + Vec3d(0.5 * spec.dx), spec.maxCorner() - Vec3d(0.5 * spec.dx)};
+                    bool free = inner.contains(foot);
+                    for (const auto& solid : solids) free = free && solid->signedDistance(foot) > 0.5 * spec.dx;
+                    nearSurface = free;
+                }
                 seeding::Params local = params;
                 if (nearSurface) local.jitter *= params.surfaceJitter;
                 forEachSeedPoint(spec, {i, j, k}, local, normal, [&](Vec3d x) {

@@ -50,13 +50,18 @@ StepReport Simulation::advance(double dt)
     surface::buildLiquidSdf(mParticles, mCellStart, mGrid, mParams.surface, times);
     // Boundary value solve [SS17 Fig. 5 step 3]: FAB material velocities join the solids here (issue #3).
     boundary::rasterize(solids, mGrid, times);
-    report.pressure = projection::makeIncompressible(mGrid, dt, mParams.pressure, mPressureSolver, times);
+    report.pressure = projection::makeIncompressible(mGrid, dt, mParams.pressure, mPressureSolver, mPoisson, times);
     extrapolation::extrapolateVelocity(mGrid, layers, times);
     extrapolation::applyBoundaryVelocity(mGrid, times);
     transfer::gridToParticles(mGrid, mParticles, mParams.transfer, times);
     advection::moveParticles(mParticles, mGrid, solids, dt, times);
-    // Material set update [SS17 Fig. 5 step 6]: FAB deletion and seeding go here (issue #3).
+    // Material set update [SS17 Fig. 5 step 6]: FAB deletion and seeding join here (issue #3).
+    const reseeding::Report counts =
+        reseeding::adjustParticleCount(mParticles, mGrid, mParams.seeding, mStep, mParams.reseeding, times);
+    report.seeded += counts.added;
+    report.deleted += counts.removed;
     mTime = tEnd;
+    ++mStep;
     return report;
 }
 

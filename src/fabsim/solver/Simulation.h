@@ -11,6 +11,7 @@
 #include "fabsim/core/Particles.h"
 #include "fabsim/core/Timing.h"
 #include "fabsim/solver/Projection.h"
+#include "fabsim/solver/Reseeding.h"
 #include "fabsim/solver/LiquidSurface.h"
 #include "fabsim/solver/Seeding.h"
 #include "fabsim/solver/Transfer.h"
@@ -29,6 +30,7 @@ struct SimulationParams {
     projection::Params pressure;
     surface::Params surface;
     seeding::Params seeding;
+    reseeding::Params reseeding;
     double cfl = 1.0;                ///< max cells a particle may cross per substep
     int minSubsteps = 1;             ///< per frame
     int maxSubsteps = 16;            ///< per frame; the CFL is exceeded rather than taking more
@@ -96,8 +98,10 @@ private:
     Particles mParticles;
     MacGrid mGrid;
     pressure::PcgSolver mPressureSolver;
+    projection::PoissonSystem mPoisson;
     std::vector<uint32_t> mCellStart;
     double mTime = 0.0;
+    uint64_t mStep = 0;
     StageTimes mTimes;
 };
 

@@ -118,6 +118,7 @@ struct AxisStencil {
         }
         for (int c = first; c <= last; ++c) variance += w[c] * (base + c - mean) * (base + c - mean);
     }
+    bool isComplete() const { return first == 0 && last == 2; }
 };
 
 } // namespace
@@ -142,9 +143,9 @@ void gridToParticles(const MacGrid& grid, Particles& particles, const Params& pa
             const Vec3i n = u.size();
             const Vec3d g = faceGridCoord(spec, axis, xp);
             // Stencils clipped by the domain are renormalised per axis, so constants stay
-            // exact, and the APIC gradient is centred on the kept nodes' mean with their own
-            // variance (D_p of [Jiang et al. 2015] for the clipped kernel): a constant field
-            // then gives C = 0 at walls too, which keeps APIC stable there.
+            // exact. Along a clipped axis the APIC gradient is dropped (PIC there): with one
+            // or two nodes left, the gradient is a one-sided difference that P2G would then
+            // apply 1.5 dx away, which feeds energy into the flow at walls until it blows up.
             const AxisStencil sx(g[0], n[0]), sy(g[1], n[1]), sz(g[2], n[2]);
             double sum = 0, sumOld = 0;
             Vec3d grad(0.0);
@@ -167,9 +168,10 @@ void gridToParticles(const MacGrid& grid, Particles& particles, const Params& pa
             vNew[axis] = sum;
             vOld[axis] = sumOld;
             if (apic) {
-                const double var[3] = {sx.variance, sy.variance, sz.variance};
+                const AxisStencil* s3[3] = {&sx, &sy, &sz};
                 Vec3d row;
-                for (int d = 0; d < 3; ++d) row[d] = var[d] > 1e-12 ? grad[d] / (var[d] * dx) : 0.0;
+                for (int d = 0; d < 3; ++d)
+                    row[d] = s3[d]->isComplete() ? grad[d] / (s3[d]->variance * dx) : 0.0;
                 c.setRow(axis, row);
             }
         }
