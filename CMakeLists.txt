@@ -19,6 +19,7 @@ find_package(CLI11 CONFIG REQUIRED)
 find_package(PNG REQUIRED)
 find_library(OPENVDB_LIBRARY openvdb REQUIRED)
 find_path(OPENVDB_INCLUDE_DIR openvdb/openvdb.h REQUIRED)
+find_library(IMATH_LIBRARY Imath REQUIRED) # OpenVDB's half type
 
 add_library(fabsim_warnings INTERFACE)
 target_compile_options(fabsim_warnings INTERFACE -Wall -Wextra -Wpedantic)
@@ -48,9 +49,37 @@ add_library(fabsim_solver
   src/fabsim/solver/Projection.cc
   src/fabsim/solver/Reseeding.cc
   src/fabsim/solver/Seeding.cc
+  src/fabsim/solver/Separation.cc
   src/fabsim/solver/Simulation.cc
   src/fabsim/solver/Transfer.cc)
-target_link_libraries(fabsim_solver PUBLIC fabsim_core PRIVATE fabsim_warnings)
+target_link_libraries(fabsim_solver PUBLIC fabsim_core fabsim_io PRIVATE fabsim_warnings)
+
+# OpenVDB stays inside io/Vdb*.cc: nothing else includes its headers.
+add_library(fabsim_io
+  src/fabsim/io/AtomicFile.cc
+  src/fabsim/io/MeshIo.cc
+  src/fabsim/io/Ply.cc
+  src/fabsim/io/Png.cc
+  src/fabsim/io/Preview.cc
+  src/fabsim/io/VdbLevelSet.cc
+  src/fabsim/io/VdbPoints.cc)
+target_link_libraries(fabsim_io PUBLIC fabsim_core PRIVATE ${OPENVDB_LIBRARY} ${IMATH_LIBRARY} PNG::PNG fabsim_warnings)
+target_include_directories(fabsim_io SYSTEM PRIVATE ${OPENVDB_INCLUDE_DIR})
+
+add_library(fabsim_scene
+  src/fabsim/scene/JsonReader.cc
+  src/fabsim/scene/Runner.cc
+  src/fabsim/scene/Scene.cc
+  src/fabsim/scene/ShapeReader.cc)
+target_link_libraries(fabsim_scene PUBLIC fabsim_solver fabsim_io nlohmann_json::nlohmann_json PRIVATE fabsim_warnings)
+
+add_executable(fabsim cli/main.cc cli/RunCommand.cc cli/ValidateCommand.cc)
+target_link_libraries(fabsim PRIVATE fabsim_scene CLI11::CLI11 fabsim_warnings)
+target_compile_definitions(fabsim PRIVATE FABSIM_VERSION="${PROJECT_VERSION}")
+
+if(FABSIM_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
 
 if(FABSIM_BUILD_TESTS)
   enable_testing()

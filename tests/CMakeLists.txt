@@ -3,13 +3,19 @@ include(GoogleTest)
 
 add_library(fabsim_test_support INTERFACE)
 target_include_directories(fabsim_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_compile_definitions(fabsim_test_support INTERFACE FABSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
-function(fabsim_test name)
+function(fabsim_test name libs)
   add_executable(${name} ${ARGN})
-  target_link_libraries(${name} PRIVATE ${FABSIM_TEST_LIBS} fabsim_test_support GTest::gtest_main fabsim_warnings)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  target_link_libraries(${name} PRIVATE ${libs} fabsim_test_support GTest::gtest_main fabsim_warnings)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 endfunction()
 
-set(FABSIM_TEST_LIBS fabsim_solver)
-fabsim_test(test_core core/TestShape.cc core/TestMotion.cc core/TestParticles.cc)
-fabsim_test(test_solver solver/TestTransfer.cc solver/TestProjection.cc solver/TestSurface.cc)
+fabsim_test(test_core fabsim_solver core/TestShape.cc core/TestMotion.cc core/TestParticles.cc)
+fabsim_test(test_solver fabsim_solver solver/TestTransfer.cc solver/TestProjection.cc solver/TestSurface.cc)
+fabsim_test(test_io fabsim_io io/TestIo.cc)
+fabsim_test(test_scene fabsim_scene scene/TestSceneFile.cc scene/TestRunner.cc)
+
+# The command line end to end: bad flags, bad scenes, and a clean stop on SIGINT.
+add_test(NAME cli.end_to_end COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh $<TARGET_FILE:fabsim> ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli.end_to_end PROPERTIES TIMEOUT 300)

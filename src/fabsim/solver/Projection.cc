@@ -152,7 +152,8 @@ void faceGradient(const MacGrid& grid, const PoissonSystem& system, const std::v
 }
 
 pressure::SolveReport makeIncompressible(MacGrid& grid, double dt, const Params& params,
-                                         pressure::PcgSolver& solver, PoissonSystem& system, StageTimes* times)
+                                         pressure::PcgSolver& solver, PoissonSystem& system, double targetDivergence,
+                                         StageTimes* times)
 {
     ScopedStageTimer timer(times, Stage::Projection);
     const GridSpec& spec = grid.spec();
@@ -165,7 +166,7 @@ pressure::SolveReport makeIncompressible(MacGrid& grid, double dt, const Params&
         const int32_t r = system.row[c];
         if (r < 0) return;
         const Vec3i ijk = cellOfIndex(c, res);
-        b[size_t(r)] = -cellDivergence(grid, ijk[0], ijk[1], ijk[2]) * spec.dx;
+        b[size_t(r)] = (targetDivergence - cellDivergence(grid, ijk[0], ijk[1], ijk[2])) * spec.dx;
     }, 4096);
 
     std::vector<double> p;

@@ -39,10 +39,11 @@ void buildSystem(const MacGrid& grid, const Params& params, PoissonSystem& syste
 void faceGradient(const MacGrid& grid, const PoissonSystem& system, const std::vector<double>& q,
                   double minTheta, FaceField& minusGradient, FaceMask& projected);
 
-/// Project `grid.velocity()` to be divergence-free in the liquid. Marks projected faces valid.
+/// Project `grid.velocity()` so that every liquid cell has divergence `targetDivergence` (1/s;
+/// zero for an incompressible step, non-zero only for volume control). Marks projected faces valid.
 pressure::SolveReport makeIncompressible(MacGrid& grid, double dt, const Params& params,
                                          pressure::PcgSolver& solver, PoissonSystem& system,
-                                         StageTimes* times = nullptr);
+                                         double targetDivergence = 0.0, StageTimes* times = nullptr);
 
 /// Weighted divergence (1/s) of the liquid cell (i, j, k): sum over faces of
 /// +/- (w u + (1 - w) u_b) / dx, the quantity the projection drives to zero.

@@ -50,11 +50,14 @@ StepReport Simulation::advance(double dt)
     surface::buildLiquidSdf(mParticles, mCellStart, mGrid, mParams.surface, times);
     // Boundary value solve [SS17 Fig. 5 step 3]: FAB material velocities join the solids here (issue #3).
     boundary::rasterize(solids, mGrid, times);
-    report.pressure = projection::makeIncompressible(mGrid, dt, mParams.pressure, mPressureSolver, mPoisson, times);
+    report.pressure = projection::makeIncompressible(mGrid, dt, mParams.pressure, mPressureSolver, mPoisson,
+                                                     volumeControlDivergence(dt), times);
     extrapolation::extrapolateVelocity(mGrid, layers, times);
     extrapolation::applyBoundaryVelocity(mGrid, times);
     transfer::gridToParticles(mGrid, mParticles, mParams.transfer, times);
     advection::moveParticles(mParticles, mGrid, solids, dt, times);
+    separation::separateParticles(mParticles, mParams.grid, solids, mParams.seeding.particlesPerCell,
+                                  mParams.separation, times);
     // Material set update [SS17 Fig. 5 step 6]: FAB deletion and seeding join here (issue #3).
     const reseeding::Report counts =
         reseeding::adjustParticleCount(mParticles, mGrid, mParams.seeding, mStep, mParams.reseeding, times);
@@ -63,6 +66,21 @@ StepReport Simulation::advance(double dt)
     mTime = tEnd;
     ++mStep;
     return report;
+}
+
+double Simulation::volumeControlDivergence(double dt)
+{
+    if (!mParams.volumeControl || mParticles.empty()) return 0.0;
+    const double volume = surface::liquidVolume(mGrid);
+    if (mVolumePerParticle == 0.0) mVolumePerParticle = volume / double(mParticles.size());
+    const double target = mVolumePerParticle * double(mParticles.size());
+    if (target <= 0.0) return 0.0;
+    // PI controller shaped as in [Kim et al. 2007, eq. 9], k_p = 2.3 / (n dt), k_i = (k_p / 8.7)^2;
+    // they use n = 25 steps, we default to 5 (see SimulationParams::volumeControlSteps).
+    const double error = (volume - target) / target;
+    mVolumeErrorIntegral += error * dt;
+    const double kp = 2.3 / (mParams.volumeControlSteps * dt), ki = (kp / 8.7) * (kp / 8.7);
+    return -(kp * error + ki * mVolumeErrorIntegral);
 }
 
 double Simulation::maxParticleSpeed() const

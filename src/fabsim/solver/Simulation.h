@@ -14,6 +14,7 @@
 #include "fabsim/solver/Reseeding.h"
 #include "fabsim/solver/LiquidSurface.h"
 #include "fabsim/solver/Seeding.h"
+#include "fabsim/solver/Separation.h"
 #include "fabsim/solver/Transfer.h"
 
 #include <functional>
@@ -31,6 +32,15 @@ struct SimulationParams {
     surface::Params surface;
     seeding::Params seeding;
     reseeding::Params reseeding;
+    separation::Params separation;
+    /// Volume control [Kim et al. 2007, "Simulation of bubbles in foam with the volume control
+    /// method", Sec. 3]: a uniform divergence in the liquid steers the particle-surface volume
+    /// back to (volume per particle at t = 0) x (particle count).
+    bool volumeControl = true;
+    /// Steps to remove ~90% of a volume error. [Kim et al. 2007] use 25; on the 32^3 dam break
+    /// 25 lets the splash swing the volume by 2.6%, 5 by 0.7% (48^3: 1.9% vs 0.5%) with the
+    /// standing-wave frequency and the APIC angular momentum unchanged (bench/RESULTS.md).
+    double volumeControlSteps = 5.0;
     double cfl = 1.0;                ///< max cells a particle may cross per substep
     int minSubsteps = 1;             ///< per frame
     int maxSubsteps = 16;            ///< per frame; the CFL is exceeded rather than taking more
@@ -92,6 +102,7 @@ public:
 
 private:
     double cflTimeStep() const;
+    double volumeControlDivergence(double dt);
 
     SimulationParams mParams;
     std::vector<KinematicSolid> mSolids;
@@ -101,6 +112,8 @@ private:
     projection::PoissonSystem mPoisson;
     std::vector<uint32_t> mCellStart;
     double mTime = 0.0;
+    double mVolumePerParticle = 0.0; ///< target liquid volume / particle count, set at the first step
+    double mVolumeErrorIntegral = 0.0;
     uint64_t mStep = 0;
     StageTimes mTimes;
 };

@@ -1,0 +1,159 @@
+/// @brief Google Benchmark per stage of the time step, on a 64^3 dam break a quarter second in
+/// (front running, ~0.5 M particles). Each iteration works on a fresh copy of that state, so no
+/// benchmark times a stage on its own previous output.
+#include "fabsim/io/Vdb.h"
+#include "fabsim/solver/Advection.h"
+#include "fabsim/solver/Boundary.h"
+#include "fabsim/solver/Extrapolation.h"
+#include "fabsim/solver/Forces.h"
+#include "fabsim/solver/Simulation.h"
+
+#include <benchmark/benchmark.h>
+#include <tbb/global_control.h>
+
+using namespace fabsim;
+
+namespace {
+
+/// The state right before a step: particles sorted, grid after the previous step.
+struct DamBreak {
+    Simulation sim;
+    std::vector<uint32_t> cellStart;
+
+    static SimulationParams params(int n)
+    {
+        SimulationParams p;
+        p.grid.resolution = {n, n, n};
+        p.grid.dx = 1.0 / n;
+        return p;
+    }
+    explicit DamBreak(int n) : sim(params(n), {})
+    {
+        sim.addLiquid(*makeBox({0, 0, 0}, {0.4, 1, 0.6}), Vec3d(0.0));
+        for (int f = 0; f < 6; ++f) sim.advanceFrame();
+        sim.particles().sortByCell(sim.params().grid, cellStart);
+    }
+};
+
+DamBreak& state()
+{
+    static DamBreak s(64);
+    return s;
+}
+
+/// Grid prepared up to the projection (transfer, gravity, surface, boundaries), for stages after it.
+MacGrid preparedGrid(const DamBreak& s, double dt)
+{
+    MacGrid g = s.sim.grid();
+    transfer::particlesToGrid(s.sim.particles(), s.cellStart, g, s.sim.params().transfer);
+    extrapolation::extrapolateVelocity(g, 2);
+    g.transferredVelocity() = g.velocity();
+    forces::applyGravity(g, s.sim.params().gravity, dt);
+    surface::buildLiquidSdf(s.sim.particles(), s.cellStart, g, s.sim.params().surface);
+    boundary::rasterize({}, g);
+    return g;
+}
+
+void setThreads(benchmark::State& st, std::unique_ptr<tbb::global_control>& c)
+{
+    c = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(st.range(0)));
+}
+
+void BM_ParticlesToGrid(benchmark::State& st)
+{
+    std::unique_ptr<tbb::global_control> c;
+    setThreads(st, c);
+    DamBreak& s = state();
+    MacGrid g = s.sim.grid();
+    for (auto _ : st) transfer::particlesToGrid(s.sim.particles(), s.cellStart, g, s.sim.params().transfer);
+    st.counters["particles/s"] = benchmark::Counter(double(s.sim.particles().size()), benchmark::Counter::kIsIterationInvariantRate);
+}
+
+void BM_LiquidSurface(benchmark::State& st)
+{
+    std::unique_ptr<tbb::global_control> c;
+    setThreads(st, c);
+    DamBreak& s = state();
+    MacGrid g = s.sim.grid();
+    for (auto _ : st) surface::buildLiquidSdf(s.sim.particles(), s.cellStart, g, s.sim.params().surface);
+}
+
+void BM_Projection(benchmark::State& st)
+{
+    std::unique_ptr<tbb::global_control> c;
+    setThreads(st, c);
+    DamBreak& s = state();
+    const double dt = 0.004;
+    const MacGrid prepared = preparedGrid(s, dt);
+    projection::Params params = s.sim.params().pressure;
+    params.tolerance = st.range(1) == 3 ? 1e-3 : 1e-6;
+    pressure::PcgSolver solver;
+    projection::PoissonSystem system;
+    int iterations = 0;
+    for (auto _ : st) {
+        st.PauseTiming();
+        MacGrid g = prepared;
+        st.ResumeTiming();
+        iterations = projection::makeIncompressible(g, dt, params, solver, system).iterations;
+    }
+    st.counters["cg_iterations"] = iterations;
+    st.counters["unknowns"] = double(system.matrix.size());
+}
+
+void BM_GridToParticles(benchmark::State& st)
+{
+    std::unique_ptr<tbb::global_control> c;
+    setThreads(st, c);
+    DamBreak& s = state();
+    const MacGrid g = s.sim.grid();
+    Particles p = s.sim.particles();
+    const Particles original = p;
+    for (auto _ : st) {
+        st.PauseTiming();
+        p = original;
+        st.ResumeTiming();
+        transfer::gridToParticles(g, p, s.sim.params().transfer);
+    }
+    st.counters["particles/s"] = benchmark::Counter(double(p.size()), benchmark::Counter::kIsIterationInvariantRate);
+}
+
+void BM_Advection(benchmark::State& st)
+{
+    std::unique_ptr<tbb::global_control> c;
+    setThreads(st, c);
+    DamBreak& s = state();
+    const MacGrid g = s.sim.grid();
+    Particles p = s.sim.particles();
+    const Particles original = p;
+    for (auto _ : st) {
+        st.PauseTiming();
+        p = original;
+        st.ResumeTiming();
+        advection::moveParticles(p, g, {}, 0.004);
+    }
+}
+
+void BM_Meshing(benchmark::State& st)
+{
+    std::unique_ptr<tbb::global_control> c;
+    setThreads(st, c);
+    DamBreak& s = state();
+    const double spacing = s.sim.params().grid.dx / 2;
+    size_t polygons = 0;
+    for (auto _ : st) {
+        const io::SurfaceMesh mesh = io::writeSurfaceVdb({}, s.sim.particles().position(), spacing, true);
+        polygons = mesh.triangles.size() + mesh.quads.size();
+    }
+    st.counters["polygons"] = double(polygons);
+}
+
+} // namespace
+
+BENCHMARK(BM_ParticlesToGrid)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_LiquidSurface)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Projection)->Args({1, 3})->Args({2, 3})->Args({1, 6})->Args({2, 6})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_GridToParticles)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Advection)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Meshing)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+
+BENCHMARK_MAIN();

@@ -1,0 +1,5 @@
+find_package(benchmark REQUIRED)
+add_executable(fabsim_bench_stages BenchStages.cc)
+target_link_libraries(fabsim_bench_stages PRIVATE fabsim_solver fabsim_io benchmark::benchmark fabsim_warnings)
+add_executable(fabsim_scene_bench SceneBench.cc)
+target_link_libraries(fabsim_scene_bench PRIVATE fabsim_solver nlohmann_json::nlohmann_json fabsim_warnings)

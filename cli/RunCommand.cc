@@ -1,0 +1,95 @@
+/// @brief `fabsim run SCENE --out DIR`: progress bar, clean Ctrl-C, summary.
+///
+/// The first Ctrl-C (SIGINT) or SIGTERM finishes and writes the frame in progress, then stops;
+/// a second one ends the process at once (outputs are written atomically, so no partial files).
+#include "Commands.h"
+
+#include "fabsim/scene/Runner.h"
+
+#include <tbb/global_control.h>
+
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <memory>
+#include <unistd.h>
+
+namespace fabsim::cli {
+
+namespace {
+
+std::atomic<bool> gStop{false};
+
+extern "C" void onSignal(int sig)
+{
+    if (gStop.exchange(true)) {
+        std::signal(sig, SIG_DFL);
+        std::raise(sig);
+    }
+}
+
+std::string clock(double seconds)
+{
+    if (seconds < 0) return "--:--";
+    const long s = long(seconds + 0.5);
+    char buf[32];
+    if (s >= 3600) std::snprintf(buf, sizeof buf, "%ld:%02ld:%02ld", s / 3600, (s / 60) % 60, s % 60);
+    else std::snprintf(buf, sizeof buf, "%02ld:%02ld", s / 60, s % 60);
+    return buf;
+}
+
+void drawProgress(const scene::Progress& p, bool tty)
+{
+    const double done = p.frames > 0 ? ((p.frame - 1) + p.frameFraction) / p.frames : 1.0;
+    constexpr int kWidth = 28;
+    const int filled = int(done * kWidth);
+    std::string bar(size_t(filled), '#');
+    bar.resize(kWidth, '.');
+    char line[256];
+    std::snprintf(line, sizeof line, "[%s] frame %d/%d  substep %d  %zu particles  elapsed %s  ETA %s%s", bar.c_str(),
+                  p.frame, p.frames, p.substep, p.particles, clock(p.elapsedSeconds).c_str(), clock(p.etaSeconds).c_str(),
+                  gStop.load() ? "  (stopping after this frame)" : "");
+    if (tty) std::fprintf(stderr, "\r%s\033[K", line);
+    else if (p.frameFraction >= 1.0 - 1e-9) std::fprintf(stderr, "%s\n", line);
+}
+
+} // namespace
+
+int runCommand(const RunArgs& args)
+{
+    std::unique_ptr<tbb::global_control> threads;
+    if (args.threads > 0)
+        threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(args.threads));
+    const scene::Scene s = scene::loadSceneFile(args.scene);
+    for (const std::string& w : s.warnings) std::fprintf(stderr, "fabsim: warning: %s\n", w.c_str());
+    const GridSpec& g = s.params.grid;
+    const int frames = args.frames >= 0 ? args.frames : s.frames;
+    if (!args.quiet)
+        std::fprintf(stderr, "fabsim: %s: %d x %d x %d cells (dx %.4g m), %d frames at %g fps, %d thread(s)\n",
+                     args.scene.c_str(), g.resolution[0], g.resolution[1], g.resolution[2], g.dx, frames,
+                     s.params.frameRate, args.threads > 0 ? args.threads : int(tbb::global_control::active_value(
+                                                                               tbb::global_control::max_allowed_parallelism)));
+    std::signal(SIGINT, onSignal);
+    std::signal(SIGTERM, onSignal);
+    scene::RunOptions options;
+    options.outputDir = args.out;
+    options.frames = args.frames;
+    options.stopRequested = &gStop;
+    const bool tty = ::isatty(STDERR_FILENO);
+    if (!args.quiet) options.onProgress = [tty](const scene::Progress& p) { drawProgress(p, tty); };
+    const scene::RunSummary r = scene::runScene(s, options);
+    if (!args.quiet && tty) std::fprintf(stderr, "\n");
+    const double steps = std::max(1.0, double(r.substeps));
+    const double volumeChange = r.initialVolume > 0 ? 100.0 * (r.finalVolume / r.initialVolume - 1.0) : 0.0;
+    std::printf("fabsim: %s %d frame(s) in %.1f s (%ld substeps, %.3f s/substep), %zu particles, liquid volume %+.2f%%\n",
+                r.interrupted ? "interrupted after" : "simulated", r.framesWritten, r.wallSeconds, r.substeps,
+                r.times.total() / steps, r.particles, volumeChange);
+    const std::string d = r.outputDir.string();
+    std::printf("  frames:   %s/particles/particles.####.vdb, %s/surface/surface.####.{vdb,obj}\n", d.c_str(), d.c_str());
+    std::printf("  previews: %s/preview/preview.####.png\n", d.c_str());
+    std::printf("  stats:    %s/stats.jsonl, %s/summary.json%s\n", d.c_str(), d.c_str(),
+                s.probes.empty() ? "" : (", " + d + "/probes.csv").c_str());
+    return r.interrupted ? 130 : 0;
+}
+
+} // namespace fabsim::cli

@@ -1,0 +1,184 @@
+/// @brief Level sets through OpenVDB: particle surfaces, mesh conversion, .vdb loading.
+///
+/// Surface: spheres of radius 2 voxels (voxel = particle spacing) are rasterised
+/// [OpenVDB ParticlesToLevelSet, after Zhu & Bridson 2005], then eroded by 1.75 voxels, which
+/// closes the gaps between particles and puts the zero level a quarter spacing above the
+/// outermost particle layer (where the particle-built simulation surface is, too).
+#include "fabsim/core/Error.h"
+#include "fabsim/io/AtomicFile.h"
+#include "fabsim/io/Vdb.h"
+
+#include <openvdb/openvdb.h>
+#include <openvdb/tools/Interpolation.h>
+#include <openvdb/tools/LevelSetFilter.h>
+#include <openvdb/tools/MeshToVolume.h>
+#include <openvdb/tools/ParticlesToLevelSet.h>
+#include <openvdb/tools/SignedFloodFill.h>
+#include <openvdb/tools/VolumeToMesh.h>
+
+#include <mutex>
+
+namespace fabsim::io {
+
+namespace {
+
+void initialiseOpenVdb()
+{
+    static std::once_flag once;
+    std::call_once(once, [] { openvdb::initialize(); });
+}
+
+struct ParticleList {
+    using PosType = openvdb::Vec3R;
+    const std::vector<Vec3d>& points;
+    double radius;
+    size_t size() const { return points.size(); }
+    void getPos(size_t n, openvdb::Vec3R& xyz) const { xyz = openvdb::Vec3R(points[n][0], points[n][1], points[n][2]); }
+    void getPosRad(size_t n, openvdb::Vec3R& xyz, openvdb::Real& r) const
+    {
+        getPos(n, xyz);
+        r = radius;
+    }
+};
+
+void writeGrid(const std::filesystem::path& path, const openvdb::GridBase::Ptr& grid)
+{
+    AtomicPath out(path);
+    try {
+        openvdb::io::File file(out.temporary().string());
+        file.write({grid});
+        file.close();
+    } catch (const openvdb::Exception& e) {
+        throw IoError("cannot write " + path.string() + ": " + e.what());
+    }
+    out.commit();
+}
+
+/// Copy a level set into a dense SampledSdf over its active bounding box (plus padding).
+std::shared_ptr<SampledSdf> toSampled(const openvdb::FloatGrid& grid, const std::string& source)
+{
+    const openvdb::CoordBBox active = grid.evalActiveVoxelBoundingBox();
+    if (active.empty()) throw InputError(source, "the level set has no active voxels (empty shape)");
+    const double h = grid.voxelSize()[0];
+    const openvdb::Coord lo = active.min() - openvdb::Coord(2), hi = active.max() + openvdb::Coord(2);
+    const Vec3i n(hi.x() - lo.x() + 1, hi.y() - lo.y() + 1, hi.z() - lo.z() + 1);
+    if (double(n[0]) * n[1] * n[2] > 512.0 * 512 * 512)
+        throw InputError(source, "the level set spans more than 512^3 voxels; coarsen it or give a larger voxel_size");
+    Array3<float> values(n);
+    auto accessor = grid.getConstAccessor();
+    for (int k = 0; k < n[2]; ++k)
+        for (int j = 0; j < n[1]; ++j)
+            for (int i = 0; i < n[0]; ++i) values(i, j, k) = accessor.getValue(lo.offsetBy(i, j, k));
+    const openvdb::Vec3d origin = grid.indexToWorld(lo);
+    auto sdf = std::make_shared<SampledSdf>(std::move(values), Vec3d(origin.x(), origin.y(), origin.z()), h);
+    if (sdf->bounds().isEmpty()) throw InputError(source, "the level set has no inside (no negative values): is it closed?");
+    return sdf;
+}
+
+} // namespace
+
+SurfaceMesh writeSurfaceVdb(const std::filesystem::path& vdbPath, const std::vector<Vec3d>& positions, double spacing,
+                            bool mesh)
+{
+    initialiseOpenVdb();
+    SurfaceMesh out;
+    const float voxel = float(spacing);
+    openvdb::FloatGrid::Ptr grid = openvdb::createLevelSet<openvdb::FloatGrid>(voxel, 3.0f);
+    grid->setName("surface");
+    if (!positions.empty()) {
+        openvdb::tools::ParticlesToLevelSet<openvdb::FloatGrid> raster(*grid);
+        raster.setRmin(1.5);
+        raster.rasterizeSpheres(ParticleList{positions, 2.0 * spacing});
+        raster.finalize(true);
+        openvdb::tools::LevelSetFilter<openvdb::FloatGrid> filter(*grid);
+        filter.offset(1.75f * voxel); // positive offset erodes
+    }
+    if (!vdbPath.empty()) writeGrid(vdbPath, grid);
+    if (mesh && !positions.empty()) {
+        std::vector<openvdb::Vec3s> points;
+        std::vector<openvdb::Vec3I> triangles;
+        std::vector<openvdb::Vec4I> quads;
+        openvdb::tools::volumeToMesh(*grid, points, triangles, quads, 0.0, 0.0);
+        out.vertices.reserve(points.size());
+        for (const auto& p : points) out.vertices.push_back({p.x(), p.y(), p.z()});
+        // OpenVDB winds faces clockwise seen from outside; flip for the OBJ convention.
+        for (const auto& t : triangles) out.triangles.push_back({t.x(), t.z(), t.y()});
+        for (const auto& q : quads) out.quads.push_back({q.x(), q.w(), q.z(), q.y()});
+    }
+    return out;
+}
+
+std::shared_ptr<SampledSdf> meshToSdf(const std::vector<Vec3d>& vertices,
+                                      const std::vector<std::array<uint32_t, 3>>& triangles, double voxelSize,
+                                      const std::string& source)
+{
+    initialiseOpenVdb();
+    std::vector<openvdb::Vec3s> points;
+    points.reserve(vertices.size());
+    for (const Vec3d& v : vertices) points.emplace_back(float(v[0]), float(v[1]), float(v[2]));
+    std::vector<openvdb::Vec3I> tris;
+    tris.reserve(triangles.size());
+    for (const auto& t : triangles) tris.emplace_back(t[0], t[1], t[2]);
+    const auto transform = openvdb::math::Transform::createLinearTransform(voxelSize);
+    // A wide interior band keeps distances (not just signs) correct deep inside thin-ish solids.
+    openvdb::FloatGrid::Ptr grid = openvdb::tools::meshToSignedDistanceField<openvdb::FloatGrid>(
+        *transform, points, tris, std::vector<openvdb::Vec4I>(), 4.0f, 1e6f);
+    return toSampled(*grid, source);
+}
+
+std::shared_ptr<SampledSdf> loadLevelSetVdb(const std::filesystem::path& path, const std::string& gridName)
+{
+    initialiseOpenVdb();
+    if (!std::filesystem::exists(path))
+        throw InputError(path.string(), "file not found (relative paths are relative to the scene file)");
+    openvdb::GridPtrVecPtr grids;
+    try {
+        openvdb::io::File file(path.string());
+        file.open();
+        grids = file.getGrids();
+        file.close();
+    } catch (const openvdb::Exception& e) {
+        throw InputError(path.string(), std::string("not a readable OpenVDB file: ") + e.what());
+    }
+    std::string available;
+    for (const auto& g : *grids) {
+        available += (available.empty() ? "" : ", ") + g->getName() + " (" + g->valueType() + ", " +
+                     openvdb::GridBase::gridClassToString(g->getGridClass()) + ")";
+        if (!gridName.empty() && g->getName() != gridName) continue;
+        const auto fgrid = openvdb::gridPtrCast<openvdb::FloatGrid>(g);
+        if (!fgrid || g->getGridClass() != openvdb::GRID_LEVEL_SET) {
+            if (!gridName.empty())
+                throw InputError(path.string(), "grid \"" + gridName + "\" is not a float level set; convert it (e.g. "
+                                                "Houdini's VDB Convert, class: SDF) or pick another grid");
+            continue;
+        }
+        return toSampled(*fgrid, path.string());
+    }
+    throw InputError(path.string(), (gridName.empty() ? std::string("holds no float level set") : "has no grid \"" + gridName + "\"") +
+                                        "; grids in the file: " + (available.empty() ? "none" : available));
+}
+
+void writeLevelSetVdb(const std::filesystem::path& path, const Shape& shape, const Aabb& box, double voxelSize,
+                      const std::string& gridName)
+{
+    initialiseOpenVdb();
+    openvdb::FloatGrid::Ptr grid = openvdb::createLevelSet<openvdb::FloatGrid>(float(voxelSize), 3.0f);
+    grid->setName(gridName);
+    const float background = 3.0f * float(voxelSize);
+    auto accessor = grid->getAccessor();
+    const openvdb::Coord lo(int(std::floor(box.min[0] / voxelSize)), int(std::floor(box.min[1] / voxelSize)),
+                            int(std::floor(box.min[2] / voxelSize)));
+    const openvdb::Coord hi(int(std::ceil(box.max[0] / voxelSize)), int(std::ceil(box.max[1] / voxelSize)),
+                            int(std::ceil(box.max[2] / voxelSize)));
+    for (int k = lo.z(); k <= hi.z(); ++k)
+        for (int j = lo.y(); j <= hi.y(); ++j)
+            for (int i = lo.x(); i <= hi.x(); ++i) {
+                const double d = shape.signedDistance(Vec3d(i, j, k) * voxelSize);
+                if (std::abs(d) < background) accessor.setValue(openvdb::Coord(i, j, k), float(d));
+                else if (d < 0) accessor.setValueOff(openvdb::Coord(i, j, k), -background);
+            }
+    openvdb::tools::signedFloodFill(grid->tree());
+    writeGrid(path, grid);
+}
+
+} // namespace fabsim::io

@@ -1,0 +1,198 @@
+/// @brief Frame loop with atomic per-frame outputs.
+#include "fabsim/scene/Runner.h"
+
+#include "fabsim/io/AtomicFile.h"
+#include "fabsim/io/MeshIo.h"
+#include "fabsim/io/Ply.h"
+#include "fabsim/io/Png.h"
+#include "fabsim/io/Preview.h"
+#include "fabsim/io/Vdb.h"
+
+#include <chrono>
+#include <cstdio>
+#include <sstream>
+
+namespace fabsim::scene {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+namespace fs = std::filesystem;
+
+std::string frameName(const std::string& stem, int frame, const std::string& ext)
+{
+    char buf[32];
+    std::snprintf(buf, sizeof buf, ".%04d", frame);
+    return stem + buf + ext;
+}
+
+/// Text files rewritten whole each frame (they are small), so they are never half-written.
+class LineLog {
+public:
+    explicit LineLog(fs::path path, std::string header = "") : mPath(std::move(path)), mText(std::move(header)) {}
+    void append(const std::string& line)
+    {
+        mText += line;
+        mText += '\n';
+    }
+    void flush() const
+    {
+        io::writeFileAtomically(mPath, [&](std::ostream& out) { out << mText; });
+    }
+
+private:
+    fs::path mPath;
+    std::string mText;
+};
+
+void writeFrameFiles(const Scene& scene, const Simulation& sim, const fs::path& dir, int frame)
+{
+    const OutputSettings& out = scene.output;
+    const Particles& p = sim.particles();
+    const double dx = sim.params().grid.dx;
+    if (out.particlesVdb)
+        io::writeParticlesVdb(dir / "particles" / frameName("particles", frame, ".vdb"), p.position(), p.velocity(), dx);
+    if (out.particlesPly)
+        io::writeParticlesPly(dir / "particles" / frameName("particles", frame, ".ply"), p.position(), p.velocity());
+    if (out.surfaceVdb || out.surfaceObj) {
+        const double spacing = dx / std::max(1.0, std::round(std::cbrt(double(sim.params().seeding.particlesPerCell))));
+        const io::SurfaceMesh mesh = io::writeSurfaceVdb(
+            out.surfaceVdb ? dir / "surface" / frameName("surface", frame, ".vdb") : fs::path(), p.position(), spacing,
+            out.surfaceObj);
+        if (out.surfaceObj)
+            io::writeObj(dir / "surface" / frameName("surface", frame, ".obj"), mesh.vertices, mesh.triangles, mesh.quads);
+    }
+    if (out.preview) {
+        const io::Image image =
+            io::renderPreview(sim.grid().spec(), sim.grid().liquidPhi(), sim.solidsAt(sim.time()), out.previewSettings);
+        io::writePng(dir / "preview" / frameName("preview", frame, ".png"), image);
+    }
+}
+
+nlohmann::json frameStats(int frame, const Simulation& sim, const FrameReport& r, double volume, double wall)
+{
+    nlohmann::json j;
+    j["frame"] = frame;
+    j["time"] = sim.time();
+    j["particles"] = sim.particles().size();
+    j["liquid_volume"] = volume;
+    j["substeps"] = r.substeps;
+    j["pressure_iterations"] = r.pressureIterations;
+    j["pressure_iterations_max"] = r.maxPressureIterations;
+    j["pressure_residual_max"] = r.maxPressureResidual;
+    j["pressure_converged"] = r.pressureConverged;
+    j["max_speed"] = r.maxSpeed;
+    j["max_cfl"] = r.maxCfl;
+    j["seeded"] = r.seeded;
+    j["deleted"] = r.deleted;
+    j["wall_seconds"] = wall;
+    nlohmann::json stages = nlohmann::json::object();
+    for (size_t s = 0; s < r.times.seconds.size(); ++s) stages[std::string(kStageNames[s])] = r.times.seconds[s];
+    j["stage_seconds"] = stages;
+    return j;
+}
+
+std::string formatProbeRows(int frame, const Simulation& sim, const std::vector<Probe>& probes)
+{
+    std::string rows;
+    char buf[256];
+    for (const Probe& probe : probes) {
+        const double h = surface::surfaceHeightAbove(sim.grid(), probe.position);
+        std::snprintf(buf, sizeof buf, "%d,%.6f,%s,%.6g,%.6g,%.6g,", frame, sim.time(), probe.name.c_str(),
+                      probe.position[0], probe.position[1], probe.position[2]);
+        rows += buf;
+        if (std::isfinite(h)) {
+            std::snprintf(buf, sizeof buf, "%.6g", h);
+            rows += buf;
+        }
+        rows += ",\n"; // reference_height is left empty for far-field references
+    }
+    if (!rows.empty()) rows.pop_back();
+    return rows;
+}
+
+} // namespace
+
+RunSummary runScene(const Scene& scene, const RunOptions& options)
+{
+    RunSummary summary;
+    summary.outputDir = options.outputDir;
+    const fs::path& dir = options.outputDir;
+    io::ensureDirectory(dir);
+    for (const char* sub : {"particles", "surface", "preview"}) io::ensureDirectory(dir / sub);
+    io::writeFileAtomically(dir / "scene.resolved.json", [&](std::ostream& out) { out << scene.resolved.dump(2) << '\n'; });
+
+    const Clock::time_point start = Clock::now();
+    Simulation sim = makeSimulation(scene);
+    const int frames = options.frames >= 0 ? options.frames : scene.frames;
+    LineLog stats(dir / "stats.jsonl");
+    LineLog probes(dir / "probes.csv", "frame,time,probe,x,y,z,height,reference_height\n");
+
+    sim.updateSurface();
+    summary.initialVolume = surface::liquidVolume(sim.grid());
+    writeFrameFiles(scene, sim, dir, 0);
+    stats.append(frameStats(0, sim, FrameReport{}, summary.initialVolume, 0.0).dump());
+    stats.flush();
+    if (!scene.probes.empty()) {
+        probes.append(formatProbeRows(0, sim, scene.probes));
+        probes.flush();
+    }
+
+    for (int frame = 1; frame <= frames; ++frame) {
+        if (options.stopRequested && options.stopRequested->load()) {
+            summary.interrupted = true;
+            break;
+        }
+        const Clock::time_point frameStart = Clock::now();
+        int substep = 0;
+        const FrameReport report = sim.advanceFrame([&](const StepReport&, double fraction) {
+            ++substep;
+            if (!options.onProgress) return;
+            Progress p;
+            p.frame = frame;
+            p.frames = frames;
+            p.frameFraction = fraction;
+            p.particles = sim.particles().size();
+            p.elapsedSeconds = std::chrono::duration<double>(Clock::now() - start).count();
+            const double done = (frame - 1) + fraction;
+            p.etaSeconds = done > 0.05 ? p.elapsedSeconds * (frames - done) / done : -1.0;
+            p.substep = substep;
+            options.onProgress(p);
+        });
+        // The step left the liquid phi of its start; outputs show the end of the frame.
+        sim.updateSurface();
+        const double volume = surface::liquidVolume(sim.grid());
+        writeFrameFiles(scene, sim, dir, frame);
+        const double wall = std::chrono::duration<double>(Clock::now() - frameStart).count();
+        stats.append(frameStats(frame, sim, report, volume, wall).dump());
+        stats.flush();
+        if (!scene.probes.empty()) {
+            probes.append(formatProbeRows(frame, sim, scene.probes));
+            probes.flush();
+        }
+        summary.framesWritten = frame;
+        summary.substeps += report.substeps;
+        summary.times += report.times;
+        summary.finalVolume = volume;
+    }
+    summary.particles = sim.particles().size();
+    summary.wallSeconds = std::chrono::duration<double>(Clock::now() - start).count();
+    if (summary.framesWritten == 0) summary.finalVolume = summary.initialVolume;
+
+    nlohmann::json j;
+    j["frames_written"] = summary.framesWritten;
+    j["interrupted"] = summary.interrupted;
+    j["wall_seconds"] = summary.wallSeconds;
+    j["substeps"] = summary.substeps;
+    j["particles"] = summary.particles;
+    j["initial_liquid_volume"] = summary.initialVolume;
+    j["final_liquid_volume"] = summary.finalVolume;
+    nlohmann::json stages = nlohmann::json::object();
+    for (size_t s = 0; s < summary.times.seconds.size(); ++s)
+        stages[std::string(kStageNames[s])] = summary.times.seconds[s];
+    j["stage_seconds"] = stages;
+    io::writeFileAtomically(dir / "summary.json", [&](std::ostream& out) { out << j.dump(2) << '\n'; });
+    return summary;
+}
+
+} // namespace fabsim::scene

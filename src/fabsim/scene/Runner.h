@@ -1,0 +1,53 @@
+/// @brief Running a scene to disk: frames, previews, stats.jsonl, probes.csv, summary.json.
+///
+/// Output layout under the output folder (frame numbers zero-padded to 4 digits, frame 0 is the
+/// initial state):
+///   scene.resolved.json              the scene with all defaults filled in
+///   particles/particles.NNNN.vdb     VDB points, attributes P and v   (and .ply if asked)
+///   surface/surface.NNNN.vdb         level set "surface"; surface.NNNN.obj its mesh
+///   preview/preview.NNNN.png         shaded preview
+///   stats.jsonl                      one JSON object per frame
+///   probes.csv                       frame,time,probe,x,y,z,height,reference_height
+///   summary.json                     totals and per-stage timings
+/// Every file is written under a temporary name and renamed, so a killed run leaves only
+/// complete frames.
+#pragma once
+
+#include "fabsim/scene/Scene.h"
+
+#include <atomic>
+#include <filesystem>
+#include <functional>
+
+namespace fabsim::scene {
+
+struct Progress {
+    int frame = 0, frames = 0;     ///< frame being computed (1-based) and total
+    double frameFraction = 0.0;    ///< how far into the current frame
+    int substep = 0;
+    size_t particles = 0;
+    double elapsedSeconds = 0.0;
+    double etaSeconds = -1.0;      ///< < 0 while unknown
+};
+
+struct RunOptions {
+    std::filesystem::path outputDir;
+    int frames = -1;                               ///< overrides the scene's frame count when >= 0
+    std::function<void(const Progress&)> onProgress; ///< called after each substep
+    const std::atomic<bool>* stopRequested = nullptr; ///< checked between frames
+};
+
+struct RunSummary {
+    int framesWritten = 0;   ///< simulated frames (not counting frame 0)
+    bool interrupted = false;
+    double wallSeconds = 0.0;
+    long substeps = 0;
+    size_t particles = 0;
+    double initialVolume = 0, finalVolume = 0;
+    StageTimes times;
+    std::filesystem::path outputDir;
+};
+
+RunSummary runScene(const Scene& scene, const RunOptions& options);
+
+} // namespace fabsim::scene

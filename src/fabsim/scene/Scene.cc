@@ -1,0 +1,259 @@
+/// @brief Scene file parsing and validation (docs/scene-format.md is the reference).
+#include "fabsim/scene/Scene.h"
+
+#include "fabsim/scene/JsonReader.h"
+#include "fabsim/scene/ShapeReader.h"
+
+#include <fstream>
+#include <sstream>
+
+namespace fabsim::scene {
+
+namespace {
+
+/// Line and column of a byte offset, for JSON syntax errors.
+std::string lineColumn(const std::string& text, size_t offset)
+{
+    size_t line = 1, column = 1;
+    for (size_t n = 0; n < std::min(offset, text.size()); ++n) {
+        if (text[n] == '\n') {
+            ++line;
+            column = 1;
+        } else {
+            ++column;
+        }
+    }
+    return std::to_string(line) + ":" + std::to_string(column);
+}
+
+GridSpec readDomain(JsonObject o, std::vector<std::string>& warnings)
+{
+    const Vec3d lo = o.requiredVec3("min"), hi = o.requiredVec3("max");
+    for (int a = 0; a < 3; ++a)
+        if (hi[a] <= lo[a]) throw InputError(o.childPath("max"), "must exceed domain.min on every axis");
+    const Vec3d extent = hi - lo;
+    const bool hasVoxel = o.has("voxel_size"), hasResolution = o.has("resolution");
+    if (hasVoxel == hasResolution)
+        throw InputError(o.path(), "give exactly one of \"voxel_size\" (metres) or \"resolution\" (cells along the longest axis)");
+    double dx;
+    if (hasVoxel) {
+        dx = o.number("voxel_size", 0.0, Range::positive());
+    } else {
+        const int n = o.integer("resolution", 0, Range::closed(1, 4096));
+        dx = maxComponent(extent) / n;
+    }
+    GridSpec spec;
+    spec.dx = dx;
+    spec.origin = lo;
+    double cells = 1;
+    for (int a = 0; a < 3; ++a) {
+        spec.resolution[a] = std::max(1, int(std::lround(extent[a] / dx)));
+        cells *= spec.resolution[a];
+    }
+    if (cells > 512.0 * 512 * 512)
+        throw InputError(o.childPath(hasVoxel ? "voxel_size" : "resolution"),
+                         "gives " + std::to_string(size_t(cells)) + " cells (more than 512^3); use a coarser grid");
+    const Vec3d actual = spec.maxCorner();
+    if (length(actual - hi) > 1e-9 * length(extent)) {
+        std::ostringstream s;
+        s << "domain.max rounded to whole cells: [" << actual[0] << ", " << actual[1] << ", " << actual[2] << "]";
+        warnings.push_back(s.str());
+    }
+    o.finish();
+    return spec;
+}
+
+void readSolver(JsonObject o, SimulationParams& p)
+{
+    p.transfer.scheme = o.enumeration<transfer::Scheme>(
+        "transfer", transfer::Scheme::Apic,
+        {{"apic", transfer::Scheme::Apic}, {"flip", transfer::Scheme::Flip}, {"pic", transfer::Scheme::Pic}});
+    p.transfer.flipRatio = o.number("flip_ratio", p.transfer.flipRatio, Range::closed(0, 1));
+    p.gravity = o.vec3("gravity", p.gravity);
+    p.pressure.density = o.number("density", p.pressure.density, Range::positive());
+    p.cfl = o.number("cfl", p.cfl, Range::positive());
+    p.minSubsteps = o.integer("min_substeps", p.minSubsteps, Range::closed(1, 1000));
+    p.maxSubsteps = o.integer("max_substeps", p.maxSubsteps, Range::closed(1, 1000));
+    if (p.maxSubsteps < p.minSubsteps)
+        throw InputError(o.childPath("max_substeps"), "must be >= solver.min_substeps (" + std::to_string(p.minSubsteps) + ")");
+    p.extrapolationLayers = o.integer("extrapolation_layers", p.extrapolationLayers, Range::closed(0, 64));
+    p.seeding.particlesPerCell = o.integer("particles_per_cell", p.seeding.particlesPerCell, Range::closed(1, 64));
+    p.seeding.seed = uint64_t(o.integer("seed", int(p.seeding.seed), Range::nonNegative()));
+    p.seeding.jitter = o.number("jitter", p.seeding.jitter, Range::closed(0, 1));
+    p.seeding.surfaceBand = o.number("surface_band", p.seeding.surfaceBand, Range::nonNegative());
+    {
+        JsonObject pressure = o.object("pressure");
+        p.pressure.tolerance = pressure.number("tolerance", p.pressure.tolerance, {0.0, 1.0, true, true});
+        p.pressure.maxIterations = pressure.integer("max_iterations", p.pressure.maxIterations, Range::closed(1, 100000));
+        pressure.finish();
+    }
+    {
+        JsonObject surface = o.object("surface");
+        p.surface.kernelRadius = surface.number("kernel_radius", p.surface.kernelRadius, Range::closed(1.0, 4.0));
+        p.surface.particleRadius = surface.number("particle_radius", p.surface.particleRadius, {0.0, 2.0, true, false});
+        surface.finish();
+    }
+    {
+        JsonObject volume = o.object("volume_control");
+        p.volumeControl = volume.boolean("enabled", p.volumeControl);
+        p.volumeControlSteps = volume.number("steps", p.volumeControlSteps, Range::atLeast(1.0));
+        volume.finish();
+    }
+    {
+        JsonObject separate = o.object("separation");
+        p.separation.enabled = separate.boolean("enabled", p.separation.enabled);
+        p.separation.threshold = separate.number("threshold", p.separation.threshold, Range::atLeast(1.0));
+        separate.finish();
+    }
+    {
+        JsonObject reseed = o.object("reseeding");
+        p.reseeding.enabled = reseed.boolean("enabled", p.reseeding.enabled);
+        p.reseeding.birthThreshold = reseed.number("birth_threshold", p.reseeding.birthThreshold, Range::closed(0, 1));
+        p.reseeding.deathThreshold = reseed.number("death_threshold", p.reseeding.deathThreshold, {1.0, 100.0, true, false});
+        reseed.finish();
+    }
+    o.finish();
+}
+
+RigidMotion readMotion(JsonObject o)
+{
+    const Vec3d pivot = o.vec3("pivot", Vec3d(0.0));
+    std::vector<Keyframe> keys;
+    for (JsonObject k : o.objects("keyframes")) {
+        Keyframe key;
+        key.time = k.requiredNumber("time");
+        key.translate = k.vec3("translate", Vec3d(0.0));
+        JsonObject rot = k.object("rotate");
+        const Vec3d axis = rot.vec3("axis", Vec3d(0, 0, 1));
+        const double degrees = rot.number("degrees", 0.0);
+        if (length(axis) == 0.0) throw InputError(rot.childPath("axis"), "must not be zero");
+        rot.finish();
+        key.rotate = Quat::fromAxisAngle(axis, degrees * kPi / 180.0);
+        if (!keys.empty() && key.time <= keys.back().time)
+            throw InputError(k.childPath("time"), "keyframe times must increase strictly (previous key at t = " +
+                                                      std::to_string(keys.back().time) + " s)");
+        keys.push_back(key);
+        k.finish();
+    }
+    o.finish();
+    return RigidMotion(std::move(keys), pivot);
+}
+
+void readOutput(JsonObject o, OutputSettings& out)
+{
+    {
+        JsonObject particles = o.object("particles");
+        out.particlesVdb = particles.boolean("vdb", out.particlesVdb);
+        out.particlesPly = particles.boolean("ply", out.particlesPly);
+        particles.finish();
+    }
+    {
+        JsonObject surface = o.object("surface");
+        out.surfaceVdb = surface.boolean("vdb", out.surfaceVdb);
+        out.surfaceObj = surface.boolean("obj", out.surfaceObj);
+        surface.finish();
+    }
+    {
+        JsonObject preview = o.object("preview");
+        out.preview = preview.boolean("enabled", out.preview);
+        io::PreviewSettings& s = out.previewSettings;
+        s.width = preview.integer("width", s.width, Range::closed(16, 8192));
+        s.height = preview.integer("height", s.height, Range::closed(16, 8192));
+        if (preview.has("camera")) {
+            JsonObject cam = preview.object("camera");
+            s.camera.position = cam.requiredVec3("position");
+            s.camera.target = cam.requiredVec3("target");
+            s.camera.fovDegrees = cam.number("fov_degrees", s.camera.fovDegrees, {0.0, 179.0, true, false});
+            if (length(s.camera.target - s.camera.position) == 0.0)
+                throw InputError(cam.childPath("target"), "must differ from the camera position");
+            s.camera.automatic = false;
+            cam.finish();
+        }
+        preview.finish();
+    }
+    o.finish();
+}
+
+} // namespace
+
+Scene parseScene(const nlohmann::json& json, const std::filesystem::path& baseDir)
+{
+    Scene scene;
+    scene.resolved = nlohmann::json::object();
+    JsonObject root(json, "", scene.resolved);
+    if (!root.has("version")) throw InputError("version", "required; this fabsim reads scene version " + std::to_string(kSceneVersion));
+    const int version = root.integer("version", kSceneVersion, Range::atLeast(1));
+    if (version != kSceneVersion)
+        throw InputError("version", "scene version " + std::to_string(version) + " is not supported; this fabsim reads version " +
+                                        std::to_string(kSceneVersion));
+    scene.description = root.string("description", "");
+
+    scene.params.grid = readDomain(root.object("domain", true), scene.warnings);
+    const double dx = scene.params.grid.dx;
+    readSolver(root.object("solver"), scene.params);
+    {
+        JsonObject time = root.object("time");
+        scene.params.frameRate = time.number("fps", scene.params.frameRate, Range::positive());
+        scene.frames = time.integer("frames", scene.frames, Range::closed(0, 1000000));
+        time.finish();
+    }
+    for (JsonObject l : root.objects("liquid")) {
+        LiquidRegion region;
+        JsonObject shape = l.object("shape", true);
+        region.shape = readShape(shape, baseDir, 0.5 * dx);
+        region.velocity = l.vec3("velocity", Vec3d(0.0));
+        l.finish();
+        scene.liquids.push_back(region);
+    }
+    int index = 0;
+    for (JsonObject s : root.objects("solids")) {
+        KinematicSolid solid;
+        solid.name = s.string("name", "solid" + std::to_string(index++));
+        JsonObject shape = s.object("shape", true);
+        solid.shape.shape = readShape(shape, baseDir, 0.5 * dx);
+        solid.shape.motion = readMotion(s.object("motion"));
+        s.finish();
+        scene.solids.push_back(std::move(solid));
+    }
+    const Aabb domain{scene.params.grid.origin, scene.params.grid.maxCorner()};
+    index = 0;
+    for (JsonObject p : root.objects("probes")) {
+        Probe probe;
+        probe.name = p.string("name", "probe" + std::to_string(index++));
+        probe.position = p.requiredVec3("position");
+        if (!domain.contains(probe.position)) throw InputError(p.childPath("position"), "lies outside the domain");
+        p.finish();
+        scene.probes.push_back(probe);
+    }
+    readOutput(root.object("output"), scene.output);
+    root.finish();
+    return scene;
+}
+
+Scene loadSceneFile(const std::filesystem::path& path)
+{
+    std::ifstream in(path);
+    if (!in) throw InputError(path.string(), "cannot open the scene file");
+    std::stringstream buffer;
+    buffer << in.rdbuf();
+    const std::string text = buffer.str();
+    nlohmann::json json;
+    try {
+        json = nlohmann::json::parse(text);
+    } catch (const nlohmann::json::parse_error& e) {
+        std::string what = e.what();
+        const size_t colon = what.find("syntax error");
+        throw InputError(path.string() + ":" + lineColumn(text, e.byte == 0 ? 0 : e.byte - 1),
+                         "JSON " + (colon == std::string::npos ? what : what.substr(colon)));
+    }
+    return parseScene(json, path.parent_path());
+}
+
+Simulation makeSimulation(const Scene& scene)
+{
+    Simulation sim(scene.params, scene.solids);
+    for (const LiquidRegion& l : scene.liquids) sim.addLiquid(*l.shape, l.velocity);
+    return sim;
+}
+
+} // namespace fabsim::scene

@@ -1,0 +1,59 @@
+/// @brief A scene: the simulation parameters, solids, initial liquid, probes and outputs,
+/// read from a versioned JSON file (schema in docs/scene-format.md).
+#pragma once
+
+#include "fabsim/io/Preview.h"
+#include "fabsim/solver/Simulation.h"
+
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace fabsim::scene {
+
+constexpr int kSceneVersion = 1;
+
+struct LiquidRegion {
+    ShapePtr shape;
+    Vec3d velocity{0, 0, 0};
+};
+
+/// A point whose free-surface height (along z) is written to probes.csv every frame.
+struct Probe {
+    std::string name;
+    Vec3d position;
+};
+
+struct OutputSettings {
+    bool particlesVdb = true;
+    bool particlesPly = false;
+    bool surfaceVdb = true;
+    bool surfaceObj = true;
+    bool preview = true;
+    io::PreviewSettings previewSettings;
+};
+
+struct Scene {
+    std::string description;
+    SimulationParams params;
+    std::vector<KinematicSolid> solids;
+    std::vector<LiquidRegion> liquids;
+    std::vector<Probe> probes;
+    OutputSettings output;
+    int frames = 48;
+    nlohmann::json resolved;           ///< the scene with every default filled in
+    std::vector<std::string> warnings; ///< non-fatal adjustments (e.g. domain rounded to whole cells)
+};
+
+/// Read and validate a scene file. Throws InputError with the JSON path for any problem,
+/// before anything is simulated. Relative file paths inside resolve against the scene's folder.
+Scene loadSceneFile(const std::filesystem::path& path);
+/// Same, from parsed JSON; `baseDir` resolves relative paths.
+Scene parseScene(const nlohmann::json& json, const std::filesystem::path& baseDir);
+
+/// A simulation with the scene's liquid seeded.
+Simulation makeSimulation(const Scene& scene);
+
+} // namespace fabsim::scene

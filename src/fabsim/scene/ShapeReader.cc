@@ -1,0 +1,106 @@
+/// @brief Shape parsing: {"type": "box" | "sphere" | "half_space" | "union" | "intersection" |
+/// "difference" | "offset" | "mesh" | "level_set", ...}.
+#include "fabsim/scene/ShapeReader.h"
+
+#include "fabsim/io/MeshIo.h"
+#include "fabsim/io/Vdb.h"
+
+namespace fabsim::scene {
+
+namespace {
+
+enum class ShapeType { Box, Sphere, HalfSpace, Union, Intersection, Difference, Offset, Mesh, LevelSet };
+
+std::filesystem::path resolvePath(const std::filesystem::path& baseDir, const std::string& file)
+{
+    const std::filesystem::path p(file);
+    return p.is_absolute() ? p : baseDir / p;
+}
+
+std::vector<ShapePtr> readChildren(JsonObject& object, const std::filesystem::path& baseDir, double voxelSize,
+                                   size_t minCount)
+{
+    std::vector<JsonObject> children = object.objects("shapes", true);
+    if (children.size() < minCount)
+        throw InputError(object.childPath("shapes"), "needs at least " + std::to_string(minCount) + " shapes, got " +
+                                                         std::to_string(children.size()));
+    std::vector<ShapePtr> shapes;
+    for (JsonObject& c : children) shapes.push_back(readShape(c, baseDir, voxelSize));
+    return shapes;
+}
+
+} // namespace
+
+ShapePtr readShape(JsonObject& o, const std::filesystem::path& baseDir, double voxelSize)
+{
+    if (!o.has("type"))
+        throw InputError(o.childPath("type"), "required; one of \"box\", \"sphere\", \"half_space\", \"union\", "
+                                              "\"intersection\", \"difference\", \"offset\", \"mesh\", \"level_set\"");
+    const ShapeType type = o.enumeration<ShapeType>(
+        "type", ShapeType::Box,
+        {{"box", ShapeType::Box}, {"sphere", ShapeType::Sphere}, {"half_space", ShapeType::HalfSpace},
+         {"union", ShapeType::Union}, {"intersection", ShapeType::Intersection}, {"difference", ShapeType::Difference},
+         {"offset", ShapeType::Offset}, {"mesh", ShapeType::Mesh}, {"level_set", ShapeType::LevelSet}});
+    ShapePtr shape;
+    switch (type) {
+    case ShapeType::Box: {
+        const Vec3d lo = o.requiredVec3("min"), hi = o.requiredVec3("max");
+        for (int a = 0; a < 3; ++a)
+            if (hi[a] <= lo[a])
+                throw InputError(o.childPath("max"), "must exceed min on every axis (axis " + std::to_string(a) +
+                                                         ": min " + std::to_string(lo[a]) + ", max " + std::to_string(hi[a]) + ")");
+        shape = makeBox(lo, hi);
+        break;
+    }
+    case ShapeType::Sphere:
+        shape = makeSphere(o.requiredVec3("center"), o.requiredNumber("radius", Range::positive()));
+        break;
+    case ShapeType::HalfSpace: {
+        const Vec3d point = o.requiredVec3("point"), normal = o.requiredVec3("normal");
+        if (length(normal) == 0.0) throw InputError(o.childPath("normal"), "must not be zero; it points out of the half-space");
+        shape = makeHalfSpace(point, normal);
+        break;
+    }
+    case ShapeType::Union: shape = makeUnion(readChildren(o, baseDir, voxelSize, 1)); break;
+    case ShapeType::Intersection: shape = makeIntersection(readChildren(o, baseDir, voxelSize, 1)); break;
+    case ShapeType::Difference: {
+        std::vector<ShapePtr> s = readChildren(o, baseDir, voxelSize, 2);
+        if (s.size() != 2) throw InputError(o.childPath("shapes"), "difference takes exactly 2 shapes [a, b] (a minus b)");
+        shape = makeDifference(s[0], s[1]);
+        break;
+    }
+    case ShapeType::Offset: {
+        JsonObject inner = o.object("shape", true);
+        const ShapePtr base = readShape(inner, baseDir, voxelSize);
+        shape = makeOffset(base, o.requiredNumber("distance"));
+        break;
+    }
+    case ShapeType::Mesh: {
+        const std::string file = o.requiredString("file");
+        const double h = o.number("voxel_size", voxelSize, Range::positive());
+        const std::filesystem::path path = resolvePath(baseDir, file);
+        try {
+            const io::TriangleMesh mesh = io::readObj(path);
+            shape = io::meshToSdf(mesh.vertices, mesh.triangles, h, path.string());
+        } catch (const InputError& e) {
+            throw InputError(o.childPath("file"), e.what());
+        }
+        break;
+    }
+    case ShapeType::LevelSet: {
+        const std::string file = o.requiredString("file");
+        const std::string grid = o.string("grid", "");
+        try {
+            shape = io::loadLevelSetVdb(resolvePath(baseDir, file), grid);
+        } catch (const InputError& e) {
+            throw InputError(o.childPath("file"), e.what());
+        }
+        break;
+    }
+    }
+    o.finish();
+    if (shape->bounds().isEmpty()) throw InputError(o.path(), "the shape is empty (it contains no points)");
+    return shape;
+}
+
+} // namespace fabsim::scene

@@ -1,0 +1,86 @@
+/// @brief Local particle separation in over-full cells.
+#include "fabsim/solver/Separation.h"
+
+#include "fabsim/core/Parallel.h"
+#include "fabsim/core/Random.h"
+#include "fabsim/solver/Advection.h"
+
+namespace fabsim::separation {
+
+size_t separateParticles(Particles& particles, const GridSpec& spec, const BoundaryList& solids, int particlesPerCell,
+                         const Params& params, StageTimes* times)
+{
+    ScopedStageTimer timer(times, Stage::Separation);
+    if (!params.enabled || particles.empty()) return 0;
+    const Vec3i res = spec.resolution;
+    const size_t cells = spec.cellCount();
+    const std::vector<Vec3d>& xs = particles.position();
+
+    // Bin particle indices by cell (counting sort of indices; the particles stay in place).
+    std::vector<uint32_t> cellOf(xs.size()), start(cells + 1, 0), order(xs.size());
+    parallelFor(0, xs.size(), [&](size_t p) {
+        const Vec3i c = spec.cellOf(xs[p]);
+        cellOf[p] = uint32_t(c[0] + res[0] * (c[1] + res[1] * c[2]));
+    }, 8192);
+    for (uint32_t c : cellOf) ++start[c + 1];
+    const uint32_t limit = uint32_t(params.threshold * particlesPerCell);
+    std::vector<uint32_t> heavy;
+    for (size_t c = 0; c < cells; ++c) {
+        if (start[c + 1] > limit) heavy.push_back(uint32_t(c));
+        start[c + 1] += start[c];
+    }
+    if (heavy.empty()) return 0;
+    {
+        std::vector<uint32_t> next(start.begin(), start.end() - 1);
+        for (size_t p = 0; p < xs.size(); ++p) order[next[cellOf[p]]++] = uint32_t(p);
+    }
+
+    const double s = spec.dx / std::cbrt(double(particlesPerCell));
+    const double s2 = s * s;
+    std::vector<Vec3d> moved(xs.size(), Vec3d(0.0));
+    tbb::parallel_for(size_t(0), heavy.size(), [&](size_t h) {
+        const uint32_t c = heavy[h];
+        const int i = int(c % res[0]), j = int((c / res[0]) % res[1]), k = int(c / (size_t(res[0]) * res[1]));
+        for (uint32_t a = start[c]; a < start[c + 1]; ++a) {
+            const uint32_t p = order[a];
+            Vec3d push(0.0);
+            for (int dk = -1; dk <= 1; ++dk)
+                for (int dj = -1; dj <= 1; ++dj)
+                    for (int di = -1; di <= 1; ++di) {
+                        const int ni = i + di, nj = j + dj, nk = k + dk;
+                        if (ni < 0 || nj < 0 || nk < 0 || ni >= res[0] || nj >= res[1] || nk >= res[2]) continue;
+                        const size_t nc = size_t(ni) + size_t(res[0]) * (size_t(nj) + size_t(res[1]) * nk);
+                        for (uint32_t b = start[nc]; b < start[nc + 1]; ++b) {
+                            const uint32_t q = order[b];
+                            if (q == p) continue;
+                            Vec3d d = xs[p] - xs[q];
+                            double r2 = dot(d, d);
+                            if (r2 >= s2) continue;
+                            if (r2 < 1e-24 * s2) { // coincident: a direction fixed by the pair
+                                d = Vec3d(uniform01(p, q, 0) - 0.5, uniform01(p, q, 1) - 0.5, uniform01(p, q, 2) - 0.5);
+                                if (p < q) d = -d;
+                                r2 = dot(d, d);
+                                d *= 1e-6 * s / std::sqrt(r2);
+                                r2 = dot(d, d);
+                            }
+                            const double r = std::sqrt(r2);
+                            push += d * (0.5 * (s - r) / r);
+                        }
+                    }
+            // Bound the move so one pass never reorders the neighbourhood.
+            const double len = length(push) * params.strength;
+            moved[p] = len > 0.5 * s ? push * (0.5 * s / length(push)) : push * params.strength;
+        }
+    });
+    std::vector<Vec3d>& out = particles.position();
+    const double margin = 0.01 * spec.dx;
+    size_t count = 0;
+    for (size_t p = 0; p < out.size(); ++p) {
+        if (moved[p][0] == 0.0 && moved[p][1] == 0.0 && moved[p][2] == 0.0) continue;
+        out[p] = advection::pushOut(out[p] + moved[p], solids, spec, margin);
+        ++count;
+    }
+    return count;
+}
+
+} // namespace fabsim::separation

@@ -1,0 +1,80 @@
+/// @brief File formats: OBJ errors carry line numbers, VDB level sets round-trip, atomic writes
+/// leave nothing behind on failure.
+#include "fabsim/core/Error.h"
+#include "fabsim/io/AtomicFile.h"
+#include "fabsim/io/MeshIo.h"
+#include "fabsim/io/Vdb.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+using namespace fabsim;
+namespace fs = std::filesystem;
+
+namespace {
+fs::path tempFile(const std::string& name) { return fs::temp_directory_path() / ("fabsim_io_" + name); }
+} // namespace
+
+TEST(MeshIo, BadObjLinesAreReportedWithTheirLineNumber)
+{
+    const fs::path p = tempFile("bad.obj");
+    std::ofstream(p) << "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n";
+    try {
+        io::readObj(p);
+        FAIL();
+    } catch (const InputError& e) {
+        EXPECT_NE(std::string(e.what()).find("bad.obj:4"), std::string::npos) << e.what();
+    }
+    std::ofstream(p) << "# nothing\n";
+    EXPECT_THROW(io::readObj(p), InputError);
+    EXPECT_THROW(io::readObj(tempFile("missing.obj")), InputError);
+}
+
+TEST(MeshIo, ClosedMeshBecomesASignedDistance)
+{
+    const io::TriangleMesh mesh = io::readObj(fs::path(FABSIM_SOURCE_DIR) / "examples/meshes/paddle.obj");
+    const auto sdf = io::meshToSdf(mesh.vertices, mesh.triangles, 0.01, "paddle");
+    EXPECT_LT(sdf->signedDistance({0, 0, 0}), -0.015);            // inside the 4 cm thick board
+    EXPECT_NEAR(sdf->signedDistance({0.05, 0, 0}), 0.03, 0.005);   // 3 cm in front: inside the 4-voxel band
+    EXPECT_NEAR(sdf->signedDistance({0, 0, 0.27}), 0.02, 0.005);   // 2 cm above it
+    EXPECT_GT(sdf->signedDistance({0.3, 0, 0}), 0.04);             // beyond the band: positive, a lower bound
+}
+
+TEST(Vdb, LevelSetRoundTripsThroughAFile)
+{
+    const fs::path p = tempFile("sphere.vdb");
+    const ShapePtr sphere = makeSphere({0.5, 0.5, 0.5}, 0.3);
+    io::writeLevelSetVdb(p, *sphere, {Vec3d(0.1), Vec3d(0.9)}, 0.02, "sphere");
+    const auto sdf = io::loadLevelSetVdb(p);
+    for (const Vec3d& x : {Vec3d(0.5, 0.5, 0.81), Vec3d(0.5, 0.5, 0.5), Vec3d(0.2, 0.5, 0.5)}) {
+        const double d = sphere->signedDistance(x);
+        if (std::abs(d) < 0.05) {
+            EXPECT_NEAR(sdf->signedDistance(x), d, 0.005) << x[2];
+        } else {
+            EXPECT_EQ(sdf->signedDistance(x) < 0, d < 0);
+        }
+    }
+    EXPECT_THROW(io::loadLevelSetVdb(p, "no_such_grid"), InputError);
+    std::ofstream(tempFile("garbage.vdb")) << "not a vdb";
+    EXPECT_THROW(io::loadLevelSetVdb(tempFile("garbage.vdb")), InputError);
+}
+
+TEST(AtomicFile, FailedWritesLeaveNeitherTargetNorTemporary)
+{
+    const fs::path dir = tempFile("atomic");
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    EXPECT_THROW(io::writeFileAtomically(dir / "out.txt", [](std::ostream& out) {
+                     out << "half";
+                     throw IoError("simulated failure");
+                 }),
+                 IoError);
+    EXPECT_TRUE(fs::is_empty(dir));
+    io::writeFileAtomically(dir / "out.txt", [](std::ostream& out) { out << "whole"; });
+    std::ifstream in(dir / "out.txt");
+    std::string s;
+    in >> s;
+    EXPECT_EQ(s, "whole");
+    EXPECT_EQ(std::distance(fs::directory_iterator(dir), fs::directory_iterator()), 1);
+}

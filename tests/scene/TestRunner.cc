@@ -1,0 +1,101 @@
+/// @brief Running scenes: outputs exist and are complete, runs are reproducible, every example
+/// scene runs two coarse frames.
+#include "fabsim/io/Png.h"
+#include "fabsim/scene/Runner.h"
+
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+
+#include <fstream>
+
+using namespace fabsim;
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path freshDir(const std::string& name)
+{
+    const fs::path dir = fs::temp_directory_path() / ("fabsim_test_" + name);
+    fs::remove_all(dir);
+    return dir;
+}
+
+std::vector<nlohmann::json> readStats(const fs::path& file)
+{
+    std::vector<nlohmann::json> rows;
+    std::ifstream in(file);
+    std::string line;
+    while (std::getline(in, line)) rows.push_back(nlohmann::json::parse(line));
+    return rows;
+}
+
+/// Coarsen an example so two frames run in seconds: at most `cells` along the longest axis.
+scene::Scene coarse(const fs::path& file, int cells)
+{
+    std::ifstream in(file);
+    nlohmann::json j = nlohmann::json::parse(in);
+    nlohmann::json& domain = j["domain"];
+    domain.erase("voxel_size");
+    domain["resolution"] = cells;
+    j["output"]["preview"]["width"] = 160;
+    j["output"]["preview"]["height"] = 90;
+    return scene::parseScene(j, file.parent_path());
+}
+
+} // namespace
+
+TEST(Runner, SameSceneTwiceOnOneThreadGivesIdenticalStats)
+{
+    const tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+    scene::Scene s = coarse(fs::path(FABSIM_SOURCE_DIR) / "examples/dam_break.json", 16);
+    s.output = {false, false, false, false, false, {}};
+    std::vector<std::vector<nlohmann::json>> runs;
+    for (int r = 0; r < 2; ++r) {
+        const fs::path dir = freshDir("determinism" + std::to_string(r));
+        scene::RunOptions options;
+        options.outputDir = dir;
+        options.frames = 4;
+        scene::runScene(s, options);
+        runs.push_back(readStats(dir / "stats.jsonl"));
+    }
+    ASSERT_EQ(runs[0].size(), 5u);
+    ASSERT_EQ(runs[1].size(), 5u);
+    for (size_t f = 0; f < runs[0].size(); ++f) {
+        for (nlohmann::json* row : {&runs[0][f], &runs[1][f]}) {
+            row->erase("wall_seconds");
+            row->erase("stage_seconds");
+        }
+        EXPECT_EQ(runs[0][f].dump(), runs[1][f].dump()) << "frame " << f;
+    }
+}
+
+TEST(Runner, EveryExampleSceneRunsTwoCoarseFramesWithCompleteOutputs)
+{
+    int examples = 0;
+    for (const auto& entry : fs::directory_iterator(fs::path(FABSIM_SOURCE_DIR) / "examples")) {
+        if (entry.path().extension() != ".json") continue;
+        ++examples;
+        SCOPED_TRACE(entry.path().string());
+        const scene::Scene s = coarse(entry.path(), 24);
+        const fs::path dir = freshDir("example_" + entry.path().stem().string());
+        scene::RunOptions options;
+        options.outputDir = dir;
+        options.frames = 2;
+        const scene::RunSummary summary = scene::runScene(s, options);
+        EXPECT_EQ(summary.framesWritten, 2);
+        EXPECT_TRUE(fs::exists(dir / "scene.resolved.json"));
+        EXPECT_TRUE(fs::exists(dir / "summary.json"));
+        EXPECT_EQ(readStats(dir / "stats.jsonl").size(), 3u);
+        for (const char* f : {"particles/particles.0002.vdb", "surface/surface.0002.vdb", "surface/surface.0002.obj",
+                              "preview/preview.0002.png"})
+            EXPECT_TRUE(fs::exists(dir / f)) << f;
+        // The preview shows something besides sky: some pixels are water-blue.
+        const io::Image img = io::readPng(dir / "preview/preview.0002.png");
+        int water = 0;
+        for (size_t p = 0; p + 2 < img.rgb.size(); p += 3) water += img.rgb[p + 2] > img.rgb[p] + 60;
+        EXPECT_GT(water, 100);
+        for (const auto& e : fs::recursive_directory_iterator(dir))
+            EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << "left a temporary " << e.path();
+    }
+    EXPECT_GE(examples, 3);
+}

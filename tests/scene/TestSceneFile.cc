@@ -1,0 +1,139 @@
+/// @brief Scene files: every kind of bad input is rejected with its JSON path before simulating;
+/// the resolved scene reads back to the same simulation.
+#include "fabsim/core/Error.h"
+#include "fabsim/scene/Scene.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+using namespace fabsim;
+using nlohmann::json;
+
+namespace {
+
+json minimalScene()
+{
+    return json::parse(R"({
+      "version": 1,
+      "domain": {"min": [0, 0, 0], "max": [1, 1, 1], "resolution": 8},
+      "liquid": [{"shape": {"type": "box", "min": [0, 0, 0], "max": [0.5, 1, 0.5]}}]
+    })");
+}
+
+/// The InputError message for `scene`, or "" if it parsed.
+std::string errorOf(const json& scene)
+{
+    try {
+        scene::parseScene(scene, ".");
+    } catch (const InputError& e) {
+        return e.what();
+    }
+    return "";
+}
+
+std::filesystem::path writeTemp(const std::string& name, const std::string& text)
+{
+    const std::filesystem::path p = std::filesystem::temp_directory_path() / ("fabsim_test_" + name);
+    std::ofstream(p) << text;
+    return p;
+}
+
+} // namespace
+
+TEST(SceneFile, MinimalSceneParsesWithDocumentedDefaults)
+{
+    const scene::Scene s = scene::parseScene(minimalScene(), ".");
+    EXPECT_EQ(s.params.grid.resolution, Vec3i(8, 8, 8));
+    EXPECT_DOUBLE_EQ(s.params.grid.dx, 0.125);
+    EXPECT_EQ(s.params.transfer.scheme, transfer::Scheme::Apic);
+    EXPECT_EQ(s.params.seeding.particlesPerCell, 8);
+    EXPECT_EQ(s.resolved["solver"]["transfer"], "apic");
+    EXPECT_EQ(s.resolved["solver"]["pressure"]["tolerance"], 1e-6);
+    EXPECT_EQ(s.frames, 48);
+}
+
+TEST(SceneFile, ResolvedSceneReadsBackIdentically)
+{
+    const scene::Scene a = scene::parseScene(minimalScene(), ".");
+    const scene::Scene b = scene::parseScene(a.resolved, ".");
+    EXPECT_EQ(a.resolved.dump(), b.resolved.dump());
+}
+
+TEST(SceneFile, SyntaxErrorsNameTheLineAndColumn)
+{
+    const auto path = writeTemp("syntax.json", "{\n  \"version\": 1,\n  \"domain\": {\"min\": [0, 0, 0],,}\n}\n");
+    try {
+        scene::loadSceneFile(path);
+        FAIL() << "accepted a syntax error";
+    } catch (const InputError& e) {
+        EXPECT_NE(std::string(e.what()).find(":3:"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("syntax error"), std::string::npos) << e.what();
+    }
+}
+
+TEST(SceneFile, UnknownKeysAreRejectedWithASuggestion)
+{
+    json s = minimalScene();
+    s["solver"]["cfll"] = 2.0;
+    const std::string e = errorOf(s);
+    EXPECT_NE(e.find("solver.cfll: unknown key; did you mean \"cfl\"?"), std::string::npos) << e;
+}
+
+TEST(SceneFile, WrongTypesNameThePathAndTheType)
+{
+    json s = minimalScene();
+    s["solver"]["cfl"] = "fast";
+    EXPECT_NE(errorOf(s).find("solver.cfl: expected a number, got a string (\"fast\")"), std::string::npos) << errorOf(s);
+    s = minimalScene();
+    s["liquid"][0]["velocity"] = {1, 2};
+    EXPECT_NE(errorOf(s).find("liquid[0].velocity: expected an array of 3 numbers"), std::string::npos) << errorOf(s);
+}
+
+TEST(SceneFile, OutOfRangeValuesSayTheRuleAndTheValue)
+{
+    json s = minimalScene();
+    s["solver"]["cfl"] = -1;
+    EXPECT_NE(errorOf(s).find("solver.cfl: must be > 0, got -1"), std::string::npos) << errorOf(s);
+    s = minimalScene();
+    s["solver"]["flip_ratio"] = 1.5;
+    EXPECT_NE(errorOf(s).find("solver.flip_ratio: must be in [0, 1], got 1.5"), std::string::npos) << errorOf(s);
+    s = minimalScene();
+    s["solver"]["transfer"] = "apci";
+    EXPECT_NE(errorOf(s).find("solver.transfer: unknown value \"apci\""), std::string::npos) << errorOf(s);
+    EXPECT_NE(errorOf(s).find("did you mean \"apic\""), std::string::npos) << errorOf(s);
+}
+
+TEST(SceneFile, MissingMeshFilesNameTheFieldAndTheFile)
+{
+    json s = minimalScene();
+    s["solids"] = json::parse(R"([{"shape": {"type": "mesh", "file": "no/such/paddle.obj"}}])");
+    const std::string e = errorOf(s);
+    EXPECT_NE(e.find("solids[0].shape.file"), std::string::npos) << e;
+    EXPECT_NE(e.find("no/such/paddle.obj"), std::string::npos) << e;
+}
+
+TEST(SceneFile, StructuralMistakesAreCaught)
+{
+    json s = minimalScene();
+    s.erase("version");
+    EXPECT_NE(errorOf(s).find("version: required"), std::string::npos);
+    s = minimalScene();
+    s["version"] = 7;
+    EXPECT_NE(errorOf(s).find("version: scene version 7 is not supported"), std::string::npos);
+    s = minimalScene();
+    s["domain"]["voxel_size"] = 0.1;
+    EXPECT_NE(errorOf(s).find("domain: give exactly one of"), std::string::npos) << errorOf(s);
+    s = minimalScene();
+    s["solids"] = json::parse(R"([{"shape": {"type": "sphere", "center": [0.5,0.5,0.5], "radius": 0.1},
+        "motion": {"keyframes": [{"time": 1}, {"time": 0.5}]}}])");
+    EXPECT_NE(errorOf(s).find("solids[0].motion.keyframes[1].time: keyframe times must increase"), std::string::npos)
+        << errorOf(s);
+    s = minimalScene();
+    s["liquid"][0]["shape"] = json::parse(R"({"type": "intersection", "shapes": [
+        {"type": "box", "min": [0,0,0], "max": [0.1,0.1,0.1]}, {"type": "box", "min": [0.5,0.5,0.5], "max": [0.6,0.6,0.6]}]})");
+    EXPECT_NE(errorOf(s).find("liquid[0].shape: the shape is empty"), std::string::npos) << errorOf(s);
+    s = minimalScene();
+    s["probes"] = json::parse(R"([{"position": [3, 0, 0]}])");
+    EXPECT_NE(errorOf(s).find("probes[0].position: lies outside the domain"), std::string::npos) << errorOf(s);
+}
