@@ -9,36 +9,65 @@ void extrapolate(Array3<double>& u, Array3<uint8_t>& valid, int layers, const Ar
                  bool linearFirstLayer)
 {
     const Vec3i n = u.size();
-    Array3<uint8_t> next = valid;
-    for (int layer = 0; layer < layers; ++layer) {
-        parallelForLayers(n[2], [&](int k) {
-            for (int j = 0; j < n[1]; ++j)
-                for (int i = 0; i < n[0]; ++i) {
-                    if (valid(i, j, k) || (allowed && !(*allowed)(i, j, k))) continue;
-                    double sum = 0;
-                    int count = 0;
-                    const Vec3i c(i, j, k);
-                    for (int a = 0; a < 3; ++a)
-                        for (int d = -1; d <= 1; d += 2) {
-                            Vec3i nb = c;
-                            nb[a] += d;
-                            if (nb[a] < 0 || nb[a] >= n[a] || !valid(nb[0], nb[1], nb[2])) continue;
-                            Vec3i nb2 = nb;
-                            nb2[a] += d;
-                            const bool linear = linearFirstLayer && layer == 0 && nb2[a] >= 0 && nb2[a] < n[a] &&
-                                                valid(nb2[0], nb2[1], nb2[2]);
-                            sum += linear ? 2.0 * u(nb[0], nb[1], nb[2]) - u(nb2[0], nb2[1], nb2[2])
-                                          : u(nb[0], nb[1], nb[2]);
-                            ++count;
-                        }
-                    if (count == 0) continue;
-                    u(i, j, k) = sum / count;
-                    next(i, j, k) = 1;
-                }
-        });
-        // A face is written only while unknown, and unknown faces are never read in the same
-        // layer, so the sweep is race-free and independent of the thread count.
-        valid = next;
+    const Vec3<size_t> stride = u.strides();
+    const auto canFill = [&](size_t f) { return !valid[f] && (!allowed || (*allowed)[f]); };
+    const auto forEachNeighbour = [&](size_t f, auto&& fn) {
+        const Vec3i c(int(f % n[0]), int((f / n[0]) % n[1]), int(f / (size_t(n[0]) * n[1])));
+        for (int a = 0; a < 3; ++a) {
+            if (c[a] > 0) fn(f - stride[a], a, -1, c[a] - 1);
+            if (c[a] + 1 < n[a]) fn(f + stride[a], a, +1, c[a] + 1);
+        }
+    };
+
+    // The front: fillable faces touching a known one. Found with one scan, then grown ring by
+    // ring, so the cost follows the front's area instead of the grid's volume per ring.
+    std::vector<std::vector<uint32_t>> perLayer(static_cast<size_t>(n[2]));
+    parallelForLayers(n[2], [&](int k) {
+        for (int j = 0; j < n[1]; ++j)
+            for (int i = 0; i < n[0]; ++i) {
+                const size_t f = u.index(i, j, k);
+                if (!canFill(f)) continue;
+                bool touches = false;
+                forEachNeighbour(f, [&](size_t nb, int, int, int) { touches = touches || valid[nb]; });
+                if (touches) perLayer[size_t(k)].push_back(uint32_t(f));
+            }
+    });
+    std::vector<uint32_t> front;
+    for (const auto& l : perLayer) front.insert(front.end(), l.begin(), l.end());
+    std::vector<double> values;
+    std::vector<uint8_t> queued(u.count(), 0);
+    for (int layer = 0; layer < layers && !front.empty(); ++layer) {
+        values.assign(front.size(), 0.0);
+        // Jacobi: every front face reads only faces known before this ring.
+        parallelFor(0, front.size(), [&](size_t q) {
+            const size_t f = front[q];
+            const Vec3i c(int(f % n[0]), int((f / n[0]) % n[1]), int(f / (size_t(n[0]) * n[1])));
+            double sum = 0;
+            int count = 0;
+            forEachNeighbour(f, [&](size_t nb, int a, int d, int cNb) {
+                if (!valid[nb]) return;
+                const int c2 = cNb + d;
+                const size_t nb2 = d > 0 ? nb + stride[a] : nb - stride[a];
+                const bool linear = linearFirstLayer && layer == 0 && c2 >= 0 && c2 < n[a] && valid[nb2];
+                sum += linear ? 2.0 * u[nb] - u[nb2] : u[nb];
+                ++count;
+                (void)c;
+            });
+            values[q] = count > 0 ? sum / count : 0.0;
+        }, 1024);
+        for (size_t q = 0; q < front.size(); ++q) {
+            u[front[q]] = values[q];
+            valid[front[q]] = 1;
+        }
+        if (layer + 1 == layers) break;
+        std::vector<uint32_t> next;
+        for (const uint32_t f : front)
+            forEachNeighbour(f, [&](size_t nb, int, int, int) {
+                if (!canFill(nb) || queued[nb]) return;
+                queued[nb] = 1;
+                next.push_back(uint32_t(nb));
+            });
+        front.swap(next);
     }
 }
 

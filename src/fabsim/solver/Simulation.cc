@@ -49,7 +49,11 @@ StepReport Simulation::advance(double dt)
     forces::applyGravity(mGrid, mParams.gravity, dt, times);
     surface::buildLiquidSdf(mParticles, mCellStart, mGrid, mParams.surface, times);
     // Boundary value solve [SS17 Fig. 5 step 3]: FAB material velocities join the solids here (issue #3).
-    boundary::rasterize(solids, mGrid, times);
+    // Static boundaries are rasterised once; anything keyframed is rasterised every step.
+    bool moving = false;
+    for (const KinematicSolid& s : mSolids) moving = moving || !s.shape.motion.isStatic();
+    if (moving || !mBoundaryRasterised) boundary::rasterize(solids, mGrid, times);
+    mBoundaryRasterised = true;
     report.pressure = projection::makeIncompressible(mGrid, dt, mParams.pressure, mPressureSolver, mPoisson,
                                                      volumeControlDivergence(dt), times);
     extrapolation::extrapolateVelocity(mGrid, layers, times);

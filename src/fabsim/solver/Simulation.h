@@ -115,6 +115,7 @@ private:
     double mVolumePerParticle = 0.0; ///< target liquid volume / particle count, set at the first step
     double mVolumeErrorIntegral = 0.0;
     uint64_t mStep = 0;
+    bool mBoundaryRasterised = false;
     StageTimes mTimes;
 };
 

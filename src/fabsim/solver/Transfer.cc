@@ -9,6 +9,32 @@ namespace {
 
 constexpr int kSlabLayers = 3;
 
+/// One axis of a quadratic stencil clipped to [0, n): node indices clamped into range (with
+/// zero weight where clamped, so loops need no bounds checks), weights as used by the transfer.
+struct Stencil {
+    int node[3];
+    double w[3];
+    double offset[3]; ///< node - g (scatter) or node - mean of kept nodes (gather), in cells
+    double variance = 0.25;
+    bool complete = true;
+};
+
+/// Scatter stencil: the kernel's own weights, out-of-range nodes dropped.
+inline Stencil scatterStencil(double g, int n)
+{
+    const QuadraticWeights q(g);
+    Stencil s;
+    for (int c = 0; c < 3; ++c) {
+        const int node = q.base + c;
+        const bool inside = node >= 0 && node < n;
+        s.node[c] = std::clamp(node, 0, n - 1);
+        s.w[c] = inside ? q.w[c] : 0.0;
+        s.offset[c] = node - g;
+        s.complete = s.complete && inside;
+    }
+    return s;
+}
+
 /// Scatter particles [begin, end) into the momentum/weight arrays of every axis.
 void scatterRange(const Particles& particles, size_t begin, size_t end, const GridSpec& spec, bool apic,
                   FaceField& momentum, FaceField& weight)
@@ -19,28 +45,26 @@ void scatterRange(const Particles& particles, size_t begin, size_t end, const Gr
     for (size_t p = begin; p < end; ++p) {
         const Vec3d& xp = xs[p];
         for (int axis = 0; axis < 3; ++axis) {
-            Array3<double>& mom = momentum[axis];
-            Array3<double>& wsum = weight[axis];
-            const Vec3i n = mom.size();
+            double* mom = momentum[axis].data();
+            double* wsum = weight[axis].data();
+            const Vec3i n = momentum[axis].size();
             const Vec3d g = faceGridCoord(spec, axis, xp);
-            const QuadraticWeights wx(g[0]), wy(g[1]), wz(g[2]);
+            const Stencil sx = scatterStencil(g[0], n[0]), sy = scatterStencil(g[1], n[1]), sz = scatterStencil(g[2], n[2]);
             const double vp = vs[p][axis];
             // APIC: the node receives v_a + C_a . (x_i - x_p), with x_i - x_p = dx (node - g).
             const Vec3d c = apic ? particles.affine()[p].row(axis) * dx : Vec3d(0.0);
+            const double ax[3] = {vp + c[0] * sx.offset[0], vp + c[0] * sx.offset[1], vp + c[0] * sx.offset[2]};
             for (int c2 = 0; c2 < 3; ++c2) {
-                const int k = wz.base + c2;
-                if (k < 0 || k >= n[2]) continue;
+                if (sz.w[c2] == 0.0) continue;
                 for (int c1 = 0; c1 < 3; ++c1) {
-                    const int j = wy.base + c1;
-                    if (j < 0 || j >= n[1]) continue;
-                    const double wyz = wy.w[c1] * wz.w[c2];
-                    const double ayz = c[1] * (j - g[1]) + c[2] * (k - g[2]);
+                    const double wyz = sy.w[c1] * sz.w[c2];
+                    if (wyz == 0.0) continue;
+                    const double ayz = c[1] * sy.offset[c1] + c[2] * sz.offset[c2];
+                    const size_t row = size_t(n[0]) * (size_t(sy.node[c1]) + size_t(n[1]) * size_t(sz.node[c2]));
                     for (int c0 = 0; c0 < 3; ++c0) {
-                        const int i = wx.base + c0;
-                        if (i < 0 || i >= n[0]) continue;
-                        const double w = wx.w[c0] * wyz;
-                        const size_t idx = mom.index(i, j, k);
-                        mom[idx] += w * (vp + c[0] * (i - g[0]) + ayz);
+                        const double w = sx.w[c0] * wyz;
+                        const size_t idx = row + size_t(sx.node[c0]);
+                        mom[idx] += w * (ax[c0] + ayz);
                         wsum[idx] += w;
                     }
                 }
@@ -91,35 +115,24 @@ void particlesToGrid(const Particles& particles, const std::vector<uint32_t>& ce
 
 namespace {
 
-/// One axis of a clipped quadratic stencil: in-range weights renormalised, their mean node
-/// position and variance (node units). For a full stencil mean = g and variance = 1/4.
-struct AxisStencil {
-    int base = 0, first = 0, last = -1;
-    double w[3] = {0, 0, 0};
-    double mean = 0, variance = 0;
-
-    AxisStencil(double g, int n)
-    {
-        const QuadraticWeights q(g);
-        base = q.base;
-        double sum = 0;
-        for (int c = 0; c < 3; ++c) {
-            const int node = base + c;
-            if (node < 0 || node >= n) continue;
-            w[c] = q.w[c];
-            sum += w[c];
-            if (last < first) first = c;
-            last = c;
-        }
-        if (sum <= 0) return;
-        for (int c = first; c <= last; ++c) {
-            w[c] /= sum;
-            mean += w[c] * (base + c);
-        }
-        for (int c = first; c <= last; ++c) variance += w[c] * (base + c - mean) * (base + c - mean);
+/// Gather stencil: in-range weights renormalised (constants stay exact), offsets from the kept
+/// nodes' mean, and their variance (for a full stencil mean = g and variance = 1/4).
+inline Stencil gatherStencil(double g, int n)
+{
+    Stencil s = scatterStencil(g, n);
+    const double sum = s.w[0] + s.w[1] + s.w[2];
+    double mean = 0.0;
+    for (int c = 0; c < 3; ++c) {
+        s.w[c] /= sum;
+        mean += s.w[c] * (s.offset[c] + g);
     }
-    bool isComplete() const { return first == 0 && last == 2; }
-};
+    s.variance = 0.0;
+    for (int c = 0; c < 3; ++c) {
+        s.offset[c] += g - mean;
+        s.variance += s.w[c] * s.offset[c] * s.offset[c];
+    }
+    return s;
+}
 
 } // namespace
 
@@ -138,41 +151,40 @@ void gridToParticles(const MacGrid& grid, Particles& particles, const Params& pa
         Vec3d vNew, vOld;
         Mat3d c;
         for (int axis = 0; axis < 3; ++axis) {
-            const Array3<double>& u = grid.velocity()[axis];
-            const Array3<double>& u0 = grid.transferredVelocity()[axis];
-            const Vec3i n = u.size();
+            const double* u = grid.velocity()[axis].data();
+            const double* u0 = grid.transferredVelocity()[axis].data();
+            const Vec3i n = grid.velocity()[axis].size();
             const Vec3d g = faceGridCoord(spec, axis, xp);
-            // Stencils clipped by the domain are renormalised per axis, so constants stay
-            // exact. Along a clipped axis the APIC gradient is dropped (PIC there): with one
-            // or two nodes left, the gradient is a one-sided difference that P2G would then
-            // apply 1.5 dx away, which feeds energy into the flow at walls until it blows up.
-            const AxisStencil sx(g[0], n[0]), sy(g[1], n[1]), sz(g[2], n[2]);
-            double sum = 0, sumOld = 0;
-            Vec3d grad(0.0);
-            for (int c2 = sz.first; c2 <= sz.last; ++c2) {
-                const int k = sz.base + c2;
-                for (int c1 = sy.first; c1 <= sy.last; ++c1) {
-                    const int j = sy.base + c1;
+            const Stencil sx = gatherStencil(g[0], n[0]), sy = gatherStencil(g[1], n[1]), sz = gatherStencil(g[2], n[2]);
+            double sum = 0, sumOld = 0, gx = 0, gy = 0, gz = 0;
+            for (int c2 = 0; c2 < 3; ++c2) {
+                for (int c1 = 0; c1 < 3; ++c1) {
                     const double wyz = sy.w[c1] * sz.w[c2];
-                    for (int c0 = sx.first; c0 <= sx.last; ++c0) {
-                        const int i = sx.base + c0;
-                        const double w = sx.w[c0] * wyz;
-                        const size_t idx = u.index(i, j, k);
-                        const double ui = u[idx];
-                        sum += w * ui;
-                        if (flip) sumOld += w * u0[idx];
-                        if (apic) grad += Vec3d(i - sx.mean, j - sy.mean, k - sz.mean) * (w * ui);
+                    if (wyz == 0.0) continue;
+                    const size_t row = size_t(n[0]) * (size_t(sy.node[c1]) + size_t(n[1]) * size_t(sz.node[c2]));
+                    const double a0 = u[row + size_t(sx.node[0])], a1 = u[row + size_t(sx.node[1])],
+                                 a2 = u[row + size_t(sx.node[2])];
+                    const double rowSum = sx.w[0] * a0 + sx.w[1] * a1 + sx.w[2] * a2;
+                    sum += wyz * rowSum;
+                    if (flip)
+                        sumOld += wyz * (sx.w[0] * u0[row + size_t(sx.node[0])] + sx.w[1] * u0[row + size_t(sx.node[1])] +
+                                         sx.w[2] * u0[row + size_t(sx.node[2])]);
+                    if (apic) {
+                        gx += wyz * (sx.w[0] * sx.offset[0] * a0 + sx.w[1] * sx.offset[1] * a1 + sx.w[2] * sx.offset[2] * a2);
+                        gy += wyz * sy.offset[c1] * rowSum;
+                        gz += wyz * sz.offset[c2] * rowSum;
                     }
                 }
             }
             vNew[axis] = sum;
             vOld[axis] = sumOld;
             if (apic) {
-                const AxisStencil* s3[3] = {&sx, &sy, &sz};
-                Vec3d row;
-                for (int d = 0; d < 3; ++d)
-                    row[d] = s3[d]->isComplete() ? grad[d] / (s3[d]->variance * dx) : 0.0;
-                c.setRow(axis, row);
+                // C_a = sum w u (x_i - x_p)^T D^-1 with D = variance dx^2 per axis [Jiang et al. 2015,
+                // eq. 10]. Along a clipped axis the gradient is dropped (PIC there): with one or two
+                // nodes left it is a one-sided difference that P2G would then apply 1.5 dx away,
+                // which feeds energy into the flow at walls until it blows up.
+                c.setRow(axis, Vec3d(sx.complete ? gx / (sx.variance * dx) : 0.0, sy.complete ? gy / (sy.variance * dx) : 0.0,
+                                     sz.complete ? gz / (sz.variance * dx) : 0.0));
             }
         }
         if (flip) vs[p] = (vs[p] + vNew - vOld) * r + vNew * (1.0 - r);
