@@ -39,6 +39,11 @@ add_library(fabsim_core
 target_include_directories(fabsim_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(fabsim_core PUBLIC TBB::tbb PRIVATE fabsim_warnings)
 
+add_library(fabsim_fab
+  src/fabsim/fab/Fab.cc
+  src/fabsim/fab/MaterialVelocity.cc)
+target_link_libraries(fabsim_fab PUBLIC fabsim_core PRIVATE fabsim_warnings)
+
 add_library(fabsim_solver
   src/fabsim/solver/Advection.cc
   src/fabsim/solver/Boundary.cc
@@ -52,7 +57,7 @@ add_library(fabsim_solver
   src/fabsim/solver/Separation.cc
   src/fabsim/solver/Simulation.cc
   src/fabsim/solver/Transfer.cc)
-target_link_libraries(fabsim_solver PUBLIC fabsim_core fabsim_io PRIVATE fabsim_warnings)
+target_link_libraries(fabsim_solver PUBLIC fabsim_core fabsim_fab fabsim_io PRIVATE fabsim_warnings)
 
 # OpenVDB stays inside io/Vdb*.cc: nothing else includes its headers.
 add_library(fabsim_io

@@ -25,6 +25,9 @@ public:
     virtual Aabb bounds() const = 0;
     /// Upper bound of |velocity| over the boundary's support, for the CFL condition.
     virtual double maxSpeed() const = 0;
+    /// True when every grid cell whose centre is inside is a boundary cell with all faces closed
+    /// (FABs: the material there is prescribed, never solved for). Solids keep fractional faces.
+    virtual bool closesCells() const { return false; }
 };
 
 using BoundaryList = std::vector<std::shared_ptr<const BoundaryField>>;

@@ -12,6 +12,7 @@ void MacGrid::reset(const GridSpec& spec)
     mOpen.resize(spec, 1.0);
     mBoundaryVelocity.resize(spec);
     mValid.resize(spec);
+    mPrescribed.resize(spec);
     mSolidPhi.resize(spec.nodeResolution(), 1e30);
     mSolidOwner.resize(spec.nodeResolution(), -1);
     mLiquidPhi.resize(spec.resolution, 1e30);

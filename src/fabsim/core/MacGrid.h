@@ -109,6 +109,9 @@ public:
     /// Velocity prescribed by the boundary (kinematic solid or FAB material velocity) per face.
     FaceField& boundaryVelocity() { return mBoundaryVelocity; }
     const FaceField& boundaryVelocity() const { return mBoundaryVelocity; }
+    /// 1 on faces of cells inside a FAB: their whole velocity is prescribed (the material's).
+    FaceMask& prescribed() { return mPrescribed; }
+    const FaceMask& prescribed() const { return mPrescribed; }
     /// Signed distance to the union of solids at cell corners (negative inside), metres.
     Array3<double>& solidPhi() { return mSolidPhi; }
     const Array3<double>& solidPhi() const { return mSolidPhi; }
@@ -147,7 +150,7 @@ public:
 private:
     GridSpec mSpec;
     FaceField mVelocity, mTransferred, mWeight, mOpen, mBoundaryVelocity;
-    FaceMask mValid;
+    FaceMask mValid, mPrescribed;
     Array3<double> mSolidPhi, mLiquidPhi, mPressure;
     Array3<int16_t> mSolidOwner;
 };

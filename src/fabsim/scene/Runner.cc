@@ -71,6 +71,7 @@ void writeFrameFiles(const Scene& scene, const Simulation& sim, const fs::path& 
 
 nlohmann::json frameStats(int frame, const Simulation& sim, const FrameReport& r, double volume, double wall)
 {
+    const double particleVolume = std::pow(sim.params().grid.dx, 3) / sim.params().seeding.particlesPerCell;
     nlohmann::json j;
     j["frame"] = frame;
     j["time"] = sim.time();
@@ -89,6 +90,19 @@ nlohmann::json frameStats(int frame, const Simulation& sim, const FrameReport& r
     nlohmann::json stages = nlohmann::json::object();
     for (size_t s = 0; s < r.times.seconds.size(); ++s) stages[std::string(kStageNames[s])] = r.times.seconds[s];
     j["stage_seconds"] = stages;
+    if (!sim.fabs().empty()) {
+        nlohmann::json fabs = nlohmann::json::array();
+        for (size_t f = 0; f < sim.fabs().size(); ++f) {
+            const fab::FabCounts c = f < r.fabCounts.size() ? r.fabCounts[f] : fab::FabCounts{};
+            fabs.push_back({{"name", sim.fabs()[f].name},
+                            {"seeded", c.seeded},
+                            {"deleted", c.deleted},
+                            {"sourced_volume", double(c.seeded) * particleVolume},
+                            {"sunk_volume", double(c.deleted) * particleVolume}});
+        }
+        j["fabs"] = fabs;
+        j["fab_temporary_particles"] = r.temporaryParticles;
+    }
     return j;
 }
 
@@ -129,7 +143,7 @@ RunSummary runScene(const Scene& scene, const RunOptions& options)
     LineLog probes(dir / "probes.csv", "frame,time,probe,x,y,z,height,reference_height\n");
 
     sim.updateSurface();
-    summary.initialVolume = surface::liquidVolume(sim.grid());
+    summary.initialVolume = sim.simulatedVolume();
     writeFrameFiles(scene, sim, dir, 0);
     stats.append(frameStats(0, sim, FrameReport{}, summary.initialVolume, 0.0).dump());
     stats.flush();
@@ -161,7 +175,7 @@ RunSummary runScene(const Scene& scene, const RunOptions& options)
         });
         // The step left the liquid phi of its start; outputs show the end of the frame.
         sim.updateSurface();
-        const double volume = surface::liquidVolume(sim.grid());
+        const double volume = sim.simulatedVolume();
         writeFrameFiles(scene, sim, dir, frame);
         const double wall = std::chrono::duration<double>(Clock::now() - frameStart).count();
         stats.append(frameStats(frame, sim, report, volume, wall).dump());

@@ -139,6 +139,44 @@ RigidMotion readMotion(JsonObject o)
     return RigidMotion(std::move(keys), pivot);
 }
 
+enum class MaterialType { Constant, Rigid, Shape };
+
+fab::Fab readFab(JsonObject o, const std::filesystem::path& baseDir, double dx, int index)
+{
+    fab::Fab f;
+    f.name = o.string("name", "fab" + std::to_string(index));
+    JsonObject shape = o.object("shape", true);
+    f.shape.shape = readShape(shape, baseDir, 0.5 * dx);
+    f.shape.motion = readMotion(o.object("motion"));
+    JsonObject m = o.object("material", true);
+    if (!m.has("type")) throw InputError(m.childPath("type"), "required; one of \"constant\", \"rigid\", \"shape\"");
+    const MaterialType type = m.enumeration<MaterialType>(
+        "type", MaterialType::Constant,
+        {{"constant", MaterialType::Constant}, {"rigid", MaterialType::Rigid}, {"shape", MaterialType::Shape}});
+    switch (type) {
+    case MaterialType::Constant: f.material = fab::makeConstantVelocity(m.requiredVec3("velocity")); break;
+    case MaterialType::Rigid: {
+        const Vec3d v = m.vec3("velocity", Vec3d(0.0));
+        const Vec3d w = m.vec3("angular_velocity_degrees", Vec3d(0.0)) * (kPi / 180.0);
+        f.material = fab::makeRigidVelocity(v, w, m.vec3("center", Vec3d(0.0)));
+        break;
+    }
+    case MaterialType::Shape: f.material = nullptr; break; // the naive kinematic wall, for comparison
+    }
+    m.finish();
+    JsonObject d = o.object("damping");
+    f.damping.width = d.number("width", 0.0, Range::nonNegative());
+    f.damping.strength = d.number("strength", 0.0, Range::nonNegative());
+    f.damping.profile = d.enumeration<fab::DampingProfile>(
+        "profile", fab::DampingProfile::Quadratic,
+        {{"linear", fab::DampingProfile::Linear}, {"quadratic", fab::DampingProfile::Quadratic},
+         {"smooth", fab::DampingProfile::Smooth}});
+    d.finish();
+    f.bandMargin = o.number("band_margin", f.bandMargin, Range::closed(0.0, 16.0));
+    o.finish();
+    return f;
+}
+
 void readOutput(JsonObject o, OutputSettings& out)
 {
     {
@@ -215,6 +253,18 @@ Scene parseScene(const nlohmann::json& json, const std::filesystem::path& baseDi
         s.finish();
         scene.solids.push_back(std::move(solid));
     }
+    index = 0;
+    for (JsonObject f : root.objects("fabs")) scene.fabs.push_back(readFab(f, baseDir, dx, index++));
+    if (root.has("kill_box")) {
+        JsonObject k = root.object("kill_box");
+        const Vec3d lo = k.requiredVec3("min"), hi = k.requiredVec3("max");
+        for (int a = 0; a < 3; ++a)
+            if (hi[a] <= lo[a])
+                throw InputError(k.childPath("max"), "the kill box is inverted or empty on axis " + std::to_string(a) +
+                                                         " (max must exceed min)");
+        k.finish();
+        scene.killBox = Aabb{lo, hi};
+    }
     const Aabb domain{scene.params.grid.origin, scene.params.grid.maxCorner()};
     index = 0;
     for (JsonObject p : root.objects("probes")) {
@@ -251,7 +301,7 @@ Scene loadSceneFile(const std::filesystem::path& path)
 
 Simulation makeSimulation(const Scene& scene)
 {
-    Simulation sim(scene.params, scene.solids);
+    Simulation sim(scene.params, scene.solids, scene.fabs, scene.killBox);
     for (const LiquidRegion& l : scene.liquids) sim.addLiquid(*l.shape, l.velocity);
     return sim;
 }

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -39,6 +40,8 @@ struct Scene {
     std::string description;
     SimulationParams params;
     std::vector<KinematicSolid> solids;
+    std::vector<fab::Fab> fabs;
+    std::optional<Aabb> killBox;
     std::vector<LiquidRegion> liquids;
     std::vector<Probe> probes;
     OutputSettings output;

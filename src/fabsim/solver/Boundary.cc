@@ -116,6 +116,50 @@ void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times)
                 }
         });
     }
+    closeBoundaryCells(boundaries, grid);
+}
+
+void closeBoundaryCells(const BoundaryList& boundaries, MacGrid& grid)
+{
+    // Cells whose centre lies inside a cell-closing boundary (a FAB) are boundary cells: every
+    // face they touch is closed and carries that boundary's velocity [SS17 Sec. 4.1].
+    const GridSpec& spec = grid.spec();
+    Array3<int16_t> closer(spec.resolution, -1);
+    for (int axis = 0; axis < 3; ++axis) grid.prescribed()[axis].fill(0);
+    bool any = false;
+    for (size_t b = 0; b < boundaries.size(); ++b) {
+        if (!boundaries[b]->closesCells()) continue;
+        any = true;
+        const BoundaryField& field = *boundaries[b];
+        parallelForLayers(spec.resolution[2], [&](int k) {
+            for (int j = 0; j < spec.resolution[1]; ++j)
+                for (int i = 0; i < spec.resolution[0]; ++i)
+                    if (closer(i, j, k) < 0 && field.signedDistance(spec.cellCenter(i, j, k)) < 0.0)
+                        closer(i, j, k) = int16_t(b);
+        });
+    }
+    if (!any) return;
+    for (int axis = 0; axis < 3; ++axis) {
+        Array3<double>& open = grid.openFraction()[axis];
+        Array3<double>& ub = grid.boundaryVelocity()[axis];
+        const Vec3i n = open.size();
+        parallelForLayers(n[2], [&](int k) {
+            for (int j = 0; j < n[1]; ++j)
+                for (int i = 0; i < n[0]; ++i) {
+                    Vec3i lo(i, j, k);
+                    lo[axis] -= 1;
+                    const int16_t a = lo[axis] >= 0 ? closer(lo[0], lo[1], lo[2]) : int16_t(-1);
+                    const int16_t c = i < spec.resolution[0] && j < spec.resolution[1] && k < spec.resolution[2]
+                                          ? closer(i, j, k)
+                                          : int16_t(-1);
+                    const int16_t owner = a >= 0 ? a : c;
+                    if (owner < 0) continue;
+                    open(i, j, k) = 0.0;
+                    ub(i, j, k) = boundaries[size_t(owner)]->velocity(spec.faceCenter(axis, i, j, k))[axis];
+                    grid.prescribed()[axis](i, j, k) = 1;
+                }
+        });
+    }
 }
 
 } // namespace fabsim::boundary

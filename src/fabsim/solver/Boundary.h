@@ -21,4 +21,8 @@ double areaFractionInside(double p00, double p10, double p01, double p11);
 
 void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times = nullptr);
 
+/// Close every face of the cells whose centre is inside a boundary that `closesCells()` (FABs),
+/// with that boundary's velocity. Called by `rasterize`.
+void closeBoundaryCells(const BoundaryList& boundaries, MacGrid& grid);
+
 } // namespace fabsim::boundary

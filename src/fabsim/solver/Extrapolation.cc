@@ -97,6 +97,10 @@ void applyBoundaryVelocity(MacGrid& grid, StageTimes* times)
                         u(i, j, k) = 0.0;
                         continue;
                     }
+                    if (grid.prescribed()[axis](i, j, k)) { // inside a FAB: the material velocity
+                        u(i, j, k) = ub(i, j, k);
+                        continue;
+                    }
                     const Vec3d x = spec.faceCenter(axis, i, j, k);
                     Vec3d g;
                     for (int a = 0; a < 3; ++a) {

@@ -8,7 +8,7 @@ namespace fabsim::reseeding {
 Report adjustParticleCount(Particles& particles, const MacGrid& grid, const seeding::Params& seed, uint64_t step,
                            const Params& params, StageTimes* times)
 {
-    ScopedStageTimer timer(times, Stage::MaterialSet);
+    ScopedStageTimer timer(times, Stage::Reseeding);
     Report report;
     if (!params.enabled) return report;
     const GridSpec& spec = grid.spec();

@@ -16,6 +16,7 @@
 #include "fabsim/core/MacGrid.h"
 #include "fabsim/core/Particles.h"
 #include "fabsim/core/Shape.h"
+#include "fabsim/core/Strata.h"
 
 #include <cstdint>
 
@@ -34,48 +35,18 @@ struct Params {
 size_t seedShape(Particles& particles, const GridSpec& spec, const Shape& shape, const Vec3d& velocity,
                  const BoundaryList& solids, const Params& params);
 
-/// Sample positions for cell `c`, in the same order `seedShape` uses.
+/// Sample positions for cell `c` (the strata points `seedShape` uses), optionally without
+/// jitter along `normal`.
 template <typename Fn>
-void forEachSeedPoint(const GridSpec& spec, const Vec3i& c, const Params& params, Fn&& fn);
-
-/// As above, with the jitter along `normal` (unit, or zero for none) removed.
-template <typename Fn>
-void forEachSeedPoint(const GridSpec& spec, const Vec3i& c, const Params& params, const Vec3d& normal, Fn&& fn);
-
-} // namespace fabsim::seeding
-
-#include "fabsim/core/Random.h"
-
-namespace fabsim::seeding {
+void forEachSeedPoint(const GridSpec& spec, const Vec3i& c, const Params& params, const Vec3d& normal, Fn&& fn)
+{
+    forEachStratumPoint(spec, c, params.particlesPerCell, params.seed, params.jitter, normal, fn);
+}
 
 template <typename Fn>
 void forEachSeedPoint(const GridSpec& spec, const Vec3i& c, const Params& params, Fn&& fn)
 {
-    forEachSeedPoint(spec, c, params, Vec3d(0.0), fn);
-}
-
-template <typename Fn>
-void forEachSeedPoint(const GridSpec& spec, const Vec3i& c, const Params& params, const Vec3d& normal, Fn&& fn)
-{
-    const int ppc = params.particlesPerCell;
-    const int s = int(std::lround(std::cbrt(double(ppc))));
-    const bool stratified = s * s * s == ppc;
-    const uint64_t key = uint64_t(c[0]) + uint64_t(spec.resolution[0]) * (uint64_t(c[1]) + uint64_t(spec.resolution[1]) * uint64_t(c[2]));
-    const Vec3d corner = spec.node(c[0], c[1], c[2]);
-    for (int n = 0; n < ppc; ++n) {
-        Vec3d x, offset;
-        for (int a = 0; a < 3; ++a) {
-            const double u = uniform01(params.seed, key, uint64_t(n) * 3 + uint64_t(a));
-            if (stratified) {
-                const int cell = a == 0 ? n % s : a == 1 ? (n / s) % s : n / (s * s);
-                x[a] = corner[a] + spec.dx * (cell + 0.5) / s;
-                offset[a] = spec.dx * params.jitter * (u - 0.5) / s;
-            } else {
-                x[a] = corner[a] + spec.dx * u;
-            }
-        }
-        fn(x + offset - normal * dot(offset, normal));
-    }
+    forEachStratumPoint(spec, c, params.particlesPerCell, params.seed, params.jitter, Vec3d(0.0), fn);
 }
 
 } // namespace fabsim::seeding

@@ -10,8 +10,10 @@
 
 namespace fabsim {
 
-Simulation::Simulation(SimulationParams params, std::vector<KinematicSolid> solids)
-    : mParams(std::move(params)), mSolids(std::move(solids)), mGrid(mParams.grid)
+Simulation::Simulation(SimulationParams params, std::vector<KinematicSolid> solids, std::vector<fab::Fab> fabs,
+                       std::optional<Aabb> killBox)
+    : mParams(std::move(params)), mSolids(std::move(solids)), mFabs(std::move(fabs)), mKillBox(killBox),
+      mGrid(mParams.grid)
 {
     mParticles.setHasAffine(mParams.transfer.scheme == transfer::Scheme::Apic);
 }
@@ -38,6 +40,8 @@ StepReport Simulation::advance(double dt)
     const int layers = mParams.extrapolationLayers > 0 ? mParams.extrapolationLayers
                                                        : int(std::ceil(mParams.cfl)) + 2;
     const BoundaryList solids = solidsAt(tEnd);
+    BoundaryList boundaries = solids;
+    for (const auto& f : fab::fabBoundaries(mFabs, tEnd)) boundaries.push_back(f);
 
     {
         ScopedStageTimer timer(times, Stage::Sort);
@@ -48,21 +52,32 @@ StepReport Simulation::advance(double dt)
     mGrid.transferredVelocity() = mGrid.velocity(); // u* before forces, for the FLIP increment
     forces::applyGravity(mGrid, mParams.gravity, dt, times);
     surface::buildLiquidSdf(mParticles, mCellStart, mGrid, mParams.surface, times);
-    // Boundary value solve [SS17 Fig. 5 step 3]: FAB material velocities join the solids here (issue #3).
-    // Static boundaries are rasterised once; anything keyframed is rasterised every step.
-    bool moving = false;
+    const double divergence = volumeControlDivergence(dt); // measured on the simulated liquid only
+    fab::uniteWithFabs(mFabs, mTime, mGrid);
+    // Boundary value solve [SS17 Fig. 5 step 3]: solids impose their shape velocity, FABs their
+    // material velocity. Static solids are rasterised once.
+    bool moving = !mFabs.empty();
     for (const KinematicSolid& s : mSolids) moving = moving || !s.shape.motion.isStatic();
-    if (moving || !mBoundaryRasterised) boundary::rasterize(solids, mGrid, times);
+    if (moving || !mBoundaryRasterised) boundary::rasterize(boundaries, mGrid, times);
     mBoundaryRasterised = true;
-    report.pressure = projection::makeIncompressible(mGrid, dt, mParams.pressure, mPressureSolver, mPoisson,
-                                                     volumeControlDivergence(dt), times);
+    report.pressure = projection::makeIncompressible(mGrid, dt, mParams.pressure, mPressureSolver, mPoisson, divergence,
+                                                     times);
     extrapolation::extrapolateVelocity(mGrid, layers, times);
     extrapolation::applyBoundaryVelocity(mGrid, times);
     transfer::gridToParticles(mGrid, mParticles, mParams.transfer, times);
+    fab::applyDamping(mParticles, mFabs, tEnd, dt);
     advection::moveParticles(mParticles, mGrid, solids, dt, times);
     separation::separateParticles(mParticles, mParams.grid, solids, mParams.seeding.particlesPerCell,
                                   mParams.separation, times);
-    // Material set update [SS17 Fig. 5 step 6]: FAB deletion and seeding join here (issue #3).
+    {
+        // Material set update [SS17 Fig. 5 step 6]: FAB deletion and seeding, kill box.
+        ScopedStageTimer timer(times, Stage::MaterialSet);
+        const fab::SeedingSettings seeding{mParams.seeding.particlesPerCell, mParams.seeding.seed, mParams.seeding.jitter,
+                                           mParticles.hasAffine()};
+        report.fabs = fab::updateMaterialSet(mParticles, mFabs, mKillBox, mParams.grid, solids, seeding, mTime, dt, mStep);
+        report.seeded += report.fabs.seeded();
+        report.deleted += report.fabs.deleted();
+    }
     const reseeding::Report counts =
         reseeding::adjustParticleCount(mParticles, mGrid, mParams.seeding, mStep, mParams.reseeding, times);
     report.seeded += counts.added;
@@ -74,7 +89,9 @@ StepReport Simulation::advance(double dt)
 
 double Simulation::volumeControlDivergence(double dt)
 {
-    if (!mParams.volumeControl || mParticles.empty()) return 0.0;
+    // With FABs the liquid's volume changes by design (sources, sinks), and the particle-built
+    // surface meets the FAB material at a seam whose volume per particle is not that of the bulk.
+    if (!mParams.volumeControl || mParticles.empty() || !mFabs.empty()) return 0.0;
     const double volume = surface::liquidVolume(mGrid);
     if (mVolumePerParticle == 0.0) mVolumePerParticle = volume / double(mParticles.size());
     const double target = mVolumePerParticle * double(mParticles.size());
@@ -97,6 +114,7 @@ double Simulation::cflTimeStep() const
 {
     double speed = maxParticleSpeed();
     for (const auto& s : solidsAt(mTime)) speed = std::max(speed, s->maxSpeed());
+    for (const fab::Fab& f : mFabs) speed = std::max({speed, f.maxMaterialSpeed(mTime), f.maxShapeSpeed(mTime)});
     // sqrt(|g| dx) bounds the speed gravity adds within a step [Bridson 2008, Sec. 3.1].
     speed += std::sqrt(length(mParams.gravity) * mParams.grid.dx);
     return speed > 0 ? mParams.cfl * mParams.grid.dx / speed : std::numeric_limits<double>::infinity();
@@ -125,6 +143,12 @@ FrameReport Simulation::advanceFrame(const std::function<void(const StepReport&,
         frame.pressureConverged = frame.pressureConverged && step.pressure.converged;
         frame.seeded += step.seeded;
         frame.deleted += step.deleted;
+        frame.fabCounts.resize(step.fabs.perFab.size());
+        for (size_t f = 0; f < step.fabs.perFab.size(); ++f) {
+            frame.fabCounts[f].seeded += step.fabs.perFab[f].seeded;
+            frame.fabCounts[f].deleted += step.fabs.perFab[f].deleted;
+        }
+        frame.temporaryParticles += step.fabs.temporary;
         if (onSubstep) onSubstep(step, done / frameDt);
     }
     frame.maxSpeed = maxParticleSpeed();
@@ -137,6 +161,8 @@ void Simulation::updateSurface()
 {
     mParticles.sortByCell(mParams.grid, mCellStart);
     surface::buildLiquidSdf(mParticles, mCellStart, mGrid, mParams.surface);
+    mSimulatedVolume = surface::liquidVolume(mGrid);
+    fab::uniteWithFabs(mFabs, mTime, mGrid);
 }
 
 } // namespace fabsim

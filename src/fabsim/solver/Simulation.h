@@ -10,6 +10,7 @@
 #include "fabsim/core/Motion.h"
 #include "fabsim/core/Particles.h"
 #include "fabsim/core/Timing.h"
+#include "fabsim/fab/Fab.h"
 #include "fabsim/solver/Projection.h"
 #include "fabsim/solver/Reseeding.h"
 #include "fabsim/solver/LiquidSurface.h"
@@ -18,6 +19,7 @@
 #include "fabsim/solver/Transfer.h"
 
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -57,7 +59,8 @@ struct KinematicSolid {
 struct StepReport {
     double dt = 0;
     pressure::SolveReport pressure;
-    size_t seeded = 0, deleted = 0;
+    size_t seeded = 0, deleted = 0; ///< all causes (FABs, kill box, reseeding)
+    fab::MaterialSetReport fabs;
 };
 
 struct FrameReport {
@@ -69,12 +72,15 @@ struct FrameReport {
     double maxSpeed = 0;           ///< m/s, particles at the end of the frame
     double maxCfl = 0;             ///< largest cells-per-substep actually taken
     size_t seeded = 0, deleted = 0;
+    std::vector<fab::FabCounts> fabCounts; ///< per FAB, summed over substeps
+    size_t temporaryParticles = 0;         ///< FAB seeding candidates advected, summed over substeps
     StageTimes times;
 };
 
 class Simulation {
 public:
-    Simulation(SimulationParams params, std::vector<KinematicSolid> solids);
+    Simulation(SimulationParams params, std::vector<KinematicSolid> solids, std::vector<fab::Fab> fabs = {},
+               std::optional<Aabb> killBox = std::nullopt);
 
     const SimulationParams& params() const { return mParams; }
     Particles& particles() { return mParticles; }
@@ -82,6 +88,7 @@ public:
     const MacGrid& grid() const { return mGrid; }
     MacGrid& grid() { return mGrid; }
     const std::vector<KinematicSolid>& solids() const { return mSolids; }
+    const std::vector<fab::Fab>& fabs() const { return mFabs; }
     double time() const { return mTime; }
     void setTime(double t) { mTime = t; }
 
@@ -95,8 +102,11 @@ public:
 
     /// Largest particle speed (m/s).
     double maxParticleSpeed() const;
-    /// Rebuild the liquid signed distance from the particles (for outputs between steps).
+    /// Rebuild the liquid signed distance from the particles, united with the FAB material (for
+    /// outputs between steps), and measure the simulated volume (particles only).
     void updateSurface();
+    /// Volume (m^3) of the particle-built liquid outside FABs, from the last `updateSurface`.
+    double simulatedVolume() const { return mSimulatedVolume; }
     /// The solids evaluated at time t, in the form the stages consume.
     BoundaryList solidsAt(double t) const;
 
@@ -106,6 +116,9 @@ private:
 
     SimulationParams mParams;
     std::vector<KinematicSolid> mSolids;
+    std::vector<fab::Fab> mFabs;
+    std::optional<Aabb> mKillBox;
+    double mSimulatedVolume = 0.0;
     Particles mParticles;
     MacGrid mGrid;
     pressure::PcgSolver mPressureSolver;

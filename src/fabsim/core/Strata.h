@@ -1,0 +1,42 @@
+/// @brief Jittered stratified points in a cell, from a counter-based RNG [Bridson 2008, Sec. 7.5].
+///
+/// Each cell is split into s x s x s strata (s^3 = points per cell when it is a cube, otherwise
+/// the points are independent and uniform); one point per stratum, jittered by `jitter` of the
+/// stratum size, keyed by (seed, cell, point), so the points do not depend on the thread count.
+/// A non-zero unit `normal` removes the jitter along it.
+#pragma once
+
+#include "fabsim/core/MacGrid.h"
+#include "fabsim/core/Random.h"
+
+#include <cmath>
+#include <cstdint>
+
+namespace fabsim {
+
+template <typename Fn>
+void forEachStratumPoint(const GridSpec& spec, const Vec3i& c, int pointsPerCell, uint64_t seed, double jitter,
+                         const Vec3d& normal, Fn&& fn)
+{
+    const int s = int(std::lround(std::cbrt(double(pointsPerCell))));
+    const bool stratified = s * s * s == pointsPerCell;
+    const uint64_t key = uint64_t(c[0]) +
+                         uint64_t(spec.resolution[0]) * (uint64_t(c[1]) + uint64_t(spec.resolution[1]) * uint64_t(c[2]));
+    const Vec3d corner = spec.node(c[0], c[1], c[2]);
+    for (int n = 0; n < pointsPerCell; ++n) {
+        Vec3d x, offset;
+        for (int a = 0; a < 3; ++a) {
+            const double u = uniform01(seed, key, uint64_t(n) * 3 + uint64_t(a));
+            if (stratified) {
+                const int cell = a == 0 ? n % s : a == 1 ? (n / s) % s : n / (s * s);
+                x[a] = corner[a] + spec.dx * (cell + 0.5) / s;
+                offset[a] = spec.dx * jitter * (u - 0.5) / s;
+            } else {
+                x[a] = corner[a] + spec.dx * u;
+            }
+        }
+        fn(x + offset - normal * dot(offset, normal));
+    }
+}
+
+} // namespace fabsim

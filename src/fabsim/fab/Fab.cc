@@ -1,0 +1,195 @@
+/// @brief FAB boundary fields, the liquid union, the material set update and damping [SS17 Sec. 4].
+#include "fabsim/fab/Fab.h"
+
+#include "fabsim/core/Parallel.h"
+#include "fabsim/core/Strata.h"
+
+#include <tbb/parallel_for.h>
+
+namespace fabsim::fab {
+
+Vec3d Fab::materialVelocity(const Vec3d& x, double t) const
+{
+    if (material) return material->velocity(x, t);
+    const RigidState s = shape.motion.at(t);
+    return shape.motion.pointVelocity(s, x);
+}
+
+Mat3d Fab::materialGradient(const Vec3d& x, double t, double h) const
+{
+    if (material) return material->gradient(x, t, h);
+    return crossMatrix(shape.motion.at(t).angularVelocity);
+}
+
+double Fab::maxShapeSpeed(double t) const { return RigidBoundary(shape, t).maxSpeed(); }
+
+double Fab::maxMaterialSpeed(double t) const
+{
+    if (!material) return maxShapeSpeed(t);
+    const Aabb b = shape.bounds(shape.motion.at(t));
+    return material->maxSpeed(b, t);
+}
+
+size_t MaterialSetReport::seeded() const
+{
+    size_t n = 0;
+    for (const FabCounts& c : perFab) n += c.seeded;
+    return n;
+}
+
+size_t MaterialSetReport::deleted() const
+{
+    size_t n = killed;
+    for (const FabCounts& c : perFab) n += c.deleted;
+    return n;
+}
+
+BoundaryList fabBoundaries(const std::vector<Fab>& fabs, double t)
+{
+    BoundaryList list;
+    for (const Fab& f : fabs) list.push_back(std::make_shared<FabBoundary>(f, t));
+    return list;
+}
+
+void uniteWithFabs(const std::vector<Fab>& fabs, double t, MacGrid& grid)
+{
+    if (fabs.empty()) return;
+    const GridSpec& spec = grid.spec();
+    Array3<double>& phi = grid.liquidPhi();
+    std::vector<RigidState> states;
+    for (const Fab& f : fabs) states.push_back(f.shape.motion.at(t));
+    parallelForLayers(spec.resolution[2], [&](int k) {
+        for (int j = 0; j < spec.resolution[1]; ++j)
+            for (int i = 0; i < spec.resolution[0]; ++i) {
+                const Vec3d x = spec.cellCenter(i, j, k);
+                for (size_t f = 0; f < fabs.size(); ++f)
+                    phi(i, j, k) = std::min(phi(i, j, k), fabs[f].shape.signedDistance(states[f], x));
+            }
+    });
+}
+
+namespace {
+
+/// Which FAB (index) contains x at the given states, or -1.
+int containingFab(const std::vector<Fab>& fabs, const std::vector<RigidState>& states, const Vec3d& x)
+{
+    for (size_t f = 0; f < fabs.size(); ++f)
+        if (fabs[f].shape.signedDistance(states[f], x) < 0.0) return int(f);
+    return -1;
+}
+
+struct Candidate {
+    Vec3d x, v;
+    Mat3d c;
+    uint32_t fab;
+};
+
+} // namespace
+
+MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>& fabs, const std::optional<Aabb>& killBox,
+                                    const GridSpec& spec, const BoundaryList& solids, const SeedingSettings& seeding,
+                                    double t, double dt, uint64_t step)
+{
+    MaterialSetReport report;
+    report.perFab.resize(fabs.size());
+    if (fabs.empty() && !killBox) return report;
+    const double t1 = t + dt;
+    std::vector<RigidState> before, after;
+    for (const Fab& f : fabs) {
+        before.push_back(f.shape.motion.at(t));
+        after.push_back(f.shape.motion.at(t1));
+    }
+
+    // 1. Deletion: particles that end inside a FAB, or outside the kill box.
+    const std::vector<Vec3d>& xs = particles.position();
+    std::vector<uint8_t> remove(xs.size(), 0);
+    std::vector<int32_t> owner(xs.size(), -1);
+    parallelFor(0, xs.size(), [&](size_t p) {
+        if (killBox && !killBox->contains(xs[p])) {
+            remove[p] = 1;
+            return;
+        }
+        owner[p] = containingFab(fabs, after, xs[p]);
+        remove[p] = owner[p] >= 0;
+    }, 4096);
+    for (size_t p = 0; p < xs.size(); ++p) {
+        if (!remove[p]) continue;
+        if (owner[p] >= 0) ++report.perFab[size_t(owner[p])].deleted;
+        else ++report.killed;
+    }
+    particles.removeFlagged(remove);
+
+    // 2. Seeding [SS17 Fig. 7]: temporary particles in the band of each FAB at t, as deep as the
+    // material can travel relative to the surface in dt plus a margin; advected with the material
+    // velocity; kept if they end outside every FAB (and in the domain, kill box, out of solids).
+    const Aabb domain{spec.origin, spec.maxCorner()};
+    const double h = 0.25 * spec.dx;
+    for (size_t fi = 0; fi < fabs.size(); ++fi) {
+        const Fab& fab = fabs[fi];
+        const double band = (fab.maxMaterialSpeed(t) + fab.maxShapeSpeed(t)) * dt + fab.bandMargin * spec.dx;
+        const Aabb region = fab.shape.bounds(before[fi]).intersected(domain);
+        if (region.isEmpty()) continue;
+        Vec3i lo, hi;
+        for (int a = 0; a < 3; ++a) {
+            lo[a] = std::clamp(int(std::floor((region.min[a] - spec.origin[a]) / spec.dx)), 0, spec.resolution[a]);
+            hi[a] = std::clamp(int(std::ceil((region.max[a] - spec.origin[a]) / spec.dx)), 0, spec.resolution[a]);
+        }
+        const uint64_t key = hashMix(seeding.seed ^ hashMix(step * 0x9e3779b97f4a7c15ull + fi));
+        const double reach = band + 0.87 * spec.dx; // a cell centre this far inside can still hold band points
+        std::vector<std::vector<Candidate>> layers(size_t(std::max(0, hi[2] - lo[2])));
+        std::vector<size_t> temporaries(layers.size(), 0);
+        tbb::parallel_for(lo[2], hi[2], [&](int k) {
+            std::vector<Candidate>& out = layers[size_t(k - lo[2])];
+            for (int j = lo[1]; j < hi[1]; ++j)
+                for (int i = lo[0]; i < hi[0]; ++i) {
+                    const double dc = fab.shape.signedDistance(before[fi], spec.cellCenter(i, j, k));
+                    if (dc > 0.87 * spec.dx || dc < -reach) continue;
+                    forEachStratumPoint(spec, {i, j, k}, seeding.particlesPerCell, key, seeding.jitter, Vec3d(0.0),
+                                        [&](const Vec3d& x0) {
+                                            const double d0 = fab.shape.signedDistance(before[fi], x0);
+                                            if (d0 >= 0.0 || d0 < -band) return;
+                                            ++temporaries[size_t(k - lo[2])];
+                                            // Midpoint rule in time through the material velocity.
+                                            const Vec3d mid = x0 + fab.materialVelocity(x0, t) * (0.5 * dt);
+                                            const Vec3d x1 = x0 + fab.materialVelocity(mid, t + 0.5 * dt) * dt;
+                                            if (!domain.contains(x1) || (killBox && !killBox->contains(x1))) return;
+                                            if (containingFab(fabs, after, x1) >= 0) return;
+                                            for (const auto& s : solids)
+                                                if (s->signedDistance(x1) <= 0.0) return;
+                                            Candidate c{x1, fab.materialVelocity(x1, t1), Mat3d(), uint32_t(fi)};
+                                            if (seeding.withAffine) c.c = fab.materialGradient(x1, t1, h);
+                                            out.push_back(c);
+                                        });
+                }
+        });
+        for (size_t l = 0; l < layers.size(); ++l) {
+            report.temporary += temporaries[l];
+            for (const Candidate& c : layers[l]) particles.append(c.x, c.v, c.c);
+            report.perFab[fi].seeded += layers[l].size();
+        }
+    }
+    return report;
+}
+
+void applyDamping(Particles& particles, const std::vector<Fab>& fabs, double t, double dt)
+{
+    for (const Fab& fab : fabs) {
+        const Damping& d = fab.damping;
+        if (d.width <= 0.0 || d.strength <= 0.0) continue;
+        const RigidState state = fab.shape.motion.at(t);
+        std::vector<Vec3d>& xs = particles.position();
+        std::vector<Vec3d>& vs = particles.velocity();
+        parallelFor(0, xs.size(), [&](size_t p) {
+            const double phi = fab.shape.signedDistance(state, xs[p]);
+            if (phi < 0.0 || phi >= d.width) return;
+            const double s = 1.0 - phi / d.width; // 1 at the FAB surface, 0 at the zone's edge
+            const double profile = d.profile == DampingProfile::Linear      ? s
+                                   : d.profile == DampingProfile::Quadratic ? s * s
+                                                                            : s * s * (3.0 - 2.0 * s);
+            const double blend = 1.0 - std::exp(-d.strength * profile * dt);
+            vs[p] += (fab.materialVelocity(xs[p], t) - vs[p]) * blend;
+        }, 4096);
+    }
+}
+
+} // namespace fabsim::fab

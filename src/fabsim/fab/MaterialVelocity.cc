@@ -1,0 +1,60 @@
+/// @brief Analytic material velocity fields.
+#include "fabsim/fab/MaterialVelocity.h"
+
+namespace fabsim::fab {
+
+Mat3d MaterialVelocity::gradient(const Vec3d& x, double t, double h) const
+{
+    Mat3d g;
+    for (int j = 0; j < 3; ++j) {
+        Vec3d lo = x, hi = x;
+        lo[j] -= h;
+        hi[j] += h;
+        const Vec3d d = (velocity(hi, t) - velocity(lo, t)) / (2.0 * h);
+        for (int i = 0; i < 3; ++i) g.m[i][j] = d[i];
+    }
+    return g;
+}
+
+namespace {
+
+class ConstantVelocity final : public MaterialVelocity {
+public:
+    explicit ConstantVelocity(const Vec3d& v) : mV(v) {}
+    Vec3d velocity(const Vec3d&, double) const override { return mV; }
+    Mat3d gradient(const Vec3d&, double, double) const override { return Mat3d(); }
+    double maxSpeed(const Aabb&, double) const override { return length(mV); }
+
+private:
+    Vec3d mV;
+};
+
+class RigidVelocity final : public MaterialVelocity {
+public:
+    RigidVelocity(const Vec3d& v, const Vec3d& w, const Vec3d& c) : mV(v), mW(w), mC(c) {}
+    Vec3d velocity(const Vec3d& x, double) const override { return mV + cross(mW, x - mC); }
+    Mat3d gradient(const Vec3d&, double, double) const override { return crossMatrix(mW); }
+    double maxSpeed(const Aabb& region, double) const override
+    {
+        double r = 0;
+        for (int c = 0; c < 8; ++c) {
+            const Vec3d corner((c & 1) ? region.max[0] : region.min[0], (c & 2) ? region.max[1] : region.min[1],
+                               (c & 4) ? region.max[2] : region.min[2]);
+            r = std::max(r, length(corner - mC));
+        }
+        return length(mV) + length(mW) * r;
+    }
+
+private:
+    Vec3d mV, mW, mC;
+};
+
+} // namespace
+
+MaterialVelocityPtr makeConstantVelocity(const Vec3d& v) { return std::make_shared<ConstantVelocity>(v); }
+MaterialVelocityPtr makeRigidVelocity(const Vec3d& v, const Vec3d& w, const Vec3d& c)
+{
+    return std::make_shared<RigidVelocity>(v, w, c);
+}
+
+} // namespace fabsim::fab

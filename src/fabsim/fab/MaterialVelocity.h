@@ -1,0 +1,34 @@
+/// @brief Material velocity fields of FABs: what the prescribed material does [SS17 Sec. 4, 4.4].
+///
+/// A FAB couples to the solver only through v(x, t) (boundary value solve) and its gradient
+/// (the affine matrix C given to particles seeded by the material set update). Ocean fields
+/// (Stokes waves, spectra: a Lagrangian map X(x0, t) and its time derivative, inverted to
+/// Eulerian samples) implement this same interface; the solver does not change for them.
+/// Units: m/s, 1/s. Implementations are immutable and thread-safe.
+#pragma once
+
+#include "fabsim/core/Math.h"
+#include "fabsim/core/Shape.h"
+
+#include <memory>
+
+namespace fabsim::fab {
+
+class MaterialVelocity {
+public:
+    virtual ~MaterialVelocity() = default;
+    virtual Vec3d velocity(const Vec3d& xyz, double t) const = 0;
+    /// Velocity gradient G_ij = d v_i / d x_j; central differences with step h unless overridden.
+    virtual Mat3d gradient(const Vec3d& xyz, double t, double h) const;
+    /// Upper bound of |v| over `region` at time t (for the CFL condition and the seeding band).
+    virtual double maxSpeed(const Aabb& region, double t) const = 0;
+};
+
+using MaterialVelocityPtr = std::shared_ptr<const MaterialVelocity>;
+
+/// The same velocity everywhere.
+MaterialVelocityPtr makeConstantVelocity(const Vec3d& velocity);
+/// Rigid motion: v(x) = linear + omega x (x - centre), omega in rad/s.
+MaterialVelocityPtr makeRigidVelocity(const Vec3d& linear, const Vec3d& angular, const Vec3d& centre);
+
+} // namespace fabsim::fab
