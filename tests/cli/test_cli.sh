@@ -27,7 +27,7 @@ grep -q "solver.cfl: must be > 0, got -1" "$work/err" || fail "bad scene message
 grep -q '"transfer": "apic"' "$work/resolved.json" || fail "validate output lacks defaults"
 
 # Ctrl-C: the run stops after the frame in progress, with every written frame complete.
-sed 's/"resolution": 48/"resolution": 20/; s/"frames": 48/"frames": 400/' "$src/examples/dam_break.json" > "$work/long.json"
+sed 's/"resolution": 48/"resolution": 20/; s/"frames": 40/"frames": 400/' "$src/examples/dam_break.json" > "$work/long.json"
 "$fabsim" run "$work/long.json" --out "$work/long" --threads 1 -q > "$work/run.log" 2>&1 &
 pid=$!
 for _ in $(seq 1 600); do

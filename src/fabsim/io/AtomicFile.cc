@@ -14,8 +14,10 @@ AtomicPath::AtomicPath(std::filesystem::path target) : mTarget(std::move(target)
 {
     // Same directory as the target (rename is only atomic within a filesystem); the pid keeps
     // concurrent runs apart; the extension is kept so libraries that look at it still work.
-    mTemporary = mTarget.parent_path() /
-                 ("." + mTarget.stem().string() + ".tmp" + std::to_string(::getpid()) + mTarget.extension().string());
+    std::string name = ".";
+    name.append(mTarget.stem().string()).append(".tmp").append(std::to_string(::getpid()));
+    name.append(mTarget.extension().string());
+    mTemporary = mTarget.parent_path() / name;
 }
 
 AtomicPath::~AtomicPath()
