@@ -4,11 +4,9 @@
 /// [OpenVDB ParticlesToLevelSet, after Zhu & Bridson 2005], then eroded by 1.75 voxels, which
 /// closes the gaps between particles and puts the zero level a quarter spacing above the
 /// outermost particle layer (where the particle-built simulation surface is, too).
-#include "fabsim/core/Error.h"
-#include "fabsim/io/AtomicFile.h"
 #include "fabsim/io/Vdb.h"
+#include "fabsim/io/VdbCommon.h"
 
-#include <openvdb/openvdb.h>
 #include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/LevelSetFilter.h>
 #include <openvdb/tools/MeshToVolume.h>
@@ -16,17 +14,11 @@
 #include <openvdb/tools/SignedFloodFill.h>
 #include <openvdb/tools/VolumeToMesh.h>
 
-#include <mutex>
-
 namespace fabsim::io {
 
 namespace {
 
-void initialiseOpenVdb()
-{
-    static std::once_flag once;
-    std::call_once(once, [] { openvdb::initialize(); });
-}
+using detail::initialiseOpenVdb;
 
 struct ParticleList {
     using PosType = openvdb::Vec3R;
@@ -40,19 +32,6 @@ struct ParticleList {
         r = radius;
     }
 };
-
-void writeGrid(const std::filesystem::path& path, const openvdb::GridBase::Ptr& grid)
-{
-    AtomicPath out(path);
-    try {
-        openvdb::io::File file(out.temporary().string());
-        file.write({grid});
-        file.close();
-    } catch (const openvdb::Exception& e) {
-        throw IoError("cannot write " + path.string() + ": " + e.what());
-    }
-    out.commit();
-}
 
 /// Copy a level set into a dense SampledSdf over its active bounding box (plus padding).
 std::shared_ptr<SampledSdf> toSampled(const openvdb::FloatGrid& grid, const std::string& source)
@@ -93,7 +72,7 @@ SurfaceMesh writeSurfaceVdb(const std::filesystem::path& vdbPath, const std::vec
         openvdb::tools::LevelSetFilter<openvdb::FloatGrid> filter(*grid);
         filter.offset(1.75f * voxel); // positive offset erodes
     }
-    if (!vdbPath.empty()) writeGrid(vdbPath, grid);
+    if (!vdbPath.empty()) detail::writeGridsAtomically(vdbPath, {grid});
     if (mesh && !positions.empty()) {
         std::vector<openvdb::Vec3s> points;
         std::vector<openvdb::Vec3I> triangles;
@@ -178,7 +157,7 @@ void writeLevelSetVdb(const std::filesystem::path& path, const Shape& shape, con
                 else if (d < 0) accessor.setValueOff(openvdb::Coord(i, j, k), -background);
             }
     openvdb::tools::signedFloodFill(grid->tree());
-    writeGrid(path, grid);
+    detail::writeGridsAtomically(path, {grid});
 }
 
 } // namespace fabsim::io

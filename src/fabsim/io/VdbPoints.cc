@@ -1,27 +1,15 @@
 /// @brief Particles to OpenVDB points (P, v) [Museth 2013; OpenVDB points API].
-#include "fabsim/core/Error.h"
-#include "fabsim/io/AtomicFile.h"
 #include "fabsim/io/Vdb.h"
+#include "fabsim/io/VdbCommon.h"
 
-#include <openvdb/openvdb.h>
 #include <openvdb/points/PointConversion.h>
 
-#include <mutex>
-
 namespace fabsim::io {
-
-namespace {
-void initialiseOpenVdb()
-{
-    static std::once_flag once;
-    std::call_once(once, [] { openvdb::initialize(); });
-}
-} // namespace
 
 void writeParticlesVdb(const std::filesystem::path& path, const std::vector<Vec3d>& positions,
                        const std::vector<Vec3d>& velocities, double voxelSize)
 {
-    initialiseOpenVdb();
+    detail::initialiseOpenVdb();
     std::vector<openvdb::Vec3R> p(positions.size());
     std::vector<openvdb::Vec3f> v(velocities.size());
     for (size_t n = 0; n < positions.size(); ++n) p[n] = openvdb::Vec3R(positions[n][0], positions[n][1], positions[n][2]);
@@ -41,15 +29,7 @@ void writeParticlesVdb(const std::filesystem::path& path, const std::vector<Vec3
         grid->tree(), index->tree(), "v", velocityWrapper);
     grid->setName("points");
 
-    AtomicPath out(path);
-    try {
-        openvdb::io::File file(out.temporary().string());
-        file.write({grid});
-        file.close();
-    } catch (const openvdb::Exception& e) {
-        throw IoError("cannot write " + path.string() + ": " + e.what());
-    }
-    out.commit();
+    detail::writeGridsAtomically(path, {grid});
 }
 
 } // namespace fabsim::io

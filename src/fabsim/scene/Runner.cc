@@ -69,6 +69,13 @@ void writeFrameFiles(const Scene& scene, const Simulation& sim, const fs::path& 
     }
 }
 
+nlohmann::json stageSeconds(const StageTimes& times)
+{
+    nlohmann::json stages = nlohmann::json::object();
+    for (size_t s = 0; s < times.seconds.size(); ++s) stages[std::string(kStageNames[s])] = times.seconds[s];
+    return stages;
+}
+
 nlohmann::json frameStats(int frame, const Simulation& sim, const FrameReport& r, double volume, double wall)
 {
     const double particleVolume = std::pow(sim.params().grid.dx, 3) / sim.params().seeding.particlesPerCell;
@@ -87,9 +94,7 @@ nlohmann::json frameStats(int frame, const Simulation& sim, const FrameReport& r
     j["seeded"] = r.seeded;
     j["deleted"] = r.deleted;
     j["wall_seconds"] = wall;
-    nlohmann::json stages = nlohmann::json::object();
-    for (size_t s = 0; s < r.times.seconds.size(); ++s) stages[std::string(kStageNames[s])] = r.times.seconds[s];
-    j["stage_seconds"] = stages;
+    j["stage_seconds"] = stageSeconds(r.times);
     if (!sim.fabs().empty()) {
         nlohmann::json fabs = nlohmann::json::array();
         for (size_t f = 0; f < sim.fabs().size(); ++f) {
@@ -201,10 +206,7 @@ RunSummary runScene(const Scene& scene, const RunOptions& options)
     j["particles"] = summary.particles;
     j["initial_liquid_volume"] = summary.initialVolume;
     j["final_liquid_volume"] = summary.finalVolume;
-    nlohmann::json stages = nlohmann::json::object();
-    for (size_t s = 0; s < summary.times.seconds.size(); ++s)
-        stages[std::string(kStageNames[s])] = summary.times.seconds[s];
-    j["stage_seconds"] = stages;
+    j["stage_seconds"] = stageSeconds(summary.times);
     io::writeFileAtomically(dir / "summary.json", [&](std::ostream& out) { out << j.dump(2) << '\n'; });
     return summary;
 }
