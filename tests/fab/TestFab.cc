@@ -198,18 +198,17 @@ TEST(Fab, MovingWindowSourcesAndSinksTheLakeWhileNaiveWallsDragIt)
     std::printf("moving window, naive: max interior speed %.4f m/s, mean %.4f m/s (%.1f%% of the window)\n", naive.maxSpeed,
                 naive.meanSpeed, 100 * naive.meanSpeed / speed);
     EXPECT_LT(std::abs(fab.countChange), 0.02);
-    EXPECT_LT(fab.meanSpeed, 0.05 * speed); // the FAB window does not carry the lake along ...
+    EXPECT_LT(fab.surfaceDeviation, 0.25);
+    EXPECT_LT(fab.meanSpeed, 0.02 * speed); // the FAB window does not carry the lake along ...
     EXPECT_GT(naive.meanSpeed, 0.5 * speed); // ... the naive kinematic walls do
 }
 
-// Issue #3 asks for more than fabsim reaches yet: a few particles at the window's leading bottom
-// corners move at ~0.35-0.65 m/s and the surface there deviates by ~0.36 dx (bench/RESULTS.md).
-// Enable when fixed.
+// Issue #3 asks for a max interior speed below 3% of the window speed; fabsim reaches 6.1%
+// (bench/RESULTS.md). Enable when fixed.
 TEST(Fab, DISABLED_MovingWindowLeavesTheLakeStillEverywhereInside)
 {
     const LakeResult fab = runLake(1.0, 4.0, false);
     EXPECT_LT(fab.maxSpeed, 0.03);
-    EXPECT_LT(fab.surfaceDeviation, 0.25);
 }
 
 TEST(Fab, StaticWindowKeepsItsParticleCountAndDensity)

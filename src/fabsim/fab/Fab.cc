@@ -68,6 +68,36 @@ void uniteWithFabs(const std::vector<Fab>& fabs, double t, MacGrid& grid)
     });
 }
 
+void appendSurfaceGhosts(Particles& particles, const std::vector<Fab>& fabs, double t, const GridSpec& spec,
+                         int particlesPerCell, double depth)
+{
+    const Aabb domain{spec.origin, spec.maxCorner()};
+    for (const Fab& fab : fabs) {
+        const RigidState state = fab.shape.motion.at(t);
+        const Aabb region = fab.shape.bounds(state).intersected(domain.expanded(depth));
+        if (region.isEmpty()) continue;
+        Vec3i lo, hi;
+        for (int a = 0; a < 3; ++a) {
+            lo[a] = std::clamp(int(std::floor((region.min[a] - spec.origin[a]) / spec.dx)), 0, spec.resolution[a]);
+            hi[a] = std::clamp(int(std::ceil((region.max[a] - spec.origin[a]) / spec.dx)), 0, spec.resolution[a]);
+        }
+        std::vector<std::vector<Vec3d>> layers(size_t(std::max(0, hi[2] - lo[2])));
+        tbb::parallel_for(lo[2], hi[2], [&](int k) {
+            for (int j = lo[1]; j < hi[1]; ++j)
+                for (int i = lo[0]; i < hi[0]; ++i) {
+                    const double dc = fab.shape.signedDistance(state, spec.cellCenter(i, j, k));
+                    if (dc > 0.87 * spec.dx || dc < -depth - 0.87 * spec.dx) continue;
+                    forEachStratumPoint(spec, {i, j, k}, particlesPerCell, 0, 0.0, Vec3d(0.0), [&](const Vec3d& x) {
+                        const double d = fab.shape.signedDistance(state, x);
+                        if (d < 0.0 && d >= -depth) layers[size_t(k - lo[2])].push_back(x);
+                    });
+                }
+        });
+        for (const auto& l : layers)
+            for (const Vec3d& x : l) particles.append(x, Vec3d(0.0));
+    }
+}
+
 namespace {
 
 /// Which FAB (index) contains x at the given states, or -1.

@@ -70,6 +70,12 @@ BoundaryList fabBoundaries(const std::vector<Fab>& fabs, double t);
 /// so the free surface runs on across the seam.
 void uniteWithFabs(const std::vector<Fab>& fabs, double t, MacGrid& grid);
 
+/// Append positions of FAB material just inside each FAB (strata points, no jitter, within
+/// `depth` of the FAB surface) for the particle surface reconstruction: with them the kernel
+/// average sees liquid on the FAB side of the seam, as it is, instead of a hole.
+void appendSurfaceGhosts(Particles& particles, const std::vector<Fab>& fabs, double t, const GridSpec& spec,
+                         int particlesPerCell, double depth);
+
 /// Per-FAB bookkeeping of one material set update.
 struct FabCounts {
     size_t seeded = 0, deleted = 0;

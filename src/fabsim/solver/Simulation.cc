@@ -51,7 +51,7 @@ StepReport Simulation::advance(double dt)
     extrapolation::extrapolateVelocity(mGrid, 2, times);
     mGrid.transferredVelocity() = mGrid.velocity(); // u* before forces, for the FLIP increment
     forces::applyGravity(mGrid, mParams.gravity, dt, times);
-    surface::buildLiquidSdf(mParticles, mCellStart, mGrid, mParams.surface, times);
+    buildSurface(times);
     const double divergence = volumeControlDivergence(dt); // measured on the simulated liquid only
     fab::uniteWithFabs(mFabs, mTime, mGrid);
     // Boundary value solve [SS17 Fig. 5 step 3]: solids impose their shape velocity, FABs their
@@ -157,10 +157,37 @@ FrameReport Simulation::advanceFrame(const std::function<void(const StepReport&,
     return frame;
 }
 
+void Simulation::buildSurface(StageTimes* times)
+{
+    if (mFabs.empty()) {
+        surface::buildLiquidSdf(mParticles, mCellStart, mGrid, mParams.surface, times);
+        return;
+    }
+    // The particles plus FAB material just inside the FABs, so the seam is not read as a hole.
+    mSurfaceParticles.clear();
+    mSurfaceParticles.append(mParticles);
+    fab::appendSurfaceGhosts(mSurfaceParticles, mFabs, mTime, mParams.grid, mParams.seeding.particlesPerCell,
+                             (mParams.surface.kernelRadius + 1.0) * mParams.grid.dx);
+    mSurfaceParticles.sortByCell(mParams.grid, mSurfaceCellStart);
+    surface::buildLiquidSdf(mSurfaceParticles, mSurfaceCellStart, mGrid, mParams.surface, times);
+    // Volume is of the simulated liquid: cells whose centre is inside a FAB do not count.
+    const GridSpec& spec = mParams.grid;
+    std::vector<RigidState> states;
+    for (const fab::Fab& f : mFabs) states.push_back(f.shape.motion.at(mTime));
+    Array3<double>& phi = mGrid.liquidPhi();
+    parallelForLayers(spec.resolution[2], [&](int k) {
+        for (int j = 0; j < spec.resolution[1]; ++j)
+            for (int i = 0; i < spec.resolution[0]; ++i)
+                for (size_t f = 0; f < mFabs.size(); ++f)
+                    if (mFabs[f].shape.signedDistance(states[f], spec.cellCenter(i, j, k)) < 0.0)
+                        phi(i, j, k) = std::max(phi(i, j, k), 0.5 * spec.dx);
+    });
+}
+
 void Simulation::updateSurface()
 {
     mParticles.sortByCell(mParams.grid, mCellStart);
-    surface::buildLiquidSdf(mParticles, mCellStart, mGrid, mParams.surface);
+    buildSurface(nullptr);
     mSimulatedVolume = surface::liquidVolume(mGrid);
     fab::uniteWithFabs(mFabs, mTime, mGrid);
 }

@@ -113,6 +113,8 @@ public:
 private:
     double cflTimeStep() const;
     double volumeControlDivergence(double dt);
+    /// Liquid phi from the particles (and, with FABs, FAB material near the seam), FAB cells excluded.
+    void buildSurface(StageTimes* times);
 
     SimulationParams mParams;
     std::vector<KinematicSolid> mSolids;
@@ -124,6 +126,8 @@ private:
     pressure::PcgSolver mPressureSolver;
     projection::PoissonSystem mPoisson;
     std::vector<uint32_t> mCellStart;
+    Particles mSurfaceParticles; ///< particles + FAB ghosts for the surface (only with FABs)
+    std::vector<uint32_t> mSurfaceCellStart;
     double mTime = 0.0;
     double mVolumePerParticle = 0.0; ///< target liquid volume / particle count, set at the first step
     double mVolumeErrorIntegral = 0.0;
