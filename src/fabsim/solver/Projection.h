@@ -24,8 +24,8 @@ struct Params {
     double minTheta = 0.01;      ///< clamp of the ghost-fluid interface fraction
 };
 
-/// The discrete Poisson operator of the current liquid and boundary configuration; built by
-/// the projection and reused by the particle density correction.
+/// The discrete Poisson operator of the current liquid and boundary configuration, built by the
+/// projection each step; the simulation keeps it so its buffers are reused between steps.
 struct PoissonSystem {
     pressure::PoissonMatrix matrix;
     Array3<int32_t> row; ///< unknown index per cell, -1 outside the liquid
