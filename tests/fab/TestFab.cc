@@ -203,7 +203,7 @@ TEST(Fab, MovingWindowSourcesAndSinksTheLakeWhileNaiveWallsDragIt)
     EXPECT_GT(naive.meanSpeed, 0.5 * speed); // ... the naive kinematic walls do
 }
 
-// Issue #3 asks for a max interior speed below 3% of the window speed; fabsim reaches 6.1%
+// Issue #3 asks for a max interior speed below 3% of the window speed; fabsim reaches 5.9%
 // (bench/RESULTS.md). Enable when fixed.
 TEST(Fab, DISABLED_MovingWindowLeavesTheLakeStillEverywhereInside)
 {

@@ -35,6 +35,12 @@ public:
     {
         return size_t(i) + size_t(mSize[0]) * (size_t(j) + size_t(mSize[1]) * size_t(k));
     }
+    /// (i, j, k) of a linear index: the inverse of `index`.
+    Vec3i coordinates(size_t n) const
+    {
+        return {int(n % size_t(mSize[0])), int((n / size_t(mSize[0])) % size_t(mSize[1])),
+                int(n / (size_t(mSize[0]) * size_t(mSize[1])))};
+    }
     /// Strides of the linear index along each axis.
     Vec3<size_t> strides() const { return {1, size_t(mSize[0]), size_t(mSize[0]) * size_t(mSize[1])}; }
 

@@ -12,6 +12,7 @@
 
 #include "fabsim/core/Array3.h"
 #include "fabsim/core/Math.h"
+#include "fabsim/core/Shape.h"
 
 #include <cstdint>
 
@@ -47,6 +48,14 @@ struct GridSpec {
     Vec3d node(int i, int j, int k) const { return origin + Vec3d(i, j, k) * dx; }
     /// World position to continuous cell-index coordinates (cell centres at integer + 0.5).
     Vec3d worldToIndex(const Vec3d& xyz) const { return (xyz - origin) / dx; }
+    /// Cells [lo, hi) overlapping `box` (clamped to the grid; empty when lo >= hi on an axis).
+    void cellRange(const Aabb& box, Vec3i& lo, Vec3i& hi) const
+    {
+        for (int a = 0; a < 3; ++a) {
+            lo[a] = std::clamp(int(std::floor((box.min[a] - origin[a]) / dx)), 0, resolution[a]);
+            hi[a] = std::clamp(int(std::ceil((box.max[a] - origin[a]) / dx)), 0, resolution[a]);
+        }
+    }
     Vec3i cellOf(const Vec3d& xyz) const
     {
         const Vec3d f = worldToIndex(xyz);

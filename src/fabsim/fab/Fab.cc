@@ -77,10 +77,7 @@ void appendSurfaceGhosts(Particles& particles, const std::vector<Fab>& fabs, dou
         const Aabb region = fab.shape.bounds(state).intersected(domain.expanded(depth));
         if (region.isEmpty()) continue;
         Vec3i lo, hi;
-        for (int a = 0; a < 3; ++a) {
-            lo[a] = std::clamp(int(std::floor((region.min[a] - spec.origin[a]) / spec.dx)), 0, spec.resolution[a]);
-            hi[a] = std::clamp(int(std::ceil((region.max[a] - spec.origin[a]) / spec.dx)), 0, spec.resolution[a]);
-        }
+        spec.cellRange(region, lo, hi);
         std::vector<std::vector<Vec3d>> layers(size_t(std::max(0, hi[2] - lo[2])));
         tbb::parallel_for(lo[2], hi[2], [&](int k) {
             for (int j = lo[1]; j < hi[1]; ++j)
@@ -160,10 +157,7 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
         const Aabb region = fab.shape.bounds(before[fi]).intersected(domain);
         if (region.isEmpty()) continue;
         Vec3i lo, hi;
-        for (int a = 0; a < 3; ++a) {
-            lo[a] = std::clamp(int(std::floor((region.min[a] - spec.origin[a]) / spec.dx)), 0, spec.resolution[a]);
-            hi[a] = std::clamp(int(std::ceil((region.max[a] - spec.origin[a]) / spec.dx)), 0, spec.resolution[a]);
-        }
+        spec.cellRange(region, lo, hi);
         const uint64_t key = hashMix(seeding.seed ^ hashMix(step * 0x9e3779b97f4a7c15ull + fi));
         const double reach = band + 0.87 * spec.dx; // a cell centre this far inside can still hold band points
         std::vector<std::vector<Candidate>> layers(size_t(std::max(0, hi[2] - lo[2])));

@@ -12,7 +12,7 @@ void extrapolate(Array3<double>& u, Array3<uint8_t>& valid, int layers, const Ar
     const Vec3<size_t> stride = u.strides();
     const auto canFill = [&](size_t f) { return !valid[f] && (!allowed || (*allowed)[f]); };
     const auto forEachNeighbour = [&](size_t f, auto&& fn) {
-        const Vec3i c(int(f % n[0]), int((f / n[0]) % n[1]), int(f / (size_t(n[0]) * n[1])));
+        const Vec3i c = u.coordinates(f);
         for (int a = 0; a < 3; ++a) {
             if (c[a] > 0) fn(f - stride[a], a, -1, c[a] - 1);
             if (c[a] + 1 < n[a]) fn(f + stride[a], a, +1, c[a] + 1);
@@ -41,7 +41,6 @@ void extrapolate(Array3<double>& u, Array3<uint8_t>& valid, int layers, const Ar
         // Jacobi: every front face reads only faces known before this ring.
         parallelFor(0, front.size(), [&](size_t q) {
             const size_t f = front[q];
-            const Vec3i c(int(f % n[0]), int((f / n[0]) % n[1]), int(f / (size_t(n[0]) * n[1])));
             double sum = 0;
             int count = 0;
             forEachNeighbour(f, [&](size_t nb, int a, int d, int cNb) {
@@ -51,7 +50,6 @@ void extrapolate(Array3<double>& u, Array3<uint8_t>& valid, int layers, const Ar
                 const bool linear = linearFirstLayer && layer == 0 && c2 >= 0 && c2 < n[a] && valid[nb2];
                 sum += linear ? 2.0 * u[nb] - u[nb2] : u[nb];
                 ++count;
-                (void)c;
             });
             values[q] = count > 0 ? sum / count : 0.0;
         }, 1024);

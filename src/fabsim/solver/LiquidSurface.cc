@@ -147,7 +147,7 @@ double liquidVolume(const MacGrid& grid)
     const double cells = parallelSum<double>(0, phi.count(), [&](size_t c) {
         if (phi[c] >= 1.5 * dx) return 0.0;
         if (phi[c] <= -1.5 * dx) return 1.0;
-        const Vec3i ijk(int(c % res[0]), int((c / res[0]) % res[1]), int(c / (size_t(res[0]) * res[1])));
+        const Vec3i ijk = phi.coordinates(c);
         int axis = 0;
         double steepest = -1;
         for (int a = 0; a < 3; ++a) {

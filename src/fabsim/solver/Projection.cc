@@ -31,11 +31,6 @@ bool hasOpenFace(const MacGrid& grid, int i, int j, int k)
     return false;
 }
 
-Vec3i cellOfIndex(size_t c, const Vec3i& n)
-{
-    return {int(c % n[0]), int((c / n[0]) % n[1]), int(c / (size_t(n[0]) * n[1]))};
-}
-
 } // namespace
 
 double cellDivergence(const MacGrid& grid, int i, int j, int k)
@@ -51,9 +46,8 @@ double cellDivergence(const MacGrid& grid, int i, int j, int k)
 
 double maxLiquidDivergence(const MacGrid& grid)
 {
-    const Vec3i res = grid.spec().resolution;
     return parallelMax<double>(0, grid.spec().cellCount(), 0.0, [&](size_t c) {
-        const Vec3i ijk = cellOfIndex(c, res);
+        const Vec3i ijk = grid.liquidPhi().coordinates(c);
         if (grid.liquidPhi()[c] >= 0.0 || !hasOpenFace(grid, ijk[0], ijk[1], ijk[2])) return 0.0;
         return std::abs(cellDivergence(grid, ijk[0], ijk[1], ijk[2]));
     });
@@ -70,7 +64,7 @@ void buildSystem(const MacGrid& grid, const Params& params, PoissonSystem& syste
     row.resize(res, -1);
     int32_t unknowns = 0;
     for (size_t c = 0; c < row.count(); ++c) {
-        const Vec3i ijk = cellOfIndex(c, res);
+        const Vec3i ijk = grid.liquidPhi().coordinates(c);
         if (phi[c] < 0.0 && hasOpenFace(grid, ijk[0], ijk[1], ijk[2])) row[c] = unknowns++;
     }
     A.resize(size_t(unknowns));
@@ -165,7 +159,7 @@ pressure::SolveReport makeIncompressible(MacGrid& grid, double dt, const Params&
     parallelFor(0, system.row.count(), [&](size_t c) {
         const int32_t r = system.row[c];
         if (r < 0) return;
-        const Vec3i ijk = cellOfIndex(c, res);
+        const Vec3i ijk = grid.liquidPhi().coordinates(c);
         b[size_t(r)] = (targetDivergence - cellDivergence(grid, ijk[0], ijk[1], ijk[2])) * spec.dx;
     }, 4096);
 
@@ -199,7 +193,7 @@ pressure::SolveReport makeIncompressible(MacGrid& grid, double dt, const Params&
         Array3<uint8_t> reached = projected[axis];
         extrapolation::extrapolate(increment[axis], reached, 2, &weighted, true);
         parallelFor(0, u.count(), [&](size_t c) {
-            const Vec3i f = cellOfIndex(c, n);
+            const Vec3i f = u.coordinates(c);
             const bool wall = f[axis] == 0 || f[axis] == res[axis] || open[c] == 0.0;
             u[c] += reached[c] ? increment[axis][c] : 0.0;
             // Weighted faces beyond the reach of the liquid (spray) keep u*: ballistic.

@@ -32,8 +32,7 @@ Report adjustParticleCount(Particles& particles, const MacGrid& grid, const seed
     refill.seed = seed.seed ^ (0x5bd1e995ull * (step + 1));
     for (size_t idx = 0; idx < count.size(); ++idx) {
         if (count[idx] >= uint32_t(minCount) || phi[idx] >= -0.5 * spec.dx) continue;
-        const Vec3i c(int(idx % spec.resolution[0]), int((idx / spec.resolution[0]) % spec.resolution[1]),
-                      int(idx / (size_t(spec.resolution[0]) * spec.resolution[1])));
+        const Vec3i c = phi.coordinates(idx);
         const int missing = ppc - int(count[idx]);
         int n = 0;
         seeding::forEachSeedPoint(spec, c, refill, [&](const Vec3d& x) {

@@ -11,10 +11,7 @@ size_t seedShape(Particles& particles, const GridSpec& spec, const Shape& shape,
     const Aabb bounds = shape.bounds().intersected({spec.origin, spec.maxCorner()});
     if (bounds.isEmpty()) return 0;
     Vec3i lo, hi;
-    for (int a = 0; a < 3; ++a) {
-        lo[a] = std::clamp(int(std::floor((bounds.min[a] - spec.origin[a]) / spec.dx)), 0, spec.resolution[a]);
-        hi[a] = std::clamp(int(std::ceil((bounds.max[a] - spec.origin[a]) / spec.dx)), 0, spec.resolution[a]);
-    }
+    spec.cellRange(bounds, lo, hi);
     const double layer = spec.dx / std::max(1.0, std::round(std::cbrt(double(params.particlesPerCell))));
     // Seed per z-layer in parallel, then concatenate in layer order for determinism.
     std::vector<std::vector<Vec3d>> layers(size_t(std::max(0, hi[2] - lo[2])));

@@ -18,6 +18,8 @@ size_t separateParticles(Particles& particles, const GridSpec& spec, const Bound
 
     // Bin particle indices by cell (counting sort of indices; the particles stay in place).
     std::vector<uint32_t> cellOf(xs.size()), start(cells + 1, 0), order(xs.size());
+    const Array3<uint8_t> shape(res); // for index <-> (i, j, k) only
+
     parallelFor(0, xs.size(), [&](size_t p) {
         const Vec3i c = spec.cellOf(xs[p]);
         cellOf[p] = uint32_t(c[0] + res[0] * (c[1] + res[1] * c[2]));
@@ -40,7 +42,8 @@ size_t separateParticles(Particles& particles, const GridSpec& spec, const Bound
     std::vector<Vec3d> moved(xs.size(), Vec3d(0.0));
     tbb::parallel_for(size_t(0), heavy.size(), [&](size_t h) {
         const uint32_t c = heavy[h];
-        const int i = int(c % res[0]), j = int((c / res[0]) % res[1]), k = int(c / (size_t(res[0]) * res[1]));
+        const Vec3i ijk = shape.coordinates(c);
+        const int i = ijk[0], j = ijk[1], k = ijk[2];
         for (uint32_t a = start[c]; a < start[c + 1]; ++a) {
             const uint32_t p = order[a];
             Vec3d push(0.0);

@@ -170,7 +170,13 @@ void Simulation::buildSurface(StageTimes* times)
                              (mParams.surface.kernelRadius + 1.0) * mParams.grid.dx);
     mSurfaceParticles.sortByCell(mParams.grid, mSurfaceCellStart);
     surface::buildLiquidSdf(mSurfaceParticles, mSurfaceCellStart, mGrid, mParams.surface, times);
-    // Volume is of the simulated liquid: cells whose centre is inside a FAB do not count.
+}
+
+void Simulation::updateSurface()
+{
+    mParticles.sortByCell(mParams.grid, mCellStart);
+    buildSurface(nullptr);
+    // The simulated volume excludes cells whose centre is inside a FAB (the ghosts fill them).
     const GridSpec& spec = mParams.grid;
     std::vector<RigidState> states;
     for (const fab::Fab& f : mFabs) states.push_back(f.shape.motion.at(mTime));
@@ -182,12 +188,6 @@ void Simulation::buildSurface(StageTimes* times)
                     if (mFabs[f].shape.signedDistance(states[f], spec.cellCenter(i, j, k)) < 0.0)
                         phi(i, j, k) = std::max(phi(i, j, k), 0.5 * spec.dx);
     });
-}
-
-void Simulation::updateSurface()
-{
-    mParticles.sortByCell(mParams.grid, mCellStart);
-    buildSurface(nullptr);
     mSimulatedVolume = surface::liquidVolume(mGrid);
     fab::uniteWithFabs(mFabs, mTime, mGrid);
 }

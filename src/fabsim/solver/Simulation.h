@@ -113,7 +113,7 @@ public:
 private:
     double cflTimeStep() const;
     double volumeControlDivergence(double dt);
-    /// Liquid phi from the particles (and, with FABs, FAB material near the seam), FAB cells excluded.
+    /// Liquid phi from the particles (and, with FABs, FAB material just inside the seam).
     void buildSurface(StageTimes* times);
 
     SimulationParams mParams;
