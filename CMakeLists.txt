@@ -41,7 +41,10 @@ target_link_libraries(fabsim_core PUBLIC TBB::tbb PRIVATE fabsim_warnings)
 
 add_library(fabsim_fab
   src/fabsim/fab/Fab.cc
-  src/fabsim/fab/MaterialVelocity.cc)
+  src/fabsim/fab/FabShape.cc
+  src/fabsim/fab/MaterialVelocity.cc
+  src/fabsim/fab/SampledVelocity.cc
+  src/fabsim/fab/ShapeSequence.cc)
 target_link_libraries(fabsim_fab PUBLIC fabsim_core PRIVATE fabsim_warnings)
 
 add_library(fabsim_solver
@@ -67,12 +70,15 @@ add_library(fabsim_io
   src/fabsim/io/Png.cc
   src/fabsim/io/Preview.cc
   src/fabsim/io/VdbLevelSet.cc
-  src/fabsim/io/VdbPoints.cc)
+  src/fabsim/io/VdbPoints.cc
+  src/fabsim/io/VdbVectorGrid.cc)
 target_link_libraries(fabsim_io PUBLIC fabsim_core PRIVATE ${OPENVDB_LIBRARY} ${IMATH_LIBRARY} PNG::PNG fabsim_warnings)
 target_include_directories(fabsim_io SYSTEM PRIVATE ${OPENVDB_INCLUDE_DIR})
 
 add_library(fabsim_scene
+  src/fabsim/scene/FrameFiles.cc
   src/fabsim/scene/JsonReader.cc
+  src/fabsim/scene/MaterialReader.cc
   src/fabsim/scene/Runner.cc
   src/fabsim/scene/Scene.cc
   src/fabsim/scene/ShapeReader.cc)

@@ -18,7 +18,7 @@ int main()
         p.gravity = Vec3d(0.0);
         fab::Fab cube;
         cube.name = "cube";
-        cube.shape.shape = makeBox({0.625, 0.375, 0.375}, {0.875, 0.625, 0.625});
+        cube.shape = fab::makeRigidFabShape({makeBox({0.625, 0.375, 0.375}, {0.875, 0.625, 0.625}), {}});
         cube.material = fab::makeConstantVelocity({1, 0, 0});
         Simulation sim(p, {}, {cube});
         long steps = 0, temporary = 0;

@@ -28,8 +28,7 @@ EmissionResult runCube(double s, double m, double L, double T)
     params.gravity = Vec3d(0.0);
     fab::Fab cube;
     cube.name = "cube";
-    cube.shape.shape = makeBox(Vec3d(-0.5 * L), Vec3d(0.5 * L));
-    cube.shape.motion = translation({0.75, 0.5, 0.5}, {s, 0, 0}, T + 1.0);
+    cube.shape = fab::makeRigidFabShape({makeBox(Vec3d(-0.5 * L), Vec3d(0.5 * L)), translation({0.75, 0.5, 0.5}, {s, 0, 0}, T + 1.0)});
     cube.material = fab::makeConstantVelocity({m, 0, 0});
     Simulation sim(params, {}, {cube});
     testscenes::runFor(sim, T);
@@ -71,10 +70,11 @@ TEST(Fab, SinkAbsorbsAStreamAtItsFluxWithoutReflection)
     params.gravity = Vec3d(0.0);
     fab::Fab source, sink;
     source.name = "source";
-    source.shape.shape = makeBox({0.1, 0.25 - side / 2, 0.25 - side / 2}, {0.4, 0.25 + side / 2, 0.25 + side / 2});
+    source.shape = fab::makeRigidFabShape({makeBox({0.1, 0.25 - side / 2, 0.25 - side / 2}, {0.4, 0.25 + side / 2, 0.25 + side / 2}), {}});
     source.material = fab::makeConstantVelocity({U, 0, 0});
     sink.name = "sink";
-    sink.shape.shape = makeBox({1.4, -0.5, -0.5}, {2.5, 1.0, 1.0}); // reaches past the domain: no exit face inside
+    // Reaches past the domain: no exit face inside.
+    sink.shape = fab::makeRigidFabShape({makeBox({1.4, -0.5, -0.5}, {2.5, 1.0, 1.0}), {}});
     sink.material = fab::makeConstantVelocity({U, 0, 0});
     Simulation sim(params, {}, {source, sink});
     testscenes::runFor(sim, 1.5); // the front reaches the sink after 1 s
@@ -122,8 +122,7 @@ LakeResult runLake(double speed, double T, bool naive, int steps = 0)
     const ShapePtr cavity = makeBox({-0.5, -0.5, -1.0}, {0.5, 0.5, 5.0});
     fab::Fab lake;
     lake.name = "lake";
-    lake.shape.shape = makeDifference(water, cavity);
-    lake.shape.motion = translation({1.0, 0.75, 0.0}, {speed, 0, 0}, 100.0);
+    lake.shape = fab::makeRigidFabShape({makeDifference(water, cavity), translation({1.0, 0.75, 0.0}, {speed, 0, 0}, 100.0)});
     lake.material = naive ? nullptr : fab::makeConstantVelocity(Vec3d(0.0));
     Simulation sim(params, {}, {lake});
     sim.addLiquid(*makeIntersection({water, makeBox({0.5, 0.25, -1.0}, {1.5, 1.25, 5.0})}), Vec3d(0.0));

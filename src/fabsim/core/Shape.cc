@@ -1,6 +1,8 @@
 /// @brief Analytic signed-distance primitives and CSG [Quilez, "distance functions"; Hart 1996].
 #include "fabsim/core/Shape.h"
 
+#include <algorithm>
+
 #include "fabsim/core/Error.h"
 
 namespace fabsim {
@@ -170,6 +172,55 @@ double SampledSdf::signedDistance(const Vec3d& p) const
     const Vec3d clamped = cwiseMin(cwiseMax(p, mSampleBox.min), mSampleBox.max);
     const double inside = mValues.sampleLinear((clamped - mOrigin) / mVoxelSize);
     return inside + length(p - clamped);
+}
+
+void extendSignedDistance(Array3<float>& phi, double h, float bandLimit)
+{
+    const Vec3i n = phi.size();
+    const float far = std::numeric_limits<float>::max();
+    std::vector<float> d(phi.count());
+    std::vector<uint8_t> fixed(phi.count());
+    for (size_t m = 0; m < phi.count(); ++m) {
+        fixed[m] = std::abs(phi[m]) < bandLimit;
+        d[m] = fixed[m] ? std::abs(phi[m]) : far;
+    }
+    const Vec3<size_t> stride = phi.strides();
+    const auto neighbourMin = [&](size_t m, int i, int axis) {
+        float v = far;
+        if (i > 0) v = std::min(v, d[m - stride[axis]]);
+        if (i < n[axis] - 1) v = std::min(v, d[m + stride[axis]]);
+        return double(v);
+    };
+    const double hh = h;
+    for (int sweep = 0; sweep < 16; ++sweep) { // 8 orderings, twice
+        const int sx = (sweep & 1) ? -1 : 1, sy = (sweep & 2) ? -1 : 1, sz = (sweep & 4) ? -1 : 1;
+        for (int kk = 0; kk < n[2]; ++kk) {
+            const int k = sz > 0 ? kk : n[2] - 1 - kk;
+            for (int jj = 0; jj < n[1]; ++jj) {
+                const int j = sy > 0 ? jj : n[1] - 1 - jj;
+                for (int ii = 0; ii < n[0]; ++ii) {
+                    const int i = sx > 0 ? ii : n[0] - 1 - ii;
+                    const size_t m = phi.index(i, j, k);
+                    if (fixed[m]) continue;
+                    double a[3] = {neighbourMin(m, i, 0), neighbourMin(m, j, 1), neighbourMin(m, k, 2)};
+                    std::sort(a, a + 3);
+                    if (a[0] >= double(far)) continue;
+                    double u = a[0] + hh;
+                    if (u > a[1]) {
+                        u = 0.5 * (a[0] + a[1] + std::sqrt(std::max(0.0, 2 * hh * hh - (a[0] - a[1]) * (a[0] - a[1]))));
+                        if (u > a[2]) {
+                            const double sum = a[0] + a[1] + a[2];
+                            const double q = sum * sum - 3 * (a[0] * a[0] + a[1] * a[1] + a[2] * a[2] - hh * hh);
+                            u = (sum + std::sqrt(std::max(0.0, q))) / 3.0;
+                        }
+                    }
+                    d[m] = std::min(d[m], float(u));
+                }
+            }
+        }
+    }
+    for (size_t m = 0; m < phi.count(); ++m)
+        if (!fixed[m] && d[m] < far) phi[m] = phi[m] < 0.f ? -d[m] : d[m];
 }
 
 } // namespace fabsim

@@ -82,4 +82,10 @@ private:
     Aabb mSampleBox, mInsideBounds;
 };
 
+/// Replace the values of `phi` (node spacing h) whose magnitude is at least `bandLimit` (the
+/// clamped background of a narrow-band level set) by the distance continued outward from the
+/// band: fast sweeping on |grad phi| = 1 with the Godunov upwind update [Zhao 2005], signs kept.
+/// Values inside the band are not changed, so sharp features survive.
+void extendSignedDistance(Array3<float>& phi, double h, float bandLimit);
+
 } // namespace fabsim

@@ -10,24 +10,27 @@ namespace fabsim::fab {
 
 Vec3d Fab::materialVelocity(const Vec3d& x, double t) const
 {
-    if (material) return material->velocity(x, t);
-    const RigidState s = shape.motion.at(t);
-    return shape.motion.pointVelocity(s, x);
+    return material ? material->velocity(x, t) : shape->velocity(x, t);
 }
 
 Mat3d Fab::materialGradient(const Vec3d& x, double t, double h) const
 {
-    if (material) return material->gradient(x, t, h);
-    return crossMatrix(shape.motion.at(t).angularVelocity);
+    return material ? material->gradient(x, t, h) : shape->velocityGradient(x, t, h);
 }
 
-double Fab::maxShapeSpeed(double t) const { return RigidBoundary(shape, t).maxSpeed(); }
+double Fab::maxShapeSpeed(double t) const { return shape->at(t)->maxSpeed(); }
 
 double Fab::maxMaterialSpeed(double t) const
 {
-    if (!material) return maxShapeSpeed(t);
-    const Aabb b = shape.bounds(shape.motion.at(t));
-    return material->maxSpeed(b, t);
+    const BoundaryPtr now = shape->at(t);
+    return material ? material->maxSpeed(now->bounds(), t) : now->maxSpeed();
+}
+
+std::vector<BoundaryPtr> fabShapesAt(const std::vector<Fab>& fabs, double t)
+{
+    std::vector<BoundaryPtr> shapes;
+    for (const Fab& f : fabs) shapes.push_back(f.shape->at(t));
+    return shapes;
 }
 
 size_t MaterialSetReport::seeded() const
@@ -56,14 +59,13 @@ void uniteWithFabs(const std::vector<Fab>& fabs, double t, MacGrid& grid)
     if (fabs.empty()) return;
     const GridSpec& spec = grid.spec();
     Array3<double>& phi = grid.liquidPhi();
-    std::vector<RigidState> states;
-    for (const Fab& f : fabs) states.push_back(f.shape.motion.at(t));
+    const std::vector<BoundaryPtr> shapes = fabShapesAt(fabs, t);
     parallelForLayers(spec.resolution[2], [&](int k) {
         for (int j = 0; j < spec.resolution[1]; ++j)
             for (int i = 0; i < spec.resolution[0]; ++i) {
                 const Vec3d x = spec.cellCenter(i, j, k);
                 for (size_t f = 0; f < fabs.size(); ++f)
-                    phi(i, j, k) = std::min(phi(i, j, k), fabs[f].shape.signedDistance(states[f], x));
+                    phi(i, j, k) = std::min(phi(i, j, k), shapes[f]->signedDistance(x));
             }
     });
 }
@@ -73,8 +75,8 @@ void appendSurfaceGhosts(Particles& particles, const std::vector<Fab>& fabs, dou
 {
     const Aabb domain{spec.origin, spec.maxCorner()};
     for (const Fab& fab : fabs) {
-        const RigidState state = fab.shape.motion.at(t);
-        const Aabb region = fab.shape.bounds(state).intersected(domain.expanded(depth));
+        const BoundaryPtr shape = fab.shape->at(t);
+        const Aabb region = shape->bounds().intersected(domain.expanded(depth));
         if (region.isEmpty()) continue;
         Vec3i lo, hi;
         spec.cellRange(region, lo, hi);
@@ -82,10 +84,10 @@ void appendSurfaceGhosts(Particles& particles, const std::vector<Fab>& fabs, dou
         tbb::parallel_for(lo[2], hi[2], [&](int k) {
             for (int j = lo[1]; j < hi[1]; ++j)
                 for (int i = lo[0]; i < hi[0]; ++i) {
-                    const double dc = fab.shape.signedDistance(state, spec.cellCenter(i, j, k));
+                    const double dc = shape->signedDistance(spec.cellCenter(i, j, k));
                     if (dc > 0.87 * spec.dx || dc < -depth - 0.87 * spec.dx) continue;
                     forEachStratumPoint(spec, {i, j, k}, particlesPerCell, 0, 0.0, Vec3d(0.0), [&](const Vec3d& x) {
-                        const double d = fab.shape.signedDistance(state, x);
+                        const double d = shape->signedDistance(x);
                         if (d < 0.0 && d >= -depth) layers[size_t(k - lo[2])].push_back(x);
                     });
                 }
@@ -98,10 +100,10 @@ void appendSurfaceGhosts(Particles& particles, const std::vector<Fab>& fabs, dou
 namespace {
 
 /// Which FAB (index) contains x at the given states, or -1.
-int containingFab(const std::vector<Fab>& fabs, const std::vector<RigidState>& states, const Vec3d& x)
+int containingFab(const std::vector<BoundaryPtr>& shapes, const Vec3d& x)
 {
-    for (size_t f = 0; f < fabs.size(); ++f)
-        if (fabs[f].shape.signedDistance(states[f], x) < 0.0) return int(f);
+    for (size_t f = 0; f < shapes.size(); ++f)
+        if (shapes[f]->signedDistance(x) < 0.0) return int(f);
     return -1;
 }
 
@@ -121,11 +123,7 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
     report.perFab.resize(fabs.size());
     if (fabs.empty() && !killBox) return report;
     const double t1 = t + dt;
-    std::vector<RigidState> before, after;
-    for (const Fab& f : fabs) {
-        before.push_back(f.shape.motion.at(t));
-        after.push_back(f.shape.motion.at(t1));
-    }
+    const std::vector<BoundaryPtr> before = fabShapesAt(fabs, t), after = fabShapesAt(fabs, t1);
 
     // 1. Deletion: particles that end inside a FAB, or outside the kill box.
     const std::vector<Vec3d>& xs = particles.position();
@@ -136,7 +134,7 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
             remove[p] = 1;
             return;
         }
-        owner[p] = containingFab(fabs, after, xs[p]);
+        owner[p] = containingFab(after, xs[p]);
         remove[p] = owner[p] >= 0;
     }, 4096);
     for (size_t p = 0; p < xs.size(); ++p) {
@@ -154,7 +152,7 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
     for (size_t fi = 0; fi < fabs.size(); ++fi) {
         const Fab& fab = fabs[fi];
         const double band = (fab.maxMaterialSpeed(t) + fab.maxShapeSpeed(t)) * dt + fab.bandMargin * spec.dx;
-        const Aabb region = fab.shape.bounds(before[fi]).intersected(domain);
+        const Aabb region = before[fi]->bounds().intersected(domain);
         if (region.isEmpty()) continue;
         Vec3i lo, hi;
         spec.cellRange(region, lo, hi);
@@ -166,18 +164,18 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
             std::vector<Candidate>& out = layers[size_t(k - lo[2])];
             for (int j = lo[1]; j < hi[1]; ++j)
                 for (int i = lo[0]; i < hi[0]; ++i) {
-                    const double dc = fab.shape.signedDistance(before[fi], spec.cellCenter(i, j, k));
+                    const double dc = before[fi]->signedDistance(spec.cellCenter(i, j, k));
                     if (dc > 0.87 * spec.dx || dc < -reach) continue;
                     forEachStratumPoint(spec, {i, j, k}, seeding.particlesPerCell, key, seeding.jitter, Vec3d(0.0),
                                         [&](const Vec3d& x0) {
-                                            const double d0 = fab.shape.signedDistance(before[fi], x0);
+                                            const double d0 = before[fi]->signedDistance(x0);
                                             if (d0 >= 0.0 || d0 < -band) return;
                                             ++temporaries[size_t(k - lo[2])];
                                             // Midpoint rule in time through the material velocity.
                                             const Vec3d mid = x0 + fab.materialVelocity(x0, t) * (0.5 * dt);
                                             const Vec3d x1 = x0 + fab.materialVelocity(mid, t + 0.5 * dt) * dt;
                                             if (!domain.contains(x1) || (killBox && !killBox->contains(x1))) return;
-                                            if (containingFab(fabs, after, x1) >= 0) return;
+                                            if (containingFab(after, x1) >= 0) return;
                                             for (const auto& s : solids)
                                                 if (s->signedDistance(x1) <= 0.0) return;
                                             Candidate c{x1, fab.materialVelocity(x1, t1), Mat3d(), uint32_t(fi)};
@@ -200,11 +198,11 @@ void applyDamping(Particles& particles, const std::vector<Fab>& fabs, double t, 
     for (const Fab& fab : fabs) {
         const Damping& d = fab.damping;
         if (d.width <= 0.0 || d.strength <= 0.0) continue;
-        const RigidState state = fab.shape.motion.at(t);
+        const BoundaryPtr shape = fab.shape->at(t);
         std::vector<Vec3d>& xs = particles.position();
         std::vector<Vec3d>& vs = particles.velocity();
         parallelFor(0, xs.size(), [&](size_t p) {
-            const double phi = fab.shape.signedDistance(state, xs[p]);
+            const double phi = shape->signedDistance(xs[p]);
             if (phi < 0.0 || phi >= d.width) return;
             const double s = 1.0 - phi / d.width; // 1 at the FAB surface, 0 at the zone's edge
             const double profile = d.profile == DampingProfile::Linear      ? s

@@ -16,6 +16,7 @@
 #include "fabsim/core/MacGrid.h"
 #include "fabsim/core/Motion.h"
 #include "fabsim/core/Particles.h"
+#include "fabsim/fab/FabShape.h"
 #include "fabsim/fab/MaterialVelocity.h"
 
 #include <optional>
@@ -35,12 +36,11 @@ struct Damping {
 
 struct Fab {
     std::string name;
-    MovingShape shape;           ///< where the FAB is; its velocity is the shape velocity
+    FabShapePtr shape;            ///< where the FAB is; its velocity is the shape velocity
     MaterialVelocityPtr material; ///< null: use the shape velocity (the naive kinematic wall)
     Damping damping;
-    double bandMargin = 1.0;     ///< seeding band beyond the CFL reach, in cells
+    double bandMargin = 1.0;      ///< seeding band beyond the CFL reach, in cells
 
-    double signedDistance(const Vec3d& x, double t) const { return shape.signedDistance(x, t); }
     Vec3d materialVelocity(const Vec3d& x, double t) const;
     Mat3d materialGradient(const Vec3d& x, double t, double h) const;
     /// Bound of |material velocity| and of |shape velocity| over the FAB at time t.
@@ -51,20 +51,29 @@ struct Fab {
 /// A FAB frozen at time t for the boundary value solve: its shape, and its *material* velocity.
 class FabBoundary final : public BoundaryField {
 public:
-    FabBoundary(const Fab& fab, double t) : mFab(fab), mState(fab.shape.motion.at(t)), mTime(t) {}
-    double signedDistance(const Vec3d& x) const override { return mFab.shape.signedDistance(mState, x); }
-    Vec3d velocity(const Vec3d& x) const override { return mFab.materialVelocity(x, mTime); }
-    Aabb bounds() const override { return mFab.shape.bounds(mState); }
-    double maxSpeed() const override { return std::max(mFab.maxMaterialSpeed(mTime), mFab.maxShapeSpeed(mTime)); }
+    FabBoundary(const Fab& fab, double t) : mFab(fab), mShape(fab.shape->at(t)), mTime(t) {}
+    double signedDistance(const Vec3d& x) const override { return mShape->signedDistance(x); }
+    Vec3d velocity(const Vec3d& x) const override
+    {
+        return mFab.material ? mFab.material->velocity(x, mTime) : mShape->velocity(x);
+    }
+    Aabb bounds() const override { return mShape->bounds(); }
+    double maxSpeed() const override
+    {
+        const double shape = mShape->maxSpeed();
+        return mFab.material ? std::max(shape, mFab.material->maxSpeed(bounds(), mTime)) : shape;
+    }
     bool closesCells() const override { return true; }
 
 private:
     const Fab& mFab;
-    RigidState mState;
+    BoundaryPtr mShape;
     double mTime;
 };
 
 BoundaryList fabBoundaries(const std::vector<Fab>& fabs, double t);
+/// Every FAB's shape frozen at t (shape velocity), in FAB order.
+std::vector<BoundaryPtr> fabShapesAt(const std::vector<Fab>& fabs, double t);
 
 /// Liquid phi <- min(liquid phi, FAB phi) at cell centres: the material inside FABs is liquid,
 /// so the free surface runs on across the seam.

@@ -1,10 +1,16 @@
-/// @brief PLY writer (binary_little_endian 1.0).
+/// @brief PLY point clouds: writer (binary_little_endian 1.0) and reader (ascii, binary_little_endian).
 #include "fabsim/io/Ply.h"
 
+#include "fabsim/core/Error.h"
 #include "fabsim/io/AtomicFile.h"
 
+#include <array>
 #include <bit>
+#include <cstring>
+#include <fstream>
+#include <map>
 #include <ostream>
+#include <sstream>
 
 namespace fabsim::io {
 
@@ -26,6 +32,127 @@ void writeParticlesPly(const std::filesystem::path& path, const std::vector<Vec3
             out.write(reinterpret_cast<const char*>(row.data()), std::streamsize(row.size() * sizeof(float)));
         }
     }, true);
+}
+
+namespace {
+
+struct PlyProperty {
+    std::string name;
+    int bytes = 0;
+    char kind = 'f'; ///< 'f' float, 'i' signed, 'u' unsigned
+};
+
+const std::map<std::string, std::pair<int, char>>& plyTypes()
+{
+    static const std::map<std::string, std::pair<int, char>> types = {
+        {"char", {1, 'i'}},   {"int8", {1, 'i'}},    {"uchar", {1, 'u'}},  {"uint8", {1, 'u'}},
+        {"short", {2, 'i'}},  {"int16", {2, 'i'}},   {"ushort", {2, 'u'}}, {"uint16", {2, 'u'}},
+        {"int", {4, 'i'}},    {"int32", {4, 'i'}},   {"uint", {4, 'u'}},   {"uint32", {4, 'u'}},
+        {"float", {4, 'f'}},  {"float32", {4, 'f'}}, {"double", {8, 'f'}}, {"float64", {8, 'f'}}};
+    return types;
+}
+
+double decode(const char* bytes, const PlyProperty& p)
+{
+    switch (p.kind) {
+    case 'f': {
+        if (p.bytes == 4) return double(std::bit_cast<float>(std::array<char, 4>{bytes[0], bytes[1], bytes[2], bytes[3]}));
+        double d;
+        std::memcpy(&d, bytes, 8);
+        return d;
+    }
+    case 'i': {
+        int64_t v = 0;
+        std::memcpy(&v, bytes, size_t(p.bytes));
+        const int shift = 64 - 8 * p.bytes;
+        return double((v << shift) >> shift); // sign-extend
+    }
+    default: {
+        uint64_t v = 0;
+        std::memcpy(&v, bytes, size_t(p.bytes));
+        return double(v);
+    }
+    }
+}
+
+} // namespace
+
+void readParticlesPly(const std::filesystem::path& path, std::vector<Vec3d>& positions, std::vector<Vec3d>& velocities)
+{
+    static_assert(std::endian::native == std::endian::little, "PLY reader assumes a little-endian host");
+    const std::string where = path.string();
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw InputError(where, "file not found (relative paths are relative to the scene file)");
+    std::string line;
+    if (!std::getline(in, line) || line.rfind("ply", 0) != 0) throw InputError(where, "not a PLY file (no \"ply\" magic line)");
+    std::string format;
+    size_t count = 0;
+    bool inVertex = false, sawVertex = false;
+    std::vector<PlyProperty> props;
+    while (std::getline(in, line)) {
+        if (!line.empty() && line.back() == '\r') line.pop_back();
+        std::istringstream words(line);
+        std::string word;
+        words >> word;
+        if (word == "end_header") break;
+        if (word == "format") words >> format;
+        else if (word == "element") {
+            std::string name;
+            words >> name;
+            if (sawVertex) {
+                inVertex = false;
+                continue; // elements after the vertices are not read
+            }
+            if (name != "vertex") throw InputError(where, "element \"" + name + "\" comes before \"vertex\"; write the vertices first");
+            words >> count;
+            inVertex = sawVertex = true;
+        } else if (word == "property" && inVertex) {
+            std::string type, name;
+            words >> type >> name;
+            if (type == "list") throw InputError(where, "vertex property lists are not supported (property \"" + line + "\")");
+            const auto t = plyTypes().find(type);
+            if (t == plyTypes().end()) throw InputError(where, "unknown PLY property type \"" + type + "\"");
+            props.push_back({name, t->second.first, t->second.second});
+        }
+    }
+    if (!in) throw InputError(where, "the header has no end_header line");
+    if (format != "ascii" && format != "binary_little_endian")
+        throw InputError(where, "PLY format \"" + format + "\" is not supported; write ascii or binary_little_endian");
+    const auto find = [&](std::initializer_list<const char*> names) -> int {
+        for (const char* n : names)
+            for (size_t p = 0; p < props.size(); ++p)
+                if (props[p].name == n) return int(p);
+        return -1;
+    };
+    const std::array<int, 6> column = {find({"x"}),  find({"y"}),  find({"z"}), find({"vx", "velocity_x"}),
+                                       find({"vy", "velocity_y"}), find({"vz", "velocity_z"})};
+    for (int c = 0; c < 6; ++c)
+        if (column[size_t(c)] < 0) {
+            std::string have;
+            for (const PlyProperty& p : props) have += (have.empty() ? "" : " ") + p.name;
+            throw InputError(where, std::string("the vertices have no ") + (c < 3 ? "position x y z" : "velocity vx vy vz") +
+                                        " (properties: " + (have.empty() ? "none" : have) + ")");
+        }
+    std::vector<int> offset(props.size() + 1, 0);
+    for (size_t p = 0; p < props.size(); ++p) offset[p + 1] = offset[p] + props[p].bytes;
+    positions.assign(count, Vec3d(0.0));
+    velocities.assign(count, Vec3d(0.0));
+    std::vector<char> row(size_t(offset.back()));
+    std::vector<double> values(props.size());
+    for (size_t n = 0; n < count; ++n) {
+        if (format == "ascii") {
+            for (double& v : values) in >> v;
+        } else {
+            in.read(row.data(), std::streamsize(row.size()));
+            for (size_t p = 0; p < props.size(); ++p) values[p] = decode(row.data() + offset[p], props[p]);
+        }
+        if (!in) throw InputError(where, "the file ends after " + std::to_string(n) + " of " + std::to_string(count) + " vertices");
+        for (int a = 0; a < 3; ++a) {
+            positions[n][a] = values[size_t(column[size_t(a)])];
+            velocities[n][a] = values[size_t(column[size_t(a + 3)])];
+        }
+    }
+    if (count == 0) throw InputError(where, "the file holds no vertices");
 }
 
 } // namespace fabsim::io

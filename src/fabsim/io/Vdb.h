@@ -7,10 +7,12 @@
 
 #include "fabsim/core/Math.h"
 #include "fabsim/core/Shape.h"
+#include "fabsim/core/VectorSamples.h"
 
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -42,11 +44,31 @@ std::shared_ptr<SampledSdf> meshToSdf(const std::vector<Vec3d>& vertices,
                                       const std::string& source);
 
 /// Load a level-set FloatGrid from a .vdb file (the first level set, or the grid named `gridName`).
+/// A narrow band thinner than `minHalfWidth` (m) is continued that far by fast sweeping
+/// (`extendSignedDistance`), so that distances (not only signs) hold as deep as the FAB seeding
+/// band reaches, while the file's own band values (and sharp features) stay as they are.
 /// Throws InputError naming the file when it is missing, unreadable or holds no level set.
-std::shared_ptr<SampledSdf> loadLevelSetVdb(const std::filesystem::path& path, const std::string& gridName = "");
+std::shared_ptr<SampledSdf> loadLevelSetVdb(const std::filesystem::path& path, const std::string& gridName = "",
+                                            double minHalfWidth = 0.0);
 
 /// Write a signed distance (sampled on a box) as a VDB level set; used by tests and tools.
 void writeLevelSetVdb(const std::filesystem::path& path, const Shape& shape, const Aabb& box, double voxelSize,
                       const std::string& gridName = "surface");
+
+/// Load a vector grid (vec3s or vec3d) as node samples over its active voxels plus 2 of padding;
+/// inactive voxels are marked unknown (to be filled by nearest neighbour). Staggered grids
+/// (OpenVDB GRID_STAGGERED: component c on the voxel's lower c face) are averaged to voxel centres.
+/// Throws InputError naming the file when it is missing, holds no such grid (listing the grids it
+/// has), has no active voxels or is rotated/sheared.
+VectorSamples loadVectorGridVdb(const std::filesystem::path& path, const std::string& gridName = "");
+
+/// Write `field` sampled at the voxel centres of `box` as a vec3s grid (tests and tools).
+void writeVectorGridVdb(const std::filesystem::path& path, const std::function<Vec3d(const Vec3d&)>& field,
+                        const Aabb& box, double voxelSize, const std::string& gridName = "v");
+
+/// Read VDB points: world positions and the vec3 attribute `velocityAttribute` (float or double)
+/// of the first point grid (or the one named `gridName`). Throws InputError naming the file.
+void readPointsVdb(const std::filesystem::path& path, std::vector<Vec3d>& positions, std::vector<Vec3d>& velocities,
+                   const std::string& gridName = "", const std::string& velocityAttribute = "v");
 
 } // namespace fabsim::io

@@ -18,6 +18,32 @@ inline void initialiseOpenVdb()
     std::call_once(once, [] { openvdb::initialize(); });
 }
 
+/// All grids of a .vdb file. Throws InputError naming the file when it is missing or unreadable.
+inline openvdb::GridPtrVecPtr readGrids(const std::filesystem::path& path)
+{
+    if (!std::filesystem::exists(path))
+        throw InputError(path.string(), "file not found (relative paths are relative to the scene file)");
+    try {
+        openvdb::io::File file(path.string());
+        file.open();
+        openvdb::GridPtrVecPtr grids = file.getGrids();
+        file.close();
+        return grids;
+    } catch (const openvdb::Exception& e) {
+        throw InputError(path.string(), std::string("not a readable OpenVDB file: ") + e.what());
+    }
+}
+
+/// Throws InputError unless the grid's voxels are axis-aligned cubes (all fabsim samples assume so).
+inline void requireCubicVoxels(const openvdb::GridBase& grid, const std::filesystem::path& path)
+{
+    const auto map = grid.transform().baseMap();
+    if (!map->isType<openvdb::math::UniformScaleMap>() && !map->isType<openvdb::math::UniformScaleTranslateMap>())
+        throw InputError(path.string(), "grid \"" + grid.getName() + "\" has a " + map->type() +
+                                            " transform; fabsim reads axis-aligned cubic voxels only (resample it, "
+                                            "e.g. Houdini's VDB Resample with a uniform voxel size and no rotation)");
+}
+
 /// Write grids to `path` through a temporary file renamed into place.
 inline void writeGridsAtomically(const std::filesystem::path& path, const openvdb::GridPtrVec& grids)
 {

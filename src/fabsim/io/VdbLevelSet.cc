@@ -33,13 +33,17 @@ struct ParticleList {
     }
 };
 
-/// Copy a level set into a dense SampledSdf over its active bounding box (plus padding).
-std::shared_ptr<SampledSdf> toSampled(const openvdb::FloatGrid& grid, const std::string& source)
+/// Copy a level set into a dense SampledSdf over its active bounding box plus padding; a band
+/// narrower than `minHalfWidth` (m) is continued by fast sweeping across that much padding.
+std::shared_ptr<SampledSdf> toSampled(const openvdb::FloatGrid& grid, const std::string& source, double minHalfWidth = 0.0)
 {
     const openvdb::CoordBBox active = grid.evalActiveVoxelBoundingBox();
     if (active.empty()) throw InputError(source, "the level set has no active voxels (empty shape)");
     const double h = grid.voxelSize()[0];
-    const openvdb::Coord lo = active.min() - openvdb::Coord(2), hi = active.max() + openvdb::Coord(2);
+    const float background = std::abs(grid.background());
+    const bool widen = minHalfWidth > double(background);
+    const int pad = widen ? int(std::ceil(minHalfWidth / h)) + 1 : 2;
+    const openvdb::Coord lo = active.min() - openvdb::Coord(pad), hi = active.max() + openvdb::Coord(pad);
     const Vec3i n(hi.x() - lo.x() + 1, hi.y() - lo.y() + 1, hi.z() - lo.z() + 1);
     if (double(n[0]) * n[1] * n[2] > 512.0 * 512 * 512)
         throw InputError(source, "the level set spans more than 512^3 voxels; coarsen it or give a larger voxel_size");
@@ -48,6 +52,7 @@ std::shared_ptr<SampledSdf> toSampled(const openvdb::FloatGrid& grid, const std:
     for (int k = 0; k < n[2]; ++k)
         for (int j = 0; j < n[1]; ++j)
             for (int i = 0; i < n[0]; ++i) values(i, j, k) = accessor.getValue(lo.offsetBy(i, j, k));
+    if (widen) extendSignedDistance(values, h, background * (1.0f - 1e-5f));
     const openvdb::Vec3d origin = grid.indexToWorld(lo);
     auto sdf = std::make_shared<SampledSdf>(std::move(values), Vec3d(origin.x(), origin.y(), origin.z()), h);
     if (sdf->bounds().isEmpty()) throw InputError(source, "the level set has no inside (no negative values): is it closed?");
@@ -105,20 +110,11 @@ std::shared_ptr<SampledSdf> meshToSdf(const std::vector<Vec3d>& vertices,
     return toSampled(*grid, source);
 }
 
-std::shared_ptr<SampledSdf> loadLevelSetVdb(const std::filesystem::path& path, const std::string& gridName)
+std::shared_ptr<SampledSdf> loadLevelSetVdb(const std::filesystem::path& path, const std::string& gridName,
+                                            double minHalfWidth)
 {
     initialiseOpenVdb();
-    if (!std::filesystem::exists(path))
-        throw InputError(path.string(), "file not found (relative paths are relative to the scene file)");
-    openvdb::GridPtrVecPtr grids;
-    try {
-        openvdb::io::File file(path.string());
-        file.open();
-        grids = file.getGrids();
-        file.close();
-    } catch (const openvdb::Exception& e) {
-        throw InputError(path.string(), std::string("not a readable OpenVDB file: ") + e.what());
-    }
+    const openvdb::GridPtrVecPtr grids = detail::readGrids(path);
     std::string available;
     for (const auto& g : *grids) {
         available += (available.empty() ? "" : ", ") + g->getName() + " (" + g->valueType() + ", " +
@@ -131,7 +127,8 @@ std::shared_ptr<SampledSdf> loadLevelSetVdb(const std::filesystem::path& path, c
                                                 "Houdini's VDB Convert, class: SDF) or pick another grid");
             continue;
         }
-        return toSampled(*fgrid, path.string());
+        detail::requireCubicVoxels(*fgrid, path);
+        return toSampled(*fgrid, path.string(), minHalfWidth);
     }
     throw InputError(path.string(), (gridName.empty() ? std::string("holds no float level set") : "has no grid \"" + gridName + "\"") +
                                         "; grids in the file: " + (available.empty() ? "none" : available));

@@ -1,8 +1,10 @@
-/// @brief Particles to OpenVDB points (P, v) [Museth 2013; OpenVDB points API].
+/// @brief Particles to and from OpenVDB points (P, v) [Museth 2013; OpenVDB points API].
 #include "fabsim/io/Vdb.h"
 #include "fabsim/io/VdbCommon.h"
 
 #include <openvdb/points/PointConversion.h>
+
+#include <sstream>
 
 namespace fabsim::io {
 
@@ -30,6 +32,60 @@ void writeParticlesVdb(const std::filesystem::path& path, const std::vector<Vec3
     grid->setName("points");
 
     detail::writeGridsAtomically(path, {grid});
+}
+
+namespace {
+
+template <typename T>
+void appendAttribute(const openvdb::points::PointDataTree::LeafNodeType& leaf, size_t index,
+                     const openvdb::math::Transform* transform, std::vector<Vec3d>& out)
+{
+    openvdb::points::AttributeHandle<openvdb::math::Vec3<T>> handle(leaf.constAttributeArray(index));
+    for (auto it = leaf.beginIndexOn(); it; ++it) {
+        openvdb::Vec3d v(handle.get(*it));
+        if (transform) v = transform->indexToWorld(v + it.getCoord().asVec3d());
+        out.push_back({v.x(), v.y(), v.z()});
+    }
+}
+
+} // namespace
+
+void readPointsVdb(const std::filesystem::path& path, std::vector<Vec3d>& positions, std::vector<Vec3d>& velocities,
+                   const std::string& gridName, const std::string& velocityAttribute)
+{
+    detail::initialiseOpenVdb();
+    const openvdb::GridPtrVecPtr grids = detail::readGrids(path);
+    openvdb::points::PointDataGrid::Ptr points;
+    std::string available;
+    for (const auto& g : *grids) {
+        available += (available.empty() ? "" : ", ") + g->getName() + " (" + g->valueType() + ")";
+        if (!points && (gridName.empty() || g->getName() == gridName))
+            points = openvdb::gridPtrCast<openvdb::points::PointDataGrid>(g);
+    }
+    if (!points)
+        throw InputError(path.string(), (gridName.empty() ? std::string("holds no point grid") : "has no point grid \"" + gridName + "\"") +
+                                            "; grids in the file: " + (available.empty() ? "none" : available));
+    positions.clear();
+    velocities.clear();
+    for (auto leaf = points->tree().cbeginLeaf(); leaf; ++leaf) {
+        const auto& descriptor = leaf->attributeSet().descriptor();
+        const size_t p = descriptor.find("P"), v = descriptor.find(velocityAttribute);
+        if (v == openvdb::points::AttributeSet::INVALID_POS) {
+            std::ostringstream names;
+            for (const auto& [name, index] : descriptor.map()) names << (names.tellp() > 0 ? ", " : "") << name;
+            throw InputError(path.string(), "the points have no attribute \"" + velocityAttribute + "\" (they have: " +
+                                                names.str() + "); name the velocity attribute with \"attribute\"");
+        }
+        const std::string type = descriptor.valueType(v);
+        if (type != "vec3s" && type != "vec3d")
+            throw InputError(path.string(), "point attribute \"" + velocityAttribute + "\" is " + type +
+                                                "; a velocity must be a float or double vector (vec3s, vec3d)");
+        if (descriptor.valueType(p) == "vec3d") appendAttribute<double>(*leaf, p, &points->transform(), positions);
+        else appendAttribute<float>(*leaf, p, &points->transform(), positions);
+        if (type == "vec3d") appendAttribute<double>(*leaf, v, nullptr, velocities);
+        else appendAttribute<float>(*leaf, v, nullptr, velocities);
+    }
+    if (positions.empty()) throw InputError(path.string(), "the point grid holds no points");
 }
 
 } // namespace fabsim::io

@@ -2,6 +2,7 @@
 #include "fabsim/scene/Scene.h"
 
 #include "fabsim/scene/JsonReader.h"
+#include "fabsim/scene/MaterialReader.h"
 #include "fabsim/scene/ShapeReader.h"
 
 #include <fstream>
@@ -139,31 +140,24 @@ RigidMotion readMotion(JsonObject o)
     return RigidMotion(std::move(keys), pivot);
 }
 
-enum class MaterialType { Constant, Rigid, Shape };
-
 fab::Fab readFab(JsonObject o, const std::filesystem::path& baseDir, double dx, int index)
 {
     fab::Fab f;
     f.name = o.string("name", "fab" + std::to_string(index));
     JsonObject shape = o.object("shape", true);
-    f.shape.shape = readShape(shape, baseDir, 0.5 * dx);
-    f.shape.motion = readMotion(o.object("motion"));
+    if (isShapeSequence(shape)) {
+        if (o.has("motion"))
+            throw InputError(o.childPath("motion"), "a level_set_sequence is animated by its frames; remove \"motion\" "
+                                                    "(or bake the motion into the frames)");
+        f.shape = readShapeSequence(shape, baseDir, dx);
+    } else {
+        MovingShape moving;
+        moving.shape = readShape(shape, baseDir, 0.5 * dx);
+        moving.motion = readMotion(o.object("motion"));
+        f.shape = fab::makeRigidFabShape(std::move(moving));
+    }
     JsonObject m = o.object("material", true);
-    if (!m.has("type")) throw InputError(m.childPath("type"), "required; one of \"constant\", \"rigid\", \"shape\"");
-    const MaterialType type = m.enumeration<MaterialType>(
-        "type", MaterialType::Constant,
-        {{"constant", MaterialType::Constant}, {"rigid", MaterialType::Rigid}, {"shape", MaterialType::Shape}});
-    switch (type) {
-    case MaterialType::Constant: f.material = fab::makeConstantVelocity(m.requiredVec3("velocity")); break;
-    case MaterialType::Rigid: {
-        const Vec3d v = m.vec3("velocity", Vec3d(0.0));
-        const Vec3d w = m.vec3("angular_velocity_degrees", Vec3d(0.0)) * (kPi / 180.0);
-        f.material = fab::makeRigidVelocity(v, w, m.vec3("center", Vec3d(0.0)));
-        break;
-    }
-    case MaterialType::Shape: f.material = nullptr; break; // the naive kinematic wall, for comparison
-    }
-    m.finish();
+    f.material = readMaterial(m, baseDir, dx);
     JsonObject d = o.object("damping");
     f.damping.width = d.number("width", 0.0, Range::nonNegative());
     f.damping.strength = d.number("strength", 0.0, Range::nonNegative());

@@ -1,21 +1,16 @@
 /// @brief Shape parsing: {"type": "box" | "sphere" | "half_space" | "union" | "intersection" |
-/// "difference" | "offset" | "mesh" | "level_set", ...}.
+/// "difference" | "offset" | "mesh" | "level_set", ...}, and FAB level-set sequences.
 #include "fabsim/scene/ShapeReader.h"
 
 #include "fabsim/io/MeshIo.h"
 #include "fabsim/io/Vdb.h"
+#include "fabsim/scene/FrameFiles.h"
 
 namespace fabsim::scene {
 
 namespace {
 
 enum class ShapeType { Box, Sphere, HalfSpace, Union, Intersection, Difference, Offset, Mesh, LevelSet };
-
-std::filesystem::path resolvePath(const std::filesystem::path& baseDir, const std::string& file)
-{
-    const std::filesystem::path p(file);
-    return p.is_absolute() ? p : baseDir / p;
-}
 
 std::vector<ShapePtr> readChildren(JsonObject& object, const std::filesystem::path& baseDir, double voxelSize,
                                    size_t minCount)
@@ -101,6 +96,40 @@ ShapePtr readShape(JsonObject& o, const std::filesystem::path& baseDir, double v
     o.finish();
     if (shape->bounds().isEmpty()) throw InputError(o.path(), "the shape is empty (it contains no points)");
     return shape;
+}
+
+bool isShapeSequence(const JsonObject& object)
+{
+    return object.has("type") && object.raw("type").is_string() &&
+           object.raw("type").get<std::string>() == "level_set_sequence";
+}
+
+fab::FabShapePtr readShapeSequence(JsonObject& o, const std::filesystem::path& baseDir, double dx)
+{
+    o.requiredString("type");
+    const FrameFiles frames = readFrameFiles(o, baseDir);
+    fab::ShapeSequenceSettings settings;
+    settings.fps = frames.fps;
+    settings.startTime = frames.startTime;
+    settings.frameCount = int(frames.files.size());
+    settings.source = frames.jsonPath;
+    settings.method = o.enumeration<fab::SubframeMethod>(
+        "subframe", fab::SubframeMethod::Hybrid,
+        {{"hybrid", fab::SubframeMethod::Hybrid}, {"advect", fab::SubframeMethod::FullAdvection}});
+    settings.downsample = o.integer("downsample", 2, Range::closed(1, 8));
+    settings.activeWidth = 4.0 * dx;
+    const std::string grid = o.string("grid", "");
+    o.finish();
+
+    // The band must hold distances across the interpolation's active width plus a frame's motion.
+    fab::FrameLoader loader = [frames, grid, dx](int index) -> std::shared_ptr<const SampledSdf> {
+        try {
+            return io::loadLevelSetVdb(frames.files[size_t(index)], grid, 6.0 * dx);
+        } catch (const InputError& e) {
+            throw InputError(frames.jsonPath, e.what());
+        }
+    };
+    return std::make_shared<fab::ShapeSequence>(std::move(loader), settings);
 }
 
 } // namespace fabsim::scene

@@ -178,14 +178,13 @@ void Simulation::updateSurface()
     buildSurface(nullptr);
     // The simulated volume excludes cells whose centre is inside a FAB (the ghosts fill them).
     const GridSpec& spec = mParams.grid;
-    std::vector<RigidState> states;
-    for (const fab::Fab& f : mFabs) states.push_back(f.shape.motion.at(mTime));
+    const std::vector<fab::BoundaryPtr> shapes = fab::fabShapesAt(mFabs, mTime);
     Array3<double>& phi = mGrid.liquidPhi();
     parallelForLayers(spec.resolution[2], [&](int k) {
         for (int j = 0; j < spec.resolution[1]; ++j)
             for (int i = 0; i < spec.resolution[0]; ++i)
-                for (size_t f = 0; f < mFabs.size(); ++f)
-                    if (mFabs[f].shape.signedDistance(states[f], spec.cellCenter(i, j, k)) < 0.0)
+                for (const fab::BoundaryPtr& shape : shapes)
+                    if (shape->signedDistance(spec.cellCenter(i, j, k)) < 0.0)
                         phi(i, j, k) = std::max(phi(i, j, k), 0.5 * spec.dx);
     });
     mSimulatedVolume = surface::liquidVolume(mGrid);

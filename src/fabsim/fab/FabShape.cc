@@ -1,0 +1,44 @@
+/// @brief Rigid FAB shapes and the default shape-velocity gradient.
+#include "fabsim/fab/FabShape.h"
+
+namespace fabsim::fab {
+
+Mat3d FabShape::velocityGradient(const Vec3d& x, double t, double h) const
+{
+    Mat3d g;
+    for (int j = 0; j < 3; ++j) {
+        Vec3d lo = x, hi = x;
+        lo[j] -= h;
+        hi[j] += h;
+        const Vec3d d = (velocity(hi, t) - velocity(lo, t)) / (2.0 * h);
+        for (int i = 0; i < 3; ++i) g.m[i][j] = d[i];
+    }
+    return g;
+}
+
+namespace {
+
+/// Owns its MovingShape so that the RigidBoundary snapshots it hands out can refer to it.
+class RigidFabShape final : public FabShape {
+public:
+    explicit RigidFabShape(MovingShape shape) : mShape(std::move(shape)) {}
+    BoundaryPtr at(double t) const override { return std::make_shared<RigidBoundary>(mShape, t); }
+    Vec3d velocity(const Vec3d& x, double t) const override
+    {
+        return mShape.motion.pointVelocity(mShape.motion.at(t), x);
+    }
+    Mat3d velocityGradient(const Vec3d&, double t, double) const override
+    {
+        return crossMatrix(mShape.motion.at(t).angularVelocity);
+    }
+    bool isStatic() const override { return mShape.motion.isStatic(); }
+
+private:
+    MovingShape mShape;
+};
+
+} // namespace
+
+FabShapePtr makeRigidFabShape(MovingShape shape) { return std::make_shared<RigidFabShape>(std::move(shape)); }
+
+} // namespace fabsim::fab

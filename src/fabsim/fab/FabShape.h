@@ -1,0 +1,36 @@
+/// @brief Where a FAB is at any time t: rigidly moving shapes and per-frame level-set sequences.
+///
+/// Solvers step adaptively (CFL), so the FAB shape is needed at arbitrary substep times, not
+/// only at the 24 fps frames animation is done at [SS17 Sec. 4.3]. A `FabShape` hands out the
+/// shape frozen at time t as a `BoundaryField` whose velocity is the *shape* velocity; `Fab`
+/// pairs it with a material velocity. Implementations are thread-safe; `at` may cache.
+#pragma once
+
+#include "fabsim/core/BoundaryField.h"
+#include "fabsim/core/Motion.h"
+
+#include <memory>
+
+namespace fabsim::fab {
+
+using BoundaryPtr = std::shared_ptr<const BoundaryField>;
+
+class FabShape {
+public:
+    virtual ~FabShape() = default;
+    /// The shape at time t: signed distance (m), shape velocity (m/s), bounds, speed bound.
+    virtual BoundaryPtr at(double t) const = 0;
+    /// Shape velocity at (x, t) without building the frozen shape (the "shape" material mode).
+    virtual Vec3d velocity(const Vec3d& x, double t) const = 0;
+    /// d(shape velocity)_i / dx_j; central differences with step h unless overridden.
+    virtual Mat3d velocityGradient(const Vec3d& x, double t, double h) const;
+    /// True when the shape never moves (the boundary rasterisation can then be cached).
+    virtual bool isStatic() const = 0;
+};
+
+using FabShapePtr = std::shared_ptr<const FabShape>;
+
+/// A shape carried by keyframed rigid motion: exact distances and velocities at any t.
+FabShapePtr makeRigidFabShape(MovingShape shape);
+
+} // namespace fabsim::fab

@@ -1,0 +1,93 @@
+/// @brief Vector grids (velocity volumes) to and from .vdb files.
+#include "fabsim/io/Vdb.h"
+#include "fabsim/io/VdbCommon.h"
+
+namespace fabsim::io {
+
+namespace {
+
+template <typename GridT>
+VectorSamples toSamples(const GridT& grid, const std::filesystem::path& path)
+{
+    const openvdb::CoordBBox active = grid.evalActiveVoxelBoundingBox();
+    if (active.empty()) throw InputError(path.string(), "grid \"" + grid.getName() + "\" has no active voxels (no velocities)");
+    const openvdb::Coord lo = active.min() - openvdb::Coord(2), hi = active.max() + openvdb::Coord(2);
+    const Vec3i n(hi.x() - lo.x() + 1, hi.y() - lo.y() + 1, hi.z() - lo.z() + 1);
+    if (double(n[0]) * n[1] * n[2] > 512.0 * 512 * 512)
+        throw InputError(path.string(), "grid \"" + grid.getName() + "\" spans more than 512^3 voxels; coarsen it");
+    const bool staggered = grid.getGridClass() == openvdb::GRID_STAGGERED;
+    VectorSamples s;
+    s.values.resize(n);
+    s.known.resize(n, 0);
+    s.h = grid.voxelSize()[0];
+    const openvdb::Vec3d origin = grid.indexToWorld(lo);
+    s.origin = {origin.x(), origin.y(), origin.z()};
+    auto accessor = grid.getConstAccessor();
+    for (int k = 0; k < n[2]; ++k)
+        for (int j = 0; j < n[1]; ++j)
+            for (int i = 0; i < n[0]; ++i) {
+                const openvdb::Coord c = lo.offsetBy(i, j, k);
+                if (!accessor.isValueOn(c)) continue;
+                const auto v = accessor.getValue(c);
+                Vec3d value(v.x(), v.y(), v.z());
+                if (staggered) // component a lives on the lower a face: average it with the upper one
+                    for (int a = 0; a < 3; ++a) {
+                        openvdb::Coord up = c;
+                        up[a] += 1;
+                        value[a] = 0.5 * (value[a] + double(accessor.getValue(up)[a]));
+                    }
+                s.values(i, j, k) = value;
+                s.known(i, j, k) = 1;
+            }
+    return s;
+}
+
+} // namespace
+
+VectorSamples loadVectorGridVdb(const std::filesystem::path& path, const std::string& gridName)
+{
+    detail::initialiseOpenVdb();
+    const openvdb::GridPtrVecPtr grids = detail::readGrids(path);
+    std::string available;
+    for (const auto& g : *grids) {
+        available += (available.empty() ? "" : ", ") + g->getName() + " (" + g->valueType() + ")";
+        if (!gridName.empty() && g->getName() != gridName) continue;
+        if (const auto vs = openvdb::gridPtrCast<openvdb::Vec3SGrid>(g)) {
+            detail::requireCubicVoxels(*vs, path);
+            return toSamples(*vs, path);
+        }
+        if (const auto vd = openvdb::gridPtrCast<openvdb::Vec3DGrid>(g)) {
+            detail::requireCubicVoxels(*vd, path);
+            return toSamples(*vd, path);
+        }
+        if (!gridName.empty())
+            throw InputError(path.string(), "grid \"" + gridName + "\" is " + g->valueType() +
+                                                "; a velocity grid must hold vectors (vec3s or vec3d)");
+    }
+    throw InputError(path.string(), (gridName.empty() ? std::string("holds no vector grid") : "has no grid \"" + gridName + "\"") +
+                                        "; grids in the file: " + (available.empty() ? "none" : available));
+}
+
+void writeVectorGridVdb(const std::filesystem::path& path, const std::function<Vec3d(const Vec3d&)>& field,
+                        const Aabb& box, double voxelSize, const std::string& gridName)
+{
+    detail::initialiseOpenVdb();
+    openvdb::Vec3SGrid::Ptr grid = openvdb::Vec3SGrid::create(openvdb::Vec3s(0.0f));
+    grid->setTransform(openvdb::math::Transform::createLinearTransform(voxelSize));
+    grid->setName(gridName);
+    grid->setVectorType(openvdb::VEC_CONTRAVARIANT_RELATIVE);
+    auto accessor = grid->getAccessor();
+    const Vec3i lo(int(std::floor(box.min[0] / voxelSize)), int(std::floor(box.min[1] / voxelSize)),
+                   int(std::floor(box.min[2] / voxelSize)));
+    const Vec3i hi(int(std::ceil(box.max[0] / voxelSize)), int(std::ceil(box.max[1] / voxelSize)),
+                   int(std::ceil(box.max[2] / voxelSize)));
+    for (int k = lo[2]; k <= hi[2]; ++k)
+        for (int j = lo[1]; j <= hi[1]; ++j)
+            for (int i = lo[0]; i <= hi[0]; ++i) {
+                const Vec3d v = field(Vec3d(i, j, k) * voxelSize);
+                accessor.setValue(openvdb::Coord(i, j, k), openvdb::Vec3s(float(v[0]), float(v[1]), float(v[2])));
+            }
+    detail::writeGridsAtomically(path, {grid});
+}
+
+} // namespace fabsim::io

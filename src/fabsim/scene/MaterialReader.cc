@@ -1,0 +1,90 @@
+/// @brief FAB material velocity parsing: analytic fields, velocity volumes, particle velocities.
+#include "fabsim/scene/MaterialReader.h"
+
+#include "fabsim/core/Error.h"
+#include "fabsim/fab/SampledVelocity.h"
+#include "fabsim/io/Ply.h"
+#include "fabsim/io/Vdb.h"
+#include "fabsim/scene/FrameFiles.h"
+
+namespace fabsim::scene {
+
+namespace {
+
+enum class MaterialType { Constant, Rigid, Volume, Particles, Shape };
+
+/// One file or a per-frame sequence, read by `load`; errors name `jsonPath` then the file.
+template <typename Load>
+fab::MaterialVelocityPtr readFileOrSequence(JsonObject& m, const std::filesystem::path& baseDir, Load load)
+{
+    if (m.has("file") == m.has("files"))
+        throw InputError(m.childPath("file"), "give either \"file\" (one velocity for all times) or \"files\" "
+                                              "(one per frame, e.g. \"vel.####.vdb\"), not both or neither");
+    if (m.has("file")) {
+        const std::string jsonPath = m.childPath("file");
+        const std::filesystem::path path = resolvePath(baseDir, m.requiredString("file"));
+        try {
+            return fab::makeSampledVelocity(load(path));
+        } catch (const InputError& e) {
+            throw InputError(jsonPath, e.what());
+        }
+    }
+    const FrameFiles frames = readFrameFiles(m, baseDir);
+    fab::VelocityFrameLoader loader = [frames, load](int index) {
+        try {
+            return load(frames.files[size_t(index)]);
+        } catch (const InputError& e) {
+            throw InputError(frames.jsonPath, e.what());
+        }
+    };
+    return fab::makeVelocitySequence(std::move(loader), frames.startTime, frames.fps, int(frames.files.size()));
+}
+
+} // namespace
+
+fab::MaterialVelocityPtr readMaterial(JsonObject& m, const std::filesystem::path& baseDir, double dx)
+{
+    if (!m.has("type"))
+        throw InputError(m.childPath("type"), "required; one of \"constant\", \"rigid\", \"volume\", \"particles\", \"shape\"");
+    const MaterialType type = m.enumeration<MaterialType>(
+        "type", MaterialType::Constant,
+        {{"constant", MaterialType::Constant}, {"rigid", MaterialType::Rigid}, {"volume", MaterialType::Volume},
+         {"particles", MaterialType::Particles}, {"shape", MaterialType::Shape}});
+    fab::MaterialVelocityPtr material;
+    switch (type) {
+    case MaterialType::Constant: material = fab::makeConstantVelocity(m.requiredVec3("velocity")); break;
+    case MaterialType::Rigid: {
+        const Vec3d v = m.vec3("velocity", Vec3d(0.0));
+        const Vec3d w = m.vec3("angular_velocity_degrees", Vec3d(0.0)) * (kPi / 180.0);
+        material = fab::makeRigidVelocity(v, w, m.vec3("center", Vec3d(0.0)));
+        break;
+    }
+    case MaterialType::Volume: {
+        const std::string grid = m.string("grid", "");
+        material = readFileOrSequence(m, baseDir, [grid](const std::filesystem::path& path) {
+            return io::loadVectorGridVdb(path, grid);
+        });
+        break;
+    }
+    case MaterialType::Particles: {
+        const std::string attribute = m.string("attribute", "v");
+        const std::string grid = m.string("grid", "");
+        const double h = m.number("voxel_size", dx, Range::positive());
+        const double padding = m.number("padding", 4.0 * dx, Range::nonNegative());
+        material = readFileOrSequence(m, baseDir, [=](const std::filesystem::path& path) {
+            std::vector<Vec3d> x, v;
+            const std::string ext = path.extension().string();
+            if (ext == ".ply") io::readParticlesPly(path, x, v);
+            else if (ext == ".vdb") io::readPointsVdb(path, x, v, grid, attribute);
+            else throw InputError(path.string(), "particle velocities are read from .ply or .vdb (points) files");
+            return fab::rasterizeVelocities(x, v, h, padding, path.string());
+        });
+        break;
+    }
+    case MaterialType::Shape: material = nullptr; break; // the naive kinematic wall, for comparison
+    }
+    m.finish();
+    return material;
+}
+
+} // namespace fabsim::scene
