@@ -50,6 +50,30 @@ void extendNearest(VectorSamples& s)
         for (size_t m : next) s.known[m] = 2;
         front.swap(next);
     }
+    // The 6-neighbour wavefront can hand a node a source up to ~1 cell farther than the nearest;
+    // forward and backward raster passes over all 26 neighbours' sources repair most of that
+    // (as in Danielsson's sequential vector distance transform).
+    for (int pass = 0; pass < 4; ++pass) {
+        const bool forward = pass % 2 == 0;
+        for (size_t step = 0; step < known.count(); ++step) {
+            const size_t m = forward ? step : known.count() - 1 - step;
+            if (known[m] == 1) continue;
+            const Vec3i p = known.coordinates(m);
+            double best = distance2(m, source[m]);
+            for (int dz = -1; dz <= 1; ++dz)
+                for (int dy = -1; dy <= 1; ++dy)
+                    for (int dx = -1; dx <= 1; ++dx) {
+                        const Vec3i q = p + Vec3i(dx, dy, dz);
+                        if (!known.inBounds(q[0], q[1], q[2])) continue;
+                        const size_t candidate = source[known.index(q[0], q[1], q[2])];
+                        const double d = distance2(m, candidate);
+                        if (d < best) {
+                            best = d;
+                            source[m] = candidate;
+                        }
+                    }
+        }
+    }
     for (size_t m = 0; m < known.count(); ++m) {
         s.values[m] = s.values[source[m]];
         s.known[m] = 1;

@@ -19,9 +19,9 @@
 namespace fabsim::fab {
 
 /// Give every unknown node the value of (approximately) the nearest known node: a breadth-first
-/// wavefront from the known nodes in which each node adopts, among its reached neighbours'
-/// sources, the one closest to it (vector propagation; exact along axes, within a fraction of a
-/// cell elsewhere). Throws InputError if no node is known.
+/// wavefront from the known nodes in which each node adopts the closest of its neighbours'
+/// sources, then raster passes over 26 neighbours to repair the wavefront's misses (vector
+/// propagation; the test bounds the miss). Throws InputError if no node is known.
 void extendNearest(VectorSamples& samples);
 
 /// Splat particle velocities to the nodes of a grid of spacing h (trilinear weights, weighted

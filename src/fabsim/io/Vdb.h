@@ -62,9 +62,10 @@ void writeLevelSetVdb(const std::filesystem::path& path, const Shape& shape, con
 /// has), has no active voxels or is rotated/sheared.
 VectorSamples loadVectorGridVdb(const std::filesystem::path& path, const std::string& gridName = "");
 
-/// Write `field` sampled at the voxel centres of `box` as a vec3s grid (tests and tools).
+/// Write `field` sampled over `box` as a vec3s grid (tests and tools): at voxel centres, or, when
+/// `staggered`, component c at the voxel's lower c face (class GRID_STAGGERED).
 void writeVectorGridVdb(const std::filesystem::path& path, const std::function<Vec3d(const Vec3d&)>& field,
-                        const Aabb& box, double voxelSize, const std::string& gridName = "v");
+                        const Aabb& box, double voxelSize, const std::string& gridName = "v", bool staggered = false);
 
 /// Read VDB points: world positions and the vec3 attribute `velocityAttribute` (float or double)
 /// of the first point grid (or the one named `gridName`). Throws InputError naming the file.

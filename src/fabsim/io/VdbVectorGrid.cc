@@ -30,12 +30,15 @@ VectorSamples toSamples(const GridT& grid, const std::filesystem::path& path)
                 if (!accessor.isValueOn(c)) continue;
                 const auto v = accessor.getValue(c);
                 Vec3d value(v.x(), v.y(), v.z());
+                bool complete = true;
                 if (staggered) // component a lives on the lower a face: average it with the upper one
                     for (int a = 0; a < 3; ++a) {
                         openvdb::Coord up = c;
                         up[a] += 1;
+                        complete = complete && accessor.isValueOn(up);
                         value[a] = 0.5 * (value[a] + double(accessor.getValue(up)[a]));
                     }
+                if (!complete) continue; // left to the nearest-neighbour extension
                 s.values(i, j, k) = value;
                 s.known(i, j, k) = 1;
             }
@@ -69,13 +72,14 @@ VectorSamples loadVectorGridVdb(const std::filesystem::path& path, const std::st
 }
 
 void writeVectorGridVdb(const std::filesystem::path& path, const std::function<Vec3d(const Vec3d&)>& field,
-                        const Aabb& box, double voxelSize, const std::string& gridName)
+                        const Aabb& box, double voxelSize, const std::string& gridName, bool staggered)
 {
     detail::initialiseOpenVdb();
     openvdb::Vec3SGrid::Ptr grid = openvdb::Vec3SGrid::create(openvdb::Vec3s(0.0f));
     grid->setTransform(openvdb::math::Transform::createLinearTransform(voxelSize));
     grid->setName(gridName);
     grid->setVectorType(openvdb::VEC_CONTRAVARIANT_RELATIVE);
+    if (staggered) grid->setGridClass(openvdb::GRID_STAGGERED);
     auto accessor = grid->getAccessor();
     const Vec3i lo(int(std::floor(box.min[0] / voxelSize)), int(std::floor(box.min[1] / voxelSize)),
                    int(std::floor(box.min[2] / voxelSize)));
@@ -84,7 +88,14 @@ void writeVectorGridVdb(const std::filesystem::path& path, const std::function<V
     for (int k = lo[2]; k <= hi[2]; ++k)
         for (int j = lo[1]; j <= hi[1]; ++j)
             for (int i = lo[0]; i <= hi[0]; ++i) {
-                const Vec3d v = field(Vec3d(i, j, k) * voxelSize);
+                const Vec3d centre = Vec3d(i, j, k) * voxelSize;
+                Vec3d v = field(centre);
+                if (staggered)
+                    for (int a = 0; a < 3; ++a) {
+                        Vec3d face = centre;
+                        face[a] -= 0.5 * voxelSize;
+                        v[a] = field(face)[a];
+                    }
                 accessor.setValue(openvdb::Coord(i, j, k), openvdb::Vec3s(float(v[0]), float(v[1]), float(v[2])));
             }
     detail::writeGridsAtomically(path, {grid});
