@@ -196,18 +196,11 @@ TEST(Fab, MovingWindowSourcesAndSinksTheLakeWhileNaiveWallsDragIt)
                 100 * fab.countChange);
     std::printf("moving window, naive: max interior speed %.4f m/s, mean %.4f m/s (%.1f%% of the window)\n", naive.maxSpeed,
                 naive.meanSpeed, 100 * naive.meanSpeed / speed);
+    EXPECT_LT(fab.maxSpeed, 0.03 * speed); // more than a cell from the walls
     EXPECT_LT(std::abs(fab.countChange), 0.02);
     EXPECT_LT(fab.surfaceDeviation, 0.25);
     EXPECT_LT(fab.meanSpeed, 0.02 * speed); // the FAB window does not carry the lake along ...
     EXPECT_GT(naive.meanSpeed, 0.5 * speed); // ... the naive kinematic walls do
-}
-
-// Issue #3 asks for a max interior speed below 3% of the window speed; fabsim reaches 5.9%
-// (bench/RESULTS.md). Enable when fixed.
-TEST(Fab, DISABLED_MovingWindowLeavesTheLakeStillEverywhereInside)
-{
-    const LakeResult fab = runLake(1.0, 4.0, false);
-    EXPECT_LT(fab.maxSpeed, 0.03);
 }
 
 TEST(Fab, StaticWindowKeepsItsParticleCountAndDensity)

@@ -28,6 +28,20 @@ public:
     /// True when every grid cell whose centre is inside is a boundary cell with all faces closed
     /// (FABs: the material there is prescribed, never solved for). Solids keep fractional faces.
     virtual bool closesCells() const { return false; }
+
+    /// Outward unit normal from a central difference of the distance with step h.
+    Vec3d normal(const Vec3d& xyz, double h) const
+    {
+        Vec3d g;
+        for (int a = 0; a < 3; ++a) {
+            Vec3d lo = xyz, hi = xyz;
+            lo[a] -= h;
+            hi[a] += h;
+            g[a] = signedDistance(hi) - signedDistance(lo);
+        }
+        const double n = length(g);
+        return n > 0.0 ? g / n : Vec3d(0.0);
+    }
 };
 
 using BoundaryList = std::vector<std::shared_ptr<const BoundaryField>>;

@@ -18,6 +18,11 @@ Mat3d Fab::materialGradient(const Vec3d& x, double t, double h) const
     return material ? material->gradient(x, t, h) : shape->velocityGradient(x, t, h);
 }
 
+Vec3d Fab::materialDisplacement(const Vec3d& x, double t) const
+{
+    return material ? material->displacement(x, t) : shape->velocity(x, t) * t;
+}
+
 double Fab::maxShapeSpeed(double t) const { return shape->at(t)->maxSpeed(); }
 
 double Fab::maxMaterialSpeed(double t) const
@@ -107,6 +112,23 @@ int containingFab(const std::vector<BoundaryPtr>& shapes, const Vec3d& x)
     return -1;
 }
 
+/// Unit direction from cell c toward the air cells (liquid phi > 0) within `reach` cells (a box),
+/// each weighted by 1 / distance^2; zero when there is no air that close.
+Vec3d airDirection(const Array3<double>& phi, const Vec3i& c, int reach)
+{
+    const Vec3i n = phi.size();
+    Vec3d sum(0.0);
+    for (int k = std::max(0, c[2] - reach); k <= std::min(n[2] - 1, c[2] + reach); ++k)
+        for (int j = std::max(0, c[1] - reach); j <= std::min(n[1] - 1, c[1] + reach); ++j)
+            for (int i = std::max(0, c[0] - reach); i <= std::min(n[0] - 1, c[0] + reach); ++i)
+                if (phi(i, j, k) > 0.0) {
+                    const Vec3d d(i - c[0], j - c[1], k - c[2]);
+                    sum += d / dot(d, d);
+                }
+    const double len = length(sum);
+    return len > 0.0 ? sum / len : Vec3d(0.0);
+}
+
 struct Candidate {
     Vec3d x, v;
     Mat3d c;
@@ -152,22 +174,39 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
     for (size_t fi = 0; fi < fabs.size(); ++fi) {
         const Fab& fab = fabs[fi];
         const double band = (fab.maxMaterialSpeed(t) + fab.maxShapeSpeed(t)) * dt + fab.bandMargin * spec.dx;
-        const Aabb region = before[fi]->bounds().intersected(domain);
+        // One cell more all round: lattice points carried by the material leave their cell.
+        const Aabb region = before[fi]->bounds().expanded(spec.dx).intersected(domain);
         if (region.isEmpty()) continue;
         Vec3i lo, hi;
         spec.cellRange(region, lo, hi);
         const uint64_t key = hashMix(seeding.seed ^ hashMix(step * 0x9e3779b97f4a7c15ull + fi));
-        const double reach = band + 0.87 * spec.dx; // a cell centre this far inside can still hold band points
+        // A cell centre this far from the band can still hold band points (jittered, or carried).
+        const double reach = band + 0.87 * spec.dx, carriedReach = 1.75 * spec.dx;
+        const double stratum = spec.dx / std::max(1.0, std::round(std::cbrt(double(seeding.particlesPerCell))));
         std::vector<std::vector<Candidate>> layers(size_t(std::max(0, hi[2] - lo[2])));
         std::vector<size_t> temporaries(layers.size(), 0);
         tbb::parallel_for(lo[2], hi[2], [&](int k) {
             std::vector<Candidate>& out = layers[size_t(k - lo[2])];
             for (int j = lo[1]; j < hi[1]; ++j)
                 for (int i = lo[0]; i < hi[0]; ++i) {
-                    const double dc = before[fi]->signedDistance(spec.cellCenter(i, j, k));
-                    if (dc > 0.87 * spec.dx || dc < -reach) continue;
-                    forEachStratumPoint(spec, {i, j, k}, seeding.particlesPerCell, key, seeding.jitter, Vec3d(0.0),
-                                        [&](const Vec3d& x0) {
+                    const Vec3d centre = spec.cellCenter(i, j, k);
+                    const double dc = before[fi]->signedDistance(centre);
+                    if (dc > carriedReach || dc < -reach - 0.87 * spec.dx) continue;
+                    // Near the free surface (air within the surface kernel's reach) new particles
+                    // sit on the stratum lattice, unjittered so that the particle surface stays
+                    // flat, and carried by the material displacement so that each lattice point
+                    // of material crosses the FAB surface once (no aliasing with the flux).
+                    const bool nearAir = seeding.liquidPhi && airDirection(*seeding.liquidPhi, {i, j, k}, 2) != Vec3d(0.0);
+                    if (!nearAir && (dc > 0.87 * spec.dx || dc < -reach)) continue;
+                    Vec3d shift(0.0);
+                    if (nearAir) {
+                        const Vec3d moved = fab.materialDisplacement(centre, t);
+                        for (int a = 0; a < 3; ++a) shift[a] = moved[a] - stratum * std::floor(moved[a] / stratum);
+                    }
+                    forEachStratumPoint(spec, {i, j, k}, seeding.particlesPerCell, key, nearAir ? 0.0 : seeding.jitter,
+                                        Vec3d(0.0),
+                                        [&](Vec3d x0) {
+                                            x0 += shift;
                                             const double d0 = before[fi]->signedDistance(x0);
                                             if (d0 >= 0.0 || d0 < -band) return;
                                             ++temporaries[size_t(k - lo[2])];

@@ -43,6 +43,8 @@ struct Fab {
 
     Vec3d materialVelocity(const Vec3d& x, double t) const;
     Mat3d materialGradient(const Vec3d& x, double t, double h) const;
+    /// Displacement since t = 0 of the material at x (MaterialVelocity::displacement).
+    Vec3d materialDisplacement(const Vec3d& x, double t) const;
     /// Bound of |material velocity| and of |shape velocity| over the FAB at time t.
     double maxMaterialSpeed(double t) const;
     double maxShapeSpeed(double t) const;
@@ -103,6 +105,14 @@ struct SeedingSettings {
     uint64_t seed = 1;
     double jitter = 1.0;
     bool withAffine = false; ///< give new particles C = material velocity gradient (APIC)
+    /// Near the free surface (air within 2 cells, the surface kernel's reach) new particles sit
+    /// on an unjittered lattice carried along by the material displacement, elsewhere they are
+    /// jittered. The ghost-fluid pressure turns the bumps of a jittered particle surface into flow
+    /// (moving window: 5.9% of the window speed with jitter, 6.0% with jitter only along the
+    /// flow, 0.2% on the lattice); a lattice that does not move with the material aliases with
+    /// the flux (up to 19% off in Fig. 6). `liquidPhi` (cell-centred, the step's liquid surface)
+    /// says where the air is; null: jitter everywhere.
+    const Array3<double>* liquidPhi = nullptr;
 };
 
 /// FAB touch point 2 [SS17 Sec. 4.1, Fig. 7], from time t to t + dt (particles already advected).

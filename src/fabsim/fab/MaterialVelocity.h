@@ -20,6 +20,11 @@ public:
     virtual Vec3d velocity(const Vec3d& xyz, double t) const = 0;
     /// Velocity gradient G_ij = d v_i / d x_j; central differences with step h unless overridden.
     virtual Mat3d gradient(const Vec3d& xyz, double t, double h) const;
+    /// How far the material now at x has moved since t = 0 (X(x0, t) - x0 for the Lagrangian
+    /// map X); v(x, t) t unless overridden, exact for a constant field. The material set update
+    /// seeds along free surfaces on a particle lattice carried by this displacement, so that a
+    /// lattice of material points is emitted once each, without jitter [SS17 Sec. 4.1, Fig. 7].
+    virtual Vec3d displacement(const Vec3d& xyz, double t) const { return velocity(xyz, t) * t; }
     /// Upper bound of |v| over `region` at time t (for the CFL condition and the seeding band).
     virtual double maxSpeed(const Aabb& region, double t) const = 0;
 };

@@ -72,8 +72,12 @@ StepReport Simulation::advance(double dt)
     {
         // Material set update [SS17 Fig. 5 step 6]: FAB deletion and seeding, kill box.
         ScopedStageTimer timer(times, Stage::MaterialSet);
-        const fab::SeedingSettings seeding{mParams.seeding.particlesPerCell, mParams.seeding.seed, mParams.seeding.jitter,
-                                           mParticles.hasAffine()};
+        fab::SeedingSettings seeding;
+        seeding.particlesPerCell = mParams.seeding.particlesPerCell;
+        seeding.seed = mParams.seeding.seed;
+        seeding.jitter = mParams.seeding.jitter;
+        seeding.withAffine = mParticles.hasAffine();
+        seeding.liquidPhi = &mGrid.liquidPhi();
         report.fabs = fab::updateMaterialSet(mParticles, mFabs, mKillBox, mParams.grid, solids, seeding, mTime, dt, mStep);
         report.seeded += report.fabs.seeded();
         report.deleted += report.fabs.deleted();
