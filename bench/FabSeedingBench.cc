@@ -16,9 +16,11 @@ struct Level {
     double perStep = 0, band = 0;
 };
 
-Level run(int n, double side)
+/// `substeps` > 0 fixes the substeps per frame (to compare at the same CFL number).
+Level run(int n, double side, int substeps)
 {
     SimulationParams p;
+    if (substeps > 0) p.minSubsteps = p.maxSubsteps = substeps;
     p.grid.resolution = {2 * n, n, n};
     p.grid.dx = 1.0 / n;
     p.gravity = Vec3d(0.0);
@@ -47,12 +49,14 @@ Level run(int n, double side)
 
 int main()
 {
-    for (double side : {0.25, 0.5}) {
-        std::printf("source cube, side %.2f m:\n", side);
-        const Level coarse = run(32, side), fine = run(64, side);
-        const auto shell = [side](double b) { return std::pow(side, 3) - std::pow(std::max(0.0, side - 2 * b), 3); };
-        std::printf("  ratio dx/2 : dx = %.2f (geometric for these bands %.2f; surface-like 4, volume-like 8)\n",
-                    fine.perStep / coarse.perStep, 8.0 * shell(fine.band) / shell(coarse.band));
-    }
+    for (double side : {0.25, 0.5})
+        for (bool sameCfl : {false, true}) {
+            std::printf("source cube, side %.2f m, %s:\n", side,
+                        sameCfl ? "2 and 4 substeps per frame (same CFL number, 0.67)" : "CFL-chosen substeps");
+            const Level coarse = run(32, side, sameCfl ? 2 : 0), fine = run(64, side, sameCfl ? 4 : 0);
+            const auto shell = [side](double b) { return std::pow(side, 3) - std::pow(std::max(0.0, side - 2 * b), 3); };
+            std::printf("  ratio dx/2 : dx = %.2f (geometric for these bands %.2f; surface-like 4, volume-like 8)\n",
+                        fine.perStep / coarse.perStep, 8.0 * shell(fine.band) / shell(coarse.band));
+        }
     return 0;
 }
