@@ -112,21 +112,15 @@ int containingFab(const std::vector<BoundaryPtr>& shapes, const Vec3d& x)
     return -1;
 }
 
-/// Unit direction from cell c toward the air cells (liquid phi > 0) within `reach` cells (a box),
-/// each weighted by 1 / distance^2; zero when there is no air that close.
-Vec3d airDirection(const Array3<double>& phi, const Vec3i& c, int reach)
+/// True when a cell within `reach` cells (a box) of c is air (liquid phi > 0).
+bool airWithin(const Array3<double>& phi, const Vec3i& c, int reach)
 {
     const Vec3i n = phi.size();
-    Vec3d sum(0.0);
     for (int k = std::max(0, c[2] - reach); k <= std::min(n[2] - 1, c[2] + reach); ++k)
         for (int j = std::max(0, c[1] - reach); j <= std::min(n[1] - 1, c[1] + reach); ++j)
             for (int i = std::max(0, c[0] - reach); i <= std::min(n[0] - 1, c[0] + reach); ++i)
-                if (phi(i, j, k) > 0.0) {
-                    const Vec3d d(i - c[0], j - c[1], k - c[2]);
-                    sum += d / dot(d, d);
-                }
-    const double len = length(sum);
-    return len > 0.0 ? sum / len : Vec3d(0.0);
+                if (phi(i, j, k) > 0.0) return true;
+    return false;
 }
 
 struct Candidate {
@@ -196,7 +190,7 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
                     // sit on the stratum lattice, unjittered so that the particle surface stays
                     // flat, and carried by the material displacement so that each lattice point
                     // of material crosses the FAB surface once (no aliasing with the flux).
-                    const bool nearAir = seeding.liquidPhi && airDirection(*seeding.liquidPhi, {i, j, k}, 2) != Vec3d(0.0);
+                    const bool nearAir = seeding.liquidPhi && airWithin(*seeding.liquidPhi, {i, j, k}, 2);
                     if (!nearAir && (dc > 0.87 * spec.dx || dc < -reach)) continue;
                     Vec3d shift(0.0);
                     if (nearAir) {

@@ -22,8 +22,10 @@ public:
     virtual Mat3d gradient(const Vec3d& xyz, double t, double h) const;
     /// How far the material now at x has moved since t = 0 (X(x0, t) - x0 for the Lagrangian
     /// map X); v(x, t) t unless overridden, exact for a constant field. The material set update
-    /// seeds along free surfaces on a particle lattice carried by this displacement, so that a
-    /// lattice of material points is emitted once each, without jitter [SS17 Sec. 4.1, Fig. 7].
+    /// seeds along free surfaces on a particle lattice translated by this displacement (per
+    /// cell), so that each lattice point of material is emitted once, without jitter [SS17
+    /// Fig. 7]. Fields with a Lagrangian map (waves) should return it here; for rotations the
+    /// per-cell translation is an approximation.
     virtual Vec3d displacement(const Vec3d& xyz, double t) const { return velocity(xyz, t) * t; }
     /// Upper bound of |v| over `region` at time t (for the CFL condition and the seeding band).
     virtual double maxSpeed(const Aabb& region, double t) const = 0;
