@@ -86,6 +86,8 @@ int runCommand(const RunArgs& args)
                 r.times.total() / steps, r.particles, volumeChange);
     const std::string d = r.outputDir.string();
     std::printf("  frames:   %s/particles/particles.####.vdb, %s/surface/surface.####.{vdb,obj}\n", d.c_str(), d.c_str());
+    if (s.output.fabsVdb && !s.fabs.empty())
+        std::printf("  FABs:     %s/fabs/fabs.####.vdb (one level set per FAB)\n", d.c_str());
     std::printf("  previews: %s/preview/preview.####.png\n", d.c_str());
     std::printf("  stats:    %s/stats.jsonl, %s/summary.json%s\n", d.c_str(), d.c_str(),
                 s.probes.empty() ? "" : (", " + d + "/probes.csv").c_str());

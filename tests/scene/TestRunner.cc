@@ -1,6 +1,7 @@
 /// @brief Running scenes: outputs exist and are complete, runs are reproducible, every example
 /// scene runs two coarse frames.
 #include "fabsim/io/Png.h"
+#include "fabsim/io/Vdb.h"
 #include "fabsim/scene/Runner.h"
 
 #include <gtest/gtest.h>
@@ -48,7 +49,7 @@ TEST(Runner, SameSceneTwiceOnOneThreadGivesIdenticalStats)
 {
     const tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
     scene::Scene s = coarse(fs::path(FABSIM_SOURCE_DIR) / "examples/dam_break.json", 16);
-    s.output = {false, false, false, false, false, {}};
+    s.output = {false, false, false, false, false, false, {}};
     std::vector<std::vector<nlohmann::json>> runs;
     for (int r = 0; r < 2; ++r) {
         const fs::path dir = freshDir("determinism" + std::to_string(r));
@@ -89,6 +90,10 @@ TEST(Runner, EveryExampleSceneRunsTwoCoarseFramesWithCompleteOutputs)
         for (const char* f : {"particles/particles.0002.vdb", "surface/surface.0002.vdb", "surface/surface.0002.obj",
                               "preview/preview.0002.png"})
             EXPECT_TRUE(fs::exists(dir / f)) << f;
+        if (!s.fabs.empty()) { // each FAB's shape reads back as a level set named after it
+            for (const fab::Fab& f : s.fabs)
+                EXPECT_NO_THROW(io::loadLevelSetVdb(dir / "fabs/fabs.0002.vdb", f.name)) << f.name;
+        }
         // The preview shows something besides sky: some pixels are water-blue.
         const io::Image img = io::readPng(dir / "preview/preview.0002.png");
         int water = 0;

@@ -55,6 +55,15 @@ std::shared_ptr<SampledSdf> loadLevelSetVdb(const std::filesystem::path& path, c
 void writeLevelSetVdb(const std::filesystem::path& path, const Shape& shape, const Aabb& box, double voxelSize,
                       const std::string& gridName = "surface");
 
+struct NamedShape {
+    std::string name;
+    const Shape* shape = nullptr;
+    Aabb box; ///< where to sample it
+};
+
+/// Several shapes as level sets (one grid each, named), in one file: the FAB shapes per frame.
+void writeLevelSetsVdb(const std::filesystem::path& path, const std::vector<NamedShape>& shapes, double voxelSize);
+
 /// Load a vector grid (vec3s or vec3d) as node samples over its active voxels plus 2 of padding;
 /// inactive voxels are marked unknown (to be filled by nearest neighbour). Staggered grids
 /// (OpenVDB GRID_STAGGERED: component c on the voxel's lower c face) are averaged to voxel centres.

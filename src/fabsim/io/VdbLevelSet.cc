@@ -134,12 +134,13 @@ std::shared_ptr<SampledSdf> loadLevelSetVdb(const std::filesystem::path& path, c
                                         "; grids in the file: " + (available.empty() ? "none" : available));
 }
 
-void writeLevelSetVdb(const std::filesystem::path& path, const Shape& shape, const Aabb& box, double voxelSize,
-                      const std::string& gridName)
+namespace {
+
+/// `shape` sampled at the voxels of `box` as a narrow-band (3 voxels) level set.
+openvdb::FloatGrid::Ptr sampleLevelSet(const Shape& shape, const Aabb& box, double voxelSize, const std::string& name)
 {
-    initialiseOpenVdb();
     openvdb::FloatGrid::Ptr grid = openvdb::createLevelSet<openvdb::FloatGrid>(float(voxelSize), 3.0f);
-    grid->setName(gridName);
+    grid->setName(name);
     const float background = 3.0f * float(voxelSize);
     auto accessor = grid->getAccessor();
     const openvdb::Coord lo(int(std::floor(box.min[0] / voxelSize)), int(std::floor(box.min[1] / voxelSize)),
@@ -154,7 +155,23 @@ void writeLevelSetVdb(const std::filesystem::path& path, const Shape& shape, con
                 else if (d < 0) accessor.setValueOff(openvdb::Coord(i, j, k), -background);
             }
     openvdb::tools::signedFloodFill(grid->tree());
-    detail::writeGridsAtomically(path, {grid});
+    return grid;
+}
+
+} // namespace
+
+void writeLevelSetVdb(const std::filesystem::path& path, const Shape& shape, const Aabb& box, double voxelSize,
+                      const std::string& gridName)
+{
+    writeLevelSetsVdb(path, {{gridName, &shape, box}}, voxelSize);
+}
+
+void writeLevelSetsVdb(const std::filesystem::path& path, const std::vector<NamedShape>& shapes, double voxelSize)
+{
+    initialiseOpenVdb();
+    openvdb::GridPtrVec grids;
+    for (const NamedShape& s : shapes) grids.push_back(sampleLevelSet(*s.shape, s.box, voxelSize, s.name));
+    detail::writeGridsAtomically(path, grids);
 }
 
 } // namespace fabsim::io

@@ -45,6 +45,32 @@ private:
     std::string mText;
 };
 
+/// A frozen FAB shape as a plain Shape, for writing it as a level set.
+class FrozenShape final : public Shape {
+public:
+    explicit FrozenShape(fab::BoundaryPtr b) : mB(std::move(b)) {}
+    double signedDistance(const Vec3d& x) const override { return mB->signedDistance(x); }
+    Aabb bounds() const override { return mB->bounds(); }
+
+private:
+    fab::BoundaryPtr mB;
+};
+
+/// Every FAB's shape at the frame's time, within the domain, one grid per FAB (named after it).
+void writeFabShapes(const Simulation& sim, const fs::path& path)
+{
+    const GridSpec& spec = sim.params().grid;
+    const Aabb domain = Aabb{spec.origin, spec.maxCorner()}.expanded(2 * spec.dx);
+    std::vector<FrozenShape> frozen;
+    for (const fab::Fab& f : sim.fabs()) frozen.emplace_back(f.shape->at(sim.time()));
+    std::vector<io::NamedShape> shapes;
+    for (size_t f = 0; f < frozen.size(); ++f) {
+        const Aabb box = frozen[f].bounds().expanded(3 * spec.dx).intersected(domain);
+        if (!box.isEmpty()) shapes.push_back({sim.fabs()[f].name, &frozen[f], box});
+    }
+    io::writeLevelSetsVdb(path, shapes, spec.dx);
+}
+
 void writeFrameFiles(const Scene& scene, const Simulation& sim, const fs::path& dir, int frame)
 {
     const OutputSettings& out = scene.output;
@@ -62,6 +88,7 @@ void writeFrameFiles(const Scene& scene, const Simulation& sim, const fs::path& 
         if (out.surfaceObj)
             io::writeObj(dir / "surface" / frameName("surface", frame, ".obj"), mesh.vertices, mesh.triangles, mesh.quads);
     }
+    if (out.fabsVdb && !sim.fabs().empty()) writeFabShapes(sim, dir / "fabs" / frameName("fabs", frame, ".vdb"));
     if (out.preview) {
         const io::Image image =
             io::renderPreview(sim.grid().spec(), sim.grid().liquidPhi(), sim.solidsAt(sim.time()), out.previewSettings);
@@ -139,6 +166,7 @@ RunSummary runScene(const Scene& scene, const RunOptions& options)
     const fs::path& dir = options.outputDir;
     io::ensureDirectory(dir);
     for (const char* sub : {"particles", "surface", "preview"}) io::ensureDirectory(dir / sub);
+    if (scene.output.fabsVdb && !scene.fabs.empty()) io::ensureDirectory(dir / "fabs");
     io::writeFileAtomically(dir / "scene.resolved.json", [&](std::ostream& out) { out << scene.resolved.dump(2) << '\n'; });
 
     const Clock::time_point start = Clock::now();

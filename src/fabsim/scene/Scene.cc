@@ -186,6 +186,11 @@ void readOutput(JsonObject o, OutputSettings& out)
         surface.finish();
     }
     {
+        JsonObject fabs = o.object("fabs");
+        out.fabsVdb = fabs.boolean("vdb", out.fabsVdb);
+        fabs.finish();
+    }
+    {
         JsonObject preview = o.object("preview");
         out.preview = preview.boolean("enabled", out.preview);
         io::PreviewSettings& s = out.previewSettings;

@@ -32,6 +32,7 @@ struct OutputSettings {
     bool particlesPly = false;
     bool surfaceVdb = true;
     bool surfaceObj = true;
+    bool fabsVdb = true; ///< the FAB shapes per frame (when the scene has FABs)
     bool preview = true;
     io::PreviewSettings previewSettings;
 };
