@@ -85,10 +85,18 @@ int runCommand(const RunArgs& args)
                 r.interrupted ? "interrupted after" : "simulated", r.framesWritten, r.wallSeconds, r.substeps,
                 r.times.total() / steps, r.particles, volumeChange);
     const std::string d = r.outputDir.string();
-    std::printf("  frames:   %s/particles/particles.####.vdb, %s/surface/surface.####.{vdb,obj}\n", d.c_str(), d.c_str());
-    if (s.output.fabsVdb && !s.fabs.empty())
-        std::printf("  FABs:     %s/fabs/fabs.####.vdb (one level set per FAB)\n", d.c_str());
-    std::printf("  previews: %s/preview/preview.####.png\n", d.c_str());
+    const scene::OutputSettings& out = s.output;
+    std::string files;
+    const auto add = [&](bool on, const char* file) {
+        if (on) files += (files.empty() ? "" : ", ") + d + "/" + file;
+    };
+    add(out.particlesVdb, "particles/particles.####.vdb");
+    add(out.particlesPly, "particles/particles.####.ply");
+    add(out.surfaceVdb, "surface/surface.####.vdb");
+    add(out.surfaceObj, "surface/surface.####.obj");
+    if (!files.empty()) std::printf("  frames:   %s\n", files.c_str());
+    if (out.fabsVdb && !s.fabs.empty()) std::printf("  FABs:     %s/fabs/fabs.####.vdb (one level set per FAB)\n", d.c_str());
+    if (out.preview) std::printf("  previews: %s/preview/preview.####.png\n", d.c_str());
     std::printf("  stats:    %s/stats.jsonl, %s/summary.json%s\n", d.c_str(), d.c_str(),
                 s.probes.empty() ? "" : (", " + d + "/probes.csv").c_str());
     return r.interrupted ? 130 : 0;

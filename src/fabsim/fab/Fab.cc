@@ -76,7 +76,7 @@ void uniteWithFabs(const std::vector<Fab>& fabs, double t, MacGrid& grid)
 }
 
 void appendSurfaceGhosts(Particles& particles, const std::vector<Fab>& fabs, double t, const GridSpec& spec,
-                         int particlesPerCell, double depth)
+                         int particlesPerCell, double depth, const Array3<uint8_t>& wanted)
 {
     const Aabb domain{spec.origin, spec.maxCorner()};
     for (const Fab& fab : fabs) {
@@ -89,6 +89,7 @@ void appendSurfaceGhosts(Particles& particles, const std::vector<Fab>& fabs, dou
         tbb::parallel_for(lo[2], hi[2], [&](int k) {
             for (int j = lo[1]; j < hi[1]; ++j)
                 for (int i = lo[0]; i < hi[0]; ++i) {
+                    if (!wanted(i, j, k)) continue;
                     const double dc = shape->signedDistance(spec.cellCenter(i, j, k));
                     if (dc > 0.87 * spec.dx || dc < -depth - 0.87 * spec.dx) continue;
                     forEachStratumPoint(spec, {i, j, k}, particlesPerCell, 0, 0.0, Vec3d(0.0), [&](const Vec3d& x) {

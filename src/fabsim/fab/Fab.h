@@ -83,9 +83,11 @@ void uniteWithFabs(const std::vector<Fab>& fabs, double t, MacGrid& grid);
 
 /// Append positions of FAB material just inside each FAB (strata points, no jitter, within
 /// `depth` of the FAB surface) for the particle surface reconstruction: with them the kernel
-/// average sees liquid on the FAB side of the seam, as it is, instead of a hole.
+/// average sees liquid on the FAB side of the seam, as it is, instead of a hole. Only cells
+/// where `wanted` is non-zero (those the surface kernel of a simulated particle reaches) get
+/// ghosts; elsewhere the FAB's own distance is the surface (`uniteWithFabs`).
 void appendSurfaceGhosts(Particles& particles, const std::vector<Fab>& fabs, double t, const GridSpec& spec,
-                         int particlesPerCell, double depth);
+                         int particlesPerCell, double depth, const Array3<uint8_t>& wanted);
 
 /// Per-FAB bookkeeping of one material set update.
 struct FabCounts {

@@ -161,17 +161,43 @@ FrameReport Simulation::advanceFrame(const std::function<void(const StepReport&,
     return frame;
 }
 
+namespace {
+
+/// mask(c) = 1 where a particle lies within `reach` cells (a box) of cell c: occupancy from the
+/// sorted cell ranges, dilated axis by axis.
+void markCellsNear(const std::vector<uint32_t>& cellStart, const Vec3i& n, int reach, Array3<uint8_t>& mask)
+{
+    mask.resize(n, 0);
+    parallelFor(0, mask.count(), [&](size_t c) { mask[c] = cellStart[c + 1] > cellStart[c]; });
+    Array3<uint8_t> scratch(n, 0);
+    const Vec3<size_t> stride = mask.strides();
+    for (int axis = 0; axis < 3; ++axis) {
+        parallelFor(0, mask.count(), [&](size_t c) {
+            const int i = mask.coordinates(c)[axis];
+            uint8_t any = 0;
+            for (int d = std::max(0, i - reach); d <= std::min(n[axis] - 1, i + reach) && !any; ++d)
+                any = mask[c + (size_t(d) - size_t(i)) * stride[axis]];
+            scratch[c] = any;
+        });
+        std::swap(mask, scratch);
+    }
+}
+
+} // namespace
+
 void Simulation::buildSurface(StageTimes* times)
 {
     if (mFabs.empty()) {
         surface::buildLiquidSdf(mParticles, mCellStart, mGrid, mParams.surface, times);
         return;
     }
-    // The particles plus FAB material just inside the FABs, so the seam is not read as a hole.
+    // The particles plus FAB material just inside the FABs, so the seam is not read as a hole;
+    // ghosts only where the kernel of a simulated particle reaches (not under the whole FAB).
     mSurfaceParticles.clear();
     mSurfaceParticles.append(mParticles);
+    markCellsNear(mCellStart, mParams.grid.resolution, int(std::ceil(mParams.surface.kernelRadius)) + 1, mGhostCells);
     fab::appendSurfaceGhosts(mSurfaceParticles, mFabs, mTime, mParams.grid, mParams.seeding.particlesPerCell,
-                             (mParams.surface.kernelRadius + 1.0) * mParams.grid.dx);
+                             (mParams.surface.kernelRadius + 1.0) * mParams.grid.dx, mGhostCells);
     mSurfaceParticles.sortByCell(mParams.grid, mSurfaceCellStart);
     surface::buildLiquidSdf(mSurfaceParticles, mSurfaceCellStart, mGrid, mParams.surface, times);
 }

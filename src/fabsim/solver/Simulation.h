@@ -128,6 +128,7 @@ private:
     std::vector<uint32_t> mCellStart;
     Particles mSurfaceParticles; ///< particles + FAB ghosts for the surface (only with FABs)
     std::vector<uint32_t> mSurfaceCellStart;
+    Array3<uint8_t> mGhostCells; ///< cells that get FAB ghosts (near simulated particles)
     double mTime = 0.0;
     double mVolumePerParticle = 0.0; ///< target liquid volume / particle count, set at the first step
     double mVolumeErrorIntegral = 0.0;
