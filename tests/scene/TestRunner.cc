@@ -104,3 +104,36 @@ TEST(Runner, EveryExampleSceneRunsTwoCoarseFramesWithCompleteOutputs)
     }
     EXPECT_GE(examples, 3);
 }
+
+TEST(Runner, FabShapesWrittenPerFrameReadBackAsALevelSetSequence)
+{
+    // fabs/fabs.NNNN.vdb of a run is a level_set_sequence: between frames it agrees with the
+    // keyframed FAB within half a cell.
+    scene::Scene keyed = scene::loadSceneFile(fs::path(FABSIM_SOURCE_DIR) / "examples/lake_moving_window.json");
+    keyed.output = {false, false, false, false, true, false, {}};
+    const fs::path dir = freshDir("fab_roundtrip");
+    scene::RunOptions options;
+    options.outputDir = dir;
+    options.frames = 3;
+    scene::runScene(keyed, options);
+
+    nlohmann::json j = keyed.resolved;
+    j["fabs"][0].erase("motion");
+    j["fabs"][0]["shape"] = {{"type", "level_set_sequence"}, {"files", "fabs/fabs.####.vdb"}, {"first_frame", 0},
+                             {"last_frame", 3}, {"fps", 24}, {"grid", "lake"}};
+    const scene::Scene sequence = scene::parseScene(j, dir);
+    const GridSpec& spec = keyed.params.grid;
+    const double dx = spec.dx;
+    double worst = 0.0;
+    for (double t : {0.3 / 24, 1.5 / 24, 2.8 / 24}) {
+        const auto exact = keyed.fabs[0].shape->at(t), read = sequence.fabs[0].shape->at(t);
+        for (double z = 0.25 * dx; z < 1.0; z += 0.25 * dx)
+            for (double y = 0.25 * dx; y < 1.5; y += 0.25 * dx)
+                for (double x = 0.25 * dx; x < 2.5; x += 0.25 * dx) {
+                    const double d = exact->signedDistance({x, y, z});
+                    if (std::abs(d) < dx) worst = std::max(worst, std::abs(read->signedDistance({x, y, z}) - d));
+                }
+    }
+    std::printf("FAB shapes written per frame, read back as a sequence: worst %.3f cells between frames\n", worst / dx);
+    EXPECT_LT(worst, 0.5 * dx);
+}

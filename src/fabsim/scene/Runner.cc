@@ -56,7 +56,8 @@ private:
     fab::BoundaryPtr mB;
 };
 
-/// Every FAB's shape at the frame's time, within the domain, one grid per FAB (named after it).
+/// Every FAB's shape at the frame's time, within the domain, one grid per FAB (named after it),
+/// at dx / 2: readable back as a `level_set_sequence` (grid = the FAB's name).
 void writeFabShapes(const Simulation& sim, const fs::path& path)
 {
     const GridSpec& spec = sim.params().grid;
@@ -68,7 +69,7 @@ void writeFabShapes(const Simulation& sim, const fs::path& path)
         const Aabb box = frozen[f].bounds().expanded(3 * spec.dx).intersected(domain);
         if (!box.isEmpty()) shapes.push_back({sim.fabs()[f].name, &frozen[f], box});
     }
-    io::writeLevelSetsVdb(path, shapes, spec.dx);
+    io::writeLevelSetsVdb(path, shapes, 0.5 * spec.dx); // the voxel FAB meshes are sampled at, too
 }
 
 void writeFrameFiles(const Scene& scene, const Simulation& sim, const fs::path& dir, int frame)
