@@ -22,9 +22,10 @@ struct EmissionResult {
 };
 
 /// [SS17 Fig. 6]: a cube FAB of side L moving at s along x, material velocity m along x, zero gravity.
-EmissionResult runCube(double s, double m, double L, double T)
+EmissionResult runCube(double s, double m, double L, double T, transfer::Scheme scheme = transfer::Scheme::Apic)
 {
     SimulationParams params = testscenes::boxParams({64, 32, 32}, 1.0 / 32);
+    params.transfer.scheme = scheme;
     params.gravity = Vec3d(0.0);
     fab::Fab cube;
     cube.name = "cube";
@@ -57,6 +58,19 @@ TEST(Fab, Figure6FluxIsMaterialMinusShapeVelocityTimesArea)
             EXPECT_NEAR(r.volume / expected, 1.0, 0.03) << "s=" << s << " m=" << m;
             EXPECT_NEAR(r.meanVx, m, 0.02 * std::max(m, s)) << "s=" << s << " m=" << m;
         }
+    }
+}
+
+TEST(Fab, FluxHoldsWithPicFlipAndApic)
+{
+    // Fig. 6 case (s, m) = (0.5, 1): shape and material both moving, under every transfer scheme.
+    const double L = 0.25, T = 0.5, expected = 0.5 * L * L * T;
+    for (const auto& [scheme, name] : {std::pair{transfer::Scheme::Pic, "PIC"}, std::pair{transfer::Scheme::Flip, "FLIP"},
+                                       std::pair{transfer::Scheme::Apic, "APIC"}}) {
+        const EmissionResult r = runCube(0.5, 1.0, L, T, scheme);
+        std::printf("%s: emitted %+.2f%% of the flux, mean speed %.4f m/s\n", name, 100 * (r.volume / expected - 1), r.meanVx);
+        EXPECT_NEAR(r.volume / expected, 1.0, 0.03) << name;
+        EXPECT_NEAR(r.meanVx, 1.0, 0.02) << name;
     }
 }
 
