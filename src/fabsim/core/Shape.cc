@@ -1,9 +1,11 @@
 /// @brief Analytic signed-distance primitives and CSG [Quilez, "distance functions"; Hart 1996].
 #include "fabsim/core/Shape.h"
 
-#include <algorithm>
-
 #include "fabsim/core/Error.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
 
 namespace fabsim {
 
@@ -157,14 +159,18 @@ SampledSdf::SampledSdf(Array3<float> values, const Vec3d& origin, double voxelSi
     if (mValues.count() == 0) throw InternalError("SampledSdf: no samples");
     const Vec3i n = mValues.size();
     mSampleBox = {origin, origin + Vec3d(n[0] - 1, n[1] - 1, n[2] - 1) * voxelSize};
-    for (int k = 0; k < n[2]; ++k)
+    // Index box of the negative samples, one z-layer per task.
+    std::vector<Aabb> layers(static_cast<size_t>(n[2]));
+    tbb::parallel_for(0, n[2], [&](int k) {
+        Aabb& box = layers[size_t(k)];
         for (int j = 0; j < n[1]; ++j)
-            for (int i = 0; i < n[0]; ++i) {
-                if (mValues(i, j, k) >= 0.f) continue;
-                const Vec3d p = origin + Vec3d(i, j, k) * voxelSize;
-                mInsideBounds.min = cwiseMin(mInsideBounds.min, p - Vec3d(voxelSize));
-                mInsideBounds.max = cwiseMax(mInsideBounds.max, p + Vec3d(voxelSize));
-            }
+            for (int i = 0; i < n[0]; ++i)
+                if (mValues(i, j, k) < 0.f) box = box.united({Vec3d(i, j, k), Vec3d(i, j, k)});
+    });
+    Aabb inside;
+    for (const Aabb& box : layers) inside = inside.united(box);
+    if (!inside.isEmpty())
+        mInsideBounds = {origin + inside.min * voxelSize - Vec3d(voxelSize), origin + inside.max * voxelSize + Vec3d(voxelSize)};
 }
 
 double SampledSdf::signedDistance(const Vec3d& p) const

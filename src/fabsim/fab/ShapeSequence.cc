@@ -56,22 +56,49 @@ void forEachNode(const Vec3i& n, Fn&& fn)
     });
 }
 
-/// Semi-Lagrangian advection of `g` by the interval velocity over tau (RK2 backtrace), in as
-/// many substeps as keep each within 1.5 voxels. Returns the number of voxel updates.
-size_t advect(NodeGrid& g, const SampledSdf& a, const SampledSdf& b, double dT, double speed, double tau)
+/// g <- frame a at g's nodes; direct reads where g's lattice is a's (every `stride`-th node).
+void sampleFrame(const SampledSdf& a, NodeGrid& g)
+{
+    const double ratio = g.h / a.voxelSize();
+    const int stride = int(std::lround(ratio));
+    const bool aligned = std::abs(ratio - stride) < 1e-9;
+    Vec3i offset;
+    for (int c = 0; c < 3; ++c) offset[c] = int(std::lround((g.origin[c] - a.origin()[c]) / a.voxelSize()));
+    const Array3<float>& av = a.values();
+    forEachNode(g.values.size(), [&](int i, int j, int k) {
+        const Vec3i ia = offset + Vec3i(i, j, k) * stride;
+        g.values(i, j, k) = aligned && av.inBounds(ia[0], ia[1], ia[2]) ? av(ia[0], ia[1], ia[2])
+                                                                         : float(a.signedDistance(g.node(i, j, k)));
+    });
+}
+
+/// Narrow-band semi-Lagrangian advection of `g` by the interval velocity over tau (RK2
+/// backtrace), in as many substeps as keep each within 1.5 voxels. Nodes at least `band` from
+/// the surface keep their value: the surface cannot reach them within tau. Returns the number
+/// of voxel updates.
+size_t advect(NodeGrid& g, const SampledSdf& a, const SampledSdf& b, double dT, double speed, double tau, double band)
 {
     const int substeps = std::max(1, int(std::ceil(speed * tau / (1.5 * g.h))));
     const double delta = tau / substeps;
     NodeGrid next = g;
+    std::vector<size_t> updates(size_t(g.values.size()[2]), 0);
     for (int step = 0; step < substeps; ++step) {
         forEachNode(g.values.size(), [&](int i, int j, int k) {
+            const float current = g.values(i, j, k);
+            if (std::abs(current) >= band) {
+                next.values(i, j, k) = current;
+                return;
+            }
+            ++updates[size_t(k)];
             const Vec3d x = g.node(i, j, k);
             const Vec3d mid = x - levelSetVelocity(a, b, dT, x) * (0.5 * delta);
             next.values(i, j, k) = float(g.sample(x - levelSetVelocity(a, b, dT, mid) * delta));
         });
         std::swap(g.values, next.values);
     }
-    return g.values.count() * size_t(substeps);
+    size_t total = 0;
+    for (size_t n : updates) total += n;
+    return total;
 }
 
 class SequenceSnapshot final : public BoundaryField {
@@ -197,20 +224,34 @@ std::shared_ptr<const SampledSdf> ShapeSequence::evaluate(double t, SubframeMeth
     const double h = a.voxelSize();
     SubframeStats local;
 
+    // Values farther than `width` from the surface only need the right sign; the surface moves at
+    // most maxSpeed tau, so only nodes within width + that (+ a voxel) are advected.
+    const double width = mSettings.activeWidth > 0.0 ? mSettings.activeWidth : 4.0 * h;
+    const double reach = width + iv.maxSpeed * tau;
     NodeGrid fine = coveringGrid(a, b, h);
     if (method == SubframeMethod::FullAdvection) {
-        forEachNode(fine.values.size(), [&](int i, int j, int k) { fine.values(i, j, k) = float(a.signedDistance(fine.node(i, j, k))); });
-        local.advected = advect(fine, a, b, dT, iv.maxSpeed, tau);
+        sampleFrame(a, fine);
+        local.advected = advect(fine, a, b, dT, iv.maxSpeed, tau, reach + h);
     } else {
         // 1. Downsample phi_n and advect it: cheap, and its zero level is where the surface is at t.
-        NodeGrid coarse = coveringGrid(a, b, h * mSettings.downsample);
-        forEachNode(coarse.values.size(), [&](int i, int j, int k) { coarse.values(i, j, k) = float(a.signedDistance(coarse.node(i, j, k))); });
-        local.advected = advect(coarse, a, b, dT, iv.maxSpeed, tau);
+        const double H = h * mSettings.downsample;
+        NodeGrid coarse = coveringGrid(a, b, H);
+        sampleFrame(a, coarse);
+        local.advected = advect(coarse, a, b, dT, iv.maxSpeed, tau, reach + 2.0 * H);
         // 2. Upsample for the active set; 3. reinitialise it by interpolating the two frames along V.
-        const double width = mSettings.activeWidth > 0.0 ? mSettings.activeWidth : 4.0 * h;
         std::vector<size_t> activePerLayer(size_t(fine.values.size()[2]), 0);
+        const Vec3i nc = coarse.values.size();
         forEachNode(fine.values.size(), [&](int i, int j, int k) {
             const Vec3d x = fine.node(i, j, k);
+            // Far from the coarse surface the nearest coarse value is all that is needed.
+            const Vec3d g = (x - coarse.origin) / H;
+            const Vec3i near(std::clamp(int(std::lround(g[0])), 0, nc[0] - 1), std::clamp(int(std::lround(g[1])), 0, nc[1] - 1),
+                             std::clamp(int(std::lround(g[2])), 0, nc[2] - 1));
+            const float nearest = coarse.values(near[0], near[1], near[2]);
+            if (std::abs(nearest) >= width + 1.8 * H) {
+                fine.values(i, j, k) = nearest;
+                return;
+            }
             const double up = coarse.sample(x);
             if (std::abs(up) >= width) {
                 fine.values(i, j, k) = float(up);

@@ -13,7 +13,9 @@
 ///         phi(x, t) = (1 - s) phi_n(x - s dT V(x)) + s phi_{n+1}(x + (1 - s) dT V(x)),  dT = 1 / fps,
 ///     which is exact for a translation and keeps the frames' own resolution of detail.
 /// `SubframeMethod::FullAdvection` advects phi_n at full resolution instead (the reference the
-/// benchmark compares against). Outside [first, last] frame the shape holds still.
+/// benchmark compares against). Both advect a narrow band only (the nodes the surface can reach
+/// within the substep, plus the active width), as a VDB would. Outside [first, last] frame the
+/// shape holds still.
 ///
 /// Frames are loaded on demand through a `FrameLoader` (only two or three stay in memory) and
 /// must all have the same voxel size. Units: metres, seconds. Thread-safe; `at` caches the
