@@ -13,6 +13,25 @@ struct Ray {
     Vec3d origin, direction;
 };
 
+/// Outward normal of the face of `box` nearest to p (a point on its surface).
+Vec3d boxFaceNormal(const Aabb& box, const Vec3d& p)
+{
+    int axis = 0;
+    double best = 1e300, sign = -1.0;
+    for (int a = 0; a < 3; ++a)
+        for (int side = 0; side < 2; ++side) {
+            const double d = std::abs(p[a] - (side ? box.max[a] : box.min[a]));
+            if (d < best) {
+                best = d;
+                axis = a;
+                sign = side ? 1.0 : -1.0;
+            }
+        }
+    Vec3d n(0.0);
+    n[axis] = sign;
+    return n;
+}
+
 bool intersectBox(const Ray& ray, const Aabb& box, double& t0, double& t1)
 {
     t0 = 0.0;
@@ -99,12 +118,14 @@ Image renderPreview(const GridSpec& spec, const Array3<double>& liquidPhi, const
                 const double tFloor = floorHit ? (spec.origin[2] - ray.origin[2]) / ray.direction[2] : 1e30;
                 double t = t0;
                 int material = 0; // 0 none, 1 liquid, 2 solid
+                bool atDomainFace = false; // hit where the ray enters the box: the box face is the surface
                 for (int step = 0; step < 512 && t < std::min(t1, tFloor); ++step) {
                     const Vec3d p = ray.origin + ray.direction * t;
                     const double dl = liquid(p), ds = solid(p);
                     const double d = std::min(dl, ds);
                     if (d < 0.05 * dx) {
                         material = dl < ds ? 1 : 2;
+                        atDomainFace = step == 0 && t0 > 0.0;
                         break;
                     }
                     t += std::max(0.8 * d, 0.05 * dx);
@@ -116,7 +137,8 @@ Image renderPreview(const GridSpec& spec, const Array3<double>& liquidPhi, const
                     colour = ((cx + cy) & 1) ? Vec3d(0.55, 0.55, 0.52) : Vec3d(0.42, 0.42, 0.40);
                 } else if (material != 0) {
                     const Vec3d p = ray.origin + ray.direction * t;
-                    const Vec3d n = material == 1 ? normalOf(liquid, p) : normalOf(solid, p);
+                    Vec3d n = material == 1 ? normalOf(liquid, p) : normalOf(solid, p);
+                    if (atDomainFace) n = boxFaceNormal(domain, p);
                     const double lambert = std::max(0.0, dot(n, light));
                     if (material == 1) {
                         const double cosView = std::clamp(-dot(n, ray.direction), 0.0, 1.0);
