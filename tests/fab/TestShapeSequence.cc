@@ -5,12 +5,14 @@
 #include "TestScenes.h"
 
 #include "fabsim/core/Error.h"
+#include "fabsim/io/MeshIo.h"
 #include "fabsim/io/Vdb.h"
 #include "fabsim/scene/Scene.h"
 
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
 
 using namespace fabsim;
 using nlohmann::json;
@@ -133,6 +135,48 @@ TEST(ShapeSequence, VdbSequenceMatchesKeyframesAtSubstepTimes)
             std::printf("%s, %s: worst surface error between frames %.3f cells\n", c.name, method.c_str(), worst);
             EXPECT_LT(worst, 0.5) << c.name << " with " << method;
         }
+    }
+}
+
+TEST(ShapeSequence, ObjMeshSequenceMatchesKeyframesAtSubstepTimes)
+{
+    // The slab as a triangle mesh per frame (what an animation package exports), moved by its
+    // keyframes: read as a mesh_sequence it agrees with the keyframed box between frames.
+    const MovingShape slab = spinningSlab();
+    const Vec3d lo(0.55, 0.65, 0.4), hi(0.95, 0.85, 0.6);
+    std::vector<Vec3d> corners;
+    for (int c = 0; c < 8; ++c) corners.push_back({(c & 1) ? hi[0] : lo[0], (c & 2) ? hi[1] : lo[1], (c & 4) ? hi[2] : lo[2]});
+    // Outward-wound faces of the box, two triangles each.
+    const std::vector<std::array<uint32_t, 3>> triangles = {{0, 2, 3}, {0, 3, 1}, {4, 5, 7}, {4, 7, 6}, {0, 1, 5}, {0, 5, 4},
+                                                            {2, 6, 7}, {2, 7, 3}, {0, 4, 6}, {0, 6, 2}, {1, 3, 7}, {1, 7, 5}};
+    const auto dir = freshDir("meshes");
+    for (int f = 1; f <= 13; ++f) {
+        const RigidState state = slab.motion.at((f - 1) / kFps);
+        std::vector<Vec3d> moved;
+        for (const Vec3d& c : corners) moved.push_back(slab.motion.toWorld(state, c));
+        char name[32];
+        std::snprintf(name, sizeof name, "slab.%04d.obj", f);
+        io::writeObj(dir / name, moved, triangles);
+    }
+    json shape = {{"type", "mesh_sequence"}, {"files", "slab.####.obj"}, {"first_frame", 1}, {"last_frame", 13}, {"fps", kFps}};
+    const scene::Scene s = scene::parseScene(sceneWithSequence(shape), dir);
+    double worst = 0.0;
+    for (double t : {0.0131, 0.1007, 0.2600, 0.4150}) worst = std::max(worst, surfaceError(*s.fabs.at(0).shape->at(t), slab, t));
+    std::printf("slab from OBJ frames: worst surface error between frames %.3f cells\n", worst);
+    EXPECT_LT(worst, 0.5);
+
+    shape["files"] = "slab.###.obj";
+    const std::string missing = errorOf(sceneWithSequence(shape), dir);
+    EXPECT_NE(missing.find("fabs[0].shape.files: 13 of 13 frame files are missing"), std::string::npos) << missing;
+    std::ofstream(dir / "slab.0002.obj") << "v 0 0 0\nf 1 2 3\n";
+    shape["files"] = "slab.####.obj";
+    const scene::Scene broken = scene::parseScene(sceneWithSequence(shape), dir);
+    try {
+        broken.fabs[0].shape->at(1.5 / kFps);
+        ADD_FAILURE() << "a malformed OBJ frame was accepted";
+    } catch (const InputError& e) {
+        EXPECT_NE(std::string(e.what()).find("fabs[0].shape.files: " + (dir / "slab.0002.obj").string()), std::string::npos)
+            << e.what();
     }
 }
 

@@ -37,11 +37,12 @@ struct SurfaceMesh {
 SurfaceMesh writeSurfaceVdb(const std::filesystem::path& vdbPath, const std::vector<Vec3d>& positions, double spacing,
                             bool mesh);
 
-/// Convert a closed triangle mesh (world units) to a signed distance sampled at `voxelSize`.
+/// Convert a closed triangle mesh (world units) to a signed distance sampled at `voxelSize`,
+/// exact at least `minHalfWidth` (m, and 4 voxels) outside the surface and throughout the inside.
 /// Throws InputError (naming `source`) if the mesh encloses no volume.
 std::shared_ptr<SampledSdf> meshToSdf(const std::vector<Vec3d>& vertices,
                                       const std::vector<std::array<uint32_t, 3>>& triangles, double voxelSize,
-                                      const std::string& source);
+                                      const std::string& source, double minHalfWidth = 0.0);
 
 /// Load a level-set FloatGrid from a .vdb file (the first level set, or the grid named `gridName`).
 /// A narrow band thinner than `minHalfWidth` (m) is continued that far by fast sweeping

@@ -94,7 +94,7 @@ SurfaceMesh writeSurfaceVdb(const std::filesystem::path& vdbPath, const std::vec
 
 std::shared_ptr<SampledSdf> meshToSdf(const std::vector<Vec3d>& vertices,
                                       const std::vector<std::array<uint32_t, 3>>& triangles, double voxelSize,
-                                      const std::string& source)
+                                      const std::string& source, double minHalfWidth)
 {
     initialiseOpenVdb();
     std::vector<openvdb::Vec3s> points;
@@ -106,7 +106,8 @@ std::shared_ptr<SampledSdf> meshToSdf(const std::vector<Vec3d>& vertices,
     const auto transform = openvdb::math::Transform::createLinearTransform(voxelSize);
     // A wide interior band keeps distances (not just signs) correct deep inside thin-ish solids.
     openvdb::FloatGrid::Ptr grid = openvdb::tools::meshToSignedDistanceField<openvdb::FloatGrid>(
-        *transform, points, tris, std::vector<openvdb::Vec4I>(), 4.0f, 1e6f);
+        *transform, points, tris, std::vector<openvdb::Vec4I>(),
+        std::max(4.0f, float(std::ceil(minHalfWidth / voxelSize))), 1e6f);
     return toSampled(*grid, source);
 }
 

@@ -100,13 +100,14 @@ ShapePtr readShape(JsonObject& o, const std::filesystem::path& baseDir, double v
 
 bool isShapeSequence(const JsonObject& object)
 {
-    return object.has("type") && object.raw("type").is_string() &&
-           object.raw("type").get<std::string>() == "level_set_sequence";
+    if (!object.has("type") || !object.raw("type").is_string()) return false;
+    const std::string type = object.raw("type").get<std::string>();
+    return type == "level_set_sequence" || type == "mesh_sequence";
 }
 
 fab::FabShapePtr readShapeSequence(JsonObject& o, const std::filesystem::path& baseDir, double dx)
 {
-    o.requiredString("type");
+    const bool meshes = o.requiredString("type") == "mesh_sequence";
     const FrameFiles frames = readFrameFiles(o, baseDir);
     fab::ShapeSequenceSettings settings;
     settings.fps = frames.fps;
@@ -118,13 +119,17 @@ fab::FabShapePtr readShapeSequence(JsonObject& o, const std::filesystem::path& b
         {{"hybrid", fab::SubframeMethod::Hybrid}, {"advect", fab::SubframeMethod::FullAdvection}});
     settings.downsample = o.integer("downsample", 2, Range::closed(1, 8));
     settings.activeWidth = 4.0 * dx;
-    const std::string grid = o.string("grid", "");
+    const std::string grid = meshes ? "" : o.string("grid", "");
+    const double voxel = meshes ? o.number("voxel_size", 0.5 * dx, Range::positive()) : 0.0;
     o.finish();
 
     // The band must hold distances across the interpolation's active width plus a frame's motion.
-    fab::FrameLoader loader = [frames, grid, dx](int index) -> std::shared_ptr<const SampledSdf> {
+    fab::FrameLoader loader = [frames, grid, dx, meshes, voxel](int index) -> std::shared_ptr<const SampledSdf> {
+        const std::filesystem::path& file = frames.files[size_t(index)];
         try {
-            return io::loadLevelSetVdb(frames.files[size_t(index)], grid, 6.0 * dx);
+            if (!meshes) return io::loadLevelSetVdb(file, grid, 6.0 * dx);
+            const io::TriangleMesh mesh = io::readObj(file);
+            return io::meshToSdf(mesh.vertices, mesh.triangles, voxel, file.string(), 6.0 * dx);
         } catch (const InputError& e) {
             throw InputError(frames.jsonPath, e.what());
         }
