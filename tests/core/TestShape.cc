@@ -4,6 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+
 using namespace fabsim;
 
 TEST(Shape, BoxAndSphereDistancesAreExact)
@@ -43,6 +46,62 @@ TEST(Shape, SampledSdfInterpolatesAndExtendsOutside)
     EXPECT_NEAR(sdf.signedDistance({1.0, 1.0, 1.63}), 0.03, 0.01);
     EXPECT_GT(sdf.signedDistance({3.0, 1.0, 1.0}), 1.0);
     EXPECT_LT(sdf.signedDistance({1.0, 1.0, 1.0}), -0.55);
+}
+
+namespace {
+
+/// A torus about z through (0.5, 0.5, 0.5), radii 0.25 and 0.1: concave, with an exact distance
+/// (CSG differences only bound the distance away from their surface, so they cannot be the oracle).
+class Torus final : public Shape {
+public:
+    double signedDistance(const Vec3d& x) const override
+    {
+        const Vec3d p = x - Vec3d(0.5);
+        const double ring = std::hypot(p[0], p[1]) - 0.25;
+        return std::hypot(ring, p[2]) - 0.1;
+    }
+    Aabb bounds() const override { return {Vec3d(0.15, 0.15, 0.4), Vec3d(0.85, 0.85, 0.6)}; }
+};
+
+} // namespace
+
+TEST(Shape, NarrowBandIsContinuedToTheTrueDistance)
+{
+    // A sphere, a box and a torus sampled with a 3-voxel band (as VDB files come), continued by fast
+    // sweeping: out to 12 voxels the distance is right to a fraction of a voxel, and the band's
+    // own values (the sharp box corners) are untouched.
+    const double h = 0.02;
+    const std::vector<std::pair<const char*, ShapePtr>> shapes = {
+        {"sphere", makeSphere(Vec3d(0.5), 0.25)},
+        {"box", makeBox(Vec3d(0.3, 0.35, 0.4), Vec3d(0.7, 0.65, 0.6))},
+        {"torus", std::make_shared<Torus>()}};
+    for (const auto& [name, shape] : shapes) {
+        const Vec3i n(51, 51, 51);
+        Array3<float> phi(n);
+        const float band = float(3 * h);
+        for (int k = 0; k < n[2]; ++k)
+            for (int j = 0; j < n[1]; ++j)
+                for (int i = 0; i < n[0]; ++i) {
+                    const double d = shape->signedDistance(Vec3d(i, j, k) * h);
+                    phi(i, j, k) = float(std::clamp(d, -double(band), double(band)));
+                }
+        extendSignedDistance(phi, h, band * (1.0f - 1e-5f));
+        double worst = 0, near = 0, bandChange = 0;
+        for (int k = 0; k < n[2]; ++k)
+            for (int j = 0; j < n[1]; ++j)
+                for (int i = 0; i < n[0]; ++i) {
+                    const double d = shape->signedDistance(Vec3d(i, j, k) * h);
+                    if (std::abs(d) < 0.99 * band) bandChange = std::max(bandChange, std::abs(phi(i, j, k) - d));
+                    else if (std::abs(d) < 12 * h) worst = std::max(worst, std::abs(phi(i, j, k) - d));
+                    if (std::abs(d) >= 0.99 * band && std::abs(d) < 6 * h) near = std::max(near, std::abs(phi(i, j, k) - d));
+                }
+        std::printf("%s: continued band worst %.3f voxels out to 6 voxels, %.3f out to 12; band values changed by %.1e\n",
+                    name, near / h, worst / h, bandChange / h);
+        // First-order upwind sweeping: the error grows with the distance from curved fronts.
+        EXPECT_LT(near, 0.5 * h) << name;
+        EXPECT_LT(worst, 1.0 * h) << name;
+        EXPECT_LT(bandChange, 1e-6) << name;
+    }
 }
 
 TEST(Boundary, AreaFractionIsExactForPlanes)

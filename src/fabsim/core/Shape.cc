@@ -198,7 +198,7 @@ void extendSignedDistance(Array3<float>& phi, double h, float bandLimit)
         return double(v);
     };
     const double hh = h;
-    for (int sweep = 0; sweep < 16; ++sweep) { // 8 orderings, twice
+    for (int sweep = 0; sweep < 8; ++sweep) { // the 8 orderings once
         const int sx = (sweep & 1) ? -1 : 1, sy = (sweep & 2) ? -1 : 1, sz = (sweep & 4) ? -1 : 1;
         for (int kk = 0; kk < n[2]; ++kk) {
             const int k = sz > 0 ? kk : n[2] - 1 - kk;

@@ -84,7 +84,9 @@ private:
 
 /// Replace the values of `phi` (node spacing h) whose magnitude is at least `bandLimit` (the
 /// clamped background of a narrow-band level set) by the distance continued outward from the
-/// band: fast sweeping on |grad phi| = 1 with the Godunov upwind update [Zhao 2005], signs kept.
+/// band: fast sweeping on |grad phi| = 1 with the Godunov upwind update, the 8 sweep orderings once
+/// [Zhao 2005] (a second round changed nothing on the tests), signs kept. First order: the test
+/// measures 0.2-0.4 voxels of error within 6 voxels of the surface, up to 0.8 within 12.
 /// Values inside the band are not changed, so sharp features survive.
 void extendSignedDistance(Array3<float>& phi, double h, float bandLimit);
 

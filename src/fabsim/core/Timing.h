@@ -7,12 +7,12 @@
 
 namespace fabsim {
 
-enum class Stage { Sort, ParticlesToGrid, Forces, Surface, Boundary, Projection, Extrapolation,
+enum class Stage { FabShapes, Sort, ParticlesToGrid, Forces, Surface, Boundary, Projection, Extrapolation,
                    GridToParticles, Advection, Separation, MaterialSet, Reseeding, Count };
 
 constexpr std::array<std::string_view, size_t(Stage::Count)> kStageNames = {
-    "sort", "p2g", "forces", "surface", "boundary", "projection", "extrapolation", "g2p", "advection",
-    "separation", "material_set", "reseeding"};
+    "fab_shapes", "sort", "p2g", "forces", "surface", "boundary", "projection", "extrapolation", "g2p",
+    "advection", "separation", "material_set", "reseeding"};
 
 /// Seconds spent per stage; add with `+=` to accumulate over substeps.
 struct StageTimes {

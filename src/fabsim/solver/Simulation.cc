@@ -39,6 +39,15 @@ StepReport Simulation::advance(double dt)
     const double tEnd = mTime + dt;
     const int layers = mParams.extrapolationLayers > 0 ? mParams.extrapolationLayers
                                                        : int(std::ceil(mParams.cfl)) + 2;
+    {
+        // FAB shapes at the step's ends (level-set sequences build them here, SS17 Sec. 4.3; the
+        // shape at tEnd is the next step's shape at its start).
+        ScopedStageTimer timer(times, Stage::FabShapes);
+        for (const fab::Fab& f : mFabs) {
+            f.shape->at(mTime);
+            f.shape->at(tEnd);
+        }
+    }
     const BoundaryList solids = solidsAt(tEnd);
     BoundaryList boundaries = solids;
     for (const auto& f : fab::fabBoundaries(mFabs, tEnd)) boundaries.push_back(f);
