@@ -100,21 +100,28 @@ void BM_Projection(benchmark::State& st)
     st.counters["unknowns"] = double(system.matrix.size());
 }
 
+/// Times stage(particles) on a fresh copy of the dam-break particles each iteration (untimed copy).
+template <typename Stage>
+void timeOnFreshParticles(benchmark::State& st, const Particles& original, Stage&& stage)
+{
+    Particles p = original;
+    for (auto _ : st) {
+        st.PauseTiming();
+        p = original;
+        st.ResumeTiming();
+        stage(p);
+    }
+}
+
 void BM_GridToParticles(benchmark::State& st)
 {
     std::unique_ptr<tbb::global_control> c;
     setThreads(st, c);
     DamBreak& s = state();
     const MacGrid g = s.sim.grid();
-    Particles p = s.sim.particles();
-    const Particles original = p;
-    for (auto _ : st) {
-        st.PauseTiming();
-        p = original;
-        st.ResumeTiming();
-        transfer::gridToParticles(g, p, s.sim.params().transfer);
-    }
-    st.counters["particles/s"] = benchmark::Counter(double(p.size()), benchmark::Counter::kIsIterationInvariantRate);
+    timeOnFreshParticles(st, s.sim.particles(), [&](Particles& p) { transfer::gridToParticles(g, p, s.sim.params().transfer); });
+    st.counters["particles/s"] =
+        benchmark::Counter(double(s.sim.particles().size()), benchmark::Counter::kIsIterationInvariantRate);
 }
 
 void BM_Advection(benchmark::State& st)
@@ -123,14 +130,7 @@ void BM_Advection(benchmark::State& st)
     setThreads(st, c);
     DamBreak& s = state();
     const MacGrid g = s.sim.grid();
-    Particles p = s.sim.particles();
-    const Particles original = p;
-    for (auto _ : st) {
-        st.PauseTiming();
-        p = original;
-        st.ResumeTiming();
-        advection::moveParticles(p, g, {}, 0.004);
-    }
+    timeOnFreshParticles(st, s.sim.particles(), [&](Particles& p) { advection::moveParticles(p, g, {}, 0.004); });
 }
 
 void BM_Meshing(benchmark::State& st)

@@ -2,6 +2,7 @@
 /// rasterisation (volume and surface-only), velocity volumes (collocated, staggered, per frame)
 /// and particles from PLY / VDB points through the scene file, a FAB sourcing with a volume
 /// material, and bad velocity input rejected with the JSON path.
+#include "TestFiles.h"
 #include "TestScenes.h"
 
 #include "fabsim/core/Error.h"
@@ -18,6 +19,8 @@
 
 using namespace fabsim;
 using nlohmann::json;
+using testfiles::freshDir;
+using testfiles::sceneError;
 
 namespace {
 
@@ -30,14 +33,6 @@ Vec3d swirl(const Vec3d& x) { return Vec3d(0.3, 0, 0.1) + cross(Vec3d(0, 0, 2.0)
 /// Successive uniform numbers in [0, 1) from a counter.
 double next(uint64_t& counter) { return uniform01(1, counter++, 0); }
 
-std::filesystem::path freshDir(const std::string& name)
-{
-    const auto dir = std::filesystem::temp_directory_path() / ("fabsim_vel_" + name);
-    std::filesystem::remove_all(dir);
-    std::filesystem::create_directories(dir);
-    return dir;
-}
-
 json sceneWithMaterial(const json& material)
 {
     json scene = json::parse(R"({
@@ -47,16 +42,6 @@ json sceneWithMaterial(const json& material)
     })");
     scene["fabs"][0]["material"] = material;
     return scene;
-}
-
-std::string errorOf(const json& scene, const std::filesystem::path& dir)
-{
-    try {
-        scene::parseScene(scene, dir);
-    } catch (const InputError& e) {
-        return e.what();
-    }
-    return "";
 }
 
 /// Largest |material - swirl| over random points of the FAB box, relative to max |swirl| there.
@@ -153,7 +138,7 @@ TEST(MaterialVelocity, RasterisedParticleVelocitiesReproduceTheField)
 
 TEST(MaterialVelocity, VolumesFromVdbFilesThroughTheSceneFile)
 {
-    const auto dir = freshDir("volume");
+    const auto dir = freshDir("vel_volume");
     const Aabb box{Vec3d(0.2), Vec3d(0.8)};
     io::writeVectorGridVdb(dir / "vel.vdb", swirl, box, kDx, "vel");
     io::writeVectorGridVdb(dir / "staggered.vdb", swirl, box, kDx, "vel", true);
@@ -180,7 +165,7 @@ TEST(MaterialVelocity, VolumesFromVdbFilesThroughTheSceneFile)
 
 TEST(MaterialVelocity, ParticlesFromPlyAndVdbPointsThroughTheSceneFile)
 {
-    const auto dir = freshDir("particles");
+    const auto dir = freshDir("vel_particles");
     std::vector<Vec3d> x, v;
     for (double z = 0.25; z < 0.75; z += 0.5 * kDx)
         for (double y = 0.25; y < 0.75; y += 0.5 * kDx)
@@ -201,7 +186,7 @@ TEST(MaterialVelocity, ParticlesFromPlyAndVdbPointsThroughTheSceneFile)
 TEST(MaterialVelocity, FabWithAVolumeMaterialSourcesAtTheFluxRate)
 {
     // [SS17 Fig. 6] case (s, m) = (0, 1) with m read from a velocity volume: L^2 m T emitted.
-    const auto dir = freshDir("source");
+    const auto dir = freshDir("vel_source");
     io::writeVectorGridVdb(dir / "vel.vdb", [](const Vec3d&) { return Vec3d(1, 0, 0); }, {Vec3d(0.0), Vec3d(0.75)}, kDx);
     json scene = sceneWithMaterial({{"type", "volume"}, {"file", "vel.vdb"}});
     scene["domain"] = {{"min", {0, 0, 0}}, {"max", {2, 1, 1}}, {"resolution", 64}};
@@ -223,7 +208,7 @@ TEST(MaterialVelocity, FabWithAVolumeMaterialSourcesAtTheFluxRate)
 
 TEST(MaterialVelocity, BadVelocityInputIsRejectedWithTheJsonPath)
 {
-    const auto dir = freshDir("bad");
+    const auto dir = freshDir("vel_bad");
     io::writeLevelSetVdb(dir / "sdf.vdb", *makeSphere(Vec3d(0.5), 0.2), {Vec3d(0.2), Vec3d(0.8)}, kDx);
     io::writeVectorGridVdb(dir / "vel.vdb", swirl, {Vec3d(0.2), Vec3d(0.8)}, kDx, "vel");
     io::writeParticlesVdb(dir / "points.vdb", {Vec3d(0.5)}, {Vec3d(1, 0, 0)}, kDx);
@@ -251,29 +236,29 @@ TEST(MaterialVelocity, BadVelocityInputIsRejectedWithTheJsonPath)
         {{{"type", "particle"}, {"file", "vel.ply"}}, "fabs[0].material.type: unknown value \"particle\""},
     };
     for (const auto& [material, expected] : cases) {
-        const std::string error = errorOf(sceneWithMaterial(material), dir);
+        const std::string error = sceneError(sceneWithMaterial(material), dir);
         EXPECT_NE(error.find(expected), std::string::npos) << "material " << material.dump() << "\n  gave: " << error;
     }
 }
 
 TEST(MaterialVelocity, BadFabShapesAreRejectedWithTheJsonPath)
 {
-    const auto dir = freshDir("badshape");
+    const auto dir = freshDir("vel_badshape");
     io::writeVectorGridVdb(dir / "vel.vdb", swirl, {Vec3d(0.2), Vec3d(0.8)}, kDx, "vel");
     json emptyShape = sceneWithMaterial({{"type", "constant"}, {"velocity", {1, 0, 0}}});
     emptyShape["fabs"][0]["shape"] = {{"type", "intersection"},
                                       {"shapes", {{{"type", "sphere"}, {"center", {0.2, 0.2, 0.2}}, {"radius", 0.1}},
                                                   {{"type", "sphere"}, {"center", {0.8, 0.8, 0.8}}, {"radius", 0.1}}}}};
-    EXPECT_NE(errorOf(emptyShape, dir).find("fabs[0].shape: the shape is empty"), std::string::npos) << errorOf(emptyShape, dir);
+    EXPECT_NE(sceneError(emptyShape, dir).find("fabs[0].shape: the shape is empty"), std::string::npos) << sceneError(emptyShape, dir);
 
     json notLevelSet = sceneWithMaterial({{"type", "constant"}, {"velocity", {1, 0, 0}}});
     notLevelSet["fabs"][0]["shape"] = {{"type", "level_set"}, {"file", "vel.vdb"}};
-    EXPECT_NE(errorOf(notLevelSet, dir).find("fabs[0].shape.file: " + (dir / "vel.vdb").string() +
+    EXPECT_NE(sceneError(notLevelSet, dir).find("fabs[0].shape.file: " + (dir / "vel.vdb").string() +
                                              ": holds no float level set; grids in the file: vel (vec3s"),
               std::string::npos)
-        << errorOf(notLevelSet, dir);
+        << sceneError(notLevelSet, dir);
 
     json inverted = sceneWithMaterial({{"type", "constant"}, {"velocity", {1, 0, 0}}});
     inverted["kill_box"] = {{"min", {0.9, 0, 0}}, {"max", {0.1, 1, 1}}};
-    EXPECT_NE(errorOf(inverted, dir).find("kill_box.max"), std::string::npos) << errorOf(inverted, dir);
+    EXPECT_NE(sceneError(inverted, dir).find("kill_box.max"), std::string::npos) << sceneError(inverted, dir);
 }

@@ -2,6 +2,7 @@
 /// of a keyframed motion agrees with the keyframes between frames, its finite-difference shape
 /// velocity is the motion's normal velocity, a sequence FAB sources like the rigid FAB, and bad
 /// sequences are rejected with the JSON path.
+#include "TestFiles.h"
 #include "TestScenes.h"
 
 #include "fabsim/core/Error.h"
@@ -16,6 +17,8 @@
 
 using namespace fabsim;
 using nlohmann::json;
+using testfiles::freshDir;
+using testfiles::sceneError;
 
 namespace {
 
@@ -33,14 +36,6 @@ private:
     const MovingShape& mShape;
     RigidState mState;
 };
-
-std::filesystem::path freshDir(const std::string& name)
-{
-    const auto dir = std::filesystem::temp_directory_path() / ("fabsim_seq_" + name);
-    std::filesystem::remove_all(dir);
-    std::filesystem::create_directories(dir);
-    return dir;
-}
 
 /// Writes frames 1..count of `shape` (frame f at t = (f - 1) / fps) as dir/shape.####.vdb.
 void writeFrames(const std::filesystem::path& dir, const MovingShape& shape, int count, double voxel, double fps = kFps)
@@ -68,16 +63,6 @@ json sequenceJson(int lastFrame, const std::string& subframe = "hybrid", double 
 {
     return {{"type", "level_set_sequence"}, {"files", "shape.####.vdb"}, {"first_frame", 1},
             {"last_frame", lastFrame},      {"fps", fps},                {"subframe", subframe}};
-}
-
-std::string errorOf(const json& scene, const std::filesystem::path& dir)
-{
-    try {
-        scene::parseScene(scene, dir);
-    } catch (const InputError& e) {
-        return e.what();
-    }
-    return "";
 }
 
 /// Largest |phi_sequence - phi_exact| over lattice points within one cell of the exact surface, in cells.
@@ -125,7 +110,7 @@ TEST(ShapeSequence, VdbSequenceMatchesKeyframesAtSubstepTimes)
     const std::vector<Case> cases = {{"sphere", acceleratingSphere()}, {"slab", spinningSlab()}};
     const std::vector<double> times = {0.0131, 0.0502, 0.1007, 0.1875, 0.2600, 0.3333, 0.4150, 0.4970};
     for (const Case& c : cases) {
-        const auto dir = freshDir(c.name);
+        const auto dir = freshDir("seq_" + std::string(c.name));
         writeFrames(dir, c.shape, 13, 0.5 * kDx);
         for (const std::string method : {"hybrid", "advect"}) {
             const scene::Scene s = scene::parseScene(sceneWithSequence(sequenceJson(13, method)), dir);
@@ -149,7 +134,7 @@ TEST(ShapeSequence, ObjMeshSequenceMatchesKeyframesAtSubstepTimes)
     // Outward-wound faces of the box, two triangles each.
     const std::vector<std::array<uint32_t, 3>> triangles = {{0, 2, 3}, {0, 3, 1}, {4, 5, 7}, {4, 7, 6}, {0, 1, 5}, {0, 5, 4},
                                                             {2, 6, 7}, {2, 7, 3}, {0, 4, 6}, {0, 6, 2}, {1, 3, 7}, {1, 7, 5}};
-    const auto dir = freshDir("meshes");
+    const auto dir = freshDir("seq_meshes");
     for (int f = 1; f <= 13; ++f) {
         const RigidState state = slab.motion.at((f - 1) / kFps);
         std::vector<Vec3d> moved;
@@ -166,7 +151,7 @@ TEST(ShapeSequence, ObjMeshSequenceMatchesKeyframesAtSubstepTimes)
     EXPECT_LT(worst, 0.5);
 
     shape["files"] = "slab.###.obj";
-    const std::string missing = errorOf(sceneWithSequence(shape), dir);
+    const std::string missing = sceneError(sceneWithSequence(shape), dir);
     EXPECT_NE(missing.find("fabs[0].shape.files: 13 of 13 frame files are missing"), std::string::npos) << missing;
     std::ofstream(dir / "slab.0002.obj") << "v 0 0 0\nf 1 2 3\n";
     shape["files"] = "slab.####.obj";
@@ -187,7 +172,7 @@ TEST(ShapeSequence, FiniteDifferenceVelocityConvergesToTheNormalVelocityOfTheMot
     // tangential, and that error halves when the frame rate doubles.
     const MovingShape sphere = acceleratingSphere();
     const auto worstError = [&](double fps) {
-        const auto dir = freshDir("velocity" + std::to_string(int(fps)));
+        const auto dir = freshDir("seq_velocity" + std::to_string(int(fps)));
         const int frames = int(std::lround(0.5 * fps)) + 1;
         writeFrames(dir, sphere, frames, 0.5 * kDx, fps);
         const scene::Scene s = scene::parseScene(sceneWithSequence(sequenceJson(frames, "hybrid", fps)), dir);
@@ -221,7 +206,7 @@ TEST(ShapeSequence, SequenceFabSourcesLikeTheRigidFab)
     const double L = 0.25, T = 0.5;
     const MovingShape cube{makeBox(Vec3d(0.5 - 0.5 * L), Vec3d(0.5 + 0.5 * L)),
                            RigidMotion({Keyframe{0.0, {0, 0, 0}, Quat()}, Keyframe{1.0, {1, 0, 0}, Quat()}}, Vec3d(0.0))};
-    const auto dir = freshDir("source");
+    const auto dir = freshDir("seq_source");
     writeFrames(dir, cube, 14, 0.5 * kDx);
     json scene = sceneWithSequence(sequenceJson(14));
     scene["domain"] = {{"min", {0.25, 0, 0}}, {"max", {2.25, 1, 1}}, {"resolution", 32}};
@@ -246,27 +231,27 @@ TEST(ShapeSequence, SequenceFabSourcesLikeTheRigidFab)
 
 TEST(ShapeSequence, BadSequencesAreRejectedWithTheJsonPath)
 {
-    const auto dir = freshDir("bad");
+    const auto dir = freshDir("seq_bad");
     writeFrames(dir, acceleratingSphere(), 3, 0.5 * kDx);
 
     json noHashes = sequenceJson(3);
     noHashes["files"] = "shape.vdb";
-    EXPECT_NE(errorOf(sceneWithSequence(noHashes), dir).find("fabs[0].shape.files: needs a run of '#'"), std::string::npos)
-        << errorOf(sceneWithSequence(noHashes), dir);
+    EXPECT_NE(sceneError(sceneWithSequence(noHashes), dir).find("fabs[0].shape.files: needs a run of '#'"), std::string::npos)
+        << sceneError(sceneWithSequence(noHashes), dir);
 
-    const std::string missing = errorOf(sceneWithSequence(sequenceJson(5)), dir);
+    const std::string missing = sceneError(sceneWithSequence(sequenceJson(5)), dir);
     EXPECT_NE(missing.find("fabs[0].shape.files: 2 of 5 frame files are missing"), std::string::npos) << missing;
 
     json withMotion = sceneWithSequence(sequenceJson(3));
     withMotion["fabs"][0]["motion"] = {{"keyframes", json::array()}};
-    EXPECT_NE(errorOf(withMotion, dir).find("fabs[0].motion: a level_set_sequence is animated by its frames"),
+    EXPECT_NE(sceneError(withMotion, dir).find("fabs[0].motion: a level_set_sequence is animated by its frames"),
               std::string::npos)
-        << errorOf(withMotion, dir);
+        << sceneError(withMotion, dir);
 
     // A VDB whose only grid is a vector field is not a level set.
     io::writeVectorGridVdb(dir / "shape.0001.vdb", [](const Vec3d&) { return Vec3d(1, 0, 0); },
                            {Vec3d(0.0), Vec3d(0.25)}, kDx, "v");
-    const std::string notLevelSet = errorOf(sceneWithSequence(sequenceJson(3)), dir);
+    const std::string notLevelSet = sceneError(sceneWithSequence(sequenceJson(3)), dir);
     EXPECT_NE(notLevelSet.find("fabs[0].shape.files:"), std::string::npos) << notLevelSet;
     EXPECT_NE(notLevelSet.find("holds no float level set; grids in the file: v (vec3s"), std::string::npos) << notLevelSet;
 

@@ -32,15 +32,7 @@ public:
     /// Outward unit normal from a central difference of the distance with step h.
     Vec3d normal(const Vec3d& xyz, double h) const
     {
-        Vec3d g;
-        for (int a = 0; a < 3; ++a) {
-            Vec3d lo = xyz, hi = xyz;
-            lo[a] -= h;
-            hi[a] += h;
-            g[a] = signedDistance(hi) - signedDistance(lo);
-        }
-        const double n = length(g);
-        return n > 0.0 ? g / n : Vec3d(0.0);
+        return centralDifferenceNormal([this](const Vec3d& x) { return signedDistance(x); }, xyz, h);
     }
 };
 

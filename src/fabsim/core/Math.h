@@ -112,6 +112,36 @@ inline Mat3d crossMatrix(const Vec3d& w)
     return r;
 }
 
+/// Unit direction of the gradient of a scalar field f, by central differences with step h
+/// (zero where the differences cancel): outward normals of signed distances.
+template <typename F>
+Vec3d centralDifferenceNormal(F&& f, const Vec3d& x, double h)
+{
+    Vec3d g;
+    for (int a = 0; a < 3; ++a) {
+        Vec3d lo = x, hi = x;
+        lo[a] -= h;
+        hi[a] += h;
+        g[a] = f(hi) - f(lo);
+    }
+    return normalized(g);
+}
+
+/// Jacobian G_ij = d v_i / d x_j of a vector field v, by central differences with step h.
+template <typename F>
+Mat3d centralDifferenceJacobian(F&& v, const Vec3d& x, double h)
+{
+    Mat3d g;
+    for (int j = 0; j < 3; ++j) {
+        Vec3d lo = x, hi = x;
+        lo[j] -= h;
+        hi[j] += h;
+        const Vec3d d = (v(hi) - v(lo)) / (2.0 * h);
+        for (int i = 0; i < 3; ++i) g.m[i][j] = d[i];
+    }
+    return g;
+}
+
 /// Unit quaternion (w, x, y, z) for keyframed rotations.
 struct Quat {
     double w = 1, x = 0, y = 0, z = 0;

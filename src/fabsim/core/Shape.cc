@@ -11,14 +11,7 @@ namespace fabsim {
 
 Vec3d Shape::normal(const Vec3d& p, double h) const
 {
-    Vec3d g;
-    for (int a = 0; a < 3; ++a) {
-        Vec3d lo = p, hi = p;
-        lo[a] -= h;
-        hi[a] += h;
-        g[a] = signedDistance(hi) - signedDistance(lo);
-    }
-    return normalized(g);
+    return centralDifferenceNormal([this](const Vec3d& x) { return signedDistance(x); }, p, h);
 }
 
 namespace {
@@ -173,11 +166,26 @@ SampledSdf::SampledSdf(Array3<float> values, const Vec3d& origin, double voxelSi
         mInsideBounds = {origin + inside.min * voxelSize - Vec3d(voxelSize), origin + inside.max * voxelSize + Vec3d(voxelSize)};
 }
 
+namespace {
+
+/// Trilinear inside the sample box, continued outside by the distance to the box.
+double sampleInBox(const Array3<float>& values, const Vec3d& origin, double h, const Aabb& box, const Vec3d& p)
+{
+    const Vec3d clamped = cwiseMin(cwiseMax(p, box.min), box.max);
+    return values.sampleLinear((clamped - origin) / h) + length(p - clamped);
+}
+
+} // namespace
+
+double SampledSdf::sample(const Array3<float>& values, const Vec3d& origin, double h, const Vec3d& p)
+{
+    const Vec3i n = values.size();
+    return sampleInBox(values, origin, h, {origin, origin + Vec3d(n[0] - 1, n[1] - 1, n[2] - 1) * h}, p);
+}
+
 double SampledSdf::signedDistance(const Vec3d& p) const
 {
-    const Vec3d clamped = cwiseMin(cwiseMax(p, mSampleBox.min), mSampleBox.max);
-    const double inside = mValues.sampleLinear((clamped - mOrigin) / mVoxelSize);
-    return inside + length(p - clamped);
+    return sampleInBox(mValues, mOrigin, mVoxelSize, mSampleBox, p);
 }
 
 void extendSignedDistance(Array3<float>& phi, double h, float bandLimit)

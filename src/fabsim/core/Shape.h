@@ -74,6 +74,11 @@ public:
     double voxelSize() const { return mVoxelSize; }
     const Array3<float>& values() const { return mValues; }
     const Vec3d& origin() const { return mOrigin; }
+    /// Box spanned by the samples (their first and last nodes).
+    const Aabb& sampleBox() const { return mSampleBox; }
+
+    /// The sampling rule above for any node values (origin, spacing h), for grids being built.
+    static double sample(const Array3<float>& values, const Vec3d& origin, double h, const Vec3d& xyz);
 
 private:
     Array3<float> mValues;

@@ -9,10 +9,17 @@
 #include "fabsim/core/MacGrid.h"
 #include "fabsim/core/Random.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 
 namespace fabsim {
+
+/// Spacing of the strata (and of the particle layers) for `pointsPerCell` points per cell of size dx.
+inline double stratumSpacing(double dx, int pointsPerCell)
+{
+    return dx / std::max(1.0, std::round(std::cbrt(double(pointsPerCell))));
+}
 
 template <typename Fn>
 void forEachStratumPoint(const GridSpec& spec, const Vec3i& c, int pointsPerCell, uint64_t seed, double jitter,

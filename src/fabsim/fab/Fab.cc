@@ -177,7 +177,7 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
         const uint64_t key = hashMix(seeding.seed ^ hashMix(step * 0x9e3779b97f4a7c15ull + fi));
         // A cell centre this far from the band can still hold band points (jittered, or carried).
         const double reach = band + 0.87 * spec.dx, carriedReach = 1.75 * spec.dx;
-        const double stratum = spec.dx / std::max(1.0, std::round(std::cbrt(double(seeding.particlesPerCell))));
+        const double stratum = stratumSpacing(spec.dx, seeding.particlesPerCell);
         std::vector<std::vector<Candidate>> layers(size_t(std::max(0, hi[2] - lo[2])));
         std::vector<size_t> temporaries(layers.size(), 0);
         tbb::parallel_for(lo[2], hi[2], [&](int k) {

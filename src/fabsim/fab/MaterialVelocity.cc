@@ -5,15 +5,7 @@ namespace fabsim::fab {
 
 Mat3d MaterialVelocity::gradient(const Vec3d& x, double t, double h) const
 {
-    Mat3d g;
-    for (int j = 0; j < 3; ++j) {
-        Vec3d lo = x, hi = x;
-        lo[j] -= h;
-        hi[j] += h;
-        const Vec3d d = (velocity(hi, t) - velocity(lo, t)) / (2.0 * h);
-        for (int i = 0; i < 3; ++i) g.m[i][j] = d[i];
-    }
-    return g;
+    return centralDifferenceJacobian([&](const Vec3d& p) { return velocity(p, t); }, x, h);
 }
 
 namespace {

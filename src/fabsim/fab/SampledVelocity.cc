@@ -3,6 +3,7 @@
 
 #include "fabsim/core/Error.h"
 #include "fabsim/core/Parallel.h"
+#include "fabsim/fab/FrameCache.h"
 
 #include <algorithm>
 #include <array>
@@ -217,12 +218,7 @@ private:
         auto f = std::make_shared<VelocityFrame>();
         f->maxSpeed = maxMagnitude(s);
         f->samples = std::move(s);
-        while (mFrames.size() >= 4) {
-            auto far = mFrames.begin();
-            for (auto it = mFrames.begin(); it != mFrames.end(); ++it)
-                if (std::abs(it->first - index) > std::abs(far->first - index)) far = it;
-            mFrames.erase(far);
-        }
+        detail::evictFarthest(mFrames, index, 4);
         mFrames.emplace(index, f);
         return f;
     }

@@ -3,6 +3,7 @@
 
 #include "fabsim/core/Error.h"
 #include "fabsim/core/Parallel.h"
+#include "fabsim/fab/FrameCache.h"
 
 #include <chrono>
 #include <cmath>
@@ -19,22 +20,14 @@ struct NodeGrid {
     double h = 0.0;
 
     Vec3d node(int i, int j, int k) const { return origin + Vec3d(i, j, k) * h; }
-    double sample(const Vec3d& x) const
-    {
-        const Vec3d top = origin + Vec3d(values.size()[0] - 1, values.size()[1] - 1, values.size()[2] - 1) * h;
-        const Vec3d clamped = cwiseMin(cwiseMax(x, origin), top);
-        return values.sampleLinear((clamped - origin) / h) + length(x - clamped);
-    }
+    double sample(const Vec3d& x) const { return SampledSdf::sample(values, origin, h, x); }
 };
 
 /// Node grid covering both frames' sample boxes at spacing h, on frame a's lattice.
 NodeGrid coveringGrid(const SampledSdf& a, const SampledSdf& b, double h)
 {
-    const auto top = [](const SampledSdf& s) {
-        const Vec3i n = s.values().size();
-        return s.origin() + Vec3d(n[0] - 1, n[1] - 1, n[2] - 1) * s.voxelSize();
-    };
-    const Vec3d lo = cwiseMin(a.origin(), b.origin()), hi = cwiseMax(top(a), top(b));
+    const Aabb box = a.sampleBox().united(b.sampleBox());
+    const Vec3d &lo = box.min, &hi = box.max;
     NodeGrid g;
     g.h = h;
     Vec3i n;
@@ -157,12 +150,7 @@ std::shared_ptr<const SampledSdf> ShapeSequence::frame(int index) const
             throw InputError(mSettings.source, s.str());
         }
     }
-    while (mFrames.size() >= 3) { // keep the frames nearest to the one asked for
-        auto far = mFrames.begin();
-        for (auto it = mFrames.begin(); it != mFrames.end(); ++it)
-            if (std::abs(it->first - index) > std::abs(far->first - index)) far = it;
-        mFrames.erase(far);
-    }
+    detail::evictFarthest(mFrames, index, 3); // keep the frames nearest to the one asked for
     mFrames.emplace(index, sdf);
     return sdf;
 }
@@ -204,8 +192,6 @@ ShapeSequence::Interval ShapeSequence::interval(double t) const
     iv.maxSpeed = intervalMaxSpeed(n, *iv.a, *iv.b);
     return iv;
 }
-
-double ShapeSequence::maxSpeed(double t) const { return interval(t).maxSpeed; }
 
 Vec3d ShapeSequence::velocity(const Vec3d& x, double t) const
 {

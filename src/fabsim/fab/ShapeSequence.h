@@ -68,9 +68,6 @@ public:
 
     /// The shape at t by `method`, uncached.
     std::shared_ptr<const SampledSdf> evaluate(double t, SubframeMethod method, SubframeStats* stats = nullptr) const;
-    /// Bound of |V| between the frames around t (m/s).
-    double maxSpeed(double t) const;
-    const ShapeSequenceSettings& settings() const { return mSettings; }
 
 private:
     struct Interval {

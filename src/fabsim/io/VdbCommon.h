@@ -3,6 +3,7 @@
 #pragma once
 
 #include "fabsim/core/Error.h"
+#include "fabsim/core/Shape.h"
 #include "fabsim/io/AtomicFile.h"
 
 #include <openvdb/openvdb.h>
@@ -42,6 +43,21 @@ inline void requireCubicVoxels(const openvdb::GridBase& grid, const std::filesys
         throw InputError(path.string(), "grid \"" + grid.getName() + "\" has a " + map->type() +
                                             " transform; fabsim reads axis-aligned cubic voxels only (resample it, "
                                             "e.g. Houdini's VDB Resample with a uniform voxel size and no rotation)");
+}
+
+/// Index-space voxels covering the world box `box` at `voxelSize` (voxel (i, j, k) at h (i, j, k)).
+inline openvdb::CoordBBox voxelsCovering(const Aabb& box, double voxelSize)
+{
+    const auto index = [&](double v, bool up) { return int(up ? std::ceil(v / voxelSize) : std::floor(v / voxelSize)); };
+    return {openvdb::Coord(index(box.min[0], false), index(box.min[1], false), index(box.min[2], false)),
+            openvdb::Coord(index(box.max[0], true), index(box.max[1], true), index(box.max[2], true))};
+}
+
+/// "name (value type)" or, `withClass`, "name (value type, class)", appended to a list for messages.
+inline void listGrid(std::string& list, const openvdb::GridBase& grid, bool withClass = false)
+{
+    list += (list.empty() ? "" : ", ") + grid.getName() + " (" + grid.valueType() +
+            (withClass ? ", " + openvdb::GridBase::gridClassToString(grid.getGridClass()) : std::string()) + ")";
 }
 
 /// Write grids to `path` through a temporary file renamed into place.

@@ -118,8 +118,7 @@ std::shared_ptr<SampledSdf> loadLevelSetVdb(const std::filesystem::path& path, c
     const openvdb::GridPtrVecPtr grids = detail::readGrids(path);
     std::string available;
     for (const auto& g : *grids) {
-        available += (available.empty() ? "" : ", ") + g->getName() + " (" + g->valueType() + ", " +
-                     openvdb::GridBase::gridClassToString(g->getGridClass()) + ")";
+        detail::listGrid(available, *g, true);
         if (!gridName.empty() && g->getName() != gridName) continue;
         const auto fgrid = openvdb::gridPtrCast<openvdb::FloatGrid>(g);
         if (!fgrid || g->getGridClass() != openvdb::GRID_LEVEL_SET) {
@@ -144,10 +143,8 @@ openvdb::FloatGrid::Ptr sampleLevelSet(const Shape& shape, const Aabb& box, doub
     grid->setName(name);
     const float background = 3.0f * float(voxelSize);
     auto accessor = grid->getAccessor();
-    const openvdb::Coord lo(int(std::floor(box.min[0] / voxelSize)), int(std::floor(box.min[1] / voxelSize)),
-                            int(std::floor(box.min[2] / voxelSize)));
-    const openvdb::Coord hi(int(std::ceil(box.max[0] / voxelSize)), int(std::ceil(box.max[1] / voxelSize)),
-                            int(std::ceil(box.max[2] / voxelSize)));
+    const openvdb::CoordBBox voxels = detail::voxelsCovering(box, voxelSize);
+    const openvdb::Coord lo = voxels.min(), hi = voxels.max();
     for (int k = lo.z(); k <= hi.z(); ++k)
         for (int j = lo.y(); j <= hi.y(); ++j)
             for (int i = lo.x(); i <= hi.x(); ++i) {

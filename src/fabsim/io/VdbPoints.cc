@@ -58,7 +58,7 @@ void readPointsVdb(const std::filesystem::path& path, std::vector<Vec3d>& positi
     openvdb::points::PointDataGrid::Ptr points;
     std::string available;
     for (const auto& g : *grids) {
-        available += (available.empty() ? "" : ", ") + g->getName() + " (" + g->valueType() + ")";
+        detail::listGrid(available, *g);
         if (!points && (gridName.empty() || g->getName() == gridName))
             points = openvdb::gridPtrCast<openvdb::points::PointDataGrid>(g);
     }

@@ -53,7 +53,7 @@ VectorSamples loadVectorGridVdb(const std::filesystem::path& path, const std::st
     const openvdb::GridPtrVecPtr grids = detail::readGrids(path);
     std::string available;
     for (const auto& g : *grids) {
-        available += (available.empty() ? "" : ", ") + g->getName() + " (" + g->valueType() + ")";
+        detail::listGrid(available, *g);
         if (!gridName.empty() && g->getName() != gridName) continue;
         if (const auto vs = openvdb::gridPtrCast<openvdb::Vec3SGrid>(g)) {
             detail::requireCubicVoxels(*vs, path);
@@ -81,13 +81,11 @@ void writeVectorGridVdb(const std::filesystem::path& path, const std::function<V
     grid->setVectorType(openvdb::VEC_CONTRAVARIANT_RELATIVE);
     if (staggered) grid->setGridClass(openvdb::GRID_STAGGERED);
     auto accessor = grid->getAccessor();
-    const Vec3i lo(int(std::floor(box.min[0] / voxelSize)), int(std::floor(box.min[1] / voxelSize)),
-                   int(std::floor(box.min[2] / voxelSize)));
-    const Vec3i hi(int(std::ceil(box.max[0] / voxelSize)), int(std::ceil(box.max[1] / voxelSize)),
-                   int(std::ceil(box.max[2] / voxelSize)));
-    for (int k = lo[2]; k <= hi[2]; ++k)
-        for (int j = lo[1]; j <= hi[1]; ++j)
-            for (int i = lo[0]; i <= hi[0]; ++i) {
+    const openvdb::CoordBBox voxels = detail::voxelsCovering(box, voxelSize);
+    const openvdb::Coord lo = voxels.min(), hi = voxels.max();
+    for (int k = lo.z(); k <= hi.z(); ++k)
+        for (int j = lo.y(); j <= hi.y(); ++j)
+            for (int i = lo.x(); i <= hi.x(); ++i) {
                 const Vec3d centre = Vec3d(i, j, k) * voxelSize;
                 Vec3d v = field(centre);
                 if (staggered)

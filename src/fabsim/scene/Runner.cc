@@ -1,6 +1,7 @@
 /// @brief Frame loop with atomic per-frame outputs.
 #include "fabsim/scene/Runner.h"
 
+#include "fabsim/core/Strata.h"
 #include "fabsim/io/AtomicFile.h"
 #include "fabsim/io/MeshIo.h"
 #include "fabsim/io/Ply.h"
@@ -82,7 +83,7 @@ void writeFrameFiles(const Scene& scene, const Simulation& sim, const fs::path& 
     if (out.particlesPly)
         io::writeParticlesPly(dir / "particles" / frameName("particles", frame, ".ply"), p.position(), p.velocity());
     if (out.surfaceVdb || out.surfaceObj) {
-        const double spacing = dx / std::max(1.0, std::round(std::cbrt(double(sim.params().seeding.particlesPerCell))));
+        const double spacing = stratumSpacing(dx, sim.params().seeding.particlesPerCell);
         const io::SurfaceMesh mesh = io::writeSurfaceVdb(
             out.surfaceVdb ? dir / "surface" / frameName("surface", frame, ".vdb") : fs::path(), p.position(), spacing,
             out.surfaceObj);

@@ -12,7 +12,7 @@ size_t seedShape(Particles& particles, const GridSpec& spec, const Shape& shape,
     if (bounds.isEmpty()) return 0;
     Vec3i lo, hi;
     spec.cellRange(bounds, lo, hi);
-    const double layer = spec.dx / std::max(1.0, std::round(std::cbrt(double(params.particlesPerCell))));
+    const double layer = stratumSpacing(spec.dx, params.particlesPerCell);
     // Seed per z-layer in parallel, then concatenate in layer order for determinism.
     std::vector<std::vector<Vec3d>> layers(size_t(std::max(0, hi[2] - lo[2])));
     tbb::parallel_for(lo[2], hi[2], [&](int k) {
