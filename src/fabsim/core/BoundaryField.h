@@ -23,8 +23,10 @@ public:
     virtual Vec3d velocity(const Vec3d& xyz) const = 0;
     /// Box enclosing the inside (may be infinite).
     virtual Aabb bounds() const = 0;
-    /// Upper bound of |velocity| over the boundary's support, for the CFL condition.
-    virtual double maxSpeed() const = 0;
+    /// Upper bound of |velocity| over the boundary's support within `region` (a finite box: the
+    /// part of space the simulation can see, not the boundary's whole extent, which may reach far
+    /// outside the domain), for the CFL condition and the FAB seeding band.
+    virtual double maxSpeed(const Aabb& region) const = 0;
     /// True when every grid cell whose centre is inside is a boundary cell with all faces closed
     /// (FABs: the material there is prescribed, never solved for). Solids keep fractional faces.
     virtual bool closesCells() const { return false; }
@@ -45,11 +47,12 @@ public:
     double signedDistance(const Vec3d& xyz) const override { return mShape.signedDistance(mState, xyz); }
     Vec3d velocity(const Vec3d& xyz) const override { return mShape.motion.pointVelocity(mState, xyz); }
     Aabb bounds() const override { return mShape.bounds(mState); }
-    double maxSpeed() const override
+    double maxSpeed(const Aabb& region) const override
     {
-        const Aabb b = bounds();
-        double s = length(mState.linearVelocity);
-        if (b.isEmpty() || !std::isfinite(b.min[0]) || !std::isfinite(b.max[0])) return s;
+        // The velocity is affine in x, so its norm over a box is largest at a corner.
+        const Aabb b = bounds().intersected(region);
+        if (b.isEmpty()) return 0.0;
+        double s = 0.0;
         for (int c = 0; c < 8; ++c) {
             const Vec3d corner((c & 1) ? b.max[0] : b.min[0], (c & 2) ? b.max[1] : b.min[1],
                                (c & 4) ? b.max[2] : b.min[2]);

@@ -62,8 +62,9 @@ RigidState RigidMotion::at(double t) const
 {
     RigidState s;
     if (mKeys.empty()) return s;
-    if (mKeys.size() == 1 || t <= mKeys.front().time || t >= mKeys.back().time) {
-        const Keyframe& k = t <= mKeys.front().time ? mKeys.front() : mKeys.back();
+    // Strictly before the first key it holds still; at the first key it is entering its motion.
+    if (mKeys.size() == 1 || t < mKeys.front().time || t >= mKeys.back().time) {
+        const Keyframe& k = t < mKeys.front().time ? mKeys.front() : mKeys.back();
         s.translate = k.translate;
         s.rotation = k.rotate.toMatrix();
         return s;
@@ -80,6 +81,31 @@ RigidState RigidMotion::at(double t) const
     // Slerp turns at a constant rate about a fixed world axis: omega = log(q1 q0^-1) / span.
     s.angularVelocity = (k1.rotate * k0.rotate.conjugate()).log() / span;
     return s;
+}
+
+double RigidMotion::maxPointSpeed(double t0, double t1, const Aabb& region) const
+{
+    if (isStatic() || region.isEmpty()) return 0.0;
+    // Piece boundaries: the interval's ends and every key strictly inside it.
+    std::vector<double> cuts{t0};
+    for (const Keyframe& k : mKeys)
+        if (k.time > t0 && k.time < t1) cuts.push_back(k.time);
+    cuts.push_back(std::max(t0, t1));
+    double speed = 0.0;
+    for (size_t p = 0; p + 1 < cuts.size(); ++p) {
+        const double a = cuts[p], b = cuts[p + 1];
+        const RigidState piece = at(a); // the velocities of the piece entered at a
+        for (const double end : {a, b}) {
+            RigidState s = piece;
+            s.translate = at(end).translate;
+            for (int c = 0; c < 8; ++c) {
+                const Vec3d corner((c & 1) ? region.max[0] : region.min[0], (c & 2) ? region.max[1] : region.min[1],
+                                   (c & 4) ? region.max[2] : region.min[2]);
+                speed = std::max(speed, length(pointVelocity(s, corner)));
+            }
+        }
+    }
+    return speed;
 }
 
 Aabb MovingShape::bounds(const RigidState& s) const

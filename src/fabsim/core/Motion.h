@@ -4,7 +4,9 @@
 /// Translation is interpolated linearly and rotation by slerp between keyframes, so the
 /// velocity is exact for that interpolation: v(x, t) = dT/dt + omega x (x - pivot - T(t)),
 /// piecewise constant dT/dt and omega between keys. Before the first and after the last key
-/// the transform holds still (zero velocity). Times in seconds, angles in radians.
+/// the transform holds still (zero velocity). At a key the velocity is that of the motion being
+/// entered (the segment that starts there): a time step starting at t = 0 of a motion keyed
+/// from t = 0 sees it moving, not holding still. Times in seconds, angles in radians.
 #pragma once
 
 #include "fabsim/core/Math.h"
@@ -50,6 +52,11 @@ public:
     {
         return s.linearVelocity + cross(s.angularVelocity, world - mPivot - s.translate);
     }
+    /// Upper bound of |pointVelocity| over the points of `region` (a finite box) and the times
+    /// [t0, t1], keys inside the interval included. Between keys the velocity at a fixed point is
+    /// an affine function of t and of x, so its norm is largest at a corner of the box at one end
+    /// of a piece: the bound is exact.
+    double maxPointSpeed(double t0, double t1, const Aabb& region) const;
 
 private:
     std::vector<Keyframe> mKeys;

@@ -46,4 +46,32 @@ void forEachStratumPoint(const GridSpec& spec, const Vec3i& c, int pointsPerCell
     }
 }
 
+/// The points of the lattice {(n + 1/2) spacing + shift} (spacing = `stratumSpacing`, shift per
+/// axis in [0, spacing)) that lie in cell `c`: the unjittered strata translated by `shift`, with
+/// the points the shift carries out of the cell left to the neighbour they enter and the
+/// neighbour's points that enter this cell taken in. Cells that use this and cells that use
+/// jittered strata then partition space: no point is counted twice at their border and no gap
+/// opens (carrying each cell's own strata instead biased the FAB flux by -0.4..-0.8%).
+/// Falls back to shifted strata when `pointsPerCell` is not a cube.
+template <typename Fn>
+void forEachLatticePoint(const GridSpec& spec, const Vec3i& c, int pointsPerCell, const Vec3d& shift, Fn&& fn)
+{
+    const int s = int(std::lround(std::cbrt(double(pointsPerCell))));
+    if (s * s * s != pointsPerCell) {
+        forEachStratumPoint(spec, c, pointsPerCell, 0, 0.0, Vec3d(0.0), [&](const Vec3d& x) { fn(x + shift); });
+        return;
+    }
+    const double h = spec.dx / s;
+    const Vec3d corner = spec.node(c[0], c[1], c[2]);
+    const Vec3d top = corner + Vec3d(spec.dx);
+    for (int mz = -1; mz < s; ++mz)
+        for (int my = -1; my < s; ++my)
+            for (int mx = -1; mx < s; ++mx) {
+                const Vec3d x = corner + Vec3d(mx + 0.5, my + 0.5, mz + 0.5) * h + shift;
+                if (x[0] >= corner[0] && x[1] >= corner[1] && x[2] >= corner[2] && x[0] < top[0] && x[1] < top[1] &&
+                    x[2] < top[2])
+                    fn(x);
+            }
+}
+
 } // namespace fabsim

@@ -23,12 +23,14 @@ Vec3d Fab::materialDisplacement(const Vec3d& x, double t) const
     return material ? material->displacement(x, t) : shape->velocity(x, t) * t;
 }
 
-double Fab::maxShapeSpeed(double t) const { return shape->at(t)->maxSpeed(); }
+double Fab::maxShapeSpeed(double t0, double t1, const Aabb& region) const { return shape->maxSpeed(t0, t1, region); }
 
-double Fab::maxMaterialSpeed(double t) const
+double Fab::maxMaterialSpeed(double t0, double t1, const Aabb& region) const
 {
-    const BoundaryPtr now = shape->at(t);
-    return material ? material->maxSpeed(now->bounds(), t) : now->maxSpeed();
+    if (!material) return maxShapeSpeed(t0, t1, region);
+    const Aabb box = shape->at(t0)->bounds().united(shape->at(t1)->bounds()).intersected(region);
+    if (box.isEmpty()) return 0.0;
+    return std::max(material->maxSpeed(box, t0), material->maxSpeed(box, t1));
 }
 
 std::vector<BoundaryPtr> fabShapesAt(const std::vector<Fab>& fabs, double t)
@@ -36,6 +38,13 @@ std::vector<BoundaryPtr> fabShapesAt(const std::vector<Fab>& fabs, double t)
     std::vector<BoundaryPtr> shapes;
     for (const Fab& f : fabs) shapes.push_back(f.shape->at(t));
     return shapes;
+}
+
+int containingFab(const std::vector<BoundaryPtr>& shapes, const Vec3d& x)
+{
+    for (size_t f = 0; f < shapes.size(); ++f)
+        if (shapes[f]->signedDistance(x) < 0.0) return int(f);
+    return -1;
 }
 
 size_t MaterialSetReport::seeded() const
@@ -79,8 +88,9 @@ void appendSurfaceGhosts(Particles& particles, const std::vector<Fab>& fabs, dou
                          int particlesPerCell, double depth, const Array3<uint8_t>& wanted)
 {
     const Aabb domain{spec.origin, spec.maxCorner()};
-    for (const Fab& fab : fabs) {
-        const BoundaryPtr shape = fab.shape->at(t);
+    const std::vector<BoundaryPtr> shapes = fabShapesAt(fabs, t);
+    for (size_t fi = 0; fi < fabs.size(); ++fi) {
+        const BoundaryPtr& shape = shapes[fi];
         const Aabb region = shape->bounds().intersected(domain.expanded(depth));
         if (region.isEmpty()) continue;
         Vec3i lo, hi;
@@ -94,7 +104,9 @@ void appendSurfaceGhosts(Particles& particles, const std::vector<Fab>& fabs, dou
                     if (dc > 0.87 * spec.dx || dc < -depth - 0.87 * spec.dx) continue;
                     forEachStratumPoint(spec, {i, j, k}, particlesPerCell, 0, 0.0, Vec3d(0.0), [&](const Vec3d& x) {
                         const double d = shape->signedDistance(x);
-                        if (d < 0.0 && d >= -depth) layers[size_t(k - lo[2])].push_back(x);
+                        // Material in an overlap belongs to the first FAB: one ghost, not two.
+                        if (d < 0.0 && d >= -depth && containingFab(shapes, x) == int(fi))
+                            layers[size_t(k - lo[2])].push_back(x);
                     });
                 }
         });
@@ -104,25 +116,6 @@ void appendSurfaceGhosts(Particles& particles, const std::vector<Fab>& fabs, dou
 }
 
 namespace {
-
-/// Which FAB (index) contains x at the given states, or -1.
-int containingFab(const std::vector<BoundaryPtr>& shapes, const Vec3d& x)
-{
-    for (size_t f = 0; f < shapes.size(); ++f)
-        if (shapes[f]->signedDistance(x) < 0.0) return int(f);
-    return -1;
-}
-
-/// True when a cell within `reach` cells (a box) of c is air (liquid phi > 0).
-bool airWithin(const Array3<double>& phi, const Vec3i& c, int reach)
-{
-    const Vec3i n = phi.size();
-    for (int k = std::max(0, c[2] - reach); k <= std::min(n[2] - 1, c[2] + reach); ++k)
-        for (int j = std::max(0, c[1] - reach); j <= std::min(n[1] - 1, c[1] + reach); ++j)
-            for (int i = std::max(0, c[0] - reach); i <= std::min(n[0] - 1, c[0] + reach); ++i)
-                if (phi(i, j, k) > 0.0) return true;
-    return false;
-}
 
 struct Candidate {
     Vec3d x, v;
@@ -134,7 +127,7 @@ struct Candidate {
 
 MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>& fabs, const std::optional<Aabb>& killBox,
                                     const GridSpec& spec, const BoundaryList& solids, const SeedingSettings& seeding,
-                                    double t, double dt, uint64_t step)
+                                    double t, double dt)
 {
     MaterialSetReport report;
     report.perFab.resize(fabs.size());
@@ -164,20 +157,35 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
     // 2. Seeding [SS17 Fig. 7]: temporary particles in the band of each FAB at t, as deep as the
     // material can travel relative to the surface in dt plus a margin; advected with the material
     // velocity; kept if they end outside every FAB (and in the domain, kill box, out of solids).
+    // Each candidate is seeded by the FAB that owns it (the first containing it). Candidates just
+    // outside every FAB, in the air, are followed in sub-steps: material that enters a FAB and
+    // leaves it within the step (past a convex corner or a curved silhouette) is that FAB's
+    // material when it leaves, and the flux through the outflow face includes it.
     const Aabb domain{spec.origin, spec.maxCorner()};
+    const Aabb visible = domain.expanded(spec.dx);
     const double h = 0.25 * spec.dx;
+    const int subs = std::max(1, seeding.fluxSubsteps);
+    const double subDt = dt / subs;
+    std::vector<std::vector<BoundaryPtr>> between(size_t(subs - 1)); // shapes at t + k dt / subs
+    for (int k = 1; k < subs; ++k)
+        for (const Fab& f : fabs) between[size_t(k - 1)].push_back(f.shape->sampleAt(t + k * subDt));
+    const Array3<double>* phi = seeding.liquidPhi;
+    const auto isAir = [&](const Vec3d& x) { return phi && phi->sampleLinear(spec.worldToIndex(x) - Vec3d(0.5)) > 0.0; };
     for (size_t fi = 0; fi < fabs.size(); ++fi) {
         const Fab& fab = fabs[fi];
-        const double band = (fab.maxMaterialSpeed(t) + fab.maxShapeSpeed(t)) * dt + fab.bandMargin * spec.dx;
-        // One cell more all round: lattice points carried by the material leave their cell.
-        const Aabb region = before[fi]->bounds().expanded(spec.dx).intersected(domain);
+        const BoundaryField& shape0 = *before[fi];
+        // How far material can move relative to the surface in dt: the speeds over the whole step
+        // (a step that starts at a key sees the motion it enters) on the part of the FAB in view.
+        const double relative = (fab.maxMaterialSpeed(t, t1, visible) + fab.maxShapeSpeed(t, t1, visible)) * dt;
+        const double band = relative + fab.bandMargin * spec.dx;
+        const Aabb region = shape0.bounds().expanded(band).intersected(domain);
         if (region.isEmpty()) continue;
         Vec3i lo, hi;
         spec.cellRange(region, lo, hi);
-        const uint64_t key = hashMix(seeding.seed ^ hashMix(step * 0x9e3779b97f4a7c15ull + fi));
-        // A cell centre this far from the band can still hold band points (jittered, or carried).
-        const double reach = band + 0.87 * spec.dx, carriedReach = 1.75 * spec.dx;
+        // A cell whose centre is farther than this from the surface holds no band point.
+        const double reach = band + 0.87 * spec.dx;
         const double stratum = stratumSpacing(spec.dx, seeding.particlesPerCell);
+        const auto materialAt = [&](const Vec3d& x, double time) { return fab.materialVelocity(x, time); };
         std::vector<std::vector<Candidate>> layers(size_t(std::max(0, hi[2] - lo[2])));
         std::vector<size_t> temporaries(layers.size(), 0);
         tbb::parallel_for(lo[2], hi[2], [&](int k) {
@@ -185,37 +193,45 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
             for (int j = lo[1]; j < hi[1]; ++j)
                 for (int i = lo[0]; i < hi[0]; ++i) {
                     const Vec3d centre = spec.cellCenter(i, j, k);
-                    const double dc = before[fi]->signedDistance(centre);
-                    if (dc > carriedReach || dc < -reach - 0.87 * spec.dx) continue;
-                    // Near the free surface (air within the surface kernel's reach) new particles
-                    // sit on the stratum lattice, unjittered so that the particle surface stays
-                    // flat, and carried by the material displacement so that each lattice point
-                    // of material crosses the FAB surface once (no aliasing with the flux).
-                    const bool nearAir = seeding.liquidPhi && airWithin(*seeding.liquidPhi, {i, j, k}, 2);
-                    if (!nearAir && (dc > 0.87 * spec.dx || dc < -reach)) continue;
-                    Vec3d shift(0.0);
-                    if (nearAir) {
-                        const Vec3d moved = fab.materialDisplacement(centre, t);
-                        for (int a = 0; a < 3; ++a) shift[a] = moved[a] - stratum * std::floor(moved[a] / stratum);
-                    }
-                    forEachStratumPoint(spec, {i, j, k}, seeding.particlesPerCell, key, nearAir ? 0.0 : seeding.jitter,
-                                        Vec3d(0.0),
-                                        [&](Vec3d x0) {
-                                            x0 += shift;
-                                            const double d0 = before[fi]->signedDistance(x0);
-                                            if (d0 >= 0.0 || d0 < -band) return;
-                                            ++temporaries[size_t(k - lo[2])];
-                                            // Midpoint rule in time through the material velocity.
-                                            const Vec3d mid = x0 + fab.materialVelocity(x0, t) * (0.5 * dt);
-                                            const Vec3d x1 = x0 + fab.materialVelocity(mid, t + 0.5 * dt) * dt;
-                                            if (!domain.contains(x1) || (killBox && !killBox->contains(x1))) return;
-                                            if (containingFab(after, x1) >= 0) return;
-                                            for (const auto& s : solids)
-                                                if (s->signedDistance(x1) <= 0.0) return;
-                                            Candidate c{x1, fab.materialVelocity(x1, t1), Mat3d(), uint32_t(fi)};
-                                            if (seeding.withAffine) c.c = fab.materialGradient(x1, t1, h);
-                                            out.push_back(c);
-                                        });
+                    const double dc = shape0.signedDistance(centre);
+                    if (std::abs(dc) > reach) continue;
+                    // Candidates sit on the stratum lattice carried by the material displacement,
+                    // so that each lattice point of material crosses the FAB surface once (no
+                    // aliasing with the flux, no sampling noise), and unjittered, so that the
+                    // particle surface the ghost-fluid pressure follows stays flat.
+                    const Vec3d moved = fab.materialDisplacement(centre, t);
+                    Vec3d shift;
+                    for (int a = 0; a < 3; ++a) shift[a] = moved[a] - stratum * std::floor(moved[a] / stratum);
+                    const auto candidate = [&](const Vec3d& x0) {
+                        const double d0 = shape0.signedDistance(x0);
+                        const bool inside = d0 < 0.0;
+                        if (inside ? d0 < -band : (subs == 1 || d0 >= relative)) return;
+                        const int owner = containingFab(before, x0);
+                        if (inside ? owner != int(fi) : owner >= 0 || !isAir(x0)) return;
+                        ++temporaries[size_t(k - lo[2])];
+                        Vec3d x1 = x0;
+                        if (inside) { // midpoint rule in time through the material velocity
+                            const Vec3d mid = x0 + materialAt(x0, t) * (0.5 * dt);
+                            x1 = x0 + materialAt(mid, t + 0.5 * dt) * dt;
+                        } else { // the same in sub-steps, noting the first FAB entered
+                            int entered = -1;
+                            for (int sub = 0; sub < subs; ++sub) {
+                                const double ts = t + sub * subDt;
+                                const Vec3d mid = x1 + materialAt(x1, ts) * (0.5 * subDt);
+                                x1 += materialAt(mid, ts + 0.5 * subDt) * subDt;
+                                if (sub + 1 < subs && entered < 0) entered = containingFab(between[size_t(sub)], x1);
+                            }
+                            if (entered != int(fi)) return;
+                        }
+                        if (!domain.contains(x1) || (killBox && !killBox->contains(x1))) return;
+                        if (containingFab(after, x1) >= 0) return;
+                        for (const auto& s : solids)
+                            if (s->signedDistance(x1) <= 0.0) return;
+                        Candidate c{x1, fab.materialVelocity(x1, t1), Mat3d(), uint32_t(fi)};
+                        if (seeding.withAffine) c.c = fab.materialGradient(x1, t1, h);
+                        out.push_back(c);
+                    };
+                    forEachLatticePoint(spec, {i, j, k}, seeding.particlesPerCell, shift, candidate);
                 }
         });
         for (size_t l = 0; l < layers.size(); ++l) {
@@ -227,25 +243,43 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
     return report;
 }
 
-void applyDamping(Particles& particles, const std::vector<Fab>& fabs, double t, double dt)
+void applyDamping(Particles& particles, const std::vector<Fab>& fabs, const GridSpec& spec, double t, double dt)
 {
-    for (const Fab& fab : fabs) {
-        const Damping& d = fab.damping;
+    std::vector<BoundaryPtr> shapes;
+    std::vector<size_t> damped; // FABs with a damping zone, in order
+    for (size_t f = 0; f < fabs.size(); ++f) {
+        const Damping& d = fabs[f].damping;
         if (d.width <= 0.0 || d.strength <= 0.0) continue;
-        const BoundaryPtr shape = fab.shape->at(t);
-        std::vector<Vec3d>& xs = particles.position();
-        std::vector<Vec3d>& vs = particles.velocity();
-        parallelFor(0, xs.size(), [&](size_t p) {
-            const double phi = shape->signedDistance(xs[p]);
-            if (phi < 0.0 || phi >= d.width) return;
+        shapes.push_back(fabs[f].shape->at(t));
+        damped.push_back(f);
+    }
+    if (damped.empty()) return;
+    const double h = 0.25 * spec.dx;
+    std::vector<Vec3d>& xs = particles.position();
+    std::vector<Vec3d>& vs = particles.velocity();
+    const bool affine = particles.hasAffine();
+    parallelFor(0, xs.size(), [&](size_t p) {
+        for (size_t z = 0; z < damped.size(); ++z) {
+            const Fab& fab = fabs[damped[z]];
+            const Damping& d = fab.damping;
+            const double phi = shapes[z]->signedDistance(xs[p]);
+            if (phi < 0.0 || phi >= d.width) continue;
             const double s = 1.0 - phi / d.width; // 1 at the FAB surface, 0 at the zone's edge
             const double profile = d.profile == DampingProfile::Linear      ? s
                                    : d.profile == DampingProfile::Quadratic ? s * s
                                                                             : s * s * (3.0 - 2.0 * s);
+            // Exact decay of dv/dt = -strength profile (v - m) over dt, for any dt.
             const double blend = 1.0 - std::exp(-d.strength * profile * dt);
             vs[p] += (fab.materialVelocity(xs[p], t) - vs[p]) * blend;
-        }, 4096);
-    }
+            if (affine) {
+                Mat3d& c = particles.affine()[p];
+                const Mat3d g = fab.materialGradient(xs[p], t, h);
+                for (int r = 0; r < 3; ++r)
+                    for (int col = 0; col < 3; ++col) c.m[r][col] += (g.m[r][col] - c.m[r][col]) * blend;
+            }
+            return; // the first FAB whose zone holds the particle
+        }
+    }, 4096);
 }
 
 } // namespace fabsim::fab

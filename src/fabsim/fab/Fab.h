@@ -9,6 +9,12 @@
 ///     simulation particles if they end outside every FAB [SS17 Fig. 7] (`updateMaterialSet`).
 /// Whether a FAB acts as a source, a sink or a kinematic solid follows from the material
 /// velocity minus the shape velocity alone [SS17 Sec. 4.2, Fig. 6].
+///
+/// Overlapping FABs: a point inside several FABs belongs to the *first* of them in scene order,
+/// and only that FAB's material is there. Seeding (a candidate is seeded by the FAB that owns
+/// it), deletion and its per-FAB stats, the surface ghosts, the closed cells and face velocities
+/// of the boundary solve, and damping all apply this one rule (`containingFab`). Kinematic solids
+/// come before every FAB in the boundary solve.
 /// Units: metres, seconds. Thread-safe after construction.
 #pragma once
 
@@ -45,9 +51,10 @@ struct Fab {
     Mat3d materialGradient(const Vec3d& x, double t, double h) const;
     /// Displacement since t = 0 of the material at x (MaterialVelocity::displacement).
     Vec3d materialDisplacement(const Vec3d& x, double t) const;
-    /// Bound of |material velocity| and of |shape velocity| over the FAB at time t.
-    double maxMaterialSpeed(double t) const;
-    double maxShapeSpeed(double t) const;
+    /// Bounds of |material velocity| and of |shape velocity| over the FAB's part of `region`
+    /// (finite: the domain, not the FAB's whole extent) during [t0, t1], keys inside included.
+    double maxMaterialSpeed(double t0, double t1, const Aabb& region) const;
+    double maxShapeSpeed(double t0, double t1, const Aabb& region) const;
 };
 
 /// A FAB frozen at time t for the boundary value solve: its shape, and its *material* velocity.
@@ -60,10 +67,11 @@ public:
         return mFab.material ? mFab.material->velocity(x, mTime) : mShape->velocity(x);
     }
     Aabb bounds() const override { return mShape->bounds(); }
-    double maxSpeed() const override
+    double maxSpeed(const Aabb& region) const override
     {
-        const double shape = mShape->maxSpeed();
-        return mFab.material ? std::max(shape, mFab.material->maxSpeed(bounds(), mTime)) : shape;
+        const double shape = mShape->maxSpeed(region);
+        const Aabb box = bounds().intersected(region);
+        return mFab.material && !box.isEmpty() ? std::max(shape, mFab.material->maxSpeed(box, mTime)) : shape;
     }
     bool closesCells() const override { return true; }
 
@@ -76,6 +84,9 @@ private:
 BoundaryList fabBoundaries(const std::vector<Fab>& fabs, double t);
 /// Every FAB's shape frozen at t (shape velocity), in FAB order.
 std::vector<BoundaryPtr> fabShapesAt(const std::vector<Fab>& fabs, double t);
+
+/// The FAB that owns x (the first in order whose shape contains it), or -1.
+int containingFab(const std::vector<BoundaryPtr>& shapes, const Vec3d& x);
 
 /// Liquid phi <- min(liquid phi, FAB phi) at cell centres: the material inside FABs is liquid,
 /// so the free surface runs on across the seam.
@@ -104,16 +115,16 @@ struct MaterialSetReport {
 
 struct SeedingSettings {
     int particlesPerCell = 8;
-    uint64_t seed = 1;
-    double jitter = 1.0;
+    /// Sub-steps of the trajectories of candidates that start outside every FAB, in the air:
+    /// material that enters a FAB and leaves it again within one step (past a convex corner or
+    /// edge, or the silhouette of a curved FAB) is emitted if a sub-step finds it inside. With 1
+    /// it never is, and the emitted volume misses O(|m - s| dt / L) of the flux (a cube turned
+    /// about a general axis: -2.8% at 0.67 cells per step); with 4, -0.8% (bench/RESULTS.md).
+    int fluxSubsteps = 4;
     bool withAffine = false; ///< give new particles C = material velocity gradient (APIC)
-    /// Near the free surface (air within 2 cells, the surface kernel's reach) new particles sit
-    /// on an unjittered lattice carried along by the material displacement, elsewhere they are
-    /// jittered. The ghost-fluid pressure turns the bumps of a jittered particle surface into flow
-    /// (moving window: 5.9% of the window speed with jitter, 6.0% with jitter only along the
-    /// flow, 0.2% on the lattice); a lattice that does not move with the material aliases with
-    /// the flux (up to 19% off in Fig. 6). `liquidPhi` (cell-centred, the step's liquid surface)
-    /// says where the air is; null: jitter everywhere.
+    /// The step's liquid phi at cell centres (simulated liquid united with the FABs): candidates
+    /// that start outside every FAB are followed only where it is air (elsewhere the simulated
+    /// particles are the material). Null: none are.
     const Array3<double>* liquidPhi = nullptr;
 };
 
@@ -121,9 +132,12 @@ struct SeedingSettings {
 /// Particles inside `solids` at t + dt are never seeded.
 MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>& fabs, const std::optional<Aabb>& killBox,
                                     const GridSpec& spec, const BoundaryList& solids, const SeedingSettings& seeding,
-                                    double t, double dt, uint64_t step);
+                                    double t, double dt);
 
-/// Blend particle velocities toward the material velocity near FABs (after grid-to-particle).
-void applyDamping(Particles& particles, const std::vector<Fab>& fabs, double t, double dt);
+/// Blend particle velocities (and APIC's C, toward the material velocity gradient) toward the
+/// material near FABs (after grid-to-particle): v += (m - v)(1 - exp(-strength profile dt)), the
+/// closed form of dv/dt = -strength profile (v - m) over the step. A particle in the damping
+/// zones of several FABs is damped by the first of them in order.
+void applyDamping(Particles& particles, const std::vector<Fab>& fabs, const GridSpec& spec, double t, double dt);
 
 } // namespace fabsim::fab

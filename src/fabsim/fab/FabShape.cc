@@ -8,6 +8,11 @@ Mat3d FabShape::velocityGradient(const Vec3d& x, double t, double h) const
     return centralDifferenceJacobian([&](const Vec3d& p) { return velocity(p, t); }, x, h);
 }
 
+double FabShape::maxSpeed(double t0, double t1, const Aabb& region) const
+{
+    return std::max(at(t0)->maxSpeed(region), at(t1)->maxSpeed(region));
+}
+
 namespace {
 
 /// Owns its MovingShape so that the RigidBoundary snapshots it hands out can refer to it.
@@ -24,6 +29,12 @@ public:
         return crossMatrix(mShape.motion.at(t).angularVelocity);
     }
     bool isStatic() const override { return mShape.motion.isStatic(); }
+    double maxSpeed(double t0, double t1, const Aabb& region) const override
+    {
+        const RigidMotion& m = mShape.motion;
+        const Aabb box = mShape.bounds(m.at(t0)).united(mShape.bounds(m.at(t1))).intersected(region);
+        return m.maxPointSpeed(t0, t1, box);
+    }
 
 private:
     MovingShape mShape;

@@ -26,6 +26,14 @@ public:
     virtual Mat3d velocityGradient(const Vec3d& x, double t, double h) const;
     /// True when the shape never moves (the boundary rasterisation can then be cached).
     virtual bool isStatic() const = 0;
+    /// Upper bound of the shape speed over the times [t0, t1] and the points of `region` (finite).
+    /// A step that spans a keyframe must see the motion it enters, so the bound covers the whole
+    /// interval; the default takes the larger of the two ends.
+    virtual double maxSpeed(double t0, double t1, const Aabb& region) const;
+    /// The shape at t for a few point queries (inside tests along seeding trajectories at times
+    /// between the step's ends): cheaper to build than `at(t)` where that builds a grid, possibly
+    /// dearer per query. Distances are only needed near the surface. Default: `at(t)`.
+    virtual BoundaryPtr sampleAt(double t) const { return at(t); }
 };
 
 using FabShapePtr = std::shared_ptr<const FabShape>;

@@ -104,11 +104,35 @@ public:
     double signedDistance(const Vec3d& x) const override { return mSdf->signedDistance(x); }
     Vec3d velocity(const Vec3d& x) const override { return levelSetVelocity(*mA, *mB, mDt, x); }
     Aabb bounds() const override { return mSdf->bounds(); }
-    double maxSpeed() const override { return mSpeed; }
+    double maxSpeed(const Aabb&) const override { return mSpeed; }
 
 private:
     std::shared_ptr<const SampledSdf> mSdf, mA, mB;
     double mDt, mSpeed;
+};
+
+/// The shape at t = t_n + s dT by the level-set interpolation of step 3 of the hybrid scheme,
+/// evaluated per query point without building a grid (valid near the surface, where V is).
+class InterpolatedSnapshot final : public BoundaryField {
+public:
+    InterpolatedSnapshot(std::shared_ptr<const SampledSdf> a, std::shared_ptr<const SampledSdf> b, double s, double dT,
+                         double speed)
+        : mA(std::move(a)), mB(std::move(b)), mS(s), mDt(dT), mSpeed(speed)
+    {
+    }
+    double signedDistance(const Vec3d& x) const override
+    {
+        const Vec3d v = levelSetVelocity(*mA, *mB, mDt, x);
+        const double tau = mS * mDt;
+        return (1.0 - mS) * mA->signedDistance(x - v * tau) + mS * mB->signedDistance(x + v * (mDt - tau));
+    }
+    Vec3d velocity(const Vec3d& x) const override { return levelSetVelocity(*mA, *mB, mDt, x); }
+    Aabb bounds() const override { return mA->bounds().united(mB->bounds()); }
+    double maxSpeed(const Aabb&) const override { return mSpeed; }
+
+private:
+    std::shared_ptr<const SampledSdf> mA, mB;
+    double mS, mDt, mSpeed;
 };
 
 } // namespace
@@ -254,6 +278,13 @@ std::shared_ptr<const SampledSdf> ShapeSequence::evaluate(double t, SubframeMeth
     local.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (stats) *stats = local;
     return sdf;
+}
+
+BoundaryPtr ShapeSequence::sampleAt(double t) const
+{
+    const Interval iv = interval(t);
+    if (iv.a == iv.b || iv.s == 0.0) return at(t);
+    return std::make_shared<InterpolatedSnapshot>(iv.a, iv.b, iv.s, 1.0 / mSettings.fps, iv.maxSpeed);
 }
 
 BoundaryPtr ShapeSequence::at(double t) const

@@ -63,6 +63,8 @@ public:
     ShapeSequence(FrameLoader loader, ShapeSequenceSettings settings);
 
     BoundaryPtr at(double t) const override;
+    /// Step 3 of the scheme alone, per query point (no grid is built).
+    BoundaryPtr sampleAt(double t) const override;
     Vec3d velocity(const Vec3d& x, double t) const override;
     bool isStatic() const override { return mSettings.frameCount < 2; }
 

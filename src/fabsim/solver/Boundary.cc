@@ -56,7 +56,9 @@ void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times)
     const double dx = spec.dx;
     Array3<double>& phi = grid.solidPhi();
     phi.fill(kFar);
-    // Which boundary is closest at each node, so face velocities come from the right object.
+    // Which boundary a node belongs to, so face velocities come from the right object: the first
+    // in the list that contains it (solids, then FABs in scene order: the overlap rule of
+    // fab/Fab.h), else the nearest.
     Array3<int16_t>& owner = grid.solidOwner();
     owner.fill(-1);
     for (size_t b = 0; b < boundaries.size(); ++b) {
@@ -70,8 +72,8 @@ void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times)
                     for (int i = lo[0]; i < hi[0]; ++i) {
                         const double d = field.signedDistance(spec.node(i, j, k));
                         if (d < phi(i, j, k)) {
+                            if (phi(i, j, k) >= 0.0) owner(i, j, k) = int16_t(b); // no earlier one contains it
                             phi(i, j, k) = d;
-                            owner(i, j, k) = int16_t(b);
                         }
                     }
         });

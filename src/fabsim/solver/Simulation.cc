@@ -74,7 +74,7 @@ StepReport Simulation::advance(double dt)
     extrapolation::extrapolateVelocity(mGrid, layers, times);
     extrapolation::applyBoundaryVelocity(mGrid, times);
     transfer::gridToParticles(mGrid, mParticles, mParams.transfer, times);
-    fab::applyDamping(mParticles, mFabs, tEnd, dt);
+    fab::applyDamping(mParticles, mFabs, mParams.grid, tEnd, dt);
     advection::moveParticles(mParticles, mGrid, solids, dt, times);
     separation::separateParticles(mParticles, mParams.grid, solids, mParams.seeding.particlesPerCell,
                                   mParams.separation, times);
@@ -83,11 +83,10 @@ StepReport Simulation::advance(double dt)
         ScopedStageTimer timer(times, Stage::MaterialSet);
         fab::SeedingSettings seeding;
         seeding.particlesPerCell = mParams.seeding.particlesPerCell;
-        seeding.seed = mParams.seeding.seed;
-        seeding.jitter = mParams.seeding.jitter;
+        seeding.fluxSubsteps = mParams.fabFluxSubsteps;
         seeding.withAffine = mParticles.hasAffine();
         seeding.liquidPhi = &mGrid.liquidPhi();
-        report.fabs = fab::updateMaterialSet(mParticles, mFabs, mKillBox, mParams.grid, solids, seeding, mTime, dt, mStep);
+        report.fabs = fab::updateMaterialSet(mParticles, mFabs, mKillBox, mParams.grid, solids, seeding, mTime, dt);
         report.seeded += report.fabs.seeded();
         report.deleted += report.fabs.deleted();
     }
@@ -125,9 +124,19 @@ double Simulation::maxParticleSpeed() const
 
 double Simulation::cflTimeStep() const
 {
+    // Boundary speeds over the longest step this can become (a key inside it counts) and over the
+    // part of the boundary the grid sees (a FAB or solid may reach far outside the domain).
+    const GridSpec& spec = mParams.grid;
+    const Aabb visible = Aabb{spec.origin, spec.maxCorner()}.expanded(3.0 * spec.dx);
+    const double t1 = mTime + 1.0 / (mParams.frameRate * mParams.minSubsteps);
     double speed = maxParticleSpeed();
-    for (const auto& s : solidsAt(mTime)) speed = std::max(speed, s->maxSpeed());
-    for (const fab::Fab& f : mFabs) speed = std::max({speed, f.maxMaterialSpeed(mTime), f.maxShapeSpeed(mTime)});
+    for (const KinematicSolid& s : mSolids) {
+        const RigidMotion& m = s.shape.motion;
+        const Aabb box = s.shape.bounds(m.at(mTime)).united(s.shape.bounds(m.at(t1))).intersected(visible);
+        speed = std::max(speed, m.maxPointSpeed(mTime, t1, box));
+    }
+    for (const fab::Fab& f : mFabs)
+        speed = std::max({speed, f.maxMaterialSpeed(mTime, t1, visible), f.maxShapeSpeed(mTime, t1, visible)});
     // sqrt(|g| dx) bounds the speed gravity adds within a step [Bridson 2008, Sec. 3.1].
     speed += std::sqrt(length(mParams.gravity) * mParams.grid.dx);
     return speed > 0 ? mParams.cfl * mParams.grid.dx / speed : std::numeric_limits<double>::infinity();

@@ -43,6 +43,8 @@ struct SimulationParams {
     /// 25 lets the splash swing the volume by 2.6%, 5 by 0.7% (48^3: 1.9% vs 0.5%) with the
     /// standing-wave frequency and the APIC angular momentum unchanged (bench/RESULTS.md).
     double volumeControlSteps = 5.0;
+    /// Sub-steps for FAB seeding candidates that start in the air (fab::SeedingSettings::fluxSubsteps).
+    int fabFluxSubsteps = 4;
     double cfl = 1.0;                ///< max cells a particle may cross per substep
     int minSubsteps = 1;             ///< per frame
     int maxSubsteps = 16;            ///< per frame; the CFL is exceeded rather than taking more
