@@ -1,7 +1,6 @@
-/// @brief The FAB method's claims [SS17 Sec. 4.2, Fig. 6, Fig. 3d, Fig. 7]: flux = |m - s| L^2,
-/// emitted liquid moves with the material, sinks absorb without reflection, a moving window in
-/// a calm lake leaves it calm while naive kinematic walls drag it, a static window keeps its
-/// particle count.
+/// @brief The FAB method's claims on grid-aligned cubes [SS17 Sec. 4.2, Fig. 6, Fig. 7]: flux =
+/// |m - s| L^2, emitted liquid moves with the material, sinks absorb without reflection.
+/// Off the axes: TestFabFlux.cc; windows in a lake: TestFabWindows.cc.
 #include "TestScenes.h"
 
 #include <gtest/gtest.h>
@@ -120,109 +119,160 @@ TEST(Fab, SinkAbsorbsAStreamAtItsFluxWithoutReflection)
 
 namespace {
 
-struct LakeResult {
-    double maxSpeed = 0, meanSpeed = 0, surfaceDeviation = 0, countChange = 0;
-    double seamDensity = 0, interiorDensity = 0; ///< particles per cell next to the window walls / inside
+/// v = (u0 + shear (y - y0), 0, 0): a sheared stream, not constant in space.
+class ShearVelocity final : public fab::MaterialVelocity {
+public:
+    ShearVelocity(double u0, double shear, double y0) : mU0(u0), mShear(shear), mY0(y0) {}
+    Vec3d velocity(const Vec3d& x, double) const override { return {mU0 + mShear * (x[1] - mY0), 0.0, 0.0}; }
+    double maxSpeed(const Aabb& region, double) const override
+    {
+        return std::max(std::abs(mU0 + mShear * (region.min[1] - mY0)), std::abs(mU0 + mShear * (region.max[1] - mY0)));
+    }
+
+private:
+    double mU0, mShear, mY0;
 };
 
-/// A calm lake (depth 0.5 m) seen through a 1 m window that moves at `speed` along x for T seconds
-/// [SS17 Fig. 3d]. With `naive`, the FAB material moves with the window (kinematic walls).
-LakeResult runLake(double speed, double T, bool naive, int steps = 0)
+fab::Fab staticFab(const std::string& name, const ShapePtr& shape, fab::MaterialVelocityPtr material)
 {
-    const double dx = 1.0 / 16, depth = 0.5;
-    SimulationParams params = testscenes::boxParams({96, 24, 16}, dx); // 6 x 1.5 x 1 m
-    const ShapePtr water = makeIntersection({makeBox({-10, -10, -10}, {10, 10, 10}), makeHalfSpace({0, 0, depth}, {0, 0, 1})});
-    // The window's cavity in its own frame: 1 m wide, open at the top; the FAB is the lake minus it.
-    const ShapePtr cavity = makeBox({-0.5, -0.5, -1.0}, {0.5, 0.5, 5.0});
-    fab::Fab lake;
-    lake.name = "lake";
-    lake.shape = fab::makeRigidFabShape({makeDifference(water, cavity), translation({1.0, 0.75, 0.0}, {speed, 0, 0}, 100.0)});
-    lake.material = naive ? nullptr : fab::makeConstantVelocity(Vec3d(0.0));
-    Simulation sim(params, {}, {lake});
-    sim.addLiquid(*makeIntersection({water, makeBox({0.5, 0.25, -1.0}, {1.5, 1.25, 5.0})}), Vec3d(0.0));
-    const size_t n0 = sim.particles().size();
-    if (steps > 0) {
-        for (int s = 0; s < steps; ++s) sim.advance(1.0 / 96);
-    } else {
-        testscenes::runFor(sim, T);
-    }
-    LakeResult r;
-    const double t = sim.time();
-    const double centre = 1.0 + speed * t;
-    size_t interior = 0;
-    for (size_t p = 0; p < sim.particles().size(); ++p) {
-        const Vec3d& x = sim.particles().position()[p];
-        const double v = length(sim.particles().velocity()[p]);
-        r.meanSpeed += v;
-        // "Interior": more than one cell from the window's walls.
-        if (std::abs(x[0] - centre) < 0.5 - dx && std::abs(x[1] - 0.75) < 0.5 - dx) {
-            r.maxSpeed = std::max(r.maxSpeed, v);
-            ++interior;
-        }
-    }
-    r.meanSpeed /= double(std::max<size_t>(1, sim.particles().size()));
-    sim.updateSurface();
-    for (int i = -6; i <= 6; ++i)
-        for (int j = -6; j <= 6; ++j) {
-            const Vec3d probe(centre + i * dx, 0.75 + j * dx, 0.1);
-            r.surfaceDeviation = std::max(r.surfaceDeviation, std::abs(surface::surfaceHeightAbove(sim.grid(), probe) + 0.1 - depth));
-        }
-    r.surfaceDeviation /= dx;
-    r.countChange = double(sim.particles().size()) / double(n0) - 1.0;
-    // Particles per cell in the first cell layer along the walls vs the interior, below the
-    // top two cell layers (the free surface).
-    Array3<int> count(params.grid.resolution, 0);
-    for (const Vec3d& x : sim.particles().position()) {
-        const Vec3i c = params.grid.cellOf(x);
-        ++count(c[0], c[1], c[2]);
-    }
-    double seam = 0, inner = 0;
-    int seamCells = 0, innerCells = 0;
-    for (int k = 0; k < int(depth / dx) - 2; ++k)
-        for (int j = 0; j < params.grid.resolution[1]; ++j)
-            for (int i = 0; i < params.grid.resolution[0]; ++i) {
-                const Vec3d c = params.grid.cellCenter(i, j, k);
-                const double ex = 0.5 - std::abs(c[0] - centre), ey = 0.5 - std::abs(c[1] - 0.75);
-                if (ex < 0 || ey < 0) continue;
-                if (std::min(ex, ey) < dx) {
-                    seam += count(i, j, k);
-                    ++seamCells;
-                } else {
-                    inner += count(i, j, k);
-                    ++innerCells;
-                }
-            }
-    r.seamDensity = seam / std::max(1, seamCells);
-    r.interiorDensity = inner / std::max(1, innerCells);
-    return r;
+    fab::Fab f;
+    f.name = name;
+    f.shape = fab::makeRigidFabShape({shape, {}});
+    f.material = std::move(material);
+    return f;
 }
 
 } // namespace
 
-TEST(Fab, MovingWindowSourcesAndSinksTheLakeWhileNaiveWallsDragIt)
+TEST(Fab, ShearedMaterialEmitsItsMeanFluxWithItsOwnVelocities)
 {
-    const double speed = 1.0, T = 4.0;
-    const LakeResult fab = runLake(speed, T, false);
-    const LakeResult naive = runLake(speed, T, true);
-    std::printf("moving window, FAB:   max interior speed %.4f m/s (%.2f%% of the window), mean %.4f m/s (%.2f%%), "
-                "surface within %.3f dx, particle count %+.2f%%\n",
-                fab.maxSpeed, 100 * fab.maxSpeed / speed, fab.meanSpeed, 100 * fab.meanSpeed / speed, fab.surfaceDeviation,
-                100 * fab.countChange);
-    std::printf("moving window, naive: max interior speed %.4f m/s, mean %.4f m/s (%.1f%% of the window)\n", naive.maxSpeed,
-                naive.meanSpeed, 100 * naive.meanSpeed / speed);
-    EXPECT_LT(fab.maxSpeed, 0.03 * speed); // more than a cell from the walls
-    EXPECT_LT(std::abs(fab.countChange), 0.02);
-    EXPECT_LT(fab.surfaceDeviation, 0.25);
-    EXPECT_LT(fab.meanSpeed, 0.02 * speed); // the FAB window does not carry the lake along ...
-    EXPECT_GT(naive.meanSpeed, 0.5 * speed); // ... the naive kinematic walls do
+    // A static cube source whose material shears across the outflow face: u = 1 + 3.2 (y - yc)
+    // m/s, from 0.6 to 1.4 m/s. The flux is the face mean (1 m/s x L^2); the emitted liquid keeps
+    // the shear: its mean speed is the flux-weighted mean, mean(u^2) / mean(u) = 1 + 0.4^2 / 3.
+    const double L = 0.25, T = 0.5, yc = 0.5;
+    SimulationParams params = testscenes::boxParams({64, 32, 32}, 1.0 / 32);
+    params.gravity = Vec3d(0.0);
+    const auto material = std::make_shared<ShearVelocity>(1.0, 0.4 / (0.5 * L), yc);
+    Simulation sim(params, {}, {staticFab("shear", makeBox({0.3 - 0.5 * L, yc - 0.5 * L, 0.5 - 0.5 * L}, {0.3 + 0.5 * L, yc + 0.5 * L, 0.5 + 0.5 * L}), material)});
+    testscenes::runFor(sim, T);
+    const double particleVolume = std::pow(params.grid.dx, 3) / params.seeding.particlesPerCell;
+    const double volume = double(sim.particles().size()) * particleVolume, expected = L * L * T;
+    double meanU = 0, worst = 0;
+    for (size_t p = 0; p < sim.particles().size(); ++p) {
+        const Vec3d& v = sim.particles().velocity()[p];
+        meanU += v[0];
+        const double y = sim.particles().position()[p][1];
+        if (std::abs(y - yc) < 0.5 * L - 2.0 / 32) // away from the stream's sides
+            worst = std::max(worst, std::abs(v[0] - material->velocity({0, y, 0}, 0)[0]));
+    }
+    meanU /= double(sim.particles().size());
+    const double expectedMean = 1.0 + 0.4 * 0.4 / 3.0;
+    std::printf("sheared source: emitted %.5f m^3, expected %.5f (%+.2f%%), mean speed %.4f (expected %.4f), worst "
+                "deviation from the shear inside the stream %.4f m/s\n",
+                volume, expected, 100 * (volume / expected - 1), meanU, expectedMean, worst);
+    EXPECT_NEAR(volume / expected, 1.0, 0.02);
+    EXPECT_NEAR(meanU, expectedMean, 0.01 * expectedMean);
+    EXPECT_LT(worst, 0.05);
 }
 
-TEST(Fab, StaticWindowKeepsItsParticleCountAndDensity)
+TEST(Fab, RotatingMaterialFluxIsItsTranslationTimesTheSphereShadow)
 {
-    const LakeResult r = runLake(0.0, 0.0, false, 1000);
-    std::printf("static window, 1000 steps: particle count %+.3f%%, max speed %.2e m/s, surface within %.3f dx, "
-                "particles per cell at the seam %.2f vs interior %.2f\n",
-                100 * r.countChange, r.maxSpeed, r.surfaceDeviation, r.seamDensity, r.interiorDensity);
-    EXPECT_LT(std::abs(r.countChange), 0.005);
-    EXPECT_NEAR(r.seamDensity / r.interiorDensity, 1.0, 0.10);
+    // v = V + omega x (x - c) on a static sphere about c: the rotation is tangent to the sphere,
+    // so the flux is |V| pi R^2 whatever omega; the emitted liquid carries the rotation.
+    const double R = 0.15, T = 0.5;
+    const Vec3d c(0.45, 0.5, 0.5), V(1.0, 0.0, 0.0), omega(0.0, 2.0, 3.0);
+    SimulationParams params = testscenes::boxParams({64, 32, 32}, 1.0 / 32);
+    params.gravity = Vec3d(0.0);
+    Simulation sim(params, {}, {staticFab("spinning", makeSphere(c, R), fab::makeRigidVelocity(V, omega, c))});
+    size_t seeded = 0, deleted = 0;
+    for (const FrameReport& f : testscenes::runFor(sim, T)) {
+        seeded += f.fabCounts[0].seeded;
+        deleted += f.fabCounts[0].deleted;
+    }
+    const double particleVolume = std::pow(params.grid.dx, 3) / params.seeding.particlesPerCell;
+    const double expected = length(V) * kPi * R * R * T;
+    const double emitted = double(seeded) * particleVolume, net = double(seeded - deleted) * particleVolume;
+    std::printf("spinning source sphere: emitted %.5f m^3 (net of re-entries %.5f), expected %.5f (%+.2f%%)\n", emitted, net,
+                expected, 100 * (net / expected - 1));
+    EXPECT_NEAR(net / expected, 1.0, 0.02);
+}
+
+TEST(Fab, DampingRelaxesTowardTheMaterialAtItsStrength)
+{
+    // A blob at rest next to a FAB slab whose material slides at 0.5 m/s along x, all within a
+    // damping zone much wider than the blob (profile within 1.3% of 1): with no gravity and no
+    // pressure, dv/dt = -k p (v - m) gives v = m (1 - e^{-k p t}) for each particle.
+    const double k = 2.0, width = 20.0, T = 1.0;
+    const Vec3d m(0.5, 0.0, 0.0);
+    SimulationParams params = testscenes::boxParams({32, 32, 32}, 1.0 / 32);
+    params.gravity = Vec3d(0.0);
+    fab::Fab slab = staticFab("slab", makeBox({-1, -1, -1}, {2, 2, 0.2}), fab::makeConstantVelocity(m));
+    slab.damping = {width, k, fab::DampingProfile::Linear};
+    Simulation sim(params, {}, {slab});
+    sim.addLiquid(*makeSphere({0.3, 0.5, 0.45}, 0.1), Vec3d(0.0));
+    testscenes::runFor(sim, T);
+    double worst = 0, mean = 0;
+    for (size_t p = 0; p < sim.particles().size(); ++p) {
+        const double phi = sim.particles().position()[p][2] - 0.2;
+        const double expected = m[0] * (1.0 - std::exp(-k * (1.0 - phi / width) * T));
+        worst = std::max(worst, std::abs(sim.particles().velocity()[p][0] - expected));
+        mean += sim.particles().velocity()[p][0];
+    }
+    mean /= double(sim.particles().size());
+    std::printf("damping: mean u %.5f m/s after %.1f s, closed form %.5f; worst particle off by %.2e m/s\n", mean, T,
+                m[0] * (1.0 - std::exp(-k * T)), worst);
+    EXPECT_LT(worst, 0.01 * m[0]);
+}
+
+TEST(Fab, DampingBlendsApicAffineMatrixTowardTheMaterialGradient)
+{
+    // One damping step on particles with a known C, next to a FAB whose material spins (gradient
+    // [omega]x): C' = C + (G - C)(1 - e^{-k p dt}) with p the profile at the particle.
+    const double k = 3.0, width = 0.4, dt = 0.05;
+    const Vec3d omega(0.5, -1.0, 2.0);
+    fab::Fab slab = staticFab("slab", makeBox({-1, -1, -1}, {2, 2, 0.2}), fab::makeRigidVelocity(Vec3d(0.0), omega, {0.5, 0.5, 0.0}));
+    slab.damping = {width, k, fab::DampingProfile::Smooth};
+    Particles particles;
+    particles.setHasAffine(true);
+    Mat3d c0;
+    for (int r = 0; r < 3; ++r)
+        for (int col = 0; col < 3; ++col) c0.m[r][col] = 0.3 * r - 0.7 * col + 0.1;
+    for (const double z : {0.25, 0.4, 0.55, 0.7}) particles.append({0.5, 0.5, z}, Vec3d(0.0), c0);
+    GridSpec spec;
+    spec.resolution = Vec3i(32);
+    spec.dx = 1.0 / 32;
+    fab::applyDamping(particles, {slab}, spec, 0.0, dt);
+    const Mat3d g = crossMatrix(omega);
+    double worst = 0;
+    for (size_t p = 0; p < particles.size(); ++p) {
+        const double phi = particles.position()[p][2] - 0.2, s = std::max(0.0, 1.0 - phi / width);
+        const double blend = phi < width ? 1.0 - std::exp(-k * s * s * (3 - 2 * s) * dt) : 0.0;
+        for (int r = 0; r < 3; ++r)
+            for (int col = 0; col < 3; ++col)
+                worst = std::max(worst, std::abs(particles.affine()[p].m[r][col] - (c0.m[r][col] + (g.m[r][col] - c0.m[r][col]) * blend)));
+    }
+    EXPECT_LT(worst, 1e-9);
+    EXPECT_EQ(particles.affine()[3].m[0][1], c0.m[0][1]); // beyond the zone: untouched
+}
+
+TEST(Fab, NothingSurvivesOutsideTheKillBox)
+{
+    // A source stream runs out of the kill box: every particle that leaves it is deleted.
+    SimulationParams params = testscenes::boxParams({64, 16, 16}, 1.0 / 32);
+    params.gravity = Vec3d(0.0, 0.0, -2.0);
+    const Aabb killBox{{0.0, 0.0, 0.1}, {1.2, 0.5, 0.5}};
+    Simulation sim(params, {}, {staticFab("source", makeBox({0.1, 0.15, 0.25}, {0.3, 0.35, 0.45}), fab::makeConstantVelocity({1.5, 0, 0}))},
+                   killBox);
+    size_t killed = 0;
+    for (int f = 0; f < 36; ++f) {
+        const FrameReport r = sim.advanceFrame();
+        size_t fabDeleted = 0;
+        for (const fab::FabCounts& c : r.fabCounts) fabDeleted += c.deleted;
+        killed += r.deleted - fabDeleted;
+    }
+    size_t outside = 0;
+    for (const Vec3d& x : sim.particles().position()) outside += !killBox.contains(x);
+    std::printf("kill box: %zu particles killed, %zu outside after 1.5 s (%zu live)\n", killed, outside, sim.particles().size());
+    EXPECT_GT(killed, 1000u);
+    EXPECT_EQ(outside, 0u);
 }

@@ -1,0 +1,173 @@
+/// @brief Windows in a calm lake [SS17 Fig. 3d, Sec. 3]: a FAB window that holds still, moves
+/// along x, moves along a diagonal or turns about z leaves the lake calm and flat, while naive
+/// kinematic walls drag it; a turning window does not pay for the FAB's extent outside the
+/// domain in its time step.
+#include "TestScenes.h"
+
+#include <gtest/gtest.h>
+
+using namespace fabsim;
+
+namespace {
+
+const double kDx = 1.0 / 16, kDepth = 0.5;
+
+struct LakeResult {
+    double maxSpeed = 0;         ///< m/s, particles more than a cell inside the window's walls
+    double meanSpeed = 0;        ///< m/s, all particles
+    double surfaceDeviation = 0; ///< cells, worst |height - depth| over probes inside the window
+    double countChange = 0;      ///< relative change of the particle count
+    double seamDensity = 0, interiorDensity = 0; ///< particles per cell next to the walls / inside
+    int substeps = 0;
+};
+
+/// A calm lake (depth 0.5 m) seen through a 1 m square window, open at the top, carried by
+/// `motion` (local frame: the window centred on the origin at the water level's foot). With
+/// `naive` the FAB material moves with the window (kinematic walls) instead of holding still.
+LakeResult runLake(const Vec3i& resolution, const RigidMotion& motion, double T, bool naive, int steps = 0)
+{
+    SimulationParams params = testscenes::boxParams(resolution, kDx);
+    const ShapePtr water = makeIntersection({makeBox({-10, -10, -10}, {10, 10, 10}), makeHalfSpace({0, 0, kDepth}, {0, 0, 1})});
+    const ShapePtr cavity = makeBox({-0.5, -0.5, -1.0}, {0.5, 0.5, 5.0});
+    fab::Fab lake;
+    lake.name = "lake";
+    lake.shape = fab::makeRigidFabShape({makeDifference(water, cavity), motion});
+    lake.material = naive ? nullptr : fab::makeConstantVelocity(Vec3d(0.0));
+    Simulation sim(params, {}, {lake});
+    const RigidState start = motion.at(0.0);
+    struct Cavity final : Shape {
+        const RigidMotion* m;
+        RigidState s;
+        ShapePtr local;
+        double signedDistance(const Vec3d& x) const override { return local->signedDistance(m->toLocal(s, x)); }
+        Aabb bounds() const override { return Aabb::infinite(); }
+    } initial;
+    initial.m = &motion;
+    initial.s = start;
+    initial.local = makeIntersection({water, cavity});
+    sim.addLiquid(initial, Vec3d(0.0));
+    const size_t n0 = sim.particles().size();
+    LakeResult r;
+    if (steps > 0) {
+        for (int s = 0; s < steps; ++s) sim.advance(1.0 / 96);
+        r.substeps = steps;
+    } else {
+        for (const FrameReport& f : testscenes::runFor(sim, T)) r.substeps += f.substeps;
+    }
+    const RigidState now = motion.at(sim.time());
+    for (size_t p = 0; p < sim.particles().size(); ++p) {
+        const Vec3d local = motion.toLocal(now, sim.particles().position()[p]);
+        const double v = length(sim.particles().velocity()[p]);
+        r.meanSpeed += v;
+        if (std::abs(local[0]) < 0.5 - kDx && std::abs(local[1]) < 0.5 - kDx) r.maxSpeed = std::max(r.maxSpeed, v);
+    }
+    r.meanSpeed /= double(std::max<size_t>(1, sim.particles().size()));
+    sim.updateSurface();
+    for (int i = -6; i <= 6; ++i)
+        for (int j = -6; j <= 6; ++j) {
+            const Vec3d probe = motion.toWorld(now, {i * kDx, j * kDx, 0.1});
+            const double h = surface::surfaceHeightAbove(sim.grid(), probe) + probe[2];
+            r.surfaceDeviation = std::max(r.surfaceDeviation, std::abs(h - kDepth) / kDx);
+        }
+    r.countChange = double(sim.particles().size()) / double(n0) - 1.0;
+    // Particles per cell in the first cell layer along the walls vs the interior, below the top
+    // two cell layers (the free surface).
+    Array3<int> count(params.grid.resolution, 0);
+    for (const Vec3d& x : sim.particles().position()) {
+        const Vec3i c = params.grid.cellOf(x);
+        ++count(c[0], c[1], c[2]);
+    }
+    double seam = 0, inner = 0;
+    int seamCells = 0, innerCells = 0;
+    for (int k = 0; k < int(kDepth / kDx) - 2; ++k)
+        for (int j = 0; j < resolution[1]; ++j)
+            for (int i = 0; i < resolution[0]; ++i) {
+                const Vec3d local = motion.toLocal(now, params.grid.cellCenter(i, j, k));
+                const double ex = 0.5 - std::abs(local[0]), ey = 0.5 - std::abs(local[1]);
+                if (ex < 0.5 * kDx || ey < 0.5 * kDx) continue; // cut by a wall
+                if (std::min(ex, ey) < 1.5 * kDx) {
+                    seam += count(i, j, k);
+                    ++seamCells;
+                } else {
+                    inner += count(i, j, k);
+                    ++innerCells;
+                }
+            }
+    r.seamDensity = seam / std::max(1, seamCells);
+    r.interiorDensity = inner / std::max(1, innerCells);
+    return r;
+}
+
+RigidMotion translation(const Vec3d& start, const Vec3d& velocity, double duration)
+{
+    return RigidMotion({Keyframe{0.0, start, Quat()}, Keyframe{duration, start + velocity * duration, Quat()}}, Vec3d(0.0));
+}
+
+RigidMotion turning(const Vec3d& centre, double degreesPerSecond, double duration)
+{
+    const Quat end = Quat::fromAxisAngle({0, 0, 1}, degreesPerSecond * duration * kPi / 180.0);
+    return RigidMotion({Keyframe{0.0, centre, Quat()}, Keyframe{duration, centre, end}}, Vec3d(0.0));
+}
+
+void print(const char* what, const LakeResult& r, double windowSpeed)
+{
+    std::printf("%s: max interior speed %.2e m/s (%.3f%% of the window's %.3f m/s), mean %.2e m/s, surface within "
+                "%.3f dx, particle count %+.3f%%, seam/interior density %.2f/%.2f, %d substeps\n",
+                what, r.maxSpeed, windowSpeed > 0 ? 100 * r.maxSpeed / windowSpeed : 0.0, windowSpeed, r.meanSpeed,
+                r.surfaceDeviation, 100 * r.countChange, r.seamDensity, r.interiorDensity, r.substeps);
+}
+
+} // namespace
+
+TEST(FabWindow, StaticWindowKeepsTheLakeStillFlatAndEvenlySeeded)
+{
+    const LakeResult r = runLake({96, 24, 16}, translation({1.0, 0.75, 0.0}, Vec3d(0.0), 100.0), 0.0, false, 1000);
+    print("static window, 1000 steps", r, 0.0);
+    EXPECT_LT(r.maxSpeed, 1e-3);
+    EXPECT_LT(r.surfaceDeviation, 0.25);
+    EXPECT_LT(std::abs(r.countChange), 0.005);
+    EXPECT_NEAR(r.seamDensity / r.interiorDensity, 1.0, 0.10);
+}
+
+TEST(FabWindow, MovingWindowSourcesAndSinksTheLakeWhileNaiveWallsDragIt)
+{
+    const double speed = 1.0, T = 4.0;
+    const RigidMotion motion = translation({1.0, 0.75, 0.0}, {speed, 0, 0}, 100.0);
+    const LakeResult fab = runLake({96, 24, 16}, motion, T, false);
+    const LakeResult naive = runLake({96, 24, 16}, motion, T, true);
+    print("window moving along x, FAB", fab, speed);
+    print("window moving along x, naive walls", naive, speed);
+    EXPECT_LT(fab.maxSpeed, 0.01 * speed);
+    EXPECT_LT(fab.surfaceDeviation, 0.25);
+    EXPECT_LT(std::abs(fab.countChange), 0.02);
+    EXPECT_LT(fab.meanSpeed, 0.01 * speed); // the FAB window does not carry the lake along ...
+    EXPECT_GT(naive.meanSpeed, 0.5 * speed); // ... the naive kinematic walls do
+}
+
+TEST(FabWindow, WindowMovingAlongADiagonalLeavesTheLakeCalm)
+{
+    const double speed = 1.0, T = 2.5;
+    const Vec3d direction = normalized(Vec3d(1.0, 0.7, 0.0));
+    const LakeResult r = runLake({64, 64, 16}, translation({0.9, 0.9, 0.0}, direction * speed, 100.0), T, false);
+    print("window moving along (1, 0.7, 0)", r, speed);
+    EXPECT_LT(r.maxSpeed, 0.01 * speed);
+    EXPECT_LT(r.surfaceDeviation, 0.25);
+    EXPECT_LT(std::abs(r.countChange), 0.02);
+}
+
+TEST(FabWindow, TurningWindowLeavesTheLakeCalmAndStepsLikeAStraightOne)
+{
+    // 20 deg/s about the window's centre for 4 s: the cavity's corners move at 0.25 m/s. The
+    // lake FAB reaches 10 m out; the time step must only see the part inside the domain.
+    const double omega = 20.0, T = 4.0, wallSpeed = omega * kPi / 180.0 * std::sqrt(0.5);
+    const LakeResult turned = runLake({32, 32, 16}, turning({1.0, 1.0, 0.0}, omega, 100.0), T, false);
+    const LakeResult straight = runLake({96, 24, 16}, translation({1.0, 0.75, 0.0}, {wallSpeed, 0, 0}, 100.0), T, false);
+    print("window turning at 20 deg/s", turned, wallSpeed);
+    print("window moving straight at the same wall speed", straight, wallSpeed);
+    EXPECT_LT(turned.maxSpeed, 0.01 * wallSpeed);
+    EXPECT_LT(turned.surfaceDeviation, 0.25);
+    EXPECT_LT(std::abs(turned.countChange), 0.02);
+    // The domain's corners are 1.41 m from the axis (0.49 m/s): at most the substeps of a window
+    // moving straight at twice the wall speed, which at dx = 1/16 is one or two per frame.
+    EXPECT_LE(turned.substeps, 2 * int(std::lround(T * 24)));
+}
