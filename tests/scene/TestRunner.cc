@@ -70,6 +70,35 @@ TEST(Runner, SameSceneTwiceOnOneThreadGivesIdenticalStats)
     }
 }
 
+TEST(Runner, OneAndTwoThreadsGiveBitIdenticalStats)
+{
+    // Reductions are deterministic, P2G's slab colouring and the preconditioner's blocks depend
+    // on the grid only, and FAB candidates are kept in cell order: the thread count does not
+    // change a single bit of the results (checked on a free-surface scene and a FAB scene).
+    for (const char* example : {"examples/dam_break.json", "examples/fab_source_sink.json"}) {
+        scene::Scene s = coarse(fs::path(FABSIM_SOURCE_DIR) / example, 20);
+        s.output = {false, false, false, false, false, false, {}};
+        std::vector<std::vector<nlohmann::json>> runs;
+        for (int threads : {1, 2}) {
+            const tbb::global_control limit(tbb::global_control::max_allowed_parallelism, size_t(threads));
+            const fs::path dir = freshDir("threads" + std::to_string(threads));
+            scene::RunOptions options;
+            options.outputDir = dir;
+            options.frames = 6;
+            scene::runScene(s, options);
+            runs.push_back(readStats(dir / "stats.jsonl"));
+        }
+        ASSERT_EQ(runs[0].size(), runs[1].size()) << example;
+        for (size_t f = 0; f < runs[0].size(); ++f) {
+            for (nlohmann::json* row : {&runs[0][f], &runs[1][f]}) {
+                row->erase("wall_seconds");
+                row->erase("stage_seconds");
+            }
+            EXPECT_EQ(runs[0][f].dump(), runs[1][f].dump()) << example << ", frame " << f;
+        }
+    }
+}
+
 TEST(Runner, EveryExampleSceneRunsTwoCoarseFramesWithCompleteOutputs)
 {
     int examples = 0;
