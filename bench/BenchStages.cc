@@ -138,10 +138,13 @@ void BM_Meshing(benchmark::State& st)
     std::unique_ptr<tbb::global_control> c;
     setThreads(st, c);
     DamBreak& s = state();
-    const double spacing = s.sim.params().grid.dx / 2;
+    s.sim.updateSurface();
     size_t polygons = 0;
     for (auto _ : st) {
-        const io::SurfaceMesh mesh = io::writeSurfaceVdb({}, s.sim.particles().position(), spacing, true);
+        // What a frame's surface output costs: the band at dx / 2, its level set and its mesh.
+        const Simulation::SurfaceBand band = s.sim.outputSurface(2);
+        const io::SurfaceMesh mesh = io::writeBandLevelSets({}, band.voxelSize, band.origin, band.voxels,
+                                                            {{"surface", &band.united}}, true);
         polygons = mesh.triangles.size() + mesh.quads.size();
     }
     st.counters["polygons"] = double(polygons);

@@ -30,12 +30,18 @@ struct SurfaceMesh {
     std::vector<std::array<uint32_t, 4>> quads;
 };
 
-/// Rasterise particles to a narrow-band level set (spheres, then a morphological closing so the
-/// surface sits a quarter of the particle spacing above the outermost particles) and write it
-/// to `vdbPath` (if not empty). Returns the mesh of its zero level when `mesh` is requested.
-/// `spacing` is the nominal particle spacing (dx / cbrt(particles per cell)).
-SurfaceMesh writeSurfaceVdb(const std::filesystem::path& vdbPath, const std::vector<Vec3d>& positions, double spacing,
-                            bool mesh);
+/// One narrow-band level set over shared voxels: `values[n]` belongs to voxel `voxels[n]`.
+struct BandGrid {
+    std::string name;
+    const std::vector<float>* values = nullptr;
+};
+
+/// Write level sets (class SDF, band half width 3 voxels) sampled at `voxels` (index (i, j, k)
+/// centred at origin + voxelSize (i, j, k)) to `vdbPath` (if not empty), one grid per entry, and
+/// return the mesh of the first grid's zero level when `mesh` is asked for. The samples must
+/// cover the zero level with 3 voxels to spare; signs elsewhere come from a flood fill.
+SurfaceMesh writeBandLevelSets(const std::filesystem::path& vdbPath, double voxelSize, const Vec3d& origin,
+                               const std::vector<Vec3i>& voxels, const std::vector<BandGrid>& grids, bool mesh);
 
 /// Convert a closed triangle mesh (world units) to a signed distance sampled at `voxelSize`,
 /// exact at least `minHalfWidth` (m, and 4 voxels) outside the surface and throughout the inside.

@@ -1,16 +1,10 @@
-/// @brief Level sets through OpenVDB: particle surfaces, mesh conversion, .vdb loading.
-///
-/// Surface: spheres of radius 2 voxels (voxel = particle spacing) are rasterised
-/// [OpenVDB ParticlesToLevelSet, after Zhu & Bridson 2005], then eroded by 1.75 voxels, which
-/// closes the gaps between particles and puts the zero level a quarter spacing above the
-/// outermost particle layer (where the particle-built simulation surface is, too).
+/// @brief Level sets through OpenVDB: narrow-band surface grids and their meshes, mesh
+/// conversion, .vdb loading.
 #include "fabsim/io/Vdb.h"
 #include "fabsim/io/VdbCommon.h"
 
 #include <openvdb/tools/Interpolation.h>
-#include <openvdb/tools/LevelSetFilter.h>
 #include <openvdb/tools/MeshToVolume.h>
-#include <openvdb/tools/ParticlesToLevelSet.h>
 #include <openvdb/tools/SignedFloodFill.h>
 #include <openvdb/tools/VolumeToMesh.h>
 
@@ -19,19 +13,6 @@ namespace fabsim::io {
 namespace {
 
 using detail::initialiseOpenVdb;
-
-struct ParticleList {
-    using PosType = openvdb::Vec3R;
-    const std::vector<Vec3d>& points;
-    double radius;
-    size_t size() const { return points.size(); }
-    void getPos(size_t n, openvdb::Vec3R& xyz) const { xyz = openvdb::Vec3R(points[n][0], points[n][1], points[n][2]); }
-    void getPosRad(size_t n, openvdb::Vec3R& xyz, openvdb::Real& r) const
-    {
-        getPos(n, xyz);
-        r = radius;
-    }
-};
 
 /// Copy a level set into a dense SampledSdf over its active bounding box plus padding; a band
 /// narrower than `minHalfWidth` (m) is continued by fast sweeping across that much padding.
@@ -61,28 +42,37 @@ std::shared_ptr<SampledSdf> toSampled(const openvdb::FloatGrid& grid, const std:
 
 } // namespace
 
-SurfaceMesh writeSurfaceVdb(const std::filesystem::path& vdbPath, const std::vector<Vec3d>& positions, double spacing,
-                            bool mesh)
+SurfaceMesh writeBandLevelSets(const std::filesystem::path& vdbPath, double voxelSize, const Vec3d& origin,
+                               const std::vector<Vec3i>& voxels, const std::vector<BandGrid>& grids, bool mesh)
 {
     initialiseOpenVdb();
-    SurfaceMesh out;
-    const float voxel = float(spacing);
-    openvdb::FloatGrid::Ptr grid = openvdb::createLevelSet<openvdb::FloatGrid>(voxel, 3.0f);
-    grid->setName("surface");
-    if (!positions.empty()) {
-        openvdb::tools::ParticlesToLevelSet<openvdb::FloatGrid> raster(*grid);
-        raster.setRmin(1.5);
-        raster.rasterizeSpheres(ParticleList{positions, 2.0 * spacing});
-        raster.finalize(true);
-        openvdb::tools::LevelSetFilter<openvdb::FloatGrid> filter(*grid);
-        filter.offset(1.75f * voxel); // positive offset erodes
+    const float halfWidth = float(3.0 * voxelSize); // OpenVDB's default narrow band: 3 voxels
+    openvdb::math::Transform::Ptr transform = openvdb::math::Transform::createLinearTransform(voxelSize);
+    transform->postTranslate(openvdb::Vec3d(origin[0], origin[1], origin[2]));
+    openvdb::GridPtrVec written;
+    openvdb::FloatGrid::Ptr first;
+    for (const BandGrid& g : grids) {
+        openvdb::FloatGrid::Ptr grid = openvdb::FloatGrid::create(halfWidth);
+        grid->setTransform(transform);
+        grid->setName(g.name);
+        grid->setGridClass(openvdb::GRID_LEVEL_SET);
+        auto accessor = grid->getAccessor();
+        for (size_t n = 0; n < voxels.size(); ++n) {
+            const float v = (*g.values)[n];
+            if (std::abs(v) >= halfWidth) continue; // the band only; signs elsewhere by flood fill
+            accessor.setValue(openvdb::Coord(voxels[n][0], voxels[n][1], voxels[n][2]), v);
+        }
+        openvdb::tools::signedFloodFill(grid->tree());
+        written.push_back(grid);
+        if (!first) first = grid;
     }
-    if (!vdbPath.empty()) detail::writeGridsAtomically(vdbPath, {grid});
-    if (mesh && !positions.empty()) {
+    if (!vdbPath.empty()) detail::writeGridsAtomically(vdbPath, written);
+    SurfaceMesh out;
+    if (mesh && first && first->activeVoxelCount() > 0) {
         std::vector<openvdb::Vec3s> points;
         std::vector<openvdb::Vec3I> triangles;
         std::vector<openvdb::Vec4I> quads;
-        openvdb::tools::volumeToMesh(*grid, points, triangles, quads, 0.0, 0.0);
+        openvdb::tools::volumeToMesh(*first, points, triangles, quads, 0.0, 0.0);
         out.vertices.reserve(points.size());
         for (const auto& p : points) out.vertices.push_back({p.x(), p.y(), p.z()});
         // OpenVDB winds faces clockwise seen from outside; flip for the OBJ convention.

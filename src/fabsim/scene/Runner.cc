@@ -1,7 +1,6 @@
 /// @brief Frame loop with atomic per-frame outputs.
 #include "fabsim/scene/Runner.h"
 
-#include "fabsim/core/Strata.h"
 #include "fabsim/io/AtomicFile.h"
 #include "fabsim/io/MeshIo.h"
 #include "fabsim/io/Ply.h"
@@ -83,10 +82,19 @@ void writeFrameFiles(const Scene& scene, const Simulation& sim, const fs::path& 
     if (out.particlesPly)
         io::writeParticlesPly(dir / "particles" / frameName("particles", frame, ".ply"), p.position(), p.velocity());
     if (out.surfaceVdb || out.surfaceObj) {
-        const double spacing = stratumSpacing(dx, sim.params().seeding.particlesPerCell);
-        const io::SurfaceMesh mesh = io::writeSurfaceVdb(
-            out.surfaceVdb ? dir / "surface" / frameName("surface", frame, ".vdb") : fs::path(), p.position(), spacing,
-            out.surfaceObj);
+        // The solver's own particle surface (not a second reconstruction), at dx / refinement.
+        const Simulation::SurfaceBand band = sim.outputSurface(out.surfaceRefinement);
+        std::vector<io::BandGrid> grids;
+        if (band.simulated.empty()) {
+            grids.push_back({"surface", &band.united});
+        } else {
+            grids.push_back({"surface", out.surfaceUnitesFabs ? &band.united : &band.simulated});
+            grids.push_back({"simulated", &band.simulated});
+            grids.push_back({"fab_material", &band.fab});
+        }
+        const io::SurfaceMesh mesh = io::writeBandLevelSets(
+            out.surfaceVdb ? dir / "surface" / frameName("surface", frame, ".vdb") : fs::path(), band.voxelSize,
+            band.origin, band.voxels, grids, out.surfaceObj);
         if (out.surfaceObj)
             io::writeObj(dir / "surface" / frameName("surface", frame, ".obj"), mesh.vertices, mesh.triangles, mesh.quads);
     }

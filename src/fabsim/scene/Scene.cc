@@ -73,6 +73,7 @@ void readSolver(JsonObject o, SimulationParams& p)
     p.gravity = o.vec3("gravity", p.gravity);
     p.pressure.density = o.number("density", p.pressure.density, Range::positive());
     p.cfl = o.number("cfl", p.cfl, Range::positive());
+    p.fabFluxSubsteps = o.integer("fab_flux_substeps", p.fabFluxSubsteps, Range::closed(1, 64));
     p.minSubsteps = o.integer("min_substeps", p.minSubsteps, Range::closed(1, 1000));
     p.maxSubsteps = o.integer("max_substeps", p.maxSubsteps, Range::closed(1, 1000));
     if (p.maxSubsteps < p.minSubsteps)
@@ -183,6 +184,8 @@ void readOutput(JsonObject o, OutputSettings& out)
         JsonObject surface = o.object("surface");
         out.surfaceVdb = surface.boolean("vdb", out.surfaceVdb);
         out.surfaceObj = surface.boolean("obj", out.surfaceObj);
+        out.surfaceUnitesFabs = surface.boolean("unite_fabs", out.surfaceUnitesFabs);
+        out.surfaceRefinement = surface.integer("refinement", out.surfaceRefinement, Range::closed(1, 4));
         surface.finish();
     }
     {

@@ -35,6 +35,9 @@ struct OutputSettings {
     bool fabsVdb = true; ///< the FAB shapes per frame (when the scene has FABs)
     bool preview = true;
     io::PreviewSettings previewSettings;
+    /// "surface" holds the FAB material too (SS17 Sec. 7.2); off: the simulated liquid alone.
+    bool surfaceUnitesFabs = true;
+    int surfaceRefinement = 2; ///< surface voxel = dx / refinement
 };
 
 struct Scene {

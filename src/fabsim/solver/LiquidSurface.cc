@@ -59,6 +59,50 @@ void boxCount(const std::vector<uint32_t>& cellStart, const Vec3i& res, int h, A
     if (src != &counts) counts = *src;
 }
 
+/// The Zhu-Bridson distance at x, a point of cell c (kernel radius R = h cells at most reaches
+/// cells c - h .. c + h from any point of c); particles in cells beyond a wall are mirrored.
+/// R (far) where no particle is within R.
+double kernelDistance(const std::vector<Vec3d>& xs, const std::vector<uint32_t>& cellStart, const GridSpec& spec,
+                      const Params& params, const Vec3d& x, const Vec3i& c)
+{
+    const Vec3i res = spec.resolution;
+    const int h = int(std::ceil(params.kernelRadius));
+    const double R = params.kernelRadius * spec.dx, r = params.particleRadius * spec.dx;
+    const double invR2 = 1.0 / (R * R);
+    const Vec3d lo = spec.origin, hi = spec.maxCorner();
+    double wsum = 0;
+    Vec3d wx(0.0);
+    for (int dk = -h; dk <= h; ++dk)
+        for (int dj = -h; dj <= h; ++dj)
+            for (int di = -h; di <= h; ++di) {
+                // Mirror flags per axis: a reflected cell holds reflected particles.
+                double fx = 0, fy = 0, fz = 0;
+                const int ci = mirrorCell(c[0] + di, res[0], fx, 0, 0);
+                const int cj = mirrorCell(c[1] + dj, res[1], fy, 0, 0);
+                const int ck = mirrorCell(c[2] + dk, res[2], fz, 0, 0);
+                const size_t cell = size_t(ci) + size_t(res[0]) * (size_t(cj) + size_t(res[1]) * ck);
+                const bool mirrored = ci != c[0] + di || cj != c[1] + dj || ck != c[2] + dk;
+                for (uint32_t p = cellStart[cell]; p < cellStart[cell + 1]; ++p) {
+                    Vec3d xp = xs[p];
+                    if (mirrored) {
+                        double px = xp[0], py = xp[1], pz = xp[2];
+                        mirrorCell(c[0] + di, res[0], px, lo[0], hi[0]);
+                        mirrorCell(c[1] + dj, res[1], py, lo[1], hi[1]);
+                        mirrorCell(c[2] + dk, res[2], pz, lo[2], hi[2]);
+                        xp = Vec3d(px, py, pz);
+                    }
+                    const Vec3d d = xp - x;
+                    const double s2 = dot(d, d) * invR2;
+                    if (s2 >= 1.0) continue;
+                    const double t = 1.0 - s2;
+                    const double w = t * t * t;
+                    wsum += w;
+                    wx += xp * w;
+                }
+            }
+    return wsum > 0 ? length(x - wx / wsum) - r : R;
+}
+
 } // namespace
 
 void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cellStart, MacGrid& grid,
@@ -67,64 +111,33 @@ void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cel
     ScopedStageTimer timer(times, Stage::Surface);
     const GridSpec& spec = grid.spec();
     const Vec3i res = spec.resolution;
-    const double dx = spec.dx;
-    const double R = params.kernelRadius * dx;
-    const double r = params.particleRadius * dx;
+    const double R = params.kernelRadius * spec.dx;
+    const double r = params.particleRadius * spec.dx;
     const int h = int(std::ceil(params.kernelRadius));
     const int full = (2 * h + 1) * (2 * h + 1) * (2 * h + 1);
     Array3<uint16_t> counts, scratch;
     boxCount(cellStart, res, h, counts, scratch);
-    const Vec3d lo = spec.origin, hi = spec.maxCorner();
     const std::vector<Vec3d>& xs = particles.position();
     Array3<double>& phi = grid.liquidPhi();
-    const double invR2 = 1.0 / (R * R);
-
     parallelForLayers(res[2], [&](int k) {
         for (int j = 0; j < res[1]; ++j)
             for (int i = 0; i < res[0]; ++i) {
                 const int count = counts(i, j, k);
-                if (count == 0) {
-                    phi(i, j, k) = R;
-                    continue;
-                }
-                if (count == full) {
-                    phi(i, j, k) = -r;
-                    continue;
-                }
-                const Vec3d x = spec.cellCenter(i, j, k);
-                double wsum = 0;
-                Vec3d wx(0.0);
-                for (int dk = -h; dk <= h; ++dk)
-                    for (int dj = -h; dj <= h; ++dj)
-                        for (int di = -h; di <= h; ++di) {
-                            // Mirror flags per axis: a reflected cell holds reflected particles.
-                            double fx = 0, fy = 0, fz = 0;
-                            const int ci = mirrorCell(i + di, res[0], fx, 0, 0);
-                            const int cj = mirrorCell(j + dj, res[1], fy, 0, 0);
-                            const int ck = mirrorCell(k + dk, res[2], fz, 0, 0);
-                            const size_t c = size_t(ci) + size_t(res[0]) * (size_t(cj) + size_t(res[1]) * ck);
-                            const bool mirrored = ci != i + di || cj != j + dj || ck != k + dk;
-                            for (uint32_t p = cellStart[c]; p < cellStart[c + 1]; ++p) {
-                                Vec3d xp = xs[p];
-                                if (mirrored) {
-                                    double px = xp[0], py = xp[1], pz = xp[2];
-                                    mirrorCell(i + di, res[0], px, lo[0], hi[0]);
-                                    mirrorCell(j + dj, res[1], py, lo[1], hi[1]);
-                                    mirrorCell(k + dk, res[2], pz, lo[2], hi[2]);
-                                    xp = Vec3d(px, py, pz);
-                                }
-                                const Vec3d d = xp - x;
-                                const double s2 = dot(d, d) * invR2;
-                                if (s2 >= 1.0) continue;
-                                const double t = 1.0 - s2;
-                                const double w = t * t * t;
-                                wsum += w;
-                                wx += xp * w;
-                            }
-                        }
-                phi(i, j, k) = wsum > 0 ? length(x - wx / wsum) - r : R;
+                phi(i, j, k) = count == 0      ? R
+                               : count == full ? -r
+                                               : kernelDistance(xs, cellStart, spec, params, spec.cellCenter(i, j, k), {i, j, k});
             }
     });
+}
+
+void sampleLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cellStart, const GridSpec& spec,
+                     const Params& params, const std::vector<Vec3d>& points, std::vector<float>& phi)
+{
+    const std::vector<Vec3d>& xs = particles.position();
+    phi.resize(points.size());
+    parallelFor(0, points.size(), [&](size_t n) {
+        phi[n] = float(kernelDistance(xs, cellStart, spec, params, points[n], spec.cellOf(points[n])));
+    }, 1024);
 }
 
 double liquidVolume(const MacGrid& grid)

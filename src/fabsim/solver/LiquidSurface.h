@@ -29,6 +29,11 @@ struct Params {
 void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cellStart, MacGrid& grid,
                     const Params& params, StageTimes* times = nullptr);
 
+/// The same distance at arbitrary points (outputs sample it at dx / 2): `cellStart` bins the
+/// particles on `spec`. Points outside the domain are evaluated from the nearest cell.
+void sampleLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cellStart, const GridSpec& spec,
+                     const Params& params, const std::vector<Vec3d>& points, std::vector<float>& phi);
+
 /// Liquid volume (m^3) enclosed by the zero level of the cell-centred distance.
 double liquidVolume(const MacGrid& grid);
 

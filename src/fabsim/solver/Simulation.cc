@@ -224,6 +224,7 @@ void Simulation::updateSurface()
 {
     mParticles.sortByCell(mParams.grid, mCellStart);
     buildSurface(nullptr);
+    mParticlePhi = mGrid.liquidPhi();
     // The simulated volume excludes cells whose centre is inside a FAB (the ghosts fill them).
     const GridSpec& spec = mParams.grid;
     const std::vector<fab::BoundaryPtr> shapes = fab::fabShapesAt(mFabs, mTime);

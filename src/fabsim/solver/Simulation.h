@@ -112,6 +112,20 @@ public:
     /// The solids evaluated at time t, in the form the stages consume.
     BoundaryList solidsAt(double t) const;
 
+    /// The liquid surface for outputs at voxel dx / `refinement`, sampled in its narrow band:
+    /// the solver's own particle surface (the distance the projection and `liquid_volume` use,
+    /// so the written surface sits where the simulated water is), closed at the domain walls.
+    /// Call `updateSurface` first. Voxel (i, j, k) is centred at `origin + voxelSize (i, j, k)`.
+    struct SurfaceBand {
+        double voxelSize = 0.0;
+        Vec3d origin;
+        std::vector<Vec3i> voxels;
+        std::vector<float> united;    ///< simulated liquid and FAB material together [SS17 Sec. 7.2]
+        std::vector<float> simulated; ///< the simulated liquid alone, cut at the FABs (with FABs only)
+        std::vector<float> fab;       ///< the FAB material alone (with FABs only)
+    };
+    SurfaceBand outputSurface(int refinement) const;
+
 private:
     double cflTimeStep() const;
     double volumeControlDivergence(double dt);
@@ -131,6 +145,7 @@ private:
     Particles mSurfaceParticles; ///< particles + FAB ghosts for the surface (only with FABs)
     std::vector<uint32_t> mSurfaceCellStart;
     Array3<uint8_t> mGhostCells; ///< cells that get FAB ghosts (near simulated particles)
+    Array3<double> mParticlePhi; ///< particle (and ghost) distance of the last updateSurface, before the FAB union
     double mTime = 0.0;
     double mVolumePerParticle = 0.0; ///< target liquid volume / particle count, set at the first step
     double mVolumeErrorIntegral = 0.0;

@@ -1,0 +1,104 @@
+/// @brief The liquid surface written to outputs: the solver's particle surface at a finer voxel.
+///
+/// Outputs used to rasterise particles as spheres and erode them (OpenVDB), a second surface
+/// definition that sat a quarter cell below the water, lost 13% of the dam break's volume over
+/// 40 frames and left out the FAB material. Here the Zhu-Bridson distance of the step
+/// (LiquidSurface.h) is evaluated at dx / refinement in the cells near its zero level, united
+/// with the FAB material (SS17 Sec. 7.2: "particles were meshed ... and unioned with the FAB
+/// volume"), and capped by the domain box so that meshes close at the walls.
+#include "fabsim/solver/Simulation.h"
+
+#include "fabsim/core/Parallel.h"
+
+namespace fabsim {
+
+namespace {
+
+/// Signed distance to the box (negative inside).
+double boxDistance(const Aabb& box, const Vec3d& x)
+{
+    Vec3d outside(0.0);
+    double inside = -1e300;
+    for (int a = 0; a < 3; ++a) {
+        const double d = std::max(box.min[a] - x[a], x[a] - box.max[a]);
+        outside[a] = std::max(d, 0.0);
+        inside = std::max(inside, d);
+    }
+    return inside > 0.0 ? length(outside) : inside;
+}
+
+} // namespace
+
+Simulation::SurfaceBand Simulation::outputSurface(int refinement) const
+{
+    const GridSpec& spec = mParams.grid;
+    const Vec3i res = spec.resolution;
+    const double dx = spec.dx, band = 1.5 * dx;
+    const bool withFabs = !mFabs.empty();
+    const std::vector<fab::BoundaryPtr> shapes = fab::fabShapesAt(mFabs, mTime);
+    const auto fabDistance = [&](const Vec3d& x) {
+        double d = 1e30;
+        for (const auto& shape : shapes) d = std::min(d, shape->signedDistance(x));
+        return d;
+    };
+    // Cells near a zero level (of the particle surface, or of the FAB material), one cell more
+    // all round (walls included: the cap closes the surface there).
+    const Vec3i padded = res + Vec3i(2);
+    Array3<uint8_t> close(padded, 0), near(padded, 0);
+    parallelForLayers(res[2], [&](int k) {
+        for (int j = 0; j < res[1]; ++j)
+            for (int i = 0; i < res[0]; ++i) {
+                bool c = std::abs(mParticlePhi(i, j, k)) < band;
+                if (!c && withFabs) c = std::abs(fabDistance(spec.cellCenter(i, j, k))) < band;
+                close(i + 1, j + 1, k + 1) = c;
+            }
+    });
+    parallelForLayers(padded[2], [&](int k) {
+        for (int j = 0; j < padded[1]; ++j)
+            for (int i = 0; i < padded[0]; ++i) {
+                uint8_t any = 0;
+                for (int c = 0; c < 27 && !any; ++c) {
+                    const int a = i + c % 3 - 1, b = j + (c / 3) % 3 - 1, d = k + c / 9 - 1;
+                    any = close.inBounds(a, b, d) && close(a, b, d);
+                }
+                near(i, j, k) = any;
+            }
+    });
+    SurfaceBand out;
+    out.voxelSize = dx / refinement;
+    out.origin = spec.origin + Vec3d(0.5 * out.voxelSize);
+    std::vector<Vec3d> points;
+    for (size_t c = 0; c < near.count(); ++c) {
+        if (!near[c]) continue;
+        const Vec3i cell = near.coordinates(c) - Vec3i(1);
+        for (int s = 0; s < refinement * refinement * refinement; ++s) {
+            const Vec3i v = cell * refinement + Vec3i(s % refinement, (s / refinement) % refinement, s / (refinement * refinement));
+            out.voxels.push_back(v);
+            points.push_back(out.origin + Vec3d(v[0], v[1], v[2]) * out.voxelSize);
+        }
+    }
+    const Particles& particles = withFabs ? mSurfaceParticles : mParticles;
+    const std::vector<uint32_t>& cellStart = withFabs ? mSurfaceCellStart : mCellStart;
+    std::vector<float> phi;
+    surface::sampleLiquidSdf(particles, cellStart, spec, mParams.surface, points, phi);
+    const Aabb domain{spec.origin, spec.maxCorner()};
+    out.united.resize(points.size());
+    if (withFabs) {
+        out.simulated.resize(points.size());
+        out.fab.resize(points.size());
+    }
+    parallelFor(0, points.size(), [&](size_t n) {
+        const double wall = boxDistance(domain, points[n]);
+        if (!withFabs) {
+            out.united[n] = float(std::max(double(phi[n]), wall));
+            return;
+        }
+        const double f = fabDistance(points[n]);
+        out.united[n] = float(std::max(std::min(double(phi[n]), f), wall));
+        out.simulated[n] = float(std::max({double(phi[n]), -f, wall}));
+        out.fab[n] = float(std::max(f, wall));
+    }, 1024);
+    return out;
+}
+
+} // namespace fabsim

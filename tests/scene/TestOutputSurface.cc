@@ -1,0 +1,146 @@
+/// @brief The written surface is the simulated water: a tank at rest meshes at its level, the
+/// meshed dam break keeps the solver's liquid volume, and across a FAB window's seam the written
+/// surface (simulated liquid united with the FAB material, SS17 Sec. 7.2) has no groove or
+/// plateau.
+#include "TestScenes.h"
+
+#include "fabsim/io/Vdb.h"
+
+#include <gtest/gtest.h>
+
+using namespace fabsim;
+
+namespace {
+
+io::SurfaceMesh meshOf(Simulation& sim, bool united = true)
+{
+    sim.updateSurface();
+    const Simulation::SurfaceBand band = sim.outputSurface(2);
+    const std::vector<float>& values = united || band.simulated.empty() ? band.united : band.simulated;
+    return io::writeBandLevelSets({}, band.voxelSize, band.origin, band.voxels, {{"surface", &values}}, true);
+}
+
+/// Enclosed volume by the divergence theorem (faces wound counter-clockwise seen from outside).
+double meshVolume(const io::SurfaceMesh& m)
+{
+    const auto tri = [&](uint32_t a, uint32_t b, uint32_t c) {
+        return dot(m.vertices[a], cross(m.vertices[b], m.vertices[c])) / 6.0;
+    };
+    double v = 0;
+    for (const auto& t : m.triangles) v += tri(t[0], t[1], t[2]);
+    for (const auto& q : m.quads) v += tri(q[0], q[1], q[2]) + tri(q[0], q[2], q[3]);
+    return v;
+}
+
+/// Worst |z - level| / dx over mesh vertices of the free surface (z above level - 3 dx) that are
+/// more than `margin` from the domain's side walls.
+double worstLevelDeviation(const io::SurfaceMesh& m, const GridSpec& spec, double level, double margin)
+{
+    double worst = 0;
+    for (const Vec3d& v : m.vertices) {
+        if (v[2] < level - 3 * spec.dx) continue;
+        bool nearWall = false;
+        for (int a = 0; a < 2; ++a)
+            nearWall = nearWall || v[a] < spec.origin[a] + margin || v[a] > spec.maxCorner()[a] - margin;
+        if (!nearWall) worst = std::max(worst, std::abs(v[2] - level) / spec.dx);
+    }
+    return worst;
+}
+
+} // namespace
+
+TEST(OutputSurface, TankAtRestMeshesAtItsLevel)
+{
+    SimulationParams params = testscenes::boxParams({32, 32, 32}, 1.0 / 32);
+    Simulation sim(params, {});
+    const double level = 0.4937; // not on a cell boundary
+    sim.addLiquid(*makeBox({-1, -1, -1}, {2, 2, level}), Vec3d(0.0));
+    testscenes::runFor(sim, 1.0);
+    const io::SurfaceMesh mesh = meshOf(sim);
+    const double worst = worstLevelDeviation(mesh, params.grid, level, 2 * params.grid.dx);
+    const double volume = meshVolume(mesh), expected = level * 1.0 * 1.0;
+    std::printf("tank at rest after 1 s: surface mesh within %.4f dx of the level, meshed volume %+.3f%% of the water\n",
+                worst, 100 * (volume / expected - 1));
+    EXPECT_LT(worst, 0.05);
+    EXPECT_NEAR(volume / expected, 1.0, 0.005);
+}
+
+TEST(OutputSurface, MeshedDamBreakKeepsTheSolversLiquidVolume)
+{
+    SimulationParams params = testscenes::boxParams({32, 32, 32}, 1.0 / 32);
+    Simulation sim(params, {});
+    sim.addLiquid(*makeBox({0, 0, 0}, {0.4, 1, 0.6}), Vec3d(0.0));
+    double worst = 0;
+    for (int f = 0; f <= 40; ++f) {
+        if (f > 0) sim.advanceFrame();
+        if (f % 4 != 0) continue;
+        const double meshed = meshVolume(meshOf(sim)), solver = sim.simulatedVolume();
+        worst = std::max(worst, std::abs(meshed / solver - 1.0));
+    }
+    std::printf("dam break 32^3, 40 frames: meshed volume within %.2f%% of the solver's liquid volume\n", 100 * worst);
+    EXPECT_LT(worst, 0.02);
+}
+
+namespace {
+
+/// Worst deviation (cells) of the written surface from the lake level, over the whole lake
+/// (window, seam and FAB band), after a window moved by `motion` for T seconds.
+double lakeSurfaceDeviation(const RigidMotion& motion, const Vec3i& resolution, double T, double* simulatedOnly)
+{
+    const double dx = 1.0 / 16, depth = 0.5;
+    SimulationParams params = testscenes::boxParams(resolution, dx);
+    const ShapePtr water = makeIntersection({makeBox({-10, -10, -10}, {10, 10, 10}), makeHalfSpace({0, 0, depth}, {0, 0, 1})});
+    const ShapePtr cavity = makeBox({-0.5, -0.5, -1.0}, {0.5, 0.5, 5.0});
+    fab::Fab lake;
+    lake.name = "lake";
+    lake.shape = fab::makeRigidFabShape({makeDifference(water, cavity), motion});
+    lake.material = fab::makeConstantVelocity(Vec3d(0.0));
+    Simulation sim(params, {}, {lake});
+    const RigidState s0 = motion.at(0.0);
+    struct Initial final : Shape {
+        const RigidMotion* m;
+        RigidState s;
+        ShapePtr local;
+        double signedDistance(const Vec3d& x) const override { return local->signedDistance(m->toLocal(s, x)); }
+        Aabb bounds() const override { return Aabb::infinite(); }
+    } initial;
+    initial.m = &motion;
+    initial.s = s0;
+    initial.local = makeIntersection({water, cavity});
+    sim.addLiquid(initial, Vec3d(0.0));
+    testscenes::runFor(sim, T);
+    const double margin = 2 * dx;
+    if (simulatedOnly) {
+        // The simulated liquid alone, where it is (inside the window, away from its walls).
+        const io::SurfaceMesh m = meshOf(sim, false);
+        const RigidState now = motion.at(sim.time());
+        double worst = 0;
+        for (const Vec3d& v : m.vertices) {
+            const Vec3d local = motion.toLocal(now, v);
+            if (v[2] < depth - 3 * dx || std::abs(local[0]) > 0.5 - 2 * dx || std::abs(local[1]) > 0.5 - 2 * dx) continue;
+            worst = std::max(worst, std::abs(v[2] - depth) / dx);
+        }
+        *simulatedOnly = worst;
+    }
+    return worstLevelDeviation(meshOf(sim), params.grid, depth, margin);
+}
+
+} // namespace
+
+TEST(OutputSurface, WrittenSurfaceIsContinuousAcrossTheSeamOfAStraightAndATurningWindow)
+{
+    double straightInside = 0, turningInside = 0;
+    const RigidMotion straight({Keyframe{0.0, {1.0, 0.75, 0.0}, Quat()}, Keyframe{100.0, {101.0, 0.75, 0.0}, Quat()}}, Vec3d(0.0));
+    const RigidMotion turning({Keyframe{0.0, {1.0, 1.0, 0.0}, Quat()},
+                               Keyframe{100.0, {1.0, 1.0, 0.0}, Quat::fromAxisAngle({0, 0, 1}, 2000.0 * kPi / 180.0)}},
+                              Vec3d(0.0));
+    const double a = lakeSurfaceDeviation(straight, {48, 24, 16}, 1.0, &straightInside);
+    const double b = lakeSurfaceDeviation(turning, {32, 32, 16}, 2.0, &turningInside);
+    std::printf("written lake surface (liquid united with the FAB material): window moving at 1 m/s within %.3f dx, "
+                "turning at 20 deg/s within %.3f dx; the simulated liquid alone inside the window: %.3f and %.3f dx\n",
+                a, b, straightInside, turningInside);
+    EXPECT_LT(a, 0.1);
+    EXPECT_LT(b, 0.1);
+    EXPECT_LT(straightInside, 0.1);
+    EXPECT_LT(turningInside, 0.1);
+}
