@@ -99,3 +99,22 @@ TEST(LiquidSurface, DamBreakKeepsItsVolumeOverThreeSeconds)
     EXPECT_LT(std::abs(final), 0.02);
     EXPECT_LT(worst, 0.02);
 }
+
+TEST(LiquidSurface, SeparatingWallsLetTheLiquidAboveTheColumnFallBack)
+{
+    // The run-up reaches the lid at 0.45 s; with bilateral walls the suction (p < 0) holds a
+    // film there and on the far wall for more than a second.
+    const auto above = [](bool separating) {
+        SimulationParams params = testscenes::boxParams({32, 32, 32}, 1.0 / 32);
+        params.pressure.separatingWalls = separating;
+        Simulation sim(params, {});
+        sim.addLiquid(*makeBox({0, 0, 0}, {0.4, 1, 0.6}), Vec3d(0.0));
+        for (int f = 0; f < 30; ++f) sim.advanceFrame(); // 1.25 s
+        size_t n = 0;
+        for (const Vec3d& x : sim.particles().position()) n += x[2] > 0.7;
+        return n;
+    };
+    const size_t held = above(false), free = above(true);
+    std::printf("particles above z = 0.7 m at 1.25 s: bilateral walls %zu, separating walls %zu\n", held, free);
+    EXPECT_LT(double(free), 0.2 * double(held));
+}

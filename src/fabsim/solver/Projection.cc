@@ -44,11 +44,13 @@ double cellDivergence(const MacGrid& grid, int i, int j, int k)
     return div / grid.voxelSize();
 }
 
-double maxLiquidDivergence(const MacGrid& grid)
+double maxLiquidDivergence(const MacGrid& grid, const PoissonSystem* system)
 {
+    const bool released = system && system->released.count() == grid.spec().cellCount();
     return parallelMax<double>(0, grid.spec().cellCount(), 0.0, [&](size_t c) {
         const Vec3i ijk = grid.liquidPhi().coordinates(c);
         if (grid.liquidPhi()[c] >= 0.0 || !hasOpenFace(grid, ijk[0], ijk[1], ijk[2])) return 0.0;
+        if (released && system->released[c]) return 0.0;
         return std::abs(cellDivergence(grid, ijk[0], ijk[1], ijk[2]));
     });
 }
@@ -62,10 +64,12 @@ void buildSystem(const MacGrid& grid, const Params& params, PoissonSystem& syste
 
     // Natural ordering (x fastest): liquid cells with at least one open face.
     row.resize(res, -1);
+    const bool anyReleased = system.released.count() == row.count();
     int32_t unknowns = 0;
     for (size_t c = 0; c < row.count(); ++c) {
         const Vec3i ijk = grid.liquidPhi().coordinates(c);
-        if (phi[c] < 0.0 && hasOpenFace(grid, ijk[0], ijk[1], ijk[2])) row[c] = unknowns++;
+        const bool released = anyReleased && system.released[c];
+        row[c] = phi[c] < 0.0 && !released && hasOpenFace(grid, ijk[0], ijk[1], ijk[2]) ? unknowns++ : -1;
     }
     A.resize(size_t(unknowns));
     parallelForLayers(res[2], [&](int k) {
@@ -92,6 +96,8 @@ void buildSystem(const MacGrid& grid, const Params& params, PoissonSystem& syste
                             }
                         } else if (phi(n[0], n[1], n[2]) >= 0.0) {
                             diag += w / ghostTheta(phi(i, j, k), phi(n[0], n[1], n[2]), params.minTheta);
+                        } else if (anyReleased && system.released(n[0], n[1], n[2])) {
+                            diag += w; // p = 0 at the released cell's centre
                         }
                     }
                 A.diag[r] = diag;
@@ -152,19 +158,44 @@ pressure::SolveReport makeIncompressible(MacGrid& grid, double dt, const Params&
     ScopedStageTimer timer(times, Stage::Projection);
     const GridSpec& spec = grid.spec();
     const Vec3i res = spec.resolution;
-    buildSystem(grid, params, system);
-
-    // Right-hand side b = -div(u*) with boundary fluxes [Batty et al. 2007, eq. 8].
-    std::vector<double> b(system.matrix.size(), 0.0);
-    parallelFor(0, system.row.count(), [&](size_t c) {
-        const int32_t r = system.row[c];
-        if (r < 0) return;
-        const Vec3i ijk = grid.liquidPhi().coordinates(c);
-        b[size_t(r)] = (targetDivergence - cellDivergence(grid, ijk[0], ijk[1], ijk[2])) * spec.dx;
-    }, 4096);
-
-    std::vector<double> p;
-    const pressure::SolveReport report = solver.solve(system.matrix, b, p, {params.tolerance, params.maxIterations});
+    system.released.resize(res, 0);
+    system.released.fill(0);
+    std::vector<double> b, p;
+    pressure::SolveReport report;
+    for (int round = 0;; ++round) {
+        buildSystem(grid, params, system);
+        // Right-hand side b = -div(u*) with boundary fluxes [Batty et al. 2007, eq. 8].
+        b.assign(system.matrix.size(), 0.0);
+        parallelFor(0, system.row.count(), [&](size_t c) {
+            const int32_t r = system.row[c];
+            if (r < 0) return;
+            const Vec3i ijk = grid.liquidPhi().coordinates(c);
+            b[size_t(r)] = (targetDivergence - cellDivergence(grid, ijk[0], ijk[1], ijk[2])) * spec.dx;
+        }, 4096);
+        const pressure::SolveReport solve = solver.solve(system.matrix, b, p, {params.tolerance, params.maxIterations});
+        report.iterations += solve.iterations;
+        report.residual = solve.residual;
+        report.converged = solve.converged;
+        report.unknowns = solve.unknowns;
+        if (!params.separatingWalls || round == params.separationRounds) break;
+        // Let go of wall cells the wall would pull (p < 0), then solve again without them.
+        const size_t released = parallelSum<size_t>(0, system.row.count(), [&](size_t c) -> size_t {
+            const int32_t r = system.row[c];
+            if (r < 0 || p[size_t(r)] >= 0.0) return 0;
+            const Vec3i ijk = system.row.coordinates(c);
+            bool wall = false;
+            for (int axis = 0; axis < 3 && !wall; ++axis)
+                for (int side = 0; side < 2 && !wall; ++side) {
+                    Vec3i f = ijk;
+                    if (side == 1) f[axis] += 1;
+                    wall = grid.openFraction()[axis](f[0], f[1], f[2]) < 1.0 && !grid.prescribed()[axis](f[0], f[1], f[2]);
+                }
+            if (!wall) return 0;
+            system.released[c] = 1;
+            return 1;
+        }, 4096);
+        if (released == 0) break;
+    }
 
     const double toPascal = params.density * spec.dx / dt;
     Array3<double>& pressureField = grid.pressure();

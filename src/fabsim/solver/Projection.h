@@ -22,6 +22,15 @@ struct Params {
     double tolerance = 1e-6;     ///< CG relative max-norm residual
     int maxIterations = 1000;
     double minTheta = 0.01;      ///< clamp of the ghost-fluid interface fraction
+    /// Walls push but never pull: a liquid cell against a closed face (domain wall or solid, not
+    /// a FAB) whose pressure comes out negative is let go (p = 0 there, like air) and the system
+    /// is solved again, up to `separationRounds` extra solves [Chentanez & Mueller 2011 solve the
+    /// complementarity problem p >= 0 exactly]. Without it the one-phase solve's suction holds
+    /// liquid against the lid and the walls: on the 32^3 dam break 850 of the 887 liquid cells
+    /// above z = 0.7 m have p < 0 (down to -420 Pa) at 0.75 s. Off by default: the lid film it
+    /// lets fall is a sub-cell lace that the particle surface measures at 2-5x its volume.
+    bool separatingWalls = false;
+    int separationRounds = 3;
 };
 
 /// The discrete Poisson operator of the current liquid and boundary configuration, built by the
@@ -29,9 +38,13 @@ struct Params {
 struct PoissonSystem {
     pressure::PoissonMatrix matrix;
     Array3<int32_t> row; ///< unknown index per cell, -1 outside the liquid
+    /// 1 on liquid cells let go from a wall (see Params::separatingWalls): p = 0 there, no
+    /// unknown. Empty or all zero: none.
+    Array3<uint8_t> released;
 };
 
-/// Number the liquid cells and assemble the matrix (open fractions, ghost-fluid diagonal).
+/// Number the liquid cells and assemble the matrix (open fractions, ghost-fluid diagonal);
+/// cells marked in `system.released` are no unknowns and hold p = 0 at their centre.
 void buildSystem(const MacGrid& grid, const Params& params, PoissonSystem& system);
 
 /// Face values -(q_j - q_i) of a cell field q on open faces next to the liquid, using ghost
@@ -49,7 +62,7 @@ pressure::SolveReport makeIncompressible(MacGrid& grid, double dt, const Params&
 /// +/- (w u + (1 - w) u_b) / dx, the quantity the projection drives to zero.
 double cellDivergence(const MacGrid& grid, int i, int j, int k);
 
-/// Largest |cellDivergence| over liquid cells with an open face.
-double maxLiquidDivergence(const MacGrid& grid);
+/// Largest |cellDivergence| over liquid cells with an open face (except cells `system` released).
+double maxLiquidDivergence(const MacGrid& grid, const PoissonSystem* system = nullptr);
 
 } // namespace fabsim::projection
