@@ -50,6 +50,7 @@ target_link_libraries(fabsim_fab PUBLIC fabsim_core PRIVATE fabsim_warnings)
 add_library(fabsim_solver
   src/fabsim/solver/Advection.cc
   src/fabsim/solver/Boundary.cc
+  src/fabsim/solver/DensityCorrection.cc
   src/fabsim/solver/Extrapolation.cc
   src/fabsim/solver/Forces.cc
   src/fabsim/solver/LiquidSurface.cc

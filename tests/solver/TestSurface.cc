@@ -100,6 +100,66 @@ TEST(LiquidSurface, DamBreakKeepsItsVolumeOverThreeSeconds)
     EXPECT_LT(worst, 0.02);
 }
 
+namespace {
+
+/// Interior liquid cells (cell and its 26 neighbours liquid): mean particle count.
+double interiorParticlesPerCell(const Simulation& sim)
+{
+    const GridSpec& spec = sim.params().grid;
+    const Vec3i res = spec.resolution;
+    Array3<int> count(res, 0);
+    for (const Vec3d& x : sim.particles().position()) {
+        const Vec3i c = spec.cellOf(x);
+        ++count(c[0], c[1], c[2]);
+    }
+    const Array3<double>& phi = sim.grid().liquidPhi();
+    double sum = 0;
+    size_t cells = 0;
+    for (int k = 1; k + 1 < res[2]; ++k)
+        for (int j = 1; j + 1 < res[1]; ++j)
+            for (int i = 1; i + 1 < res[0]; ++i) {
+                bool interior = true;
+                for (int dk = -1; dk <= 1; ++dk)
+                    for (int dj = -1; dj <= 1; ++dj)
+                        for (int di = -1; di <= 1; ++di) interior = interior && phi(i + di, j + dj, k + dk) < 0.0;
+                if (!interior) continue;
+                sum += count(i, j, k);
+                ++cells;
+            }
+    return cells ? sum / double(cells) : 0.0;
+}
+
+} // namespace
+
+TEST(LiquidSurface, DensityProjectionHoldsTheInteriorDensityWithoutTheVolumeController)
+{
+    // Without the controller and the correction the interior thins to 6.96 particles per cell
+    // and the volume grows by 16.9% in 3 s (bench/RESULTS.md).
+    SimulationParams params = testscenes::boxParams({32, 32, 32}, 1.0 / 32);
+    params.volumeControl = false;
+    params.separation.enabled = false;
+    params.density.enabled = true;
+    Simulation sim(params, {});
+    sim.addLiquid(*makeBox({0, 0, 0}, {0.4, 1, 0.6}), Vec3d(0.0));
+    sim.updateSurface();
+    const double v0 = surface::liquidVolume(sim.grid());
+    double worst = 0, densest = 0, thinnest = 1e9;
+    for (int f = 0; f < 72; ++f) {
+        sim.advanceFrame();
+        sim.updateSurface();
+        worst = std::max(worst, std::abs(surface::liquidVolume(sim.grid()) / v0 - 1.0));
+        const double ppc = interiorParticlesPerCell(sim);
+        densest = std::max(densest, ppc);
+        thinnest = std::min(thinnest, ppc);
+    }
+    const double final = surface::liquidVolume(sim.grid()) / v0 - 1.0;
+    std::printf("density projection, 32^3, no controller: volume after 3 s %+.2f%%, worst %.2f%%; interior particles "
+                "per cell %.2f..%.2f\n", 100 * final, 100 * worst, thinnest, densest);
+    EXPECT_NEAR(thinnest, 8.0, 0.16);
+    EXPECT_NEAR(densest, 8.0, 0.16);
+    EXPECT_LT(std::abs(final), 0.04);
+}
+
 TEST(LiquidSurface, SeparatingWallsLetTheLiquidAboveTheColumnFallBack)
 {
     // The run-up reaches the lid at 0.45 s; with bilateral walls the suction (p < 0) holds a

@@ -8,11 +8,11 @@
 namespace fabsim {
 
 enum class Stage { FabShapes, Sort, ParticlesToGrid, Forces, Surface, Boundary, Projection, Extrapolation,
-                   GridToParticles, Advection, Separation, MaterialSet, Reseeding, Count };
+                   GridToParticles, Advection, Separation, Density, MaterialSet, Reseeding, Count };
 
 constexpr std::array<std::string_view, size_t(Stage::Count)> kStageNames = {
     "fab_shapes", "sort", "p2g", "forces", "surface", "boundary", "projection", "extrapolation", "g2p",
-    "advection", "separation", "material_set", "reseeding"};
+    "advection", "separation", "density", "material_set", "reseeding"};
 
 /// Seconds spent per stage; add with `+=` to accumulate over substeps.
 struct StageTimes {

@@ -71,6 +71,10 @@ StepReport Simulation::advance(double dt)
     mBoundaryRasterised = true;
     report.pressure = projection::makeIncompressible(mGrid, dt, mParams.pressure, mPressureSolver, mPoisson, divergence,
                                                      times);
+    // Positions only, on the pressure solve's liquid and matrix while the cell sort still holds.
+    report.density = density::correctPositions(mParticles, mCellStart, mGrid, mPoisson, mPressureSolver, solids,
+                                               mParams.seeding.particlesPerCell, mParams.pressure.minTheta,
+                                               mParams.density, times);
     extrapolation::extrapolateVelocity(mGrid, layers, times);
     extrapolation::applyBoundaryVelocity(mGrid, times);
     transfer::gridToParticles(mGrid, mParticles, mParams.transfer, times);

@@ -11,6 +11,7 @@
 #include "fabsim/core/Particles.h"
 #include "fabsim/core/Timing.h"
 #include "fabsim/fab/Fab.h"
+#include "fabsim/solver/DensityCorrection.h"
 #include "fabsim/solver/Projection.h"
 #include "fabsim/solver/Reseeding.h"
 #include "fabsim/solver/LiquidSurface.h"
@@ -35,6 +36,8 @@ struct SimulationParams {
     seeding::Params seeding;
     reseeding::Params reseeding;
     separation::Params separation;
+    /// Density projection on particle positions [Kugelstadt et al. 2021], after the pressure solve.
+    density::Params density;
     /// Volume control [Kim et al. 2007, "Simulation of bubbles in foam with the volume control
     /// method", Sec. 3]: a uniform divergence in the liquid steers the particle-surface volume
     /// back to (volume per particle at t = 0) x (particle count).
@@ -61,6 +64,7 @@ struct KinematicSolid {
 struct StepReport {
     double dt = 0;
     pressure::SolveReport pressure;
+    density::Report density;
     size_t seeded = 0, deleted = 0; ///< all causes (FABs, kill box, reseeding)
     fab::MaterialSetReport fabs;
 };
