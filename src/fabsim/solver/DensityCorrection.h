@@ -44,6 +44,8 @@ struct Params {
     /// controller on the worst frame is 3.9% (1.2% without), and the tank at rest moves at
     /// 5e-4 m/s (7e-8 without), from the seeding jitter it evens out. Figures with separation
     /// off, which its over-full spreading makes redundant (with separation: worst 9.9%).
+    /// Known failure (not fixed yet): a moving kinematic solid collapses the liquid onto itself
+    /// (the piston tank of bench/RESULTS.md ends at a 0.05 m level instead of 0.386 m).
     bool enabled = false;
     double strength = 1.0;       ///< fraction of the density deviation removed per step
     double maxDisplacement = 0.5; ///< cap of a particle's move per step, in voxels

@@ -31,22 +31,23 @@ inline int mirrorIndex(int c, int n)
     return mirrorCell(c, n, unused, 0, 0);
 }
 
-/// counts[c] = number of occupied cells in the (2h+1)^3 box around c (walls mirrored).
-void boxCount(const std::vector<uint32_t>& cellStart, const Vec3i& res, int h, Array3<uint16_t>& counts,
-              Array3<uint16_t>& scratch)
+/// sums[c] = sum of value(c') over the (2h+1)^3 box of cells c' around c (walls mirrored), by
+/// three separable passes.
+template <typename T, typename Value>
+void boxSum(const Vec3i& res, int h, Value&& value, Array3<T>& sums, Array3<T>& scratch)
 {
-    counts.resize(res);
+    sums.resize(res);
     scratch.resize(res);
-    parallelFor(0, counts.count(), [&](size_t c) { counts[c] = cellStart[c + 1] > cellStart[c]; }, 8192);
-    Array3<uint16_t>* src = &counts;
-    Array3<uint16_t>* dst = &scratch;
+    parallelFor(0, sums.count(), [&](size_t c) { sums[c] = T(value(c)); }, 8192);
+    Array3<T>* src = &sums;
+    Array3<T>* dst = &scratch;
     for (int axis = 0; axis < 3; ++axis) {
         parallelForLayers(res[2], [&](int k) {
             for (int j = 0; j < res[1]; ++j)
                 for (int i = 0; i < res[0]; ++i) {
                     Vec3i c(i, j, k);
                     const int centre = c[axis];
-                    uint16_t sum = 0;
+                    T sum = 0;
                     for (int d = -h; d <= h; ++d) {
                         c[axis] = mirrorIndex(centre + d, res[axis]);
                         sum += (*src)(c[0], c[1], c[2]);
@@ -56,21 +57,41 @@ void boxCount(const std::vector<uint32_t>& cellStart, const Vec3i& res, int h, A
         });
         std::swap(src, dst);
     }
-    if (src != &counts) counts = *src;
+    if (src != &sums) sums = *src;
+}
+
+/// The radius (m) of the particles of each cell. A particle among many (a flat or curved free
+/// surface, the bulk) takes `particleRadius`, which puts the zero level of a layered block on its
+/// top. Sparse particles (spray, sheets one particle thick) take `sparseRadius` instead: with
+/// 0.54 dx an isolated particle encloses 5.3 times its volume dx^3 / ppc, a sheet one particle
+/// thick twice its thickness, and the spray of a dam break measured +5.6% of the liquid volume
+/// at the dx / 4 sampling limit. Sparse = few particles in the 3^3 cells around (walls mirrored):
+/// fill f below 0.12 of 27 ppc takes the sparse radius, above 0.3 the full one, smoothly between
+/// (a flat surface's cells have f >= 0.5, a one-particle sheet 0.17).
+void particleRadii(const std::vector<uint32_t>& cellStart, const GridSpec& spec, const Params& params,
+                   int particlesPerCell, Array3<float>& radius, Array3<float>& scratch)
+{
+    boxSum(spec.resolution, 1, [&](size_t c) { return float(cellStart[c + 1] - cellStart[c]); }, radius, scratch);
+    const double full = 27.0 * particlesPerCell, lo = 0.12, hi = 0.3;
+    parallelFor(0, radius.count(), [&](size_t c) {
+        const double u = std::clamp((radius[c] / full - lo) / (hi - lo), 0.0, 1.0);
+        const double s = u * u * (3.0 - 2.0 * u);
+        radius[c] = float((params.sparseRadius + (params.particleRadius - params.sparseRadius) * s) * spec.dx);
+    }, 8192);
 }
 
 /// The Zhu-Bridson distance at x, a point of cell c (kernel radius R = h cells at most reaches
 /// cells c - h .. c + h from any point of c); particles in cells beyond a wall are mirrored.
 /// R (far) where no particle is within R.
-double kernelDistance(const std::vector<Vec3d>& xs, const std::vector<uint32_t>& cellStart, const GridSpec& spec,
-                      const Params& params, const Vec3d& x, const Vec3i& c)
+double kernelDistance(const std::vector<Vec3d>& xs, const std::vector<uint32_t>& cellStart, const Array3<float>& radius,
+                      const GridSpec& spec, const Params& params, const Vec3d& x, const Vec3i& c)
 {
     const Vec3i res = spec.resolution;
     const int h = int(std::ceil(params.kernelRadius));
-    const double R = params.kernelRadius * spec.dx, r = params.particleRadius * spec.dx;
+    const double R = params.kernelRadius * spec.dx;
     const double invR2 = 1.0 / (R * R);
     const Vec3d lo = spec.origin, hi = spec.maxCorner();
-    double wsum = 0;
+    double wsum = 0, wr = 0;
     Vec3d wx(0.0);
     for (int dk = -h; dk <= h; ++dk)
         for (int dj = -h; dj <= h; ++dj)
@@ -82,6 +103,7 @@ double kernelDistance(const std::vector<Vec3d>& xs, const std::vector<uint32_t>&
                 const int ck = mirrorCell(c[2] + dk, res[2], fz, 0, 0);
                 const size_t cell = size_t(ci) + size_t(res[0]) * (size_t(cj) + size_t(res[1]) * ck);
                 const bool mirrored = ci != c[0] + di || cj != c[1] + dj || ck != c[2] + dk;
+                const double rCell = radius[cell];
                 for (uint32_t p = cellStart[cell]; p < cellStart[cell + 1]; ++p) {
                     Vec3d xp = xs[p];
                     if (mirrored) {
@@ -98,9 +120,11 @@ double kernelDistance(const std::vector<Vec3d>& xs, const std::vector<uint32_t>&
                     const double w = t * t * t;
                     wsum += w;
                     wx += xp * w;
+                    wr += w * rCell;
                 }
             }
-    return wsum > 0 ? length(x - wx / wsum) - r : R;
+    // [Zhu & Bridson 2005, Sec. 4]: phi = |x - xbar| - rbar, both kernel-weighted averages.
+    return wsum > 0 ? length(x - wx / wsum) - wr / wsum : R;
 }
 
 } // namespace
@@ -116,7 +140,9 @@ void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cel
     const int h = int(std::ceil(params.kernelRadius));
     const int full = (2 * h + 1) * (2 * h + 1) * (2 * h + 1);
     Array3<uint16_t> counts, scratch;
-    boxCount(cellStart, res, h, counts, scratch);
+    boxSum(res, h, [&](size_t c) { return uint16_t(cellStart[c + 1] > cellStart[c]); }, counts, scratch);
+    Array3<float> radius, scratchF;
+    particleRadii(cellStart, spec, params, params.particlesPerCell, radius, scratchF);
     const std::vector<Vec3d>& xs = particles.position();
     Array3<double>& phi = grid.liquidPhi();
     parallelForLayers(res[2], [&](int k) {
@@ -125,7 +151,7 @@ void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cel
                 const int count = counts(i, j, k);
                 phi(i, j, k) = count == 0      ? R
                                : count == full ? -r
-                                               : kernelDistance(xs, cellStart, spec, params, spec.cellCenter(i, j, k), {i, j, k});
+                                               : kernelDistance(xs, cellStart, radius, spec, params, spec.cellCenter(i, j, k), {i, j, k});
             }
     });
 }
@@ -134,9 +160,11 @@ void sampleLiquidSdf(const Particles& particles, const std::vector<uint32_t>& ce
                      const Params& params, const std::vector<Vec3d>& points, std::vector<float>& phi)
 {
     const std::vector<Vec3d>& xs = particles.position();
+    Array3<float> radius, scratch;
+    particleRadii(cellStart, spec, params, params.particlesPerCell, radius, scratch);
     phi.resize(points.size());
     parallelFor(0, points.size(), [&](size_t n) {
-        phi[n] = float(kernelDistance(xs, cellStart, spec, params, points[n], spec.cellOf(points[n])));
+        phi[n] = float(kernelDistance(xs, cellStart, radius, spec, params, points[n], spec.cellOf(points[n])));
     }, 1024);
 }
 

@@ -1,9 +1,11 @@
 /// @brief Liquid signed distance at cell centres from particles [Zhu & Bridson 2005, Sec. 4].
 ///
-/// phi(x) = |x - xbar(x)| - r, where xbar is the kernel-weighted mean of the particles within
-/// radius R, with k(s) = max(0, (1 - s^2)^3). Unlike a union of spheres it gives a flat surface
-/// for a flat block of jittered particles, which the ghost-fluid free-surface condition
-/// [Enright, Nguyen, Gibou & Fedkiw 2003] needs to reach second order.
+/// phi(x) = |x - xbar(x)| - rbar(x), where xbar and rbar are the kernel-weighted means of the
+/// positions and radii of the particles within radius R, with k(s) = max(0, (1 - s^2)^3). Unlike
+/// a union of spheres it gives a flat surface for a flat block of jittered particles, which the
+/// ghost-fluid free-surface condition [Enright, Nguyen, Gibou & Fedkiw 2003] needs to reach
+/// second order. Particles among many have radius `particleRadius`, sparse ones (spray, sheets
+/// one particle thick) `sparseRadius`, so that they enclose about their own volume.
 /// The domain walls act as mirrors, so the surface does not sag next to a wall.
 ///
 /// Only cells within R of both an occupied and an empty cell are evaluated; cells deep in the
@@ -24,6 +26,8 @@ namespace fabsim::surface {
 struct Params {
     double kernelRadius = 2.0;    ///< R, in voxels
     double particleRadius = 0.54; ///< r, in voxels; puts the zero level of a layered flat block (R = 2) on its top
+    double sparseRadius = 0.25;   ///< r of sparse particles (spray, one-particle sheets), in voxels: their own volume
+    int particlesPerCell = 8;     ///< the seeding density, which says what "sparse" is
 };
 
 void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cellStart, MacGrid& grid,

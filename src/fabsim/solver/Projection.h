@@ -27,9 +27,11 @@ struct Params {
     /// is solved again, up to `separationRounds` extra solves [Chentanez & Mueller 2011 solve the
     /// complementarity problem p >= 0 exactly]. Without it the one-phase solve's suction holds
     /// liquid against the lid and the walls: on the 32^3 dam break 850 of the 887 liquid cells
-    /// above z = 0.7 m have p < 0 (down to -420 Pa) at 0.75 s. Off by default: the lid film it
-    /// lets fall is a sub-cell lace that the particle surface measures at 2-5x its volume.
-    bool separatingWalls = false;
+    /// above z = 0.7 m have p < 0 (down to -420 Pa) at 0.75 s, and 1413 particles are still above
+    /// 0.7 m at 1.25 s (231 with this on; bench/RESULTS.md). The film it lets fall is a sub-cell
+    /// lace: it needs the sparse-particle radius of LiquidSurface.h (without it the surface
+    /// measured the lace at 2-5x its volume and the dam break's volume swung by 3.9%).
+    bool separatingWalls = true;
     int separationRounds = 3;
 };
 

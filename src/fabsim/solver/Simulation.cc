@@ -16,6 +16,7 @@ Simulation::Simulation(SimulationParams params, std::vector<KinematicSolid> soli
       mGrid(mParams.grid)
 {
     mParticles.setHasAffine(mParams.transfer.scheme == transfer::Scheme::Apic);
+    mParams.surface.particlesPerCell = mParams.seeding.particlesPerCell;
 }
 
 BoundaryList Simulation::solidsAt(double t) const
