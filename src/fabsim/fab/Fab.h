@@ -1,12 +1,15 @@
 /// @brief Fluxed animated boundaries [SS17]: an animated shape plus a material velocity.
 ///
-/// The simulated region is the material that lies in no FAB [SS17 Sec. 4]. A FAB touches the
-/// time step in exactly two places [SS17 Sec. 4.1, Fig. 5]:
+/// The simulated region is the material that lies in no FAB [SS17 Sec. 4]. The paper's two
+/// touch points [SS17 Sec. 4.1, Fig. 5]:
 ///  1. boundary value solve: cells inside a FAB are Neumann boundaries of the projection whose
 ///     face velocity is the *material* velocity (`FabBoundary`, used by boundary::rasterize);
 ///  2. material set update: particles that end in a FAB are deleted, and temporary particles
 ///     seeded in a thin band inside each FAB, advected with the material velocity over dt, become
 ///     simulation particles if they end outside every FAB [SS17 Fig. 7] (`updateMaterialSet`).
+/// fabsim's FABs also reach the liquid surface (`uniteWithFabs`, `appendSurfaceGhosts`), damping
+/// (`applyDamping`), the CFL bound (`maxMaterialSpeed`, `maxShapeSpeed`) and the written surface;
+/// docs/architecture.md lists every place with the instant (t or t + dt) it uses.
 /// Whether a FAB acts as a source, a sink or a kinematic solid follows from the material
 /// velocity minus the shape velocity alone [SS17 Sec. 4.2, Fig. 6].
 ///

@@ -1,8 +1,9 @@
 /// @brief The liquid time step: FLIP/PIC/APIC on a MAC grid, shaped like [SS17 Fig. 5].
 ///
-/// `advance(dt)` lists the stages in physical order. The FAB method touches exactly two of
-/// them (boundary value solve and material set update, [SS17 Sec. 4.1]); see
-/// docs/architecture.md. `advanceFrame` is the CFL sub-stepping loop around `advance`.
+/// `advance(dt)` lists the stages in physical order. The FAB method's two touch points are the
+/// boundary value solve and the material set update [SS17 Sec. 4.1]; FABs also reach the liquid
+/// surface (union, ghosts), damping and the CFL bound: docs/architecture.md lists each place and
+/// the instant it uses. `advanceFrame` is the CFL sub-stepping loop around `advance`.
 #pragma once
 
 #include "fabsim/core/BoundaryField.h"
