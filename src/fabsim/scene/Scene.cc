@@ -241,7 +241,15 @@ Scene parseScene(const nlohmann::json& json, const std::filesystem::path& baseDi
         LiquidRegion region;
         JsonObject shape = l.object("shape", true);
         region.shape = readShape(shape, baseDir, 0.5 * dx);
-        region.velocity = l.vec3("velocity", Vec3d(0.0));
+        if (l.has("velocity") && l.raw("velocity").is_object()) { // a velocity field, as FAB materials are given
+            JsonObject v = l.object("velocity");
+            region.velocityField = readMaterial(v, baseDir, dx);
+            if (!region.velocityField)
+                throw InputError(v.childPath("type"), "\"shape\" is a FAB material only; initial liquid takes \"constant\", "
+                                                      "\"rigid\", \"volume\" or \"particles\"");
+        } else {
+            region.velocity = l.vec3("velocity", Vec3d(0.0));
+        }
         l.finish();
         scene.liquids.push_back(region);
     }
@@ -304,7 +312,10 @@ Scene loadSceneFile(const std::filesystem::path& path)
 Simulation makeSimulation(const Scene& scene)
 {
     Simulation sim(scene.params, scene.solids, scene.fabs, scene.killBox);
-    for (const LiquidRegion& l : scene.liquids) sim.addLiquid(*l.shape, l.velocity);
+    for (const LiquidRegion& l : scene.liquids) {
+        if (l.velocityField) sim.addLiquid(*l.shape, *l.velocityField);
+        else sim.addLiquid(*l.shape, l.velocity);
+    }
     return sim;
 }
 

@@ -19,6 +19,7 @@ constexpr int kSceneVersion = 1;
 struct LiquidRegion {
     ShapePtr shape;
     Vec3d velocity{0, 0, 0};
+    fab::MaterialVelocityPtr velocityField; ///< when set, the initial velocity (and APIC C) instead of `velocity`
 };
 
 /// A point whose free-surface height (along z) is written to probes.csv every frame.

@@ -32,6 +32,19 @@ size_t Simulation::addLiquid(const Shape& shape, const Vec3d& velocity)
     return seeding::seedShape(mParticles, mParams.grid, shape, velocity, solidsAt(mTime), mParams.seeding);
 }
 
+size_t Simulation::addLiquid(const Shape& shape, const fab::MaterialVelocity& velocity)
+{
+    const size_t first = mParticles.size();
+    const size_t added = addLiquid(shape, Vec3d(0.0));
+    const double h = 0.25 * mParams.grid.dx;
+    parallelFor(first, mParticles.size(), [&](size_t p) {
+        const Vec3d& x = mParticles.position()[p];
+        mParticles.velocity()[p] = velocity.velocity(x, mTime);
+        if (mParticles.hasAffine()) mParticles.affine()[p] = velocity.gradient(x, mTime, h);
+    }, 4096);
+    return added;
+}
+
 StepReport Simulation::advance(double dt)
 {
     StepReport report;
