@@ -21,31 +21,11 @@ struct LakeResult {
     int substeps = 0;
 };
 
-/// A calm lake (depth 0.5 m) seen through a 1 m square window, open at the top, carried by
-/// `motion` (local frame: the window centred on the origin at the water level's foot). With
-/// `naive` the FAB material moves with the window (kinematic walls) instead of holding still.
+/// The lake window of testscenes::lakeWindow moved by `motion` for T seconds (or `steps` steps).
 LakeResult runLake(const Vec3i& resolution, const RigidMotion& motion, double T, bool naive, int steps = 0)
 {
-    SimulationParams params = testscenes::boxParams(resolution, kDx);
-    const ShapePtr water = makeIntersection({makeBox({-10, -10, -10}, {10, 10, 10}), makeHalfSpace({0, 0, kDepth}, {0, 0, 1})});
-    const ShapePtr cavity = makeBox({-0.5, -0.5, -1.0}, {0.5, 0.5, 5.0});
-    fab::Fab lake;
-    lake.name = "lake";
-    lake.shape = fab::makeRigidFabShape({makeDifference(water, cavity), motion});
-    lake.material = naive ? nullptr : fab::makeConstantVelocity(Vec3d(0.0));
-    Simulation sim(params, {}, {lake});
-    const RigidState start = motion.at(0.0);
-    struct Cavity final : Shape {
-        const RigidMotion* m;
-        RigidState s;
-        ShapePtr local;
-        double signedDistance(const Vec3d& x) const override { return local->signedDistance(m->toLocal(s, x)); }
-        Aabb bounds() const override { return Aabb::infinite(); }
-    } initial;
-    initial.m = &motion;
-    initial.s = start;
-    initial.local = makeIntersection({water, cavity});
-    sim.addLiquid(initial, Vec3d(0.0));
+    Simulation sim = testscenes::lakeWindow(resolution, kDx, motion, naive, kDepth);
+    const SimulationParams& params = sim.params();
     const size_t n0 = sim.particles().size();
     LakeResult r;
     if (steps > 0) {

@@ -88,26 +88,8 @@ namespace {
 double lakeSurfaceDeviation(const RigidMotion& motion, const Vec3i& resolution, double T, double* simulatedOnly)
 {
     const double dx = 1.0 / 16, depth = 0.5;
-    SimulationParams params = testscenes::boxParams(resolution, dx);
-    const ShapePtr water = makeIntersection({makeBox({-10, -10, -10}, {10, 10, 10}), makeHalfSpace({0, 0, depth}, {0, 0, 1})});
-    const ShapePtr cavity = makeBox({-0.5, -0.5, -1.0}, {0.5, 0.5, 5.0});
-    fab::Fab lake;
-    lake.name = "lake";
-    lake.shape = fab::makeRigidFabShape({makeDifference(water, cavity), motion});
-    lake.material = fab::makeConstantVelocity(Vec3d(0.0));
-    Simulation sim(params, {}, {lake});
-    const RigidState s0 = motion.at(0.0);
-    struct Initial final : Shape {
-        const RigidMotion* m;
-        RigidState s;
-        ShapePtr local;
-        double signedDistance(const Vec3d& x) const override { return local->signedDistance(m->toLocal(s, x)); }
-        Aabb bounds() const override { return Aabb::infinite(); }
-    } initial;
-    initial.m = &motion;
-    initial.s = s0;
-    initial.local = makeIntersection({water, cavity});
-    sim.addLiquid(initial, Vec3d(0.0));
+    Simulation sim = testscenes::lakeWindow(resolution, dx, motion, false, depth);
+    const SimulationParams& params = sim.params();
     testscenes::runFor(sim, T);
     const double margin = 2 * dx;
     if (simulatedOnly) {

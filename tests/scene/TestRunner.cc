@@ -30,6 +30,22 @@ std::vector<nlohmann::json> readStats(const fs::path& file)
     return rows;
 }
 
+/// Run `s` for `frames` frames into a fresh folder and return its stats rows without the timings.
+std::vector<nlohmann::json> statsOfRun(const scene::Scene& s, const std::string& name, int frames)
+{
+    const fs::path dir = freshDir(name);
+    scene::RunOptions options;
+    options.outputDir = dir;
+    options.frames = frames;
+    scene::runScene(s, options);
+    std::vector<nlohmann::json> rows = readStats(dir / "stats.jsonl");
+    for (nlohmann::json& row : rows) {
+        row.erase("wall_seconds");
+        row.erase("stage_seconds");
+    }
+    return rows;
+}
+
 /// Coarsen an example so two frames run in seconds: at most `cells` along the longest axis.
 scene::Scene coarse(const fs::path& file, int cells)
 {
@@ -51,23 +67,10 @@ TEST(Runner, SameSceneTwiceOnOneThreadGivesIdenticalStats)
     scene::Scene s = coarse(fs::path(FABSIM_SOURCE_DIR) / "examples/dam_break.json", 16);
     s.output = {false, false, false, false, false, false, {}};
     std::vector<std::vector<nlohmann::json>> runs;
-    for (int r = 0; r < 2; ++r) {
-        const fs::path dir = freshDir("determinism" + std::to_string(r));
-        scene::RunOptions options;
-        options.outputDir = dir;
-        options.frames = 4;
-        scene::runScene(s, options);
-        runs.push_back(readStats(dir / "stats.jsonl"));
-    }
+    for (int r = 0; r < 2; ++r) runs.push_back(statsOfRun(s, "determinism" + std::to_string(r), 4));
     ASSERT_EQ(runs[0].size(), 5u);
     ASSERT_EQ(runs[1].size(), 5u);
-    for (size_t f = 0; f < runs[0].size(); ++f) {
-        for (nlohmann::json* row : {&runs[0][f], &runs[1][f]}) {
-            row->erase("wall_seconds");
-            row->erase("stage_seconds");
-        }
-        EXPECT_EQ(runs[0][f].dump(), runs[1][f].dump()) << "frame " << f;
-    }
+    for (size_t f = 0; f < runs[0].size(); ++f) EXPECT_EQ(runs[0][f].dump(), runs[1][f].dump()) << "frame " << f;
 }
 
 TEST(Runner, OneAndTwoThreadsGiveBitIdenticalStats)
@@ -81,21 +84,11 @@ TEST(Runner, OneAndTwoThreadsGiveBitIdenticalStats)
         std::vector<std::vector<nlohmann::json>> runs;
         for (int threads : {1, 2}) {
             const tbb::global_control limit(tbb::global_control::max_allowed_parallelism, size_t(threads));
-            const fs::path dir = freshDir("threads" + std::to_string(threads));
-            scene::RunOptions options;
-            options.outputDir = dir;
-            options.frames = 6;
-            scene::runScene(s, options);
-            runs.push_back(readStats(dir / "stats.jsonl"));
+            runs.push_back(statsOfRun(s, "threads" + std::to_string(threads), 6));
         }
         ASSERT_EQ(runs[0].size(), runs[1].size()) << example;
-        for (size_t f = 0; f < runs[0].size(); ++f) {
-            for (nlohmann::json* row : {&runs[0][f], &runs[1][f]}) {
-                row->erase("wall_seconds");
-                row->erase("stage_seconds");
-            }
+        for (size_t f = 0; f < runs[0].size(); ++f)
             EXPECT_EQ(runs[0][f].dump(), runs[1][f].dump()) << example << ", frame " << f;
-        }
     }
 }
 

@@ -26,4 +26,32 @@ inline std::vector<FrameReport> runFor(Simulation& sim, double duration)
     return frames;
 }
 
+/// A calm lake (depth `depth`) seen through a 1 m square window, open at the top, carried by
+/// `motion` (local frame: the window centred on the origin) [SS17 Fig. 3d]: a FAB "lake" (the
+/// lake minus the window) whose material holds still (or, `naive`, moves with the window: the
+/// kinematic walls of Sec. 3), and the window's water seeded at rest.
+inline Simulation lakeWindow(const Vec3i& resolution, double dx, const RigidMotion& motion, bool naive = false,
+                             double depth = 0.5)
+{
+    const ShapePtr water = makeIntersection({makeBox({-10, -10, -10}, {10, 10, 10}), makeHalfSpace({0, 0, depth}, {0, 0, 1})});
+    const ShapePtr cavity = makeBox({-0.5, -0.5, -1.0}, {0.5, 0.5, 5.0});
+    fab::Fab lake;
+    lake.name = "lake";
+    lake.shape = fab::makeRigidFabShape({makeDifference(water, cavity), motion});
+    lake.material = naive ? nullptr : fab::makeConstantVelocity(Vec3d(0.0));
+    Simulation sim(boxParams(resolution, dx), {}, {lake});
+    struct Placed final : Shape { // the window's water where the window starts
+        const RigidMotion* motion;
+        RigidState start;
+        ShapePtr local;
+        double signedDistance(const Vec3d& x) const override { return local->signedDistance(motion->toLocal(start, x)); }
+        Aabb bounds() const override { return Aabb::infinite(); }
+    } initial;
+    initial.motion = &motion;
+    initial.start = motion.at(0.0);
+    initial.local = makeIntersection({water, cavity});
+    sim.addLiquid(initial, Vec3d(0.0));
+    return sim;
+}
+
 } // namespace fabsim::testscenes
