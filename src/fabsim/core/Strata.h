@@ -49,9 +49,9 @@ void forEachStratumPoint(const GridSpec& spec, const Vec3i& c, int pointsPerCell
 /// The points of the lattice {(n + 1/2) spacing + shift} (spacing = `stratumSpacing`, shift per
 /// axis in [0, spacing)) that lie in cell `c`: the unjittered strata translated by `shift`, with
 /// the points the shift carries out of the cell left to the neighbour they enter and the
-/// neighbour's points that enter this cell taken in. Cells that use this and cells that use
-/// jittered strata then partition space: no point is counted twice at their border and no gap
-/// opens (carrying each cell's own strata instead biased the FAB flux by -0.4..-0.8%).
+/// neighbour's points that enter this cell taken in, so the cells partition the lattice: no point
+/// is counted twice at a border and no gap opens (carrying each cell's own strata, next to
+/// jittered cells, biased the FAB flux by -0.4..-0.8%).
 /// Falls back to shifted strata when `pointsPerCell` is not a cube.
 template <typename Fn>
 void forEachLatticePoint(const GridSpec& spec, const Vec3i& c, int pointsPerCell, const Vec3d& shift, Fn&& fn)

@@ -185,7 +185,6 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
         // A cell whose centre is farther than this from the surface holds no band point.
         const double reach = band + 0.87 * spec.dx;
         const double stratum = stratumSpacing(spec.dx, seeding.particlesPerCell);
-        const auto materialAt = [&](const Vec3d& x, double time) { return fab.materialVelocity(x, time); };
         std::vector<std::vector<Candidate>> layers(size_t(std::max(0, hi[2] - lo[2])));
         std::vector<size_t> temporaries(layers.size(), 0);
         tbb::parallel_for(lo[2], hi[2], [&](int k) {
@@ -211,14 +210,14 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
                         ++temporaries[size_t(k - lo[2])];
                         Vec3d x1 = x0;
                         if (inside) { // midpoint rule in time through the material velocity
-                            const Vec3d mid = x0 + materialAt(x0, t) * (0.5 * dt);
-                            x1 = x0 + materialAt(mid, t + 0.5 * dt) * dt;
+                            const Vec3d mid = x0 + fab.materialVelocity(x0, t) * (0.5 * dt);
+                            x1 = x0 + fab.materialVelocity(mid, t + 0.5 * dt) * dt;
                         } else { // the same in sub-steps, noting the first FAB entered
                             int entered = -1;
                             for (int sub = 0; sub < subs; ++sub) {
                                 const double ts = t + sub * subDt;
-                                const Vec3d mid = x1 + materialAt(x1, ts) * (0.5 * subDt);
-                                x1 += materialAt(mid, ts + 0.5 * subDt) * subDt;
+                                const Vec3d mid = x1 + fab.materialVelocity(x1, ts) * (0.5 * subDt);
+                                x1 += fab.materialVelocity(mid, ts + 0.5 * subDt) * subDt;
                                 if (sub + 1 < subs && entered < 0) entered = containingFab(between[size_t(sub)], x1);
                             }
                             if (entered != int(fi)) return;
