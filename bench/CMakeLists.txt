@@ -7,3 +7,6 @@ add_executable(fabsim_fab_seeding_bench FabSeedingBench.cc)
 target_link_libraries(fabsim_fab_seeding_bench PRIVATE fabsim_solver fabsim_warnings)
 add_executable(fabsim_subframe_bench SubframeBench.cc)
 target_link_libraries(fabsim_subframe_bench PRIVATE fabsim_fab fabsim_io fabsim_warnings)
+add_executable(fabsim_small_waves SmallWaves.cc)
+target_link_libraries(fabsim_small_waves PRIVATE fabsim_solver fabsim_warnings)
+target_include_directories(fabsim_small_waves PRIVATE ${PROJECT_SOURCE_DIR}/tests/support) # the standing-wave oracle

@@ -63,7 +63,7 @@ void boxSum(const Vec3i& res, int h, Value&& value, Array3<T>& sums, Array3<T>& 
 /// The radius (m) of the particles of each cell. A particle among many (a flat or curved free
 /// surface, the bulk) takes `particleRadius`, which puts the zero level of a layered block on its
 /// top. Sparse particles (spray, sheets one particle thick) take `sparseRadius` instead: with
-/// 0.54 dx an isolated particle encloses 5.3 times its volume dx^3 / ppc, a sheet one particle
+/// 0.51 dx an isolated particle encloses 4.4 times its volume dx^3 / ppc, a sheet one particle
 /// thick twice its thickness, and the spray of a dam break measured +5.6% of the liquid volume
 /// at the dx / 4 sampling limit. Sparse = few particles in the 3^3 cells around (walls mirrored):
 /// fill f below 0.12 of 27 ppc takes the sparse radius, above 0.3 the full one, smoothly between
@@ -127,6 +127,36 @@ double kernelDistance(const std::vector<Vec3d>& xs, const std::vector<uint32_t>&
     return wsum > 0 ? length(x - wx / wsum) - wr / wsum : R;
 }
 
+/// The zero of `f` on the segment from the centre x0 to x0 + dx e_axis, as a fraction of dx,
+/// given f(x0) = f0 and f(x0 + dx e_axis) = f1 of opposite signs: regula falsi with the Illinois
+/// weighting [Dowell & Jarratt 1971], to 1e-4 dx or 6 evaluations (the function is C^2 along
+/// the edge, so it converges superlinearly).
+template <typename Distance>
+double zeroOnEdge(const Distance& f, const Vec3d& x0, double dx, int axis, double f0, double f1)
+{
+    double t0 = 0, t1 = 1, t = f0 / (f0 - f1);
+    int side = 0;
+    for (int it = 0; it < 6; ++it) {
+        t = (t0 * f1 - t1 * f0) / (f1 - f0);
+        if (t1 - t0 < 1e-4) break;
+        Vec3d x = x0;
+        x[axis] += t * dx;
+        const double ft = f(x);
+        if (ft == 0) break;
+        if ((ft < 0) == (f0 < 0)) {
+            t0 = t, f0 = ft;
+            if (side == -1) f1 *= 0.5;
+            side = -1;
+        } else {
+            t1 = t, f1 = ft;
+            if (side == 1) f0 *= 0.5;
+            side = 1;
+        }
+        if (std::abs(ft) < 1e-4 * dx) break;
+    }
+    return std::clamp(t, 0.0, 1.0);
+}
+
 } // namespace
 
 void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cellStart, MacGrid& grid,
@@ -137,6 +167,7 @@ void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cel
     const Vec3i res = spec.resolution;
     const double R = params.kernelRadius * spec.dx;
     const double r = params.particleRadius * spec.dx;
+    const double dx = spec.dx;
     const int h = int(std::ceil(params.kernelRadius));
     const int full = (2 * h + 1) * (2 * h + 1) * (2 * h + 1);
     Array3<uint16_t> counts, scratch;
@@ -154,6 +185,51 @@ void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cel
                                                : kernelDistance(xs, cellStart, radius, spec, params, spec.cellCenter(i, j, k), {i, j, k});
             }
     });
+    if (!params.exactCrossings) return;
+    // The Zhu-Bridson function is a distance only outside the liquid (inside it saturates toward
+    // -rbar), so linear interpolation between cell centres, which the ghost-fluid pressure and
+    // every probe use, misplaces its zero by up to 0.01 dx, periodically in the sub-cell position
+    // of the surface. A small wave's restoring force follows the slope of that error, +-6%:
+    // frequencies were off by up to 3.7% at 0.2-cell amplitudes (bench/RESULTS.md, issue #8).
+    // So each cell next to the surface takes the distance to the function's exact zero: the
+    // crossing on each axis edge by regula falsi on the continuous function, and the distance to
+    // the plane through those crossings, 1 / sqrt(sum 1 / d_a^2), which is exact for a plane.
+    Array3<Vec3<float>> crossing(res, Vec3<float>(-1.0f)); // fraction along +axis from this cell, -1 = none
+    const auto distanceAt = [&](const Vec3d& x) { return kernelDistance(xs, cellStart, radius, spec, params, x, spec.cellOf(x)); };
+    parallelForLayers(res[2], [&](int k) {
+        for (int j = 0; j < res[1]; ++j)
+            for (int i = 0; i < res[0]; ++i) {
+                const Vec3i c(i, j, k);
+                for (int a = 0; a < 3; ++a) {
+                    Vec3i n = c;
+                    if (++n[a] >= res[a]) continue;
+                    const double f0 = phi(i, j, k), f1 = phi(n[0], n[1], n[2]);
+                    if ((f0 < 0) == (f1 < 0)) continue;
+                    crossing(i, j, k)[a] = float(zeroOnEdge(distanceAt, spec.cellCenter(i, j, k), dx, a, f0, f1));
+                }
+            }
+    });
+    // The new values are written to a copy: neighbours must read the function's values.
+    Array3<double> exact = phi;
+    parallelForLayers(res[2], [&](int k) {
+        for (int j = 0; j < res[1]; ++j)
+            for (int i = 0; i < res[0]; ++i) {
+                double inverseSquare = 0;
+                for (int a = 0; a < 3; ++a) {
+                    double d = std::numeric_limits<double>::infinity();
+                    const float up = crossing(i, j, k)[a];
+                    if (up >= 0) d = up;
+                    Vec3i m(i, j, k);
+                    if (--m[a] >= 0) {
+                        const float down = crossing(m[0], m[1], m[2])[a];
+                        if (down >= 0) d = std::min(d, 1.0 - down);
+                    }
+                    if (std::isfinite(d)) inverseSquare += 1.0 / std::max(d * d, 1e-12);
+                }
+                if (inverseSquare > 0) exact(i, j, k) = std::copysign(dx / std::sqrt(inverseSquare), phi(i, j, k) < 0 ? -1.0 : 1.0);
+            }
+    });
+    phi = std::move(exact);
 }
 
 void sampleLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cellStart, const GridSpec& spec,
@@ -223,14 +299,19 @@ double surfaceHeightAbove(const MacGrid& grid, const Vec3d& probe)
 {
     const GridSpec& spec = grid.spec();
     const double dx = spec.dx;
+    const int nz = spec.resolution[2];
     const double zLo = spec.origin[2] + 0.5 * dx, zHi = spec.maxCorner()[2] - 0.5 * dx;
     const auto phiAt = [&](double z) { return grid.sampleLiquidPhi({probe[0], probe[1], z}); };
     const double z0 = std::clamp(probe[2], zLo, zHi);
     const double phi0 = phiAt(z0);
     const int direction = phi0 < 0 ? 1 : -1; // liquid: look up for air; air: look down for liquid
+    // The interpolant is linear in z between cell-centre levels, so stepping from centre to centre
+    // places the crossing exactly (half-voxel steps from the probe would cut across the kinks).
+    const double g = (z0 - spec.origin[2]) / dx - 0.5; // continuous cell-centre index
+    int k = direction > 0 ? int(std::floor(g)) + 1 : int(std::ceil(g)) - 1;
     double zPrev = z0, phiPrev = phi0;
-    // March in half-voxel steps, then place the crossing by linear interpolation.
-    for (double z = z0 + direction * 0.5 * dx; z >= zLo - 1e-12 && z <= zHi + 1e-12; z += direction * 0.5 * dx) {
+    for (; k >= 0 && k < nz; k += direction) {
+        const double z = spec.origin[2] + (k + 0.5) * dx;
         const double p = phiAt(z);
         if ((p < 0) != (phiPrev < 0)) {
             const double zc = zPrev + (z - zPrev) * phiPrev / (phiPrev - p);

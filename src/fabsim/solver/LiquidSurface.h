@@ -25,9 +25,11 @@ namespace fabsim::surface {
 
 struct Params {
     double kernelRadius = 2.0;    ///< R, in voxels
-    double particleRadius = 0.54; ///< r, in voxels; puts the zero level of a layered flat block (R = 2) on its top
+    double particleRadius = 0.5054; ///< r, in voxels; puts the zero level of a layered flat block (R = 2) on its top
     double sparseRadius = 0.25;   ///< r of sparse particles (spray, one-particle sheets), in voxels: their own volume
     int particlesPerCell = 8;     ///< the seeding density, which says what "sparse" is
+    /// Cells next to the surface take the distance to the function's exact zero (buildLiquidSdf).
+    bool exactCrossings = true;
 };
 
 void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cellStart, MacGrid& grid,

@@ -37,14 +37,18 @@ size_t seedShape(Particles& particles, const GridSpec& spec, const Shape& shape,
                 seeding::Params local = params;
                 if (nearSurface) local.jitter *= params.surfaceJitter;
                 forEachSeedPoint(spec, {i, j, k}, local, normal, [&](Vec3d x) {
-                    double dist = shape.signedDistance(x);
-                    if (dist >= 0.0) return;
+                    const double dist = shape.signedDistance(x);
                     if (nearSurface) {
                         // Snap onto the layers at -(m + 1/2) h below the surface, h = dx / s, so the
-                        // layers follow the surface instead of the grid's staircase.
-                        const double snapped = -(std::floor(-dist / layer) + 0.5) * layer;
+                        // layers follow the surface instead of the grid's staircase. Depths in
+                        // [m h, (m + 1) h) go to layer m, so a stratum point on the surface itself
+                        // (a surface level with the strata) is layer 0, not lost.
+                        if (dist > 1e-9 * spec.dx) return;
+                        const double snapped = -(std::max(0.0, std::floor(-dist / layer)) + 0.5) * layer;
                         x += shape.normal(x, 0.25 * spec.dx) * (snapped - dist);
                         if (shape.signedDistance(x) >= 0.0) return;
+                    } else if (dist >= 0.0) {
+                        return;
                     }
                     for (const auto& solid : solids)
                         if (solid->signedDistance(x) <= 0.0) return;

@@ -1,0 +1,113 @@
+/// @brief Small linear waves [Lamb 1932, Secs. 227-228]: the first standing mode cos(k x) in a
+/// closed tank one wavelength long, at a stated k d, cells per wavelength and amplitude in cells.
+/// Prints the frequency error against omega^2 = g k tanh(k d) and the amplitude kept after the
+/// run, so each suspect of issue #8 section 0 can be switched on and off from the command line.
+///
+///   fabsim_small_waves [--kd 1] [--cells 64] [--amp 0.3] [--periods 5] [--steps 100]
+///                      [--scheme apic|flip|pic] [--vc 0|1] [--sep 0|1] [--walls 0|1]
+///                      [--R 2] [--r 0.5054] [--exact 0|1]
+///   fabsim_small_waves --probe-flat 1    the flat-surface error over one cell of sub-cell positions
+#include "StandingWave.h"
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+
+using namespace fabsim;
+
+namespace {
+
+struct Options {
+    double kd = 1.0, cellsPerWavelength = 64, amplitudeCells = 0.3, periods = 5, stepsPerPeriod = 100;
+    transfer::Scheme scheme = transfer::Scheme::Apic;
+    bool volumeControl = true, separation = true, walls = true;
+    double kernelRadius = 2.0, particleRadius = surface::Params{}.particleRadius;
+    bool exact = true;
+};
+
+/// The surface a flat layered block shows against its true top, as the top moves through a cell:
+/// the static gain d(measured)/d(true) of the particle surface as the pressure solve sees it.
+void probeFlat(const Options& o)
+{
+    const double dx = 1.0 / 16;
+    std::printf("flat layered block, top moved through one cell in 20 steps (R %.2f, r %.4f, exact crossings %d):\n",
+                o.kernelRadius, o.particleRadius, int(o.exact));
+    for (int s = 0; s <= 20; ++s) {
+        const double top = 0.5 + s * dx / 20;
+        SimulationParams p;
+        p.grid.resolution = {8, 2, 16};
+        p.grid.dx = dx;
+        p.surface.kernelRadius = o.kernelRadius;
+        p.surface.particleRadius = o.particleRadius;
+        p.surface.exactCrossings = o.exact;
+        Simulation sim(p, {});
+        sim.addLiquid(*makeBox({-1, -1, -1}, {2, 2, top}), Vec3d(0.0));
+        sim.updateSurface();
+        const double h = surface::surfaceHeightAbove(sim.grid(), {4.5 * dx, 1.5 * dx, 0.3}) + 0.3;
+        // The continuous Zhu-Bridson zero on the same column, by bisection.
+        Particles sorted = sim.particles();
+        std::vector<uint32_t> cellStart;
+        sorted.sortByCell(p.grid, cellStart);
+        const auto f = [&](double z) {
+            std::vector<float> phi;
+            surface::sampleLiquidSdf(sorted, cellStart, p.grid, sim.params().surface, {Vec3d(4.5 * dx, 1.5 * dx, z)}, phi);
+            return double(phi[0]);
+        };
+        double lo = top - dx, hi = top + dx;
+        for (int it = 0; it < 50; ++it) (f(0.5 * (lo + hi)) < 0 ? lo : hi) = 0.5 * (lo + hi);
+        std::printf("  top +%.2f cells: %zu particles, grid surface %+.4f cells, continuous zero %+.4f cells\n",
+                    s / 20.0, sim.particles().size(), (h - top) / dx, (lo - top) / dx);
+    }
+}
+
+} // namespace
+
+int main(int argc, char** argv)
+{
+    Options o;
+    for (int i = 1; i + 1 < argc; i += 2) {
+        const std::string key = argv[i];
+        const char* v = argv[i + 1];
+        if (key == "--kd") o.kd = std::atof(v);
+        else if (key == "--cells") o.cellsPerWavelength = std::atof(v);
+        else if (key == "--amp") o.amplitudeCells = std::atof(v);
+        else if (key == "--periods") o.periods = std::atof(v);
+        else if (key == "--steps") o.stepsPerPeriod = std::atof(v);
+        else if (key == "--vc") o.volumeControl = std::atoi(v) != 0;
+        else if (key == "--sep") o.separation = std::atoi(v) != 0;
+        else if (key == "--walls") o.walls = std::atoi(v) != 0;
+        else if (key == "--R") o.kernelRadius = std::atof(v);
+        else if (key == "--r") o.particleRadius = std::atof(v);
+        else if (key == "--probe-flat") {
+            probeFlat(o);
+            return 0;
+        } else if (key == "--exact") o.exact = std::atoi(v) != 0;
+        else if (key == "--scheme")
+            o.scheme = std::strcmp(v, "flip") == 0  ? transfer::Scheme::Flip
+                       : std::strcmp(v, "pic") == 0 ? transfer::Scheme::Pic
+                                                    : transfer::Scheme::Apic;
+        else {
+            std::fprintf(stderr, "fabsim_small_waves: unknown option %s\n", argv[i]);
+            return 2;
+        }
+    }
+    testscenes::StandingWaveCase c;
+    c.kd = o.kd;
+    c.cellsPerWavelength = o.cellsPerWavelength;
+    c.amplitudeCells = o.amplitudeCells;
+    c.periods = o.periods;
+    c.stepsPerPeriod = o.stepsPerPeriod;
+    c.params.transfer.scheme = o.scheme;
+    c.params.volumeControl = o.volumeControl;
+    c.params.separation.enabled = o.separation;
+    c.params.pressure.separatingWalls = o.walls;
+    c.params.surface.kernelRadius = o.kernelRadius;
+    c.params.surface.particleRadius = o.particleRadius;
+    c.params.surface.exactCrossings = o.exact;
+    const testscenes::StandingWaveResult r = testscenes::runStandingWave(c);
+    std::printf("kd %.3f cells/lambda %.0f amp %.2f cells: omega %+.2f%%, amplitude kept %.3f (initial %.3f a)\n", o.kd,
+                o.cellsPerWavelength, o.amplitudeCells, 100 * r.omegaError, r.amplitudeKept, r.initialAmplitude);
+    return 0;
+}

@@ -1,0 +1,94 @@
+/// @brief Small waves [issue #8, section 0]: a flat surface reads where the particles put it at
+/// every sub-cell position, and standing waves a fraction of a cell high to two cells high keep
+/// omega^2 = g k tanh(k d) [Lamb 1932, Sec. 228], converging with resolution.
+#include "StandingWave.h"
+#include "TestScenes.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+using namespace fabsim;
+
+namespace {
+
+testscenes::StandingWaveResult standingWave(double kd, double cells, double amplitudeCells, double periods,
+                                            transfer::Scheme scheme = transfer::Scheme::Apic)
+{
+    testscenes::StandingWaveCase c;
+    c.kd = kd;
+    c.cellsPerWavelength = cells;
+    c.amplitudeCells = amplitudeCells;
+    c.periods = periods;
+    c.params.transfer.scheme = scheme;
+    const testscenes::StandingWaveResult r = testscenes::runStandingWave(c);
+    std::printf("  k d %.2f, %3.0f cells / wavelength, a = %.2f cells: omega %+.2f%%, amplitude after %.0f periods %.3f\n",
+                kd, cells, amplitudeCells, 100 * r.omegaError, periods, r.amplitudeKept);
+    return r;
+}
+
+} // namespace
+
+TEST(SmallWaves, FlatSurfaceReadsExactlyAtEverySubCellPosition)
+{
+    // The ghost-fluid pressure and the probes interpolate phi linearly between cell centres. The
+    // Zhu-Bridson function saturates inside the liquid, so that interpolation put a flat surface
+    // up to 0.01 dx off, periodically in its sub-cell position; the exact crossings remove it.
+    const double dx = 1.0 / 16;
+    for (bool exact : {false, true}) {
+        double worst = 0, mean = 0;
+        for (int s = 0; s <= 20; ++s) {
+            const double top = 0.5 + s * dx / 20;
+            SimulationParams p = testscenes::boxParams({8, 2, 16}, dx);
+            p.surface.exactCrossings = exact;
+            Simulation sim(p, {});
+            sim.addLiquid(*makeBox({-1, -1, -1}, {2, 2, top}), Vec3d(0.0));
+            sim.updateSurface();
+            const double error = (surface::surfaceHeightAbove(sim.grid(), {4.5 * dx, 1.5 * dx, 0.3}) + 0.3 - top) / dx;
+            mean += error / 21;
+            worst = std::max(worst, std::abs(error));
+        }
+        std::printf("  exact crossings %s: flat surface error worst %.4f cells (mean %+.4f) over 21 sub-cell positions\n",
+                    exact ? "on " : "off", worst, mean);
+        if (exact) EXPECT_LT(worst, 1e-3);
+        else EXPECT_GT(worst, 5e-3); // the defect this test guards against is real without them
+    }
+}
+
+TEST(SmallWaves, FractionOfACellWaveKeepsItsFrequencyAt64CellsPerWavelength)
+{
+    // Before the exact crossings: +3.7% (a = 0.2 cells) and +3.4% (0.1 cells), bench/RESULTS.md.
+    for (double a : {0.2, 0.5})
+        EXPECT_NEAR(standingWave(1.0, 64, a, 3).omegaError, 0.0, 0.01) << "a = " << a << " cells";
+}
+
+TEST(SmallWaves, StandingWaveFrequencyConvergesWithResolution)
+{
+    // k d = 1 (tanh(k d) = 0.76), a = 0.5 cells at every resolution.
+    const double e32 = standingWave(1.0, 32, 0.5, 3).omegaError;
+    const double e64 = standingWave(1.0, 64, 0.5, 3).omegaError;
+    const double e128 = standingWave(1.0, 128, 0.5, 2).omegaError;
+    EXPECT_LT(std::abs(e32), 0.02);
+    EXPECT_LT(std::abs(e64), 0.01);
+    EXPECT_LT(std::abs(e128), 0.01);
+    EXPECT_LT(std::abs(e64), 0.6 * std::abs(e32));
+    EXPECT_LT(std::abs(e128), 0.6 * std::abs(e64));
+}
+
+TEST(SmallWaves, DeepStandingWaveKeepsFrequencyAndAmplitude)
+{
+    // k d = pi over 5 periods. Two cells high is k a = 0.39 at 32 cells per wavelength, where the
+    // linear oracle no longer holds, so the coarse run is one cell high.
+    const testscenes::StandingWaveResult coarse = standingWave(kPi, 32, 1.0, 5);
+    EXPECT_NEAR(coarse.omegaError, 0.0, 0.02);
+    const testscenes::StandingWaveResult fine = standingWave(kPi, 64, 2.0, 5);
+    EXPECT_NEAR(fine.omegaError, 0.0, 0.01);
+    EXPECT_GT(fine.amplitudeKept, 0.9);
+}
+
+TEST(SmallWaves, FlipStandingWaveAt64CellsPerWavelength)
+{
+    const testscenes::StandingWaveResult r = standingWave(1.0, 64, 1.0, 5, transfer::Scheme::Flip);
+    EXPECT_NEAR(r.omegaError, 0.0, 0.01);
+    EXPECT_GT(r.amplitudeKept, 0.9);
+}
