@@ -75,7 +75,9 @@ void BM_LiquidSurface(benchmark::State& st)
     setThreads(st, c);
     DamBreak& s = state();
     MacGrid g = s.sim.grid();
-    for (auto _ : st) surface::buildLiquidSdf(s.sim.particles(), s.cellStart, g, s.sim.params().surface);
+    surface::Params params = s.sim.params().surface;
+    params.exactCrossings = st.range(1) != 0; // the exact-zero pass for cells next to the surface
+    for (auto _ : st) surface::buildLiquidSdf(s.sim.particles(), s.cellStart, g, params);
 }
 
 void BM_Projection(benchmark::State& st)
@@ -153,7 +155,7 @@ void BM_Meshing(benchmark::State& st)
 } // namespace
 
 BENCHMARK(BM_ParticlesToGrid)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_LiquidSurface)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_LiquidSurface)->Args({1, 0})->Args({1, 1})->Args({2, 0})->Args({2, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Projection)->Args({1, 3})->Args({2, 3})->Args({1, 6})->Args({2, 6})->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_GridToParticles)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Advection)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();

@@ -5,7 +5,7 @@
 ///
 ///   fabsim_small_waves [--kd 1] [--cells 64] [--amp 0.3] [--periods 5] [--steps 100]
 ///                      [--scheme apic|flip|pic] [--vc 0|1] [--sep 0|1] [--walls 0|1]
-///                      [--R 2] [--r 0.5054] [--exact 0|1]
+///                      [--R 2] [--r 0.5054] [--exact 0|1] [--jitter 1] [--flip-ratio 0.97]
 ///   fabsim_small_waves --probe-flat 1    the flat-surface error over one cell of sub-cell positions
 #include "StandingWave.h"
 
@@ -25,6 +25,7 @@ struct Options {
     bool volumeControl = true, separation = true, walls = true;
     double kernelRadius = 2.0, particleRadius = surface::Params{}.particleRadius;
     bool exact = true;
+    double jitter = 1.0, flipRatio = 0.97;
 };
 
 /// The surface a flat layered block shows against its true top, as the top moves through a cell:
@@ -84,6 +85,8 @@ int main(int argc, char** argv)
             probeFlat(o);
             return 0;
         } else if (key == "--exact") o.exact = std::atoi(v) != 0;
+        else if (key == "--jitter") o.jitter = std::atof(v);
+        else if (key == "--flip-ratio") o.flipRatio = std::atof(v);
         else if (key == "--scheme")
             o.scheme = std::strcmp(v, "flip") == 0  ? transfer::Scheme::Flip
                        : std::strcmp(v, "pic") == 0 ? transfer::Scheme::Pic
@@ -106,6 +109,8 @@ int main(int argc, char** argv)
     c.params.surface.kernelRadius = o.kernelRadius;
     c.params.surface.particleRadius = o.particleRadius;
     c.params.surface.exactCrossings = o.exact;
+    c.params.seeding.jitter = o.jitter;
+    c.params.transfer.flipRatio = o.flipRatio;
     const testscenes::StandingWaveResult r = testscenes::runStandingWave(c);
     std::printf("kd %.3f cells/lambda %.0f amp %.2f cells: omega %+.2f%%, amplitude kept %.3f (initial %.3f a)\n", o.kd,
                 o.cellsPerWavelength, o.amplitudeCells, 100 * r.omegaError, r.amplitudeKept, r.initialAmplitude);

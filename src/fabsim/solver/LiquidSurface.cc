@@ -82,17 +82,19 @@ void particleRadii(const std::vector<uint32_t>& cellStart, const GridSpec& spec,
 
 /// The Zhu-Bridson distance at x, a point of cell c (kernel radius R = h cells at most reaches
 /// cells c - h .. c + h from any point of c); particles in cells beyond a wall are mirrored.
-/// R (far) where no particle is within R.
+/// R (far) where no particle is within R. With `slope`, also d phi / d x_axis (analytic).
 double kernelDistance(const std::vector<Vec3d>& xs, const std::vector<uint32_t>& cellStart, const Array3<float>& radius,
-                      const GridSpec& spec, const Params& params, const Vec3d& x, const Vec3i& c)
+                      const GridSpec& spec, const Params& params, const Vec3d& x, const Vec3i& c, int axis = -1,
+                      double* slope = nullptr)
 {
     const Vec3i res = spec.resolution;
     const int h = int(std::ceil(params.kernelRadius));
     const double R = params.kernelRadius * spec.dx;
     const double invR2 = 1.0 / (R * R);
     const Vec3d lo = spec.origin, hi = spec.maxCorner();
-    double wsum = 0, wr = 0;
-    Vec3d wx(0.0);
+    const bool derivative = slope != nullptr;
+    double wsum = 0, wr = 0, dwsum = 0, dwr = 0;
+    Vec3d wx(0.0), dwx(0.0);
     for (int dk = -h; dk <= h; ++dk)
         for (int dj = -h; dj <= h; ++dj)
             for (int di = -h; di <= h; ++di) {
@@ -121,38 +123,56 @@ double kernelDistance(const std::vector<Vec3d>& xs, const std::vector<uint32_t>&
                     wsum += w;
                     wx += xp * w;
                     wr += w * rCell;
+                    if (derivative) { // d w / d x_axis = 6 t^2 (x_p - x)_axis / R^2
+                        const double dw = 6.0 * t * t * d[axis] * invR2;
+                        dwsum += dw;
+                        dwx += xp * dw;
+                        dwr += dw * rCell;
+                    }
                 }
             }
+    if (wsum <= 0) {
+        if (derivative) *slope = 1.0;
+        return R;
+    }
     // [Zhu & Bridson 2005, Sec. 4]: phi = |x - xbar| - rbar, both kernel-weighted averages.
-    return wsum > 0 ? length(x - wx / wsum) - wr / wsum : R;
+    const Vec3d xbar = wx / wsum;
+    const double rbar = wr / wsum;
+    const Vec3d away = x - xbar;
+    const double distance = length(away);
+    if (derivative) {
+        const Vec3d dxbar = (dwx - xbar * dwsum) / wsum;
+        Vec3d e(0.0);
+        e[axis] = 1.0;
+        const double drbar = (dwr - rbar * dwsum) / wsum;
+        *slope = (distance > 0 ? dot(away, e - dxbar) / distance : 1.0) - drbar;
+    }
+    return distance - rbar;
 }
 
-/// The zero of `f` on the segment from the centre x0 to x0 + dx e_axis, as a fraction of dx,
-/// given f(x0) = f0 and f(x0 + dx e_axis) = f1 of opposite signs: regula falsi with the Illinois
-/// weighting [Dowell & Jarratt 1971], to 1e-4 dx or 6 evaluations (the function is C^2 along
-/// the edge, so it converges superlinearly).
-template <typename Distance>
-double zeroOnEdge(const Distance& f, const Vec3d& x0, double dx, int axis, double f0, double f1)
+/// The zero of phi on the segment from the centre x0 to x0 + dx e_axis, as a fraction of dx,
+/// given phi(x0) = f0 and phi(x0 + dx e_axis) = f1 of opposite signs: Newton on the analytic
+/// slope from the linear guess, kept inside the shrinking sign bracket (bisection when a step
+/// would leave it), until a step is under 3e-3 dx (the error after it ~1e-5 dx) or 4 evaluations. `f(x, axis, slope)` returns phi and d phi / d x_axis.
+template <typename DistanceAndSlope>
+double zeroOnEdge(const DistanceAndSlope& f, const Vec3d& x0, double dx, int axis, double f0, double f1)
 {
     double t0 = 0, t1 = 1, t = f0 / (f0 - f1);
-    int side = 0;
-    for (int it = 0; it < 6; ++it) {
-        t = (t0 * f1 - t1 * f0) / (f1 - f0);
-        if (t1 - t0 < 1e-4) break;
+    const bool negativeAtStart = f0 < 0;
+    for (int it = 0; it < 4; ++it) {
         Vec3d x = x0;
         x[axis] += t * dx;
-        const double ft = f(x);
-        if (ft == 0) break;
-        if ((ft < 0) == (f0 < 0)) {
-            t0 = t, f0 = ft;
-            if (side == -1) f1 *= 0.5;
-            side = -1;
-        } else {
-            t1 = t, f1 = ft;
-            if (side == 1) f0 *= 0.5;
-            side = 1;
-        }
-        if (std::abs(ft) < 1e-4 * dx) break;
+        double slope = 0;
+        const double ft = f(x, axis, slope);
+        if (((ft < 0) == negativeAtStart)) t0 = t;
+        else t1 = t;
+        const double step = slope != 0 ? -ft / (slope * dx) : 0.0;
+        double next = t + step;
+        if (!(next > t0 && next < t1)) next = 0.5 * (t0 + t1);
+        const double change = std::abs(next - t);
+        t = next;
+        if (change < 3e-3) break; // Newton: the error after a step of e is about e^2 / dx
+
     }
     return std::clamp(t, 0.0, 1.0);
 }
@@ -195,7 +215,9 @@ void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cel
     // crossing on each axis edge by regula falsi on the continuous function, and the distance to
     // the plane through those crossings, 1 / sqrt(sum 1 / d_a^2), which is exact for a plane.
     Array3<Vec3<float>> crossing(res, Vec3<float>(-1.0f)); // fraction along +axis from this cell, -1 = none
-    const auto distanceAt = [&](const Vec3d& x) { return kernelDistance(xs, cellStart, radius, spec, params, x, spec.cellOf(x)); };
+    const auto distanceAt = [&](const Vec3d& x, int axis, double& slope) {
+        return kernelDistance(xs, cellStart, radius, spec, params, x, spec.cellOf(x), axis, &slope);
+    };
     parallelForLayers(res[2], [&](int k) {
         for (int j = 0; j < res[1]; ++j)
             for (int i = 0; i < res[0]; ++i) {
