@@ -47,6 +47,12 @@ add_library(fabsim_fab
   src/fabsim/fab/ShapeSequence.cc)
 target_link_libraries(fabsim_fab PUBLIC fabsim_core PRIVATE fabsim_warnings)
 
+# Waves and oceans; implements the fab interfaces (docs/ocean.md). The only place for FFTW later.
+add_library(fabsim_ocean
+  src/fabsim/ocean/WaveTrain.cc
+  src/fabsim/ocean/WaveFab.cc)
+target_link_libraries(fabsim_ocean PUBLIC fabsim_core fabsim_fab PRIVATE fabsim_warnings)
+
 add_library(fabsim_solver
   src/fabsim/solver/Advection.cc
   src/fabsim/solver/Boundary.cc
@@ -84,7 +90,7 @@ add_library(fabsim_scene
   src/fabsim/scene/Runner.cc
   src/fabsim/scene/Scene.cc
   src/fabsim/scene/ShapeReader.cc)
-target_link_libraries(fabsim_scene PUBLIC fabsim_solver fabsim_io nlohmann_json::nlohmann_json PRIVATE fabsim_warnings)
+target_link_libraries(fabsim_scene PUBLIC fabsim_solver fabsim_io fabsim_ocean nlohmann_json::nlohmann_json PRIVATE fabsim_warnings)
 
 add_executable(fabsim cli/main.cc cli/RunCommand.cc cli/ValidateCommand.cc)
 target_link_libraries(fabsim PRIVATE fabsim_scene CLI11::CLI11 fabsim_warnings)

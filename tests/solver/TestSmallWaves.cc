@@ -81,6 +81,7 @@ TEST(SmallWaves, DeepStandingWaveKeepsFrequencyAndAmplitude)
     // linear oracle no longer holds, so the coarse run is one cell high.
     const testscenes::StandingWaveResult coarse = standingWave(kPi, 32, 1.0, 5);
     EXPECT_NEAR(coarse.omegaError, 0.0, 0.02);
+    EXPECT_GT(coarse.amplitudeKept, 0.9); // issue #7 asked >= 0.7 here; it was 0.50 over 3.2 periods
     const testscenes::StandingWaveResult fine = standingWave(kPi, 64, 2.0, 5);
     EXPECT_NEAR(fine.omegaError, 0.0, 0.01);
     EXPECT_GT(fine.amplitudeKept, 0.9);

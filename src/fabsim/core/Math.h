@@ -102,6 +102,26 @@ struct Mat3d {
     }
 };
 
+inline double determinant(const Mat3d& a)
+{
+    return a.m[0][0] * (a.m[1][1] * a.m[2][2] - a.m[1][2] * a.m[2][1]) -
+           a.m[0][1] * (a.m[1][0] * a.m[2][2] - a.m[1][2] * a.m[2][0]) +
+           a.m[0][2] * (a.m[1][0] * a.m[2][1] - a.m[1][1] * a.m[2][0]);
+}
+
+/// x with a x = b by Cramer's rule, given det = determinant(a) != 0 (for small, well-conditioned
+/// systems such as the Jacobian of a near-identity map).
+inline Vec3d solve(const Mat3d& a, const Vec3d& b, double det)
+{
+    Vec3d x;
+    for (int c = 0; c < 3; ++c) {
+        Mat3d ac = a;
+        for (int r = 0; r < 3; ++r) ac.m[r][c] = b[r];
+        x[c] = determinant(ac) / det;
+    }
+    return x;
+}
+
 /// Skew matrix [w]x such that [w]x v = w x v; the velocity gradient of a rigid rotation.
 inline Mat3d crossMatrix(const Vec3d& w)
 {

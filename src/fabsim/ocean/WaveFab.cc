@@ -1,0 +1,113 @@
+/// @brief Wave FABs: deformed label-space shapes and the wave material velocity.
+#include "fabsim/ocean/WaveFab.h"
+
+#include <cmath>
+
+namespace fabsim::ocean {
+
+namespace {
+
+class WaveMaterial final : public fab::MaterialVelocity {
+public:
+    explicit WaveMaterial(WaveTrainPtr train) : mTrain(std::move(train)) {}
+    Vec3d velocity(const Vec3d& x, double t) const override { return mTrain->velocity(mTrain->label(x, t).label, t); }
+    Vec3d displacement(const Vec3d& x, double t) const override
+    {
+        return x - mTrain->position(mTrain->label(x, t).label, 0.0);
+    }
+    double maxSpeed(const Aabb& region, double) const override
+    {
+        // A point at height z has a label no higher than z + sum a.
+        return mTrain->maxSpeed(region.max[2] + mTrain->amplitudeSum());
+    }
+
+private:
+    WaveTrainPtr mTrain;
+};
+
+/// The deformed shape frozen at t; its velocity is the material's (label-static points).
+class WaveBoundary final : public BoundaryField {
+public:
+    WaveBoundary(WaveTrainPtr train, ShapePtr labelShape, double t) : mShape(train, std::move(labelShape), t), mTrain(train) {}
+    double signedDistance(const Vec3d& x) const override { return mShape.signedDistance(x); }
+    Vec3d velocity(const Vec3d& x) const override { return mTrain->velocity(mShape.labelOf(x), mShape.time()); }
+    Aabb bounds() const override { return mShape.bounds(); }
+    double maxSpeed(const Aabb& region) const override
+    {
+        return mTrain->maxSpeed(region.max[2] + mTrain->amplitudeSum());
+    }
+    bool closesCells() const override { return true; }
+
+private:
+    DeformedShape mShape;
+    WaveTrainPtr mTrain;
+};
+
+class WaveFabShape final : public fab::FabShape {
+public:
+    WaveFabShape(WaveTrainPtr train, ShapePtr labelShape) : mTrain(std::move(train)), mLabelShape(std::move(labelShape)) {}
+    fab::BoundaryPtr at(double t) const override { return std::make_shared<WaveBoundary>(mTrain, mLabelShape, t); }
+    Vec3d velocity(const Vec3d& x, double t) const override { return mTrain->velocity(mTrain->label(x, t).label, t); }
+    bool isStatic() const override { return mTrain->size() == 0; }
+    double maxSpeed(double, double, const Aabb& region) const override
+    {
+        return mTrain->maxSpeed(region.max[2] + mTrain->amplitudeSum());
+    }
+
+private:
+    WaveTrainPtr mTrain;
+    ShapePtr mLabelShape;
+};
+
+} // namespace
+
+fab::MaterialVelocityPtr makeWaveMaterial(WaveTrainPtr train) { return std::make_shared<WaveMaterial>(std::move(train)); }
+
+DeformedShape::DeformedShape(WaveTrainPtr train, ShapePtr labelShape, double t)
+    : mTrain(std::move(train)), mLabelShape(std::move(labelShape)), mTime(t)
+{
+}
+
+Vec3d DeformedShape::labelOf(const Vec3d& x) const
+{
+    const WaveTrain::Inversion r = mTrain->label(x, mTime);
+    return r.converged ? r.label : Vec3d(x[0], x[1], std::min(x[2], 0.0));
+}
+
+double DeformedShape::signedDistance(const Vec3d& x) const
+{
+    const WaveTrain::Inversion r = mTrain->label(x, mTime);
+    if (!r.converged) // in the air above a steep trough: outside every shape within h <= 0
+        return std::max(x[2] - mTrain->surfaceHeight(x[0], x[1], mTime), 1e-6);
+    const Vec3d l = r.label;
+    const double d = mLabelShape->signedDistance(l);
+    // grad_x d = J^{-T} grad_l d, so |grad_x d| = |J^{-T} g|; solve J^T y = g.
+    const double h = 1e-4 * std::max(1.0, mTrain->amplitudeSum());
+    Vec3d g;
+    for (int a = 0; a < 3; ++a) {
+        Vec3d lo = l, hi = l;
+        lo[a] -= h;
+        hi[a] += h;
+        g[a] = (mLabelShape->signedDistance(hi) - mLabelShape->signedDistance(lo)) / (2 * h);
+    }
+    const Mat3d jt = mTrain->jacobian(l, mTime).transposed();
+    const double det = determinant(jt);
+    if (!(det > 1e-9)) return d;
+    const Vec3d y = solve(jt, g, det);
+    const double norm = length(y);
+    return norm > 1e-12 ? d / norm : d;
+}
+
+Aabb DeformedShape::bounds() const
+{
+    const Aabb b = mLabelShape->bounds();
+    if (b.isEmpty()) return b;
+    return b.expanded(mTrain->amplitudeSum() * 1.01);
+}
+
+fab::FabShapePtr makeWaveFabShape(WaveTrainPtr train, ShapePtr labelShape)
+{
+    return std::make_shared<WaveFabShape>(std::move(train), std::move(labelShape));
+}
+
+} // namespace fabsim::ocean

@@ -1,0 +1,49 @@
+/// @brief Wave FABs [SS17 Secs. 5.1, 6.1, Fig. 12]: a shape given in label space, deformed by a
+/// wave train's map at any time, and the train's material velocity, through the FAB interfaces
+/// (fab::FabShape, fab::MaterialVelocity), so the solver never learns about waves.
+///
+/// The label-space shape is what an artist draws on the still sea: the Fig. 12 box clamped to
+/// h <= 0 and eroded, or the cavity of simulated water. Its points move with the material, so
+/// the deformed shape's velocity is the material velocity and the FAB neither emits nor takes
+/// water through its own surface; the window's water is exchanged where material crosses the
+/// shape it leaves (the carried lattice seeds it, `displacement` below).
+#pragma once
+
+#include "fabsim/core/Shape.h"
+#include "fabsim/fab/FabShape.h"
+#include "fabsim/fab/MaterialVelocity.h"
+#include "fabsim/ocean/WaveTrain.h"
+
+#include <memory>
+
+namespace fabsim::ocean {
+
+using WaveTrainPtr = std::shared_ptr<const WaveTrain>;
+
+/// v(x, t) = dX/dt at the label of x; displacement(x, t) = x - X(label, 0) (the lattice the
+/// material set update carries, exact for the map); gradient by central differences.
+fab::MaterialVelocityPtr makeWaveMaterial(WaveTrainPtr train);
+
+/// `labelShape` (signed distance in label coordinates (x0, y0, h), inside h <= 0: the water)
+/// deformed by the map at t. Points with no label (air above a steep trough) are outside.
+/// Distances are first order: the label distance over the norm of its gradient mapped by
+/// J^{-T}; exact on the zero level, which is all that decides inside and outside.
+class DeformedShape final : public Shape {
+public:
+    DeformedShape(WaveTrainPtr train, ShapePtr labelShape, double t);
+    double signedDistance(const Vec3d& x) const override;
+    Aabb bounds() const override;
+    /// The label of x at this shape's time (Newton; `x` itself if it does not converge).
+    Vec3d labelOf(const Vec3d& x) const;
+    double time() const { return mTime; }
+
+private:
+    WaveTrainPtr mTrain;
+    ShapePtr mLabelShape;
+    double mTime;
+};
+
+/// The FAB shape: `labelShape` deformed at every substep time.
+fab::FabShapePtr makeWaveFabShape(WaveTrainPtr train, ShapePtr labelShape);
+
+} // namespace fabsim::ocean

@@ -1,0 +1,180 @@
+/// @brief Stokes wave trains: the Lagrangian map, its derivatives and its inverse.
+#include "fabsim/ocean/WaveTrain.h"
+
+#include "fabsim/core/Error.h"
+
+#include <cmath>
+#include <cstdio>
+
+namespace fabsim::ocean {
+
+double dispersionOmega(double k, double depth, double g)
+{
+    return std::sqrt(g * k * (std::isfinite(depth) ? std::tanh(k * depth) : 1.0));
+}
+
+double dispersionSlope(double k, double depth, double g)
+{
+    const double omega = dispersionOmega(k, depth, g);
+    if (!std::isfinite(depth)) return g / (2.0 * omega);
+    const double th = std::tanh(k * depth);
+    return g * (th + k * depth * (1.0 - th * th)) / (2.0 * omega); // [ocean-waves Sec. 1.1]
+}
+
+WaveTrain::WaveTrain(std::vector<StokesWave> waves, double depth, double gravity, bool allowBreaking)
+    : mWaves(std::move(waves)), mDepth(depth), mGravity(gravity)
+{
+    if (!(depth > 0.0)) throw InputError("depth", "must be positive (infinity for deep water)");
+    for (size_t i = 0; i < mWaves.size(); ++i) {
+        const StokesWave& w = mWaves[i];
+        const std::string where = "waves[" + std::to_string(i) + "]";
+        if (!(w.wavelength > 0.0)) throw InputError(where + ".wavelength", "must be positive");
+        if (!(w.amplitude >= 0.0)) throw InputError(where + ".amplitude", "must be zero or positive");
+        Vec3d d(w.direction[0], w.direction[1], 0.0);
+        if (length(d) == 0.0) throw InputError(where + ".direction", "needs a horizontal component");
+        const double steepness = w.amplitude / w.wavelength;
+        if (steepness >= kSteepnessLimit && !allowBreaking) {
+            char message[256];
+            std::snprintf(message, sizeof(message),
+                          "a / lambda = %.4f / %.4f = %.4f reaches the steepness limit %.3f [SS17 eq. 2]; lower "
+                          "the amplitude below %.4f m or lengthen the wave (or allow breaking)",
+                          w.amplitude, w.wavelength, steepness, kSteepnessLimit, kSteepnessLimit * w.wavelength);
+            throw InputError(where + ".amplitude", message);
+        }
+        mDir.push_back(normalized(d));
+        mK.push_back(2.0 * kPi / w.wavelength);
+        mOmega.push_back(dispersionOmega(mK.back(), depth, gravity));
+        mAmplitudeSum += w.amplitude;
+    }
+}
+
+void WaveTrain::depthFactors(size_t i, double h, double& c, double& s) const
+{
+    // cosh(k(h+d)) / sinh(kd) = (e^{kh} + e^{-k(h+2d)}) / (1 - e^{-2kd}), and sinh with a minus:
+    // no overflow for large k d, and e^{kh} exactly in deep water.
+    const double k = mK[i];
+    const double e = std::exp(k * h);
+    if (!std::isfinite(mDepth)) {
+        c = s = e;
+        return;
+    }
+    const double reflected = std::exp(-k * (h + 2.0 * mDepth));
+    const double denominator = -std::expm1(-2.0 * k * mDepth);
+    c = (e + reflected) / denominator;
+    s = (e - reflected) / denominator;
+}
+
+Vec3d WaveTrain::position(const Vec3d& l, double t) const
+{
+    Vec3d x = l;
+    for (size_t i = 0; i < mWaves.size(); ++i) {
+        double c, s;
+        depthFactors(i, l[2], c, s);
+        const double theta = mK[i] * (mDir[i][0] * l[0] + mDir[i][1] * l[1]) - mOmega[i] * t + mWaves[i].phase;
+        const double a = mWaves[i].amplitude;
+        const double horizontal = -a * c * std::sin(theta);
+        x[0] += horizontal * mDir[i][0];
+        x[1] += horizontal * mDir[i][1];
+        x[2] += a * s * std::cos(theta);
+    }
+    return x;
+}
+
+Vec3d WaveTrain::velocity(const Vec3d& l, double t) const
+{
+    Vec3d v(0.0);
+    for (size_t i = 0; i < mWaves.size(); ++i) {
+        double c, s;
+        depthFactors(i, l[2], c, s);
+        const double theta = mK[i] * (mDir[i][0] * l[0] + mDir[i][1] * l[1]) - mOmega[i] * t + mWaves[i].phase;
+        const double aw = mWaves[i].amplitude * mOmega[i];
+        const double horizontal = aw * c * std::cos(theta);
+        v[0] += horizontal * mDir[i][0];
+        v[1] += horizontal * mDir[i][1];
+        v[2] += aw * s * std::sin(theta);
+    }
+    return v;
+}
+
+Mat3d WaveTrain::jacobian(const Vec3d& l, double t) const
+{
+    Mat3d j = Mat3d::identity();
+    for (size_t i = 0; i < mWaves.size(); ++i) {
+        double c, s;
+        depthFactors(i, l[2], c, s);
+        const double k = mK[i], a = mWaves[i].amplitude;
+        const Vec3d& n = mDir[i];
+        const double theta = k * (n[0] * l[0] + n[1] * l[1]) - mOmega[i] * t + mWaves[i].phase;
+        const double sn = std::sin(theta), cs = std::cos(theta);
+        // d theta / d x0 = k n, dC / dh = k S, dS / dh = k C.
+        for (int r = 0; r < 2; ++r) {
+            for (int q = 0; q < 2; ++q) j.m[r][q] -= a * c * cs * k * n[r] * n[q];
+            j.m[r][2] -= a * k * s * sn * n[r];
+        }
+        for (int q = 0; q < 2; ++q) j.m[2][q] -= a * s * sn * k * n[q];
+        j.m[2][2] += a * k * c * cs;
+    }
+    return j;
+}
+
+WaveTrain::Inversion WaveTrain::label(const Vec3d& x, double t, double tolerance) const
+{
+    // Newton from l = x with backtracking: a full step near a steep crest can overshoot into
+    // labels high above the surface, where e^{kh} makes the map fold.
+    Inversion r;
+    r.label = x;
+    Vec3d residual = position(r.label, t) - x;
+    for (r.iterations = 0; r.iterations < 50; ++r.iterations) {
+        const double size = length(residual);
+        if (size <= tolerance) {
+            r.converged = true;
+            return r;
+        }
+        const Mat3d j = jacobian(r.label, t);
+        const double det = determinant(j);
+        if (!(det > 1e-6)) return r; // the map folds here: no unique label
+        const Vec3d step = solve(j, residual, det);
+        double scale = 1.0;
+        for (int halving = 0; halving < 12; ++halving, scale *= 0.5) {
+            const Vec3d candidate = r.label - step * scale;
+            const Vec3d next = position(candidate, t) - x;
+            if (length(next) < size && determinant(jacobian(candidate, t)) > 1e-6) {
+                r.label = candidate;
+                residual = next;
+                break;
+            }
+        }
+        if (scale < 1e-3) return r; // no descent: give up rather than wander
+    }
+    return r;
+}
+
+double WaveTrain::surfaceHeight(double x, double y, double t) const
+{
+    // Newton on the horizontal map at h = 0 (Kepler's equation for one wave).
+    double x0 = x, y0 = y;
+    for (int it = 0; it < 50; ++it) {
+        const Vec3d p = position({x0, y0, 0.0}, t);
+        const double rx = p[0] - x, ry = p[1] - y;
+        if (std::hypot(rx, ry) < 1e-12) break;
+        const Mat3d j = jacobian({x0, y0, 0.0}, t);
+        const double det = j.m[0][0] * j.m[1][1] - j.m[0][1] * j.m[1][0];
+        if (!(det > 1e-9)) break;
+        x0 -= (j.m[1][1] * rx - j.m[0][1] * ry) / det;
+        y0 -= (-j.m[1][0] * rx + j.m[0][0] * ry) / det;
+    }
+    return position({x0, y0, 0.0}, t)[2];
+}
+
+double WaveTrain::maxSpeed(double hMax) const
+{
+    double speed = 0.0;
+    for (size_t i = 0; i < mWaves.size(); ++i) {
+        double c, s;
+        depthFactors(i, std::isfinite(mDepth) ? std::max(hMax, -mDepth) : hMax, c, s);
+        speed += mWaves[i].amplitude * mOmega[i] * c; // C >= S, so |(C cos, S sin)| <= C
+    }
+    return speed;
+}
+
+} // namespace fabsim::ocean

@@ -1,0 +1,88 @@
+/// @brief Stokes waves as a Lagrangian map [SS17 Sec. 5.1, eqs. 1-4], in any horizontal
+/// direction and phase, in deep or finite water, superposed.
+///
+/// Conventions (docs/ocean.md, ../shared/reference/ocean-waves.md Sec. 0): z up, still water at
+/// z = 0, label l = (x0, y0, h) with h <= 0 the rest depth, phase theta = k (khat . x0) - omega t
+/// + phase, so a wave travels along +khat. A label moves to
+///     X(l, t) = x0 - sum_i a_i C_i(h) sin(theta_i) khat_i,   Z(l, t) = h + sum_i a_i S_i(h) cos(theta_i),
+/// with C = cosh(k(h + d)) / sinh(k d) and S = sinh(k(h + d)) / sinh(k d) over a bed at depth d
+/// (both e^{k h} in deep water): eq. (4) of [SS17] with the finite-depth orbits of linear
+/// theory [Dean & Dalrymple, Sec. 4]. omega^2 = g k tanh(k d). The map's time derivative is the
+/// material velocity; its inverse gives the label of an Eulerian point (Newton on the analytic
+/// Jacobian), so velocities can be sampled at grid points. Immutable and thread-safe.
+#pragma once
+
+#include "fabsim/core/Math.h"
+
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace fabsim::ocean {
+
+/// omega(k) for gravity waves over depth d (infinite: deep water), rad/s [ocean-waves Sec. 1.1].
+double dispersionOmega(double k, double depth, double g);
+/// d omega / d k, with sech^2 evaluated as 1 - tanh^2 so that nothing overflows.
+double dispersionSlope(double k, double depth, double g);
+
+/// One wave of the train.
+struct StokesWave {
+    Vec3d direction{1.0, 0.0, 0.0}; ///< horizontal travel direction (normalised, z ignored)
+    double amplitude = 0.0;          ///< a (m): crest height above the label level
+    double wavelength = 1.0;         ///< lambda (m)
+    double phase = 0.0;              ///< rad, added to k (khat . x0) - omega t
+};
+
+/// The steepest a / lambda that [SS17 eq. 2] allows (Michell's limit with a margin).
+constexpr double kSteepnessLimit = 0.069;
+
+class WaveTrain {
+public:
+    /// `depth` = infinity for deep water. Throws InputError ("waves[i]") when a / lambda
+    /// reaches kSteepnessLimit, unless `allowBreaking` (breaking waves exceed it on purpose).
+    WaveTrain(std::vector<StokesWave> waves, double depth = std::numeric_limits<double>::infinity(),
+              double gravity = 9.81, bool allowBreaking = false);
+
+    size_t size() const { return mWaves.size(); }
+    double depth() const { return mDepth; }
+    double omega(size_t i) const { return mOmega[i]; }
+    double wavenumber(size_t i) const { return mK[i]; }
+    const StokesWave& wave(size_t i) const { return mWaves[i]; }
+    /// Sum of the amplitudes: no point of the surface is further than this from z = 0.
+    double amplitudeSum() const { return mAmplitudeSum; }
+
+    /// Where label l is at time t.
+    Vec3d position(const Vec3d& label, double t) const;
+    /// d position / dt at fixed label: the material velocity of the label.
+    Vec3d velocity(const Vec3d& label, double t) const;
+    /// d position / d label.
+    Mat3d jacobian(const Vec3d& label, double t) const;
+
+    struct Inversion {
+        Vec3d label;
+        int iterations = 0;
+        bool converged = false; ///< false also where the map folds (det J <= 0)
+    };
+    /// The label whose position at t is x: Newton from l = x, to `tolerance` (m). Every point in
+    /// the water has one; a point in the air above a steep trough may have none (the h > 0 label
+    /// surfaces fold first), and then `converged` is false.
+    Inversion label(const Vec3d& x, double t, double tolerance = 1e-10) const;
+
+    /// Free-surface height at horizontal (x, y): Z of the h = 0 label whose horizontal position
+    /// is (x, y) (the procedural surface that probes compare against).
+    double surfaceHeight(double x, double y, double t) const;
+
+    /// Upper bound of the material speed for labels with h <= hMax.
+    double maxSpeed(double hMax) const;
+
+private:
+    /// C_i(h) and S_i(h), stable for any k d (and deep water).
+    void depthFactors(size_t i, double h, double& c, double& s) const;
+
+    std::vector<StokesWave> mWaves;
+    std::vector<double> mK, mOmega;
+    std::vector<Vec3d> mDir;
+    double mDepth, mGravity, mAmplitudeSum = 0.0;
+};
+
+} // namespace fabsim::ocean

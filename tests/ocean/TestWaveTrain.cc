@@ -1,0 +1,162 @@
+/// @brief Oracles for the Stokes wave map (../shared/reference/ocean-waves.md Sec. 5: O1, O7,
+/// O8, O10, O14), off the grid axes and in finite depth.
+#include "fabsim/core/Error.h"
+#include "fabsim/ocean/WaveTrain.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+using namespace fabsim;
+using namespace fabsim::ocean;
+
+namespace {
+
+constexpr double kDeep = std::numeric_limits<double>::infinity();
+
+StokesWave wave(double amplitude, double wavelength, double degrees, double phase = 0.0)
+{
+    const double r = degrees * kPi / 180.0;
+    return {{std::cos(r), std::sin(r), 0.0}, amplitude, wavelength, phase};
+}
+
+} // namespace
+
+TEST(WaveTrain, DispersionMatchesClosedFormsAndLimits)
+{
+    // O1: omega^2 = g k tanh(k d); d omega / d k against a central difference.
+    for (double depth : {0.05, 1.0, 10.0, kDeep})
+        for (double k : {0.5, 2.0, 6.0}) {
+            const double w = dispersionOmega(k, depth, 9.81);
+            EXPECT_NEAR(w * w, 9.81 * k * (std::isfinite(depth) ? std::tanh(k * depth) : 1.0), 1e-12 * w * w);
+            const double h = 1e-5 * k;
+            const double fd = (dispersionOmega(k + h, depth, 9.81) - dispersionOmega(k - h, depth, 9.81)) / (2 * h);
+            EXPECT_NEAR(dispersionSlope(k, depth, 9.81), fd, 1e-8 * std::abs(fd));
+        }
+    EXPECT_NEAR(dispersionOmega(1.0, 11.0, 9.81) / std::sqrt(9.81), 1.0, 1e-9);       // deep
+    EXPECT_NEAR(dispersionOmega(1.0, 0.005, 9.81) / std::sqrt(9.81 * 0.005), 1.0, 1e-5); // shallow: k sqrt(g d)
+}
+
+TEST(WaveTrain, SteepnessOverTheLimitIsAnInputErrorWithTheNumbers)
+{
+    try {
+        WaveTrain({wave(0.01, 1.0, 0.0), wave(0.07, 1.0, 30.0)});
+        FAIL() << "a / lambda = 0.07 must be refused";
+    } catch (const InputError& e) {
+        EXPECT_EQ(e.path(), "waves[1].amplitude");
+        EXPECT_NE(std::string(e.what()).find("0.0700"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("0.069"), std::string::npos) << e.what();
+    } catch (...) {
+        FAIL() << "wrong exception";
+    }
+    EXPECT_NO_THROW(WaveTrain({wave(0.07, 1.0, 0.0)}, kDeep, 9.81, true)); // breaking asked for
+    EXPECT_THROW(WaveTrain({wave(0.01, -1.0, 0.0)}), InputError);
+    EXPECT_THROW(WaveTrain({wave(0.01, 1.0, 0.0)}, -2.0), InputError);
+}
+
+TEST(WaveTrain, VelocityAndJacobianAreTheMapsDerivatives)
+{
+    // Three waves off the axes over finite depth: dX/dt and dX/dl against central differences.
+    const WaveTrain train({wave(0.03, 1.3, 20.0, 0.4), wave(0.02, 0.7, 115.0, 1.0), wave(0.01, 0.45, -60.0, 2.0)}, 0.8);
+    for (const Vec3d l : {Vec3d(0.1, 0.2, -0.05), Vec3d(-1.3, 0.7, -0.4), Vec3d(2.0, -0.3, 0.0)})
+        for (double t : {0.0, 0.37, 3.1}) {
+            const double dt = 1e-6;
+            const Vec3d fd = (train.position(l, t + dt) - train.position(l, t - dt)) / (2 * dt);
+            EXPECT_LT(length(train.velocity(l, t) - fd), 1e-8);
+            const Mat3d j = train.jacobian(l, t);
+            for (int c = 0; c < 3; ++c) {
+                Vec3d lo = l, hi = l;
+                lo[c] -= 1e-6;
+                hi[c] += 1e-6;
+                const Vec3d col = (train.position(hi, t) - train.position(lo, t)) / 2e-6;
+                for (int r = 0; r < 3; ++r) EXPECT_NEAR(j.m[r][c], col[r], 1e-8);
+            }
+        }
+}
+
+TEST(WaveTrain, DeepWaveJacobianIsConstantInTime)
+{
+    // O8: det dX/dl = 1 - (k a e^{kh})^2 for one deep wave, at every t (incompressible).
+    const double a = 0.05, lambda = 1.0, k = 2 * kPi / lambda;
+    const WaveTrain train({wave(a, lambda, 37.0)});
+    for (double h : {0.0, -0.1, -0.5})
+        for (double t : {0.0, 0.3, 1.7, 12.0}) {
+            const double r = k * a * std::exp(k * h);
+            EXPECT_NEAR(determinant(train.jacobian({0.3, -0.2, h}, t)), 1 - r * r, 1e-12);
+        }
+}
+
+TEST(WaveTrain, FiniteDepthOrbitsHaveTheLinearSemiAxes)
+{
+    // O7 (finite depth): horizontal a cosh(k(h+d))/sinh(kd), vertical a sinh(k(h+d))/sinh(kd).
+    const double a = 0.02, lambda = 2.0, k = 2 * kPi / lambda, d = 0.5;
+    const WaveTrain train({wave(a, lambda, 0.0)}, d);
+    for (double h : {0.0, -0.25, -0.5}) {
+        double horizontal = 0, vertical = 0;
+        const Vec3d l(0.3, 0.0, h);
+        for (int s = 0; s < 400; ++s) {
+            const Vec3d x = train.position(l, s * (2 * kPi / train.omega(0)) / 400) - l;
+            horizontal = std::max(horizontal, std::abs(x[0]));
+            vertical = std::max(vertical, std::abs(x[2]));
+        }
+        EXPECT_NEAR(horizontal, a * std::cosh(k * (h + d)) / std::sinh(k * d), 1e-6 * a);
+        EXPECT_NEAR(vertical, a * std::sinh(k * (h + d)) / std::sinh(k * d), 1e-6 * a + 1e-15);
+    }
+}
+
+TEST(WaveTrain, InverseMapRoundTripsAndDetectsFolding)
+{
+    // O14: forward(inverse(x)) = x to 1e-9 L with bounded iterations for k a up to 0.43.
+    const double lambda = 1.0;
+    const WaveTrain train({wave(0.43 / (2 * kPi), lambda, 25.0), wave(0.004, 0.3, 140.0, 0.5)});
+    int worst = 0;
+    for (int n = 0; n < 200; ++n) {
+        // Points in the water (labels h <= 0): in the air above a steep trough no label exists,
+        // the h > 0 label surfaces fold before they get there.
+        Vec3d x(std::fmod(n * 0.618, 2.0), std::fmod(n * 0.377, 1.0), 0.0);
+        x[2] = train.surfaceHeight(x[0], x[1], 0.7) - 0.3 * std::fmod(n * 0.123, 1.0) - 1e-4;
+        const WaveTrain::Inversion r = train.label(x, 0.7);
+        ASSERT_TRUE(r.converged) << n;
+        EXPECT_LT(length(train.position(r.label, 0.7) - x), 1e-9 * lambda);
+        worst = std::max(worst, r.iterations);
+    }
+    EXPECT_LE(worst, 12);
+    // Past the cusp (k a = 1.3) the map folds: no silent garbage.
+    const WaveTrain folded({wave(1.3 / (2 * kPi), lambda, 0.0)}, kDeep, 9.81, true);
+    int refused = 0;
+    for (int n = 0; n < 50; ++n) refused += !folded.label({n * 0.02, 0.0, 0.0}, 0.0).converged;
+    EXPECT_GT(refused, 0);
+}
+
+TEST(WaveTrain, TrochoidSurfaceHasTheStokesProfileAndTravelsAlongItsDirection)
+{
+    // O10: mean level -k a^2 / 2 and first harmonic a (1 - 3/8 (ka)^2), error O((ka)^4); the
+    // profile moves at c along khat (a direction off the axes).
+    const double lambda = 1.0, k = 2 * kPi / lambda;
+    double previous = 0;
+    for (double ka : {0.2, 0.1}) {
+        const double a = ka / k;
+        const WaveTrain train({wave(a, lambda, 0.0)});
+        const int n = 256;
+        double mean = 0, first = 0;
+        for (int i = 0; i < n; ++i) {
+            const double x = lambda * i / n, eta = train.surfaceHeight(x, 0.0, 0.0);
+            mean += eta / n;
+            first += 2 * eta * std::cos(k * x) / n;
+        }
+        const double error = std::abs(mean + k * a * a / 2) / a + std::abs(first - a * (1 - 3.0 / 8 * ka * ka)) / a;
+        EXPECT_LT(error, 2 * std::pow(ka, 4));
+        if (previous > 0) {
+            EXPECT_LT(error, previous / 8); // O(eps^4): about 16x per halving
+        }
+        previous = error;
+    }
+    const WaveTrain oblique({wave(0.02, lambda, 30.0)});
+    const double c = oblique.omega(0) / oblique.wavenumber(0), t = 0.83;
+    const Vec3d khat(std::cos(kPi / 6), std::sin(kPi / 6), 0.0);
+    for (double s : {0.0, 0.21, 0.6}) {
+        const Vec3d x0 = Vec3d(0.1, 0.4, 0.0) + Vec3d(-khat[1], khat[0], 0.0) * s;
+        const Vec3d x1 = x0 + khat * (c * t);
+        EXPECT_NEAR(oblique.surfaceHeight(x1[0], x1[1], t), oblique.surfaceHeight(x0[0], x0[1], 0.0), 1e-10);
+    }
+}
