@@ -68,6 +68,7 @@ target_link_libraries(fabsim_solver PUBLIC fabsim_core fabsim_fab fabsim_io PRIV
 add_library(fabsim_io
   src/fabsim/io/AtomicFile.cc
   src/fabsim/io/MeshIo.cc
+  src/fabsim/io/ParticleAttributes.cc
   src/fabsim/io/Ply.cc
   src/fabsim/io/Png.cc
   src/fabsim/io/Preview.cc

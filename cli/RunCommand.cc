@@ -60,7 +60,9 @@ int runCommand(const RunArgs& args)
     std::unique_ptr<tbb::global_control> threads;
     if (args.threads > 0)
         threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(args.threads));
-    const scene::Scene s = scene::loadSceneFile(args.scene);
+    scene::SceneOverrides overrides;
+    if (!args.upAxis.empty()) overrides.upAxis = io::parseUpAxis(args.upAxis);
+    const scene::Scene s = scene::loadSceneFile(args.scene, overrides);
     for (const std::string& w : s.warnings) std::fprintf(stderr, "fabsim: warning: %s\n", w.c_str());
     const GridSpec& g = s.params.grid;
     const int frames = args.frames >= 0 ? args.frames : s.frames;
@@ -97,6 +99,11 @@ int runCommand(const RunArgs& args)
     if (!files.empty()) std::printf("  frames:   %s\n", files.c_str());
     if (out.fabsVdb && !s.fabs.empty()) std::printf("  FABs:     %s/fabs/fabs.####.vdb (one level set per FAB)\n", d.c_str());
     if (out.preview) std::printf("  previews: %s/preview/preview.####.png\n", d.c_str());
+    const io::OutputFrames fileFrames = io::outputFrames(out.upAxis);
+    std::printf("  up axis:  %s (%s): VDB %s-up, PLY %s-up, OBJ %s-up\n", std::string(io::upAxisName(out.upAxis)).c_str(),
+                out.upAxis == io::UpAxis::Z ? "Blender" : "Houdini, Maya",
+                std::string(io::upAxisName(fileFrames.vdb)).c_str(), std::string(io::upAxisName(fileFrames.ply)).c_str(),
+                std::string(io::upAxisName(fileFrames.obj)).c_str());
     std::printf("  stats:    %s/stats.jsonl, %s/summary.json%s\n", d.c_str(), d.c_str(),
                 s.probes.empty() ? "" : (", " + d + "/probes.csv").c_str());
     return r.interrupted ? 130 : 0;

@@ -7,9 +7,11 @@
 
 namespace fabsim::cli {
 
-int validateCommand(const std::string& path)
+int validateCommand(const std::string& path, const std::string& upAxis)
 {
-    const scene::Scene s = scene::loadSceneFile(path);
+    scene::SceneOverrides overrides;
+    if (!upAxis.empty()) overrides.upAxis = io::parseUpAxis(upAxis);
+    const scene::Scene s = scene::loadSceneFile(path, overrides);
     for (const std::string& w : s.warnings) std::fprintf(stderr, "fabsim: warning: %s\n", w.c_str());
     const GridSpec& g = s.params.grid;
     std::fprintf(stderr, "%s: ok (%d x %d x %d cells, dx = %g m, %d frames at %g fps)\n", path.c_str(), g.resolution[0],

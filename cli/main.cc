@@ -19,9 +19,13 @@ int main(int argc, char** argv)
     runCmd->add_option("--frames,-f", run.frames, "Number of frames (default: the scene's time.frames)")->check(CLI::Range(0, 1000000));
     runCmd->add_option("--threads,-j", run.threads, "Worker threads (default: all cores)")->check(CLI::Range(1, 1024));
     runCmd->add_flag("--quiet,-q", run.quiet, "No progress bar");
-    std::string validateScene;
+    const char* upAxisHelp = "Up axis of written and read files, overriding the scene's output.up_axis: "
+                             "z (Blender, the default) or y (Houdini, Maya)";
+    runCmd->add_option("--up-axis", run.upAxis, upAxisHelp)->check(CLI::IsMember({"z", "y"}));
+    std::string validateScene, validateUpAxis;
     CLI::App* validateCmd = app.add_subcommand("validate", "Check a scene file and print it with all defaults filled in");
     validateCmd->add_option("scene", validateScene, "Scene file")->required()->check(CLI::ExistingFile);
+    validateCmd->add_option("--up-axis", validateUpAxis, upAxisHelp)->check(CLI::IsMember({"z", "y"}));
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
@@ -29,7 +33,7 @@ int main(int argc, char** argv)
     }
     try {
         if (*runCmd) return fabsim::cli::runCommand(run);
-        if (*validateCmd) return fabsim::cli::validateCommand(validateScene);
+        if (*validateCmd) return fabsim::cli::validateCommand(validateScene, validateUpAxis);
     } catch (const fabsim::InputError& e) {
         std::fprintf(stderr, "fabsim: error: %s\n", e.what());
         return 2;

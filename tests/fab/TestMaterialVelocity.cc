@@ -173,8 +173,8 @@ TEST(MaterialVelocity, ParticlesFromPlyAndVdbPointsThroughTheSceneFile)
                 x.push_back({xx, y, z});
                 v.push_back(swirl({xx, y, z}));
             }
-    io::writeParticlesPly(dir / "vel.ply", x, v);
-    io::writeParticlesVdb(dir / "vel.vdb", x, v, kDx);
+    io::writeParticlesPly(dir / "vel.ply", {x, v});
+    io::writeParticlesVdb(dir / "vel.vdb", {x, v}, kDx);
     for (const char* file : {"vel.ply", "vel.vdb"}) {
         const auto m = scene::parseScene(sceneWithMaterial({{"type", "particles"}, {"file", file}}), dir).fabs.at(0).material;
         const double error = worstRelativeError(*m);
@@ -211,7 +211,8 @@ TEST(MaterialVelocity, BadVelocityInputIsRejectedWithTheJsonPath)
     const auto dir = freshDir("vel_bad");
     io::writeLevelSetVdb(dir / "sdf.vdb", *makeSphere(Vec3d(0.5), 0.2), {Vec3d(0.2), Vec3d(0.8)}, kDx);
     io::writeVectorGridVdb(dir / "vel.vdb", swirl, {Vec3d(0.2), Vec3d(0.8)}, kDx, "vel");
-    io::writeParticlesVdb(dir / "points.vdb", {Vec3d(0.5)}, {Vec3d(1, 0, 0)}, kDx);
+    const std::vector<Vec3d> point{Vec3d(0.5)}, velocity{Vec3d(1, 0, 0)};
+    io::writeParticlesVdb(dir / "points.vdb", {point, velocity}, kDx);
     std::ofstream(dir / "novel.ply") << "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
                                         "property float z\nend_header\n0.5 0.5 0.5\n";
     std::ofstream(dir / "short.ply") << "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"

@@ -43,6 +43,7 @@ struct Vec3 {
 
 using Vec3d = Vec3<double>;
 using Vec3i = Vec3<int>;
+using Vec3f = Vec3<float>;
 
 template <typename T> constexpr T dot(const Vec3<T>& a, const Vec3<T>& b)
 {

@@ -6,6 +6,8 @@
 
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
+
 namespace fabsim {
 
 void Particles::setHasAffine(bool on)
@@ -19,6 +21,9 @@ void Particles::reserve(size_t n)
 {
     mPosition.reserve(n);
     mVelocity.reserve(n);
+    mId.reserve(n);
+    mBirth.reserve(n);
+    mFab.reserve(n);
     if (mHasAffine) mAffine.reserve(n);
 }
 
@@ -27,12 +32,18 @@ void Particles::clear()
     mPosition.clear();
     mVelocity.clear();
     mAffine.clear();
+    mId.clear();
+    mBirth.clear();
+    mFab.clear();
 }
 
-void Particles::append(const Vec3d& x, const Vec3d& v, const Mat3d& c)
+void Particles::append(const Vec3d& x, const Vec3d& v, const Mat3d& c, const ParticleOrigin& origin)
 {
     mPosition.push_back(x);
     mVelocity.push_back(v);
+    mId.push_back(mNextId++);
+    mBirth.push_back(origin.birthTime);
+    mFab.push_back(origin.fab);
     if (mHasAffine) mAffine.push_back(c);
 }
 
@@ -40,6 +51,10 @@ void Particles::append(const Particles& other)
 {
     mPosition.insert(mPosition.end(), other.mPosition.begin(), other.mPosition.end());
     mVelocity.insert(mVelocity.end(), other.mVelocity.begin(), other.mVelocity.end());
+    mId.insert(mId.end(), other.mId.begin(), other.mId.end());
+    mBirth.insert(mBirth.end(), other.mBirth.begin(), other.mBirth.end());
+    mFab.insert(mFab.end(), other.mFab.begin(), other.mFab.end());
+    mNextId = std::max(mNextId, other.mNextId);
     if (!mHasAffine) return;
     if (other.mHasAffine) mAffine.insert(mAffine.end(), other.mAffine.begin(), other.mAffine.end());
     else mAffine.resize(mPosition.size());
@@ -53,6 +68,9 @@ size_t Particles::removeFlagged(const std::vector<uint8_t>& flags)
         if (out != n) {
             mPosition[out] = mPosition[n];
             mVelocity[out] = mVelocity[n];
+            mId[out] = mId[n];
+            mBirth[out] = mBirth[n];
+            mFab[out] = mFab[n];
             if (mHasAffine) mAffine[out] = mAffine[n];
         }
         ++out;
@@ -60,6 +78,9 @@ size_t Particles::removeFlagged(const std::vector<uint8_t>& flags)
     const size_t removed = mPosition.size() - out;
     mPosition.resize(out);
     mVelocity.resize(out);
+    mId.resize(out);
+    mBirth.resize(out);
+    mFab.resize(out);
     if (mHasAffine) mAffine.resize(out);
     return removed;
 }
@@ -100,6 +121,9 @@ void Particles::sortByCell(const GridSpec& spec, std::vector<uint32_t>& cellStar
     }
     applyOrder(mPosition, mOrder, mScratchVec);
     applyOrder(mVelocity, mOrder, mScratchVec);
+    applyOrder(mId, mOrder, mScratchId);
+    applyOrder(mBirth, mOrder, mScratchBirth);
+    applyOrder(mFab, mOrder, mScratchFab);
     if (mHasAffine) applyOrder(mAffine, mOrder, mScratchMat);
 }
 

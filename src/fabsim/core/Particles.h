@@ -4,6 +4,10 @@
 /// (advection reads position and velocity, never the APIC matrix). `sortByCell` reorders all
 /// attributes by cell, z-slowest, which gives particle-to-grid its cache locality and makes a
 /// z-slab of cells a contiguous particle range (used for race-free parallel scatter).
+///
+/// Bookkeeping attributes for outputs travel with every particle through appends, removals and
+/// sorts: a unique `id` (from a counter, in append order, never reused), the birth time (s; age
+/// = time - birth) and the FAB that seeded the particle (index in scene order, -1 for none).
 #pragma once
 
 #include "fabsim/core/MacGrid.h"
@@ -13,6 +17,12 @@
 #include <vector>
 
 namespace fabsim {
+
+/// Where a new particle comes from: its birth time (s) and the seeding FAB (-1: none).
+struct ParticleOrigin {
+    double birthTime = 0.0;
+    int32_t fab = -1;
+};
 
 class Particles {
 public:
@@ -30,10 +40,22 @@ public:
     std::vector<Mat3d>& affine() { return mAffine; }
     const std::vector<Mat3d>& affine() const { return mAffine; }
 
+    /// Unique particle ids (in append order, stable across sorts and removals, never reused).
+    const std::vector<int64_t>& id() const { return mId; }
+    /// Birth times (s): the time the particle was seeded.
+    const std::vector<double>& birthTime() const { return mBirth; }
+    /// The FAB that seeded each particle (index in scene order), -1 for none.
+    const std::vector<int32_t>& sourceFab() const { return mFab; }
+    /// The id the next appended particle gets.
+    int64_t nextId() const { return mNextId; }
+
     void reserve(size_t n);
+    /// Remove every particle; the id counter keeps counting (ids are never reused).
     void clear();
-    void append(const Vec3d& x, const Vec3d& v, const Mat3d& c = Mat3d());
-    /// Append all of `other`'s particles (C is zero when `other` has none).
+    /// Append one particle with the next id.
+    void append(const Vec3d& x, const Vec3d& v, const Mat3d& c = Mat3d(), const ParticleOrigin& origin = {});
+    /// Append all of `other`'s particles with their ids, birth times and FABs (C is zero when
+    /// `other` has none); used for working copies, whose ids are those of the originals.
     void append(const Particles& other);
     /// Remove particles whose flag is non-zero, keeping the order of the rest. Returns count removed.
     size_t removeFlagged(const std::vector<uint8_t>& flags);
@@ -45,11 +67,18 @@ public:
 private:
     std::vector<Vec3d> mPosition, mVelocity;
     std::vector<Mat3d> mAffine;
+    std::vector<int64_t> mId;
+    std::vector<double> mBirth;
+    std::vector<int32_t> mFab;
+    int64_t mNextId = 0;
     bool mHasAffine = false;
     // Scratch for sortByCell, kept between steps so sorting does not allocate.
     std::vector<uint32_t> mCellOf, mOrder, mScratchIndex;
     std::vector<Vec3d> mScratchVec;
     std::vector<Mat3d> mScratchMat;
+    std::vector<int64_t> mScratchId;
+    std::vector<double> mScratchBirth;
+    std::vector<int32_t> mScratchFab;
 };
 
 } // namespace fabsim

@@ -235,7 +235,7 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
         });
         for (size_t l = 0; l < layers.size(); ++l) {
             report.temporary += temporaries[l];
-            for (const Candidate& c : layers[l]) particles.append(c.x, c.v, c.c);
+            for (const Candidate& c : layers[l]) particles.append(c.x, c.v, c.c, {t1, int32_t(fi)});
             report.perFab[fi].seeded += layers[l].size();
         }
     }

@@ -7,6 +7,7 @@
 #include <charconv>
 #include <fstream>
 #include <sstream>
+#include <stdexcept>
 
 namespace fabsim::io {
 
@@ -26,7 +27,7 @@ bool parseIndex(const std::string& token, long vertexCount, uint32_t& out)
 
 } // namespace
 
-TriangleMesh readObj(const std::filesystem::path& path)
+TriangleMesh readObj(const std::filesystem::path& path, UpAxis up)
 {
     std::ifstream in(path);
     if (!in) throw InputError(path.string(), "cannot open the mesh file (check the path; relative paths are relative to the scene file)");
@@ -43,7 +44,7 @@ TriangleMesh readObj(const std::filesystem::path& path)
             Vec3d p;
             if (!(s >> p[0] >> p[1] >> p[2]) || !std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2]))
                 throw InputError(where, "a vertex needs three finite numbers: 'v x y z'");
-            mesh.vertices.push_back(p);
+            mesh.vertices.push_back(fromFile(up, p));
         } else if (tag == "f") {
             std::vector<uint32_t> poly;
             std::string tok;
@@ -64,17 +65,37 @@ TriangleMesh readObj(const std::filesystem::path& path)
 }
 
 void writeObj(const std::filesystem::path& path, const std::vector<Vec3d>& vertices,
-              const std::vector<std::array<uint32_t, 3>>& triangles, const std::vector<std::array<uint32_t, 4>>& quads)
+              const std::vector<std::array<uint32_t, 3>>& triangles, const std::vector<std::array<uint32_t, 4>>& quads,
+              const std::vector<Vec3d>& normals, UpAxis up)
 {
+    if (!normals.empty() && normals.size() != vertices.size())
+        throw std::invalid_argument("writeObj: " + std::to_string(normals.size()) + " normals for " +
+                                    std::to_string(vertices.size()) + " vertices");
     writeFileAtomically(path, [&](std::ostream& out) {
-        out << "# fabsim liquid surface\n";
-        char buf[96];
-        for (const Vec3d& v : vertices) {
-            const int n = std::snprintf(buf, sizeof buf, "v %.6g %.6g %.6g\n", v[0], v[1], v[2]);
+        out << "# fabsim liquid surface, up axis " << upAxisName(up) << "\n";
+        char buf[128];
+        const auto line = [&](const char* tag, const Vec3d& sceneValue, const char* format) {
+            const Vec3d v = toFile(up, sceneValue);
+            const int n = std::snprintf(buf, sizeof buf, format, tag, v[0], v[1], v[2]);
             out.write(buf, n);
+        };
+        for (const Vec3d& v : vertices) line("v", v, "%s %.6g %.6g %.6g\n");
+        for (const Vec3d& v : normals) line("vn", v, "%s %.4f %.4f %.4f\n");
+        const auto index = [&](uint32_t i) {
+            const int n = normals.empty() ? std::snprintf(buf, sizeof buf, " %u", i + 1)
+                                          : std::snprintf(buf, sizeof buf, " %u//%u", i + 1, i + 1);
+            out.write(buf, n);
+        };
+        for (const auto& t : triangles) {
+            out << 'f';
+            for (uint32_t i : t) index(i);
+            out << '\n';
         }
-        for (const auto& t : triangles) out << "f " << t[0] + 1 << ' ' << t[1] + 1 << ' ' << t[2] + 1 << '\n';
-        for (const auto& q : quads) out << "f " << q[0] + 1 << ' ' << q[1] + 1 << ' ' << q[2] + 1 << ' ' << q[3] + 1 << '\n';
+        for (const auto& q : quads) {
+            out << 'f';
+            for (uint32_t i : q) index(i);
+            out << '\n';
+        }
     });
 }
 

@@ -2,6 +2,7 @@
 #pragma once
 
 #include "fabsim/core/Math.h"
+#include "fabsim/io/Orientation.h"
 
 #include <array>
 #include <cstdint>
@@ -15,13 +16,17 @@ struct TriangleMesh {
     std::vector<std::array<uint32_t, 3>> triangles; ///< polygons are fanned into triangles
 };
 
-/// Read vertices (`v`) and faces (`f`, any polygon, `v/vt/vn` and negative indices allowed).
+/// Read vertices (`v`) and faces (`f`, any polygon, `v/vt/vn` and negative indices allowed),
+/// turned from the file's up axis `up` into the scene's z-up frame.
 /// Throws InputError naming the file and line for malformed input, and for empty meshes.
-TriangleMesh readObj(const std::filesystem::path& path);
+TriangleMesh readObj(const std::filesystem::path& path, UpAxis up = UpAxis::Z);
 
-/// Write an OBJ atomically (vertices and 1-based faces; quads kept as quads).
+/// Write an OBJ atomically: scene-frame vertices (and unit vertex normals, `vn`, when `normals`
+/// is not empty: one per vertex) turned into a file whose up axis is `up`, and 1-based faces
+/// (quads kept as quads; `f a//a ...` with normals).
 void writeObj(const std::filesystem::path& path, const std::vector<Vec3d>& vertices,
               const std::vector<std::array<uint32_t, 3>>& triangles,
-              const std::vector<std::array<uint32_t, 4>>& quads = {});
+              const std::vector<std::array<uint32_t, 4>>& quads = {}, const std::vector<Vec3d>& normals = {},
+              UpAxis up = UpAxis::Z);
 
 } // namespace fabsim::io

@@ -4,6 +4,7 @@
 #include "fabsim/core/Error.h"
 #include "fabsim/io/AtomicFile.h"
 
+#include <algorithm>
 #include <array>
 #include <bit>
 #include <cstring>
@@ -14,22 +15,59 @@
 
 namespace fabsim::io {
 
-void writeParticlesPly(const std::filesystem::path& path, const std::vector<Vec3d>& positions,
-                       const std::vector<Vec3d>& velocities)
+namespace {
+
+template <typename T>
+char* put(char* at, T value)
+{
+    std::memcpy(at, &value, sizeof(T));
+    return at + sizeof(T);
+}
+
+} // namespace
+
+void writeParticlesPly(const std::filesystem::path& path, const ParticleAttributes& particles, UpAxis up)
 {
     static_assert(std::endian::native == std::endian::little, "PLY writer assumes a little-endian host");
+    particles.checkSizes();
+    const size_t count = particles.position.size();
+    const bool narrowIds = particles.idsFitInt32();
+    std::string header = "ply\nformat binary_little_endian 1.0\ncomment fabsim particles, up axis " +
+                         std::string(upAxisName(up)) + "\nelement vertex " + std::to_string(count) + "\n" +
+                         "property float x\nproperty float y\nproperty float z\n" +
+                         "property float vx\nproperty float vy\nproperty float vz\n";
+    size_t rowBytes = 6 * sizeof(float);
+    const auto property = [&](bool on, const char* type, const char* name, size_t bytes) {
+        if (!on) return;
+        header += std::string("property ") + type + " " + name + "\n";
+        rowBytes += bytes;
+    };
+    property(!particles.id.empty(), narrowIds ? "int" : "double", "id", narrowIds ? 4 : 8);
+    property(!particles.age.empty(), "float", "age", 4);
+    property(!particles.fab.empty(), "int", "fab", 4);
+    property(!particles.speed.empty(), "float", "speed", 4);
+    property(!particles.vorticity.empty(), "float", "vorticity", 4);
+    header += "end_header\n";
     writeFileAtomically(path, [&](std::ostream& out) {
-        out << "ply\nformat binary_little_endian 1.0\ncomment fabsim particles\n"
-            << "element vertex " << positions.size() << "\n"
-            << "property float x\nproperty float y\nproperty float z\n"
-            << "property float vx\nproperty float vy\nproperty float vz\nend_header\n";
-        std::vector<float> row(6);
-        for (size_t n = 0; n < positions.size(); ++n) {
-            for (int a = 0; a < 3; ++a) {
-                row[size_t(a)] = float(positions[n][a]);
-                row[size_t(a) + 3] = n < velocities.size() ? float(velocities[n][a]) : 0.f;
+        out << header;
+        // Rows go out in blocks of a fixed size (one buffer for the whole file).
+        constexpr size_t kBlockRows = 16384;
+        std::vector<char> block(std::min(count, kBlockRows) * rowBytes);
+        for (size_t begin = 0; begin < count; begin += kBlockRows) {
+            const size_t end = std::min(count, begin + kBlockRows);
+            char* at = block.data();
+            for (size_t n = begin; n < end; ++n) {
+                const Vec3d x = toFile(up, particles.position[n]), v = toFile(up, particles.velocity[n]);
+                for (int a = 0; a < 3; ++a) at = put(at, float(x[a]));
+                for (int a = 0; a < 3; ++a) at = put(at, float(v[a]));
+                if (!particles.id.empty())
+                    at = narrowIds ? put(at, int32_t(particles.id[n])) : put(at, double(particles.id[n]));
+                if (!particles.age.empty()) at = put(at, particles.age[n]);
+                if (!particles.fab.empty()) at = put(at, particles.fab[n]);
+                if (!particles.speed.empty()) at = put(at, particles.speed[n]);
+                if (!particles.vorticity.empty()) at = put(at, particles.vorticity[n]);
             }
-            out.write(reinterpret_cast<const char*>(row.data()), std::streamsize(row.size() * sizeof(float)));
+            out.write(block.data(), std::streamsize(at - block.data()));
         }
     }, true);
 }
@@ -77,7 +115,8 @@ double decode(const char* bytes, const PlyProperty& p)
 
 } // namespace
 
-void readParticlesPly(const std::filesystem::path& path, std::vector<Vec3d>& positions, std::vector<Vec3d>& velocities)
+void readParticlesPly(const std::filesystem::path& path, std::vector<Vec3d>& positions, std::vector<Vec3d>& velocities,
+                      UpAxis up)
 {
     static_assert(std::endian::native == std::endian::little, "PLY reader assumes a little-endian host");
     const std::string where = path.string();
@@ -151,6 +190,8 @@ void readParticlesPly(const std::filesystem::path& path, std::vector<Vec3d>& pos
             positions[n][a] = values[size_t(column[size_t(a)])];
             velocities[n][a] = values[size_t(column[size_t(a + 3)])];
         }
+        positions[n] = fromFile(up, positions[n]);
+        velocities[n] = fromFile(up, velocities[n]);
     }
     if (count == 0) throw InputError(where, "the file holds no vertices");
 }

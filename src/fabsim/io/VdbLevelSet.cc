@@ -1,9 +1,14 @@
-/// @brief Level sets through OpenVDB: narrow-band surface grids and their meshes, mesh
-/// conversion, .vdb loading.
+/// @brief Level sets through OpenVDB: narrow-band surface grids (with a velocity grid) and their
+/// meshes with normals, mesh conversion, .vdb loading; each in a z-up or y-up file frame.
+///
+/// Threading: the band grids are filled sequentially (OpenVDB accessors), meshing and vertex
+/// normals in parallel (OpenVDB, TBB).
 #include "fabsim/io/Vdb.h"
 #include "fabsim/io/VdbCommon.h"
 
 #include <openvdb/tools/Interpolation.h>
+
+#include <tbb/parallel_for.h>
 #include <openvdb/tools/MeshToVolume.h>
 #include <openvdb/tools/SignedFloodFill.h>
 #include <openvdb/tools/VolumeToMesh.h>
@@ -16,7 +21,8 @@ using detail::initialiseOpenVdb;
 
 /// Copy a level set into a dense SampledSdf over its active bounding box plus padding; a band
 /// narrower than `minHalfWidth` (m) is continued by fast sweeping across that much padding.
-std::shared_ptr<SampledSdf> toSampled(const openvdb::FloatGrid& grid, const std::string& source, double minHalfWidth = 0.0)
+std::shared_ptr<SampledSdf> toSampled(const openvdb::FloatGrid& grid, const std::string& source, double minHalfWidth = 0.0,
+                                      UpAxis up = UpAxis::Z)
 {
     const openvdb::CoordBBox active = grid.evalActiveVoxelBoundingBox();
     if (active.empty()) throw InputError(source, "the level set has no active voxels (empty shape)");
@@ -34,21 +40,73 @@ std::shared_ptr<SampledSdf> toSampled(const openvdb::FloatGrid& grid, const std:
         for (int j = 0; j < n[1]; ++j)
             for (int i = 0; i < n[0]; ++i) values(i, j, k) = accessor.getValue(lo.offsetBy(i, j, k));
     if (widen) extendSignedDistance(values, h, background * (1.0f - 1e-5f));
-    const openvdb::Vec3d origin = grid.indexToWorld(lo);
-    auto sdf = std::make_shared<SampledSdf>(std::move(values), Vec3d(origin.x(), origin.y(), origin.z()), h);
+    const openvdb::Vec3d o = grid.indexToWorld(lo);
+    Vec3d origin(o.x(), o.y(), o.z());
+    samplesFromFile(up, values, origin, h, [](float v) { return v; });
+    auto sdf = std::make_shared<SampledSdf>(std::move(values), origin, h);
     if (sdf->bounds().isEmpty()) throw InputError(source, "the level set has no inside (no negative values): is it closed?");
     return sdf;
 }
 
 } // namespace
 
+namespace {
+
+/// Mesh the zero level of `phi` (a grid in the file frame `up`) and return it in scene
+/// coordinates, with unit normals from the level set's gradient at each vertex.
+SurfaceMesh meshZeroLevel(const openvdb::FloatGrid& phi, UpAxis up)
+{
+    std::vector<openvdb::Vec3s> points;
+    std::vector<openvdb::Vec3I> triangles;
+    std::vector<openvdb::Vec4I> quads;
+    openvdb::tools::volumeToMesh(phi, points, triangles, quads, 0.0, 0.0);
+    SurfaceMesh out;
+    out.vertices.resize(points.size());
+    out.normals.resize(points.size());
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, points.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
+        const openvdb::FloatGrid::ConstAccessor accessor = phi.getConstAccessor(); // one per task: not thread-safe
+        const openvdb::tools::GridSampler<openvdb::FloatGrid::ConstAccessor, openvdb::tools::BoxSampler> sampler(
+            accessor, phi.transform());
+        const double h = phi.voxelSize()[0];
+        for (size_t n = r.begin(); n != r.end(); ++n) {
+            const openvdb::Vec3d x(points[n]);
+            openvdb::Vec3d g;
+            for (int a = 0; a < 3; ++a) { // central differences over one voxel
+                openvdb::Vec3d step(0.0);
+                step[a] = 0.5 * h;
+                g[a] = sampler.wsSample(x + step) - sampler.wsSample(x - step);
+            }
+            const double norm = g.length();
+            const Vec3d normal = norm > 0.0 ? Vec3d(g.x(), g.y(), g.z()) / norm : Vec3d(0.0, 0.0, 1.0);
+            out.vertices[n] = fromFile(up, {x.x(), x.y(), x.z()});
+            out.normals[n] = fromFile(up, normal);
+        }
+    });
+    // OpenVDB winds faces clockwise seen from outside; flip for the OBJ convention. A rotation
+    // keeps the winding, so the faces are the same in either frame.
+    out.triangles.reserve(triangles.size());
+    out.quads.reserve(quads.size());
+    for (const auto& t : triangles) out.triangles.push_back({t.x(), t.z(), t.y()});
+    for (const auto& q : quads) out.quads.push_back({q.x(), q.w(), q.z(), q.y()});
+    return out;
+}
+
+} // namespace
+
 SurfaceMesh writeBandLevelSets(const std::filesystem::path& vdbPath, double voxelSize, const Vec3d& origin,
-                               const std::vector<Vec3i>& voxels, const std::vector<BandGrid>& grids, bool mesh)
+                               const std::vector<Vec3i>& voxels, const std::vector<BandGrid>& grids, bool mesh,
+                               const std::vector<BandVectorGrid>& vectors, UpAxis up)
 {
     initialiseOpenVdb();
     const float halfWidth = float(3.0 * voxelSize); // OpenVDB's default narrow band: 3 voxels
+    // Voxel v is at origin + h v in the scene: at toFile(origin) + h toFileIndex(v) in the file.
+    const Vec3d fileOrigin = toFile(up, origin);
     openvdb::math::Transform::Ptr transform = openvdb::math::Transform::createLinearTransform(voxelSize);
-    transform->postTranslate(openvdb::Vec3d(origin[0], origin[1], origin[2]));
+    transform->postTranslate(openvdb::Vec3d(fileOrigin[0], fileOrigin[1], fileOrigin[2]));
+    const auto coord = [up](const Vec3i& v) {
+        const Vec3i c = toFileIndex(up, v);
+        return openvdb::Coord(c[0], c[1], c[2]);
+    };
     openvdb::GridPtrVec written;
     openvdb::FloatGrid::Ptr first;
     for (const BandGrid& g : grids) {
@@ -60,26 +118,30 @@ SurfaceMesh writeBandLevelSets(const std::filesystem::path& vdbPath, double voxe
         for (size_t n = 0; n < voxels.size(); ++n) {
             const float v = (*g.values)[n];
             if (std::abs(v) >= halfWidth) continue; // the band only; signs elsewhere by flood fill
-            accessor.setValue(openvdb::Coord(voxels[n][0], voxels[n][1], voxels[n][2]), v);
+            accessor.setValue(coord(voxels[n]), v);
         }
         openvdb::tools::signedFloodFill(grid->tree());
         written.push_back(grid);
         if (!first) first = grid;
     }
-    if (!vdbPath.empty()) detail::writeGridsAtomically(vdbPath, written);
-    SurfaceMesh out;
-    if (mesh && first && first->activeVoxelCount() > 0) {
-        std::vector<openvdb::Vec3s> points;
-        std::vector<openvdb::Vec3I> triangles;
-        std::vector<openvdb::Vec4I> quads;
-        openvdb::tools::volumeToMesh(*first, points, triangles, quads, 0.0, 0.0);
-        out.vertices.reserve(points.size());
-        for (const auto& p : points) out.vertices.push_back({p.x(), p.y(), p.z()});
-        // OpenVDB winds faces clockwise seen from outside; flip for the OBJ convention.
-        for (const auto& t : triangles) out.triangles.push_back({t.x(), t.z(), t.y()});
-        for (const auto& q : quads) out.quads.push_back({q.x(), q.w(), q.z(), q.y()});
+    for (const BandVectorGrid& g : vectors) {
+        openvdb::Vec3SGrid::Ptr grid = openvdb::Vec3SGrid::create(openvdb::Vec3s(0.0f));
+        grid->setTransform(transform);
+        grid->setName(g.name);
+        grid->setVectorType(openvdb::VEC_CONTRAVARIANT_RELATIVE);
+        auto accessor = grid->getAccessor();
+        for (size_t n = 0; n < voxels.size(); ++n) {
+            if (!grids.empty() && std::abs((*grids.front().values)[n]) >= halfWidth) continue; // the band only
+            const Vec3f& s = (*g.values)[n];
+            const Vec3d f = toFile(up, Vec3d(s[0], s[1], s[2]));
+            accessor.setValue(coord(voxels[n]), openvdb::Vec3s(float(f[0]), float(f[1]), float(f[2])));
+        }
+        written.push_back(grid);
     }
-    return out;
+    for (const auto& g : written) g->insertMeta("fabsim_up_axis", openvdb::StringMetadata(std::string(upAxisName(up))));
+    if (!vdbPath.empty()) detail::writeGridsAtomically(vdbPath, written);
+    if (mesh && first && first->activeVoxelCount() > 0) return meshZeroLevel(*first, up);
+    return {};
 }
 
 std::shared_ptr<SampledSdf> meshToSdf(const std::vector<Vec3d>& vertices,
@@ -102,7 +164,7 @@ std::shared_ptr<SampledSdf> meshToSdf(const std::vector<Vec3d>& vertices,
 }
 
 std::shared_ptr<SampledSdf> loadLevelSetVdb(const std::filesystem::path& path, const std::string& gridName,
-                                            double minHalfWidth)
+                                            double minHalfWidth, UpAxis up)
 {
     initialiseOpenVdb();
     const openvdb::GridPtrVecPtr grids = detail::readGrids(path);
@@ -118,7 +180,7 @@ std::shared_ptr<SampledSdf> loadLevelSetVdb(const std::filesystem::path& path, c
             continue;
         }
         detail::requireCubicVoxels(*fgrid, path);
-        return toSampled(*fgrid, path.string(), minHalfWidth);
+        return toSampled(*fgrid, path.string(), minHalfWidth, up);
     }
     throw InputError(path.string(), (gridName.empty() ? std::string("holds no float level set") : "has no grid \"" + gridName + "\"") +
                                         "; grids in the file: " + (available.empty() ? "none" : available));
@@ -126,8 +188,10 @@ std::shared_ptr<SampledSdf> loadLevelSetVdb(const std::filesystem::path& path, c
 
 namespace {
 
-/// `shape` sampled at the voxels of `box` as a narrow-band (3 voxels) level set.
-openvdb::FloatGrid::Ptr sampleLevelSet(const Shape& shape, const Aabb& box, double voxelSize, const std::string& name)
+/// `shape` sampled at the voxels of `box` as a narrow-band (3 voxels) level set in the file
+/// frame `up` (scene voxel (i, j, k) is file voxel toFileIndex(i, j, k)).
+openvdb::FloatGrid::Ptr sampleLevelSet(const Shape& shape, const Aabb& box, double voxelSize, const std::string& name,
+                                       UpAxis up)
 {
     openvdb::FloatGrid::Ptr grid = openvdb::createLevelSet<openvdb::FloatGrid>(float(voxelSize), 3.0f);
     grid->setName(name);
@@ -139,26 +203,30 @@ openvdb::FloatGrid::Ptr sampleLevelSet(const Shape& shape, const Aabb& box, doub
         for (int j = lo.y(); j <= hi.y(); ++j)
             for (int i = lo.x(); i <= hi.x(); ++i) {
                 const double d = shape.signedDistance(Vec3d(i, j, k) * voxelSize);
-                if (std::abs(d) < background) accessor.setValue(openvdb::Coord(i, j, k), float(d));
-                else if (d < 0) accessor.setValueOff(openvdb::Coord(i, j, k), -background);
+                const Vec3i f = toFileIndex(up, {i, j, k});
+                const openvdb::Coord c(f[0], f[1], f[2]);
+                if (std::abs(d) < background) accessor.setValue(c, float(d));
+                else if (d < 0) accessor.setValueOff(c, -background);
             }
     openvdb::tools::signedFloodFill(grid->tree());
+    grid->insertMeta("fabsim_up_axis", openvdb::StringMetadata(std::string(upAxisName(up))));
     return grid;
 }
 
 } // namespace
 
 void writeLevelSetVdb(const std::filesystem::path& path, const Shape& shape, const Aabb& box, double voxelSize,
-                      const std::string& gridName)
+                      const std::string& gridName, UpAxis up)
 {
-    writeLevelSetsVdb(path, {{gridName, &shape, box}}, voxelSize);
+    writeLevelSetsVdb(path, {{gridName, &shape, box}}, voxelSize, up);
 }
 
-void writeLevelSetsVdb(const std::filesystem::path& path, const std::vector<NamedShape>& shapes, double voxelSize)
+void writeLevelSetsVdb(const std::filesystem::path& path, const std::vector<NamedShape>& shapes, double voxelSize,
+                       UpAxis up)
 {
     initialiseOpenVdb();
     openvdb::GridPtrVec grids;
-    for (const NamedShape& s : shapes) grids.push_back(sampleLevelSet(*s.shape, s.box, voxelSize, s.name));
+    for (const NamedShape& s : shapes) grids.push_back(sampleLevelSet(*s.shape, s.box, voxelSize, s.name, up));
     detail::writeGridsAtomically(path, grids);
 }
 

@@ -1,4 +1,8 @@
-/// @brief Particles to and from OpenVDB points (P, v) [Museth 2013; OpenVDB points API].
+/// @brief Particles to and from OpenVDB points (P, v, id, age, fab, speed, vorticity)
+/// [Museth 2013; OpenVDB points API].
+///
+/// The writer hands OpenVDB views that convert each particle's value as it is read (turned to
+/// the file's frame, narrowed to float32), so no per-particle copies are made.
 #include "fabsim/io/Vdb.h"
 #include "fabsim/io/VdbCommon.h"
 
@@ -8,28 +12,81 @@
 
 namespace fabsim::io {
 
-void writeParticlesVdb(const std::filesystem::path& path, const std::vector<Vec3d>& positions,
-                       const std::vector<Vec3d>& velocities, double voxelSize)
-{
-    detail::initialiseOpenVdb();
-    std::vector<openvdb::Vec3R> p(positions.size());
-    std::vector<openvdb::Vec3f> v(velocities.size());
-    for (size_t n = 0; n < positions.size(); ++n) p[n] = openvdb::Vec3R(positions[n][0], positions[n][1], positions[n][2]);
-    for (size_t n = 0; n < velocities.size(); ++n)
-        v[n] = openvdb::Vec3f(float(velocities[n][0]), float(velocities[n][1]), float(velocities[n][2]));
+namespace {
 
+/// The interface of openvdb::points::PointAttributeVector over a function of the index.
+template <typename T, typename Get>
+class AttributeView {
+public:
+    using PosType = T;
+    using value_type = T;
+    AttributeView(size_t count, Get get) : mCount(count), mGet(std::move(get)) {}
+    size_t size() const { return mCount; }
+    void getPos(size_t n, T& xyz) const { xyz = mGet(n); }
+    void get(T& value, size_t n) const { value = mGet(n); }
+    void get(T& value, size_t n, openvdb::Index) const { value = mGet(n); }
+
+private:
+    size_t mCount;
+    Get mGet;
+};
+
+template <typename T, typename Get>
+AttributeView<T, Get> makeView(size_t count, Get get)
+{
+    return AttributeView<T, Get>(count, std::move(get));
+}
+
+/// Append attribute `name` (values from `view`) to the points of `grid` (NullCodec: stored as is).
+template <typename View>
+void addAttribute(openvdb::points::PointDataGrid& grid, const openvdb::tools::PointIndexGrid& index,
+                  const std::string& name, const View& view)
+{
+    using Array = openvdb::points::TypedAttributeArray<typename View::value_type, openvdb::points::NullCodec>;
+    openvdb::points::appendAttribute(grid.tree(), name, Array::attributeType());
+    openvdb::points::populateAttribute<openvdb::points::PointDataTree, openvdb::tools::PointIndexTree, View>(
+        grid.tree(), index.tree(), name, view);
+}
+
+openvdb::Vec3f toFileVec3f(UpAxis up, const Vec3d& v)
+{
+    const Vec3d f = toFile(up, v);
+    return {float(f[0]), float(f[1]), float(f[2])};
+}
+
+} // namespace
+
+void writeParticlesVdb(const std::filesystem::path& path, const ParticleAttributes& particles, double voxelSize,
+                       UpAxis up)
+{
+    particles.checkSizes();
+    detail::initialiseOpenVdb();
+    const size_t n = particles.position.size();
+    const auto positions = makeView<openvdb::Vec3R>(n, [&](size_t p) {
+        const Vec3d x = toFile(up, particles.position[p]);
+        return openvdb::Vec3R(x[0], x[1], x[2]);
+    });
     const openvdb::math::Transform::Ptr transform = openvdb::math::Transform::createLinearTransform(voxelSize);
-    const openvdb::points::PointAttributeVector<openvdb::Vec3R> positionWrapper(p);
-    const auto index = openvdb::tools::createPointIndexGrid<openvdb::tools::PointIndexGrid>(positionWrapper, *transform);
+    const auto index = openvdb::tools::createPointIndexGrid<openvdb::tools::PointIndexGrid>(positions, *transform);
     auto grid = openvdb::points::createPointDataGrid<openvdb::points::NullCodec, openvdb::points::PointDataGrid>(
-        *index, positionWrapper, *transform);
-    using VelocityArray = openvdb::points::TypedAttributeArray<openvdb::Vec3f, openvdb::points::NullCodec>;
-    openvdb::points::appendAttribute(grid->tree(), "v", VelocityArray::attributeType());
-    const openvdb::points::PointAttributeVector<openvdb::Vec3f> velocityWrapper(v);
-    openvdb::points::populateAttribute<openvdb::points::PointDataTree, openvdb::tools::PointIndexTree,
-                                       openvdb::points::PointAttributeVector<openvdb::Vec3f>>(
-        grid->tree(), index->tree(), "v", velocityWrapper);
+        *index, positions, *transform);
+    addAttribute(*grid, *index, "v", makeView<openvdb::Vec3f>(n, [&](size_t p) { return toFileVec3f(up, particles.velocity[p]); }));
+    if (!particles.id.empty()) {
+        if (particles.idsFitInt32())
+            addAttribute(*grid, *index, "id", makeView<int32_t>(n, [&](size_t p) { return int32_t(particles.id[p]); }));
+        else
+            addAttribute(*grid, *index, "id", makeView<int64_t>(n, [&](size_t p) { return particles.id[p]; }));
+    }
+    const auto addFloat = [&](const char* name, std::span<const float> values) {
+        if (!values.empty()) addAttribute(*grid, *index, name, makeView<float>(n, [values](size_t p) { return values[p]; }));
+    };
+    addFloat("age", particles.age);
+    if (!particles.fab.empty())
+        addAttribute(*grid, *index, "fab", makeView<int32_t>(n, [&](size_t p) { return particles.fab[p]; }));
+    addFloat("speed", particles.speed);
+    addFloat("vorticity", particles.vorticity);
     grid->setName("points");
+    grid->insertMeta("fabsim_up_axis", openvdb::StringMetadata(std::string(upAxisName(up))));
 
     detail::writeGridsAtomically(path, {grid});
 }
@@ -38,20 +95,20 @@ namespace {
 
 template <typename T>
 void appendAttribute(const openvdb::points::PointDataTree::LeafNodeType& leaf, size_t index,
-                     const openvdb::math::Transform* transform, std::vector<Vec3d>& out)
+                     const openvdb::math::Transform* transform, UpAxis up, std::vector<Vec3d>& out)
 {
     openvdb::points::AttributeHandle<openvdb::math::Vec3<T>> handle(leaf.constAttributeArray(index));
     for (auto it = leaf.beginIndexOn(); it; ++it) {
         openvdb::Vec3d v(handle.get(*it));
         if (transform) v = transform->indexToWorld(v + it.getCoord().asVec3d());
-        out.push_back({v.x(), v.y(), v.z()});
+        out.push_back(fromFile(up, {v.x(), v.y(), v.z()}));
     }
 }
 
 } // namespace
 
 void readPointsVdb(const std::filesystem::path& path, std::vector<Vec3d>& positions, std::vector<Vec3d>& velocities,
-                   const std::string& gridName, const std::string& velocityAttribute)
+                   const std::string& gridName, const std::string& velocityAttribute, UpAxis up)
 {
     detail::initialiseOpenVdb();
     const openvdb::GridPtrVecPtr grids = detail::readGrids(path);
@@ -80,10 +137,10 @@ void readPointsVdb(const std::filesystem::path& path, std::vector<Vec3d>& positi
         if (type != "vec3s" && type != "vec3d")
             throw InputError(path.string(), "point attribute \"" + velocityAttribute + "\" is " + type +
                                                 "; a velocity must be a float or double vector (vec3s, vec3d)");
-        if (descriptor.valueType(p) == "vec3d") appendAttribute<double>(*leaf, p, &points->transform(), positions);
-        else appendAttribute<float>(*leaf, p, &points->transform(), positions);
-        if (type == "vec3d") appendAttribute<double>(*leaf, v, nullptr, velocities);
-        else appendAttribute<float>(*leaf, v, nullptr, velocities);
+        if (descriptor.valueType(p) == "vec3d") appendAttribute<double>(*leaf, p, &points->transform(), up, positions);
+        else appendAttribute<float>(*leaf, p, &points->transform(), up, positions);
+        if (type == "vec3d") appendAttribute<double>(*leaf, v, nullptr, up, velocities);
+        else appendAttribute<float>(*leaf, v, nullptr, up, velocities);
     }
     if (positions.empty()) throw InputError(path.string(), "the point grid holds no points");
 }

@@ -6,6 +6,7 @@
 #include "fabsim/io/Ply.h"
 #include "fabsim/io/Vdb.h"
 #include "fabsim/scene/FrameFiles.h"
+#include "fabsim/scene/ShapeReader.h"
 
 namespace fabsim::scene {
 
@@ -42,7 +43,7 @@ fab::MaterialVelocityPtr readFileOrSequence(JsonObject& m, const std::filesystem
 
 } // namespace
 
-fab::MaterialVelocityPtr readMaterial(JsonObject& m, const std::filesystem::path& baseDir, double dx)
+fab::MaterialVelocityPtr readMaterial(JsonObject& m, const std::filesystem::path& baseDir, double dx, io::UpAxis up)
 {
     if (!m.has("type"))
         throw InputError(m.childPath("type"), "required; one of \"constant\", \"rigid\", \"volume\", \"particles\", \"shape\"");
@@ -61,8 +62,9 @@ fab::MaterialVelocityPtr readMaterial(JsonObject& m, const std::filesystem::path
     }
     case MaterialType::Volume: {
         const std::string grid = m.string("grid", "");
-        material = readFileOrSequence(m, baseDir, [grid](const std::filesystem::path& path) {
-            return io::loadVectorGridVdb(path, grid);
+        const io::UpAxis fileUp = readUpAxis(m, up);
+        material = readFileOrSequence(m, baseDir, [grid, fileUp](const std::filesystem::path& path) {
+            return io::loadVectorGridVdb(path, grid, fileUp);
         });
         break;
     }
@@ -71,11 +73,12 @@ fab::MaterialVelocityPtr readMaterial(JsonObject& m, const std::filesystem::path
         const std::string grid = m.string("grid", "");
         const double h = m.number("voxel_size", dx, Range::positive());
         const double padding = m.number("padding", 4.0 * dx, Range::nonNegative());
+        const io::UpAxis fileUp = readUpAxis(m, up);
         material = readFileOrSequence(m, baseDir, [=](const std::filesystem::path& path) {
             std::vector<Vec3d> x, v;
             const std::string ext = path.extension().string();
-            if (ext == ".ply") io::readParticlesPly(path, x, v);
-            else if (ext == ".vdb") io::readPointsVdb(path, x, v, grid, attribute);
+            if (ext == ".ply") io::readParticlesPly(path, x, v, fileUp);
+            else if (ext == ".vdb") io::readPointsVdb(path, x, v, grid, attribute, fileUp);
             else throw InputError(path.string(), "particle velocities are read from .ply or .vdb (points) files");
             return fab::rasterizeVelocities(x, v, h, padding, path.string());
         });

@@ -9,13 +9,16 @@
 #pragma once
 
 #include "fabsim/fab/MaterialVelocity.h"
+#include "fabsim/io/Orientation.h"
 #include "fabsim/scene/JsonReader.h"
 
 #include <filesystem>
 
 namespace fabsim::scene {
 
-/// `dx` is the simulation cell size (default voxel size for particle velocities).
-fab::MaterialVelocityPtr readMaterial(JsonObject& object, const std::filesystem::path& baseDir, double dx);
+/// `dx` is the simulation cell size (default voxel size for particle velocities); `up` the default
+/// up axis of the files ("volume", "particles"; each may set "up_axis").
+fab::MaterialVelocityPtr readMaterial(JsonObject& object, const std::filesystem::path& baseDir, double dx,
+                                      io::UpAxis up = io::UpAxis::Z);
 
 } // namespace fabsim::scene

@@ -1,6 +1,7 @@
 /// @brief Frame loop with atomic per-frame outputs.
 #include "fabsim/scene/Runner.h"
 
+#include "fabsim/core/Parallel.h"
 #include "fabsim/io/AtomicFile.h"
 #include "fabsim/io/MeshIo.h"
 #include "fabsim/io/Ply.h"
@@ -58,7 +59,7 @@ private:
 
 /// Every FAB's shape at the frame's time, within the domain, one grid per FAB (named after it),
 /// at dx / 2: readable back as a `level_set_sequence` (grid = the FAB's name).
-void writeFabShapes(const Simulation& sim, const fs::path& path)
+void writeFabShapes(const Simulation& sim, const fs::path& path, io::UpAxis up)
 {
     const GridSpec& spec = sim.params().grid;
     const Aabb domain = Aabb{spec.origin, spec.maxCorner()}.expanded(2 * spec.dx);
@@ -69,18 +70,49 @@ void writeFabShapes(const Simulation& sim, const fs::path& path)
         const Aabb box = frozen[f].bounds().expanded(3 * spec.dx).intersected(domain);
         if (!box.isEmpty()) shapes.push_back({sim.fabs()[f].name, &frozen[f], box});
     }
-    io::writeLevelSetsVdb(path, shapes, 0.5 * spec.dx); // the voxel FAB meshes are sampled at, too
+    io::writeLevelSetsVdb(path, shapes, 0.5 * spec.dx, up); // the voxel FAB meshes are sampled at, too
 }
 
-void writeFrameFiles(const Scene& scene, const Simulation& sim, const fs::path& dir, int frame)
+/// Per-frame particle attribute arrays, kept between frames so that writing does not allocate.
+struct ParticleScratch {
+    std::vector<float> age, speed, vorticity;
+};
+
+void writeParticles(const OutputSettings& out, const Simulation& sim, const fs::path& dir, int frame,
+                    ParticleScratch& scratch)
+{
+    if (!out.particlesVdb && !out.particlesPly) return;
+    const Particles& p = sim.particles();
+    io::ParticleAttributes attributes{p.position(), p.velocity()};
+    if (out.particleAttributes) {
+        const size_t n = p.size();
+        scratch.age.resize(n);
+        scratch.speed.resize(n);
+        const double t = sim.time();
+        parallelFor(0, n, [&](size_t i) {
+            scratch.age[i] = float(t - p.birthTime()[i]);
+            scratch.speed[i] = float(length(p.velocity()[i]));
+        }, 4096);
+        sim.particleVorticity(scratch.vorticity);
+        attributes.id = p.id();
+        attributes.age = scratch.age;
+        attributes.fab = p.sourceFab();
+        attributes.speed = scratch.speed;
+        attributes.vorticity = scratch.vorticity;
+    }
+    const io::OutputFrames frames = io::outputFrames(out.upAxis);
+    if (out.particlesVdb)
+        io::writeParticlesVdb(dir / "particles" / frameName("particles", frame, ".vdb"), attributes, sim.params().grid.dx,
+                              frames.vdb);
+    if (out.particlesPly)
+        io::writeParticlesPly(dir / "particles" / frameName("particles", frame, ".ply"), attributes, frames.ply);
+}
+
+void writeFrameFiles(const Scene& scene, const Simulation& sim, const fs::path& dir, int frame, ParticleScratch& scratch)
 {
     const OutputSettings& out = scene.output;
-    const Particles& p = sim.particles();
-    const double dx = sim.params().grid.dx;
-    if (out.particlesVdb)
-        io::writeParticlesVdb(dir / "particles" / frameName("particles", frame, ".vdb"), p.position(), p.velocity(), dx);
-    if (out.particlesPly)
-        io::writeParticlesPly(dir / "particles" / frameName("particles", frame, ".ply"), p.position(), p.velocity());
+    const io::OutputFrames frames = io::outputFrames(out.upAxis);
+    writeParticles(out, sim, dir, frame, scratch);
     if (out.surfaceVdb || out.surfaceObj) {
         // The solver's own particle surface (not a second reconstruction), at dx / refinement.
         const Simulation::SurfaceBand band = sim.outputSurface(out.surfaceRefinement);
@@ -92,13 +124,18 @@ void writeFrameFiles(const Scene& scene, const Simulation& sim, const fs::path& 
             grids.push_back({"simulated", &band.simulated});
             grids.push_back({"fab_material", &band.fab});
         }
+        std::vector<io::BandVectorGrid> vectors;
+        if (out.surfaceVelocity) vectors.push_back({"vel", &band.velocity});
         const io::SurfaceMesh mesh = io::writeBandLevelSets(
             out.surfaceVdb ? dir / "surface" / frameName("surface", frame, ".vdb") : fs::path(), band.voxelSize,
-            band.origin, band.voxels, grids, out.surfaceObj);
+            band.origin, band.voxels, grids, out.surfaceObj, vectors, frames.vdb);
+        static const std::vector<Vec3d> kNoNormals;
         if (out.surfaceObj)
-            io::writeObj(dir / "surface" / frameName("surface", frame, ".obj"), mesh.vertices, mesh.triangles, mesh.quads);
+            io::writeObj(dir / "surface" / frameName("surface", frame, ".obj"), mesh.vertices, mesh.triangles, mesh.quads,
+                         out.objNormals ? mesh.normals : kNoNormals, frames.obj);
     }
-    if (out.fabsVdb && !sim.fabs().empty()) writeFabShapes(sim, dir / "fabs" / frameName("fabs", frame, ".vdb"));
+    if (out.fabsVdb && !sim.fabs().empty())
+        writeFabShapes(sim, dir / "fabs" / frameName("fabs", frame, ".vdb"), frames.vdb);
     if (out.preview) {
         const io::Image image =
             io::renderPreview(sim.grid().spec(), sim.grid().liquidPhi(), sim.solidsAt(sim.time()), out.previewSettings);
@@ -187,7 +224,8 @@ RunSummary runScene(const Scene& scene, const RunOptions& options)
 
     sim.updateSurface();
     summary.initialVolume = sim.simulatedVolume();
-    writeFrameFiles(scene, sim, dir, 0);
+    ParticleScratch scratch;
+    writeFrameFiles(scene, sim, dir, 0, scratch);
     stats.append(frameStats(0, sim, FrameReport{}, summary.initialVolume, 0.0).dump());
     stats.flush();
     if (!scene.probes.empty()) {
@@ -219,7 +257,7 @@ RunSummary runScene(const Scene& scene, const RunOptions& options)
         // The step left the liquid phi of its start; outputs show the end of the frame.
         sim.updateSurface();
         const double volume = sim.simulatedVolume();
-        writeFrameFiles(scene, sim, dir, frame);
+        writeFrameFiles(scene, sim, dir, frame, scratch);
         const double wall = std::chrono::duration<double>(Clock::now() - frameStart).count();
         stats.append(frameStats(frame, sim, report, volume, wall).dump());
         stats.flush();

@@ -141,7 +141,7 @@ RigidMotion readMotion(JsonObject o)
     return RigidMotion(std::move(keys), pivot);
 }
 
-fab::Fab readFab(JsonObject o, const std::filesystem::path& baseDir, double dx, int index)
+fab::Fab readFab(JsonObject o, const std::filesystem::path& baseDir, double dx, int index, io::UpAxis up)
 {
     fab::Fab f;
     f.name = o.string("name", "fab" + std::to_string(index));
@@ -150,15 +150,15 @@ fab::Fab readFab(JsonObject o, const std::filesystem::path& baseDir, double dx, 
         if (o.has("motion"))
             throw InputError(o.childPath("motion"), "a level_set_sequence is animated by its frames; remove \"motion\" "
                                                     "(or bake the motion into the frames)");
-        f.shape = readShapeSequence(shape, baseDir, dx);
+        f.shape = readShapeSequence(shape, baseDir, dx, up);
     } else {
         MovingShape moving;
-        moving.shape = readShape(shape, baseDir, 0.5 * dx);
+        moving.shape = readShape(shape, baseDir, 0.5 * dx, up);
         moving.motion = readMotion(o.object("motion"));
         f.shape = fab::makeRigidFabShape(std::move(moving));
     }
     JsonObject m = o.object("material", true);
-    f.material = readMaterial(m, baseDir, dx);
+    f.material = readMaterial(m, baseDir, dx, up);
     JsonObject d = o.object("damping");
     f.damping.width = d.number("width", 0.0, Range::nonNegative());
     f.damping.strength = d.number("strength", 0.0, Range::nonNegative());
@@ -174,16 +174,20 @@ fab::Fab readFab(JsonObject o, const std::filesystem::path& baseDir, double dx, 
 
 void readOutput(JsonObject o, OutputSettings& out)
 {
+    out.upAxis = readUpAxis(o, out.upAxis);
     {
         JsonObject particles = o.object("particles");
         out.particlesVdb = particles.boolean("vdb", out.particlesVdb);
         out.particlesPly = particles.boolean("ply", out.particlesPly);
+        out.particleAttributes = particles.boolean("attributes", out.particleAttributes);
         particles.finish();
     }
     {
         JsonObject surface = o.object("surface");
         out.surfaceVdb = surface.boolean("vdb", out.surfaceVdb);
         out.surfaceObj = surface.boolean("obj", out.surfaceObj);
+        out.surfaceVelocity = surface.boolean("velocity", out.surfaceVelocity);
+        out.objNormals = surface.boolean("obj_normals", out.objNormals);
         out.surfaceUnitesFabs = surface.boolean("unite_fabs", out.surfaceUnitesFabs);
         out.surfaceRefinement = surface.integer("refinement", out.surfaceRefinement, Range::closed(1, 4));
         surface.finish();
@@ -237,13 +241,16 @@ Scene parseScene(const nlohmann::json& json, const std::filesystem::path& baseDi
         scene.frames = time.integer("frames", scene.frames, Range::closed(0, 1000000));
         time.finish();
     }
+    // First: its up axis is the default frame of every input file below.
+    readOutput(root.object("output"), scene.output);
+    const io::UpAxis up = scene.output.upAxis;
     for (JsonObject l : root.objects("liquid")) {
         LiquidRegion region;
         JsonObject shape = l.object("shape", true);
-        region.shape = readShape(shape, baseDir, 0.5 * dx);
+        region.shape = readShape(shape, baseDir, 0.5 * dx, up);
         if (l.has("velocity") && l.raw("velocity").is_object()) { // a velocity field, as FAB materials are given
             JsonObject v = l.object("velocity");
-            region.velocityField = readMaterial(v, baseDir, dx);
+            region.velocityField = readMaterial(v, baseDir, dx, up);
             if (!region.velocityField)
                 throw InputError(v.childPath("type"), "\"shape\" is a FAB material only; initial liquid takes \"constant\", "
                                                       "\"rigid\", \"volume\" or \"particles\"");
@@ -258,13 +265,13 @@ Scene parseScene(const nlohmann::json& json, const std::filesystem::path& baseDi
         KinematicSolid solid;
         solid.name = s.string("name", "solid" + std::to_string(index++));
         JsonObject shape = s.object("shape", true);
-        solid.shape.shape = readShape(shape, baseDir, 0.5 * dx);
+        solid.shape.shape = readShape(shape, baseDir, 0.5 * dx, up);
         solid.shape.motion = readMotion(s.object("motion"));
         s.finish();
         scene.solids.push_back(std::move(solid));
     }
     index = 0;
-    for (JsonObject f : root.objects("fabs")) scene.fabs.push_back(readFab(f, baseDir, dx, index++));
+    for (JsonObject f : root.objects("fabs")) scene.fabs.push_back(readFab(f, baseDir, dx, index++, up));
     if (root.has("kill_box")) {
         JsonObject k = root.object("kill_box");
         const Vec3d lo = k.requiredVec3("min"), hi = k.requiredVec3("max");
@@ -285,12 +292,11 @@ Scene parseScene(const nlohmann::json& json, const std::filesystem::path& baseDi
         p.finish();
         scene.probes.push_back(probe);
     }
-    readOutput(root.object("output"), scene.output);
     root.finish();
     return scene;
 }
 
-Scene loadSceneFile(const std::filesystem::path& path)
+Scene loadSceneFile(const std::filesystem::path& path, const SceneOverrides& overrides)
 {
     std::ifstream in(path);
     if (!in) throw InputError(path.string(), "cannot open the scene file");
@@ -306,6 +312,10 @@ Scene loadSceneFile(const std::filesystem::path& path)
         throw InputError(path.string() + ":" + lineColumn(text, e.byte == 0 ? 0 : e.byte - 1),
                          "JSON " + (colon == std::string::npos ? what : what.substr(colon)));
     }
+    // Overrides go in before parsing, so inputs read with them and the resolved scene shows them
+    // (a scene or "output" that is not an object is reported by the parser as it is).
+    const bool canOverride = json.is_object() && (!json.contains("output") || json["output"].is_object());
+    if (overrides.upAxis && canOverride) json["output"]["up_axis"] = std::string(io::upAxisName(*overrides.upAxis));
     return parseScene(json, path.parent_path());
 }
 

@@ -2,6 +2,7 @@
 /// read from a versioned JSON file (schema in docs/scene-format.md).
 #pragma once
 
+#include "fabsim/io/Orientation.h"
 #include "fabsim/io/Preview.h"
 #include "fabsim/solver/Simulation.h"
 
@@ -39,6 +40,14 @@ struct OutputSettings {
     /// "surface" holds the FAB material too (SS17 Sec. 7.2); off: the simulated liquid alone.
     bool surfaceUnitesFabs = true;
     int surfaceRefinement = 2; ///< surface voxel = dx / refinement
+    /// Target application's up axis (`output.up_axis`): z for Blender, y for Houdini and Maya.
+    /// Sets the frame of the VDBs and PLY (OBJ is always y-up, io::outputFrames) and the default
+    /// up axis of input files.
+    io::UpAxis upAxis = io::UpAxis::Z;
+    /// Particle attributes beyond P and v (id, age, fab, speed, vorticity) in VDB points and PLY.
+    bool particleAttributes = true;
+    bool surfaceVelocity = true; ///< the `vel` grid in the surface VDB
+    bool objNormals = true;      ///< vertex normals in the OBJ
 };
 
 struct Scene {
@@ -55,9 +64,14 @@ struct Scene {
     std::vector<std::string> warnings; ///< non-fatal adjustments (e.g. domain rounded to whole cells)
 };
 
+/// Command-line settings that replace the scene file's (they show in `Scene::resolved`).
+struct SceneOverrides {
+    std::optional<io::UpAxis> upAxis; ///< `output.up_axis` (and so the default frame of input files)
+};
+
 /// Read and validate a scene file. Throws InputError with the JSON path for any problem,
 /// before anything is simulated. Relative file paths inside resolve against the scene's folder.
-Scene loadSceneFile(const std::filesystem::path& path);
+Scene loadSceneFile(const std::filesystem::path& path, const SceneOverrides& overrides = {});
 /// Same, from parsed JSON; `baseDir` resolves relative paths.
 Scene parseScene(const nlohmann::json& json, const std::filesystem::path& baseDir);
 

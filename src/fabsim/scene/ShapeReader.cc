@@ -13,20 +13,30 @@ namespace {
 enum class ShapeType { Box, Sphere, HalfSpace, Union, Intersection, Difference, Offset, Mesh, LevelSet };
 
 std::vector<ShapePtr> readChildren(JsonObject& object, const std::filesystem::path& baseDir, double voxelSize,
-                                   size_t minCount)
+                                   size_t minCount, io::UpAxis up)
 {
     std::vector<JsonObject> children = object.objects("shapes", true);
     if (children.size() < minCount)
         throw InputError(object.childPath("shapes"), "needs at least " + std::to_string(minCount) + " shapes, got " +
                                                          std::to_string(children.size()));
     std::vector<ShapePtr> shapes;
-    for (JsonObject& c : children) shapes.push_back(readShape(c, baseDir, voxelSize));
+    for (JsonObject& c : children) shapes.push_back(readShape(c, baseDir, voxelSize, up));
     return shapes;
 }
 
 } // namespace
 
-ShapePtr readShape(JsonObject& o, const std::filesystem::path& baseDir, double voxelSize)
+io::UpAxis readUpAxis(JsonObject& o, io::UpAxis fallback)
+{
+    const std::string name = o.string("up_axis", std::string(io::upAxisName(fallback)));
+    const std::optional<io::UpAxis> up = io::parseUpAxis(name);
+    if (!up)
+        throw InputError(o.childPath("up_axis"), "unknown value \"" + name + "\"; use \"z\" (z-up files: Blender, "
+                                                 "fabsim) or \"y\" (y-up files: Houdini, Maya)");
+    return *up;
+}
+
+ShapePtr readShape(JsonObject& o, const std::filesystem::path& baseDir, double voxelSize, io::UpAxis up)
 {
     if (!o.has("type"))
         throw InputError(o.childPath("type"), "required; one of \"box\", \"sphere\", \"half_space\", \"union\", "
@@ -56,26 +66,27 @@ ShapePtr readShape(JsonObject& o, const std::filesystem::path& baseDir, double v
         shape = makeHalfSpace(point, normal);
         break;
     }
-    case ShapeType::Union: shape = makeUnion(readChildren(o, baseDir, voxelSize, 1)); break;
-    case ShapeType::Intersection: shape = makeIntersection(readChildren(o, baseDir, voxelSize, 1)); break;
+    case ShapeType::Union: shape = makeUnion(readChildren(o, baseDir, voxelSize, 1, up)); break;
+    case ShapeType::Intersection: shape = makeIntersection(readChildren(o, baseDir, voxelSize, 1, up)); break;
     case ShapeType::Difference: {
-        std::vector<ShapePtr> s = readChildren(o, baseDir, voxelSize, 2);
+        std::vector<ShapePtr> s = readChildren(o, baseDir, voxelSize, 2, up);
         if (s.size() != 2) throw InputError(o.childPath("shapes"), "difference takes exactly 2 shapes [a, b] (a minus b)");
         shape = makeDifference(s[0], s[1]);
         break;
     }
     case ShapeType::Offset: {
         JsonObject inner = o.object("shape", true);
-        const ShapePtr base = readShape(inner, baseDir, voxelSize);
+        const ShapePtr base = readShape(inner, baseDir, voxelSize, up);
         shape = makeOffset(base, o.requiredNumber("distance"));
         break;
     }
     case ShapeType::Mesh: {
         const std::string file = o.requiredString("file");
         const double h = o.number("voxel_size", voxelSize, Range::positive());
+        const io::UpAxis fileUp = readUpAxis(o, up);
         const std::filesystem::path path = resolvePath(baseDir, file);
         try {
-            const io::TriangleMesh mesh = io::readObj(path);
+            const io::TriangleMesh mesh = io::readObj(path, fileUp);
             shape = io::meshToSdf(mesh.vertices, mesh.triangles, h, path.string());
         } catch (const InputError& e) {
             throw InputError(o.childPath("file"), e.what());
@@ -85,8 +96,9 @@ ShapePtr readShape(JsonObject& o, const std::filesystem::path& baseDir, double v
     case ShapeType::LevelSet: {
         const std::string file = o.requiredString("file");
         const std::string grid = o.string("grid", "");
+        const io::UpAxis fileUp = readUpAxis(o, up);
         try {
-            shape = io::loadLevelSetVdb(resolvePath(baseDir, file), grid);
+            shape = io::loadLevelSetVdb(resolvePath(baseDir, file), grid, 0.0, fileUp);
         } catch (const InputError& e) {
             throw InputError(o.childPath("file"), e.what());
         }
@@ -105,7 +117,7 @@ bool isShapeSequence(const JsonObject& object)
     return type == "level_set_sequence" || type == "mesh_sequence";
 }
 
-fab::FabShapePtr readShapeSequence(JsonObject& o, const std::filesystem::path& baseDir, double dx)
+fab::FabShapePtr readShapeSequence(JsonObject& o, const std::filesystem::path& baseDir, double dx, io::UpAxis up)
 {
     const bool meshes = o.requiredString("type") == "mesh_sequence";
     const FrameFiles frames = readFrameFiles(o, baseDir);
@@ -121,14 +133,15 @@ fab::FabShapePtr readShapeSequence(JsonObject& o, const std::filesystem::path& b
     settings.activeWidth = 4.0 * dx;
     const std::string grid = meshes ? "" : o.string("grid", "");
     const double voxel = meshes ? o.number("voxel_size", 0.5 * dx, Range::positive()) : 0.0;
+    const io::UpAxis fileUp = readUpAxis(o, up);
     o.finish();
 
     // The band must hold distances across the interpolation's active width plus a frame's motion.
-    fab::FrameLoader loader = [frames, grid, dx, meshes, voxel](int index) -> std::shared_ptr<const SampledSdf> {
+    fab::FrameLoader loader = [frames, grid, dx, meshes, voxel, fileUp](int index) -> std::shared_ptr<const SampledSdf> {
         const std::filesystem::path& file = frames.files[size_t(index)];
         try {
-            if (!meshes) return io::loadLevelSetVdb(file, grid, 6.0 * dx);
-            const io::TriangleMesh mesh = io::readObj(file);
+            if (!meshes) return io::loadLevelSetVdb(file, grid, 6.0 * dx, fileUp);
+            const io::TriangleMesh mesh = io::readObj(file, fileUp);
             return io::meshToSdf(mesh.vertices, mesh.triangles, voxel, file.string(), 6.0 * dx);
         } catch (const InputError& e) {
             throw InputError(frames.jsonPath, e.what());

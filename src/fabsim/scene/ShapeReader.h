@@ -3,14 +3,21 @@
 
 #include "fabsim/core/Shape.h"
 #include "fabsim/fab/ShapeSequence.h"
+#include "fabsim/io/Orientation.h"
 #include "fabsim/scene/JsonReader.h"
 
 #include <filesystem>
 
 namespace fabsim::scene {
 
-/// `voxelSize` is the default sampling step for meshes (the simulation dx / 2).
-ShapePtr readShape(JsonObject& object, const std::filesystem::path& baseDir, double voxelSize);
+/// The optional key "up_axis" of `object`: "z" or "y" (`fallback` when absent). Throws
+/// InputError naming the key and the two choices for anything else.
+io::UpAxis readUpAxis(JsonObject& object, io::UpAxis fallback);
+
+/// `voxelSize` is the default sampling step for meshes (the simulation dx / 2). `up` is the
+/// default up axis of the files shapes read ("mesh", "level_set"; each may set "up_axis").
+ShapePtr readShape(JsonObject& object, const std::filesystem::path& baseDir, double voxelSize,
+                   io::UpAxis up = io::UpAxis::Z);
 
 /// True when `object` is {"type": "level_set_sequence" | "mesh_sequence", ...} (a FAB shape
 /// animated by its frames).
@@ -23,6 +30,7 @@ bool isShapeSequence(const JsonObject& object);
 /// Every file must exist (checked here); the first is loaded and checked now, the others when
 /// the simulation reaches them. `dx` is the simulation cell size: the frames' narrow bands are
 /// widened to cover the FAB seeding band (4 dx).
-fab::FabShapePtr readShapeSequence(JsonObject& object, const std::filesystem::path& baseDir, double dx);
+fab::FabShapePtr readShapeSequence(JsonObject& object, const std::filesystem::path& baseDir, double dx,
+                                   io::UpAxis up = io::UpAxis::Z);
 
 } // namespace fabsim::scene

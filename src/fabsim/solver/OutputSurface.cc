@@ -5,7 +5,10 @@
 /// 40 frames and left out the FAB material. Here the Zhu-Bridson distance of the step
 /// (LiquidSurface.h) is evaluated at dx / refinement in the cells near its zero level, united
 /// with the FAB material (SS17 Sec. 7.2: "particles were meshed ... and unioned with the FAB
-/// volume"), and capped by the domain box so that meshes close at the walls.
+/// volume"), and capped by the domain box so that meshes close at the walls. The band also
+/// carries the grid velocity at each voxel (the `vel` grid, for motion blur): projected in the
+/// liquid, extrapolated into the air the band reaches (>= 3 cells, the band is 1.5), material
+/// velocity in FAB cells.
 #include "fabsim/solver/Simulation.h"
 
 #include "fabsim/core/Parallel.h"
@@ -83,11 +86,14 @@ Simulation::SurfaceBand Simulation::outputSurface(int refinement) const
     surface::sampleLiquidSdf(particles, cellStart, spec, mParams.surface, points, phi);
     const Aabb domain{spec.origin, spec.maxCorner()};
     out.united.resize(points.size());
+    out.velocity.resize(points.size());
     if (withFabs) {
         out.simulated.resize(points.size());
         out.fab.resize(points.size());
     }
     parallelFor(0, points.size(), [&](size_t n) {
+        const Vec3d v = mGrid.sampleVelocity(points[n]);
+        out.velocity[n] = Vec3f(float(v[0]), float(v[1]), float(v[2]));
         const double wall = boxDistance(domain, points[n]);
         if (!withFabs) {
             out.united[n] = float(std::max(double(phi[n]), wall));
@@ -99,6 +105,27 @@ Simulation::SurfaceBand Simulation::outputSurface(int refinement) const
         out.fab[n] = float(std::max(f, wall));
     }, 1024);
     return out;
+}
+
+void Simulation::particleVorticity(std::vector<float>& out) const
+{
+    const std::vector<Vec3d>& xs = mParticles.position();
+    out.resize(xs.size());
+    const GridSpec& spec = mParams.grid;
+    const double h = 0.5 * spec.dx;
+    const FaceField& u = mGrid.velocity();
+    parallelFor(0, xs.size(), [&](size_t p) {
+        // d(component c)/d(axis a), central over [x - h e_a, x + h e_a].
+        const auto derivative = [&](int c, int a) {
+            Vec3d lo = xs[p], hi = xs[p];
+            lo[a] -= h;
+            hi[a] += h;
+            return (MacGrid::sampleComponent(spec, u[c], c, hi) - MacGrid::sampleComponent(spec, u[c], c, lo)) / (2.0 * h);
+        };
+        const Vec3d curl(derivative(2, 1) - derivative(1, 2), derivative(0, 2) - derivative(2, 0),
+                         derivative(1, 0) - derivative(0, 1));
+        out[p] = float(length(curl));
+    }, 4096);
 }
 
 } // namespace fabsim

@@ -6,7 +6,7 @@
 namespace fabsim::reseeding {
 
 Report adjustParticleCount(Particles& particles, const MacGrid& grid, const seeding::Params& seed, uint64_t step,
-                           const Params& params, StageTimes* times)
+                           double time, const Params& params, StageTimes* times)
 {
     ScopedStageTimer timer(times, Stage::Reseeding);
     Report report;
@@ -37,7 +37,7 @@ Report adjustParticleCount(Particles& particles, const MacGrid& grid, const seed
         int n = 0;
         seeding::forEachSeedPoint(spec, c, refill, [&](const Vec3d& x) {
             if (n++ >= missing) return;
-            particles.append(x, grid.sampleVelocity(x));
+            particles.append(x, grid.sampleVelocity(x), Mat3d(), {time, -1});
             ++report.added;
         });
     }

@@ -29,8 +29,9 @@ struct Report {
     size_t added = 0, removed = 0;
 };
 
-/// `grid` holds this step's liquid phi and the final face velocity.
+/// `grid` holds this step's liquid phi and the final face velocity; new particles are born at
+/// `time` (s, the step's end).
 Report adjustParticleCount(Particles& particles, const MacGrid& grid, const seeding::Params& seed, uint64_t step,
-                           const Params& params, StageTimes* times = nullptr);
+                           double time, const Params& params, StageTimes* times = nullptr);
 
 } // namespace fabsim::reseeding

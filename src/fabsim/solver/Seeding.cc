@@ -6,7 +6,7 @@
 namespace fabsim::seeding {
 
 size_t seedShape(Particles& particles, const GridSpec& spec, const Shape& shape, const Vec3d& velocity,
-                 const BoundaryList& solids, const Params& params)
+                 const BoundaryList& solids, const Params& params, double time)
 {
     const Aabb bounds = shape.bounds().intersected({spec.origin, spec.maxCorner()});
     if (bounds.isEmpty()) return 0;
@@ -56,7 +56,7 @@ size_t seedShape(Particles& particles, const GridSpec& spec, const Shape& shape,
     for (const auto& layer : layers) added += layer.size();
     particles.reserve(particles.size() + added);
     for (const auto& layer : layers)
-        for (const Vec3d& x : layer) particles.append(x, velocity);
+        for (const Vec3d& x : layer) particles.append(x, velocity, Mat3d(), {time, -1});
     return added;
 }
 

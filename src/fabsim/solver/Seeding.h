@@ -30,10 +30,10 @@ struct Params {
     double surfaceJitter = 0.0; ///< tangential jitter kept inside the band, as a fraction of `jitter`
 };
 
-/// Append particles inside `shape` (and outside every `solid`) with velocity `velocity`.
-/// Returns the number added.
+/// Append particles inside `shape` (and outside every `solid`) with velocity `velocity`, born at
+/// `time` (s). Returns the number added.
 size_t seedShape(Particles& particles, const GridSpec& spec, const Shape& shape, const Vec3d& velocity,
-                 const BoundaryList& solids, const Params& params);
+                 const BoundaryList& solids, const Params& params, double time);
 
 /// Sample positions for cell `c` (the strata points `seedShape` uses), optionally without
 /// jitter along `normal`.

@@ -29,7 +29,7 @@ BoundaryList Simulation::solidsAt(double t) const
 
 size_t Simulation::addLiquid(const Shape& shape, const Vec3d& velocity)
 {
-    return seeding::seedShape(mParticles, mParams.grid, shape, velocity, solidsAt(mTime), mParams.seeding);
+    return seeding::seedShape(mParticles, mParams.grid, shape, velocity, solidsAt(mTime), mParams.seeding, mTime);
 }
 
 size_t Simulation::addLiquid(const Shape& shape, const fab::MaterialVelocity& velocity)
@@ -109,7 +109,7 @@ StepReport Simulation::advance(double dt)
         report.deleted += report.fabs.deleted();
     }
     const reseeding::Report counts =
-        reseeding::adjustParticleCount(mParticles, mGrid, mParams.seeding, mStep, mParams.reseeding, times);
+        reseeding::adjustParticleCount(mParticles, mGrid, mParams.seeding, mStep, tEnd, mParams.reseeding, times);
     report.seeded += counts.added;
     report.deleted += counts.removed;
     mTime = tEnd;
@@ -241,6 +241,12 @@ void Simulation::buildSurface(StageTimes* times)
 void Simulation::updateSurface()
 {
     mParticles.sortByCell(mParams.grid, mCellStart);
+    if (mStep == 0) {
+        // The grid holds no velocity before the first step: give frame 0's outputs the initial
+        // liquid's (the first step transfers afresh, so the simulation is unchanged).
+        transfer::particlesToGrid(mParticles, mCellStart, mGrid, mParams.transfer, nullptr);
+        extrapolation::extrapolateVelocity(mGrid, int(std::ceil(mParams.cfl)) + 2, nullptr);
+    }
     buildSurface(nullptr);
     mParticlePhi = mGrid.liquidPhi();
     // The simulated volume excludes cells whose centre is inside a FAB (the ghosts fill them).

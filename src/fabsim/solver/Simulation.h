@@ -112,8 +112,13 @@ public:
     /// Largest particle speed (m/s).
     double maxParticleSpeed() const;
     /// Rebuild the liquid signed distance from the particles, united with the FAB material (for
-    /// outputs between steps), and measure the simulated volume (particles only).
+    /// outputs between steps), and measure the simulated volume (particles only). Before the
+    /// first step it also transfers the particle velocities to the grid (and extrapolates them),
+    /// so that frame 0's grid velocity outputs are those of the initial liquid, not zero.
     void updateSurface();
+    /// |curl u| (1/s) of the grid velocity at each particle (central differences over one cell
+    /// of the trilinear face-velocity interpolant), into `out` (resized). Threading: parallel.
+    void particleVorticity(std::vector<float>& out) const;
     /// Volume (m^3) of the particle-built liquid outside FABs, from the last `updateSurface`.
     double simulatedVolume() const { return mSimulatedVolume; }
     /// The solids evaluated at time t, in the form the stages consume.
@@ -130,6 +135,7 @@ public:
         std::vector<float> united;    ///< simulated liquid and FAB material together [SS17 Sec. 7.2]
         std::vector<float> simulated; ///< the simulated liquid alone, cut at the FABs (with FABs only)
         std::vector<float> fab;       ///< the FAB material alone (with FABs only)
+        std::vector<Vec3f> velocity;  ///< grid velocity at each voxel (m/s), for motion blur
     };
     SurfaceBand outputSurface(int refinement) const;
 
