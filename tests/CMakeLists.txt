@@ -13,7 +13,7 @@ endfunction()
 
 fabsim_test(test_core fabsim_solver core/TestShape.cc core/TestMotion.cc core/TestParticles.cc)
 fabsim_test(test_solver fabsim_solver solver/TestTransfer.cc solver/TestProjection.cc solver/TestSurface.cc)
-fabsim_test(test_io fabsim_io io/TestIo.cc)
+fabsim_test(test_io fabsim_io io/TestIo.cc io/TestOrientation.cc)
 fabsim_test(test_fab fabsim_scene fab/TestFab.cc fab/TestFabFlux.cc fab/TestFabWindows.cc fab/TestShapeSequence.cc fab/TestMaterialVelocity.cc)
 fabsim_test(test_scene fabsim_scene scene/TestSceneFile.cc scene/TestRunner.cc scene/TestOutputSurface.cc)
 

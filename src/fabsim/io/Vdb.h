@@ -112,4 +112,25 @@ void writeVectorGridVdb(const std::filesystem::path& path, const std::function<V
 void readPointsVdb(const std::filesystem::path& path, std::vector<Vec3d>& positions, std::vector<Vec3d>& velocities,
                    const std::string& gridName = "", const std::string& velocityAttribute = "v", UpAxis up = UpAxis::Z);
 
+/// Read a scalar point attribute (int32, int64, float or double) of the first point grid (or
+/// `gridName`) as doubles, in the order readPointsVdb gives the points. Throws InputError naming
+/// the file and the attributes it has when `attribute` is missing or not a scalar.
+std::vector<double> readPointsAttribute(const std::filesystem::path& path, const std::string& attribute,
+                                        const std::string& gridName = "");
+
+/// What `vdb_print` shows of one grid of a file (tests, tools).
+struct VdbGridInfo {
+    std::string name, valueType, gridClass;
+    std::string upAxis;      ///< the grid's "fabsim_up_axis" metadata ("" if none)
+    bool axisAligned = true; ///< a uniform scale (and translate) map: cubic, unrotated voxels
+    double voxelSize = 0.0;
+    Vec3d translation{0, 0, 0}; ///< world position of index (0, 0, 0)
+    uint64_t activeVoxels = 0;
+    uint64_t points = 0;                      ///< point grids only
+    std::vector<std::string> pointAttributes; ///< "name (type)", point grids only
+};
+
+/// Every grid of a .vdb file. Throws InputError naming the file when it is missing or unreadable.
+std::vector<VdbGridInfo> describeVdb(const std::filesystem::path& path);
+
 } // namespace fabsim::io

@@ -145,4 +145,83 @@ void readPointsVdb(const std::filesystem::path& path, std::vector<Vec3d>& positi
     if (positions.empty()) throw InputError(path.string(), "the point grid holds no points");
 }
 
+namespace {
+
+openvdb::points::PointDataGrid::Ptr findPointGrid(const openvdb::GridPtrVec& grids, const std::filesystem::path& path,
+                                                  const std::string& gridName)
+{
+    std::string available;
+    for (const auto& g : grids) {
+        detail::listGrid(available, *g);
+        if (gridName.empty() || g->getName() == gridName)
+            if (auto points = openvdb::gridPtrCast<openvdb::points::PointDataGrid>(g)) return points;
+    }
+    throw InputError(path.string(), (gridName.empty() ? std::string("holds no point grid") : "has no point grid \"" + gridName + "\"") +
+                                        "; grids in the file: " + (available.empty() ? "none" : available));
+}
+
+template <typename T>
+void appendScalars(const openvdb::points::PointDataTree::LeafNodeType& leaf, size_t index, std::vector<double>& out)
+{
+    openvdb::points::AttributeHandle<T> handle(leaf.constAttributeArray(index));
+    for (auto it = leaf.beginIndexOn(); it; ++it) out.push_back(double(handle.get(*it)));
+}
+
+} // namespace
+
+std::vector<double> readPointsAttribute(const std::filesystem::path& path, const std::string& attribute,
+                                        const std::string& gridName)
+{
+    detail::initialiseOpenVdb();
+    const openvdb::GridPtrVecPtr grids = detail::readGrids(path);
+    const openvdb::points::PointDataGrid::Ptr points = findPointGrid(*grids, path, gridName);
+    std::vector<double> out;
+    for (auto leaf = points->tree().cbeginLeaf(); leaf; ++leaf) {
+        const auto& descriptor = leaf->attributeSet().descriptor();
+        const size_t a = descriptor.find(attribute);
+        if (a == openvdb::points::AttributeSet::INVALID_POS) {
+            std::ostringstream names;
+            for (const auto& [name, index] : descriptor.map()) names << (names.tellp() > 0 ? ", " : "") << name;
+            throw InputError(path.string(), "the points have no attribute \"" + attribute + "\" (they have: " + names.str() + ")");
+        }
+        const std::string type = descriptor.valueType(a);
+        if (type == "int32") appendScalars<int32_t>(*leaf, a, out);
+        else if (type == "int64") appendScalars<int64_t>(*leaf, a, out);
+        else if (type == "float") appendScalars<float>(*leaf, a, out);
+        else if (type == "double") appendScalars<double>(*leaf, a, out);
+        else throw InputError(path.string(), "point attribute \"" + attribute + "\" is " + type + ", not a scalar");
+    }
+    return out;
+}
+
+std::vector<VdbGridInfo> describeVdb(const std::filesystem::path& path)
+{
+    detail::initialiseOpenVdb();
+    std::vector<VdbGridInfo> out;
+    const openvdb::GridPtrVecPtr grids = detail::readGrids(path); // held: the loop reads through it
+    for (const auto& g : *grids) {
+        VdbGridInfo info;
+        info.name = g->getName();
+        info.valueType = g->valueType();
+        info.gridClass = openvdb::GridBase::gridClassToString(g->getGridClass());
+        if (const auto meta = g->getMetadata<openvdb::StringMetadata>("fabsim_up_axis")) info.upAxis = meta->value();
+        const auto map = g->transform().baseMap();
+        info.axisAligned = map->isType<openvdb::math::UniformScaleMap>() || map->isType<openvdb::math::UniformScaleTranslateMap>();
+        info.voxelSize = g->voxelSize()[0];
+        const openvdb::Vec3d t = g->indexToWorld(openvdb::Vec3d(0.0));
+        info.translation = {t.x(), t.y(), t.z()};
+        info.activeVoxels = g->activeVoxelCount();
+        if (const auto points = openvdb::gridPtrCast<openvdb::points::PointDataGrid>(g)) {
+            info.points = openvdb::points::pointCount(points->tree());
+            if (const auto leaf = points->tree().cbeginLeaf()) {
+                const auto& descriptor = leaf->attributeSet().descriptor();
+                for (const auto& [name, index] : descriptor.map())
+                    info.pointAttributes.push_back(name + " (" + descriptor.valueType(index) + ")");
+            }
+        }
+        out.push_back(info);
+    }
+    return out;
+}
+
 } // namespace fabsim::io
