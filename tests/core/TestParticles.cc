@@ -31,3 +31,40 @@ TEST(Particles, SortByCellGroupsParticlesStablyAndKeepsAttributes)
             EXPECT_EQ(p.velocity()[n], p.position()[n] * 2.0);
         }
 }
+
+TEST(Particles, IdsBirthTimesAndFabsTravelWithTheirParticlesAndIdsAreNeverReused)
+{
+    const GridSpec spec{{4, 3, 5}, 0.5, {0, 0, 0}};
+    Particles p;
+    for (int n = 0; n < 300; ++n) {
+        const Vec3d x(uniform01(3, n, 0) * 2.0, uniform01(3, n, 1) * 1.5, uniform01(3, n, 2) * 2.5);
+        p.append(x, Vec3d(double(n), 0, 0), Mat3d(), {0.01 * n, n % 3 - 1});
+    }
+    // The key of every attribute is the velocity's x, which was the append index n = the id.
+    const auto expectConsistent = [&](const char* when) {
+        for (size_t i = 0; i < p.size(); ++i) {
+            const int n = int(p.velocity()[i][0]);
+            ASSERT_EQ(p.id()[i], n) << when;
+            EXPECT_EQ(p.birthTime()[i], 0.01 * n) << when;
+            EXPECT_EQ(p.sourceFab()[i], n % 3 - 1) << when;
+        }
+    };
+    std::vector<uint32_t> start;
+    p.sortByCell(spec, start);
+    expectConsistent("after sorting");
+    std::vector<uint8_t> remove(p.size(), 0);
+    for (size_t i = 0; i < p.size(); i += 2) remove[i] = 1;
+    EXPECT_EQ(p.removeFlagged(remove), 150u);
+    expectConsistent("after removal");
+    Particles copy;
+    copy.append(p);
+    EXPECT_EQ(copy.id(), p.id());
+    EXPECT_EQ(copy.nextId(), 300);
+    // New particles continue the count, after removals and even after clear().
+    p.append(Vec3d(0.1), Vec3d(300.0, 0, 0), Mat3d(), {3.0, -1});
+    EXPECT_EQ(p.id().back(), 300);
+    p.clear();
+    EXPECT_TRUE(p.id().empty() && p.birthTime().empty() && p.sourceFab().empty());
+    p.append(Vec3d(0.1), Vec3d(0.0));
+    EXPECT_EQ(p.id().back(), 301);
+}

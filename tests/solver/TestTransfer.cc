@@ -140,3 +140,50 @@ TEST(Transfer, ApicKeepsAngularMomentumOfASpinningBlobAndPicDoesNot)
     EXPECT_LT(pic, 0.5) << "PIC should dissipate rotation visibly; got ratio " << pic;
     std::printf("angular momentum ratio after 200 steps: APIC %.5f, PIC %.5f\n", apic, pic);
 }
+
+TEST(Transfer, FrameZeroOutputsCarryTheInitialVelocityAndItsVorticity)
+{
+    // Before the first step the outputs see the initial liquid's velocity on the grid: a rigid
+    // spin Omega about z has |curl u| = 2 |Omega| at every particle (APIC transfers the affine
+    // field exactly, and the curl of its trilinear interpolant is exact), and a translating blob
+    // has its velocity on the written surface band.
+    const double dx = 1.0 / 16;
+    SimulationParams params = testscenes::boxParams({16, 16, 16}, dx);
+    params.gravity = Vec3d(0.0);
+    const Vec3d centre(0.5, 0.5, 0.5);
+    const double radius = 0.3;
+    {
+        Simulation sim(params, {});
+        sim.addLiquid(*makeSphere(centre, radius), *fab::makeRigidVelocity(Vec3d(0.0), Vec3d(0, 0, 2.0), centre));
+        sim.updateSurface();
+        std::vector<float> vorticity;
+        sim.particleVorticity(vorticity);
+        ASSERT_EQ(vorticity.size(), sim.particles().size());
+        double worst = 0.0;
+        size_t interior = 0;
+        for (size_t p = 0; p < vorticity.size(); ++p) {
+            if (length(sim.particles().position()[p] - centre) > radius - 3 * dx) continue;
+            ++interior;
+            worst = std::max(worst, std::abs(double(vorticity[p]) - 4.0));
+        }
+        EXPECT_GT(interior, 150u);
+        EXPECT_LT(worst, 1e-6);
+    }
+    {
+        const Vec3d v(0.3, -0.2, 0.1);
+        Simulation sim(params, {});
+        sim.addLiquid(*makeSphere(centre, radius), v);
+        sim.updateSurface();
+        const Simulation::SurfaceBand band = sim.outputSurface(2);
+        ASSERT_EQ(band.velocity.size(), band.voxels.size());
+        double worst = 0.0;
+        size_t near = 0;
+        for (size_t n = 0; n < band.voxels.size(); ++n) {
+            if (std::abs(band.united[n]) > dx) continue; // where the surface is
+            ++near;
+            for (int a = 0; a < 3; ++a) worst = std::max(worst, std::abs(double(band.velocity[n][a]) - v[a]));
+        }
+        EXPECT_GT(near, 1000u);
+        EXPECT_LT(worst, 1e-6);
+    }
+}
