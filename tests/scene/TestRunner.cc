@@ -1,5 +1,7 @@
 /// @brief Running scenes: outputs exist and are complete, runs are reproducible, every example
 /// scene runs two coarse frames.
+#include "fabsim/io/MeshIo.h"
+#include "fabsim/io/Ply.h"
 #include "fabsim/io/Png.h"
 #include "fabsim/io/Vdb.h"
 #include "fabsim/scene/Runner.h"
@@ -7,7 +9,10 @@
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
+#include <algorithm>
 #include <fstream>
+#include <map>
+#include <tuple>
 
 using namespace fabsim;
 namespace fs = std::filesystem;
@@ -158,4 +163,182 @@ TEST(Runner, FabShapesWrittenPerFrameReadBackAsALevelSetSequence)
     }
     std::printf("FAB shapes written per frame, read back as a sequence: worst %.3f cells between frames\n", worst / dx);
     EXPECT_LT(worst, 0.5 * dx);
+}
+
+namespace {
+
+/// Particles of one VDB frame keyed by id: position, velocity (as written), fab, age.
+struct WrittenParticle {
+    Vec3d x, v;
+    int fab = -1;
+    double age = 0.0;
+};
+
+std::map<int64_t, WrittenParticle> readParticlesById(const fs::path& file)
+{
+    std::vector<Vec3d> x, v;
+    io::readPointsVdb(file, x, v);
+    const std::vector<double> id = io::readPointsAttribute(file, "id"), fab = io::readPointsAttribute(file, "fab"),
+                              age = io::readPointsAttribute(file, "age");
+    std::map<int64_t, WrittenParticle> out;
+    for (size_t n = 0; n < x.size(); ++n) {
+        const bool unique = out.emplace(int64_t(id[n]), WrittenParticle{x[n], v[n], int(fab[n]), age[n]}).second;
+        EXPECT_TRUE(unique) << "id " << id[n] << " appears twice in " << file;
+    }
+    return out;
+}
+
+fs::path runInto(const scene::Scene& s, const std::string& name, int frames)
+{
+    const fs::path dir = freshDir(name);
+    scene::RunOptions options;
+    options.outputDir = dir;
+    options.frames = frames;
+    scene::runScene(s, options);
+    return dir;
+}
+
+std::string fileText(const fs::path& p)
+{
+    std::ifstream in(p, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+} // namespace
+
+TEST(Runner, AHoudiniFrameIsTheBlenderFrameTurnedToYUpWithTheSameObjAndStats)
+{
+    scene::Scene s = coarse(fs::path(FABSIM_SOURCE_DIR) / "examples/dam_break.json", 16);
+    s.output.particlesPly = true;
+    s.output.preview = false;
+    const fs::path blender = runInto(s, "up_z", 2);
+    s.output.upAxis = io::UpAxis::Y;
+    const fs::path houdini = runInto(s, "up_y", 2);
+    const io::UpAxis y = io::UpAxis::Y;
+    // Particles: every id at the turned position with the turned velocity.
+    const auto z = readParticlesById(blender / "particles/particles.0002.vdb");
+    const auto h = readParticlesById(houdini / "particles/particles.0002.vdb");
+    ASSERT_EQ(z.size(), h.size());
+    ASSERT_GT(z.size(), 1000u);
+    double worst = 0.0;
+    for (const auto& [id, p] : z) {
+        const WrittenParticle& q = h.at(id);
+        worst = std::max({worst, length(q.x - io::toFile(y, p.x)), length(q.v - io::toFile(y, p.v))});
+        EXPECT_EQ(q.age, p.age);
+    }
+    EXPECT_LT(worst, 1e-6);
+    // PLY rows (particle order) likewise.
+    std::vector<Vec3d> zx, zv, hx, hv;
+    io::readParticlesPly(blender / "particles/particles.0002.ply", zx, zv);
+    io::readParticlesPly(houdini / "particles/particles.0002.ply", hx, hv);
+    ASSERT_EQ(zx.size(), hx.size());
+    for (size_t n = 0; n < zx.size(); n += 97) EXPECT_LT(length(hx[n] - io::toFile(y, zx[n])), 1e-6) << n;
+    // The surface VDB: the same grids, turned (vdb_print's transform), reading back as the same surface.
+    const std::vector<io::VdbGridInfo> zGrids = io::describeVdb(blender / "surface/surface.0002.vdb");
+    const std::vector<io::VdbGridInfo> hGrids = io::describeVdb(houdini / "surface/surface.0002.vdb");
+    ASSERT_EQ(hGrids.size(), 2u);
+    EXPECT_EQ(hGrids[0].name, "surface");
+    EXPECT_EQ(hGrids[1].name, "vel");
+    EXPECT_EQ(hGrids[1].valueType, "vec3s");
+    for (size_t g = 0; g < hGrids.size(); ++g) {
+        EXPECT_EQ(hGrids[g].upAxis, "y");
+        EXPECT_EQ(zGrids[g].upAxis, "z");
+        EXPECT_TRUE(hGrids[g].axisAligned);
+        EXPECT_EQ(hGrids[g].activeVoxels, zGrids[g].activeVoxels);
+        for (int a = 0; a < 3; ++a)
+            EXPECT_NEAR(hGrids[g].translation[a], io::toFile(y, zGrids[g].translation)[a], 1e-12) << hGrids[g].name;
+    }
+    const auto zSurface = io::loadLevelSetVdb(blender / "surface/surface.0002.vdb", "surface");
+    const auto hSurface = io::loadLevelSetVdb(houdini / "surface/surface.0002.vdb", "surface", 0.0, y);
+    const VectorSamples zVel = io::loadVectorGridVdb(blender / "surface/surface.0002.vdb", "vel");
+    const VectorSamples hVel = io::loadVectorGridVdb(houdini / "surface/surface.0002.vdb", "vel", y);
+    for (double t = 0.05; t < 1.0; t += 0.1) {
+        const Vec3d x(t, 0.5, 0.3);
+        EXPECT_FLOAT_EQ(float(hSurface->signedDistance(x)), float(zSurface->signedDistance(x))) << t;
+        EXPECT_LT(length(hVel.sample(x) - zVel.sample(x)), 1e-6) << t;
+    }
+    // The OBJ is y-up for both targets (the same vertices; meshing the turned grid orders them
+    // differently); stats and probes stay in scene coordinates.
+    io::TriangleMesh zObj = io::readObj(blender / "surface/surface.0002.obj");
+    io::TriangleMesh hObj = io::readObj(houdini / "surface/surface.0002.obj");
+    ASSERT_EQ(zObj.vertices.size(), hObj.vertices.size());
+    EXPECT_EQ(zObj.triangles.size(), hObj.triangles.size());
+    const auto lexicographic = [](const Vec3d& a, const Vec3d& b) {
+        return std::tie(a.e[0], a.e[1], a.e[2]) < std::tie(b.e[0], b.e[1], b.e[2]);
+    };
+    std::sort(zObj.vertices.begin(), zObj.vertices.end(), lexicographic);
+    std::sort(hObj.vertices.begin(), hObj.vertices.end(), lexicographic);
+    double worstVertex = 0.0;
+    for (size_t n = 0; n < zObj.vertices.size(); ++n)
+        worstVertex = std::max(worstVertex, length(zObj.vertices[n] - hObj.vertices[n]));
+    EXPECT_LT(worstVertex, 1e-5);
+    // Heights are on file y (the 0.6 m column, not the 1 m deep box) and depth on file -z.
+    Vec3d lo(1e9), hi(-1e9);
+    for (const Vec3d& v : zObj.vertices)
+        for (int a = 0; a < 3; ++a) {
+            lo[a] = std::min(lo[a], v[a]);
+            hi[a] = std::max(hi[a], v[a]);
+        }
+    EXPECT_NEAR(lo[1], 0.0, 1e-6);
+    EXPECT_LT(hi[1], 0.65);
+    EXPECT_NEAR(lo[2], -1.0, 1e-6);
+    EXPECT_NEAR(hi[2], 0.0, 1e-6);
+    EXPECT_EQ(fileText(blender / "probes.csv"), fileText(houdini / "probes.csv"));
+    EXPECT_EQ(statsOfRun(s, "up_y_stats", 2).back().dump(), [&] {
+        s.output.upAxis = io::UpAxis::Z;
+        return statsOfRun(s, "up_z_stats", 2).back().dump();
+    }());
+}
+
+TEST(Runner, ParticleIdsAreUniqueStableAcrossFramesAndRecordTheSeedingFab)
+{
+    std::ifstream in(fs::path(FABSIM_SOURCE_DIR) / "examples/fab_source_sink.json");
+    nlohmann::json j = nlohmann::json::parse(in);
+    j["domain"].erase("voxel_size");
+    j["domain"]["resolution"] = 24;
+    j["output"]["preview"]["enabled"] = false;
+    j["liquid"] = nlohmann::json::parse(R"([{"shape": {"type": "box", "min": [0.6, 0, 0], "max": [1.1, 1, 0.15]}}])");
+    const scene::Scene s = scene::parseScene(j, FABSIM_SOURCE_DIR "/examples");
+    std::vector<fs::path> runs;
+    for (int threads : {1, 2}) {
+        const tbb::global_control limit(tbb::global_control::max_allowed_parallelism, size_t(threads));
+        runs.push_back(runInto(s, "ids" + std::to_string(threads), 4));
+    }
+    const std::vector<nlohmann::json> stats = readStats(runs[0] / "stats.jsonl");
+    std::map<int64_t, WrittenParticle> previous;
+    size_t fromNozzle = 0;
+    for (int frame = 0; frame <= 4; ++frame) {
+        char name[64];
+        std::snprintf(name, sizeof name, "particles/particles.%04d.vdb", frame);
+        const auto now = readParticlesById(runs[0] / name);
+        const double t = stats[size_t(frame)]["time"];
+        EXPECT_EQ(now.size(), size_t(stats[size_t(frame)]["particles"]));
+        // Bit-identical ids (and positions) at 1 and 2 threads.
+        std::vector<double> ids1 = io::readPointsAttribute(runs[0] / name, "id"), ids2 = io::readPointsAttribute(runs[1] / name, "id");
+        EXPECT_EQ(ids1, ids2) << "frame " << frame;
+        const int64_t previousMax = previous.empty() ? -1 : previous.rbegin()->first;
+        // A particle kept its id: it moved at most (speed over the frame) x (frame time); one with
+        // a new id was seeded this frame (ids only grow), by the nozzle, and is younger than a frame.
+        const double reach = 1.5 * std::max(double(stats[size_t(frame)]["max_speed"]), 2.5 * std::sqrt(2.0)) / 24.0;
+        for (const auto& [id, p] : now) {
+            EXPECT_GE(p.age, 0.0);
+            EXPECT_LE(p.age, t + 1e-6);
+            if (p.fab < 0) {
+                EXPECT_NEAR(p.age, t, 1e-6) << "initial liquid is as old as the run";
+            }
+            const auto before = previous.find(id);
+            if (before != previous.end()) {
+                EXPECT_LT(length(p.x - before->second.x), reach) << "id " << id << " jumped";
+                EXPECT_EQ(p.fab, before->second.fab);
+                EXPECT_NEAR(p.age - before->second.age, 1.0 / 24, 1e-6);
+            } else if (frame > 0) {
+                EXPECT_GT(id, previousMax);
+                EXPECT_EQ(p.fab, 0) << "only the nozzle (FAB 0) seeds";
+                EXPECT_LE(p.age, 1.0 / 24 + 1e-6);
+                ++fromNozzle;
+            }
+        }
+        previous = now;
+    }
+    EXPECT_GT(fromNozzle, 100u);
 }

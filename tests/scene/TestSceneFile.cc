@@ -161,3 +161,63 @@ TEST(SceneFile, InitialLiquidTakesAVelocityField)
     j["liquid"][0]["velocity"] = {{"type", "shape"}};
     EXPECT_NE(errorOf(j).find("liquid[0].velocity.type"), std::string::npos) << errorOf(j);
 }
+
+TEST(SceneFile, UpAxisDefaultsToZIsCheckedAndTheCommandLineOverridesIt)
+{
+    const scene::Scene s = scene::parseScene(minimalScene(), ".");
+    EXPECT_EQ(s.output.upAxis, io::UpAxis::Z);
+    EXPECT_EQ(s.resolved["output"]["up_axis"], "z");
+    EXPECT_EQ(s.resolved["output"]["particles"]["attributes"], true);
+    EXPECT_EQ(s.resolved["output"]["surface"]["velocity"], true);
+    EXPECT_EQ(s.resolved["output"]["surface"]["obj_normals"], true);
+
+    json bad = minimalScene();
+    bad["output"]["up_axis"] = "Z-up";
+    const std::string message = errorOf(bad);
+    EXPECT_NE(message.find("output.up_axis: unknown value \"Z-up\""), std::string::npos) << message;
+    EXPECT_NE(message.find("\"y\" (y-up files: Houdini, Maya)"), std::string::npos) << message;
+    bad["output"]["up_axis"] = 1;
+    EXPECT_NE(errorOf(bad).find("output.up_axis"), std::string::npos) << errorOf(bad);
+    json badMesh = minimalScene();
+    badMesh["solids"] = json::parse(R"([{"shape": {"type": "mesh", "file": "none.obj", "up_axis": "x"}}])");
+    EXPECT_NE(errorOf(badMesh).find("solids[0].shape.up_axis: unknown value \"x\""), std::string::npos) << errorOf(badMesh);
+
+    // --up-axis y replaces the file's value, shows in the resolved scene, and reads back the same.
+    json houdini = minimalScene();
+    houdini["output"]["up_axis"] = "z";
+    const auto path = writeTemp("up_axis.json", houdini.dump());
+    scene::SceneOverrides overrides;
+    overrides.upAxis = io::UpAxis::Y;
+    const scene::Scene y = scene::loadSceneFile(path, overrides);
+    EXPECT_EQ(y.output.upAxis, io::UpAxis::Y);
+    EXPECT_EQ(y.resolved["output"]["up_axis"], "y");
+    EXPECT_EQ(scene::parseScene(y.resolved, ".").output.upAxis, io::UpAxis::Y);
+    EXPECT_EQ(scene::loadSceneFile(path).output.upAxis, io::UpAxis::Z);
+}
+
+TEST(SceneFile, InputFilesWrittenYUpReadInUprightWithTheSceneUpAxisOrTheirOwn)
+{
+    // A box mesh exported from a y-up application: it stands 0.5 m tall along file y.
+    const auto dir = std::filesystem::temp_directory_path() / "fabsim_test_up_inputs";
+    std::filesystem::create_directories(dir);
+    {
+        std::ofstream obj(dir / "tall_box.obj");
+        for (int c = 0; c < 8; ++c) // x in [0.2, 0.4], file y (height) in [0, 0.5], file z in [-0.4, -0.2]
+            obj << "v " << (c & 1 ? 0.4 : 0.2) << ' ' << (c & 2 ? 0.5 : 0.0) << ' ' << (c & 4 ? -0.2 : -0.4) << '\n';
+        obj << "f 1 3 4 2\nf 5 6 8 7\nf 1 2 6 5\nf 3 7 8 4\nf 1 5 7 3\nf 2 4 8 6\n";
+    }
+    json j = minimalScene();
+    j["liquid"] = json::parse(R"([{"shape": {"type": "mesh", "file": "tall_box.obj"}}])");
+    j["output"]["up_axis"] = "y";
+    const scene::Scene s = scene::parseScene(j, dir);
+    const Shape& box = *s.liquids.at(0).shape;
+    EXPECT_LT(box.signedDistance({0.3, 0.3, 0.45}), 0.0); // upright: 0.45 m up in the scene
+    EXPECT_GT(box.signedDistance({0.3, 0.3, 0.6}), 0.0);
+    EXPECT_GT(box.signedDistance({0.3, -0.3, 0.1}), 0.0); // not lying along -y
+    // A per-file "up_axis" wins over the scene's: "z" reads the same file lying down.
+    j["liquid"][0]["shape"]["up_axis"] = "z";
+    j["domain"]["min"] = {0, -1, -1};
+    const scene::Scene lying = scene::parseScene(j, dir);
+    EXPECT_LT(lying.liquids.at(0).shape->signedDistance({0.3, 0.45, -0.3}), 0.0);
+    EXPECT_GT(lying.liquids.at(0).shape->signedDistance({0.3, 0.3, 0.45}), 0.0);
+}
