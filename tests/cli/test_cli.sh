@@ -26,6 +26,13 @@ grep -q "solver.cfl: must be > 0, got -1" "$work/err" || fail "bad scene message
 "$fabsim" validate "$src/examples/moving_paddle.json" > "$work/resolved.json" 2> /dev/null || fail "validate"
 grep -q '"transfer": "apic"' "$work/resolved.json" || fail "validate output lacks defaults"
 
+# --up-axis takes z or y only, and replaces the scene's output.up_axis (shown by validate).
+if "$fabsim" run "$src/examples/dam_break.json" --out "$work/up" --up-axis x 2> "$work/err"; then fail "--up-axis x accepted"; fi
+grep -q -- "--up-axis" "$work/err" || fail "bad --up-axis not named: $(cat "$work/err")"
+[ ! -e "$work/up" ] || fail "bad --up-axis created its output folder"
+"$fabsim" validate "$src/examples/dam_break.json" --up-axis y > "$work/resolved_y.json" 2> /dev/null || fail "validate --up-axis y"
+grep -q '"up_axis": "y"' "$work/resolved_y.json" || fail "--up-axis y not in the resolved scene"
+
 # Ctrl-C: the run stops after the frame in progress, with every written frame complete.
 sed 's/"resolution": 48/"resolution": 20/; s/"frames": 40/"frames": 400/' "$src/examples/dam_break.json" > "$work/long.json"
 "$fabsim" run "$work/long.json" --out "$work/long" --threads 1 -q > "$work/run.log" 2>&1 &
