@@ -10,3 +10,6 @@ target_link_libraries(fabsim_subframe_bench PRIVATE fabsim_fab fabsim_io fabsim_
 add_executable(fabsim_small_waves SmallWaves.cc)
 target_link_libraries(fabsim_small_waves PRIVATE fabsim_solver fabsim_warnings)
 target_include_directories(fabsim_small_waves PRIVATE ${PROJECT_SOURCE_DIR}/tests/support) # the standing-wave oracle
+add_executable(fabsim_wave_window WaveWindow.cc)
+target_link_libraries(fabsim_wave_window PRIVATE fabsim_solver fabsim_ocean fabsim_warnings)
+target_include_directories(fabsim_wave_window PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)

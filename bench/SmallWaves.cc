@@ -5,7 +5,7 @@
 ///
 ///   fabsim_small_waves [--kd 1] [--cells 64] [--amp 0.3] [--periods 5] [--steps 100]
 ///                      [--scheme apic|flip|pic] [--vc 0|1] [--sep 0|1] [--walls 0|1]
-///                      [--R 2] [--r 0.5054] [--exact 0|1] [--jitter 1] [--flip-ratio 0.97]
+///                      [--R 2] [--r 0.5054] [--exact 0|1] [--jitter 1] [--flip-ratio 0.97] [--ppc 8]
 ///   fabsim_small_waves --probe-flat 1    the flat-surface error over one cell of sub-cell positions
 #include "StandingWave.h"
 
@@ -26,6 +26,7 @@ struct Options {
     double kernelRadius = 2.0, particleRadius = surface::Params{}.particleRadius;
     bool exact = true;
     double jitter = 1.0, flipRatio = 0.97;
+    int particlesPerCell = 8;
 };
 
 /// The surface a flat layered block shows against its true top, as the top moves through a cell:
@@ -63,6 +64,42 @@ void probeFlat(const Options& o)
     }
 }
 
+/// omega^2 seen by the first step: the particles' vertical velocity after one step from rest,
+/// against -a omega^2 dt cos(kx) sinh(kz)/sinh(kd) (least squares over all particles, and over
+/// the particles within a cell of the surface).
+void probeFirstStep(const Options& o)
+{
+    const double L = 1.0, k = 2 * kPi / L, d = o.kd / k, dx = L / o.cellsPerWavelength, a = o.amplitudeCells * dx;
+    SimulationParams p;
+    p.grid.resolution = {int(std::lround(o.cellsPerWavelength)), 2, int(std::ceil((d + 6 * dx + 2 * a) / dx))};
+    p.grid.dx = dx;
+    p.transfer.scheme = o.scheme;
+    p.transfer.flipRatio = o.flipRatio;
+    p.surface.exactCrossings = o.exact;
+    Simulation sim(p, {});
+    sim.addLiquid(testscenes::CosineSurface(d, a, k), Vec3d(0.0));
+    const double omega2 = 9.81 * k * std::tanh(k * d), dt = 2 * kPi / std::sqrt(omega2) / o.stepsPerPeriod;
+    sim.advance(dt);
+    double vf = 0, ff = 0, vfTop = 0, ffTop = 0;
+    for (size_t i = 0; i < sim.particles().size(); ++i) {
+        const Vec3d& x = sim.particles().position()[i];
+        const double f = -a * omega2 * dt * std::cos(k * x[0]) * std::sinh(k * x[2]) / std::sinh(k * d);
+        const double v = sim.particles().velocity()[i][2];
+        vf += v * f, ff += f * f;
+        if (x[2] > d - dx) vfTop += v * f, ffTop += f * f;
+    }
+    std::printf("first step: omega^2 ratio %.4f (all particles), %.4f (within a cell of the surface)\n", vf / ff, vfTop / ffTop);
+    // The w faces of the column at the crest x = dx/2 and at x = L/4 + dx/2 (cos ~ 0: pure divergence).
+    const Array3<double>& w = sim.grid().velocity()[2];
+    for (int kk = 0; kk < w.size()[2]; ++kk) {
+        const int column = std::getenv("COLUMN") ? std::atoi(std::getenv("COLUMN")) : 0;
+        const Vec3d f = sim.grid().spec().faceCenter(2, column, 0, kk);
+        const double expect = -a * omega2 * dt * std::cos(k * f[0]) * std::sinh(k * f[2]) / std::sinh(k * d);
+        std::printf("  w face z = %.3f cells: %+.4e (linear theory %+.4e, ratio %.4f), phi below %+.3f\n", f[2] / dx, w(column, 0, kk),
+                    expect, w(0, 0, kk) / expect, kk > 0 ? sim.grid().liquidPhi()(column, 0, kk - 1) / dx : 0.0);
+    }
+}
+
 } // namespace
 
 int main(int argc, char** argv)
@@ -81,11 +118,15 @@ int main(int argc, char** argv)
         else if (key == "--walls") o.walls = std::atoi(v) != 0;
         else if (key == "--R") o.kernelRadius = std::atof(v);
         else if (key == "--r") o.particleRadius = std::atof(v);
-        else if (key == "--probe-flat") {
+        else if (key == "--first-step") {
+            probeFirstStep(o);
+            return 0;
+        } else if (key == "--probe-flat") {
             probeFlat(o);
             return 0;
         } else if (key == "--exact") o.exact = std::atoi(v) != 0;
         else if (key == "--jitter") o.jitter = std::atof(v);
+        else if (key == "--ppc") o.particlesPerCell = std::atoi(v);
         else if (key == "--flip-ratio") o.flipRatio = std::atof(v);
         else if (key == "--scheme")
             o.scheme = std::strcmp(v, "flip") == 0  ? transfer::Scheme::Flip
@@ -110,6 +151,7 @@ int main(int argc, char** argv)
     c.params.surface.particleRadius = o.particleRadius;
     c.params.surface.exactCrossings = o.exact;
     c.params.seeding.jitter = o.jitter;
+    c.params.seeding.particlesPerCell = c.params.surface.particlesPerCell = o.particlesPerCell;
     c.params.transfer.flipRatio = o.flipRatio;
     const testscenes::StandingWaveResult r = testscenes::runStandingWave(c);
     std::printf("kd %.3f cells/lambda %.0f amp %.2f cells: omega %+.2f%%, amplitude kept %.3f (initial %.3f a)\n", o.kd,

@@ -7,19 +7,31 @@ namespace fabsim::ocean {
 
 namespace {
 
+/// The label of x with h clamped to the water (h <= 0): above the surface the material is the
+/// surface's (e^{kh} would amplify short waves there, ocean-waves P9).
+Vec3d waterLabel(const WaveTrain& train, const Vec3d& x, double t)
+{
+    const WaveTrain::Inversion r = train.label(x, t);
+    Vec3d l = r.converged ? r.label : x;
+    l[2] = std::min(l[2], 0.0);
+    return l;
+}
+
+/// Material speed bound: labels in the water only, h <= min(0, top of region + sum a).
+double speedBound(const WaveTrain& train, const Aabb& region)
+{
+    return train.maxSpeed(std::min(0.0, region.max[2] + train.amplitudeSum()));
+}
+
 class WaveMaterial final : public fab::MaterialVelocity {
 public:
     explicit WaveMaterial(WaveTrainPtr train) : mTrain(std::move(train)) {}
-    Vec3d velocity(const Vec3d& x, double t) const override { return mTrain->velocity(mTrain->label(x, t).label, t); }
+    Vec3d velocity(const Vec3d& x, double t) const override { return mTrain->velocity(waterLabel(*mTrain, x, t), t); }
     Vec3d displacement(const Vec3d& x, double t) const override
     {
         return x - mTrain->position(mTrain->label(x, t).label, 0.0);
     }
-    double maxSpeed(const Aabb& region, double) const override
-    {
-        // A point at height z has a label no higher than z + sum a.
-        return mTrain->maxSpeed(region.max[2] + mTrain->amplitudeSum());
-    }
+    double maxSpeed(const Aabb& region, double) const override { return speedBound(*mTrain, region); }
 
 private:
     WaveTrainPtr mTrain;
@@ -30,12 +42,9 @@ class WaveBoundary final : public BoundaryField {
 public:
     WaveBoundary(WaveTrainPtr train, ShapePtr labelShape, double t) : mShape(train, std::move(labelShape), t), mTrain(train) {}
     double signedDistance(const Vec3d& x) const override { return mShape.signedDistance(x); }
-    Vec3d velocity(const Vec3d& x) const override { return mTrain->velocity(mShape.labelOf(x), mShape.time()); }
+    Vec3d velocity(const Vec3d& x) const override { return mTrain->velocity(waterLabel(*mTrain, x, mShape.time()), mShape.time()); }
     Aabb bounds() const override { return mShape.bounds(); }
-    double maxSpeed(const Aabb& region) const override
-    {
-        return mTrain->maxSpeed(region.max[2] + mTrain->amplitudeSum());
-    }
+    double maxSpeed(const Aabb& region) const override { return speedBound(*mTrain, region); }
     bool closesCells() const override { return true; }
 
 private:
@@ -47,12 +56,9 @@ class WaveFabShape final : public fab::FabShape {
 public:
     WaveFabShape(WaveTrainPtr train, ShapePtr labelShape) : mTrain(std::move(train)), mLabelShape(std::move(labelShape)) {}
     fab::BoundaryPtr at(double t) const override { return std::make_shared<WaveBoundary>(mTrain, mLabelShape, t); }
-    Vec3d velocity(const Vec3d& x, double t) const override { return mTrain->velocity(mTrain->label(x, t).label, t); }
+    Vec3d velocity(const Vec3d& x, double t) const override { return mTrain->velocity(waterLabel(*mTrain, x, t), t); }
     bool isStatic() const override { return mTrain->size() == 0; }
-    double maxSpeed(double, double, const Aabb& region) const override
-    {
-        return mTrain->maxSpeed(region.max[2] + mTrain->amplitudeSum());
-    }
+    double maxSpeed(double, double, const Aabb& region) const override { return speedBound(*mTrain, region); }
 
 private:
     WaveTrainPtr mTrain;

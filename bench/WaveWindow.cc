@@ -1,0 +1,37 @@
+/// @brief Windowed swell [issue #8 Sec. 3, SS17 Figs. 9c, 12]: RMS and max probe error, phase
+/// drift and particle count of a static window in a Stokes swell, at a stated resolution, and
+/// the Fig. 9b mistake of a material velocity without its depth decay.
+///
+///   fabsim_wave_window [--cells 32] [--steepness 0.03] [--kd 3.14159] [--periods 5] [--surface-only-velocity 0|1] [--flip 0|1]
+#include "WaveWindow.h"
+
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+
+using namespace fabsim;
+
+int main(int argc, char** argv)
+{
+    testscenes::WaveWindowCase c;
+    for (int i = 1; i + 1 < argc; i += 2) {
+        const std::string key = argv[i];
+        const double v = std::atof(argv[i + 1]);
+        if (key == "--cells") c.cellsPerWavelength = v;
+        else if (key == "--steepness") c.steepness = v;
+        else if (key == "--kd") c.kd = v;
+        else if (key == "--periods") c.periods = v;
+        else if (key == "--surface-only-velocity") c.surfaceOnlyVelocity = v != 0;
+        else if (key == "--flip") c.scheme = v != 0 ? transfer::Scheme::Flip : transfer::Scheme::Apic;
+        else {
+            std::fprintf(stderr, "fabsim_wave_window: unknown option %s\n", argv[i]);
+            return 2;
+        }
+    }
+    const testscenes::WaveWindowResult r = testscenes::runWaveWindow(c);
+    std::printf("%3.0f cells / wavelength, a / lambda %.3f, k d %.2f%s: RMS error %.2f%% a, max %.2f%% a, mean %+.2f%% a, "
+                "phase drift %+.2f%% of a period, amplitude %.3f, particle count %+.2f%%, %d substeps\n",
+                c.cellsPerWavelength, c.steepness, c.kd, c.surfaceOnlyVelocity ? " (surface-only velocity)" : "", 100 * r.rmsError,
+                100 * r.maxError, 100 * r.meanError, 100 * r.phaseDrift, r.amplitudeRatio, 100 * r.countChange, r.substeps);
+    return 0;
+}

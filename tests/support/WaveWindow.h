@@ -1,0 +1,131 @@
+/// @brief A static window in a Stokes swell [SS17 Sec. 6.1, Figs. 9c, 12]: the ocean outside the
+/// window is a wave FAB, the window's water is simulated; probes in the window interior compare
+/// the simulated surface with the procedural one. Shared by the ocean tests and the validation
+/// program bench/WaveWindow.cc.
+///
+/// Slab two cells wide, two wavelengths long (x in [0, 2 lambda]) over a bed at depth d. In label
+/// space the window is x0 in [lambda / 2, 3 lambda / 2], h <= 0; the FAB is the rest of the water.
+/// Both are deformed by the wave map, and the window's water starts on the procedural surface
+/// with procedural velocities.
+#pragma once
+
+#include "fabsim/ocean/WaveFab.h"
+#include "fabsim/solver/Simulation.h"
+
+#include <cmath>
+#include <vector>
+
+namespace fabsim::testscenes {
+
+/// The Fig. 9b mistake of carrying the surface velocity down to every depth (no e^{kh}).
+class SurfaceOnlyWaveMaterial final : public fab::MaterialVelocity {
+public:
+    explicit SurfaceOnlyWaveMaterial(ocean::WaveTrainPtr train) : mTrain(std::move(train)) {}
+    Vec3d velocity(const Vec3d& x, double t) const override
+    {
+        Vec3d l = mTrain->label(x, t).label;
+        l[2] = 0.0;
+        return mTrain->velocity(l, t);
+    }
+    double maxSpeed(const Aabb&, double) const override { return mTrain->maxSpeed(0.0); }
+
+private:
+    ocean::WaveTrainPtr mTrain;
+};
+
+struct WaveWindowCase {
+    double cellsPerWavelength = 32;
+    double steepness = 0.03;          ///< a / lambda
+    double kd = kPi;                  ///< k d (bed depth)
+    double periods = 5;
+    bool surfaceOnlyVelocity = false; ///< a Fig. 9b mistake: the surface's velocity at every depth (no e^{kh})
+    transfer::Scheme scheme = transfer::Scheme::Apic;
+};
+
+struct WaveWindowResult {
+    double rmsError = 0;     ///< RMS over interior probes and frames of (simulated - procedural), over a
+    double maxError = 0;     ///< over a
+    double meanError = 0;    ///< mean of (simulated - procedural) over a: a level offset
+    double amplitudeRatio = 0; ///< last period's first harmonic at the middle probe, simulated / procedural
+    double phaseDrift = 0;   ///< last period's lag of the simulated surface behind the procedural, in periods
+    double countChange = 0;  ///< simulated particles at the end / at the start - 1
+    int substeps = 0;
+};
+
+inline WaveWindowResult runWaveWindow(const WaveWindowCase& c)
+{
+    const double lambda = 1.0, k = 2 * kPi / lambda, d = c.kd / k, a = c.steepness * lambda;
+    const double dx = lambda / c.cellsPerWavelength;
+    auto train = std::make_shared<const ocean::WaveTrain>(std::vector<ocean::StokesWave>{{{1, 0, 0}, a, lambda, 0.0}}, d);
+    SimulationParams p;
+    const double top = 3 * a + 4 * dx;
+    p.grid.resolution = {int(std::lround(2 * lambda / dx)), 2, int(std::ceil((d + top) / dx))};
+    p.grid.dx = dx;
+    p.grid.origin = {0.0, 0.0, -d};
+    p.transfer.scheme = c.scheme;
+    // Label space: the water is h <= 0; the window x0 in [lambda/2, 3 lambda/2] (the bed is the domain floor).
+    const ShapePtr water = makeHalfSpace({0, 0, 0}, {0, 0, 1});
+    const ShapePtr window = makeIntersection({water, makeBox({0.5 * lambda, -10, -10}, {1.5 * lambda, 10, 10})});
+    const ShapePtr ocean = makeDifference(water, makeBox({0.5 * lambda, -10, -10}, {1.5 * lambda, 10, 10}));
+    fab::Fab fab;
+    fab.name = "swell";
+    fab.shape = ocean::makeWaveFabShape(train, ocean);
+    fab.material = c.surfaceOnlyVelocity ? std::make_shared<SurfaceOnlyWaveMaterial>(train) : ocean::makeWaveMaterial(train);
+    Simulation sim(p, {}, {fab});
+    sim.addLiquid(ocean::DeformedShape(train, window, 0.0), *ocean::makeWaveMaterial(train));
+    const size_t startCount = sim.particles().size();
+
+    const double omega = train->omega(0), period = 2 * kPi / omega;
+    const int frames = int(std::lround(c.periods * period * p.frameRate));
+    // Interior probes: the middle half of the window, away from the seams by lambda / 4.
+    std::vector<double> probes;
+    for (double x = 0.75 * lambda; x <= 1.25 * lambda + 1e-9; x += lambda / 16) probes.push_back(x);
+    double sum2 = 0, worst = 0, sum = 0;
+    size_t samples = 0;
+    std::vector<double> times, simulated, procedural; // the middle probe, for the phase
+    WaveWindowResult r;
+    for (int f = 1; f <= frames; ++f) {
+        r.substeps += sim.advanceFrame().substeps;
+        sim.updateSurface();
+        const double t = sim.time();
+        for (size_t q = 0; q < probes.size(); ++q) {
+            const double eta = surface::surfaceHeightAbove(sim.grid(), {probes[q], dx, -0.5 * d}) - 0.5 * d;
+            const double reference = train->surfaceHeight(probes[q], dx, t);
+            const double e = (eta - reference) / a;
+            sum2 += e * e;
+            sum += e;
+            worst = std::max(worst, std::abs(e));
+            ++samples;
+            if (q == probes.size() / 2) {
+                times.push_back(t);
+                simulated.push_back(eta);
+                procedural.push_back(reference);
+            }
+        }
+    }
+    r.rmsError = std::sqrt(sum2 / double(samples));
+    r.maxError = worst;
+    r.meanError = sum / double(samples);
+    // Phase over the last period: the lag that best aligns the two series (least squares of
+    // sin/cos projections at omega).
+    double amplitude[2] = {0, 0};
+    const auto phaseOf = [&](const std::vector<double>& s, double& harmonic) {
+        double sc = 0, ss = 0;
+        for (size_t i = 0; i < times.size(); ++i)
+            if (times[i] >= times.back() - period) {
+                sc += s[i] * std::cos(omega * times[i]);
+                ss += s[i] * std::sin(omega * times[i]);
+            }
+        harmonic = std::hypot(sc, ss);
+        return std::atan2(ss, sc);
+    };
+    double lag = phaseOf(simulated, amplitude[0]) - phaseOf(procedural, amplitude[1]);
+    r.amplitudeRatio = amplitude[0] / amplitude[1];
+    while (lag > kPi) lag -= 2 * kPi;
+    while (lag < -kPi) lag += 2 * kPi;
+    r.phaseDrift = lag / (2 * kPi);
+    r.countChange = double(sim.particles().size()) / double(startCount) - 1.0;
+    return r;
+}
+
+} // namespace fabsim::testscenes
