@@ -11,15 +11,17 @@ using namespace fabsim;
 
 namespace {
 
-testscenes::WaveWindowResult window(double cells, bool surfaceOnly = false)
+testscenes::WaveWindowResult window(double cells, bool surfaceOnly = false, double speed = 0.0, double periods = 5)
 {
     testscenes::WaveWindowCase c;
     c.cellsPerWavelength = cells;
     c.surfaceOnlyVelocity = surfaceOnly;
+    c.windowSpeed = speed;
+    c.periods = periods;
     const testscenes::WaveWindowResult r = testscenes::runWaveWindow(c);
-    std::printf("  %2.0f cells / wavelength%s: RMS %.2f%% a, max %.2f%% a, mean %+.2f%% a, phase drift %+.2f%% of a period, "
+    std::printf("  %2.0f cells / wavelength%s, window %.1f m/s, %.0f periods: RMS %.2f%% a, max %.2f%% a, mean %+.2f%% a, phase drift %+.2f%% of a period, "
                 "first harmonic %.3f, particles %+.2f%%\n",
-                cells, surfaceOnly ? " (surface-only velocity)" : "", 100 * r.rmsError, 100 * r.maxError,
+                cells, surfaceOnly ? " (surface-only velocity)" : "", speed, periods, 100 * r.rmsError, 100 * r.maxError,
                 100 * r.meanError, 100 * r.phaseDrift, r.amplitudeRatio, 100 * r.countChange);
     return r;
 }
@@ -37,4 +39,15 @@ TEST(WaveWindow, SwellWindowFollowsTheProceduralSurface)
     // The issue's RMS target (3% of a at 32 cells) is missed: 6.3% (bench/RESULTS.md).
     const testscenes::WaveWindowResult wrong = window(32, true);
     EXPECT_GT(wrong.rmsError, 3.0 * fine.rmsError); // Fig. 9b: the e^{kh} decay matters
+}
+
+TEST(WaveWindow, WindowCarriedAcrossTheSwellMatchesLikeAStaticOne)
+{
+    // Issue #8: a window moving across the swell at 2 m/s within 1.5x of the static window's
+    // error. The window is keyframed in label space, so material crosses its FAB and the
+    // material set update exchanges water at both seams [SS17 Fig. 3d]. Three periods (CI time).
+    const testscenes::WaveWindowResult still = window(32, false, 0.0, 3), moving = window(32, false, 2.0, 3);
+    EXPECT_LT(moving.rmsError, 1.5 * still.rmsError);
+    EXPECT_LT(std::abs(moving.phaseDrift), 0.02);
+    EXPECT_LT(std::abs(moving.countChange), 0.02);
 }

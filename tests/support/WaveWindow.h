@@ -40,6 +40,7 @@ struct WaveWindowCase {
     double periods = 5;
     bool surfaceOnlyVelocity = false; ///< a Fig. 9b mistake: the surface's velocity at every depth (no e^{kh})
     transfer::Scheme scheme = transfer::Scheme::Apic;
+    double windowSpeed = 0.0;         ///< m/s along +x: the window is carried across the swell (label space)
 };
 
 struct WaveWindowResult {
@@ -50,6 +51,7 @@ struct WaveWindowResult {
     double phaseDrift = 0;   ///< last period's lag of the simulated surface behind the procedural, in periods
     double countChange = 0;  ///< simulated particles at the end / at the start - 1
     int substeps = 0;
+    StageTimes times; ///< summed over the run
 };
 
 inline WaveWindowResult runWaveWindow(const WaveWindowCase& c)
@@ -59,38 +61,45 @@ inline WaveWindowResult runWaveWindow(const WaveWindowCase& c)
     auto train = std::make_shared<const ocean::WaveTrain>(std::vector<ocean::StokesWave>{{{1, 0, 0}, a, lambda, 0.0}}, d);
     SimulationParams p;
     const double top = 3 * a + 4 * dx;
-    p.grid.resolution = {int(std::lround(2 * lambda / dx)), 2, int(std::ceil((d + top) / dx))};
+    const double omega = train->omega(0), period = 2 * kPi / omega;
+    const double travel = std::abs(c.windowSpeed) * c.periods * period; // the domain holds the window's path
+    p.grid.resolution = {int(std::lround((2 * lambda + travel) / dx)), 2, int(std::ceil((d + top) / dx))};
     p.grid.dx = dx;
     p.grid.origin = {0.0, 0.0, -d};
     p.transfer.scheme = c.scheme;
     // Label space: the water is h <= 0; the window x0 in [lambda/2, 3 lambda/2] (the bed is the domain floor).
+    const double start = c.windowSpeed >= 0 ? 0.5 * lambda : 0.5 * lambda + travel;
     const ShapePtr water = makeHalfSpace({0, 0, 0}, {0, 0, 1});
-    const ShapePtr window = makeIntersection({water, makeBox({0.5 * lambda, -10, -10}, {1.5 * lambda, 10, 10})});
-    const ShapePtr ocean = makeDifference(water, makeBox({0.5 * lambda, -10, -10}, {1.5 * lambda, 10, 10}));
+    const ShapePtr box = makeBox({start, -10, -10}, {start + lambda, 10, 10});
+    const ShapePtr window = makeIntersection({water, box});
+    const ShapePtr ocean = makeDifference(water, box);
     fab::Fab fab;
     fab.name = "swell";
-    fab.shape = ocean::makeWaveFabShape(train, ocean);
+    fab.shape = ocean::makeWaveFabShape(train, ocean, {c.windowSpeed, 0, 0});
     fab.material = c.surfaceOnlyVelocity ? std::make_shared<SurfaceOnlyWaveMaterial>(train) : ocean::makeWaveMaterial(train);
     Simulation sim(p, {}, {fab});
     sim.addLiquid(ocean::DeformedShape(train, window, 0.0), *ocean::makeWaveMaterial(train));
     const size_t startCount = sim.particles().size();
 
-    const double omega = train->omega(0), period = 2 * kPi / omega;
     const int frames = int(std::lround(c.periods * period * p.frameRate));
-    // Interior probes: the middle half of the window, away from the seams by lambda / 4.
+    // Interior probes: the middle half of the window, away from the seams by lambda / 4 (they
+    // ride with a moving window).
     std::vector<double> probes;
-    for (double x = 0.75 * lambda; x <= 1.25 * lambda + 1e-9; x += lambda / 16) probes.push_back(x);
+    for (double x = 0.25 * lambda; x <= 0.75 * lambda + 1e-9; x += lambda / 16) probes.push_back(start + x);
     double sum2 = 0, worst = 0, sum = 0;
     size_t samples = 0;
     std::vector<double> times, simulated, procedural; // the middle probe, for the phase
     WaveWindowResult r;
     for (int f = 1; f <= frames; ++f) {
-        r.substeps += sim.advanceFrame().substeps;
+        const FrameReport frame = sim.advanceFrame();
+        r.substeps += frame.substeps;
+        r.times += frame.times;
         sim.updateSurface();
         const double t = sim.time();
         for (size_t q = 0; q < probes.size(); ++q) {
-            const double eta = surface::surfaceHeightAbove(sim.grid(), {probes[q], dx, -0.5 * d}) - 0.5 * d;
-            const double reference = train->surfaceHeight(probes[q], dx, t);
+            const double x = probes[q] + c.windowSpeed * t;
+            const double eta = surface::surfaceHeightAbove(sim.grid(), {x, dx, -0.5 * d}) - 0.5 * d;
+            const double reference = train->surfaceHeight(x, dx, t);
             const double e = (eta - reference) / a;
             sum2 += e * e;
             sum += e;

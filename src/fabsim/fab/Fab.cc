@@ -135,15 +135,36 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
     const double t1 = t + dt;
     const std::vector<BoundaryPtr> before = fabShapesAt(fabs, t), after = fabShapesAt(fabs, t1);
 
-    // 1. Deletion: particles that end inside a FAB, or outside the kill box.
+    // 1. Deletion: particles that end inside a FAB, or outside the kill box. The FAB distance is
+    // first taken once per occupied cell, at its centre: a cell whose centre is more than a cell
+    // outside every FAB holds no point inside one (distances are 1-Lipschitz), so only particles
+    // near a FAB pay for the exact test (wave shapes invert a map per query).
     const std::vector<Vec3d>& xs = particles.position();
     std::vector<uint8_t> remove(xs.size(), 0);
     std::vector<int32_t> owner(xs.size(), -1);
+    const Aabb domain{spec.origin, spec.maxCorner()};
+    const Vec3i res = spec.resolution;
+    const auto cellIndex = [&](const Vec3d& x) {
+        const Vec3i c = spec.cellOf(x);
+        return size_t(c[0]) + size_t(res[0]) * (size_t(c[1]) + size_t(res[1]) * size_t(c[2]));
+    };
+    const size_t cells = size_t(res[0]) * size_t(res[1]) * size_t(res[2]);
+    std::vector<uint8_t> nearFab(cells, 0); // 3 occupied, then 1 far from every FAB or 2 near one
+    parallelFor(0, xs.size(), [&](size_t p) { if (domain.contains(xs[p])) nearFab[cellIndex(xs[p])] = 3; }, 4096);
+    parallelFor(0, nearFab.size(), [&](size_t c) {
+        if (nearFab[c] != 3) return;
+        const Vec3i ijk(int(c % size_t(res[0])), int((c / size_t(res[0])) % size_t(res[1])), int(c / (size_t(res[0]) * res[1])));
+        const Vec3d centre = spec.cellCenter(ijk[0], ijk[1], ijk[2]);
+        bool near = false;
+        for (const BoundaryPtr& shape : after) near = near || shape->signedDistance(centre) < spec.dx;
+        nearFab[c] = near ? 2 : 1;
+    }, 1024);
     parallelFor(0, xs.size(), [&](size_t p) {
         if (killBox && !killBox->contains(xs[p])) {
             remove[p] = 1;
             return;
         }
+        if (domain.contains(xs[p]) && nearFab[cellIndex(xs[p])] == 1) return;
         owner[p] = containingFab(after, xs[p]);
         remove[p] = owner[p] >= 0;
     }, 4096);
@@ -161,7 +182,6 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
     // outside every FAB, in the air, are followed in sub-steps: material that enters a FAB and
     // leaves it within the step (past a convex corner or a curved silhouette) is that FAB's
     // material when it leaves, and the flux through the outflow face includes it.
-    const Aabb domain{spec.origin, spec.maxCorner()};
     const Aabb visible = domain.expanded(spec.dx);
     const double h = 0.25 * spec.dx;
     const int subs = std::max(1, seeding.fluxSubsteps);

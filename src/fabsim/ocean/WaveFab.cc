@@ -38,39 +38,67 @@ private:
 };
 
 /// The deformed shape frozen at t; its velocity is the material's (label-static points).
+/// Velocity of the shape point at x: the material's, plus the label motion mapped by J.
+Vec3d shapeVelocity(const WaveTrain& train, const Vec3d& x, double t, const Vec3d& labelVelocity)
+{
+    const Vec3d l = waterLabel(train, x, t);
+    Vec3d v = train.velocity(l, t);
+    if (labelVelocity != Vec3d(0.0)) v += train.jacobian(l, t) * labelVelocity;
+    return v;
+}
+
+/// |J V| <= (1 + sum k a) |V| for labels in the water.
+double shapeSpeedBound(const WaveTrain& train, const Aabb& region, const Vec3d& labelVelocity)
+{
+    double ka = 0;
+    for (size_t i = 0; i < train.size(); ++i) ka += train.wavenumber(i) * train.wave(i).amplitude;
+    return speedBound(train, region) + (1.0 + ka) * length(labelVelocity);
+}
+
 class WaveBoundary final : public BoundaryField {
 public:
-    WaveBoundary(WaveTrainPtr train, ShapePtr labelShape, double t) : mShape(train, std::move(labelShape), t), mTrain(train) {}
+    WaveBoundary(WaveTrainPtr train, ShapePtr labelShape, double t, const Vec3d& labelVelocity)
+        : mShape(train, std::move(labelShape), t, labelVelocity * t), mTrain(train), mLabelVelocity(labelVelocity)
+    {
+    }
     double signedDistance(const Vec3d& x) const override { return mShape.signedDistance(x); }
-    Vec3d velocity(const Vec3d& x) const override { return mTrain->velocity(waterLabel(*mTrain, x, mShape.time()), mShape.time()); }
+    Vec3d velocity(const Vec3d& x) const override { return shapeVelocity(*mTrain, x, mShape.time(), mLabelVelocity); }
     Aabb bounds() const override { return mShape.bounds(); }
-    double maxSpeed(const Aabb& region) const override { return speedBound(*mTrain, region); }
+    double maxSpeed(const Aabb& region) const override { return shapeSpeedBound(*mTrain, region, mLabelVelocity); }
     bool closesCells() const override { return true; }
 
 private:
     DeformedShape mShape;
     WaveTrainPtr mTrain;
+    Vec3d mLabelVelocity;
 };
 
 class WaveFabShape final : public fab::FabShape {
 public:
-    WaveFabShape(WaveTrainPtr train, ShapePtr labelShape) : mTrain(std::move(train)), mLabelShape(std::move(labelShape)) {}
-    fab::BoundaryPtr at(double t) const override { return std::make_shared<WaveBoundary>(mTrain, mLabelShape, t); }
-    Vec3d velocity(const Vec3d& x, double t) const override { return mTrain->velocity(waterLabel(*mTrain, x, t), t); }
-    bool isStatic() const override { return mTrain->size() == 0; }
-    double maxSpeed(double, double, const Aabb& region) const override { return speedBound(*mTrain, region); }
+    WaveFabShape(WaveTrainPtr train, ShapePtr labelShape, const Vec3d& labelVelocity)
+        : mTrain(std::move(train)), mLabelShape(std::move(labelShape)), mLabelVelocity(labelVelocity)
+    {
+    }
+    fab::BoundaryPtr at(double t) const override { return std::make_shared<WaveBoundary>(mTrain, mLabelShape, t, mLabelVelocity); }
+    Vec3d velocity(const Vec3d& x, double t) const override { return shapeVelocity(*mTrain, x, t, mLabelVelocity); }
+    bool isStatic() const override { return mTrain->size() == 0 && mLabelVelocity == Vec3d(0.0); }
+    double maxSpeed(double, double, const Aabb& region) const override
+    {
+        return shapeSpeedBound(*mTrain, region, mLabelVelocity);
+    }
 
 private:
     WaveTrainPtr mTrain;
     ShapePtr mLabelShape;
+    Vec3d mLabelVelocity;
 };
 
 } // namespace
 
 fab::MaterialVelocityPtr makeWaveMaterial(WaveTrainPtr train) { return std::make_shared<WaveMaterial>(std::move(train)); }
 
-DeformedShape::DeformedShape(WaveTrainPtr train, ShapePtr labelShape, double t)
-    : mTrain(std::move(train)), mLabelShape(std::move(labelShape)), mTime(t)
+DeformedShape::DeformedShape(WaveTrainPtr train, ShapePtr labelShape, double t, const Vec3d& labelShift)
+    : mTrain(std::move(train)), mLabelShape(std::move(labelShape)), mTime(t), mShift(labelShift)
 {
 }
 
@@ -86,7 +114,8 @@ double DeformedShape::signedDistance(const Vec3d& x) const
     if (!r.converged) // in the air above a steep trough: outside every shape within h <= 0
         return std::max(x[2] - mTrain->surfaceHeight(x[0], x[1], mTime), 1e-6);
     const Vec3d l = r.label;
-    const double d = mLabelShape->signedDistance(l);
+    const auto labelDistance = [&](const Vec3d& p) { return mLabelShape->signedDistance(p - mShift); };
+    const double d = labelDistance(l);
     // grad_x d = J^{-T} grad_l d, so |grad_x d| = |J^{-T} g|; solve J^T y = g.
     const double h = 1e-4 * std::max(1.0, mTrain->amplitudeSum());
     Vec3d g;
@@ -94,7 +123,7 @@ double DeformedShape::signedDistance(const Vec3d& x) const
         Vec3d lo = l, hi = l;
         lo[a] -= h;
         hi[a] += h;
-        g[a] = (mLabelShape->signedDistance(hi) - mLabelShape->signedDistance(lo)) / (2 * h);
+        g[a] = (labelDistance(hi) - labelDistance(lo)) / (2 * h);
     }
     const Mat3d jt = mTrain->jacobian(l, mTime).transposed();
     const double det = determinant(jt);
@@ -108,12 +137,12 @@ Aabb DeformedShape::bounds() const
 {
     const Aabb b = mLabelShape->bounds();
     if (b.isEmpty()) return b;
-    return b.expanded(mTrain->amplitudeSum() * 1.01);
+    return Aabb{b.min + mShift, b.max + mShift}.expanded(mTrain->amplitudeSum() * 1.01);
 }
 
-fab::FabShapePtr makeWaveFabShape(WaveTrainPtr train, ShapePtr labelShape)
+fab::FabShapePtr makeWaveFabShape(WaveTrainPtr train, ShapePtr labelShape, const Vec3d& labelVelocity)
 {
-    return std::make_shared<WaveFabShape>(std::move(train), std::move(labelShape));
+    return std::make_shared<WaveFabShape>(std::move(train), std::move(labelShape), labelVelocity);
 }
 
 } // namespace fabsim::ocean

@@ -30,7 +30,8 @@ fab::MaterialVelocityPtr makeWaveMaterial(WaveTrainPtr train);
 /// J^{-T}; exact on the zero level, which is all that decides inside and outside.
 class DeformedShape final : public Shape {
 public:
-    DeformedShape(WaveTrainPtr train, ShapePtr labelShape, double t);
+    /// `labelShift`: the label shape is moved by this much in label space (a moving window).
+    DeformedShape(WaveTrainPtr train, ShapePtr labelShape, double t, const Vec3d& labelShift = Vec3d(0.0));
     double signedDistance(const Vec3d& x) const override;
     Aabb bounds() const override;
     /// The label of x at this shape's time (Newton; `x` itself if it does not converge).
@@ -41,9 +42,13 @@ private:
     WaveTrainPtr mTrain;
     ShapePtr mLabelShape;
     double mTime;
+    Vec3d mShift;
 };
 
-/// The FAB shape: `labelShape` deformed at every substep time.
-fab::FabShapePtr makeWaveFabShape(WaveTrainPtr train, ShapePtr labelShape);
+/// The FAB shape: `labelShape` deformed at every substep time. With `labelVelocity` the shape
+/// also moves through label space (a window carried across the ocean, keyframed on the still
+/// sea): its shape velocity is then dX/dt + J labelVelocity, so material crosses it and the
+/// material set update exchanges water [SS17 Fig. 3d].
+fab::FabShapePtr makeWaveFabShape(WaveTrainPtr train, ShapePtr labelShape, const Vec3d& labelVelocity = Vec3d(0.0));
 
 } // namespace fabsim::ocean

@@ -45,6 +45,7 @@ WaveTrain::WaveTrain(std::vector<StokesWave> waves, double depth, double gravity
         mK.push_back(2.0 * kPi / w.wavelength);
         mOmega.push_back(dispersionOmega(mK.back(), depth, gravity));
         mAmplitudeSum += w.amplitude;
+        mSteepnessSum += mK.back() * w.amplitude;
     }
 }
 
@@ -122,8 +123,13 @@ WaveTrain::Inversion WaveTrain::label(const Vec3d& x, double t, double tolerance
     // Newton from l = x with backtracking: a full step near a steep crest can overshoot into
     // labels high above the surface, where e^{kh} makes the map fold.
     Inversion r;
-    r.label = x;
+    // One fixed-point step first, l = x - D(x): the start is then O((ka)^2) off instead of O(ka).
+    r.label = x - (position(x, t) - x);
     Vec3d residual = position(r.label, t) - x;
+    if (length(residual) > length(position(x, t) - x)) { // a fold in the way: start from x
+        r.label = x;
+        residual = position(x, t) - x;
+    }
     for (r.iterations = 0; r.iterations < 50; ++r.iterations) {
         const double size = length(residual);
         if (size <= tolerance) {
@@ -138,7 +144,9 @@ WaveTrain::Inversion WaveTrain::label(const Vec3d& x, double t, double tolerance
         for (int halving = 0; halving < 12; ++halving, scale *= 0.5) {
             const Vec3d candidate = r.label - step * scale;
             const Vec3d next = position(candidate, t) - x;
-            if (length(next) < size && determinant(jacobian(candidate, t)) > 1e-6) {
+            // Below the surface the map cannot fold while sum k a < 1 (det J >= 1 - sum k a e^{kh}).
+            const bool safe = candidate[2] <= 0.0 && mSteepnessSum < 1.0;
+            if (length(next) < size && (safe || determinant(jacobian(candidate, t)) > 1e-6)) {
                 r.label = candidate;
                 residual = next;
                 break;
