@@ -2,7 +2,7 @@
 /// drift and particle count of a static window in a Stokes swell, at a stated resolution, and
 /// the Fig. 9b mistake of a material velocity without its depth decay.
 ///
-///   fabsim_wave_window [--cells 32] [--steepness 0.03] [--kd 3.14159] [--periods 5] [--surface-only-velocity 0|1] [--flip 0|1] [--window-speed 0]
+///   fabsim_wave_window [--cells 32] [--steepness 0.03] [--kd 3.14159] [--periods 5] [--surface-only-velocity 0|1] [--flip 0|1] [--window-speed 0] [--deep-3d 0|1]
 #include "WaveWindow.h"
 
 #include <cstdio>
@@ -23,6 +23,11 @@ int main(int argc, char** argv)
         else if (key == "--periods") c.periods = v;
         else if (key == "--surface-only-velocity") c.surfaceOnlyVelocity = v != 0;
         else if (key == "--window-speed") c.windowSpeed = v;
+        else if (key == "--deep-3d" && v != 0) {
+            // Three waves in different directions over deep water (k d = pi for the longest), in 3D.
+            c.threeD = true;
+            c.extraWaves = {{{std::cos(0.7), std::sin(0.7), 0}, 0.016, 0.8, 1.0}, {{std::cos(-1.2), std::sin(-1.2), 0}, 0.018, 1.2, 2.5}};
+        }
         else if (key == "--flip") c.scheme = v != 0 ? transfer::Scheme::Flip : transfer::Scheme::Apic;
         else {
             std::fprintf(stderr, "fabsim_wave_window: unknown option %s\n", argv[i]);
@@ -30,10 +35,10 @@ int main(int argc, char** argv)
         }
     }
     const testscenes::WaveWindowResult r = testscenes::runWaveWindow(c);
-    std::printf("%3.0f cells / wavelength, a / lambda %.3f, k d %.2f, window %.1f m/s%s: RMS error %.2f%% a, max %.2f%% a, mean %+.2f%% a, "
+    std::printf("%3.0f cells / wavelength, a / lambda %.3f, k d %.2f, window %.1f m/s%s: RMS error %.2f%% a (%.1f%% of the RMS height), max %.2f%% a, mean %+.2f%% a, "
                 "phase drift %+.2f%% of a period, amplitude %.3f, particle count %+.2f%%, %d substeps\n",
                 c.cellsPerWavelength, c.steepness, c.kd, c.windowSpeed, c.surfaceOnlyVelocity ? " (surface-only velocity)" : "", 100 * r.rmsError,
-                100 * r.maxError, 100 * r.meanError, 100 * r.phaseDrift, r.amplitudeRatio, 100 * r.countChange, r.substeps);
+                100 * r.rmsError / r.rmsHeight, 100 * r.maxError, 100 * r.meanError, 100 * r.phaseDrift, r.amplitudeRatio, 100 * r.countChange, r.substeps);
     std::printf("  stage seconds:");
     for (size_t n = 0; n < r.times.seconds.size(); ++n)
         if (r.times.seconds[n] > 0.01 * r.times.total()) std::printf(" %s %.2f", std::string(kStageNames[n]).c_str(), r.times.seconds[n]);

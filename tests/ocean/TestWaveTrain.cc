@@ -1,7 +1,7 @@
 /// @brief Oracles for the Stokes wave map (../shared/reference/ocean-waves.md Sec. 5: O1, O7,
 /// O8, O10, O14), off the grid axes and in finite depth.
 #include "fabsim/core/Error.h"
-#include "fabsim/ocean/WaveTrain.h"
+#include "fabsim/ocean/WaveFab.h"
 
 #include <gtest/gtest.h>
 
@@ -159,4 +159,44 @@ TEST(WaveTrain, TrochoidSurfaceHasTheStokesProfileAndTravelsAlongItsDirection)
         const Vec3d x1 = x0 + khat * (c * t);
         EXPECT_NEAR(oblique.surfaceHeight(x1[0], x1[1], t), oblique.surfaceHeight(x0[0], x0[1], 0.0), 1e-10);
     }
+}
+
+TEST(WaveFab, MaterialGradientIsTheVelocityFieldsJacobian)
+{
+    // The analytic d v / d x = (d v / d l) J^{-1} against central differences of the Eulerian
+    // field (each sample inverts the map), off the axes, over finite depth.
+    auto train = std::make_shared<const WaveTrain>(
+        std::vector<StokesWave>{wave(0.03, 1.1, 15.0, 0.3), wave(0.015, 0.6, 100.0, 1.1), wave(0.01, 0.4, -50.0)}, 0.7);
+    const fab::MaterialVelocityPtr material = makeWaveMaterial(train);
+    for (const Vec3d x : {Vec3d(0.2, 0.3, -0.05), Vec3d(1.4, -0.6, -0.3), Vec3d(-0.7, 0.9, -0.6)})
+        for (double t : {0.0, 0.8}) {
+            const Mat3d g = material->gradient(x, t, 1e-4);
+            const Mat3d fd = centralDifferenceJacobian([&](const Vec3d& p) { return material->velocity(p, t); }, x, 1e-5);
+            for (int r = 0; r < 3; ++r)
+                for (int c = 0; c < 3; ++c) EXPECT_NEAR(g.m[r][c], fd.m[r][c], 1e-6) << r << c;
+        }
+}
+
+TEST(WaveFab, DeformedShapeZeroIsTheProceduralSurface)
+{
+    // The h <= 0 half-space deformed by the map: its zero level is the surface the probes read,
+    // and a carried label shape moves with J V on top of the orbits.
+    auto train = std::make_shared<const WaveTrain>(std::vector<StokesWave>{wave(0.04, 1.0, 30.0), wave(0.02, 0.7, -80.0)});
+    const ShapePtr water = makeHalfSpace({0, 0, 0}, {0, 0, 1});
+    const DeformedShape shape(train, water, 0.6);
+    for (double x : {0.0, 0.37, 1.2})
+        for (double y : {0.0, 0.55}) {
+            const double eta = train->surfaceHeight(x, y, 0.6);
+            EXPECT_NEAR(shape.signedDistance({x, y, eta}), 0.0, 1e-9);
+            EXPECT_LT(shape.signedDistance({x, y, eta - 0.01}), 0.0);
+            EXPECT_GT(shape.signedDistance({x, y, eta + 0.01}), 0.0);
+        }
+    const fab::FabShapePtr carried = makeWaveFabShape(train, makeBox({-1, -1, -1}, {0.5, 1, 0}), {2.0, 0.0, 0.0});
+    const Vec3d p(0.3, 0.1, -0.2);
+    const Vec3d l = train->label(p, 0.6).label;
+    const Vec3d expected = train->velocity(l, 0.6) + train->jacobian(l, 0.6) * Vec3d(2.0, 0.0, 0.0);
+    EXPECT_LT(length(carried->velocity(p, 0.6) - expected), 1e-9);
+    // The carried box's face x0 = 0.5 + 2 t: at t = 0.6 the label x0 = 1.7 lies on it.
+    const Vec3d onFace = train->position({1.7, 0.1, -0.2}, 0.6);
+    EXPECT_NEAR(carried->at(0.6)->signedDistance(onFace), 0.0, 1e-6);
 }

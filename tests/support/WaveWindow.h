@@ -41,12 +41,15 @@ struct WaveWindowCase {
     bool surfaceOnlyVelocity = false; ///< a Fig. 9b mistake: the surface's velocity at every depth (no e^{kh})
     transfer::Scheme scheme = transfer::Scheme::Apic;
     double windowSpeed = 0.0;         ///< m/s along +x: the window is carried across the swell (label space)
+    std::vector<ocean::StokesWave> extraWaves; ///< more waves superposed on the first (other directions)
+    bool threeD = false;              ///< a square window in a 2 x 2 wavelength domain instead of a slab
 };
 
 struct WaveWindowResult {
     double rmsError = 0;     ///< RMS over interior probes and frames of (simulated - procedural), over a
     double maxError = 0;     ///< over a
     double meanError = 0;    ///< mean of (simulated - procedural) over a: a level offset
+    double rmsHeight = 0;    ///< RMS of the procedural surface at the probes (about its mean), over a
     double amplitudeRatio = 0; ///< last period's first harmonic at the middle probe, simulated / procedural
     double phaseDrift = 0;   ///< last period's lag of the simulated surface behind the procedural, in periods
     double countChange = 0;  ///< simulated particles at the end / at the start - 1
@@ -58,19 +61,23 @@ inline WaveWindowResult runWaveWindow(const WaveWindowCase& c)
 {
     const double lambda = 1.0, k = 2 * kPi / lambda, d = c.kd / k, a = c.steepness * lambda;
     const double dx = lambda / c.cellsPerWavelength;
-    auto train = std::make_shared<const ocean::WaveTrain>(std::vector<ocean::StokesWave>{{{1, 0, 0}, a, lambda, 0.0}}, d);
+    std::vector<ocean::StokesWave> waves{{{1, 0, 0}, a, lambda, 0.0}};
+    waves.insert(waves.end(), c.extraWaves.begin(), c.extraWaves.end());
+    auto train = std::make_shared<const ocean::WaveTrain>(waves, d);
     SimulationParams p;
     const double top = 3 * a + 4 * dx;
     const double omega = train->omega(0), period = 2 * kPi / omega;
     const double travel = std::abs(c.windowSpeed) * c.periods * period; // the domain holds the window's path
-    p.grid.resolution = {int(std::lround((2 * lambda + travel) / dx)), 2, int(std::ceil((d + top) / dx))};
+    const int ny = c.threeD ? int(std::lround(2 * lambda / dx)) : 2;
+    p.grid.resolution = {int(std::lround((2 * lambda + travel) / dx)), ny, int(std::ceil((d + top) / dx))};
     p.grid.dx = dx;
     p.grid.origin = {0.0, 0.0, -d};
     p.transfer.scheme = c.scheme;
     // Label space: the water is h <= 0; the window x0 in [lambda/2, 3 lambda/2] (the bed is the domain floor).
     const double start = c.windowSpeed >= 0 ? 0.5 * lambda : 0.5 * lambda + travel;
     const ShapePtr water = makeHalfSpace({0, 0, 0}, {0, 0, 1});
-    const ShapePtr box = makeBox({start, -10, -10}, {start + lambda, 10, 10});
+    const ShapePtr box = c.threeD ? makeBox({start, 0.5 * lambda, -10}, {start + lambda, 1.5 * lambda, 10})
+                                  : makeBox({start, -10, -10}, {start + lambda, 10, 10});
     const ShapePtr window = makeIntersection({water, box});
     const ShapePtr ocean = makeDifference(water, box);
     fab::Fab fab;
@@ -84,8 +91,14 @@ inline WaveWindowResult runWaveWindow(const WaveWindowCase& c)
     const int frames = int(std::lround(c.periods * period * p.frameRate));
     // Interior probes: the middle half of the window, away from the seams by lambda / 4 (they
     // ride with a moving window).
-    std::vector<double> probes;
-    for (double x = 0.25 * lambda; x <= 0.75 * lambda + 1e-9; x += lambda / 16) probes.push_back(start + x);
+    std::vector<Vec3d> probes; // (x, y) of each probe at t = 0
+    const double probeStep = c.threeD ? lambda / 8 : lambda / 16;
+    for (double x = 0.25 * lambda; x <= 0.75 * lambda + 1e-9; x += probeStep) {
+        if (!c.threeD) probes.push_back({start + x, dx, 0.0});
+        else
+            for (double y = 0.75 * lambda; y <= 1.25 * lambda + 1e-9; y += probeStep) probes.push_back({start + x, y, 0.0});
+    }
+    double heightSum = 0, heightSum2 = 0;
     double sum2 = 0, worst = 0, sum = 0;
     size_t samples = 0;
     std::vector<double> times, simulated, procedural; // the middle probe, for the phase
@@ -97,9 +110,11 @@ inline WaveWindowResult runWaveWindow(const WaveWindowCase& c)
         sim.updateSurface();
         const double t = sim.time();
         for (size_t q = 0; q < probes.size(); ++q) {
-            const double x = probes[q] + c.windowSpeed * t;
-            const double eta = surface::surfaceHeightAbove(sim.grid(), {x, dx, -0.5 * d}) - 0.5 * d;
-            const double reference = train->surfaceHeight(x, dx, t);
+            const double x = probes[q][0] + c.windowSpeed * t, y = probes[q][1];
+            const double eta = surface::surfaceHeightAbove(sim.grid(), {x, y, -0.5 * d}) - 0.5 * d;
+            const double reference = train->surfaceHeight(x, y, t);
+            heightSum += reference / a;
+            heightSum2 += (reference / a) * (reference / a);
             const double e = (eta - reference) / a;
             sum2 += e * e;
             sum += e;
@@ -115,6 +130,7 @@ inline WaveWindowResult runWaveWindow(const WaveWindowCase& c)
     r.rmsError = std::sqrt(sum2 / double(samples));
     r.maxError = worst;
     r.meanError = sum / double(samples);
+    r.rmsHeight = std::sqrt(std::max(0.0, heightSum2 / double(samples) - std::pow(heightSum / double(samples), 2)));
     // Phase over the last period: the lag that best aligns the two series (least squares of
     // sin/cos projections at omega).
     double amplitude[2] = {0, 0};

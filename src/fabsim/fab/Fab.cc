@@ -225,7 +225,19 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
                         const double d0 = shape0.signedDistance(x0);
                         const bool inside = d0 < 0.0;
                         if (inside ? d0 < -band : (subs == 1 || d0 >= relative)) return;
-                        const int owner = containingFab(before, x0);
+                        // The first FAB containing x0: this one (known from d0) unless an earlier one does.
+                        int owner = -1;
+                        for (size_t g = 0; g < before.size(); ++g) {
+                            if (g == fi) {
+                                if (!inside) continue;
+                                owner = int(fi);
+                                break;
+                            }
+                            if (before[g]->signedDistance(x0) < 0.0) {
+                                owner = int(g);
+                                break;
+                            }
+                        }
                         if (inside ? owner != int(fi) : owner >= 0 || !isAir(x0)) return;
                         ++temporaries[size_t(k - lo[2])];
                         Vec3d x1 = x0;

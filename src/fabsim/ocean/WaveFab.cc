@@ -27,6 +27,24 @@ class WaveMaterial final : public fab::MaterialVelocity {
 public:
     explicit WaveMaterial(WaveTrainPtr train) : mTrain(std::move(train)) {}
     Vec3d velocity(const Vec3d& x, double t) const override { return mTrain->velocity(waterLabel(*mTrain, x, t), t); }
+    /// Analytic: d v / d x = (d v / d l) J^{-1} (one inversion instead of six velocity samples).
+    Mat3d gradient(const Vec3d& x, double t, double h) const override
+    {
+        const WaveTrain::Inversion r = mTrain->label(x, t);
+        const double det = determinant(r.jacobian);
+        if (!r.converged || !(det > 1e-9)) return MaterialVelocity::gradient(x, t, h);
+        Vec3d l = r.label;
+        const bool above = l[2] > 0.0; // the surface's velocity continues upward: no h dependence
+        l[2] = std::min(l[2], 0.0);
+        Mat3d vl = mTrain->velocityJacobian(l, t);
+        if (above)
+            for (int i = 0; i < 3; ++i) vl.m[i][2] = 0.0;
+        // Row i of G solves J^T g_i = (row i of d v / d l).
+        const Mat3d jt = r.jacobian.transposed();
+        Mat3d g;
+        for (int i = 0; i < 3; ++i) g.setRow(i, solve(jt, vl.row(i), det));
+        return g;
+    }
     Vec3d displacement(const Vec3d& x, double t) const override
     {
         return x - mTrain->position(mTrain->label(x, t).label, 0.0);
@@ -125,7 +143,7 @@ double DeformedShape::signedDistance(const Vec3d& x) const
         hi[a] += h;
         g[a] = (labelDistance(hi) - labelDistance(lo)) / (2 * h);
     }
-    const Mat3d jt = mTrain->jacobian(l, mTime).transposed();
+    const Mat3d jt = r.jacobian.transposed();
     const double det = determinant(jt);
     if (!(det > 1e-9)) return d;
     const Vec3d y = solve(jt, g, det);

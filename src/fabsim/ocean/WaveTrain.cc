@@ -65,20 +65,46 @@ void WaveTrain::depthFactors(size_t i, double h, double& c, double& s) const
     s = (e - reflected) / denominator;
 }
 
-Vec3d WaveTrain::position(const Vec3d& l, double t) const
+void WaveTrain::evaluate(const Vec3d& l, double t, Vec3d& x, Mat3d* jacobian) const
 {
-    Vec3d x = l;
+    x = l;
+    if (jacobian) *jacobian = Mat3d::identity();
     for (size_t i = 0; i < mWaves.size(); ++i) {
         double c, s;
         depthFactors(i, l[2], c, s);
-        const double theta = mK[i] * (mDir[i][0] * l[0] + mDir[i][1] * l[1]) - mOmega[i] * t + mWaves[i].phase;
-        const double a = mWaves[i].amplitude;
-        const double horizontal = -a * c * std::sin(theta);
-        x[0] += horizontal * mDir[i][0];
-        x[1] += horizontal * mDir[i][1];
-        x[2] += a * s * std::cos(theta);
+        const double k = mK[i], a = mWaves[i].amplitude;
+        const Vec3d& n = mDir[i];
+        const double theta = k * (n[0] * l[0] + n[1] * l[1]) - mOmega[i] * t + mWaves[i].phase;
+        const double sn = std::sin(theta), cs = std::cos(theta);
+        const double horizontal = -a * c * sn;
+        x[0] += horizontal * n[0];
+        x[1] += horizontal * n[1];
+        x[2] += a * s * cs;
+        if (!jacobian) continue;
+        // d theta / d x0 = k n, dC / dh = k S, dS / dh = k C.
+        Mat3d& j = *jacobian;
+        for (int r = 0; r < 2; ++r) {
+            for (int q = 0; q < 2; ++q) j.m[r][q] -= a * c * cs * k * n[r] * n[q];
+            j.m[r][2] -= a * k * s * sn * n[r];
+        }
+        for (int q = 0; q < 2; ++q) j.m[2][q] -= a * s * sn * k * n[q];
+        j.m[2][2] += a * k * c * cs;
     }
+}
+
+Vec3d WaveTrain::position(const Vec3d& l, double t) const
+{
+    Vec3d x;
+    evaluate(l, t, x, nullptr);
     return x;
+}
+
+Mat3d WaveTrain::jacobian(const Vec3d& l, double t) const
+{
+    Vec3d x;
+    Mat3d j;
+    evaluate(l, t, x, &j);
+    return j;
 }
 
 Vec3d WaveTrain::velocity(const Vec3d& l, double t) const
@@ -97,38 +123,43 @@ Vec3d WaveTrain::velocity(const Vec3d& l, double t) const
     return v;
 }
 
-Mat3d WaveTrain::jacobian(const Vec3d& l, double t) const
+Mat3d WaveTrain::velocityJacobian(const Vec3d& l, double t) const
 {
-    Mat3d j = Mat3d::identity();
+    Mat3d g;
     for (size_t i = 0; i < mWaves.size(); ++i) {
         double c, s;
         depthFactors(i, l[2], c, s);
-        const double k = mK[i], a = mWaves[i].amplitude;
+        const double k = mK[i], aw = mWaves[i].amplitude * mOmega[i];
         const Vec3d& n = mDir[i];
         const double theta = k * (n[0] * l[0] + n[1] * l[1]) - mOmega[i] * t + mWaves[i].phase;
         const double sn = std::sin(theta), cs = std::cos(theta);
-        // d theta / d x0 = k n, dC / dh = k S, dS / dh = k C.
+        // v = aw (C cos(theta) n, S sin(theta)).
         for (int r = 0; r < 2; ++r) {
-            for (int q = 0; q < 2; ++q) j.m[r][q] -= a * c * cs * k * n[r] * n[q];
-            j.m[r][2] -= a * k * s * sn * n[r];
+            for (int q = 0; q < 2; ++q) g.m[r][q] -= aw * c * sn * k * n[r] * n[q];
+            g.m[r][2] += aw * k * s * cs * n[r];
         }
-        for (int q = 0; q < 2; ++q) j.m[2][q] -= a * s * sn * k * n[q];
-        j.m[2][2] += a * k * c * cs;
+        for (int q = 0; q < 2; ++q) g.m[2][q] += aw * s * cs * k * n[q];
+        g.m[2][2] += aw * k * c * sn;
     }
-    return j;
+    return g;
 }
 
 WaveTrain::Inversion WaveTrain::label(const Vec3d& x, double t, double tolerance) const
 {
-    // Newton from l = x with backtracking: a full step near a steep crest can overshoot into
-    // labels high above the surface, where e^{kh} makes the map fold.
+    // Newton from one fixed-point step, l = x - D(x) (O((ka)^2) off instead of O(ka)), with
+    // backtracking: a full step near a steep crest can overshoot into labels high above the
+    // surface, where e^{kh} makes the map fold. Position and Jacobian share one evaluation.
     Inversion r;
-    // One fixed-point step first, l = x - D(x): the start is then O((ka)^2) off instead of O(ka).
-    r.label = x - (position(x, t) - x);
-    Vec3d residual = position(r.label, t) - x;
-    if (length(residual) > length(position(x, t) - x)) { // a fold in the way: start from x
+    Vec3d at;
+    evaluate(x, t, at, nullptr);
+    const Vec3d fromX = at - x;
+    r.label = x - fromX;
+    evaluate(r.label, t, at, &r.jacobian);
+    Vec3d residual = at - x;
+    if (length(residual) > length(fromX)) { // a fold in the way: start from x
         r.label = x;
-        residual = position(x, t) - x;
+        evaluate(x, t, at, &r.jacobian);
+        residual = at - x;
     }
     for (r.iterations = 0; r.iterations < 50; ++r.iterations) {
         const double size = length(residual);
@@ -136,23 +167,25 @@ WaveTrain::Inversion WaveTrain::label(const Vec3d& x, double t, double tolerance
             r.converged = true;
             return r;
         }
-        const Mat3d j = jacobian(r.label, t);
-        const double det = determinant(j);
+        const double det = determinant(r.jacobian);
         if (!(det > 1e-6)) return r; // the map folds here: no unique label
-        const Vec3d step = solve(j, residual, det);
+        const Vec3d step = solve(r.jacobian, residual, det);
         double scale = 1.0;
-        for (int halving = 0; halving < 12; ++halving, scale *= 0.5) {
+        bool moved = false;
+        for (int halving = 0; halving < 12 && !moved; ++halving, scale *= 0.5) {
             const Vec3d candidate = r.label - step * scale;
-            const Vec3d next = position(candidate, t) - x;
+            Mat3d j;
+            evaluate(candidate, t, at, &j);
+            const Vec3d next = at - x;
             // Below the surface the map cannot fold while sum k a < 1 (det J >= 1 - sum k a e^{kh}).
-            const bool safe = candidate[2] <= 0.0 && mSteepnessSum < 1.0;
-            if (length(next) < size && (safe || determinant(jacobian(candidate, t)) > 1e-6)) {
+            if (length(next) < size && (candidate[2] <= 0.0 && mSteepnessSum < 1.0 ? true : determinant(j) > 1e-6)) {
                 r.label = candidate;
+                r.jacobian = j;
                 residual = next;
-                break;
+                moved = true;
             }
         }
-        if (scale < 1e-3) return r; // no descent: give up rather than wander
+        if (!moved) return r; // no descent: give up rather than wander
     }
     return r;
 }

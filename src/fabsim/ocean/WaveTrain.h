@@ -57,9 +57,12 @@ public:
     Vec3d velocity(const Vec3d& label, double t) const;
     /// d position / d label.
     Mat3d jacobian(const Vec3d& label, double t) const;
+    /// d velocity / d label.
+    Mat3d velocityJacobian(const Vec3d& label, double t) const;
 
     struct Inversion {
         Vec3d label;
+        Mat3d jacobian; ///< d position / d label at `label`
         int iterations = 0;
         bool converged = false; ///< false also where the map folds (det J <= 0)
     };
@@ -76,6 +79,8 @@ public:
     double maxSpeed(double hMax) const;
 
 private:
+    /// Position and (when asked) Jacobian at one label, sharing the trigonometry.
+    void evaluate(const Vec3d& label, double t, Vec3d& x, Mat3d* jacobian) const;
     /// C_i(h) and S_i(h), stable for any k d (and deep water).
     void depthFactors(size_t i, double h, double& c, double& s) const;
 
