@@ -1,6 +1,7 @@
 /// @brief A static window in a Stokes swell [SS17 Sec. 6.1, Figs. 9c, 12; issue #8 Sec. 3]: the
 /// ocean outside is a wave FAB, the window's water is simulated and must follow the procedural
-/// surface; carrying the surface velocity to every depth (Fig. 9b) must be much worse.
+/// surface; the Fig. 9b mistakes (the surface velocity at every depth, a height-field FAB with the
+/// surface's own velocity) must be much worse.
 #include "WaveWindow.h"
 
 #include <gtest/gtest.h>
@@ -11,9 +12,11 @@ using namespace fabsim;
 
 namespace {
 
-testscenes::WaveWindowResult window(double cells, bool surfaceOnly = false, double speed = 0.0, double periods = 5)
+testscenes::WaveWindowResult window(double cells, bool surfaceOnly = false, double speed = 0.0, double periods = 5,
+                                    bool heightField = false)
 {
     testscenes::WaveWindowCase c;
+    c.heightField = heightField;
     c.cellsPerWavelength = cells;
     c.surfaceOnlyVelocity = surfaceOnly;
     c.windowSpeed = speed;
@@ -21,7 +24,7 @@ testscenes::WaveWindowResult window(double cells, bool surfaceOnly = false, doub
     const testscenes::WaveWindowResult r = testscenes::runWaveWindow(c);
     std::printf("  %2.0f cells / wavelength%s, window %.1f m/s, %.0f periods: RMS %.2f%% a, max %.2f%% a, mean %+.2f%% a, phase drift %+.2f%% of a period, "
                 "first harmonic %.3f, particles %+.2f%%\n",
-                cells, surfaceOnly ? " (surface-only velocity)" : "", speed, periods, 100 * r.rmsError, 100 * r.maxError,
+                cells, surfaceOnly ? " (surface-only velocity)" : heightField ? " (height-field FAB)" : "", speed, periods, 100 * r.rmsError, 100 * r.maxError,
                 100 * r.meanError, 100 * r.phaseDrift, r.amplitudeRatio, 100 * r.countChange);
     return r;
 }
@@ -37,8 +40,12 @@ TEST(WaveWindow, SwellWindowFollowsTheProceduralSurface)
     EXPECT_LT(fine.rmsError, 0.6 * coarse.rmsError);
     EXPECT_LT(std::abs(fine.phaseDrift), std::abs(coarse.phaseDrift));
     // The issue's RMS target (3% of a at 32 cells) is missed: 6.3% (bench/RESULTS.md).
-    const testscenes::WaveWindowResult wrong = window(32, true);
-    EXPECT_GT(wrong.rmsError, 3.0 * fine.rmsError); // Fig. 9b: the e^{kh} decay matters
+    // Fig. 9b, each at least 3x worse: the surface velocity carried to every depth (no e^{kh}),
+    // and a height-field FAB moving with the surface's vertical velocity (its shape velocity).
+    const testscenes::WaveWindowResult noDecay = window(32, true);
+    EXPECT_GT(noDecay.rmsError, 3.0 * fine.rmsError);
+    const testscenes::WaveWindowResult heightField = window(32, false, 0.0, 5, true);
+    EXPECT_GT(heightField.rmsError, 3.0 * fine.rmsError);
 }
 
 TEST(WaveWindow, WindowCarriedAcrossTheSwellMatchesLikeAStaticOne)

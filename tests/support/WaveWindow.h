@@ -33,12 +33,49 @@ private:
     ocean::WaveTrainPtr mTrain;
 };
 
+/// The Fig. 9b mistake of a FAB made from the ocean *surface* alone: the water below the
+/// procedural height field z < eta(x, y, t), outside a static window box, whose velocity is the
+/// surface's own vertical motion d eta / dt (what a height-field or level-set export carries)
+/// instead of the material's orbital velocity.
+class HeightFieldWaveShape final : public fab::FabShape {
+public:
+    HeightFieldWaveShape(ocean::WaveTrainPtr train, double x0, double x1) : mTrain(std::move(train)), mX0(x0), mX1(x1) {}
+    fab::BoundaryPtr at(double t) const override { return std::make_shared<Frozen>(*this, t); }
+    Vec3d velocity(const Vec3d& x, double t) const override
+    {
+        const double dt = 1e-4;
+        return {0.0, 0.0, (mTrain->surfaceHeight(x[0], x[1], t + dt) - mTrain->surfaceHeight(x[0], x[1], t - dt)) / (2 * dt)};
+    }
+    bool isStatic() const override { return false; }
+    double maxSpeed(double, double, const Aabb&) const override { return mTrain->maxSpeed(0.0); }
+
+private:
+    struct Frozen final : BoundaryField {
+        Frozen(const HeightFieldWaveShape& s, double t) : shape(s), time(t) {}
+        double signedDistance(const Vec3d& x) const override
+        {
+            const double below = x[2] - shape.mTrain->surfaceHeight(x[0], x[1], time);
+            const double window = std::min(x[0] - shape.mX0, shape.mX1 - x[0]); // > 0 inside the window box
+            return std::max(below, window);
+        }
+        Vec3d velocity(const Vec3d& x) const override { return shape.velocity(x, time); }
+        Aabb bounds() const override { return Aabb::infinite(); }
+        double maxSpeed(const Aabb&) const override { return shape.mTrain->maxSpeed(0.0); }
+        bool closesCells() const override { return true; }
+        const HeightFieldWaveShape& shape;
+        double time;
+    };
+    ocean::WaveTrainPtr mTrain;
+    double mX0, mX1;
+};
+
 struct WaveWindowCase {
     double cellsPerWavelength = 32;
     double steepness = 0.03;          ///< a / lambda
     double kd = kPi;                  ///< k d (bed depth)
     double periods = 5;
     bool surfaceOnlyVelocity = false; ///< a Fig. 9b mistake: the surface's velocity at every depth (no e^{kh})
+    bool heightField = false;         ///< a Fig. 9b mistake: a height-field FAB with the surface's vertical velocity
     transfer::Scheme scheme = transfer::Scheme::Apic;
     double windowSpeed = 0.0;         ///< m/s along +x: the window is carried across the swell (label space)
     std::vector<ocean::StokesWave> extraWaves; ///< more waves superposed on the first (other directions)
@@ -83,7 +120,9 @@ inline WaveWindowResult runWaveWindow(const WaveWindowCase& c)
     fab::Fab fab;
     fab.name = "swell";
     fab.shape = ocean::makeWaveFabShape(train, ocean, {c.windowSpeed, 0, 0});
+    if (c.heightField) fab.shape = std::make_shared<HeightFieldWaveShape>(train, start, start + lambda);
     fab.material = c.surfaceOnlyVelocity ? std::make_shared<SurfaceOnlyWaveMaterial>(train) : ocean::makeWaveMaterial(train);
+    if (c.heightField) fab.material = nullptr; // the shape's (surface) velocity
     Simulation sim(p, {}, {fab});
     sim.addLiquid(ocean::DeformedShape(train, window, 0.0), *ocean::makeWaveMaterial(train));
     const size_t startCount = sim.particles().size();
