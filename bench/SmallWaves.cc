@@ -100,6 +100,29 @@ void probeFirstStep(const Options& o)
     }
 }
 
+/// The initial surface column by column against d + a cos(kx).
+void probeInitial(const Options& o)
+{
+    const double L = 1.0, k = 2 * kPi / L, d = o.kd / k, dx = L / o.cellsPerWavelength, a = o.amplitudeCells * dx;
+    const int n = int(std::lround(o.cellsPerWavelength));
+    SimulationParams p;
+    p.grid.resolution = {n, 2, int(std::ceil((d + 6 * dx + 2 * a) / dx))};
+    p.grid.dx = dx;
+    p.surface.exactCrossings = o.exact;
+    Simulation sim(p, {});
+    sim.addLiquid(testscenes::CosineSurface(d, a, k), Vec3d(0.0));
+    sim.updateSurface();
+    for (int i = 0; i < n; ++i) {
+        const double x = (i + 0.5) * dx;
+        double top = -1;
+        for (const Vec3d& q : sim.particles().position())
+            if (std::abs(q[0] - x) < 0.5 * dx && q[1] < dx) top = std::max(top, q[2]);
+        const double h = surface::surfaceHeightAbove(sim.grid(), {x, 0.5 * dx, d}) + d;
+        std::printf("  column %2d: surface %+.4f cells from d + a cos(kx), top particle %+.4f cells below it\n", i,
+                    (h - d - a * std::cos(k * x)) / dx, (d + a * std::cos(k * x) - top) / dx);
+    }
+}
+
 } // namespace
 
 int main(int argc, char** argv)
@@ -118,7 +141,10 @@ int main(int argc, char** argv)
         else if (key == "--walls") o.walls = std::atoi(v) != 0;
         else if (key == "--R") o.kernelRadius = std::atof(v);
         else if (key == "--r") o.particleRadius = std::atof(v);
-        else if (key == "--first-step") {
+        else if (key == "--initial") {
+            probeInitial(o);
+            return 0;
+        } else if (key == "--first-step") {
             probeFirstStep(o);
             return 0;
         } else if (key == "--probe-flat") {

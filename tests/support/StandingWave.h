@@ -21,7 +21,7 @@ struct StandingWaveCase {
     double cellsPerWavelength = 32;
     double amplitudeCells = 0.5;     ///< a / dx
     double periods = 5;
-    double stepsPerPeriod = 100;     ///< fixed dt = T / steps
+    double stepsPerPeriod = 100;     ///< fixed dt = T / steps; 0: the solver's own CFL substeps at 24 fps
     SimulationParams params;         ///< grid and gravity are set by the case; the rest is used as is
 };
 
@@ -70,11 +70,20 @@ inline StandingWaveResult runStandingWave(const StandingWaveCase& c)
         return 2.0 * sum / n;
     };
     std::vector<double> t{0.0}, A{mode()};
-    const int steps = int(std::lround(c.periods * c.stepsPerPeriod));
-    for (int s = 0; s < steps; ++s) {
-        sim.advance(dt);
-        t.push_back(sim.time());
-        A.push_back(mode());
+    if (c.stepsPerPeriod > 0) {
+        const int steps = int(std::lround(c.periods * c.stepsPerPeriod));
+        for (int s = 0; s < steps; ++s) {
+            sim.advance(dt);
+            t.push_back(sim.time());
+            A.push_back(mode());
+        }
+    } else {
+        const int frames = int(std::lround(c.periods * period * p.frameRate));
+        for (int f = 0; f < frames; ++f) {
+            sim.advanceFrame();
+            t.push_back(sim.time());
+            A.push_back(mode());
+        }
     }
     StandingWaveResult r;
     r.initialAmplitude = A.front() / a;

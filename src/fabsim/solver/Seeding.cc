@@ -28,10 +28,14 @@ size_t seedShape(Particles& particles, const GridSpec& spec, const Shape& shape,
                     // Only a free surface needs layers: where the nearest shape surface lies on a
                     // domain wall or inside a solid, a regular lattice only invites aliasing
                     // (lattice and jittered regions drift apart along their seam).
+                    // The foot of a free surface over a cell next to a wall lies half a cell from
+                    // it (at the cell's own x), so only feet within a quarter cell of a wall or a
+                    // solid count as lying on it (half a cell took the wall columns out of the
+                    // layers: their surface read 0.2 cells high, bench/RESULTS.md issue #8).
                     const Vec3d foot = centre - normal * d;
-                    const Aabb inner{spec.origin + Vec3d(0.5 * spec.dx), spec.maxCorner() - Vec3d(0.5 * spec.dx)};
+                    const Aabb inner{spec.origin + Vec3d(0.25 * spec.dx), spec.maxCorner() - Vec3d(0.25 * spec.dx)};
                     bool free = inner.contains(foot);
-                    for (const auto& solid : solids) free = free && solid->signedDistance(foot) > 0.5 * spec.dx;
+                    for (const auto& solid : solids) free = free && solid->signedDistance(foot) > 0.25 * spec.dx;
                     nearSurface = free;
                 }
                 seeding::Params local = params;
