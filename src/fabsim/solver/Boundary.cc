@@ -79,6 +79,15 @@ void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times)
         });
     }
 
+    // Cells a FAB closes first: their faces get the FAB's velocity below, so the fractional pass
+    // skips them (each face's velocity is sampled once; a wave FAB inverts its map per sample).
+    const Array3<int16_t> closer = closedCells(boundaries, spec);
+    const auto touchesClosedCell = [&](int axis, const Vec3i& f) {
+        Vec3i lo = f;
+        lo[axis] -= 1;
+        return (lo[axis] >= 0 && closer(lo[0], lo[1], lo[2]) >= 0) ||
+               (f[axis] < spec.resolution[axis] && closer(f[0], f[1], f[2]) >= 0);
+    };
     for (int axis = 0; axis < 3; ++axis) {
         Array3<double>& open = grid.openFraction()[axis];
         Array3<double>& ub = grid.boundaryVelocity()[axis];
@@ -94,6 +103,7 @@ void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times)
                         ub[idx] = 0.0;
                         continue;
                     }
+                    if (touchesClosedCell(axis, f)) continue; // prescribed below
                     double corner[4];
                     int nearest = -1;
                     double nearestPhi = std::numeric_limits<double>::infinity();
@@ -118,20 +128,16 @@ void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times)
                 }
         });
     }
-    closeBoundaryCells(boundaries, grid);
+    prescribeClosedCells(boundaries, closer, grid);
 }
 
-void closeBoundaryCells(const BoundaryList& boundaries, MacGrid& grid)
+Array3<int16_t> closedCells(const BoundaryList& boundaries, const GridSpec& spec)
 {
-    // Cells whose centre lies inside a cell-closing boundary (a FAB) are boundary cells: every
-    // face they touch is closed and carries that boundary's velocity [SS17 Sec. 4.1].
-    const GridSpec& spec = grid.spec();
+    // Cells whose centre lies inside a cell-closing boundary (a FAB) are boundary cells [SS17
+    // Sec. 4.1]; the first such boundary in the list owns the cell.
     Array3<int16_t> closer(spec.resolution, -1);
-    for (int axis = 0; axis < 3; ++axis) grid.prescribed()[axis].fill(0);
-    bool any = false;
     for (size_t b = 0; b < boundaries.size(); ++b) {
         if (!boundaries[b]->closesCells()) continue;
-        any = true;
         const BoundaryField& field = *boundaries[b];
         parallelForLayers(spec.resolution[2], [&](int k) {
             for (int j = 0; j < spec.resolution[1]; ++j)
@@ -140,6 +146,16 @@ void closeBoundaryCells(const BoundaryList& boundaries, MacGrid& grid)
                         closer(i, j, k) = int16_t(b);
         });
     }
+    return closer;
+}
+
+void prescribeClosedCells(const BoundaryList& boundaries, const Array3<int16_t>& closer, MacGrid& grid)
+{
+    // Every face a closed cell touches is closed and carries that boundary's velocity.
+    const GridSpec& spec = grid.spec();
+    for (int axis = 0; axis < 3; ++axis) grid.prescribed()[axis].fill(0);
+    bool any = false;
+    for (const auto& b : boundaries) any = any || b->closesCells();
     if (!any) return;
     for (int axis = 0; axis < 3; ++axis) {
         Array3<double>& open = grid.openFraction()[axis];
@@ -162,6 +178,11 @@ void closeBoundaryCells(const BoundaryList& boundaries, MacGrid& grid)
                 }
         });
     }
+}
+
+void closeBoundaryCells(const BoundaryList& boundaries, MacGrid& grid)
+{
+    prescribeClosedCells(boundaries, closedCells(boundaries, grid.spec()), grid);
 }
 
 } // namespace fabsim::boundary
