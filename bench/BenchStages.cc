@@ -135,6 +135,22 @@ void BM_Advection(benchmark::State& st)
     timeOnFreshParticles(st, s.sim.particles(), [&](Particles& p) { advection::moveParticles(p, g, {}, 0.004); });
 }
 
+void BM_Separation(benchmark::State& st)
+{
+    // The binning and the pushes of particle separation, as the step runs it (after advection).
+    std::unique_ptr<tbb::global_control> c;
+    setThreads(st, c);
+    DamBreak& s = state();
+    const SimulationParams& p = s.sim.params();
+    size_t moved = 0;
+    timeOnFreshParticles(st, s.sim.particles(), [&](Particles& q) {
+        moved = separation::separateParticles(q, p.grid, {}, p.seeding.particlesPerCell, p.separation);
+    });
+    st.counters["moved"] = double(moved);
+    st.counters["particles/s"] =
+        benchmark::Counter(double(s.sim.particles().size()), benchmark::Counter::kIsIterationInvariantRate);
+}
+
 void BM_Meshing(benchmark::State& st)
 {
     std::unique_ptr<tbb::global_control> c;
@@ -159,6 +175,7 @@ BENCHMARK(BM_LiquidSurface)->Args({1, 0})->Args({1, 1})->Args({2, 0})->Args({2, 
 BENCHMARK(BM_Projection)->Args({1, 3})->Args({2, 3})->Args({1, 6})->Args({2, 6})->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_GridToParticles)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Advection)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Separation)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Meshing)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 
 BENCHMARK_MAIN();
