@@ -127,6 +127,21 @@ void probeInitial(const Options& o)
 
 int main(int argc, char** argv)
 {
+    const char* usage = "fabsim_small_waves: the first standing mode of a closed tank (issue #8 section 0).\n"
+        "  --kd 1 --cells 64 --amp 0.3 (cells) --periods 5 --steps 100 (per period; 0 = the solver's CFL at 24 fps)\n"
+        "  --scheme apic|flip|pic --flip-ratio 0.97 --vc 0|1 --sep 0|1 --walls 0|1 --ppc 8 --jitter 1\n"
+        "  --R 2 --r 0.5054 --exact 0|1 (surface kernel radius, particle radius, exact crossings)\n"
+        "  --probe-flat 1   flat-surface error over one cell of sub-cell positions\n"
+        "  --initial 1      the initial surface column by column\n"
+        "  --first-step 1   omega^2 seen by the first step\n";
+    if (argc == 2 && (std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h")) {
+        std::printf("%s", usage);
+        return 0;
+    }
+    if (argc % 2 == 0) {
+        std::fprintf(stderr, "%s: every option takes a value\n%s", argv[0], usage);
+        return 2;
+    }
     Options o;
     for (int i = 1; i + 1 < argc; i += 2) {
         const std::string key = argv[i];
@@ -159,7 +174,7 @@ int main(int argc, char** argv)
                        : std::strcmp(v, "pic") == 0 ? transfer::Scheme::Pic
                                                     : transfer::Scheme::Apic;
         else {
-            std::fprintf(stderr, "fabsim_small_waves: unknown option %s\n", argv[i]);
+            std::fprintf(stderr, "fabsim_small_waves: unknown option %s\n%s", argv[i], usage);
             return 2;
         }
     }

@@ -13,6 +13,18 @@ using namespace fabsim;
 
 int main(int argc, char** argv)
 {
+    const char* usage = "fabsim_wave_window: a window in a Stokes swell (issue #8 section 3).\n"
+        "  --cells 32 --steepness 0.03 --kd 3.14159 --periods 5 --window-speed 0 (m/s, carried across the swell)\n"
+        "  --flip 0|1 --deep-3d 0|1 (three waves in a 3D window)\n"
+        "  --surface-only-velocity 0|1 --height-field 0|1 (the Fig. 9b mistakes)\n";
+    if (argc == 2 && (std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h")) {
+        std::printf("%s", usage);
+        return 0;
+    }
+    if (argc % 2 == 0) {
+        std::fprintf(stderr, "%s: every option takes a value\n%s", argv[0], usage);
+        return 2;
+    }
     testscenes::WaveWindowCase c;
     for (int i = 1; i + 1 < argc; i += 2) {
         const std::string key = argv[i];
@@ -31,7 +43,7 @@ int main(int argc, char** argv)
         }
         else if (key == "--flip") c.scheme = v != 0 ? transfer::Scheme::Flip : transfer::Scheme::Apic;
         else {
-            std::fprintf(stderr, "fabsim_wave_window: unknown option %s\n", argv[i]);
+            std::fprintf(stderr, "fabsim_wave_window: unknown option %s\n%s", argv[i], usage);
             return 2;
         }
     }
