@@ -88,12 +88,14 @@ add_library(fabsim_scene
   src/fabsim/scene/FrameFiles.cc
   src/fabsim/scene/JsonReader.cc
   src/fabsim/scene/MaterialReader.cc
+  src/fabsim/scene/OutputFolder.cc
   src/fabsim/scene/Runner.cc
+  src/fabsim/scene/SceneCheck.cc
   src/fabsim/scene/Scene.cc
   src/fabsim/scene/ShapeReader.cc)
 target_link_libraries(fabsim_scene PUBLIC fabsim_solver fabsim_io fabsim_ocean nlohmann_json::nlohmann_json PRIVATE fabsim_warnings)
 
-add_executable(fabsim cli/main.cc cli/RunCommand.cc cli/ValidateCommand.cc)
+add_executable(fabsim cli/main.cc cli/Checks.cc cli/Flags.cc cli/RunCommand.cc cli/ValidateCommand.cc)
 target_link_libraries(fabsim PRIVATE fabsim_scene CLI11::CLI11 fabsim_warnings)
 target_compile_definitions(fabsim PRIVATE FABSIM_VERSION="${PROJECT_VERSION}")
 

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # fabsim developer entry point. On a fresh Debian 12 machine:
-#   ./dev.sh run     install what is missing, build (Release), simulate examples/dam_break.json
-#   ./dev.sh test    install what is missing, build (Release), run the whole test suite
+#   ./dev.sh run     install what is missing, build the fabsim program only (Release), simulate
+#                    examples/dam_break.json (a re-run replaces the earlier run's outputs)
+#   ./dev.sh test    install what is missing, build everything (Release; tests, benchmarks), run the test suite
 # Options (environment): BUILD_DIR (default build), JOBS (default: all cores),
 #   FABSIM_SANITIZE=ON for an ASan+UBSan build, OUT (run output folder, default out/dam_break).
 set -euo pipefail
@@ -25,17 +26,17 @@ install_missing() {
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
 }
 
-build() {
+build() { # build [TARGET]: one target (e.g. fabsim), or everything
   cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Release -DFABSIM_SANITIZE="${FABSIM_SANITIZE:-OFF}" > /dev/null
-  cmake --build "$BUILD_DIR" -j "$JOBS"
+  cmake --build "$BUILD_DIR" -j "$JOBS" ${1:+--target "$1"}
 }
 
 case "${1:-}" in
   run)
     install_missing
-    build
+    build fabsim
     out=${OUT:-out/dam_break}
-    "$BUILD_DIR/fabsim" run examples/dam_break.json --out "$out"
+    "$BUILD_DIR/fabsim" run examples/dam_break.json --out "$out" --overwrite
     ;;
   test)
     install_missing

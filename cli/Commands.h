@@ -1,19 +1,39 @@
-/// @brief The CLI subcommands, one file each.
+/// @brief The CLI subcommands, one file each, and the checks both run before simulating.
 #pragma once
+
+#include "fabsim/scene/Scene.h"
 
 #include <string>
 
 namespace fabsim::cli {
 
+/// Flags of the checks `run` and `validate` share.
+struct CheckArgs {
+    std::string upAxis;    ///< "z" or "y" overrides the scene's output.up_axis; empty: the scene's
+    std::string maxMemory; ///< "8G" etc.; empty: the memory available
+    bool strict = false;   ///< warnings are errors
+};
+
 struct RunArgs {
     std::string scene, out;
-    std::string upAxis; ///< "z" or "y" overrides the scene's output.up_axis; empty: the scene's
     int frames = -1;
     int threads = 0;
     bool quiet = false;
+    bool overwrite = false;
+    CheckArgs check;
+};
+
+struct ValidateArgs {
+    std::string scene;
+    CheckArgs check;
 };
 
 int runCommand(const RunArgs& args);
-int validateCommand(const std::string& scene, const std::string& upAxis);
+int validateCommand(const ValidateArgs& args);
+
+/// Load the scene with the flags' overrides, print its warnings and memory estimate (to stderr),
+/// and throw InputError when it is over the memory limit, or has warnings under --strict.
+/// `frames` (>= 0) replaces the scene's frame count in the estimate.
+scene::Scene loadAndCheckScene(const std::string& path, const CheckArgs& check, int frames, bool quiet);
 
 } // namespace fabsim::cli

@@ -1,7 +1,9 @@
 /// @brief `fabsim run SCENE --out DIR`: progress bar, clean Ctrl-C, summary.
 ///
 /// The first Ctrl-C (SIGINT) or SIGTERM finishes and writes the frame in progress, then stops;
-/// a second one ends the process at once (outputs are written atomically, so no partial files).
+/// a second one discards the frame in progress at the next substep or file and stops (its
+/// files are staged and removed, summary.json says why); a third ends the process at once.
+/// SIGXFSZ is ignored, so a file-size limit (ulimit -f) is a write error like a full disk.
 #include "Commands.h"
 
 #include "fabsim/scene/Runner.h"
@@ -18,11 +20,15 @@ namespace fabsim::cli {
 
 namespace {
 
-std::atomic<bool> gStop{false};
+std::atomic<bool> gStop{false}, gAbort{false};
+std::atomic<int> gSignals{0};
 
 extern "C" void onSignal(int sig)
 {
-    if (gStop.exchange(true)) {
+    const int count = ++gSignals;
+    if (count == 1) gStop = true;
+    else if (count == 2) gAbort = true;
+    else {
         std::signal(sig, SIG_DFL);
         std::raise(sig);
     }
@@ -48,7 +54,7 @@ void drawProgress(const scene::Progress& p, bool tty)
     char line[256];
     std::snprintf(line, sizeof line, "[%s] frame %d/%d  substep %d  %zu particles  elapsed %s  ETA %s%s", bar.c_str(),
                   p.frame, p.frames, p.substep, p.particles, clock(p.elapsedSeconds).c_str(), clock(p.etaSeconds).c_str(),
-                  gStop.load() ? "  (stopping after this frame)" : "");
+                  gAbort.load() ? "  (stopping now)" : gStop.load() ? "  (stopping after this frame; Ctrl-C again: now)" : "");
     if (tty) std::fprintf(stderr, "\r%s\033[K", line);
     else if (p.frameFraction >= 1.0 - 1e-9) std::fprintf(stderr, "%s\n", line);
 }
@@ -60,12 +66,9 @@ int runCommand(const RunArgs& args)
     std::unique_ptr<tbb::global_control> threads;
     if (args.threads > 0)
         threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(args.threads));
-    scene::SceneOverrides overrides;
-    if (!args.upAxis.empty()) overrides.upAxis = io::parseUpAxis(args.upAxis);
-    const scene::Scene s = scene::loadSceneFile(args.scene, overrides);
-    for (const std::string& w : s.warnings) std::fprintf(stderr, "fabsim: warning: %s\n", w.c_str());
+    const scene::Scene s = loadAndCheckScene(args.scene, args.check, args.frames, false);
     const GridSpec& g = s.params.grid;
-    const int frames = args.frames >= 0 ? args.frames : s.frames;
+    const int frames = s.frames;
     if (!args.quiet)
         std::fprintf(stderr, "fabsim: %s: %d x %d x %d cells (dx %.4g m), %d frames at %g fps, %d thread(s)\n",
                      args.scene.c_str(), g.resolution[0], g.resolution[1], g.resolution[2], g.dx, frames,
@@ -73,10 +76,13 @@ int runCommand(const RunArgs& args)
                                                                                tbb::global_control::max_allowed_parallelism)));
     std::signal(SIGINT, onSignal);
     std::signal(SIGTERM, onSignal);
+    std::signal(SIGXFSZ, SIG_IGN);
     scene::RunOptions options;
     options.outputDir = args.out;
     options.frames = args.frames;
     options.stopRequested = &gStop;
+    options.abortRequested = &gAbort;
+    options.overwrite = args.overwrite;
     const bool tty = ::isatty(STDERR_FILENO);
     if (!args.quiet) options.onProgress = [tty](const scene::Progress& p) { drawProgress(p, tty); };
     const scene::RunSummary r = scene::runScene(s, options);
@@ -84,7 +90,9 @@ int runCommand(const RunArgs& args)
     const double steps = std::max(1.0, double(r.substeps));
     const double volumeChange = r.initialVolume > 0 ? 100.0 * (r.finalVolume / r.initialVolume - 1.0) : 0.0;
     std::printf("fabsim: %s %d frame(s) in %.1f s (%ld substeps, %.3f s/substep), %zu particles, liquid volume %+.2f%%\n",
-                r.interrupted ? "interrupted after" : "simulated", r.framesWritten, r.wallSeconds, r.substeps,
+                r.status == "aborted" ? "stopped at once (frame in progress discarded) after"
+                : r.interrupted       ? "interrupted after"
+                                      : "simulated", r.framesWritten, r.wallSeconds, r.substeps,
                 r.times.total() / steps, r.particles, volumeChange);
     const std::string d = r.outputDir.string();
     const scene::OutputSettings& out = s.output;

@@ -1,5 +1,9 @@
 /// @brief fabsim command line: `fabsim run`, `fabsim validate`.
+///
+/// Exit codes: 0 done, 2 bad input (scene or command line), 3 I/O error, 4 internal error,
+/// 130 interrupted (Ctrl-C).
 #include "Commands.h"
+#include "Flags.h"
 
 #include "fabsim/core/Error.h"
 
@@ -7,39 +11,66 @@
 
 #include <cstdio>
 
+namespace {
+
+/// Flags that `run` and `validate` share: the checks before any simulation.
+void addCheckFlags(CLI::App* command, fabsim::cli::CheckArgs& check)
+{
+    command->add_option("--up-axis", check.upAxis,
+                        "Up axis of written and read files, overriding the scene's output.up_axis: "
+                        "z (Blender, the default) or y (Houdini, Maya)")
+        ->check(fabsim::cli::upAxisName());
+    command->add_option("--max-memory", check.maxMemory,
+                        "Refuse scenes whose memory estimate exceeds this (e.g. 8G, 512M); "
+                        "default: the memory available (MemAvailable)")
+        ->check(fabsim::cli::memorySize());
+    command->add_flag("--strict", check.strict, "Treat warnings (e.g. a scene that simulates nothing) as errors");
+}
+
+} // namespace
+
 int main(int argc, char** argv)
 {
+    using namespace fabsim::cli;
     CLI::App app{"fabsim: liquid simulation with fluxed animated boundaries (Stomakhin & Selle 2017)"};
     app.set_version_flag("--version", std::string("fabsim ") + FABSIM_VERSION);
     app.require_subcommand(1);
-    fabsim::cli::RunArgs run;
+    RunArgs run;
     CLI::App* runCmd = app.add_subcommand("run", "Simulate a scene and write frames, previews and stats");
-    runCmd->add_option("scene", run.scene, "Scene file (JSON, see docs/scene-format.md)")->required()->check(CLI::ExistingFile);
-    runCmd->add_option("--out,-o", run.out, "Output folder (created if missing)")->required();
-    runCmd->add_option("--frames,-f", run.frames, "Number of frames (default: the scene's time.frames)")->check(CLI::Range(0, 1000000));
-    runCmd->add_option("--threads,-j", run.threads, "Worker threads (default: all cores)")->check(CLI::Range(1, 1024));
+    runCmd->add_option("scene", run.scene, "Scene file (JSON, see docs/scene-format.md)")->required()->check(existingSceneFile());
+    runCmd->add_option("--out,-o", run.out, "Output folder (created if missing; must be empty unless --overwrite)")->required();
+    runCmd->add_option("--frames,-f", run.frames, "Number of frames (default: the scene's time.frames)")
+        ->check(wholeNumber(0, 1000000, "--frames 24"));
+    runCmd->add_option("--threads,-j", run.threads, "Worker threads (default: all cores)")
+        ->check(wholeNumber(1, 1024, "--threads 2"));
     runCmd->add_flag("--quiet,-q", run.quiet, "No progress bar");
-    const char* upAxisHelp = "Up axis of written and read files, overriding the scene's output.up_axis: "
-                             "z (Blender, the default) or y (Houdini, Maya)";
-    runCmd->add_option("--up-axis", run.upAxis, upAxisHelp)->check(CLI::IsMember({"z", "y"}));
-    std::string validateScene, validateUpAxis;
+    runCmd->add_flag("--overwrite", run.overwrite,
+                     "Replace the outputs of an earlier run in --out (other files in it are kept)");
+    addCheckFlags(runCmd, run.check);
+    ValidateArgs validate;
     CLI::App* validateCmd = app.add_subcommand("validate", "Check a scene file and print it with all defaults filled in");
-    validateCmd->add_option("scene", validateScene, "Scene file")->required()->check(CLI::ExistingFile);
-    validateCmd->add_option("--up-axis", validateUpAxis, upAxisHelp)->check(CLI::IsMember({"z", "y"}));
+    validateCmd->add_option("scene", validate.scene, "Scene file")->required()->check(existingSceneFile());
+    addCheckFlags(validateCmd, validate.check);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
-        return app.exit(e);
+        if (e.get_exit_code() == 0) return app.exit(e); // --help, --version
+        std::fprintf(stderr, "fabsim: error: %s\n", describeParseError(e, app).c_str());
+        return 2;
     }
     try {
-        if (*runCmd) return fabsim::cli::runCommand(run);
-        if (*validateCmd) return fabsim::cli::validateCommand(validateScene, validateUpAxis);
+        if (*runCmd) return runCommand(run);
+        if (*validateCmd) return validateCommand(validate);
     } catch (const fabsim::InputError& e) {
         std::fprintf(stderr, "fabsim: error: %s\n", e.what());
         return 2;
     } catch (const fabsim::IoError& e) {
         std::fprintf(stderr, "fabsim: I/O error: %s\n", e.what());
         return 3;
+    } catch (const std::bad_alloc&) {
+        std::fprintf(stderr, "fabsim: out of memory; use a coarser grid (domain.voxel_size or domain.resolution), or "
+                             "free memory and re-run with --overwrite\n");
+        return 4;
     } catch (const std::exception& e) {
         std::fprintf(stderr, "fabsim: internal error: %s\n(please report this with the scene file)\n", e.what());
         return 4;

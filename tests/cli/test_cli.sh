@@ -23,6 +23,29 @@ JSON
 grep -q "solver.cfl: must be > 0, got -1" "$work/err" || fail "bad scene message: $(cat "$work/err")"
 [ ! -e "$work/bad_out" ] || fail "bad scene created its output folder"
 
+# Every command-line mistake exits with 2 and a message naming the flag and the fix.
+expect_usage_error() { # expect_usage_error TEXT ARGS...: exit code 2, TEXT in the message
+  local text=$1
+  shift
+  "$fabsim" "$@" > /dev/null 2> "$work/err"
+  local code=$?
+  [ $code -eq 2 ] || fail "'$*' exit code $code, not 2: $(cat "$work/err")"
+  grep -qF -- "$text" "$work/err" || fail "'$*' message lacks '$text': $(cat "$work/err")"
+}
+expect_usage_error "--out is required: give the folder" run "$src/examples/dam_break.json"
+expect_usage_error '--frames: expected a whole number from 0 to 1000000, got "abc"' \
+  run "$src/examples/dam_break.json" --out "$work/x" --frames abc
+expect_usage_error "--frames: must be from 0 to 1000000, got -3" run "$src/examples/dam_break.json" --out "$work/x" --frames=-3
+expect_usage_error "--threads: must be from 1 to 1024, got 0" run "$src/examples/dam_break.json" --out "$work/x" --threads 0
+expect_usage_error '--max-memory: expected a memory size such as 8G' run "$src/examples/dam_break.json" --out "$work/x" --max-memory lots
+expect_usage_error 'scene: no such file "nope.json"' run nope.json --out "$work/x"
+expect_usage_error "--bogus; \`fabsim run --help\` lists the flags" run "$src/examples/dam_break.json" --out "$work/x" --bogus
+expect_usage_error "--out needs a value" run "$src/examples/dam_break.json" --out
+expect_usage_error "give a command: \`fabsim run SCENE --out DIR\`"
+expect_usage_error "the scene file is required" validate
+[ ! -e "$work/x" ] || fail "a command-line mistake created the output folder"
+"$fabsim" --help > /dev/null || fail "--help does not exit 0"
+
 "$fabsim" validate "$src/examples/moving_paddle.json" > "$work/resolved.json" 2> /dev/null || fail "validate"
 grep -q '"transfer": "apic"' "$work/resolved.json" || fail "validate output lacks defaults"
 
@@ -32,6 +55,99 @@ grep -q -- "--up-axis" "$work/err" || fail "bad --up-axis not named: $(cat "$wor
 [ ! -e "$work/up" ] || fail "bad --up-axis created its output folder"
 "$fabsim" validate "$src/examples/dam_break.json" --up-axis y > "$work/resolved_y.json" 2> /dev/null || fail "validate --up-axis y"
 grep -q '"up_axis": "y"' "$work/resolved_y.json" || fail "--up-axis y not in the resolved scene"
+
+# The memory estimate is printed; a scene over the limit is refused at once, before any output.
+"$fabsim" validate "$src/examples/dam_break.json" 2>&1 > /dev/null | grep -q "fabsim: memory: about .* MiB (grid" ||
+  fail "validate prints no memory estimate"
+cat > "$work/huge.json" <<'JSON'
+{"version": 1, "domain": {"min": [0,0,0], "max": [1,1,1], "resolution": 1024},
+ "liquid": [{"shape": {"type": "box", "min": [0,0,0], "max": [0.4,1,0.6]}}]}
+JSON
+start=$(date +%s%N)
+"$fabsim" run "$work/huge.json" --out "$work/huge" 2> "$work/err"
+code=$?
+elapsed_ms=$(( ($(date +%s%N) - start) / 1000000 ))
+[ $code -eq 2 ] || fail "1024^3 scene exit code $code: $(cat "$work/err")"
+grep -q "domain: the run needs about .* TiB (grid .* for 1073741824 cells" "$work/err" || fail "1024^3 message: $(cat "$work/err")"
+grep -q "use domain.voxel_size >= " "$work/err" || fail "1024^3 refusal gives no fix: $(cat "$work/err")"
+[ "$elapsed_ms" -lt 5000 ] || fail "1024^3 refusal took $elapsed_ms ms"
+[ ! -e "$work/huge" ] || fail "a refused scene created its output folder"
+"$fabsim" validate "$src/examples/dam_break.json" --max-memory 150M > /dev/null 2> "$work/err"
+[ $? -eq 2 ] || fail "--max-memory 150M accepted the 48^3 dam break"
+grep -q "more than --max-memory 150M: 150.0 MiB; use domain.voxel_size >= " "$work/err" || fail "--max-memory message: $(cat "$work/err")"
+"$fabsim" validate "$src/examples/dam_break.json" --max-memory 2G > /dev/null 2>&1 || fail "--max-memory 2G refused the dam break"
+
+# A scene that simulates nothing is warned about before the run; --strict makes it an error.
+cat > "$work/nothing.json" <<'JSON'
+{"version": 1, "domain": {"min": [0,0,0], "max": [1,1,1], "resolution": 8}, "time": {"frames": 1},
+ "liquid": [{"shape": {"type": "box", "min": [2,2,2], "max": [3,3,3]}},
+            {"shape": {"type": "box", "min": [0.1,0.1,0.1], "max": [0.3,0.3,0.3]}}],
+ "solids": [{"name": "block", "shape": {"type": "box", "min": [0,0,0], "max": [0.5,0.5,0.5]}}]}
+JSON
+"$fabsim" run "$work/nothing.json" --out "$work/nothing" -q > /dev/null 2> "$work/err" || fail "a scene with warnings failed"
+grep -q "warning: liquid\[0\].shape: lies outside the domain" "$work/err" || fail "no outside-domain warning: $(cat "$work/err")"
+grep -q 'warning: liquid\[1\].shape: lies inside solids\[0\] ("block")' "$work/err" || fail "no covered warning: $(cat "$work/err")"
+grep -q "warning: the scene simulates nothing" "$work/err" || fail "no simulates-nothing warning: $(cat "$work/err")"
+"$fabsim" run "$work/nothing.json" --out "$work/nothing_strict" --strict > /dev/null 2> "$work/err"
+[ $? -eq 2 ] || fail "--strict did not refuse a scene with warnings"
+grep -q "error: --strict: 3 warning(s) above count as errors" "$work/err" || fail "--strict message: $(cat "$work/err")"
+[ ! -e "$work/nothing_strict" ] || fail "--strict refusal created its output folder"
+"$fabsim" validate "$src/examples/dam_break.json" --strict > /dev/null 2>&1 || fail "--strict refused the dam break"
+
+# A re-run into a folder with an earlier run's outputs is refused; --overwrite removes exactly
+# those (a shorter run leaves no frames of the longer one) and keeps the user's files.
+"$fabsim" run "$work/nothing.json" --out "$work/nothing" -q > /dev/null 2> "$work/err"
+[ $? -eq 2 ] || fail "a re-run into a used folder was not refused"
+grep -q "holds the outputs of an earlier run .*; give another --out, or --overwrite" "$work/err" || fail "re-run message: $(cat "$work/err")"
+mkdir -p "$work/mine"
+echo "keep me" > "$work/mine/notes.txt"
+"$fabsim" run "$work/nothing.json" --out "$work/mine" -q > /dev/null 2> "$work/err"
+[ $? -eq 2 ] || fail "a folder with user files was not refused"
+grep -q "is not empty (it holds notes.txt)" "$work/err" || fail "user-file message: $(cat "$work/err")"
+sed 's/"resolution": 48/"resolution": 12/; s/"frames": 40/"frames": 3/' "$src/examples/dam_break.json" > "$work/short.json"
+cp -r "$work/mine" "$work/rerun"
+"$fabsim" run "$work/short.json" --out "$work/rerun" --overwrite -q > /dev/null 2>&1 || fail "--overwrite into a user folder"
+"$fabsim" run "$work/short.json" --out "$work/rerun" --frames 1 --overwrite -q > /dev/null 2>&1 || fail "--overwrite re-run"
+[ -f "$work/rerun/notes.txt" ] || fail "--overwrite removed a user file"
+[ -f "$work/rerun/preview/preview.0001.png" ] || fail "--overwrite run wrote no frame 1"
+[ ! -e "$work/rerun/preview/preview.0002.png" ] || fail "--overwrite kept a frame of the earlier, longer run"
+[ ! -e "$work/rerun/particles/particles.0003.vdb" ] || fail "--overwrite kept particles of the earlier run"
+[ "$(wc -l < "$work/rerun/stats.jsonl")" -eq 2 ] || fail "--overwrite stats.jsonl has $(wc -l < "$work/rerun/stats.jsonl") lines"
+
+# scene.resolved.json names every file by its absolute path, so it re-runs from any folder.
+"$fabsim" run "$src/examples/moving_paddle.json" --out "$work/paddle" --frames 1 -q > /dev/null 2>&1 || fail "paddle run"
+grep -q "\"file\": \"$src/examples/meshes/paddle.obj\"" "$work/paddle/scene.resolved.json" ||
+  grep -q '"file": "/' "$work/paddle/scene.resolved.json" || fail "resolved mesh path is not absolute"
+mkdir -p "$work/elsewhere"
+(cd "$work/elsewhere" && "$fabsim" run ../paddle/scene.resolved.json --out again -q > /dev/null 2> "$work/err") ||
+  fail "scene.resolved.json does not re-run from another folder: $(cat "$work/err")"
+strip_timing() { sed 's/"stage_seconds":{[^}]*}//; s/"wall_seconds":[0-9.e+-]*//' "$1"; }
+[ "$(strip_timing "$work/paddle/stats.jsonl")" = "$(strip_timing "$work/elsewhere/again/stats.jsonl")" ] ||
+  fail "the re-run from scene.resolved.json differs from the run"
+
+# Outputs are whole or absent: a write that fails (here: a file-size limit, like a full disk) exits
+# with 3, leaves no temporary and no file of the failed frame, and summary.json says why. At
+# 32^3 the limit (1850 KiB) first stops the OBJ of frame 12, after its particles and surface VDB.
+sed 's/"resolution": 48/"resolution": 32/; s/"frames": 40/"frames": 30/' "$src/examples/dam_break.json" > "$work/grow.json"
+(ulimit -f 1850; exec "$fabsim" run "$work/grow.json" --out "$work/full" --threads 1 -q > /dev/null 2> "$work/err")
+code=$?
+[ $code -eq 3 ] || fail "a failed write exit code $code: $(cat "$work/err")"
+grep -q "I/O error: writing .* failed" "$work/err" || fail "failed-write message: $(cat "$work/err")"
+grep -q '"status": "error"' "$work/full/summary.json" || fail "no error status in summary.json"
+grep -q '"reason": "writing [^"]*/[a-z]*\.[0-9]\{4\}\.[a-z]* failed' "$work/full/summary.json" || fail "no reason naming the file in summary.json"
+if find "$work/full" -name '.*tmp*' | grep -q .; then fail "a failed write left temporaries: $(find "$work/full" -name '.*tmp*')"; fi
+failed=$(wc -l < "$work/full/stats.jsonl")
+[ "$failed" -ge 1 ] || fail "the write failed before frame 0 was complete"
+n=$(printf "%04d" "$failed")
+for p in particles/particles.$n.vdb surface/surface.$n.vdb surface/surface.$n.obj preview/preview.$n.png; do
+  [ ! -e "$work/full/$p" ] || fail "the failed frame $failed left $p"
+done
+for f in $(seq 0 $((failed - 1))); do
+  n=$(printf "%04d" "$f")
+  for p in particles/particles.$n.vdb surface/surface.$n.vdb surface/surface.$n.obj preview/preview.$n.png; do
+    [ -s "$work/full/$p" ] || fail "frame $f before the failure misses $p"
+  done
+done
 
 # Ctrl-C: the run stops after the frame in progress, with every written frame complete.
 sed 's/"resolution": 48/"resolution": 20/; s/"frames": 40/"frames": 400/' "$src/examples/dam_break.json" > "$work/long.json"
@@ -59,4 +175,36 @@ next=$(printf "%04d" $((last + 1)))
 [ ! -e "$work/long/preview/preview.$next.png" ] || fail "a frame beyond stats.jsonl exists"
 if find "$work/long" -name '.*tmp*' | grep -q .; then fail "temporary files left behind"; fi
 grep -q '"interrupted": true' "$work/long/summary.json" || fail "summary does not say interrupted"
-echo "cli end-to-end: ok (stopped cleanly after frame $last)"
+grep -q '"status": "interrupted"' "$work/long/summary.json" || fail "summary status is not interrupted"
+grep -q '"reason": "stopped on request' "$work/long/summary.json" || fail "summary gives no reason"
+
+# A second Ctrl-C stops at once: the frame in progress is discarded (no file of it, no
+# temporary), every frame in stats.jsonl is complete, and summary.json says so.
+sed 's/"frames": 40/"frames": 400/' "$src/examples/dam_break.json" > "$work/slow.json"
+"$fabsim" run "$work/slow.json" --out "$work/twice" --threads 1 -q > "$work/run.log" 2>&1 &
+pid=$!
+for _ in $(seq 1 600); do
+  [ -f "$work/twice/stats.jsonl" ] && [ "$(wc -l < "$work/twice/stats.jsonl")" -ge 2 ] && break
+  sleep 0.1
+done
+kill -INT $pid
+sleep 0.05
+kill -INT $pid
+wait $pid
+code=$?
+[ $code -eq 130 ] || fail "second SIGINT exit code $code (log: $(cat "$work/run.log"))"
+grep -q '"status": "aborted"' "$work/twice/summary.json" || fail "summary status after a second SIGINT: $(cat "$work/twice/summary.json")"
+grep -q '"reason": "stopped at once on a second request' "$work/twice/summary.json" || fail "no reason after a second SIGINT"
+lines=$(wc -l < "$work/twice/stats.jsonl")
+for f in $(seq 0 $((lines - 1))); do
+  n=$(printf "%04d" "$f")
+  for p in particles/particles.$n.vdb surface/surface.$n.vdb surface/surface.$n.obj preview/preview.$n.png; do
+    [ -s "$work/twice/$p" ] || fail "frame $f missing $p after a second SIGINT"
+  done
+done
+n=$(printf "%04d" "$lines")
+for p in particles/particles.$n.vdb surface/surface.$n.vdb surface/surface.$n.obj preview/preview.$n.png; do
+  [ ! -e "$work/twice/$p" ] || fail "half a frame after a second SIGINT: $p"
+done
+if find "$work/twice" -name '.*tmp*' | grep -q .; then fail "temporary files left after a second SIGINT"; fi
+echo "cli end-to-end: ok (stopped cleanly after frame $last; at once after frame $((lines - 1)))"

@@ -6,7 +6,12 @@
 #include "fabsim/core/Shape.h"
 #include "fabsim/io/AtomicFile.h"
 
+#include <openvdb/io/Archive.h>
 #include <openvdb/openvdb.h>
+
+#include <cerrno>
+#include <cstring>
+#include <fstream>
 
 #include <filesystem>
 #include <mutex>
@@ -60,16 +65,32 @@ inline void listGrid(std::string& list, const openvdb::GridBase& grid, bool with
             (withClass ? ", " + openvdb::GridBase::gridClassToString(grid.getGridClass()) : std::string()) + ")";
 }
 
-/// Write grids to `path` through a temporary file renamed into place.
+/// Writes what openvdb::io::File::write writes (a seekable archive), to a stream of ours: File
+/// does not check its stream, so a full disk would go unnoticed and leave a truncated file.
+class CheckedArchive final : public openvdb::io::Archive {
+public:
+    void writeTo(std::ostream& out, const openvdb::GridPtrVec& grids) const
+    {
+        Archive::write(out, grids, /*seekable=*/true);
+    }
+};
+
+/// Write grids to `path` through a temporary file renamed into place; IoError when the disk
+/// refuses any of it.
 inline void writeGridsAtomically(const std::filesystem::path& path, const openvdb::GridPtrVec& grids)
 {
     AtomicPath out(path);
-    try {
-        openvdb::io::File file(out.temporary().string());
-        file.write(grids);
-        file.close();
-    } catch (const openvdb::Exception& e) {
-        throw IoError("cannot write " + path.string() + ": " + e.what());
+    {
+        std::ofstream file(out.temporary(), std::ios::binary | std::ios::trunc);
+        if (!file) throw IoError("cannot write " + out.temporary().string() + ": " + std::strerror(errno));
+        try {
+            CheckedArchive().writeTo(file, grids);
+        } catch (const openvdb::Exception& e) {
+            throw IoError("cannot write " + path.string() + ": " + e.what());
+        }
+        file.flush();
+        if (file) file.close();
+        if (!file) throw IoError("writing " + path.string() + " failed: " + std::strerror(errno) + " (disk full?)");
     }
     out.commit();
 }

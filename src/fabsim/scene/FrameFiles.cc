@@ -27,7 +27,7 @@ FrameFiles readFrameFiles(JsonObject& o, const std::filesystem::path& baseDir)
 {
     FrameFiles out;
     out.jsonPath = o.childPath("files");
-    const std::string pattern = o.requiredString("files");
+    const std::string pattern = o.requiredFile("files", baseDir).string();
     const size_t hashAt = pattern.find('#');
     if (hashAt == std::string::npos)
         throw InputError(out.jsonPath, "needs a run of '#' where the frame number goes, e.g. \"boat.####.vdb\"");

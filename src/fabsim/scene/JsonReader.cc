@@ -159,6 +159,15 @@ std::string JsonObject::requiredString(const std::string& key)
     return string(key, "");
 }
 
+std::filesystem::path JsonObject::requiredFile(const std::string& key, const std::filesystem::path& baseDir)
+{
+    const std::filesystem::path given(requiredString(key));
+    const std::filesystem::path path =
+        std::filesystem::absolute(given.is_absolute() ? given : baseDir / given).lexically_normal();
+    mResolved[key] = path.string();
+    return path;
+}
+
 Vec3d JsonObject::vec3(const std::string& key, const Vec3d& fallback)
 {
     Vec3d x = fallback;

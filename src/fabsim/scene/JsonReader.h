@@ -10,6 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <filesystem>
 #include <map>
 #include <optional>
 #include <set>
@@ -47,6 +48,10 @@ public:
     bool boolean(const std::string& key, bool fallback);
     std::string string(const std::string& key, const std::string& fallback);
     std::string requiredString(const std::string& key);
+    /// A required file name (or frame pattern): relative names resolve against `baseDir` (the
+    /// scene file's folder). The resolved scene records the absolute path, so it reads back
+    /// from any folder.
+    std::filesystem::path requiredFile(const std::string& key, const std::filesystem::path& baseDir);
     Vec3d vec3(const std::string& key, const Vec3d& fallback);
     Vec3d requiredVec3(const std::string& key);
 

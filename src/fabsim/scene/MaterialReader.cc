@@ -23,7 +23,7 @@ fab::MaterialVelocityPtr readFileOrSequence(JsonObject& m, const std::filesystem
                                               "(one per frame, e.g. \"vel.####.vdb\"), not both or neither");
     if (m.has("file")) {
         const std::string jsonPath = m.childPath("file");
-        const std::filesystem::path path = resolvePath(baseDir, m.requiredString("file"));
+        const std::filesystem::path path = m.requiredFile("file", baseDir);
         try {
             return fab::makeSampledVelocity(load(path));
         } catch (const InputError& e) {

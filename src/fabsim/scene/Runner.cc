@@ -1,6 +1,7 @@
 /// @brief Frame loop with atomic per-frame outputs.
 #include "fabsim/scene/Runner.h"
 
+#include "fabsim/core/Error.h"
 #include "fabsim/core/Parallel.h"
 #include "fabsim/io/AtomicFile.h"
 #include "fabsim/io/MeshIo.h"
@@ -8,6 +9,7 @@
 #include "fabsim/io/Png.h"
 #include "fabsim/io/Preview.h"
 #include "fabsim/io/Vdb.h"
+#include "fabsim/scene/OutputFolder.h"
 
 #include <chrono>
 #include <cstdio>
@@ -78,8 +80,23 @@ struct ParticleScratch {
     std::vector<float> age, speed, vorticity;
 };
 
+/// Thrown out of a frame when abortRequested is set; the frame's staged files are removed.
+struct RunAborted {};
+
+/// Where a frame's files go: staged in a batch, and a check for an abort after each file.
+struct FrameWriter {
+    io::FileBatch batch;
+    const std::atomic<bool>* abortRequested = nullptr;
+
+    fs::path stage(const fs::path& target) { return batch.stage(target); }
+    void checkAbort() const
+    {
+        if (abortRequested && abortRequested->load()) throw RunAborted{};
+    }
+};
+
 void writeParticles(const OutputSettings& out, const Simulation& sim, const fs::path& dir, int frame,
-                    ParticleScratch& scratch)
+                    ParticleScratch& scratch, FrameWriter& writer)
 {
     if (!out.particlesVdb && !out.particlesPly) return;
     const Particles& p = sim.particles();
@@ -102,17 +119,20 @@ void writeParticles(const OutputSettings& out, const Simulation& sim, const fs::
     }
     const io::OutputFrames frames = io::outputFrames(out.upAxis);
     if (out.particlesVdb)
-        io::writeParticlesVdb(dir / "particles" / frameName("particles", frame, ".vdb"), attributes, sim.params().grid.dx,
-                              frames.vdb);
+        io::writeParticlesVdb(writer.stage(dir / "particles" / frameName("particles", frame, ".vdb")), attributes,
+                              sim.params().grid.dx, frames.vdb);
+    writer.checkAbort();
     if (out.particlesPly)
-        io::writeParticlesPly(dir / "particles" / frameName("particles", frame, ".ply"), attributes, frames.ply);
+        io::writeParticlesPly(writer.stage(dir / "particles" / frameName("particles", frame, ".ply")), attributes, frames.ply);
+    writer.checkAbort();
 }
 
-void writeFrameFiles(const Scene& scene, const Simulation& sim, const fs::path& dir, int frame, ParticleScratch& scratch)
+void writeFrameFiles(const Scene& scene, const Simulation& sim, const fs::path& dir, int frame, ParticleScratch& scratch,
+                     FrameWriter& writer)
 {
     const OutputSettings& out = scene.output;
     const io::OutputFrames frames = io::outputFrames(out.upAxis);
-    writeParticles(out, sim, dir, frame, scratch);
+    writeParticles(out, sim, dir, frame, scratch, writer);
     if (out.surfaceVdb || out.surfaceObj) {
         // The solver's own particle surface (not a second reconstruction), at dx / refinement.
         const Simulation::SurfaceBand band = sim.outputSurface(out.surfaceRefinement);
@@ -127,20 +147,37 @@ void writeFrameFiles(const Scene& scene, const Simulation& sim, const fs::path& 
         std::vector<io::BandVectorGrid> vectors;
         if (out.surfaceVelocity) vectors.push_back({"vel", &band.velocity});
         const io::SurfaceMesh mesh = io::writeBandLevelSets(
-            out.surfaceVdb ? dir / "surface" / frameName("surface", frame, ".vdb") : fs::path(), band.voxelSize,
+            out.surfaceVdb ? writer.stage(dir / "surface" / frameName("surface", frame, ".vdb")) : fs::path(), band.voxelSize,
             band.origin, band.voxels, grids, out.surfaceObj, vectors, frames.vdb);
         static const std::vector<Vec3d> kNoNormals;
+        writer.checkAbort();
         if (out.surfaceObj)
-            io::writeObj(dir / "surface" / frameName("surface", frame, ".obj"), mesh.vertices, mesh.triangles, mesh.quads,
-                         out.objNormals ? mesh.normals : kNoNormals, frames.obj);
+            io::writeObj(writer.stage(dir / "surface" / frameName("surface", frame, ".obj")), mesh.vertices, mesh.triangles,
+                         mesh.quads, out.objNormals ? mesh.normals : kNoNormals, frames.obj);
+        writer.checkAbort();
     }
     if (out.fabsVdb && !sim.fabs().empty())
-        writeFabShapes(sim, dir / "fabs" / frameName("fabs", frame, ".vdb"), frames.vdb);
+        writeFabShapes(sim, writer.stage(dir / "fabs" / frameName("fabs", frame, ".vdb")), frames.vdb);
+    writer.checkAbort();
     if (out.preview) {
         const io::Image image =
             io::renderPreview(sim.grid().spec(), sim.grid().liquidPhi(), sim.solidsAt(sim.time()), out.previewSettings);
-        io::writePng(dir / "preview" / frameName("preview", frame, ".png"), image);
+        io::writePng(writer.stage(dir / "preview" / frameName("preview", frame, ".png")), image);
     }
+    writer.checkAbort();
+}
+
+/// All files of one frame, moved into place together once every one is written.
+void writeFrame(const Scene& scene, const Simulation& sim, const fs::path& dir, int frame, ParticleScratch& scratch,
+                const std::atomic<bool>* abortRequested)
+{
+    FrameWriter writer{{}, abortRequested};
+    try {
+        writeFrameFiles(scene, sim, dir, frame, scratch, writer);
+    } catch (const IoError& e) {
+        throw IoError(writer.batch.withTargetNames(e.what()));
+    }
+    writer.batch.commit();
 }
 
 nlohmann::json stageSeconds(const StageTimes& times)
@@ -204,14 +241,10 @@ std::string formatProbeRows(int frame, const Simulation& sim, const std::vector<
     return rows;
 }
 
-} // namespace
-
-RunSummary runScene(const Scene& scene, const RunOptions& options)
+/// The frame loop: frame 0, then each frame until the end or a stop request.
+void runFrames(const Scene& scene, const RunOptions& options, RunSummary& summary, int& lastFrame)
 {
-    RunSummary summary;
-    summary.outputDir = options.outputDir;
     const fs::path& dir = options.outputDir;
-    io::ensureDirectory(dir);
     for (const char* sub : {"particles", "surface", "preview"}) io::ensureDirectory(dir / sub);
     if (scene.output.fabsVdb && !scene.fabs.empty()) io::ensureDirectory(dir / "fabs");
     io::writeFileAtomically(dir / "scene.resolved.json", [&](std::ostream& out) { out << scene.resolved.dump(2) << '\n'; });
@@ -221,11 +254,19 @@ RunSummary runScene(const Scene& scene, const RunOptions& options)
     const int frames = options.frames >= 0 ? options.frames : scene.frames;
     LineLog stats(dir / "stats.jsonl");
     LineLog probes(dir / "probes.csv", "frame,time,probe,x,y,z,height,reference_height\n");
+    const auto stopped = [&] { return options.stopRequested && options.stopRequested->load(); };
+    const auto aborted = [&] { return options.abortRequested && options.abortRequested->load(); };
+    const auto finish = [&] {
+        summary.particles = sim.particles().size();
+        summary.wallSeconds = std::chrono::duration<double>(Clock::now() - start).count();
+    };
 
     sim.updateSurface();
     summary.initialVolume = sim.simulatedVolume();
+    summary.finalVolume = summary.initialVolume;
     ParticleScratch scratch;
-    writeFrameFiles(scene, sim, dir, 0, scratch);
+    lastFrame = 0;
+    writeFrame(scene, sim, dir, 0, scratch, options.abortRequested);
     stats.append(frameStats(0, sim, FrameReport{}, summary.initialVolume, 0.0).dump());
     stats.flush();
     if (!scene.probes.empty()) {
@@ -234,14 +275,16 @@ RunSummary runScene(const Scene& scene, const RunOptions& options)
     }
 
     for (int frame = 1; frame <= frames; ++frame) {
-        if (options.stopRequested && options.stopRequested->load()) {
+        if (stopped() || aborted()) {
             summary.interrupted = true;
             break;
         }
+        lastFrame = frame;
         const Clock::time_point frameStart = Clock::now();
         int substep = 0;
         const FrameReport report = sim.advanceFrame([&](const StepReport&, double fraction) {
             ++substep;
+            if (aborted()) throw RunAborted{};
             if (!options.onProgress) return;
             Progress p;
             p.frame = frame;
@@ -257,7 +300,7 @@ RunSummary runScene(const Scene& scene, const RunOptions& options)
         // The step left the liquid phi of its start; outputs show the end of the frame.
         sim.updateSurface();
         const double volume = sim.simulatedVolume();
-        writeFrameFiles(scene, sim, dir, frame, scratch);
+        writeFrame(scene, sim, dir, frame, scratch, options.abortRequested);
         const double wall = std::chrono::duration<double>(Clock::now() - frameStart).count();
         stats.append(frameStats(frame, sim, report, volume, wall).dump());
         stats.flush();
@@ -269,12 +312,16 @@ RunSummary runScene(const Scene& scene, const RunOptions& options)
         summary.substeps += report.substeps;
         summary.times += report.times;
         summary.finalVolume = volume;
+        finish();
     }
-    summary.particles = sim.particles().size();
-    summary.wallSeconds = std::chrono::duration<double>(Clock::now() - start).count();
-    if (summary.framesWritten == 0) summary.finalVolume = summary.initialVolume;
+    finish();
+}
 
+void writeSummary(const fs::path& dir, const RunSummary& summary)
+{
     nlohmann::json j;
+    j["status"] = summary.status;
+    j["reason"] = summary.reason;
     j["frames_written"] = summary.framesWritten;
     j["interrupted"] = summary.interrupted;
     j["wall_seconds"] = summary.wallSeconds;
@@ -284,6 +331,42 @@ RunSummary runScene(const Scene& scene, const RunOptions& options)
     j["final_liquid_volume"] = summary.finalVolume;
     j["stage_seconds"] = stageSeconds(summary.times);
     io::writeFileAtomically(dir / "summary.json", [&](std::ostream& out) { out << j.dump(2) << '\n'; });
+}
+
+} // namespace
+
+RunSummary runScene(const Scene& scene, const RunOptions& options)
+{
+    prepareOutputFolder(options.outputDir, options.overwrite);
+    RunSummary summary;
+    summary.outputDir = options.outputDir;
+    int lastFrame = 0;
+    try {
+        runFrames(scene, options, summary, lastFrame);
+        if (options.abortRequested && options.abortRequested->load()) {
+            summary.status = "aborted";
+            summary.reason = "stopped at once on a second request (Ctrl-C); frames 0 to " +
+                             std::to_string(summary.framesWritten) + " are complete";
+        } else if (summary.interrupted) {
+            summary.status = "interrupted";
+            summary.reason = "stopped on request (Ctrl-C or SIGTERM) after frame " + std::to_string(summary.framesWritten);
+        }
+    } catch (const RunAborted&) {
+        summary.interrupted = true;
+        summary.status = "aborted";
+        summary.reason = "stopped at once on a second request (Ctrl-C): frame " + std::to_string(lastFrame) +
+                         " was discarded, frames 0 to " + std::to_string(summary.framesWritten) + " are complete";
+    } catch (const std::exception& e) {
+        summary.status = "error";
+        summary.reason = std::string(e.what()) + " (during frame " + std::to_string(lastFrame) + "; frames before it are complete)";
+        try {
+            writeSummary(options.outputDir, summary);
+        } catch (const std::exception&) {
+            // The run's own error is the one to report; a full disk may refuse the summary too.
+        }
+        throw;
+    }
+    writeSummary(options.outputDir, summary);
     return summary;
 }
 

@@ -9,8 +9,10 @@
 ///   stats.jsonl                      one JSON object per frame
 ///   probes.csv                       frame,time,probe,x,y,z,height,reference_height
 ///   summary.json                     totals and per-stage timings
-/// Every file is written under a temporary name and renamed, so a killed run leaves only
-/// complete frames.
+/// Every file is written under a temporary name, synced and renamed; the files of a frame are
+/// renamed together once all are written, and stats.jsonl gets the frame's line after that, so
+/// it lists exactly the complete frames. summary.json is written at the end of every run,
+/// also when it stops on request or on an error, with the reason.
 #pragma once
 
 #include "fabsim/scene/Scene.h"
@@ -35,11 +37,20 @@ struct RunOptions {
     int frames = -1;                               ///< overrides the scene's frame count when >= 0
     std::function<void(const Progress&)> onProgress; ///< called after each substep
     const std::atomic<bool>* stopRequested = nullptr; ///< checked between frames
+    /// Checked after every substep and file: the frame in progress is discarded and the run ends.
+    const std::atomic<bool>* abortRequested = nullptr;
+    /// An output folder with files in it is refused (InputError) unless this is set; then the
+    /// earlier run's outputs are removed first (scene/OutputFolder.h).
+    bool overwrite = false;
 };
 
 struct RunSummary {
     int framesWritten = 0;   ///< simulated frames (not counting frame 0)
-    bool interrupted = false;
+    bool interrupted = false; ///< stopped on request (stopRequested or abortRequested)
+    /// "complete", "interrupted" (after a whole frame), "aborted" (frame in progress discarded)
+    /// or "error"; summary.json holds it with `reason`.
+    std::string status = "complete";
+    std::string reason;
     double wallSeconds = 0.0;
     long substeps = 0;
     size_t particles = 0;
@@ -48,6 +59,8 @@ struct RunSummary {
     std::filesystem::path outputDir;
 };
 
+/// Throws InputError before writing anything when the output folder is not usable, and rethrows
+/// errors of the run after writing summary.json with status "error" and the message.
 RunSummary runScene(const Scene& scene, const RunOptions& options);
 
 } // namespace fabsim::scene

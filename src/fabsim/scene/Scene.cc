@@ -51,9 +51,12 @@ GridSpec readDomain(JsonObject o, std::vector<std::string>& warnings)
         spec.resolution[a] = std::max(1, int(std::lround(extent[a] / dx)));
         cells *= spec.resolution[a];
     }
-    if (cells > 512.0 * 512 * 512)
+    // Cell indices are 32-bit (particle cell keys, pressure rows); the memory a grid needs is
+    // checked before a run against what is available (scene/SceneCheck.h).
+    if (cells >= 2147483648.0)
         throw InputError(o.childPath(hasVoxel ? "voxel_size" : "resolution"),
-                         "gives " + std::to_string(size_t(cells)) + " cells (more than 512^3); use a coarser grid");
+                         "gives " + std::to_string(size_t(cells)) + " cells, more than fabsim's 2^31 - 1 (about 1290^3); "
+                         "use a coarser grid");
     const Vec3d actual = spec.maxCorner();
     if (length(actual - hi) > 1e-9 * length(extent)) {
         std::ostringstream s;

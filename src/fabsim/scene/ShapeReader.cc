@@ -81,10 +81,9 @@ ShapePtr readShape(JsonObject& o, const std::filesystem::path& baseDir, double v
         break;
     }
     case ShapeType::Mesh: {
-        const std::string file = o.requiredString("file");
+        const std::filesystem::path path = o.requiredFile("file", baseDir);
         const double h = o.number("voxel_size", voxelSize, Range::positive());
         const io::UpAxis fileUp = readUpAxis(o, up);
-        const std::filesystem::path path = resolvePath(baseDir, file);
         try {
             const io::TriangleMesh mesh = io::readObj(path, fileUp);
             shape = io::meshToSdf(mesh.vertices, mesh.triangles, h, path.string());
@@ -94,11 +93,11 @@ ShapePtr readShape(JsonObject& o, const std::filesystem::path& baseDir, double v
         break;
     }
     case ShapeType::LevelSet: {
-        const std::string file = o.requiredString("file");
+        const std::filesystem::path file = o.requiredFile("file", baseDir);
         const std::string grid = o.string("grid", "");
         const io::UpAxis fileUp = readUpAxis(o, up);
         try {
-            shape = io::loadLevelSetVdb(resolvePath(baseDir, file), grid, 0.0, fileUp);
+            shape = io::loadLevelSetVdb(file, grid, 0.0, fileUp);
         } catch (const InputError& e) {
             throw InputError(o.childPath("file"), e.what());
         }

@@ -1,0 +1,103 @@
+/// @brief Output folder checks and --overwrite clean-up (see OutputFolder.h).
+#include "fabsim/scene/OutputFolder.h"
+
+#include "fabsim/core/Error.h"
+#include "fabsim/io/AtomicFile.h"
+
+#include <algorithm>
+#include <cctype>
+
+namespace fabsim::scene {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr const char* kTopFiles[] = {"scene.resolved.json", "stats.jsonl", "probes.csv", "summary.json"};
+
+struct Sequence {
+    const char* folder;
+    std::vector<std::string> extensions;
+};
+
+const std::vector<Sequence>& sequences()
+{
+    static const std::vector<Sequence> kSequences = {
+        {"particles", {".vdb", ".ply"}}, {"surface", {".vdb", ".obj"}}, {"preview", {".png"}}, {"fabs", {".vdb"}}};
+    return kSequences;
+}
+
+/// "particles.0012.vdb" in particles/: the folder's name, a dot, digits, one of the extensions.
+bool isFrameFile(const std::string& name, const Sequence& seq)
+{
+    const std::string stem = std::string(seq.folder) + ".";
+    if (name.compare(0, stem.size(), stem) != 0) return false;
+    const size_t dot = name.find('.', stem.size());
+    if (dot == std::string::npos || dot == stem.size()) return false;
+    for (size_t c = stem.size(); c < dot; ++c)
+        if (!std::isdigit(static_cast<unsigned char>(name[c]))) return false;
+    const std::string ext = name.substr(dot);
+    return std::find(seq.extensions.begin(), seq.extensions.end(), ext) != seq.extensions.end();
+}
+
+std::vector<fs::path> listFolder(const fs::path& dir)
+{
+    std::vector<fs::path> entries;
+    std::error_code ec;
+    for (const fs::directory_entry& e : fs::directory_iterator(dir, ec)) entries.push_back(e.path());
+    if (ec) throw IoError("cannot list " + dir.string() + ": " + ec.message());
+    std::sort(entries.begin(), entries.end());
+    return entries;
+}
+
+} // namespace
+
+std::vector<fs::path> earlierOutputs(const fs::path& dir)
+{
+    std::vector<fs::path> out;
+    for (const fs::path& p : listFolder(dir)) {
+        const std::string name = p.filename().string();
+        const bool top = std::find(std::begin(kTopFiles), std::end(kTopFiles), name) != std::end(kTopFiles);
+        if (fs::is_regular_file(p) && (top || io::isTemporaryName(name))) out.push_back(p);
+    }
+    for (const Sequence& seq : sequences()) {
+        const fs::path sub = dir / seq.folder;
+        if (!fs::is_directory(sub)) continue;
+        for (const fs::path& p : listFolder(sub)) {
+            const std::string name = p.filename().string();
+            if (fs::is_regular_file(p) && (isFrameFile(name, seq) || io::isTemporaryName(name))) out.push_back(p);
+        }
+    }
+    return out;
+}
+
+void prepareOutputFolder(const fs::path& dir, bool overwrite)
+{
+    std::error_code ec;
+    if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
+        throw InputError(dir.string(), "is a file, not a folder; give a new or empty folder as --out");
+    if (!fs::exists(dir, ec) || fs::is_empty(dir, ec)) {
+        io::ensureDirectory(dir);
+        return;
+    }
+    const std::vector<fs::path> earlier = earlierOutputs(dir);
+    if (!overwrite) {
+        const std::vector<fs::path> entries = listFolder(dir);
+        const std::string what =
+            earlier.empty() ? "is not empty (it holds " + entries.front().filename().string() +
+                                  (entries.size() > 1 ? ", ..." : "") + ")"
+                            : "holds the outputs of an earlier run (" + std::to_string(earlier.size()) + " files)";
+        throw InputError(dir.string(), what + "; give another --out, or --overwrite to replace the earlier run's "
+                                              "outputs (other files in the folder are kept)");
+    }
+    for (const fs::path& p : earlier) {
+        fs::remove(p, ec);
+        if (ec) throw IoError("cannot remove " + p.string() + " (an earlier run's output): " + ec.message());
+    }
+    for (const Sequence& seq : sequences()) {
+        const fs::path sub = dir / seq.folder;
+        if (fs::is_directory(sub) && fs::is_empty(sub, ec)) fs::remove(sub, ec);
+    }
+}
+
+} // namespace fabsim::scene
