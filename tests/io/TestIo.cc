@@ -78,3 +78,46 @@ TEST(AtomicFile, FailedWritesLeaveNeitherTargetNorTemporary)
     EXPECT_EQ(s, "whole");
     EXPECT_EQ(std::distance(fs::directory_iterator(dir), fs::directory_iterator()), 1);
 }
+
+TEST(AtomicFile, AFrameBatchAppearsWholeOnCommitAndLeavesNothingWhenAbandoned)
+{
+    const fs::path dir = tempFile("batch");
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    const auto writeText = [](const fs::path& p, const char* text) {
+        io::writeFileAtomically(p, [&](std::ostream& out) { out << text; });
+    };
+    {
+        io::FileBatch batch;
+        writeText(batch.stage(dir / "a.0001.txt"), "a");
+        writeText(batch.stage(dir / "b.0001.txt"), "b");
+        EXPECT_FALSE(fs::exists(dir / "a.0001.txt")); // staged files are hidden until the commit
+        // Abandoned (an error or an abort in the middle of a frame): nothing stays.
+    }
+    EXPECT_TRUE(fs::is_empty(dir));
+    {
+        io::FileBatch batch;
+        const fs::path staged = batch.stage(dir / "a.0002.txt");
+        EXPECT_TRUE(io::isTemporaryName(staged.filename().string()));
+        writeText(staged, "a");
+        batch.stage(dir / "b.0002.txt"); // never written: the commit refuses, naming the file
+        try {
+            batch.commit();
+            ADD_FAILURE() << "a batch with a missing file committed";
+        } catch (const IoError& e) {
+            EXPECT_NE(std::string(e.what()).find("b.0002.txt"), std::string::npos) << e.what();
+        }
+    }
+    EXPECT_TRUE(fs::is_empty(dir));
+    {
+        io::FileBatch batch;
+        writeText(batch.stage(dir / "a.0003.txt"), "a");
+        writeText(batch.stage(dir / "b.0003.txt"), "b");
+        batch.commit();
+    }
+    EXPECT_TRUE(fs::exists(dir / "a.0003.txt"));
+    EXPECT_TRUE(fs::exists(dir / "b.0003.txt"));
+    EXPECT_EQ(std::distance(fs::directory_iterator(dir), fs::directory_iterator()), 2);
+    EXPECT_FALSE(io::isTemporaryName("a.0003.txt"));
+    EXPECT_FALSE(io::isTemporaryName(".hidden_notes"));
+}

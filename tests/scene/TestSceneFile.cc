@@ -8,6 +8,7 @@
 #include <fstream>
 
 using namespace fabsim;
+namespace fs = std::filesystem;
 using nlohmann::json;
 
 namespace {
@@ -57,6 +58,18 @@ TEST(SceneFile, ResolvedSceneReadsBackIdentically)
 {
     const scene::Scene a = scene::parseScene(minimalScene(), ".");
     const scene::Scene b = scene::parseScene(a.resolved, ".");
+    EXPECT_EQ(a.resolved.dump(), b.resolved.dump());
+}
+
+TEST(SceneFile, ResolvedSceneNamesFilesByAbsolutePathAndReadsBackFromAnyFolder)
+{
+    const fs::path examples = fs::path(FABSIM_SOURCE_DIR) / "examples";
+    const scene::Scene a = scene::loadSceneFile(examples / "moving_paddle.json");
+    const std::string file = a.resolved["solids"][0]["shape"]["file"].get<std::string>();
+    EXPECT_TRUE(fs::path(file).is_absolute()) << file;
+    EXPECT_TRUE(fs::exists(file)) << file;
+    // Read back against an unrelated base folder: the mesh is found all the same.
+    const scene::Scene b = scene::parseScene(a.resolved, fs::temp_directory_path());
     EXPECT_EQ(a.resolved.dump(), b.resolved.dump());
 }
 
