@@ -1,5 +1,7 @@
 /// @brief Running scenes: outputs exist and are complete, runs are reproducible, every example
 /// scene runs two coarse frames.
+#include "fabsim/core/Error.h"
+#include "fabsim/io/AtomicFile.h"
 #include "fabsim/io/MeshIo.h"
 #include "fabsim/io/Ply.h"
 #include "fabsim/io/Png.h"
@@ -10,6 +12,7 @@
 #include <tbb/global_control.h>
 
 #include <algorithm>
+#include <atomic>
 #include <fstream>
 #include <map>
 #include <tuple>
@@ -341,4 +344,59 @@ TEST(Runner, ParticleIdsAreUniqueStableAcrossFramesAndRecordTheSeedingFab)
         previous = now;
     }
     EXPECT_GT(fromNozzle, 100u);
+}
+
+TEST(Runner, AnAbortMidFrameDiscardsThatFrameAndTheSummarySaysWhy)
+{
+    scene::Scene s = coarse(fs::path(FABSIM_SOURCE_DIR) / "examples/dam_break.json", 16);
+    const fs::path dir = freshDir("abort");
+    std::atomic<bool> abort{false};
+    scene::RunOptions options;
+    options.outputDir = dir;
+    options.frames = 5;
+    options.abortRequested = &abort;
+    options.onProgress = [&](const scene::Progress& p) {
+        if (p.frame == 3) abort = true; // as a second Ctrl-C during frame 3
+    };
+    const scene::RunSummary summary = scene::runScene(s, options);
+    EXPECT_EQ(summary.status, "aborted");
+    EXPECT_TRUE(summary.interrupted);
+    EXPECT_EQ(summary.framesWritten, 2);
+    EXPECT_EQ(readStats(dir / "stats.jsonl").size(), 3u);
+    for (const char* f : {"particles/particles.0003.vdb", "surface/surface.0003.vdb", "surface/surface.0003.obj",
+                          "preview/preview.0003.png"})
+        EXPECT_FALSE(fs::exists(dir / f)) << f;
+    EXPECT_TRUE(fs::exists(dir / "preview/preview.0002.png"));
+    std::ifstream in(dir / "summary.json");
+    const nlohmann::json j = nlohmann::json::parse(in);
+    EXPECT_EQ(j["status"], "aborted");
+    EXPECT_NE(j["reason"].get<std::string>().find("frame 3 was discarded"), std::string::npos) << j["reason"];
+    for (const auto& e : fs::recursive_directory_iterator(dir))
+        EXPECT_FALSE(io::isTemporaryName(e.path().filename().string())) << "left a temporary " << e.path();
+}
+
+TEST(Runner, AnErrorDuringTheRunStillWritesTheSummaryWithTheReason)
+{
+    scene::Scene s = coarse(fs::path(FABSIM_SOURCE_DIR) / "examples/dam_break.json", 16);
+    const fs::path dir = freshDir("error");
+    scene::RunOptions options;
+    options.outputDir = dir;
+    options.frames = 3;
+    options.onProgress = [&](const scene::Progress& p) {
+        if (p.frame == 2) throw IoError("simulated failure");
+    };
+    EXPECT_THROW(scene::runScene(s, options), IoError);
+    std::ifstream in(dir / "summary.json");
+    const nlohmann::json j = nlohmann::json::parse(in);
+    EXPECT_EQ(j["status"], "error");
+    EXPECT_EQ(j["frames_written"], 1);
+    EXPECT_NE(j["reason"].get<std::string>().find("simulated failure (during frame 2"), std::string::npos) << j["reason"];
+    // The folder now holds a run: a second run into it is refused until asked to overwrite.
+    scene::RunOptions again;
+    again.outputDir = dir;
+    again.frames = 1;
+    EXPECT_THROW(scene::runScene(s, again), InputError);
+    again.overwrite = true;
+    EXPECT_EQ(scene::runScene(s, again).status, "complete");
+    EXPECT_EQ(readStats(dir / "stats.jsonl").size(), 2u);
 }
