@@ -27,9 +27,9 @@ constexpr double kBytesPerCell = 152 + 17 + 5 + 40;
 // Bytes per liquid cell: the PCG vectors (6 doubles), MIC(0) preconditioner and matrix rows.
 constexpr double kBytesPerLiquidCell = 6 * 8 + 8 + 4 * 8 + 3 * 4;
 // Bytes per particle: position, velocity, APIC matrix, id, birth time, FAB index (168), the sort
-// scratch (cell, order, index 12; vector, matrix, id, birth, FAB copies 116), times 1.25 for
-// the spare capacity of growing arrays.
-constexpr double kBytesPerParticle = (168 + 12 + 116) * 1.25;
+// scratch (cell, order, index 12; vector, matrix, id, birth, FAB copies 116), times 1.5 for
+// the spare capacity of growing arrays and per-thread scratch.
+constexpr double kBytesPerParticle = (168 + 12 + 116) * 1.5;
 // Written per particle while a frame goes out: age, speed, vorticity floats and the VDB point
 // copies (float position and velocity, attributes, index).
 constexpr double kOutputBytesPerParticle = 12 + 64;
@@ -168,13 +168,14 @@ SceneCheck checkScene(const Scene& scene)
     m.particleBytes = kBytesPerParticle * double(m.particles);
     for (const fab::Fab& f : scene.fabs)
         if (isSequence(f)) m.fabBytes += kCachedSequenceFrames * 8.0 * double(m.cells) * sizeof(float);
-    // The written surface: a narrow band (6 voxels) at dx / refinement over about twice the
-    // domain's horizontal area (a wavy sheet), 40 bytes per band voxel (index, distances,
-    // velocity) and as much again in the VDB being written.
+    // The written surface: a narrow band (6 voxels) at dx / refinement over six times the
+    // domain's horizontal area (a splash: the 48^3 dam break's surface VDB grows 7x from frame
+    // 0 to its largest), 40 bytes per band voxel (index, distances, velocity) and as much again
+    // in the VDB and mesh being written.
     const OutputSettings& out = scene.output;
     if (out.surfaceVdb || out.surfaceObj) {
         const double r = out.surfaceRefinement;
-        const double area = 2.0 * spec.resolution[0] * spec.resolution[1] * r * r;
+        const double area = 6.0 * spec.resolution[0] * spec.resolution[1] * r * r;
         m.outputBytes += area * 6 * 80;
     }
     if (out.particlesVdb || out.particlesPly) m.outputBytes += kOutputBytesPerParticle * double(m.particles);
