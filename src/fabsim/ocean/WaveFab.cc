@@ -55,7 +55,6 @@ private:
     WaveTrainPtr mTrain;
 };
 
-/// The deformed shape frozen at t; its velocity is the material's (label-static points).
 /// Velocity of the shape point at x: the material's, plus the label motion mapped by J.
 Vec3d shapeVelocity(const WaveTrain& train, const Vec3d& x, double t, const Vec3d& labelVelocity)
 {
@@ -73,6 +72,7 @@ double shapeSpeedBound(const WaveTrain& train, const Aabb& region, const Vec3d& 
     return speedBound(train, region) + (1.0 + ka) * length(labelVelocity);
 }
 
+/// The deformed shape frozen at t; its velocity is the shape's (the material's for a label-static shape).
 class WaveBoundary final : public BoundaryField {
 public:
     WaveBoundary(WaveTrainPtr train, ShapePtr labelShape, double t, const Vec3d& labelVelocity)
@@ -83,7 +83,6 @@ public:
     Vec3d velocity(const Vec3d& x) const override { return shapeVelocity(*mTrain, x, mShape.time(), mLabelVelocity); }
     Aabb bounds() const override { return mShape.bounds(); }
     double maxSpeed(const Aabb& region) const override { return shapeSpeedBound(*mTrain, region, mLabelVelocity); }
-    bool closesCells() const override { return true; }
 
 private:
     DeformedShape mShape;
