@@ -8,6 +8,7 @@
 ///                      [--R 2] [--r 0.5054] [--exact 0|1] [--jitter 1] [--flip-ratio 0.97] [--ppc 8]
 ///   fabsim_small_waves --probe-flat 1    the flat-surface error over one cell of sub-cell positions
 #include "StandingWave.h"
+#include "Usage.h"
 
 #include <cmath>
 #include <cstdio>
@@ -28,6 +29,28 @@ struct Options {
     double jitter = 1.0, flipRatio = 0.97;
     int particlesPerCell = 8;
 };
+
+/// The standing-wave case the options describe.
+testscenes::StandingWaveCase toCase(const Options& o)
+{
+    testscenes::StandingWaveCase c;
+    c.kd = o.kd;
+    c.cellsPerWavelength = o.cellsPerWavelength;
+    c.amplitudeCells = o.amplitudeCells;
+    c.periods = o.periods;
+    c.stepsPerPeriod = o.stepsPerPeriod;
+    c.params.transfer.scheme = o.scheme;
+    c.params.volumeControl = o.volumeControl;
+    c.params.separation.enabled = o.separation;
+    c.params.pressure.separatingWalls = o.walls;
+    c.params.surface.kernelRadius = o.kernelRadius;
+    c.params.surface.particleRadius = o.particleRadius;
+    c.params.surface.exactCrossings = o.exact;
+    c.params.seeding.jitter = o.jitter;
+    c.params.seeding.particlesPerCell = c.params.surface.particlesPerCell = o.particlesPerCell;
+    c.params.transfer.flipRatio = o.flipRatio;
+    return c;
+}
 
 /// The surface a flat layered block shows against its true top, as the top moves through a cell:
 /// the static gain d(measured)/d(true) of the particle surface as the pressure solve sees it.
@@ -69,55 +92,34 @@ void probeFlat(const Options& o)
 /// the particles within a cell of the surface).
 void probeFirstStep(const Options& o)
 {
-    const double L = 1.0, k = 2 * kPi / L, d = o.kd / k, dx = L / o.cellsPerWavelength, a = o.amplitudeCells * dx;
-    SimulationParams p;
-    p.grid.resolution = {int(std::lround(o.cellsPerWavelength)), 2, int(std::ceil((d + 6 * dx + 2 * a) / dx))};
-    p.grid.dx = dx;
-    p.transfer.scheme = o.scheme;
-    p.transfer.flipRatio = o.flipRatio;
-    p.surface.exactCrossings = o.exact;
-    Simulation sim(p, {});
-    sim.addLiquid(testscenes::CosineSurface(d, a, k), Vec3d(0.0));
+    testscenes::StandingWaveTank tank = testscenes::makeStandingWave(toCase(o));
+    const double k = tank.k, d = tank.d, a = tank.a, dx = tank.dx;
     const double omega2 = 9.81 * k * std::tanh(k * d), dt = 2 * kPi / std::sqrt(omega2) / o.stepsPerPeriod;
-    sim.advance(dt);
+    tank.sim.advance(dt);
+    const Particles& particles = tank.sim.particles();
     double vf = 0, ff = 0, vfTop = 0, ffTop = 0;
-    for (size_t i = 0; i < sim.particles().size(); ++i) {
-        const Vec3d& x = sim.particles().position()[i];
+    for (size_t i = 0; i < particles.size(); ++i) {
+        const Vec3d& x = particles.position()[i];
         const double f = -a * omega2 * dt * std::cos(k * x[0]) * std::sinh(k * x[2]) / std::sinh(k * d);
-        const double v = sim.particles().velocity()[i][2];
+        const double v = particles.velocity()[i][2];
         vf += v * f, ff += f * f;
         if (x[2] > d - dx) vfTop += v * f, ffTop += f * f;
     }
     std::printf("first step: omega^2 ratio %.4f (all particles), %.4f (within a cell of the surface)\n", vf / ff, vfTop / ffTop);
-    // The w faces of the column at the crest x = dx/2 and at x = L/4 + dx/2 (cos ~ 0: pure divergence).
-    const Array3<double>& w = sim.grid().velocity()[2];
-    for (int kk = 0; kk < w.size()[2]; ++kk) {
-        const int column = std::getenv("COLUMN") ? std::atoi(std::getenv("COLUMN")) : 0;
-        const Vec3d f = sim.grid().spec().faceCenter(2, column, 0, kk);
-        const double expect = -a * omega2 * dt * std::cos(k * f[0]) * std::sinh(k * f[2]) / std::sinh(k * d);
-        std::printf("  w face z = %.3f cells: %+.4e (linear theory %+.4e, ratio %.4f), phi below %+.3f\n", f[2] / dx, w(column, 0, kk),
-                    expect, w(0, 0, kk) / expect, kk > 0 ? sim.grid().liquidPhi()(column, 0, kk - 1) / dx : 0.0);
-    }
 }
 
 /// The initial surface column by column against d + a cos(kx).
 void probeInitial(const Options& o)
 {
-    const double L = 1.0, k = 2 * kPi / L, d = o.kd / k, dx = L / o.cellsPerWavelength, a = o.amplitudeCells * dx;
-    const int n = int(std::lround(o.cellsPerWavelength));
-    SimulationParams p;
-    p.grid.resolution = {n, 2, int(std::ceil((d + 6 * dx + 2 * a) / dx))};
-    p.grid.dx = dx;
-    p.surface.exactCrossings = o.exact;
-    Simulation sim(p, {});
-    sim.addLiquid(testscenes::CosineSurface(d, a, k), Vec3d(0.0));
-    sim.updateSurface();
-    for (int i = 0; i < n; ++i) {
+    testscenes::StandingWaveTank tank = testscenes::makeStandingWave(toCase(o));
+    const double k = tank.k, d = tank.d, a = tank.a, dx = tank.dx;
+    tank.sim.updateSurface();
+    for (int i = 0; i < tank.n; ++i) {
         const double x = (i + 0.5) * dx;
         double top = -1;
-        for (const Vec3d& q : sim.particles().position())
+        for (const Vec3d& q : tank.sim.particles().position())
             if (std::abs(q[0] - x) < 0.5 * dx && q[1] < dx) top = std::max(top, q[2]);
-        const double h = surface::surfaceHeightAbove(sim.grid(), {x, 0.5 * dx, d}) + d;
+        const double h = surface::surfaceHeightAbove(tank.sim.grid(), {x, 0.5 * dx, d}) + d;
         std::printf("  column %2d: surface %+.4f cells from d + a cos(kx), top particle %+.4f cells below it\n", i,
                     (h - d - a * std::cos(k * x)) / dx, (d + a * std::cos(k * x) - top) / dx);
     }
@@ -134,14 +136,7 @@ int main(int argc, char** argv)
         "  --probe-flat 1   flat-surface error over one cell of sub-cell positions\n"
         "  --initial 1      the initial surface column by column\n"
         "  --first-step 1   omega^2 seen by the first step\n";
-    if (argc == 2 && (std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h")) {
-        std::printf("%s", usage);
-        return 0;
-    }
-    if (argc % 2 == 0) {
-        std::fprintf(stderr, "%s: every option takes a value\n%s", argv[0], usage);
-        return 2;
-    }
+    if (const int code = bench::checkUsage(argc, argv, usage); code >= 0) return code;
     Options o;
     for (int i = 1; i + 1 < argc; i += 2) {
         const std::string key = argv[i];
@@ -178,23 +173,7 @@ int main(int argc, char** argv)
             return 2;
         }
     }
-    testscenes::StandingWaveCase c;
-    c.kd = o.kd;
-    c.cellsPerWavelength = o.cellsPerWavelength;
-    c.amplitudeCells = o.amplitudeCells;
-    c.periods = o.periods;
-    c.stepsPerPeriod = o.stepsPerPeriod;
-    c.params.transfer.scheme = o.scheme;
-    c.params.volumeControl = o.volumeControl;
-    c.params.separation.enabled = o.separation;
-    c.params.pressure.separatingWalls = o.walls;
-    c.params.surface.kernelRadius = o.kernelRadius;
-    c.params.surface.particleRadius = o.particleRadius;
-    c.params.surface.exactCrossings = o.exact;
-    c.params.seeding.jitter = o.jitter;
-    c.params.seeding.particlesPerCell = c.params.surface.particlesPerCell = o.particlesPerCell;
-    c.params.transfer.flipRatio = o.flipRatio;
-    const testscenes::StandingWaveResult r = testscenes::runStandingWave(c);
+    const testscenes::StandingWaveResult r = testscenes::runStandingWave(toCase(o));
     std::printf("kd %.3f cells/lambda %.0f amp %.2f cells: omega %+.2f%%, amplitude kept %.3f (initial %.3f a)\n", o.kd,
                 o.cellsPerWavelength, o.amplitudeCells, 100 * r.omegaError, r.amplitudeKept, r.initialAmplitude);
     return 0;

@@ -3,6 +3,7 @@
 /// the Fig. 9b mistake of a material velocity without its depth decay.
 ///
 ///   fabsim_wave_window [--cells 32] [--steepness 0.03] [--kd 3.14159] [--periods 5] [--surface-only-velocity 0|1] [--flip 0|1] [--window-speed 0] [--deep-3d 0|1] [--height-field 0|1]
+#include "Usage.h"
 #include "WaveWindow.h"
 
 #include <cstdio>
@@ -17,14 +18,7 @@ int main(int argc, char** argv)
         "  --cells 32 --steepness 0.03 --kd 3.14159 --periods 5 --window-speed 0 (m/s, carried across the swell)\n"
         "  --flip 0|1 --deep-3d 0|1 (three waves in a 3D window)\n"
         "  --surface-only-velocity 0|1 --height-field 0|1 (the Fig. 9b mistakes)\n";
-    if (argc == 2 && (std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h")) {
-        std::printf("%s", usage);
-        return 0;
-    }
-    if (argc % 2 == 0) {
-        std::fprintf(stderr, "%s: every option takes a value\n%s", argv[0], usage);
-        return 2;
-    }
+    if (const int code = bench::checkUsage(argc, argv, usage); code >= 0) return code;
     testscenes::WaveWindowCase c;
     for (int i = 1; i + 1 < argc; i += 2) {
         const std::string key = argv[i];

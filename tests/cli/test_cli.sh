@@ -121,6 +121,12 @@ grep -q "\"file\": \"$src/examples/meshes/paddle.obj\"" "$work/paddle/scene.reso
 mkdir -p "$work/elsewhere"
 (cd "$work/elsewhere" && "$fabsim" run ../paddle/scene.resolved.json --out again -q > /dev/null 2> "$work/err") ||
   fail "scene.resolved.json does not re-run from another folder: $(cat "$work/err")"
+wait_for_frames() { # wait_for_frames DIR N: until DIR/stats.jsonl lists N frames (60 s at most)
+  for _ in $(seq 1 600); do
+    [ -f "$1/stats.jsonl" ] && [ "$(wc -l < "$1/stats.jsonl")" -ge "$2" ] && return 0
+    sleep 0.1
+  done
+}
 strip_timing() { sed 's/"stage_seconds":{[^}]*}//; s/"wall_seconds":[0-9.e+-]*//' "$1"; }
 [ "$(strip_timing "$work/paddle/stats.jsonl")" = "$(strip_timing "$work/elsewhere/again/stats.jsonl")" ] ||
   fail "the re-run from scene.resolved.json differs from the run"
@@ -153,10 +159,7 @@ done
 sed 's/"resolution": 48/"resolution": 20/; s/"frames": 40/"frames": 400/' "$src/examples/dam_break.json" > "$work/long.json"
 "$fabsim" run "$work/long.json" --out "$work/long" --threads 1 -q > "$work/run.log" 2>&1 &
 pid=$!
-for _ in $(seq 1 600); do
-  [ -f "$work/long/stats.jsonl" ] && [ "$(wc -l < "$work/long/stats.jsonl")" -ge 3 ] && break
-  sleep 0.1
-done
+wait_for_frames "$work/long" 3
 kill -INT $pid
 wait $pid
 code=$?
@@ -183,10 +186,7 @@ grep -q '"reason": "stopped on request' "$work/long/summary.json" || fail "summa
 sed 's/"frames": 40/"frames": 400/' "$src/examples/dam_break.json" > "$work/slow.json"
 "$fabsim" run "$work/slow.json" --out "$work/twice" --threads 1 -q > "$work/run.log" 2>&1 &
 pid=$!
-for _ in $(seq 1 600); do
-  [ -f "$work/twice/stats.jsonl" ] && [ "$(wc -l < "$work/twice/stats.jsonl")" -ge 2 ] && break
-  sleep 0.1
-done
+wait_for_frames "$work/twice" 2
 kill -INT $pid
 sleep 0.05
 kill -INT $pid

@@ -47,7 +47,14 @@ private:
     double mD, mA, mK;
 };
 
-inline StandingWaveResult runStandingWave(const StandingWaveCase& c)
+/// The tank of a case: geometry, and the simulation with the liquid seeded at rest.
+struct StandingWaveTank {
+    double k = 0, d = 0, dx = 0, a = 0; ///< wavenumber, depth, cell size, amplitude (SI)
+    int n = 0;                          ///< cells along the tank (one wavelength)
+    Simulation sim;
+};
+
+inline StandingWaveTank makeStandingWave(const StandingWaveCase& c)
 {
     const double L = 1.0, k = 2 * kPi / L, d = c.kd / k, dx = L / c.cellsPerWavelength, a = c.amplitudeCells * dx;
     const int n = int(std::lround(c.cellsPerWavelength));
@@ -56,8 +63,18 @@ inline StandingWaveResult runStandingWave(const StandingWaveCase& c)
     p.grid.dx = dx;
     p.grid.origin = Vec3d(0.0);
     p.gravity = {0.0, 0.0, -9.81};
-    Simulation sim(p, {});
-    sim.addLiquid(CosineSurface(d, a, k), Vec3d(0.0));
+    StandingWaveTank tank{k, d, dx, a, n, Simulation(p, {})};
+    tank.sim.addLiquid(CosineSurface(d, a, k), Vec3d(0.0));
+    return tank;
+}
+
+inline StandingWaveResult runStandingWave(const StandingWaveCase& c)
+{
+    StandingWaveTank tank = makeStandingWave(c);
+    Simulation& sim = tank.sim;
+    const SimulationParams& p = sim.params();
+    const double k = tank.k, d = tank.d, dx = tank.dx, a = tank.a;
+    const int n = tank.n;
     const double omega = std::sqrt(9.81 * k * std::tanh(k * d));
     const double period = 2 * kPi / omega, dt = period / c.stepsPerPeriod;
     const auto mode = [&] {

@@ -22,7 +22,7 @@ double dispersionSlope(double k, double depth, double g)
 }
 
 WaveTrain::WaveTrain(std::vector<StokesWave> waves, double depth, double gravity, bool allowBreaking)
-    : mWaves(std::move(waves)), mDepth(depth), mGravity(gravity)
+    : mWaves(std::move(waves)), mDepth(depth)
 {
     if (!(depth > 0.0)) throw InputError("depth", "must be positive (infinity for deep water)");
     for (size_t i = 0; i < mWaves.size(); ++i) {

@@ -87,7 +87,7 @@ private:
     std::vector<StokesWave> mWaves;
     std::vector<double> mK, mOmega;
     std::vector<Vec3d> mDir;
-    double mDepth, mGravity, mAmplitudeSum = 0.0;
+    double mDepth, mAmplitudeSum = 0.0;
     double mSteepnessSum = 0.0; ///< sum of k a
 };
 

@@ -180,9 +180,4 @@ void prescribeClosedCells(const BoundaryList& boundaries, const Array3<int16_t>&
     }
 }
 
-void closeBoundaryCells(const BoundaryList& boundaries, MacGrid& grid)
-{
-    prescribeClosedCells(boundaries, closedCells(boundaries, grid.spec()), grid);
-}
-
 } // namespace fabsim::boundary

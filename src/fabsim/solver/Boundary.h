@@ -21,13 +21,10 @@ double areaFractionInside(double p00, double p10, double p01, double p11);
 
 void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times = nullptr);
 
-/// Close every face of the cells whose centre is inside a boundary that `closesCells()` (FABs),
-/// with that boundary's velocity. `rasterize` does the same in two parts.
-void closeBoundaryCells(const BoundaryList& boundaries, MacGrid& grid);
 /// The cells whose centre is inside a cell-closing boundary: the index of the first such
 /// boundary, -1 elsewhere.
 Array3<int16_t> closedCells(const BoundaryList& boundaries, const GridSpec& spec);
-/// Close the faces of `closer`'s cells with their owner's velocity.
+/// Close every face of `closer`'s cells with their owner's velocity (`rasterize` calls both).
 void prescribeClosedCells(const BoundaryList& boundaries, const Array3<int16_t>& closer, MacGrid& grid);
 
 } // namespace fabsim::boundary
