@@ -136,7 +136,7 @@ int main(int argc, char** argv)
         "  --probe-flat 1   flat-surface error over one cell of sub-cell positions\n"
         "  --initial 1      the initial surface column by column\n"
         "  --first-step 1   omega^2 seen by the first step\n";
-    if (const int code = bench::checkUsage(argc, argv, usage); code >= 0) return code;
+    if (const int code = bench::checkUsage(argc, argv, usage, {"--scheme"}); code >= 0) return code;
     Options o;
     for (int i = 1; i + 1 < argc; i += 2) {
         const std::string key = argv[i];
@@ -174,6 +174,11 @@ int main(int argc, char** argv)
         }
     }
     const testscenes::StandingWaveResult r = testscenes::runStandingWave(toCase(o));
+    if (r.crossings < 3) {
+        std::fprintf(stderr, "fabsim_small_waves: %zu zero crossings, too few to fit a frequency; run more periods\n",
+                     r.crossings);
+        return 1;
+    }
     std::printf("kd %.3f cells/lambda %.0f amp %.2f cells: omega %+.2f%%, amplitude kept %.3f (initial %.3f a)\n", o.kd,
                 o.cellsPerWavelength, o.amplitudeCells, 100 * r.omegaError, r.amplitudeKept, r.initialAmplitude);
     return 0;
