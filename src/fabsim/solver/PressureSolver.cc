@@ -1,4 +1,4 @@
-/// @brief MIC(0)-preconditioned CG [Bridson 2008, Fig. 4.2 and 4.3], block-parallel.
+/// @brief Preconditioned CG [Bridson 2008, Fig. 4.2; Shewchuk 1994, B2], parallel kernels.
 #include "fabsim/solver/PressureSolver.h"
 
 #include "fabsim/core/Parallel.h"
@@ -8,9 +8,6 @@
 namespace fabsim::pressure {
 
 namespace {
-constexpr double kTau = 0.97;
-constexpr double kSigma = 0.25;
-
 double maxAbs(const std::vector<double>& v)
 {
     return parallelMax<double>(0, v.size(), 0.0, [&](size_t n) { return std::abs(v[n]); });
@@ -27,6 +24,7 @@ void PoissonMatrix::resize(size_t n)
     plus.assign(n, {0.0, 0.0, 0.0});
     plusRow.assign(n, {-1, -1, -1});
     minusRow.assign(n, {-1, -1, -1});
+    cell.assign(n, 0);
 }
 
 void PoissonMatrix::multiply(const std::vector<double>& x, std::vector<double>& y) const
@@ -43,56 +41,10 @@ void PoissonMatrix::multiply(const std::vector<double>& x, std::vector<double>& 
     }, 4096);
 }
 
-void PcgSolver::factor(const PoissonMatrix& A)
+Preconditioner& PcgSolver::preconditioner(PreconditionerKind kind)
 {
-    mPrecon.assign(A.size(), 0.0);
-    const size_t blocks = A.blockStart.size() - 1;
-    tbb::parallel_for(size_t(0), blocks, [&](size_t blk) {
-        const int32_t b0 = A.blockStart[blk], b1 = A.blockStart[blk + 1];
-        const auto inBlock = [&](int32_t r) { return r >= b0 && r < b1; };
-        for (int32_t r = b0; r < b1; ++r) {
-            double e = A.diag[r];
-            for (int a = 0; a < 3; ++a) {
-                const int32_t m = A.minusRow[r][a];
-                if (!inBlock(m)) continue;
-                const double coupling = A.plus[m][a] * mPrecon[m];
-                e -= coupling * coupling;
-                double others = 0;
-                for (int b = 0; b < 3; ++b)
-                    if (b != a && inBlock(A.plusRow[m][b])) others += A.plus[m][b];
-                e -= kTau * A.plus[m][a] * others * mPrecon[m] * mPrecon[m];
-            }
-            if (e < kSigma * A.diag[r]) e = A.diag[r];
-            mPrecon[r] = 1.0 / std::sqrt(e);
-        }
-    });
-}
-
-void PcgSolver::applyPreconditioner(const PoissonMatrix& A, const std::vector<double>& r, std::vector<double>& z)
-{
-    mForward.resize(A.size());
-    z.resize(A.size());
-    const size_t blocks = A.blockStart.size() - 1;
-    tbb::parallel_for(size_t(0), blocks, [&](size_t blk) {
-        const int32_t b0 = A.blockStart[blk], b1 = A.blockStart[blk + 1];
-        const auto inBlock = [&](int32_t row) { return row >= b0 && row < b1; };
-        for (int32_t i = b0; i < b1; ++i) { // solve L q = r
-            double t = r[i];
-            for (int a = 0; a < 3; ++a) {
-                const int32_t m = A.minusRow[i][a];
-                if (inBlock(m)) t -= A.plus[m][a] * mPrecon[m] * mForward[m];
-            }
-            mForward[i] = t * mPrecon[i];
-        }
-        for (int32_t i = b1 - 1; i >= b0; --i) { // solve L^T z = q
-            double t = mForward[i];
-            for (int a = 0; a < 3; ++a) {
-                const int32_t p = A.plusRow[i][a];
-                if (inBlock(p)) t -= A.plus[i][a] * mPrecon[i] * z[p];
-            }
-            z[i] = t * mPrecon[i];
-        }
-    });
+    if (kind == PreconditionerKind::Ic0) return mIc0;
+    return mMultigrid;
 }
 
 SolveReport PcgSolver::solve(const PoissonMatrix& A, const std::vector<double>& b, std::vector<double>& x,
@@ -106,9 +58,11 @@ SolveReport PcgSolver::solve(const PoissonMatrix& A, const std::vector<double>& 
     if (bNorm == 0.0) return report;
     const double target = params.tolerance * bNorm;
 
-    factor(A);
+    Preconditioner& M = preconditioner(params.preconditioner);
+    M.setup(A);
     mR = b;
-    applyPreconditioner(A, mR, mZ);
+    mQ.resize(A.size());
+    M.apply(mR, mZ);
     mS = mZ;
     double sigma = dotProduct(mR, mZ);
     report.residual = 1.0;
@@ -127,7 +81,7 @@ SolveReport PcgSolver::solve(const PoissonMatrix& A, const std::vector<double>& 
             report.converged = true;
             break;
         }
-        applyPreconditioner(A, mR, mZ);
+        M.apply(mR, mZ);
         const double sigmaNew = dotProduct(mR, mZ);
         const double beta = sigmaNew / sigma;
         sigma = sigmaNew;

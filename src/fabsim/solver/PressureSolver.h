@@ -1,38 +1,25 @@
 /// @brief Preconditioned conjugate gradient for the 7-point pressure Poisson matrix.
 ///
-/// The preconditioner is modified incomplete Cholesky MIC(0) with tau = 0.97 and safety
-/// sigma = 0.25 [Bridson 2008, Sec. 4.3.3; Bridson & Fedkiw 2006]. To use both cores, the
-/// unknowns are cut into contiguous z-blocks and MIC(0) is applied per block, ignoring the
-/// couplings between blocks (block-Jacobi MIC). The block count depends on the grid, never
-/// on the thread count, so results are identical at any --threads.
+/// The preconditioner is a choice (`PreconditionerKind`): one geometric multigrid V-cycle
+/// [McAdams, Sifakis & Teran 2010] (Multigrid.h), whose iteration count stays nearly flat in
+/// resolution, or block MIC(0) [Bridson 2008] (Mic0.h). Both give the same result at any
+/// thread count.
 ///
 /// Convergence is measured as max|r| <= tolerance * max|b| (the max norm bounds the worst
 /// cell's divergence, which is what a liquid simulation cares about).
 #pragma once
 
-#include <array>
-#include <cstddef>
-#include <cstdint>
-#include <vector>
+#include "fabsim/solver/Mic0.h"
+#include "fabsim/solver/Multigrid.h"
 
 namespace fabsim::pressure {
 
-/// Symmetric positive-definite 7-point matrix in natural (x fastest, z slowest) ordering.
-struct PoissonMatrix {
-    std::vector<double> diag;
-    std::vector<std::array<double, 3>> plus;      ///< coefficient to the +axis neighbour (<= 0)
-    std::vector<std::array<int32_t, 3>> plusRow;  ///< row of the +axis neighbour, -1 if none
-    std::vector<std::array<int32_t, 3>> minusRow; ///< row of the -axis neighbour, -1 if none
-    std::vector<int32_t> blockStart;              ///< preconditioner blocks, ends with size()
-
-    std::size_t size() const { return diag.size(); }
-    void resize(std::size_t n);
-    void multiply(const std::vector<double>& x, std::vector<double>& y) const;
-};
+enum class PreconditionerKind { Multigrid, Ic0 };
 
 struct SolverParams {
     double tolerance = 1e-6; ///< relative max-norm residual
     int maxIterations = 1000;
+    PreconditionerKind preconditioner = PreconditionerKind::Multigrid;
 };
 
 /// How the solve went: returned as data, never thrown.
@@ -49,11 +36,14 @@ public:
     SolveReport solve(const PoissonMatrix& A, const std::vector<double>& b, std::vector<double>& x,
                       const SolverParams& params);
 
-private:
-    void factor(const PoissonMatrix& A);
-    void applyPreconditioner(const PoissonMatrix& A, const std::vector<double>& r, std::vector<double>& z);
+    /// The preconditioner of that kind; both keep their buffers between solves.
+    Preconditioner& preconditioner(PreconditionerKind kind);
+    MultigridPreconditioner& multigrid() { return mMultigrid; }
 
-    std::vector<double> mPrecon, mR, mZ, mS, mQ, mForward;
+private:
+    Mic0Preconditioner mIc0;
+    MultigridPreconditioner mMultigrid;
+    std::vector<double> mR, mZ, mS, mQ;
 };
 
 } // namespace fabsim::pressure

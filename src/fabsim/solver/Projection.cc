@@ -72,11 +72,13 @@ void buildSystem(const MacGrid& grid, const Params& params, PoissonSystem& syste
         row[c] = phi[c] < 0.0 && !released && hasOpenFace(grid, ijk[0], ijk[1], ijk[2]) ? unknowns++ : -1;
     }
     A.resize(size_t(unknowns));
+    A.resolution = {res[0], res[1], res[2]};
     parallelForLayers(res[2], [&](int k) {
         for (int j = 0; j < res[1]; ++j)
             for (int i = 0; i < res[0]; ++i) {
                 const int32_t r = row(i, j, k);
                 if (r < 0) continue;
+                A.cell[size_t(r)] = int32_t(row.index(i, j, k));
                 double diag = 0;
                 for (int axis = 0; axis < 3; ++axis)
                     for (int side = 0; side < 2; ++side) {
@@ -172,7 +174,7 @@ pressure::SolveReport makeIncompressible(MacGrid& grid, double dt, const Params&
             const Vec3i ijk = grid.liquidPhi().coordinates(c);
             b[size_t(r)] = (targetDivergence - cellDivergence(grid, ijk[0], ijk[1], ijk[2])) * spec.dx;
         }, 4096);
-        const pressure::SolveReport solve = solver.solve(system.matrix, b, p, {params.tolerance, params.maxIterations});
+        const pressure::SolveReport solve = solver.solve(system.matrix, b, p, {params.tolerance, params.maxIterations, params.preconditioner});
         report.iterations += solve.iterations;
         report.residual = solve.residual;
         report.converged = solve.converged;

@@ -21,6 +21,9 @@ struct Params {
     double density = 1000.0;     ///< rho, kg/m^3
     double tolerance = 1e-6;     ///< CG relative max-norm residual
     int maxIterations = 1000;
+    /// CG preconditioner: one multigrid V-cycle [McAdams et al. 2010] or block MIC(0)
+    /// [Bridson 2008]; bench/RESULTS.md (issue #9) compares them.
+    pressure::PreconditionerKind preconditioner = pressure::PreconditionerKind::Multigrid;
     double minTheta = 0.01;      ///< clamp of the ghost-fluid interface fraction
     /// Walls push but never pull: a liquid cell against a closed face (domain wall or solid, not
     /// a FAB) whose pressure comes out negative is let go (p = 0 there, like air) and the system
