@@ -1,7 +1,7 @@
 /// @brief Scene benchmark: dam break at N^3, 8 particles per cell. Reports particle-steps per
 /// second, seconds per step by stage, CG iterations and peak memory as one JSON line.
 ///
-/// Usage: fabsim_scene_bench N THREADS TOLERANCE [WARMUP_FRAMES] [MEASURED_FRAMES]
+/// Usage: fabsim_scene_bench N THREADS TOLERANCE [WARMUP_FRAMES] [MEASURED_FRAMES] [multigrid|ic0]
 /// Run each configuration in its own process (bench/run_scene_bench.sh) so peak memory is its own.
 #include "fabsim/solver/Simulation.h"
 
@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <string>
 #include <sys/resource.h>
 
 using namespace fabsim;
@@ -18,7 +19,7 @@ using namespace fabsim;
 int main(int argc, char** argv)
 {
     if (argc < 4) {
-        std::fprintf(stderr, "usage: %s N THREADS TOLERANCE [WARMUP_FRAMES] [MEASURED_FRAMES]\n", argv[0]);
+        std::fprintf(stderr, "usage: %s N THREADS TOLERANCE [WARMUP_FRAMES] [MEASURED_FRAMES] [multigrid|ic0]\n", argv[0]);
         return 64;
     }
     const int n = std::atoi(argv[1]);
@@ -31,6 +32,14 @@ int main(int argc, char** argv)
     p.grid.resolution = {n, n, n};
     p.grid.dx = 1.0 / n;
     p.pressure.tolerance = tolerance;
+    if (argc > 6) {
+        const std::string kind = argv[6];
+        if (kind != "multigrid" && kind != "ic0") {
+            std::fprintf(stderr, "%s: preconditioner must be multigrid or ic0, got \"%s\"\n", argv[0], argv[6]);
+            return 64;
+        }
+        p.pressure.preconditioner = kind == "ic0" ? pressure::PreconditionerKind::Ic0 : pressure::PreconditionerKind::Multigrid;
+    }
     Simulation sim(p, {});
     sim.addLiquid(*makeBox({0, 0, 0}, {0.4, 1, 0.6}), Vec3d(0.0));
     for (int f = 0; f < warmup; ++f) sim.advanceFrame();
@@ -50,6 +59,7 @@ int main(int argc, char** argv)
     j["resolution"] = n;
     j["threads"] = threads;
     j["cg_tolerance"] = tolerance;
+    j["preconditioner"] = p.pressure.preconditioner == pressure::PreconditionerKind::Ic0 ? "ic0" : "multigrid";
     j["particles"] = sim.particles().size();
     j["steps"] = steps;
     j["seconds_per_step"] = wall / double(steps);

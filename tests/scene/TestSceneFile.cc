@@ -117,6 +117,19 @@ TEST(SceneFile, OutOfRangeValuesSayTheRuleAndTheValue)
     EXPECT_NE(errorOf(s).find("did you mean \"apic\""), std::string::npos) << errorOf(s);
 }
 
+TEST(SceneFile, PressurePreconditionerIsMultigridOrIc0)
+{
+    json s = minimalScene();
+    EXPECT_EQ(scene::parseScene(s, ".").params.pressure.preconditioner, pressure::PreconditionerKind::Multigrid);
+    EXPECT_EQ(scene::parseScene(s, ".").resolved["solver"]["pressure"]["preconditioner"], "multigrid");
+    s["solver"]["pressure"]["preconditioner"] = "ic0";
+    EXPECT_EQ(scene::parseScene(s, ".").params.pressure.preconditioner, pressure::PreconditionerKind::Ic0);
+    s["solver"]["pressure"]["preconditioner"] = "amg";
+    const std::string e = errorOf(s);
+    EXPECT_NE(e.find("solver.pressure.preconditioner: unknown value \"amg\""), std::string::npos) << e;
+    EXPECT_NE(e.find("\"multigrid\", \"ic0\""), std::string::npos) << e;
+}
+
 TEST(SceneFile, MissingMeshFilesNameTheFieldAndTheFile)
 {
     json s = minimalScene();

@@ -84,7 +84,7 @@ TEST(PressureSolver, Mic0PreconditionedCgSolvesAPoissonProblemAndReportsIt)
     for (size_t r = 0; r < A.size(); ++r) xTrue[r] = std::sin(0.1 * double(r));
     A.multiply(xTrue, b);
     pressure::PcgSolver solver;
-    const pressure::SolveReport report = solver.solve(A, b, x, {1e-10, 500});
+    const pressure::SolveReport report = solver.solve(A, b, x, {1e-10, 500, pressure::PreconditionerKind::Ic0});
     EXPECT_TRUE(report.converged);
     EXPECT_LT(report.residual, 1e-10);
     EXPECT_GT(report.iterations, 1);
@@ -92,7 +92,7 @@ TEST(PressureSolver, Mic0PreconditionedCgSolvesAPoissonProblemAndReportsIt)
     double err = 0;
     for (size_t r = 0; r < A.size(); ++r) err = std::max(err, std::abs(x[r] - xTrue[r]));
     EXPECT_LT(err, 1e-8);
-    const pressure::SolveReport capped = solver.solve(A, b, x, {1e-14, 3});
+    const pressure::SolveReport capped = solver.solve(A, b, x, {1e-14, 3, pressure::PreconditionerKind::Ic0});
     EXPECT_FALSE(capped.converged);
     EXPECT_EQ(capped.iterations, 3);
 }

@@ -90,6 +90,9 @@ void readSolver(JsonObject o, SimulationParams& p)
         JsonObject pressure = o.object("pressure");
         p.pressure.tolerance = pressure.number("tolerance", p.pressure.tolerance, {0.0, 1.0, true, true});
         p.pressure.maxIterations = pressure.integer("max_iterations", p.pressure.maxIterations, Range::closed(1, 100000));
+        p.pressure.preconditioner = pressure.enumeration<fabsim::pressure::PreconditionerKind>(
+            "preconditioner", p.pressure.preconditioner,
+            {{"multigrid", fabsim::pressure::PreconditionerKind::Multigrid}, {"ic0", fabsim::pressure::PreconditionerKind::Ic0}});
         pressure.finish();
     }
     {

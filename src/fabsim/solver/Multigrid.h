@@ -33,7 +33,10 @@ namespace fabsim::pressure {
 
 struct MultigridParams {
     int sweeps = 2;         ///< red-black Gauss-Seidel sweeps before and after the coarse correction
-    int boundarySweeps = 2; ///< extra sweeps on the interface band, before and after [McAdams Sec. 4]
+    /// Extra sweeps on the interface band, before and after [McAdams et al. 2010, Sec. 4]. Off:
+    /// on the dam break they save at most one CG iteration and cost more than that
+    /// (bench/RESULTS.md, issue #9).
+    int boundarySweeps = 0;
     int coarsestRows = 256; ///< direct solve at or below this many unknowns
     int maxLevels = 16;
 };
