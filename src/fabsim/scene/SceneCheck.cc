@@ -21,11 +21,15 @@ namespace {
 
 // Bytes per grid cell: MacGrid (five face fields of doubles, two face masks, solid, liquid and
 // pressure doubles, solid owner) 152, Simulation (particle phi, ghost mask, two cell-start
-// tables) 17, projection (row index, released mask) 5, and the stage scratch (node distances,
+// tables) 17, projection (row index, released mask) 5, the multigrid's cell-to-row maps (4 bytes
+// on the fine grid, 1/8 of it on the next) 5, and the stage scratch (node distances,
 // extrapolation marks, output sampling) measured as the rest of the peak RSS (bench/RESULTS.md).
-constexpr double kBytesPerCell = 152 + 17 + 5 + 40;
-// Bytes per liquid cell: the PCG vectors (6 doubles), MIC(0) preconditioner and matrix rows.
-constexpr double kBytesPerLiquidCell = 6 * 8 + 8 + 4 * 8 + 3 * 4;
+constexpr double kBytesPerCell = 152 + 17 + 5 + 5 + 40;
+// Bytes per liquid cell: the PCG vectors (6 doubles), MIC(0) preconditioner and matrix rows with
+// their cell (4 * 8 + 4 * 4), and the multigrid per row (coordinates, inverse diagonal, transfer
+// weight, residual, colour list: 34) plus its coarse levels (about 1/7 of the rows with their
+// matrices and vectors: 16).
+constexpr double kBytesPerLiquidCell = 6 * 8 + 8 + 4 * 8 + 4 * 4 + 34 + 16;
 // Bytes per particle: position, velocity, APIC matrix, id, birth time, FAB index (168), the sort
 // scratch (cell, order, index 12; vector, matrix, id, birth, FAB copies 116), times 1.5 for
 // the spare capacity of growing arrays and per-thread scratch.

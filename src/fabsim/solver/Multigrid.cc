@@ -309,12 +309,23 @@ void MultigridPreconditioner::smooth(const Level& level, const std::vector<doubl
     const PoissonMatrix& A = *level.A;
     // Pre: band sweeps then full sweeps, red before black; post: the adjoint (reversed) order.
     if (pre) {
-        parallelFor(0, x.size(), [&](size_t r) { x[r] = 0.0; }, 1 << 14);
+        const bool bandFirst = mParams.boundarySweeps > 0;
+        if (bandFirst) {
+            parallelFor(0, x.size(), [&](size_t r) { x[r] = 0.0; }, 1 << 14);
+        } else {
+            // The first red sweep from x = 0 reads only zeros: x = b / diag on the red rows
+            // (then black: every row is written before it is read).
+            parallelFor(0, level.red.size(), [&](size_t n) {
+                const size_t r = size_t(level.red[n]);
+                x[r] = b[r] * level.invDiag[r];
+            }, 4096);
+            relax(A, level.invDiag, level.black, b, x);
+        }
         for (int s = 0; s < mParams.boundarySweeps; ++s) {
             relax(A, level.invDiag, level.bandRed, b, x);
             relax(A, level.invDiag, level.bandBlack, b, x);
         }
-        for (int s = 0; s < mParams.sweeps; ++s) {
+        for (int s = bandFirst ? 0 : 1; s < mParams.sweeps; ++s) {
             relax(A, level.invDiag, level.red, b, x);
             relax(A, level.invDiag, level.black, b, x);
         }

@@ -32,7 +32,7 @@
 namespace fabsim::pressure {
 
 struct MultigridParams {
-    int sweeps = 2;         ///< red-black Gauss-Seidel sweeps before and after the coarse correction
+    int sweeps = 2; ///< red-black Gauss-Seidel sweeps before and after the coarse correction (>= 1)
     /// Extra sweeps on the interface band, before and after [McAdams et al. 2010, Sec. 4]. Off:
     /// on the dam break they save at most one CG iteration and cost more than that
     /// (bench/RESULTS.md, issue #9).
