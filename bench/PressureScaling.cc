@@ -41,7 +41,7 @@ const char* kUsage =
     "  --state block skips the particles: the first step's system of the block at rest (liquid\n"
     "  distance of the box, zero velocity plus gravity), for grids whose particles do not fit.\n"
     "  Prints one JSON line per preconditioner. --multigrid lists V-cycle variants to compare\n"
-    "  (Gauss-Seidel sweeps and extra interface-band sweeps per side; default 2:2).\n";
+    "  (Gauss-Seidel sweeps and extra interface-band sweeps per side; default: the library's).\n";
 
 double seconds(std::chrono::steady_clock::time_point start)
 {
@@ -102,7 +102,10 @@ int main(int argc, char** argv)
     };
     std::vector<Variant> kinds;
     if (opt["--preconditioner"] != "ic0") {
-        std::string list = opt["--multigrid"].empty() ? "2:2" : opt["--multigrid"];
+        const pressure::MultigridParams defaults;
+        std::string list = opt["--multigrid"].empty()
+                               ? std::to_string(defaults.sweeps) + ":" + std::to_string(defaults.boundarySweeps)
+                               : opt["--multigrid"];
         for (size_t at = 0; at < list.size();) {
             const size_t comma = std::min(list.find(',', at), list.size());
             const std::string item = list.substr(at, comma - at);
@@ -231,6 +234,7 @@ int main(int argc, char** argv)
         j["solve_seconds_median"] = median(m.solve);
         j["solve_cpu_seconds_median"] = median(m.solveCpu);
         j["setup_seconds_median"] = median(m.setup);
+        j["setup_seconds_min"] = *std::min_element(m.setup.begin(), m.setup.end());
         j["stage_seconds_median"] = median(m.stage);
         j["stage_iterations"] = m.stageIterations;
         if (k > 0) j["max_difference_to_first_relative"] = diff / xMax;

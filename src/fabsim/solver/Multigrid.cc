@@ -4,6 +4,7 @@
 #include "fabsim/core/Error.h"
 #include "fabsim/core/Parallel.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace fabsim::pressure {
@@ -89,6 +90,8 @@ void MultigridPreconditioner::setup(const PoissonMatrix& A)
     const size_t n = A.size();
     if (A.cell.size() != n || size_t(A.resolution[0]) * size_t(A.resolution[1]) * size_t(A.resolution[2]) == 0)
         throw InternalError("MultigridPreconditioner: the matrix has no grid geometry (resolution, cell)");
+    if (std::max({A.resolution[0], A.resolution[1], A.resolution[2]}) > 65535)
+        throw InternalError("MultigridPreconditioner: more than 65535 cells along an axis");
     if (mLevels.size() < size_t(mParams.maxLevels)) mLevels.resize(size_t(std::max(mParams.maxLevels, 1)));
 
     Level& fine = mLevels[0];
