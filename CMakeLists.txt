@@ -85,6 +85,7 @@ target_link_libraries(fabsim_io PUBLIC fabsim_core PRIVATE ${OPENVDB_LIBRARY} ${
 target_include_directories(fabsim_io SYSTEM PRIVATE ${OPENVDB_INCLUDE_DIR})
 
 add_library(fabsim_scene
+  src/fabsim/scene/Checkpoint.cc
   src/fabsim/scene/FrameFiles.cc
   src/fabsim/scene/JsonReader.cc
   src/fabsim/scene/MaterialReader.cc

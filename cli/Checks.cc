@@ -14,6 +14,7 @@ scene::Scene loadAndCheckScene(const std::string& path, const CheckArgs& check, 
 {
     scene::SceneOverrides overrides;
     if (!check.upAxis.empty()) overrides.upAxis = io::parseUpAxis(check.upAxis);
+    if (check.frameOffset >= 0) overrides.frameOffset = check.frameOffset;
     scene::Scene s = scene::loadSceneFile(path, overrides);
     if (frames >= 0) {
         // The resolved scene reproduces the run, so it shows the frame count actually run.

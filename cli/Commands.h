@@ -12,6 +12,7 @@ struct CheckArgs {
     std::string upAxis;    ///< "z" or "y" overrides the scene's output.up_axis; empty: the scene's
     std::string maxMemory; ///< "8G" etc.; empty: the memory available
     bool strict = false;   ///< warnings are errors
+    int frameOffset = -1;  ///< >= 0 overrides the scene's output.frame_offset
 };
 
 struct RunArgs {
@@ -20,6 +21,8 @@ struct RunArgs {
     int threads = 0;
     bool quiet = false;
     bool overwrite = false;
+    bool resume = false;
+    int startFrame = -1, endFrame = -1; ///< file frame numbers; < 0: not given
     CheckArgs check;
 };
 

@@ -46,14 +46,14 @@ std::string clock(double seconds)
 
 void drawProgress(const scene::Progress& p, bool tty)
 {
-    const double done = p.frames > 0 ? ((p.frame - 1) + p.frameFraction) / p.frames : 1.0;
+    const double done = p.frames > 0 ? ((p.frame - p.firstFrame) + p.frameFraction) / p.frames : 1.0;
     constexpr int kWidth = 28;
     const int filled = int(done * kWidth);
     std::string bar(size_t(filled), '#');
     bar.resize(kWidth, '.');
     char line[256];
     std::snprintf(line, sizeof line, "[%s] frame %d/%d  substep %d  %zu particles  elapsed %s  ETA %s%s", bar.c_str(),
-                  p.frame, p.frames, p.substep, p.particles, clock(p.elapsedSeconds).c_str(), clock(p.etaSeconds).c_str(),
+                  p.frame, p.lastFrame, p.substep, p.particles, clock(p.elapsedSeconds).c_str(), clock(p.etaSeconds).c_str(),
                   gAbort.load() ? "  (stopping now)" : gStop.load() ? "  (stopping after this frame; Ctrl-C again: now)" : "");
     if (tty) std::fprintf(stderr, "\r%s\033[K", line);
     else if (p.frameFraction >= 1.0 - 1e-9) std::fprintf(stderr, "%s\n", line);
@@ -66,13 +66,18 @@ int runCommand(const RunArgs& args)
     std::unique_ptr<tbb::global_control> threads;
     if (args.threads > 0)
         threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(args.threads));
-    const scene::Scene s = loadAndCheckScene(args.scene, args.check, args.frames, false);
+    scene::Scene s = loadAndCheckScene(args.scene, args.check, args.frames, false);
+    const int offset = s.output.frameOffset;
+    if (args.endFrame >= offset && args.frames < 0) {
+        // The resolved scene reproduces the run, so it shows the frame count actually run.
+        s.frames = args.endFrame - offset;
+        s.resolved["time"]["frames"] = s.frames;
+    }
     const GridSpec& g = s.params.grid;
-    const int frames = s.frames;
     if (!args.quiet)
-        std::fprintf(stderr, "fabsim: %s: %d x %d x %d cells (dx %.4g m), %d frames at %g fps, %d thread(s)\n",
-                     args.scene.c_str(), g.resolution[0], g.resolution[1], g.resolution[2], g.dx, frames,
-                     s.params.frameRate, args.threads > 0 ? args.threads : int(tbb::global_control::active_value(
+        std::fprintf(stderr, "fabsim: %s: %d x %d x %d cells (dx %.4g m), frames %d to %d at %g fps, %d thread(s)\n",
+                     args.scene.c_str(), g.resolution[0], g.resolution[1], g.resolution[2], g.dx,
+                     args.startFrame >= 0 ? args.startFrame : offset, offset + s.frames, s.params.frameRate, args.threads > 0 ? args.threads : int(tbb::global_control::active_value(
                                                                                tbb::global_control::max_allowed_parallelism)));
     std::signal(SIGINT, onSignal);
     std::signal(SIGTERM, onSignal);
@@ -83,6 +88,10 @@ int runCommand(const RunArgs& args)
     options.stopRequested = &gStop;
     options.abortRequested = &gAbort;
     options.overwrite = args.overwrite;
+    options.resume = args.resume;
+    if (args.startFrame >= 0) options.startFrame = args.startFrame;
+    if (args.endFrame >= 0) options.endFrame = args.endFrame;
+    options.onWarning = [](const std::string& w) { std::fprintf(stderr, "fabsim: warning: %s\n", w.c_str()); };
     const bool tty = ::isatty(STDERR_FILENO);
     if (!args.quiet) options.onProgress = [tty](const scene::Progress& p) { drawProgress(p, tty); };
     const scene::RunSummary r = scene::runScene(s, options);
@@ -96,6 +105,7 @@ int runCommand(const RunArgs& args)
                 r.times.total() / steps, r.particles, volumeChange);
     const std::string d = r.outputDir.string();
     const scene::OutputSettings& out = s.output;
+    if (r.resumedFrom >= 0) std::printf("  resumed:  from the checkpoint of frame %d\n", r.resumedFrom);
     std::string files;
     const auto add = [&](bool on, const char* file) {
         if (on) files += (files.empty() ? "" : ", ") + d + "/" + file;
@@ -112,6 +122,9 @@ int runCommand(const RunArgs& args)
                 out.upAxis == io::UpAxis::Z ? "Blender" : "Houdini, Maya",
                 std::string(io::upAxisName(fileFrames.vdb)).c_str(), std::string(io::upAxisName(fileFrames.ply)).c_str(),
                 std::string(io::upAxisName(fileFrames.obj)).c_str());
+    if (out.checkpointEvery > 0)
+        std::printf("  checkpoints: %s/checkpoint/ (every %d frame(s) and at the end; `--resume` continues from the last)\n",
+                    d.c_str(), out.checkpointEvery);
     std::printf("  stats:    %s/stats.jsonl, %s/summary.json%s\n", d.c_str(), d.c_str(),
                 s.probes.empty() ? "" : (", " + d + "/probes.csv").c_str());
     return r.interrupted ? 130 : 0;

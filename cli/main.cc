@@ -25,6 +25,10 @@ void addCheckFlags(CLI::App* command, fabsim::cli::CheckArgs& check)
                         "default: the memory available (MemAvailable)")
         ->check(fabsim::cli::memorySize());
     command->add_flag("--strict", check.strict, "Treat warnings (e.g. a scene that simulates nothing) as errors");
+    command->add_option("--frame-offset", check.frameOffset,
+                        "Number of the first frame (t = 0) in file names and stats, overriding the scene's "
+                        "output.frame_offset (e.g. 1001)")
+        ->check(fabsim::cli::wholeNumber(0, 1000000, "--frame-offset 1001"));
 }
 
 } // namespace
@@ -38,9 +42,19 @@ int main(int argc, char** argv)
     RunArgs run;
     CLI::App* runCmd = app.add_subcommand("run", "Simulate a scene and write frames, previews and stats");
     runCmd->add_option("scene", run.scene, "Scene file (JSON, see docs/scene-format.md)")->required()->check(existingSceneFile());
-    runCmd->add_option("--out,-o", run.out, "Output folder (created if missing; must be empty unless --overwrite)")->required();
+    runCmd->add_option("--out,-o", run.out, "Output folder (created if missing; must be empty unless --overwrite or --resume)")
+        ->required();
     runCmd->add_option("--frames,-f", run.frames, "Number of frames (default: the scene's time.frames)")
         ->check(wholeNumber(0, 1000000, "--frames 24"));
+    runCmd->add_option("--start-frame", run.startFrame,
+                       "First frame to write (file numbering); earlier frames are simulated from t = 0, or from a "
+                       "checkpoint with --resume, but not written")
+        ->check(wholeNumber(0, 2000000, "--start-frame 1010"));
+    runCmd->add_option("--end-frame", run.endFrame, "Last frame to simulate and write (file numbering; instead of --frames)")
+        ->check(wholeNumber(0, 2000000, "--end-frame 1100"));
+    runCmd->add_flag("--resume", run.resume,
+                     "Continue the run in --out from its last checkpoint (output.checkpoint_every); the frames after "
+                     "it are computed again");
     runCmd->add_option("--threads,-j", run.threads, "Worker threads (default: all cores)")
         ->check(wholeNumber(1, 1024, "--threads 2"));
     runCmd->add_flag("--quiet,-q", run.quiet, "No progress bar");

@@ -4,6 +4,8 @@
 /// the counting pass is sequential and O(cells + particles).
 #include "fabsim/core/Particles.h"
 
+#include "fabsim/core/Error.h"
+
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -45,6 +47,23 @@ void Particles::append(const Vec3d& x, const Vec3d& v, const Mat3d& c, const Par
     mBirth.push_back(origin.birthTime);
     mFab.push_back(origin.fab);
     if (mHasAffine) mAffine.push_back(c);
+}
+
+void Particles::assign(std::vector<Vec3d> x, std::vector<Vec3d> v, std::vector<Mat3d> c, std::vector<int64_t> id,
+                       std::vector<double> birth, std::vector<int32_t> fab, int64_t nextId)
+{
+    const size_t n = x.size();
+    if (v.size() != n || id.size() != n || birth.size() != n || fab.size() != n || c.size() != (mHasAffine ? n : 0))
+        throw InternalError("Particles::assign: attribute arrays of different sizes");
+    for (int64_t i : id)
+        if (i >= nextId) throw InternalError("Particles::assign: an id at or above the id counter");
+    mPosition = std::move(x);
+    mVelocity = std::move(v);
+    mAffine = std::move(c);
+    mId = std::move(id);
+    mBirth = std::move(birth);
+    mFab = std::move(fab);
+    mNextId = nextId;
 }
 
 void Particles::append(const Particles& other)

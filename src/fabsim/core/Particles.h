@@ -57,6 +57,11 @@ public:
     /// Append all of `other`'s particles with their ids, birth times and FABs (C is zero when
     /// `other` has none); used for working copies, whose ids are those of the originals.
     void append(const Particles& other);
+    /// Replace every particle by stored attribute arrays (a checkpoint's), in their order, and set
+    /// the id counter. `c` is empty unless `hasAffine()`. Throws InternalError when the sizes differ
+    /// or `nextId` is not above every id.
+    void assign(std::vector<Vec3d> x, std::vector<Vec3d> v, std::vector<Mat3d> c, std::vector<int64_t> id,
+                std::vector<double> birth, std::vector<int32_t> fab, int64_t nextId);
     /// Remove particles whose flag is non-zero, keeping the order of the rest. Returns count removed.
     size_t removeFlagged(const std::vector<uint8_t>& flags);
 

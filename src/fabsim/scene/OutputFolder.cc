@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <limits>
 
 namespace fabsim::scene {
 
@@ -23,12 +24,14 @@ struct Sequence {
 const std::vector<Sequence>& sequences()
 {
     static const std::vector<Sequence> kSequences = {
-        {"particles", {".vdb", ".ply"}}, {"surface", {".vdb", ".obj"}}, {"preview", {".png"}}, {"fabs", {".vdb"}}};
+        {"particles", {".vdb", ".ply"}}, {"surface", {".vdb", ".obj"}}, {"preview", {".png"}}, {"fabs", {".vdb"}},
+        {"checkpoint", {".fabck"}}};
     return kSequences;
 }
 
 /// "particles.0012.vdb" in particles/: the folder's name, a dot, digits, one of the extensions.
-bool isFrameFile(const std::string& name, const Sequence& seq)
+/// `frame` gets the number.
+bool isFrameFile(const std::string& name, const Sequence& seq, long* frame = nullptr)
 {
     const std::string stem = std::string(seq.folder) + ".";
     if (name.compare(0, stem.size(), stem) != 0) return false;
@@ -37,7 +40,9 @@ bool isFrameFile(const std::string& name, const Sequence& seq)
     for (size_t c = stem.size(); c < dot; ++c)
         if (!std::isdigit(static_cast<unsigned char>(name[c]))) return false;
     const std::string ext = name.substr(dot);
-    return std::find(seq.extensions.begin(), seq.extensions.end(), ext) != seq.extensions.end();
+    if (std::find(seq.extensions.begin(), seq.extensions.end(), ext) == seq.extensions.end()) return false;
+    if (frame) *frame = dot - stem.size() > 9 ? std::numeric_limits<long>::max() : std::stol(name.substr(stem.size(), dot - stem.size()));
+    return true;
 }
 
 std::vector<fs::path> listFolder(const fs::path& dir)
@@ -71,11 +76,20 @@ std::vector<fs::path> earlierOutputs(const fs::path& dir)
     return out;
 }
 
-void prepareOutputFolder(const fs::path& dir, bool overwrite)
+void prepareOutputFolder(const fs::path& dir, bool overwrite, bool resume)
 {
     std::error_code ec;
+    if (resume && overwrite)
+        throw InputError("--resume", "give --resume (continue the run in " + dir.string() + ") or --overwrite (start it "
+                                     "again), not both");
     if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
         throw InputError(dir.string(), "is a file, not a folder; give a new or empty folder as --out");
+    if (resume) {
+        if (!fs::exists(dir, ec) || fs::is_empty(dir, ec))
+            throw InputError("--resume", dir.string() + " holds no run to resume (it is empty or missing); check --out, "
+                                         "or run without --resume");
+        return;
+    }
     if (!fs::exists(dir, ec) || fs::is_empty(dir, ec)) {
         io::ensureDirectory(dir);
         return;
@@ -98,6 +112,26 @@ void prepareOutputFolder(const fs::path& dir, bool overwrite)
         const fs::path sub = dir / seq.folder;
         if (fs::is_directory(sub) && fs::is_empty(sub, ec)) fs::remove(sub, ec);
     }
+}
+
+void removeOutputsAfter(const fs::path& dir, int frame)
+{
+    std::error_code ec;
+    for (const Sequence& seq : sequences()) {
+        const fs::path sub = dir / seq.folder;
+        if (!fs::is_directory(sub)) continue;
+        for (const fs::path& p : listFolder(sub)) {
+            const std::string name = p.filename().string();
+            long number = 0;
+            const bool after = isFrameFile(name, seq, &number) && number > frame;
+            if (fs::is_regular_file(p) && (after || io::isTemporaryName(name))) {
+                fs::remove(p, ec);
+                if (ec) throw IoError("cannot remove " + p.string() + " (an earlier run's output): " + ec.message());
+            }
+        }
+    }
+    for (const fs::path& p : listFolder(dir))
+        if (fs::is_regular_file(p) && io::isTemporaryName(p.filename().string())) fs::remove(p, ec);
 }
 
 } // namespace fabsim::scene

@@ -9,6 +9,7 @@
 #include "fabsim/io/Png.h"
 #include "fabsim/io/Preview.h"
 #include "fabsim/io/Vdb.h"
+#include "fabsim/scene/Checkpoint.h"
 #include "fabsim/scene/OutputFolder.h"
 
 #include <chrono>
@@ -30,23 +31,10 @@ std::string frameName(const std::string& stem, int frame, const std::string& ext
 }
 
 /// Text files rewritten whole each frame (they are small), so they are never half-written.
-class LineLog {
-public:
-    explicit LineLog(fs::path path, std::string header = "") : mPath(std::move(path)), mText(std::move(header)) {}
-    void append(const std::string& line)
-    {
-        mText += line;
-        mText += '\n';
-    }
-    void flush() const
-    {
-        io::writeFileAtomically(mPath, [&](std::ostream& out) { out << mText; });
-    }
-
-private:
-    fs::path mPath;
-    std::string mText;
-};
+void writeLog(const fs::path& path, const std::string& text)
+{
+    io::writeFileAtomically(path, [&](std::ostream& out) { out << text; });
+}
 
 /// A frozen FAB shape as a plain Shape, for writing it as a level set.
 class FrozenShape final : public Shape {
@@ -241,8 +229,107 @@ std::string formatProbeRows(int frame, const Simulation& sim, const std::vector<
     return rows;
 }
 
-/// The frame loop: frame 0, then each frame until the end or a stop request.
-void runFrames(const Scene& scene, const RunOptions& options, RunSummary& summary, int& lastFrame)
+/// Which frames a run computes and writes, as simulation frames (0: t = 0).
+struct FramePlan {
+    int offset = 0;       ///< file number of simulation frame 0 (output.frame_offset)
+    int firstWritten = 0; ///< frames before it are simulated but not written
+    int last = 0;
+    bool startGiven = false;
+};
+
+FramePlan planFrames(const Scene& scene, const RunOptions& options)
+{
+    FramePlan plan;
+    plan.offset = scene.output.frameOffset;
+    const std::string first = std::to_string(plan.offset);
+    plan.last = options.frames >= 0 ? options.frames : scene.frames;
+    if (options.endFrame) {
+        const int end = *options.endFrame;
+        if (options.frames >= 0)
+            throw InputError("--end-frame", "give --frames (how many frames) or --end-frame (the number of the last "
+                                            "frame), not both");
+        if (end < plan.offset)
+            throw InputError("--end-frame", std::to_string(end) + " comes before the shot's first frame " + first +
+                                                " (output.frame_offset); give --end-frame " + first + " or later");
+        plan.last = end - plan.offset;
+    }
+    if (options.startFrame) {
+        const int start = *options.startFrame;
+        if (start < plan.offset)
+            throw InputError("--start-frame", std::to_string(start) + " comes before the shot's first frame " + first +
+                                                  " (output.frame_offset); give --start-frame " + first + " or later");
+        if (start - plan.offset > plan.last)
+            throw InputError("--start-frame", std::to_string(start) + " is after the last frame, " +
+                                                  std::to_string(plan.offset + plan.last) +
+                                                  "; give a start at or before it, or a later --end-frame");
+        plan.firstWritten = start - plan.offset;
+        plan.startGiven = true;
+    }
+    return plan;
+}
+
+/// The newest checkpoint `plan` can continue from: before its first written frame when a start
+/// was given, not after its last frame. Unreadable ones are skipped (with a warning) for an
+/// earlier one; none, or a changed scene, is an InputError.
+Checkpoint findCheckpoint(const fs::path& dir, const Scene& scene, const nlohmann::json& hashed, const FramePlan& plan,
+                          const RunOptions& options)
+{
+    const auto found = listCheckpoints(dir);
+    const std::string every = std::to_string(scene.output.checkpointEvery);
+    if (found.empty())
+        throw InputError("--resume", (dir / "checkpoint").string() + " holds no checkpoint " +
+                                         (scene.output.checkpointEvery == 0
+                                              ? "(the scene's output.checkpoint_every is 0, so none are written)"
+                                              : "(one is written every " + every +
+                                                    " frame(s) (output.checkpoint_every) and when a run ends or is stopped)") +
+                                         "; run again without --resume, with --overwrite to start over");
+    std::string skipped;
+    for (const auto& [number, path] : found) {
+        const int frame = number - plan.offset;
+        if (frame > plan.last || (plan.startGiven && frame >= plan.firstWritten)) continue;
+        Checkpoint c;
+        try {
+            c = readCheckpoint(path);
+        } catch (const InputError& e) {
+            if (options.onWarning) options.onWarning(std::string(e.what()) + "; trying an earlier checkpoint");
+            skipped += std::string(skipped.empty() ? "" : "; ") + e.what();
+            continue;
+        }
+        if (c.sceneHash != sceneHash(hashed))
+            throw InputError("--resume", "the scene differs from the one " + path.string() + " was written with: " +
+                                             describeSceneChange(c.scene, hashed) +
+                                             "; resume with the scene as it was (OUT/scene.resolved.json holds it), or "
+                                             "start again with --overwrite");
+        if (c.outputFrame != number || c.frame != frame)
+            throw InputError(path.string(), "holds frame " + std::to_string(c.outputFrame) + ", not the " +
+                                                std::to_string(number) + " of its name; remove it, or start again with --overwrite");
+        return c;
+    }
+    std::string frames;
+    for (const auto& [number, path] : found) frames += (frames.empty() ? "" : ", ") + std::to_string(number);
+    if (!skipped.empty()) throw InputError("--resume", "no checkpoint could be read: " + skipped);
+    if (plan.startGiven)
+        throw InputError("--start-frame", "the checkpoints in " + (dir / "checkpoint").string() + " are at frame(s) " + frames +
+                                              ", none before --start-frame " +
+                                              std::to_string(plan.offset + plan.firstWritten) +
+                                              "; give a later --start-frame, or run without --resume to simulate from the start");
+    throw InputError("--end-frame", "the checkpoints in " + (dir / "checkpoint").string() + " are at frame(s) " + frames +
+                                        ", all after the last frame " + std::to_string(plan.offset + plan.last) +
+                                        "; give a later --end-frame (or --frames)");
+}
+
+/// Keep the newest two checkpoints (the previous one stays until the next is complete).
+void pruneCheckpoints(const fs::path& dir)
+{
+    const auto found = listCheckpoints(dir);
+    std::error_code ec;
+    for (size_t c = 2; c < found.size(); ++c) fs::remove(found[c].second, ec);
+}
+
+/// The frame loop: frame 0 (or the checkpoint's frame), then each frame until the end or a
+/// stop request; frames before the plan's first are simulated, not written.
+void runFrames(const Scene& scene, const RunOptions& options, const FramePlan& plan, std::optional<Checkpoint> resumed,
+               RunSummary& summary, int& lastFrame)
 {
     const fs::path& dir = options.outputDir;
     for (const char* sub : {"particles", "surface", "preview"}) io::ensureDirectory(dir / sub);
@@ -250,35 +337,57 @@ void runFrames(const Scene& scene, const RunOptions& options, RunSummary& summar
     io::writeFileAtomically(dir / "scene.resolved.json", [&](std::ostream& out) { out << scene.resolved.dump(2) << '\n'; });
 
     const Clock::time_point start = Clock::now();
+    const nlohmann::json hashed = checkpointScene(scene);
     Simulation sim = makeSimulation(scene);
-    const int frames = options.frames >= 0 ? options.frames : scene.frames;
-    LineLog stats(dir / "stats.jsonl");
-    LineLog probes(dir / "probes.csv", "frame,time,probe,x,y,z,height,reference_height\n");
+    RunTotals totals;
+    const bool withProbes = !scene.probes.empty();
     const auto stopped = [&] { return options.stopRequested && options.stopRequested->load(); };
     const auto aborted = [&] { return options.abortRequested && options.abortRequested->load(); };
     const auto finish = [&] {
         summary.particles = sim.particles().size();
+        summary.substeps = totals.substeps;
+        summary.times = totals.times;
+        summary.initialVolume = totals.initialVolume;
+        summary.finalVolume = totals.finalVolume;
         summary.wallSeconds = std::chrono::duration<double>(Clock::now() - start).count();
     };
-
-    sim.updateSurface();
-    summary.initialVolume = sim.simulatedVolume();
-    summary.finalVolume = summary.initialVolume;
     ParticleScratch scratch;
-    lastFrame = 0;
-    writeFrame(scene, sim, dir, 0, scratch, options.abortRequested);
-    stats.append(frameStats(0, sim, FrameReport{}, summary.initialVolume, 0.0).dump());
-    stats.flush();
-    if (!scene.probes.empty()) {
-        probes.append(formatProbeRows(0, sim, scene.probes));
-        probes.flush();
+    int first = 0; // the frame whose end the state is at
+    if (resumed) {
+        Checkpoint& c = *resumed;
+        first = c.frame;
+        summary.resumedFrom = c.outputFrame;
+        sim.restore(c.state, std::move(c.particles));
+        totals = std::move(c.totals);
+        // The frames after the checkpoint are computed again; the logs continue from its copies.
+        removeOutputsAfter(dir, c.outputFrame);
+        writeLog(dir / "stats.jsonl", totals.stats);
+        if (withProbes) writeLog(dir / "probes.csv", totals.probes);
+    } else {
+        totals.probes = "frame,time,probe,x,y,z,height,reference_height\n";
+        sim.updateSurface();
+        totals.initialVolume = totals.finalVolume = sim.simulatedVolume();
+        if (plan.firstWritten == 0) {
+            writeFrame(scene, sim, dir, plan.offset, scratch, options.abortRequested);
+            totals.stats += frameStats(plan.offset, sim, FrameReport{}, totals.initialVolume, 0.0).dump() + '\n';
+            writeLog(dir / "stats.jsonl", totals.stats);
+            if (withProbes) {
+                totals.probes += formatProbeRows(plan.offset, sim, scene.probes) + '\n';
+                writeLog(dir / "probes.csv", totals.probes);
+            }
+        }
     }
+    summary.framesWritten = lastFrame = first;
+    summary.lastFrame = plan.offset + first;
+    finish();
 
-    for (int frame = 1; frame <= frames; ++frame) {
+    const int every = scene.output.checkpointEvery;
+    for (int frame = first + 1; frame <= plan.last; ++frame) {
         if (stopped() || aborted()) {
             summary.interrupted = true;
             break;
         }
+        const int number = plan.offset + frame;
         lastFrame = frame;
         const Clock::time_point frameStart = Clock::now();
         int substep = 0;
@@ -287,31 +396,40 @@ void runFrames(const Scene& scene, const RunOptions& options, RunSummary& summar
             if (aborted()) throw RunAborted{};
             if (!options.onProgress) return;
             Progress p;
-            p.frame = frame;
-            p.frames = frames;
+            p.frame = number;
+            p.firstFrame = plan.offset + first + 1;
+            p.lastFrame = plan.offset + plan.last;
+            p.frames = plan.last - first;
             p.frameFraction = fraction;
             p.particles = sim.particles().size();
             p.elapsedSeconds = std::chrono::duration<double>(Clock::now() - start).count();
-            const double done = (frame - 1) + fraction;
-            p.etaSeconds = done > 0.05 ? p.elapsedSeconds * (frames - done) / done : -1.0;
+            const double done = (frame - first - 1) + fraction;
+            p.etaSeconds = done > 0.05 ? p.elapsedSeconds * (p.frames - done) / done : -1.0;
             p.substep = substep;
             options.onProgress(p);
         });
         // The step left the liquid phi of its start; outputs show the end of the frame.
         sim.updateSurface();
         const double volume = sim.simulatedVolume();
-        writeFrame(scene, sim, dir, frame, scratch, options.abortRequested);
-        const double wall = std::chrono::duration<double>(Clock::now() - frameStart).count();
-        stats.append(frameStats(frame, sim, report, volume, wall).dump());
-        stats.flush();
-        if (!scene.probes.empty()) {
-            probes.append(formatProbeRows(frame, sim, scene.probes));
-            probes.flush();
+        totals.substeps += report.substeps;
+        totals.times += report.times;
+        totals.finalVolume = volume;
+        if (frame >= plan.firstWritten) {
+            writeFrame(scene, sim, dir, number, scratch, options.abortRequested);
+            const double wall = std::chrono::duration<double>(Clock::now() - frameStart).count();
+            totals.stats += frameStats(number, sim, report, volume, wall).dump() + '\n';
+            writeLog(dir / "stats.jsonl", totals.stats);
+            if (withProbes) {
+                totals.probes += formatProbeRows(number, sim, scene.probes) + '\n';
+                writeLog(dir / "probes.csv", totals.probes);
+            }
+        }
+        if (every > 0 && (frame % every == 0 || frame == plan.last || stopped())) {
+            writeCheckpoint(checkpointPath(dir, number), sim, frame, number, hashed, totals);
+            pruneCheckpoints(dir);
         }
         summary.framesWritten = frame;
-        summary.substeps += report.substeps;
-        summary.times += report.times;
-        summary.finalVolume = volume;
+        summary.lastFrame = number;
         finish();
     }
     finish();
@@ -323,6 +441,8 @@ void writeSummary(const fs::path& dir, const RunSummary& summary)
     j["status"] = summary.status;
     j["reason"] = summary.reason;
     j["frames_written"] = summary.framesWritten;
+    j["last_frame"] = summary.lastFrame;
+    j["resumed_from"] = summary.resumedFrom >= 0 ? nlohmann::json(summary.resumedFrom) : nlohmann::json();
     j["interrupted"] = summary.interrupted;
     j["wall_seconds"] = summary.wallSeconds;
     j["substeps"] = summary.substeps;
@@ -337,28 +457,34 @@ void writeSummary(const fs::path& dir, const RunSummary& summary)
 
 RunSummary runScene(const Scene& scene, const RunOptions& options)
 {
-    prepareOutputFolder(options.outputDir, options.overwrite);
+    const FramePlan plan = planFrames(scene, options);
+    prepareOutputFolder(options.outputDir, options.overwrite, options.resume);
+    // Before anything is written: a resume that cannot start leaves the folder as it was.
+    std::optional<Checkpoint> resumed;
+    if (options.resume) resumed = findCheckpoint(options.outputDir, scene, checkpointScene(scene), plan, options);
     RunSummary summary;
     summary.outputDir = options.outputDir;
+    summary.lastFrame = plan.offset;
     int lastFrame = 0;
+    const auto number = [&](int frame) { return std::to_string(plan.offset + frame); };
     try {
-        runFrames(scene, options, summary, lastFrame);
+        runFrames(scene, options, plan, std::move(resumed), summary, lastFrame);
         if (options.abortRequested && options.abortRequested->load()) {
             summary.status = "aborted";
-            summary.reason = "stopped at once on a second request (Ctrl-C); frames 0 to " +
-                             std::to_string(summary.framesWritten) + " are complete";
+            summary.reason = "stopped at once on a second request (Ctrl-C); frames up to " + number(summary.framesWritten) +
+                             " are complete";
         } else if (summary.interrupted) {
             summary.status = "interrupted";
-            summary.reason = "stopped on request (Ctrl-C or SIGTERM) after frame " + std::to_string(summary.framesWritten);
+            summary.reason = "stopped on request (Ctrl-C or SIGTERM) after frame " + number(summary.framesWritten);
         }
     } catch (const RunAborted&) {
         summary.interrupted = true;
         summary.status = "aborted";
-        summary.reason = "stopped at once on a second request (Ctrl-C): frame " + std::to_string(lastFrame) +
-                         " was discarded, frames 0 to " + std::to_string(summary.framesWritten) + " are complete";
+        summary.reason = "stopped at once on a second request (Ctrl-C): frame " + number(lastFrame) +
+                         " was discarded, frames up to " + number(summary.framesWritten) + " are complete";
     } catch (const std::exception& e) {
         summary.status = "error";
-        summary.reason = std::string(e.what()) + " (during frame " + std::to_string(lastFrame) + "; frames before it are complete)";
+        summary.reason = std::string(e.what()) + " (during frame " + number(lastFrame) + "; frames before it are complete)";
         try {
             writeSummary(options.outputDir, summary);
         } catch (const std::exception&) {

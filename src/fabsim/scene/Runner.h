@@ -1,7 +1,7 @@
 /// @brief Running a scene to disk: frames, previews, stats.jsonl, probes.csv, summary.json.
 ///
-/// Output layout under the output folder (frame numbers zero-padded to 4 digits, frame 0 is the
-/// initial state):
+/// Output layout under the output folder (frame numbers zero-padded to 4 digits; frame 0 + the
+/// scene's output.frame_offset is the initial state):
 ///   scene.resolved.json              the scene with all defaults filled in
 ///   particles/particles.NNNN.vdb     VDB points, attributes P and v   (and .ply if asked)
 ///   surface/surface.NNNN.vdb         level set "surface"; surface.NNNN.obj its mesh
@@ -9,10 +9,12 @@
 ///   stats.jsonl                      one JSON object per frame
 ///   probes.csv                       frame,time,probe,x,y,z,height,reference_height
 ///   summary.json                     totals and per-stage timings
+///   checkpoint/checkpoint.NNNN.fabck the state at a frame, to resume from (the newest two kept)
 /// Every file is written under a temporary name, synced and renamed; the files of a frame are
 /// renamed together once all are written, and stats.jsonl gets the frame's line after that, so
 /// it lists exactly the complete frames. summary.json is written at the end of every run,
-/// also when it stops on request or on an error, with the reason.
+/// also when it stops on request or on an error, with the reason. With output.checkpoint_every
+/// = N > 0 a checkpoint follows every N-th frame, the last frame of the run and a stop on request.
 #pragma once
 
 #include "fabsim/scene/Scene.h"
@@ -20,11 +22,15 @@
 #include <atomic>
 #include <filesystem>
 #include <functional>
+#include <optional>
+#include <string>
 
 namespace fabsim::scene {
 
 struct Progress {
-    int frame = 0, frames = 0;     ///< frame being computed (1-based) and total
+    int frame = 0;                 ///< frame being computed, as numbered in file names
+    int firstFrame = 0, lastFrame = 0; ///< the first and last frame this run computes
+    int frames = 0;                ///< frames this run computes (lastFrame - firstFrame + 1)
     double frameFraction = 0.0;    ///< how far into the current frame
     int substep = 0;
     size_t particles = 0;
@@ -35,6 +41,17 @@ struct Progress {
 struct RunOptions {
     std::filesystem::path outputDir;
     int frames = -1;                               ///< overrides the scene's frame count when >= 0
+    /// First and last frame to write, as numbered in file names (simulation frame +
+    /// output.frame_offset; unset: all). Frames before `startFrame` are simulated from t = 0 (or
+    /// from a checkpoint, with `resume`) but not written. `endFrame` and `frames` exclude each other.
+    std::optional<int> startFrame, endFrame;
+    /// Continue the run in `outputDir` from its newest usable checkpoint (Checkpoint.h; before
+    /// `startFrame` when that is given): the frames after it are computed again and replace the
+    /// earlier run's, stats.jsonl and probes.csv continue from the checkpoint's copies. Throws
+    /// InputError when there is none, or when the scene differs from the checkpoint's.
+    bool resume = false;
+    /// Non-fatal news of the run (a corrupted checkpoint skipped for an earlier one).
+    std::function<void(const std::string&)> onWarning;
     std::function<void(const Progress&)> onProgress; ///< called after each substep
     const std::atomic<bool>* stopRequested = nullptr; ///< checked between frames
     /// Checked after every substep and file: the frame in progress is discarded and the run ends.
@@ -45,7 +62,9 @@ struct RunOptions {
 };
 
 struct RunSummary {
-    int framesWritten = 0;   ///< simulated frames (not counting frame 0)
+    int framesWritten = 0;   ///< the last complete simulation frame (frame 0 is t = 0)
+    int lastFrame = 0;       ///< the same as numbered in file names (+ output.frame_offset)
+    int resumedFrom = -1;    ///< the checkpoint's frame (file numbering) when resumed, else -1
     bool interrupted = false; ///< stopped on request (stopRequested or abortRequested)
     /// "complete", "interrupted" (after a whole frame), "aborted" (frame in progress discarded)
     /// or "error"; summary.json holds it with `reason`.

@@ -179,6 +179,8 @@ fab::Fab readFab(JsonObject o, const std::filesystem::path& baseDir, double dx, 
 void readOutput(JsonObject o, OutputSettings& out)
 {
     out.upAxis = readUpAxis(o, out.upAxis);
+    out.checkpointEvery = o.integer("checkpoint_every", out.checkpointEvery, Range::closed(0, 1000000));
+    out.frameOffset = o.integer("frame_offset", out.frameOffset, Range::closed(0, 1000000));
     {
         JsonObject particles = o.object("particles");
         out.particlesVdb = particles.boolean("vdb", out.particlesVdb);
@@ -320,6 +322,7 @@ Scene loadSceneFile(const std::filesystem::path& path, const SceneOverrides& ove
     // (a scene or "output" that is not an object is reported by the parser as it is).
     const bool canOverride = json.is_object() && (!json.contains("output") || json["output"].is_object());
     if (overrides.upAxis && canOverride) json["output"]["up_axis"] = std::string(io::upAxisName(*overrides.upAxis));
+    if (overrides.frameOffset && canOverride) json["output"]["frame_offset"] = *overrides.frameOffset;
     return parseScene(json, path.parent_path());
 }
 

@@ -48,6 +48,12 @@ struct OutputSettings {
     bool particleAttributes = true;
     bool surfaceVelocity = true; ///< the `vel` grid in the surface VDB
     bool objNormals = true;      ///< vertex normals in the OBJ
+    /// A checkpoint (scene/Checkpoint.h) after every N-th frame, the last frame of a run and a
+    /// stop on request; 0: none. CHECKPOINT_DEFAULT
+    int checkpointEvery = 1;
+    /// The number of simulation frame 0 in file names and stats (`output.frame_offset`), so frame
+    /// numbers match the animation's (e.g. 1001).
+    int frameOffset = 0;
 };
 
 struct Scene {
@@ -67,6 +73,7 @@ struct Scene {
 /// Command-line settings that replace the scene file's (they show in `Scene::resolved`).
 struct SceneOverrides {
     std::optional<io::UpAxis> upAxis; ///< `output.up_axis` (and so the default frame of input files)
+    std::optional<int> frameOffset;   ///< `output.frame_offset`
 };
 
 /// Read and validate a scene file. Throws InputError with the JSON path for any problem,

@@ -27,6 +27,18 @@ BoundaryList Simulation::solidsAt(double t) const
     return list;
 }
 
+void Simulation::restore(const SimulationState& state, Particles particles)
+{
+    if (particles.hasAffine() != mParticles.hasAffine())
+        throw InternalError("Simulation::restore: the particles' APIC matrices do not match the transfer scheme");
+    mParticles = std::move(particles);
+    mTime = state.time;
+    mStep = state.step;
+    mVolumePerParticle = state.volumePerParticle;
+    mVolumeErrorIntegral = state.volumeErrorIntegral;
+    mBoundaryRasterised = false;
+}
+
 size_t Simulation::addLiquid(const Shape& shape, const Vec3d& velocity)
 {
     return seeding::seedShape(mParticles, mParams.grid, shape, velocity, solidsAt(mTime), mParams.seeding, mTime);

@@ -84,6 +84,17 @@ struct FrameReport {
     StageTimes times;
 };
 
+/// What a step reads besides the particles and the scene: with them, enough to continue a run
+/// exactly (bit-identical at one thread; scene/Checkpoint.h stores it). Everything else a step
+/// uses is rebuilt each step from these (the grid, the cell sort, the Poisson system), or is a
+/// cache of pure functions of time (FAB shape and velocity frames, substep shapes).
+struct SimulationState {
+    double time = 0.0;                ///< s
+    uint64_t step = 0;                ///< substeps taken; keys the reseeding random numbers
+    double volumePerParticle = 0.0;   ///< volume control's target per particle (m^3; 0: not yet set)
+    double volumeErrorIntegral = 0.0; ///< volume control's integral term (s)
+};
+
 class Simulation {
 public:
     Simulation(SimulationParams params, std::vector<KinematicSolid> solids, std::vector<fab::Fab> fabs = {},
@@ -98,6 +109,12 @@ public:
     const std::vector<fab::Fab>& fabs() const { return mFabs; }
     double time() const { return mTime; }
     void setTime(double t) { mTime = t; }
+
+    SimulationState state() const { return {mTime, mStep, mVolumePerParticle, mVolumeErrorIntegral}; }
+    /// Continue from a stored state and its particles (in their stored order). The boundary is
+    /// rasterised afresh at the next step.
+    /// @note `updateSurface` is needed before any output, as after `advanceFrame`.
+    void restore(const SimulationState& state, Particles particles);
 
     /// Seed liquid inside `shape` (outside the solids at the current time).
     size_t addLiquid(const Shape& shape, const Vec3d& velocity);
