@@ -134,7 +134,8 @@ strip_timing() { sed 's/"stage_seconds":{[^}]*}//; s/"wall_seconds":[0-9.e+-]*//
 # Outputs are whole or absent: a write that fails (here: a file-size limit, like a full disk) exits
 # with 3, leaves no temporary and no file of the failed frame, and summary.json says why. At
 # 32^3 the limit (1850 KiB) first stops the OBJ of frame 12, after its particles and surface VDB.
-sed 's/"resolution": 48/"resolution": 32/; s/"frames": 40/"frames": 30/' "$src/examples/dam_break.json" > "$work/grow.json"
+sed 's/"resolution": 48/"resolution": 32/; s/"frames": 40/"frames": 30/; s/"output": {/"output": { "checkpoint_every": 0,/' \
+  "$src/examples/dam_break.json" > "$work/grow.json"
 (ulimit -f 1850; exec "$fabsim" run "$work/grow.json" --out "$work/full" --threads 1 -q > /dev/null 2> "$work/err")
 code=$?
 [ $code -eq 3 ] || fail "a failed write exit code $code: $(cat "$work/err")"
@@ -207,4 +208,73 @@ for p in particles/particles.$n.vdb surface/surface.$n.vdb surface/surface.$n.ob
   [ ! -e "$work/twice/$p" ] || fail "half a frame after a second SIGINT: $p"
 done
 if find "$work/twice" -name '.*tmp*' | grep -q .; then fail "temporary files left after a second SIGINT"; fi
+# Checkpoints and --resume: a run killed with SIGKILL in the middle of a frame (after its
+# checkpoint of frame 3) and resumed writes the same frames, stats and probes, byte for byte, as
+# an uninterrupted run (PLY and OBJ: the VDB writer puts a random UUID in every file).
+cat > "$work/ckpt.json" <<'JSON'
+{"version": 1, "domain": {"min": [0,0,0], "max": [1,1,1], "resolution": 16}, "time": {"frames": 10},
+ "liquid": [{"shape": {"type": "box", "min": [0,0,0], "max": [0.4,1,0.6]}}],
+ "probes": [{"name": "near_wall", "position": [0.05, 0.5, 0.01]}],
+ "output": {"checkpoint_every": 3, "particles": {"vdb": false, "ply": true}, "surface": {"vdb": false},
+            "preview": {"enabled": false}}}
+JSON
+"$fabsim" run "$work/ckpt.json" --out "$work/whole" --threads 1 -q > /dev/null 2>&1 || fail "checkpoint scene run"
+"$fabsim" run "$work/ckpt.json" --out "$work/killed" --threads 1 -q > /dev/null 2>&1 &
+pid=$!
+for _ in $(seq 1 1200); do [ -f "$work/killed/checkpoint/checkpoint.0003.fabck" ] && break; sleep 0.05; done
+sleep 0.15
+kill -KILL $pid
+wait $pid 2> /dev/null
+[ -f "$work/killed/checkpoint/checkpoint.0003.fabck" ] || fail "no checkpoint of frame 3 before the SIGKILL"
+[ ! -f "$work/killed/summary.json" ] || fail "the run ended before the SIGKILL (make it longer)"
+killed_after=$(($(wc -l < "$work/killed/stats.jsonl") - 1))
+"$fabsim" run "$work/ckpt.json" --out "$work/killed" --resume --threads 1 > "$work/run.log" 2> "$work/err" ||
+  fail "--resume after a SIGKILL: $(cat "$work/err")"
+grep -q "resumed:  from the checkpoint of frame [36]" "$work/run.log" || fail "no resume message: $(cat "$work/run.log")"
+[ "$(strip_timing "$work/whole/stats.jsonl")" = "$(strip_timing "$work/killed/stats.jsonl")" ] ||
+  fail "stats.jsonl of the resumed run differs from the uninterrupted run's"
+cmp -s "$work/whole/probes.csv" "$work/killed/probes.csv" || fail "probes.csv of the resumed run differs"
+for f in $(seq 0 10); do
+  n=$(printf "%04d" "$f")
+  for p in particles/particles.$n.ply surface/surface.$n.obj; do
+    cmp -s "$work/whole/$p" "$work/killed/$p" || fail "resumed $p differs from the uninterrupted run's (killed after frame $killed_after)"
+  done
+done
+[ ! -e "$work/killed/particles/particles.0011.ply" ] || fail "a frame beyond the run"
+if find "$work/killed" -name '.*tmp*' | grep -q .; then fail "temporaries left after a resume"; fi
+[ "$(ls "$work/killed/checkpoint" | wc -l)" -eq 2 ] || fail "not two checkpoints kept: $(ls "$work/killed/checkpoint")"
+
+# A checkpoint the disk refuses (1.1 MB at 16^3, over an 800 KiB file-size limit; the frame's
+# files are smaller) ends the run with exit 3 after that frame (3), which stats.jsonl lists.
+(ulimit -f 800; exec "$fabsim" run "$work/ckpt.json" --out "$work/ckfull" --threads 1 -q > /dev/null 2> "$work/err")
+code=$?
+[ $code -eq 3 ] || fail "a failed checkpoint write exit code $code: $(cat "$work/err")"
+grep -q "I/O error: writing .*/checkpoint/checkpoint.0003.fabck failed" "$work/err" || fail "failed checkpoint message: $(cat "$work/err")"
+[ "$(wc -l < "$work/ckfull/stats.jsonl")" -eq 4 ] || fail "stats.jsonl after a failed checkpoint: $(wc -l < "$work/ckfull/stats.jsonl") lines"
+[ -s "$work/ckfull/particles/particles.0003.ply" ] || fail "frame 3 is incomplete after its checkpoint failed"
+if find "$work/ckfull" -name '.*tmp*' | grep -q .; then fail "a failed checkpoint left a temporary"; fi
+
+# Frame ranges and the frame offset: files numbered as the animation's frames; bad values exit 2.
+"$fabsim" run "$work/ckpt.json" --out "$work/range" --frame-offset 1001 --start-frame 1003 --end-frame 1004 -q \
+  > /dev/null 2>&1 || fail "a frame range run"
+[ "$(ls "$work/range/particles")" = "$(printf 'particles.1003.ply\nparticles.1004.ply')" ] ||
+  fail "frame range files: $(ls "$work/range/particles")"
+cmp -s "$work/whole/particles/particles.0003.ply" "$work/range/particles/particles.1004.ply" ||
+  fail "frame 1004 (offset 1001) is not the run's frame 3"
+expect_usage_error "--resume: $work/fresh holds no run to resume" run "$work/ckpt.json" --out "$work/fresh" --resume
+expect_usage_error "--resume: give --resume" run "$work/ckpt.json" --out "$work/whole" --resume --overwrite
+expect_usage_error "--start-frame: 5 is after the last frame, 3; give a start at or before it" \
+  run "$work/ckpt.json" --out "$work/fresh" --start-frame 5 --end-frame 3
+expect_usage_error "--end-frame: give --frames (how many frames) or --end-frame" \
+  run "$work/ckpt.json" --out "$work/fresh" --frames 3 --end-frame 4
+expect_usage_error "--start-frame: 1000 comes before the shot's first frame 1001 (output.frame_offset)" \
+  run "$work/ckpt.json" --out "$work/fresh" --frame-offset 1001 --start-frame 1000
+expect_usage_error '--start-frame: expected a whole number from 0 to 2000000, got "ten"' \
+  run "$work/ckpt.json" --out "$work/fresh" --start-frame ten
+expect_usage_error "--frame-offset: must be from 0 to 1000000, got -1" run "$work/ckpt.json" --out "$work/fresh" --frame-offset=-1
+[ ! -e "$work/fresh" ] || fail "a refused frame range or resume created the output folder"
+sed 's/"solver": {/"solver": {"cfl": 0.5, /; s/"time": {/"solver": {"cfl": 0.5}, "time": {/' "$work/ckpt.json" > "$work/changed.json"
+expect_usage_error "--resume: the scene differs from the one" run "$work/changed.json" --out "$work/whole" --resume
+grep -qF "solver.cfl: 1.0 in the checkpoint, 0.5 now" "$work/err" || fail "changed-scene message: $(cat "$work/err")"
+
 echo "cli end-to-end: ok (stopped cleanly after frame $last; at once after frame $((lines - 1)))"

@@ -318,12 +318,19 @@ Checkpoint findCheckpoint(const fs::path& dir, const Scene& scene, const nlohman
                                         "; give a later --end-frame (or --frames)");
 }
 
-/// Keep the newest two checkpoints (the previous one stays until the next is complete).
-void pruneCheckpoints(const fs::path& dir)
+/// Write the checkpoint of a frame, keep the newest two, and count its cost in the summary.
+void saveCheckpoint(const fs::path& dir, const Simulation& sim, int frame, int number, const nlohmann::json& hashed,
+                    const RunTotals& totals, RunSummary& summary)
 {
+    const Clock::time_point start = Clock::now();
+    const fs::path file = checkpointPath(dir, number);
+    writeCheckpoint(file, sim, frame, number, hashed, totals);
     const auto found = listCheckpoints(dir);
     std::error_code ec;
     for (size_t c = 2; c < found.size(); ++c) fs::remove(found[c].second, ec);
+    summary.checkpointSeconds += std::chrono::duration<double>(Clock::now() - start).count();
+    ++summary.checkpoints;
+    summary.checkpointBytes = fs::file_size(file, ec);
 }
 
 /// The frame loop: frame 0 (or the checkpoint's frame), then each frame until the end or a
@@ -414,20 +421,30 @@ void runFrames(const Scene& scene, const RunOptions& options, const FramePlan& p
         totals.substeps += report.substeps;
         totals.times += report.times;
         totals.finalVolume = volume;
-        if (frame >= plan.firstWritten) {
+        const bool written = frame >= plan.firstWritten;
+        if (written) {
             writeFrame(scene, sim, dir, number, scratch, options.abortRequested);
             const double wall = std::chrono::duration<double>(Clock::now() - frameStart).count();
             totals.stats += frameStats(number, sim, report, volume, wall).dump() + '\n';
+            if (withProbes) totals.probes += formatProbeRows(number, sim, scene.probes) + '\n';
+        }
+        // The checkpoint before the frame's log lines: once stats.jsonl lists a frame, the work
+        // left before the next frame starts is a few small files (a stop request lands in a frame).
+        const auto writeLogs = [&] {
+            if (!written) return;
             writeLog(dir / "stats.jsonl", totals.stats);
-            if (withProbes) {
-                totals.probes += formatProbeRows(number, sim, scene.probes) + '\n';
-                writeLog(dir / "probes.csv", totals.probes);
-            }
+            if (withProbes) writeLog(dir / "probes.csv", totals.probes);
+        };
+        try {
+            if (every > 0 && (frame % every == 0 || frame == plan.last || stopped()))
+                saveCheckpoint(dir, sim, frame, number, hashed, totals, summary);
+        } catch (const std::exception&) {
+            writeLogs(); // the frame's files are complete; only its checkpoint failed
+            summary.framesWritten = frame;
+            summary.lastFrame = number;
+            throw;
         }
-        if (every > 0 && (frame % every == 0 || frame == plan.last || stopped())) {
-            writeCheckpoint(checkpointPath(dir, number), sim, frame, number, hashed, totals);
-            pruneCheckpoints(dir);
-        }
+        writeLogs();
         summary.framesWritten = frame;
         summary.lastFrame = number;
         finish();
@@ -450,6 +467,9 @@ void writeSummary(const fs::path& dir, const RunSummary& summary)
     j["initial_liquid_volume"] = summary.initialVolume;
     j["final_liquid_volume"] = summary.finalVolume;
     j["stage_seconds"] = stageSeconds(summary.times);
+    j["checkpoints"] = {{"written", summary.checkpoints},
+                        {"seconds", summary.checkpointSeconds},
+                        {"last_bytes", summary.checkpointBytes}};
     io::writeFileAtomically(dir / "summary.json", [&](std::ostream& out) { out << j.dump(2) << '\n'; });
 }
 

@@ -75,6 +75,9 @@ struct RunSummary {
     size_t particles = 0;
     double initialVolume = 0, finalVolume = 0;
     StageTimes times;
+    int checkpoints = 0;             ///< checkpoints written by this run
+    double checkpointSeconds = 0.0;  ///< writing them (wall clock, fsync included)
+    uint64_t checkpointBytes = 0;    ///< size of the last one
     std::filesystem::path outputDir;
 };
 

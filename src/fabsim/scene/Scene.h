@@ -49,7 +49,8 @@ struct OutputSettings {
     bool surfaceVelocity = true; ///< the `vel` grid in the surface VDB
     bool objNormals = true;      ///< vertex normals in the OBJ
     /// A checkpoint (scene/Checkpoint.h) after every N-th frame, the last frame of a run and a
-    /// stop on request; 0: none. CHECKPOINT_DEFAULT
+    /// stop on request; 0: none. Every frame by default: one costs about 3% of a frame of the 48^3
+    /// and 64^3 dam break (30 and 70 MB; bench/RESULTS.md, issue #10).
     int checkpointEvery = 1;
     /// The number of simulation frame 0 in file names and stats (`output.frame_offset`), so frame
     /// numbers match the animation's (e.g. 1001).
