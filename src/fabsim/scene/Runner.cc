@@ -333,6 +333,38 @@ void saveCheckpoint(const fs::path& dir, const Simulation& sim, int frame, int n
     summary.checkpointBytes = fs::file_size(file, ec);
 }
 
+/// The state the frame loop starts from: the checkpoint's (its logs rewritten, later files
+/// removed), or t = 0 with frame 0 written when the plan starts there. Returns its frame.
+int startRun(const Scene& scene, const RunOptions& options, const FramePlan& plan, std::optional<Checkpoint>& resumed,
+             Simulation& sim, RunTotals& totals, ParticleScratch& scratch, RunSummary& summary)
+{
+    const fs::path& dir = options.outputDir;
+    const bool withProbes = !scene.probes.empty();
+    if (resumed) {
+        Checkpoint& c = *resumed;
+        summary.resumedFrom = c.outputFrame;
+        sim.restore(c.state, std::move(c.particles));
+        totals = std::move(c.totals);
+        // The frames after the checkpoint are computed again; the logs continue from its copies.
+        removeOutputsAfter(dir, c.outputFrame);
+        writeLog(dir / "stats.jsonl", totals.stats);
+        if (withProbes) writeLog(dir / "probes.csv", totals.probes);
+        return c.frame;
+    }
+    totals.probes = "frame,time,probe,x,y,z,height,reference_height\n";
+    sim.updateSurface();
+    totals.initialVolume = totals.finalVolume = sim.simulatedVolume();
+    if (plan.firstWritten > 0) return 0;
+    writeFrame(scene, sim, dir, plan.offset, scratch, options.abortRequested);
+    totals.stats += frameStats(plan.offset, sim, FrameReport{}, totals.initialVolume, 0.0).dump() + '\n';
+    writeLog(dir / "stats.jsonl", totals.stats);
+    if (withProbes) {
+        totals.probes += formatProbeRows(plan.offset, sim, scene.probes) + '\n';
+        writeLog(dir / "probes.csv", totals.probes);
+    }
+    return 0;
+}
+
 /// The frame loop: frame 0 (or the checkpoint's frame), then each frame until the end or a
 /// stop request; frames before the plan's first are simulated, not written.
 void runFrames(const Scene& scene, const RunOptions& options, const FramePlan& plan, std::optional<Checkpoint> resumed,
@@ -359,31 +391,7 @@ void runFrames(const Scene& scene, const RunOptions& options, const FramePlan& p
         summary.wallSeconds = std::chrono::duration<double>(Clock::now() - start).count();
     };
     ParticleScratch scratch;
-    int first = 0; // the frame whose end the state is at
-    if (resumed) {
-        Checkpoint& c = *resumed;
-        first = c.frame;
-        summary.resumedFrom = c.outputFrame;
-        sim.restore(c.state, std::move(c.particles));
-        totals = std::move(c.totals);
-        // The frames after the checkpoint are computed again; the logs continue from its copies.
-        removeOutputsAfter(dir, c.outputFrame);
-        writeLog(dir / "stats.jsonl", totals.stats);
-        if (withProbes) writeLog(dir / "probes.csv", totals.probes);
-    } else {
-        totals.probes = "frame,time,probe,x,y,z,height,reference_height\n";
-        sim.updateSurface();
-        totals.initialVolume = totals.finalVolume = sim.simulatedVolume();
-        if (plan.firstWritten == 0) {
-            writeFrame(scene, sim, dir, plan.offset, scratch, options.abortRequested);
-            totals.stats += frameStats(plan.offset, sim, FrameReport{}, totals.initialVolume, 0.0).dump() + '\n';
-            writeLog(dir / "stats.jsonl", totals.stats);
-            if (withProbes) {
-                totals.probes += formatProbeRows(plan.offset, sim, scene.probes) + '\n';
-                writeLog(dir / "probes.csv", totals.probes);
-            }
-        }
-    }
+    const int first = startRun(scene, options, plan, resumed, sim, totals, scratch, summary);
     summary.framesWritten = lastFrame = first;
     summary.lastFrame = plan.offset + first;
     finish();
