@@ -324,3 +324,33 @@ TEST(FrameRange, BadRangesNameTheFlagAndTheFix)
     j["output"]["frame_offset"] = -1;
     EXPECT_THROW(parse(j), InputError);
 }
+
+TEST(FrameRange, ResumeWithAStartFrameContinuesFromACheckpointBeforeIt)
+{
+    // Checkpoints of frames 4 and 6 kept; --resume --start-frame 6 --end-frame 8 takes the one
+    // of frame 4, simulates frame 5 again without writing it, and writes 6 to 8 as a whole run.
+    const tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+    const scene::Scene s = parse(coarseJson("dam_break.json", 12, 2));
+    const fs::path whole = freshDir("start_whole"), pieces = freshDir("start_pieces");
+    run(s, whole, 8);
+    run(s, pieces, 6);
+    scene::RunOptions options;
+    options.outputDir = pieces;
+    options.resume = true;
+    options.startFrame = 6;
+    options.endFrame = 8;
+    EXPECT_EQ(scene::runScene(s, options).resumedFrom, 4);
+    for (int f = 6; f <= 8; ++f) {
+        const std::string file = frameFile("particles", f, "ply");
+        EXPECT_TRUE(readBytes(whole / file) == readBytes(pieces / file)) << file;
+    }
+    EXPECT_FALSE(fs::exists(pieces / frameFile("particles", 5, "ply"))) << "frame 5 was recomputed, not written";
+    std::vector<std::string> expected = statsWithoutTimes(whole);
+    expected.erase(expected.begin() + 5);
+    EXPECT_EQ(statsWithoutTimes(pieces), expected);
+    // No checkpoint before the start: refused, naming the checkpoints there.
+    options.startFrame = 1;
+    const std::string e = inputError([&] { scene::runScene(s, options); });
+    EXPECT_NE(e.find("--start-frame: the checkpoints in"), std::string::npos) << e;
+    EXPECT_NE(e.find("none before --start-frame 1"), std::string::npos) << e;
+}
