@@ -49,6 +49,7 @@ target_link_libraries(fabsim_fab PUBLIC fabsim_core PRIVATE fabsim_warnings)
 
 # Waves and oceans; implements the fab interfaces (docs/ocean.md). The only place for FFTW later.
 add_library(fabsim_ocean
+  src/fabsim/ocean/OceanMap.cc
   src/fabsim/ocean/WaveTrain.cc
   src/fabsim/ocean/WaveFab.cc)
 target_link_libraries(fabsim_ocean PUBLIC fabsim_core fabsim_fab PRIVATE fabsim_warnings)

@@ -2,6 +2,7 @@
 /// O8, O10, O14), off the grid axes and in finite depth.
 #include "fabsim/core/Error.h"
 #include "fabsim/ocean/WaveFab.h"
+#include "fabsim/ocean/WaveTrain.h"
 
 #include <gtest/gtest.h>
 

@@ -10,6 +10,7 @@
 #pragma once
 
 #include "fabsim/ocean/WaveFab.h"
+#include "fabsim/ocean/WaveTrain.h"
 #include "fabsim/solver/Simulation.h"
 
 #include <cmath>
@@ -20,17 +21,17 @@ namespace fabsim::testscenes {
 /// The Fig. 9b mistake of carrying the surface velocity down to every depth (no e^{kh}).
 class SurfaceOnlyWaveMaterial final : public fab::MaterialVelocity {
 public:
-    explicit SurfaceOnlyWaveMaterial(ocean::WaveTrainPtr train) : mTrain(std::move(train)) {}
+    explicit SurfaceOnlyWaveMaterial(ocean::OceanMapPtr ocean) : mOcean(std::move(ocean)) {}
     Vec3d velocity(const Vec3d& x, double t) const override
     {
-        Vec3d l = mTrain->label(x, t).label;
+        Vec3d l = mOcean->label(x, t).label;
         l[2] = 0.0;
-        return mTrain->velocity(l, t);
+        return mOcean->velocity(l, t);
     }
-    double maxSpeed(const Aabb&, double) const override { return mTrain->maxSpeed(0.0); }
+    double maxSpeed(const Aabb&, double) const override { return mOcean->maxSpeed(0.0); }
 
 private:
-    ocean::WaveTrainPtr mTrain;
+    ocean::OceanMapPtr mOcean;
 };
 
 /// The Fig. 9b mistake of a FAB made from the ocean *surface* alone: the water below the
@@ -39,33 +40,33 @@ private:
 /// instead of the material's orbital velocity.
 class HeightFieldWaveShape final : public fab::FabShape {
 public:
-    HeightFieldWaveShape(ocean::WaveTrainPtr train, double x0, double x1) : mTrain(std::move(train)), mX0(x0), mX1(x1) {}
+    HeightFieldWaveShape(ocean::OceanMapPtr ocean, double x0, double x1) : mOcean(std::move(ocean)), mX0(x0), mX1(x1) {}
     fab::BoundaryPtr at(double t) const override { return std::make_shared<Frozen>(*this, t); }
     Vec3d velocity(const Vec3d& x, double t) const override
     {
         const double dt = 1e-4;
-        return {0.0, 0.0, (mTrain->surfaceHeight(x[0], x[1], t + dt) - mTrain->surfaceHeight(x[0], x[1], t - dt)) / (2 * dt)};
+        return {0.0, 0.0, (mOcean->surfaceHeight(x[0], x[1], t + dt) - mOcean->surfaceHeight(x[0], x[1], t - dt)) / (2 * dt)};
     }
     bool isStatic() const override { return false; }
-    double maxSpeed(double, double, const Aabb&) const override { return mTrain->maxSpeed(0.0); }
+    double maxSpeed(double, double, const Aabb&) const override { return mOcean->maxSpeed(0.0); }
 
 private:
     struct Frozen final : BoundaryField {
         Frozen(const HeightFieldWaveShape& s, double t) : shape(s), time(t) {}
         double signedDistance(const Vec3d& x) const override
         {
-            const double below = x[2] - shape.mTrain->surfaceHeight(x[0], x[1], time);
+            const double below = x[2] - shape.mOcean->surfaceHeight(x[0], x[1], time);
             const double window = std::min(x[0] - shape.mX0, shape.mX1 - x[0]); // > 0 inside the window box
             return std::max(below, window);
         }
         Vec3d velocity(const Vec3d& x) const override { return shape.velocity(x, time); }
         Aabb bounds() const override { return Aabb::infinite(); }
-        double maxSpeed(const Aabb&) const override { return shape.mTrain->maxSpeed(0.0); }
+        double maxSpeed(const Aabb&) const override { return shape.mOcean->maxSpeed(0.0); }
         bool closesCells() const override { return true; }
         const HeightFieldWaveShape& shape;
         double time;
     };
-    ocean::WaveTrainPtr mTrain;
+    ocean::OceanMapPtr mOcean;
     double mX0, mX1;
 };
 

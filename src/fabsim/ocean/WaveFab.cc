@@ -9,34 +9,34 @@ namespace {
 
 /// The label of x with h clamped to the water (h <= 0): above the surface the material is the
 /// surface's (e^{kh} would amplify short waves there, ocean-waves P9).
-Vec3d waterLabel(const WaveTrain& train, const Vec3d& x, double t)
+Vec3d waterLabel(const OceanMap& ocean, const Vec3d& x, double t)
 {
-    const WaveTrain::Inversion r = train.label(x, t);
+    const OceanMap::Inversion r = ocean.label(x, t);
     Vec3d l = r.converged ? r.label : x;
     l[2] = std::min(l[2], 0.0);
     return l;
 }
 
 /// Material speed bound: labels in the water only, h <= min(0, top of region + sum a).
-double speedBound(const WaveTrain& train, const Aabb& region)
+double speedBound(const OceanMap& ocean, const Aabb& region)
 {
-    return train.maxSpeed(std::min(0.0, region.max[2] + train.amplitudeSum()));
+    return ocean.maxSpeed(std::min(0.0, region.max[2] + ocean.displacementBound()));
 }
 
 class WaveMaterial final : public fab::MaterialVelocity {
 public:
-    explicit WaveMaterial(WaveTrainPtr train) : mTrain(std::move(train)) {}
-    Vec3d velocity(const Vec3d& x, double t) const override { return mTrain->velocity(waterLabel(*mTrain, x, t), t); }
+    explicit WaveMaterial(OceanMapPtr ocean) : mOcean(std::move(ocean)) {}
+    Vec3d velocity(const Vec3d& x, double t) const override { return mOcean->velocity(waterLabel(*mOcean, x, t), t); }
     /// Analytic: d v / d x = (d v / d l) J^{-1} (one inversion instead of six velocity samples).
     Mat3d gradient(const Vec3d& x, double t, double h) const override
     {
-        const WaveTrain::Inversion r = mTrain->label(x, t);
+        const OceanMap::Inversion r = mOcean->label(x, t);
         const double det = determinant(r.jacobian);
         if (!r.converged || !(det > 1e-9)) return MaterialVelocity::gradient(x, t, h);
         Vec3d l = r.label;
         const bool above = l[2] > 0.0; // the surface's velocity continues upward: no h dependence
         l[2] = std::min(l[2], 0.0);
-        Mat3d vl = mTrain->velocityJacobian(l, t);
+        Mat3d vl = mOcean->velocityJacobian(l, t);
         if (above)
             for (int i = 0; i < 3; ++i) vl.m[i][2] = 0.0;
         // Row i of G solves J^T g_i = (row i of d v / d l).
@@ -47,94 +47,92 @@ public:
     }
     Vec3d displacement(const Vec3d& x, double t) const override
     {
-        return x - mTrain->position(mTrain->label(x, t).label, 0.0);
+        return x - mOcean->position(mOcean->label(x, t).label, 0.0);
     }
-    double maxSpeed(const Aabb& region, double) const override { return speedBound(*mTrain, region); }
+    double maxSpeed(const Aabb& region, double) const override { return speedBound(*mOcean, region); }
 
 private:
-    WaveTrainPtr mTrain;
+    OceanMapPtr mOcean;
 };
 
 /// Velocity of the shape point at x: the material's, plus the label motion mapped by J.
-Vec3d shapeVelocity(const WaveTrain& train, const Vec3d& x, double t, const Vec3d& labelVelocity)
+Vec3d shapeVelocity(const OceanMap& ocean, const Vec3d& x, double t, const Vec3d& labelVelocity)
 {
-    const Vec3d l = waterLabel(train, x, t);
-    Vec3d v = train.velocity(l, t);
-    if (labelVelocity != Vec3d(0.0)) v += train.jacobian(l, t) * labelVelocity;
+    const Vec3d l = waterLabel(ocean, x, t);
+    Vec3d v = ocean.velocity(l, t);
+    if (labelVelocity != Vec3d(0.0)) v += ocean.jacobian(l, t) * labelVelocity;
     return v;
 }
 
-/// |J V| <= (1 + sum k a) |V| for labels in the water.
-double shapeSpeedBound(const WaveTrain& train, const Aabb& region, const Vec3d& labelVelocity)
+/// |J V| <= (1 + slope bound) |V| for labels in the water (sum k a for a wave train).
+double shapeSpeedBound(const OceanMap& ocean, const Aabb& region, const Vec3d& labelVelocity)
 {
-    double ka = 0;
-    for (size_t i = 0; i < train.size(); ++i) ka += train.wavenumber(i) * train.wave(i).amplitude;
-    return speedBound(train, region) + (1.0 + ka) * length(labelVelocity);
+    return speedBound(ocean, region) + (1.0 + ocean.slopeBound()) * length(labelVelocity);
 }
 
 /// The deformed shape frozen at t; its velocity is the shape's (the material's for a label-static shape).
 class WaveBoundary final : public BoundaryField {
 public:
-    WaveBoundary(WaveTrainPtr train, ShapePtr labelShape, double t, const Vec3d& labelVelocity)
-        : mShape(train, std::move(labelShape), t, labelVelocity * t), mTrain(train), mLabelVelocity(labelVelocity)
+    WaveBoundary(OceanMapPtr ocean, ShapePtr labelShape, double t, const Vec3d& labelVelocity)
+        : mShape(ocean, std::move(labelShape), t, labelVelocity * t), mOcean(ocean), mLabelVelocity(labelVelocity)
     {
     }
     double signedDistance(const Vec3d& x) const override { return mShape.signedDistance(x); }
-    Vec3d velocity(const Vec3d& x) const override { return shapeVelocity(*mTrain, x, mShape.time(), mLabelVelocity); }
+    Vec3d velocity(const Vec3d& x) const override { return shapeVelocity(*mOcean, x, mShape.time(), mLabelVelocity); }
     Aabb bounds() const override { return mShape.bounds(); }
-    double maxSpeed(const Aabb& region) const override { return shapeSpeedBound(*mTrain, region, mLabelVelocity); }
+    double maxSpeed(const Aabb& region) const override { return shapeSpeedBound(*mOcean, region, mLabelVelocity); }
 
 private:
     DeformedShape mShape;
-    WaveTrainPtr mTrain;
+    OceanMapPtr mOcean;
     Vec3d mLabelVelocity;
 };
 
 class WaveFabShape final : public fab::FabShape {
 public:
-    WaveFabShape(WaveTrainPtr train, ShapePtr labelShape, const Vec3d& labelVelocity)
-        : mTrain(std::move(train)), mLabelShape(std::move(labelShape)), mLabelVelocity(labelVelocity)
+    WaveFabShape(OceanMapPtr ocean, ShapePtr labelShape, const Vec3d& labelVelocity)
+        : mOcean(std::move(ocean)), mLabelShape(std::move(labelShape)), mLabelVelocity(labelVelocity)
     {
     }
-    fab::BoundaryPtr at(double t) const override { return std::make_shared<WaveBoundary>(mTrain, mLabelShape, t, mLabelVelocity); }
-    Vec3d velocity(const Vec3d& x, double t) const override { return shapeVelocity(*mTrain, x, t, mLabelVelocity); }
-    bool isStatic() const override { return mTrain->size() == 0 && mLabelVelocity == Vec3d(0.0); }
+    fab::BoundaryPtr at(double t) const override { return std::make_shared<WaveBoundary>(mOcean, mLabelShape, t, mLabelVelocity); }
+    Vec3d velocity(const Vec3d& x, double t) const override { return shapeVelocity(*mOcean, x, t, mLabelVelocity); }
+    bool isStatic() const override { return mOcean->isStill() && mLabelVelocity == Vec3d(0.0); }
     double maxSpeed(double, double, const Aabb& region) const override
     {
-        return shapeSpeedBound(*mTrain, region, mLabelVelocity);
+        return shapeSpeedBound(*mOcean, region, mLabelVelocity);
     }
 
 private:
-    WaveTrainPtr mTrain;
+    OceanMapPtr mOcean;
     ShapePtr mLabelShape;
     Vec3d mLabelVelocity;
 };
 
 } // namespace
 
-fab::MaterialVelocityPtr makeWaveMaterial(WaveTrainPtr train) { return std::make_shared<WaveMaterial>(std::move(train)); }
+fab::MaterialVelocityPtr makeWaveMaterial(OceanMapPtr ocean) { return std::make_shared<WaveMaterial>(std::move(ocean)); }
 
-DeformedShape::DeformedShape(WaveTrainPtr train, ShapePtr labelShape, double t, const Vec3d& labelShift)
-    : mTrain(std::move(train)), mLabelShape(std::move(labelShape)), mTime(t), mShift(labelShift)
+DeformedShape::DeformedShape(OceanMapPtr ocean, ShapePtr labelShape, double t, const Vec3d& labelShift)
+    : mOcean(std::move(ocean)), mLabelShape(std::move(labelShape)), mTime(t), mShift(labelShift)
 {
 }
 
 Vec3d DeformedShape::labelOf(const Vec3d& x) const
 {
-    const WaveTrain::Inversion r = mTrain->label(x, mTime);
+    const OceanMap::Inversion r = mOcean->label(x, mTime);
     return r.converged ? r.label : Vec3d(x[0], x[1], std::min(x[2], 0.0));
 }
 
 double DeformedShape::signedDistance(const Vec3d& x) const
 {
-    const WaveTrain::Inversion r = mTrain->label(x, mTime);
+    const OceanMap::Inversion r = mOcean->label(x, mTime);
     if (!r.converged) // in the air above a steep trough: outside every shape within h <= 0
-        return std::max(x[2] - mTrain->surfaceHeight(x[0], x[1], mTime), 1e-6);
+        return std::max(x[2] - mOcean->surfaceHeight(x[0], x[1], mTime), 1e-6);
     const Vec3d l = r.label;
     const auto labelDistance = [&](const Vec3d& p) { return mLabelShape->signedDistance(p - mShift); };
     const double d = labelDistance(l);
     // grad_x d = J^{-T} grad_l d, so |grad_x d| = |J^{-T} g|; solve J^T y = g.
-    const double h = 1e-4 * std::max(1.0, mTrain->amplitudeSum());
+    const double h = 1e-4 * std::max(1.0, mOcean->displacementBound());
     Vec3d g;
     for (int a = 0; a < 3; ++a) {
         Vec3d lo = l, hi = l;
@@ -154,12 +152,12 @@ Aabb DeformedShape::bounds() const
 {
     const Aabb b = mLabelShape->bounds();
     if (b.isEmpty()) return b;
-    return Aabb{b.min + mShift, b.max + mShift}.expanded(mTrain->amplitudeSum() * 1.01);
+    return Aabb{b.min + mShift, b.max + mShift}.expanded(mOcean->displacementBound() * 1.01);
 }
 
-fab::FabShapePtr makeWaveFabShape(WaveTrainPtr train, ShapePtr labelShape, const Vec3d& labelVelocity)
+fab::FabShapePtr makeWaveFabShape(OceanMapPtr ocean, ShapePtr labelShape, const Vec3d& labelVelocity)
 {
-    return std::make_shared<WaveFabShape>(std::move(train), std::move(labelShape), labelVelocity);
+    return std::make_shared<WaveFabShape>(std::move(ocean), std::move(labelShape), labelVelocity);
 }
 
 } // namespace fabsim::ocean

@@ -1,6 +1,7 @@
-/// @brief Wave FABs [SS17 Secs. 5.1, 6.1, Fig. 12]: a shape given in label space, deformed by a
-/// wave train's map at any time, and the train's material velocity, through the FAB interfaces
-/// (fab::FabShape, fab::MaterialVelocity), so the solver never learns about waves.
+/// @brief Wave FABs [SS17 Secs. 5.1, 6.1, Fig. 12]: a shape given in label space, deformed by an
+/// ocean's map (OceanMap: a wave train or a spectrum) at any time, and its material velocity,
+/// through the FAB interfaces (fab::FabShape, fab::MaterialVelocity), so the solver never learns
+/// about waves.
 ///
 /// The label-space shape is what an artist draws on the still sea: the Fig. 12 box clamped to
 /// h <= 0 and eroded, or the cavity of simulated water. Its points move with the material, so
@@ -12,17 +13,15 @@
 #include "fabsim/core/Shape.h"
 #include "fabsim/fab/FabShape.h"
 #include "fabsim/fab/MaterialVelocity.h"
-#include "fabsim/ocean/WaveTrain.h"
+#include "fabsim/ocean/OceanMap.h"
 
 #include <memory>
 
 namespace fabsim::ocean {
 
-using WaveTrainPtr = std::shared_ptr<const WaveTrain>;
-
 /// v(x, t) = dX/dt at the label of x; displacement(x, t) = x - X(label, 0) (the lattice the
 /// material set update carries, exact for the map); gradient by central differences.
-fab::MaterialVelocityPtr makeWaveMaterial(WaveTrainPtr train);
+fab::MaterialVelocityPtr makeWaveMaterial(OceanMapPtr ocean);
 
 /// `labelShape` (signed distance in label coordinates (x0, y0, h), inside h <= 0: the water)
 /// deformed by the map at t. Points with no label (air above a steep trough) are outside.
@@ -31,7 +30,7 @@ fab::MaterialVelocityPtr makeWaveMaterial(WaveTrainPtr train);
 class DeformedShape final : public Shape {
 public:
     /// `labelShift`: the label shape is moved by this much in label space (a moving window).
-    DeformedShape(WaveTrainPtr train, ShapePtr labelShape, double t, const Vec3d& labelShift = Vec3d(0.0));
+    DeformedShape(OceanMapPtr ocean, ShapePtr labelShape, double t, const Vec3d& labelShift = Vec3d(0.0));
     double signedDistance(const Vec3d& x) const override;
     Aabb bounds() const override;
     /// The label of x at this shape's time (Newton; `x` itself if it does not converge).
@@ -39,7 +38,7 @@ public:
     double time() const { return mTime; }
 
 private:
-    WaveTrainPtr mTrain;
+    OceanMapPtr mOcean;
     ShapePtr mLabelShape;
     double mTime;
     Vec3d mShift;
@@ -49,6 +48,6 @@ private:
 /// also moves through label space (a window carried across the ocean, keyframed on the still
 /// sea): its shape velocity is then dX/dt + J labelVelocity, so material crosses it and the
 /// material set update exchanges water [SS17 Fig. 3d].
-fab::FabShapePtr makeWaveFabShape(WaveTrainPtr train, ShapePtr labelShape, const Vec3d& labelVelocity = Vec3d(0.0));
+fab::FabShapePtr makeWaveFabShape(OceanMapPtr ocean, ShapePtr labelShape, const Vec3d& labelVelocity = Vec3d(0.0));
 
 } // namespace fabsim::ocean

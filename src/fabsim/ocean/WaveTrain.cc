@@ -92,21 +92,6 @@ void WaveTrain::evaluate(const Vec3d& l, double t, Vec3d& x, Mat3d* jacobian) co
     }
 }
 
-Vec3d WaveTrain::position(const Vec3d& l, double t) const
-{
-    Vec3d x;
-    evaluate(l, t, x, nullptr);
-    return x;
-}
-
-Mat3d WaveTrain::jacobian(const Vec3d& l, double t) const
-{
-    Vec3d x;
-    Mat3d j;
-    evaluate(l, t, x, &j);
-    return j;
-}
-
 Vec3d WaveTrain::velocity(const Vec3d& l, double t) const
 {
     Vec3d v(0.0);
@@ -142,69 +127,6 @@ Mat3d WaveTrain::velocityJacobian(const Vec3d& l, double t) const
         g.m[2][2] += aw * k * c * sn;
     }
     return g;
-}
-
-WaveTrain::Inversion WaveTrain::label(const Vec3d& x, double t, double tolerance) const
-{
-    // Newton from one fixed-point step, l = x - D(x) (O((ka)^2) off instead of O(ka)), with
-    // backtracking: a full step near a steep crest can overshoot into labels high above the
-    // surface, where e^{kh} makes the map fold. Position and Jacobian share one evaluation.
-    Inversion r;
-    Vec3d at;
-    evaluate(x, t, at, nullptr);
-    const Vec3d fromX = at - x;
-    r.label = x - fromX;
-    evaluate(r.label, t, at, &r.jacobian);
-    Vec3d residual = at - x;
-    if (length(residual) > length(fromX)) { // a fold in the way: start from x
-        r.label = x;
-        evaluate(x, t, at, &r.jacobian);
-        residual = at - x;
-    }
-    for (r.iterations = 0; r.iterations < 50; ++r.iterations) {
-        const double size = length(residual);
-        if (size <= tolerance) {
-            r.converged = true;
-            return r;
-        }
-        const double det = determinant(r.jacobian);
-        if (!(det > 1e-6)) return r; // the map folds here: no unique label
-        const Vec3d step = solve(r.jacobian, residual, det);
-        double scale = 1.0;
-        bool moved = false;
-        for (int halving = 0; halving < 12 && !moved; ++halving, scale *= 0.5) {
-            const Vec3d candidate = r.label - step * scale;
-            Mat3d j;
-            evaluate(candidate, t, at, &j);
-            const Vec3d next = at - x;
-            // Below the surface the map cannot fold while sum k a < 1 (det J >= 1 - sum k a e^{kh}).
-            if (length(next) < size && (candidate[2] <= 0.0 && mSteepnessSum < 1.0 ? true : determinant(j) > 1e-6)) {
-                r.label = candidate;
-                r.jacobian = j;
-                residual = next;
-                moved = true;
-            }
-        }
-        if (!moved) return r; // no descent: give up rather than wander
-    }
-    return r;
-}
-
-double WaveTrain::surfaceHeight(double x, double y, double t) const
-{
-    // Newton on the horizontal map at h = 0 (Kepler's equation for one wave).
-    double x0 = x, y0 = y;
-    for (int it = 0; it < 50; ++it) {
-        const Vec3d p = position({x0, y0, 0.0}, t);
-        const double rx = p[0] - x, ry = p[1] - y;
-        if (std::hypot(rx, ry) < 1e-12) break;
-        const Mat3d j = jacobian({x0, y0, 0.0}, t);
-        const double det = j.m[0][0] * j.m[1][1] - j.m[0][1] * j.m[1][0];
-        if (!(det > 1e-9)) break;
-        x0 -= (j.m[1][1] * rx - j.m[0][1] * ry) / det;
-        y0 -= (-j.m[1][0] * rx + j.m[0][0] * ry) / det;
-    }
-    return position({x0, y0, 0.0}, t)[2];
 }
 
 double WaveTrain::maxSpeed(double hMax) const

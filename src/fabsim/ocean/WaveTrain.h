@@ -8,11 +8,11 @@
 /// with C = cosh(k(h + d)) / sinh(k d) and S = sinh(k(h + d)) / sinh(k d) over a bed at depth d
 /// (both e^{k h} in deep water): eq. (4) of [SS17] with the finite-depth orbits of linear
 /// theory [Dean & Dalrymple, Sec. 4]. omega^2 = g k tanh(k d). The map's time derivative is the
-/// material velocity; its inverse gives the label of an Eulerian point (Newton on the analytic
-/// Jacobian), so velocities can be sampled at grid points. Immutable and thread-safe.
+/// material velocity; its inverse (OceanMap::label) gives the label of an Eulerian point, so
+/// velocities can be sampled at grid points. Immutable and thread-safe.
 #pragma once
 
-#include "fabsim/core/Math.h"
+#include "fabsim/ocean/OceanMap.h"
 
 #include <limits>
 #include <string>
@@ -36,7 +36,7 @@ struct StokesWave {
 /// The steepest a / lambda that [SS17 eq. 2] allows (Michell's limit with a margin).
 constexpr double kSteepnessLimit = 0.069;
 
-class WaveTrain {
+class WaveTrain final : public OceanMap {
 public:
     /// `depth` = infinity for deep water. Throws InputError ("waves[i]") when a / lambda
     /// reaches kSteepnessLimit, unless `allowBreaking` (breaking waves exceed it on purpose).
@@ -51,36 +51,15 @@ public:
     /// Sum of the amplitudes: no point of the surface is further than this from z = 0.
     double amplitudeSum() const { return mAmplitudeSum; }
 
-    /// Where label l is at time t.
-    Vec3d position(const Vec3d& label, double t) const;
-    /// d position / dt at fixed label: the material velocity of the label.
-    Vec3d velocity(const Vec3d& label, double t) const;
-    /// d position / d label.
-    Mat3d jacobian(const Vec3d& label, double t) const;
-    /// d velocity / d label.
-    Mat3d velocityJacobian(const Vec3d& label, double t) const;
-
-    struct Inversion {
-        Vec3d label;
-        Mat3d jacobian; ///< d position / d label at `label`
-        int iterations = 0;
-        bool converged = false; ///< false also where the map folds (det J <= 0)
-    };
-    /// The label whose position at t is x: Newton from l = x, to `tolerance` (m). Every point in
-    /// the water has one; a point in the air above a steep trough may have none (the h > 0 label
-    /// surfaces fold first), and then `converged` is false.
-    Inversion label(const Vec3d& x, double t, double tolerance = 1e-10) const;
-
-    /// Free-surface height at horizontal (x, y): Z of the h = 0 label whose horizontal position
-    /// is (x, y) (the procedural surface that probes compare against).
-    double surfaceHeight(double x, double y, double t) const;
-
-    /// Upper bound of the material speed for labels with h <= hMax.
-    double maxSpeed(double hMax) const;
+    void evaluate(const Vec3d& label, double t, Vec3d& x, Mat3d* jacobian) const override;
+    Vec3d velocity(const Vec3d& label, double t) const override;
+    Mat3d velocityJacobian(const Vec3d& label, double t) const override;
+    double maxSpeed(double hMax) const override;
+    double displacementBound() const override { return mAmplitudeSum; }
+    double slopeBound() const override { return mSteepnessSum; }
+    bool isStill() const override { return mWaves.empty(); }
 
 private:
-    /// Position and (when asked) Jacobian at one label, sharing the trigonometry.
-    void evaluate(const Vec3d& label, double t, Vec3d& x, Mat3d* jacobian) const;
     /// C_i(h) and S_i(h), stable for any k d (and deep water).
     void depthFactors(size_t i, double h, double& c, double& s) const;
 

@@ -1,0 +1,59 @@
+/// @brief The interface every ocean answers: a Lagrangian map from labels to positions
+/// [SS17 Sec. 5, eq. 4], its derivatives, and its inverse.
+///
+/// Conventions (docs/ocean.md, ../shared/reference/ocean-waves.md Sec. 0): z up, still water at
+/// z = 0, label l = (x0, y0, h) with h <= 0 the rest depth. X(l, t) is where the label is at t;
+/// dX/dt at fixed l is the material velocity. A wave train (WaveTrain) and a spectral ocean
+/// (by FFT) both implement it, so the wave FABs (WaveFab.h) and the scene take either. The
+/// inverse (the label of an Eulerian point) and the free-surface height are built here once,
+/// by Newton on the analytic Jacobian. Implementations are immutable and thread-safe.
+#pragma once
+
+#include "fabsim/core/Math.h"
+
+#include <memory>
+
+namespace fabsim::ocean {
+
+class OceanMap {
+public:
+    virtual ~OceanMap() = default;
+
+    /// Where label l is at time t and, when `jacobian` is given, d position / d label there.
+    virtual void evaluate(const Vec3d& label, double t, Vec3d& x, Mat3d* jacobian) const = 0;
+    /// d position / dt at fixed label: the material velocity of the label.
+    virtual Vec3d velocity(const Vec3d& label, double t) const = 0;
+    /// d velocity / d label.
+    virtual Mat3d velocityJacobian(const Vec3d& label, double t) const = 0;
+    /// Upper bound of the material speed for labels with h <= hMax.
+    virtual double maxSpeed(double hMax) const = 0;
+    /// No point of the surface is further than this from z = 0, and no label moves further.
+    virtual double displacementBound() const = 0;
+    /// Upper bound of |d displacement / d label| over the water (sum of k a for a wave train):
+    /// below 1 the map cannot fold under the surface.
+    virtual double slopeBound() const = 0;
+    /// True when the map is the identity at all times (no waves).
+    virtual bool isStill() const = 0;
+
+    Vec3d position(const Vec3d& label, double t) const;
+    Mat3d jacobian(const Vec3d& label, double t) const;
+
+    struct Inversion {
+        Vec3d label;
+        Mat3d jacobian; ///< d position / d label at `label`
+        int iterations = 0;
+        bool converged = false; ///< false also where the map folds (det J <= 0)
+    };
+    /// The label whose position at t is x: Newton to `tolerance` (m). Every point in the water
+    /// has one; a point in the air above a steep trough may have none (the h > 0 label surfaces
+    /// fold first), and then `converged` is false.
+    Inversion label(const Vec3d& x, double t, double tolerance = 1e-10) const;
+
+    /// Free-surface height at horizontal (x, y): Z of the h = 0 label whose horizontal position
+    /// is (x, y) (the procedural surface that probes compare against).
+    double surfaceHeight(double x, double y, double t) const;
+};
+
+using OceanMapPtr = std::shared_ptr<const OceanMap>;
+
+} // namespace fabsim::ocean
