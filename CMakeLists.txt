@@ -20,6 +20,8 @@ find_package(PNG REQUIRED)
 find_library(OPENVDB_LIBRARY openvdb REQUIRED)
 find_path(OPENVDB_INCLUDE_DIR openvdb/openvdb.h REQUIRED)
 find_library(IMATH_LIBRARY Imath REQUIRED) # OpenVDB's half type
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3) # ocean/ only (libfftw3-dev)
 
 add_library(fabsim_warnings INTERFACE)
 target_compile_options(fabsim_warnings INTERFACE -Wall -Wextra -Wpedantic)
@@ -47,12 +49,16 @@ add_library(fabsim_fab
   src/fabsim/fab/ShapeSequence.cc)
 target_link_libraries(fabsim_fab PUBLIC fabsim_core PRIVATE fabsim_warnings)
 
-# Waves and oceans; implements the fab interfaces (docs/ocean.md). The only place for FFTW later.
+# Waves and oceans; implements the fab interfaces (docs/ocean.md). The only place with FFTW.
 add_library(fabsim_ocean
+  src/fabsim/ocean/DepthLayers.cc
   src/fabsim/ocean/OceanMap.cc
+  src/fabsim/ocean/OceanTiles.cc
+  src/fabsim/ocean/SpectralOcean.cc
+  src/fabsim/ocean/Spectrum.cc
   src/fabsim/ocean/WaveTrain.cc
   src/fabsim/ocean/WaveFab.cc)
-target_link_libraries(fabsim_ocean PUBLIC fabsim_core fabsim_fab PRIVATE fabsim_warnings)
+target_link_libraries(fabsim_ocean PUBLIC fabsim_core fabsim_fab PRIVATE PkgConfig::FFTW3 fabsim_warnings)
 
 add_library(fabsim_solver
   src/fabsim/solver/Advection.cc

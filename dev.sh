@@ -9,7 +9,7 @@ set -euo pipefail
 cd "$(dirname "$0")"
 
 PACKAGES=(cmake ninja-build g++ pkg-config libopenvdb-dev libimath-dev libboost-dev libtbb-dev
-          nlohmann-json3-dev libcli11-dev libpng-dev libgtest-dev libbenchmark-dev)
+          nlohmann-json3-dev libcli11-dev libpng-dev libgtest-dev libbenchmark-dev libfftw3-dev)
 BUILD_DIR=${BUILD_DIR:-build}
 JOBS=${JOBS:-$(nproc)}
 

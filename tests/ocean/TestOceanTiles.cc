@@ -1,0 +1,131 @@
+/// @brief Oracles for multi-tile spectra (../shared/reference/ocean-waves.md Sec. 5, O13):
+/// the power windows sum to one, the tiles together carry the spectrum's power once, and
+/// independent tiles do not correlate.
+#include "fabsim/core/Error.h"
+#include "fabsim/ocean/OceanTiles.h"
+#include "fabsim/ocean/SpectralOcean.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+using namespace fabsim;
+using namespace fabsim::ocean;
+
+namespace {
+
+SpectrumParams tileBase()
+{
+    SpectrumParams p;
+    p.resolution = 128;
+    return p;
+}
+
+/// The polar integral of S(k) F(k)^2 over k in [k0, k1].
+double bandIntegral(const SpectrumParams& p, double k0, double k1)
+{
+    double sum = 0.0;
+    const int nk = 1500, nt = 128;
+    for (int i = 0; i < nk; ++i) {
+        const double k = std::exp(std::log(k0) + std::log(k1 / k0) * (i + 0.5) / nk);
+        const double f = bandFilter(p, k);
+        for (int j = 0; j < nt; ++j) {
+            const double th = -kPi + 2 * kPi * (j + 0.5) / nt;
+            sum += directionalSpectrum(p, k * std::cos(th), k * std::sin(th)) * f * f * k * k * std::log(k1 / k0) / nk * 2 * kPi / nt;
+        }
+    }
+    return sum;
+}
+
+} // namespace
+
+TEST(OceanTiles, PlanCoversTheExtentAndTheShortestWave)
+{
+    TileSettings s;
+    s.largestExtent = 2000.0;
+    s.shortestWavelength = 0.5;
+    const std::vector<SpectrumParams> tiles = planTiles(tileBase(), s);
+    ASSERT_GE(tiles.size(), 3u);
+    EXPECT_GE(tiles.front().tileSize, s.largestExtent);
+    // The smallest tile carries the shortest wave within f_hi of its Nyquist.
+    EXPECT_GE(s.highFraction * kPi * 128 / tiles.back().tileSize, 2 * kPi / s.shortestWavelength * (1 - 1e-12));
+    for (size_t i = 0; i + 1 < tiles.size(); ++i) {
+        const double ratio = tiles[i].tileSize / tiles[i + 1].tileSize;
+        EXPECT_GT(std::abs(ratio - std::round(ratio)), 0.05) << "commensurate tiles repeat together";
+        EXPECT_NE(tiles[i].seed, tiles[i + 1].seed);
+    }
+    SpectrumParams coarse = tileBase();
+    coarse.resolution = 64;
+    EXPECT_THROW(planTiles(coarse, s), InputError);
+}
+
+TEST(OceanTiles, PowerWindowsSumToOne)
+{
+    // O13: sum_i W_i(k) = 1 on the covered band, and each W_i vanishes outside its tile's band.
+    TileSettings s;
+    s.largestExtent = 2000.0;
+    s.shortestWavelength = 0.5;
+    const std::vector<SpectrumParams> tiles = planTiles(tileBase(), s);
+    const double k0 = 2 * kPi / tiles.front().tileSize, k1 = kPi * 128 / tiles.back().tileSize;
+    for (int i = 0; i <= 2000; ++i) {
+        const double k = k0 * std::pow(k1 / k0, i / 2000.0);
+        double sum = 0.0;
+        for (const SpectrumParams& t : tiles) {
+            const double w = tileWindow(t, k);
+            sum += w;
+            if (w > 0.0) {
+                EXPECT_LE(k, kPi * 128 / t.tileSize * (1 + 1e-12)); // below the tile's Nyquist
+                if (t.windowLow > 0) {
+                    EXPECT_GE(k, 4 * 2 * kPi / t.tileSize * (1 - 1e-12)); // above m_lo dk
+                }
+            }
+        }
+        EXPECT_NEAR(sum, 1.0, 1e-12) << k;
+    }
+}
+
+TEST(OceanTiles, TilesTogetherCarryTheSpectrumPowerOnce)
+{
+    // O13: the tiles' lattice power adds up to the integral of S over the covered band (within
+    // the lattice quadrature error, 3%), where amplitude crossfades would lose up to half; the
+    // summed map's mean square height over realisations matches within 3 sigma; tiles do not
+    // correlate.
+    TileSettings s;
+    s.largestExtent = 600.0;
+    s.shortestWavelength = 1.0;
+    SpectrumParams base = tileBase();
+    base.minWavelength = s.shortestWavelength;
+    const std::vector<SpectrumParams> tiles = planTiles(base, s);
+    ASSERT_GE(tiles.size(), 2u);
+    double lattice = 0.0;
+    for (const SpectrumParams& t : tiles) lattice += SpectralOcean(t).expectedVariance();
+    const double k0 = 2 * kPi / tiles.front().tileSize, k1 = 2 * kPi / s.shortestWavelength;
+    const double exact = bandIntegral(base, k0, k1);
+    EXPECT_NEAR(lattice, exact, 0.03 * exact);
+
+    const int realisations = 24, points = 400;
+    std::vector<double> means;
+    double cross = 0.0, crossNorm = 0.0;
+    for (int r = 0; r < realisations; ++r) {
+        SpectrumParams b = base;
+        b.seed = 500 + r;
+        const std::vector<SpectrumParams> ts = planTiles(b, s);
+        const OceanMapPtr sum = makeTiledOcean(ts);
+        const OceanSum& parts = dynamic_cast<const OceanSum&>(*sum);
+        double m = 0.0;
+        for (int i = 0; i < points; ++i) {
+            const Vec3d l(ts.front().tileSize * std::fmod(0.618034 * i, 1.0), ts.front().tileSize * std::fmod(0.754878 * i, 1.0), 0.0);
+            const double eta = sum->position(l, 1.0)[2];
+            m += eta * eta / points;
+            const double e0 = parts.part(0).position(l, 1.0)[2], e1 = parts.part(1).position(l, 1.0)[2];
+            cross += e0 * e1;
+            crossNorm += std::sqrt(e0 * e0 * e1 * e1);
+        }
+        means.push_back(m);
+    }
+    double mean = 0.0, var = 0.0;
+    for (double m : means) mean += m / realisations;
+    for (double m : means) var += (m - mean) * (m - mean) / (realisations - 1);
+    EXPECT_NEAR(mean, lattice, 3 * std::sqrt(var / realisations)) << mean << " vs " << lattice;
+    EXPECT_LT(std::abs(cross) / crossNorm, 0.1);
+}
