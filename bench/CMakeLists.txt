@@ -13,3 +13,5 @@ target_include_directories(fabsim_small_waves PRIVATE ${PROJECT_SOURCE_DIR}/test
 add_executable(fabsim_wave_window WaveWindow.cc)
 target_link_libraries(fabsim_wave_window PRIVATE fabsim_solver fabsim_ocean fabsim_warnings)
 target_include_directories(fabsim_wave_window PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+add_executable(fabsim_ocean_spectrum OceanSpectrum.cc)
+target_link_libraries(fabsim_ocean_spectrum PRIVATE fabsim_ocean fabsim_warnings)

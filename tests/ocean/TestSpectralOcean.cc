@@ -204,6 +204,7 @@ TEST(SpectralOcean, LinearLayersHaveTheCoshMidpointRatio)
     const int n = 32;
     SpectrumParams p = smallTile(n, 32.0);
     p.depthLayers = 2;
+    p.depthInterpolation = DepthInterpolation::Linear;
     const SpectralOcean ocean(p, singleLine(n, 2, 0, 0.1, 0.0));
     ASSERT_EQ(ocean.layers().size(), 2u);
     const double h1 = ocean.layers()[1], k = 2 * kPi * 2 / 32.0;

@@ -14,9 +14,11 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <mutex>
+#include <utility>
 
 namespace fabsim::ocean {
 
@@ -104,8 +106,27 @@ struct SpectralOcean::Impl {
     void checkSteepness() const;
     void measureSurface(bool check);
     void timePair(double t, std::vector<Complex>& h, std::vector<Complex>& g) const;
-    /// Inverse FFT of `spectrum` in place (unnormalised, FFTW backward).
-    void transform(Complex* spectrum) const { fftw_execute_dft(plan, reinterpret_cast<fftw_complex*>(spectrum), reinterpret_cast<fftw_complex*>(spectrum)); }
+    /// Inverse 2D FFT of `spectrum` in place (unnormalised, FFTW backward): the rows by one
+    /// FFTW_ESTIMATE plan of n length-n transforms, a transpose, the rows again, a transpose.
+    /// Measured 5x faster than FFTW_ESTIMATE's own 2D plan at 256^2 (its column pass thrashes
+    /// the cache), and deterministic, unlike FFTW_MEASURE plans, which may differ between runs.
+    void transform(Complex* spectrum) const
+    {
+        fftw_complex* a = reinterpret_cast<fftw_complex*>(spectrum);
+        for (int pass = 0; pass < 2; ++pass) {
+            fftw_execute_dft(plan, a, a);
+            transposeInPlace(spectrum);
+        }
+    }
+    void transposeInPlace(Complex* a) const
+    {
+        constexpr int kBlock = 16;
+        const int b = std::min(kBlock, n);
+        for (int ib = 0; ib < n; ib += b)
+            for (int jb = ib; jb < n; jb += b)
+                for (int i = ib; i < ib + b; ++i)
+                    for (int j = (ib == jb ? i + 1 : jb); j < jb + b; ++j) std::swap(a[size_t(i) * n + j], a[size_t(j) * n + i]);
+    }
     std::shared_ptr<const std::vector<double>> compute(double t, int group) const;
     std::shared_ptr<const std::vector<double>> fields(double t, int group) const;
     void sampleLayer(const double* layer, double x0, double y0, bool derivatives, LayerSample& s) const;
@@ -187,7 +208,7 @@ void SpectralOcean::Impl::setUp(const SpectrumParams& params, std::vector<Comple
     {
         std::lock_guard<std::mutex> lock(plannerMutex());
         fftw_complex* buffer = fftw_alloc_complex(modes);
-        plan = fftw_plan_dft_2d(n, n, buffer, buffer, FFTW_BACKWARD, FFTW_ESTIMATE);
+        plan = fftw_plan_many_dft(1, &n, n, buffer, nullptr, 1, n, buffer, nullptr, 1, n, FFTW_BACKWARD, FFTW_ESTIMATE);
         fftw_free(buffer);
     }
     if (!p.allowBreaking) checkSteepness();

@@ -72,7 +72,8 @@ struct SpectrumParams {
     double windowHigh = std::numeric_limits<double>::infinity();
     int depthLayers = 0;           ///< number of depth layers (0: as few as `layerTolerance` needs)
     double layerTolerance = 0.01;  ///< depth layers: worst error of any component / its surface amplitude
-    DepthInterpolation depthInterpolation = DepthInterpolation::Linear;
+    /// Hermite by default: 7 layers for 1% where linear needs 18 (bench/RESULTS.md, issue #8).
+    DepthInterpolation depthInterpolation = DepthInterpolation::Hermite;
     double gravity = 9.81;
     bool allowBreaking = false;    ///< skip the steepness and Jacobian limits (breaking waves)
 };
