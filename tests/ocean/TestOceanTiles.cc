@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 using namespace fabsim;
 using namespace fabsim::ocean;
@@ -102,6 +103,8 @@ TEST(OceanTiles, TilesTogetherCarryTheSpectrumPowerOnce)
     const double k0 = 2 * kPi / tiles.front().tileSize, k1 = 2 * kPi / s.shortestWavelength;
     const double exact = bandIntegral(base, k0, k1);
     EXPECT_NEAR(lattice, exact, 0.03 * exact);
+    std::printf("%zu tiles (%.1f m ... %.2f m): lattice power / band integral = %.4f\n", tiles.size(), tiles.front().tileSize,
+                tiles.back().tileSize, lattice / exact);
 
     const int realisations = 24, points = 400;
     std::vector<double> means;
@@ -127,5 +130,7 @@ TEST(OceanTiles, TilesTogetherCarryTheSpectrumPowerOnce)
     for (double m : means) mean += m / realisations;
     for (double m : means) var += (m - mean) * (m - mean) / (realisations - 1);
     EXPECT_NEAR(mean, lattice, 3 * std::sqrt(var / realisations)) << mean << " vs " << lattice;
+    std::printf("summed tiles: mean eta^2 / lattice power = %.4f +- %.4f (1 sigma, %d realisations), tile cross-correlation %.4f\n",
+                mean / lattice, std::sqrt(var / realisations) / lattice, realisations, cross / crossNorm);
     EXPECT_LT(std::abs(cross) / crossNorm, 0.1);
 }

@@ -10,6 +10,7 @@
 #include <tbb/task_arena.h>
 
 #include <cmath>
+#include <cstdio>
 
 using namespace fabsim;
 using namespace fabsim::ocean;
@@ -163,6 +164,7 @@ TEST(SpectralOcean, MeanSquareHeightIsTheSpectrumIntegral)
     const double sigma = std::sqrt(var / realisations);
     EXPECT_NEAR(mean, expected, 3 * sigma) << "mean " << mean << " expected " << expected;
     EXPECT_LT(sigma, 0.1 * expected); // the test has the power to see a factor 2
+    std::printf("mean eta^2 / sum S dk^2 = %.4f +- %.4f (1 sigma, %d realisations)\n", mean / expected, sigma / expected, realisations);
 }
 
 TEST(SpectralOcean, NarrowSpreadingCrestsMoveAlongTheWind)
@@ -238,6 +240,8 @@ TEST(SpectralOcean, DepthLayersMeetTheirTolerance)
             const double relative = std::sqrt(err / surface);
             EXPECT_LT(relative, tolerance) << int(interpolation) << " " << tolerance << ": " << ocean.layers().size() << " layers";
             EXPECT_GT(relative, 0.0);
+            std::printf("%s layers, tolerance %.1f%%: %zu layers, RMS error %.3f%% of the surface value\n",
+                        interpolation == DepthInterpolation::Linear ? "linear" : "Hermite", 100 * tolerance, ocean.layers().size(), 100 * relative);
         }
 }
 
@@ -289,6 +293,7 @@ TEST(SpectralOcean, InverseMapRoundTrips)
         worst = std::max(worst, r.iterations);
     }
     EXPECT_LE(worst, 10);
+    std::printf("inversion: at most %d Newton iterations\n", worst);
 }
 
 TEST(SpectralOcean, BandPassLeavesNoEnergyAboveTheCut)

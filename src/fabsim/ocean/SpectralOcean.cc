@@ -424,7 +424,12 @@ void SpectralOcean::Impl::sample(int group, const Vec3d& l, double t, bool deriv
     sampleLayer(data->data() + (j + 1) * modes * kFields, l[0], l[1], derivatives, lower);
     const double delta = hs[j] - hs[j + 1];
     if (flat) h = hs[last];
-    const double u = (hs[j] - h) / delta; // 0 at the upper layer, 1 at the lower (< 0 above h = 0)
+    // Above h = 0 (Newton's trial labels in the air) the fields continue to first order from
+    // h = 0, C1 with the interpolant: a cubic extrapolated far outside its interval would blow
+    // up, and e^{kh} above the surface amplifies short waves anyway (ocean-waves P9).
+    const double above = std::max(h, 0.0);
+    h -= above;
+    const double u = (hs[j] - h) / delta; // 0 at the upper layer, 1 at the lower
     // Weights of (upper value, upper d/dh, lower value, lower d/dh) and their d/dh.
     double w[4], dw[4];
     if (p.depthInterpolation == DepthInterpolation::Linear) {
@@ -442,10 +447,10 @@ void SpectralOcean::Impl::sample(int group, const Vec3d& l, double t, bool deriv
         const auto mix = [&](const double* a, const double* b, const double* weights) {
             return weights[0] * a[fv] + weights[1] * a[fh] + weights[2] * b[fv] + weights[3] * b[fh];
         };
-        value[r] = tail * mix(upper.v, lower.v, w);
+        value[r] = tail * mix(upper.v, lower.v, w) + above * mix(upper.v, lower.v, dw);
         if (!gradient) continue;
-        gradient->m[r][0] = tail * mix(upper.dx, lower.dx, w);
-        gradient->m[r][1] = tail * mix(upper.dy, lower.dy, w);
+        gradient->m[r][0] = tail * mix(upper.dx, lower.dx, w) + above * mix(upper.dx, lower.dx, dw);
+        gradient->m[r][1] = tail * mix(upper.dy, lower.dy, w) + above * mix(upper.dy, lower.dy, dw);
         gradient->m[r][2] = flat ? (deep ? kMin * value[r] : 0.0) : mix(upper.v, lower.v, dw);
     }
 }
