@@ -192,7 +192,9 @@ TEST(WaveFab, DeformedShapeZeroIsTheProceduralSurface)
             EXPECT_LT(shape.signedDistance({x, y, eta - 0.01}), 0.0);
             EXPECT_GT(shape.signedDistance({x, y, eta + 0.01}), 0.0);
         }
-    const fab::FabShapePtr carried = makeWaveFabShape(train, makeBox({-1, -1, -1}, {0.5, 1, 0}), {2.0, 0.0, 0.0});
+    // Keyed from t = 0: the motion is seen from the first instant.
+    const RigidMotion twoMetresPerSecond({Keyframe{0.0, {}, {}}, Keyframe{10.0, {20.0, 0.0, 0.0}, {}}}, Vec3d(0.0));
+    const fab::FabShapePtr carried = makeWaveFabShape(train, {makeBox({-1, -1, -1}, {0.5, 1, 0}), twoMetresPerSecond});
     const Vec3d p(0.3, 0.1, -0.2);
     const Vec3d l = train->label(p, 0.6).label;
     const Vec3d expected = train->velocity(l, 0.6) + train->jacobian(l, 0.6) * Vec3d(2.0, 0.0, 0.0);

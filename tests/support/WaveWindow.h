@@ -120,7 +120,9 @@ inline WaveWindowResult runWaveWindow(const WaveWindowCase& c)
     const ShapePtr ocean = makeDifference(water, box);
     fab::Fab fab;
     fab.name = "swell";
-    fab.shape = ocean::makeWaveFabShape(train, ocean, {c.windowSpeed, 0, 0});
+    const double keyTime = 1e3; // longer than any run: the window moves at a constant speed from t = 0
+    const RigidMotion windowMotion({Keyframe{0.0, {}, {}}, Keyframe{keyTime, {c.windowSpeed * keyTime, 0, 0}, {}}}, Vec3d(0.0));
+    fab.shape = ocean::makeWaveFabShape(train, {ocean, windowMotion});
     if (c.heightField) fab.shape = std::make_shared<HeightFieldWaveShape>(train, start, start + lambda);
     fab.material = c.surfaceOnlyVelocity ? std::make_shared<SurfaceOnlyWaveMaterial>(train) : ocean::makeWaveMaterial(train);
     if (c.heightField) fab.material = nullptr; // the shape's (surface) velocity

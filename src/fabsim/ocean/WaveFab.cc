@@ -56,64 +56,73 @@ private:
 };
 
 /// Velocity of the shape point at x: the material's, plus the label motion mapped by J.
-Vec3d shapeVelocity(const OceanMap& ocean, const Vec3d& x, double t, const Vec3d& labelVelocity)
+Vec3d shapeVelocity(const OceanMap& ocean, const MovingShape& labelShape, const RigidState& state, const Vec3d& x,
+                    double t)
 {
     const Vec3d l = waterLabel(ocean, x, t);
     Vec3d v = ocean.velocity(l, t);
-    if (labelVelocity != Vec3d(0.0)) v += ocean.jacobian(l, t) * labelVelocity;
+    if (!labelShape.motion.isStatic()) v += ocean.jacobian(l, t) * labelShape.motion.pointVelocity(state, l);
     return v;
 }
 
+/// Labels of the points of a world region: within the map's largest displacement of it.
+Aabb labelRegion(const OceanMap& ocean, const Aabb& region) { return region.expanded(ocean.displacementBound()); }
+
 /// |J V| <= (1 + slope bound) |V| for labels in the water (sum k a for a wave train).
-double shapeSpeedBound(const OceanMap& ocean, const Aabb& region, const Vec3d& labelVelocity)
+double shapeSpeedBound(const OceanMap& ocean, const MovingShape& labelShape, double t0, double t1, const Aabb& region)
 {
-    return speedBound(ocean, region) + (1.0 + ocean.slopeBound()) * length(labelVelocity);
+    const double carried =
+        labelShape.motion.isStatic() ? 0.0 : labelShape.motion.maxPointSpeed(t0, t1, labelRegion(ocean, region));
+    return speedBound(ocean, region) + (1.0 + ocean.slopeBound()) * carried;
 }
 
 /// The deformed shape frozen at t; its velocity is the shape's (the material's for a label-static shape).
 class WaveBoundary final : public BoundaryField {
 public:
-    WaveBoundary(OceanMapPtr ocean, ShapePtr labelShape, double t, const Vec3d& labelVelocity)
-        : mShape(ocean, std::move(labelShape), t, labelVelocity * t), mOcean(ocean), mLabelVelocity(labelVelocity)
+    WaveBoundary(OceanMapPtr ocean, const MovingShape& labelShape, double t)
+        : mShape(ocean, labelShape, t), mOcean(ocean), mLabelShape(labelShape), mState(labelShape.motion.at(t))
     {
     }
     double signedDistance(const Vec3d& x) const override { return mShape.signedDistance(x); }
-    Vec3d velocity(const Vec3d& x) const override { return shapeVelocity(*mOcean, x, mShape.time(), mLabelVelocity); }
+    Vec3d velocity(const Vec3d& x) const override { return shapeVelocity(*mOcean, mLabelShape, mState, x, mShape.time()); }
     Aabb bounds() const override { return mShape.bounds(); }
-    double maxSpeed(const Aabb& region) const override { return shapeSpeedBound(*mOcean, region, mLabelVelocity); }
+    double maxSpeed(const Aabb& region) const override
+    {
+        return shapeSpeedBound(*mOcean, mLabelShape, mShape.time(), mShape.time(), region);
+    }
 
 private:
     DeformedShape mShape;
     OceanMapPtr mOcean;
-    Vec3d mLabelVelocity;
+    MovingShape mLabelShape;
+    RigidState mState;
 };
 
 class WaveFabShape final : public fab::FabShape {
 public:
-    WaveFabShape(OceanMapPtr ocean, ShapePtr labelShape, const Vec3d& labelVelocity)
-        : mOcean(std::move(ocean)), mLabelShape(std::move(labelShape)), mLabelVelocity(labelVelocity)
+    WaveFabShape(OceanMapPtr ocean, MovingShape labelShape) : mOcean(std::move(ocean)), mLabelShape(std::move(labelShape)) {}
+    fab::BoundaryPtr at(double t) const override { return std::make_shared<WaveBoundary>(mOcean, mLabelShape, t); }
+    Vec3d velocity(const Vec3d& x, double t) const override
     {
+        return shapeVelocity(*mOcean, mLabelShape, mLabelShape.motion.at(t), x, t);
     }
-    fab::BoundaryPtr at(double t) const override { return std::make_shared<WaveBoundary>(mOcean, mLabelShape, t, mLabelVelocity); }
-    Vec3d velocity(const Vec3d& x, double t) const override { return shapeVelocity(*mOcean, x, t, mLabelVelocity); }
-    bool isStatic() const override { return mOcean->isStill() && mLabelVelocity == Vec3d(0.0); }
-    double maxSpeed(double, double, const Aabb& region) const override
+    bool isStatic() const override { return mOcean->isStill() && mLabelShape.motion.isStatic(); }
+    double maxSpeed(double t0, double t1, const Aabb& region) const override
     {
-        return shapeSpeedBound(*mOcean, region, mLabelVelocity);
+        return shapeSpeedBound(*mOcean, mLabelShape, t0, t1, region);
     }
 
 private:
     OceanMapPtr mOcean;
-    ShapePtr mLabelShape;
-    Vec3d mLabelVelocity;
+    MovingShape mLabelShape;
 };
 
 } // namespace
 
 fab::MaterialVelocityPtr makeWaveMaterial(OceanMapPtr ocean) { return std::make_shared<WaveMaterial>(std::move(ocean)); }
 
-DeformedShape::DeformedShape(OceanMapPtr ocean, ShapePtr labelShape, double t, const Vec3d& labelShift)
-    : mOcean(std::move(ocean)), mLabelShape(std::move(labelShape)), mTime(t), mShift(labelShift)
+DeformedShape::DeformedShape(OceanMapPtr ocean, MovingShape labelShape, double t)
+    : mOcean(std::move(ocean)), mLabelShape(std::move(labelShape)), mState(mLabelShape.motion.at(t)), mTime(t)
 {
 }
 
@@ -129,7 +138,7 @@ double DeformedShape::signedDistance(const Vec3d& x) const
     if (!r.converged) // in the air above a steep trough: outside every shape within h <= 0
         return std::max(x[2] - mOcean->surfaceHeight(x[0], x[1], mTime), 1e-6);
     const Vec3d l = r.label;
-    const auto labelDistance = [&](const Vec3d& p) { return mLabelShape->signedDistance(p - mShift); };
+    const auto labelDistance = [&](const Vec3d& p) { return mLabelShape.signedDistance(mState, p); };
     const double d = labelDistance(l);
     // grad_x d = J^{-T} grad_l d, so |grad_x d| = |J^{-T} g|; solve J^T y = g.
     const double h = 1e-4 * std::max(1.0, mOcean->displacementBound());
@@ -150,14 +159,14 @@ double DeformedShape::signedDistance(const Vec3d& x) const
 
 Aabb DeformedShape::bounds() const
 {
-    const Aabb b = mLabelShape->bounds();
+    const Aabb b = mLabelShape.bounds(mState);
     if (b.isEmpty()) return b;
-    return Aabb{b.min + mShift, b.max + mShift}.expanded(mOcean->displacementBound() * 1.01);
+    return b.expanded(mOcean->displacementBound() * 1.01);
 }
 
-fab::FabShapePtr makeWaveFabShape(OceanMapPtr ocean, ShapePtr labelShape, const Vec3d& labelVelocity)
+fab::FabShapePtr makeWaveFabShape(OceanMapPtr ocean, MovingShape labelShape)
 {
-    return std::make_shared<WaveFabShape>(std::move(ocean), std::move(labelShape), labelVelocity);
+    return std::make_shared<WaveFabShape>(std::move(ocean), std::move(labelShape));
 }
 
 } // namespace fabsim::ocean

@@ -10,6 +10,7 @@
 /// shape it leaves (the carried lattice seeds it, `displacement` below).
 #pragma once
 
+#include "fabsim/core/Motion.h"
 #include "fabsim/core/Shape.h"
 #include "fabsim/fab/FabShape.h"
 #include "fabsim/fab/MaterialVelocity.h"
@@ -23,14 +24,16 @@ namespace fabsim::ocean {
 /// material set update carries, exact for the map); gradient by central differences.
 fab::MaterialVelocityPtr makeWaveMaterial(OceanMapPtr ocean);
 
-/// `labelShape` (signed distance in label coordinates (x0, y0, h), inside h <= 0: the water)
+/// `labelShape` (signed distance in label coordinates (x0, y0, h), inside h <= 0: the water),
+/// carried through label space by its rigid motion (a window keyframed on the still sea) and
 /// deformed by the map at t. Points with no label (air above a steep trough) are outside.
 /// Distances are first order: the label distance over the norm of its gradient mapped by
 /// J^{-T}; exact on the zero level, which is all that decides inside and outside.
 class DeformedShape final : public Shape {
 public:
-    /// `labelShift`: the label shape is moved by this much in label space (a moving window).
-    DeformedShape(OceanMapPtr ocean, ShapePtr labelShape, double t, const Vec3d& labelShift = Vec3d(0.0));
+    DeformedShape(OceanMapPtr ocean, MovingShape labelShape, double t);
+    /// A label shape at rest on the still sea.
+    DeformedShape(OceanMapPtr ocean, ShapePtr labelShape, double t) : DeformedShape(std::move(ocean), MovingShape{std::move(labelShape), {}}, t) {}
     double signedDistance(const Vec3d& x) const override;
     Aabb bounds() const override;
     /// The label of x at this shape's time (Newton; `x` itself if it does not converge).
@@ -39,15 +42,15 @@ public:
 
 private:
     OceanMapPtr mOcean;
-    ShapePtr mLabelShape;
+    MovingShape mLabelShape;
+    RigidState mState; ///< the label motion at mTime
     double mTime;
-    Vec3d mShift;
 };
 
-/// The FAB shape: `labelShape` deformed at every substep time. With `labelVelocity` the shape
-/// also moves through label space (a window carried across the ocean, keyframed on the still
-/// sea): its shape velocity is then dX/dt + J labelVelocity, so material crosses it and the
-/// material set update exchanges water [SS17 Fig. 3d].
-fab::FabShapePtr makeWaveFabShape(OceanMapPtr ocean, ShapePtr labelShape, const Vec3d& labelVelocity = Vec3d(0.0));
+/// The FAB shape: `labelShape` deformed at every substep time. Its points move with the
+/// material, plus the label motion mapped by J: the shape velocity is dX/dt + J V(l), with V the
+/// rigid label-space velocity, so a moving window lets material cross it and the material set
+/// update exchanges water [SS17 Fig. 3d]; a label-static shape neither emits nor takes water.
+fab::FabShapePtr makeWaveFabShape(OceanMapPtr ocean, MovingShape labelShape);
 
 } // namespace fabsim::ocean
