@@ -89,6 +89,7 @@ add_library(fabsim_scene
   src/fabsim/scene/FrameFiles.cc
   src/fabsim/scene/JsonReader.cc
   src/fabsim/scene/MaterialReader.cc
+  src/fabsim/scene/OceanReader.cc
   src/fabsim/scene/OutputFolder.cc
   src/fabsim/scene/Runner.cc
   src/fabsim/scene/SceneCheck.cc

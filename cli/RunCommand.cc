@@ -114,6 +114,9 @@ int runCommand(const RunArgs& args)
                 std::string(io::upAxisName(fileFrames.obj)).c_str());
     std::printf("  stats:    %s/stats.jsonl, %s/summary.json%s\n", d.c_str(), d.c_str(),
                 s.probes.empty() ? "" : (", " + d + "/probes.csv").c_str());
+    if (r.probeSamples > 0)
+        std::printf("  probes vs procedural surface: RMS %.3g m, max %.3g m over %ld samples\n", r.probeErrorRms,
+                    r.probeErrorMax, r.probeSamples);
     return r.interrupted ? 130 : 0;
 }
 

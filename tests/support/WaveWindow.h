@@ -18,22 +18,6 @@
 
 namespace fabsim::testscenes {
 
-/// The Fig. 9b mistake of carrying the surface velocity down to every depth (no e^{kh}).
-class SurfaceOnlyWaveMaterial final : public fab::MaterialVelocity {
-public:
-    explicit SurfaceOnlyWaveMaterial(ocean::OceanMapPtr ocean) : mOcean(std::move(ocean)) {}
-    Vec3d velocity(const Vec3d& x, double t) const override
-    {
-        Vec3d l = mOcean->label(x, t).label;
-        l[2] = 0.0;
-        return mOcean->velocity(l, t);
-    }
-    double maxSpeed(const Aabb&, double) const override { return mOcean->maxSpeed(0.0); }
-
-private:
-    ocean::OceanMapPtr mOcean;
-};
-
 /// The Fig. 9b mistake of a FAB made from the ocean *surface* alone: the water below the
 /// procedural height field z < eta(x, y, t), outside a static window box, whose velocity is the
 /// surface's own vertical motion d eta / dt (what a height-field or level-set export carries)
@@ -124,7 +108,7 @@ inline WaveWindowResult runWaveWindow(const WaveWindowCase& c)
     const RigidMotion windowMotion({Keyframe{0.0, {}, {}}, Keyframe{keyTime, {c.windowSpeed * keyTime, 0, 0}, {}}}, Vec3d(0.0));
     fab.shape = ocean::makeWaveFabShape(train, {ocean, windowMotion});
     if (c.heightField) fab.shape = std::make_shared<HeightFieldWaveShape>(train, start, start + lambda);
-    fab.material = c.surfaceOnlyVelocity ? std::make_shared<SurfaceOnlyWaveMaterial>(train) : ocean::makeWaveMaterial(train);
+    fab.material = ocean::makeWaveMaterial(train, c.surfaceOnlyVelocity ? ocean::MaterialDepth::SurfaceOnly : ocean::MaterialDepth::Orbital);
     if (c.heightField) fab.material = nullptr; // the shape's (surface) velocity
     Simulation sim(p, {}, {fab});
     sim.addLiquid(ocean::DeformedShape(train, window, 0.0), *ocean::makeWaveMaterial(train));

@@ -199,13 +199,24 @@ openvdb::FloatGrid::Ptr sampleLevelSet(const Shape& shape, const Aabb& box, doub
     auto accessor = grid->getAccessor();
     const openvdb::CoordBBox voxels = detail::voxelsCovering(box, voxelSize);
     const openvdb::Coord lo = voxels.min(), hi = voxels.max();
-    for (int k = lo.z(); k <= hi.z(); ++k)
-        for (int j = lo.y(); j <= hi.y(); ++j)
-            for (int i = lo.x(); i <= hi.x(); ++i) {
-                const double d = shape.signedDistance(Vec3d(i, j, k) * voxelSize);
-                const Vec3i f = toFileIndex(up, {i, j, k});
+    // The distances in parallel (a wave FAB's costs a Newton inversion each), the tree serially.
+    const openvdb::Coord n = hi - lo + openvdb::Coord(1);
+    const size_t layer = size_t(n.x()) * size_t(n.y());
+    std::vector<float> distance(layer * size_t(n.z()));
+    tbb::parallel_for(tbb::blocked_range<int>(0, n.z()), [&](const tbb::blocked_range<int>& r) {
+        for (int k = r.begin(); k < r.end(); ++k)
+            for (int j = 0; j < n.y(); ++j)
+                for (int i = 0; i < n.x(); ++i)
+                    distance[size_t(k) * layer + size_t(j) * n.x() + i] =
+                        float(shape.signedDistance(Vec3d(lo.x() + i, lo.y() + j, lo.z() + k) * voxelSize));
+    });
+    for (int k = 0; k < n.z(); ++k)
+        for (int j = 0; j < n.y(); ++j)
+            for (int i = 0; i < n.x(); ++i) {
+                const float d = distance[size_t(k) * layer + size_t(j) * n.x() + i];
+                const Vec3i f = toFileIndex(up, {lo.x() + i, lo.y() + j, lo.z() + k});
                 const openvdb::Coord c(f[0], f[1], f[2]);
-                if (std::abs(d) < background) accessor.setValue(c, float(d));
+                if (std::abs(d) < background) accessor.setValue(c, d);
                 else if (d < 0) accessor.setValueOff(c, -background);
             }
     openvdb::tools::signedFloodFill(grid->tree());

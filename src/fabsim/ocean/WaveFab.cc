@@ -55,6 +55,22 @@ private:
     OceanMapPtr mOcean;
 };
 
+/// The Fig. 9b mistake of carrying the surface velocity down to every depth (no e^{kh}).
+class SurfaceOnlyMaterial final : public fab::MaterialVelocity {
+public:
+    explicit SurfaceOnlyMaterial(OceanMapPtr ocean) : mOcean(std::move(ocean)) {}
+    Vec3d velocity(const Vec3d& x, double t) const override
+    {
+        Vec3d l = mOcean->label(x, t).label;
+        l[2] = 0.0;
+        return mOcean->velocity(l, t);
+    }
+    double maxSpeed(const Aabb&, double) const override { return mOcean->maxSpeed(0.0); }
+
+private:
+    OceanMapPtr mOcean;
+};
+
 /// Velocity of the shape point at x: the material's, plus the label motion mapped by J.
 Vec3d shapeVelocity(const OceanMap& ocean, const MovingShape& labelShape, const RigidState& state, const Vec3d& x,
                     double t)
@@ -119,7 +135,11 @@ private:
 
 } // namespace
 
-fab::MaterialVelocityPtr makeWaveMaterial(OceanMapPtr ocean) { return std::make_shared<WaveMaterial>(std::move(ocean)); }
+fab::MaterialVelocityPtr makeWaveMaterial(OceanMapPtr ocean, MaterialDepth depth)
+{
+    if (depth == MaterialDepth::SurfaceOnly) return std::make_shared<SurfaceOnlyMaterial>(std::move(ocean));
+    return std::make_shared<WaveMaterial>(std::move(ocean));
+}
 
 DeformedShape::DeformedShape(OceanMapPtr ocean, MovingShape labelShape, double t)
     : mOcean(std::move(ocean)), mLabelShape(std::move(labelShape)), mState(mLabelShape.motion.at(t)), mTime(t)

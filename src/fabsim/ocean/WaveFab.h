@@ -20,9 +20,15 @@
 
 namespace fabsim::ocean {
 
+/// How the material velocity varies with depth.
+enum class MaterialDepth {
+    Orbital,     ///< the map's own velocity at the label: orbits decaying as e^{kh} (correct)
+    SurfaceOnly, ///< the surface's velocity carried to every depth: the SS17 Fig. 9b mistake, for comparisons
+};
+
 /// v(x, t) = dX/dt at the label of x; displacement(x, t) = x - X(label, 0) (the lattice the
-/// material set update carries, exact for the map); gradient by central differences.
-fab::MaterialVelocityPtr makeWaveMaterial(OceanMapPtr ocean);
+/// material set update carries, exact for the map); gradient analytic, through J^{-1}.
+fab::MaterialVelocityPtr makeWaveMaterial(OceanMapPtr ocean, MaterialDepth depth = MaterialDepth::Orbital);
 
 /// `labelShape` (signed distance in label coordinates (x0, y0, h), inside h <= 0: the water),
 /// carried through label space by its rigid motion (a window keyframed on the still sea) and

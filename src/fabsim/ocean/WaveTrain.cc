@@ -44,6 +44,8 @@ WaveTrain::WaveTrain(std::vector<StokesWave> waves, double depth, double gravity
         mDir.push_back(normalized(d));
         mK.push_back(2.0 * kPi / w.wavelength);
         mOmega.push_back(dispersionOmega(mK.back(), depth, gravity));
+        mBedReflection.push_back(std::isfinite(depth) ? std::exp(-2.0 * mK.back() * depth) : 0.0);
+        mInverseDenominator.push_back(std::isfinite(depth) ? -1.0 / std::expm1(-2.0 * mK.back() * depth) : 1.0);
         mAmplitudeSum += w.amplitude;
         mSteepnessSum += mK.back() * w.amplitude;
     }
@@ -51,18 +53,17 @@ WaveTrain::WaveTrain(std::vector<StokesWave> waves, double depth, double gravity
 
 void WaveTrain::depthFactors(size_t i, double h, double& c, double& s) const
 {
-    // cosh(k(h+d)) / sinh(kd) = (e^{kh} + e^{-k(h+2d)}) / (1 - e^{-2kd}), and sinh with a minus:
-    // no overflow for large k d, and e^{kh} exactly in deep water.
-    const double k = mK[i];
-    const double e = std::exp(k * h);
+    // cosh(k(h+d)) / sinh(kd) = (e^{kh} + e^{-kh} e^{-2kd}) / (1 - e^{-2kd}), and sinh with a
+    // minus: no overflow for large k d, and e^{kh} exactly in deep water. One exp per call; the
+    // depth terms are the wave's constants.
+    const double e = std::exp(mK[i] * h);
     if (!std::isfinite(mDepth)) {
         c = s = e;
         return;
     }
-    const double reflected = std::exp(-k * (h + 2.0 * mDepth));
-    const double denominator = -std::expm1(-2.0 * k * mDepth);
-    c = (e + reflected) / denominator;
-    s = (e - reflected) / denominator;
+    const double reflected = e > 1e-300 ? mBedReflection[i] / e : std::exp(-mK[i] * (h + 2.0 * mDepth));
+    c = (e + reflected) * mInverseDenominator[i];
+    s = (e - reflected) * mInverseDenominator[i];
 }
 
 void WaveTrain::evaluate(const Vec3d& l, double t, Vec3d& x, Mat3d* jacobian) const

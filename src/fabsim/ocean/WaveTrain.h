@@ -65,6 +65,7 @@ private:
 
     std::vector<StokesWave> mWaves;
     std::vector<double> mK, mOmega;
+    std::vector<double> mBedReflection, mInverseDenominator; ///< e^{-2kd} and 1 / (1 - e^{-2kd})
     std::vector<Vec3d> mDir;
     double mDepth, mAmplitudeSum = 0.0;
     double mSteepnessSum = 0.0; ///< sum of k a

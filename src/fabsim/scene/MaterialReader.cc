@@ -46,7 +46,7 @@ fab::MaterialVelocityPtr readFileOrSequence(JsonObject& m, const std::filesystem
 fab::MaterialVelocityPtr readMaterial(JsonObject& m, const std::filesystem::path& baseDir, double dx, io::UpAxis up)
 {
     if (!m.has("type"))
-        throw InputError(m.childPath("type"), "required; one of \"constant\", \"rigid\", \"volume\", \"particles\", \"shape\"");
+        throw InputError(m.childPath("type"), "required; one of \"constant\", \"rigid\", \"volume\", \"particles\", \"shape\", \"ocean\"");
     const MaterialType type = m.enumeration<MaterialType>(
         "type", MaterialType::Constant,
         {{"constant", MaterialType::Constant}, {"rigid", MaterialType::Rigid}, {"volume", MaterialType::Volume},

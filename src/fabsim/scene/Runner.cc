@@ -222,7 +222,13 @@ nlohmann::json frameStats(int frame, const Simulation& sim, const FrameReport& r
     return j;
 }
 
-std::string formatProbeRows(int frame, const Simulation& sim, const std::vector<Probe>& probes)
+/// Probe height minus reference height, over every probe with a reference and every frame.
+struct ProbeErrors {
+    double sumSquares = 0.0, max = 0.0;
+    long samples = 0;
+};
+
+std::string formatProbeRows(int frame, const Simulation& sim, const std::vector<Probe>& probes, ProbeErrors& errors)
 {
     std::string rows;
     char buf[256];
@@ -235,7 +241,20 @@ std::string formatProbeRows(int frame, const Simulation& sim, const std::vector<
             std::snprintf(buf, sizeof buf, "%.6g", h);
             rows += buf;
         }
-        rows += ",\n"; // reference_height is left empty for far-field references
+        rows += ',';
+        if (probe.reference) { // the procedural surface above the probe, the same convention as `height`
+            const double reference =
+                probe.reference->surfaceHeight(probe.position[0], probe.position[1], sim.time()) - probe.position[2];
+            std::snprintf(buf, sizeof buf, "%.6g", reference);
+            rows += buf;
+            if (std::isfinite(h)) {
+                const double e = std::abs(h - reference);
+                errors.sumSquares += e * e;
+                errors.max = std::max(errors.max, e);
+                ++errors.samples;
+            }
+        }
+        rows += '\n';
     }
     if (!rows.empty()) rows.pop_back();
     return rows;
@@ -254,11 +273,15 @@ void runFrames(const Scene& scene, const RunOptions& options, RunSummary& summar
     const int frames = options.frames >= 0 ? options.frames : scene.frames;
     LineLog stats(dir / "stats.jsonl");
     LineLog probes(dir / "probes.csv", "frame,time,probe,x,y,z,height,reference_height\n");
+    ProbeErrors probeErrors;
     const auto stopped = [&] { return options.stopRequested && options.stopRequested->load(); };
     const auto aborted = [&] { return options.abortRequested && options.abortRequested->load(); };
     const auto finish = [&] {
         summary.particles = sim.particles().size();
         summary.wallSeconds = std::chrono::duration<double>(Clock::now() - start).count();
+        summary.probeSamples = probeErrors.samples;
+        summary.probeErrorMax = probeErrors.max;
+        summary.probeErrorRms = probeErrors.samples ? std::sqrt(probeErrors.sumSquares / double(probeErrors.samples)) : 0.0;
     };
 
     sim.updateSurface();
@@ -270,7 +293,7 @@ void runFrames(const Scene& scene, const RunOptions& options, RunSummary& summar
     stats.append(frameStats(0, sim, FrameReport{}, summary.initialVolume, 0.0).dump());
     stats.flush();
     if (!scene.probes.empty()) {
-        probes.append(formatProbeRows(0, sim, scene.probes));
+        probes.append(formatProbeRows(0, sim, scene.probes, probeErrors));
         probes.flush();
     }
 
@@ -305,7 +328,7 @@ void runFrames(const Scene& scene, const RunOptions& options, RunSummary& summar
         stats.append(frameStats(frame, sim, report, volume, wall).dump());
         stats.flush();
         if (!scene.probes.empty()) {
-            probes.append(formatProbeRows(frame, sim, scene.probes));
+            probes.append(formatProbeRows(frame, sim, scene.probes, probeErrors));
             probes.flush();
         }
         summary.framesWritten = frame;
@@ -330,6 +353,8 @@ void writeSummary(const fs::path& dir, const RunSummary& summary)
     j["initial_liquid_volume"] = summary.initialVolume;
     j["final_liquid_volume"] = summary.finalVolume;
     j["stage_seconds"] = stageSeconds(summary.times);
+    if (summary.probeSamples > 0)
+        j["probe_error"] = {{"rms", summary.probeErrorRms}, {"max", summary.probeErrorMax}, {"samples", summary.probeSamples}};
     io::writeFileAtomically(dir / "summary.json", [&](std::ostream& out) { out << j.dump(2) << '\n'; });
 }
 

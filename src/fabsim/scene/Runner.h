@@ -55,6 +55,9 @@ struct RunSummary {
     long substeps = 0;
     size_t particles = 0;
     double initialVolume = 0, finalVolume = 0;
+    /// |height - reference_height| over the probes that have a reference, every frame (m).
+    double probeErrorRms = 0.0, probeErrorMax = 0.0;
+    long probeSamples = 0;
     StageTimes times;
     std::filesystem::path outputDir;
 };

@@ -2,6 +2,7 @@
 #include "fabsim/scene/Scene.h"
 
 #include "fabsim/scene/JsonReader.h"
+#include "fabsim/ocean/WaveFab.h"
 #include "fabsim/scene/MaterialReader.h"
 #include "fabsim/scene/ShapeReader.h"
 
@@ -145,12 +146,36 @@ RigidMotion readMotion(JsonObject o)
     return RigidMotion(std::move(keys), pivot);
 }
 
-fab::Fab readFab(JsonObject o, const std::filesystem::path& baseDir, double dx, int index, io::UpAxis up)
+/// A material velocity of any type: the ocean's ({"type": "ocean"}) or one readMaterial reads.
+fab::MaterialVelocityPtr readAnyMaterial(JsonObject& m, const std::filesystem::path& baseDir, double dx, io::UpAxis up,
+                                         const Oceans& oceans, const std::string& defaultOcean = "")
+{
+    if (m.has("type") && m.raw("type").is_string() && m.raw("type").get<std::string>() == "ocean") {
+        m.string("type", "ocean");
+        fab::MaterialVelocityPtr material = readOceanMaterial(m, oceans, defaultOcean);
+        m.finish();
+        return material;
+    }
+    return readMaterial(m, baseDir, dx, up);
+}
+
+fab::Fab readFab(JsonObject o, const std::filesystem::path& baseDir, double dx, int index, io::UpAxis up, const Oceans& oceans)
 {
     fab::Fab f;
     f.name = o.string("name", "fab" + std::to_string(index));
     JsonObject shape = o.object("shape", true);
-    if (isShapeSequence(shape)) {
+    std::string oceanName;
+    if (o.has("ocean")) { // an ocean FAB: the shape and its motion are in label space, deformed by the waves
+        const OceanDefinition& ocean = oceans.named(o, "ocean");
+        oceanName = ocean.name;
+        if (isShapeSequence(shape))
+            throw InputError(shape.childPath("type"), "an ocean FAB's shape is drawn on the still sea (label space) and "
+                                                      "moved by \"motion\"; sequences are not deformed by waves");
+        MovingShape label;
+        label.shape = readShape(shape, baseDir, 0.5 * dx, up);
+        label.motion = readMotion(o.object("motion"));
+        f.shape = ocean::makeWaveFabShape(ocean.map, std::move(label));
+    } else if (isShapeSequence(shape)) {
         if (o.has("motion"))
             throw InputError(o.childPath("motion"), "a level_set_sequence is animated by its frames; remove \"motion\" "
                                                     "(or bake the motion into the frames)");
@@ -161,8 +186,15 @@ fab::Fab readFab(JsonObject o, const std::filesystem::path& baseDir, double dx, 
         moving.motion = readMotion(o.object("motion"));
         f.shape = fab::makeRigidFabShape(std::move(moving));
     }
-    JsonObject m = o.object("material", true);
-    f.material = readMaterial(m, baseDir, dx, up);
+    if (oceanName.empty() || o.has("material")) {
+        JsonObject m = o.object("material", oceanName.empty());
+        f.material = readAnyMaterial(m, baseDir, dx, up, oceans, oceanName);
+    } else { // the ocean's own material velocity
+        JsonObject m = o.object("material");
+        m.string("type", "ocean");
+        f.material = readOceanMaterial(m, oceans, oceanName);
+        m.finish();
+    }
     JsonObject d = o.object("damping");
     f.damping.width = d.number("width", 0.0, Range::nonNegative());
     f.damping.strength = d.number("strength", 0.0, Range::nonNegative());
@@ -248,17 +280,26 @@ Scene parseScene(const nlohmann::json& json, const std::filesystem::path& baseDi
     // First: its up axis is the default frame of every input file below.
     readOutput(root.object("output"), scene.output);
     const io::UpAxis up = scene.output.upAxis;
+    const Aabb domain{scene.params.grid.origin, scene.params.grid.maxCorner()};
+    scene.oceans = readOceans(root.objects("oceans"), dx, domain, length(scene.params.gravity), scene.warnings);
     for (JsonObject l : root.objects("liquid")) {
         LiquidRegion region;
         JsonObject shape = l.object("shape", true);
         region.shape = readShape(shape, baseDir, 0.5 * dx, up);
+        std::string oceanName;
+        if (l.has("ocean")) { // drawn on the still sea: starts on the procedural surface, with its velocities
+            const OceanDefinition& ocean = scene.oceans.named(l, "ocean");
+            oceanName = ocean.name;
+            region.shape = std::make_shared<ocean::DeformedShape>(ocean.map, region.shape, 0.0);
+            if (!l.has("velocity")) region.velocityField = ocean::makeWaveMaterial(ocean.map);
+        }
         if (l.has("velocity") && l.raw("velocity").is_object()) { // a velocity field, as FAB materials are given
             JsonObject v = l.object("velocity");
-            region.velocityField = readMaterial(v, baseDir, dx, up);
+            region.velocityField = readAnyMaterial(v, baseDir, dx, up, scene.oceans, oceanName);
             if (!region.velocityField)
                 throw InputError(v.childPath("type"), "\"shape\" is a FAB material only; initial liquid takes \"constant\", "
-                                                      "\"rigid\", \"volume\" or \"particles\"");
-        } else {
+                                                      "\"rigid\", \"volume\", \"particles\" or \"ocean\"");
+        } else if (!region.velocityField) {
             region.velocity = l.vec3("velocity", Vec3d(0.0));
         }
         l.finish();
@@ -275,7 +316,7 @@ Scene parseScene(const nlohmann::json& json, const std::filesystem::path& baseDi
         scene.solids.push_back(std::move(solid));
     }
     index = 0;
-    for (JsonObject f : root.objects("fabs")) scene.fabs.push_back(readFab(f, baseDir, dx, index++, up));
+    for (JsonObject f : root.objects("fabs")) scene.fabs.push_back(readFab(f, baseDir, dx, index++, up, scene.oceans));
     if (root.has("kill_box")) {
         JsonObject k = root.object("kill_box");
         const Vec3d lo = k.requiredVec3("min"), hi = k.requiredVec3("max");
@@ -286,13 +327,19 @@ Scene parseScene(const nlohmann::json& json, const std::filesystem::path& baseDi
         k.finish();
         scene.killBox = Aabb{lo, hi};
     }
-    const Aabb domain{scene.params.grid.origin, scene.params.grid.maxCorner()};
     index = 0;
     for (JsonObject p : root.objects("probes")) {
         Probe probe;
         probe.name = p.string("name", "probe" + std::to_string(index++));
         probe.position = p.requiredVec3("position");
         if (!domain.contains(probe.position)) throw InputError(p.childPath("position"), "lies outside the domain");
+        if (p.has("reference")) {
+            const std::string name = p.requiredString("reference");
+            if (name != "none") probe.reference = scene.oceans.find(name, p.childPath("reference")).map;
+        } else if (scene.oceans.list.size() == 1) {
+            probe.reference = scene.oceans.list.front().map;
+            p.string("reference", scene.oceans.list.front().name);
+        }
         p.finish();
         scene.probes.push_back(probe);
     }

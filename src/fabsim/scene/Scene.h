@@ -4,6 +4,7 @@
 
 #include "fabsim/io/Orientation.h"
 #include "fabsim/io/Preview.h"
+#include "fabsim/scene/OceanReader.h"
 #include "fabsim/solver/Simulation.h"
 
 #include <nlohmann/json.hpp>
@@ -27,6 +28,9 @@ struct LiquidRegion {
 struct Probe {
     std::string name;
     Vec3d position;
+    /// The procedural surface the probe compares against (`reference`: an ocean's name; the
+    /// scene's only ocean by default), null for none. probes.csv gets its height too.
+    ocean::OceanMapPtr reference;
 };
 
 struct OutputSettings {
@@ -53,6 +57,7 @@ struct OutputSettings {
 struct Scene {
     std::string description;
     SimulationParams params;
+    Oceans oceans;
     std::vector<KinematicSolid> solids;
     std::vector<fab::Fab> fabs;
     std::optional<Aabb> killBox;

@@ -260,9 +260,21 @@ void sampleLiquidSdf(const Particles& particles, const std::vector<uint32_t>& ce
     const std::vector<Vec3d>& xs = particles.position();
     Array3<float> radius, scratch;
     particleRadii(cellStart, spec, params, params.particlesPerCell, radius, scratch);
+    // As buildLiquidSdf: a point whose cell sees no particle within the kernel, or particles in
+    // every cell of it, takes the saturated value without summing the kernel (an output band
+    // along a FAB's walls lies mostly deep in the water).
+    const int h = int(std::ceil(params.kernelRadius));
+    const int full = (2 * h + 1) * (2 * h + 1) * (2 * h + 1);
+    Array3<uint16_t> counts, countScratch;
+    boxSum(spec.resolution, h, [&](size_t c) { return uint16_t(cellStart[c + 1] > cellStart[c]); }, counts, countScratch);
+    const double R = params.kernelRadius * spec.dx, r = params.particleRadius * spec.dx;
     phi.resize(points.size());
     parallelFor(0, points.size(), [&](size_t n) {
-        phi[n] = float(kernelDistance(xs, cellStart, radius, spec, params, points[n], spec.cellOf(points[n])));
+        const Vec3i cell = spec.cellOf(points[n]);
+        const int count = counts.inBounds(cell[0], cell[1], cell[2]) ? counts(cell[0], cell[1], cell[2]) : -1;
+        phi[n] = float(count == 0      ? R
+                       : count == full ? -r
+                                       : kernelDistance(xs, cellStart, radius, spec, params, points[n], cell));
     }, 1024);
 }
 

@@ -1,0 +1,58 @@
+/// @brief The scene's oceans (docs/ocean.md): named wave fields that FABs, initial liquid,
+/// materials and probes refer to [SS17 Secs. 5, 6.1, Fig. 12].
+///
+/// "oceans": [{"name": "swell", "depth": 1.0, "gravity": 9.81, "allow_breaking": false,
+///             "waves": [{"amplitude": 0.03, "wavelength": 1.0, "direction_degrees": 0,
+///                        "phase_degrees": 0}],
+///             "band_limit": {"min_cells_per_wavelength": 16, "enabled": true},
+///             "surface": {"min": [x, y], "max": [x, y], "voxel_size": dx}}]
+#pragma once
+
+#include "fabsim/core/Shape.h"
+#include "fabsim/fab/MaterialVelocity.h"
+#include "fabsim/ocean/OceanMap.h"
+#include "fabsim/scene/JsonReader.h"
+
+#include <string>
+#include <vector>
+
+namespace fabsim::scene {
+
+/// Cells per wavelength below which a wave is left out of the simulated ocean by default. The
+/// standing-wave study of issue #8 (bench/RESULTS.md, "Issue #8, section 0") measured the
+/// frequency within 1-3% at 32 cells per wavelength and the amplitude loss growing fast below;
+/// 16 keeps the phase error of the shortest kept wave to a few percent over a few periods.
+constexpr double kDefaultMinCellsPerWavelength = 16.0;
+
+/// One named ocean of the scene.
+struct OceanDefinition {
+    std::string name;
+    ocean::OceanMapPtr map; ///< the simulated (band-limited) ocean
+    /// Waves left out because the grid cannot carry them (shorter than the band limit): kept for
+    /// the procedural far field the outputs may show.
+    ocean::OceanMapPtr removedBand;
+    Aabb surfaceExtent;     ///< `fabsim ocean`'s surface: horizontal extent (z spans the waves)
+    double surfaceVoxel = 0.0;
+};
+
+struct Oceans {
+    std::vector<OceanDefinition> list;
+
+    /// The ocean called `name`; `jsonPath` names the field in errors, which list the choices.
+    const OceanDefinition& find(const std::string& name, const std::string& jsonPath) const;
+    /// The ocean a field names, or the scene's only ocean when `key` is absent (error otherwise).
+    const OceanDefinition& named(JsonObject& o, const std::string& key) const;
+};
+
+/// Reads the "oceans" array. `dx` (the simulation cell) sets the band limit and default surface
+/// voxel; `domain` the default surface extent; `gravity` the default g. Warnings (waves left
+/// out by the band limit) are appended to `warnings`.
+Oceans readOceans(std::vector<JsonObject> objects, double dx, const Aabb& domain, double gravity,
+                  std::vector<std::string>& warnings);
+
+/// An ocean material velocity {"type": "ocean", "ocean": "swell", "depth_profile": "orbital"}:
+/// the map's material velocity. "depth_profile": "surface_only" carries the surface velocity
+/// to every depth (no e^{kh}): the SS17 Fig. 9b mistake, for comparisons only.
+fab::MaterialVelocityPtr readOceanMaterial(JsonObject& m, const Oceans& oceans, const std::string& defaultOcean);
+
+} // namespace fabsim::scene
