@@ -97,7 +97,7 @@ add_library(fabsim_scene
   src/fabsim/scene/ShapeReader.cc)
 target_link_libraries(fabsim_scene PUBLIC fabsim_solver fabsim_io fabsim_ocean nlohmann_json::nlohmann_json PRIVATE fabsim_warnings)
 
-add_executable(fabsim cli/main.cc cli/Checks.cc cli/Flags.cc cli/RunCommand.cc cli/ValidateCommand.cc)
+add_executable(fabsim cli/main.cc cli/Checks.cc cli/Flags.cc cli/OceanCommand.cc cli/RunCommand.cc cli/ValidateCommand.cc)
 target_link_libraries(fabsim PRIVATE fabsim_scene CLI11::CLI11 fabsim_warnings)
 target_compile_definitions(fabsim PRIVATE FABSIM_VERSION="${PROJECT_VERSION}")
 

@@ -28,7 +28,17 @@ struct ValidateArgs {
     CheckArgs check;
 };
 
+struct OceanArgs {
+    std::string scene, out;
+    std::string ocean; ///< which of the scene's oceans; empty: the first
+    int frames = -1;
+    bool quiet = false;
+    bool overwrite = false;
+    CheckArgs check;
+};
+
 int runCommand(const RunArgs& args);
+int oceanCommand(const OceanArgs& args);
 int validateCommand(const ValidateArgs& args);
 
 /// Load the scene with the flags' overrides, print its warnings and memory estimate (to stderr),

@@ -1,4 +1,4 @@
-/// @brief fabsim command line: `fabsim run`, `fabsim validate`.
+/// @brief fabsim command line: `fabsim run`, `fabsim validate`, `fabsim ocean`.
 ///
 /// Exit codes: 0 done, 2 bad input (scene or command line), 3 I/O error, 4 internal error,
 /// 130 interrupted (Ctrl-C).
@@ -51,6 +51,16 @@ int main(int argc, char** argv)
     CLI::App* validateCmd = app.add_subcommand("validate", "Check a scene file and print it with all defaults filled in");
     validateCmd->add_option("scene", validate.scene, "Scene file")->required()->check(existingSceneFile());
     addCheckFlags(validateCmd, validate.check);
+    OceanArgs oceanArgs;
+    CLI::App* oceanCmd = app.add_subcommand("ocean", "Write the procedural ocean surface of a scene per frame (OBJ + VDB level set)");
+    oceanCmd->add_option("scene", oceanArgs.scene, "Scene file with \"oceans\"")->required()->check(existingSceneFile());
+    oceanCmd->add_option("--out,-o", oceanArgs.out, "Output folder; frames go to OUT/ocean/")->required();
+    oceanCmd->add_option("--frames,-f", oceanArgs.frames, "Number of frames after frame 0 (default: the scene's time.frames)")
+        ->check(wholeNumber(0, 1000000, "--frames 24"));
+    oceanCmd->add_option("--ocean", oceanArgs.ocean, "Which of the scene's oceans (default: the first)");
+    oceanCmd->add_flag("--quiet,-q", oceanArgs.quiet, "No progress");
+    oceanCmd->add_flag("--overwrite", oceanArgs.overwrite, "Replace the ocean frames of an earlier `fabsim ocean` in OUT/ocean/");
+    addCheckFlags(oceanCmd, oceanArgs.check);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
@@ -61,6 +71,7 @@ int main(int argc, char** argv)
     try {
         if (*runCmd) return runCommand(run);
         if (*validateCmd) return validateCommand(validate);
+        if (*oceanCmd) return oceanCommand(oceanArgs);
     } catch (const fabsim::InputError& e) {
         std::fprintf(stderr, "fabsim: error: %s\n", e.what());
         return 2;

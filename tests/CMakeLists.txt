@@ -17,7 +17,7 @@ fabsim_test(test_solver fabsim_solver solver/TestTransfer.cc solver/TestProjecti
 fabsim_test(test_io fabsim_io io/TestIo.cc io/TestOrientation.cc)
 fabsim_test(test_fab fabsim_scene fab/TestFab.cc fab/TestFabFlux.cc fab/TestFabWindows.cc fab/TestShapeSequence.cc fab/TestMaterialVelocity.cc)
 fabsim_test(test_ocean "fabsim_ocean;fabsim_solver" ocean/TestWaveTrain.cc ocean/TestWaveWindow.cc)
-fabsim_test(test_scene fabsim_scene scene/TestSceneFile.cc scene/TestRunner.cc scene/TestOutputSurface.cc
+fabsim_test(test_scene fabsim_scene scene/TestSceneFile.cc scene/TestOceanScene.cc scene/TestRunner.cc scene/TestOutputSurface.cc
             scene/TestSceneCheck.cc)
 
 # The command line end to end: bad flags, bad scenes, and a clean stop on SIGINT.

@@ -131,6 +131,24 @@ strip_timing() { sed 's/"stage_seconds":{[^}]*}//; s/"wall_seconds":[0-9.e+-]*//
 [ "$(strip_timing "$work/paddle/stats.jsonl")" = "$(strip_timing "$work/elsewhere/again/stats.jsonl")" ] ||
   fail "the re-run from scene.resolved.json differs from the run"
 
+# `fabsim ocean` writes the procedural surface per frame: OBJ (y-up) heights within the wave's
+# amplitude and reaching near its crest, a VDB per frame; a second run into the folder is refused
+# without --overwrite; a scene without oceans is an input error.
+"$fabsim" ocean "$src/examples/stokes_swell_window.json" --out "$work/ocean" --frames 2 -q > /dev/null 2> "$work/err" ||
+  fail "fabsim ocean: $(cat "$work/err")"
+for n in 0000 0001 0002; do
+  [ -s "$work/ocean/ocean/ocean.$n.obj" ] && [ -s "$work/ocean/ocean/ocean.$n.vdb" ] || fail "fabsim ocean frame $n missing"
+done
+awk '$1 == "v" { y = $3 < 0 ? -$3 : $3; if (y > m) m = y } END { exit !(m > 0.055 && m <= 0.0601) }' \
+  "$work/ocean/ocean/ocean.0001.obj" || fail "fabsim ocean: OBJ heights are not the swell's (a = 0.06 m)"
+"$fabsim" ocean "$src/examples/stokes_swell_window.json" --out "$work/ocean" --frames 1 -q > /dev/null 2> "$work/err"
+[ $? -eq 2 ] && grep -q "add --overwrite to replace them" "$work/err" || fail "fabsim ocean re-run: $(cat "$work/err")"
+"$fabsim" ocean "$src/examples/stokes_swell_window.json" --out "$work/ocean" --frames 1 --overwrite -q > /dev/null 2>&1 ||
+  fail "fabsim ocean --overwrite"
+[ ! -e "$work/ocean/ocean/ocean.0002.obj" ] || fail "fabsim ocean --overwrite kept a frame of the longer run"
+"$fabsim" ocean "$src/examples/dam_break.json" --out "$work/noocean" -q > /dev/null 2> "$work/err"
+[ $? -eq 2 ] && grep -q 'has no "oceans"' "$work/err" || fail "fabsim ocean without oceans: $(cat "$work/err")"
+
 # Outputs are whole or absent: a write that fails (here: a file-size limit, like a full disk) exits
 # with 3, leaves no temporary and no file of the failed frame, and summary.json says why. At
 # 32^3 the limit (1850 KiB) first stops the OBJ of frame 12, after its particles and surface VDB.

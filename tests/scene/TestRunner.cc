@@ -62,6 +62,9 @@ scene::Scene coarse(const fs::path& file, int cells)
     nlohmann::json& domain = j["domain"];
     domain.erase("voxel_size");
     domain["resolution"] = cells;
+    // The smoke tests run oceans at resolutions they are not meant for: keep their waves anyway.
+    if (j.contains("oceans"))
+        for (nlohmann::json& ocean : j["oceans"]) ocean["band_limit"] = {{"enabled", false}, {"keep_unresolved", true}};
     j["output"]["preview"]["width"] = 160;
     j["output"]["preview"]["height"] = 90;
     return scene::parseScene(j, file.parent_path());
@@ -103,12 +106,12 @@ TEST(Runner, OneAndTwoThreadsGiveBitIdenticalStats)
 TEST(Runner, EveryExampleSceneRunsTwoCoarseFramesWithCompleteOutputs)
 {
     int examples = 0;
-    for (const auto& entry : fs::directory_iterator(fs::path(FABSIM_SOURCE_DIR) / "examples")) {
+    for (const auto& entry : fs::recursive_directory_iterator(fs::path(FABSIM_SOURCE_DIR) / "examples")) {
         if (entry.path().extension() != ".json") continue;
         ++examples;
         SCOPED_TRACE(entry.path().string());
         const scene::Scene s = coarse(entry.path(), 24);
-        const fs::path dir = freshDir("example_" + entry.path().stem().string());
+        const fs::path dir = freshDir("example_" + entry.path().parent_path().filename().string() + "_" + entry.path().stem().string());
         scene::RunOptions options;
         options.outputDir = dir;
         options.frames = 2;
@@ -132,7 +135,7 @@ TEST(Runner, EveryExampleSceneRunsTwoCoarseFramesWithCompleteOutputs)
         for (const auto& e : fs::recursive_directory_iterator(dir))
             EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << "left a temporary " << e.path();
     }
-    EXPECT_GE(examples, 3);
+    EXPECT_GE(examples, 11); // the examples folder and examples/fig9b_failure_modes
 }
 
 TEST(Runner, FabShapesWrittenPerFrameReadBackAsALevelSetSequence)

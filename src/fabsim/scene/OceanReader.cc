@@ -107,17 +107,23 @@ Oceans readOceans(std::vector<JsonObject> objects, double dx, const Aabb& domain
         band.finish();
         const double shortest = minCells * dx;
 
-        std::vector<ocean::StokesWave> kept, removed;
-        std::vector<size_t> keptIndex, removedIndex;
+        std::vector<ocean::StokesWave> kept, removed, all;
+        std::vector<size_t> keptIndex, removedIndex, allIndex;
         std::string removedList;
         std::vector<JsonObject> waves = o.objects("waves");
         if (waves.empty()) throw InputError(o.childPath("waves"), "required: at least one wave {\"amplitude\": a, \"wavelength\": lambda}");
         for (size_t i = 0; i < waves.size(); ++i) {
             const std::string path = waves[i].path();
             const ocean::StokesWave w = readWave(waves[i]);
+            all.push_back(w);
+            allIndex.push_back(i);
             if (w.wavelength >= shortest || (!filter && keepUnresolved)) {
                 kept.push_back(w);
                 keptIndex.push_back(i);
+                if (w.wavelength < shortest)
+                    warnings.push_back(path + ": " + metres(w.wavelength) + " is simulated although the grid carries waves of at least " +
+                                       metres(shortest) + " (band_limit.keep_unresolved); the window will drift from the "
+                                       "procedural surface [SS17 Fig. 9b]");
             } else if (filter) {
                 removed.push_back(w);
                 removedIndex.push_back(i);
@@ -139,13 +145,14 @@ Oceans readOceans(std::vector<JsonObject> objects, double dx, const Aabb& domain
                                                        "band_limit.min_cells_per_wavelength)");
         def.map = makeTrain(o.path(), std::move(kept), depth, g, allowBreaking, keptIndex);
         if (!removed.empty()) def.removedBand = makeTrain(o.path(), std::move(removed), depth, g, allowBreaking, removedIndex);
+        def.farField = def.removedBand ? makeTrain(o.path(), std::move(all), depth, g, allowBreaking, allIndex) : def.map;
 
         JsonObject surface = o.object("surface");
         const Vec3d lo = surface.vec3("min", domain.min), hi = surface.vec3("max", domain.max);
         if (!(hi[0] > lo[0] && hi[1] > lo[1]))
             throw InputError(surface.childPath("max"), "must exceed surface.min in x and y");
         def.surfaceVoxel = surface.number("voxel_size", dx, Range::positive());
-        const double reach = def.map->displacementBound() + (def.removedBand ? def.removedBand->displacementBound() : 0.0);
+        const double reach = def.farField->displacementBound();
         def.surfaceExtent = Aabb{{lo[0], lo[1], -reach - 2 * def.surfaceVoxel}, {hi[0], hi[1], reach + 2 * def.surfaceVoxel}};
         const double columns = (hi[0] - lo[0]) / def.surfaceVoxel * ((hi[1] - lo[1]) / def.surfaceVoxel);
         if (columns > 1e8)

@@ -31,6 +31,7 @@ struct OceanDefinition {
     /// Waves left out because the grid cannot carry them (shorter than the band limit): kept for
     /// the procedural far field the outputs may show.
     ocean::OceanMapPtr removedBand;
+    ocean::OceanMapPtr farField; ///< every wave: the procedural ocean outputs and `fabsim ocean` show
     Aabb surfaceExtent;     ///< `fabsim ocean`'s surface: horizontal extent (z spans the waves)
     double surfaceVoxel = 0.0;
 };

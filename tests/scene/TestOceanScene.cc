@@ -1,0 +1,170 @@
+/// @brief Oceans in scene files (docs/ocean.md): named wave trains that FABs, initial liquid,
+/// materials and probes refer to; every mistake fails before simulating with its JSON path.
+#include "fabsim/core/Error.h"
+#include "fabsim/ocean/WaveTrain.h"
+#include "fabsim/scene/Scene.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+using namespace fabsim;
+using nlohmann::json;
+
+namespace {
+
+/// A swell window as examples/stokes_swell_window.json, 2 m waves, dx = 1/16 m (32 cells per wave).
+json swellScene()
+{
+    return json::parse(R"({
+      "version": 1,
+      "domain": {"min": [0, 0, -2], "max": [8, 0.25, 0.5], "voxel_size": 0.0625},
+      "oceans": [{"name": "swell", "depth": 2.0,
+                  "waves": [{"amplitude": 0.06, "wavelength": 2.0, "direction_degrees": 30}]}],
+      "liquid": [{"ocean": "swell", "shape": {"type": "intersection", "shapes": [
+          {"type": "half_space", "point": [0, 0, 0], "normal": [0, 0, 1]},
+          {"type": "box", "min": [2, -10, -10], "max": [6, 10, 10]}]}}],
+      "fabs": [{"name": "ocean", "ocean": "swell", "shape": {"type": "difference", "shapes": [
+          {"type": "half_space", "point": [0, 0, 0], "normal": [0, 0, 1]},
+          {"type": "box", "min": [2, -10, -10], "max": [6, 10, 10]}]}}],
+      "probes": [{"name": "mid", "position": [4, 0.125, -0.5]}]
+    })");
+}
+
+std::string errorOf(const json& scene)
+{
+    try {
+        scene::parseScene(scene, ".");
+    } catch (const InputError& e) {
+        return e.what();
+    }
+    return "";
+}
+
+} // namespace
+
+TEST(OceanScene, AnOceanFabIsTheLabelShapeDeformedByTheWavesWithTheWavesMaterial)
+{
+    const scene::Scene s = scene::parseScene(swellScene(), ".");
+    ASSERT_EQ(s.oceans.list.size(), 1u);
+    const ocean::OceanMap& map = *s.oceans.list[0].map;
+    ASSERT_EQ(s.fabs.size(), 1u);
+    const fab::Fab& f = s.fabs[0];
+    const double t = 0.37;
+    const fab::BoundaryPtr shape = f.shape->at(t);
+    // Off the axes: the 30-degree wave moves the FAB's surface to the procedural one everywhere
+    // outside the window, and the material there is the map's orbital velocity at the label.
+    for (double x : {0.4, 1.3, 6.8, 7.5}) {
+        const double eta = map.surfaceHeight(x, 0.1, t);
+        EXPECT_NEAR(shape->signedDistance({x, 0.1, eta}), 0.0, 1e-6) << x;
+        EXPECT_LT(shape->signedDistance({x, 0.1, eta - 0.05}), 0.0) << x;
+        EXPECT_GT(shape->signedDistance({x, 0.1, eta + 0.05}), 0.0) << x;
+        const Vec3d p(x, 0.1, -0.3);
+        const Vec3d expected = map.velocity(map.label(p, t).label, t);
+        EXPECT_LT(length(f.material->velocity(p, t) - expected), 1e-9) << x;
+        EXPECT_GT(length(expected), 0.01); // not a trivially still sea
+    }
+    // Inside the window (label x0 in [2, 6]) the FAB is absent.
+    EXPECT_GT(shape->signedDistance(map.position({4.0, 0.1, -0.5}, t)), 0.0);
+    // The probe's reference is the scene's only ocean.
+    ASSERT_TRUE(s.probes[0].reference);
+    EXPECT_EQ(s.resolved["probes"][0]["reference"], "swell");
+    // The initial liquid lies on the procedural surface and moves with the waves.
+    ASSERT_EQ(s.liquids.size(), 1u);
+    const double eta0 = map.surfaceHeight(4.0, 0.1, 0.0);
+    EXPECT_LT(s.liquids[0].shape->signedDistance({4.0, 0.1, eta0 - 0.02}), 0.0);
+    EXPECT_GT(s.liquids[0].shape->signedDistance({4.0, 0.1, eta0 + 0.02}), 0.0);
+    ASSERT_TRUE(s.liquids[0].velocityField);
+    const Vec3d q(4.0, 0.1, -0.2);
+    EXPECT_LT(length(s.liquids[0].velocityField->velocity(q, 0.0) - map.velocity(map.label(q, 0.0).label, 0.0)), 1e-9);
+    // And the resolved scene reads back to the same ocean.
+    const scene::Scene again = scene::parseScene(s.resolved, ".");
+    EXPECT_EQ(again.resolved.dump(), s.resolved.dump());
+}
+
+TEST(OceanScene, LabelSpaceMotionCarriesTheWindowAcrossTheOcean)
+{
+    json j = swellScene();
+    j["fabs"][0]["motion"] = json::parse(R"({"keyframes": [{"time": 0, "translate": [0, 0, 0]},
+                                                          {"time": 10, "translate": [20, 0, 0]}]})");
+    const scene::Scene s = scene::parseScene(j, ".");
+    const ocean::OceanMap& map = *s.oceans.list[0].map;
+    // At t = 0.5 the window has moved 1 m in label space: the label x0 = 3 is on its left face,
+    // and x0 = 2.5, in the window at t = 0, is now in the FAB.
+    const double t = 0.5;
+    const Vec3d face = map.position({3.0, 0.1, -0.4}, t);
+    EXPECT_NEAR(s.fabs[0].shape->at(t)->signedDistance(face), 0.0, 1e-6);
+    EXPECT_GT(s.fabs[0].shape->at(0.0)->signedDistance(map.position({2.5, 0.1, -0.4}, 0.0)), 0.0);
+    EXPECT_LT(s.fabs[0].shape->at(t)->signedDistance(map.position({2.5, 0.1, -0.4}, t)), 0.0);
+    // Shape velocity there: the orbital velocity plus J times the 2 m/s label motion.
+    const Vec3d l = map.label(face, t).label;
+    const Vec3d expected = map.velocity(l, t) + map.jacobian(l, t) * Vec3d(2.0, 0.0, 0.0);
+    EXPECT_LT(length(s.fabs[0].shape->velocity(face, t) - expected), 1e-9);
+    EXPECT_FALSE(s.fabs[0].shape->isStatic());
+}
+
+TEST(OceanScene, WavesTheGridCannotCarryAreLeftToTheFarFieldOrRefused)
+{
+    json j = swellScene();
+    j["oceans"][0]["waves"].push_back(json::parse(R"({"amplitude": 0.005, "wavelength": 0.5})")); // 8 cells
+    {
+        const scene::Scene s = scene::parseScene(j, ".");
+        const auto& train = dynamic_cast<const ocean::WaveTrain&>(*s.oceans.list[0].map);
+        EXPECT_EQ(train.size(), 1u);
+        ASSERT_TRUE(s.oceans.list[0].removedBand);
+        ASSERT_FALSE(s.warnings.empty());
+        EXPECT_NE(s.warnings.back().find("oceans[0].waves[1] (0.5 m)"), std::string::npos) << s.warnings.back();
+    }
+    j["oceans"][0]["band_limit"] = json::parse(R"({"enabled": false})");
+    EXPECT_NE(errorOf(j).find("oceans[0].waves[1].wavelength: 0.5 m is 8 cells; the grid carries waves of at least 1 m"),
+              std::string::npos)
+        << errorOf(j);
+    j["oceans"][0]["band_limit"]["keep_unresolved"] = true; // the Fig. 9b failure mode, on purpose
+    const scene::Scene kept = scene::parseScene(j, ".");
+    EXPECT_EQ(dynamic_cast<const ocean::WaveTrain&>(*kept.oceans.list[0].map).size(), 2u);
+}
+
+TEST(OceanScene, MistakesNameTheFieldAndTheFix)
+{
+    const auto expectError = [](const json& j, const std::string& part) {
+        const std::string e = errorOf(j);
+        EXPECT_NE(e.find(part), std::string::npos) << "got: " << e;
+    };
+    json j = swellScene();
+    j["fabs"][0]["ocean"] = "swel";
+    expectError(j, "fabs[0].ocean: unknown ocean \"swel\"; the scene's oceans are \"swell\" (did you mean \"swell\"?)");
+    j = swellScene();
+    j["oceans"][0]["waves"][0]["amplitude"] = 0.15; // a / lambda = 0.075
+    expectError(j, "oceans[0].waves[0].amplitude: a / lambda = 0.1500 / 2.0000 = 0.0750 reaches the steepness limit");
+    j["oceans"][0]["allow_breaking"] = true;
+    EXPECT_EQ(errorOf(j), "");
+    j = swellScene();
+    j["oceans"][0]["depth"] = -1;
+    expectError(j, "oceans[0].depth");
+    j = swellScene();
+    j["oceans"][0]["waves"][0]["direction"] = json::array({0, 0, 1});
+    j["oceans"][0]["waves"][0].erase("direction_degrees");
+    expectError(j, "oceans[0].waves[0].direction: needs a horizontal component");
+    j = swellScene();
+    j["oceans"][0].erase("waves");
+    expectError(j, "oceans[0].waves: required");
+    j = swellScene();
+    j["oceans"].push_back(j["oceans"][0]);
+    expectError(j, "oceans[1].name: \"swell\" names two oceans");
+    j = swellScene();
+    j["oceans"].push_back(j["oceans"][0]);
+    j["oceans"][1]["name"] = "chop";
+    EXPECT_EQ(errorOf(j), ""); // every reference names its ocean
+    j["fabs"].push_back(json::parse(R"({"shape": {"type": "box", "min": [0, 0, -1], "max": [0.5, 0.25, 0]},
+                                         "material": {"type": "ocean"}})"));
+    expectError(j, "fabs[1].material.ocean: required: the scene has several oceans; name one");
+}
+
+TEST(OceanScene, ProbesReportTheirErrorAgainstTheProceduralSurface)
+{
+    json j = swellScene();
+    j["probes"][0]["reference"] = "none";
+    EXPECT_FALSE(scene::parseScene(j, ".").probes[0].reference);
+    j["probes"][0]["reference"] = "sea";
+    EXPECT_NE(errorOf(j).find("probes[0].reference: unknown ocean \"sea\""), std::string::npos);
+}
