@@ -1,6 +1,7 @@
-/// @brief Wave FABs [SS17 Secs. 5.1, 6.1, Fig. 12]: a shape given in label space, deformed by a
-/// wave train's map at any time, and the train's material velocity, through the FAB interfaces
-/// (fab::FabShape, fab::MaterialVelocity), so the solver never learns about waves.
+/// @brief Wave FABs [SS17 Secs. 5.1, 6.1, Fig. 12]: a shape given in label space, deformed by an
+/// ocean's map (OceanMap: a wave train or a spectrum) at any time, and its material velocity,
+/// through the FAB interfaces (fab::FabShape, fab::MaterialVelocity), so the solver never learns
+/// about waves.
 ///
 /// The label-space shape is what an artist draws on the still sea: the Fig. 12 box clamped to
 /// h <= 0 and eroded, or the cavity of simulated water. Its points move with the material, so
@@ -9,29 +10,36 @@
 /// shape it leaves (the carried lattice seeds it, `displacement` below).
 #pragma once
 
+#include "fabsim/core/Motion.h"
 #include "fabsim/core/Shape.h"
 #include "fabsim/fab/FabShape.h"
 #include "fabsim/fab/MaterialVelocity.h"
-#include "fabsim/ocean/WaveTrain.h"
+#include "fabsim/ocean/OceanMap.h"
 
 #include <memory>
 
 namespace fabsim::ocean {
 
-using WaveTrainPtr = std::shared_ptr<const WaveTrain>;
+/// How the material velocity varies with depth.
+enum class MaterialDepth {
+    Orbital,     ///< the map's own velocity at the label: orbits decaying as e^{kh} (correct)
+    SurfaceOnly, ///< the surface's velocity carried to every depth: the SS17 Fig. 9b mistake, for comparisons
+};
 
 /// v(x, t) = dX/dt at the label of x; displacement(x, t) = x - X(label, 0) (the lattice the
-/// material set update carries, exact for the map); gradient by central differences.
-fab::MaterialVelocityPtr makeWaveMaterial(WaveTrainPtr train);
+/// material set update carries, exact for the map); gradient analytic, through J^{-1}.
+fab::MaterialVelocityPtr makeWaveMaterial(OceanMapPtr ocean, MaterialDepth depth = MaterialDepth::Orbital);
 
-/// `labelShape` (signed distance in label coordinates (x0, y0, h), inside h <= 0: the water)
+/// `labelShape` (signed distance in label coordinates (x0, y0, h), inside h <= 0: the water),
+/// carried through label space by its rigid motion (a window keyframed on the still sea) and
 /// deformed by the map at t. Points with no label (air above a steep trough) are outside.
 /// Distances are first order: the label distance over the norm of its gradient mapped by
 /// J^{-T}; exact on the zero level, which is all that decides inside and outside.
 class DeformedShape final : public Shape {
 public:
-    /// `labelShift`: the label shape is moved by this much in label space (a moving window).
-    DeformedShape(WaveTrainPtr train, ShapePtr labelShape, double t, const Vec3d& labelShift = Vec3d(0.0));
+    DeformedShape(OceanMapPtr ocean, MovingShape labelShape, double t);
+    /// A label shape at rest on the still sea.
+    DeformedShape(OceanMapPtr ocean, ShapePtr labelShape, double t) : DeformedShape(std::move(ocean), MovingShape{std::move(labelShape), {}}, t) {}
     double signedDistance(const Vec3d& x) const override;
     Aabb bounds() const override;
     /// The label of x at this shape's time (Newton; `x` itself if it does not converge).
@@ -39,16 +47,16 @@ public:
     double time() const { return mTime; }
 
 private:
-    WaveTrainPtr mTrain;
-    ShapePtr mLabelShape;
+    OceanMapPtr mOcean;
+    MovingShape mLabelShape;
+    RigidState mState; ///< the label motion at mTime
     double mTime;
-    Vec3d mShift;
 };
 
-/// The FAB shape: `labelShape` deformed at every substep time. With `labelVelocity` the shape
-/// also moves through label space (a window carried across the ocean, keyframed on the still
-/// sea): its shape velocity is then dX/dt + J labelVelocity, so material crosses it and the
-/// material set update exchanges water [SS17 Fig. 3d].
-fab::FabShapePtr makeWaveFabShape(WaveTrainPtr train, ShapePtr labelShape, const Vec3d& labelVelocity = Vec3d(0.0));
+/// The FAB shape: `labelShape` deformed at every substep time. Its points move with the
+/// material, plus the label motion mapped by J: the shape velocity is dX/dt + J V(l), with V the
+/// rigid label-space velocity, so a moving window lets material cross it and the material set
+/// update exchanges water [SS17 Fig. 3d]; a label-static shape neither emits nor takes water.
+fab::FabShapePtr makeWaveFabShape(OceanMapPtr ocean, MovingShape labelShape);
 
 } // namespace fabsim::ocean

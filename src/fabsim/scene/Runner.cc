@@ -210,6 +210,30 @@ nlohmann::json frameStats(int frame, const Simulation& sim, const FrameReport& r
     return j;
 }
 
+/// |height - reference_height| over the rows of probes.csv that have both, read from the log's
+/// text as it grows (so a resumed run counts the rows its checkpoint restored).
+struct ProbeErrors {
+    double sumSquares = 0.0, max = 0.0;
+    long samples = 0;
+    size_t parsed = 0; ///< bytes of the log read so far
+
+    void update(const std::string& csv)
+    {
+        if (parsed == 0) parsed = std::min(csv.find('\n') + 1, csv.size()); // the header
+        while (parsed < csv.size()) {
+            const size_t end = csv.find('\n', parsed);
+            const std::string row = csv.substr(parsed, end == std::string::npos ? std::string::npos : end - parsed);
+            parsed = end == std::string::npos ? csv.size() : end + 1;
+            const size_t reference = row.rfind(','), height = row.rfind(',', reference - 1);
+            if (height == std::string::npos || reference == height + 1 || reference + 1 >= row.size()) continue;
+            const double e = std::abs(std::stod(row.substr(height + 1, reference - height - 1)) - std::stod(row.substr(reference + 1)));
+            sumSquares += e * e;
+            max = std::max(max, e);
+            ++samples;
+        }
+    }
+};
+
 std::string formatProbeRows(int frame, const Simulation& sim, const std::vector<Probe>& probes)
 {
     std::string rows;
@@ -223,7 +247,14 @@ std::string formatProbeRows(int frame, const Simulation& sim, const std::vector<
             std::snprintf(buf, sizeof buf, "%.6g", h);
             rows += buf;
         }
-        rows += ",\n"; // reference_height is left empty for far-field references
+        rows += ',';
+        if (probe.reference) { // the procedural surface above the probe, the same convention as `height`
+            const double reference =
+                probe.reference->surfaceHeight(probe.position[0], probe.position[1], sim.time()) - probe.position[2];
+            std::snprintf(buf, sizeof buf, "%.6g", reference);
+            rows += buf;
+        }
+        rows += '\n';
     }
     if (!rows.empty()) rows.pop_back();
     return rows;
@@ -380,6 +411,7 @@ void runFrames(const Scene& scene, const RunOptions& options, const FramePlan& p
     Simulation sim = makeSimulation(scene);
     RunTotals totals;
     const bool withProbes = !scene.probes.empty();
+    ProbeErrors probeErrors;
     const auto stopped = [&] { return options.stopRequested && options.stopRequested->load(); };
     const auto aborted = [&] { return options.abortRequested && options.abortRequested->load(); };
     const auto finish = [&] {
@@ -389,6 +421,10 @@ void runFrames(const Scene& scene, const RunOptions& options, const FramePlan& p
         summary.initialVolume = totals.initialVolume;
         summary.finalVolume = totals.finalVolume;
         summary.wallSeconds = std::chrono::duration<double>(Clock::now() - start).count();
+        probeErrors.update(totals.probes);
+        summary.probeSamples = probeErrors.samples;
+        summary.probeErrorMax = probeErrors.max;
+        summary.probeErrorRms = probeErrors.samples ? std::sqrt(probeErrors.sumSquares / double(probeErrors.samples)) : 0.0;
     };
     ParticleScratch scratch;
     const int first = startRun(scene, options, plan, resumed, sim, totals, scratch, summary);
@@ -478,6 +514,8 @@ void writeSummary(const fs::path& dir, const RunSummary& summary)
     j["checkpoints"] = {{"written", summary.checkpoints},
                         {"seconds", summary.checkpointSeconds},
                         {"last_bytes", summary.checkpointBytes}};
+    if (summary.probeSamples > 0)
+        j["probe_error"] = {{"rms", summary.probeErrorRms}, {"max", summary.probeErrorMax}, {"samples", summary.probeSamples}};
     io::writeFileAtomically(dir / "summary.json", [&](std::ostream& out) { out << j.dump(2) << '\n'; });
 }
 
