@@ -120,6 +120,17 @@ TEST(Runner, EveryExampleSceneRunsTwoCoarseFramesWithCompleteOutputs)
         EXPECT_TRUE(fs::exists(dir / "scene.resolved.json"));
         EXPECT_TRUE(fs::exists(dir / "summary.json"));
         EXPECT_EQ(readStats(dir / "stats.jsonl").size(), 3u);
+        // Probes with a procedural reference: every row of frames 0-2 counts in summary.json.
+        size_t referenced = 0;
+        for (const scene::Probe& p : s.probes) referenced += p.reference != nullptr;
+        if (referenced > 0) {
+            std::ifstream in(dir / "summary.json");
+            const nlohmann::json summaryJson = nlohmann::json::parse(in);
+            ASSERT_TRUE(summaryJson.contains("probe_error"));
+            EXPECT_EQ(summaryJson["probe_error"]["samples"].get<long>(), long(3 * referenced));
+            EXPECT_GT(summaryJson["probe_error"]["rms"].get<double>(), 0.0);
+            EXPECT_LE(summaryJson["probe_error"]["rms"].get<double>(), summaryJson["probe_error"]["max"].get<double>());
+        }
         for (const char* f : {"particles/particles.0002.vdb", "surface/surface.0002.vdb", "surface/surface.0002.obj",
                               "preview/preview.0002.png"})
             EXPECT_TRUE(fs::exists(dir / f)) << f;
