@@ -8,7 +8,7 @@ shift
 src=$(cd "$(dirname "$0")/.." && pwd)
 examples=("$@")
 [ ${#examples[@]} -eq 0 ] && examples=("$src"/examples/stokes_swell_window.json "$src"/examples/moving_window_swell.json
-  "$src"/examples/fig9b_failure_modes/*.json "$src"/examples/deep_water_window.json)
+  "$src"/examples/fig9b_failure_modes/*.json "$src"/examples/deep_water_window.json "$src"/examples/deep_water_jonswap_window.json)
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 printf "%-40s %8s %10s %10s %10s %8s\n" example frames rms_m max_m wave_rms_m rms/wave
@@ -19,8 +19,6 @@ import json, sys
 j = json.load(open(sys.argv[1]))
 j["output"] = {"particles": {"vdb": False}, "surface": {"vdb": False, "obj": False}, "fabs": {"vdb": False},
                "preview": {"enabled": False}}
-for l in j.get("liquid", []):  # file paths stay valid from the copy
-    pass
 json.dump(j, open(sys.argv[2], "w"))
 PY
   "$build/fabsim" run "$work/scene.json" --out "$work/out" --overwrite -q > /dev/null 2>&1

@@ -1,6 +1,7 @@
 /// @brief Oceans in scene files (docs/ocean.md): named wave trains that FABs, initial liquid,
 /// materials and probes refer to; every mistake fails before simulating with its JSON path.
 #include "fabsim/core/Error.h"
+#include "fabsim/ocean/SpectralOcean.h"
 #include "fabsim/ocean/WaveTrain.h"
 #include "fabsim/scene/Scene.h"
 
@@ -167,4 +168,48 @@ TEST(OceanScene, ProbesReportTheirErrorAgainstTheProceduralSurface)
     EXPECT_FALSE(scene::parseScene(j, ".").probes[0].reference);
     j["probes"][0]["reference"] = "sea";
     EXPECT_NE(errorOf(j).find("probes[0].reference: unknown ocean \"sea\""), std::string::npos);
+}
+
+TEST(OceanScene, ASpectrumIsBandLimitedToTheGridAndItsMistakesNameTheirKeys)
+{
+    json j = swellScene();
+    j["oceans"][0].erase("waves");
+    j["oceans"][0].erase("depth");
+    j["oceans"][0]["spectrum"] = json::parse(R"({"type": "jonswap", "wind_speed": 5, "fetch": 10000,
+                                                 "tile_size": 32, "resolution": 128, "seed": 3})");
+    const scene::Scene s = scene::parseScene(j, ".");
+    const scene::OceanDefinition& def = s.oceans.list[0];
+    // The lattice reaches 2 L / N = 0.5 m, the grid 16 dx = 1 m: the simulated ocean keeps the
+    // band above 1 m, the removed band holds the rest, and the far field has both.
+    const auto& simulated = dynamic_cast<const ocean::SpectralOcean&>(*def.map);
+    EXPECT_DOUBLE_EQ(simulated.params().minWavelength, 16 * 0.0625);
+    ASSERT_TRUE(def.removedBand);
+    EXPECT_EQ(dynamic_cast<const ocean::SpectralOcean&>(*def.removedBand).params().band, ocean::OceanBand::Removed);
+    const auto& far = dynamic_cast<const ocean::SpectralOcean&>(*def.farField);
+    EXPECT_DOUBLE_EQ(far.params().minWavelength, 0.0);
+    double simulatedSquare = 0, farSquare = 0;
+    for (int n = 0; n < 64; ++n) {
+        const double x = 0.37 * n, y = 0.11 * n;
+        simulatedSquare += std::pow(def.map->surfaceHeight(x, y, 1.0), 2);
+        farSquare += std::pow(def.farField->surfaceHeight(x, y, 1.0), 2);
+    }
+    EXPECT_GT(farSquare, simulatedSquare); // the short waves are in the far field only
+    EXPECT_GT(simulatedSquare, 0.5 * farSquare); // and most of the sea's energy is simulated
+
+    json off = j;
+    off["oceans"][0]["band_limit"] = json::parse(R"({"enabled": false})");
+    EXPECT_NE(errorOf(off).find("oceans[0].spectrum.resolution: the spectrum's lattice carries waves down to"), std::string::npos)
+        << errorOf(off);
+    json bad = j;
+    bad["oceans"][0]["spectrum"]["type"] = "jonswop";
+    EXPECT_NE(errorOf(bad).find("oceans[0].spectrum.type: unknown spectrum \"jonswop\""), std::string::npos) << errorOf(bad);
+    bad = j;
+    bad["oceans"][0]["spectrum"]["fetch"] = -5;
+    EXPECT_NE(errorOf(bad).find("oceans[0].spectrum.fetch"), std::string::npos) << errorOf(bad);
+    bad = j;
+    bad["oceans"][0]["spectrum"]["resolution"] = 100;
+    EXPECT_NE(errorOf(bad).find("oceans[0].spectrum.resolution: must be a power of two"), std::string::npos) << errorOf(bad);
+    bad = j;
+    bad["oceans"][0]["spectrum"]["wind_speed"] = 40; // a storm on a 32 m tile: too steep
+    EXPECT_NE(errorOf(bad).find("oceans[0].spectrum.amplitude_scale"), std::string::npos) << errorOf(bad);
 }

@@ -1,6 +1,9 @@
 /// @brief The scene's oceans: wave trains by name, band-limited to the grid.
 #include "fabsim/scene/OceanReader.h"
 
+#include "fabsim/ocean/OceanTiles.h"
+#include "fabsim/ocean/SpectralOcean.h"
+#include "fabsim/ocean/Spectrum.h"
 #include "fabsim/ocean/WaveFab.h"
 #include "fabsim/ocean/WaveTrain.h"
 
@@ -58,6 +61,64 @@ ocean::OceanMapPtr makeTrain(const std::string& path, std::vector<ocean::StokesW
     }
 }
 
+/// The scene key of a SpectrumParams field, for the spectral ocean's own errors.
+std::string spectrumKey(const std::string& field)
+{
+    static const std::pair<const char*, const char*> kKeys[] = {
+        {"windSpeed", "wind_speed"}, {"fetch", "fetch"}, {"gamma", "gamma"}, {"spreadingExponent", "spreading_exponent"},
+        {"swell", "swell"}, {"smallWaveLength", "small_wave_length"}, {"tileSize", "tile_size"},
+        {"resolution", "resolution"}, {"depth", "depth"}, {"loopPeriod", "loop_period"},
+        {"amplitudeScale", "amplitude_scale"}, {"depthLayers", "depth_layers"}, {"layerTolerance", "layer_tolerance"},
+        {"minWavelength", "band_limit"}, {"maxWavelength", "max_wavelength"}, {"gravity", "gravity"}};
+    for (const auto& [name, key] : kKeys)
+        if (field == name) return key;
+    return field;
+}
+
+/// {"type": "jonswap", "wind_speed": 10, ...}: a Tessendorf FFT ocean (ocean/SpectralOcean.h), its
+/// band (`minWavelength`) and whether to keep the complement instead.
+ocean::SpectrumParams readSpectrumParams(JsonObject& o, double depth, double g, bool allowBreaking)
+{
+    ocean::SpectrumParams p;
+    const std::string type = o.string("type", "jonswap");
+    p.spectrum = ocean::spectrumFromName(type, o.childPath("type"));
+    p.spreading = ocean::spreadingFromName(o.string("spreading", ocean::spreadingName(p.spreading)), o.childPath("spreading"));
+    p.windSpeed = o.number("wind_speed", p.windSpeed, Range::positive());
+    p.fetch = o.number("fetch", p.fetch, Range::positive());
+    p.windDirection = o.number("wind_direction_degrees", p.windDirection);
+    p.gamma = o.number("gamma", p.gamma, Range::atLeast(1.0));
+    p.spreadingExponent = o.number("spreading_exponent", p.spreadingExponent, Range::positive());
+    p.swell = o.number("swell", p.swell, Range::atLeast(-1.0));
+    p.smallWaveLength = o.number("small_wave_length", p.smallWaveLength, Range::nonNegative());
+    p.tileSize = o.number("tile_size", p.tileSize, Range::positive());
+    p.resolution = o.integer("resolution", p.resolution, Range::closed(8, 4096));
+    p.seed = uint64_t(o.integer("seed", int(p.seed), Range::nonNegative()));
+    p.loopPeriod = o.number("loop_period", p.loopPeriod, Range::nonNegative());
+    p.amplitudeScale = o.number("amplitude_scale", p.amplitudeScale, Range::nonNegative());
+    p.maxWavelength = o.has("max_wavelength") ? o.number("max_wavelength", 0.0, Range::positive()) : p.maxWavelength;
+    p.depthLayers = o.integer("depth_layers", p.depthLayers, Range::closed(0, 64));
+    p.layerTolerance = o.number("layer_tolerance", p.layerTolerance, {0.0, 1.0, true, false});
+    p.bandFilter = o.enumeration<ocean::BandFilter>("filter", p.bandFilter,
+                                                    {{"smooth", ocean::BandFilter::Smooth}, {"sharp", ocean::BandFilter::Sharp}});
+    p.depth = depth;
+    p.gravity = g;
+    p.allowBreaking = allowBreaking;
+    return p;
+}
+
+/// A spectral ocean, its errors named by the scene's keys.
+ocean::OceanMapPtr makeSpectrum(const std::string& path, const ocean::SpectrumParams& p)
+{
+    try {
+        ocean::validate(p);
+        return std::make_shared<const ocean::SpectralOcean>(p);
+    } catch (const InputError& e) {
+        const std::string field = e.path();
+        const std::string message = std::string(e.what()).substr(field.empty() ? 0 : field.size() + 2);
+        throw InputError(path + "." + spectrumKey(field), message);
+    }
+}
+
 } // namespace
 
 const OceanDefinition& Oceans::find(const std::string& name, const std::string& jsonPath) const
@@ -102,7 +163,7 @@ Oceans readOceans(std::vector<JsonObject> objects, double dx, const Aabb& domain
 
         JsonObject band = o.object("band_limit");
         const bool filter = band.boolean("enabled", true);
-        const double minCells = band.number("min_cells_per_wavelength", kDefaultMinCellsPerWavelength, Range::closed(2.0, 1024.0));
+        const double minCells = band.number("min_cells_per_wavelength", ocean::kMinCellsPerWavelength, Range::closed(2.0, 1024.0));
         const bool keepUnresolved = band.boolean("keep_unresolved", false);
         band.finish();
         const double shortest = minCells * dx;
@@ -111,7 +172,10 @@ Oceans readOceans(std::vector<JsonObject> objects, double dx, const Aabb& domain
         std::vector<size_t> keptIndex, removedIndex, allIndex;
         std::string removedList;
         std::vector<JsonObject> waves = o.objects("waves");
-        if (waves.empty()) throw InputError(o.childPath("waves"), "required: at least one wave {\"amplitude\": a, \"wavelength\": lambda}");
+        const bool hasSpectrum = o.has("spectrum");
+        if (waves.empty() && !hasSpectrum)
+            throw InputError(o.childPath("waves"), "required: at least one wave {\"amplitude\": a, \"wavelength\": lambda}, "
+                                                   "or a \"spectrum\" (docs/ocean.md)");
         for (size_t i = 0; i < waves.size(); ++i) {
             const std::string path = waves[i].path();
             const ocean::StokesWave w = readWave(waves[i]);
@@ -139,13 +203,57 @@ Oceans readOceans(std::vector<JsonObject> objects, double dx, const Aabb& domain
         if (!removedList.empty())
             warnings.push_back(o.path() + ": left out of the simulated ocean, shorter than " + metres(shortest) + " (" +
                                std::to_string(int(minCells)) + " cells): " + removedList);
-        if (kept.empty())
+        if (kept.empty() && !waves.empty() && !hasSpectrum)
             throw InputError(o.childPath("waves"), "every wave is shorter than the band limit " + metres(shortest) +
                                                        "; nothing is left to simulate (refine the grid or lower "
                                                        "band_limit.min_cells_per_wavelength)");
-        def.map = makeTrain(o.path(), std::move(kept), depth, g, allowBreaking, keptIndex);
-        if (!removed.empty()) def.removedBand = makeTrain(o.path(), std::move(removed), depth, g, allowBreaking, removedIndex);
-        def.farField = def.removedBand ? makeTrain(o.path(), std::move(all), depth, g, allowBreaking, allIndex) : def.map;
+        std::vector<ocean::OceanMapPtr> simulated, removedParts, farParts;
+        if (!kept.empty()) simulated.push_back(makeTrain(o.path(), kept, depth, g, allowBreaking, keptIndex));
+        if (!removed.empty()) removedParts.push_back(makeTrain(o.path(), std::move(removed), depth, g, allowBreaking, removedIndex));
+        if (!all.empty()) farParts.push_back(kept.size() == all.size() ? simulated.front() : makeTrain(o.path(), std::move(all), depth, g, allowBreaking, allIndex));
+        if (hasSpectrum) {
+            JsonObject spectrum = o.object("spectrum");
+            const std::string path = spectrum.path();
+            ocean::SpectrumParams p = readSpectrumParams(spectrum, depth, g, allowBreaking);
+            spectrum.finish();
+            // The lattice's shortest wave is 2 L / N (its Nyquist); the grid's is `shortest`.
+            const double latticeShortest = 2.0 * p.tileSize / p.resolution;
+            if (filter) {
+                ocean::SpectrumParams full = p;
+                p.minWavelength = shortest;
+                simulated.push_back(makeSpectrum(path, p));
+                farParts.push_back(makeSpectrum(path, full));
+                if (latticeShortest < shortest) {
+                    ocean::SpectrumParams rest = p;
+                    rest.band = ocean::OceanBand::Removed;
+                    removedParts.push_back(makeSpectrum(path, rest));
+                }
+            } else {
+                if (latticeShortest < shortest && !keepUnresolved)
+                    throw InputError(path + ".resolution",
+                                     "the spectrum's lattice carries waves down to 2 tile_size / resolution = " + metres(latticeShortest) +
+                                         ", shorter than the grid carries (" + metres(shortest) + ", " + std::to_string(int(minCells)) +
+                                         " cells); turn band_limit.enabled on, lower the resolution to " +
+                                         std::to_string(int(2.0 * p.tileSize / shortest)) + " or less, or set band_limit.keep_unresolved");
+                if (latticeShortest < shortest)
+                    warnings.push_back(path + ": simulates waves down to " + metres(latticeShortest) + " although the grid carries " +
+                                       metres(shortest) + " (band_limit.keep_unresolved): the window will drift [SS17 Fig. 9b]");
+                simulated.push_back(makeSpectrum(path, p));
+                farParts.push_back(simulated.back());
+            }
+        }
+        if (simulated.empty())
+            throw InputError(o.childPath("waves"), "every wave is shorter than the band limit " + metres(shortest) +
+                                                       "; nothing is left to simulate (refine the grid or lower "
+                                                       "band_limit.min_cells_per_wavelength)");
+        const auto combine = [](std::vector<ocean::OceanMapPtr> parts) -> ocean::OceanMapPtr {
+            if (parts.empty()) return nullptr;
+            if (parts.size() == 1) return parts.front();
+            return std::make_shared<const ocean::OceanSum>(std::move(parts));
+        };
+        def.map = combine(std::move(simulated));
+        def.removedBand = combine(std::move(removedParts));
+        def.farField = combine(std::move(farParts));
 
         JsonObject surface = o.object("surface");
         const Vec3d lo = surface.vec3("min", domain.min), hi = surface.vec3("max", domain.max);

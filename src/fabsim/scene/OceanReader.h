@@ -4,6 +4,7 @@
 /// "oceans": [{"name": "swell", "depth": 1.0, "gravity": 9.81, "allow_breaking": false,
 ///             "waves": [{"amplitude": 0.03, "wavelength": 1.0, "direction_degrees": 0,
 ///                        "phase_degrees": 0}],
+///             "spectrum": {"type": "jonswap", "wind_speed": 10, ...},
 ///             "band_limit": {"min_cells_per_wavelength": 16, "enabled": true},
 ///             "surface": {"min": [x, y], "max": [x, y], "voxel_size": dx}}]
 #pragma once
@@ -17,12 +18,6 @@
 #include <vector>
 
 namespace fabsim::scene {
-
-/// Cells per wavelength below which a wave is left out of the simulated ocean by default. The
-/// standing-wave study of issue #8 (bench/RESULTS.md, "Issue #8, section 0") measured the
-/// frequency within 1-3% at 32 cells per wavelength and the amplitude loss growing fast below;
-/// 16 keeps the phase error of the shortest kept wave to a few percent over a few periods.
-constexpr double kDefaultMinCellsPerWavelength = 16.0;
 
 /// One named ocean of the scene.
 struct OceanDefinition {
