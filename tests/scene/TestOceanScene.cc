@@ -213,3 +213,22 @@ TEST(OceanScene, ASpectrumIsBandLimitedToTheGridAndItsMistakesNameTheirKeys)
     bad["oceans"][0]["spectrum"]["wind_speed"] = 40; // a storm on a 32 m tile: too steep
     EXPECT_NE(errorOf(bad).find("oceans[0].spectrum.amplitude_scale"), std::string::npos) << errorOf(bad);
 }
+
+TEST(OceanScene, TheHeightFieldMistakeMovesTheSurfaceOnlyUpAndDown)
+{
+    json j = swellScene();
+    j["fabs"][0]["deformation"] = "height_field";
+    j["fabs"][0]["material"] = json::parse(R"({"type": "shape"})");
+    const scene::Scene s = scene::parseScene(j, ".");
+    const ocean::OceanMap& map = *s.oceans.list[0].map;
+    const double t = 0.3, x = 1.1, y = 0.1;
+    const double eta = map.surfaceHeight(x, y, t);
+    EXPECT_NEAR(s.fabs[0].shape->at(t)->signedDistance({x, y, eta}), 0.0, 1e-9);
+    const Vec3d v = s.fabs[0].materialVelocity({x, y, eta - 0.5}, t); // the same at every depth
+    EXPECT_EQ(v[0], 0.0);
+    EXPECT_NEAR(v[2], (map.surfaceHeight(x, y, t + 1e-5) - map.surfaceHeight(x, y, t - 1e-5)) / 2e-5, 1e-5);
+    EXPECT_GT(std::abs(v[2]), 0.01);
+    j["fabs"][0]["motion"] = json::parse(R"({"keyframes": [{"time": 0}, {"time": 1, "translate": [1, 0, 0]}]})");
+    EXPECT_NE(errorOf(j).find("fabs[0].deformation: \"height_field\" (the Fig. 9b mistake) takes a label-static shape"),
+              std::string::npos);
+}

@@ -18,42 +18,6 @@
 
 namespace fabsim::testscenes {
 
-/// The Fig. 9b mistake of a FAB made from the ocean *surface* alone: the water below the
-/// procedural height field z < eta(x, y, t), outside a static window box, whose velocity is the
-/// surface's own vertical motion d eta / dt (what a height-field or level-set export carries)
-/// instead of the material's orbital velocity.
-class HeightFieldWaveShape final : public fab::FabShape {
-public:
-    HeightFieldWaveShape(ocean::OceanMapPtr ocean, double x0, double x1) : mOcean(std::move(ocean)), mX0(x0), mX1(x1) {}
-    fab::BoundaryPtr at(double t) const override { return std::make_shared<Frozen>(*this, t); }
-    Vec3d velocity(const Vec3d& x, double t) const override
-    {
-        const double dt = 1e-4;
-        return {0.0, 0.0, (mOcean->surfaceHeight(x[0], x[1], t + dt) - mOcean->surfaceHeight(x[0], x[1], t - dt)) / (2 * dt)};
-    }
-    bool isStatic() const override { return false; }
-    double maxSpeed(double, double, const Aabb&) const override { return mOcean->maxSpeed(0.0); }
-
-private:
-    struct Frozen final : BoundaryField {
-        Frozen(const HeightFieldWaveShape& s, double t) : shape(s), time(t) {}
-        double signedDistance(const Vec3d& x) const override
-        {
-            const double below = x[2] - shape.mOcean->surfaceHeight(x[0], x[1], time);
-            const double window = std::min(x[0] - shape.mX0, shape.mX1 - x[0]); // > 0 inside the window box
-            return std::max(below, window);
-        }
-        Vec3d velocity(const Vec3d& x) const override { return shape.velocity(x, time); }
-        Aabb bounds() const override { return Aabb::infinite(); }
-        double maxSpeed(const Aabb&) const override { return shape.mOcean->maxSpeed(0.0); }
-        bool closesCells() const override { return true; }
-        const HeightFieldWaveShape& shape;
-        double time;
-    };
-    ocean::OceanMapPtr mOcean;
-    double mX0, mX1;
-};
-
 struct WaveWindowCase {
     double cellsPerWavelength = 32;
     double steepness = 0.03;          ///< a / lambda
@@ -107,7 +71,7 @@ inline WaveWindowResult runWaveWindow(const WaveWindowCase& c)
     const double keyTime = 1e3; // longer than any run: the window moves at a constant speed from t = 0
     const RigidMotion windowMotion({Keyframe{0.0, {}, {}}, Keyframe{keyTime, {c.windowSpeed * keyTime, 0, 0}, {}}}, Vec3d(0.0));
     fab.shape = ocean::makeWaveFabShape(train, {ocean, windowMotion});
-    if (c.heightField) fab.shape = std::make_shared<HeightFieldWaveShape>(train, start, start + lambda);
+    if (c.heightField) fab.shape = ocean::makeHeightFieldFabShape(train, ocean);
     fab.material = ocean::makeWaveMaterial(train, c.surfaceOnlyVelocity ? ocean::MaterialDepth::SurfaceOnly : ocean::MaterialDepth::Orbital);
     if (c.heightField) fab.material = nullptr; // the shape's (surface) velocity
     Simulation sim(p, {}, {fab});

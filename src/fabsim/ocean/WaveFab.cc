@@ -133,7 +133,53 @@ private:
     MovingShape mLabelShape;
 };
 
+/// d eta / dt by central differences (the exported surface carries no orbital velocity).
+double surfaceRise(const OceanMap& ocean, double x, double y, double t)
+{
+    const double h = 1e-4;
+    return (ocean.surfaceHeight(x, y, t + h) - ocean.surfaceHeight(x, y, t - h)) / (2 * h);
+}
+
+class HeightFieldBoundary final : public BoundaryField {
+public:
+    HeightFieldBoundary(OceanMapPtr ocean, ShapePtr labelShape, double t)
+        : mOcean(std::move(ocean)), mLabelShape(std::move(labelShape)), mTime(t)
+    {
+    }
+    double signedDistance(const Vec3d& x) const override
+    {
+        return mLabelShape->signedDistance({x[0], x[1], x[2] - mOcean->surfaceHeight(x[0], x[1], mTime)});
+    }
+    Vec3d velocity(const Vec3d& x) const override { return {0.0, 0.0, surfaceRise(*mOcean, x[0], x[1], mTime)}; }
+    Aabb bounds() const override { return mLabelShape->bounds().expanded(mOcean->displacementBound()); }
+    double maxSpeed(const Aabb&) const override { return mOcean->maxSpeed(0.0); }
+    bool closesCells() const override { return true; }
+
+private:
+    OceanMapPtr mOcean;
+    ShapePtr mLabelShape;
+    double mTime;
+};
+
+class HeightFieldFabShape final : public fab::FabShape {
+public:
+    HeightFieldFabShape(OceanMapPtr ocean, ShapePtr labelShape) : mOcean(std::move(ocean)), mLabelShape(std::move(labelShape)) {}
+    fab::BoundaryPtr at(double t) const override { return std::make_shared<HeightFieldBoundary>(mOcean, mLabelShape, t); }
+    Vec3d velocity(const Vec3d& x, double t) const override { return {0.0, 0.0, surfaceRise(*mOcean, x[0], x[1], t)}; }
+    bool isStatic() const override { return mOcean->isStill(); }
+    double maxSpeed(double, double, const Aabb&) const override { return mOcean->maxSpeed(0.0); }
+
+private:
+    OceanMapPtr mOcean;
+    ShapePtr mLabelShape;
+};
+
 } // namespace
+
+fab::FabShapePtr makeHeightFieldFabShape(OceanMapPtr ocean, ShapePtr labelShape)
+{
+    return std::make_shared<HeightFieldFabShape>(std::move(ocean), std::move(labelShape));
+}
 
 fab::MaterialVelocityPtr makeWaveMaterial(OceanMapPtr ocean, MaterialDepth depth)
 {

@@ -59,4 +59,10 @@ private:
 /// update exchanges water [SS17 Fig. 3d]; a label-static shape neither emits nor takes water.
 fab::FabShapePtr makeWaveFabShape(OceanMapPtr ocean, MovingShape labelShape);
 
+/// The SS17 Fig. 9b mistake of building the FAB from the ocean *surface* alone, as a height-field
+/// or level-set export carries it: `labelShape` shifted up by the procedural height eta(x, y, t)
+/// (no horizontal motion), with the surface's own vertical velocity d eta / dt as its shape
+/// velocity. Used with the shape velocity as material (`{"type": "shape"}`), for comparisons.
+fab::FabShapePtr makeHeightFieldFabShape(OceanMapPtr ocean, ShapePtr labelShape);
+
 } // namespace fabsim::ocean

@@ -174,7 +174,12 @@ fab::Fab readFab(JsonObject o, const std::filesystem::path& baseDir, double dx, 
         MovingShape label;
         label.shape = readShape(shape, baseDir, 0.5 * dx, up);
         label.motion = readMotion(o.object("motion"));
-        f.shape = ocean::makeWaveFabShape(ocean.map, std::move(label));
+        const bool heightField = o.enumeration<bool>("deformation", false, {{"orbital", false}, {"height_field", true}});
+        if (heightField && !label.motion.isStatic())
+            throw InputError(o.childPath("deformation"), "\"height_field\" (the Fig. 9b mistake) takes a label-static shape; "
+                                                         "remove \"motion\" or use \"orbital\"");
+        f.shape = heightField ? ocean::makeHeightFieldFabShape(ocean.map, label.shape)
+                              : ocean::makeWaveFabShape(ocean.map, std::move(label));
     } else if (isShapeSequence(shape)) {
         if (o.has("motion"))
             throw InputError(o.childPath("motion"), "a level_set_sequence is animated by its frames; remove \"motion\" "
