@@ -5,6 +5,8 @@
 #include "fabsim/ocean/WaveTrain.h"
 #include "fabsim/scene/Scene.h"
 
+#include "TestFiles.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -32,15 +34,7 @@ json swellScene()
     })");
 }
 
-std::string errorOf(const json& scene)
-{
-    try {
-        scene::parseScene(scene, ".");
-    } catch (const InputError& e) {
-        return e.what();
-    }
-    return "";
-}
+std::string errorOf(const json& scene) { return testfiles::sceneError(scene, "."); }
 
 } // namespace
 
