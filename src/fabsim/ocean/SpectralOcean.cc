@@ -37,7 +37,12 @@ std::mutex& plannerMutex()
 constexpr int kFields = 6;
 constexpr int kValueField[3] = {0, 1, 2};
 constexpr int kDepthField[3] = {4, 5, 3};
-constexpr int kCachedTimes = 3;
+/// Transformed times kept per group: as many as fit in kCacheBytes, from 4 to 32. One step asks
+/// for about ten times (the material set update samples the step's ends and middle, and each
+/// flux sub-step's, and t = 0 for displacements), so a cache of 3 recomputed the FFTs on nearly
+/// every call: 220 s per frame in the JONSWAP window example instead of a fraction of a second.
+constexpr size_t kCacheBytes = size_t(256) << 20;
+constexpr size_t kMinCachedTimes = 4, kMaxCachedTimes = 32;
 enum Group { kPosition = 0, kVelocity = 1 };
 
 /// Catmull-Rom (Keys, a = -1/2) weights of the nodes at offsets -1..2 and their derivatives.
@@ -88,12 +93,12 @@ struct SpectralOcean::Impl {
 
     struct Entry {
         double t = 0;
-        int group = -1;
+        uint64_t lastUse = 0;
         std::shared_ptr<const std::vector<double>> data;
     };
     mutable std::mutex cacheMutex;
-    mutable Entry cache[2][kCachedTimes];
-    mutable int next[2] = {0, 0};
+    mutable std::vector<Entry> cache[2]; ///< least recently used replaced first
+    mutable uint64_t uses = 0;
 
     ~Impl()
     {
@@ -359,14 +364,24 @@ std::shared_ptr<const std::vector<double>> SpectralOcean::Impl::compute(double t
 std::shared_ptr<const std::vector<double>> SpectralOcean::Impl::fields(double t, int group) const
 {
     std::lock_guard<std::mutex> lock(cacheMutex);
-    for (const Entry& e : cache[group])
-        if (e.data && e.t == t) return e.data;
-    Entry& slot = cache[group][next[group]];
-    next[group] = (next[group] + 1) % kCachedTimes;
-    slot.data = compute(t, group);
-    slot.t = t;
-    slot.group = group;
-    return slot.data;
+    std::vector<Entry>& entries = cache[group];
+    if (entries.empty()) {
+        const size_t bytesPerTime = size_t(n) * size_t(n) * std::max<size_t>(1, layers.h.size()) * kFields * sizeof(double);
+        entries.resize(std::clamp(kCacheBytes / std::max<size_t>(1, bytesPerTime), kMinCachedTimes, kMaxCachedTimes));
+    }
+    ++uses;
+    Entry* oldest = &entries.front();
+    for (Entry& e : entries) {
+        if (e.data && e.t == t) {
+            e.lastUse = uses;
+            return e.data;
+        }
+        if (e.lastUse < oldest->lastUse) oldest = &e;
+    }
+    oldest->data = compute(t, group);
+    oldest->t = t;
+    oldest->lastUse = uses;
+    return oldest->data;
 }
 
 void SpectralOcean::Impl::sampleLayer(const double* layer, double x0, double y0, bool derivatives, LayerSample& s) const
