@@ -24,8 +24,9 @@
 ///
 /// Threading: immutable after construction except for a cache of transformed fields, keyed by
 /// time (4 to 32 times, as many as fit in 256 MB, the least recently used replaced first;
-/// position and velocity fields separately), filled under a mutex on first use; the FFTs of one time run in parallel (TBB, isolated so that a waiting
-/// thread never picks up a caller's task), each one by one thread with an FFTW_ESTIMATE plan,
+/// position and velocity fields separately), filled under a mutex on first use; the FFTs of
+/// one time run in parallel (TBB, isolated so that a waiting thread never picks up a caller's
+/// task), each one by one thread with an FFTW_ESTIMATE plan,
 /// so results are identical at any thread count. Random numbers: SplitMix64 of (seed, n, m)
 /// (core/Random.h), the same on every machine; normals by Box-Muller through libm.
 #pragma once
