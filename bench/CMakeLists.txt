@@ -15,3 +15,5 @@ target_link_libraries(fabsim_wave_window PRIVATE fabsim_solver fabsim_ocean fabs
 target_include_directories(fabsim_wave_window PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 add_executable(fabsim_pressure_scaling PressureScaling.cc)
 target_link_libraries(fabsim_pressure_scaling PRIVATE fabsim_solver nlohmann_json::nlohmann_json fabsim_warnings)
+add_executable(fabsim_ocean_spectrum OceanSpectrum.cc)
+target_link_libraries(fabsim_ocean_spectrum PRIVATE fabsim_ocean fabsim_warnings)

@@ -1,4 +1,4 @@
-/// @brief fabsim command line: `fabsim run`, `fabsim validate`.
+/// @brief fabsim command line: `fabsim run`, `fabsim validate`, `fabsim ocean`.
 ///
 /// Exit codes: 0 done, 2 bad input (scene or command line), 3 I/O error, 4 internal error,
 /// 130 interrupted (Ctrl-C).
@@ -25,6 +25,10 @@ void addCheckFlags(CLI::App* command, fabsim::cli::CheckArgs& check)
                         "default: the memory available (MemAvailable)")
         ->check(fabsim::cli::memorySize());
     command->add_flag("--strict", check.strict, "Treat warnings (e.g. a scene that simulates nothing) as errors");
+    command->add_option("--frame-offset", check.frameOffset,
+                        "Number of the first frame (t = 0) in file names and stats, overriding the scene's "
+                        "output.frame_offset (e.g. 1001)")
+        ->check(fabsim::cli::wholeNumber(0, 1000000, "--frame-offset 1001"));
 }
 
 } // namespace
@@ -38,9 +42,19 @@ int main(int argc, char** argv)
     RunArgs run;
     CLI::App* runCmd = app.add_subcommand("run", "Simulate a scene and write frames, previews and stats");
     runCmd->add_option("scene", run.scene, "Scene file (JSON, see docs/scene-format.md)")->required()->check(existingSceneFile());
-    runCmd->add_option("--out,-o", run.out, "Output folder (created if missing; must be empty unless --overwrite)")->required();
+    runCmd->add_option("--out,-o", run.out, "Output folder (created if missing; must be empty unless --overwrite or --resume)")
+        ->required();
     runCmd->add_option("--frames,-f", run.frames, "Number of frames (default: the scene's time.frames)")
         ->check(wholeNumber(0, 1000000, "--frames 24"));
+    runCmd->add_option("--start-frame", run.startFrame,
+                       "First frame to write (file numbering); earlier frames are simulated from t = 0, or from a "
+                       "checkpoint with --resume, but not written")
+        ->check(wholeNumber(0, 2000000, "--start-frame 1010"));
+    runCmd->add_option("--end-frame", run.endFrame, "Last frame to simulate and write (file numbering; instead of --frames)")
+        ->check(wholeNumber(0, 2000000, "--end-frame 1100"));
+    runCmd->add_flag("--resume", run.resume,
+                     "Continue the run in --out from its last checkpoint (output.checkpoint_every); the frames after "
+                     "it are computed again");
     runCmd->add_option("--threads,-j", run.threads, "Worker threads (default: all cores)")
         ->check(wholeNumber(1, 1024, "--threads 2"));
     runCmd->add_flag("--quiet,-q", run.quiet, "No progress bar");
@@ -51,6 +65,16 @@ int main(int argc, char** argv)
     CLI::App* validateCmd = app.add_subcommand("validate", "Check a scene file and print it with all defaults filled in");
     validateCmd->add_option("scene", validate.scene, "Scene file")->required()->check(existingSceneFile());
     addCheckFlags(validateCmd, validate.check);
+    OceanArgs oceanArgs;
+    CLI::App* oceanCmd = app.add_subcommand("ocean", "Write the procedural ocean surface of a scene per frame (OBJ + VDB level set)");
+    oceanCmd->add_option("scene", oceanArgs.scene, "Scene file with \"oceans\"")->required()->check(existingSceneFile());
+    oceanCmd->add_option("--out,-o", oceanArgs.out, "Output folder; frames go to OUT/ocean/")->required();
+    oceanCmd->add_option("--frames,-f", oceanArgs.frames, "Number of frames after frame 0 (default: the scene's time.frames)")
+        ->check(wholeNumber(0, 1000000, "--frames 24"));
+    oceanCmd->add_option("--ocean", oceanArgs.ocean, "Which of the scene's oceans (default: the first)");
+    oceanCmd->add_flag("--quiet,-q", oceanArgs.quiet, "No progress");
+    oceanCmd->add_flag("--overwrite", oceanArgs.overwrite, "Replace the ocean frames of an earlier `fabsim ocean` in OUT/ocean/");
+    addCheckFlags(oceanCmd, oceanArgs.check);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
@@ -61,6 +85,7 @@ int main(int argc, char** argv)
     try {
         if (*runCmd) return runCommand(run);
         if (*validateCmd) return validateCommand(validate);
+        if (*oceanCmd) return oceanCommand(oceanArgs);
     } catch (const fabsim::InputError& e) {
         std::fprintf(stderr, "fabsim: error: %s\n", e.what());
         return 2;

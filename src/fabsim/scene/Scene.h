@@ -4,6 +4,7 @@
 
 #include "fabsim/io/Orientation.h"
 #include "fabsim/io/Preview.h"
+#include "fabsim/scene/OceanReader.h"
 #include "fabsim/solver/Simulation.h"
 
 #include <nlohmann/json.hpp>
@@ -27,6 +28,9 @@ struct LiquidRegion {
 struct Probe {
     std::string name;
     Vec3d position;
+    /// The procedural surface the probe compares against (`reference`: an ocean's name; the
+    /// scene's only ocean by default), null for none. probes.csv gets its height too.
+    ocean::OceanMapPtr reference;
 };
 
 struct OutputSettings {
@@ -48,11 +52,19 @@ struct OutputSettings {
     bool particleAttributes = true;
     bool surfaceVelocity = true; ///< the `vel` grid in the surface VDB
     bool objNormals = true;      ///< vertex normals in the OBJ
+    /// A checkpoint (scene/Checkpoint.h) after every N-th frame, the last frame of a run and a
+    /// stop on request; 0: none. Every frame by default: one costs about 3% of a frame of the 48^3
+    /// and 64^3 dam break (30 and 70 MB; bench/RESULTS.md, issue #10).
+    int checkpointEvery = 1;
+    /// The number of simulation frame 0 in file names and stats (`output.frame_offset`), so frame
+    /// numbers match the animation's (e.g. 1001).
+    int frameOffset = 0;
 };
 
 struct Scene {
     std::string description;
     SimulationParams params;
+    Oceans oceans;
     std::vector<KinematicSolid> solids;
     std::vector<fab::Fab> fabs;
     std::optional<Aabb> killBox;
@@ -67,6 +79,7 @@ struct Scene {
 /// Command-line settings that replace the scene file's (they show in `Scene::resolved`).
 struct SceneOverrides {
     std::optional<io::UpAxis> upAxis; ///< `output.up_axis` (and so the default frame of input files)
+    std::optional<int> frameOffset;   ///< `output.frame_offset`
 };
 
 /// Read and validate a scene file. Throws InputError with the JSON path for any problem,

@@ -1,0 +1,291 @@
+/// @brief The scene's oceans: wave trains by name, band-limited to the grid.
+#include "fabsim/scene/OceanReader.h"
+
+#include "fabsim/ocean/OceanTiles.h"
+#include "fabsim/ocean/SpectralOcean.h"
+#include "fabsim/ocean/Spectrum.h"
+#include "fabsim/ocean/WaveFab.h"
+#include "fabsim/ocean/WaveTrain.h"
+
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+namespace fabsim::scene {
+
+namespace {
+
+ocean::StokesWave readWave(JsonObject w)
+{
+    ocean::StokesWave wave;
+    wave.amplitude = w.requiredNumber("amplitude", Range::nonNegative());
+    wave.wavelength = w.requiredNumber("wavelength", Range::positive());
+    if (w.has("direction") && w.has("direction_degrees"))
+        throw InputError(w.childPath("direction"), "give \"direction\" (a vector) or \"direction_degrees\" (from +x towards +y), not both");
+    if (w.has("direction")) {
+        const Vec3d d = w.requiredVec3("direction");
+        if (std::hypot(d[0], d[1]) == 0.0)
+            throw InputError(w.childPath("direction"), "needs a horizontal component (x or y); waves travel horizontally");
+        wave.direction = d;
+    } else {
+        const double degrees = w.number("direction_degrees", 0.0);
+        wave.direction = {std::cos(degrees * kPi / 180.0), std::sin(degrees * kPi / 180.0), 0.0};
+    }
+    wave.phase = w.number("phase_degrees", 0.0) * kPi / 180.0;
+    w.finish();
+    return wave;
+}
+
+std::string metres(double v)
+{
+    char s[64];
+    std::snprintf(s, sizeof s, "%.4g m", v);
+    return s;
+}
+
+/// Turns the wave train's own errors ("waves[i].amplitude") into the scene's JSON paths.
+ocean::OceanMapPtr makeTrain(const std::string& path, std::vector<ocean::StokesWave> waves, double depth, double g,
+                             bool allowBreaking, const std::vector<size_t>& indices)
+{
+    try {
+        return std::make_shared<const ocean::WaveTrain>(std::move(waves), depth, g, allowBreaking);
+    } catch (const InputError& e) {
+        std::string field = e.path();
+        const std::string message = std::string(e.what()).substr(field.empty() ? 0 : field.size() + 2);
+        if (field.rfind("waves[", 0) == 0) { // renumber: the train holds only the kept waves
+            const size_t close = field.find(']');
+            const size_t i = std::stoul(field.substr(6, close - 6));
+            field = "waves[" + std::to_string(indices[i]) + "]" + field.substr(close + 1);
+        }
+        throw InputError(field.empty() ? path : path + "." + field, message);
+    }
+}
+
+/// The scene key of a SpectrumParams field, for the spectral ocean's own errors.
+std::string spectrumKey(const std::string& field)
+{
+    static const std::pair<const char*, const char*> kKeys[] = {
+        {"windSpeed", "wind_speed"}, {"fetch", "fetch"}, {"gamma", "gamma"}, {"spreadingExponent", "spreading_exponent"},
+        {"swell", "swell"}, {"smallWaveLength", "small_wave_length"}, {"tileSize", "tile_size"},
+        {"resolution", "resolution"}, {"depth", "depth"}, {"loopPeriod", "loop_period"},
+        {"amplitudeScale", "amplitude_scale"}, {"depthLayers", "depth_layers"}, {"layerTolerance", "layer_tolerance"},
+        {"minWavelength", "band_limit"}, {"maxWavelength", "max_wavelength"}, {"gravity", "gravity"}};
+    for (const auto& [name, key] : kKeys)
+        if (field == name) return key;
+    return field;
+}
+
+/// {"type": "jonswap", "wind_speed": 10, ...}: a Tessendorf FFT ocean (ocean/SpectralOcean.h), its
+/// band (`minWavelength`) and whether to keep the complement instead.
+ocean::SpectrumParams readSpectrumParams(JsonObject& o, double depth, double g, bool allowBreaking)
+{
+    ocean::SpectrumParams p;
+    const std::string type = o.string("type", "jonswap");
+    p.spectrum = ocean::spectrumFromName(type, o.childPath("type"));
+    p.spreading = ocean::spreadingFromName(o.string("spreading", ocean::spreadingName(p.spreading)), o.childPath("spreading"));
+    p.windSpeed = o.number("wind_speed", p.windSpeed, Range::positive());
+    p.fetch = o.number("fetch", p.fetch, Range::positive());
+    p.windDirection = o.number("wind_direction_degrees", p.windDirection);
+    p.gamma = o.number("gamma", p.gamma, Range::atLeast(1.0));
+    p.spreadingExponent = o.number("spreading_exponent", p.spreadingExponent, Range::positive());
+    p.swell = o.number("swell", p.swell, Range::atLeast(-1.0));
+    p.smallWaveLength = o.number("small_wave_length", p.smallWaveLength, Range::nonNegative());
+    p.tileSize = o.number("tile_size", p.tileSize, Range::positive());
+    p.resolution = o.integer("resolution", p.resolution, Range::closed(8, 4096));
+    p.seed = uint64_t(o.integer("seed", int(p.seed), Range::nonNegative()));
+    p.loopPeriod = o.number("loop_period", p.loopPeriod, Range::nonNegative());
+    p.amplitudeScale = o.number("amplitude_scale", p.amplitudeScale, Range::nonNegative());
+    p.maxWavelength = o.has("max_wavelength") ? o.number("max_wavelength", 0.0, Range::positive()) : p.maxWavelength;
+    p.depthLayers = o.integer("depth_layers", p.depthLayers, Range::closed(0, 64));
+    p.layerTolerance = o.number("layer_tolerance", p.layerTolerance, {0.0, 1.0, true, false});
+    p.bandFilter = o.enumeration<ocean::BandFilter>("filter", p.bandFilter,
+                                                    {{"smooth", ocean::BandFilter::Smooth}, {"sharp", ocean::BandFilter::Sharp}});
+    p.depth = depth;
+    p.gravity = g;
+    p.allowBreaking = allowBreaking;
+    return p;
+}
+
+/// A spectral ocean, its errors named by the scene's keys.
+ocean::OceanMapPtr makeSpectrum(const std::string& path, const ocean::SpectrumParams& p)
+{
+    try {
+        ocean::validate(p);
+        return std::make_shared<const ocean::SpectralOcean>(p);
+    } catch (const InputError& e) {
+        const std::string field = e.path();
+        const std::string message = std::string(e.what()).substr(field.empty() ? 0 : field.size() + 2);
+        throw InputError(path + "." + spectrumKey(field), message);
+    }
+}
+
+} // namespace
+
+const OceanDefinition& Oceans::find(const std::string& name, const std::string& jsonPath) const
+{
+    std::vector<std::string> names;
+    for (const OceanDefinition& o : list) {
+        if (o.name == name) return o;
+        names.push_back(o.name);
+    }
+    if (names.empty()) throw InputError(jsonPath, "names the ocean \"" + name + "\", but the scene has no \"oceans\"; add one");
+    std::string choices;
+    for (const std::string& n : names) choices += (choices.empty() ? "\"" : ", \"") + n + "\"";
+    const auto guess = closestMatch(name, names);
+    throw InputError(jsonPath, "unknown ocean \"" + name + "\"; the scene's oceans are " + choices +
+                                   (guess ? " (did you mean \"" + *guess + "\"?)" : ""));
+}
+
+const OceanDefinition& Oceans::named(JsonObject& o, const std::string& key) const
+{
+    if (o.has(key)) return find(o.requiredString(key), o.childPath(key));
+    if (list.size() == 1) {
+        o.string(key, list.front().name); // recorded in the resolved scene
+        return list.front();
+    }
+    throw InputError(o.childPath(key), list.empty() ? "required: add an ocean to the scene's \"oceans\" and name it here"
+                                                    : "required: the scene has several oceans; name one");
+}
+
+Oceans readOceans(std::vector<JsonObject> objects, double dx, const Aabb& domain, double gravity,
+                  std::vector<std::string>& warnings)
+{
+    Oceans oceans;
+    int index = 0;
+    for (JsonObject& o : objects) {
+        OceanDefinition def;
+        def.name = o.string("name", "ocean" + std::to_string(index++));
+        for (const OceanDefinition& other : oceans.list)
+            if (other.name == def.name) throw InputError(o.childPath("name"), "\"" + def.name + "\" names two oceans; names must differ");
+        const double depth = o.has("depth") ? o.number("depth", 0.0, Range::positive()) : std::numeric_limits<double>::infinity();
+        const double g = o.number("gravity", gravity, Range::positive());
+        const bool allowBreaking = o.boolean("allow_breaking", false);
+
+        JsonObject band = o.object("band_limit");
+        const bool filter = band.boolean("enabled", true);
+        const double minCells = band.number("min_cells_per_wavelength", ocean::kMinCellsPerWavelength, Range::closed(2.0, 1024.0));
+        const bool keepUnresolved = band.boolean("keep_unresolved", false);
+        band.finish();
+        const double shortest = minCells * dx;
+
+        std::vector<ocean::StokesWave> kept, removed, all;
+        std::vector<size_t> keptIndex, removedIndex, allIndex;
+        std::string removedList;
+        std::vector<JsonObject> waves = o.objects("waves");
+        const bool hasSpectrum = o.has("spectrum");
+        if (waves.empty() && !hasSpectrum)
+            throw InputError(o.childPath("waves"), "required: at least one wave {\"amplitude\": a, \"wavelength\": lambda}, "
+                                                   "or a \"spectrum\" (docs/ocean.md)");
+        for (size_t i = 0; i < waves.size(); ++i) {
+            const std::string path = waves[i].path();
+            const ocean::StokesWave w = readWave(waves[i]);
+            all.push_back(w);
+            allIndex.push_back(i);
+            if (w.wavelength >= shortest || (!filter && keepUnresolved)) {
+                kept.push_back(w);
+                keptIndex.push_back(i);
+                if (w.wavelength < shortest)
+                    warnings.push_back(path + ": " + metres(w.wavelength) + " is simulated although the grid carries waves of at least " +
+                                       metres(shortest) + " (band_limit.keep_unresolved); the window will drift from the "
+                                       "procedural surface [SS17 Fig. 9b]");
+            } else if (filter) {
+                removed.push_back(w);
+                removedIndex.push_back(i);
+                removedList += (removedList.empty() ? "" : ", ") + path + " (" + metres(w.wavelength) + ")";
+            } else {
+                throw InputError(path + ".wavelength",
+                                 metres(w.wavelength) + " is " + std::to_string(int(w.wavelength / dx)) + " cells; the grid carries waves of at least " +
+                                     metres(shortest) + " (" + std::to_string(int(minCells)) +
+                                     " cells, band_limit.min_cells_per_wavelength). Turn band_limit.enabled on to leave it to "
+                                     "the far field, refine the grid, or set band_limit.keep_unresolved to simulate it anyway");
+            }
+        }
+        if (!removedList.empty())
+            warnings.push_back(o.path() + ": left out of the simulated ocean, shorter than " + metres(shortest) + " (" +
+                               std::to_string(int(minCells)) + " cells): " + removedList);
+        if (kept.empty() && !waves.empty() && !hasSpectrum)
+            throw InputError(o.childPath("waves"), "every wave is shorter than the band limit " + metres(shortest) +
+                                                       "; nothing is left to simulate (refine the grid or lower "
+                                                       "band_limit.min_cells_per_wavelength)");
+        std::vector<ocean::OceanMapPtr> simulated, removedParts, farParts;
+        if (!kept.empty()) simulated.push_back(makeTrain(o.path(), kept, depth, g, allowBreaking, keptIndex));
+        if (!removed.empty()) removedParts.push_back(makeTrain(o.path(), std::move(removed), depth, g, allowBreaking, removedIndex));
+        if (!all.empty()) farParts.push_back(kept.size() == all.size() ? simulated.front() : makeTrain(o.path(), std::move(all), depth, g, allowBreaking, allIndex));
+        if (hasSpectrum) {
+            JsonObject spectrum = o.object("spectrum");
+            const std::string path = spectrum.path();
+            ocean::SpectrumParams p = readSpectrumParams(spectrum, depth, g, allowBreaking);
+            spectrum.finish();
+            // The lattice's shortest wave is 2 L / N (its Nyquist); the grid's is `shortest`.
+            const double latticeShortest = 2.0 * p.tileSize / p.resolution;
+            if (filter) {
+                ocean::SpectrumParams full = p;
+                p.minWavelength = shortest;
+                simulated.push_back(makeSpectrum(path, p));
+                farParts.push_back(makeSpectrum(path, full));
+                if (latticeShortest < shortest) {
+                    ocean::SpectrumParams rest = p;
+                    rest.band = ocean::OceanBand::Removed;
+                    removedParts.push_back(makeSpectrum(path, rest));
+                }
+            } else {
+                if (latticeShortest < shortest && !keepUnresolved)
+                    throw InputError(path + ".resolution",
+                                     "the spectrum's lattice carries waves down to 2 tile_size / resolution = " + metres(latticeShortest) +
+                                         ", shorter than the grid carries (" + metres(shortest) + ", " + std::to_string(int(minCells)) +
+                                         " cells); turn band_limit.enabled on, lower the resolution to " +
+                                         std::to_string(int(2.0 * p.tileSize / shortest)) + " or less, or set band_limit.keep_unresolved");
+                if (latticeShortest < shortest)
+                    warnings.push_back(path + ": simulates waves down to " + metres(latticeShortest) + " although the grid carries " +
+                                       metres(shortest) + " (band_limit.keep_unresolved): the window will drift [SS17 Fig. 9b]");
+                simulated.push_back(makeSpectrum(path, p));
+                farParts.push_back(simulated.back());
+            }
+        }
+        if (simulated.empty())
+            throw InputError(o.childPath("waves"), "every wave is shorter than the band limit " + metres(shortest) +
+                                                       "; nothing is left to simulate (refine the grid or lower "
+                                                       "band_limit.min_cells_per_wavelength)");
+        const auto combine = [](std::vector<ocean::OceanMapPtr> parts) -> ocean::OceanMapPtr {
+            if (parts.empty()) return nullptr;
+            if (parts.size() == 1) return parts.front();
+            return std::make_shared<const ocean::OceanSum>(std::move(parts));
+        };
+        def.map = combine(std::move(simulated));
+        def.removedBand = combine(std::move(removedParts));
+        def.farField = combine(std::move(farParts));
+
+        JsonObject surface = o.object("surface");
+        const Vec3d lo = surface.vec3("min", domain.min), hi = surface.vec3("max", domain.max);
+        if (!(hi[0] > lo[0] && hi[1] > lo[1]))
+            throw InputError(surface.childPath("max"), "must exceed surface.min in x and y");
+        def.surfaceVoxel = surface.number("voxel_size", dx, Range::positive());
+        const double reach = def.farField->displacementBound();
+        def.surfaceExtent = Aabb{{lo[0], lo[1], -reach - 2 * def.surfaceVoxel}, {hi[0], hi[1], reach + 2 * def.surfaceVoxel}};
+        const double columns = (hi[0] - lo[0]) / def.surfaceVoxel * ((hi[1] - lo[1]) / def.surfaceVoxel);
+        if (columns > 1e8)
+            throw InputError(surface.childPath("voxel_size"), "gives " + std::to_string(size_t(columns)) +
+                                                               " surface columns (over 1e8); use a larger voxel or a smaller extent");
+        surface.finish();
+        o.finish();
+        oceans.list.push_back(std::move(def));
+    }
+    return oceans;
+}
+
+fab::MaterialVelocityPtr readOceanMaterial(JsonObject& m, const Oceans& oceans, const std::string& defaultOcean)
+{
+    const OceanDefinition* def;
+    if (!m.has("ocean") && !defaultOcean.empty()) {
+        m.string("ocean", defaultOcean);
+        def = &oceans.find(defaultOcean, m.childPath("ocean"));
+    } else {
+        def = &oceans.named(m, "ocean");
+    }
+    const ocean::MaterialDepth depth = m.enumeration<ocean::MaterialDepth>(
+        "depth_profile", ocean::MaterialDepth::Orbital,
+        {{"orbital", ocean::MaterialDepth::Orbital}, {"surface_only", ocean::MaterialDepth::SurfaceOnly}});
+    return ocean::makeWaveMaterial(def->map, depth);
+}
+
+} // namespace fabsim::scene
