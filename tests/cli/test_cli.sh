@@ -149,6 +149,18 @@ awk '$1 == "v" { y = $3 < 0 ? -$3 : $3; if (y > m) m = y } END { exit !(m > 0.05
 "$fabsim" ocean "$src/examples/dam_break.json" --out "$work/noocean" -q > /dev/null 2> "$work/err"
 [ $? -eq 2 ] && grep -q 'has no "oceans"' "$work/err" || fail "fabsim ocean without oceans: $(cat "$work/err")"
 
+# expect_whole_frames DIR N WHEN: frames 0 to N-1 have every file, frame N has none.
+expect_whole_frames() {
+  local f n p
+  for f in $(seq 0 "$2"); do
+    n=$(printf "%04d" "$f")
+    for p in particles/particles.$n.vdb surface/surface.$n.vdb surface/surface.$n.obj preview/preview.$n.png; do
+      if [ "$f" -lt "$2" ]; then [ -s "$1/$p" ] || fail "frame $f misses $p $3"
+      else [ ! -e "$1/$p" ] || fail "half a frame $3: frame $f left $p"; fi
+    done
+  done
+}
+
 # Outputs are whole or absent: a write that fails (here: a file-size limit, like a full disk) exits
 # with 3, leaves no temporary and no file of the failed frame, and summary.json says why. At
 # 32^3 the limit (1850 KiB) first stops the OBJ of frame 12, after its particles and surface VDB.
@@ -163,16 +175,7 @@ grep -q '"reason": "writing [^"]*/[a-z]*\.[0-9]\{4\}\.[a-z]* failed' "$work/full
 if find "$work/full" -name '.*tmp*' | grep -q .; then fail "a failed write left temporaries: $(find "$work/full" -name '.*tmp*')"; fi
 failed=$(wc -l < "$work/full/stats.jsonl")
 [ "$failed" -ge 1 ] || fail "the write failed before frame 0 was complete"
-n=$(printf "%04d" "$failed")
-for p in particles/particles.$n.vdb surface/surface.$n.vdb surface/surface.$n.obj preview/preview.$n.png; do
-  [ ! -e "$work/full/$p" ] || fail "the failed frame $failed left $p"
-done
-for f in $(seq 0 $((failed - 1))); do
-  n=$(printf "%04d" "$f")
-  for p in particles/particles.$n.vdb surface/surface.$n.vdb surface/surface.$n.obj preview/preview.$n.png; do
-    [ -s "$work/full/$p" ] || fail "frame $f before the failure misses $p"
-  done
-done
+expect_whole_frames "$work/full" "$failed" "after a failed write"
 
 # Ctrl-C: the run stops after the frame in progress, with every written frame complete.
 sed 's/"resolution": 48/"resolution": 20/; s/"frames": 40/"frames": 400/' "$src/examples/dam_break.json" > "$work/long.json"
@@ -215,16 +218,7 @@ code=$?
 grep -q '"status": "aborted"' "$work/twice/summary.json" || fail "summary status after a second SIGINT: $(cat "$work/twice/summary.json")"
 grep -q '"reason": "stopped at once on a second request' "$work/twice/summary.json" || fail "no reason after a second SIGINT"
 lines=$(wc -l < "$work/twice/stats.jsonl")
-for f in $(seq 0 $((lines - 1))); do
-  n=$(printf "%04d" "$f")
-  for p in particles/particles.$n.vdb surface/surface.$n.vdb surface/surface.$n.obj preview/preview.$n.png; do
-    [ -s "$work/twice/$p" ] || fail "frame $f missing $p after a second SIGINT"
-  done
-done
-n=$(printf "%04d" "$lines")
-for p in particles/particles.$n.vdb surface/surface.$n.vdb surface/surface.$n.obj preview/preview.$n.png; do
-  [ ! -e "$work/twice/$p" ] || fail "half a frame after a second SIGINT: $p"
-done
+expect_whole_frames "$work/twice" "$lines" "after a second SIGINT"
 if find "$work/twice" -name '.*tmp*' | grep -q .; then fail "temporary files left after a second SIGINT"; fi
 # Checkpoints and --resume: a run killed with SIGKILL in the middle of a frame (after its
 # checkpoint of frame 3) and resumed writes the same frames, stats and probes, byte for byte, as

@@ -12,17 +12,14 @@
 #include <fstream>
 #include <sstream>
 
+#include "TestFiles.h"
+
 using namespace fabsim;
 namespace fs = std::filesystem;
 
 namespace {
 
-fs::path freshDir(const std::string& name)
-{
-    const fs::path dir = fs::temp_directory_path() / ("fabsim_test_ckpt_" + name);
-    fs::remove_all(dir);
-    return dir;
-}
+fs::path freshDir(const std::string& name) { return testfiles::absentDir("test_ckpt_" + name); }
 
 std::string readBytes(const fs::path& file)
 {

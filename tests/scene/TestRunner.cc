@@ -17,17 +17,14 @@
 #include <map>
 #include <tuple>
 
+#include "TestFiles.h"
+
 using namespace fabsim;
 namespace fs = std::filesystem;
 
 namespace {
 
-fs::path freshDir(const std::string& name)
-{
-    const fs::path dir = fs::temp_directory_path() / ("fabsim_test_" + name);
-    fs::remove_all(dir);
-    return dir;
-}
+fs::path freshDir(const std::string& name) { return testfiles::absentDir("test_" + name); }
 
 std::vector<nlohmann::json> readStats(const fs::path& file)
 {

@@ -18,6 +18,14 @@ inline std::filesystem::path freshDir(const std::string& name)
     return dir;
 }
 
+/// The path temp/fabsim_<name>, removed if it was there and not created (a run creates it).
+inline std::filesystem::path absentDir(const std::string& name)
+{
+    const auto dir = std::filesystem::temp_directory_path() / ("fabsim_" + name);
+    std::filesystem::remove_all(dir);
+    return dir;
+}
+
 /// The InputError message for parsing `scene` (relative paths from `dir`), or "" if it parsed.
 inline std::string sceneError(const nlohmann::json& scene, const std::filesystem::path& dir)
 {
