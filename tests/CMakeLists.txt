@@ -14,7 +14,7 @@ endfunction()
 fabsim_test(test_core fabsim_solver core/TestShape.cc core/TestMotion.cc core/TestParticles.cc)
 fabsim_test(test_solver fabsim_solver solver/TestTransfer.cc solver/TestProjection.cc solver/TestMultigrid.cc solver/TestSurface.cc
             solver/TestSmallWaves.cc)
-fabsim_test(test_io fabsim_io io/TestIo.cc io/TestOrientation.cc)
+fabsim_test(test_io fabsim_io io/TestIo.cc io/TestOrientation.cc io/TestPreview.cc)
 fabsim_test(test_fab fabsim_scene fab/TestFab.cc fab/TestFabFlux.cc fab/TestFabWindows.cc fab/TestShapeSequence.cc fab/TestMaterialVelocity.cc)
 fabsim_test(test_ocean "fabsim_ocean;fabsim_solver" ocean/TestWaveTrain.cc ocean/TestWaveWindow.cc)
 fabsim_test(test_spectral_ocean fabsim_ocean ocean/TestSpectrum.cc ocean/TestSpectralOcean.cc ocean/TestOceanTiles.cc)

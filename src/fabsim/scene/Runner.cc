@@ -148,8 +148,14 @@ void writeFrameFiles(const Scene& scene, const Simulation& sim, const fs::path& 
         writeFabShapes(sim, writer.stage(dir / "fabs" / frameName("fabs", frame, ".vdb")), frames.vdb);
     writer.checkAbort();
     if (out.preview) {
-        const io::Image image =
-            io::renderPreview(sim.grid().spec(), sim.grid().liquidPhi(), sim.solidsAt(sim.time()), out.previewSettings);
+        // The solver's own liquid phi (FAB material united in), the FAB shapes for the tint.
+        const io::CellCentredSdf liquid(sim.grid().spec(), sim.grid().liquidPhi());
+        std::vector<ShapePtr> fabShapes;
+        for (const fab::BoundaryPtr& b : fab::fabShapesAt(sim.fabs(), sim.time()))
+            fabShapes.push_back(std::make_shared<FrozenShape>(b));
+        const ShapePtr fabMaterial = fabShapes.empty() ? nullptr : makeUnion(fabShapes);
+        const io::PreviewContent content{sim.grid().spec(), &liquid, fabMaterial.get(), sim.solidsAt(sim.time())};
+        const io::Image image = io::renderPreview(content, out.previewSettings);
         io::writePng(writer.stage(dir / "preview" / frameName("preview", frame, ".png")), image);
     }
     writer.checkAbort();
