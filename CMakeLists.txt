@@ -95,6 +95,7 @@ target_include_directories(fabsim_io SYSTEM PRIVATE ${OPENVDB_INCLUDE_DIR})
 
 add_library(fabsim_scene
   src/fabsim/scene/Checkpoint.cc
+  src/fabsim/scene/FolderPreviews.cc
   src/fabsim/scene/FrameFiles.cc
   src/fabsim/scene/JsonReader.cc
   src/fabsim/scene/MaterialReader.cc
@@ -106,7 +107,7 @@ add_library(fabsim_scene
   src/fabsim/scene/ShapeReader.cc)
 target_link_libraries(fabsim_scene PUBLIC fabsim_solver fabsim_io fabsim_ocean nlohmann_json::nlohmann_json PRIVATE fabsim_warnings)
 
-add_executable(fabsim cli/main.cc cli/Checks.cc cli/Flags.cc cli/OceanCommand.cc cli/RunCommand.cc cli/ValidateCommand.cc)
+add_executable(fabsim cli/main.cc cli/Checks.cc cli/Flags.cc cli/OceanCommand.cc cli/PreviewCommand.cc cli/RunCommand.cc cli/ValidateCommand.cc)
 target_link_libraries(fabsim PRIVATE fabsim_scene CLI11::CLI11 fabsim_warnings)
 target_compile_definitions(fabsim PRIVATE FABSIM_VERSION="${PROJECT_VERSION}")
 

@@ -40,7 +40,19 @@ struct OceanArgs {
     CheckArgs check;
 };
 
+/// `fabsim preview OUT`: strings are empty and numbers <= 0 (frames < 0) when not given.
+struct PreviewArgs {
+    std::string folder, outDir;
+    std::string camera, target; ///< "x,y,z"
+    double fov = 0.0;
+    int width = 0, height = 0;
+    std::string frames; ///< "A-B" or "A"
+    int startFrame = -1, endFrame = -1;
+    bool quiet = false;
+};
+
 int runCommand(const RunArgs& args);
+int previewCommand(const PreviewArgs& args);
 int oceanCommand(const OceanArgs& args);
 int validateCommand(const ValidateArgs& args);
 

@@ -1,8 +1,10 @@
 /// @brief Flag validators and parse-error messages (see Flags.h).
 #include "Flags.h"
 
+#include <cctype>
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 
@@ -83,6 +85,75 @@ CLI::Validator existingSceneFile()
         "FILE");
 }
 
+std::optional<std::array<double, 3>> parsePoint(const std::string& text)
+{
+    std::array<double, 3> v{};
+    const char* c = text.c_str();
+    for (int a = 0; a < 3; ++a) {
+        errno = 0;
+        char* end = nullptr;
+        v[a] = std::strtod(c, &end);
+        if (end == c || errno == ERANGE || !std::isfinite(v[a])) return std::nullopt;
+        if (a < 2 && *end != ',') return std::nullopt;
+        c = end + (a < 2 ? 1 : 0);
+    }
+    if (*c != '\0') return std::nullopt;
+    return v;
+}
+
+CLI::Validator pointXyz(const std::string& example)
+{
+    return CLI::Validator(
+        [example](std::string& text) -> std::string {
+            if (parsePoint(text)) return "";
+            return "expected three numbers x,y,z in metres (no spaces), got " + inQuotes(text) + " (e.g. " + example + ")";
+        },
+        "X,Y,Z");
+}
+
+CLI::Validator numberBetween(double lo, double hi, const std::string& example)
+{
+    return CLI::Validator(
+        [lo, hi, example](std::string& text) -> std::string {
+            errno = 0;
+            char* end = nullptr;
+            const double v = std::strtod(text.c_str(), &end);
+            char range[96];
+            std::snprintf(range, sizeof range, "between %g and %g (exclusive)", lo, hi);
+            if (text.empty() || *end != '\0' || errno == ERANGE || !std::isfinite(v))
+                return std::string("expected a number ") + range + ", got " + inQuotes(text) + " (e.g. " + example + ")";
+            if (v <= lo || v >= hi) return std::string("must be ") + range + ", got " + text + " (e.g. " + example + ")";
+            return "";
+        },
+        "NUMBER");
+}
+
+std::optional<std::array<int, 2>> parseFrameRange(const std::string& text)
+{
+    const size_t dash = text.find('-');
+    const auto whole = [](const std::string& s) -> std::optional<int> {
+        if (s.empty() || s.size() > 9) return std::nullopt;
+        for (char c : s)
+            if (!std::isdigit(static_cast<unsigned char>(c))) return std::nullopt;
+        return std::stoi(s);
+    };
+    const std::optional<int> a = whole(text.substr(0, dash));
+    const std::optional<int> b = dash == std::string::npos ? a : whole(text.substr(dash + 1));
+    if (!a || !b || *a > *b) return std::nullopt;
+    return std::array<int, 2>{*a, *b};
+}
+
+CLI::Validator frameRange()
+{
+    return CLI::Validator(
+        [](std::string& text) -> std::string {
+            if (parseFrameRange(text)) return "";
+            return "expected frame numbers FIRST-LAST (first <= last) or one frame number, got " + inQuotes(text) +
+                   " (e.g. --frames 1001-1024)";
+        },
+        "A-B");
+}
+
 CLI::Validator upAxisName()
 {
     return CLI::Validator(
@@ -103,6 +174,8 @@ std::string describeParseError(const CLI::ParseError& e, const CLI::App& app)
             return "give a command: `fabsim run SCENE --out DIR` or `fabsim validate SCENE` (`fabsim --help`)";
         if (startsWith(what, "--out"))
             return "--out is required: give the folder for frames and stats, e.g. --out out/dam_break";
+        if (startsWith(what, "folder"))
+            return "the output folder is required: `fabsim preview OUT`, OUT being the folder `fabsim run --out` wrote";
         if (startsWith(what, "scene"))
             return "the scene file is required: `fabsim " + command + " SCENE.json" + (command == "run" ? " --out DIR`" : "`");
     }

@@ -4,6 +4,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -18,6 +19,18 @@ CLI::Validator memorySize();
 CLI::Validator existingSceneFile();
 /// "z" or "y".
 CLI::Validator upAxisName();
+
+/// Three numbers "x,y,z" (a point in metres, the scene's z-up frame).
+CLI::Validator pointXyz(const std::string& example);
+/// A number in the open interval (lo, hi).
+CLI::Validator numberBetween(double lo, double hi, const std::string& example);
+/// Frame numbers "A-B" (A <= B) or one frame "A".
+CLI::Validator frameRange();
+
+/// "1,2.5,-3" -> (1, 2.5, -3); nothing for anything else.
+std::optional<std::array<double, 3>> parsePoint(const std::string& text);
+/// "10-20" -> {10, 20}, "7" -> {7, 7}; nothing for anything else (or A > B).
+std::optional<std::array<int, 2>> parseFrameRange(const std::string& text);
 
 /// "8G" -> 8 GiB in bytes, "512M", "1.5G", "123456" (bytes); nothing for anything else.
 std::optional<uint64_t> parseMemorySize(const std::string& text);

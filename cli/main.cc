@@ -1,4 +1,4 @@
-/// @brief fabsim command line: `fabsim run`, `fabsim validate`, `fabsim ocean`.
+/// @brief fabsim command line: `fabsim run`, `fabsim validate`, `fabsim ocean`, `fabsim preview`.
 ///
 /// Exit codes: 0 done, 2 bad input (scene or command line), 3 I/O error, 4 internal error,
 /// 130 interrupted (Ctrl-C).
@@ -75,6 +75,30 @@ int main(int argc, char** argv)
     oceanCmd->add_flag("--quiet,-q", oceanArgs.quiet, "No progress");
     oceanCmd->add_flag("--overwrite", oceanArgs.overwrite, "Replace the ocean frames of an earlier `fabsim ocean` in OUT/ocean/");
     addCheckFlags(oceanCmd, oceanArgs.check);
+    PreviewArgs previewArgs;
+    CLI::App* previewCmd =
+        app.add_subcommand("preview", "Draw the previews of an output folder again from its written frames (another "
+                                      "camera or size), without simulating; also while the run is writing it");
+    previewCmd->add_option("folder", previewArgs.folder, "Output folder of `fabsim run` (OUT)")->required();
+    previewCmd->add_option("--camera", previewArgs.camera,
+                           "Camera position x,y,z (m, scene frame); looks at --target, or at the domain's centre")
+        ->check(pointXyz("--camera 3,-2,1.5"));
+    previewCmd->add_option("--target", previewArgs.target, "Point the camera looks at, x,y,z (m)")
+        ->check(pointXyz("--target 1,0.5,0.2"));
+    previewCmd->add_option("--fov", previewArgs.fov, "Vertical field of view in degrees (default: the scene's, 40)")
+        ->check(numberBetween(0, 179, "--fov 35"));
+    previewCmd->add_option("--width", previewArgs.width, "Image width in pixels (default: the scene's output.preview)")
+        ->check(wholeNumber(16, 8192, "--width 1280"));
+    previewCmd->add_option("--height", previewArgs.height, "Image height in pixels")->check(wholeNumber(16, 8192, "--height 720"));
+    previewCmd->add_option("--frames,-f", previewArgs.frames,
+                           "Frames FIRST-LAST (file numbers) or one frame (default: every complete frame)")
+        ->check(frameRange());
+    previewCmd->add_option("--start-frame", previewArgs.startFrame, "First frame (file number)")
+        ->check(wholeNumber(0, 2000000, "--start-frame 1010"));
+    previewCmd->add_option("--end-frame", previewArgs.endFrame, "Last frame (file number)")
+        ->check(wholeNumber(0, 2000000, "--end-frame 1100"));
+    previewCmd->add_option("--out-dir", previewArgs.outDir, "Folder for the PNGs (default: OUT/preview, replacing the run's)");
+    previewCmd->add_flag("--quiet,-q", previewArgs.quiet, "No progress");
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
@@ -86,6 +110,7 @@ int main(int argc, char** argv)
         if (*runCmd) return runCommand(run);
         if (*validateCmd) return validateCommand(validate);
         if (*oceanCmd) return oceanCommand(oceanArgs);
+        if (*previewCmd) return previewCommand(previewArgs);
     } catch (const fabsim::InputError& e) {
         std::fprintf(stderr, "fabsim: error: %s\n", e.what());
         return 2;

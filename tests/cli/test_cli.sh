@@ -149,6 +149,34 @@ awk '$1 == "v" { y = $3 < 0 ? -$3 : $3; if (y > m) m = y } END { exit !(m > 0.05
 "$fabsim" ocean "$src/examples/dam_break.json" --out "$work/noocean" -q > /dev/null 2> "$work/err"
 [ $? -eq 2 ] && grep -q 'has no "oceans"' "$work/err" || fail "fabsim ocean without oceans: $(cat "$work/err")"
 
+# `fabsim preview` draws a run's previews again from its written frames (here a mesh paddle):
+# every complete frame by default, the same image as the run's own re-rendered the same way,
+# another image for another camera, one frame with --frames; mistakes exit with 2.
+"$fabsim" preview "$work/paddle" --out-dir "$work/pv_auto" -q > "$work/pv.log" 2> "$work/err" || fail "fabsim preview: $(cat "$work/err")"
+[ -s "$work/pv_auto/preview.0000.png" ] && [ -s "$work/pv_auto/preview.0001.png" ] || fail "fabsim preview wrote no PNGs"
+grep -q "2 preview(s), frames 0 to 1" "$work/pv.log" || fail "fabsim preview summary: $(cat "$work/pv.log")"
+"$fabsim" preview "$work/paddle" --frames 1 --out-dir "$work/pv_again" -q > /dev/null 2>&1 || fail "fabsim preview --frames 1"
+[ ! -e "$work/pv_again/preview.0000.png" ] || fail "fabsim preview --frames 1 drew frame 0"
+cmp -s "$work/pv_auto/preview.0001.png" "$work/pv_again/preview.0001.png" || fail "fabsim preview is not reproducible"
+"$fabsim" preview "$work/paddle" --frames 1 --camera 3,-2,1.5 --target 1,0.5,0.2 --width 200 --height 120 \
+  --out-dir "$work/pv_cam" -q > /dev/null 2> "$work/err" || fail "fabsim preview --camera: $(cat "$work/err")"
+[ -s "$work/pv_cam/preview.0001.png" ] || fail "fabsim preview --camera wrote no PNG"
+if cmp -s "$work/pv_auto/preview.0001.png" "$work/pv_cam/preview.0001.png"; then fail "another camera drew the same image"; fi
+"$fabsim" preview "$work/paddle" -q > /dev/null 2>&1 || fail "fabsim preview into OUT/preview"
+cmp -s "$work/pv_auto/preview.0001.png" "$work/paddle/preview/preview.0001.png" || fail "OUT/preview was not redrawn"
+if find "$work/pv_auto" "$work/paddle/preview" -name '.*tmp*' | grep -q .; then fail "fabsim preview left temporaries"; fi
+expect_usage_error "is not a fabsim output folder (it has no scene.resolved.json)" preview "$work/mine"
+expect_usage_error "the output folder is required" preview
+expect_usage_error "--frames: frame 7 is not a complete frame of" preview "$work/paddle" --frames 7
+expect_usage_error "--end-frame: frame 9 is not a complete frame of" preview "$work/paddle" --start-frame 0 --end-frame 9
+expect_usage_error '--frames: expected frame numbers FIRST-LAST' preview "$work/paddle" --frames 3-1
+expect_usage_error '--camera: expected three numbers x,y,z' preview "$work/paddle" --camera 1,2
+expect_usage_error "--target: the camera position and its target are the same point" preview "$work/paddle" --camera 1,1,1 --target 1,1,1
+expect_usage_error "--fov: must be between 0 and 179" preview "$work/paddle" --fov 180
+cp -r "$work/paddle" "$work/paddle_broken"
+rm "$work/paddle_broken/surface/surface.0001.vdb"
+expect_usage_error "surface.0001.vdb: is missing, though stats.jsonl lists frame 1" preview "$work/paddle_broken"
+
 # expect_whole_frames DIR N WHEN: frames 0 to N-1 have every file, frame N has none.
 expect_whole_frames() {
   local f n p
@@ -182,6 +210,8 @@ sed 's/"resolution": 48/"resolution": 20/; s/"frames": 40/"frames": 400/' "$src/
 "$fabsim" run "$work/long.json" --out "$work/long" --threads 1 -q > "$work/run.log" 2>&1 &
 pid=$!
 wait_for_frames "$work/long" 3
+# Previews of the running folder: only frames stats.jsonl lists, each PNG whole.
+"$fabsim" preview "$work/long" --out-dir "$work/long_pv" -q > /dev/null 2> "$work/err" || fail "fabsim preview of a running folder: $(cat "$work/err")"
 kill -INT $pid
 wait $pid
 code=$?
@@ -198,6 +228,11 @@ for f in $(seq 0 "$last"); do
 done
 next=$(printf "%04d" $((last + 1)))
 [ ! -e "$work/long/preview/preview.$next.png" ] || fail "a frame beyond stats.jsonl exists"
+drawn=$(ls "$work/long_pv" | wc -l)
+[ "$drawn" -ge 3 ] && [ "$drawn" -le "$lines" ] || fail "fabsim preview of a running folder drew $drawn frames (stats.jsonl: $lines)"
+for f in $(seq 0 $((drawn - 1))); do
+  [ -s "$work/long_pv/preview.$(printf "%04d" "$f").png" ] || fail "fabsim preview of a running folder skipped frame $f"
+done
 if find "$work/long" -name '.*tmp*' | grep -q .; then fail "temporary files left behind"; fi
 grep -q '"interrupted": true' "$work/long/summary.json" || fail "summary does not say interrupted"
 grep -q '"status": "interrupted"' "$work/long/summary.json" || fail "summary status is not interrupted"

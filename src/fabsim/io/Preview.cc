@@ -160,6 +160,7 @@ const Vec3d kWaterColour(0.08, 0.32, 0.55);
 const Vec3d kFabWaterColour(0.14, 0.56, 0.30); ///< green: reads apart from the blue in any light
 const Vec3d kSolidColour(0.75, 0.55, 0.35);
 const Vec3d kFloorLight(0.55, 0.55, 0.52), kFloorDark(0.42, 0.42, 0.40);
+const Vec3d kLight = normalized(Vec3d(0.4, -0.3, 0.85)); ///< towards the sun
 
 class Renderer {
 public:
@@ -197,7 +198,7 @@ public:
             if (atWall) n[span.entryAxis] = span.entrySide ? 1.0 : -1.0;
             else n = material == 1 ? gradient([&](const Vec3d& q) { return liquid(q); }, p)
                                    : gradient([&](const Vec3d& q) { return solid(q); }, p);
-            colour = material == 1 ? water(ray, p, n) : kSolidColour * (0.3 + 0.7 * std::max(0.0, dot(n, kLight())));
+            colour = material == 1 ? water(ray, p, n) : kSolidColour * (0.3 + 0.7 * std::max(0.0, dot(n, kLight)));
         }
         return withEdges(colour, x, y, material != 0);
     }
@@ -215,8 +216,6 @@ public:
     }
 
 private:
-    static Vec3d kLight() { return normalized(Vec3d(0.4, -0.3, 0.85)); }
-
     double liquid(const Vec3d& p) const { return mContent.liquid ? mContent.liquid->signedDistance(p) : 1e30; }
     double solid(const Vec3d& p) const
     {
@@ -248,7 +247,7 @@ private:
 
     Vec3d water(const Ray& ray, const Vec3d& p, const Vec3d& n) const
     {
-        const double lambert = std::max(0.0, dot(n, kLight()));
+        const double lambert = std::max(0.0, dot(n, kLight));
         const double cosView = std::clamp(-dot(n, ray.direction), 0.0, 1.0);
         const double fresnel = 0.02 + 0.98 * std::pow(1.0 - cosView, 5.0);
         const Vec3d reflected = ray.direction - n * (2.0 * dot(n, ray.direction));

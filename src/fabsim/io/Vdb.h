@@ -76,6 +76,14 @@ std::shared_ptr<SampledSdf> meshToSdf(const std::vector<Vec3d>& vertices,
 std::shared_ptr<SampledSdf> loadLevelSetVdb(const std::filesystem::path& path, const std::string& gridName = "",
                                             double minHalfWidth = 0.0, UpAxis up = UpAxis::Z);
 
+/// Several level sets of one file, read once (the grids of `surface/surface.NNNN.vdb`, for
+/// re-rendering previews): one entry per name of `gridNames`, null when the file has no grid of
+/// that name or its level set is empty (a frame without liquid). Narrow bands are kept as they
+/// are (the background beyond them is a lower bound of the distance). Throws InputError naming
+/// the file when it is missing or unreadable, or a named grid is not a float level set.
+std::vector<std::shared_ptr<SampledSdf>> loadLevelSetsVdb(const std::filesystem::path& path,
+                                                          const std::vector<std::string>& gridNames, UpAxis up = UpAxis::Z);
+
 /// Write a signed distance (sampled on a box) as a VDB level set; used by tests and tools.
 void writeLevelSetVdb(const std::filesystem::path& path, const Shape& shape, const Aabb& box, double voxelSize,
                       const std::string& gridName = "surface", UpAxis up = UpAxis::Z);

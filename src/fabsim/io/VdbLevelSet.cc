@@ -21,10 +21,13 @@ using detail::initialiseOpenVdb;
 
 /// Copy a level set into a dense SampledSdf over its active bounding box plus padding; a band
 /// narrower than `minHalfWidth` (m) is continued by fast sweeping across that much padding.
+/// `grid` as a dense SampledSdf. An empty level set (no active voxels, or no inside) is an
+/// InputError, or null when `emptyIsNull` (a frame without liquid).
 std::shared_ptr<SampledSdf> toSampled(const openvdb::FloatGrid& grid, const std::string& source, double minHalfWidth = 0.0,
-                                      UpAxis up = UpAxis::Z)
+                                      UpAxis up = UpAxis::Z, bool emptyIsNull = false)
 {
     const openvdb::CoordBBox active = grid.evalActiveVoxelBoundingBox();
+    if (active.empty() && emptyIsNull) return nullptr;
     if (active.empty()) throw InputError(source, "the level set has no active voxels (empty shape)");
     const double h = grid.voxelSize()[0];
     const float background = std::abs(grid.background());
@@ -44,6 +47,7 @@ std::shared_ptr<SampledSdf> toSampled(const openvdb::FloatGrid& grid, const std:
     Vec3d origin(o.x(), o.y(), o.z());
     samplesFromFile(up, values, origin, h, [](float v) { return v; });
     auto sdf = std::make_shared<SampledSdf>(std::move(values), origin, h);
+    if (sdf->bounds().isEmpty() && emptyIsNull) return nullptr;
     if (sdf->bounds().isEmpty()) throw InputError(source, "the level set has no inside (no negative values): is it closed?");
     return sdf;
 }
@@ -184,6 +188,25 @@ std::shared_ptr<SampledSdf> loadLevelSetVdb(const std::filesystem::path& path, c
     }
     throw InputError(path.string(), (gridName.empty() ? std::string("holds no float level set") : "has no grid \"" + gridName + "\"") +
                                         "; grids in the file: " + (available.empty() ? "none" : available));
+}
+
+std::vector<std::shared_ptr<SampledSdf>> loadLevelSetsVdb(const std::filesystem::path& path,
+                                                          const std::vector<std::string>& gridNames, UpAxis up)
+{
+    initialiseOpenVdb();
+    const openvdb::GridPtrVecPtr grids = detail::readGrids(path);
+    std::vector<std::shared_ptr<SampledSdf>> out(gridNames.size());
+    for (size_t n = 0; n < gridNames.size(); ++n)
+        for (const auto& g : *grids) {
+            if (g->getName() != gridNames[n]) continue;
+            const auto fgrid = openvdb::gridPtrCast<openvdb::FloatGrid>(g);
+            if (!fgrid || g->getGridClass() != openvdb::GRID_LEVEL_SET)
+                throw InputError(path.string(), "grid \"" + gridNames[n] + "\" is not a float level set");
+            detail::requireCubicVoxels(*fgrid, path);
+            out[n] = toSampled(*fgrid, path.string(), 0.0, up, true);
+            break;
+        }
+    return out;
 }
 
 namespace {
