@@ -135,11 +135,14 @@ TEST(Runner, EveryExampleSceneRunsTwoCoarseFramesWithCompleteOutputs)
             for (const fab::Fab& f : s.fabs)
                 EXPECT_NO_THROW(io::loadLevelSetVdb(dir / "fabs/fabs.0002.vdb", f.name)) << f.name;
         }
-        // The preview shows something besides sky: some pixels are water-blue.
+        // The preview shows something besides sky and container: some pixels are water-blue or
+        // FAB-green. At least 0.2% of the 160 x 90 image (29 pixels): the camera frames the whole
+        // domain, so the liquid of the examples with large domains is small, but never a speck.
         const io::Image img = io::readPng(dir / "preview/preview.0002.png");
         int water = 0;
-        for (size_t p = 0; p + 2 < img.rgb.size(); p += 3) water += img.rgb[p + 2] > img.rgb[p] + 60;
-        EXPECT_GT(water, 100);
+        for (size_t p = 0; p + 2 < img.rgb.size(); p += 3)
+            water += img.rgb[p + 2] > img.rgb[p] + 60 || img.rgb[p + 1] > img.rgb[p] + 60;
+        EXPECT_GT(water, img.width * img.height / 500);
         for (const auto& e : fs::recursive_directory_iterator(dir))
             EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << "left a temporary " << e.path();
     }
