@@ -155,6 +155,12 @@ void writeFrameFiles(const Scene& scene, const Simulation& sim, const fs::path& 
     writer.checkAbort();
 }
 
+void makeFrameFolders(const Scene& scene, const fs::path& dir)
+{
+    for (const char* sub : {"particles", "surface", "preview"}) io::ensureDirectory(dir / sub);
+    if (scene.output.fabsVdb && !scene.fabs.empty()) io::ensureDirectory(dir / "fabs");
+}
+
 /// All files of one frame, moved into place together once every one is written.
 void writeFrame(const Scene& scene, const Simulation& sim, const fs::path& dir, int frame, ParticleScratch& scratch,
                 const std::atomic<bool>* abortRequested)
@@ -174,6 +180,8 @@ nlohmann::json stageSeconds(const StageTimes& times)
     for (size_t s = 0; s < times.seconds.size(); ++s) stages[std::string(kStageNames[s])] = times.seconds[s];
     return stages;
 }
+
+} // namespace
 
 nlohmann::json frameStats(int frame, const Simulation& sim, const FrameReport& r, double volume, double wall)
 {
@@ -209,6 +217,8 @@ nlohmann::json frameStats(int frame, const Simulation& sim, const FrameReport& r
     }
     return j;
 }
+
+namespace {
 
 /// |height - reference_height| over the rows of probes.csv that have both, read from the log's
 /// text as it grows (so a resumed run counts the rows its checkpoint restored).
@@ -402,8 +412,7 @@ void runFrames(const Scene& scene, const RunOptions& options, const FramePlan& p
                RunSummary& summary, int& lastFrame)
 {
     const fs::path& dir = options.outputDir;
-    for (const char* sub : {"particles", "surface", "preview"}) io::ensureDirectory(dir / sub);
-    if (scene.output.fabsVdb && !scene.fabs.empty()) io::ensureDirectory(dir / "fabs");
+    makeFrameFolders(scene, dir);
     io::writeFileAtomically(dir / "scene.resolved.json", [&](std::ostream& out) { out << scene.resolved.dump(2) << '\n'; });
 
     const Clock::time_point start = Clock::now();
@@ -520,6 +529,13 @@ void writeSummary(const fs::path& dir, const RunSummary& summary)
 }
 
 } // namespace
+
+void writeFrameOutputs(const Scene& scene, const Simulation& sim, const fs::path& outputDir, int frame)
+{
+    makeFrameFolders(scene, outputDir);
+    ParticleScratch scratch;
+    writeFrame(scene, sim, outputDir, frame, scratch, nullptr);
+}
 
 RunSummary runScene(const Scene& scene, const RunOptions& options)
 {

@@ -84,6 +84,16 @@ struct RunSummary {
     std::filesystem::path outputDir;
 };
 
+/// One line of stats.jsonl: the frame's particle count, liquid volume (m^3, `volume`), solver
+/// figures, per-FAB sourced and sunk volumes, and timings (`wallSeconds`, `report.times`).
+nlohmann::json frameStats(int frame, const Simulation& sim, const FrameReport& report, double volume, double wallSeconds);
+
+/// The files of one frame (those the scene's `output` asks for) in `outputDir`, named with
+/// `frame` (file numbering), moved into place together as `runScene` writes them. Creates the
+/// sub-folders; overwrites the frame's earlier files. Throws IoError.
+/// @note Call `sim.updateSurface()` first (after `advanceFrame` or `advance`).
+void writeFrameOutputs(const Scene& scene, const Simulation& sim, const std::filesystem::path& outputDir, int frame);
+
 /// Throws InputError before writing anything when the output folder is not usable, and rethrows
 /// errors of the run after writing summary.json with status "error" and the message.
 RunSummary runScene(const Scene& scene, const RunOptions& options);
