@@ -12,6 +12,7 @@ endif()
 option(FABSIM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(FABSIM_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(FABSIM_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(FABSIM_BUILD_PYTHON "Build the Python module (python/, docs/python.md) when pybind11 and Python 3 are found" ON)
 
 find_package(TBB REQUIRED)
 find_package(nlohmann_json REQUIRED)
@@ -23,6 +24,20 @@ find_library(IMATH_LIBRARY Imath REQUIRED) # OpenVDB's half type
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3) # ocean/ only (libfftw3-dev)
 
+# The Python module links the libraries into a shared object, so they are built position
+# independent (they are found before any library is declared, so every target gets the flag).
+if(FABSIM_BUILD_PYTHON)
+  find_package(Python3 COMPONENTS Interpreter Development.Module)
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(pybind11 CONFIG QUIET)
+  if(Python3_FOUND AND pybind11_FOUND)
+    set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+  else()
+    message(STATUS "fabsim: no Python module (needs python3-dev and pybind11-dev)")
+    set(FABSIM_BUILD_PYTHON OFF)
+  endif()
+endif()
+
 add_library(fabsim_warnings INTERFACE)
 target_compile_options(fabsim_warnings INTERFACE -Wall -Wextra -Wpedantic)
 if(FABSIM_SANITIZE)
@@ -32,7 +47,7 @@ if(FABSIM_SANITIZE)
 endif()
 
 # One folder = one module = one library target. Dependencies point one way:
-# core <- fab, io <- solver <- scene <- cli.
+# core <- fab, io <- solver <- scene <- cli, python.
 add_library(fabsim_core
   src/fabsim/core/MacGrid.cc
   src/fabsim/core/Motion.cc
@@ -117,4 +132,9 @@ endif()
 if(FABSIM_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+
+# After the tests: the module's pytest suite is a CTest test.
+if(FABSIM_BUILD_PYTHON)
+  add_subdirectory(python)
 endif()
