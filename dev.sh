@@ -2,14 +2,16 @@
 # fabsim developer entry point. On a fresh Debian 12 machine:
 #   ./dev.sh run     install what is missing, build the fabsim program only (Release), simulate
 #                    examples/dam_break.json (a re-run replaces the earlier run's outputs)
-#   ./dev.sh test    install what is missing, build everything (Release; tests, benchmarks), run the test suite
+#   ./dev.sh test    install what is missing, build everything (Release; tests, benchmarks, the Python
+#                    module), run the test suite (GoogleTest, the CLI and the Python tests)
 # Options (environment): BUILD_DIR (default build), JOBS (default: all cores),
 #   FABSIM_SANITIZE=ON for an ASan+UBSan build, OUT (run output folder, default out/dam_break).
 set -euo pipefail
 cd "$(dirname "$0")"
 
 PACKAGES=(cmake ninja-build g++ pkg-config libopenvdb-dev libimath-dev libboost-dev libtbb-dev
-          nlohmann-json3-dev libcli11-dev libpng-dev libgtest-dev libbenchmark-dev libfftw3-dev)
+          nlohmann-json3-dev libcli11-dev libpng-dev libgtest-dev libbenchmark-dev libfftw3-dev
+          pybind11-dev python3-dev python3-numpy python3-pytest)
 BUILD_DIR=${BUILD_DIR:-build}
 JOBS=${JOBS:-$(nproc)}
 
