@@ -29,7 +29,10 @@ install_missing() {
 }
 
 build() { # build [TARGET]: one target (e.g. fabsim), or everything
-  cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Release -DFABSIM_SANITIZE="${FABSIM_SANITIZE:-OFF}" > /dev/null
+  # The Python module and its test use Debian's python3 (the one python3-numpy and python3-pytest
+  # install into), not whichever python3 comes first on the path.
+  cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Release -DFABSIM_SANITIZE="${FABSIM_SANITIZE:-OFF}" \
+        -DPython3_EXECUTABLE=/usr/bin/python3 > /dev/null
   cmake --build "$BUILD_DIR" -j "$JOBS" ${1:+--target "$1"}
 }
 

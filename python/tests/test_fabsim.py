@@ -5,8 +5,10 @@ Run by hand:  PYTHONPATH=build/python python3 -m pytest -q python/tests
 import copy
 import gc
 import json
-import math
+import os
 import pathlib
+import signal
+import threading
 
 import numpy as np
 import pytest
@@ -258,6 +260,25 @@ def test_keyboard_interrupt_in_progress_stops_after_the_frame_and_is_raised(tmp_
     assert summary["status"] == "interrupted" and summary["frames_written"] == 1
     assert [s["frame"] for s in read_stats(tmp_path)] == [0, 1]
     assert calls[-1]["frame_fraction"] == pytest.approx(1.0)  # the frame was finished
+
+
+def test_ctrl_c_during_a_run_stops_after_the_frame(tmp_path):
+    # A real SIGINT, sent by another thread while the run holds no GIL (started at the first
+    # substep, so that it lands inside the run): Python's handler runs at the run's next substep
+    # and raises KeyboardInterrupt there; the callback itself never raises.
+    sender = threading.Thread(target=os.kill, args=(os.getpid(), signal.SIGINT))
+
+    def start_sender(p):
+        if not sender.is_alive() and sender.ident is None:
+            sender.start()
+
+    frames = 48
+    with pytest.raises(KeyboardInterrupt):
+        fabsim.run(fountain(frames=frames), tmp_path / "out", progress=start_sender)
+    sender.join()
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["status"] == "interrupted" and 1 <= summary["frames_written"] < frames
+    assert [s["frame"] for s in read_stats(tmp_path / "out")] == list(range(summary["frames_written"] + 1))
 
 
 def test_a_second_keyboard_interrupt_stops_at_once(tmp_path):
