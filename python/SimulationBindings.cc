@@ -46,7 +46,8 @@ struct SimulationHandle {
     double lastFrameSeconds = 0.0;
 };
 
-SimulationHandle& handle(py::handle self) { return self.cast<SimulationHandle&>(); }
+/// The Python object of `h` (the one the caller holds), the base of its views.
+py::object owner(SimulationHandle& h) { return py::cast(&h, py::return_value_policy::reference); }
 
 /// After each substep, with the GIL: the callback (fraction of the frame done, substep), or only
 /// Python's pending signals; an exception from either ends the frame there.
@@ -99,17 +100,17 @@ py::dict step(SimulationHandle& h, double dt)
     return d;
 }
 
-py::array particleVectors(py::handle self, std::vector<Vec3d>& (Particles::*field)())
+py::array particleVectors(SimulationHandle& h, std::vector<Vec3d>& (Particles::*field)())
 {
-    std::vector<Vec3d>& v = (handle(self).sim.particles().*field)();
-    return recordView(reinterpret_cast<const double*>(v.data()), v.size(), {3}, self, true);
+    std::vector<Vec3d>& v = (h.sim.particles().*field)();
+    return recordView(reinterpret_cast<const double*>(v.data()), v.size(), {3}, owner(h), true);
 }
 
-py::object affine(py::handle self)
+py::object affine(SimulationHandle& h)
 {
-    Particles& p = handle(self).sim.particles();
+    Particles& p = h.sim.particles();
     if (!p.hasAffine()) return py::none();
-    return recordView(reinterpret_cast<const double*>(p.affine().data()), p.size(), {3, 3}, self, true);
+    return recordView(reinterpret_cast<const double*>(p.affine().data()), p.size(), {3, 3}, owner(h), true);
 }
 
 void writeFrame(SimulationHandle& h, const fs::path& outputDir, std::optional<int> frame)
@@ -160,42 +161,42 @@ void bindSimulation(py::module_& m)
              "Write the output files of now (those the scene's `output` asks for: particles, surface, FABs,\n"
              "preview) into out_dir as a run does, numbered `frame` (default: the current frame plus\n"
              "output.frame_offset). Replaces that frame's files; raises IoError.")
-        .def("positions", [](py::handle self) { return particleVectors(self, &Particles::position); },
+        .def("positions", [](SimulationHandle& h) { return particleVectors(h, &Particles::position); },
              (std::string("Particle positions (m), (N, 3) float64, writable.") + kParticleNote).c_str())
-        .def("velocities", [](py::handle self) { return particleVectors(self, &Particles::velocity); },
+        .def("velocities", [](SimulationHandle& h) { return particleVectors(h, &Particles::velocity); },
              (std::string("Particle velocities (m/s), (N, 3) float64, writable.") + kParticleNote).c_str())
         .def("affine", &affine,
              (std::string("APIC affine velocity matrices C (1/s), (N, 3, 3) float64 row-major, writable;\n"
                           "None unless the transfer is APIC.") + kParticleNote).c_str())
-        .def("ids", [](py::handle self) {
-                 const auto& v = handle(self).sim.particles().id();
-                 return recordView(v.data(), v.size(), {}, self, false);
+        .def("ids", [](SimulationHandle& h) {
+                 const auto& v = h.sim.particles().id();
+                 return recordView(v.data(), v.size(), {}, owner(h), false);
              },
              (std::string("Unique particle ids, (N,) int64, read-only.") + kParticleNote).c_str())
-        .def("birth_times", [](py::handle self) {
-                 const auto& v = handle(self).sim.particles().birthTime();
-                 return recordView(v.data(), v.size(), {}, self, false);
+        .def("birth_times", [](SimulationHandle& h) {
+                 const auto& v = h.sim.particles().birthTime();
+                 return recordView(v.data(), v.size(), {}, owner(h), false);
              },
              (std::string("Seeding times (s), (N,) float64, read-only.") + kParticleNote).c_str())
-        .def("source_fab", [](py::handle self) {
-                 const auto& v = handle(self).sim.particles().sourceFab();
-                 return recordView(v.data(), v.size(), {}, self, false);
+        .def("source_fab", [](SimulationHandle& h) {
+                 const auto& v = h.sim.particles().sourceFab();
+                 return recordView(v.data(), v.size(), {}, owner(h), false);
              },
              (std::string("The FAB that seeded each particle (index into scene.fab_names), -1 for none, (N,)\n"
                           "int32, read-only.") + kParticleNote).c_str())
-        .def("liquid_phi", [](py::handle self) { return gridView(handle(self).sim.grid().liquidPhi(), self); },
+        .def("liquid_phi", [](SimulationHandle& h) { return gridView(h.sim.grid().liquidPhi(), owner(h)); },
              (std::string("Liquid signed distance (m, negative in liquid) at cell centres, (nx, ny, nz)\n"
                           "float64, united with the FAB material; cell (i, j, k) is centred at\n"
                           "origin + dx (i + 1/2, j + 1/2, k + 1/2).") + kGridNote).c_str())
-        .def("pressure", [](py::handle self) { return gridView(handle(self).sim.grid().pressure(), self); },
+        .def("pressure", [](SimulationHandle& h) { return gridView(h.sim.grid().pressure(), owner(h)); },
              (std::string("Pressure (Pa) at cell centres of the last step, zero outside the liquid, (nx, ny, nz)\n"
                           "float64.") + kGridNote).c_str())
-        .def("solid_phi", [](py::handle self) { return gridView(handle(self).sim.grid().solidPhi(), self); },
+        .def("solid_phi", [](SimulationHandle& h) { return gridView(h.sim.grid().solidPhi(), owner(h)); },
              (std::string("Signed distance to the solids (m, negative inside) at cell corners, (nx+1, ny+1, nz+1)\n"
                           "float64; node (i, j, k) is at origin + dx (i, j, k).") + kGridNote).c_str())
-        .def("face_velocity", [](py::handle self, int axis) {
+        .def("face_velocity", [](SimulationHandle& h, int axis) {
                  if (axis < 0 || axis > 2) throw InputError("axis", std::to_string(axis) + " is not an axis; give 0, 1 or 2");
-                 return gridView(handle(self).sim.grid().velocity()[axis], self);
+                 return gridView(h.sim.grid().velocity()[axis], owner(h));
              },
              py::arg("axis"),
              (std::string("Grid velocity component `axis` (m/s) on the faces normal to it (MAC grid): shape\n"
