@@ -12,6 +12,7 @@ endif()
 option(FABSIM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(FABSIM_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(FABSIM_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(FABSIM_LIBFUZZER "Build the libFuzzer target for the scene reader (clang; tests/fuzz)" OFF)
 
 find_package(TBB REQUIRED)
 find_package(nlohmann_json REQUIRED)
@@ -29,6 +30,13 @@ if(FABSIM_SANITIZE)
   target_compile_options(fabsim_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
                                                    -fno-sanitize-recover=undefined)
   target_link_options(fabsim_warnings INTERFACE -fsanitize=address,undefined)
+endif()
+if(FABSIM_LIBFUZZER)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "FABSIM_LIBFUZZER needs clang: configure with -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  # Coverage instrumentation everywhere; the fuzz target links libFuzzer's main.
+  target_compile_options(fabsim_warnings INTERFACE -fsanitize=fuzzer-no-link)
 endif()
 
 # One folder = one module = one library target. Dependencies point one way:

@@ -24,3 +24,15 @@ fabsim_test(test_scene fabsim_scene scene/TestSceneFile.cc scene/TestOceanScene.
 # The command line end to end: bad flags, bad scenes, and a clean stop on SIGINT.
 add_test(NAME cli.end_to_end COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_cli.sh $<TARGET_FILE:fabsim> ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli.end_to_end PROPERTIES TIMEOUT 300)
+
+# The scene reader under malformed input (tests/fuzz/SceneFuzz.h): a seeded mutation test in the
+# suite, and a libFuzzer target for clang builds (-DFABSIM_LIBFUZZER=ON, docs/testing.md).
+add_library(fabsim_scene_fuzz STATIC fuzz/SceneFuzz.cc)
+target_link_libraries(fabsim_scene_fuzz PUBLIC fabsim_scene PRIVATE fabsim_warnings)
+fabsim_test(test_scene_fuzz fabsim_scene_fuzz fuzz/TestSceneFuzz.cc)
+if(FABSIM_LIBFUZZER)
+  add_executable(fabsim_fuzz_scene fuzz/FuzzSceneReader.cc)
+  target_link_libraries(fabsim_fuzz_scene PRIVATE fabsim_scene_fuzz fabsim_warnings)
+  target_compile_definitions(fabsim_fuzz_scene PRIVATE FABSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_link_options(fabsim_fuzz_scene PRIVATE -fsanitize=fuzzer)
+endif()

@@ -363,14 +363,19 @@ Scene loadSceneFile(const std::filesystem::path& path, const SceneOverrides& ove
     if (!in) throw InputError(path.string(), "cannot open the scene file");
     std::stringstream buffer;
     buffer << in.rdbuf();
-    const std::string text = buffer.str();
+    return loadSceneText(buffer.str(), path.string(), path.parent_path(), overrides);
+}
+
+Scene loadSceneText(const std::string& text, const std::string& sourceName, const std::filesystem::path& baseDir,
+                    const SceneOverrides& overrides)
+{
     nlohmann::json json;
     try {
         json = nlohmann::json::parse(text);
     } catch (const nlohmann::json::parse_error& e) {
         std::string what = e.what();
         const size_t colon = what.find("syntax error");
-        throw InputError(path.string() + ":" + lineColumn(text, e.byte == 0 ? 0 : e.byte - 1),
+        throw InputError(sourceName + ":" + lineColumn(text, e.byte == 0 ? 0 : e.byte - 1),
                          "JSON " + (colon == std::string::npos ? what : what.substr(colon)));
     }
     // Overrides go in before parsing, so inputs read with them and the resolved scene shows them
@@ -378,7 +383,7 @@ Scene loadSceneFile(const std::filesystem::path& path, const SceneOverrides& ove
     const bool canOverride = json.is_object() && (!json.contains("output") || json["output"].is_object());
     if (overrides.upAxis && canOverride) json["output"]["up_axis"] = std::string(io::upAxisName(*overrides.upAxis));
     if (overrides.frameOffset && canOverride) json["output"]["frame_offset"] = *overrides.frameOffset;
-    return parseScene(json, path.parent_path());
+    return parseScene(json, baseDir);
 }
 
 Simulation makeSimulation(const Scene& scene)

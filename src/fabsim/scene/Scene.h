@@ -85,6 +85,10 @@ struct SceneOverrides {
 /// Read and validate a scene file. Throws InputError with the JSON path for any problem,
 /// before anything is simulated. Relative file paths inside resolve against the scene's folder.
 Scene loadSceneFile(const std::filesystem::path& path, const SceneOverrides& overrides = {});
+/// Same, from the text of a scene file; `sourceName` names it in JSON syntax errors (with line
+/// and column) and `baseDir` resolves relative paths.
+Scene loadSceneText(const std::string& text, const std::string& sourceName, const std::filesystem::path& baseDir,
+                    const SceneOverrides& overrides = {});
 /// Same, from parsed JSON; `baseDir` resolves relative paths.
 Scene parseScene(const nlohmann::json& json, const std::filesystem::path& baseDir);
 
