@@ -13,10 +13,18 @@
 #include "fabsim/scene/OutputFolder.h"
 
 #include <chrono>
+#include <optional>
 #include <cstdio>
 #include <sstream>
 
 namespace fabsim::scene {
+
+nlohmann::json OutputTimes::json() const
+{
+    nlohmann::json j = nlohmann::json::object();
+    for (size_t n = 0; n < seconds.size(); ++n) j[kNames[n]] = seconds[n];
+    return j;
+}
 
 namespace {
 
@@ -71,6 +79,18 @@ struct ParticleScratch {
 /// Thrown out of a frame when abortRequested is set; the frame's staged files are removed.
 struct RunAborted {};
 
+/// Times one part of a frame's outputs into OutputTimes.
+class OutputTimer {
+public:
+    OutputTimer(OutputTimes& times, size_t part) : mTimes(times), mPart(part), mStart(Clock::now()) {}
+    ~OutputTimer() { mTimes.seconds[mPart] += std::chrono::duration<double>(Clock::now() - mStart).count(); }
+
+private:
+    OutputTimes& mTimes;
+    size_t mPart;
+    Clock::time_point mStart;
+};
+
 /// Where a frame's files go: staged in a batch, and a check for an abort after each file.
 struct FrameWriter {
     io::FileBatch batch;
@@ -81,6 +101,7 @@ struct FrameWriter {
     {
         if (abortRequested && abortRequested->load()) throw RunAborted{};
     }
+    OutputTimes times;
 };
 
 void writeParticles(const OutputSettings& out, const Simulation& sim, const fs::path& dir, int frame,
@@ -120,8 +141,12 @@ void writeFrameFiles(const Scene& scene, const Simulation& sim, const fs::path& 
 {
     const OutputSettings& out = scene.output;
     const io::OutputFrames frames = io::outputFrames(out.upAxis);
-    writeParticles(out, sim, dir, frame, scratch, writer);
+    {
+        OutputTimer timer(writer.times, 0);
+        writeParticles(out, sim, dir, frame, scratch, writer);
+    }
     if (out.surfaceVdb || out.surfaceObj) {
+        std::optional<OutputTimer> timer(std::in_place, writer.times, 1);
         // The solver's own particle surface (not a second reconstruction), at dx / refinement.
         const Simulation::SurfaceBand band = sim.outputSurface(out.surfaceRefinement);
         std::vector<io::BandGrid> grids;
@@ -139,15 +164,19 @@ void writeFrameFiles(const Scene& scene, const Simulation& sim, const fs::path& 
             band.origin, band.voxels, grids, out.surfaceObj, vectors, frames.vdb);
         static const std::vector<Vec3d> kNoNormals;
         writer.checkAbort();
+        timer.emplace(writer.times, 2);
         if (out.surfaceObj)
             io::writeObj(writer.stage(dir / "surface" / frameName("surface", frame, ".obj")), mesh.vertices, mesh.triangles,
                          mesh.quads, out.objNormals ? mesh.normals : kNoNormals, frames.obj);
         writer.checkAbort();
     }
-    if (out.fabsVdb && !sim.fabs().empty())
+    if (out.fabsVdb && !sim.fabs().empty()) {
+        OutputTimer timer(writer.times, 3);
         writeFabShapes(sim, writer.stage(dir / "fabs" / frameName("fabs", frame, ".vdb")), frames.vdb);
+    }
     writer.checkAbort();
     if (out.preview) {
+        OutputTimer timer(writer.times, 4);
         const io::Image image =
             io::renderPreview(sim.grid().spec(), sim.grid().liquidPhi(), sim.solidsAt(sim.time()), out.previewSettings);
         io::writePng(writer.stage(dir / "preview" / frameName("preview", frame, ".png")), image);
@@ -155,17 +184,19 @@ void writeFrameFiles(const Scene& scene, const Simulation& sim, const fs::path& 
     writer.checkAbort();
 }
 
-/// All files of one frame, moved into place together once every one is written.
-void writeFrame(const Scene& scene, const Simulation& sim, const fs::path& dir, int frame, ParticleScratch& scratch,
-                const std::atomic<bool>* abortRequested)
+/// All files of one frame, moved into place together once every one is written. Returns the
+/// time each part took.
+OutputTimes writeFrame(const Scene& scene, const Simulation& sim, const fs::path& dir, int frame, ParticleScratch& scratch,
+                       const std::atomic<bool>* abortRequested)
 {
-    FrameWriter writer{{}, abortRequested};
+    FrameWriter writer{{}, abortRequested, {}};
     try {
         writeFrameFiles(scene, sim, dir, frame, scratch, writer);
     } catch (const IoError& e) {
         throw IoError(writer.batch.withTargetNames(e.what()));
     }
     writer.batch.commit();
+    return writer.times;
 }
 
 nlohmann::json stageSeconds(const StageTimes& times)
@@ -175,7 +206,8 @@ nlohmann::json stageSeconds(const StageTimes& times)
     return stages;
 }
 
-nlohmann::json frameStats(int frame, const Simulation& sim, const FrameReport& r, double volume, double wall)
+nlohmann::json frameStats(int frame, const Simulation& sim, const FrameReport& r, double volume, double wall,
+                          const OutputTimes& outputs)
 {
     const double particleVolume = std::pow(sim.params().grid.dx, 3) / sim.params().seeding.particlesPerCell;
     nlohmann::json j;
@@ -194,6 +226,7 @@ nlohmann::json frameStats(int frame, const Simulation& sim, const FrameReport& r
     j["deleted"] = r.deleted;
     j["wall_seconds"] = wall;
     j["stage_seconds"] = stageSeconds(r.times);
+    j["output_seconds"] = outputs.json();
     if (!sim.fabs().empty()) {
         nlohmann::json fabs = nlohmann::json::array();
         for (size_t f = 0; f < sim.fabs().size(); ++f) {
@@ -386,8 +419,9 @@ int startRun(const Scene& scene, const RunOptions& options, const FramePlan& pla
     sim.updateSurface();
     totals.initialVolume = totals.finalVolume = sim.simulatedVolume();
     if (plan.firstWritten > 0) return 0;
-    writeFrame(scene, sim, dir, plan.offset, scratch, options.abortRequested);
-    totals.stats += frameStats(plan.offset, sim, FrameReport{}, totals.initialVolume, 0.0).dump() + '\n';
+    const OutputTimes outputs = writeFrame(scene, sim, dir, plan.offset, scratch, options.abortRequested);
+    summary.outputTimes += outputs;
+    totals.stats += frameStats(plan.offset, sim, FrameReport{}, totals.initialVolume, 0.0, outputs).dump() + '\n';
     writeLog(dir / "stats.jsonl", totals.stats);
     if (withProbes) {
         totals.probes += formatProbeRows(plan.offset, sim, scene.probes) + '\n';
@@ -467,9 +501,10 @@ void runFrames(const Scene& scene, const RunOptions& options, const FramePlan& p
         totals.finalVolume = volume;
         const bool written = frame >= plan.firstWritten;
         if (written) {
-            writeFrame(scene, sim, dir, number, scratch, options.abortRequested);
+            const OutputTimes outputs = writeFrame(scene, sim, dir, number, scratch, options.abortRequested);
+            summary.outputTimes += outputs;
             const double wall = std::chrono::duration<double>(Clock::now() - frameStart).count();
-            totals.stats += frameStats(number, sim, report, volume, wall).dump() + '\n';
+            totals.stats += frameStats(number, sim, report, volume, wall, outputs).dump() + '\n';
             if (withProbes) totals.probes += formatProbeRows(number, sim, scene.probes) + '\n';
         }
         // The checkpoint before the frame's log lines: once stats.jsonl lists a frame, the work
@@ -511,6 +546,7 @@ void writeSummary(const fs::path& dir, const RunSummary& summary)
     j["initial_liquid_volume"] = summary.initialVolume;
     j["final_liquid_volume"] = summary.finalVolume;
     j["stage_seconds"] = stageSeconds(summary.times);
+    j["output_seconds"] = summary.outputTimes.json();
     j["checkpoints"] = {{"written", summary.checkpoints},
                         {"seconds", summary.checkpointSeconds},
                         {"last_bytes", summary.checkpointBytes}};

@@ -19,6 +19,7 @@
 
 #include "fabsim/scene/Scene.h"
 
+#include <array>
 #include <atomic>
 #include <filesystem>
 #include <functional>
@@ -61,6 +62,18 @@ struct RunOptions {
     bool overwrite = false;
 };
 
+/// Wall-clock seconds of one frame's outputs, by part (stats.jsonl `output_seconds`).
+struct OutputTimes {
+    static constexpr std::array<const char*, 5> kNames{"particles", "surface", "obj", "fabs", "preview"};
+    std::array<double, kNames.size()> seconds{};
+    OutputTimes& operator+=(const OutputTimes& o)
+    {
+        for (size_t n = 0; n < seconds.size(); ++n) seconds[n] += o.seconds[n];
+        return *this;
+    }
+    nlohmann::json json() const;
+};
+
 struct RunSummary {
     int framesWritten = 0;   ///< the last complete simulation frame (frame 0 is t = 0)
     int lastFrame = 0;       ///< the same as numbered in file names (+ output.frame_offset)
@@ -78,6 +91,7 @@ struct RunSummary {
     double probeErrorRms = 0.0, probeErrorMax = 0.0;
     long probeSamples = 0;
     StageTimes times;
+    OutputTimes outputTimes;         ///< writing frames, by part (summary.json `output_seconds`)
     int checkpoints = 0;             ///< checkpoints written by this run
     double checkpointSeconds = 0.0;  ///< writing them (wall clock, fsync included)
     uint64_t checkpointBytes = 0;    ///< size of the last one
