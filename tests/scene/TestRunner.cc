@@ -411,3 +411,52 @@ TEST(Runner, AnErrorDuringTheRunStillWritesTheSummaryWithTheReason)
     EXPECT_EQ(scene::runScene(s, again).status, "complete");
     EXPECT_EQ(readStats(dir / "stats.jsonl").size(), 2u);
 }
+
+TEST(Runner, WritingInTheBackgroundWritesTheSameFiles)
+{
+    // Frame N's files are written on the output thread from a snapshot while frame N + 1
+    // simulates (scene/OutputThread.h): every file must be byte for byte the one written in
+    // line, and the logs the same but for timings. A FAB scene, so every kind of output is there.
+    scene::Scene s = coarse(fs::path(FABSIM_SOURCE_DIR) / "examples/fab_source_sink.json", 16);
+    s.output.particlesPly = true;
+    std::map<std::string, std::string> files[2];
+    std::vector<nlohmann::json> stats[2];
+    for (int background : {0, 1}) {
+        s.output.writeInBackground = background;
+        const fs::path dir = freshDir(background ? "background" : "inline");
+        scene::RunOptions options;
+        options.outputDir = dir;
+        options.frames = 4;
+        const scene::RunSummary summary = scene::runScene(s, options);
+        EXPECT_EQ(summary.status, "complete");
+        EXPECT_EQ(summary.framesWritten, 4);
+        EXPECT_EQ(summary.checkpoints, 4);
+        for (const auto& e : fs::recursive_directory_iterator(dir)) {
+            const fs::path rel = fs::relative(e.path(), dir);
+            if (!e.is_regular_file() || rel.begin()->string() == "checkpoint" || rel.extension() == ".json" ||
+                rel.extension() == ".jsonl")
+                continue; // checkpoints and summary.json hold timings
+            std::ifstream in(e.path(), std::ios::binary);
+            std::string bytes(std::istreambuf_iterator<char>(in), {});
+            // A VDB file's header holds a random UUID (36 characters after the 21 bytes of magic
+            // number, versions and offsets flag): the rest must match.
+            if (rel.extension() == ".vdb" && bytes.size() > 57) bytes.replace(21, 36, 36, '-');
+            files[background][rel.string()] = std::move(bytes);
+        }
+        stats[background] = readStats(dir / "stats.jsonl");
+        for (nlohmann::json& row : stats[background]) {
+            row.erase("wall_seconds");
+            row.erase("stage_seconds");
+        }
+    }
+    ASSERT_EQ(files[0].size(), files[1].size());
+    // Frames 0-4: particle VDB and PLY, surface VDB and OBJ, FAB shapes, preview; and probes.csv.
+    EXPECT_EQ(files[0].size(), 5u * 6u + 1u);
+    for (const auto& [name, bytes] : files[0]) {
+        ASSERT_TRUE(files[1].count(name)) << name;
+        EXPECT_TRUE(files[1][name] == bytes) << name << " differs when written in the background";
+    }
+    ASSERT_EQ(stats[0].size(), 5u);
+    ASSERT_EQ(stats[0].size(), stats[1].size());
+    for (size_t f = 0; f < stats[0].size(); ++f) EXPECT_EQ(stats[0][f].dump(), stats[1][f].dump()) << "frame " << f;
+}

@@ -9,6 +9,7 @@
 #include <cctype>
 #include <cstring>
 #include <fstream>
+#include <sstream>
 #include <type_traits>
 
 namespace fabsim::scene {
@@ -161,7 +162,10 @@ nlohmann::json checkpointScene(const Scene& scene)
 {
     nlohmann::json j = scene.resolved;
     if (j.contains("time") && j["time"].is_object()) j["time"].erase("frames");
-    if (j.contains("output") && j["output"].is_object()) j["output"].erase("checkpoint_every");
+    if (j.contains("output") && j["output"].is_object()) {
+        j["output"].erase("checkpoint_every");
+        j["output"].erase("write_in_background"); // how, not what, is written
+    }
     return j;
 }
 
@@ -223,8 +227,8 @@ std::vector<std::pair<int, fs::path>> listCheckpoints(const fs::path& dir)
     return found;
 }
 
-void writeCheckpoint(const fs::path& file, const Simulation& sim, int frame, int outputFrame, const nlohmann::json& scene,
-                     const RunTotals& totals)
+std::string encodeCheckpoint(const Simulation& sim, int frame, int outputFrame, const nlohmann::json& scene,
+                             const RunTotals& totals)
 {
     const Particles& p = sim.particles();
     const std::string sceneText = scene.dump();
@@ -251,8 +255,8 @@ void writeCheckpoint(const fs::path& file, const Simulation& sim, int frame, int
     s.substeps = totals.substeps;
     s.initialVolume = totals.initialVolume;
     s.finalVolume = totals.finalVolume;
-    io::ensureDirectory(file.parent_path());
-    io::writeFileAtomically(file, [&](std::ostream& out) {
+    std::ostringstream out(std::ios::binary);
+    {
         Writer w(out);
         w.bytes(&h, sizeof h);
         w.bytes(&s, sizeof s);
@@ -267,7 +271,20 @@ void writeCheckpoint(const fs::path& file, const Simulation& sim, int frame, int
         w.array(p.birthTime());
         w.array(p.sourceFab());
         w.finish();
-    }, true);
+    }
+    return std::move(out).str();
+}
+
+void writeCheckpointBytes(const fs::path& file, const std::string& bytes)
+{
+    io::ensureDirectory(file.parent_path());
+    io::writeFileAtomically(file, [&](std::ostream& out) { out.write(bytes.data(), std::streamsize(bytes.size())); }, true);
+}
+
+void writeCheckpoint(const fs::path& file, const Simulation& sim, int frame, int outputFrame, const nlohmann::json& scene,
+                     const RunTotals& totals)
+{
+    writeCheckpointBytes(file, encodeCheckpoint(sim, frame, outputFrame, scene, totals));
 }
 
 Checkpoint readCheckpoint(const fs::path& file)

@@ -63,8 +63,14 @@ std::filesystem::path checkpointPath(const std::filesystem::path& dir, int outpu
 /// The checkpoints in `dir/checkpoint` by output frame number, newest first (names only; not read).
 std::vector<std::pair<int, std::filesystem::path>> listCheckpoints(const std::filesystem::path& dir);
 
-/// Write the state of `sim` at the end of simulation frame `frame` atomically (temporary,
-/// fsync, rename). Throws IoError when the disk refuses.
+/// The checkpoint file's bytes for the state of `sim` at the end of simulation frame `frame`
+/// (taken on the simulation's thread, written on the output thread: scene/Runner.cc).
+std::string encodeCheckpoint(const Simulation& sim, int frame, int outputFrame, const nlohmann::json& scene,
+                             const RunTotals& totals);
+/// Write encoded checkpoint bytes to `file` atomically (temporary, fsync, rename). Throws IoError
+/// when the disk refuses.
+void writeCheckpointBytes(const std::filesystem::path& file, const std::string& bytes);
+/// Both: the state of `sim` at the end of simulation frame `frame`, written atomically.
 void writeCheckpoint(const std::filesystem::path& file, const Simulation& sim, int frame, int outputFrame,
                      const nlohmann::json& scene, const RunTotals& totals);
 /// Read and check a checkpoint. Throws InputError naming the file and what is wrong with it

@@ -11,6 +11,7 @@
 #include "fabsim/io/Vdb.h"
 #include "fabsim/scene/Checkpoint.h"
 #include "fabsim/scene/OutputFolder.h"
+#include "fabsim/scene/OutputThread.h"
 
 #include <chrono>
 #include <optional>
@@ -55,27 +56,6 @@ private:
     fab::BoundaryPtr mB;
 };
 
-/// Every FAB's shape at the frame's time, within the domain, one grid per FAB (named after it),
-/// at dx / 2: readable back as a `level_set_sequence` (grid = the FAB's name).
-void writeFabShapes(const Simulation& sim, const fs::path& path, io::UpAxis up)
-{
-    const GridSpec& spec = sim.params().grid;
-    const Aabb domain = Aabb{spec.origin, spec.maxCorner()}.expanded(2 * spec.dx);
-    std::vector<FrozenShape> frozen;
-    for (const fab::Fab& f : sim.fabs()) frozen.emplace_back(f.shape->at(sim.time()));
-    std::vector<io::NamedShape> shapes;
-    for (size_t f = 0; f < frozen.size(); ++f) {
-        const Aabb box = frozen[f].bounds().expanded(3 * spec.dx).intersected(domain);
-        if (!box.isEmpty()) shapes.push_back({sim.fabs()[f].name, &frozen[f], box});
-    }
-    io::writeLevelSetsVdb(path, shapes, 0.5 * spec.dx, up); // the voxel FAB meshes are sampled at, too
-}
-
-/// Per-frame particle attribute arrays, kept between frames so that writing does not allocate.
-struct ParticleScratch {
-    std::vector<float> age, speed, vorticity;
-};
-
 /// Thrown out of a frame when abortRequested is set; the frame's staged files are removed.
 struct RunAborted {};
 
@@ -101,54 +81,116 @@ struct FrameWriter {
     {
         if (abortRequested && abortRequested->load()) throw RunAborted{};
     }
-    OutputTimes times;
 };
 
-void writeParticles(const OutputSettings& out, const Simulation& sim, const fs::path& dir, int frame,
-                    ParticleScratch& scratch, FrameWriter& writer)
+/// What one frame's files are made of, taken from the simulation on its thread so that they can
+/// be written on the output thread while the next frame simulates. A run keeps two (one being
+/// written, one being filled) and reuses their arrays, so taking one does not allocate.
+struct FrameSnapshot {
+    int number = 0; ///< the frame's number in file names
+    std::vector<Vec3d> position, velocity;
+    std::vector<int64_t> id;
+    std::vector<int32_t> fab;
+    std::vector<float> age, speed, vorticity;
+    bool hasBand = false;
+    Simulation::SurfaceBand band;
+    /// Every FAB's shape at the frame's time, with its name and where to sample it (within the
+    /// domain), for fabs/fabs.NNNN.vdb at dx / 2: readable back as a `level_set_sequence`.
+    std::vector<FrozenShape> fabShapes;
+    std::vector<std::string> fabNames;
+    std::vector<Aabb> fabBoxes;
+    double fabVoxel = 0.0;
+    /// The preview's inputs: the liquid phi the pressure solve saw and the solids at the frame's time.
+    GridSpec spec;
+    Array3<double> liquidPhi;
+    BoundaryList solids;
+    OutputTimes times; ///< taking the snapshot (on the simulation thread) and writing it
+};
+
+/// Copy what the scene's outputs need from `sim` (call `sim.updateSurface()` first).
+void takeSnapshot(const Scene& scene, const Simulation& sim, int number, FrameSnapshot& snap)
 {
-    if (!out.particlesVdb && !out.particlesPly) return;
-    const Particles& p = sim.particles();
-    io::ParticleAttributes attributes{p.position(), p.velocity()};
-    if (out.particleAttributes) {
-        const size_t n = p.size();
-        scratch.age.resize(n);
-        scratch.speed.resize(n);
-        const double t = sim.time();
-        parallelFor(0, n, [&](size_t i) {
-            scratch.age[i] = float(t - p.birthTime()[i]);
-            scratch.speed[i] = float(length(p.velocity()[i]));
-        }, 4096);
-        sim.particleVorticity(scratch.vorticity);
-        attributes.id = p.id();
-        attributes.age = scratch.age;
-        attributes.fab = p.sourceFab();
-        attributes.speed = scratch.speed;
-        attributes.vorticity = scratch.vorticity;
+    const OutputSettings& out = scene.output;
+    snap.number = number;
+    snap.times = {};
+    if (out.particlesVdb || out.particlesPly) {
+        OutputTimer timer(snap.times, 0);
+        const Particles& p = sim.particles();
+        snap.position.assign(p.position().begin(), p.position().end());
+        snap.velocity.assign(p.velocity().begin(), p.velocity().end());
+        if (out.particleAttributes) {
+            const size_t n = p.size();
+            snap.id.assign(p.id().begin(), p.id().end());
+            snap.fab.assign(p.sourceFab().begin(), p.sourceFab().end());
+            snap.age.resize(n);
+            snap.speed.resize(n);
+            const double t = sim.time();
+            parallelFor(0, n, [&](size_t i) {
+                snap.age[i] = float(t - p.birthTime()[i]);
+                snap.speed[i] = float(length(p.velocity()[i]));
+            }, 4096);
+            sim.particleVorticity(snap.vorticity);
+        }
     }
-    const io::OutputFrames frames = io::outputFrames(out.upAxis);
-    if (out.particlesVdb)
-        io::writeParticlesVdb(writer.stage(dir / "particles" / frameName("particles", frame, ".vdb")), attributes,
-                              sim.params().grid.dx, frames.vdb);
-    writer.checkAbort();
-    if (out.particlesPly)
-        io::writeParticlesPly(writer.stage(dir / "particles" / frameName("particles", frame, ".ply")), attributes, frames.ply);
-    writer.checkAbort();
+    snap.hasBand = out.surfaceVdb || out.surfaceObj;
+    if (snap.hasBand) {
+        // The solver's own particle surface (not a second reconstruction), at dx / refinement.
+        OutputTimer timer(snap.times, 1);
+        snap.band = sim.outputSurface(out.surfaceRefinement);
+    }
+    snap.fabShapes.clear();
+    snap.fabNames.clear();
+    snap.fabBoxes.clear();
+    const GridSpec& spec = sim.params().grid;
+    if (out.fabsVdb && !sim.fabs().empty()) {
+        OutputTimer timer(snap.times, 3);
+        const Aabb domain = Aabb{spec.origin, spec.maxCorner()}.expanded(2 * spec.dx);
+        for (const fab::Fab& f : sim.fabs()) {
+            FrozenShape shape(f.shape->at(sim.time()));
+            const Aabb box = shape.bounds().expanded(3 * spec.dx).intersected(domain);
+            if (box.isEmpty()) continue;
+            snap.fabShapes.push_back(std::move(shape));
+            snap.fabNames.push_back(f.name);
+            snap.fabBoxes.push_back(box);
+        }
+        snap.fabVoxel = 0.5 * spec.dx; // the voxel FAB meshes are sampled at, too
+    }
+    if (out.preview) {
+        OutputTimer timer(snap.times, 4);
+        snap.spec = spec;
+        snap.liquidPhi = sim.grid().liquidPhi();
+        snap.solids = sim.solidsAt(sim.time());
+    }
 }
 
-void writeFrameFiles(const Scene& scene, const Simulation& sim, const fs::path& dir, int frame, ParticleScratch& scratch,
-                     FrameWriter& writer)
+/// Write a snapshot's files under the batch's temporary names (the caller commits them).
+void writeSnapshot(const Scene& scene, FrameSnapshot& snap, const fs::path& dir, FrameWriter& writer)
 {
     const OutputSettings& out = scene.output;
     const io::OutputFrames frames = io::outputFrames(out.upAxis);
-    {
-        OutputTimer timer(writer.times, 0);
-        writeParticles(out, sim, dir, frame, scratch, writer);
+    const int frame = snap.number;
+    if (out.particlesVdb || out.particlesPly) {
+        OutputTimer timer(snap.times, 0);
+        io::ParticleAttributes attributes{snap.position, snap.velocity};
+        if (out.particleAttributes) {
+            attributes.id = snap.id;
+            attributes.age = snap.age;
+            attributes.fab = snap.fab;
+            attributes.speed = snap.speed;
+            attributes.vorticity = snap.vorticity;
+        }
+        if (out.particlesVdb)
+            io::writeParticlesVdb(writer.stage(dir / "particles" / frameName("particles", frame, ".vdb")), attributes,
+                                  scene.params.grid.dx, frames.vdb);
+        writer.checkAbort();
+        if (out.particlesPly)
+            io::writeParticlesPly(writer.stage(dir / "particles" / frameName("particles", frame, ".ply")), attributes,
+                                  frames.ply);
+        writer.checkAbort();
     }
-    if (out.surfaceVdb || out.surfaceObj) {
-        std::optional<OutputTimer> timer(std::in_place, writer.times, 1);
-        // The solver's own particle surface (not a second reconstruction), at dx / refinement.
-        const Simulation::SurfaceBand band = sim.outputSurface(out.surfaceRefinement);
+    if (snap.hasBand) {
+        std::optional<OutputTimer> timer(std::in_place, snap.times, 1);
+        const Simulation::SurfaceBand& band = snap.band;
         std::vector<io::BandGrid> grids;
         if (band.simulated.empty()) {
             grids.push_back({"surface", &band.united});
@@ -164,21 +206,22 @@ void writeFrameFiles(const Scene& scene, const Simulation& sim, const fs::path& 
             band.origin, band.voxels, grids, out.surfaceObj, vectors, frames.vdb);
         static const std::vector<Vec3d> kNoNormals;
         writer.checkAbort();
-        timer.emplace(writer.times, 2);
+        timer.emplace(snap.times, 2);
         if (out.surfaceObj)
             io::writeObj(writer.stage(dir / "surface" / frameName("surface", frame, ".obj")), mesh.vertices, mesh.triangles,
                          mesh.quads, out.objNormals ? mesh.normals : kNoNormals, frames.obj);
         writer.checkAbort();
     }
-    if (out.fabsVdb && !sim.fabs().empty()) {
-        OutputTimer timer(writer.times, 3);
-        writeFabShapes(sim, writer.stage(dir / "fabs" / frameName("fabs", frame, ".vdb")), frames.vdb);
+    if (out.fabsVdb && !scene.fabs.empty()) {
+        OutputTimer timer(snap.times, 3);
+        std::vector<io::NamedShape> shapes;
+        for (size_t f = 0; f < snap.fabShapes.size(); ++f) shapes.push_back({snap.fabNames[f], &snap.fabShapes[f], snap.fabBoxes[f]});
+        io::writeLevelSetsVdb(writer.stage(dir / "fabs" / frameName("fabs", frame, ".vdb")), shapes, snap.fabVoxel, frames.vdb);
     }
     writer.checkAbort();
     if (out.preview) {
-        OutputTimer timer(writer.times, 4);
-        const io::Image image =
-            io::renderPreview(sim.grid().spec(), sim.grid().liquidPhi(), sim.solidsAt(sim.time()), out.previewSettings);
+        OutputTimer timer(snap.times, 4);
+        const io::Image image = io::renderPreview(snap.spec, snap.liquidPhi, snap.solids, out.previewSettings);
         io::writePng(writer.stage(dir / "preview" / frameName("preview", frame, ".png")), image);
     }
     writer.checkAbort();
@@ -190,19 +233,17 @@ void makeFrameFolders(const Scene& scene, const fs::path& dir)
     if (scene.output.fabsVdb && !scene.fabs.empty()) io::ensureDirectory(dir / "fabs");
 }
 
-/// All files of one frame, moved into place together once every one is written. Returns the
-/// time each part took.
-OutputTimes writeFrame(const Scene& scene, const Simulation& sim, const fs::path& dir, int frame, ParticleScratch& scratch,
-                       const std::atomic<bool>* abortRequested)
+/// All files of a snapshot, moved into place together once every one is written. With
+/// `abortRequested`, a request between files discards the frame (RunAborted).
+void writeFrame(const Scene& scene, FrameSnapshot& snap, const fs::path& dir, const std::atomic<bool>* abortRequested)
 {
-    FrameWriter writer{{}, abortRequested, {}};
+    FrameWriter writer{{}, abortRequested};
     try {
-        writeFrameFiles(scene, sim, dir, frame, scratch, writer);
+        writeSnapshot(scene, snap, dir, writer);
     } catch (const IoError& e) {
         throw IoError(writer.batch.withTargetNames(e.what()));
     }
     writer.batch.commit();
-    return writer.times;
 }
 
 nlohmann::json stageSeconds(const StageTimes& times)
@@ -214,8 +255,7 @@ nlohmann::json stageSeconds(const StageTimes& times)
 
 } // namespace
 
-nlohmann::json frameStats(int frame, const Simulation& sim, const FrameReport& r, double volume, double wall,
-                          const OutputTimes& outputs)
+nlohmann::json frameStats(int frame, const Simulation& sim, const FrameReport& r, double volume, double wall)
 {
     const double particleVolume = std::pow(sim.params().grid.dx, 3) / sim.params().seeding.particlesPerCell;
     nlohmann::json j;
@@ -234,7 +274,6 @@ nlohmann::json frameStats(int frame, const Simulation& sim, const FrameReport& r
     j["deleted"] = r.deleted;
     j["wall_seconds"] = wall;
     j["stage_seconds"] = stageSeconds(r.times);
-    j["output_seconds"] = outputs.json();
     if (!sim.fabs().empty()) {
         nlohmann::json fabs = nlohmann::json::array();
         for (size_t f = 0; f < sim.fabs().size(); ++f) {
@@ -392,13 +431,12 @@ Checkpoint findCheckpoint(const fs::path& dir, const Scene& scene, const nlohman
                                         "; give a later --end-frame (or --frames)");
 }
 
-/// Write the checkpoint of a frame, keep the newest two, and count its cost in the summary.
-void saveCheckpoint(const fs::path& dir, const Simulation& sim, int frame, int number, const nlohmann::json& hashed,
-                    const RunTotals& totals, RunSummary& summary)
+/// Write the (encoded) checkpoint of a frame, keep the newest two, and count its cost in the summary.
+void saveCheckpoint(const fs::path& dir, int number, const std::string& bytes, RunSummary& summary)
 {
     const Clock::time_point start = Clock::now();
     const fs::path file = checkpointPath(dir, number);
-    writeCheckpoint(file, sim, frame, number, hashed, totals);
+    writeCheckpointBytes(file, bytes);
     const auto found = listCheckpoints(dir);
     std::error_code ec;
     for (size_t c = 2; c < found.size(); ++c) fs::remove(found[c].second, ec);
@@ -410,7 +448,7 @@ void saveCheckpoint(const fs::path& dir, const Simulation& sim, int frame, int n
 /// The state the frame loop starts from: the checkpoint's (its logs rewritten, later files
 /// removed), or t = 0 with frame 0 written when the plan starts there. Returns its frame.
 int startRun(const Scene& scene, const RunOptions& options, const FramePlan& plan, std::optional<Checkpoint>& resumed,
-             Simulation& sim, RunTotals& totals, ParticleScratch& scratch, RunSummary& summary)
+             Simulation& sim, RunTotals& totals, FrameSnapshot& snap, RunSummary& summary)
 {
     const fs::path& dir = options.outputDir;
     const bool withProbes = !scene.probes.empty();
@@ -429,9 +467,10 @@ int startRun(const Scene& scene, const RunOptions& options, const FramePlan& pla
     sim.updateSurface();
     totals.initialVolume = totals.finalVolume = sim.simulatedVolume();
     if (plan.firstWritten > 0) return 0;
-    const OutputTimes outputs = writeFrame(scene, sim, dir, plan.offset, scratch, options.abortRequested);
-    summary.outputTimes += outputs;
-    totals.stats += frameStats(plan.offset, sim, FrameReport{}, totals.initialVolume, 0.0, outputs).dump() + '\n';
+    takeSnapshot(scene, sim, plan.offset, snap);
+    writeFrame(scene, snap, dir, options.abortRequested);
+    summary.outputTimes += snap.times;
+    totals.stats += frameStats(plan.offset, sim, FrameReport{}, totals.initialVolume, 0.0).dump() + '\n';
     writeLog(dir / "stats.jsonl", totals.stats);
     if (withProbes) {
         totals.probes += formatProbeRows(plan.offset, sim, scene.probes) + '\n';
@@ -469,16 +508,36 @@ void runFrames(const Scene& scene, const RunOptions& options, const FramePlan& p
         summary.probeErrorMax = probeErrors.max;
         summary.probeErrorRms = probeErrors.samples ? std::sqrt(probeErrors.sumSquares / double(probeErrors.samples)) : 0.0;
     };
-    ParticleScratch scratch;
-    const int first = startRun(scene, options, plan, resumed, sim, totals, scratch, summary);
+    // Frame N's files are written on the output thread while frame N + 1 simulates, from one of
+    // two snapshots (OutputThread.h); declared before the thread, so that they outlive its job.
+    std::array<FrameSnapshot, 2> snapshots;
+    OutputThread output(scene.output.writeInBackground);
+    int failedFrame = -1; // the frame whose job failed, set by the job before it throws
+    const auto handOver = [&](std::function<void()> job) {
+        try {
+            if (job) output.submit(std::move(job));
+            else output.wait();
+        } catch (...) {
+            lastFrame = failedFrame; // the error is the written frame's, not the simulated one's
+            throw;
+        }
+    };
+    const int first = startRun(scene, options, plan, resumed, sim, totals, snapshots[0], summary);
     summary.framesWritten = lastFrame = first;
     summary.lastFrame = plan.offset + first;
     finish();
 
     const int every = scene.output.checkpointEvery;
+    int checkpointed = first;
     for (int frame = first + 1; frame <= plan.last; ++frame) {
         if (stopped() || aborted()) {
             summary.interrupted = true;
+            // A stop that came after the last frame's checkpoint decision still gets its checkpoint.
+            if (!aborted() && every > 0 && checkpointed != frame - 1) {
+                handOver(nullptr);
+                saveCheckpoint(dir, plan.offset + frame - 1,
+                               encodeCheckpoint(sim, frame - 1, plan.offset + frame - 1, hashed, totals), summary);
+            }
             break;
         }
         const int number = plan.offset + frame;
@@ -509,34 +568,54 @@ void runFrames(const Scene& scene, const RunOptions& options, const FramePlan& p
         totals.times += report.times;
         totals.finalVolume = volume;
         const bool written = frame >= plan.firstWritten;
+        FrameSnapshot& snap = snapshots[frame % 2]; // the other one may still be being written
         if (written) {
-            const OutputTimes outputs = writeFrame(scene, sim, dir, number, scratch, options.abortRequested);
-            summary.outputTimes += outputs;
+            takeSnapshot(scene, sim, number, snap);
             const double wall = std::chrono::duration<double>(Clock::now() - frameStart).count();
-            totals.stats += frameStats(number, sim, report, volume, wall, outputs).dump() + '\n';
+            totals.stats += frameStats(number, sim, report, volume, wall).dump() + '\n';
             if (withProbes) totals.probes += formatProbeRows(number, sim, scene.probes) + '\n';
         }
-        // The checkpoint before the frame's log lines: once stats.jsonl lists a frame, the work
-        // left before the next frame starts is a few small files (a stop request lands in a frame).
-        const auto writeLogs = [&] {
-            if (!written) return;
-            writeLog(dir / "stats.jsonl", totals.stats);
-            if (withProbes) writeLog(dir / "probes.csv", totals.probes);
-        };
-        try {
-            if (every > 0 && (frame % every == 0 || frame == plan.last || stopped()))
-                saveCheckpoint(dir, sim, frame, number, hashed, totals, summary);
-        } catch (const std::exception&) {
-            writeLogs(); // the frame's files are complete; only its checkpoint failed
-            summary.framesWritten = frame;
-            summary.lastFrame = number;
-            throw;
+        std::string checkpoint;
+        if (every > 0 && (frame % every == 0 || frame == plan.last || stopped())) {
+            checkpoint = encodeCheckpoint(sim, frame, number, hashed, totals);
+            checkpointed = frame;
         }
-        writeLogs();
-        summary.framesWritten = frame;
-        summary.lastFrame = number;
+        // On the output thread: the frame's files, then its checkpoint, then its log lines (once
+        // stats.jsonl lists a frame, the work left before the next frame is a few small files).
+        // A second Ctrl-C does not cut it short: the frame is simulated, and one frame's writing
+        // is bounded; the frame being simulated is the one discarded.
+        handOver([&, frame, number, written, checkpoint = std::move(checkpoint),
+                  stats = written ? totals.stats : std::string(), probes = written && withProbes ? totals.probes : std::string()] {
+            try {
+                if (written) {
+                    writeFrame(scene, snap, dir, nullptr);
+                    summary.outputTimes += snap.times;
+                }
+                const auto writeLogs = [&] {
+                    if (!written) return;
+                    writeLog(dir / "stats.jsonl", stats);
+                    if (withProbes) writeLog(dir / "probes.csv", probes);
+                };
+                try {
+                    if (!checkpoint.empty()) saveCheckpoint(dir, number, checkpoint, summary);
+                } catch (const std::exception&) {
+                    writeLogs(); // the frame's files are complete; only its checkpoint failed
+                    summary.framesWritten = frame;
+                    summary.lastFrame = number;
+                    throw;
+                }
+                writeLogs();
+                summary.framesWritten = frame;
+                summary.lastFrame = number;
+            } catch (...) {
+                failedFrame = frame;
+                throw;
+            }
+        });
         finish();
     }
+    handOver(nullptr);
+    summary.outputWaitSeconds = output.waitedSeconds();
     finish();
 }
 
@@ -556,6 +635,7 @@ void writeSummary(const fs::path& dir, const RunSummary& summary)
     j["final_liquid_volume"] = summary.finalVolume;
     j["stage_seconds"] = stageSeconds(summary.times);
     j["output_seconds"] = summary.outputTimes.json();
+    j["output_wait_seconds"] = summary.outputWaitSeconds;
     j["checkpoints"] = {{"written", summary.checkpoints},
                         {"seconds", summary.checkpointSeconds},
                         {"last_bytes", summary.checkpointBytes}};
@@ -569,8 +649,9 @@ void writeSummary(const fs::path& dir, const RunSummary& summary)
 void writeFrameOutputs(const Scene& scene, const Simulation& sim, const fs::path& outputDir, int frame)
 {
     makeFrameFolders(scene, outputDir);
-    ParticleScratch scratch;
-    writeFrame(scene, sim, outputDir, frame, scratch, nullptr);
+    FrameSnapshot snap;
+    takeSnapshot(scene, sim, frame, snap);
+    writeFrame(scene, snap, outputDir, nullptr);
 }
 
 RunSummary runScene(const Scene& scene, const RunOptions& options)

@@ -91,7 +91,11 @@ struct RunSummary {
     double probeErrorRms = 0.0, probeErrorMax = 0.0;
     long probeSamples = 0;
     StageTimes times;
-    OutputTimes outputTimes;         ///< writing frames, by part (summary.json `output_seconds`)
+    /// Taking and writing the frames' outputs, by part, on both threads (summary.json `output_seconds`).
+    OutputTimes outputTimes;
+    /// Time the simulation waited for the output thread (`output_wait_seconds`): the outputs'
+    /// cost on the critical path, beyond taking their snapshots.
+    double outputWaitSeconds = 0.0;
     int checkpoints = 0;             ///< checkpoints written by this run
     double checkpointSeconds = 0.0;  ///< writing them (wall clock, fsync included)
     uint64_t checkpointBytes = 0;    ///< size of the last one
@@ -100,8 +104,7 @@ struct RunSummary {
 
 /// One line of stats.jsonl: the frame's particle count, liquid volume (m^3, `volume`), solver
 /// figures, per-FAB sourced and sunk volumes, and timings (`wallSeconds`, `report.times`).
-nlohmann::json frameStats(int frame, const Simulation& sim, const FrameReport& report, double volume, double wallSeconds,
-                          const OutputTimes& outputs = {});
+nlohmann::json frameStats(int frame, const Simulation& sim, const FrameReport& report, double volume, double wallSeconds);
 
 /// The files of one frame (those the scene's `output` asks for) in `outputDir`, named with
 /// `frame` (file numbering), moved into place together as `runScene` writes them. Creates the

@@ -221,6 +221,7 @@ void readOutput(JsonObject o, OutputSettings& out)
     out.upAxis = readUpAxis(o, out.upAxis);
     out.checkpointEvery = o.integer("checkpoint_every", out.checkpointEvery, Range::closed(0, 1000000));
     out.frameOffset = o.integer("frame_offset", out.frameOffset, Range::closed(0, 1000000));
+    out.writeInBackground = o.boolean("write_in_background", out.writeInBackground);
     {
         JsonObject particles = o.object("particles");
         out.particlesVdb = particles.boolean("vdb", out.particlesVdb);

@@ -59,6 +59,9 @@ struct OutputSettings {
     /// The number of simulation frame 0 in file names and stats (`output.frame_offset`), so frame
     /// numbers match the animation's (e.g. 1001).
     int frameOffset = 0;
+    /// Write frame N's files on a background thread while frame N + 1 simulates
+    /// (`output.write_in_background`; scene/OutputThread.h). The files are the same either way.
+    bool writeInBackground = true;
 };
 
 struct Scene {

@@ -34,9 +34,11 @@ constexpr double kBytesPerLiquidCell = 6 * 8 + 8 + 4 * 8 + 4 * 4 + 34 + 16;
 // scratch (cell, order, index 12; vector, matrix, id, birth, FAB copies 116), times 1.5 for
 // the spare capacity of growing arrays and per-thread scratch.
 constexpr double kBytesPerParticle = (168 + 12 + 116) * 1.5;
-// Written per particle while a frame goes out: age, speed, vorticity floats and the VDB point
-// copies (float position and velocity, attributes, index).
-constexpr double kOutputBytesPerParticle = 12 + 64;
+// Per particle while a frame goes out: its snapshot (position, velocity, id, FAB; age, speed,
+// vorticity floats: 72; scene/Runner.cc) and the VDB point copies (float position and velocity,
+// attributes, index: 64); the encoded checkpoint (about 140, bench/RESULTS.md issue #10). Writing
+// in the background holds two snapshots and up to two checkpoints (one written, one taken).
+constexpr double kSnapshotBytesPerParticle = 72, kVdbBytesPerParticle = 64, kCheckpointBytesPerParticle = 140;
 // The program before it allocates a grid: code, OpenVDB and TBB initialisation.
 constexpr double kBaseBytes = 60.0 * 1024 * 1024;
 // Level-set sequence frames held at once (the frames around the step's ends).
@@ -177,12 +179,16 @@ SceneCheck checkScene(const Scene& scene)
     // 0 to its largest), 40 bytes per band voxel (index, distances, velocity) and as much again
     // in the VDB and mesh being written.
     const OutputSettings& out = scene.output;
+    const double copies = out.writeInBackground ? 2.0 : 1.0;
     if (out.surfaceVdb || out.surfaceObj) {
         const double r = out.surfaceRefinement;
         const double area = 6.0 * spec.resolution[0] * spec.resolution[1] * r * r;
-        m.outputBytes += area * 6 * 80;
+        m.outputBytes += area * 6 * (40 * copies + 40);
     }
-    if (out.particlesVdb || out.particlesPly) m.outputBytes += kOutputBytesPerParticle * double(m.particles);
+    const double n = double(m.particles);
+    if (out.particlesVdb || out.particlesPly) m.outputBytes += (kSnapshotBytesPerParticle * copies + kVdbBytesPerParticle) * n;
+    if (out.checkpointEvery > 0) m.outputBytes += kCheckpointBytesPerParticle * copies * n;
+    if (out.preview) m.outputBytes += copies * sizeof(double) * double(m.cells); // the liquid phi it renders
     m.baseBytes = kBaseBytes;
     return check;
 }

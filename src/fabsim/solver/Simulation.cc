@@ -134,8 +134,7 @@ double Simulation::volumeControlDivergence(double dt)
     // With FABs the liquid's volume changes by design (sources, sinks), and the particle-built
     // surface meets the FAB material at a seam whose volume per particle is not that of the bulk.
     if (!mParams.volumeControl || mParticles.empty() || !mFabs.empty()) return 0.0;
-    // buildSurface has just measured it: without FABs the simulated liquid is all of phi.
-    const double volume = mSimulatedVolume;
+    const double volume = surface::liquidVolume(mGrid);
     if (mVolumePerParticle == 0.0) mVolumePerParticle = volume / double(mParticles.size());
     const double target = mVolumePerParticle * double(mParticles.size());
     if (target <= 0.0) return 0.0;
