@@ -19,6 +19,7 @@
 
 #include "fabsim/scene/Scene.h"
 
+#include <array>
 #include <atomic>
 #include <filesystem>
 #include <functional>
@@ -61,6 +62,18 @@ struct RunOptions {
     bool overwrite = false;
 };
 
+/// Wall-clock seconds of one frame's outputs, by part (stats.jsonl `output_seconds`).
+struct OutputTimes {
+    static constexpr std::array<const char*, 5> kNames{"particles", "surface", "obj", "fabs", "preview"};
+    std::array<double, kNames.size()> seconds{};
+    OutputTimes& operator+=(const OutputTimes& o)
+    {
+        for (size_t n = 0; n < seconds.size(); ++n) seconds[n] += o.seconds[n];
+        return *this;
+    }
+    nlohmann::json json() const;
+};
+
 struct RunSummary {
     int framesWritten = 0;   ///< the last complete simulation frame (frame 0 is t = 0)
     int lastFrame = 0;       ///< the same as numbered in file names (+ output.frame_offset)
@@ -78,11 +91,26 @@ struct RunSummary {
     double probeErrorRms = 0.0, probeErrorMax = 0.0;
     long probeSamples = 0;
     StageTimes times;
+    /// Taking and writing the frames' outputs, by part, on both threads (summary.json `output_seconds`).
+    OutputTimes outputTimes;
+    /// Time the simulation waited for the output thread (`output_wait_seconds`): the outputs'
+    /// cost on the critical path, beyond taking their snapshots.
+    double outputWaitSeconds = 0.0;
     int checkpoints = 0;             ///< checkpoints written by this run
     double checkpointSeconds = 0.0;  ///< writing them (wall clock, fsync included)
     uint64_t checkpointBytes = 0;    ///< size of the last one
     std::filesystem::path outputDir;
 };
+
+/// One line of stats.jsonl: the frame's particle count, liquid volume (m^3, `volume`), solver
+/// figures, per-FAB sourced and sunk volumes, and timings (`wallSeconds`, `report.times`).
+nlohmann::json frameStats(int frame, const Simulation& sim, const FrameReport& report, double volume, double wallSeconds);
+
+/// The files of one frame (those the scene's `output` asks for) in `outputDir`, named with
+/// `frame` (file numbering), moved into place together as `runScene` writes them. Creates the
+/// sub-folders; overwrites the frame's earlier files. Throws IoError.
+/// @note Call `sim.updateSurface()` first (after `advanceFrame` or `advance`).
+void writeFrameOutputs(const Scene& scene, const Simulation& sim, const std::filesystem::path& outputDir, int frame);
 
 /// Throws InputError before writing anything when the output folder is not usable, and rethrows
 /// errors of the run after writing summary.json with status "error" and the message.
