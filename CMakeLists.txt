@@ -45,6 +45,10 @@ if(FABSIM_SANITIZE)
   target_compile_options(fabsim_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
                                                    -fno-sanitize-recover=undefined)
   target_link_options(fabsim_warnings INTERFACE -fsanitize=address,undefined)
+  if(CMAKE_CXX_COMPILER_ID MATCHES "Clang") # a known false alarm in TBB's headers (the file says which)
+    target_compile_options(fabsim_warnings INTERFACE
+                           -fsanitize-ignorelist=${CMAKE_CURRENT_SOURCE_DIR}/tests/fuzz/sanitizer-ignorelist.txt)
+  endif()
 endif()
 if(FABSIM_LIBFUZZER)
   if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")

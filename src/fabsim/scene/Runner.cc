@@ -570,6 +570,7 @@ void runFrames(const Scene& scene, const RunOptions& options, const FramePlan& p
             p.substep = substep;
             options.onProgress(p);
         });
+        if (aborted()) throw RunAborted{}; // asked during the frame's last substep: discard it
         // The step left the liquid phi of its start; outputs show the end of the frame.
         sim.updateSurface();
         const double volume = sim.simulatedVolume();
