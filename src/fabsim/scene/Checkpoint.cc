@@ -72,13 +72,15 @@ uint64_t expectedSize(const Header& h)
            h.probesBytes + arrayBytes(h) + sizeof(uint64_t);
 }
 
+/// Appends checksummed bytes to a string (reserved by the caller to the checkpoint's size, so
+/// that encoding holds one copy of the state, never a doubling buffer's two).
 class Writer {
 public:
-    explicit Writer(std::ostream& out) : mOut(out) {}
+    explicit Writer(std::string& out) : mOut(out) {}
     void bytes(const void* data, size_t n)
     {
         mSum = checksum(mSum, data, n);
-        mOut.write(static_cast<const char*>(data), std::streamsize(n));
+        mOut.append(static_cast<const char*>(data), n);
     }
     template <typename T>
     void array(const std::vector<T>& v)
@@ -88,11 +90,11 @@ public:
     void finish()
     {
         const uint64_t sum = mSum;
-        mOut.write(reinterpret_cast<const char*>(&sum), sizeof sum);
+        mOut.append(reinterpret_cast<const char*>(&sum), sizeof sum);
     }
 
 private:
-    std::ostream& mOut;
+    std::string& mOut;
     uint64_t mSum = 0;
 };
 
@@ -255,7 +257,12 @@ std::string encodeCheckpoint(const Simulation& sim, int frame, int outputFrame, 
     s.substeps = totals.substeps;
     s.initialVolume = totals.initialVolume;
     s.finalVolume = totals.finalVolume;
-    std::ostringstream out(std::ios::binary);
+    const size_t n = p.size();
+    std::string out;
+    out.reserve(sizeof h + sizeof s + totals.times.seconds.size() * sizeof(double) + sceneText.size() + totals.stats.size() +
+                totals.probes.size() + n * (2 * sizeof(Vec3d) + (p.hasAffine() ? sizeof(Mat3d) : 0) + sizeof(int64_t) +
+                                            sizeof(double) + sizeof(int32_t)) +
+                sizeof(uint64_t));
     {
         Writer w(out);
         w.bytes(&h, sizeof h);
@@ -272,7 +279,7 @@ std::string encodeCheckpoint(const Simulation& sim, int frame, int outputFrame, 
         w.array(p.sourceFab());
         w.finish();
     }
-    return std::move(out).str();
+    return out;
 }
 
 void writeCheckpointBytes(const fs::path& file, const std::string& bytes)
