@@ -22,12 +22,9 @@ scene::Scene loadAndCheckScene(const std::string& path, const CheckArgs& check, 
         s.resolved["time"]["frames"] = frames;
     }
     const scene::SceneCheck c = scene::checkScene(s);
-    std::vector<std::string> warnings = s.warnings;
-    warnings.insert(warnings.end(), c.warnings.begin(), c.warnings.end());
+    const std::vector<std::string> warnings = scene::allWarnings(s, c);
     for (const std::string& w : warnings) std::fprintf(stderr, "fabsim: warning: %s\n", w.c_str());
-    if (check.strict && !warnings.empty())
-        throw InputError("--strict", std::to_string(warnings.size()) + " warning(s) above count as errors; fix the scene, "
-                                     "or run without --strict");
+    if (check.strict) scene::refuseWarnings(warnings, "--strict", "run without --strict");
     double limit = 0;
     std::string limitName;
     if (!check.maxMemory.empty()) {

@@ -70,11 +70,8 @@ py::dict validate(const scene::Scene& s, bool strict, std::optional<double> maxM
         py::gil_scoped_release release;
         check = scene::checkScene(s);
     }
-    std::vector<std::string> warnings = s.warnings;
-    warnings.insert(warnings.end(), check.warnings.begin(), check.warnings.end());
-    if (strict && !warnings.empty())
-        throw InputError("strict", std::to_string(warnings.size()) + " warning(s) count as errors: " + warnings.front() +
-                                       (warnings.size() > 1 ? " (and more)" : "") + "; fix the scene, or validate without strict");
+    const std::vector<std::string> warnings = scene::allWarnings(s, check);
+    if (strict) scene::refuseWarnings(warnings, "strict", "validate without strict");
     if (maxMemory) scene::requireMemory(s, check.memory, *maxMemory, "max_memory=" + scene::formatBytes(*maxMemory));
     const scene::MemoryEstimate& m = check.memory;
     py::dict memory;

@@ -90,7 +90,7 @@ grep -q 'warning: liquid\[1\].shape: lies inside solids\[0\] ("block")' "$work/e
 grep -q "warning: the scene simulates nothing" "$work/err" || fail "no simulates-nothing warning: $(cat "$work/err")"
 "$fabsim" run "$work/nothing.json" --out "$work/nothing_strict" --strict > /dev/null 2> "$work/err"
 [ $? -eq 2 ] || fail "--strict did not refuse a scene with warnings"
-grep -q "error: --strict: 3 warning(s) above count as errors" "$work/err" || fail "--strict message: $(cat "$work/err")"
+grep -q "error: --strict: 3 warning(s) count as errors: " "$work/err" || fail "--strict message: $(cat "$work/err")"
 [ ! -e "$work/nothing_strict" ] || fail "--strict refusal created its output folder"
 "$fabsim" validate "$src/examples/dam_break.json" --strict > /dev/null 2>&1 || fail "--strict refused the dam break"
 

@@ -193,6 +193,20 @@ SceneCheck checkScene(const Scene& scene)
     return check;
 }
 
+std::vector<std::string> allWarnings(const Scene& scene, const SceneCheck& check)
+{
+    std::vector<std::string> warnings = scene.warnings;
+    warnings.insert(warnings.end(), check.warnings.begin(), check.warnings.end());
+    return warnings;
+}
+
+void refuseWarnings(const std::vector<std::string>& warnings, const std::string& flag, const std::string& fix)
+{
+    if (warnings.empty()) return;
+    throw InputError(flag, std::to_string(warnings.size()) + " warning(s) count as errors: " + warnings.front() +
+                               (warnings.size() > 1 ? " (and more)" : "") + "; fix the scene, or " + fix);
+}
+
 std::optional<uint64_t> availableMemory()
 {
     std::ifstream in("/proc/meminfo");

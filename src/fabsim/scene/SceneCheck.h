@@ -38,6 +38,13 @@ struct SceneCheck {
 
 SceneCheck checkScene(const Scene& scene);
 
+/// The scene's own warnings (adjustments made while reading it) followed by the check's.
+std::vector<std::string> allWarnings(const Scene& scene, const SceneCheck& check);
+
+/// Under strict checking, warnings are errors: throws InputError (path `flag`, e.g. "--strict")
+/// counting them and naming the first, with `fix` (how to run without it) appended.
+void refuseWarnings(const std::vector<std::string>& warnings, const std::string& flag, const std::string& fix);
+
 /// MemAvailable from /proc/meminfo, in bytes; nothing where it cannot be read.
 std::optional<uint64_t> availableMemory();
 
