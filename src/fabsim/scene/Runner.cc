@@ -578,7 +578,8 @@ void runFrames(const Scene& scene, const RunOptions& options, const FramePlan& p
         totals.times += report.times;
         totals.finalVolume = volume;
         const bool written = frame >= plan.firstWritten;
-        FrameSnapshot& snap = snapshots[frame % 2]; // the other one may still be being written
+        // In the background the other snapshot may still be being written.
+        FrameSnapshot& snap = snapshots[scene.output.writeInBackground ? frame % 2 : 0];
         if (written) {
             takeSnapshot(scene, sim, number, snap);
             const double wall = std::chrono::duration<double>(Clock::now() - frameStart).count();
@@ -600,6 +601,11 @@ void runFrames(const Scene& scene, const RunOptions& options, const FramePlan& p
                 if (written) {
                     writeFrame(scene, snap, dir, nullptr);
                     summary.outputTimes += snap.times;
+                    // The band and phi are sized by the frame's surface (the splash's is several
+                    // times the calm one's): free them rather than hold them until the snapshot's
+                    // next use. The particle arrays keep their capacity for the next frame.
+                    snap.band = {};
+                    snap.liquidPhi = {};
                 }
                 const auto writeLogs = [&] {
                     if (!written) return;
