@@ -288,12 +288,6 @@ void writeCheckpointBytes(const fs::path& file, const std::string& bytes)
     io::writeFileAtomically(file, [&](std::ostream& out) { out.write(bytes.data(), std::streamsize(bytes.size())); }, true);
 }
 
-void writeCheckpoint(const fs::path& file, const Simulation& sim, int frame, int outputFrame, const nlohmann::json& scene,
-                     const RunTotals& totals)
-{
-    writeCheckpointBytes(file, encodeCheckpoint(sim, frame, outputFrame, scene, totals));
-}
-
 Checkpoint readCheckpoint(const fs::path& file)
 {
     const std::string name = file.string();

@@ -70,9 +70,6 @@ std::string encodeCheckpoint(const Simulation& sim, int frame, int outputFrame, 
 /// Write encoded checkpoint bytes to `file` atomically (temporary, fsync, rename). Throws IoError
 /// when the disk refuses.
 void writeCheckpointBytes(const std::filesystem::path& file, const std::string& bytes);
-/// Both: the state of `sim` at the end of simulation frame `frame`, written atomically.
-void writeCheckpoint(const std::filesystem::path& file, const Simulation& sim, int frame, int outputFrame,
-                     const nlohmann::json& scene, const RunTotals& totals);
 /// Read and check a checkpoint. Throws InputError naming the file and what is wrong with it
 /// (not a checkpoint, another format version or byte order, truncated, corrupted).
 Checkpoint readCheckpoint(const std::filesystem::path& file);
