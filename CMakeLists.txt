@@ -70,6 +70,7 @@ target_link_libraries(fabsim_core PUBLIC TBB::tbb PRIVATE fabsim_warnings)
 
 add_library(fabsim_fab
   src/fabsim/fab/Fab.cc
+  src/fabsim/fab/FabBand.cc
   src/fabsim/fab/FabShape.cc
   src/fabsim/fab/MaterialVelocity.cc
   src/fabsim/fab/SampledVelocity.cc

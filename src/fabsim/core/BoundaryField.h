@@ -10,6 +10,7 @@
 #include "fabsim/core/Shape.h"
 
 #include <memory>
+#include <span>
 #include <vector>
 
 namespace fabsim {
@@ -21,6 +22,11 @@ public:
     virtual double signedDistance(const Vec3d& xyz) const = 0;
     /// Velocity (m/s) that the boundary imposes on liquid faces it covers.
     virtual Vec3d velocity(const Vec3d& xyz) const = 0;
+    /// `velocity` at a span of points (the boundary solve asks for whole layers of faces at once).
+    virtual void velocities(std::span<const Vec3d> xs, std::span<Vec3d> out) const
+    {
+        for (size_t n = 0; n < xs.size(); ++n) out[n] = velocity(xs[n]);
+    }
     /// Box enclosing the inside (may be infinite).
     virtual Aabb bounds() const = 0;
     /// Upper bound of |velocity| over the boundary's support within `region` (a finite box: the

@@ -4,6 +4,9 @@
 #include "fabsim/core/Parallel.h"
 #include "fabsim/core/Strata.h"
 
+#include "fabsim/core/Error.h"
+
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
 namespace fabsim::fab {
@@ -23,7 +26,38 @@ Vec3d Fab::materialDisplacement(const Vec3d& x, double t) const
     return material ? material->displacement(x, t) : shape->velocity(x, t) * t;
 }
 
+void Fab::sampleMaterial(std::span<const Vec3d> xs, double t, std::span<Vec3d> velocities, std::span<Mat3d> gradients,
+                         double h) const
+{
+    if (material) {
+        material->sample(xs, t, velocities, gradients, h);
+        return;
+    }
+    for (size_t n = 0; n < xs.size(); ++n) velocities[n] = shape->velocity(xs[n], t);
+    if (!gradients.empty())
+        for (size_t n = 0; n < xs.size(); ++n) gradients[n] = shape->velocityGradient(xs[n], t, h);
+}
+
+bool Fab::isStatic() const { return shape->isStatic() && (!material || material->isSteady()); }
+
 double Fab::maxShapeSpeed(double t0, double t1, const Aabb& region) const { return shape->maxSpeed(t0, t1, region); }
+
+double Fab::maxRelativeSpeed(double t0, double t1, const Aabb& region) const
+{
+    if (!material) return 0.0;
+    const double own = shape->maxSpeedRelativeTo(*material, t0, t1, region);
+    return own >= 0.0 ? own : maxMaterialSpeed(t0, t1, region) + maxShapeSpeed(t0, t1, region);
+}
+
+SeedingReach seedingReach(const Fab& fab, const GridSpec& spec, double t, double dt)
+{
+    const Aabb visible = Aabb{spec.origin, spec.maxCorner()}.expanded(spec.dx);
+    const double t1 = t + dt;
+    SeedingReach r;
+    r.relative = fab.maxRelativeSpeed(t, t1, visible) * dt;
+    r.band = r.relative + fab.bandMargin * spec.dx;
+    return r;
+}
 
 double Fab::maxMaterialSpeed(double t0, double t1, const Aabb& region) const
 {
@@ -68,49 +102,52 @@ BoundaryList fabBoundaries(const std::vector<Fab>& fabs, double t)
     return list;
 }
 
-void uniteWithFabs(const std::vector<Fab>& fabs, double t, MacGrid& grid)
+namespace {
+
+/// Whether a FAB before `fab` in order contains x (then x is that FAB's material).
+bool inEarlierFab(const std::vector<BoundaryPtr>& shapes, size_t fab, const Vec3d& x)
 {
-    if (fabs.empty()) return;
-    const GridSpec& spec = grid.spec();
+    for (size_t g = 0; g < fab; ++g)
+        if (shapes[g]->signedDistance(x) < 0.0) return true;
+    return false;
+}
+
+} // namespace
+
+void uniteWithFabs(const FabBands& centres, MacGrid& grid)
+{
+    if (centres.empty()) return;
     Array3<double>& phi = grid.liquidPhi();
-    const std::vector<BoundaryPtr> shapes = fabShapesAt(fabs, t);
-    parallelForLayers(spec.resolution[2], [&](int k) {
-        for (int j = 0; j < spec.resolution[1]; ++j)
-            for (int i = 0; i < spec.resolution[0]; ++i) {
-                const Vec3d x = spec.cellCenter(i, j, k);
-                for (size_t f = 0; f < fabs.size(); ++f)
-                    phi(i, j, k) = std::min(phi(i, j, k), shapes[f]->signedDistance(x));
-            }
-    });
+    parallelFor(0, phi.count(), [&](size_t c) {
+        for (const FabBand* band : centres) phi[c] = std::min(phi[c], (*band)[c]);
+    }, 8192);
 }
 
 void appendSurfaceGhosts(Particles& particles, const std::vector<Fab>& fabs, double t, const GridSpec& spec,
-                         int particlesPerCell, double depth, const Array3<uint8_t>& wanted)
+                         int particlesPerCell, double depth, const Array3<uint8_t>& wanted, const FabBands& centres)
 {
-    const Aabb domain{spec.origin, spec.maxCorner()};
     const std::vector<BoundaryPtr> shapes = fabShapesAt(fabs, t);
     for (size_t fi = 0; fi < fabs.size(); ++fi) {
         const BoundaryPtr& shape = shapes[fi];
-        const Aabb region = shape->bounds().intersected(domain.expanded(depth));
-        if (region.isEmpty()) continue;
-        Vec3i lo, hi;
-        spec.cellRange(region, lo, hi);
-        std::vector<std::vector<Vec3d>> layers(size_t(std::max(0, hi[2] - lo[2])));
-        tbb::parallel_for(lo[2], hi[2], [&](int k) {
-            for (int j = lo[1]; j < hi[1]; ++j)
-                for (int i = lo[0]; i < hi[0]; ++i) {
-                    if (!wanted(i, j, k)) continue;
-                    const double dc = shape->signedDistance(spec.cellCenter(i, j, k));
-                    if (dc > 0.87 * spec.dx || dc < -depth - 0.87 * spec.dx) continue;
-                    forEachStratumPoint(spec, {i, j, k}, particlesPerCell, 0, 0.0, Vec3d(0.0), [&](const Vec3d& x) {
-                        const double d = shape->signedDistance(x);
-                        // Material in an overlap belongs to the first FAB: one ghost, not two.
-                        if (d < 0.0 && d >= -depth && containingFab(shapes, x) == int(fi))
-                            layers[size_t(k - lo[2])].push_back(x);
-                    });
-                }
-        });
-        for (const auto& l : layers)
+        const FabBand& band = *centres[fi];
+        const std::vector<Vec3i>& tiles = band.bandTiles();
+        std::vector<std::vector<Vec3d>> perTile(tiles.size());
+        parallelFor(0, tiles.size(), [&](size_t b) {
+            const Vec3i lo = tiles[b], hi = band.tileEnd(lo);
+            for (int k = lo[2]; k < hi[2]; ++k)
+                for (int j = lo[1]; j < hi[1]; ++j)
+                    for (int i = lo[0]; i < hi[0]; ++i) {
+                        if (!wanted(i, j, k)) continue;
+                        const double dc = band(i, j, k);
+                        if (dc > 0.87 * spec.dx || dc < -depth - 0.87 * spec.dx) continue;
+                        forEachStratumPoint(spec, {i, j, k}, particlesPerCell, 0, 0.0, Vec3d(0.0), [&](const Vec3d& x) {
+                            const double d = shape->signedDistance(x);
+                            // Material in an overlap belongs to the first FAB: one ghost, not two.
+                            if (d < 0.0 && d >= -depth && !inEarlierFab(shapes, fi, x)) perTile[b].push_back(x);
+                        });
+                    }
+        }, 1);
+        for (const auto& l : perTile)
             for (const Vec3d& x : l) particles.append(x, Vec3d(0.0));
     }
 }
@@ -120,25 +157,30 @@ namespace {
 struct Candidate {
     Vec3d x, v;
     Mat3d c;
-    uint32_t fab;
+};
+
+/// Per-task scratch of the seeding, reused across tiles (no allocation per candidate).
+struct SeedScratch {
+    std::vector<Vec3d> x0, mid, x1, v; // a tile's candidates
+    std::vector<Mat3d> c;
 };
 
 } // namespace
 
 MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>& fabs, const std::optional<Aabb>& killBox,
                                     const GridSpec& spec, const BoundaryList& solids, const SeedingSettings& seeding,
-                                    double t, double dt)
+                                    const FabBands& before, const FabBands& after, double t, double dt)
 {
     MaterialSetReport report;
     report.perFab.resize(fabs.size());
     if (fabs.empty() && !killBox) return report;
     const double t1 = t + dt;
-    const std::vector<BoundaryPtr> before = fabShapesAt(fabs, t), after = fabShapesAt(fabs, t1);
+    const std::vector<BoundaryPtr> shapesBefore = fabShapesAt(fabs, t), shapesAfter = fabShapesAt(fabs, t1);
 
-    // 1. Deletion: particles that end inside a FAB, or outside the kill box. The FAB distance is
-    // first taken once per occupied cell, at its centre: a cell whose centre is more than a cell
-    // outside every FAB holds no point inside one (distances are 1-Lipschitz), so only particles
-    // near a FAB pay for the exact test (wave shapes invert a map per query).
+    // 1. Deletion: particles that end inside a FAB, or outside the kill box. A cell whose centre
+    // is more than a cell outside every FAB at t + dt (the band's value there) holds no point
+    // inside one (distances are 1-Lipschitz), so only particles near a FAB pay for the exact test
+    // (wave shapes invert a map per query).
     const std::vector<Vec3d>& xs = particles.position();
     std::vector<uint8_t> remove(xs.size(), 0);
     std::vector<int32_t> owner(xs.size(), -1);
@@ -148,24 +190,18 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
         const Vec3i c = spec.cellOf(x);
         return size_t(c[0]) + size_t(res[0]) * (size_t(c[1]) + size_t(res[1]) * size_t(c[2]));
     };
-    const size_t cells = size_t(res[0]) * size_t(res[1]) * size_t(res[2]);
-    std::vector<uint8_t> nearFab(cells, 0); // 3 occupied, then 1 far from every FAB or 2 near one
-    parallelFor(0, xs.size(), [&](size_t p) { if (domain.contains(xs[p])) nearFab[cellIndex(xs[p])] = 3; }, 4096);
-    parallelFor(0, nearFab.size(), [&](size_t c) {
-        if (nearFab[c] != 3) return;
-        const Vec3i ijk(int(c % size_t(res[0])), int((c / size_t(res[0])) % size_t(res[1])), int(c / (size_t(res[0]) * res[1])));
-        const Vec3d centre = spec.cellCenter(ijk[0], ijk[1], ijk[2]);
-        bool near = false;
-        for (const BoundaryPtr& shape : after) near = near || shape->signedDistance(centre) < spec.dx;
-        nearFab[c] = near ? 2 : 1;
-    }, 1024);
+    const auto nearFab = [&](size_t c) {
+        for (const FabBand* band : after)
+            if ((*band)[c] < spec.dx) return true;
+        return false;
+    };
     parallelFor(0, xs.size(), [&](size_t p) {
         if (killBox && !killBox->contains(xs[p])) {
             remove[p] = 1;
             return;
         }
-        if (domain.contains(xs[p]) && nearFab[cellIndex(xs[p])] == 1) return;
-        owner[p] = containingFab(after, xs[p]);
+        if (domain.contains(xs[p]) && !nearFab(cellIndex(xs[p]))) return;
+        owner[p] = containingFab(shapesAfter, xs[p]);
         remove[p] = owner[p] >= 0;
     }, 4096);
     for (size_t p = 0; p < xs.size(); ++p) {
@@ -181,8 +217,9 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
     // Each candidate is seeded by the FAB that owns it (the first containing it). Candidates just
     // outside every FAB, in the air, are followed in sub-steps: material that enters a FAB and
     // leaves it within the step (past a convex corner or a curved silhouette) is that FAB's
-    // material when it leaves, and the flux through the outflow face includes it.
-    const Aabb visible = domain.expanded(spec.dx);
+    // material when it leaves, and the flux through the outflow face includes it. Only the tiles
+    // of the FAB's band are visited, and the material velocity is asked for a tile's candidates
+    // at once (Fab::sampleMaterial).
     const double h = 0.25 * spec.dx;
     const int subs = std::max(1, seeding.fluxSubsteps);
     const double subDt = dt / subs;
@@ -191,60 +228,68 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
         for (const Fab& f : fabs) between[size_t(k - 1)].push_back(f.shape->sampleAt(t + k * subDt));
     const Array3<double>* phi = seeding.liquidPhi;
     const auto isAir = [&](const Vec3d& x) { return phi && phi->sampleLinear(spec.worldToIndex(x) - Vec3d(0.5)) > 0.0; };
+    tbb::enumerable_thread_specific<SeedScratch> scratch;
     for (size_t fi = 0; fi < fabs.size(); ++fi) {
         const Fab& fab = fabs[fi];
-        const BoundaryField& shape0 = *before[fi];
-        // How far material can move relative to the surface in dt: the speeds over the whole step
-        // (a step that starts at a key sees the motion it enters) on the part of the FAB in view.
-        const double relative = (fab.maxMaterialSpeed(t, t1, visible) + fab.maxShapeSpeed(t, t1, visible)) * dt;
-        const double band = relative + fab.bandMargin * spec.dx;
-        const Aabb region = shape0.bounds().expanded(band).intersected(domain);
-        if (region.isEmpty()) continue;
-        Vec3i lo, hi;
-        spec.cellRange(region, lo, hi);
+        const BoundaryField& shape0 = *shapesBefore[fi];
+        const FabBand& band0 = *before[fi];
+        const SeedingReach reach = seedingReach(fab, spec, t, dt);
         // A cell whose centre is farther than this from the surface holds no band point.
-        const double reach = band + 0.87 * spec.dx;
+        const double cellReach = reach.band + 0.87 * spec.dx;
+        if (band0.band() < cellReach)
+            throw InternalError("updateMaterialSet: the FAB band at t is narrower than the seeding band");
         const double stratum = stratumSpacing(spec.dx, seeding.particlesPerCell);
-        std::vector<std::vector<Candidate>> layers(size_t(std::max(0, hi[2] - lo[2])));
-        std::vector<size_t> temporaries(layers.size(), 0);
-        tbb::parallel_for(lo[2], hi[2], [&](int k) {
-            std::vector<Candidate>& out = layers[size_t(k - lo[2])];
-            for (int j = lo[1]; j < hi[1]; ++j)
-                for (int i = lo[0]; i < hi[0]; ++i) {
-                    const Vec3d centre = spec.cellCenter(i, j, k);
-                    const double dc = shape0.signedDistance(centre);
-                    if (std::abs(dc) > reach) continue;
-                    // Candidates sit on the stratum lattice carried by the material displacement,
-                    // so that each lattice point of material crosses the FAB surface once (no
-                    // aliasing with the flux, no sampling noise), and unjittered, so that the
-                    // particle surface the ghost-fluid pressure follows stays flat.
-                    const Vec3d moved = fab.materialDisplacement(centre, t);
-                    Vec3d shift;
-                    for (int a = 0; a < 3; ++a) shift[a] = moved[a] - stratum * std::floor(moved[a] / stratum);
-                    const auto candidate = [&](const Vec3d& x0) {
-                        const double d0 = shape0.signedDistance(x0);
-                        const bool inside = d0 < 0.0;
-                        if (inside ? d0 < -band : (subs == 1 || d0 >= relative)) return;
-                        // The first FAB containing x0: this one (known from d0) unless an earlier one does.
-                        int owner = -1;
-                        for (size_t g = 0; g < before.size(); ++g) {
-                            if (g == fi) {
-                                if (!inside) continue;
-                                owner = int(fi);
-                                break;
+        const std::vector<Vec3i>& tiles = band0.bandTiles();
+        std::vector<std::vector<Candidate>> perTile(tiles.size());
+        std::vector<size_t> temporaries(tiles.size(), 0);
+        // The first FAB containing x0 when this one does (d0 < 0) or does not.
+        const auto ownerOf = [&](const Vec3d& x0, bool inside) {
+            for (size_t g = 0; g < shapesBefore.size(); ++g) {
+                if (g == fi) {
+                    if (inside) return int(fi);
+                    continue;
+                }
+                if (shapesBefore[g]->signedDistance(x0) < 0.0) return int(g);
+            }
+            return -1;
+        };
+        const auto keep = [&](const Vec3d& x1) {
+            if (!domain.contains(x1) || (killBox && !killBox->contains(x1))) return false;
+            if (containingFab(shapesAfter, x1) >= 0) return false;
+            for (const auto& s : solids)
+                if (s->signedDistance(x1) <= 0.0) return false;
+            return true;
+        };
+        parallelFor(0, tiles.size(), [&](size_t b) {
+            SeedScratch& w = scratch.local();
+            w.x0.clear();
+            w.x1.clear();
+            const Vec3i lo = tiles[b], hi = band0.tileEnd(lo);
+            for (int k = lo[2]; k < hi[2]; ++k)
+                for (int j = lo[1]; j < hi[1]; ++j)
+                    for (int i = lo[0]; i < hi[0]; ++i) {
+                        if (std::abs(band0(i, j, k)) > cellReach) continue;
+                        // Candidates sit on the stratum lattice carried by the material
+                        // displacement, so that each lattice point of material crosses the FAB
+                        // surface once (no aliasing with the flux, no sampling noise), and
+                        // unjittered, so that the particle surface the ghost-fluid pressure
+                        // follows stays flat.
+                        const Vec3d moved = fab.materialDisplacement(spec.cellCenter(i, j, k), t);
+                        Vec3d shift;
+                        for (int a = 0; a < 3; ++a) shift[a] = moved[a] - stratum * std::floor(moved[a] / stratum);
+                        forEachLatticePoint(spec, {i, j, k}, seeding.particlesPerCell, shift, [&](const Vec3d& x0) {
+                            const double d0 = shape0.signedDistance(x0);
+                            const bool inside = d0 < 0.0;
+                            if (inside ? d0 < -reach.band : (subs == 1 || d0 >= reach.relative)) return;
+                            const int first = ownerOf(x0, inside);
+                            if (inside ? first != int(fi) : first >= 0 || !isAir(x0)) return;
+                            ++temporaries[b];
+                            if (inside) {
+                                w.x0.push_back(x0);
+                                return;
                             }
-                            if (before[g]->signedDistance(x0) < 0.0) {
-                                owner = int(g);
-                                break;
-                            }
-                        }
-                        if (inside ? owner != int(fi) : owner >= 0 || !isAir(x0)) return;
-                        ++temporaries[size_t(k - lo[2])];
-                        Vec3d x1 = x0;
-                        if (inside) { // midpoint rule in time through the material velocity
-                            const Vec3d mid = x0 + fab.materialVelocity(x0, t) * (0.5 * dt);
-                            x1 = x0 + fab.materialVelocity(mid, t + 0.5 * dt) * dt;
-                        } else { // the same in sub-steps, noting the first FAB entered
+                            // In the air: sub-steps of the midpoint rule, noting the first FAB entered.
+                            Vec3d x1 = x0;
                             int entered = -1;
                             for (int sub = 0; sub < subs; ++sub) {
                                 const double ts = t + sub * subDt;
@@ -252,23 +297,33 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
                                 x1 += fab.materialVelocity(mid, ts + 0.5 * subDt) * subDt;
                                 if (sub + 1 < subs && entered < 0) entered = containingFab(between[size_t(sub)], x1);
                             }
-                            if (entered != int(fi)) return;
-                        }
-                        if (!domain.contains(x1) || (killBox && !killBox->contains(x1))) return;
-                        if (containingFab(after, x1) >= 0) return;
-                        for (const auto& s : solids)
-                            if (s->signedDistance(x1) <= 0.0) return;
-                        Candidate c{x1, fab.materialVelocity(x1, t1), Mat3d(), uint32_t(fi)};
-                        if (seeding.withAffine) c.c = fab.materialGradient(x1, t1, h);
-                        out.push_back(c);
-                    };
-                    forEachLatticePoint(spec, {i, j, k}, seeding.particlesPerCell, shift, candidate);
-                }
-        });
-        for (size_t l = 0; l < layers.size(); ++l) {
-            report.temporary += temporaries[l];
-            for (const Candidate& c : layers[l]) particles.append(c.x, c.v, c.c, {t1, int32_t(fi)});
-            report.perFab[fi].seeded += layers[l].size();
+                            if (entered == int(fi)) w.x1.push_back(x1);
+                        });
+                    }
+            // Candidates inside: the midpoint rule in time through the material velocity, a tile at a time.
+            const size_t inside = w.x0.size();
+            w.v.resize(inside);
+            fab.sampleMaterial(w.x0, t, w.v, {}, h);
+            w.mid.resize(inside);
+            for (size_t n = 0; n < inside; ++n) w.mid[n] = w.x0[n] + w.v[n] * (0.5 * dt);
+            fab.sampleMaterial(w.mid, t + 0.5 * dt, w.v, {}, h);
+            for (size_t n = 0; n < inside; ++n) w.x1.push_back(w.x0[n] + w.v[n] * dt);
+            // Kept where they end outside every FAB; velocity (and C) of the material there.
+            size_t kept = 0;
+            for (size_t n = 0; n < w.x1.size(); ++n)
+                if (keep(w.x1[n])) w.x1[kept++] = w.x1[n];
+            w.x1.resize(kept);
+            w.v.resize(kept);
+            w.c.resize(seeding.withAffine ? kept : 0);
+            fab.sampleMaterial(w.x1, t1, w.v, w.c, h);
+            std::vector<Candidate>& out = perTile[b];
+            out.resize(kept);
+            for (size_t n = 0; n < kept; ++n) out[n] = {w.x1[n], w.v[n], seeding.withAffine ? w.c[n] : Mat3d()};
+        }, 1);
+        for (size_t b = 0; b < tiles.size(); ++b) {
+            report.temporary += temporaries[b];
+            for (const Candidate& c : perTile[b]) particles.append(c.x, c.v, c.c, {t1, int32_t(fi)});
+            report.perFab[fi].seeded += perTile[b].size();
         }
     }
     return report;
@@ -301,10 +356,12 @@ void applyDamping(Particles& particles, const std::vector<Fab>& fabs, const Grid
                                                                             : s * s * (3.0 - 2.0 * s);
             // Exact decay of dv/dt = -strength profile (v - m) over dt, for any dt.
             const double blend = 1.0 - std::exp(-d.strength * profile * dt);
-            vs[p] += (fab.materialVelocity(xs[p], t) - vs[p]) * blend;
+            Vec3d m;
+            Mat3d g;
+            fab.sampleMaterial({&xs[p], 1}, t, {&m, 1}, affine ? std::span<Mat3d>(&g, 1) : std::span<Mat3d>(), h);
+            vs[p] += (m - vs[p]) * blend;
             if (affine) {
                 Mat3d& c = particles.affine()[p];
-                const Mat3d g = fab.materialGradient(xs[p], t, h);
                 for (int r = 0; r < 3; ++r)
                     for (int col = 0; col < 3; ++col) c.m[r][col] += (g.m[r][col] - c.m[r][col]) * blend;
             }

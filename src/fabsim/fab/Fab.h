@@ -25,10 +25,12 @@
 #include "fabsim/core/MacGrid.h"
 #include "fabsim/core/Motion.h"
 #include "fabsim/core/Particles.h"
+#include "fabsim/fab/FabBand.h"
 #include "fabsim/fab/FabShape.h"
 #include "fabsim/fab/MaterialVelocity.h"
 
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -52,13 +54,33 @@ struct Fab {
 
     Vec3d materialVelocity(const Vec3d& x, double t) const;
     Mat3d materialGradient(const Vec3d& x, double t, double h) const;
+    /// Material velocities (and gradients, if `gradients` is not empty) at a span of points:
+    /// MaterialVelocity::sample, or the shape velocity for the naive wall.
+    void sampleMaterial(std::span<const Vec3d> xs, double t, std::span<Vec3d> velocities, std::span<Mat3d> gradients,
+                        double h) const;
     /// Displacement since t = 0 of the material at x (MaterialVelocity::displacement).
     Vec3d materialDisplacement(const Vec3d& x, double t) const;
     /// Bounds of |material velocity| and of |shape velocity| over the FAB's part of `region`
     /// (finite: the domain, not the FAB's whole extent) during [t0, t1], keys inside included.
     double maxMaterialSpeed(double t0, double t1, const Aabb& region) const;
     double maxShapeSpeed(double t0, double t1, const Aabb& region) const;
+    /// Bound of |material - shape velocity| over the same: the shape's own bound when it has one
+    /// (FabShape::maxSpeedRelativeTo), 0 for the naive wall (the material is the shape), else the
+    /// sum of the two speed bounds.
+    double maxRelativeSpeed(double t0, double t1, const Aabb& region) const;
+    /// Neither the shape nor the material velocity changes with time: the boundary solve's
+    /// rasterisation and the FAB's bands are computed once.
+    bool isStatic() const;
 };
+
+/// How far the seeding reaches into a FAB over [t, t + dt]: `relative`, the farthest the material
+/// moves relative to the FAB surface (Fab::maxRelativeSpeed over the whole step, a key inside it
+/// included, on the part of the FAB in view), and `band`, the seeding band's depth (relative + the FAB's
+/// margin in cells) [SS17 Fig. 7].
+struct SeedingReach {
+    double relative = 0.0, band = 0.0;
+};
+SeedingReach seedingReach(const Fab& fab, const GridSpec& spec, double t, double dt);
 
 /// A FAB frozen at time t for the boundary value solve: its shape, and its *material* velocity.
 class FabBoundary final : public BoundaryField {
@@ -68,6 +90,11 @@ public:
     Vec3d velocity(const Vec3d& x) const override
     {
         return mFab.material ? mFab.material->velocity(x, mTime) : mShape->velocity(x);
+    }
+    void velocities(std::span<const Vec3d> xs, std::span<Vec3d> out) const override
+    {
+        if (mFab.material) mFab.material->sample(xs, mTime, out, {}, 0.0);
+        else mShape->velocities(xs, out);
     }
     Aabb bounds() const override { return mShape->bounds(); }
     double maxSpeed(const Aabb& region) const override
@@ -91,17 +118,24 @@ std::vector<BoundaryPtr> fabShapesAt(const std::vector<Fab>& fabs, double t);
 /// The FAB that owns x (the first in order whose shape contains it), or -1.
 int containingFab(const std::vector<BoundaryPtr>& shapes, const Vec3d& x);
 
+/// Every FAB's band at one instant, in FAB order (FabBand.h); the functions below read distances
+/// from them instead of querying the shapes.
+using FabBands = std::vector<const FabBand*>;
+
 /// Liquid phi <- min(liquid phi, FAB phi) at cell centres: the material inside FABs is liquid,
-/// so the free surface runs on across the seam.
-void uniteWithFabs(const std::vector<Fab>& fabs, double t, MacGrid& grid);
+/// so the free surface runs on across the seam. `centres`: the FABs' cell-centre bands at the
+/// liquid's time. Beyond a band the FAB phi is its bound (the sign exact): deep inside a FAB the
+/// united phi is a negative bound rather than the distance, which only sign tests read.
+void uniteWithFabs(const FabBands& centres, MacGrid& grid);
 
 /// Append positions of FAB material just inside each FAB (strata points, no jitter, within
 /// `depth` of the FAB surface) for the particle surface reconstruction: with them the kernel
 /// average sees liquid on the FAB side of the seam, as it is, instead of a hole. Only cells
 /// where `wanted` is non-zero (those the surface kernel of a simulated particle reaches) get
-/// ghosts; elsewhere the FAB's own distance is the surface (`uniteWithFabs`).
+/// ghosts; elsewhere the FAB's own distance is the surface (`uniteWithFabs`). Only the cells of
+/// each FAB's band are visited: `centres` (at t) must be exact within depth + 0.87 dx.
 void appendSurfaceGhosts(Particles& particles, const std::vector<Fab>& fabs, double t, const GridSpec& spec,
-                         int particlesPerCell, double depth, const Array3<uint8_t>& wanted);
+                         int particlesPerCell, double depth, const Array3<uint8_t>& wanted, const FabBands& centres);
 
 /// Per-FAB bookkeeping of one material set update.
 struct FabCounts {
@@ -132,10 +166,12 @@ struct SeedingSettings {
 };
 
 /// FAB touch point 2 [SS17 Sec. 4.1, Fig. 7], from time t to t + dt (particles already advected).
-/// Particles inside `solids` at t + dt are never seeded.
+/// Particles inside `solids` at t + dt are never seeded. `before` and `after`: the FABs'
+/// cell-centre bands at t and t + dt, exact within the seeding band + 0.87 dx (seedingReach) and
+/// within dx; seeding visits the cells of `before`'s band only.
 MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>& fabs, const std::optional<Aabb>& killBox,
                                     const GridSpec& spec, const BoundaryList& solids, const SeedingSettings& seeding,
-                                    double t, double dt);
+                                    const FabBands& before, const FabBands& after, double t, double dt);
 
 /// Blend particle velocities (and APIC's C, toward the material velocity gradient) toward the
 /// material near FABs (after grid-to-particle): v += (m - v)(1 - exp(-strength profile dt)), the

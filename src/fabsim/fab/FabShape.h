@@ -8,6 +8,7 @@
 
 #include "fabsim/core/BoundaryField.h"
 #include "fabsim/core/Motion.h"
+#include "fabsim/fab/MaterialVelocity.h"
 
 #include <memory>
 
@@ -30,6 +31,14 @@ public:
     /// A step that spans a keyframe must see the motion it enters, so the bound covers the whole
     /// interval; the default takes the larger of the two ends.
     virtual double maxSpeed(double t0, double t1, const Aabb& region) const;
+    /// Upper bound of |material velocity - shape velocity| over [t0, t1] and `region`, when this
+    /// shape knows one tighter than the sum of the two speeds (a wave FAB's shape is carried by
+    /// the ocean it is built on: only its label motion moves it through the material); negative
+    /// when it does not. The seeding band is this deep [SS17 Fig. 7].
+    virtual double maxSpeedRelativeTo(const MaterialVelocity&, double, double, const Aabb&) const
+    {
+        return -1.0;
+    }
     /// The shape at t for a few point queries (inside tests along seeding trajectories at times
     /// between the step's ends): cheaper to build than `at(t)` where that builds a grid, possibly
     /// dearer per query. Distances are only needed near the surface. Default: `at(t)`.

@@ -8,6 +8,14 @@ Mat3d MaterialVelocity::gradient(const Vec3d& x, double t, double h) const
     return centralDifferenceJacobian([&](const Vec3d& p) { return velocity(p, t); }, x, h);
 }
 
+void MaterialVelocity::sample(std::span<const Vec3d> xs, double t, std::span<Vec3d> velocities,
+                              std::span<Mat3d> gradients, double h) const
+{
+    for (size_t n = 0; n < xs.size(); ++n) velocities[n] = velocity(xs[n], t);
+    if (!gradients.empty())
+        for (size_t n = 0; n < xs.size(); ++n) gradients[n] = gradient(xs[n], t, h);
+}
+
 namespace {
 
 class ConstantVelocity final : public MaterialVelocity {
@@ -16,6 +24,7 @@ public:
     Vec3d velocity(const Vec3d&, double) const override { return mV; }
     Mat3d gradient(const Vec3d&, double, double) const override { return Mat3d(); }
     double maxSpeed(const Aabb&, double) const override { return length(mV); }
+    bool isSteady() const override { return true; }
 
 private:
     Vec3d mV;
@@ -36,6 +45,7 @@ public:
         }
         return length(mV) + length(mW) * r;
     }
+    bool isSteady() const override { return true; }
 
 private:
     Vec3d mV, mW, mC;

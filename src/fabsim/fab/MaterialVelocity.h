@@ -11,6 +11,7 @@
 #include "fabsim/core/Shape.h"
 
 #include <memory>
+#include <span>
 
 namespace fabsim::fab {
 
@@ -29,6 +30,15 @@ public:
     virtual Vec3d displacement(const Vec3d& xyz, double t) const { return velocity(xyz, t) * t; }
     /// Upper bound of |v| over `region` at time t (for the CFL condition and the seeding band).
     virtual double maxSpeed(const Aabb& region, double t) const = 0;
+    /// True when v does not depend on t (a FAB with a static shape is then rasterised once).
+    virtual bool isSteady() const { return false; }
+
+    /// The velocities at a span of points, and their gradients (step h) when `gradients` is not
+    /// empty (its size is then that of `xs`): the batch form the stages call. A field that
+    /// inverts a map per point (waves) overrides it to invert once per point for both v and G;
+    /// the default calls `velocity` and `gradient` per point.
+    virtual void sample(std::span<const Vec3d> xs, double t, std::span<Vec3d> velocities, std::span<Mat3d> gradients,
+                        double h) const;
 };
 
 using MaterialVelocityPtr = std::shared_ptr<const MaterialVelocity>;

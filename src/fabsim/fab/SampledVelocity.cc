@@ -133,6 +133,7 @@ public:
     explicit SampledVelocity(VectorSamples s) : mSamples(std::move(s)), mMax(maxMagnitude(mSamples)) {}
     Vec3d velocity(const Vec3d& x, double) const override { return mSamples.sample(x); }
     double maxSpeed(const Aabb&, double) const override { return mMax; }
+    bool isSteady() const override { return true; }
 
 private:
     VectorSamples mSamples;

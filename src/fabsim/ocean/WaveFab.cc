@@ -27,10 +27,34 @@ class WaveMaterial final : public fab::MaterialVelocity {
 public:
     explicit WaveMaterial(OceanMapPtr ocean) : mOcean(std::move(ocean)) {}
     Vec3d velocity(const Vec3d& x, double t) const override { return mOcean->velocity(waterLabel(*mOcean, x, t), t); }
-    /// Analytic: d v / d x = (d v / d l) J^{-1} (one inversion instead of six velocity samples).
     Mat3d gradient(const Vec3d& x, double t, double h) const override
     {
-        const OceanMap::Inversion r = mOcean->label(x, t);
+        return gradientAt(mOcean->label(x, t), x, t, h);
+    }
+    /// One inversion per point gives both v and G.
+    void sample(std::span<const Vec3d> xs, double t, std::span<Vec3d> velocities, std::span<Mat3d> gradients,
+                double h) const override
+    {
+        for (size_t n = 0; n < xs.size(); ++n) {
+            const OceanMap::Inversion r = mOcean->label(xs[n], t);
+            Vec3d l = r.converged ? r.label : xs[n];
+            l[2] = std::min(l[2], 0.0);
+            velocities[n] = mOcean->velocity(l, t);
+            if (!gradients.empty()) gradients[n] = gradientAt(r, xs[n], t, h);
+        }
+    }
+    Vec3d displacement(const Vec3d& x, double t) const override
+    {
+        return x - mOcean->position(mOcean->label(x, t).label, 0.0);
+    }
+    double maxSpeed(const Aabb& region, double) const override { return speedBound(*mOcean, region); }
+    bool isSteady() const override { return mOcean->isStill(); }
+    const OceanMap* ocean() const { return mOcean.get(); }
+
+private:
+    /// Analytic: d v / d x = (d v / d l) J^{-1} (one inversion instead of six velocity samples).
+    Mat3d gradientAt(const OceanMap::Inversion& r, const Vec3d& x, double t, double h) const
+    {
         const double det = determinant(r.jacobian);
         if (!r.converged || !(det > 1e-9)) return MaterialVelocity::gradient(x, t, h);
         Vec3d l = r.label;
@@ -45,13 +69,7 @@ public:
         for (int i = 0; i < 3; ++i) g.setRow(i, solve(jt, vl.row(i), det));
         return g;
     }
-    Vec3d displacement(const Vec3d& x, double t) const override
-    {
-        return x - mOcean->position(mOcean->label(x, t).label, 0.0);
-    }
-    double maxSpeed(const Aabb& region, double) const override { return speedBound(*mOcean, region); }
 
-private:
     OceanMapPtr mOcean;
 };
 
@@ -126,6 +144,16 @@ public:
     double maxSpeed(double t0, double t1, const Aabb& region) const override
     {
         return shapeSpeedBound(*mOcean, mLabelShape, t0, t1, region);
+    }
+    /// On its own ocean's material the shape velocity is the material's plus J V (shapeVelocity),
+    /// so only the label motion moves material through it: |J V| <= (1 + slope bound) |V|.
+    double maxSpeedRelativeTo(const fab::MaterialVelocity& material, double t0, double t1,
+                              const Aabb& region) const override
+    {
+        const auto* wave = dynamic_cast<const WaveMaterial*>(&material);
+        if (!wave || wave->ocean() != mOcean.get()) return -1.0;
+        if (mLabelShape.motion.isStatic()) return 0.0;
+        return (1.0 + mOcean->slopeBound()) * mLabelShape.motion.maxPointSpeed(t0, t1, labelRegion(*mOcean, region));
     }
 
 private:

@@ -49,7 +49,7 @@ double areaFractionInside(double p00, double p10, double p01, double p11)
                    triangleFractionInside(p11, p01, pc) + triangleFractionInside(p01, p00, pc));
 }
 
-void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times)
+void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times, std::span<const BoundarySamples> samples)
 {
     ScopedStageTimer timer(times, Stage::Boundary);
     const GridSpec& spec = grid.spec();
@@ -63,6 +63,7 @@ void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times)
     owner.fill(-1);
     for (size_t b = 0; b < boundaries.size(); ++b) {
         const BoundaryField& field = *boundaries[b];
+        const Array3<double>* sampled = samples.empty() ? nullptr : samples[b].nodes;
         Vec3i lo, hi;
         nodeRange(spec, field.bounds(), 3.0 * dx, lo, hi);
         if (lo[0] >= hi[0] || lo[1] >= hi[1] || lo[2] >= hi[2]) continue;
@@ -70,7 +71,7 @@ void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times)
             for (int k = r.begin(); k != r.end(); ++k)
                 for (int j = lo[1]; j < hi[1]; ++j)
                     for (int i = lo[0]; i < hi[0]; ++i) {
-                        const double d = field.signedDistance(spec.node(i, j, k));
+                        const double d = sampled ? (*sampled)(i, j, k) : field.signedDistance(spec.node(i, j, k));
                         if (d < phi(i, j, k)) {
                             if (phi(i, j, k) >= 0.0) owner(i, j, k) = int16_t(b); // no earlier one contains it
                             phi(i, j, k) = d;
@@ -81,7 +82,7 @@ void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times)
 
     // Cells a FAB closes first: their faces get the FAB's velocity below, so the fractional pass
     // skips them (each face's velocity is sampled once; a wave FAB inverts its map per sample).
-    const Array3<int16_t> closer = closedCells(boundaries, spec);
+    const Array3<int16_t> closer = closedCells(boundaries, spec, samples);
     const auto touchesClosedCell = [&](int axis, const Vec3i& f) {
         Vec3i lo = f;
         lo[axis] -= 1;
@@ -131,7 +132,7 @@ void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times)
     prescribeClosedCells(boundaries, closer, grid);
 }
 
-Array3<int16_t> closedCells(const BoundaryList& boundaries, const GridSpec& spec)
+Array3<int16_t> closedCells(const BoundaryList& boundaries, const GridSpec& spec, std::span<const BoundarySamples> samples)
 {
     // Cells whose centre lies inside a cell-closing boundary (a FAB) are boundary cells [SS17
     // Sec. 4.1]; the first such boundary in the list owns the cell.
@@ -139,10 +140,12 @@ Array3<int16_t> closedCells(const BoundaryList& boundaries, const GridSpec& spec
     for (size_t b = 0; b < boundaries.size(); ++b) {
         if (!boundaries[b]->closesCells()) continue;
         const BoundaryField& field = *boundaries[b];
+        const Array3<double>* sampled = samples.empty() ? nullptr : samples[b].centres;
         parallelForLayers(spec.resolution[2], [&](int k) {
             for (int j = 0; j < spec.resolution[1]; ++j)
                 for (int i = 0; i < spec.resolution[0]; ++i)
-                    if (closer(i, j, k) < 0 && field.signedDistance(spec.cellCenter(i, j, k)) < 0.0)
+                    if (closer(i, j, k) < 0 &&
+                        (sampled ? (*sampled)(i, j, k) : field.signedDistance(spec.cellCenter(i, j, k))) < 0.0)
                         closer(i, j, k) = int16_t(b);
         });
     }
@@ -162,6 +165,9 @@ void prescribeClosedCells(const BoundaryList& boundaries, const Array3<int16_t>&
         Array3<double>& ub = grid.boundaryVelocity()[axis];
         const Vec3i n = open.size();
         parallelForLayers(n[2], [&](int k) {
+            // The layer's closed faces, then their velocities a boundary at a time.
+            std::vector<size_t> faces;
+            std::vector<int16_t> owners;
             for (int j = 0; j < n[1]; ++j)
                 for (int i = 0; i < n[0]; ++i) {
                     Vec3i lo(i, j, k);
@@ -172,10 +178,27 @@ void prescribeClosedCells(const BoundaryList& boundaries, const Array3<int16_t>&
                                           : int16_t(-1);
                     const int16_t owner = a >= 0 ? a : c;
                     if (owner < 0) continue;
-                    open(i, j, k) = 0.0;
-                    ub(i, j, k) = boundaries[size_t(owner)]->velocity(spec.faceCenter(axis, i, j, k))[axis];
-                    grid.prescribed()[axis](i, j, k) = 1;
+                    const size_t idx = open.index(i, j, k);
+                    open[idx] = 0.0;
+                    grid.prescribed()[axis][idx] = 1;
+                    faces.push_back(idx);
+                    owners.push_back(owner);
                 }
+            std::vector<Vec3d> xs, vs;
+            for (size_t b = 0; b < boundaries.size(); ++b) {
+                xs.clear();
+                for (size_t f = 0; f < faces.size(); ++f)
+                    if (owners[f] == int16_t(b)) {
+                        const Vec3i ijk = open.coordinates(faces[f]);
+                        xs.push_back(spec.faceCenter(axis, ijk[0], ijk[1], ijk[2]));
+                    }
+                if (xs.empty()) continue;
+                vs.resize(xs.size());
+                boundaries[b]->velocities(xs, vs);
+                size_t m = 0;
+                for (size_t f = 0; f < faces.size(); ++f)
+                    if (owners[f] == int16_t(b)) ub[faces[f]] = vs[m++][axis];
+            }
         });
     }
 }

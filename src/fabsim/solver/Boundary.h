@@ -5,12 +5,15 @@
 /// covered face, taken from the boundary closest to the face. The domain box itself is a closed
 /// wall: its outer faces are fully closed with zero velocity.
 ///
-/// Threading: nodes and faces are filled in parallel over z-layers.
+/// Threading: nodes and faces are filled in parallel over z-layers; the velocities of the faces a
+/// boundary closes are asked for a layer at a time (BoundaryField::velocities).
 #pragma once
 
 #include "fabsim/core/BoundaryField.h"
 #include "fabsim/core/MacGrid.h"
 #include "fabsim/core/Timing.h"
+
+#include <span>
 
 namespace fabsim::boundary {
 
@@ -19,11 +22,22 @@ namespace fabsim::boundary {
 /// order (0,0), (1,0), (0,1), (1,1).
 double areaFractionInside(double p00, double p10, double p01, double p11);
 
-void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times = nullptr);
+/// A boundary's distances already sampled on the grid's nodes and cell centres (a FAB's bands,
+/// fab/FabBand.h: exact within 3 dx of its surface, the sign exact beyond), so that rasterising
+/// does not query it again; null members are queried.
+struct BoundarySamples {
+    const Array3<double>* nodes = nullptr;
+    const Array3<double>* centres = nullptr;
+};
+
+/// `samples`: empty, or one entry per boundary.
+void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times = nullptr,
+               std::span<const BoundarySamples> samples = {});
 
 /// The cells whose centre is inside a cell-closing boundary: the index of the first such
 /// boundary, -1 elsewhere.
-Array3<int16_t> closedCells(const BoundaryList& boundaries, const GridSpec& spec);
+Array3<int16_t> closedCells(const BoundaryList& boundaries, const GridSpec& spec,
+                            std::span<const BoundarySamples> samples = {});
 /// Close every face of `closer`'s cells with their owner's velocity (`rasterize` calls both).
 void prescribeClosedCells(const BoundaryList& boundaries, const Array3<int16_t>& closer, MacGrid& grid);
 

@@ -13,7 +13,7 @@ namespace fabsim {
 Simulation::Simulation(SimulationParams params, std::vector<KinematicSolid> solids, std::vector<fab::Fab> fabs,
                        std::optional<Aabb> killBox)
     : mParams(std::move(params)), mSolids(std::move(solids)), mFabs(std::move(fabs)), mKillBox(killBox),
-      mGrid(mParams.grid)
+      mGrid(mParams.grid), mBands(mFabs.size())
 {
     mParticles.setHasAffine(mParams.transfer.scheme == transfer::Scheme::Apic);
     mParams.surface.particlesPerCell = mParams.seeding.particlesPerCell;
@@ -37,6 +37,28 @@ void Simulation::restore(const SimulationState& state, Particles particles)
     mVolumePerParticle = state.volumePerParticle;
     mVolumeErrorIntegral = state.volumeErrorIntegral;
     mBoundaryRasterised = false;
+    for (Bands& b : mBands) b = Bands();
+}
+
+fab::FabBands Simulation::refreshBands(BandSlot slot, double t, const std::vector<double>& width, StageTimes* times)
+{
+    const fab::FabBand::Lattice lattice =
+        slot == BandSlot::EndNodes ? fab::FabBand::Lattice::Nodes : fab::FabBand::Lattice::CellCentres;
+    fab::FabBands bands;
+    for (size_t f = 0; f < mFabs.size(); ++f) {
+        Bands& all = mBands[f];
+        fab::FabBand& b = slot == BandSlot::Start ? all.start : slot == BandSlot::End ? all.end : all.endNodes;
+        bands.push_back(&b);
+        if (b.covers(lattice, width[f], t)) continue;
+        if (mFabs[f].shape->isStatic() && b.covers(lattice, width[f], b.time())) {
+            b.retime(t);
+            continue;
+        }
+        // A cell of headroom, so that a slightly longer step next time does not rebuild it.
+        ScopedStageTimer timer(times, Stage::FabBands);
+        b.build(*mFabs[f].shape->at(t), mParams.grid, lattice, width[f] + mParams.grid.dx, t);
+    }
+    return bands;
 }
 
 size_t Simulation::addLiquid(const Shape& shape, const Vec3d& velocity)
@@ -77,6 +99,16 @@ StepReport Simulation::advance(double dt)
     const BoundaryList solids = solidsAt(tEnd);
     BoundaryList boundaries = solids;
     for (const auto& f : fab::fabBoundaries(mFabs, tEnd)) boundaries.push_back(f);
+    // Each FAB's distance near its surface, once per step for every stage that reads it: cell
+    // centres at t (surface ghosts, union, seeding) and t + dt (deletion, closed cells), nodes at
+    // t + dt (face fractions). The end of this step is the start of the next.
+    const double dx = mParams.grid.dx;
+    std::vector<double> centreWidth(mFabs.size()), nodeWidth(mFabs.size(), 3.0 * dx);
+    for (size_t f = 0; f < mFabs.size(); ++f)
+        centreWidth[f] = std::max(ghostDepth(), fab::seedingReach(mFabs[f], mParams.grid, mTime, dt).band) + 0.87 * dx;
+    const fab::FabBands bandsStart = refreshBands(BandSlot::Start, mTime, centreWidth, times);
+    const fab::FabBands bandsEnd = refreshBands(BandSlot::End, tEnd, centreWidth, times);
+    const fab::FabBands nodesEnd = refreshBands(BandSlot::EndNodes, tEnd, nodeWidth, times);
 
     {
         ScopedStageTimer timer(times, Stage::Sort);
@@ -88,12 +120,20 @@ StepReport Simulation::advance(double dt)
     forces::applyGravity(mGrid, mParams.gravity, dt, times);
     buildSurface(times);
     const double divergence = volumeControlDivergence(dt); // measured on the simulated liquid only
-    fab::uniteWithFabs(mFabs, mTime, mGrid);
+    {
+        ScopedStageTimer timer(times, Stage::FabSurface);
+        fab::uniteWithFabs(bandsStart, mGrid);
+    }
     // Boundary value solve [SS17 Fig. 5 step 3]: solids impose their shape velocity, FABs their
-    // material velocity. Static solids are rasterised once.
-    bool moving = !mFabs.empty();
+    // material velocity, FAB distances from their bands. Static solids and FABs are rasterised once.
+    bool moving = false;
     for (const KinematicSolid& s : mSolids) moving = moving || !s.shape.motion.isStatic();
-    if (moving || !mBoundaryRasterised) boundary::rasterize(boundaries, mGrid, times);
+    for (const fab::Fab& f : mFabs) moving = moving || !f.isStatic();
+    if (moving || !mBoundaryRasterised) {
+        std::vector<boundary::BoundarySamples> samples(solids.size());
+        for (size_t f = 0; f < mFabs.size(); ++f) samples.push_back({&nodesEnd[f]->values(), &bandsEnd[f]->values()});
+        boundary::rasterize(boundaries, mGrid, times, samples);
+    }
     mBoundaryRasterised = true;
     report.pressure = projection::makeIncompressible(mGrid, dt, mParams.pressure, mPressureSolver, mPoisson, divergence,
                                                      times);
@@ -116,7 +156,8 @@ StepReport Simulation::advance(double dt)
         seeding.fluxSubsteps = mParams.fabFluxSubsteps;
         seeding.withAffine = mParticles.hasAffine();
         seeding.liquidPhi = &mGrid.liquidPhi();
-        report.fabs = fab::updateMaterialSet(mParticles, mFabs, mKillBox, mParams.grid, solids, seeding, mTime, dt);
+        report.fabs = fab::updateMaterialSet(mParticles, mFabs, mKillBox, mParams.grid, solids, seeding, bandsStart,
+                                             bandsEnd, mTime, dt);
         report.seeded += report.fabs.seeded();
         report.deleted += report.fabs.deleted();
     }
@@ -124,6 +165,7 @@ StepReport Simulation::advance(double dt)
         reseeding::adjustParticleCount(mParticles, mGrid, mParams.seeding, mStep, tEnd, mParams.reseeding, times);
     report.seeded += counts.added;
     report.deleted += counts.removed;
+    for (Bands& b : mBands) std::swap(b.start, b.end); // this step's end starts the next
     mTime = tEnd;
     ++mStep;
     return report;
@@ -243,9 +285,15 @@ void Simulation::buildSurface(StageTimes* times)
     // ghosts only where the kernel of a simulated particle reaches (not under the whole FAB).
     mSurfaceParticles.clear();
     mSurfaceParticles.append(mParticles);
-    markCellsNear(mCellStart, mParams.grid.resolution, int(std::ceil(mParams.surface.kernelRadius)) + 1, mGhostCells);
-    fab::appendSurfaceGhosts(mSurfaceParticles, mFabs, mTime, mParams.grid, mParams.seeding.particlesPerCell,
-                             (mParams.surface.kernelRadius + 1.0) * mParams.grid.dx, mGhostCells);
+    const std::vector<double> width(mFabs.size(), ghostDepth() + 0.87 * mParams.grid.dx);
+    const fab::FabBands bands = refreshBands(BandSlot::Start, mTime, width, times);
+    {
+        ScopedStageTimer timer(times, Stage::FabSurface);
+        markCellsNear(mCellStart, mParams.grid.resolution, int(std::ceil(mParams.surface.kernelRadius)) + 1,
+                      mGhostCells);
+        fab::appendSurfaceGhosts(mSurfaceParticles, mFabs, mTime, mParams.grid, mParams.seeding.particlesPerCell,
+                                 ghostDepth(), mGhostCells, bands);
+    }
     mSurfaceParticles.sortByCell(mParams.grid, mSurfaceCellStart);
     surface::buildLiquidSdf(mSurfaceParticles, mSurfaceCellStart, mGrid, mParams.surface, times);
 }
@@ -262,18 +310,16 @@ void Simulation::updateSurface()
     buildSurface(nullptr);
     mParticlePhi = mGrid.liquidPhi();
     // The simulated volume excludes cells whose centre is inside a FAB (the ghosts fill them).
-    const GridSpec& spec = mParams.grid;
-    const std::vector<fab::BoundaryPtr> shapes = fab::fabShapesAt(mFabs, mTime);
+    const std::vector<double> width(mFabs.size(), ghostDepth() + 0.87 * mParams.grid.dx);
+    const fab::FabBands bands = refreshBands(BandSlot::Start, mTime, width, nullptr);
+    const double half = 0.5 * mParams.grid.dx;
     Array3<double>& phi = mGrid.liquidPhi();
-    parallelForLayers(spec.resolution[2], [&](int k) {
-        for (int j = 0; j < spec.resolution[1]; ++j)
-            for (int i = 0; i < spec.resolution[0]; ++i)
-                for (const fab::BoundaryPtr& shape : shapes)
-                    if (shape->signedDistance(spec.cellCenter(i, j, k)) < 0.0)
-                        phi(i, j, k) = std::max(phi(i, j, k), 0.5 * spec.dx);
-    });
+    parallelFor(0, phi.count(), [&](size_t c) {
+        for (const fab::FabBand* band : bands)
+            if ((*band)[c] < 0.0) phi[c] = std::max(phi[c], half);
+    }, 8192);
     mSimulatedVolume = surface::liquidVolume(mGrid);
-    fab::uniteWithFabs(mFabs, mTime, mGrid);
+    fab::uniteWithFabs(bands, mGrid);
 }
 
 } // namespace fabsim

@@ -126,6 +126,8 @@ public:
     /// Substep until the next frame boundary; `onSubstep(report, fractionOfFrameDone)` after each.
     FrameReport advanceFrame(const std::function<void(const StepReport&, double)>& onSubstep = {});
 
+    /// Seconds per stage since construction (every `advance`).
+    const StageTimes& stageTimes() const { return mTimes; }
     /// Largest particle speed (m/s).
     double maxParticleSpeed() const;
     /// Rebuild the liquid signed distance from the particles, united with the FAB material (for
@@ -161,6 +163,13 @@ private:
     double volumeControlDivergence(double dt);
     /// Liquid phi from the particles (and, with FABs, FAB material just inside the seam).
     void buildSurface(StageTimes* times);
+    /// Each FAB's band of `slot` at time t on `lattice`, exact within `width` (fab/FabBand.h):
+    /// kept when it already covers that (the last step's end, or a FAB whose shape never moves),
+    /// built otherwise. Returns the bands in FAB order.
+    enum class BandSlot { Start, End, EndNodes };
+    fab::FabBands refreshBands(BandSlot slot, double t, const std::vector<double>& width, StageTimes* times);
+    /// How deep the surface ghosts reach into a FAB, and the band that covers it.
+    double ghostDepth() const { return (mParams.surface.kernelRadius + 1.0) * mParams.grid.dx; }
 
     SimulationParams mParams;
     std::vector<KinematicSolid> mSolids;
@@ -176,6 +185,11 @@ private:
     std::vector<uint32_t> mSurfaceCellStart;
     Array3<uint8_t> mGhostCells; ///< cells that get FAB ghosts (near simulated particles)
     Array3<double> mParticlePhi; ///< particle (and ghost) distance of the last updateSurface, before the FAB union
+    /// Per FAB: its distance at the cell centres at the step's start and end, at the nodes at its end.
+    struct Bands {
+        fab::FabBand start, end, endNodes;
+    };
+    std::vector<Bands> mBands;
     double mTime = 0.0;
     double mVolumePerParticle = 0.0; ///< target liquid volume / particle count, set at the first step
     double mVolumeErrorIntegral = 0.0;

@@ -1,0 +1,116 @@
+/// @brief A FAB's distance on a grid lattice, queried in its narrow band only (FabBand.h).
+#include "fabsim/fab/FabBand.h"
+
+#include "fabsim/core/Parallel.h"
+
+#include <atomic>
+#include <cmath>
+
+namespace fabsim::fab {
+
+namespace {
+
+/// Distance from x to the box (0 inside it); a lower bound of the distance to any shape inside it.
+double distanceToBox(const Aabb& box, const Vec3d& x)
+{
+    double s = 0.0;
+    for (int a = 0; a < 3; ++a) {
+        const double d = std::max({box.min[a] - x[a], x[a] - box.max[a], 0.0});
+        s += d * d;
+    }
+    return std::sqrt(s);
+}
+
+} // namespace
+
+void FabBand::build(const BoundaryField& shape, const GridSpec& spec, Lattice lattice, double band, double time)
+{
+    const Vec3i n = lattice == Lattice::Nodes ? spec.nodeResolution() : spec.resolution;
+    const double offset = lattice == Lattice::Nodes ? 0.0 : 0.5;
+    if (mDistance.size() != n) mDistance.resize(n);
+    const Vec3i tiles((n[0] + kTile - 1) / kTile, (n[1] + kTile - 1) / kTile, (n[2] + kTile - 1) / kTile);
+    const size_t tileCount = size_t(tiles[0]) * size_t(tiles[1]) * size_t(tiles[2]);
+    const Aabb box = shape.bounds();
+    const double dx = spec.dx;
+    const auto point = [&](double i, double j, double k) { return spec.origin + Vec3d(i + offset, j + offset, k + offset) * dx; };
+    const auto firstOf = [&](size_t t) {
+        return Vec3i(int(t % size_t(tiles[0])) * kTile, int((t / size_t(tiles[0])) % size_t(tiles[1])) * kTile,
+                     int(t / (size_t(tiles[0]) * size_t(tiles[1]))) * kTile);
+    };
+
+    // The bound a box of points [lo, hi) takes from one query at its centre, or false when the
+    // box may hold a point within the band (then its points are queried).
+    std::atomic<size_t> queries{0};
+    const auto boundOf = [&](const Vec3i& lo, const Vec3i& hi, double& bound) {
+        Vec3d mid;
+        double r2 = 0.0;
+        for (int a = 0; a < 3; ++a) {
+            const double half = 0.5 * (hi[a] - 1 - lo[a]);
+            mid[a] = lo[a] + half;
+            r2 += half * half;
+        }
+        const double radius = std::sqrt(r2) * dx;
+        const Vec3d centre = point(mid[0], mid[1], mid[2]);
+        const double outside = distanceToBox(box, centre);
+        if (outside > band + radius) {
+            bound = outside - radius; // the distance to the box is 1-Lipschitz: no safety needed
+            return true;
+        }
+        const double d = shape.signedDistance(centre);
+        queries.fetch_add(1, std::memory_order_relaxed);
+        if (std::abs(d) <= band + kLipschitz * radius) return false;
+        bound = std::copysign(std::abs(d) - kLipschitz * radius, d);
+        return true;
+    };
+    const auto fill = [&](const Vec3i& lo, const Vec3i& hi, double value) {
+        for (int k = lo[2]; k < hi[2]; ++k)
+            for (int j = lo[1]; j < hi[1]; ++j)
+                for (int i = lo[0]; i < hi[0]; ++i) mDistance(i, j, k) = value;
+    };
+
+    // Pass 1: one query (or the box distance) per tile; far tiles get their bound, band tiles a flag.
+    std::vector<uint8_t> inBand(tileCount, 0);
+    parallelFor(0, tileCount, [&](size_t t) {
+        const Vec3i lo = firstOf(t), hi = tileEnd(lo);
+        double bound;
+        if (boundOf(lo, hi, bound)) fill(lo, hi, bound);
+        else inBand[t] = 1;
+    }, 16);
+
+    mBandTiles.clear();
+    for (size_t t = 0; t < tileCount; ++t)
+        if (inBand[t]) mBandTiles.push_back(firstOf(t));
+
+    // Pass 2: the band's tiles in blocks of 2^3 points, bounded the same way (the tile's reach
+    // is 2.6 dx, a block's 0.87 dx: the points queried hug the band); the rest queried.
+    std::atomic<size_t> points{0};
+    parallelFor(0, mBandTiles.size(), [&](size_t b) {
+        const Vec3i first = mBandTiles[b], end = tileEnd(first);
+        size_t queried = 0;
+        for (int bk = first[2]; bk < end[2]; bk += 2)
+            for (int bj = first[1]; bj < end[1]; bj += 2)
+                for (int bi = first[0]; bi < end[0]; bi += 2) {
+                    const Vec3i lo(bi, bj, bk), hi(std::min(bi + 2, end[0]), std::min(bj + 2, end[1]), std::min(bk + 2, end[2]));
+                    const bool single = hi[0] - lo[0] == 1 && hi[1] - lo[1] == 1 && hi[2] - lo[2] == 1;
+                    double bound;
+                    if (!single && boundOf(lo, hi, bound)) {
+                        fill(lo, hi, bound);
+                        continue;
+                    }
+                    for (int k = lo[2]; k < hi[2]; ++k)
+                        for (int j = lo[1]; j < hi[1]; ++j)
+                            for (int i = lo[0]; i < hi[0]; ++i) {
+                                mDistance(i, j, k) = shape.signedDistance(point(i, j, k));
+                                ++queried;
+                            }
+                }
+        points.fetch_add(queried, std::memory_order_relaxed);
+    }, 1);
+    mQueries = queries.load() + points.load();
+    mLattice = lattice;
+    mBand = band;
+    mTime = time;
+    mBuilt = true;
+}
+
+} // namespace fabsim::fab

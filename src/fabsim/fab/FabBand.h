@@ -1,0 +1,79 @@
+/// @brief A FAB's narrow band: its signed distance on the grid's cell centres or nodes at one
+/// instant, queried only near its surface.
+///
+/// Every stage a FAB reaches needs its distance on a lattice of the grid at t or t + dt: the
+/// liquid union and the surface ghosts at the cell centres at t, the seeding band at t, the
+/// deletion and the closed cells of the boundary solve at t + dt, the face fractions at the nodes
+/// at t + dt [SS17 Sec. 4.1, Fig. 5]. One `FabBand` per FAB, lattice and instant holds it for all
+/// of them, so each point is queried once per step rather than once per stage (a wave FAB
+/// inverts its map per query), and only where a stage can use the exact value: within `band` of
+/// the surface.
+///
+/// The lattice is visited in tiles of 4^3 points. A distance is 1-Lipschitz, so the query at a
+/// tile's centre bounds the whole tile: a tile whose centre lies farther than band + L r from the
+/// surface (r the tile's radius, L = 1.5 covering the first-order distance of deformed wave shapes
+/// and interpolated level sets) is wholly inside or outside, and its points hold that bound
+/// (|value| >= band, the sign exact) without a query. Tiles outside the shape's box hold the
+/// distance to the box, without a query. The remaining tiles are the band, listed (the FAB's
+/// active set) for the stages that work in the band only; within them blocks of 2^3 points are
+/// bounded the same way, and the points of the rest are queried.
+/// Units: metres. Thread-safe to read after `build`.
+#pragma once
+
+#include "fabsim/core/Array3.h"
+#include "fabsim/core/BoundaryField.h"
+#include "fabsim/core/MacGrid.h"
+
+#include <cstdint>
+#include <vector>
+
+namespace fabsim::fab {
+
+class FabBand {
+public:
+    enum class Lattice : uint8_t { CellCentres, Nodes };
+    static constexpr int kTile = 4;          ///< points per tile edge
+    static constexpr double kLipschitz = 1.5; ///< safety on the distance's slope for the tile test
+
+    /// Sample `shape` at time `time` on `lattice`, exact within `band` metres of its surface.
+    void build(const BoundaryField& shape, const GridSpec& spec, Lattice lattice, double band, double time);
+    /// Forget the samples (the next `covers` is false).
+    void clear() { mBuilt = false; }
+
+    /// True when built at `time` on `lattice` with a band at least `band` wide.
+    bool covers(Lattice lattice, double band, double time) const
+    {
+        return mBuilt && mLattice == lattice && mBand >= band && mTime == time;
+    }
+    /// Keep these samples for another instant (a FAB that does not move).
+    void retime(double time) { mTime = time; }
+
+    /// The distance at lattice point (i, j, k): exact within the band, a bound of the right sign
+    /// beyond it.
+    double operator()(int i, int j, int k) const { return mDistance(i, j, k); }
+    double operator[](size_t n) const { return mDistance[n]; }
+    const Array3<double>& values() const { return mDistance; }
+    double band() const { return mBand; }
+    double time() const { return mTime; }
+
+    /// Tiles within the band (their first lattice point, in z, y, x order), and one tile's end.
+    const std::vector<Vec3i>& bandTiles() const { return mBandTiles; }
+    Vec3i tileEnd(const Vec3i& first) const
+    {
+        const Vec3i n = mDistance.size();
+        return {std::min(first[0] + kTile, n[0]), std::min(first[1] + kTile, n[1]), std::min(first[2] + kTile, n[2])};
+    }
+    /// Distance queries spent by the last build (tile centres included).
+    size_t queries() const { return mQueries; }
+
+private:
+    Array3<double> mDistance;
+    std::vector<Vec3i> mBandTiles;
+    Lattice mLattice = Lattice::CellCentres;
+    double mBand = 0.0;
+    double mTime = 0.0;
+    size_t mQueries = 0;
+    bool mBuilt = false;
+};
+
+} // namespace fabsim::fab

@@ -1,0 +1,177 @@
+/// @brief A FAB's narrow band (fab/FabBand.h): exact within the band on both lattices, the sign
+/// exact and the value a bound beyond it, for a shape turned about a general axis and for a shape
+/// deformed by waves; the band is queried instead of the whole grid; static FABs build it once.
+#include "TestScenes.h"
+
+#include "fabsim/fab/FabBand.h"
+#include "fabsim/ocean/WaveFab.h"
+#include "fabsim/ocean/WaveTrain.h"
+
+#include <gtest/gtest.h>
+
+using namespace fabsim;
+
+namespace {
+
+struct BandCheck {
+    size_t points = 0, inBand = 0, mismatches = 0, wrongSign = 0, tooSmall = 0, notBelow = 0;
+    size_t queries = 0;
+};
+
+/// Every lattice point of `band` against a direct query of `shape`.
+BandCheck check(const BoundaryField& shape, const GridSpec& spec, fab::FabBand::Lattice lattice, double width)
+{
+    fab::FabBand band;
+    band.build(shape, spec, lattice, width, 0.0);
+    BandCheck c;
+    c.queries = band.queries();
+    const Vec3i n = band.values().size();
+    const double offset = lattice == fab::FabBand::Lattice::Nodes ? 0.0 : 0.5;
+    for (int k = 0; k < n[2]; ++k)
+        for (int j = 0; j < n[1]; ++j)
+            for (int i = 0; i < n[0]; ++i) {
+                ++c.points;
+                const double exact = shape.signedDistance(spec.origin + Vec3d(i + offset, j + offset, k + offset) * spec.dx);
+                const double value = band(i, j, k);
+                if (std::abs(exact) < width) {
+                    ++c.inBand;
+                    c.mismatches += value != exact;
+                    continue;
+                }
+                c.wrongSign += (value < 0.0) != (exact < 0.0);
+                c.tooSmall += std::abs(value) < width;
+                c.notBelow += std::abs(value) > std::abs(exact) + 1e-12; // a bound, never farther than the truth
+            }
+    return c;
+}
+
+} // namespace
+
+TEST(FabBand, TurnedShapeIsExactInTheBandAndBoundedBeyondOnBothLattices)
+{
+    GridSpec spec;
+    spec.resolution = {80, 72, 64};
+    spec.dx = 1.0 / 64;
+    // A cube turned 37 degrees about (1, 2, 3) with a spherical bite, inside the domain.
+    const RigidMotion turn({Keyframe{0.0, {0.6, 0.55, 0.5}, Quat::fromAxisAngle(normalized(Vec3d(1, 2, 3)), 37 * kPi / 180)}},
+                           Vec3d(0.0));
+    const MovingShape cube{makeDifference(makeBox(Vec3d(-0.3), Vec3d(0.3)), makeSphere({0.3, 0.3, 0.3}, 0.2)), turn};
+    const RigidBoundary field(cube, 0.0);
+    for (const auto lattice : {fab::FabBand::Lattice::CellCentres, fab::FabBand::Lattice::Nodes}) {
+        const BandCheck c = check(field, spec, lattice, 4.87 * spec.dx);
+        std::printf("lattice %d: %zu points, %zu in the band, %zu queries (%.1f%%)\n", int(lattice), c.points, c.inBand,
+                    c.queries, 100.0 * double(c.queries) / double(c.points));
+        EXPECT_GT(c.inBand, 1000u);
+        EXPECT_EQ(c.mismatches, 0u);
+        EXPECT_EQ(c.wrongSign, 0u);
+        EXPECT_EQ(c.tooSmall, 0u);
+        EXPECT_EQ(c.notBelow, 0u);
+        // The band, not the grid, is queried. A flat band of half-width w is queried over
+        // 2 (w + 1.5 x 0.87 dx) + 2 dx (blocks of 2^3 points), plus 8 block and 1 tile centre
+        // per 64 points of a band tile: 1.6 queries per band point at w = 4.87 dx; 1.75 allowed.
+        EXPECT_LT(double(c.queries), 1.75 * double(c.inBand));
+    }
+}
+
+TEST(FabBand, WaveDeformedShapeIsExactInTheBandWithTheRightSignBeyond)
+{
+    // Three waves off the axes (kd = inf, sum k a = 0.44) deforming "the sea minus a window".
+    const std::vector<ocean::StokesWave> waves{{{1, 0, 0}, 0.12, 4.0, 0.0},
+                                               {{0.5, std::sqrt(0.75), 0}, 0.06, 3.0, 0.52},
+                                               {{std::sqrt(0.5), -std::sqrt(0.5), 0}, 0.05, 2.5, 1.31}};
+    auto train = std::make_shared<const ocean::WaveTrain>(waves);
+    const ShapePtr sea = makeHalfSpace({0, 0, 0}, {0, 0, 1});
+    const ShapePtr window = makeBox({1.5, 1.5, -10}, {3.5, 3.5, 10});
+    const MovingShape label{makeDifference(sea, window), {}};
+    const fab::FabShapePtr shape = ocean::makeWaveFabShape(train, label);
+    // The water and 0.5 m of air (2.2 sums of amplitudes). Higher up the labels of air points
+    // reach h > 0.5 m, where sum k a e^{kh} passes 1 and the map folds: the deformed shape's
+    // value there is no distance (neighbours a cell apart differ by 0.7 m), so nothing can be
+    // bounded from a neighbour, and no stage reads it (the band is 4.87 cells).
+    GridSpec spec;
+    spec.resolution = {40, 40, 22};
+    spec.dx = 0.125;
+    spec.origin = {0.0, 0.0, -2.25};
+    for (const auto lattice : {fab::FabBand::Lattice::CellCentres, fab::FabBand::Lattice::Nodes}) {
+        const BandCheck c = check(*shape->at(0.7), spec, lattice, 4.87 * spec.dx);
+        std::printf("lattice %d: %zu points, %zu in the band, %zu queries (%.1f%%)\n", int(lattice), c.points, c.inBand,
+                    c.queries, 100.0 * double(c.queries) / double(c.points));
+        EXPECT_GT(c.inBand, 1000u);
+        EXPECT_EQ(c.mismatches, 0u);
+        EXPECT_EQ(c.wrongSign, 0u);
+        EXPECT_EQ(c.tooSmall, 0u);
+        EXPECT_LT(double(c.queries), 1.75 * double(c.inBand));
+    }
+}
+
+TEST(FabBand, StaticFabBuildsItsBandsOnceAndMovingOneEveryStep)
+{
+    // The lake window of the window tests, held still and moving: the band stage costs time only
+    // when a band is built.
+    const auto bandSeconds = [](const RigidMotion& motion, int steps) {
+        Simulation sim = testscenes::lakeWindow({24, 24, 12}, 1.0 / 16, motion);
+        std::vector<double> seconds;
+        for (int s = 0; s < steps; ++s) {
+            const StepReport report = sim.advance(1.0 / 96);
+            (void)report;
+            seconds.push_back(sim.stageTimes()[Stage::FabBands]);
+        }
+        return seconds;
+    };
+    const std::vector<double> still = bandSeconds(RigidMotion({Keyframe{0.0, {0.75, 0.75, 0}, {}}}, Vec3d(0.0)), 4);
+    EXPECT_GT(still[0], 0.0);
+    EXPECT_EQ(still[1], still[0]); // step 2 on: reused, retimed
+    EXPECT_EQ(still[3], still[0]);
+    const RigidMotion moving({Keyframe{0.0, {0.75, 0.75, 0}, {}}, Keyframe{10.0, {10.75, 0.75, 0}, {}}}, Vec3d(0.0));
+    const std::vector<double> moved = bandSeconds(moving, 4);
+    for (int s = 1; s < 4; ++s) EXPECT_GT(moved[size_t(s)], moved[size_t(s - 1)]) << "step " << s;
+
+    fab::Fab f;
+    f.shape = fab::makeRigidFabShape({makeBox(Vec3d(0.0), Vec3d(1.0)), {}});
+    f.material = fab::makeConstantVelocity({1, 0, 0});
+    EXPECT_TRUE(f.isStatic());
+    f.material = fab::makeRigidVelocity({0, 0, 0}, {0, 0, 1}, Vec3d(0.5));
+    EXPECT_TRUE(f.isStatic());
+    f.shape = fab::makeRigidFabShape({makeBox(Vec3d(0.0), Vec3d(1.0)), moving});
+    EXPECT_FALSE(f.isStatic());
+}
+
+TEST(FabBand, SeedingBandFollowsTheRelativeSpeedOfMaterialAndShape)
+{
+    // A wave FAB rides its own ocean: only its label motion moves material through its surface,
+    // so the seeding band is the margin alone for a window at rest in label space, and for a
+    // moving window the bound covers the measured |m - s| without the ocean's orbital speed.
+    const std::vector<ocean::StokesWave> waves{{{1, 0, 0}, 0.12, 4.0, 0.0}, {{0.6, 0.8, 0}, 0.06, 3.0, 0.52}};
+    auto train = std::make_shared<const ocean::WaveTrain>(waves);
+    const ShapePtr label = makeDifference(makeHalfSpace({0, 0, 0}, {0, 0, 1}), makeBox({1.5, 1.5, -10}, {3.5, 3.5, 10}));
+    const RigidMotion drift({Keyframe{0.0, {}, {}}, Keyframe{10.0, {3.0, 4.0, 0.0}, {}}}, Vec3d(0.0)); // 0.5 m/s
+    const Aabb region{{0, 0, -2}, {5, 5, 0.5}};
+    fab::Fab still, moving, other;
+    still.shape = ocean::makeWaveFabShape(train, {label, {}});
+    still.material = ocean::makeWaveMaterial(train);
+    moving.shape = ocean::makeWaveFabShape(train, {label, drift});
+    moving.material = still.material;
+    other.shape = still.shape;
+    other.material = ocean::makeWaveMaterial(std::make_shared<const ocean::WaveTrain>(waves)); // another ocean
+    EXPECT_EQ(still.maxRelativeSpeed(0.5, 0.6, region), 0.0);
+    const double orbital = still.maxMaterialSpeed(0.5, 0.6, region);
+    EXPECT_GT(orbital, 0.3);
+    EXPECT_NEAR(other.maxRelativeSpeed(0.5, 0.6, region), orbital + other.maxShapeSpeed(0.5, 0.6, region), 1e-12);
+    double measured = 0.0;
+    for (int i = 0; i <= 20; ++i)
+        for (int j = 0; j <= 20; ++j)
+            for (int k = 0; k <= 8; ++k) {
+                const Vec3d x(0.25 * i, 0.25 * j, -2.0 + 0.25 * k);
+                const double t = 0.5 + 0.005 * k;
+                measured = std::max(measured, length(moving.materialVelocity(x, t) - moving.shape->velocity(x, t)));
+            }
+    const double bound = moving.maxRelativeSpeed(0.5, 0.6, region);
+    std::printf("moving window: |m - s| measured %.4f m/s, bound %.4f, orbital speed bound %.4f\n", measured, bound, orbital);
+    EXPECT_GE(bound, measured);
+    EXPECT_LT(bound, 1.5 * measured); // tight: the orbital motion is not in it
+    EXPECT_GT(measured, 0.45);
+    // The naive wall is its own material.
+    fab::Fab naive;
+    naive.shape = fab::makeRigidFabShape({makeBox(Vec3d(0.0), Vec3d(1.0)), drift});
+    EXPECT_EQ(naive.maxRelativeSpeed(0.5, 0.6, region), 0.0);
+}
