@@ -1,6 +1,13 @@
 /// @brief Google Benchmark per stage of the time step, on a 64^3 dam break a quarter second in
 /// (front running, ~0.5 M particles). Each iteration works on a fresh copy of that state, so no
 /// benchmark times a stage on its own previous output.
+///
+/// Bandwidth: `BM_Triad` measures the machine's streaming bandwidth (STREAM's a = b + s c, 24
+/// bytes per element, arrays far larger than the caches). The transfers and the CG matrix product
+/// report the bytes they must move at least (each particle's attributes and each grid array once;
+/// each matrix row's coefficients, neighbour rows, x and y once) as `bytes_per_second`, so the
+/// distance to the triad's figure is the distance to the memory limit.
+#include "fabsim/core/Parallel.h"
 #include "fabsim/io/Vdb.h"
 #include "fabsim/solver/Advection.h"
 #include "fabsim/solver/Boundary.h"
@@ -59,6 +66,34 @@ void setThreads(benchmark::State& st, std::unique_ptr<tbb::global_control>& c)
     c = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(st.range(0)));
 }
 
+/// Bytes a particle's position, velocity and (APIC) C take: what the transfers must stream.
+double particleBytes(const Particles& p) { return double(p.size()) * (p.hasAffine() ? 120.0 : 48.0); }
+/// Bytes of the three face arrays of one double field.
+double faceFieldBytes(const GridSpec& spec)
+{
+    double faces = 0;
+    for (int a = 0; a < 3; ++a) {
+        const Vec3i n = spec.faceResolution(a);
+        faces += double(n[0]) * n[1] * n[2];
+    }
+    return 8.0 * faces;
+}
+
+void BM_Triad(benchmark::State& st)
+{
+    std::unique_ptr<tbb::global_control> c;
+    setThreads(st, c);
+    const size_t n = size_t(1) << 24; // 3 x 128 MiB
+    std::vector<double> a(n, 0.0), b(n, 1.0), d(n, 2.0);
+    const double scalar = 3.0;
+    for (auto _ : st) {
+        parallelFor(0, n, [&](size_t i) { a[i] = b[i] + scalar * d[i]; }, 1 << 16);
+        benchmark::DoNotOptimize(a.data());
+        benchmark::ClobberMemory();
+    }
+    st.SetBytesProcessed(int64_t(st.iterations()) * int64_t(24 * n));
+}
+
 void BM_ParticlesToGrid(benchmark::State& st)
 {
     std::unique_ptr<tbb::global_control> c;
@@ -67,6 +102,30 @@ void BM_ParticlesToGrid(benchmark::State& st)
     MacGrid g = s.sim.grid();
     for (auto _ : st) transfer::particlesToGrid(s.sim.particles(), s.cellStart, g, s.sim.params().transfer);
     st.counters["particles/s"] = benchmark::Counter(double(s.sim.particles().size()), benchmark::Counter::kIsIterationInvariantRate);
+    // Particles read once; velocity and weight written once per face; the cell ranges read once.
+    const double bytes = particleBytes(s.sim.particles()) + 2.0 * faceFieldBytes(s.sim.params().grid) +
+                         4.0 * double(s.cellStart.size());
+    st.SetBytesProcessed(int64_t(double(st.iterations()) * bytes));
+}
+
+void BM_PoissonMultiply(benchmark::State& st)
+{
+    // y = A x on the dam break's pressure system: the CG kernel that streams the matrix.
+    std::unique_ptr<tbb::global_control> c;
+    setThreads(st, c);
+    DamBreak& s = state();
+    const MacGrid prepared = preparedGrid(s, 0.004);
+    projection::PoissonSystem system;
+    projection::buildSystem(prepared, s.sim.params().pressure, system);
+    const pressure::PoissonMatrix& A = system.matrix;
+    std::vector<double> x(A.size(), 1.0), y;
+    for (auto _ : st) {
+        A.multiply(x, y);
+        benchmark::DoNotOptimize(y.data());
+    }
+    st.counters["unknowns"] = double(A.size());
+    // Per row: diag 8, plus 24, plusRow 12, minusRow 12 bytes, x and y 8 each.
+    st.SetBytesProcessed(int64_t(double(st.iterations()) * 72.0 * double(A.size())));
 }
 
 void BM_LiquidSurface(benchmark::State& st)
@@ -124,6 +183,11 @@ void BM_GridToParticles(benchmark::State& st)
     timeOnFreshParticles(st, s.sim.particles(), [&](Particles& p) { transfer::gridToParticles(g, p, s.sim.params().transfer); });
     st.counters["particles/s"] =
         benchmark::Counter(double(s.sim.particles().size()), benchmark::Counter::kIsIterationInvariantRate);
+    // Positions read, velocities (and C) written; u and the FLIP u* read once per face.
+    const Particles& p = s.sim.particles();
+    const double bytes = particleBytes(p) + double(p.size()) * (p.hasAffine() ? 96.0 : 24.0) +
+                         2.0 * faceFieldBytes(s.sim.params().grid);
+    st.SetBytesProcessed(int64_t(double(st.iterations()) * bytes));
 }
 
 void BM_Advection(benchmark::State& st)
@@ -170,7 +234,9 @@ void BM_Meshing(benchmark::State& st)
 
 } // namespace
 
+BENCHMARK(BM_Triad)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_ParticlesToGrid)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_PoissonMultiply)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_LiquidSurface)->Args({1, 0})->Args({1, 1})->Args({2, 0})->Args({2, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Projection)->Args({1, 3})->Args({2, 3})->Args({1, 6})->Args({2, 6})->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_GridToParticles)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();

@@ -5,9 +5,11 @@
 /// DIR/ocean/ocean.NNNN.obj is a height-field mesh over the ocean's `surface` extent (vertex
 /// heights on the procedural surface, every wave including those the band limit leaves out of
 /// the simulation), DIR/ocean/ocean.NNNN.vdb the level set `surface` of the same ocean, both in
-/// the frames `fabsim run` writes its surfaces in (output.up_axis; OBJ always y-up).
+/// the frames `fabsim run` writes its surfaces in (output.up_axis; OBJ always y-up). A frame's
+/// two files appear together (io::FileBatch); Ctrl-C stops after the frame being written (130).
 #include "Commands.h"
 
+#include "fabsim/core/Error.h"
 #include "fabsim/io/AtomicFile.h"
 #include "fabsim/io/MeshIo.h"
 #include "fabsim/io/Vdb.h"
@@ -15,7 +17,9 @@
 
 #include <tbb/parallel_for.h>
 
+#include <atomic>
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <unistd.h>
 
@@ -24,6 +28,16 @@ namespace fabsim::cli {
 namespace fs = std::filesystem;
 
 namespace {
+
+std::atomic<bool> gOceanStop{false};
+
+extern "C" void onOceanSignal(int sig)
+{
+    if (gOceanStop.exchange(true)) { // the second: stop now (a staged frame's temporaries stay hidden)
+        std::signal(sig, SIG_DFL);
+        std::raise(sig);
+    }
+}
 
 /// The ocean's frame files already in `folder` (ocean.NNNN.obj / .vdb).
 std::vector<fs::path> oceanFrames(const fs::path& folder)
@@ -89,24 +103,47 @@ int oceanCommand(const OceanArgs& args)
                                           "choose another folder");
         for (const fs::path& p : earlier) fs::remove(p);
     }
+    // Temporaries of a run killed mid-frame (never a frame's files: those appear together).
+    std::error_code ec;
+    for (const fs::directory_entry& e : fs::directory_iterator(dir, ec))
+        if (e.is_regular_file() && io::isTemporaryName(e.path().filename().string())) fs::remove(e.path(), ec);
+    // Ctrl-C (or SIGTERM) stops after the frame being written; a second one at once.
+    gOceanStop = false;
+    std::signal(SIGINT, onOceanSignal);
+    std::signal(SIGTERM, onOceanSignal);
     const io::OutputFrames files = io::outputFrames(s.output.upAxis); // as `fabsim run` writes its surfaces
     const ShapePtr water = makeHalfSpace({0, 0, 0}, {0, 0, 1});
     const bool progress = !args.quiet && isatty(STDERR_FILENO);
     const auto start = std::chrono::steady_clock::now();
-    for (int frame = 0; frame <= frames; ++frame) {
+    int written = 0;
+    for (int frame = 0; frame <= frames && !gOceanStop; ++frame) {
         const double t = frame / s.params.frameRate;
         char name[32];
         std::snprintf(name, sizeof name, "ocean.%04d", frame);
-        writeSurfaceMesh(dir / (std::string(name) + ".obj"), *def.farField, def.surfaceExtent, def.surfaceVoxel, t, files.obj);
-        const ocean::DeformedShape surface(def.farField, water, t);
-        io::writeLevelSetVdb(dir / (std::string(name) + ".vdb"), surface, def.surfaceExtent, def.surfaceVoxel, "surface", files.vdb);
+        // The OBJ and the VDB of a frame appear together or not at all.
+        io::FileBatch batch;
+        try {
+            writeSurfaceMesh(batch.stage(dir / (std::string(name) + ".obj")), *def.farField, def.surfaceExtent,
+                             def.surfaceVoxel, t, files.obj);
+            const ocean::DeformedShape surface(def.farField, water, t);
+            io::writeLevelSetVdb(batch.stage(dir / (std::string(name) + ".vdb")), surface, def.surfaceExtent,
+                                 def.surfaceVoxel, "surface", files.vdb);
+        } catch (const IoError& e) {
+            throw IoError(batch.withTargetNames(e.what()));
+        }
+        batch.commit();
+        ++written;
         if (progress) std::fprintf(stderr, "\rfabsim ocean: frame %d/%d (t = %.3f s)\033[K", frame, frames, t);
     }
+    std::signal(SIGINT, SIG_DFL);
+    std::signal(SIGTERM, SIG_DFL);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (progress) std::fprintf(stderr, "\n");
-    std::printf("fabsim: ocean \"%s\": %d frame(s) in %.1f s: %s/ocean.####.obj, %s/ocean.####.vdb (level set \"surface\")\n",
-                def.name.c_str(), frames + 1, seconds, dir.string().c_str(), dir.string().c_str());
-    return 0;
+    std::printf("fabsim: ocean \"%s\": %d frame(s) in %.1f s%s: %s/ocean.####.obj, %s/ocean.####.vdb (level set "
+                "\"surface\")\n",
+                def.name.c_str(), written, seconds, gOceanStop ? ", interrupted (every frame written is whole)" : "",
+                dir.string().c_str(), dir.string().c_str());
+    return gOceanStop ? 130 : 0;
 }
 
 } // namespace fabsim::cli

@@ -146,6 +146,21 @@ awk '$1 == "v" { y = $3 < 0 ? -$3 : $3; if (y > m) m = y } END { exit !(m > 0.05
 "$fabsim" ocean "$src/examples/stokes_swell_window.json" --out "$work/ocean" --frames 1 --overwrite -q > /dev/null 2>&1 ||
   fail "fabsim ocean --overwrite"
 [ ! -e "$work/ocean/ocean/ocean.0002.obj" ] || fail "fabsim ocean --overwrite kept a frame of the longer run"
+# Ctrl-C stops `fabsim ocean` after the frame being written: exit 130, every frame a whole pair.
+mkdir -p "$work/ocean_int/ocean"
+touch "$work/ocean_int/ocean/.ocean.0007.tmp99999.obj" # a killed run's leftover: removed
+"$fabsim" ocean "$src/examples/deep_water_window.json" --out "$work/ocean_int" --frames 2000 -q > "$work/ocean.log" 2>&1 &
+pid=$!
+for _ in $(seq 1 600); do [ -e "$work/ocean_int/ocean/ocean.0002.vdb" ] && break; sleep 0.1; done
+kill -INT $pid
+wait $pid
+code=$?
+[ $code -eq 130 ] || fail "fabsim ocean SIGINT exit code $code ($(cat "$work/ocean.log"))"
+grep -q "interrupted" "$work/ocean.log" || fail "fabsim ocean: no interruption note"
+objs=$(ls "$work/ocean_int/ocean" | grep -c '^ocean\..*\.obj$')
+vdbs=$(ls "$work/ocean_int/ocean" | grep -c '^ocean\..*\.vdb$')
+[ "$objs" -ge 3 ] && [ "$objs" -lt 2001 ] && [ "$objs" -eq "$vdbs" ] || fail "fabsim ocean after SIGINT: $objs OBJ, $vdbs VDB"
+if ls -A "$work/ocean_int/ocean" | grep -q '^\.'; then fail "fabsim ocean left temporaries: $(ls -A "$work/ocean_int/ocean")"; fi
 "$fabsim" ocean "$src/examples/dam_break.json" --out "$work/noocean" -q > /dev/null 2> "$work/err"
 [ $? -eq 2 ] && grep -q 'has no "oceans"' "$work/err" || fail "fabsim ocean without oceans: $(cat "$work/err")"
 

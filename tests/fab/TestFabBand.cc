@@ -45,6 +45,28 @@ BandCheck check(const BoundaryField& shape, const GridSpec& spec, fab::FabBand::
     return c;
 }
 
+/// Both lattices of `shape` in a band of 4.87 cells (the ghosts' and seeding's width): exact
+/// within it, the sign exact beyond (and, for a true distance, a value that bounds it).
+void expectExactBands(const BoundaryField& shape, const GridSpec& spec, bool trueDistance)
+{
+    for (const auto lattice : {fab::FabBand::Lattice::CellCentres, fab::FabBand::Lattice::Nodes}) {
+        const BandCheck c = check(shape, spec, lattice, 4.87 * spec.dx);
+        std::printf("lattice %d: %zu points, %zu in the band, %zu queries (%.2f per band point)\n", int(lattice), c.points,
+                    c.inBand, c.queries, double(c.queries) / double(c.inBand));
+        EXPECT_GT(c.inBand, 1000u);
+        EXPECT_EQ(c.mismatches, 0u);
+        EXPECT_EQ(c.wrongSign, 0u);
+        EXPECT_EQ(c.tooSmall, 0u);
+        if (trueDistance) {
+            EXPECT_EQ(c.notBelow, 0u);
+        }
+        // The band, not the grid, is queried. A flat band of half-width w is queried over
+        // 2 (w + 1.5 x 0.87 dx) + 2 dx (blocks of 2^3 points), plus 8 block and 1 tile centre
+        // per 64 points of a band tile: 1.6 queries per band point at w = 4.87 dx; 1.75 allowed.
+        EXPECT_LT(double(c.queries), 1.75 * double(c.inBand));
+    }
+}
+
 } // namespace
 
 TEST(FabBand, TurnedShapeIsExactInTheBandAndBoundedBeyondOnBothLattices)
@@ -57,20 +79,7 @@ TEST(FabBand, TurnedShapeIsExactInTheBandAndBoundedBeyondOnBothLattices)
                            Vec3d(0.0));
     const MovingShape cube{makeDifference(makeBox(Vec3d(-0.3), Vec3d(0.3)), makeSphere({0.3, 0.3, 0.3}, 0.2)), turn};
     const RigidBoundary field(cube, 0.0);
-    for (const auto lattice : {fab::FabBand::Lattice::CellCentres, fab::FabBand::Lattice::Nodes}) {
-        const BandCheck c = check(field, spec, lattice, 4.87 * spec.dx);
-        std::printf("lattice %d: %zu points, %zu in the band, %zu queries (%.1f%%)\n", int(lattice), c.points, c.inBand,
-                    c.queries, 100.0 * double(c.queries) / double(c.points));
-        EXPECT_GT(c.inBand, 1000u);
-        EXPECT_EQ(c.mismatches, 0u);
-        EXPECT_EQ(c.wrongSign, 0u);
-        EXPECT_EQ(c.tooSmall, 0u);
-        EXPECT_EQ(c.notBelow, 0u);
-        // The band, not the grid, is queried. A flat band of half-width w is queried over
-        // 2 (w + 1.5 x 0.87 dx) + 2 dx (blocks of 2^3 points), plus 8 block and 1 tile centre
-        // per 64 points of a band tile: 1.6 queries per band point at w = 4.87 dx; 1.75 allowed.
-        EXPECT_LT(double(c.queries), 1.75 * double(c.inBand));
-    }
+    expectExactBands(field, spec, true);
 }
 
 TEST(FabBand, WaveDeformedShapeIsExactInTheBandWithTheRightSignBeyond)
@@ -92,16 +101,7 @@ TEST(FabBand, WaveDeformedShapeIsExactInTheBandWithTheRightSignBeyond)
     spec.resolution = {40, 40, 22};
     spec.dx = 0.125;
     spec.origin = {0.0, 0.0, -2.25};
-    for (const auto lattice : {fab::FabBand::Lattice::CellCentres, fab::FabBand::Lattice::Nodes}) {
-        const BandCheck c = check(*shape->at(0.7), spec, lattice, 4.87 * spec.dx);
-        std::printf("lattice %d: %zu points, %zu in the band, %zu queries (%.1f%%)\n", int(lattice), c.points, c.inBand,
-                    c.queries, 100.0 * double(c.queries) / double(c.points));
-        EXPECT_GT(c.inBand, 1000u);
-        EXPECT_EQ(c.mismatches, 0u);
-        EXPECT_EQ(c.wrongSign, 0u);
-        EXPECT_EQ(c.tooSmall, 0u);
-        EXPECT_LT(double(c.queries), 1.75 * double(c.inBand));
-    }
+    expectExactBands(*shape->at(0.7), spec, false);
 }
 
 TEST(FabBand, StaticFabBuildsItsBandsOnceAndMovingOneEveryStep)

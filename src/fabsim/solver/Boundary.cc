@@ -129,7 +129,7 @@ void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times,
                 }
         });
     }
-    prescribeClosedCells(boundaries, closer, grid);
+    prescribeClosedCells(boundaries, closer, grid, samples);
 }
 
 Array3<int16_t> closedCells(const BoundaryList& boundaries, const GridSpec& spec, std::span<const BoundarySamples> samples)
@@ -152,7 +152,8 @@ Array3<int16_t> closedCells(const BoundaryList& boundaries, const GridSpec& spec
     return closer;
 }
 
-void prescribeClosedCells(const BoundaryList& boundaries, const Array3<int16_t>& closer, MacGrid& grid)
+void prescribeClosedCells(const BoundaryList& boundaries, const Array3<int16_t>& closer, MacGrid& grid,
+                          std::span<const BoundarySamples> samples)
 {
     // Every face a closed cell touches is closed and carries that boundary's velocity.
     const GridSpec& spec = grid.spec();
@@ -160,6 +161,7 @@ void prescribeClosedCells(const BoundaryList& boundaries, const Array3<int16_t>&
     bool any = false;
     for (const auto& b : boundaries) any = any || b->closesCells();
     if (!any) return;
+    const double deep = kPrescribedDepth * spec.dx;
     for (int axis = 0; axis < 3; ++axis) {
         Array3<double>& open = grid.openFraction()[axis];
         Array3<double>& ub = grid.boundaryVelocity()[axis];
@@ -181,6 +183,12 @@ void prescribeClosedCells(const BoundaryList& boundaries, const Array3<int16_t>&
                     const size_t idx = open.index(i, j, k);
                     open[idx] = 0.0;
                     grid.prescribed()[axis][idx] = 1;
+                    const Array3<double>* centres = samples.empty() ? nullptr : samples[size_t(owner)].centres;
+                    if (centres && a == owner && c == owner && (*centres)(lo[0], lo[1], lo[2]) < -deep &&
+                        (*centres)(i, j, k) < -deep) {
+                        ub[idx] = 0.0; // deep inside: nothing reads it
+                        continue;
+                    }
                     faces.push_back(idx);
                     owners.push_back(owner);
                 }

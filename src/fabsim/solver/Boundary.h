@@ -39,6 +39,13 @@ void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times 
 Array3<int16_t> closedCells(const BoundaryList& boundaries, const GridSpec& spec,
                             std::span<const BoundarySamples> samples = {});
 /// Close every face of `closer`'s cells with their owner's velocity (`rasterize` calls both).
-void prescribeClosedCells(const BoundaryList& boundaries, const Array3<int16_t>& closer, MacGrid& grid);
+/// With `samples`, a face between two cells more than kPrescribedDepth inside its owner (by the
+/// sampled centre distances) gets velocity 0 instead of a query: no stage reads it (the
+/// projection reads faces next to simulated cells, the grid-to-particle transfer and the written
+/// `vel` grid at most 2 cells into a FAB).
+void prescribeClosedCells(const BoundaryList& boundaries, const Array3<int16_t>& closer, MacGrid& grid,
+                          std::span<const BoundarySamples> samples = {});
+/// Depth inside a FAB, in cells, beyond which closed faces carry no velocity.
+constexpr double kPrescribedDepth = 3.0;
 
 } // namespace fabsim::boundary

@@ -37,6 +37,7 @@ void Simulation::restore(const SimulationState& state, Particles particles)
     mVolumePerParticle = state.volumePerParticle;
     mVolumeErrorIntegral = state.volumeErrorIntegral;
     mBoundaryRasterised = false;
+    mSurfaceCurrent = false;
     for (Bands& b : mBands) b = Bands();
 }
 
@@ -63,6 +64,7 @@ fab::FabBands Simulation::refreshBands(BandSlot slot, double t, const std::vecto
 
 size_t Simulation::addLiquid(const Shape& shape, const Vec3d& velocity)
 {
+    mSurfaceCurrent = false;
     return seeding::seedShape(mParticles, mParams.grid, shape, velocity, solidsAt(mTime), mParams.seeding, mTime);
 }
 
@@ -118,7 +120,13 @@ StepReport Simulation::advance(double dt)
     extrapolation::extrapolateVelocity(mGrid, 2, times);
     mGrid.transferredVelocity() = mGrid.velocity(); // u* before forces, for the FLIP increment
     forces::applyGravity(mGrid, mParams.gravity, dt, times);
-    buildSurface(times);
+    if (mSurfaceCurrent) { // updateSurface built it from these particles at this time
+        ScopedStageTimer timer(times, Stage::Surface);
+        mGrid.liquidPhi() = mParticlePhi;
+    } else {
+        buildSurface(times);
+    }
+    mSurfaceCurrent = false;
     const double divergence = volumeControlDivergence(dt); // measured on the simulated liquid only
     {
         ScopedStageTimer timer(times, Stage::FabSurface);
@@ -320,6 +328,7 @@ void Simulation::updateSurface()
     }, 8192);
     mSimulatedVolume = surface::liquidVolume(mGrid);
     fab::uniteWithFabs(bands, mGrid);
+    mSurfaceCurrent = true;
 }
 
 } // namespace fabsim

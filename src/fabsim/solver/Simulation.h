@@ -101,14 +101,23 @@ public:
                std::optional<Aabb> killBox = std::nullopt);
 
     const SimulationParams& params() const { return mParams; }
-    Particles& particles() { return mParticles; }
+    /// Writable particles (the next step then builds the surface afresh, see updateSurface).
+    Particles& particles()
+    {
+        mSurfaceCurrent = false;
+        return mParticles;
+    }
     const Particles& particles() const { return mParticles; }
     const MacGrid& grid() const { return mGrid; }
     MacGrid& grid() { return mGrid; }
     const std::vector<KinematicSolid>& solids() const { return mSolids; }
     const std::vector<fab::Fab>& fabs() const { return mFabs; }
     double time() const { return mTime; }
-    void setTime(double t) { mTime = t; }
+    void setTime(double t)
+    {
+        mTime = t;
+        mSurfaceCurrent = false;
+    }
 
     SimulationState state() const { return {mTime, mStep, mVolumePerParticle, mVolumeErrorIntegral}; }
     /// Continue from a stored state and its particles (in their stored order). The boundary is
@@ -133,7 +142,9 @@ public:
     /// Rebuild the liquid signed distance from the particles, united with the FAB material (for
     /// outputs between steps), and measure the simulated volume (particles only). Before the
     /// first step it also transfers the particle velocities to the grid (and extrapolates them),
-    /// so that frame 0's grid velocity outputs are those of the initial liquid, not zero.
+    /// so that frame 0's grid velocity outputs are those of the initial liquid, not zero. The
+    /// next step starts from this surface instead of building it again, unless the particles
+    /// were changed in between (`particles()`, `addLiquid`, `restore`, `setTime`).
     void updateSurface();
     /// |curl u| (1/s) of the grid velocity at each particle (central differences over one cell
     /// of the trilinear face-velocity interpolant), into `out` (resized). Threading: parallel.
@@ -195,6 +206,7 @@ private:
     double mVolumeErrorIntegral = 0.0;
     uint64_t mStep = 0;
     bool mBoundaryRasterised = false;
+    bool mSurfaceCurrent = false; ///< mParticlePhi is the surface of the particles as they are now
     StageTimes mTimes;
 };
 
