@@ -8,6 +8,8 @@
 #include "fabsim/solver/Extrapolation.h"
 #include "fabsim/solver/Forces.h"
 
+#include <bit>
+
 namespace fabsim {
 
 Simulation::Simulation(SimulationParams params, std::vector<KinematicSolid> solids, std::vector<fab::Fab> fabs,
@@ -37,7 +39,7 @@ void Simulation::restore(const SimulationState& state, Particles particles)
     mVolumePerParticle = state.volumePerParticle;
     mVolumeErrorIntegral = state.volumeErrorIntegral;
     mBoundaryRasterised = false;
-    mSurfaceCurrent = false;
+    mSurfaceSource = {};
     for (Bands& b : mBands) b = Bands();
 }
 
@@ -64,7 +66,6 @@ fab::FabBands Simulation::refreshBands(BandSlot slot, double t, const std::vecto
 
 size_t Simulation::addLiquid(const Shape& shape, const Vec3d& velocity)
 {
-    mSurfaceCurrent = false;
     return seeding::seedShape(mParticles, mParams.grid, shape, velocity, solidsAt(mTime), mParams.seeding, mTime);
 }
 
@@ -120,13 +121,15 @@ StepReport Simulation::advance(double dt)
     extrapolation::extrapolateVelocity(mGrid, 2, times);
     mGrid.transferredVelocity() = mGrid.velocity(); // u* before forces, for the FLIP increment
     forces::applyGravity(mGrid, mParams.gravity, dt, times);
-    if (mSurfaceCurrent) { // updateSurface built it from these particles at this time
+    bool reuse = false;
+    {
+        // updateSurface built it from these particles at this time (the sort kept their order)
         ScopedStageTimer timer(times, Stage::Surface);
-        mGrid.liquidPhi() = mParticlePhi;
-    } else {
-        buildSurface(times);
+        reuse = mSurfaceSource.valid && mSurfaceSource.time == mTime && mSurfaceSource.positions == positionFingerprint();
+        if (reuse) mGrid.liquidPhi() = mParticlePhi;
+        mSurfaceSource.valid = false;
     }
-    mSurfaceCurrent = false;
+    if (!reuse) buildSurface(times);
     const double divergence = volumeControlDivergence(dt); // measured on the simulated liquid only
     {
         ScopedStageTimer timer(times, Stage::FabSurface);
@@ -194,6 +197,21 @@ double Simulation::volumeControlDivergence(double dt)
     mVolumeErrorIntegral += error * dt;
     const double kp = 2.3 / (mParams.volumeControlSteps * dt), ki = (kp / 8.7) * (kp / 8.7);
     return -(kp * error + ki * mVolumeErrorIntegral);
+}
+
+uint64_t Simulation::positionFingerprint() const
+{
+    const std::vector<Vec3d>& xs = mParticles.position();
+    const auto mix = [](uint64_t z) { // splitmix64's finaliser
+        z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+        z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+        return z ^ (z >> 31);
+    };
+    return parallelSum<uint64_t>(0, xs.size(), [&](size_t p) {
+        const uint64_t x = std::bit_cast<uint64_t>(xs[p][0]), y = std::bit_cast<uint64_t>(xs[p][1]),
+                       z = std::bit_cast<uint64_t>(xs[p][2]);
+        return mix(mix(mix(x ^ (p * 0x9e3779b97f4a7c15ull)) ^ y) ^ z);
+    }) + xs.size();
 }
 
 double Simulation::maxParticleSpeed() const
@@ -328,7 +346,7 @@ void Simulation::updateSurface()
     }, 8192);
     mSimulatedVolume = surface::liquidVolume(mGrid);
     fab::uniteWithFabs(bands, mGrid);
-    mSurfaceCurrent = true;
+    mSurfaceSource = {true, mTime, positionFingerprint()};
 }
 
 } // namespace fabsim

@@ -101,23 +101,14 @@ public:
                std::optional<Aabb> killBox = std::nullopt);
 
     const SimulationParams& params() const { return mParams; }
-    /// Writable particles (the next step then builds the surface afresh, see updateSurface).
-    Particles& particles()
-    {
-        mSurfaceCurrent = false;
-        return mParticles;
-    }
+    Particles& particles() { return mParticles; }
     const Particles& particles() const { return mParticles; }
     const MacGrid& grid() const { return mGrid; }
     MacGrid& grid() { return mGrid; }
     const std::vector<KinematicSolid>& solids() const { return mSolids; }
     const std::vector<fab::Fab>& fabs() const { return mFabs; }
     double time() const { return mTime; }
-    void setTime(double t)
-    {
-        mTime = t;
-        mSurfaceCurrent = false;
-    }
+    void setTime(double t) { mTime = t; }
 
     SimulationState state() const { return {mTime, mStep, mVolumePerParticle, mVolumeErrorIntegral}; }
     /// Continue from a stored state and its particles (in their stored order). The boundary is
@@ -143,8 +134,9 @@ public:
     /// outputs between steps), and measure the simulated volume (particles only). Before the
     /// first step it also transfers the particle velocities to the grid (and extrapolates them),
     /// so that frame 0's grid velocity outputs are those of the initial liquid, not zero. The
-    /// next step starts from this surface instead of building it again, unless the particles
-    /// were changed in between (`particles()`, `addLiquid`, `restore`, `setTime`).
+    /// next step starts from this surface instead of building it again when the time and the
+    /// particle positions are still the same (a fingerprint of every position, in order: any
+    /// change in between, through `particles()` or a Python view, rebuilds it).
     void updateSurface();
     /// |curl u| (1/s) of the grid velocity at each particle (central differences over one cell
     /// of the trilinear face-velocity interpolant), into `out` (resized). Threading: parallel.
@@ -171,6 +163,8 @@ public:
 
 private:
     double cflTimeStep() const;
+    /// Order-dependent fingerprint of every particle position (bit patterns, mixed, summed).
+    uint64_t positionFingerprint() const;
     double volumeControlDivergence(double dt);
     /// Liquid phi from the particles (and, with FABs, FAB material just inside the seam).
     void buildSurface(StageTimes* times);
@@ -206,7 +200,12 @@ private:
     double mVolumeErrorIntegral = 0.0;
     uint64_t mStep = 0;
     bool mBoundaryRasterised = false;
-    bool mSurfaceCurrent = false; ///< mParticlePhi is the surface of the particles as they are now
+    /// What mParticlePhi was built from: the time and a fingerprint of the sorted positions.
+    struct SurfaceSource {
+        bool valid = false;
+        double time = 0.0;
+        uint64_t positions = 0;
+    } mSurfaceSource;
     StageTimes mTimes;
 };
 
