@@ -1,10 +1,9 @@
 /// @brief FAB boundary fields, the liquid union, the material set update and damping [SS17 Sec. 4].
 #include "fabsim/fab/Fab.h"
 
+#include "fabsim/core/Error.h"
 #include "fabsim/core/Parallel.h"
 #include "fabsim/core/Strata.h"
-
-#include "fabsim/core/Error.h"
 
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>

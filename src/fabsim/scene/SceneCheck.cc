@@ -172,8 +172,10 @@ SceneCheck checkScene(const Scene& scene)
     const double liquidCells = std::min(double(m.cells), seededCells + fabBandCells);
     m.gridBytes = kBytesPerCell * double(m.cells) + kBytesPerLiquidCell * liquidCells;
     m.particleBytes = kBytesPerParticle * double(m.particles);
-    for (const fab::Fab& f : scene.fabs)
+    for (const fab::Fab& f : scene.fabs) {
         if (isSequence(f)) m.fabBytes += kCachedSequenceFrames * 8.0 * double(m.cells) * sizeof(float);
+        m.fabBytes += 3 * 8.0 * double(m.cells); // its bands: cell centres at t and t + dt, nodes (fab/FabBand.h)
+    }
     // The written surface: a narrow band (6 voxels) at dx / refinement over six times the
     // domain's horizontal area (a splash: the 48^3 dam break's surface VDB grows 7x from frame
     // 0 to its largest), 40 bytes per band voxel (index, distances, velocity) and as much again

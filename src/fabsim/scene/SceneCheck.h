@@ -23,7 +23,7 @@ struct MemoryEstimate {
     size_t particles = 0;      ///< initial liquid, plus one seeding band per FAB that can source
     double gridBytes = 0;      ///< grid fields and per-cell solver scratch
     double particleBytes = 0;  ///< particle attributes and sort scratch, with growth slack
-    double fabBytes = 0;       ///< cached frames of level-set sequence FABs
+    double fabBytes = 0;       ///< cached frames of level-set sequence FABs, and every FAB's bands (24 bytes per cell)
     double outputBytes = 0;    ///< surface band, mesh and particle buffers while writing a frame
     double baseBytes = 0;      ///< the program itself (OpenVDB, TBB)
     double total() const { return gridBytes + particleBytes + fabBytes + outputBytes + baseBytes; }

@@ -64,6 +64,12 @@ fab::FabBands Simulation::refreshBands(BandSlot slot, double t, const std::vecto
     return bands;
 }
 
+fab::FabBands Simulation::ghostBands(StageTimes* times)
+{
+    const std::vector<double> width(mFabs.size(), ghostDepth() + 0.87 * mParams.grid.dx);
+    return refreshBands(BandSlot::Start, mTime, width, times);
+}
+
 size_t Simulation::addLiquid(const Shape& shape, const Vec3d& velocity)
 {
     return seeding::seedShape(mParticles, mParams.grid, shape, velocity, solidsAt(mTime), mParams.seeding, mTime);
@@ -311,8 +317,7 @@ void Simulation::buildSurface(StageTimes* times)
     // ghosts only where the kernel of a simulated particle reaches (not under the whole FAB).
     mSurfaceParticles.clear();
     mSurfaceParticles.append(mParticles);
-    const std::vector<double> width(mFabs.size(), ghostDepth() + 0.87 * mParams.grid.dx);
-    const fab::FabBands bands = refreshBands(BandSlot::Start, mTime, width, times);
+    const fab::FabBands bands = ghostBands(times);
     {
         ScopedStageTimer timer(times, Stage::FabSurface);
         markCellsNear(mCellStart, mParams.grid.resolution, int(std::ceil(mParams.surface.kernelRadius)) + 1,
@@ -336,8 +341,7 @@ void Simulation::updateSurface()
     buildSurface(nullptr);
     mParticlePhi = mGrid.liquidPhi();
     // The simulated volume excludes cells whose centre is inside a FAB (the ghosts fill them).
-    const std::vector<double> width(mFabs.size(), ghostDepth() + 0.87 * mParams.grid.dx);
-    const fab::FabBands bands = refreshBands(BandSlot::Start, mTime, width, nullptr);
+    const fab::FabBands bands = ghostBands(nullptr);
     const double half = 0.5 * mParams.grid.dx;
     Array3<double>& phi = mGrid.liquidPhi();
     parallelFor(0, phi.count(), [&](size_t c) {

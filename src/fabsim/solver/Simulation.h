@@ -173,8 +173,10 @@ private:
     /// built otherwise. Returns the bands in FAB order.
     enum class BandSlot { Start, End, EndNodes };
     fab::FabBands refreshBands(BandSlot slot, double t, const std::vector<double>& width, StageTimes* times);
-    /// How deep the surface ghosts reach into a FAB, and the band that covers it.
+    /// How deep the surface ghosts reach into a FAB, and the FABs' bands at the current time
+    /// that cover it.
     double ghostDepth() const { return (mParams.surface.kernelRadius + 1.0) * mParams.grid.dx; }
+    fab::FabBands ghostBands(StageTimes* times);
 
     SimulationParams mParams;
     std::vector<KinematicSolid> mSolids;
