@@ -257,12 +257,8 @@ std::string encodeCheckpoint(const Simulation& sim, int frame, int outputFrame, 
     s.substeps = totals.substeps;
     s.initialVolume = totals.initialVolume;
     s.finalVolume = totals.finalVolume;
-    const size_t n = p.size();
     std::string out;
-    out.reserve(sizeof h + sizeof s + totals.times.seconds.size() * sizeof(double) + sceneText.size() + totals.stats.size() +
-                totals.probes.size() + n * (2 * sizeof(Vec3d) + (p.hasAffine() ? sizeof(Mat3d) : 0) + sizeof(int64_t) +
-                                            sizeof(double) + sizeof(int32_t)) +
-                sizeof(uint64_t));
+    out.reserve(size_t(expectedSize(h)));
     {
         Writer w(out);
         w.bytes(&h, sizeof h);
