@@ -67,7 +67,10 @@ void setThreads(benchmark::State& st, std::unique_ptr<tbb::global_control>& c)
 }
 
 /// Bytes a particle's position, velocity and (APIC) C take: what the transfers must stream.
-double particleBytes(const Particles& p) { return double(p.size()) * (p.hasAffine() ? 120.0 : 48.0); }
+double particleBytes(const Particles& p)
+{
+    return double(p.size()) * double(2 * sizeof(Vec3f) + (p.hasAffine() ? sizeof(Mat3f) : 0));
+}
 /// Bytes of the three face arrays of one double field.
 double faceFieldBytes(const GridSpec& spec)
 {
@@ -185,7 +188,7 @@ void BM_GridToParticles(benchmark::State& st)
         benchmark::Counter(double(s.sim.particles().size()), benchmark::Counter::kIsIterationInvariantRate);
     // Positions read, velocities (and C) written; u and the FLIP u* read once per face.
     const Particles& p = s.sim.particles();
-    const double bytes = particleBytes(p) + double(p.size()) * (p.hasAffine() ? 96.0 : 24.0) +
+    const double bytes = particleBytes(p) + double(p.size()) * double(sizeof(Vec3f) + (p.hasAffine() ? sizeof(Mat3f) : 0)) +
                          2.0 * faceFieldBytes(s.sim.params().grid);
     st.SetBytesProcessed(int64_t(double(st.iterations()) * bytes));
 }

@@ -99,9 +99,9 @@ void probeFirstStep(const Options& o)
     const Particles& particles = tank.sim.particles();
     double vf = 0, ff = 0, vfTop = 0, ffTop = 0;
     for (size_t i = 0; i < particles.size(); ++i) {
-        const Vec3d& x = particles.position()[i];
+        const Vec3d& x = particles.position(i);
         const double f = -a * omega2 * dt * std::cos(k * x[0]) * std::sinh(k * x[2]) / std::sinh(k * d);
-        const double v = particles.velocity()[i][2];
+        const double v = particles.velocity(i)[2];
         vf += v * f, ff += f * f;
         if (x[2] > d - dx) vfTop += v * f, ffTop += f * f;
     }
@@ -117,7 +117,7 @@ void probeInitial(const Options& o)
     for (int i = 0; i < tank.n; ++i) {
         const double x = (i + 0.5) * dx;
         double top = -1;
-        for (const Vec3d& q : tank.sim.particles().position())
+        for (const Vec3d& q : tank.sim.particles().positions())
             if (std::abs(q[0] - x) < 0.5 * dx && q[1] < dx) top = std::max(top, q[2]);
         const double h = surface::surfaceHeightAbove(tank.sim.grid(), {x, 0.5 * dx, d}) + d;
         std::printf("  column %2d: surface %+.4f cells from d + a cos(kx), top particle %+.4f cells below it\n", i,

@@ -100,17 +100,52 @@ py::dict step(SimulationHandle& h, double dt)
     return d;
 }
 
-py::array particleVectors(SimulationHandle& h, std::vector<Vec3d>& (Particles::*field)())
+/// Positions are stored as float offsets from the domain's origin, so Python gets absolute
+/// float64 copies (read-only: writing to a copy would change nothing) and `set_positions`.
+py::array positions(SimulationHandle& h)
 {
-    std::vector<Vec3d>& v = (h.sim.particles().*field)();
-    return recordView(reinterpret_cast<const double*>(v.data()), v.size(), {3}, owner(h), true);
+    const Particles& p = h.sim.particles();
+    py::array_t<double> out({py::ssize_t(p.size()), py::ssize_t(3)});
+    double* x = out.mutable_data();
+    for (size_t i = 0; i < p.size(); ++i) {
+        const Vec3d xi = p.position(i);
+        for (int a = 0; a < 3; ++a) x[3 * i + a] = xi[a];
+    }
+    out.attr("setflags")(py::arg("write") = false);
+    return out;
+}
+
+std::string shapeText(const py::array& a)
+{
+    std::string text = "(";
+    for (py::ssize_t d = 0; d < a.ndim(); ++d) text += (d ? ", " : "") + std::to_string(a.shape(d));
+    return text + (a.ndim() == 1 ? ",)" : ")");
+}
+
+void setPositions(SimulationHandle& h, const py::array_t<double, py::array::c_style | py::array::forcecast>& x)
+{
+    Particles& p = h.sim.particles();
+    if (x.ndim() != 2 || x.shape(1) != 3 || size_t(x.shape(0)) != p.size())
+        throw InputError("positions", "has shape " + shapeText(x) + "; give an (N, 3) array with N = len(sim) = " +
+                                          std::to_string(p.size()));
+    const double* xs = x.data();
+    for (size_t i = 0; i < 3 * p.size(); ++i)
+        if (!std::isfinite(xs[i]))
+            throw InputError("positions", "row " + std::to_string(i / 3) + " is not finite; give finite positions (m)");
+    for (size_t i = 0; i < p.size(); ++i) p.setPosition(i, Vec3d(xs[3 * i], xs[3 * i + 1], xs[3 * i + 2]));
+}
+
+py::array velocities(SimulationHandle& h)
+{
+    std::vector<Vec3f>& v = h.sim.particles().storedVelocities();
+    return recordView(reinterpret_cast<const float*>(v.data()), v.size(), {3}, owner(h), true);
 }
 
 py::object affine(SimulationHandle& h)
 {
     Particles& p = h.sim.particles();
     if (!p.hasAffine()) return py::none();
-    return recordView(reinterpret_cast<const double*>(p.affine().data()), p.size(), {3, 3}, owner(h), true);
+    return recordView(reinterpret_cast<const float*>(p.storedAffine().data()), p.size(), {3, 3}, owner(h), true);
 }
 
 void writeFrame(SimulationHandle& h, const fs::path& outputDir, std::optional<int> frame)
@@ -161,12 +196,17 @@ void bindSimulation(py::module_& m)
              "Write the output files of now (those the scene's `output` asks for: particles, surface, FABs,\n"
              "preview) into out_dir as a run does, numbered `frame` (default: the current frame plus\n"
              "output.frame_offset). Replaces that frame's files; raises IoError.")
-        .def("positions", [](SimulationHandle& h) { return particleVectors(h, &Particles::position); },
-             (std::string("Particle positions (m), (N, 3) float64, writable.") + kParticleNote).c_str())
-        .def("velocities", [](SimulationHandle& h) { return particleVectors(h, &Particles::velocity); },
-             (std::string("Particle velocities (m/s), (N, 3) float64, writable.") + kParticleNote).c_str())
+        .def("positions", &positions,
+             "Particle positions (m), (N, 3) float64: a read-only copy (fabsim stores them in float32\n"
+             "relative to the domain's origin); change them with set_positions.")
+        .def("set_positions", &setPositions, py::arg("positions"),
+             "Replace the particle positions (m) by an (N, 3) array, N = len(sim); stored in float32\n"
+             "relative to the domain's origin (rounded to about 1e-7 of the domain's size). Raises\n"
+             "InputError for another shape or a value that is not finite.")
+        .def("velocities", &velocities,
+             (std::string("Particle velocities (m/s), (N, 3) float32 (fabsim's storage), writable.") + kParticleNote).c_str())
         .def("affine", &affine,
-             (std::string("APIC affine velocity matrices C (1/s), (N, 3, 3) float64 row-major, writable;\n"
+             (std::string("APIC affine velocity matrices C (1/s), (N, 3, 3) float32 row-major, writable;\n"
                           "None unless the transfer is APIC.") + kParticleNote).c_str())
         .def("ids", [](SimulationHandle& h) {
                  const auto& v = h.sim.particles().id();

@@ -49,7 +49,7 @@ def main():
     print(f"\n{summary['status']}: {summary['frames_written']} frames, {summary['particles']} particles, "
           f"{summary['wall_seconds']:.1f} s -> {summary['output_dir']}")
 
-    # 2. The same scene stepped in memory, the particles read without copying.
+    # 2. The same scene stepped in memory, the particles read without copying (positions are copied).
     sim = fabsim.Simulation(scene)
     for _ in range(12):
         stats = sim.advance_frame()

@@ -175,16 +175,32 @@ def test_tank_at_rest_pressure_grid_is_hydrostatic():
 
 def test_particle_views_share_the_simulation_s_memory():
     sim = fabsim.Simulation(coarse_example("dam_break.json", 1 / 16, 1))
-    a, b = sim.positions(), sim.positions()
-    assert a.shape == (len(sim), 3) and a.dtype == np.float64
-    assert np.shares_memory(a, b) and not a.flags.owndata and a.base is sim
-    a[0, 2] += 0.01
-    assert b[0, 2] == a[0, 2]  # written through, seen by the second view
-    v = sim.velocities()
+    v, w = sim.velocities(), sim.velocities()
+    assert v.shape == (len(sim), 3) and v.dtype == np.float32
+    assert np.shares_memory(v, w) and not v.flags.owndata and v.base is sim
+    v[0, 2] = 0.5
+    assert w[0, 2] == 0.5  # written through, seen by the second view
     v[:] = 0.0
     assert not sim.velocities().any()
     c = sim.affine()
-    assert c.shape == (len(sim), 3, 3)  # APIC is the default transfer
+    assert c.shape == (len(sim), 3, 3) and c.dtype == np.float32  # APIC is the default transfer
+    assert np.shares_memory(c, sim.affine())
+    # Positions are stored relative to the domain's origin: absolute float64 copies, read-only,
+    # and written back with set_positions (to float32 rounding).
+    x = sim.positions()
+    assert x.shape == (len(sim), 3) and x.dtype == np.float64 and not x.flags.writeable
+    assert not np.shares_memory(x, sim.positions())
+    moved = x.copy()
+    moved[0, 2] += 0.01
+    sim.set_positions(moved)
+    assert abs(sim.positions()[0, 2] - moved[0, 2]) <= 1e-6
+    assert np.array_equal(sim.positions()[1:], x[1:])
+    with pytest.raises(fabsim.InputError) as e:
+        sim.set_positions(moved[1:])
+    assert e.value.json_path == "positions"
+    moved[3, 1] = np.nan
+    with pytest.raises(fabsim.InputError):
+        sim.set_positions(moved)
     ids = sim.ids()
     assert ids.dtype == np.int64 and not ids.flags.writeable
     with pytest.raises(ValueError):
@@ -210,7 +226,7 @@ def test_grid_views_share_memory_in_x_fastest_order():
 
 
 def test_a_view_keeps_its_simulation_alive():
-    view = fabsim.Simulation(coarse_example("dam_break.json", 1 / 16, 1)).positions()
+    view = fabsim.Simulation(coarse_example("dam_break.json", 1 / 16, 1)).velocities()
     gc.collect()
     assert isinstance(view.base, fabsim.Simulation)
     assert np.isfinite(view).all() and view.shape[0] > 0

@@ -306,9 +306,9 @@ done
 if find "$work/killed" -name '.*tmp*' | grep -q .; then fail "temporaries left after a resume"; fi
 [ "$(ls "$work/killed/checkpoint" | wc -l)" -eq 2 ] || fail "not two checkpoints kept: $(ls "$work/killed/checkpoint")"
 
-# A checkpoint the disk refuses (1.1 MB at 16^3, over an 800 KiB file-size limit; the frame's
+# A checkpoint the disk refuses (0.64 MB at 16^3, over a 500 KiB file-size limit; the frame's
 # files are smaller) ends the run with exit 3 after that frame (3), which stats.jsonl lists.
-(ulimit -f 800; exec "$fabsim" run "$work/ckpt.json" --out "$work/ckfull" --threads 1 -q > /dev/null 2> "$work/err")
+(ulimit -f 500; exec "$fabsim" run "$work/ckpt.json" --out "$work/ckfull" --threads 1 -q > /dev/null 2> "$work/err")
 code=$?
 [ $code -eq 3 ] || fail "a failed checkpoint write exit code $code: $(cat "$work/err")"
 grep -q "I/O error: writing .*/checkpoint/checkpoint.0003.fabck failed" "$work/err" || fail "failed checkpoint message: $(cat "$work/err")"

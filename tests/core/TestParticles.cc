@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 using namespace fabsim;
 
 TEST(Particles, SortByCellGroupsParticlesStablyAndKeepsAttributes)
@@ -24,11 +26,11 @@ TEST(Particles, SortByCellGroupsParticlesStablyAndKeepsAttributes)
     for (size_t c = 0; c < spec.cellCount(); ++c)
         for (uint32_t n = start[c]; n < start[c + 1]; ++n) {
             if (n > start[c]) {
-                EXPECT_LT(p.affine()[n - 1].m[0][0], p.affine()[n].m[0][0]); // stable
+                EXPECT_LT(p.affine(n - 1).m[0][0], p.affine(n).m[0][0]); // stable
             }
-            const Vec3i cell = spec.cellOf(p.position()[n]);
+            const Vec3i cell = spec.cellOf(p.position(n));
             EXPECT_EQ(size_t(cell[0] + 4 * (cell[1] + 3 * cell[2])), c);
-            EXPECT_EQ(p.velocity()[n], p.position()[n] * 2.0);
+            EXPECT_EQ(p.velocity(n), p.position(n) * 2.0);
         }
 }
 
@@ -43,7 +45,7 @@ TEST(Particles, IdsBirthTimesAndFabsTravelWithTheirParticlesAndIdsAreNeverReused
     // The key of every attribute is the velocity's x, which was the append index n = the id.
     const auto expectConsistent = [&](const char* when) {
         for (size_t i = 0; i < p.size(); ++i) {
-            const int n = int(p.velocity()[i][0]);
+            const int n = int(p.velocity(i)[0]);
             ASSERT_EQ(p.id()[i], n) << when;
             EXPECT_EQ(p.birthTime()[i], 0.01 * n) << when;
             EXPECT_EQ(p.sourceFab()[i], n % 3 - 1) << when;
@@ -67,4 +69,44 @@ TEST(Particles, IdsBirthTimesAndFabsTravelWithTheirParticlesAndIdsAreNeverReused
     EXPECT_TRUE(p.id().empty() && p.birthTime().empty() && p.sourceFab().empty());
     p.append(Vec3d(0.1), Vec3d(0.0));
     EXPECT_EQ(p.id().back(), 301);
+}
+
+TEST(Particles, SinglePrecisionOffsetsKeepPositionsToFloatRoundingOfTheDomainWhereverItSits)
+{
+    // A 256-cell domain of dx = 0.1 m placed 5 km from the world origin: stored relative to its
+    // corner, a position keeps 2^-24 of the 25.6 m extent (1.5e-6 m, 1.5e-5 cells); stored as
+    // absolute floats it would keep only 2^-24 of 5 km (3e-4 m, 3e-3 cells).
+    const Vec3d origin(5000.0, -3000.0, 120.0);
+    const double extent = 25.6, bound = extent * std::ldexp(1.0, -24);
+    Particles p(origin);
+    p.setHasAffine(true);
+    Mat3d c;
+    c.m[0][1] = 1.0 / 3.0;
+    std::vector<Vec3d> xs;
+    for (int n = 0; n < 200; ++n) {
+        xs.push_back(origin + Vec3d(uniform01(5, n, 0), uniform01(5, n, 1), uniform01(5, n, 2)) * extent);
+        p.append(xs.back(), Vec3d(1.0 / 7.0, -2.0, 3.0), c);
+    }
+    double worst = 0.0;
+    for (size_t n = 0; n < p.size(); ++n) worst = std::max(worst, length(p.position(n) - xs[n]));
+    EXPECT_GT(worst, 0.0); // rounded: the storage is float
+    EXPECT_LE(worst, bound);
+    EXPECT_LE(std::abs(p.velocity(0)[0] - 1.0 / 7.0), std::ldexp(1.0 / 7.0, -24));
+    EXPECT_LE(std::abs(p.affine(0).m[0][1] - 1.0 / 3.0), std::ldexp(1.0 / 3.0, -24));
+
+    // setPosition rounds the same way; a copy under another origin converts. (Bounds, not bit
+    // equality, for a read right after a write: GCC 12.2 at -O3 forwards the unrounded x and y
+    // of a vectorised store to such a read, a wrong-code of its SLP pass seen here.)
+    p.setPosition(3, origin + Vec3d(12.8));
+    EXPECT_LE(length(p.position(3) - (origin + Vec3d(12.8))), bound);
+    Particles moved(origin + Vec3d(1.0, 2.0, 3.0));
+    moved.append(p);
+    worst = 0.0;
+    for (size_t n = 0; n < p.size(); ++n) worst = std::max(worst, length(moved.position(n) - p.position(n)));
+    EXPECT_LE(worst, 2.0 * bound);
+    p.setOrigin(origin + Vec3d(1.0, 2.0, 3.0));
+    for (size_t n = 0; n < p.size(); ++n) EXPECT_EQ(p.position(n), moved.position(n));
+
+    // 4 + 4 + 4 bytes per vector, 36 per matrix: half of double storage.
+    EXPECT_EQ(sizeof(p.storedPositions()[0]) + sizeof(p.storedVelocities()[0]) + sizeof(p.storedAffine()[0]), 60u);
 }

@@ -35,7 +35,7 @@ EmissionResult runCube(double s, double m, double L, double T, transfer::Scheme 
     EmissionResult r;
     r.particles = sim.particles().size();
     r.volume = double(r.particles) * std::pow(params.grid.dx, 3) / params.seeding.particlesPerCell;
-    for (const Vec3d& v : sim.particles().velocity()) r.meanVx += v[0];
+    for (size_t p = 0; p < r.particles; ++p) r.meanVx += sim.particles().velocity(p)[0];
     if (r.particles) r.meanVx /= double(r.particles);
     return r;
 }
@@ -104,9 +104,9 @@ TEST(Fab, SinkAbsorbsAStreamAtItsFluxWithoutReflection)
     double vx = 0;
     size_t n = 0;
     for (size_t p = 0; p < sim.particles().size(); ++p) {
-        const Vec3d& x = sim.particles().position()[p];
+        const Vec3d& x = sim.particles().position(p);
         if (x[0] < 0.8 || x[0] > 1.3 || std::abs(x[1] - 0.25) > 0.08 || std::abs(x[2] - 0.25) > 0.08) continue;
-        vx += sim.particles().velocity()[p][0];
+        vx += sim.particles().velocity(p)[0];
         ++n;
     }
     ASSERT_GT(n, 100u);
@@ -159,9 +159,9 @@ TEST(Fab, ShearedMaterialEmitsItsMeanFluxWithItsOwnVelocities)
     const double volume = double(sim.particles().size()) * particleVolume, expected = L * L * T;
     double meanU = 0, worst = 0;
     for (size_t p = 0; p < sim.particles().size(); ++p) {
-        const Vec3d& v = sim.particles().velocity()[p];
+        const Vec3d& v = sim.particles().velocity(p);
         meanU += v[0];
-        const double y = sim.particles().position()[p][1];
+        const double y = sim.particles().position(p)[1];
         if (std::abs(y - yc) < 0.5 * L - 2.0 / 32) // away from the stream's sides
             worst = std::max(worst, std::abs(v[0] - material->velocity({0, y, 0}, 0)[0]));
     }
@@ -213,10 +213,10 @@ TEST(Fab, DampingRelaxesTowardTheMaterialAtItsStrength)
     testscenes::runFor(sim, T);
     double worst = 0, mean = 0;
     for (size_t p = 0; p < sim.particles().size(); ++p) {
-        const double phi = sim.particles().position()[p][2] - 0.2;
+        const double phi = sim.particles().position(p)[2] - 0.2;
         const double expected = m[0] * (1.0 - std::exp(-k * (1.0 - phi / width) * T));
-        worst = std::max(worst, std::abs(sim.particles().velocity()[p][0] - expected));
-        mean += sim.particles().velocity()[p][0];
+        worst = std::max(worst, std::abs(sim.particles().velocity(p)[0] - expected));
+        mean += sim.particles().velocity(p)[0];
     }
     mean /= double(sim.particles().size());
     std::printf("damping: mean u %.5f m/s after %.1f s, closed form %.5f; worst particle off by %.2e m/s\n", mean, T,
@@ -245,14 +245,14 @@ TEST(Fab, DampingBlendsApicAffineMatrixTowardTheMaterialGradient)
     const Mat3d g = crossMatrix(omega);
     double worst = 0;
     for (size_t p = 0; p < particles.size(); ++p) {
-        const double phi = particles.position()[p][2] - 0.2, s = std::max(0.0, 1.0 - phi / width);
+        const double phi = particles.position(p)[2] - 0.2, s = std::max(0.0, 1.0 - phi / width);
         const double blend = phi < width ? 1.0 - std::exp(-k * s * s * (3 - 2 * s) * dt) : 0.0;
         for (int r = 0; r < 3; ++r)
             for (int col = 0; col < 3; ++col)
-                worst = std::max(worst, std::abs(particles.affine()[p].m[r][col] - (c0.m[r][col] + (g.m[r][col] - c0.m[r][col]) * blend)));
+                worst = std::max(worst, std::abs(particles.affine(p).m[r][col] - (c0.m[r][col] + (g.m[r][col] - c0.m[r][col]) * blend)));
     }
-    EXPECT_LT(worst, 1e-9);
-    EXPECT_EQ(particles.affine()[3].m[0][1], c0.m[0][1]); // beyond the zone: untouched
+    EXPECT_LT(worst, std::ldexp(1.0, -22)); // C is stored in float: 4 ulps of |C| <= 1 /s
+    EXPECT_EQ(particles.affine(3).m[0][1], double(float(c0.m[0][1]))); // beyond the zone: untouched
 }
 
 TEST(Fab, NothingSurvivesOutsideTheKillBox)
@@ -271,7 +271,7 @@ TEST(Fab, NothingSurvivesOutsideTheKillBox)
         killed += r.deleted - fabDeleted;
     }
     size_t outside = 0;
-    for (const Vec3d& x : sim.particles().position()) outside += !killBox.contains(x);
+    for (const Vec3d& x : sim.particles().positions()) outside += !killBox.contains(x);
     std::printf("kill box: %zu particles killed, %zu outside after 1.5 s (%zu live)\n", killed, outside, sim.particles().size());
     EXPECT_GT(killed, 1000u);
     EXPECT_EQ(outside, 0u);

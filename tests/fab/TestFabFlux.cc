@@ -80,7 +80,7 @@ Emission run(const SimulationParams& params, std::vector<fab::Fab> fabs, double 
             e.deleted += double(c.deleted) * particleVolume;
         }
     e.live = sim.particles().size();
-    for (const Vec3d& v : sim.particles().velocity()) e.meanAlong += dot(v, kDirection);
+    for (size_t p = 0; p < sim.particles().size(); ++p) e.meanAlong += dot(sim.particles().velocity(p), kDirection);
     if (e.live) e.meanAlong /= double(e.live);
     return e;
 }

@@ -36,8 +36,8 @@ LakeResult runLake(const Vec3i& resolution, const RigidMotion& motion, double T,
     }
     const RigidState now = motion.at(sim.time());
     for (size_t p = 0; p < sim.particles().size(); ++p) {
-        const Vec3d local = motion.toLocal(now, sim.particles().position()[p]);
-        const double v = length(sim.particles().velocity()[p]);
+        const Vec3d local = motion.toLocal(now, sim.particles().position(p));
+        const double v = length(sim.particles().velocity(p));
         r.meanSpeed += v;
         if (std::abs(local[0]) < 0.5 - kDx && std::abs(local[1]) < 0.5 - kDx) r.maxSpeed = std::max(r.maxSpeed, v);
     }
@@ -53,7 +53,7 @@ LakeResult runLake(const Vec3i& resolution, const RigidMotion& motion, double T,
     // Particles per cell in the first cell layer along the walls vs the interior, below the top
     // two cell layers (the free surface).
     Array3<int> count(params.grid.resolution, 0);
-    for (const Vec3d& x : sim.particles().position()) {
+    for (const Vec3d& x : sim.particles().positions()) {
         const Vec3i c = params.grid.cellOf(x);
         ++count(c[0], c[1], c[2]);
     }

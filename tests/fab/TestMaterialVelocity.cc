@@ -199,7 +199,7 @@ TEST(MaterialVelocity, FabWithAVolumeMaterialSourcesAtTheFluxRate)
     const double volume = double(sim.particles().size()) * std::pow(s.params.grid.dx, 3) / s.params.seeding.particlesPerCell;
     const double expected = 0.25 * 0.25 * T;
     double meanVx = 0.0;
-    for (const Vec3d& u : sim.particles().velocity()) meanVx += u[0] / double(sim.particles().size());
+    for (size_t p = 0; p < sim.particles().size(); ++p) meanVx += sim.particles().velocity(p)[0] / double(sim.particles().size());
     std::printf("volume-material FAB (s=0, m=1): emitted %.5f m^3, expected %.5f (%+.2f%%), mean speed %.4f m/s\n", volume,
                 expected, 100 * (volume / expected - 1), meanVx);
     EXPECT_NEAR(volume / expected, 1.0, 0.03);

@@ -175,14 +175,15 @@ TEST(SceneFile, InitialLiquidTakesAVelocityField)
     const Vec3d omega(0, 0, kPi / 2), centre(0.25, 0.5, 0.25);
     double worstV = 0, worstC = 0;
     for (size_t p = 0; p < sim.particles().size(); ++p) {
-        const Vec3d x = sim.particles().position()[p];
-        worstV = std::max(worstV, length(sim.particles().velocity()[p] - (Vec3d(0.1, 0, 0) + cross(omega, x - centre))));
+        const Vec3d x = sim.particles().position(p);
+        worstV = std::max(worstV, length(sim.particles().velocity(p) - (Vec3d(0.1, 0, 0) + cross(omega, x - centre))));
         const Mat3d g = crossMatrix(omega);
         for (int r = 0; r < 3; ++r)
-            for (int c = 0; c < 3; ++c) worstC = std::max(worstC, std::abs(sim.particles().affine()[p].m[r][c] - g.m[r][c]));
+            for (int c = 0; c < 3; ++c) worstC = std::max(worstC, std::abs(sim.particles().affine(p).m[r][c] - g.m[r][c]));
     }
-    EXPECT_LT(worstV, 1e-12);
-    EXPECT_LT(worstC, 1e-12);
+    // Exact to the float storage of v and C (4 ulps of |v| < 1 m/s, |C| = pi/2 /s).
+    EXPECT_LT(worstV, std::ldexp(1.0, -22));
+    EXPECT_LT(worstC, std::ldexp(2.0, -22));
     // The naive-wall material is a FAB-only notion.
     j["liquid"][0]["velocity"] = {{"type", "shape"}};
     EXPECT_NE(errorOf(j).find("liquid[0].velocity.type"), std::string::npos) << errorOf(j);

@@ -52,7 +52,7 @@ double interiorParticlesPerCell(const Simulation& sim)
     const GridSpec& spec = sim.params().grid;
     const Vec3i res = spec.resolution;
     Array3<int> count(res, 0);
-    for (const Vec3d& x : sim.particles().position()) {
+    for (const Vec3d& x : sim.particles().positions()) {
         const Vec3i c = spec.cellOf(x);
         ++count(c[0], c[1], c[2]);
     }
@@ -115,7 +115,7 @@ TEST(LiquidSurface, SeparatingWallsLetTheLiquidAboveTheColumnFallBack)
         sim.addLiquid(*makeBox({0, 0, 0}, {0.4, 1, 0.6}), Vec3d(0.0));
         for (int f = 0; f < 30; ++f) sim.advanceFrame(); // 1.25 s
         size_t n = 0, clinging = 0;
-        for (const Vec3d& x : sim.particles().position()) {
+        for (const Vec3d& x : sim.particles().positions()) {
             if (x[2] <= 0.7) continue;
             ++n;
             const double wall = std::min({x[0], 1.0 - x[0], x[1], 1.0 - x[1]});

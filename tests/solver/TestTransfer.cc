@@ -28,12 +28,12 @@ double maxVelocityError(const Particles& p, const Vec3d& v0, const Mat3d& A, con
 {
     double err = 0;
     for (size_t n = 0; n < p.size(); ++n) {
-        const Vec3d& x = p.position()[n];
+        const Vec3d& x = p.position(n);
         bool interior = true;
         for (int a = 0; a < 3; ++a)
             interior = interior && x[a] > spec.origin[a] + margin && x[a] < spec.maxCorner()[a] - margin;
         if (!interior) continue;
-        err = std::max(err, length(p.velocity()[n] - (v0 + A * x)));
+        err = std::max(err, length(p.velocity(n) - (v0 + A * x)));
     }
     return err;
 }
@@ -73,17 +73,18 @@ TEST(Transfer, ApicReproducesAnAffineFieldAndItsGradient)
     Particles particles = affineParticles(spec, v0, A, true);
     MacGrid grid(spec);
     roundTrip(particles, grid, {transfer::Scheme::Apic, 0.0});
-    // Two cells from the walls every stencil is complete, so the round trip is exact there.
+    // Two cells from the walls every stencil is complete, so the round trip is exact there, to
+    // the float storage of v and C (4 ulps of |v| <= 1 m/s and of |C| <= 2 /s).
     const double margin = 2.0 * spec.dx;
-    EXPECT_LT(maxVelocityError(particles, v0, A, spec, margin), 1e-12);
+    EXPECT_LT(maxVelocityError(particles, v0, A, spec, margin), std::ldexp(1.0, -22));
     double cErr = 0;
     for (size_t n = 0; n < particles.size(); ++n) {
-        const Vec3d& x = particles.position()[n];
+        const Vec3d& x = particles.position(n);
         if (std::min({x[0], x[1], x[2]}) < margin || std::max({x[0], x[1], x[2]}) > 0.5 - margin) continue;
         for (int r = 0; r < 3; ++r)
-            for (int c = 0; c < 3; ++c) cErr = std::max(cErr, std::abs(particles.affine()[n].m[r][c] - A.m[r][c]));
+            for (int c = 0; c < 3; ++c) cErr = std::max(cErr, std::abs(particles.affine(n).m[r][c] - A.m[r][c]));
     }
-    EXPECT_LT(cErr, 1e-10);
+    EXPECT_LT(cErr, std::ldexp(2.0, -22));
 
     // PIC averages particle velocities at each node, so an irregular particle set does not
     // give back the affine field: this is the information APIC's C carries.
@@ -106,18 +107,18 @@ double angularMomentumRatio(transfer::Scheme scheme, int steps)
     const Vec3d centre(0.5, 0.5, 0.5);
     const double omega = 2.0; // rad/s about z
     sim.addLiquid(*makeSphere(centre, 0.2), Vec3d(0.0));
-    auto& xs = sim.particles().position();
-    auto& vs = sim.particles().velocity();
-    for (size_t p = 0; p < xs.size(); ++p) vs[p] = cross(Vec3d(0, 0, omega), xs[p] - centre);
-    if (sim.particles().hasAffine())
-        for (Mat3d& c : sim.particles().affine()) c = crossMatrix(Vec3d(0, 0, omega));
+    Particles& particles = sim.particles();
+    for (size_t p = 0; p < particles.size(); ++p) {
+        particles.setVelocity(p, cross(Vec3d(0, 0, omega), particles.position(p) - centre));
+        if (particles.hasAffine()) particles.setAffine(p, crossMatrix(Vec3d(0, 0, omega)));
+    }
     const auto angularMomentum = [&] {
         double L = 0;
         const double D = 0.25 * params.grid.dx * params.grid.dx;
-        for (size_t p = 0; p < xs.size(); ++p) {
-            L += cross(xs[p] - centre, vs[p])[2];
+        for (size_t p = 0; p < particles.size(); ++p) {
+            L += cross(particles.position(p) - centre, particles.velocity(p))[2];
             if (sim.particles().hasAffine()) {
-                const Mat3d& c = sim.particles().affine()[p];
+                const Mat3d& c = sim.particles().affine(p);
                 L += D * (c.m[1][0] - c.m[0][1]);
             }
         }
@@ -162,7 +163,7 @@ TEST(Transfer, FrameZeroOutputsCarryTheInitialVelocityAndItsVorticity)
         double worst = 0.0;
         size_t interior = 0;
         for (size_t p = 0; p < vorticity.size(); ++p) {
-            if (length(sim.particles().position()[p] - centre) > radius - 3 * dx) continue;
+            if (length(sim.particles().position(p) - centre) > radius - 3 * dx) continue;
             ++interior;
             worst = std::max(worst, std::abs(double(vorticity[p]) - 4.0));
         }

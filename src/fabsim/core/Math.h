@@ -45,6 +45,10 @@ using Vec3d = Vec3<double>;
 using Vec3i = Vec3<int>;
 using Vec3f = Vec3<float>;
 
+/// Precision casts for particle storage (single precision) read into double arithmetic.
+constexpr Vec3d widen(const Vec3f& a) { return {double(a[0]), double(a[1]), double(a[2])}; }
+constexpr Vec3f narrow(const Vec3d& a) { return {float(a[0]), float(a[1]), float(a[2])}; }
+
 template <typename T> constexpr T dot(const Vec3<T>& a, const Vec3<T>& b)
 {
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
@@ -102,6 +106,26 @@ struct Mat3d {
         return r;
     }
 };
+
+/// Row-major 3x3 single-precision storage (the APIC matrix of a particle); arithmetic widens
+/// to Mat3d.
+struct Mat3f {
+    float m[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
+};
+constexpr Mat3d widen(const Mat3f& a)
+{
+    Mat3d r;
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) r.m[i][j] = a.m[i][j];
+    return r;
+}
+constexpr Mat3f narrow(const Mat3d& a)
+{
+    Mat3f r;
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) r.m[i][j] = float(a.m[i][j]);
+    return r;
+}
 
 inline double determinant(const Mat3d& a)
 {

@@ -9,6 +9,9 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <cstddef>
+#include <cstring>
+#include <type_traits>
 
 namespace fabsim {
 
@@ -17,6 +20,14 @@ void Particles::setHasAffine(bool on)
     mHasAffine = on;
     if (on) mAffine.resize(mPosition.size());
     else mAffine.clear();
+}
+
+void Particles::setOrigin(const Vec3d& origin)
+{
+    if (origin == mOrigin) return;
+    const Vec3d shift = mOrigin - origin;
+    for (Vec3f& x : mPosition) x = narrow(widen(x) + shift);
+    mOrigin = origin;
 }
 
 void Particles::reserve(size_t n)
@@ -41,15 +52,15 @@ void Particles::clear()
 
 void Particles::append(const Vec3d& x, const Vec3d& v, const Mat3d& c, const ParticleOrigin& origin)
 {
-    mPosition.push_back(x);
-    mVelocity.push_back(v);
+    mPosition.push_back(narrow(x - mOrigin));
+    mVelocity.push_back(narrow(v));
     mId.push_back(mNextId++);
     mBirth.push_back(origin.birthTime);
     mFab.push_back(origin.fab);
-    if (mHasAffine) mAffine.push_back(c);
+    if (mHasAffine) mAffine.push_back(narrow(c));
 }
 
-void Particles::assign(std::vector<Vec3d> x, std::vector<Vec3d> v, std::vector<Mat3d> c, std::vector<int64_t> id,
+void Particles::assign(std::vector<Vec3f> x, std::vector<Vec3f> v, std::vector<Mat3f> c, std::vector<int64_t> id,
                        std::vector<double> birth, std::vector<int32_t> fab, int64_t nextId)
 {
     const size_t n = x.size();
@@ -68,7 +79,12 @@ void Particles::assign(std::vector<Vec3d> x, std::vector<Vec3d> v, std::vector<M
 
 void Particles::append(const Particles& other)
 {
-    mPosition.insert(mPosition.end(), other.mPosition.begin(), other.mPosition.end());
+    if (other.mOrigin == mOrigin) {
+        mPosition.insert(mPosition.end(), other.mPosition.begin(), other.mPosition.end());
+    } else {
+        const Vec3d shift = other.mOrigin - mOrigin;
+        for (const Vec3f& x : other.mPosition) mPosition.push_back(narrow(widen(x) + shift));
+    }
     mVelocity.insert(mVelocity.end(), other.mVelocity.begin(), other.mVelocity.end());
     mId.insert(mId.end(), other.mId.begin(), other.mId.end());
     mBirth.insert(mBirth.end(), other.mBirth.begin(), other.mBirth.end());
@@ -105,15 +121,22 @@ size_t Particles::removeFlagged(const std::vector<uint8_t>& flags)
 }
 
 namespace {
+/// values[n] = values[order[n]], gathered through `scratch`: one buffer of the largest
+/// attribute's size serves every attribute (36 bytes per particle instead of a copy of each,
+/// 68), for one more streaming copy per attribute.
 template <typename T>
-void applyOrder(std::vector<T>& values, const std::vector<uint32_t>& order, std::vector<T>& scratch)
+void applyOrder(std::vector<T>& values, const std::vector<uint32_t>& order, std::vector<std::byte>& scratch)
 {
-    scratch.resize(values.size());
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, values.size(), 4096),
-                      [&](const tbb::blocked_range<size_t>& r) {
-                          for (size_t n = r.begin(); n != r.end(); ++n) scratch[n] = values[order[n]];
-                      });
-    values.swap(scratch);
+    static_assert(std::is_trivially_copyable_v<T> && alignof(T) <= __STDCPP_DEFAULT_NEW_ALIGNMENT__);
+    const size_t n = values.size();
+    if (scratch.size() < n * sizeof(T)) scratch.resize(n * sizeof(T));
+    std::byte* out = scratch.data();
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t i = r.begin(); i != r.end(); ++i) std::memcpy(out + i * sizeof(T), &values[order[i]], sizeof(T));
+    });
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const tbb::blocked_range<size_t>& r) {
+        std::memcpy(values.data() + r.begin(), out + r.begin() * sizeof(T), (r.end() - r.begin()) * sizeof(T));
+    });
 }
 } // namespace
 
@@ -124,7 +147,7 @@ void Particles::sortByCell(const GridSpec& spec, std::vector<uint32_t>& cellStar
     mCellOf.resize(n);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const tbb::blocked_range<size_t>& r) {
         for (size_t p = r.begin(); p != r.end(); ++p) {
-            const Vec3i c = spec.cellOf(mPosition[p]);
+            const Vec3i c = spec.cellOf(position(p));
             mCellOf[p] = uint32_t(c[0] + spec.resolution[0] * (c[1] + spec.resolution[1] * c[2]));
         }
     });
@@ -138,12 +161,12 @@ void Particles::sortByCell(const GridSpec& spec, std::vector<uint32_t>& cellStar
         next.assign(cellStart.begin(), cellStart.end() - 1);
         for (size_t p = 0; p < n; ++p) mOrder[next[mCellOf[p]]++] = uint32_t(p);
     }
-    applyOrder(mPosition, mOrder, mScratchVec);
-    applyOrder(mVelocity, mOrder, mScratchVec);
-    applyOrder(mId, mOrder, mScratchId);
-    applyOrder(mBirth, mOrder, mScratchBirth);
-    applyOrder(mFab, mOrder, mScratchFab);
-    if (mHasAffine) applyOrder(mAffine, mOrder, mScratchMat);
+    applyOrder(mPosition, mOrder, mScratch);
+    applyOrder(mVelocity, mOrder, mScratch);
+    applyOrder(mId, mOrder, mScratch);
+    applyOrder(mBirth, mOrder, mScratch);
+    applyOrder(mFab, mOrder, mScratch);
+    if (mHasAffine) applyOrder(mAffine, mOrder, mScratch);
 }
 
 } // namespace fabsim

@@ -180,9 +180,9 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
     // is more than a cell outside every FAB at t + dt (the band's value there) holds no point
     // inside one (distances are 1-Lipschitz), so only particles near a FAB pay for the exact test
     // (wave shapes invert a map per query).
-    const std::vector<Vec3d>& xs = particles.position();
-    std::vector<uint8_t> remove(xs.size(), 0);
-    std::vector<int32_t> owner(xs.size(), -1);
+    const size_t count = particles.size();
+    std::vector<uint8_t> remove(count, 0);
+    std::vector<int32_t> owner(count, -1);
     const Aabb domain{spec.origin, spec.maxCorner()};
     const Vec3i res = spec.resolution;
     const auto cellIndex = [&](const Vec3d& x) {
@@ -194,16 +194,17 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
             if ((*band)[c] < spec.dx) return true;
         return false;
     };
-    parallelFor(0, xs.size(), [&](size_t p) {
-        if (killBox && !killBox->contains(xs[p])) {
+    parallelFor(0, count, [&](size_t p) {
+        const Vec3d x = particles.position(p);
+        if (killBox && !killBox->contains(x)) {
             remove[p] = 1;
             return;
         }
-        if (domain.contains(xs[p]) && !nearFab(cellIndex(xs[p]))) return;
-        owner[p] = containingFab(shapesAfter, xs[p]);
+        if (domain.contains(x) && !nearFab(cellIndex(x))) return;
+        owner[p] = containingFab(shapesAfter, x);
         remove[p] = owner[p] >= 0;
     }, 4096);
-    for (size_t p = 0; p < xs.size(); ++p) {
+    for (size_t p = 0; p < count; ++p) {
         if (!remove[p]) continue;
         if (owner[p] >= 0) ++report.perFab[size_t(owner[p])].deleted;
         else ++report.killed;
@@ -340,14 +341,13 @@ void applyDamping(Particles& particles, const std::vector<Fab>& fabs, const Grid
     }
     if (damped.empty()) return;
     const double h = 0.25 * spec.dx;
-    std::vector<Vec3d>& xs = particles.position();
-    std::vector<Vec3d>& vs = particles.velocity();
     const bool affine = particles.hasAffine();
-    parallelFor(0, xs.size(), [&](size_t p) {
+    parallelFor(0, particles.size(), [&](size_t p) {
+        const Vec3d x = particles.position(p);
         for (size_t z = 0; z < damped.size(); ++z) {
             const Fab& fab = fabs[damped[z]];
             const Damping& d = fab.damping;
-            const double phi = shapes[z]->signedDistance(xs[p]);
+            const double phi = shapes[z]->signedDistance(x);
             if (phi < 0.0 || phi >= d.width) continue;
             const double s = 1.0 - phi / d.width; // 1 at the FAB surface, 0 at the zone's edge
             const double profile = d.profile == DampingProfile::Linear      ? s
@@ -357,12 +357,14 @@ void applyDamping(Particles& particles, const std::vector<Fab>& fabs, const Grid
             const double blend = 1.0 - std::exp(-d.strength * profile * dt);
             Vec3d m;
             Mat3d g;
-            fab.sampleMaterial({&xs[p], 1}, t, {&m, 1}, affine ? std::span<Mat3d>(&g, 1) : std::span<Mat3d>(), h);
-            vs[p] += (m - vs[p]) * blend;
+            fab.sampleMaterial({&x, 1}, t, {&m, 1}, affine ? std::span<Mat3d>(&g, 1) : std::span<Mat3d>(), h);
+            const Vec3d v = particles.velocity(p);
+            particles.setVelocity(p, v + (m - v) * blend);
             if (affine) {
-                Mat3d& c = particles.affine()[p];
+                Mat3d c = particles.affine(p);
                 for (int r = 0; r < 3; ++r)
                     for (int col = 0; col < 3; ++col) c.m[r][col] += (g.m[r][col] - c.m[r][col]) * blend;
+                particles.setAffine(p, c);
             }
             return; // the first FAB whose zone holds the particle
         }

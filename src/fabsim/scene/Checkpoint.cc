@@ -21,8 +21,8 @@ namespace {
 constexpr char kMagic[8] = {'F', 'A', 'B', 'S', 'I', 'M', 'C', 'K'};
 constexpr uint32_t kByteOrderMark = 0x01020304u;
 
-static_assert(sizeof(Vec3d) == 3 * sizeof(double) && std::is_trivially_copyable_v<Vec3d>);
-static_assert(sizeof(Mat3d) == 9 * sizeof(double) && std::is_trivially_copyable_v<Mat3d>);
+static_assert(sizeof(Vec3f) == 3 * sizeof(float) && std::is_trivially_copyable_v<Vec3f>);
+static_assert(sizeof(Mat3f) == 9 * sizeof(float) && std::is_trivially_copyable_v<Mat3f>);
 
 /// Running checksum: each 8-byte word (the tail zero-padded, with its length) through SplitMix.
 uint64_t checksum(uint64_t h, const void* data, size_t n)
@@ -56,12 +56,13 @@ struct Scalars {
     uint64_t step = 0;
     int64_t nextId = 0, substeps = 0;
     double initialVolume = 0, finalVolume = 0;
+    double origin[3] = {0, 0, 0}; ///< the particles' positions are relative to it
 };
 static_assert(std::is_trivially_copyable_v<Scalars>);
 
 uint64_t arrayBytes(const Header& h)
 {
-    const uint64_t perParticle = 2 * sizeof(Vec3d) + (h.hasAffine ? sizeof(Mat3d) : 0) + sizeof(int64_t) + sizeof(double) +
+    const uint64_t perParticle = 2 * sizeof(Vec3f) + (h.hasAffine ? sizeof(Mat3f) : 0) + sizeof(int64_t) + sizeof(double) +
                                  sizeof(int32_t);
     return h.particles * perParticle;
 }
@@ -257,6 +258,7 @@ std::string encodeCheckpoint(const Simulation& sim, int frame, int outputFrame, 
     s.substeps = totals.substeps;
     s.initialVolume = totals.initialVolume;
     s.finalVolume = totals.finalVolume;
+    for (int a = 0; a < 3; ++a) s.origin[a] = p.origin()[a];
     std::string out;
     out.reserve(size_t(expectedSize(h)));
     {
@@ -267,9 +269,9 @@ std::string encodeCheckpoint(const Simulation& sim, int frame, int outputFrame, 
         w.bytes(sceneText.data(), sceneText.size());
         w.bytes(totals.stats.data(), totals.stats.size());
         w.bytes(totals.probes.data(), totals.probes.size());
-        w.array(p.position());
-        w.array(p.velocity());
-        if (p.hasAffine()) w.array(p.affine());
+        w.array(p.storedPositions());
+        w.array(p.storedVelocities());
+        if (p.hasAffine()) w.array(p.storedAffine());
         w.array(p.id());
         w.array(p.birthTime());
         w.array(p.sourceFab());
@@ -323,8 +325,8 @@ Checkpoint readCheckpoint(const fs::path& file)
     c.totals.stats = r.text(h.statsBytes);
     c.totals.probes = r.text(h.probesBytes);
     const size_t n = size_t(h.particles);
-    std::vector<Vec3d> x, v;
-    std::vector<Mat3d> affine;
+    std::vector<Vec3f> x, v;
+    std::vector<Mat3f> affine;
     std::vector<int64_t> id;
     std::vector<double> birth;
     std::vector<int32_t> fab;
@@ -345,6 +347,7 @@ Checkpoint readCheckpoint(const fs::path& file)
     c.totals.substeps = long(s.substeps);
     c.totals.initialVolume = s.initialVolume;
     c.totals.finalVolume = s.finalVolume;
+    c.particles = Particles(Vec3d(s.origin[0], s.origin[1], s.origin[2]));
     c.particles.setHasAffine(h.hasAffine != 0);
     try {
         c.particles.assign(std::move(x), std::move(v), std::move(affine), std::move(id), std::move(birth), std::move(fab),

@@ -28,7 +28,8 @@
 
 namespace fabsim::scene {
 
-constexpr uint32_t kCheckpointVersion = 1;
+/// 2: particles in single precision, positions relative to a stored origin (1: double).
+constexpr uint32_t kCheckpointVersion = 2;
 
 /// The frame loop's own state at a frame: summary.json totals and the text of the logs.
 struct RunTotals {

@@ -118,8 +118,12 @@ void takeSnapshot(const Scene& scene, const Simulation& sim, int number, FrameSn
     if (out.particlesVdb || out.particlesPly) {
         OutputTimer timer(snap.times, 0);
         const Particles& p = sim.particles();
-        snap.position.assign(p.position().begin(), p.position().end());
-        snap.velocity.assign(p.velocity().begin(), p.velocity().end());
+        snap.position.resize(p.size());
+        snap.velocity.resize(p.size());
+        parallelFor(0, p.size(), [&](size_t i) {
+            snap.position[i] = p.position(i);
+            snap.velocity[i] = p.velocity(i);
+        }, 4096);
         if (out.particleAttributes) {
             const size_t n = p.size();
             snap.id.assign(p.id().begin(), p.id().end());
@@ -129,7 +133,7 @@ void takeSnapshot(const Scene& scene, const Simulation& sim, int number, FrameSn
             const double t = sim.time();
             parallelFor(0, n, [&](size_t i) {
                 snap.age[i] = float(t - p.birthTime()[i]);
-                snap.speed[i] = float(length(p.velocity()[i]));
+                snap.speed[i] = float(length(p.velocity(i)));
             }, 4096);
             sim.particleVorticity(snap.vorticity);
         }

@@ -30,15 +30,15 @@ constexpr double kBytesPerCell = 152 + 17 + 5 + 5 + 40;
 // weight, residual, colour list: 34) plus its coarse levels (about 1/7 of the rows with their
 // matrices and vectors: 16).
 constexpr double kBytesPerLiquidCell = 6 * 8 + 8 + 4 * 8 + 4 * 4 + 34 + 16;
-// Bytes per particle: position, velocity, APIC matrix, id, birth time, FAB index (168), the sort
-// scratch (cell, order, index 12; vector, matrix, id, birth, FAB copies 116), times 1.5 for
-// the spare capacity of growing arrays and per-thread scratch.
-constexpr double kBytesPerParticle = (168 + 12 + 116) * 1.5;
+// Bytes per particle: position, velocity and APIC matrix in float, id, birth time, FAB index
+// (80), the sort scratch (cell, order, index 12; one gather buffer of the largest attribute, C:
+// 36), times 1.5 for the spare capacity of growing arrays and per-thread scratch.
+constexpr double kBytesPerParticle = (80 + 12 + 36) * 1.5;
 // Per particle while a frame goes out: its snapshot (position, velocity, id, FAB; age, speed,
 // vorticity floats: 72; scene/Runner.cc) and the VDB point copies (float position and velocity,
-// attributes, index: 64); the encoded checkpoint (about 140, bench/RESULTS.md issue #10). Writing
+// attributes, index: 64); the encoded checkpoint (80: the particle attributes as stored). Writing
 // in the background holds two snapshots and up to two checkpoints (one written, one taken).
-constexpr double kSnapshotBytesPerParticle = 72, kVdbBytesPerParticle = 64, kCheckpointBytesPerParticle = 140;
+constexpr double kSnapshotBytesPerParticle = 72, kVdbBytesPerParticle = 64, kCheckpointBytesPerParticle = 80;
 // The program before it allocates a grid: code, OpenVDB and TBB initialisation.
 constexpr double kBaseBytes = 60.0 * 1024 * 1024;
 // Level-set sequence frames held at once (the frames around the step's ends).

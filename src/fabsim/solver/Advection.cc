@@ -33,7 +33,9 @@ Vec3d pushOut(const Vec3d& x, const BoundaryList& solids, const GridSpec& spec, 
     // collect particles into zero-thickness sheets and the liquid loses volume (a 48^3 dam
     // break lost 23% in 3 s that way). Reflection keeps the particle density.
     const Vec3d lo = spec.origin, hi = spec.maxCorner();
-    const double eps = 1e-6 * spec.dx;
+    // Kept off the walls by more than the rounding of the particles' float storage (relative to
+    // the origin, at most extent * 2^-24), so a stored position never lands outside the domain.
+    const double eps = std::max(1e-6 * spec.dx, std::ldexp(maxComponent(hi - lo), -22));
     for (int a = 0; a < 3; ++a) {
         if (p[a] < lo[a]) p[a] = 2.0 * lo[a] - p[a];
         if (p[a] > hi[a]) p[a] = 2.0 * hi[a] - p[a];
@@ -48,12 +50,11 @@ void moveParticles(Particles& particles, const MacGrid& grid, const BoundaryList
     ScopedStageTimer timer(times, Stage::Advection);
     const GridSpec& spec = grid.spec();
     const double margin = 0.01 * spec.dx;
-    std::vector<Vec3d>& xs = particles.position();
     parallelFor(0, particles.size(), [&](size_t p) {
-        const Vec3d x0 = xs[p];
+        const Vec3d x0 = particles.position(p);
         const Vec3d mid = x0 + grid.sampleVelocity(x0) * (0.5 * dt);
         const Vec3d x1 = x0 + grid.sampleVelocity(mid) * dt;
-        xs[p] = pushOut(x1, solids, spec, margin);
+        particles.setPosition(p, pushOut(x1, solids, spec, margin));
     }, 2048);
 }
 

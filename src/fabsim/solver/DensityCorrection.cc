@@ -24,7 +24,7 @@ Report correctPositions(Particles& particles, const std::vector<uint32_t>& cellS
     // Particle density at the cell centres with the trilinear (cloud-in-cell) kernel, walls
     // mirrored: exactly 1 for any lattice of spacing dx / s, however it is shifted or layered,
     // where a per-cell count would flip between neighbours whenever a layer crosses a face.
-    const std::vector<Vec3d>& xs = particles.position();
+    const Particles::PositionView xs = particles.positions();
     const Vec3d lo = spec.origin, hi = spec.maxCorner();
     const auto mirror = [](int c, int n, double& x, double a, double b) {
         if (c < 0) {
@@ -114,14 +114,14 @@ Report correctPositions(Particles& particles, const std::vector<uint32_t>& cellS
 
     const double cap = params.maxDisplacement * dx;
     const double margin = 0.01 * dx;
-    std::vector<Vec3d>& moving = particles.position();
-    std::vector<double> moved(moving.size(), 0.0);
-    parallelFor(0, moving.size(), [&](size_t p) {
-        Vec3d move = MacGrid::sample(spec, d, moving[p]);
+    std::vector<double> moved(particles.size(), 0.0);
+    parallelFor(0, particles.size(), [&](size_t p) {
+        const Vec3d x = particles.position(p);
+        Vec3d move = MacGrid::sample(spec, d, x);
         const double len = length(move);
         if (len == 0.0) return;
         if (len > cap) move *= cap / len;
-        moving[p] = advection::pushOut(moving[p] + move, solids, spec, margin);
+        particles.setPosition(p, advection::pushOut(x + move, solids, spec, margin));
         moved[p] = std::min(len, cap);
     }, 2048);
     report.maxDisplacement = parallelMax<double>(0, moved.size(), 0.0, [&](size_t p) { return moved[p]; });

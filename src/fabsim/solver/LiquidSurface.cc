@@ -83,7 +83,7 @@ void particleRadii(const std::vector<uint32_t>& cellStart, const GridSpec& spec,
 /// The Zhu-Bridson distance at x, a point of cell c (kernel radius R = h cells at most reaches
 /// cells c - h .. c + h from any point of c); particles in cells beyond a wall are mirrored.
 /// R (far) where no particle is within R. With `slope`, also d phi / d x_axis (analytic).
-double kernelDistance(const std::vector<Vec3d>& xs, const std::vector<uint32_t>& cellStart, const Array3<float>& radius,
+double kernelDistance(const Particles::PositionView& xs, const std::vector<uint32_t>& cellStart, const Array3<float>& radius,
                       const GridSpec& spec, const Params& params, const Vec3d& x, const Vec3i& c, int axis = -1,
                       double* slope = nullptr)
 {
@@ -194,7 +194,7 @@ void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cel
     boxSum(res, h, [&](size_t c) { return uint16_t(cellStart[c + 1] > cellStart[c]); }, counts, scratch);
     Array3<float> radius, scratchF;
     particleRadii(cellStart, spec, params, params.particlesPerCell, radius, scratchF);
-    const std::vector<Vec3d>& xs = particles.position();
+    const Particles::PositionView xs = particles.positions();
     Array3<double>& phi = grid.liquidPhi();
     parallelForLayers(res[2], [&](int k) {
         for (int j = 0; j < res[1]; ++j)
@@ -257,7 +257,7 @@ void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cel
 void sampleLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cellStart, const GridSpec& spec,
                      const Params& params, const std::vector<Vec3d>& points, std::vector<float>& phi)
 {
-    const std::vector<Vec3d>& xs = particles.position();
+    const Particles::PositionView xs = particles.positions();
     Array3<float> radius, scratch;
     particleRadii(cellStart, spec, params, params.particlesPerCell, radius, scratch);
     // As buildLiquidSdf: a point whose cell sees no particle within the kernel, or particles in

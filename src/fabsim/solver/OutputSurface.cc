@@ -109,7 +109,7 @@ Simulation::SurfaceBand Simulation::outputSurface(int refinement) const
 
 void Simulation::particleVorticity(std::vector<float>& out) const
 {
-    const std::vector<Vec3d>& xs = mParticles.position();
+    const Particles::PositionView xs = mParticles.positions();
     out.resize(xs.size());
     const GridSpec& spec = mParams.grid;
     const double h = 0.5 * spec.dx;

@@ -19,7 +19,7 @@ Report adjustParticleCount(Particles& particles, const MacGrid& grid, const seed
 
     std::vector<uint32_t> count(spec.cellCount(), 0);
     std::vector<uint8_t> remove(particles.size(), 0);
-    const std::vector<Vec3d>& xs = particles.position();
+    const Particles::PositionView xs = particles.positions();
     for (size_t p = 0; p < xs.size(); ++p) {
         const Vec3i c = spec.cellOf(xs[p]);
         const size_t idx = phi.index(c[0], c[1], c[2]);

@@ -14,7 +14,7 @@ size_t separateParticles(Particles& particles, const GridSpec& spec, const Bound
     if (!params.enabled || particles.empty()) return 0;
     const Vec3i res = spec.resolution;
     const size_t cells = spec.cellCount();
-    const std::vector<Vec3d>& xs = particles.position();
+    const Particles::PositionView xs = particles.positions();
 
     // Only over-full cells are pushed, and a push reads the 27 cells around, so only the
     // particles of those cells are binned: a counting pass over all particles, then the few
@@ -86,7 +86,6 @@ size_t separateParticles(Particles& particles, const GridSpec& spec, const Bound
             moved[first[h] + (a - start[c])] = len > 0.5 * s ? push * (0.5 * s / length(push)) : push * params.strength;
         }
     });
-    std::vector<Vec3d>& out = particles.position();
     const double margin = 0.01 * spec.dx;
     return parallelSum<size_t>(0, heavy.size(), [&](size_t h) -> size_t {
         const uint32_t c = heavy[h];
@@ -95,7 +94,7 @@ size_t separateParticles(Particles& particles, const GridSpec& spec, const Bound
             const Vec3d& m = moved[first[h] + (a - start[c])];
             if (m[0] == 0.0 && m[1] == 0.0 && m[2] == 0.0) continue;
             const uint32_t p = order[a];
-            out[p] = advection::pushOut(out[p] + m, solids, spec, margin);
+            particles.setPosition(p, advection::pushOut(particles.position(p) + m, solids, spec, margin));
             ++n;
         }
         return n;

@@ -15,7 +15,8 @@ namespace fabsim {
 Simulation::Simulation(SimulationParams params, std::vector<KinematicSolid> solids, std::vector<fab::Fab> fabs,
                        std::optional<Aabb> killBox)
     : mParams(std::move(params)), mSolids(std::move(solids)), mFabs(std::move(fabs)), mKillBox(killBox),
-      mGrid(mParams.grid), mBands(mFabs.size())
+      mParticles(mParams.grid.origin), mGrid(mParams.grid), mSurfaceParticles(mParams.grid.origin),
+      mBands(mFabs.size())
 {
     mParticles.setHasAffine(mParams.transfer.scheme == transfer::Scheme::Apic);
     mParams.surface.particlesPerCell = mParams.seeding.particlesPerCell;
@@ -34,6 +35,7 @@ void Simulation::restore(const SimulationState& state, Particles particles)
     if (particles.hasAffine() != mParticles.hasAffine())
         throw InternalError("Simulation::restore: the particles' APIC matrices do not match the transfer scheme");
     mParticles = std::move(particles);
+    mParticles.setOrigin(mParams.grid.origin);
     mTime = state.time;
     mStep = state.step;
     mVolumePerParticle = state.volumePerParticle;
@@ -81,9 +83,9 @@ size_t Simulation::addLiquid(const Shape& shape, const fab::MaterialVelocity& ve
     const size_t added = addLiquid(shape, Vec3d(0.0));
     const double h = 0.25 * mParams.grid.dx;
     parallelFor(first, mParticles.size(), [&](size_t p) {
-        const Vec3d& x = mParticles.position()[p];
-        mParticles.velocity()[p] = velocity.velocity(x, mTime);
-        if (mParticles.hasAffine()) mParticles.affine()[p] = velocity.gradient(x, mTime, h);
+        const Vec3d x = mParticles.position(p);
+        mParticles.setVelocity(p, velocity.velocity(x, mTime));
+        if (mParticles.hasAffine()) mParticles.setAffine(p, velocity.gradient(x, mTime, h));
     }, 4096);
     return added;
 }
@@ -207,23 +209,26 @@ double Simulation::volumeControlDivergence(double dt)
 
 uint64_t Simulation::positionFingerprint() const
 {
-    const std::vector<Vec3d>& xs = mParticles.position();
+    const std::vector<Vec3f>& xs = mParticles.storedPositions();
     const auto mix = [](uint64_t z) { // splitmix64's finaliser
         z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
         z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
         return z ^ (z >> 31);
     };
     return parallelSum<uint64_t>(0, xs.size(), [&](size_t p) {
-        const uint64_t x = std::bit_cast<uint64_t>(xs[p][0]), y = std::bit_cast<uint64_t>(xs[p][1]),
-                       z = std::bit_cast<uint64_t>(xs[p][2]);
+        const uint64_t x = std::bit_cast<uint32_t>(xs[p][0]), y = std::bit_cast<uint32_t>(xs[p][1]),
+                       z = std::bit_cast<uint32_t>(xs[p][2]);
         return mix(mix(mix(x ^ (p * 0x9e3779b97f4a7c15ull)) ^ y) ^ z);
     }) + xs.size();
 }
 
 double Simulation::maxParticleSpeed() const
 {
-    const std::vector<Vec3d>& v = mParticles.velocity();
-    return std::sqrt(parallelMax<double>(0, v.size(), 0.0, [&](size_t p) { return dot(v[p], v[p]); }));
+    const std::vector<Vec3f>& v = mParticles.storedVelocities();
+    return std::sqrt(parallelMax<double>(0, v.size(), 0.0, [&](size_t p) {
+        const Vec3d vp = widen(v[p]);
+        return dot(vp, vp);
+    }));
 }
 
 double Simulation::cflTimeStep() const

@@ -40,19 +40,19 @@ void scatterRange(const Particles& particles, size_t begin, size_t end, const Gr
                   FaceField& momentum, FaceField& weight)
 {
     const double dx = spec.dx;
-    const std::vector<Vec3d>& xs = particles.position();
-    const std::vector<Vec3d>& vs = particles.velocity();
     for (size_t p = begin; p < end; ++p) {
-        const Vec3d& xp = xs[p];
+        const Vec3d xp = particles.position(p);
+        const Vec3d vp3 = particles.velocity(p);
+        const Mat3d cp = apic ? particles.affine(p) : Mat3d();
         for (int axis = 0; axis < 3; ++axis) {
             double* mom = momentum[axis].data();
             double* wsum = weight[axis].data();
             const Vec3i n = momentum[axis].size();
             const Vec3d g = faceGridCoord(spec, axis, xp);
             const Stencil sx = scatterStencil(g[0], n[0]), sy = scatterStencil(g[1], n[1]), sz = scatterStencil(g[2], n[2]);
-            const double vp = vs[p][axis];
+            const double vp = vp3[axis];
             // APIC: the node receives v_a + C_a . (x_i - x_p), with x_i - x_p = dx (node - g).
-            const Vec3d c = apic ? particles.affine()[p].row(axis) * dx : Vec3d(0.0);
+            const Vec3d c = cp.row(axis) * dx;
             const double ax[3] = {vp + c[0] * sx.offset[0], vp + c[0] * sx.offset[1], vp + c[0] * sx.offset[2]};
             for (int c2 = 0; c2 < 3; ++c2) {
                 if (sz.w[c2] == 0.0) continue;
@@ -144,10 +144,8 @@ void gridToParticles(const MacGrid& grid, Particles& particles, const Params& pa
     const bool apic = params.scheme == Scheme::Apic && particles.hasAffine();
     const bool flip = params.scheme == Scheme::Flip;
     const double r = params.flipRatio;
-    std::vector<Vec3d>& xs = particles.position();
-    std::vector<Vec3d>& vs = particles.velocity();
     parallelFor(0, particles.size(), [&](size_t p) {
-        const Vec3d& xp = xs[p];
+        const Vec3d xp = particles.position(p);
         Vec3d vNew, vOld;
         Mat3d c;
         for (int axis = 0; axis < 3; ++axis) {
@@ -187,9 +185,8 @@ void gridToParticles(const MacGrid& grid, Particles& particles, const Params& pa
                                      sz.complete ? gz / (sz.variance * dx) : 0.0));
             }
         }
-        if (flip) vs[p] = (vs[p] + vNew - vOld) * r + vNew * (1.0 - r);
-        else vs[p] = vNew;
-        if (apic) particles.affine()[p] = c;
+        particles.setVelocity(p, flip ? (particles.velocity(p) + vNew - vOld) * r + vNew * (1.0 - r) : vNew);
+        if (apic) particles.setAffine(p, c);
     }, 2048);
 }
 
