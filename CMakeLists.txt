@@ -61,6 +61,7 @@ endif()
 # One folder = one module = one library target. Dependencies point one way:
 # core <- fab, io <- solver <- scene <- cli, python.
 add_library(fabsim_core
+  src/fabsim/core/Allocator.cc
   src/fabsim/core/MacGrid.cc
   src/fabsim/core/Motion.cc
   src/fabsim/core/Particles.cc

@@ -7,7 +7,7 @@ void MacGrid::reset(const GridSpec& spec)
 {
     mSpec = spec;
     mVelocity.resize(spec);
-    mTransferred.resize(spec);
+    mTransferred = FaceField(); // FLIP only: allocated when the step first stores it
     mWeight.resize(spec);
     mOpen.resize(spec, 1.0);
     mBoundaryVelocity.resize(spec);

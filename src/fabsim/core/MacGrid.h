@@ -102,7 +102,8 @@ public:
     /// Face velocity (m/s), the state the stages transform.
     FaceField& velocity() { return mVelocity; }
     const FaceField& velocity() const { return mVelocity; }
-    /// Face velocity right after particle-to-grid, kept for the FLIP update.
+    /// Face velocity right after particle-to-grid, kept for the FLIP update (empty unless the
+    /// transfer is FLIP: PIC and APIC never read it).
     FaceField& transferredVelocity() { return mTransferred; }
     const FaceField& transferredVelocity() const { return mTransferred; }
     /// Sum of kernel weights per face after particle-to-grid (0 = no particle nearby).

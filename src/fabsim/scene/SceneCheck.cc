@@ -20,7 +20,7 @@ namespace fabsim::scene {
 namespace {
 
 // Bytes per grid cell: MacGrid (five face fields of doubles, two face masks, solid, liquid and
-// pressure doubles, solid owner) 152, Simulation (particle phi, ghost mask, two cell-start
+// pressure doubles, solid owner) 152, of which the FLIP u* field (24) only with FLIP, Simulation (particle phi, ghost mask, two cell-start
 // tables) 17, projection (row index, released mask) 5, the multigrid's cell-to-row maps (4 bytes
 // on the fine grid, 1/8 of it on the next) 5, and the stage scratch (node distances,
 // extrapolation marks, output sampling) measured as the rest of the peak RSS (bench/RESULTS.md).
@@ -170,7 +170,8 @@ SceneCheck checkScene(const Scene& scene)
     m.cells = size_t(spec.resolution[0]) * size_t(spec.resolution[1]) * size_t(spec.resolution[2]);
     m.particles = size_t(ppc * (seededCells + fabBandCells));
     const double liquidCells = std::min(double(m.cells), seededCells + fabBandCells);
-    m.gridBytes = kBytesPerCell * double(m.cells) + kBytesPerLiquidCell * liquidCells;
+    const double cellBytes = kBytesPerCell - (scene.params.transfer.scheme == transfer::Scheme::Flip ? 0.0 : 24.0);
+    m.gridBytes = cellBytes * double(m.cells) + kBytesPerLiquidCell * liquidCells;
     m.particleBytes = kBytesPerParticle * double(m.particles);
     for (const fab::Fab& f : scene.fabs) {
         if (isSequence(f)) m.fabBytes += kCachedSequenceFrames * 8.0 * double(m.cells) * sizeof(float);

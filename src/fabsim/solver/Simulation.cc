@@ -1,6 +1,7 @@
 /// @brief The time step as a list of stages [SS17 Fig. 5], and CFL sub-stepping.
 #include "fabsim/solver/Simulation.h"
 
+#include "fabsim/core/Allocator.h"
 #include "fabsim/core/Error.h"
 #include "fabsim/core/Parallel.h"
 #include "fabsim/solver/Advection.h"
@@ -18,6 +19,7 @@ Simulation::Simulation(SimulationParams params, std::vector<KinematicSolid> soli
       mParticles(mParams.grid.origin), mGrid(mParams.grid), mSurfaceParticles(mParams.grid.origin),
       mBands(mFabs.size())
 {
+    reuseFreedMemoryAcrossSteps();
     mParticles.setHasAffine(mParams.transfer.scheme == transfer::Scheme::Apic);
     mParams.surface.particlesPerCell = mParams.seeding.particlesPerCell;
 }
@@ -127,7 +129,8 @@ StepReport Simulation::advance(double dt)
     }
     transfer::particlesToGrid(mParticles, mCellStart, mGrid, mParams.transfer, times);
     extrapolation::extrapolateVelocity(mGrid, 2, times);
-    mGrid.transferredVelocity() = mGrid.velocity(); // u* before forces, for the FLIP increment
+    if (mParams.transfer.scheme == transfer::Scheme::Flip)
+        mGrid.transferredVelocity() = mGrid.velocity(); // u* before forces, for the FLIP increment
     forces::applyGravity(mGrid, mParams.gravity, dt, times);
     bool reuse = false;
     {

@@ -1,6 +1,7 @@
 /// @brief PIC / FLIP / APIC transfers on a MAC grid with quadratic B-splines [Jiang et al. 2015].
 #include "fabsim/solver/Transfer.h"
 
+#include "fabsim/core/Error.h"
 #include "fabsim/core/Parallel.h"
 
 namespace fabsim::transfer {
@@ -144,6 +145,8 @@ void gridToParticles(const MacGrid& grid, Particles& particles, const Params& pa
     const bool apic = params.scheme == Scheme::Apic && particles.hasAffine();
     const bool flip = params.scheme == Scheme::Flip;
     const double r = params.flipRatio;
+    if (flip && grid.transferredVelocity()[0].size() != grid.velocity()[0].size())
+        throw InternalError("gridToParticles: FLIP needs the transferred velocity u* of this step");
     parallelFor(0, particles.size(), [&](size_t p) {
         const Vec3d xp = particles.position(p);
         Vec3d vNew, vOld;

@@ -1,0 +1,24 @@
+/// @brief glibc malloc settings (mallopt); a no-op on other C libraries.
+#include "fabsim/core/Allocator.h"
+
+#include <cstdlib>
+#include <mutex>
+
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+
+namespace fabsim {
+
+void reuseFreedMemoryAcrossSteps()
+{
+#if defined(__GLIBC__)
+    static std::once_flag once;
+    std::call_once(once, [] {
+        if (!std::getenv("MALLOC_MMAP_THRESHOLD_")) mallopt(M_MMAP_THRESHOLD, 32 * 1024 * 1024);
+        if (!std::getenv("MALLOC_TRIM_THRESHOLD_")) mallopt(M_TRIM_THRESHOLD, 1024 * 1024 * 1024);
+    });
+#endif
+}
+
+} // namespace fabsim
