@@ -87,7 +87,6 @@ public:
     /// positions relative to `origin()`, velocities, and C (empty unless `hasAffine()`). For
     /// outputs, checkpoints and the Python views; the stages use the accessors above.
     const std::vector<Vec3f>& storedPositions() const { return mPosition; }
-    std::vector<Vec3f>& storedPositions() { return mPosition; }
     const std::vector<Vec3f>& storedVelocities() const { return mVelocity; }
     std::vector<Vec3f>& storedVelocities() { return mVelocity; }
     const std::vector<Mat3f>& storedAffine() const { return mAffine; }
