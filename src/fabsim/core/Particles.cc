@@ -22,11 +22,15 @@ void Particles::setHasAffine(bool on)
     else mAffine.clear();
 }
 
+namespace {
+/// A stored offset from `from` re-expressed as one from `to`.
+inline Vec3f reexpress(const Vec3f& x, const Vec3d& from, const Vec3d& to) { return narrow(widen(x) + (from - to)); }
+} // namespace
+
 void Particles::setOrigin(const Vec3d& origin)
 {
     if (origin == mOrigin) return;
-    const Vec3d shift = mOrigin - origin;
-    for (Vec3f& x : mPosition) x = narrow(widen(x) + shift);
+    for (Vec3f& x : mPosition) x = reexpress(x, mOrigin, origin);
     mOrigin = origin;
 }
 
@@ -82,8 +86,7 @@ void Particles::append(const Particles& other)
     if (other.mOrigin == mOrigin) {
         mPosition.insert(mPosition.end(), other.mPosition.begin(), other.mPosition.end());
     } else {
-        const Vec3d shift = other.mOrigin - mOrigin;
-        for (const Vec3f& x : other.mPosition) mPosition.push_back(narrow(widen(x) + shift));
+        for (const Vec3f& x : other.mPosition) mPosition.push_back(reexpress(x, other.mOrigin, mOrigin));
     }
     mVelocity.insert(mVelocity.end(), other.mVelocity.begin(), other.mVelocity.end());
     mId.insert(mId.end(), other.mId.begin(), other.mId.end());
