@@ -218,6 +218,18 @@ void BM_Separation(benchmark::State& st)
         benchmark::Counter(double(s.sim.particles().size()), benchmark::Counter::kIsIterationInvariantRate);
 }
 
+void BM_SurfaceBand(benchmark::State& st)
+{
+    // The output band alone: the cells near the surface and the kernel at their dx / 2 voxels.
+    std::unique_ptr<tbb::global_control> c;
+    setThreads(st, c);
+    DamBreak& s = state();
+    s.sim.updateSurface();
+    size_t voxels = 0;
+    for (auto _ : st) voxels = s.sim.outputSurface(2).voxels.size();
+    st.counters["voxels"] = double(voxels);
+}
+
 void BM_Meshing(benchmark::State& st)
 {
     std::unique_ptr<tbb::global_control> c;
@@ -245,6 +257,7 @@ BENCHMARK(BM_Projection)->Args({1, 3})->Args({2, 3})->Args({1, 6})->Args({2, 6})
 BENCHMARK(BM_GridToParticles)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Advection)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Separation)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_SurfaceBand)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 BENCHMARK(BM_Meshing)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
 
 BENCHMARK_MAIN();

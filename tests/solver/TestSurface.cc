@@ -2,6 +2,8 @@
 /// its volume (small waves: TestSmallWaves.cc).
 #include "TestScenes.h"
 
+#include "fabsim/core/Random.h"
+
 #include <gtest/gtest.h>
 
 using namespace fabsim;
@@ -132,4 +134,64 @@ TEST(LiquidSurface, SeparatingWallsLetTheLiquidAboveTheColumnFallBack)
     const auto [free, total] = above(true);
     EXPECT_GT(double(held), 0.01 * double(all)); // the film the walls must release exists
     EXPECT_LT(double(free), 0.005 * double(total));
+}
+
+TEST(LiquidSurface, OutputSamplingAgreesWithTheCellCentredDistance)
+{
+    // The output sampler sums the kernel for the voxels of one cell together over one gather of
+    // the particles around it; buildLiquidSdf evaluates each cell centre on its own. At the
+    // centres they must agree, also next to the walls (mirrored particles), in spray (sparse
+    // radius) and at points outside the domain (evaluated from the nearest cell).
+    GridSpec spec;
+    spec.resolution = {10, 9, 8};
+    spec.dx = 0.1;
+    spec.origin = {0.3, -0.2, 1.0};
+    Particles particles;
+    particles.setOrigin(spec.origin);
+    for (int n = 0; n < 2400; ++n) { // a lump against the x = 0 and z = 0 walls, and spray
+        const Vec3d u(uniform01(7, n, 0), uniform01(7, n, 1), uniform01(7, n, 2));
+        const Vec3d lump(0.45 * u[0], 0.2 + 0.5 * u[1], 0.35 * u[2]);
+        const Vec3d spray(u[0], 0.9 * u[1], 0.8 * u[2]);
+        particles.append(spec.origin + (n % 6 == 0 ? spray : lump), Vec3d(0.0));
+    }
+    std::vector<uint32_t> cellStart;
+    particles.sortByCell(spec, cellStart);
+    surface::Params params;
+    params.exactCrossings = false; // the kernel's own value at the centres
+    MacGrid grid(spec);
+    surface::buildLiquidSdf(particles, cellStart, grid, params);
+
+    std::vector<Vec3d> points;
+    std::vector<Vec3i> centres;
+    for (int k = -1; k <= spec.resolution[2]; ++k)
+        for (int j = -1; j <= spec.resolution[1]; ++j)
+            for (int i = -1; i <= spec.resolution[0]; ++i) {
+                // Each cell's run: seven corners of its dx / 2 voxels around the centre.
+                for (int s = 0; s < 8; ++s) {
+                    const Vec3d corner(s & 1 ? 0.75 : 0.25, s & 2 ? 0.75 : 0.25, s & 4 ? 0.75 : 0.25);
+                    points.push_back(spec.origin + (Vec3d(i, j, k) + (s == 7 ? Vec3d(0.5) : corner)) * spec.dx);
+                }
+                centres.push_back({i, j, k});
+            }
+    std::vector<float> together;
+    surface::sampleLiquidSdf(particles, cellStart, spec, params, points, together);
+    double worstCentre = 0, worstAlone = 0;
+    int summed = 0;
+    for (size_t c = 0; c < centres.size(); ++c) {
+        const Vec3i ijk = centres[c];
+        const size_t n = 8 * c + 7;
+        if (spec.cellOf(points[n]) == ijk) {
+            const double centre = grid.liquidPhi()(ijk[0], ijk[1], ijk[2]);
+            worstCentre = std::max(worstCentre, std::abs(together[n] - centre));
+            summed += std::abs(centre) < 0.9 * params.kernelRadius * spec.dx && centre > -0.4 * spec.dx;
+        }
+    }
+    for (size_t n = 0; n < points.size(); n += 13) { // alone: a run of one point
+        std::vector<float> alone;
+        surface::sampleLiquidSdf(particles, cellStart, spec, params, {points[n]}, alone);
+        worstAlone = std::max(worstAlone, double(std::abs(alone[0] - together[n])));
+    }
+    EXPECT_GT(summed, 100); // the comparison covers cells whose kernel sum is not saturated
+    EXPECT_LT(worstCentre, 1e-6 * spec.dx);
+    EXPECT_LT(worstAlone, 1e-6 * spec.dx);
 }

@@ -254,10 +254,119 @@ void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cel
     phi = std::move(exact);
 }
 
+namespace {
+
+/// A particle that can reach a group of points: its position relative to the group's centre
+/// (mirrored across the walls as kernelDistance mirrors it) and its radius, in single
+/// precision: the offsets are under 3 R, so a float keeps 1e-7 dx of them.
+struct Candidate {
+    float x, y, z, r;
+};
+
+/// The particles of the cells c - h .. c + h (walls mirrored) within R of the box `centre` +-
+/// `half`, in kernelDistance's visiting order. Cells wholly out of reach are skipped; the
+/// per-particle test keeps a margin, and a kept particle out of reach adds exact zeros.
+void gatherCandidates(const Particles& particles, const std::vector<uint32_t>& cellStart, const Array3<float>& radius,
+                      const GridSpec& spec, int h, double R, const Vec3i& c, const Vec3d& centre, const Vec3d& half,
+                      std::vector<Candidate>& out)
+{
+    const Vec3i res = spec.resolution;
+    const Vec3d lo = spec.origin, hi = spec.maxCorner();
+    const double dx = spec.dx;
+    const double reach2 = R * R * (1.0 + 1e-4);
+    const std::vector<Vec3f>& stored = particles.storedPositions();
+    const Vec3d shift = particles.origin() - centre; // stored offsets -> offsets from the centre
+    out.clear();
+    for (int dk = -h; dk <= h; ++dk)
+        for (int dj = -h; dj <= h; ++dj)
+            for (int di = -h; di <= h; ++di) {
+                // The cell's box, where its particles appear (mirrored or not), against the group's.
+                const Vec3i n(c[0] + di, c[1] + dj, c[2] + dk);
+                double cellGap2 = 0;
+                for (int a = 0; a < 3; ++a) {
+                    const double cellLo = lo[a] + n[a] * dx - centre[a];
+                    const double g = std::max({cellLo - half[a], -half[a] - (cellLo + dx), 0.0});
+                    cellGap2 += g * g;
+                }
+                if (cellGap2 >= reach2) continue;
+                double fx = 0, fy = 0, fz = 0;
+                const int ci = mirrorCell(n[0], res[0], fx, 0, 0);
+                const int cj = mirrorCell(n[1], res[1], fy, 0, 0);
+                const int ck = mirrorCell(n[2], res[2], fz, 0, 0);
+                const size_t cell = size_t(ci) + size_t(res[0]) * (size_t(cj) + size_t(res[1]) * ck);
+                const bool mirrored = ci != n[0] || cj != n[1] || ck != n[2];
+                const float rCell = radius[cell];
+                for (uint32_t p = cellStart[cell]; p < cellStart[cell + 1]; ++p) {
+                    const Vec3f& s = stored[p];
+                    Vec3d xp(shift[0] + s[0], shift[1] + s[1], shift[2] + s[2]);
+                    if (mirrored) {
+                        xp += centre;
+                        mirrorCell(n[0], res[0], xp[0], lo[0], hi[0]);
+                        mirrorCell(n[1], res[1], xp[1], lo[1], hi[1]);
+                        mirrorCell(n[2], res[2], xp[2], lo[2], hi[2]);
+                        xp -= centre;
+                    }
+                    double gap2 = 0;
+                    for (int a = 0; a < 3; ++a) {
+                        const double g = std::max(std::abs(xp[a]) - half[a], 0.0);
+                        gap2 += g * g;
+                    }
+                    if (gap2 < reach2) out.push_back({float(xp[0]), float(xp[1]), float(xp[2]), rCell});
+                }
+            }
+}
+
+/// kernelDistance at up to kLanes points at once over shared candidates: the lanes are
+/// independent sums, each adding the candidates in order, four floats to a vector register
+/// (GCC/Clang vector extensions; the compilers do not vectorise this form across points).
+constexpr int kLanes = 8;
+typedef float Float4 __attribute__((vector_size(16)));
+
+void kernelDistances(const std::vector<Candidate>& cand, const Vec3d& centre, const Vec3d* points, int count, double R, float* phi)
+{
+    constexpr int kVectors = kLanes / 4;
+    const float invR2 = float(1.0 / (R * R));
+    Float4 px[kVectors] = {}, py[kVectors] = {}, pz[kVectors] = {};
+    Float4 ws[kVectors] = {}, wx[kVectors] = {}, wy[kVectors] = {}, wz[kVectors] = {}, wr[kVectors] = {};
+    for (int l = 0; l < kLanes; ++l) {
+        const Vec3d x = l < count ? points[l] - centre : Vec3d(4.0 * R); // padding lanes see no particle
+        px[l / 4][l % 4] = float(x[0]);
+        py[l / 4][l % 4] = float(x[1]);
+        pz[l / 4][l % 4] = float(x[2]);
+    }
+    const Float4 zero = {0.0f, 0.0f, 0.0f, 0.0f};
+    const size_t n = cand.size();
+    for (size_t q = 0; q < n; ++q) {
+        const float cx = cand[q].x, cy = cand[q].y, cz = cand[q].z, cr = cand[q].r;
+        for (int v = 0; v < kVectors; ++v) {
+            const Float4 dx = cx - px[v], dy = cy - py[v], dz = cz - pz[v];
+            const Float4 s = 1.0f - (dx * dx + dy * dy + dz * dz) * invR2;
+            const Float4 t = s > zero ? s : zero; // zero out of reach
+            const Float4 w = t * t * t;
+            ws[v] += w;
+            wx[v] += cx * w;
+            wy[v] += cy * w;
+            wz[v] += cz * w;
+            wr[v] += w * cr;
+        }
+    }
+    for (int l = 0; l < count; ++l) {
+        const double wsum = ws[l / 4][l % 4];
+        if (wsum <= 0) {
+            phi[l] = float(R);
+            continue;
+        }
+        // [Zhu & Bridson 2005, Sec. 4]: phi = |x - xbar| - rbar, both kernel-weighted averages.
+        const Vec3d xbar = centre + Vec3d(wx[l / 4][l % 4], wy[l / 4][l % 4], wz[l / 4][l % 4]) / wsum;
+        phi[l] = float(length(points[l] - xbar) - double(wr[l / 4][l % 4]) / wsum);
+    }
+}
+
+} // namespace
+
 void sampleLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cellStart, const GridSpec& spec,
                      const Params& params, const std::vector<Vec3d>& points, std::vector<float>& phi)
 {
-    const Particles::PositionView xs = particles.positions();
     Array3<float> radius, scratch;
     particleRadii(cellStart, spec, params, params.particlesPerCell, radius, scratch);
     // As buildLiquidSdf: a point whose cell sees no particle within the kernel, or particles in
@@ -269,13 +378,36 @@ void sampleLiquidSdf(const Particles& particles, const std::vector<uint32_t>& ce
     boxSum(spec.resolution, h, [&](size_t c) { return uint16_t(cellStart[c + 1] > cellStart[c]); }, counts, countScratch);
     const double R = params.kernelRadius * spec.dx, r = params.particleRadius * spec.dx;
     phi.resize(points.size());
-    parallelFor(0, points.size(), [&](size_t n) {
-        const Vec3i cell = spec.cellOf(points[n]);
-        const int count = counts.inBounds(cell[0], cell[1], cell[2]) ? counts(cell[0], cell[1], cell[2]) : -1;
-        phi[n] = float(count == 0      ? R
-                       : count == full ? -r
-                                       : kernelDistance(xs, cellStart, radius, spec, params, points[n], cell));
-    }, 1024);
+    // Consecutive points in one cell (an output band lists each cell's voxels together) share
+    // one gather of the particles that can reach them, and are summed together: the particles
+    // are read once per cell instead of once per voxel, and those out of reach of every voxel
+    // of the cell are dropped before the kernel.
+    std::vector<size_t> runStart;
+    for (size_t n = 0; n < points.size(); ++n)
+        if (n == 0 || spec.cellOf(points[n]) != spec.cellOf(points[n - 1])) runStart.push_back(n);
+    runStart.push_back(points.size());
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, runStart.size() - 1, 16), [&](const tbb::blocked_range<size_t>& runs) {
+        std::vector<Candidate> cand; // one per task, reused across its cells
+        for (size_t run = runs.begin(); run != runs.end(); ++run) {
+            const size_t begin = runStart[run], end = runStart[run + 1];
+            const Vec3i cell = spec.cellOf(points[begin]);
+            const int count = counts(cell[0], cell[1], cell[2]);
+            if (count == 0 || count == full) {
+                std::fill(phi.begin() + begin, phi.begin() + end, float(count == 0 ? R : -r));
+                continue;
+            }
+            Aabb box;
+            for (size_t n = begin; n < end; ++n)
+                for (int a = 0; a < 3; ++a) {
+                    box.min[a] = std::min(box.min[a], points[n][a]);
+                    box.max[a] = std::max(box.max[a], points[n][a]);
+                }
+            const Vec3d centre = 0.5 * (box.min + box.max), half = 0.5 * (box.max - box.min);
+            gatherCandidates(particles, cellStart, radius, spec, h, R, cell, centre, half, cand);
+            for (size_t n = begin; n < end; n += kLanes)
+                kernelDistances(cand, centre, &points[n], int(std::min<size_t>(kLanes, end - n)), R, &phi[n]);
+        }
+    });
 }
 
 double liquidVolume(const MacGrid& grid)
