@@ -9,11 +9,15 @@ namespace fabsim {
 /// its mmap threshold with fresh mappings, and that threshold moves with the sizes last freed, so
 /// whether a 16 MiB temporary is a page-faulting mmap or a reused heap block depends on the order
 /// of earlier frees: a 128^3 dam break ran 17% slower in every stage, the pressure solve too, when
-/// nothing but the particle arrays' sizes had changed (bench/RESULTS.md, issue #9). This fixes
-/// the threshold at 32 MiB (glibc's largest) and keeps freed heap memory instead of trimming it:
-/// peak memory is unchanged, the resident size no longer falls between steps. Called by the
-/// Simulation constructor (once per process; other glibc settings by the user's MALLOC_*
-/// environment variables win: they are left as set).
+/// nothing but the particle arrays' sizes had changed (bench/RESULTS.md, issue #9). Blocks above
+/// 32 MiB (glibc's largest threshold: a cell array of doubles beyond 160^3, the particle arrays
+/// of a 128^3 run) were mapped afresh every step whatever the threshold. So this serves every
+/// block from the heap (no mmap; the threshold stays at 32 MiB should the user re-enable it) and
+/// keeps freed heap memory instead of trimming it: the stages reuse each other's freed scratch,
+/// which keeps the peak at the largest stage's need rather than the sum that buffers held per
+/// stage would cost (+5-9% measured at 64^3), and no step faults in fresh pages. The resident
+/// size no longer falls between steps. Called by the Simulation constructor (once per process;
+/// glibc settings the user's MALLOC_* environment variables make win: they are left as set).
 void reuseFreedMemoryAcrossSteps();
 
 } // namespace fabsim

@@ -382,9 +382,13 @@ void sampleLiquidSdf(const Particles& particles, const std::vector<uint32_t>& ce
     // one gather of the particles that can reach them, and are summed together: the particles
     // are read once per cell instead of once per voxel, and those out of reach of every voxel
     // of the cell are dropped before the kernel.
+    std::vector<uint8_t> startsRun(points.size());
+    parallelFor(0, points.size(), [&](size_t n) {
+        startsRun[n] = n == 0 || spec.cellOf(points[n]) != spec.cellOf(points[n - 1]);
+    }, 8192);
     std::vector<size_t> runStart;
     for (size_t n = 0; n < points.size(); ++n)
-        if (n == 0 || spec.cellOf(points[n]) != spec.cellOf(points[n - 1])) runStart.push_back(n);
+        if (startsRun[n]) runStart.push_back(n);
     runStart.push_back(points.size());
     tbb::parallel_for(tbb::blocked_range<size_t>(0, runStart.size() - 1, 16), [&](const tbb::blocked_range<size_t>& runs) {
         std::vector<Candidate> cand; // one per task, reused across its cells

@@ -70,16 +70,20 @@ Simulation::SurfaceBand Simulation::outputSurface(int refinement) const
     SurfaceBand out;
     out.voxelSize = dx / refinement;
     out.origin = spec.origin + Vec3d(0.5 * out.voxelSize);
-    std::vector<Vec3d> points;
-    for (size_t c = 0; c < near.count(); ++c) {
-        if (!near[c]) continue;
-        const Vec3i cell = near.coordinates(c) - Vec3i(1);
-        for (int s = 0; s < refinement * refinement * refinement; ++s) {
+    std::vector<uint32_t> nearCells;
+    for (size_t c = 0; c < near.count(); ++c)
+        if (near[c]) nearCells.push_back(uint32_t(c));
+    const int perCell = refinement * refinement * refinement;
+    out.voxels.resize(nearCells.size() * perCell);
+    std::vector<Vec3d> points(out.voxels.size());
+    parallelFor(0, nearCells.size(), [&](size_t n) {
+        const Vec3i cell = near.coordinates(nearCells[n]) - Vec3i(1);
+        for (int s = 0; s < perCell; ++s) {
             const Vec3i v = cell * refinement + Vec3i(s % refinement, (s / refinement) % refinement, s / (refinement * refinement));
-            out.voxels.push_back(v);
-            points.push_back(out.origin + Vec3d(v[0], v[1], v[2]) * out.voxelSize);
+            out.voxels[n * perCell + s] = v;
+            points[n * perCell + s] = out.origin + Vec3d(v[0], v[1], v[2]) * out.voxelSize;
         }
-    }
+    }, 256);
     const Particles& particles = withFabs ? mSurfaceParticles : mParticles;
     const std::vector<uint32_t>& cellStart = withFabs ? mSurfaceCellStart : mCellStart;
     std::vector<float> phi;

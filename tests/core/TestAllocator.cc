@@ -1,0 +1,54 @@
+/// @brief reuseFreedMemoryAcrossSteps: a step's large temporaries come back without page faults.
+#include "fabsim/core/Allocator.h"
+
+#include <gtest/gtest.h>
+
+#include <sys/resource.h>
+
+#include <cstdlib>
+#include <cstring>
+#include <memory>
+
+namespace {
+
+long minorFaults()
+{
+    rusage usage{};
+    getrusage(RUSAGE_SELF, &usage);
+    return usage.ru_minflt;
+}
+
+/// Allocates, writes and frees `bytes`; returns the minor page faults that took.
+long faultsOfATemporary(size_t bytes)
+{
+    const long before = minorFaults();
+    {
+        std::unique_ptr<char[]> block(new char[bytes]);
+        std::memset(block.get(), 1, bytes);
+        volatile char sink = block[bytes / 2];
+        (void)sink;
+    }
+    return minorFaults() - before;
+}
+
+} // namespace
+
+TEST(Allocator, ATemporaryAboveGlibcsLargestMmapThresholdIsReusedWithoutPageFaults)
+{
+#if defined(__GLIBC__)
+    if (std::getenv("MALLOC_MMAP_MAX_") || std::getenv("MALLOC_MMAP_THRESHOLD_"))
+        GTEST_SKIP() << "the user's MALLOC_* settings win over reuseFreedMemoryAcrossSteps";
+    fabsim::reuseFreedMemoryAcrossSteps();
+    // 64 MiB: above the 32 MiB that M_MMAP_THRESHOLD can reach, so a mapped block would be
+    // returned on free and fault in all 16384 pages again on the next step.
+    const size_t bytes = size_t(64) << 20;
+    const long first = faultsOfATemporary(bytes);
+    const long second = faultsOfATemporary(bytes);
+    const long third = faultsOfATemporary(bytes);
+    EXPECT_GT(first, 1000); // the pages were new once (the measure sees faults)
+    EXPECT_LT(second, 200);
+    EXPECT_LT(third, 200);
+#else
+    GTEST_SKIP() << "glibc only";
+#endif
+}
