@@ -15,8 +15,9 @@ TEST(Particles, SortByCellGroupsParticlesStablyAndKeepsAttributes)
     p.setHasAffine(true);
     for (int n = 0; n < 500; ++n) {
         const Vec3d x(uniform01(7, n, 0) * 2.0, uniform01(7, n, 1) * 1.5, uniform01(7, n, 2) * 2.5);
-        Mat3d c;
-        c.m[0][0] = n;
+        Mat3d c; // every entry keyed to n: the sort moves C in several chunks
+        for (int r = 0; r < 3; ++r)
+            for (int k = 0; k < 3; ++k) c.m[r][k] = n + 0.1 * (3 * r + k);
         p.append(x, x * 2.0, c);
     }
     std::vector<uint32_t> start;
@@ -30,6 +31,10 @@ TEST(Particles, SortByCellGroupsParticlesStablyAndKeepsAttributes)
             }
             const Vec3i cell = spec.cellOf(p.position(n));
             EXPECT_EQ(size_t(cell[0] + 4 * (cell[1] + 3 * cell[2])), c);
+            const Mat3d a = p.affine(n);
+            const double key = a.m[0][0];
+            for (int r = 0; r < 3; ++r)
+                for (int k = 0; k < 3; ++k) EXPECT_EQ(a.m[r][k], double(float(key + 0.1 * (3 * r + k))));
             EXPECT_EQ(p.velocity(n), p.position(n) * 2.0);
         }
 }

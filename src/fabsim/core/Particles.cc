@@ -124,22 +124,32 @@ size_t Particles::removeFlagged(const std::vector<uint8_t>& flags)
 }
 
 namespace {
-/// values[n] = values[order[n]], gathered through `scratch`: one buffer of the largest
-/// attribute's size serves every attribute (36 bytes per particle instead of a copy of each,
-/// 68), for one more streaming copy per attribute.
+/// values[n] = values[order[n]], gathered through `scratch` kChunk bytes of each value at a
+/// time: a pass reads bytes [o, o + kChunk) of every value before it writes them, so the other
+/// bytes are still those of the unsorted values. One 12-byte buffer per particle then serves
+/// every attribute (APIC's 36-byte C in three passes): 12 bytes instead of the largest
+/// attribute's 36 (a whole copy of each was 68). The order changes little from step to step,
+/// so the gathers read nearly in sequence and the extra passes cost little.
+constexpr size_t kChunk = 12;
+
 template <typename T>
 void applyOrder(std::vector<T>& values, const std::vector<uint32_t>& order, std::vector<std::byte>& scratch)
 {
-    static_assert(std::is_trivially_copyable_v<T> && alignof(T) <= __STDCPP_DEFAULT_NEW_ALIGNMENT__);
+    constexpr size_t len = std::min(kChunk, sizeof(T)); // a compile-time size: the copies inline
+    static_assert(std::is_trivially_copyable_v<T> && sizeof(T) % len == 0);
     const size_t n = values.size();
-    if (scratch.size() < n * sizeof(T)) scratch.resize(n * sizeof(T));
+    if (scratch.size() < n * len) scratch.resize(n * len);
+    std::byte* base = reinterpret_cast<std::byte*>(values.data());
     std::byte* out = scratch.data();
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const tbb::blocked_range<size_t>& r) {
-        for (size_t i = r.begin(); i != r.end(); ++i) std::memcpy(out + i * sizeof(T), &values[order[i]], sizeof(T));
-    });
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const tbb::blocked_range<size_t>& r) {
-        std::memcpy(values.data() + r.begin(), out + r.begin() * sizeof(T), (r.end() - r.begin()) * sizeof(T));
-    });
+    for (size_t offset = 0; offset < sizeof(T); offset += len) {
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t i = r.begin(); i != r.end(); ++i)
+                std::memcpy(out + i * len, base + size_t(order[i]) * sizeof(T) + offset, len);
+        });
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t i = r.begin(); i != r.end(); ++i) std::memcpy(base + i * sizeof(T) + offset, out + i * len, len);
+        });
+    }
 }
 } // namespace
 

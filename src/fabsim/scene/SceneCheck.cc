@@ -31,9 +31,9 @@ constexpr double kBytesPerCell = 152 + 17 + 5 + 5 + 40;
 // matrices and vectors: 16).
 constexpr double kBytesPerLiquidCell = 6 * 8 + 8 + 4 * 8 + 4 * 4 + 34 + 16;
 // Bytes per particle: position, velocity and APIC matrix in float, id, birth time, FAB index
-// (80), the sort scratch (cell, order, index 12; one gather buffer of the largest attribute, C:
-// 36), times 1.5 for the spare capacity of growing arrays and per-thread scratch.
-constexpr double kBytesPerParticle = (80 + 12 + 36) * 1.5;
+// (80), the sort scratch (cell, order, index 12; one gather buffer of 12 bytes, which moves C in
+// three passes), times 1.5 for the spare capacity of growing arrays and per-thread scratch.
+constexpr double kBytesPerParticle = (80 + 12 + 12) * 1.5;
 // Per particle while a frame goes out: its snapshot (position, velocity, id, FAB; age, speed,
 // vorticity floats: 72; scene/Runner.cc) and the VDB point copies (float position and velocity,
 // attributes, index: 64); the encoded checkpoint (80: the particle attributes as stored). Writing
