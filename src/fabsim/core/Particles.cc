@@ -147,7 +147,11 @@ void applyOrder(std::vector<T>& values, const std::vector<uint32_t>& order, std:
                 std::memcpy(out + i * len, base + size_t(order[i]) * sizeof(T) + offset, len);
         });
         tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const tbb::blocked_range<size_t>& r) {
-            for (size_t i = r.begin(); i != r.end(); ++i) std::memcpy(base + i * sizeof(T) + offset, out + i * len, len);
+            if constexpr (len == sizeof(T)) { // whole values: one streaming copy
+                std::memcpy(base + r.begin() * len, out + r.begin() * len, (r.end() - r.begin()) * len);
+            } else {
+                for (size_t i = r.begin(); i != r.end(); ++i) std::memcpy(base + i * sizeof(T) + offset, out + i * len, len);
+            }
         });
     }
 }
