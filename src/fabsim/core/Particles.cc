@@ -128,8 +128,8 @@ namespace {
 /// time: a pass reads bytes [o, o + kChunk) of every value before it writes them, so the other
 /// bytes are still those of the unsorted values. One 12-byte buffer per particle then serves
 /// every attribute (APIC's 36-byte C in three passes): 12 bytes instead of the largest
-/// attribute's 36 (a whole copy of each was 68). The order changes little from step to step,
-/// so the gathers read nearly in sequence and the extra passes cost little.
+/// attribute's 36 (a whole copy of each was 68), for two more passes over C: the sort took 1.5x
+/// as long, 1.7% of a 64^3 step (bench/RESULTS.md, issue #9).
 constexpr size_t kChunk = 12;
 
 template <typename T>

@@ -289,10 +289,7 @@ void gatherCandidates(const Particles& particles, const std::vector<uint32_t>& c
                     cellGap2 += g * g;
                 }
                 if (cellGap2 >= reach2) continue;
-                double fx = 0, fy = 0, fz = 0;
-                const int ci = mirrorCell(n[0], res[0], fx, 0, 0);
-                const int cj = mirrorCell(n[1], res[1], fy, 0, 0);
-                const int ck = mirrorCell(n[2], res[2], fz, 0, 0);
+                const int ci = mirrorIndex(n[0], res[0]), cj = mirrorIndex(n[1], res[1]), ck = mirrorIndex(n[2], res[2]);
                 const size_t cell = size_t(ci) + size_t(res[0]) * (size_t(cj) + size_t(res[1]) * ck);
                 const bool mirrored = ci != n[0] || cj != n[1] || ck != n[2];
                 const float rCell = radius[cell];
@@ -320,7 +317,7 @@ void gatherCandidates(const Particles& particles, const std::vector<uint32_t>& c
 /// independent sums, each adding the candidates in order, four floats to a vector register
 /// (GCC/Clang vector extensions; the compilers do not vectorise this form across points).
 constexpr int kLanes = 8;
-typedef float Float4 __attribute__((vector_size(16)));
+using Float4 = float __attribute__((vector_size(16)));
 
 void kernelDistances(const std::vector<Candidate>& cand, const Vec3d& centre, const Vec3d* points, int count, double R, float* phi)
 {

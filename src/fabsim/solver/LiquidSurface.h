@@ -37,6 +37,9 @@ void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cel
 
 /// The same distance at arbitrary points (outputs sample it at dx / 2): `cellStart` bins the
 /// particles on `spec`. Points outside the domain are evaluated from the nearest cell.
+/// Consecutive points in one cell are summed together over one gather of the particles that
+/// can reach them, in single precision relative to the cell (within 1e-6 dx of the solver's
+/// double-precision distance; tested): list a cell's points together for speed.
 void sampleLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cellStart, const GridSpec& spec,
                      const Params& params, const std::vector<Vec3d>& points, std::vector<float>& phi);
 
