@@ -117,6 +117,27 @@ TEST(SceneFile, OutOfRangeValuesSayTheRuleAndTheValue)
     EXPECT_NE(errorOf(s).find("did you mean \"apic\""), std::string::npos) << errorOf(s);
 }
 
+TEST(SceneFile, DensityProjectionIsOffByDefaultAndItsSettingsAreChecked)
+{
+    json s = minimalScene();
+    const scene::Scene defaults = scene::parseScene(s, ".");
+    EXPECT_FALSE(defaults.params.density.enabled);
+    EXPECT_EQ(defaults.resolved["solver"]["density_projection"]["surface_dead_band"], 0.1);
+    s["solver"]["density_projection"] = {{"enabled", true}, {"strength", 0.5}, {"surface_dead_band", 0.0}};
+    s["solver"]["volume_control"]["enabled"] = false;
+    const scene::Scene on = scene::parseScene(s, ".");
+    EXPECT_TRUE(on.params.density.enabled);
+    EXPECT_DOUBLE_EQ(on.params.density.strength, 0.5);
+    EXPECT_DOUBLE_EQ(on.params.density.surfaceDeadBand, 0.0);
+    EXPECT_FALSE(on.params.volumeControl);
+    s["solver"]["density_projection"]["strength"] = 0;
+    EXPECT_NE(errorOf(s).find("solver.density_projection.strength: must be in (0, 1], got 0"), std::string::npos)
+        << errorOf(s);
+    s["solver"]["density_projection"].erase("strength");
+    s["solver"]["density_projection"]["max_displacment"] = 1;
+    EXPECT_NE(errorOf(s).find("solver.density_projection.max_displacment"), std::string::npos) << errorOf(s);
+}
+
 TEST(SceneFile, PressurePreconditionerIsMultigridOrIc0)
 {
     json s = minimalScene();

@@ -195,3 +195,50 @@ TEST(LiquidSurface, OutputSamplingAgreesWithTheCellCentredDistance)
     EXPECT_LT(worstCentre, 1e-6 * spec.dx);
     EXPECT_LT(worstAlone, 1e-6 * spec.dx);
 }
+
+namespace {
+
+/// A piston (a slab the full width and height of a closed tank) pushes 0.2 m into a 0.3 m deep
+/// tank of 0.9 m in 2 s; the mean surface height over the second after it stops, from probes
+/// at x = 0.4 .. 0.9 m (the slosh it starts swings the level by about +-3 mm).
+double pistonLevel(bool volumeControl, bool density)
+{
+    const double dx = 1.0 / 32;
+    SimulationParams params = testscenes::boxParams({32, 2, 20}, dx);
+    params.volumeControl = volumeControl;
+    params.density.enabled = density;
+    RigidMotion push({{0.0, Vec3d(0.0), Quat()}, {2.0, Vec3d(0.2, 0, 0), Quat()}}, Vec3d(0.0));
+    KinematicSolid piston{"piston", MovingShape{makeBox({-1, -1, -1}, {0.1, 2, 2}), push}};
+    Simulation sim(params, {piston});
+    sim.addLiquid(*makeBox({0.1, -1, -1}, {2, 2, 0.3}), Vec3d(0.0));
+    for (int f = 0; f < 60; ++f) sim.advanceFrame(); // 2.5 s
+    double level = 0;
+    int samples = 0;
+    for (int f = 60; f < 84; ++f) {
+        sim.advanceFrame();
+        sim.updateSurface();
+        for (double x = 0.4; x < 0.95; x += 0.1, ++samples)
+            level += surface::surfaceHeightAbove(sim.grid(), {x, dx, 0.05}) + 0.05;
+    }
+    return level / samples;
+}
+
+} // namespace
+
+TEST(LiquidSurface, PistonRaisesTheLevelByItsSweptVolume)
+{
+    // 0.9 m x 0.3 m of liquid in 0.7 m once the piston has moved: the level rises to 0.3857 m.
+    const double expected = 0.3 * 0.9 / 0.7, rise = expected - 0.3;
+    const double density = pistonLevel(false, true), none = pistonLevel(false, false);
+    const double controller = pistonLevel(true, false);
+    std::printf("piston, level after the push against %.4f m (error in %% of the %.4f m rise): density projection "
+                "%.4f (%+.1f%%), volume controller %.4f (%+.1f%%), neither %.4f (%+.1f%%)\n",
+                expected, rise, density, 100 * (density - expected) / rise, controller,
+                100 * (controller - expected) / rise, none, 100 * (none - expected) / rise);
+    EXPECT_NEAR(density, expected, 0.02 * rise);
+    // Particles pile up against the moving face (half as dense again in the first cells), and
+    // the surface they make holds less volume: the controller steers the particle-surface volume
+    // (which reaches into the piston), so it falls short too.
+    EXPECT_NEAR(controller, expected, 0.06 * rise);
+    EXPECT_LT(none, expected - 0.2 * rise);
+}

@@ -4,6 +4,7 @@
 #include "fabsim/core/Parallel.h"
 #include "fabsim/solver/Advection.h"
 #include "fabsim/solver/Extrapolation.h"
+#include "fabsim/solver/LiquidSurface.h"
 
 namespace fabsim::density {
 
@@ -37,30 +38,54 @@ Report correctPositions(Particles& particles, const std::vector<uint32_t>& cellS
         }
         return c;
     };
-    // Right-hand side: the density deviation of every deep liquid cell (its 3^3 block all
-    // liquid, so the kernel sees no air); one-sided (over-full only) where the kernel reaches
-    // air, a solid or a FAB, since there the nominal density is not known.
+    // The density a uniform distribution of the seeding density would give at each cell centre
+    // through the same kernel, given where the particle surface puts the liquid: the kernel's
+    // cell weights (3/4 on the cell, 1/8 on each neighbour along an axis) times the liquid
+    // fraction of the 3^3 cells, walls mirrored. In the bulk it is the seeding density; next to
+    // the surface it is what a uniform liquid filling the particle surface would show, so a
+    // surface band thinned by spreading particles (the liquid gains volume) reads under-full and
+    // closes up, and a flat surface at any height reads full (tested).
+    const size_t cells = phi.count();
+    std::vector<float> fraction(cells);
+    std::vector<uint8_t> blocked(cells, 0); // a face other than a domain wall closed, partly closed or prescribed
+    parallelFor(0, cells, [&](size_t c) {
+        const Vec3i ijk = phi.coordinates(c);
+        fraction[c] = float(surface::liquidFraction(phi, ijk, dx));
+        for (int axis = 0; axis < 3; ++axis)
+            for (int side = 0; side < 2; ++side) {
+                Vec3i f = ijk;
+                f[axis] += side;
+                if (f[axis] == 0 || f[axis] == res[axis]) continue;
+                if (grid.openFraction()[axis](f[0], f[1], f[2]) != 1.0 || grid.prescribed()[axis](f[0], f[1], f[2]))
+                    blocked[c] = 1;
+            }
+    }, 4096);
+    const auto index = [&](int i, int j, int k) {
+        double unused = 0;
+        const int ci = mirror(i, res[0], unused, 0, 0), cj = mirror(j, res[1], unused, 0, 0),
+                  ck = mirror(k, res[2], unused, 0, 0);
+        return size_t(ci) + size_t(res[0]) * (size_t(cj) + size_t(res[1]) * ck);
+    };
+    constexpr double kWeight[3] = {0.125, 0.75, 0.125}; // the hat kernel integrated over a cell at offset -1, 0, 1
+
+    // Right-hand side: the excess over that density, in cell volumes. Where the kernel reaches a
+    // solid or a FAB (particles are not mirrored there) only over-full cells act, against the
+    // seeding density.
     std::vector<double> b(system.matrix.size(), 0.0);
     parallelForLayers(res[2], [&](int k) {
         for (int j = 0; j < res[1]; ++j)
             for (int i = 0; i < res[0]; ++i) {
                 const int32_t r = row(i, j, k);
                 if (r < 0) continue;
-                bool deep = true;
-                for (int dk = -1; dk <= 1 && deep; ++dk)
-                    for (int dj = -1; dj <= 1 && deep; ++dj)
-                        for (int di = -1; di <= 1 && deep; ++di) {
-                            const int a = i + di, bb = j + dj, c = k + dk;
-                            if (a < 0 || bb < 0 || c < 0 || a >= res[0] || bb >= res[1] || c >= res[2]) continue;
-                            deep = phi(a, bb, c) < 0.0;
+                bool nearSolid = false;
+                double expected = 0.0;
+                for (int dk = -1; dk <= 1; ++dk)
+                    for (int dj = -1; dj <= 1; ++dj)
+                        for (int di = -1; di <= 1; ++di) {
+                            const size_t c = index(i + di, j + dj, k + dk);
+                            nearSolid = nearSolid || blocked[c];
+                            expected += kWeight[di + 1] * kWeight[dj + 1] * kWeight[dk + 1] * fraction[c];
                         }
-                for (int axis = 0; axis < 3 && deep; ++axis)
-                    for (int side = 0; side < 2 && deep; ++side) {
-                        Vec3i f(i, j, k);
-                        if (side == 1) f[axis] += 1;
-                        if (f[axis] == 0 || f[axis] == res[axis]) continue;
-                        deep = grid.openFraction()[axis](f[0], f[1], f[2]) == 1.0 && !grid.prescribed()[axis](f[0], f[1], f[2]);
-                    }
                 const Vec3d xc = spec.cellCenter(i, j, k);
                 double density = 0.0;
                 for (int dk = -1; dk <= 1; ++dk)
@@ -84,8 +109,9 @@ Report correctPositions(Particles& particles, const std::vector<uint32_t>& cellS
                                 density += w;
                             }
                         }
-                double deviation = density / particlesPerCell - 1.0; // in cell volumes
-                if (!deep) deviation = std::max(deviation, 0.0);
+                const double overFull = std::max(density / particlesPerCell - 1.0, 0.0);
+                const double band = expected < 1.0 ? params.surfaceDeadBand : 0.0;
+                double deviation = nearSolid ? overFull : std::min(density / particlesPerCell - expected + band, 0.0) + overFull;
                 deviation = deviation > 0.0 ? std::max(0.0, deviation - params.deadBand)
                                             : std::min(0.0, deviation + params.deadBand);
                 b[size_t(r)] = params.strength * deviation * dx;

@@ -18,9 +18,12 @@
 /// The density is the trilinear (cloud-in-cell) particle density at cell centres, walls
 /// mirrored: exactly uniform for any lattice of spacing dx / s however shifted (a per-cell count
 /// flips whenever a seeded layer crosses a face: it broke the standing wave, +32%). Where the
-/// kernel reaches air, a solid or a FAB the nominal density is not known, so there only
-/// over-full cells act (deviation clamped at zero from below); a thin sheet is never pulled
-/// together.
+/// kernel reaches air the nominal density is that of a uniform liquid filling the particle
+/// surface (the kernel's cell weights times the cells' liquid fractions): cells thinner than
+/// that close up, which is where a dam break gains its volume (its surface band thins to 5-6
+/// particles per cell while the bulk holds 8); cells denser than the seeding spread. Where the
+/// kernel reaches a solid or a FAB (particles are not mirrored there) only cells denser than
+/// the seeding act.
 ///
 /// Threading: parallel over cells and particles; deterministic.
 #pragma once
@@ -38,20 +41,19 @@
 namespace fabsim::density {
 
 struct Params {
-    /// Off by default until the free-surface band is handled: on the 32^3 dam break without the
-    /// controller it holds the interior at 8.00 particles per cell and cuts the 3 s volume drift
-    /// from +16.9% to +2.9%, but the worst frame is still +7.2% (surface band, spray), with the
-    /// controller on the worst frame is 3.9% (1.2% without), and the tank at rest moves at
-    /// 5e-4 m/s (7e-8 without), from the seeding jitter it evens out. Figures with separation
-    /// off, which its over-full spreading makes redundant (with separation: worst 9.9%).
-    /// Known failure (not fixed yet): a moving kinematic solid collapses the liquid onto itself
-    /// (the piston tank of bench/RESULTS.md ends at a 0.05 m level instead of 0.386 m).
+    /// Off by default (the volume controller is the default; bench/RESULTS.md, issue #7). Without
+    /// the controller, on the 32^3 dam break it cuts the 3 s drift from +9.8% to +2.0% (worst
+    /// frame +6.1%, the run-up's thin sheets), and it makes the piston tank rise by its swept
+    /// volume within 1.6% (the controller: -3.8%; neither: -42%; tested). It shifts the
+    /// frequency of a one-cell standing wave at k d = pi, 32 cells per wavelength, from -1.45% to
+    /// -2.26%.
     bool enabled = false;
     double strength = 1.0;       ///< fraction of the density deviation removed per step
     double maxDisplacement = 0.5; ///< cap of a particle's move per step, in voxels
     double tolerance = 1e-3;     ///< CG relative max-norm residual
     int maxIterations = 200;
     double deadBand = 0.0;       ///< deviations up to this are left alone (seeding jitter)
+    double surfaceDeadBand = 0.1; ///< thinning below the surface's density left alone where the kernel sees air
 };
 
 struct Report {

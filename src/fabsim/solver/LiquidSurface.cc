@@ -411,16 +411,16 @@ void sampleLiquidSdf(const Particles& particles, const std::vector<uint32_t>& ce
     });
 }
 
-double liquidVolume(const MacGrid& grid)
+double liquidFraction(const Array3<double>& phi, const Vec3i& ijk, double dx)
 {
     // phi is a distance only near its zero level (inside it saturates at -r), so cells near the
     // surface are integrated exactly along their steepest axis: on 4 x 4 lines through the cell
     // the trilinear interpolant is linear on each half of the line, and the negative length of
     // a linear piece is closed-form. Point sampling instead quantises a flat surface to 1/8 cell.
-    const GridSpec& spec = grid.spec();
-    const Array3<double>& phi = grid.liquidPhi();
-    const Vec3i res = spec.resolution;
-    const double dx = spec.dx;
+    const double centre = phi(ijk[0], ijk[1], ijk[2]);
+    if (centre >= 1.5 * dx) return 0.0;
+    if (centre <= -1.5 * dx) return 1.0;
+    const Vec3i res = phi.size();
     constexpr int kLines = 4;
     const auto negativeLength = [](double a, double b) { // fraction of [0, 1] where a + (b - a) t < 0
         if (a < 0 && b < 0) return 1.0;
@@ -428,36 +428,40 @@ double liquidVolume(const MacGrid& grid)
         const double t = a / (a - b);
         return a < 0 ? t : 1.0 - t;
     };
-    const double cells = parallelSum<double>(0, phi.count(), [&](size_t c) {
-        if (phi[c] >= 1.5 * dx) return 0.0;
-        if (phi[c] <= -1.5 * dx) return 1.0;
-        const Vec3i ijk = phi.coordinates(c);
-        int axis = 0;
-        double steepest = -1;
-        for (int a = 0; a < 3; ++a) {
-            Vec3i lo = ijk, hi = ijk;
-            lo[a] = std::max(lo[a] - 1, 0);
-            hi[a] = std::min(hi[a] + 1, res[a] - 1);
-            const double g = std::abs(phi(hi[0], hi[1], hi[2]) - phi(lo[0], lo[1], lo[2]));
-            if (g > steepest) {
-                steepest = g;
-                axis = a;
-            }
+    int axis = 0;
+    double steepest = -1;
+    for (int a = 0; a < 3; ++a) {
+        Vec3i lo = ijk, hi = ijk;
+        lo[a] = std::max(lo[a] - 1, 0);
+        hi[a] = std::min(hi[a] + 1, res[a] - 1);
+        const double g = std::abs(phi(hi[0], hi[1], hi[2]) - phi(lo[0], lo[1], lo[2]));
+        if (g > steepest) {
+            steepest = g;
+            axis = a;
         }
-        const int b1 = (axis + 1) % 3, b2 = (axis + 2) % 3;
-        double inside = 0;
-        for (int s2 = 0; s2 < kLines; ++s2)
-            for (int s1 = 0; s1 < kLines; ++s1) {
-                Vec3d q(ijk[0], ijk[1], ijk[2]); // cell-centred index coordinates
-                q[b1] += (s1 + 0.5) / kLines - 0.5;
-                q[b2] += (s2 + 0.5) / kLines - 0.5;
-                Vec3d lo = q, hi = q;
-                lo[axis] -= 0.5;
-                hi[axis] += 0.5;
-                const double pLo = phi.sampleLinear(lo), pMid = phi.sampleLinear(q), pHi = phi.sampleLinear(hi);
-                inside += 0.5 * (negativeLength(pLo, pMid) + negativeLength(pMid, pHi));
-            }
-        return inside / (kLines * kLines);
+    }
+    const int b1 = (axis + 1) % 3, b2 = (axis + 2) % 3;
+    double inside = 0;
+    for (int s2 = 0; s2 < kLines; ++s2)
+        for (int s1 = 0; s1 < kLines; ++s1) {
+            Vec3d q(ijk[0], ijk[1], ijk[2]); // cell-centred index coordinates
+            q[b1] += (s1 + 0.5) / kLines - 0.5;
+            q[b2] += (s2 + 0.5) / kLines - 0.5;
+            Vec3d lo = q, hi = q;
+            lo[axis] -= 0.5;
+            hi[axis] += 0.5;
+            const double pLo = phi.sampleLinear(lo), pMid = phi.sampleLinear(q), pHi = phi.sampleLinear(hi);
+            inside += 0.5 * (negativeLength(pLo, pMid) + negativeLength(pMid, pHi));
+        }
+    return inside / (kLines * kLines);
+}
+
+double liquidVolume(const MacGrid& grid)
+{
+    const Array3<double>& phi = grid.liquidPhi();
+    const double dx = grid.spec().dx;
+    const double cells = parallelSum<double>(0, phi.count(), [&](size_t c) {
+        return liquidFraction(phi, phi.coordinates(c), dx);
     }, 1024);
     return cells * dx * dx * dx;
 }

@@ -43,7 +43,12 @@ void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cel
 void sampleLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cellStart, const GridSpec& spec,
                      const Params& params, const std::vector<Vec3d>& points, std::vector<float>& phi);
 
-/// Liquid volume (m^3) enclosed by the zero level of the cell-centred distance.
+/// Fraction of cell `ijk` inside the zero level of the cell-centred distance `phi` (trilinear),
+/// integrated exactly along the cell's steepest axis on 4 x 4 lines.
+double liquidFraction(const Array3<double>& phi, const Vec3i& ijk, double dx);
+
+/// Liquid volume (m^3) enclosed by the zero level of the cell-centred distance: the sum of
+/// `liquidFraction` over the cells.
 double liquidVolume(const MacGrid& grid);
 
 /// Height (m, along z) of the free surface above the point `probe`: the first liquid-to-air
