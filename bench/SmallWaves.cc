@@ -4,7 +4,7 @@
 /// run, so each suspect of issue #8 section 0 can be switched on and off from the command line.
 ///
 ///   fabsim_small_waves [--kd 1] [--cells 64] [--amp 0.3] [--periods 5] [--steps 100]
-///                      [--scheme apic|flip|pic] [--vc 0|1] [--sep 0|1] [--density 0|1] [--dead-band 0] [--surface-band 0.1] [--walls 0|1]
+///                      [--scheme apic|flip|pic] [--vc 0|1] [--sep 0|1] [--density 0|1] [--density-strength 1] [--dead-band 0] [--surface-band 0.1] [--walls 0|1]
 ///                      [--R 2] [--r 0.5054] [--exact 0|1] [--jitter 1] [--flip-ratio 0.97] [--ppc 8]
 ///   fabsim_small_waves --probe-flat 1    the flat-surface error over one cell of sub-cell positions
 #include "StandingWave.h"
@@ -28,7 +28,7 @@ struct Options {
     bool exact = true;
     double jitter = 1.0, flipRatio = 0.97;
     int particlesPerCell = 8;
-    double deadBand = 0.0, surfaceDeadBand = density::Params{}.surfaceDeadBand;
+    double densityStrength = 1.0, deadBand = 0.0, surfaceDeadBand = density::Params{}.surfaceDeadBand;
 };
 
 /// The standing-wave case the options describe.
@@ -45,6 +45,7 @@ testscenes::StandingWaveCase toCase(const Options& o)
     c.params.separation.enabled = o.separation;
     c.params.density.enabled = o.density;
     c.params.density.deadBand = o.deadBand;
+    c.params.density.strength = o.densityStrength;
     c.params.density.surfaceDeadBand = o.surfaceDeadBand;
     c.params.pressure.separatingWalls = o.walls;
     c.params.surface.kernelRadius = o.kernelRadius;
@@ -154,6 +155,7 @@ int main(int argc, char** argv)
         else if (key == "--sep") o.separation = std::atoi(v) != 0;
         else if (key == "--density") o.density = std::atoi(v) != 0;
         else if (key == "--dead-band") o.deadBand = std::atof(v);
+        else if (key == "--density-strength") o.densityStrength = std::atof(v);
         else if (key == "--surface-band") o.surfaceDeadBand = std::atof(v);
         else if (key == "--walls") o.walls = std::atoi(v) != 0;
         else if (key == "--R") o.kernelRadius = std::atof(v);

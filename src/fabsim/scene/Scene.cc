@@ -113,6 +113,7 @@ void readSolver(JsonObject o, SimulationParams& p)
         JsonObject density = o.object("density_projection");
         p.density.enabled = density.boolean("enabled", p.density.enabled);
         p.density.strength = density.number("strength", p.density.strength, {0.0, 1.0, true, false});
+        p.density.solidStrength = density.number("solid_strength", p.density.solidStrength, {0.0, 1.0, true, false});
         p.density.maxDisplacement = density.number("max_displacement", p.density.maxDisplacement, {0.0, 2.0, true, false});
         p.density.deadBand = density.number("dead_band", p.density.deadBand, {0.0, 1.0, false, true});
         p.density.surfaceDeadBand = density.number("surface_dead_band", p.density.surfaceDeadBand, {0.0, 1.0, false, true});

@@ -71,7 +71,7 @@ Report correctPositions(Particles& particles, const std::vector<uint32_t>& cellS
     // Right-hand side: the excess over that density, in cell volumes. Where the kernel reaches a
     // solid or a FAB (particles are not mirrored there) only over-full cells act, against the
     // seeding density.
-    std::vector<double> b(system.matrix.size(), 0.0);
+    std::vector<double> b(system.matrix.size(), 0.0), excess(system.matrix.size(), 0.0);
     parallelForLayers(res[2], [&](int k) {
         for (int j = 0; j < res[1]; ++j)
             for (int i = 0; i < res[0]; ++i) {
@@ -114,13 +114,12 @@ Report correctPositions(Particles& particles, const std::vector<uint32_t>& cellS
                 double deviation = nearSolid ? overFull : std::min(density / particlesPerCell - expected + band, 0.0) + overFull;
                 deviation = deviation > 0.0 ? std::max(0.0, deviation - params.deadBand)
                                             : std::min(0.0, deviation + params.deadBand);
-                b[size_t(r)] = params.strength * deviation * dx;
+                b[size_t(r)] = (nearSolid ? params.solidStrength : params.strength) * deviation * dx;
+                excess[size_t(r)] = deviation;
             }
     });
-    double worst = 0.0;
-    for (double v : b) worst = std::max(worst, std::abs(v));
-    report.maxDeviation = worst / (params.strength * dx);
-    if (worst == 0.0) return report;
+    for (double e : excess) report.maxDeviation = std::max(report.maxDeviation, std::abs(e));
+    if (report.maxDeviation == 0.0) return report;
 
     std::vector<double> q;
     report.solve = solver.solve(system.matrix, b, q, {params.tolerance, params.maxIterations});

@@ -48,7 +48,14 @@ struct Params {
     /// frequency of a one-cell standing wave at k d = pi, 32 cells per wavelength, from -1.45% to
     /// -2.26%.
     bool enabled = false;
-    double strength = 1.0;       ///< fraction of the density deviation removed per step
+    /// Fraction of the density deviation removed per step. 1 shifts a one-cell standing wave's
+    /// frequency (k d = pi, 32 cells per wavelength: -2.26% against -1.45% without the
+    /// projection; 0.2: -1.43%): a full correction every step follows the wave's own density
+    /// oscillation. The drift it removes builds over seconds, so 0.2 holds it as well.
+    double strength = 0.2;
+    /// The same where the kernel reaches a solid or a FAB: the pile-up a moving solid's push-out
+    /// makes is made anew every step (the piston tank at 0.2 everywhere: -6.8% of its rise).
+    double solidStrength = 1.0;
     double maxDisplacement = 0.5; ///< cap of a particle's move per step, in voxels
     double tolerance = 1e-3;     ///< CG relative max-norm residual
     int maxIterations = 200;
