@@ -13,9 +13,12 @@ using namespace fabsim;
 namespace {
 
 testscenes::StandingWaveResult standingWave(double kd, double cells, double amplitudeCells, double periods,
-                                            transfer::Scheme scheme = transfer::Scheme::Apic)
+                                            transfer::Scheme scheme = transfer::Scheme::Apic,
+                                            const density::Params& density = {})
 {
     testscenes::StandingWaveCase c;
+    c.params.density = density;
+    if (density.enabled) c.params.volumeControl = false;
     c.kd = kd;
     c.cellsPerWavelength = cells;
     c.amplitudeCells = amplitudeCells;
@@ -92,4 +95,16 @@ TEST(SmallWaves, FlipStandingWaveAt64CellsPerWavelength)
     const testscenes::StandingWaveResult r = standingWave(1.0, 64, 1.0, 5, transfer::Scheme::Flip);
     EXPECT_NEAR(r.omegaError, 0.0, 0.01);
     EXPECT_GT(r.amplitudeKept, 0.9);
+}
+
+TEST(SmallWaves, DensityProjectionLeavesTheDeepStandingWaveAlone)
+{
+    // The projection at its default 0.2 of the excess per step: -1.43% and 0.909 a (without it
+    // -1.45% and 0.930 a). Removing the whole excess every step followed the wave's own density
+    // oscillation at the surface: -2.26% (bench/RESULTS.md, issue #7).
+    density::Params density;
+    density.enabled = true;
+    const testscenes::StandingWaveResult r = standingWave(kPi, 32, 1.0, 5, transfer::Scheme::Apic, density);
+    EXPECT_NEAR(r.omegaError, 0.0, 0.02);
+    EXPECT_GT(r.amplitudeKept, 0.88);
 }
