@@ -79,8 +79,10 @@ double interiorParticlesPerCell(const Simulation& sim)
 
 TEST(LiquidSurface, DensityProjectionHoldsTheInteriorDensityWithoutTheVolumeController)
 {
-    // Without the controller and the correction the interior thins to 6.96 particles per cell
-    // and the volume grows by 16.9% in 3 s (bench/RESULTS.md).
+    // Without the controller and the correction the interior thins to 7.38 particles per cell
+    // and the volume grows by 9.8% in 3 s (bench/RESULTS.md, issue #7). The worst frame is the
+    // film the run-up spreads under the lid at 0.75 s (the particle surface gives a film one
+    // particle thick about twice its volume): +6.5%, against the issue's 3% (missed).
     SimulationParams params = testscenes::boxParams({32, 32, 32}, 1.0 / 32);
     params.volumeControl = false;
     params.separation.enabled = false;
@@ -103,7 +105,8 @@ TEST(LiquidSurface, DensityProjectionHoldsTheInteriorDensityWithoutTheVolumeCont
                 "per cell %.2f..%.2f\n", 100 * final, 100 * worst, thinnest, densest);
     EXPECT_NEAR(thinnest, 8.0, 0.16);
     EXPECT_NEAR(densest, 8.0, 0.16);
-    EXPECT_LT(std::abs(final), 0.04);
+    EXPECT_LT(std::abs(final), 0.03);
+    EXPECT_LT(worst, 0.07);
 }
 
 TEST(LiquidSurface, SeparatingWallsLetTheLiquidAboveTheColumnFallBack)
