@@ -25,19 +25,31 @@ Report correctPositions(Particles& particles, const std::vector<uint32_t>& cellS
     // Particle density at the cell centres with the trilinear (cloud-in-cell) kernel, walls
     // mirrored: exactly 1 for any lattice of spacing dx / s, however it is shifted or layered,
     // where a per-cell count would flip between neighbours whenever a layer crosses a face.
+    // Each particle adds its weights to the 8 centres around it; a centre beyond a wall is its
+    // mirror image inside (the mirrored particle is as far from the inside centre). A particle
+    // of layer k writes layers k - 1 .. k + 1, so layers three apart run in parallel, in three
+    // passes: deterministic, and 8 weights per particle instead of 27 cells per centre.
     const Particles::PositionView xs = particles.positions();
-    const Vec3d lo = spec.origin, hi = spec.maxCorner();
-    const auto mirror = [](int c, int n, double& x, double a, double b) {
-        if (c < 0) {
-            x = 2.0 * a - x;
-            return -1 - c;
-        }
-        if (c >= n) {
-            x = 2.0 * b - x;
-            return 2 * n - 1 - c;
-        }
-        return c;
-    };
+    const auto mirror = [](int c, int n) { return c < 0 ? -1 - c : (c >= n ? 2 * n - 1 - c : c); };
+    const size_t cells = phi.count();
+    std::vector<double> cicDensity(cells, 0.0);
+    for (int pass = 0; pass < 3; ++pass)
+        parallelForLayers((res[2] - pass + 2) / 3, [&](int m) {
+            const int k = pass + 3 * m;
+            const size_t begin = size_t(res[0]) * res[1] * k, end = begin + size_t(res[0]) * res[1];
+            for (uint32_t p = cellStart[begin]; p < cellStart[end]; ++p) {
+                const Vec3d g = (xs[p] - spec.origin) / dx - Vec3d(0.5);
+                const Vec3i base(int(std::floor(g[0])), int(std::floor(g[1])), int(std::floor(g[2])));
+                const Vec3d f = g - Vec3d(base[0], base[1], base[2]);
+                for (int c = 0; c < 8; ++c) {
+                    const int a = c & 1, bb = (c >> 1) & 1, cc = c >> 2;
+                    const double w = (a ? f[0] : 1.0 - f[0]) * (bb ? f[1] : 1.0 - f[1]) * (cc ? f[2] : 1.0 - f[2]);
+                    const int ci = mirror(base[0] + a, res[0]), cj = mirror(base[1] + bb, res[1]),
+                              ck = mirror(base[2] + cc, res[2]);
+                    cicDensity[size_t(ci) + size_t(res[0]) * (size_t(cj) + size_t(res[1]) * ck)] += w;
+                }
+            }
+        });
     // The density a uniform distribution of the seeding density would give at each cell centre
     // through the same kernel, given where the particle surface puts the liquid: the kernel's
     // cell weights (3/4 on the cell, 1/8 on each neighbour along an axis) times the liquid
@@ -45,7 +57,6 @@ Report correctPositions(Particles& particles, const std::vector<uint32_t>& cellS
     // the surface it is what a uniform liquid filling the particle surface would show, so a
     // surface band thinned by spreading particles (the liquid gains volume) reads under-full and
     // closes up, and a flat surface at any height reads full (tested).
-    const size_t cells = phi.count();
     std::vector<float> fraction(cells);
     std::vector<uint8_t> blocked(cells, 0); // a face other than a domain wall closed, partly closed or prescribed
     parallelFor(0, cells, [&](size_t c) {
@@ -61,10 +72,7 @@ Report correctPositions(Particles& particles, const std::vector<uint32_t>& cellS
             }
     }, 4096);
     const auto index = [&](int i, int j, int k) {
-        double unused = 0;
-        const int ci = mirror(i, res[0], unused, 0, 0), cj = mirror(j, res[1], unused, 0, 0),
-                  ck = mirror(k, res[2], unused, 0, 0);
-        return size_t(ci) + size_t(res[0]) * (size_t(cj) + size_t(res[1]) * ck);
+        return size_t(mirror(i, res[0])) + size_t(res[0]) * (size_t(mirror(j, res[1])) + size_t(res[1]) * mirror(k, res[2]));
     };
     constexpr double kWeight[3] = {0.125, 0.75, 0.125}; // the hat kernel integrated over a cell at offset -1, 0, 1
 
@@ -86,29 +94,7 @@ Report correctPositions(Particles& particles, const std::vector<uint32_t>& cellS
                             nearSolid = nearSolid || blocked[c];
                             expected += kWeight[di + 1] * kWeight[dj + 1] * kWeight[dk + 1] * fraction[c];
                         }
-                const Vec3d xc = spec.cellCenter(i, j, k);
-                double density = 0.0;
-                for (int dk = -1; dk <= 1; ++dk)
-                    for (int dj = -1; dj <= 1; ++dj)
-                        for (int di = -1; di <= 1; ++di) {
-                            double fx = 0, fy = 0, fz = 0;
-                            const int ci = mirror(i + di, res[0], fx, 0, 0), cj = mirror(j + dj, res[1], fy, 0, 0),
-                                      ck = mirror(k + dk, res[2], fz, 0, 0);
-                            const bool mirrored = ci != i + di || cj != j + dj || ck != k + dk;
-                            const size_t c = size_t(ci) + size_t(res[0]) * (size_t(cj) + size_t(res[1]) * ck);
-                            for (uint32_t p = cellStart[c]; p < cellStart[c + 1]; ++p) {
-                                Vec3d xp = xs[p];
-                                if (mirrored) {
-                                    mirror(i + di, res[0], xp[0], lo[0], hi[0]);
-                                    mirror(j + dj, res[1], xp[1], lo[1], hi[1]);
-                                    mirror(k + dk, res[2], xp[2], lo[2], hi[2]);
-                                }
-                                const Vec3d t = (xp - xc) / dx;
-                                const double w = std::max(0.0, 1.0 - std::abs(t[0])) * std::max(0.0, 1.0 - std::abs(t[1])) *
-                                                 std::max(0.0, 1.0 - std::abs(t[2]));
-                                density += w;
-                            }
-                        }
+                const double density = cicDensity[size_t(i) + size_t(res[0]) * (size_t(j) + size_t(res[1]) * k)];
                 const double overFull = std::max(density / particlesPerCell - 1.0, 0.0);
                 const double band = expected < 1.0 ? params.surfaceDeadBand : 0.0;
                 double deviation = nearSolid ? overFull : std::min(density / particlesPerCell - expected + band, 0.0) + overFull;

@@ -42,11 +42,12 @@ namespace fabsim::density {
 
 struct Params {
     /// Off by default (the volume controller is the default; bench/RESULTS.md, issue #7). Without
-    /// the controller, on the 32^3 dam break it cuts the 3 s drift from +9.8% to +2.0% (worst
-    /// frame +6.1%, the run-up's thin sheets), and it makes the piston tank rise by its swept
-    /// volume within 1.6% (the controller: -3.8%; neither: -42%; tested). It shifts the
-    /// frequency of a one-cell standing wave at k d = pi, 32 cells per wavelength, from -1.45% to
-    /// -2.26%.
+    /// the controller, on the 32^3 dam break it cuts the 3 s drift from +9.8% to +2.4% (worst
+    /// frame +6.2%: the film the run-up spreads under the lid, which the particle surface gives
+    /// about twice its volume), and the piston tank rises by its swept volume within 0.4% (the
+    /// controller: -3.8%; neither: -42%; tested). A deep standing wave keeps its frequency
+    /// (-1.43% against -1.45% without it; tested). Scenes with FABs have no controller: this
+    /// is their only volume correction.
     bool enabled = false;
     /// Fraction of the density deviation removed per step. 1 shifts a one-cell standing wave's
     /// frequency (k d = pi, 32 cells per wavelength: -2.26% against -1.45% without the
