@@ -245,3 +245,27 @@ TEST(LiquidSurface, PistonRaisesTheLevelByItsSweptVolume)
     EXPECT_NEAR(controller, expected, 0.06 * rise);
     EXPECT_LT(none, expected - 0.2 * rise);
 }
+
+TEST(LiquidSurface, DensityProjectionLeavesAFlatSurfaceAlone)
+{
+    // Layers at (m + 1/2) dx / 2 below the top fill the particle surface uniformly, so no cell
+    // reads thinner than the surface's density or denser than the seeding, and nothing moves.
+    // Tops on a cell face and mid-cell: there the seeding's surface layers continue the strata
+    // below. At other heights they meet 5 cells down with a step of 1/16 or 1/8 of the seeding
+    // density (measured: deep cells 0.9375, 1.0625, 1.125; every cell next to air 0), a
+    // seeding defect, not the surface rule's.
+    const double dx = 1.0 / 16;
+    for (const double top : {0.5, 0.5 + dx / 2}) {
+        SimulationParams p = testscenes::boxParams({8, 4, 16}, dx);
+        p.volumeControl = false;
+        p.density.enabled = true;
+        p.density.surfaceDeadBand = 0.0; // the rule itself, without its band
+        p.seeding.jitter = 0.0;
+        p.gravity = Vec3d(0.0);
+        Simulation sim(p, {});
+        sim.addLiquid(*makeBox({-1, -1, -1}, {2, 2, top}), Vec3d(0.0));
+        const StepReport r = sim.advance(1.0 / 240);
+        EXPECT_LT(r.density.maxDeviation, 1e-9) << "top " << top;
+        EXPECT_LT(r.density.maxDisplacement, 1e-9 * dx) << "top " << top;
+    }
+}

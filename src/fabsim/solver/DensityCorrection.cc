@@ -56,7 +56,9 @@ Report correctPositions(Particles& particles, const std::vector<uint32_t>& cellS
     // fraction of the 3^3 cells, walls mirrored. In the bulk it is the seeding density; next to
     // the surface it is what a uniform liquid filling the particle surface would show, so a
     // surface band thinned by spreading particles (the liquid gains volume) reads under-full and
-    // closes up, and a flat surface at any height reads full (tested).
+    // closes up, and a flat surface reads full (tested with its top on a cell face and
+    // mid-cell; at other heights the seeding's surface layers meet the strata 5 cells down with a
+    // density step of 6-12%, which the projection evens out in the first steps).
     std::vector<float> fraction(cells);
     std::vector<uint8_t> blocked(cells, 0); // a face other than a domain wall closed, partly closed or prescribed
     parallelFor(0, cells, [&](size_t c) {
