@@ -4,7 +4,8 @@
 /// run, so each suspect of issue #8 section 0 can be switched on and off from the command line.
 ///
 ///   fabsim_small_waves [--kd 1] [--cells 64] [--amp 0.3] [--periods 5] [--steps 100]
-///                      [--scheme apic|flip|pic] [--vc 0|1] [--sep 0|1] [--density 0|1] [--density-strength 1] [--dead-band 0] [--surface-band 0.1] [--walls 0|1]
+///                      [--scheme apic|flip|pic] [--vc 0|1] [--sep 0|1] [--density 0|1] [--walls 0|1]
+///                      [--density-strength 0.2] [--dead-band 0] [--surface-band 0.1]
 ///                      [--R 2] [--r 0.5054] [--exact 0|1] [--jitter 1] [--flip-ratio 0.97] [--ppc 8]
 ///   fabsim_small_waves --probe-flat 1    the flat-surface error over one cell of sub-cell positions
 #include "StandingWave.h"
@@ -28,7 +29,8 @@ struct Options {
     bool exact = true;
     double jitter = 1.0, flipRatio = 0.97;
     int particlesPerCell = 8;
-    double densityStrength = 1.0, deadBand = 0.0, surfaceDeadBand = density::Params{}.surfaceDeadBand;
+    double densityStrength = density::Params{}.strength, deadBand = density::Params{}.deadBand,
+           surfaceDeadBand = density::Params{}.surfaceDeadBand;
 };
 
 /// The standing-wave case the options describe.
@@ -138,6 +140,7 @@ int main(int argc, char** argv)
         "  --kd 1 --cells 64 --amp 0.3 (cells) --periods 5 --steps 100 (per period; 0 = the solver's CFL at 24 fps)\n"
         "  --scheme apic|flip|pic --flip-ratio 0.97 --vc 0|1 --sep 0|1 --walls 0|1 --ppc 8 --jitter 1\n"
         "  --R 2 --r 0.5054 --exact 0|1 (surface kernel radius, particle radius, exact crossings)\n"
+        "  --density 0|1 --density-strength 0.2 --dead-band 0 --surface-band 0.1 (density projection; use with --vc 0)\n"
         "  --probe-flat 1   flat-surface error over one cell of sub-cell positions\n"
         "  --initial 1      the initial surface column by column\n"
         "  --first-step 1   omega^2 seen by the first step\n";

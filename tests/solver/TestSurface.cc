@@ -81,8 +81,8 @@ TEST(LiquidSurface, DensityProjectionHoldsTheInteriorDensityWithoutTheVolumeCont
 {
     // Without the controller and the correction the interior thins to 7.38 particles per cell
     // and the volume grows by 9.8% in 3 s (bench/RESULTS.md, issue #7). The worst frame is the
-    // film the run-up spreads under the lid at 0.75 s (the particle surface gives a film one
-    // particle thick about twice its volume): +6.5%, against the issue's 3% (missed).
+    // film the run-up spreads under the lid at 0.75 s (two thirds of the band's excess volume
+    // lies in the top 4 cells then): +6.5%, against the issue's 3% (missed).
     SimulationParams params = testscenes::boxParams({32, 32, 32}, 1.0 / 32);
     params.volumeControl = false;
     params.separation.enabled = false;

@@ -43,8 +43,8 @@ namespace fabsim::density {
 struct Params {
     /// Off by default (the volume controller is the default; bench/RESULTS.md, issue #7). Without
     /// the controller, on the 32^3 dam break it cuts the 3 s drift from +9.8% to +2.4% (worst
-    /// frame +6.2%: the film the run-up spreads under the lid, which the particle surface gives
-    /// about twice its volume), and the piston tank rises by its swept volume within 0.4% (the
+    /// frame +6.2%: the film the run-up spreads under the lid, where the band holds two thirds
+    /// of the excess), and the piston tank rises by its swept volume within 0.4% (the
     /// controller: -3.8%; neither: -42%; tested). A deep standing wave keeps its frequency
     /// (-1.43% against -1.45% without it; tested). Scenes with FABs have no controller: this
     /// is their only volume correction.
