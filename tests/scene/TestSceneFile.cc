@@ -134,6 +134,20 @@ TEST(SceneFile, DensityProjectionIsOffByDefaultAndItsSettingsAreChecked)
     EXPECT_NE(errorOf(s).find("solver.density_projection.strength: must be in (0, 1], got 0"), std::string::npos)
         << errorOf(s);
     s["solver"]["density_projection"].erase("strength");
+    s["solver"]["density_projection"]["solid_strength"] = 1.5;
+    EXPECT_NE(errorOf(s).find("solver.density_projection.solid_strength: must be in (0, 1], got 1.5"), std::string::npos)
+        << errorOf(s);
+    s["solver"]["density_projection"]["solid_strength"] = 0.5;
+    s["solver"]["density_projection"]["max_displacement"] = 1.0;
+    s["solver"]["density_projection"]["dead_band"] = 0.02;
+    const scene::Scene tuned = scene::parseScene(s, ".");
+    EXPECT_DOUBLE_EQ(tuned.params.density.solidStrength, 0.5);
+    EXPECT_DOUBLE_EQ(tuned.params.density.maxDisplacement, 1.0);
+    EXPECT_DOUBLE_EQ(tuned.params.density.deadBand, 0.02);
+    s["solver"]["density_projection"]["dead_band"] = 1.0;
+    EXPECT_NE(errorOf(s).find("solver.density_projection.dead_band: must be in [0, 1), got 1"), std::string::npos)
+        << errorOf(s);
+    s["solver"]["density_projection"].erase("dead_band");
     s["solver"]["density_projection"]["max_displacment"] = 1;
     EXPECT_NE(errorOf(s).find("solver.density_projection.max_displacment"), std::string::npos) << errorOf(s);
 }

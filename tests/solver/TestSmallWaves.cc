@@ -99,7 +99,7 @@ TEST(SmallWaves, FlipStandingWaveAt64CellsPerWavelength)
 
 TEST(SmallWaves, DensityProjectionLeavesTheDeepStandingWaveAlone)
 {
-    // The projection at its default 0.2 of the excess per step: -1.43% and 0.909 a (without it
+    // The projection at its default 0.2 of the excess per step: -1.43% and 0.913 a (without it
     // -1.45% and 0.930 a). Removing the whole excess every step followed the wave's own density
     // oscillation at the surface: -2.26% (bench/RESULTS.md, issue #7).
     density::Params density;

@@ -80,7 +80,8 @@ double interiorParticlesPerCell(const Simulation& sim)
 TEST(LiquidSurface, DensityProjectionHoldsTheInteriorDensityWithoutTheVolumeController)
 {
     // Without the controller and the correction the interior thins to 7.38 particles per cell
-    // and the volume grows by 9.8% in 3 s (bench/RESULTS.md, issue #7). The worst frame is the
+    // and the volume grows by 9.8% in 3 s (bench/RESULTS.md, issue #7: the CLI run, separation
+    // on; this test has it off). The worst frame is the
     // film the run-up spreads under the lid at 0.75 s (two thirds of the band's excess volume
     // lies in the top 4 cells then): +6.5%, against the issue's 3% (missed).
     SimulationParams params = testscenes::boxParams({32, 32, 32}, 1.0 / 32);
@@ -202,8 +203,8 @@ TEST(LiquidSurface, OutputSamplingAgreesWithTheCellCentredDistance)
 namespace {
 
 /// A piston (a slab the full width and height of a closed tank) pushes 0.2 m into a 0.3 m deep
-/// tank of 0.9 m in 2 s; the mean surface height over the second after it stops, from probes
-/// at x = 0.4 .. 0.9 m (the slosh it starts swings the level by about +-3 mm).
+/// tank of 0.9 m in 2 s; the mean surface height from 0.5 s to 1.5 s after it stops, from
+/// probes at x = 0.4 .. 0.9 m (the slosh it starts swings the level by about +-3 mm).
 double pistonLevel(bool volumeControl, bool density)
 {
     const double dx = 1.0 / 32;
@@ -267,5 +268,19 @@ TEST(LiquidSurface, DensityProjectionLeavesAFlatSurfaceAlone)
         const StepReport r = sim.advance(1.0 / 240);
         EXPECT_LT(r.density.maxDeviation, 1e-9) << "top " << top;
         EXPECT_LT(r.density.maxDisplacement, 1e-9 * dx) << "top " << top;
+        // The same block with one particle gone from the bulk: the projection sees the hole.
+        Simulation holed(p, {});
+        holed.addLiquid(*makeBox({-1, -1, -1}, {2, 2, top}), Vec3d(0.0));
+        Particles& particles = holed.particles();
+        size_t victim = 0;
+        for (size_t i = 0; i < particles.size(); ++i)
+            if (length(particles.position(i) - Vec3d(0.25, 0.125, 0.25)) < length(particles.position(victim) - Vec3d(0.25, 0.125, 0.25)))
+                victim = i;
+        std::vector<uint8_t> flags(particles.size(), 0);
+        flags[victim] = 1;
+        particles.removeFlagged(flags);
+        const StepReport h = holed.advance(1.0 / 240);
+        EXPECT_GT(h.density.maxDeviation, 0.05) << "top " << top;
+        EXPECT_GT(h.density.maxDisplacement, 1e-4 * dx) << "top " << top;
     }
 }

@@ -6,6 +6,8 @@
 #include "fabsim/solver/Extrapolation.h"
 #include "fabsim/solver/LiquidSurface.h"
 
+#include <algorithm>
+
 namespace fabsim::density {
 
 Report correctPositions(Particles& particles, const std::vector<uint32_t>& cellStart, const MacGrid& grid,
@@ -39,8 +41,12 @@ Report correctPositions(Particles& particles, const std::vector<uint32_t>& cellS
             const size_t begin = size_t(res[0]) * res[1] * k, end = begin + size_t(res[0]) * res[1];
             for (uint32_t p = cellStart[begin]; p < cellStart[end]; ++p) {
                 const Vec3d g = (xs[p] - spec.origin) / dx - Vec3d(0.5);
-                const Vec3i base(int(std::floor(g[0])), int(std::floor(g[1])), int(std::floor(g[2])));
-                const Vec3d f = g - Vec3d(base[0], base[1], base[2]);
+                // Clamped into [-1, n - 1], as the sort clamps a particle outside the domain into
+                // the edge cell: it then writes only its own layer and the two beside it.
+                Vec3i base;
+                for (int a = 0; a < 3; ++a) base[a] = std::clamp(int(std::floor(g[a])), -1, res[a] - 1);
+                const Vec3d f(std::clamp(g[0] - base[0], 0.0, 1.0), std::clamp(g[1] - base[1], 0.0, 1.0),
+                              std::clamp(g[2] - base[2], 0.0, 1.0));
                 for (int c = 0; c < 8; ++c) {
                     const int a = c & 1, bb = (c >> 1) & 1, cc = c >> 2;
                     const double w = (a ? f[0] : 1.0 - f[0]) * (bb ? f[1] : 1.0 - f[1]) * (cc ? f[2] : 1.0 - f[2]);
@@ -59,11 +65,11 @@ Report correctPositions(Particles& particles, const std::vector<uint32_t>& cellS
     // closes up, and a flat surface reads full (tested with its top on a cell face and
     // mid-cell; at other heights the seeding's surface layers meet the strata 5 cells down with a
     // density step of 6-12%, which the projection evens out in the first steps).
-    std::vector<float> fraction(cells);
+    std::vector<double> fraction(cells);
     std::vector<uint8_t> blocked(cells, 0); // a face other than a domain wall closed, partly closed or prescribed
     parallelFor(0, cells, [&](size_t c) {
         const Vec3i ijk = phi.coordinates(c);
-        fraction[c] = float(surface::liquidFraction(phi, ijk, dx));
+        fraction[c] = surface::liquidFraction(phi, ijk, dx);
         for (int axis = 0; axis < 3; ++axis)
             for (int side = 0; side < 2; ++side) {
                 Vec3i f = ijk;

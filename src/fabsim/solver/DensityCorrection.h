@@ -5,14 +5,15 @@
 /// the particles' density: what sheets and a plunging wave enclose when they close up (gaps
 /// finer than the particle surface resolves) becomes liquid to the solve and is kept for good,
 /// and advection errors clump particles elsewhere. On the 32^3 dam break without the volume
-/// controller the particles in interior liquid cells thinned from 8.0 to 6.96 per cell in 3 s
-/// and the particle-surface volume grew by 17% (bench/RESULTS.md).
+/// controller the particles in interior liquid cells thinned from 8.0 to 7.38 per cell in 3 s
+/// and the particle-surface volume grew by 9.8% (bench/RESULTS.md, issue #7).
 ///
 /// Each step, after the pressure solve and on its matrix (same liquid cells, ghost-fluid
-/// surface, closed faces), solve A q = (rho / rho0 - 1) dx for the particle density rho of each liquid cell,
-/// and move the particles by the face
-/// field d = -grad q, whose discrete divergence is rho / rho0 - 1: over-full cells spread, thinned
-/// cells close up, and the free surface moves with them. Positions only: velocities, hence
+/// surface, closed faces), solve A q = s e dx for the excess e of each liquid cell's particle
+/// density over its target (in cell volumes; the paper's density constraint, position form) and
+/// a strength s, and move the particles by the face field d = -grad q, whose discrete
+/// divergence is s e: over-full cells spread, thinned cells close up, and the free surface
+/// moves with them. Positions only: velocities, hence
 /// energy and the APIC angular momentum, are untouched.
 ///
 /// The density is the trilinear (cloud-in-cell) particle density at cell centres, walls
@@ -22,10 +23,12 @@
 /// surface (the kernel's cell weights times the cells' liquid fractions): cells thinner than
 /// that close up, which is where a dam break gains its volume (its surface band thins to 5-6
 /// particles per cell while the bulk holds 8); cells denser than the seeding spread. Where the
-/// kernel reaches a solid or a FAB (particles are not mirrored there) only cells denser than
-/// the seeding act.
+/// kernel reaches a solid or a FAB (a cell of its 3^3 block has a closed, partly closed or
+/// prescribed face; particles are not mirrored there) only cells denser than the seeding act.
 ///
-/// Threading: parallel over cells and particles; deterministic.
+/// Threading: the density is scattered in three passes over z-layers three apart (a particle
+/// writes its own layer and the two beside it), the rest is parallel over cells and particles;
+/// deterministic at any thread count.
 #pragma once
 
 #include "fabsim/core/BoundaryField.h"
@@ -45,8 +48,8 @@ struct Params {
     /// the controller, on the 32^3 dam break it cuts the 3 s drift from +9.8% to +2.4% (worst
     /// frame +6.2%: the film the run-up spreads under the lid, where the band holds two thirds
     /// of the excess), and the piston tank rises by its swept volume within 0.4% (the
-    /// controller: -3.8%; neither: -42%; tested). A deep standing wave keeps its frequency
-    /// (-1.43% against -1.45% without it; tested). Scenes with FABs have no controller: this
+    /// controller: -3.8%; neither: -42%; the test asserts 2%). A deep standing wave keeps its
+    /// frequency (-1.43% against -1.45% without it; the test asserts 2%). Scenes with FABs have no controller: this
     /// is their only volume correction.
     bool enabled = false;
     /// Fraction of the density deviation removed per step. 1 shifts a one-cell standing wave's
@@ -66,7 +69,7 @@ struct Params {
 
 struct Report {
     pressure::SolveReport solve;
-    double maxDeviation = 0.0;    ///< largest |n / n0 - 1| on the right-hand side
+    double maxDeviation = 0.0;    ///< largest |excess| over the target (cell volumes, after the dead bands)
     double maxDisplacement = 0.0; ///< metres
 };
 
