@@ -65,11 +65,16 @@ Report correctPositions(Particles& particles, const std::vector<uint32_t>& cellS
     // closes up, and a flat surface reads full (tested with its top on a cell face and
     // mid-cell; at other heights the seeding's surface layers meet the strata 5 cells down with a
     // density step of 6-12%, which the projection evens out in the first steps).
-    std::vector<double> fraction(cells);
+    // Fractions in single precision: a cell within float rounding of full counts as full, and the
+    // kernel reaches air only where some fraction is below that (`expected < 1` below). Kept in
+    // double, cells next to a moving solid read a hair below full and the piston tank of
+    // bench/RESULTS.md ended 40% of its rise low instead of +0.2% (found in review, cause not
+    // yet understood): the surface test is sensitive to that margin.
+    std::vector<float> fraction(cells);
     std::vector<uint8_t> blocked(cells, 0); // a face other than a domain wall closed, partly closed or prescribed
     parallelFor(0, cells, [&](size_t c) {
         const Vec3i ijk = phi.coordinates(c);
-        fraction[c] = surface::liquidFraction(phi, ijk, dx);
+        fraction[c] = float(surface::liquidFraction(phi, ijk, dx));
         for (int axis = 0; axis < 3; ++axis)
             for (int side = 0; side < 2; ++side) {
                 Vec3i f = ijk;
