@@ -203,48 +203,72 @@ TEST(LiquidSurface, OutputSamplingAgreesWithTheCellCentredDistance)
 namespace {
 
 /// A piston (a slab the full width and height of a closed tank) pushes 0.2 m into a 0.3 m deep
-/// tank of 0.9 m in 2 s; the mean surface height from 0.5 s to 1.5 s after it stops, from
-/// probes at x = 0.4 .. 0.9 m (the slosh it starts swings the level by about +-3 mm).
-double pistonLevel(bool volumeControl, bool density)
+/// tank of 0.9 m in 2 s (or stays where it is); the mean surface height from 0.5 s to 1.5 s after
+/// it stops, from probes at x = 0.4 .. 0.9 m (the slosh it starts swings the level by about
+/// +-3 mm), and the volume of the seeded particles (count x dx^3 / particles per cell).
+struct PistonTank {
+    double level = 0;
+    double seededVolume = 0;
+};
+
+PistonTank pistonTank(double dx, bool volumeControl, bool density, bool push)
 {
-    const double dx = 1.0 / 32;
-    SimulationParams params = testscenes::boxParams({32, 2, 20}, dx);
+    SimulationParams params = testscenes::boxParams({int(std::lround(1.0 / dx)), 2, int(std::lround(0.625 / dx))}, dx);
     params.volumeControl = volumeControl;
     params.density.enabled = density;
-    RigidMotion push({{0.0, Vec3d(0.0), Quat()}, {2.0, Vec3d(0.2, 0, 0), Quat()}}, Vec3d(0.0));
-    KinematicSolid piston{"piston", MovingShape{makeBox({-1, -1, -1}, {0.1, 2, 2}), push}};
+    RigidMotion motion({{0.0, Vec3d(0.0), Quat()}, {2.0, Vec3d(push ? 0.2 : 0.0, 0, 0), Quat()}}, Vec3d(0.0));
+    KinematicSolid piston{"piston", MovingShape{makeBox({-1, -1, -1}, {0.1, 2, 2}), motion}};
     Simulation sim(params, {piston});
     sim.addLiquid(*makeBox({0.1, -1, -1}, {2, 2, 0.3}), Vec3d(0.0));
+    PistonTank tank;
+    tank.seededVolume = double(sim.particles().size()) * dx * dx * dx / params.seeding.particlesPerCell;
     for (int f = 0; f < 60; ++f) sim.advanceFrame(); // 2.5 s
-    double level = 0;
     int samples = 0;
     for (int f = 60; f < 84; ++f) {
         sim.advanceFrame();
         sim.updateSurface();
         for (double x = 0.4; x < 0.95; x += 0.1, ++samples)
-            level += surface::surfaceHeightAbove(sim.grid(), {x, dx, 0.05}) + 0.05;
+            tank.level += surface::surfaceHeightAbove(sim.grid(), {x, dx, 0.05}) + 0.05;
     }
-    return level / samples;
+    tank.level /= samples;
+    return tank;
 }
 
 } // namespace
 
 TEST(LiquidSurface, PistonRaisesTheLevelByItsSweptVolume)
 {
-    // 0.9 m x 0.3 m of liquid in 0.7 m once the piston has moved: the level rises to 0.3857 m.
-    const double expected = 0.3 * 0.9 / 0.7, rise = expected - 0.3;
-    const double density = pistonLevel(false, true), none = pistonLevel(false, false);
-    const double controller = pistonLevel(true, false);
-    std::printf("piston, level after the push against %.4f m (error in %% of the %.4f m rise): density projection "
-                "%.4f (%+.1f%%), volume controller %.4f (%+.1f%%), neither %.4f (%+.1f%%)\n",
-                expected, rise, density, 100 * (density - expected) / rise, controller,
-                100 * (controller - expected) / rise, none, 100 * (none - expected) / rise);
-    EXPECT_NEAR(density, expected, 0.02 * rise);
-    // Particles pile up against the moving face (half as dense again in the first cells), and
-    // the surface they make holds less volume: the controller steers the particle-surface volume
-    // (which reaches into the piston), so it falls short too.
-    EXPECT_NEAR(controller, expected, 0.06 * rise);
-    EXPECT_LT(none, expected - 0.2 * rise);
+    // The liquid fills 0.9 m of the tank before the push and 0.7 m after it, so the level rises
+    // by 2/7 of the level the same tank shows with the piston at rest (0.0857 m for 0.3 m): that
+    // comparison leaves out what the rise does not depend on (how the seeding and the surface
+    // place the level of a tank at rest, asserted against the seeded volume below). At two
+    // resolutions (dx and dt halve).
+    for (const double dx : {1.0 / 32, 1.0 / 64}) {
+        const double width = 2 * dx;
+        const PistonTank still = pistonTank(dx, false, true, false), pushed = pistonTank(dx, false, true, true);
+        const double expectedRise = still.level * 2.0 / 7.0, rise = pushed.level - still.level;
+        const double seededLevel = pushed.seededVolume / (0.7 * width);
+        std::printf("piston, dx = 1/%.0f, density projection: at rest %.4f m (seeded volume %.4f m, geometry 0.3), "
+                    "pushed %.4f m (seeded volume %.4f m, geometry %.4f): rise %.4f m against %.4f (%+.1f%%)\n",
+                    1 / dx, still.level, still.seededVolume / (0.9 * width), pushed.level, seededLevel, 0.27 / 0.7, rise,
+                    expectedRise, 100 * (rise - expectedRise) / expectedRise);
+        EXPECT_NEAR(rise, expectedRise, 0.02 * expectedRise) << "dx " << dx;
+        // The seeding holds the shape's volume (a flat top is not rounded to whole layers).
+        EXPECT_NEAR(pushed.seededVolume, 0.27 * width, 0.005 * 0.27 * width) << "dx " << dx;
+        // The tank at rest reads its seeded level within a quarter cell.
+        EXPECT_NEAR(still.level, still.seededVolume / (0.9 * width), 0.25 * dx) << "dx " << dx;
+        if (dx < 1.0 / 32) break;
+        // Particles pile up against the moving face (half as dense again in the first cells), and
+        // the surface they make holds less volume: the controller steers the particle-surface volume
+        // (which reaches into the piston), so it falls short; with neither the pile-up stays.
+        const double riseController = pistonTank(dx, true, false, true).level - pistonTank(dx, true, false, false).level;
+        const double riseNone = pistonTank(dx, false, false, true).level - pistonTank(dx, false, false, false).level;
+        std::printf("piston, dx = 1/32: rise with the volume controller %.4f m (%+.1f%%), with neither %.4f m (%+.1f%%)\n",
+                    riseController, 100 * (riseController - expectedRise) / expectedRise, riseNone,
+                    100 * (riseNone - expectedRise) / expectedRise);
+        EXPECT_NEAR(riseController, expectedRise, 0.08 * expectedRise);
+        EXPECT_LT(riseNone, 0.8 * expectedRise);
+    }
 }
 
 TEST(LiquidSurface, DensityProjectionLeavesAFlatSurfaceAlone)

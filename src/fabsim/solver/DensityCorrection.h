@@ -23,8 +23,11 @@
 /// surface (the kernel's cell weights times the cells' liquid fractions): cells thinner than
 /// that close up, which is where a dam break gains its volume (its surface band thins to 5-6
 /// particles per cell while the bulk holds 8); cells denser than the seeding spread. Where the
-/// kernel reaches a solid or a FAB (a cell of its 3^3 block has a closed, partly closed or
-/// prescribed face; particles are not mirrored there) only cells denser than the seeding act.
+/// kernel reaches a solid (particles are not mirrored there) the nominal density is the kernel
+/// integrated over the open space (`filledDensity` in the .cc), so cells a moving solid leaves
+/// thinned close up and its pile-up spreads. Where it reaches a FAB (a prescribed face in the
+/// 3^3 block: the material set update deletes and seeds particles there) only cells denser
+/// than the seeding act.
 ///
 /// Threading: the density is scattered in three passes over z-layers three apart (a particle
 /// writes its own layer and the two beside it), the rest is parallel over cells and particles;
@@ -57,9 +60,11 @@ struct Params {
     /// projection; 0.2: -1.43%): a full correction every step follows the wave's own density
     /// oscillation. The drift it removes builds over seconds, so 0.2 holds it as well.
     double strength = 0.2;
-    /// The same where the kernel reaches a solid or a FAB: the pile-up a moving solid's push-out
-    /// makes is made anew every step (the piston tank at 0.2 everywhere: -6.8% of its rise).
-    double solidStrength = 1.0;
+    /// The same where the kernel reaches a solid or a FAB. It was 1 while only over-full cells
+    /// acted next to solids (the piston tank at 0.2: -6.8% of its rise); with the density of the
+    /// open space as the target there, the strength of the bulk holds the piston tank (-1.0% and
+    /// +0.9% of its rise at dx = 1/32 and 1/64; at 1: -4.5% and +1.2%).
+    double solidStrength = 0.2;
     double maxDisplacement = 0.5; ///< cap of a particle's move per step, in voxels
     double tolerance = 1e-3;     ///< CG relative max-norm residual
     int maxIterations = 200;

@@ -43,13 +43,32 @@ size_t seedShape(Particles& particles, const GridSpec& spec, const Shape& shape,
                 forEachSeedPoint(spec, {i, j, k}, local, normal, [&](Vec3d x) {
                     const double dist = shape.signedDistance(x);
                     if (nearSurface) {
-                        // Snap onto the layers at -(m + 1/2) h below the surface, h = dx / s, so the
-                        // layers follow the surface instead of the grid's staircase. Depths in
-                        // [m h, (m + 1) h) go to layer m, so a stratum point on the surface itself
-                        // (a surface level with the strata) is layer 0, not lost.
-                        if (dist > 1e-9 * spec.dx) return;
-                        const double snapped = -(std::max(0.0, std::floor(-dist / layer)) + 0.5) * layer;
-                        x += shape.normal(x, 0.25 * spec.dx) * (snapped - dist);
+                        // Layers at -(m + 1/2) h below the surface, h = dx / s, so the layers
+                        // follow the surface instead of the grid's staircase. A column of strata
+                        // (spacing h along the normal) holds a whole number of points where the
+                        // shape holds a fraction of slots: the slot the surface cuts (rank 0,
+                        // depth u in [-1/2, 1/2) layers) lies `inside` in the shape. It keeps its
+                        // point with that probability, drawn once per column (keyed by the
+                        // lattice index of the cut slot, which every point of the column finds),
+                        // and the points below move up a layer when it does not, so the column
+                        // holds (depth / h) points on average: the seeded volume is the shape's,
+                        // not rounded to a layer per column (a flat top rounded to whole layers
+                        // lost up to h / 2 of depth; the piston tank at dx = 1/64, 1.2% of its
+                        // volume). The layers meet the strata below the band with a step of one
+                        // layer's fraction per column, which the density projection evens out.
+                        const double u = -dist / layer;
+                        if (u < -0.5) return;
+                        const double rank = std::floor(u + 0.5);
+                        const double inside = u - rank + 0.5;
+                        const Vec3d n = shape.normal(x, 0.25 * spec.dx);
+                        const Vec3d cut = (x + n * (rank * layer) - spec.origin) / layer;
+                        const uint64_t column = hashMix(hashMix(uint64_t(int64_t(std::floor(cut[0])))) ^
+                                                        uint64_t(int64_t(std::floor(cut[1])))) ^
+                                                uint64_t(int64_t(std::floor(cut[2])));
+                        const bool keep = uniform01(params.seed, column, 0x5eedc01u) < inside;
+                        if (rank == 0.0 && !keep) return;
+                        const double snapped = -((keep ? rank : rank - 1.0) + 0.5) * layer;
+                        x += n * (snapped - dist);
                         if (shape.signedDistance(x) >= 0.0) return;
                     } else if (dist >= 0.0) {
                         return;
