@@ -5,9 +5,15 @@
 
 #include <sys/resource.h>
 
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+
 #include <cstdlib>
 #include <cstring>
 #include <memory>
+#include <string>
+#include <thread>
 
 namespace {
 
@@ -48,6 +54,32 @@ TEST(Allocator, ATemporaryAboveGlibcsLargestMmapThresholdIsReusedWithoutPageFaul
     EXPECT_GT(first, 1000); // the pages were new once (the measure sees faults)
     EXPECT_LT(second, 200);
     EXPECT_LT(third, 200);
+#else
+    GTEST_SKIP() << "glibc only";
+#endif
+}
+
+TEST(Allocator, WorkerThreadsAllocateFromTheOneArena)
+{
+#if defined(__GLIBC__)
+    if (std::getenv("MALLOC_ARENA_MAX")) GTEST_SKIP() << "the user's MALLOC_ARENA_MAX wins over reuseFreedMemoryAcrossSteps";
+    fabsim::reuseFreedMemoryAcrossSteps();
+    // Two threads allocating at once: with per-thread arenas the second would get its own.
+    std::thread a([] { faultsOfATemporary(size_t(1) << 20); });
+    std::thread b([] { faultsOfATemporary(size_t(1) << 20); });
+    a.join();
+    b.join();
+    char* text = nullptr;
+    size_t length = 0;
+    FILE* out = open_memstream(&text, &length);
+    ASSERT_NE(out, nullptr);
+    malloc_info(0, out);
+    std::fclose(out);
+    const std::string info(text, length);
+    std::free(text);
+    size_t heaps = 0;
+    for (size_t at = info.find("<heap nr="); at != std::string::npos; at = info.find("<heap nr=", at + 1)) ++heaps;
+    EXPECT_EQ(heaps, 1u) << info.substr(0, 400);
 #else
     GTEST_SKIP() << "glibc only";
 #endif

@@ -1,6 +1,9 @@
 /// @brief Process-wide allocator settings for a time-stepping simulation.
 #pragma once
 
+#include <cstddef>
+#include <vector>
+
 namespace fabsim {
 
 /// Keeps the step's large temporaries in the process instead of mapping them afresh each step.
@@ -16,8 +19,24 @@ namespace fabsim {
 /// keeps freed heap memory instead of trimming it: the stages reuse each other's freed scratch,
 /// which keeps the peak at the largest stage's need rather than the sum that buffers held per
 /// stage would cost (+5-9% measured at 64^3), and no step faults in fresh pages. The resident
-/// size no longer falls between steps. Called by the Simulation constructor (once per process;
+/// size no longer falls between steps. One arena serves every thread: with glibc's per-thread
+/// arenas a block a worker frees stays in its arena, out of reach of the next stage's
+/// allocations on other threads, and the 128^3 dam break at 2 threads peaked 58 MiB higher
+/// (703 against 645 MiB, the step no faster; bench/RESULTS.md issue #9). The stages do not
+/// allocate in their parallel loops, so the one arena's lock is not contended. Called by the
+/// Simulation constructor (once per process, before the first parallel stage creates threads;
 /// glibc settings the user's MALLOC_* environment variables make win: they are left as set).
 void reuseFreedMemoryAcrossSteps();
+
+/// `v.resize(n)` for per-step buffers whose size follows the liquid: when n outgrows the
+/// capacity it grows to n + n / 16, not to twice the old size as `resize` would. Solver
+/// vectors resized a little larger each step held up to twice the rows they used (22 MiB of
+/// the 128^3 dam break's peak, bench/RESULTS.md issue #9).
+template <typename T>
+void resizeFitted(std::vector<T>& v, size_t n)
+{
+    if (n > v.capacity()) v.reserve(n + n / 16);
+    v.resize(n);
+}
 
 } // namespace fabsim

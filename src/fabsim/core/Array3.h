@@ -12,6 +12,14 @@
 
 namespace fabsim {
 
+/// Reflect an index beyond [0, n) back inside across the array's walls (-1 -> 0, n -> n - 1),
+/// repeatedly for offsets beyond n: the mirror image of a cell across a wall.
+inline int mirrorIndex(int c, int n)
+{
+    while (c < 0 || c >= n) c = c < 0 ? -1 - c : 2 * n - 1 - c;
+    return c;
+}
+
 template <typename T>
 class Array3 {
 public:
@@ -34,6 +42,11 @@ public:
     size_t index(int i, int j, int k) const
     {
         return size_t(i) + size_t(mSize[0]) * (size_t(j) + size_t(mSize[1]) * size_t(k));
+    }
+    /// `index` of (i, j, k) mirrored into the array across its walls (`mirrorIndex`).
+    size_t mirroredIndex(int i, int j, int k) const
+    {
+        return index(mirrorIndex(i, mSize[0]), mirrorIndex(j, mSize[1]), mirrorIndex(k, mSize[2]));
     }
     /// (i, j, k) of a linear index: the inverse of `index`.
     Vec3i coordinates(size_t n) const

@@ -8,9 +8,9 @@ void MacGrid::reset(const GridSpec& spec)
     mSpec = spec;
     mVelocity.resize(spec);
     mTransferred = FaceField(); // FLIP only: allocated when the step first stores it
-    mWeight.resize(spec);
+    mWeighted.resize(spec);
     mOpen.resize(spec, 1.0);
-    mBoundaryVelocity.resize(spec);
+    mBoundaryVelocity = FaceField(); // allocated by the boundary rasterisation when a boundary exists
     mValid.resize(spec);
     mPrescribed.resize(spec);
     mSolidPhi.resize(spec.nodeResolution(), 1e30);

@@ -65,29 +65,25 @@ struct GridSpec {
     }
 };
 
-/// Face-centred vector field: one `Array3` per component.
-struct FaceField {
-    Array3<double> component[3];
+/// One `Array3` per face orientation (component `axis` lives on the faces normal to it).
+template <typename T>
+struct FaceArrays {
+    Array3<T> component[3];
 
-    void resize(const GridSpec& spec, double value = 0.0)
+    void resize(const GridSpec& spec, T value = T())
     {
         for (int a = 0; a < 3; ++a) component[a].resize(spec.faceResolution(a), value);
     }
-    Array3<double>& operator[](int axis) { return component[axis]; }
-    const Array3<double>& operator[](int axis) const { return component[axis]; }
+    Array3<T>& operator[](int axis) { return component[axis]; }
+    const Array3<T>& operator[](int axis) const { return component[axis]; }
 };
 
+/// Face-centred vector field (velocities, momenta).
+using FaceField = FaceArrays<double>;
 /// Per-face flags (e.g. which face velocities are known).
-struct FaceMask {
-    Array3<uint8_t> component[3];
-
-    void resize(const GridSpec& spec, uint8_t value = 0)
-    {
-        for (int a = 0; a < 3; ++a) component[a].resize(spec.faceResolution(a), value);
-    }
-    Array3<uint8_t>& operator[](int axis) { return component[axis]; }
-    const Array3<uint8_t>& operator[](int axis) const { return component[axis]; }
-};
+using FaceMask = FaceArrays<uint8_t>;
+/// Per-face fractions in [0, 1], stored in single precision (0 and 1 exact).
+using FaceFractions = FaceArrays<float>;
 
 /// The simulation grid: velocities, transfer weights, boundary data and pressure.
 class MacGrid {
@@ -106,19 +102,25 @@ public:
     /// transfer is FLIP: PIC and APIC never read it).
     FaceField& transferredVelocity() { return mTransferred; }
     const FaceField& transferredVelocity() const { return mTransferred; }
-    /// Sum of kernel weights per face after particle-to-grid (0 = no particle nearby).
-    FaceField& transferWeight() { return mWeight; }
-    const FaceField& transferWeight() const { return mWeight; }
+    /// 1 on faces that some particle's kernel reached in the last particle-to-grid (its weight
+    /// sum, a temporary of that stage, is above 0).
+    FaceMask& weighted() { return mWeighted; }
+    const FaceMask& weighted() const { return mWeighted; }
     /// 1 where the face velocity is known (transferred, projected or extrapolated).
     FaceMask& valid() { return mValid; }
     const FaceMask& valid() const { return mValid; }
 
     /// Open (non-solid) fraction of each face in [0, 1] [Batty et al. 2007].
-    FaceField& openFraction() { return mOpen; }
-    const FaceField& openFraction() const { return mOpen; }
-    /// Velocity prescribed by the boundary (kinematic solid or FAB material velocity) per face.
+    FaceFractions& openFraction() { return mOpen; }
+    const FaceFractions& openFraction() const { return mOpen; }
+    /// Velocity prescribed by the boundary (kinematic solid or FAB material velocity) per face;
+    /// empty (zero everywhere) while the scene has no boundary, see `boundaryVelocityAt`.
     FaceField& boundaryVelocity() { return mBoundaryVelocity; }
     const FaceField& boundaryVelocity() const { return mBoundaryVelocity; }
+    double boundaryVelocityAt(int axis, size_t face) const
+    {
+        return mBoundaryVelocity[axis].count() ? mBoundaryVelocity[axis][face] : 0.0;
+    }
     /// 1 on faces of cells inside a FAB: their whole velocity is prescribed (the material's).
     FaceMask& prescribed() { return mPrescribed; }
     const FaceMask& prescribed() const { return mPrescribed; }
@@ -159,8 +161,9 @@ public:
 
 private:
     GridSpec mSpec;
-    FaceField mVelocity, mTransferred, mWeight, mOpen, mBoundaryVelocity;
-    FaceMask mValid, mPrescribed;
+    FaceField mVelocity, mTransferred, mBoundaryVelocity;
+    FaceFractions mOpen;
+    FaceMask mValid, mPrescribed, mWeighted;
     Array3<double> mSolidPhi, mLiquidPhi, mPressure;
     Array3<int16_t> mSolidOwner;
 };

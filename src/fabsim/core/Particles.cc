@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cstddef>
 #include <cstring>
+#include <memory>
 #include <type_traits>
 
 namespace fabsim {
@@ -133,14 +134,13 @@ namespace {
 constexpr size_t kChunk = 12;
 
 template <typename T>
-void applyOrder(std::vector<T>& values, const std::vector<uint32_t>& order, std::vector<std::byte>& scratch)
+void applyOrder(std::vector<T>& values, const uint32_t* order, std::byte* scratch)
 {
     constexpr size_t len = std::min(kChunk, sizeof(T)); // a compile-time size: the copies inline
     static_assert(std::is_trivially_copyable_v<T> && sizeof(T) % len == 0);
     const size_t n = values.size();
-    if (scratch.size() < n * len) scratch.resize(n * len);
     std::byte* base = reinterpret_cast<std::byte*>(values.data());
-    std::byte* out = scratch.data();
+    std::byte* out = scratch;
     for (size_t offset = 0; offset < sizeof(T); offset += len) {
         tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const tbb::blocked_range<size_t>& r) {
             for (size_t i = r.begin(); i != r.end(); ++i)
@@ -159,31 +159,37 @@ void applyOrder(std::vector<T>& values, const std::vector<uint32_t>& order, std:
 
 void Particles::sortByCell(const GridSpec& spec, std::vector<uint32_t>& cellStart)
 {
+    // The scratch lives for the sort only (16 bytes per particle): held between steps it added
+    // to every later stage's peak, where freed it is the heap the next stage's temporaries reuse
+    // (`reuseFreedMemoryAcrossSteps`), so the step's peak is the largest stage's, not the sum
+    // (bench/RESULTS.md issue #9). The cell of each particle is kept in the first 4 bytes of the
+    // gather buffer, which the gathers overwrite only once the order is built.
     const size_t n = size();
     const size_t cells = spec.cellCount();
-    mCellOf.resize(n);
+    // Uninitialised: every byte is written before it is read.
+    const std::unique_ptr<std::byte[]> scratch(new std::byte[std::max<size_t>(n, 1) * kChunk]);
+    uint32_t* const cellOf = reinterpret_cast<uint32_t*>(scratch.get());
     tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const tbb::blocked_range<size_t>& r) {
         for (size_t p = r.begin(); p != r.end(); ++p) {
             const Vec3i c = spec.cellOf(position(p));
-            mCellOf[p] = uint32_t(c[0] + spec.resolution[0] * (c[1] + spec.resolution[1] * c[2]));
+            cellOf[p] = uint32_t(c[0] + spec.resolution[0] * (c[1] + spec.resolution[1] * c[2]));
         }
     });
     cellStart.assign(cells + 1, 0);
-    for (size_t p = 0; p < n; ++p) ++cellStart[mCellOf[p] + 1];
+    for (size_t p = 0; p < n; ++p) ++cellStart[cellOf[p] + 1];
     for (size_t c = 0; c < cells; ++c) cellStart[c + 1] += cellStart[c];
-    mOrder.resize(n);
+    const std::unique_ptr<uint32_t[]> order(new uint32_t[std::max<size_t>(n, 1)]);
     {
         // Stable scatter: `next` walks each cell's slot range in particle order.
-        std::vector<uint32_t>& next = mScratchIndex;
-        next.assign(cellStart.begin(), cellStart.end() - 1);
-        for (size_t p = 0; p < n; ++p) mOrder[next[mCellOf[p]]++] = uint32_t(p);
+        std::vector<uint32_t> next(cellStart.begin(), cellStart.end() - 1);
+        for (size_t p = 0; p < n; ++p) order[next[cellOf[p]]++] = uint32_t(p);
     }
-    applyOrder(mPosition, mOrder, mScratch);
-    applyOrder(mVelocity, mOrder, mScratch);
-    applyOrder(mId, mOrder, mScratch);
-    applyOrder(mBirth, mOrder, mScratch);
-    applyOrder(mFab, mOrder, mScratch);
-    if (mHasAffine) applyOrder(mAffine, mOrder, mScratch);
+    applyOrder(mPosition, order.get(), scratch.get());
+    applyOrder(mVelocity, order.get(), scratch.get());
+    applyOrder(mId, order.get(), scratch.get());
+    applyOrder(mBirth, order.get(), scratch.get());
+    applyOrder(mFab, order.get(), scratch.get());
+    if (mHasAffine) applyOrder(mAffine, order.get(), scratch.get());
 }
 
 } // namespace fabsim

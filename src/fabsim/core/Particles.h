@@ -130,9 +130,6 @@ private:
     std::vector<int32_t> mFab;
     int64_t mNextId = 0;
     bool mHasAffine = false;
-    // Scratch for sortByCell, kept between steps so sorting does not allocate.
-    std::vector<uint32_t> mCellOf, mOrder, mScratchIndex;
-    std::vector<std::byte> mScratch; ///< the gather buffer of every attribute in turn
 };
 
 } // namespace fabsim

@@ -19,21 +19,24 @@ namespace fabsim::scene {
 
 namespace {
 
-// Bytes per grid cell: MacGrid (five face fields of doubles, two face masks, solid, liquid and
-// pressure doubles, solid owner) 152, of which the FLIP u* field (24) only with FLIP, Simulation (particle phi, ghost mask, two cell-start
-// tables) 17, projection (row index, released mask) 5, the multigrid's cell-to-row maps (4 bytes
-// on the fine grid, 1/8 of it on the next) 5, and the stage scratch (node distances,
-// extrapolation marks, output sampling) measured as the rest of the peak RSS (bench/RESULTS.md).
-constexpr double kBytesPerCell = 152 + 17 + 5 + 5 + 40;
+// Bytes per grid cell: MacGrid (three face fields of doubles: velocity, FLIP's u* (only with
+// FLIP) and the boundary velocity (only with solids or FABs); open fractions in float; three
+// face masks; solid, liquid and pressure doubles; solid owner) 119, Simulation (particle phi,
+// ghost mask, two cell-start tables) 17, projection (row index, released mask) 5, the
+// multigrid's cell-to-row maps (4 bytes on the fine grid, 1/8 of it on the next) 5, and the
+// stage scratch (particle-to-grid weights, node distances, extrapolation marks, output
+// sampling) measured as the rest of the peak RSS (bench/RESULTS.md).
+constexpr double kBytesPerCell = 119 + 17 + 5 + 5 + 40;
 // Bytes per liquid cell: the PCG vectors (6 doubles), MIC(0) preconditioner and matrix rows with
 // their cell (4 * 8 + 4 * 4), and the multigrid per row (coordinates, inverse diagonal, transfer
 // weight, residual, colour list: 34) plus its coarse levels (about 1/7 of the rows with their
 // matrices and vectors: 16).
 constexpr double kBytesPerLiquidCell = 6 * 8 + 8 + 4 * 8 + 4 * 4 + 34 + 16;
 // Bytes per particle: position, velocity and APIC matrix in float, id, birth time, FAB index
-// (80), the sort scratch (cell, order, index 12; one gather buffer of 12 bytes, which moves C in
-// three passes), times 1.5 for the spare capacity of growing arrays and per-thread scratch.
-constexpr double kBytesPerParticle = (80 + 12 + 12) * 1.5;
+// (80), the sort's scratch while it runs (order 4, one gather buffer of 12 bytes that also holds
+// the cells, and moves C in three passes), times 1.5 for the spare capacity of growing arrays
+// and per-thread scratch.
+constexpr double kBytesPerParticle = (80 + 4 + 12) * 1.5;
 // Per particle while a frame goes out: its snapshot (position, velocity, id, FAB; age, speed,
 // vorticity floats: 72; scene/Runner.cc) and the VDB point copies (float position and velocity,
 // attributes, index: 64); the encoded checkpoint (80: the particle attributes as stored). Writing
@@ -170,7 +173,9 @@ SceneCheck checkScene(const Scene& scene)
     m.cells = size_t(spec.resolution[0]) * size_t(spec.resolution[1]) * size_t(spec.resolution[2]);
     m.particles = size_t(ppc * (seededCells + fabBandCells));
     const double liquidCells = std::min(double(m.cells), seededCells + fabBandCells);
-    const double cellBytes = kBytesPerCell - (scene.params.transfer.scheme == transfer::Scheme::Flip ? 0.0 : 24.0);
+    const bool boundaries = !scene.solids.empty() || !scene.fabs.empty();
+    const double cellBytes = kBytesPerCell - (scene.params.transfer.scheme == transfer::Scheme::Flip ? 0.0 : 24.0) -
+                             (boundaries ? 0.0 : 24.0);
     m.gridBytes = cellBytes * double(m.cells) + kBytesPerLiquidCell * liquidCells;
     m.particleBytes = kBytesPerParticle * double(m.particles);
     for (const fab::Fab& f : scene.fabs) {

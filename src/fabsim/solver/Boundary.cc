@@ -56,6 +56,13 @@ void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times,
     const double dx = spec.dx;
     Array3<double>& phi = grid.solidPhi();
     phi.fill(kFar);
+    // Without boundaries every boundary velocity is zero and the field stays empty (a face field
+    // of doubles less between steps; readers take an empty field as zero).
+    const bool none = boundaries.empty();
+    if (none)
+        grid.boundaryVelocity() = FaceField();
+    else if (grid.boundaryVelocity()[0].count() == 0)
+        grid.boundaryVelocity().resize(spec, 0.0);
     // Which boundary a node belongs to, so face velocities come from the right object: the first
     // in the list that contains it (solids, then FABs in scene order: the overlap rule of
     // fab/Fab.h), else the nearest.
@@ -90,8 +97,8 @@ void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times,
                (f[axis] < spec.resolution[axis] && closer(f[0], f[1], f[2]) >= 0);
     };
     for (int axis = 0; axis < 3; ++axis) {
-        Array3<double>& open = grid.openFraction()[axis];
-        Array3<double>& ub = grid.boundaryVelocity()[axis];
+        Array3<float>& open = grid.openFraction()[axis];
+        double* ub = none ? nullptr : grid.boundaryVelocity()[axis].data();
         const Vec3i n = open.size();
         const int b1 = (axis + 1) % 3, b2 = (axis + 2) % 3;
         parallelForLayers(n[2], [&](int k) {
@@ -101,7 +108,7 @@ void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times,
                     const size_t idx = open.index(i, j, k);
                     if (f[axis] == 0 || f[axis] == spec.resolution[axis]) {
                         open[idx] = 0.0; // closed domain wall
-                        ub[idx] = 0.0;
+                        if (ub) ub[idx] = 0.0;
                         continue;
                     }
                     if (touchesClosedCell(axis, f)) continue; // prescribed below
@@ -120,12 +127,12 @@ void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times,
                     }
                     if (nearestPhi >= dx) {
                         open[idx] = 1.0;
-                        ub[idx] = 0.0;
+                        if (ub) ub[idx] = 0.0;
                         continue;
                     }
-                    open[idx] = 1.0 - areaFractionInside(corner[0], corner[1], corner[2], corner[3]);
+                    open[idx] = float(1.0 - areaFractionInside(corner[0], corner[1], corner[2], corner[3]));
                     ub[idx] = nearest >= 0 ? boundaries[size_t(nearest)]->velocity(spec.faceCenter(axis, i, j, k))[axis]
-                                           : 0.0;
+                                           : 0.0; // nearestPhi < dx: some boundary exists, so ub does
                 }
         });
     }
@@ -163,7 +170,7 @@ void prescribeClosedCells(const BoundaryList& boundaries, const Array3<int16_t>&
     if (!any) return;
     const double deep = kPrescribedDepth * spec.dx;
     for (int axis = 0; axis < 3; ++axis) {
-        Array3<double>& open = grid.openFraction()[axis];
+        Array3<float>& open = grid.openFraction()[axis];
         Array3<double>& ub = grid.boundaryVelocity()[axis];
         const Vec3i n = open.size();
         parallelForLayers(n[2], [&](int k) {

@@ -83,8 +83,8 @@ void applyBoundaryVelocity(MacGrid& grid, StageTimes* times)
     const auto phiAt = [&](const Vec3d& x) { return solidPhi.sampleLinear(spec.worldToIndex(x)); };
     for (int axis = 0; axis < 3; ++axis) {
         Array3<double>& u = grid.velocity()[axis];
-        const Array3<double>& open = grid.openFraction()[axis];
-        const Array3<double>& ub = grid.boundaryVelocity()[axis];
+        const Array3<float>& open = grid.openFraction()[axis];
+        const auto ub = [&](int i, int j, int k) { return grid.boundaryVelocityAt(axis, u.index(i, j, k)); };
         const Vec3i n = u.size();
         parallelForLayers(n[2], [&](int k) {
             for (int j = 0; j < n[1]; ++j)

@@ -25,12 +25,6 @@ inline int mirrorCell(int c, int n, double& x, double lo, double hi)
     return c;
 }
 
-inline int mirrorIndex(int c, int n)
-{
-    double unused = 0;
-    return mirrorCell(c, n, unused, 0, 0);
-}
-
 /// sums[c] = sum of value(c') over the (2h+1)^3 box of cells c' around c (walls mirrored), by
 /// three separable passes.
 template <typename T, typename Value>
@@ -190,10 +184,16 @@ void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cel
     const double dx = spec.dx;
     const int h = int(std::ceil(params.kernelRadius));
     const int full = (2 * h + 1) * (2 * h + 1) * (2 * h + 1);
-    Array3<uint16_t> counts, scratch;
-    boxSum(res, h, [&](size_t c) { return uint16_t(cellStart[c + 1] > cellStart[c]); }, counts, scratch);
-    Array3<float> radius, scratchF;
-    particleRadii(cellStart, spec, params, params.particlesPerCell, radius, scratchF);
+    // Scratch is released as soon as it is used: this stage's temporaries were the step's
+    // second-largest at 128^3 (bench/RESULTS.md issue #9).
+    Array3<uint16_t> counts;
+    Array3<float> radius;
+    {
+        Array3<uint16_t> scratch;
+        boxSum(res, h, [&](size_t c) { return uint16_t(cellStart[c + 1] > cellStart[c]); }, counts, scratch);
+        Array3<float> scratchF;
+        particleRadii(cellStart, spec, params, params.particlesPerCell, radius, scratchF);
+    }
     const Particles::PositionView xs = particles.positions();
     Array3<double>& phi = grid.liquidPhi();
     parallelForLayers(res[2], [&](int k) {
@@ -205,6 +205,7 @@ void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cel
                                                : kernelDistance(xs, cellStart, radius, spec, params, spec.cellCenter(i, j, k), {i, j, k});
             }
     });
+    counts = Array3<uint16_t>();
     if (!params.exactCrossings) return;
     // The Zhu-Bridson function is a distance only outside the liquid (inside it saturates toward
     // -rbar), so linear interpolation between cell centres, which the ghost-fluid pressure and
@@ -231,8 +232,7 @@ void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cel
                 }
             }
     });
-    // The new values are written to a copy: neighbours must read the function's values.
-    Array3<double> exact = phi;
+    // In place: a cell's new value reads only the crossings and its own sign.
     parallelForLayers(res[2], [&](int k) {
         for (int j = 0; j < res[1]; ++j)
             for (int i = 0; i < res[0]; ++i) {
@@ -248,10 +248,9 @@ void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cel
                     }
                     if (std::isfinite(d)) inverseSquare += 1.0 / std::max(d * d, 1e-12);
                 }
-                if (inverseSquare > 0) exact(i, j, k) = std::copysign(dx / std::sqrt(inverseSquare), phi(i, j, k) < 0 ? -1.0 : 1.0);
+                if (inverseSquare > 0) phi(i, j, k) = std::copysign(dx / std::sqrt(inverseSquare), phi(i, j, k) < 0 ? -1.0 : 1.0);
             }
     });
-    phi = std::move(exact);
 }
 
 namespace {

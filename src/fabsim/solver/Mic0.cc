@@ -1,6 +1,8 @@
 /// @brief Block MIC(0) [Bridson 2008, Fig. 4.2 and 4.3], one task per z-block.
 #include "fabsim/solver/Mic0.h"
 
+#include "fabsim/core/Allocator.h"
+
 #include <tbb/parallel_for.h>
 
 #include <cmath>
@@ -16,7 +18,7 @@ void Mic0Preconditioner::setup(const PoissonMatrix& A)
 {
     mA = &A;
     mPrecon.assign(A.size(), 0.0);
-    mForward.resize(A.size());
+    resizeFitted(mForward, A.size());
     const size_t blocks = A.blockStart.size() - 1;
     tbb::parallel_for(size_t(0), blocks, [&](size_t blk) {
         const int32_t b0 = A.blockStart[blk], b1 = A.blockStart[blk + 1];
@@ -42,7 +44,7 @@ void Mic0Preconditioner::setup(const PoissonMatrix& A)
 void Mic0Preconditioner::apply(const std::vector<double>& r, std::vector<double>& z)
 {
     const PoissonMatrix& A = *mA;
-    z.resize(A.size());
+    resizeFitted(z, A.size());
     const size_t blocks = A.blockStart.size() - 1;
     tbb::parallel_for(size_t(0), blocks, [&](size_t blk) {
         const int32_t b0 = A.blockStart[blk], b1 = A.blockStart[blk + 1];

@@ -1,6 +1,7 @@
 /// @brief Geometric multigrid V-cycle preconditioner [McAdams, Sifakis & Teran 2010].
 #include "fabsim/solver/Multigrid.h"
 
+#include "fabsim/core/Allocator.h"
 #include "fabsim/core/Error.h"
 #include "fabsim/core/Parallel.h"
 
@@ -204,12 +205,18 @@ void MultigridPreconditioner::finishLevel(Level& level, bool hasCoarser)
 {
     const PoissonMatrix& A = *level.A;
     const size_t n = A.size();
-    level.invDiag.resize(n);
-    level.coord.resize(n);
+    resizeFitted(level.invDiag, n);
+    resizeFitted(level.coord, n);
     parallelFor(0, n, [&](size_t r) { level.coord[r] = decode(A.cell[r], A.resolution); }, 1 << 14);
-    level.r.resize(n);
-    level.x.resize(n);
-    level.b.resize(n);
+    resizeFitted(level.r, n);
+    if (&level == &mLevels[0]) {
+        // The finest level's right-hand side and solution are `apply`'s r and z.
+        level.x = {};
+        level.b = {};
+    } else {
+        resizeFitted(level.x, n);
+        resizeFitted(level.b, n);
+    }
     parallelFor(0, n, [&](size_t r) { level.invDiag[r] = A.diag[r] > 0.0 ? 1.0 / A.diag[r] : 0.0; }, 1 << 14);
 
     // Colours, and the interface band: rows with fewer than six couplings (a wall, a solid or
@@ -242,7 +249,7 @@ void MultigridPreconditioner::finishLevel(Level& level, bool hasCoarser)
     // Sum of the trilinear weights of the coarse unknowns around each row (renormalisation).
     const Level& coarse = *(&level + 1);
     const std::array<int32_t, 3> nc = coarse.A->resolution;
-    level.invWeight.resize(n);
+    resizeFitted(level.invWeight, n);
     parallelFor(0, n, [&](size_t r) {
         const Corners corners(level.coord[r], nc);
         double w = 0;
@@ -260,7 +267,7 @@ void MultigridPreconditioner::factorCoarsest(const Level& level)
     const size_t n = A.size();
     mCholesky.assign(n * n, 0.0);
     mCholeskyInvDiag.assign(n, 0.0);
-    mCoarseWork.resize(n);
+    resizeFitted(mCoarseWork, n);
     std::vector<double>& L = mCholesky;
     for (size_t r = 0; r < n; ++r) {
         L[r * n + r] = A.diag[r];
@@ -410,7 +417,7 @@ void MultigridPreconditioner::prolongAdd(const Level& coarse, const Level& fine,
 void MultigridPreconditioner::apply(const std::vector<double>& r, std::vector<double>& z)
 {
     const size_t last = size_t(mLevelCount - 1);
-    z.resize(mLevels[0].A->size());
+    resizeFitted(z, mLevels[0].A->size());
     const auto rhs = [&](size_t l) -> const std::vector<double>& { return l == 0 ? r : mLevels[l].b; };
     const auto sol = [&](size_t l) -> std::vector<double>& { return l == 0 ? z : mLevels[l].x; };
     for (size_t l = 0; l < last; ++l) {

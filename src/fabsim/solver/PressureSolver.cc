@@ -1,6 +1,7 @@
 /// @brief Preconditioned CG [Bridson 2008, Fig. 4.2; Shewchuk 1994, B2], parallel kernels.
 #include "fabsim/solver/PressureSolver.h"
 
+#include "fabsim/core/Allocator.h"
 #include "fabsim/core/Parallel.h"
 
 #include <cmath>
@@ -29,7 +30,7 @@ void PoissonMatrix::resize(size_t n)
 
 void PoissonMatrix::multiply(const std::vector<double>& x, std::vector<double>& y) const
 {
-    y.resize(size());
+    resizeFitted(y, size());
     parallelFor(0, size(), [&](size_t r) {
         double s = diag[r] * x[r];
         for (int a = 0; a < 3; ++a) {
@@ -61,7 +62,7 @@ SolveReport PcgSolver::solve(const PoissonMatrix& A, const std::vector<double>& 
     Preconditioner& M = preconditioner(params.preconditioner);
     M.setup(A);
     mR = b;
-    mQ.resize(A.size());
+    resizeFitted(mQ, A.size());
     M.apply(mR, mZ);
     mS = mZ;
     double sigma = dotProduct(mR, mZ);

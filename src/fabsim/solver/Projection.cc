@@ -10,9 +10,9 @@ namespace {
 
 double openFlux(const MacGrid& grid, int axis, const Vec3i& f)
 {
-    const double w = grid.openFraction()[axis](f[0], f[1], f[2]);
-    return w * grid.velocity()[axis](f[0], f[1], f[2]) +
-           (1.0 - w) * grid.boundaryVelocity()[axis](f[0], f[1], f[2]);
+    const size_t face = grid.openFraction()[axis].index(f[0], f[1], f[2]);
+    const double w = grid.openFraction()[axis][face];
+    return w * grid.velocity()[axis][face] + (1.0 - w) * grid.boundaryVelocityAt(axis, face);
 }
 
 double ghostTheta(double phiLiquid, double phiAir, double minTheta)
@@ -119,38 +119,42 @@ void buildSystem(const MacGrid& grid, const Params& params, PoissonSystem& syste
 }
 
 void faceGradient(const MacGrid& grid, const PoissonSystem& system, const std::vector<double>& q,
-                  double minTheta, FaceField& minusGradient, FaceMask& projected)
+                  double minTheta, int axis, Array3<double>& minusGradient, Array3<uint8_t>& projected)
 {
     const GridSpec& spec = grid.spec();
     const Vec3i res = spec.resolution;
     const Array3<double>& phi = grid.liquidPhi();
     const Array3<int32_t>& row = system.row;
-    minusGradient.resize(spec, 0.0);
-    projected.resize(spec, 0);
-    for (int axis = 0; axis < 3; ++axis) {
-        const Array3<double>& open = grid.openFraction()[axis];
-        Array3<double>& g = minusGradient[axis];
-        const Vec3i n = g.size();
-        parallelForLayers(n[2], [&](int k) {
-            for (int j = 0; j < n[1]; ++j)
-                for (int i = 0; i < n[0]; ++i) {
-                    const Vec3i f(i, j, k);
-                    if (f[axis] == 0 || f[axis] == res[axis] || open(i, j, k) == 0.0) continue;
-                    Vec3i lo = f;
-                    lo[axis] -= 1;
-                    const int32_t rl = row(lo[0], lo[1], lo[2]), rh = row(i, j, k);
-                    if (rl < 0 && rh < 0) continue;
-                    const double phiL = phi(lo[0], lo[1], lo[2]), phiH = phi(i, j, k);
-                    double ql = rl >= 0 ? q[size_t(rl)] : 0.0;
-                    double qh = rh >= 0 ? q[size_t(rh)] : 0.0;
-                    // Ghost value from the interface at theta, where q = 0.
-                    if (rl >= 0 && rh < 0 && phiH >= 0.0) qh = ql * (1.0 - 1.0 / ghostTheta(phiL, phiH, minTheta));
-                    if (rh >= 0 && rl < 0 && phiL >= 0.0) ql = qh * (1.0 - 1.0 / ghostTheta(phiH, phiL, minTheta));
-                    g(i, j, k) = -(qh - ql);
-                    projected[axis](i, j, k) = 1;
-                }
-        });
-    }
+    const Array3<float>& open = grid.openFraction()[axis];
+    const Vec3i n = spec.faceResolution(axis);
+    minusGradient.resize(n, 0.0);
+    projected.resize(n, 0);
+    parallelForLayers(n[2], [&](int k) {
+        for (int j = 0; j < n[1]; ++j)
+            for (int i = 0; i < n[0]; ++i) {
+                const Vec3i f(i, j, k);
+                if (f[axis] == 0 || f[axis] == res[axis] || open(i, j, k) == 0.0) continue;
+                Vec3i lo = f;
+                lo[axis] -= 1;
+                const int32_t rl = row(lo[0], lo[1], lo[2]), rh = row(i, j, k);
+                if (rl < 0 && rh < 0) continue;
+                const double phiL = phi(lo[0], lo[1], lo[2]), phiH = phi(i, j, k);
+                double ql = rl >= 0 ? q[size_t(rl)] : 0.0;
+                double qh = rh >= 0 ? q[size_t(rh)] : 0.0;
+                // Ghost value from the interface at theta, where q = 0.
+                if (rl >= 0 && rh < 0 && phiH >= 0.0) qh = ql * (1.0 - 1.0 / ghostTheta(phiL, phiH, minTheta));
+                if (rh >= 0 && rl < 0 && phiL >= 0.0) ql = qh * (1.0 - 1.0 / ghostTheta(phiH, phiL, minTheta));
+                minusGradient(i, j, k) = -(qh - ql);
+                projected(i, j, k) = 1;
+            }
+    });
+}
+
+void faceGradient(const MacGrid& grid, const PoissonSystem& system, const std::vector<double>& q,
+                  double minTheta, FaceField& minusGradient, FaceMask& projected)
+{
+    for (int axis = 0; axis < 3; ++axis)
+        faceGradient(grid, system, q, minTheta, axis, minusGradient[axis], projected[axis]);
 }
 
 pressure::SolveReport makeIncompressible(MacGrid& grid, double dt, const Params& params,
@@ -206,16 +210,17 @@ pressure::SolveReport makeIncompressible(MacGrid& grid, double dt, const Params&
         pressureField[c] = r >= 0 ? p[size_t(r)] * toPascal : 0.0;
     }, 8192);
 
-    FaceField increment;
-    FaceMask projected;
-    faceGradient(grid, system, p, params.minTheta, increment, projected);
+    // One axis at a time (the axes do not couple here): the increment and its masks are live
+    // for one axis only, a third of a face field instead of all three (the projection's
+    // temporaries were the step's peak of memory at 128^3, bench/RESULTS.md issue #9).
+    Array3<double> increment;
+    Array3<uint8_t> reached;
     for (int axis = 0; axis < 3; ++axis) {
+        faceGradient(grid, system, p, params.minTheta, axis, increment, reached);
         Array3<double>& u = grid.velocity()[axis];
         Array3<uint8_t>& valid = grid.valid()[axis];
-        const Array3<double>& open = grid.openFraction()[axis];
-        const Vec3i n = u.size();
-        Array3<uint8_t> weighted(n, 0);
-        parallelFor(0, u.count(), [&](size_t c) { weighted[c] = grid.transferWeight()[axis][c] > 0.0; }, 8192);
+        const Array3<float>& open = grid.openFraction()[axis];
+        const Array3<uint8_t>& weighted = grid.weighted()[axis];
         // Faces just outside the liquid that particles still reach keep their transferred
         // velocity plus the pressure increment of the nearest projected faces. Replacing them
         // by extrapolated velocities instead would smear the particles' momentum (and APIC's
@@ -223,12 +228,11 @@ pressure::SolveReport makeIncompressible(MacGrid& grid, double dt, const Params&
         // increment that the pressure cancels in the liquid (a tank at rest would not be).
         // The increment is a pressure gradient, smooth across the surface, so the first ring
         // is extrapolated linearly (under a wave it grows like e^{kz}; a constant would lag).
-        Array3<uint8_t> reached = projected[axis];
-        extrapolation::extrapolate(increment[axis], reached, 2, &weighted, true);
+        extrapolation::extrapolate(increment, reached, 2, &weighted, true);
         parallelFor(0, u.count(), [&](size_t c) {
             const Vec3i f = u.coordinates(c);
             const bool wall = f[axis] == 0 || f[axis] == res[axis] || open[c] == 0.0;
-            u[c] += reached[c] ? increment[axis][c] : 0.0;
+            u[c] += reached[c] ? increment[c] : 0.0;
             // Weighted faces beyond the reach of the liquid (spray) keep u*: ballistic.
             valid[c] = !wall && (reached[c] || weighted[c]);
         }, 8192);

@@ -56,6 +56,9 @@ void buildSystem(const MacGrid& grid, const Params& params, PoissonSystem& syste
 /// values at the free surface; `projected` marks those faces.
 void faceGradient(const MacGrid& grid, const PoissonSystem& system, const std::vector<double>& q,
                   double minTheta, FaceField& minusGradient, FaceMask& projected);
+/// The same for the faces normal to one axis.
+void faceGradient(const MacGrid& grid, const PoissonSystem& system, const std::vector<double>& q,
+                  double minTheta, int axis, Array3<double>& minusGradient, Array3<uint8_t>& projected);
 
 /// Project `grid.velocity()` so that every liquid cell has divergence `targetDivergence` (1/s;
 /// zero for an incompressible step, non-zero only for volume control). Marks projected faces valid.

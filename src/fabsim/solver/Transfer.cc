@@ -82,11 +82,11 @@ void particlesToGrid(const Particles& particles, const std::vector<uint32_t>& ce
     ScopedStageTimer timer(times, Stage::ParticlesToGrid);
     const GridSpec& spec = grid.spec();
     FaceField& momentum = grid.velocity();
-    FaceField& weight = grid.transferWeight();
-    for (int axis = 0; axis < 3; ++axis) {
-        momentum[axis].fill(0.0);
-        weight[axis].fill(0.0);
-    }
+    // The weight sums live for this stage only: afterwards only whether a face was reached
+    // counts (the grid's `weighted` mask), which spares a face field of doubles between steps.
+    FaceField weight;
+    weight.resize(spec, 0.0);
+    for (int axis = 0; axis < 3; ++axis) momentum[axis].fill(0.0);
     const bool apic = params.scheme == Scheme::Apic && particles.hasAffine();
     const int nz = spec.resolution[2];
     const size_t layerCells = size_t(spec.resolution[0]) * spec.resolution[1];
@@ -106,10 +106,12 @@ void particlesToGrid(const Particles& particles, const std::vector<uint32_t>& ce
         Array3<double>& u = momentum[axis];
         const Array3<double>& w = weight[axis];
         Array3<uint8_t>& valid = grid.valid()[axis];
+        Array3<uint8_t>& weighted = grid.weighted()[axis];
         parallelFor(0, u.count(), [&](size_t n) {
             const bool has = w[n] > 1e-12;
             u[n] = has ? u[n] / w[n] : 0.0;
             valid[n] = has;
+            weighted[n] = w[n] > 0.0;
         }, 8192);
     }
 }

@@ -51,7 +51,7 @@ inline Vec3d faceGridCoord(const GridSpec& spec, int axis, const Vec3d& xyz)
     return g;
 }
 
-/// Rasterise particle momentum to faces: fills velocity, transferWeight and valid.
+/// Rasterise particle momentum to faces: fills velocity, weighted and valid.
 /// `cellStart` comes from `Particles::sortByCell` on the same grid.
 void particlesToGrid(const Particles& particles, const std::vector<uint32_t>& cellStart, MacGrid& grid,
                      const Params& params, StageTimes* times = nullptr);
