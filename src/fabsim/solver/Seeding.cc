@@ -70,8 +70,18 @@ size_t seedShape(Particles& particles, const GridSpec& spec, const Shape& shape,
                         const double snapped = -((keep ? rank : rank - 1.0) + 0.5) * layer;
                         x += n * (snapped - dist);
                         if (shape.signedDistance(x) >= 0.0) return;
-                    } else if (dist >= 0.0) {
-                        return;
+                    } else {
+                        // A face on a wall or a solid: a stratum whose slot the surface cuts is
+                        // kept with its inside fraction (a face at 3.2 cells kept whole strata to
+                        // 3.5: the 8-cell piston tank seeded 0.47% more than its volume).
+                        const double u = -dist / layer;
+                        if (u < 0.5) {
+                            const Vec3d slot = (x - spec.origin) / layer;
+                            const uint64_t key = hashMix(hashMix(uint64_t(int64_t(std::floor(slot[0])))) ^
+                                                         uint64_t(int64_t(std::floor(slot[1])))) ^
+                                                 uint64_t(int64_t(std::floor(slot[2])));
+                            if (!(uniform01(params.seed, key, 0x5eedc02u) < u + 0.5)) return;
+                        }
                     }
                     for (const auto& solid : solids)
                         if (solid->signedDistance(x) <= 0.0) return;

@@ -10,6 +10,12 @@
 /// the particle-built surface bumpy by a few hundredths of a voxel, and the ghost-fluid pressure
 /// turns every bump into flow. Measured on a 32^3 tank at rest after 2 s (bench/RESULTS.md):
 /// jitter everywhere 1.1e-2 m/s; tangential jitter only 2.3e-3 m/s; layered band 6e-8 m/s.
+///
+/// The seeded volume is the shape's: a stratum whose slot (dx / s deep) the shape's surface
+/// cuts is kept with the fraction of the slot inside, drawn once per column in the band (the
+/// column's layers then start at the surface either way) and per point on faces that lie on a
+/// wall or a solid. Keeping whole slots rounded a flat top to whole layers: up to dx / (2 s) of
+/// depth, 1.2% of the piston test's tank at dx = 1/64 (bench/RESULTS.md, issue #7).
 #pragma once
 
 #include "fabsim/core/BoundaryField.h"
