@@ -81,6 +81,7 @@ target_link_libraries(fabsim_fab PUBLIC fabsim_core PRIVATE fabsim_warnings)
 # Waves and oceans; implements the fab interfaces (docs/ocean.md). The only place with FFTW.
 add_library(fabsim_ocean
   src/fabsim/ocean/DepthLayers.cc
+  src/fabsim/ocean/EvaluationTimer.cc
   src/fabsim/ocean/OceanMap.cc
   src/fabsim/ocean/OceanTiles.cc
   src/fabsim/ocean/SpectralOcean.cc

@@ -103,6 +103,11 @@ int runCommand(const RunArgs& args)
                 : r.interrupted       ? "interrupted after"
                                       : "simulated", r.framesWritten, r.wallSeconds, r.substeps,
                 r.times.total() / steps, r.particles, volumeChange);
+    if (r.oceanSeconds > 0.0) {
+        const double ocean = r.oceanSeconds / std::max(1, r.threads), stages = r.times.total();
+        std::printf("  ocean:    %.1f s per worker evaluating the ocean, %.0f%% of the simulation stages' %.1f s "
+                    "(stage_seconds.ocean)\n", ocean, stages > 0 ? 100.0 * ocean / stages : 0.0, stages);
+    }
     const std::string d = r.outputDir.string();
     const scene::OutputSettings& out = s.output;
     if (r.resumedFrom >= 0) std::printf("  resumed:  from the checkpoint of frame %d\n", r.resumedFrom);

@@ -128,6 +128,22 @@ TEST(Runner, EveryExampleSceneRunsTwoCoarseFramesWithCompleteOutputs)
             EXPECT_GT(summaryJson["probe_error"]["rms"].get<double>(), 0.0);
             EXPECT_LE(summaryJson["probe_error"]["rms"].get<double>(), summaryJson["probe_error"]["max"].get<double>());
         }
+        // stage_seconds.ocean: the ocean's evaluation, a part of the stages' time; 0 without one.
+        {
+            std::ifstream in(dir / "summary.json");
+            const nlohmann::json stages = nlohmann::json::parse(in)["stage_seconds"];
+            ASSERT_TRUE(stages.contains("ocean"));
+            double total = 0;
+            for (const auto& [stage, seconds] : stages.items())
+                if (stage != "ocean") total += seconds.get<double>();
+            const double ocean = stages["ocean"].get<double>();
+            if (s.oceans.list.empty()) {
+                EXPECT_EQ(ocean, 0.0);
+            } else {
+                EXPECT_GT(ocean, 0.0);
+                EXPECT_LT(ocean, total);
+            }
+        }
         for (const char* f : {"particles/particles.0002.vdb", "surface/surface.0002.vdb", "surface/surface.0002.obj",
                               "preview/preview.0002.png"})
             EXPECT_TRUE(fs::exists(dir / f)) << f;

@@ -1,6 +1,8 @@
 /// @brief Wave FABs: deformed label-space shapes and the wave material velocity.
 #include "fabsim/ocean/WaveFab.h"
 
+#include "fabsim/ocean/EvaluationTimer.h"
+
 #include <cmath>
 
 namespace fabsim::ocean {
@@ -26,15 +28,21 @@ double speedBound(const OceanMap& ocean, const Aabb& region)
 class WaveMaterial final : public fab::MaterialVelocity {
 public:
     explicit WaveMaterial(OceanMapPtr ocean) : mOcean(std::move(ocean)) {}
-    Vec3d velocity(const Vec3d& x, double t) const override { return mOcean->velocity(waterLabel(*mOcean, x, t), t); }
+    Vec3d velocity(const Vec3d& x, double t) const override
+    {
+        const EvaluationTimer timer;
+        return mOcean->velocity(waterLabel(*mOcean, x, t), t);
+    }
     Mat3d gradient(const Vec3d& x, double t, double h) const override
     {
+        const EvaluationTimer timer;
         return gradientAt(mOcean->label(x, t), x, t, h);
     }
     /// One inversion per point gives both v and G.
     void sample(std::span<const Vec3d> xs, double t, std::span<Vec3d> velocities, std::span<Mat3d> gradients,
                 double h) const override
     {
+        const EvaluationTimer timer;
         for (size_t n = 0; n < xs.size(); ++n) {
             const OceanMap::Inversion r = mOcean->label(xs[n], t);
             Vec3d l = r.converged ? r.label : xs[n];
@@ -45,6 +53,7 @@ public:
     }
     Vec3d displacement(const Vec3d& x, double t) const override
     {
+        const EvaluationTimer timer;
         return x - mOcean->position(mOcean->label(x, t).label, 0.0);
     }
     double maxSpeed(const Aabb& region, double) const override { return speedBound(*mOcean, region); }
@@ -79,6 +88,7 @@ public:
     explicit SurfaceOnlyMaterial(OceanMapPtr ocean) : mOcean(std::move(ocean)) {}
     Vec3d velocity(const Vec3d& x, double t) const override
     {
+        const EvaluationTimer timer;
         Vec3d l = mOcean->label(x, t).label;
         l[2] = 0.0;
         return mOcean->velocity(l, t);
@@ -118,7 +128,11 @@ public:
     {
     }
     double signedDistance(const Vec3d& x) const override { return mShape.signedDistance(x); }
-    Vec3d velocity(const Vec3d& x) const override { return shapeVelocity(*mOcean, mLabelShape, mState, x, mShape.time()); }
+    Vec3d velocity(const Vec3d& x) const override
+    {
+        const EvaluationTimer timer;
+        return shapeVelocity(*mOcean, mLabelShape, mState, x, mShape.time());
+    }
     Aabb bounds() const override { return mShape.bounds(); }
     double maxSpeed(const Aabb& region) const override
     {
@@ -138,6 +152,7 @@ public:
     fab::BoundaryPtr at(double t) const override { return std::make_shared<WaveBoundary>(mOcean, mLabelShape, t); }
     Vec3d velocity(const Vec3d& x, double t) const override
     {
+        const EvaluationTimer timer;
         return shapeVelocity(*mOcean, mLabelShape, mLabelShape.motion.at(t), x, t);
     }
     bool isStatic() const override { return mOcean->isStill() && mLabelShape.motion.isStatic(); }
@@ -176,9 +191,14 @@ public:
     }
     double signedDistance(const Vec3d& x) const override
     {
+        const EvaluationTimer timer;
         return mLabelShape->signedDistance({x[0], x[1], x[2] - mOcean->surfaceHeight(x[0], x[1], mTime)});
     }
-    Vec3d velocity(const Vec3d& x) const override { return {0.0, 0.0, surfaceRise(*mOcean, x[0], x[1], mTime)}; }
+    Vec3d velocity(const Vec3d& x) const override
+    {
+        const EvaluationTimer timer;
+        return {0.0, 0.0, surfaceRise(*mOcean, x[0], x[1], mTime)};
+    }
     Aabb bounds() const override { return mLabelShape->bounds().expanded(mOcean->displacementBound()); }
     double maxSpeed(const Aabb&) const override { return mOcean->maxSpeed(0.0); }
     bool closesCells() const override { return true; }
@@ -193,7 +213,11 @@ class HeightFieldFabShape final : public fab::FabShape {
 public:
     HeightFieldFabShape(OceanMapPtr ocean, ShapePtr labelShape) : mOcean(std::move(ocean)), mLabelShape(std::move(labelShape)) {}
     fab::BoundaryPtr at(double t) const override { return std::make_shared<HeightFieldBoundary>(mOcean, mLabelShape, t); }
-    Vec3d velocity(const Vec3d& x, double t) const override { return {0.0, 0.0, surfaceRise(*mOcean, x[0], x[1], t)}; }
+    Vec3d velocity(const Vec3d& x, double t) const override
+    {
+        const EvaluationTimer timer;
+        return {0.0, 0.0, surfaceRise(*mOcean, x[0], x[1], t)};
+    }
     bool isStatic() const override { return mOcean->isStill(); }
     double maxSpeed(double, double, const Aabb&) const override { return mOcean->maxSpeed(0.0); }
 
@@ -222,12 +246,14 @@ DeformedShape::DeformedShape(OceanMapPtr ocean, MovingShape labelShape, double t
 
 Vec3d DeformedShape::labelOf(const Vec3d& x) const
 {
+    const EvaluationTimer timer;
     const OceanMap::Inversion r = mOcean->label(x, mTime);
     return r.converged ? r.label : Vec3d(x[0], x[1], std::min(x[2], 0.0));
 }
 
 double DeformedShape::signedDistance(const Vec3d& x) const
 {
+    const EvaluationTimer timer;
     const OceanMap::Inversion r = mOcean->label(x, mTime);
     if (!r.converged) // in the air above a steep trough: outside every shape within h <= 0
         return std::max(x[2] - mOcean->surfaceHeight(x[0], x[1], mTime), 1e-6);

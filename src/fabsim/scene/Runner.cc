@@ -9,9 +9,12 @@
 #include "fabsim/io/Png.h"
 #include "fabsim/io/Preview.h"
 #include "fabsim/io/Vdb.h"
+#include "fabsim/ocean/EvaluationTimer.h"
 #include "fabsim/scene/Checkpoint.h"
 #include "fabsim/scene/OutputFolder.h"
 #include "fabsim/scene/OutputThread.h"
+
+#include <tbb/global_control.h>
 
 #include <chrono>
 #include <optional>
@@ -45,11 +48,16 @@ void writeLog(const fs::path& path, const std::string& text)
     io::writeFileAtomically(path, [&](std::ostream& out) { out << text; });
 }
 
-/// A frozen FAB shape as a plain Shape, for writing it as a level set.
+/// A frozen FAB shape as a plain Shape, for writing it as a level set. Its samples are the
+/// outputs', not the step's: they do not count in `stage_seconds.ocean`.
 class FrozenShape final : public Shape {
 public:
     explicit FrozenShape(fab::BoundaryPtr b) : mB(std::move(b)) {}
-    double signedDistance(const Vec3d& x) const override { return mB->signedDistance(x); }
+    double signedDistance(const Vec3d& x) const override
+    {
+        const ocean::UncountedScope outputs;
+        return mB->signedDistance(x);
+    }
     Aabb bounds() const override { return mB->bounds(); }
 
 private:
@@ -259,16 +267,24 @@ void writeFrame(const Scene& scene, FrameSnapshot& snap, const fs::path& dir, co
     writer.batch.commit();
 }
 
-nlohmann::json stageSeconds(const StageTimes& times)
+nlohmann::json stageSeconds(const StageTimes& times, double oceanSeconds)
 {
     nlohmann::json stages = nlohmann::json::object();
     for (size_t s = 0; s < times.seconds.size(); ++s) stages[std::string(kStageNames[s])] = times.seconds[s];
+    if (oceanSeconds >= 0.0) stages["ocean"] = oceanSeconds;
     return stages;
+}
+
+/// Workers of the parallel loops (the CLI's --threads sets the limit).
+int workerThreads()
+{
+    return int(tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism));
 }
 
 } // namespace
 
-nlohmann::json frameStats(int frame, const Simulation& sim, const FrameReport& r, double volume, double wall)
+nlohmann::json frameStats(int frame, const Simulation& sim, const FrameReport& r, double volume, double wall,
+                          double oceanSeconds)
 {
     const double particleVolume = std::pow(sim.params().grid.dx, 3) / sim.params().seeding.particlesPerCell;
     nlohmann::json j;
@@ -286,7 +302,7 @@ nlohmann::json frameStats(int frame, const Simulation& sim, const FrameReport& r
     j["seeded"] = r.seeded;
     j["deleted"] = r.deleted;
     j["wall_seconds"] = wall;
-    j["stage_seconds"] = stageSeconds(r.times);
+    j["stage_seconds"] = stageSeconds(r.times, oceanSeconds);
     if (!sim.fabs().empty()) {
         nlohmann::json fabs = nlohmann::json::array();
         for (size_t f = 0; f < sim.fabs().size(); ++f) {
@@ -483,7 +499,7 @@ int startRun(const Scene& scene, const RunOptions& options, const FramePlan& pla
     takeSnapshot(scene, sim, plan.offset, snap);
     writeFrame(scene, snap, dir, options.abortRequested);
     summary.outputTimes += snap.times;
-    totals.stats += frameStats(plan.offset, sim, FrameReport{}, totals.initialVolume, 0.0).dump() + '\n';
+    totals.stats += frameStats(plan.offset, sim, FrameReport{}, totals.initialVolume, 0.0, 0.0).dump() + '\n';
     writeLog(dir / "stats.jsonl", totals.stats);
     if (withProbes) {
         totals.probes += formatProbeRows(plan.offset, sim, scene.probes) + '\n';
@@ -513,6 +529,7 @@ void runFrames(const Scene& scene, const RunOptions& options, const FramePlan& p
         summary.particles = sim.particles().size();
         summary.substeps = totals.substeps;
         summary.times = totals.times;
+        summary.threads = workerThreads();
         summary.initialVolume = totals.initialVolume;
         summary.finalVolume = totals.finalVolume;
         summary.wallSeconds = std::chrono::duration<double>(Clock::now() - start).count();
@@ -556,6 +573,7 @@ void runFrames(const Scene& scene, const RunOptions& options, const FramePlan& p
         const int number = plan.offset + frame;
         lastFrame = frame;
         const Clock::time_point frameStart = Clock::now();
+        const double oceanBefore = ocean::evaluationSeconds();
         int substep = 0;
         const FrameReport report = sim.advanceFrame([&](const StepReport&, double fraction) {
             ++substep;
@@ -580,6 +598,8 @@ void runFrames(const Scene& scene, const RunOptions& options, const FramePlan& p
         const double volume = sim.simulatedVolume();
         totals.substeps += report.substeps;
         totals.times += report.times;
+        const double oceanSeconds = ocean::evaluationSeconds() - oceanBefore;
+        summary.oceanSeconds += oceanSeconds;
         totals.finalVolume = volume;
         const bool written = frame >= plan.firstWritten;
         // In the background the other snapshot may still be being written.
@@ -587,7 +607,7 @@ void runFrames(const Scene& scene, const RunOptions& options, const FramePlan& p
         if (written) {
             takeSnapshot(scene, sim, number, snap);
             const double wall = std::chrono::duration<double>(Clock::now() - frameStart).count();
-            totals.stats += frameStats(number, sim, report, volume, wall).dump() + '\n';
+            totals.stats += frameStats(number, sim, report, volume, wall, oceanSeconds / workerThreads()).dump() + '\n';
             if (withProbes) totals.probes += formatProbeRows(number, sim, scene.probes) + '\n';
         }
         std::string checkpoint;
@@ -653,7 +673,7 @@ void writeSummary(const fs::path& dir, const RunSummary& summary)
     j["particles"] = summary.particles;
     j["initial_liquid_volume"] = summary.initialVolume;
     j["final_liquid_volume"] = summary.finalVolume;
-    j["stage_seconds"] = stageSeconds(summary.times);
+    j["stage_seconds"] = stageSeconds(summary.times, summary.oceanSeconds / std::max(1, summary.threads));
     j["output_seconds"] = summary.outputTimes.json();
     j["output_wait_seconds"] = summary.outputWaitSeconds;
     j["checkpoints"] = {{"written", summary.checkpoints},

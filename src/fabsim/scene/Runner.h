@@ -91,6 +91,11 @@ struct RunSummary {
     double probeErrorRms = 0.0, probeErrorMax = 0.0;
     long probeSamples = 0;
     StageTimes times;
+    /// CPU seconds the ocean evaluations took (all threads; ocean/EvaluationTimer.h) and the
+    /// workers they ran on: `oceanSeconds / threads` is summary.json's `stage_seconds.ocean`,
+    /// a part of the FAB stages' time, not a stage of its own.
+    double oceanSeconds = 0.0;
+    int threads = 1;
     /// Taking and writing the frames' outputs, by part, on both threads (summary.json `output_seconds`).
     OutputTimes outputTimes;
     /// Time the simulation waited for the output thread (`output_wait_seconds`): the outputs'
@@ -103,8 +108,11 @@ struct RunSummary {
 };
 
 /// One line of stats.jsonl: the frame's particle count, liquid volume (m^3, `volume`), solver
-/// figures, per-FAB sourced and sunk volumes, and timings (`wallSeconds`, `report.times`).
-nlohmann::json frameStats(int frame, const Simulation& sim, const FrameReport& report, double volume, double wallSeconds);
+/// figures, per-FAB sourced and sunk volumes, and timings (`wallSeconds`, `report.times`; with
+/// `oceanSeconds` >= 0, `stage_seconds.ocean`: the ocean evaluations' CPU seconds per worker,
+/// part of the FAB stages).
+nlohmann::json frameStats(int frame, const Simulation& sim, const FrameReport& report, double volume, double wallSeconds,
+                          double oceanSeconds = -1.0);
 
 /// The files of one frame (those the scene's `output` asks for) in `outputDir`, named with
 /// `frame` (file numbering), moved into place together as `runScene` writes them. Creates the
