@@ -5,6 +5,7 @@
 #include "Commands.h"
 #include "Flags.h"
 
+#include "fabsim/core/Allocator.h"
 #include "fabsim/core/Error.h"
 
 #include <CLI/CLI.hpp>
@@ -36,6 +37,7 @@ void addCheckFlags(CLI::App* command, fabsim::cli::CheckArgs& check)
 int main(int argc, char** argv)
 {
     using namespace fabsim::cli;
+    fabsim::reuseFreedMemoryAcrossSteps(); // before any thread allocates (mesh and VDB solids load in parallel)
     CLI::App app{"fabsim: liquid simulation with fluxed animated boundaries (Stomakhin & Selle 2017)"};
     app.set_version_flag("--version", std::string("fabsim ") + FABSIM_VERSION);
     app.require_subcommand(1);

@@ -6,6 +6,7 @@
 /// Threads: TBB's worker count, process-wide, as the command line's --threads.
 #include "Bindings.h"
 
+#include "fabsim/core/Allocator.h"
 #include "fabsim/core/Error.h"
 
 #include <tbb/global_control.h>
@@ -82,6 +83,7 @@ namespace py = pybind11;
 PYBIND11_MODULE(fabsim, m)
 {
     namespace fp = fabsim::python;
+    fabsim::reuseFreedMemoryAcrossSteps(); // on import, before the first parallel loop makes threads
     m.doc() = "fabsim: a FLIP/APIC liquid simulator with Fluxed Animated Boundaries [Stomakhin & Selle 2017].\n\n"
               "Scene.from_file / Scene.from_dict read a scene (docs/scene-format.md), Simulation steps it and\n"
               "shows particles and grids as NumPy views, run() writes a whole run to disk. docs/python.md.";

@@ -9,6 +9,7 @@
 #include <malloc.h>
 #endif
 
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <memory>
@@ -63,23 +64,31 @@ TEST(Allocator, WorkerThreadsAllocateFromTheOneArena)
 {
 #if defined(__GLIBC__)
     if (std::getenv("MALLOC_ARENA_MAX")) GTEST_SKIP() << "the user's MALLOC_ARENA_MAX wins over reuseFreedMemoryAcrossSteps";
-    fabsim::reuseFreedMemoryAcrossSteps();
-    // Two threads allocating at once: with per-thread arenas the second would get its own.
-    std::thread a([] { faultsOfATemporary(size_t(1) << 20); });
-    std::thread b([] { faultsOfATemporary(size_t(1) << 20); });
-    a.join();
-    b.join();
-    char* text = nullptr;
-    size_t length = 0;
-    FILE* out = open_memstream(&text, &length);
-    ASSERT_NE(out, nullptr);
-    malloc_info(0, out);
-    std::fclose(out);
-    const std::string info(text, length);
-    std::free(text);
-    size_t heaps = 0;
-    for (size_t at = info.find("<heap nr="); at != std::string::npos; at = info.find("<heap nr=", at + 1)) ++heaps;
-    EXPECT_EQ(heaps, 1u) << info.substr(0, 400);
+    // In a fresh process (threads earlier tests started would keep their own arenas): two
+    // threads allocating at once; with per-thread arenas the second would get its own (a
+    // scratch program without the call counted 3 heaps).
+    GTEST_FLAG_SET(death_test_style, "threadsafe");
+    EXPECT_EXIT(
+        {
+            fabsim::reuseFreedMemoryAcrossSteps();
+            std::thread a([] { faultsOfATemporary(size_t(1) << 20); });
+            std::thread b([] { faultsOfATemporary(size_t(1) << 20); });
+            a.join();
+            b.join();
+            char* text = nullptr;
+            size_t length = 0;
+            FILE* out = open_memstream(&text, &length);
+            if (!out) std::exit(2);
+            malloc_info(0, out);
+            std::fclose(out);
+            const std::string info(text, length);
+            std::free(text);
+            size_t heaps = 0;
+            for (size_t at = info.find("<heap nr="); at != std::string::npos; at = info.find("<heap nr=", at + 1)) ++heaps;
+            std::fprintf(stderr, "heaps: %zu\n", heaps);
+            std::exit(heaps == 1 ? 0 : 1);
+        },
+        ::testing::ExitedWithCode(0), "heaps: 1");
 #else
     GTEST_SKIP() << "glibc only";
 #endif

@@ -248,8 +248,8 @@ TEST(LiquidSurface, PistonRaisesTheLevelByItsSweptVolume)
         const PistonTank still = pistonTank(dx, false, true, false), pushed = pistonTank(dx, false, true, true);
         const double expectedRise = still.level * 2.0 / 7.0, rise = pushed.level - still.level;
         const double seededLevel = pushed.seededVolume / (0.7 * width);
-        std::printf("piston, dx = 1/%.0f, density projection: at rest %.4f m (seeded volume %.4f m, geometry 0.3), "
-                    "pushed %.4f m (seeded volume %.4f m, geometry %.4f): rise %.4f m against %.4f (%+.1f%%)\n",
+        std::printf("piston, dx = 1/%.0f, density projection: at rest %.4f m (level of the seeded volume %.4f m, geometry 0.3), "
+                    "pushed %.4f m (level of the seeded volume %.4f m, geometry %.4f): rise %.4f m against %.4f (%+.1f%%)\n",
                     1 / dx, still.level, still.seededVolume / (0.9 * width), pushed.level, seededLevel, 0.27 / 0.7, rise,
                     expectedRise, 100 * (rise - expectedRise) / expectedRise);
         EXPECT_NEAR(rise, expectedRise, 0.02 * expectedRise) << "dx " << dx;

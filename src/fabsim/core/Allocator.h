@@ -22,10 +22,12 @@ namespace fabsim {
 /// size no longer falls between steps. One arena serves every thread: with glibc's per-thread
 /// arenas a block a worker frees stays in its arena, out of reach of the next stage's
 /// allocations on other threads, and the 128^3 dam break at 2 threads peaked 58 MiB higher
-/// (703 against 645 MiB, the step no faster; bench/RESULTS.md issue #9). The stages do not
-/// allocate in their parallel loops, so the one arena's lock is not contended. Called by the
-/// Simulation constructor (once per process, before the first parallel stage creates threads;
-/// glibc settings the user's MALLOC_* environment variables make win: they are left as set).
+/// (703 against 658 MiB, the step no faster; bench/RESULTS.md issue #9). Few allocations happen
+/// inside parallel loops (the FAB stages' ghost and candidate lists), so the one arena's lock is
+/// hardly contended; measured on 2 cores only. Threads that allocated before the call keep their
+/// own arenas, so the CLI's main and the Python module's import call it first, and the
+/// Simulation constructor again (once per process; glibc settings the user's MALLOC_*
+/// environment variables make win: they are left as set).
 void reuseFreedMemoryAcrossSteps();
 
 /// `v.resize(n)` for per-step buffers whose size follows the liquid: when n outgrows the

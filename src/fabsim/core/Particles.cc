@@ -162,7 +162,7 @@ void Particles::sortByCell(const GridSpec& spec, std::vector<uint32_t>& cellStar
     // The scratch lives for the sort only (16 bytes per particle): held between steps it added
     // to every later stage's peak, where freed it is the heap the next stage's temporaries reuse
     // (`reuseFreedMemoryAcrossSteps`), so the step's peak is the largest stage's, not the sum
-    // (bench/RESULTS.md issue #9). The cell of each particle is kept in the first 4 bytes of the
+    // (bench/RESULTS.md issue #9). The particles' cells are kept in the first 4 n bytes of the
     // gather buffer, which the gathers overwrite only once the order is built.
     const size_t n = size();
     const size_t cells = spec.cellCount();

@@ -50,9 +50,9 @@ struct Params {
     /// Off by default (the volume controller is the default; bench/RESULTS.md, issue #7). Without
     /// the controller, on the 32^3 dam break it cuts the 3 s drift from +9.8% to +1.7% (worst
     /// frame +5.9%: the film the run-up spreads under the lid), on the 64^3 one to +0.85%
-    /// (worst +3.8%), and the piston tank rises by its swept volume within -1.8% and +1.1% at
+    /// (worst +3.8%), and the piston tank rises by its swept volume within -1.8% and +1.5% at
     /// dx = 1/32 and 1/64 (the controller: -5.4%; neither: -48%; the test asserts 2%). A deep
-    /// standing wave keeps its frequency (-1.23% against -1.45% without it; the test asserts
+    /// standing wave keeps its frequency (-1.43% against -1.45% without it; the test asserts
     /// 2%). Scenes with FABs have no controller: this is their only volume correction.
     bool enabled = false;
     /// Fraction of the density deviation removed per step. 1 shifts a one-cell standing wave's
@@ -62,8 +62,9 @@ struct Params {
     double strength = 0.2;
     /// The same where the kernel reaches a solid or a FAB. It was 1 while only over-full cells
     /// acted next to solids (the piston tank at 0.2: -6.8% of its rise); with the density of the
-    /// open space as the target there, the strength of the bulk holds the piston tank (-1.0% and
-    /// +0.9% of its rise at dx = 1/32 and 1/64; at 1: -4.5% and +1.2%).
+    /// open space as the target there, the strength of the bulk holds the piston tank (-1.8% and
+    /// +1.5% of its rise at dx = 1/32 and 1/64 with the landed seeding; at 1, with the seeding of
+    /// 46e5564: -4.5% and +1.2%, at 0.2 then -1.0% and +0.9%).
     double solidStrength = 0.2;
     double maxDisplacement = 0.5; ///< cap of a particle's move per step, in voxels
     double tolerance = 1e-3;     ///< CG relative max-norm residual

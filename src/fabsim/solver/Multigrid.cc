@@ -211,8 +211,8 @@ void MultigridPreconditioner::finishLevel(Level& level, bool hasCoarser)
     resizeFitted(level.r, n);
     if (&level == &mLevels[0]) {
         // The finest level's right-hand side and solution are `apply`'s r and z.
-        level.x = {};
-        level.b = {};
+        level.x = std::vector<double>();
+        level.b = std::vector<double>();
     } else {
         resizeFitted(level.x, n);
         resizeFitted(level.b, n);
