@@ -128,20 +128,19 @@ TEST(Runner, EveryExampleSceneRunsTwoCoarseFramesWithCompleteOutputs)
             EXPECT_GT(summaryJson["probe_error"]["rms"].get<double>(), 0.0);
             EXPECT_LE(summaryJson["probe_error"]["rms"].get<double>(), summaryJson["probe_error"]["max"].get<double>());
         }
-        // stage_seconds.ocean: the ocean's evaluation, a part of the stages' time; 0 without one.
+        // stage_seconds.ocean: the ocean's evaluation during the steps, per worker: within the
+        // run's wall time (the workers evaluate at most in parallel); 0 without an ocean.
         {
             std::ifstream in(dir / "summary.json");
-            const nlohmann::json stages = nlohmann::json::parse(in)["stage_seconds"];
+            const nlohmann::json summaryJson = nlohmann::json::parse(in);
+            const nlohmann::json& stages = summaryJson["stage_seconds"];
             ASSERT_TRUE(stages.contains("ocean"));
-            double total = 0;
-            for (const auto& [stage, seconds] : stages.items())
-                if (stage != "ocean") total += seconds.get<double>();
             const double ocean = stages["ocean"].get<double>();
             if (s.oceans.list.empty()) {
                 EXPECT_EQ(ocean, 0.0);
             } else {
                 EXPECT_GT(ocean, 0.0);
-                EXPECT_LT(ocean, total);
+                EXPECT_LT(ocean, summaryJson["wall_seconds"].get<double>());
             }
         }
         for (const char* f : {"particles/particles.0002.vdb", "surface/surface.0002.vdb", "surface/surface.0002.obj",

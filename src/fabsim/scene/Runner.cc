@@ -593,13 +593,13 @@ void runFrames(const Scene& scene, const RunOptions& options, const FramePlan& p
             options.onProgress(p);
         });
         if (aborted()) throw RunAborted{}; // asked during the frame's last substep: discard it
+        const double oceanSeconds = ocean::evaluationSeconds() - oceanBefore; // the steps, not the surface update
+        summary.oceanSeconds += oceanSeconds;
         // The step left the liquid phi of its start; outputs show the end of the frame.
         sim.updateSurface();
         const double volume = sim.simulatedVolume();
         totals.substeps += report.substeps;
         totals.times += report.times;
-        const double oceanSeconds = ocean::evaluationSeconds() - oceanBefore;
-        summary.oceanSeconds += oceanSeconds;
         totals.finalVolume = volume;
         const bool written = frame >= plan.firstWritten;
         // In the background the other snapshot may still be being written.

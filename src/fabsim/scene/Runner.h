@@ -93,7 +93,7 @@ struct RunSummary {
     StageTimes times;
     /// CPU seconds the ocean evaluations took (all threads; ocean/EvaluationTimer.h) and the
     /// workers they ran on: `oceanSeconds / threads` is summary.json's `stage_seconds.ocean`,
-    /// a part of the FAB stages' time, not a stage of its own.
+    /// a part of the steps' time (mostly the FAB stages), not a stage of its own.
     double oceanSeconds = 0.0;
     int threads = 1;
     /// Taking and writing the frames' outputs, by part, on both threads (summary.json `output_seconds`).
