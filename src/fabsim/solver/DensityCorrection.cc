@@ -240,9 +240,9 @@ Report correctPositions(Particles& particles, const std::vector<uint32_t>& cellS
     projection::faceGradient(grid, system, q, minTheta, d, known);
     for (int axis = 0; axis < 3; ++axis) {
         extrapolation::extrapolate(d[axis], known[axis], 2, nullptr, false);
-        const Array3<float>& open = grid.openFraction()[axis];
+        const Array3<float>& openFace = grid.openFraction()[axis];
         parallelFor(0, d[axis].count(), [&](size_t f) {
-            if (open[f] == 0.0) d[axis][f] = 0.0; // walls and closed faces (open is 0 on domain walls)
+            if (openFace[f] == 0.0) d[axis][f] = 0.0; // walls and closed faces (open is 0 on domain walls)
         }, 8192);
     }
 

@@ -8,6 +8,14 @@
 
 namespace fabsim::seeding {
 
+namespace {
+/// Random-number key of a slot of the lattice of strata (its integer index on each axis).
+uint64_t slotKey(const Vec3i& index)
+{
+    return hashMix(hashMix(uint64_t(int64_t(index[0]))) ^ uint64_t(int64_t(index[1]))) ^ uint64_t(int64_t(index[2]));
+}
+} // namespace
+
 size_t seedShape(Particles& particles, const GridSpec& spec, const Shape& shape, const Vec3d& velocity,
                  const BoundaryList& solids, const Params& params, double time)
 {
@@ -68,9 +76,8 @@ size_t seedShape(Particles& particles, const GridSpec& spec, const Shape& shape,
                             const double rank = std::floor(u + 0.5);
                             const double inside = u - rank + 0.5;
                             const Vec3d cut = (x + n * (rank * layer) - spec.origin) / layer;
-                            const uint64_t column = hashMix(hashMix(uint64_t(int64_t(std::floor(cut[0])))) ^
-                                                            uint64_t(int64_t(std::floor(cut[1])))) ^
-                                                    uint64_t(int64_t(std::floor(cut[2])));
+                            const uint64_t column = slotKey(
+                                Vec3i(int(std::floor(cut[0])), int(std::floor(cut[1])), int(std::floor(cut[2]))));
                             const bool keep = uniform01(params.seed, column, 0x5eedc01u) < inside;
                             if (rank == 0.0 && !keep) return;
                             m = keep ? rank : rank - 1.0;
@@ -101,8 +108,7 @@ size_t seedShape(Particles& particles, const GridSpec& spec, const Shape& shape,
                         const Vec3d centre = spec.origin + (Vec3d(index[0], index[1], index[2]) + Vec3d(0.5)) * layer;
                         const double u = -shape.signedDistance(centre) / layer;
                         if (u < 0.5) {
-                            const uint64_t key = hashMix(hashMix(uint64_t(int64_t(index[0]))) ^ uint64_t(int64_t(index[1]))) ^
-                                                 uint64_t(int64_t(index[2]));
+                            const uint64_t key = slotKey(index);
                             if (!(uniform01(params.seed, key, 0x5eedc02u) < u + 0.5)) return;
                             if (dist >= 0.0) x += shape.normal(x, 0.25 * spec.dx) * (-0.5 * (u + 0.5) * layer - dist);
                             if (shape.signedDistance(x) >= 0.0) return;
