@@ -93,6 +93,9 @@ int oceanCommand(const OceanArgs& args)
     const scene::OceanDefinition& def =
         args.ocean.empty() ? s.oceans.list.front() : s.oceans.find(args.ocean, "--ocean");
     const int frames = args.frames >= 0 ? args.frames : s.frames;
+    if (!args.quiet)
+        if (const std::string tiles = scene::describeTiles(def); !tiles.empty())
+            std::fprintf(stderr, "fabsim ocean: \"%s\": %s (spectrum.tiles)\n", def.name.c_str(), tiles.c_str());
     const fs::path dir = fs::path(args.out) / "ocean";
     io::ensureDirectory(dir);
     const std::vector<fs::path> earlier = oceanFrames(dir);

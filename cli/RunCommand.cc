@@ -79,6 +79,10 @@ int runCommand(const RunArgs& args)
                      args.scene.c_str(), g.resolution[0], g.resolution[1], g.resolution[2], g.dx,
                      args.startFrame >= 0 ? args.startFrame : offset, offset + s.frames, s.params.frameRate, args.threads > 0 ? args.threads : int(tbb::global_control::active_value(
                                                                                tbb::global_control::max_allowed_parallelism)));
+    if (!args.quiet)
+        for (const scene::OceanDefinition& o : s.oceans.list)
+            if (const std::string tiles = scene::describeTiles(o); !tiles.empty())
+                std::fprintf(stderr, "fabsim: ocean \"%s\": %s (spectrum.tiles)\n", o.name.c_str(), tiles.c_str());
     std::signal(SIGINT, onSignal);
     std::signal(SIGTERM, onSignal);
     std::signal(SIGXFSZ, SIG_IGN);

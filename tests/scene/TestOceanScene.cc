@@ -1,6 +1,8 @@
 /// @brief Oceans in scene files (docs/ocean.md): named wave trains that FABs, initial liquid,
 /// materials and probes refer to; every mistake fails before simulating with its JSON path.
 #include "fabsim/core/Error.h"
+#include "fabsim/io/Vdb.h"
+#include "fabsim/ocean/OceanTiles.h"
 #include "fabsim/ocean/SpectralOcean.h"
 #include "fabsim/ocean/WaveTrain.h"
 #include "fabsim/scene/Scene.h"
@@ -206,6 +208,141 @@ TEST(OceanScene, ASpectrumIsBandLimitedToTheGridAndItsMistakesNameTheirKeys)
     bad = j;
     bad["oceans"][0]["spectrum"]["wind_speed"] = 40; // a storm on a 32 m tile: too steep
     EXPECT_NE(errorOf(bad).find("oceans[0].spectrum.amplitude_scale"), std::string::npos) << errorOf(bad);
+}
+
+TEST(OceanScene, TiledSpectraSplitTheBandBetweenTilesAndTheGridKeepsItsPart)
+{
+    // SS17 Sec. 7.3, Fig. 14: tiles chosen from the widest view and the shortest wave; each
+    // tile band-limited to the grid; the kept and removed parts sum to the far field in label
+    // space (no frequency counted twice or lost), and mistakes name their keys.
+    json j = swellScene();
+    j["oceans"][0].erase("waves");
+    j["oceans"][0].erase("depth");
+    j["oceans"][0]["spectrum"] = json::parse(R"({"type": "jonswap", "wind_speed": 5, "fetch": 10000,
+                                                 "resolution": 128, "seed": 3, "tiles": {"largest_extent": 200}})");
+    const scene::Scene s = scene::parseScene(j, ".");
+    const scene::OceanDefinition& def = s.oceans.list[0];
+    // 200 m down to 4 far-field voxels (0.25 m): 0.5 x 128 x 0.25 / 2 = 8 m is the smallest
+    // tile size needed, at the automatic ratio 0.93 x 8 / 2 = 3.72: 200, 53.8, 14.5, 3.9 m.
+    ASSERT_EQ(def.tileSizes.size(), 4u);
+    EXPECT_DOUBLE_EQ(def.tileSizes.front(), 200.0);
+    EXPECT_NEAR(def.tileSizes[1], 200.0 / 3.72, 1e-9);
+    EXPECT_EQ(scene::describeTiles(def), "4 tiles: 200 m, 53.76 m, 14.45 m, 3.886 m");
+    const auto parts = [](const ocean::OceanMap& map) {
+        std::vector<const ocean::SpectralOcean*> list;
+        if (const auto* sum = dynamic_cast<const ocean::OceanSum*>(&map))
+            for (size_t i = 0; i < sum->size(); ++i) list.push_back(&dynamic_cast<const ocean::SpectralOcean&>(sum->part(i)));
+        else
+            list.push_back(&dynamic_cast<const ocean::SpectralOcean&>(map));
+        return list;
+    };
+    ASSERT_TRUE(def.removedBand);
+    const auto simulated = parts(*def.map), removed = parts(*def.removedBand), far = parts(*def.farField);
+    EXPECT_EQ(far.size(), 4u);
+    // The 3.9 m tile carries k above 4 x 2 pi / 3.9 / sqrt(2) = 4.6 rad/m only (1.4 m waves and
+    // shorter) through its window; some survive the grid's 1 m cut, so all four are simulated.
+    EXPECT_EQ(simulated.size(), 4u);
+    for (const ocean::SpectralOcean* part : simulated) {
+        EXPECT_DOUBLE_EQ(part->params().minWavelength, 16 * 0.0625);
+        EXPECT_LE(part->maxWavenumber(), 2 * kPi / (16 * 0.0625) * (1 + 1e-12)); // nothing the grid cannot carry
+    }
+    // The 200 m tile's lattice stops at 2 x 200 / 128 = 3.1 m, above the cut: nothing removed there.
+    EXPECT_EQ(removed.size(), 3u);
+    for (const Vec3d& l : {Vec3d(0.3, 0.7, 0.0), Vec3d(5.1, 2.2, -0.4), Vec3d(-17.0, 3.3, -2.0)}) {
+        const double t = 1.7;
+        const Vec3d whole = def.farField->position(l, t) - l;
+        const Vec3d split = (def.map->position(l, t) - l) + (def.removedBand->position(l, t) - l);
+        EXPECT_LT(length(whole - split), 1e-9) << l[0];
+        EXPECT_GT(length(def.map->position(l, t) - l), 1e-4); // a real sea
+    }
+
+    json bad = j;
+    bad["oceans"][0]["spectrum"]["tile_size"] = 64;
+    EXPECT_NE(errorOf(bad).find("oceans[0].spectrum.tile_size: is chosen by \"tiles\""), std::string::npos) << errorOf(bad);
+    bad = j;
+    bad["oceans"][0]["spectrum"]["tiles"]["ratio"] = 5.5; // no octave of overlap at 128 cells
+    EXPECT_NE(errorOf(bad).find("oceans[0].spectrum.tiles.ratio: tiles of 128 cells cannot"), std::string::npos) << errorOf(bad);
+    bad = j;
+    bad["oceans"][0]["spectrum"]["resolution"] = 32; // too few cells for an octave of crossfade
+    EXPECT_NE(errorOf(bad).find("oceans[0].spectrum.resolution: tiles of 32 cells cannot"), std::string::npos) << errorOf(bad);
+    bad = j;
+    bad["oceans"][0]["spectrum"]["tiles"]["largest_extent"] = -3;
+    EXPECT_NE(errorOf(bad).find("oceans[0].spectrum.tiles.largest_extent"), std::string::npos) << errorOf(bad);
+    bad = j;
+    bad["oceans"][0]["spectrum"]["tiles"]["shortest_wave"] = 1; // a misspelt key
+    EXPECT_NE(errorOf(bad).find("oceans[0].spectrum.tiles.shortest_wave"), std::string::npos) << errorOf(bad);
+    bad = j;
+    bad["oceans"][0]["band_limit"] = json::parse(R"({"enabled": false})");
+    EXPECT_NE(errorOf(bad).find("oceans[0].spectrum.tiles.shortest_wavelength: the spectrum's lattice carries"), std::string::npos)
+        << errorOf(bad);
+    // One tile narrower than the domain would simulate the same water twice side by side.
+    bad = j;
+    bad["oceans"][0]["spectrum"].erase("tiles");
+    bad["oceans"][0]["spectrum"]["tile_size"] = 4;
+    bad["oceans"][0]["spectrum"]["resolution"] = 16;
+    EXPECT_NE(errorOf(bad).find("oceans[0].spectrum.tile_size: the domain spans 8 m but the spectrum repeats every 4 m"),
+              std::string::npos)
+        << errorOf(bad);
+}
+
+TEST(OceanScene, OceanDetailPutsTheRemovedWavesBackOnTheWrittenSurface)
+{
+    // A 0.5 m wave (8 cells) the grid cannot carry rides the 2 m swell: the band limit leaves it
+    // to the far field, and `output.surface.ocean_detail` re-applies it to the written surface
+    // in label space. In the FAB water the written surface must then be the far field's.
+    json j = swellScene();
+    j["oceans"][0]["waves"].push_back(json::parse(R"({"amplitude": 0.008, "wavelength": 0.5, "direction_degrees": -20})"));
+    j["output"]["surface"]["ocean_detail"] = true;
+    const scene::Scene s = scene::parseScene(j, ".");
+    const scene::OceanDefinition& def = s.oceans.list[0];
+    ASSERT_TRUE(def.removedBand);
+    ASSERT_TRUE(s.output.surfaceDetail);
+    Simulation sim = scene::makeSimulation(s);
+    sim.advanceFrame();
+    sim.updateSurface();
+    const GridSpec& spec = s.params.grid;
+    // RMS of (mesh vertex height - far-field surface) over free-surface vertices in the FAB water.
+    const auto error = [&](const SurfaceDetail* detail) {
+        const Simulation::SurfaceBand band = sim.outputSurface(2, detail);
+        const io::SurfaceMesh mesh =
+            io::writeBandLevelSets({}, band.voxelSize, band.origin, band.voxels, {{"surface", &band.united}}, true);
+        double sum = 0;
+        int count = 0;
+        for (const Vec3d& v : mesh.vertices) {
+            const bool fabWater = (v[0] > 0.3 && v[0] < 1.6) || (v[0] > 6.4 && v[0] < 7.7);
+            if (!fabWater || v[2] < -0.3) continue;
+            sum += std::pow(v[2] - def.farField->surfaceHeight(v[0], v[1], sim.time()), 2);
+            ++count;
+        }
+        EXPECT_GT(count, 100);
+        return std::sqrt(sum / std::max(count, 1));
+    };
+    const double without = error(nullptr), with = error(s.output.surfaceDetail.get());
+    std::printf("written surface vs far field in the FAB water: RMS %.5f m without the detail, %.5f m with it (a = 0.008 m)\n",
+                without, with);
+    EXPECT_GT(without, 0.5 * 0.008 / std::sqrt(2.0)); // the missing wave shows
+    EXPECT_LT(with, 0.25 * without);
+    EXPECT_LT(with, 0.05 * spec.dx);
+
+    json bad = j;
+    bad["output"]["surface"]["ocean_detail"] = "sea";
+    EXPECT_NE(errorOf(bad).find("output.surface.ocean_detail: unknown ocean \"sea\""), std::string::npos) << errorOf(bad);
+    bad = j;
+    bad["output"]["surface"]["ocean_detail"] = 3;
+    EXPECT_NE(errorOf(bad).find("output.surface.ocean_detail"), std::string::npos) << errorOf(bad);
+    bad = j;
+    bad.erase("oceans");
+    bad.erase("fabs");
+    bad["liquid"][0].erase("ocean");
+    bad.erase("probes");
+    EXPECT_NE(errorOf(bad).find("output.surface.ocean_detail: the scene has no \"oceans\""), std::string::npos) << errorOf(bad);
+    json plain = swellScene(); // every wave carried: nothing to add, said once
+    plain["output"]["surface"]["ocean_detail"] = "swell";
+    const scene::Scene p = scene::parseScene(plain, ".");
+    EXPECT_FALSE(p.output.surfaceDetail);
+    bool warned = false;
+    for (const std::string& w : p.warnings) warned = warned || w.find("ocean_detail: the ocean \"swell\" has no removed band") != std::string::npos;
+    EXPECT_TRUE(warned);
 }
 
 TEST(OceanScene, TheHeightFieldMistakeMovesTheSurfaceOnlyUpAndDown)

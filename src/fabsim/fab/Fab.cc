@@ -234,6 +234,11 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
         const BoundaryField& shape0 = *shapesBefore[fi];
         const FabBand& band0 = *before[fi];
         const SeedingReach reach = seedingReach(fab, spec, t, dt);
+        // Material that moves with its shape (no relative speed over the step: a kinematic
+        // solid [SS17 Fig. 6], or a wave window at rest in label space, whose shape rides its
+        // own ocean) never leaves it, so it has nothing to seed. The band's temporaries would
+        // all end inside again: 48,645 per step in the JONSWAP window, 61% of its step.
+        if (reach.relative <= 0.0) continue;
         // A cell whose centre is farther than this from the surface holds no band point.
         const double cellReach = reach.band + 0.87 * spec.dx;
         if (band0.band() < cellReach)

@@ -15,6 +15,8 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <array>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <mutex>
@@ -99,6 +101,14 @@ struct SpectralOcean::Impl {
     mutable std::mutex cacheMutex;
     mutable std::vector<Entry> cache[2]; ///< least recently used replaced first
     mutable uint64_t uses = 0;
+    /// This ocean's identity in the threads' hints (an address could be reused by a later ocean).
+    const uint64_t serial = nextSerial();
+
+    static uint64_t nextSerial()
+    {
+        static std::atomic<uint64_t> counter{0};
+        return ++counter;
+    }
 
     ~Impl()
     {
@@ -134,7 +144,10 @@ struct SpectralOcean::Impl {
     }
     std::shared_ptr<const std::vector<double>> compute(double t, int group) const;
     std::shared_ptr<const std::vector<double>> fields(double t, int group) const;
-    void sampleLayer(const double* layer, double x0, double y0, bool derivatives, LayerSample& s) const;
+    /// The fields of (t, group) through this thread's hints, without the cache's lock.
+    const double* fieldsFast(double t, int group) const;
+    template <bool Derivatives>
+    void sampleLayer(const double* layer, double x0, double y0, LayerSample& s) const;
     /// Fields at label l (value, d/dx0, d/dy0, d/dh of the three components).
     void sample(int group, const Vec3d& l, double t, bool derivatives, Vec3d& value, Mat3d* gradient) const;
 };
@@ -384,33 +397,75 @@ std::shared_ptr<const std::vector<double>> SpectralOcean::Impl::fields(double t,
     return oldest->data;
 }
 
-void SpectralOcean::Impl::sampleLayer(const double* layer, double x0, double y0, bool derivatives, LayerSample& s) const
+const double* SpectralOcean::Impl::fieldsFast(double t, int group) const
 {
+    // A Newton inversion evaluates the map 4-6 times at one time, and a stage asks thousands of
+    // points at the same time: each thread remembers the last few (ocean, group, time) it was
+    // given, holding their fields alive, so that the lock and the shared count's atomic
+    // operations are paid once per change of time rather than per evaluation (they were 12%
+    // of the JONSWAP window's step at one thread). A few slots, for the parts of a tiled ocean
+    // and the times a stage alternates between. A hint can outlive its cache entry (and its
+    // ocean) until the thread's next misses replace it: at most kHints field sets per thread
+    // beyond the cache, none while the hinted times are still cached (the usual case).
+    struct Hint {
+        uint64_t owner = 0;
+        int group = 0;
+        double t = 0.0;
+        std::shared_ptr<const std::vector<double>> data;
+    };
+    constexpr size_t kHints = 4;
+    thread_local std::array<Hint, kHints> hints;
+    thread_local size_t next = 0;
+    for (const Hint& h : hints)
+        if (h.owner == serial && h.group == group && h.t == t) return h.data->data();
+    Hint& slot = hints[next];
+    next = (next + 1) % kHints;
+    slot.data = fields(t, group);
+    slot.owner = serial;
+    slot.group = group;
+    slot.t = t;
+    return slot.data->data();
+}
+
+template <bool Derivatives>
+void SpectralOcean::Impl::sampleLayer(const double* layer, double x0, double y0, LayerSample& s) const
+{
+    // The hot loop of every ocean query (a Newton inversion is about eight of these): the
+    // field count is a constant and the derivative rows a template choice, so the loops unroll,
+    // and 1 / cell is applied once per field at the end (per row it cost 48 divisions a call).
     const double u = x0 / cell, v = y0 / cell;
     const double fu = std::floor(u), fv = std::floor(v);
     const long long iu = (long long)fu, iv = (long long)fv;
     double wx[4], dwx[4], wy[4], dwy[4];
     cubicWeights(u - fu, wx, dwx);
     cubicWeights(v - fv, wy, dwy);
-    for (int f = 0; f < kFields; ++f) s.v[f] = s.dx[f] = s.dy[f] = 0.0;
     const long long mask = n - 1; // n is a power of two: periodic wrap by masking
+    size_t column[4];
+    for (int a = 0; a < 4; ++a) column[a] = size_t((iu - 1 + a) & mask);
+    double value[kFields] = {}, ddx[kFields] = {}, ddy[kFields] = {};
     for (int b = 0; b < 4; ++b) {
-        const size_t row = size_t((iv - 1 + b) & mask) * n;
-        double rowV[kFields] = {0}, rowD[kFields] = {0};
+        const double* row = layer + size_t((iv - 1 + b) & mask) * size_t(n) * kFields;
+        double rowV[kFields] = {}, rowD[kFields] = {};
         for (int a = 0; a < 4; ++a) {
-            const double* node = layer + (row + size_t((iu - 1 + a) & mask)) * kFields;
+            const double* node = row + column[a] * kFields;
             for (int f = 0; f < kFields; ++f) {
                 rowV[f] += wx[a] * node[f];
-                if (derivatives) rowD[f] += dwx[a] * node[f];
+                if constexpr (Derivatives) rowD[f] += dwx[a] * node[f];
             }
         }
         for (int f = 0; f < kFields; ++f) {
-            s.v[f] += wy[b] * rowV[f];
-            if (derivatives) {
-                s.dx[f] += wy[b] * rowD[f] / cell;
-                s.dy[f] += dwy[b] * rowV[f] / cell;
+            value[f] += wy[b] * rowV[f];
+            if constexpr (Derivatives) {
+                ddx[f] += wy[b] * rowD[f];
+                ddy[f] += dwy[b] * rowV[f];
             }
         }
+    }
+    const double inverseCell = 1.0 / cell;
+    for (int f = 0; f < kFields; ++f) {
+        s.v[f] = value[f];
+        s.dx[f] = Derivatives ? ddx[f] * inverseCell : 0.0;
+        s.dy[f] = Derivatives ? ddy[f] * inverseCell : 0.0;
     }
 }
 
@@ -419,7 +474,7 @@ void SpectralOcean::Impl::sample(int group, const Vec3d& l, double t, bool deriv
     value = Vec3d(0.0);
     if (gradient) *gradient = Mat3d();
     if (still) return;
-    const std::shared_ptr<const std::vector<double>> data = fields(t, group);
+    const double* data = fieldsFast(t, group);
     const std::vector<double>& hs = layers.h;
     const size_t modes = h0.size(), last = hs.size() - 1;
     double h = l[2];
@@ -435,8 +490,15 @@ void SpectralOcean::Impl::sample(int group, const Vec3d& l, double t, bool deriv
     if (flat) j = last - 1;
     else
         while (j + 1 < last && h < hs[j + 1]) ++j;
-    sampleLayer(data->data() + j * modes * kFields, l[0], l[1], derivatives, upper);
-    sampleLayer(data->data() + (j + 1) * modes * kFields, l[0], l[1], derivatives, lower);
+    const double* upperLayer = data + j * modes * kFields;
+    const double* lowerLayer = upperLayer + modes * kFields;
+    if (derivatives) {
+        sampleLayer<true>(upperLayer, l[0], l[1], upper);
+        sampleLayer<true>(lowerLayer, l[0], l[1], lower);
+    } else {
+        sampleLayer<false>(upperLayer, l[0], l[1], upper);
+        sampleLayer<false>(lowerLayer, l[0], l[1], lower);
+    }
     const double delta = hs[j] - hs[j + 1];
     if (flat) h = hs[last];
     // Above h = 0 (Newton's trial labels in the air) the fields continue to first order from

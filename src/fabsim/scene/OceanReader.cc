@@ -119,7 +119,83 @@ ocean::OceanMapPtr makeSpectrum(const std::string& path, const ocean::SpectrumPa
     }
 }
 
+/// Tiles of `base` [SS17 Sec. 7.3, Fig. 14] from `oceans[i].spectrum.tiles`: sizes chosen from
+/// the widest view and the shortest wave (ocean/OceanTiles.h), their errors named by the keys.
+std::vector<ocean::SpectrumParams> readTilePlan(JsonObject& t, const std::string& spectrumPath, const ocean::SpectrumParams& base,
+                                                double defaultExtent, double defaultShortest)
+{
+    ocean::TileSettings s;
+    s.largestExtent = t.number("largest_extent", defaultExtent, Range::positive());
+    s.shortestWavelength = t.number("shortest_wavelength", defaultShortest, Range::positive());
+    s.lowestMode = t.integer("lowest_mode", s.lowestMode, Range::closed(1, 64));
+    s.highFraction = t.number("high_fraction", s.highFraction, {0.0, 1.0, true, false});
+    s.ratio = t.has("ratio") ? t.number("ratio", 0.0, Range::atLeast(2.0)) : 0.0;
+    try {
+        return ocean::planTiles(base, s);
+    } catch (const InputError& e) {
+        const std::string field = e.path();
+        const std::string message = std::string(e.what()).substr(field.empty() ? 0 : field.size() + 2);
+        static const std::pair<const char*, const char*> kKeys[] = {{"tiles.ratio", "ratio"},
+                                                                    {"tiles.largestExtent", "largest_extent"},
+                                                                    {"tiles.shortestWavelength", "shortest_wavelength"},
+                                                                    {"tiles.lowestMode", "lowest_mode"},
+                                                                    {"tiles.highFraction", "high_fraction"}};
+        for (const auto& [name, key] : kKeys)
+            if (field == name) throw InputError(t.childPath(key), message);
+        throw InputError(spectrumPath + "." + spectrumKey(field), message);
+    }
+}
+
+/// Whether some wavenumber of `p`'s lattice carries power through its tile window and band
+/// filter (a tile whose whole band lies beyond the grid's cut carries nothing there).
+bool carriesPower(const ocean::SpectrumParams& p)
+{
+    const double dk = 2.0 * kPi / p.tileSize, kMax = std::sqrt(2.0) * kPi * p.resolution / p.tileSize;
+    for (int m = 0; m <= 512; ++m) {
+        const double k = dk * std::pow(kMax / dk, m / 512.0);
+        if (ocean::tileWindow(p, k) * ocean::bandFilter(p, k) > 0.0) return true;
+    }
+    return false;
+}
+
 } // namespace
+
+namespace {
+
+class OceanDetail final : public SurfaceDetail {
+public:
+    OceanDetail(ocean::OceanMapPtr simulated, ocean::OceanMapPtr removed) : mSimulated(std::move(simulated)), mRemoved(std::move(removed)) {}
+    void sample(std::span<const Vec3d> ys, double t, std::span<Vec3d> offsets, std::span<Vec3d> velocities) const override
+    {
+        for (size_t n = 0; n < ys.size(); ++n) {
+            const ocean::OceanMap::Inversion r = mSimulated->label(ys[n], t);
+            Vec3d l = r.converged ? r.label : ys[n];
+            l[2] = std::min(l[2], 0.0); // above the surface: the surface's detail (e^{kh} would amplify it)
+            offsets[n] = mRemoved->position(l, t) - l;
+            velocities[n] = mRemoved->velocity(l, t);
+        }
+    }
+    double bound() const override { return mRemoved->displacementBound(); }
+
+private:
+    ocean::OceanMapPtr mSimulated, mRemoved;
+};
+
+} // namespace
+
+std::shared_ptr<const SurfaceDetail> makeOceanDetail(const OceanDefinition& ocean)
+{
+    if (!ocean.removedBand) return nullptr;
+    return std::make_shared<const OceanDetail>(ocean.map, ocean.removedBand);
+}
+
+std::string describeTiles(const OceanDefinition& ocean)
+{
+    if (ocean.tileSizes.size() < 2) return {};
+    std::string text = std::to_string(ocean.tileSizes.size()) + " tiles:";
+    for (size_t i = 0; i < ocean.tileSizes.size(); ++i) text += (i ? ", " : " ") + metres(ocean.tileSizes[i]);
+    return text;
+}
 
 const OceanDefinition& Oceans::find(const std::string& name, const std::string& jsonPath) const
 {
@@ -211,36 +287,79 @@ Oceans readOceans(std::vector<JsonObject> objects, double dx, const Aabb& domain
         if (!kept.empty()) simulated.push_back(makeTrain(o.path(), kept, depth, g, allowBreaking, keptIndex));
         if (!removed.empty()) removedParts.push_back(makeTrain(o.path(), std::move(removed), depth, g, allowBreaking, removedIndex));
         if (!all.empty()) farParts.push_back(kept.size() == all.size() ? simulated.front() : makeTrain(o.path(), std::move(all), depth, g, allowBreaking, allIndex));
+        JsonObject surface = o.object("surface");
+        const Vec3d lo = surface.vec3("min", domain.min), hi = surface.vec3("max", domain.max);
+        if (!(hi[0] > lo[0] && hi[1] > lo[1]))
+            throw InputError(surface.childPath("max"), "must exceed surface.min in x and y");
+        def.surfaceVoxel = surface.number("voxel_size", dx, Range::positive());
         if (hasSpectrum) {
             JsonObject spectrum = o.object("spectrum");
             const std::string path = spectrum.path();
+            const bool tiled = spectrum.has("tiles");
+            if (tiled && spectrum.has("tile_size"))
+                throw InputError(spectrum.childPath("tile_size"), "is chosen by \"tiles\" (from tiles.largest_extent and "
+                                                                  "tiles.shortest_wavelength); remove tile_size or tiles");
             ocean::SpectrumParams p = readSpectrumParams(spectrum, depth, g, allowBreaking);
+            // One tile, or tiles from the widest view (default: the far-field surface, at least the
+            // domain) down to the shortest wave the far-field surface shows (4 of its voxels).
+            std::vector<ocean::SpectrumParams> plan{p};
+            if (tiled) {
+                JsonObject t = spectrum.object("tiles");
+                const double extent = std::max({hi[0] - lo[0], hi[1] - lo[1], domain.max[0] - domain.min[0], domain.max[1] - domain.min[1]});
+                plan = readTilePlan(t, path, p, extent, 4.0 * def.surfaceVoxel);
+                t.finish();
+            }
             spectrum.finish();
+            // The periodic ocean repeats every (largest) tile: a domain wider than that would
+            // simulate the same water twice side by side.
+            const double span = std::max(domain.max[0] - domain.min[0], domain.max[1] - domain.min[1]);
+            if (plan.front().tileSize < span)
+                throw InputError(tiled ? path + ".tiles.largest_extent" : path + ".tile_size",
+                                 "the domain spans " + metres(span) + " but the spectrum repeats every " + metres(plan.front().tileSize) +
+                                     ": the window would hold the same waves twice; raise it to at least " + metres(span) +
+                                     (tiled ? "" : " (or use \"tiles\")"));
+            const auto tiles = [&](std::vector<ocean::SpectrumParams> ps) -> ocean::OceanMapPtr {
+                std::vector<ocean::OceanMapPtr> parts;
+                for (const ocean::SpectrumParams& q : ps) parts.push_back(makeSpectrum(path, q));
+                if (parts.size() == 1) return parts.front();
+                return std::make_shared<const ocean::OceanSum>(std::move(parts));
+            };
             // The lattice's shortest wave is 2 L / N (its Nyquist); the grid's is `shortest`.
-            const double latticeShortest = 2.0 * p.tileSize / p.resolution;
+            const double latticeShortest = 2.0 * plan.back().tileSize / p.resolution;
             if (filter) {
-                ocean::SpectrumParams full = p;
-                p.minWavelength = shortest;
-                simulated.push_back(makeSpectrum(path, p));
-                farParts.push_back(makeSpectrum(path, full));
-                if (latticeShortest < shortest) {
-                    ocean::SpectrumParams rest = p;
-                    rest.band = ocean::OceanBand::Removed;
-                    removedParts.push_back(makeSpectrum(path, rest));
+                // Each tile band-limited to the grid; tiles with nothing left are not simulated,
+                // and the removed band holds every tile's complement that carries power.
+                std::vector<ocean::SpectrumParams> kept, rest;
+                for (ocean::SpectrumParams q : plan) {
+                    q.minWavelength = shortest;
+                    if (carriesPower(q) || plan.size() == 1) kept.push_back(q);
+                    q.band = ocean::OceanBand::Removed;
+                    if (plan.size() == 1 ? latticeShortest < shortest : carriesPower(q)) rest.push_back(q);
                 }
+                if (kept.empty())
+                    throw InputError(path + ".tiles.largest_extent", "every tile's waves are shorter than the band limit " + metres(shortest) +
+                                                                        "; nothing is left to simulate (refine the grid or lower "
+                                                                        "band_limit.min_cells_per_wavelength)");
+                simulated.push_back(tiles(kept));
+                farParts.push_back(tiles(plan));
+                if (!rest.empty()) removedParts.push_back(tiles(rest));
             } else {
+                const std::string resolutionKey = tiled ? path + ".tiles.shortest_wavelength" : path + ".resolution";
                 if (latticeShortest < shortest && !keepUnresolved)
-                    throw InputError(path + ".resolution",
+                    throw InputError(resolutionKey,
                                      "the spectrum's lattice carries waves down to 2 tile_size / resolution = " + metres(latticeShortest) +
                                          ", shorter than the grid carries (" + metres(shortest) + ", " + std::to_string(int(minCells)) +
-                                         " cells); turn band_limit.enabled on, lower the resolution to " +
-                                         std::to_string(int(2.0 * p.tileSize / shortest)) + " or less, or set band_limit.keep_unresolved");
+                                         " cells); turn band_limit.enabled on, " +
+                                         (tiled ? "raise tiles.shortest_wavelength to " + metres(shortest)
+                                                : "lower the resolution to " + std::to_string(int(2.0 * p.tileSize / shortest)) + " or less") +
+                                         ", or set band_limit.keep_unresolved");
                 if (latticeShortest < shortest)
                     warnings.push_back(path + ": simulates waves down to " + metres(latticeShortest) + " although the grid carries " +
                                        metres(shortest) + " (band_limit.keep_unresolved): the window will drift [SS17 Fig. 9b]");
-                simulated.push_back(makeSpectrum(path, p));
+                simulated.push_back(tiles(plan));
                 farParts.push_back(simulated.back());
             }
+            for (const ocean::SpectrumParams& q : plan) def.tileSizes.push_back(q.tileSize);
         }
         if (simulated.empty())
             throw InputError(o.childPath("waves"), "every wave is shorter than the band limit " + metres(shortest) +
@@ -255,11 +374,6 @@ Oceans readOceans(std::vector<JsonObject> objects, double dx, const Aabb& domain
         def.removedBand = combine(std::move(removedParts));
         def.farField = combine(std::move(farParts));
 
-        JsonObject surface = o.object("surface");
-        const Vec3d lo = surface.vec3("min", domain.min), hi = surface.vec3("max", domain.max);
-        if (!(hi[0] > lo[0] && hi[1] > lo[1]))
-            throw InputError(surface.childPath("max"), "must exceed surface.min in x and y");
-        def.surfaceVoxel = surface.number("voxel_size", dx, Range::positive());
         const double reach = def.farField->displacementBound();
         def.surfaceExtent = Aabb{{lo[0], lo[1], -reach - 2 * def.surfaceVoxel}, {hi[0], hi[1], reach + 2 * def.surfaceVoxel}};
         const double columns = (hi[0] - lo[0]) / def.surfaceVoxel * ((hi[1] - lo[1]) / def.surfaceVoxel);

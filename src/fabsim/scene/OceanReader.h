@@ -13,7 +13,9 @@
 #include "fabsim/fab/MaterialVelocity.h"
 #include "fabsim/ocean/OceanMap.h"
 #include "fabsim/scene/JsonReader.h"
+#include "fabsim/solver/Simulation.h"
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -29,7 +31,20 @@ struct OceanDefinition {
     ocean::OceanMapPtr farField; ///< every wave: the procedural ocean outputs and `fabsim ocean` show
     Aabb surfaceExtent;     ///< `fabsim ocean`'s surface: horizontal extent (z spans the waves)
     double surfaceVoxel = 0.0;
+    /// The spectrum's tile sizes (m), largest first: one without `tiles`, none without a spectrum.
+    std::vector<double> tileSizes;
 };
+
+/// The ocean's removed band as output-surface detail (`output.surface.ocean_detail`): at an
+/// output point y, the label l of y under the simulated ocean (h clamped to the water) and the
+/// removed band's displacement X_r(l, t) - l and velocity there, so the two parts add in label
+/// space as in the far field (the written surface is the simulated one moved by the detail, to
+/// first order in the detail's slope). Null when the ocean has no removed band.
+std::shared_ptr<const SurfaceDetail> makeOceanDetail(const OceanDefinition& ocean);
+
+/// "3 tiles: 1000 m, 291.4 m, 84.9 m" for a tiled spectrum (what `fabsim run` and `fabsim ocean`
+/// print), empty otherwise.
+std::string describeTiles(const OceanDefinition& ocean);
 
 struct Oceans {
     std::vector<OceanDefinition> list;

@@ -150,7 +150,7 @@ void takeSnapshot(const Scene& scene, const Simulation& sim, int number, FrameSn
     if (snap.hasBand) {
         // The solver's own particle surface (not a second reconstruction), at dx / refinement.
         OutputTimer timer(snap.times, 1);
-        snap.band = sim.outputSurface(out.surfaceRefinement);
+        snap.band = sim.outputSurface(out.surfaceRefinement, out.surfaceDetail.get());
     }
     snap.fabShapes.clear();
     snap.fabNames.clear();

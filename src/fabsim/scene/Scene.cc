@@ -247,6 +247,13 @@ void readOutput(JsonObject o, OutputSettings& out)
         out.objNormals = surface.boolean("obj_normals", out.objNormals);
         out.surfaceUnitesFabs = surface.boolean("unite_fabs", out.surfaceUnitesFabs);
         out.surfaceRefinement = surface.integer("refinement", out.surfaceRefinement, Range::closed(1, 4));
+        // true (the scene's one ocean), false, or an ocean's name; resolved once the oceans are read.
+        if (surface.has("ocean_detail")) {
+            if (surface.raw("ocean_detail").is_boolean())
+                out.surfaceOceanDetail = surface.boolean("ocean_detail", false) ? "*" : "";
+            else
+                out.surfaceOceanDetail = surface.requiredString("ocean_detail");
+        }
         surface.finish();
     }
     {
@@ -303,6 +310,18 @@ Scene parseScene(const nlohmann::json& json, const std::filesystem::path& baseDi
     const io::UpAxis up = scene.output.upAxis;
     const Aabb domain{scene.params.grid.origin, scene.params.grid.maxCorner()};
     scene.oceans = readOceans(root.objects("oceans"), dx, domain, length(scene.params.gravity), scene.warnings);
+    if (const std::string& name = scene.output.surfaceOceanDetail; !name.empty()) {
+        const std::string path = "output.surface.ocean_detail";
+        if (scene.oceans.list.empty())
+            throw InputError(path, "the scene has no \"oceans\": there is no removed band to re-apply; remove ocean_detail");
+        if (name == "*" && scene.oceans.list.size() > 1)
+            throw InputError(path, "the scene has several oceans; name the one whose removed band to re-apply");
+        const OceanDefinition& ocean = name == "*" ? scene.oceans.list.front() : scene.oceans.find(name, path);
+        scene.output.surfaceDetail = makeOceanDetail(ocean);
+        if (!scene.output.surfaceDetail)
+            scene.warnings.push_back(path + ": the ocean \"" + ocean.name + "\" has no removed band (the grid carries all its waves); "
+                                            "the surface is written as simulated");
+    }
     for (JsonObject l : root.objects("liquid")) {
         LiquidRegion region;
         JsonObject shape = l.object("shape", true);

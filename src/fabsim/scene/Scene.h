@@ -44,6 +44,11 @@ struct OutputSettings {
     /// "surface" holds the FAB material too (SS17 Sec. 7.2); off: the simulated liquid alone.
     bool surfaceUnitesFabs = true;
     int surfaceRefinement = 2; ///< surface voxel = dx / refinement
+    /// `surface.ocean_detail`: the ocean whose removed band (the waves the grid cannot carry)
+    /// is re-applied to the written surface [SS17 Secs. 6.2, 7.3]; empty: none.
+    std::string surfaceOceanDetail;
+    /// That ocean's detail (scene/OceanReader.h), set once the oceans are read; null: none.
+    std::shared_ptr<const SurfaceDetail> surfaceDetail;
     /// Target application's up axis (`output.up_axis`): z for Blender, y for Houdini and Maya.
     /// Sets the frame of the VDBs and PLY (OBJ is always y-up, io::outputFrames) and the default
     /// up axis of input files.

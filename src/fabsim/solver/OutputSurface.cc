@@ -13,6 +13,8 @@
 
 #include "fabsim/core/Parallel.h"
 
+#include <cmath>
+
 namespace fabsim {
 
 namespace {
@@ -32,7 +34,7 @@ double boxDistance(const Aabb& box, const Vec3d& x)
 
 } // namespace
 
-Simulation::SurfaceBand Simulation::outputSurface(int refinement) const
+Simulation::SurfaceBand Simulation::outputSurface(int refinement, const SurfaceDetail* detail) const
 {
     const GridSpec& spec = mParams.grid;
     const Vec3i res = spec.resolution;
@@ -45,7 +47,9 @@ Simulation::SurfaceBand Simulation::outputSurface(int refinement) const
         return d;
     };
     // Cells near a zero level (of the particle surface, or of the FAB material), one cell more
-    // all round (walls included: the cap closes the surface there).
+    // all round (walls included: the cap closes the surface there), and as many more as the
+    // detail's offsets reach (its zero is within that of the undisplaced one).
+    const int reach = 1 + (detail ? int(std::ceil(detail->bound() / dx)) : 0);
     const Vec3i padded = res + Vec3i(2);
     Array3<uint8_t> close(padded, 0), near(padded, 0);
     parallelForLayers(res[2], [&](int k) {
@@ -56,17 +60,20 @@ Simulation::SurfaceBand Simulation::outputSurface(int refinement) const
                 close(i + 1, j + 1, k + 1) = c;
             }
     });
-    parallelForLayers(padded[2], [&](int k) {
-        for (int j = 0; j < padded[1]; ++j)
-            for (int i = 0; i < padded[0]; ++i) {
-                uint8_t any = 0;
-                for (int c = 0; c < 27 && !any; ++c) {
-                    const int a = i + c % 3 - 1, b = j + (c / 3) % 3 - 1, d = k + c / 9 - 1;
-                    any = close.inBounds(a, b, d) && close(a, b, d);
+    for (int pass = 0; pass < reach; ++pass) {
+        if (pass > 0) std::swap(close, near);
+        parallelForLayers(padded[2], [&](int k) {
+            for (int j = 0; j < padded[1]; ++j)
+                for (int i = 0; i < padded[0]; ++i) {
+                    uint8_t any = 0;
+                    for (int c = 0; c < 27 && !any; ++c) {
+                        const int a = i + c % 3 - 1, b = j + (c / 3) % 3 - 1, d = k + c / 9 - 1;
+                        any = close.inBounds(a, b, d) && close(a, b, d);
+                    }
+                    near(i, j, k) = any;
                 }
-                near(i, j, k) = any;
-            }
-    });
+        });
+    }
     SurfaceBand out;
     out.voxelSize = dx / refinement;
     out.origin = spec.origin + Vec3d(0.5 * out.voxelSize);
@@ -84,10 +91,24 @@ Simulation::SurfaceBand Simulation::outputSurface(int refinement) const
             points[n * perCell + s] = out.origin + Vec3d(v[0], v[1], v[2]) * out.voxelSize;
         }
     }, 256);
+    // With detail, every field is sampled where the detail moves the point from.
+    std::vector<Vec3d> from, detailVelocity;
+    if (detail) {
+        from.resize(points.size());
+        detailVelocity.resize(points.size());
+        constexpr size_t kBatch = 256;
+        parallelFor(0, (points.size() + kBatch - 1) / kBatch, [&](size_t b) {
+            const size_t first = b * kBatch, count = std::min(kBatch, points.size() - first);
+            detail->sample({points.data() + first, count}, mTime, {from.data() + first, count},
+                           {detailVelocity.data() + first, count});
+            for (size_t n = first; n < first + count; ++n) from[n] = points[n] - from[n];
+        }, 1);
+    }
+    const std::vector<Vec3d>& at = detail ? from : points;
     const Particles& particles = withFabs ? mSurfaceParticles : mParticles;
     const std::vector<uint32_t>& cellStart = withFabs ? mSurfaceCellStart : mCellStart;
     std::vector<float> phi;
-    surface::sampleLiquidSdf(particles, cellStart, spec, mParams.surface, points, phi);
+    surface::sampleLiquidSdf(particles, cellStart, spec, mParams.surface, at, phi);
     const Aabb domain{spec.origin, spec.maxCorner()};
     out.united.resize(points.size());
     out.velocity.resize(points.size());
@@ -96,14 +117,14 @@ Simulation::SurfaceBand Simulation::outputSurface(int refinement) const
         out.fab.resize(points.size());
     }
     parallelFor(0, points.size(), [&](size_t n) {
-        const Vec3d v = mGrid.sampleVelocity(points[n]);
+        const Vec3d v = mGrid.sampleVelocity(at[n]) + (detail ? detailVelocity[n] : Vec3d(0.0));
         out.velocity[n] = Vec3f(float(v[0]), float(v[1]), float(v[2]));
-        const double wall = boxDistance(domain, points[n]);
+        const double wall = boxDistance(domain, points[n]); // the cap stays on the walls
         if (!withFabs) {
             out.united[n] = float(std::max(double(phi[n]), wall));
             return;
         }
-        const double f = fabDistance(points[n]);
+        const double f = fabDistance(at[n]);
         out.united[n] = float(std::max(std::min(double(phi[n]), f), wall));
         out.simulated[n] = float(std::max({double(phi[n]), -f, wall}));
         out.fab[n] = float(std::max(f, wall));

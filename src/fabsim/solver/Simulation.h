@@ -22,6 +22,7 @@
 
 #include <functional>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -95,6 +96,19 @@ struct SimulationState {
     double volumeErrorIntegral = 0.0; ///< volume control's integral term (s)
 };
 
+/// Detail added to the output surface only, never simulated: waves the grid cannot carry
+/// (the ocean's removed band, re-applied for rendering [SS17 Secs. 6.2, 7.3]). The surface written
+/// at y is the simulated one at y - offset(y), and velocity(y) adds to the `vel` grid there.
+/// Implementations are immutable and thread-safe.
+class SurfaceDetail {
+public:
+    virtual ~SurfaceDetail() = default;
+    /// Offsets (m) and velocities (m/s) of the detail at points `ys` at time t.
+    virtual void sample(std::span<const Vec3d> ys, double t, std::span<Vec3d> offsets, std::span<Vec3d> velocities) const = 0;
+    /// No offset is longer than this (m).
+    virtual double bound() const = 0;
+};
+
 class Simulation {
 public:
     Simulation(SimulationParams params, std::vector<KinematicSolid> solids, std::vector<fab::Fab> fabs = {},
@@ -159,7 +173,8 @@ public:
         std::vector<float> fab;       ///< the FAB material alone (with FABs only)
         std::vector<Vec3f> velocity;  ///< grid velocity at each voxel (m/s), for motion blur
     };
-    SurfaceBand outputSurface(int refinement) const;
+    /// With `detail`, the band reaches as far as its offsets and carries the detail (SurfaceDetail).
+    SurfaceBand outputSurface(int refinement, const SurfaceDetail* detail = nullptr) const;
 
 private:
     double cflTimeStep() const;
