@@ -227,7 +227,7 @@ TEST(OceanScene, TiledSpectraSplitTheBandBetweenTilesAndTheGridKeepsItsPart)
     ASSERT_EQ(def.tileSizes.size(), 4u);
     EXPECT_DOUBLE_EQ(def.tileSizes.front(), 200.0);
     EXPECT_NEAR(def.tileSizes[1], 200.0 / 3.72, 1e-9);
-    EXPECT_EQ(scene::describeTiles(def), "4 tiles: 200 m, 53.76 m, 14.45 m, 3.886 m");
+    EXPECT_EQ(scene::describeTiles(def), "4 tiles: 200 m, 53.76 m, 14.45 m, 3.885 m");
     const auto parts = [](const ocean::OceanMap& map) {
         std::vector<const ocean::SpectralOcean*> list;
         if (const auto* sum = dynamic_cast<const ocean::OceanSum*>(&map))
@@ -239,20 +239,24 @@ TEST(OceanScene, TiledSpectraSplitTheBandBetweenTilesAndTheGridKeepsItsPart)
     ASSERT_TRUE(def.removedBand);
     const auto simulated = parts(*def.map), removed = parts(*def.removedBand), far = parts(*def.farField);
     EXPECT_EQ(far.size(), 4u);
-    // The 3.9 m tile carries k above 4 x 2 pi / 3.9 / sqrt(2) = 4.6 rad/m only (1.4 m waves and
-    // shorter) through its window; some survive the grid's 1 m cut, so all four are simulated.
-    EXPECT_EQ(simulated.size(), 4u);
+    // The 3.9 m tile's window opens an octave around the crossover sqrt(13.9 x 6.47) = 9.5 rad/m
+    // (13.9: half the 14.5 m tile's Nyquist; 6.47: 4 rings of the 3.9 m tile), so it carries
+    // nothing below 9.5 / sqrt(2) = 6.7 rad/m: all beyond the grid's 1 m cut (6.28 rad/m), it is
+    // left to the far field, and three tiles are simulated.
+    EXPECT_EQ(simulated.size(), 3u);
     for (const ocean::SpectralOcean* part : simulated) {
         EXPECT_DOUBLE_EQ(part->params().minWavelength, 16 * 0.0625);
         EXPECT_LE(part->maxWavenumber(), 2 * kPi / (16 * 0.0625) * (1 + 1e-12)); // nothing the grid cannot carry
     }
     // The 200 m tile's lattice stops at 2 x 200 / 128 = 3.1 m, above the cut: nothing removed there.
     EXPECT_EQ(removed.size(), 3u);
-    for (const Vec3d& l : {Vec3d(0.3, 0.7, 0.0), Vec3d(5.1, 2.2, -0.4), Vec3d(-17.0, 3.3, -2.0)}) {
+    // Exact at the surface; below it each part has its own depth layers, each within its
+    // layer tolerance (1% of a component's amplitude).
+    for (const Vec3d& l : {Vec3d(0.3, 0.7, 0.0), Vec3d(5.1, 2.2, 0.0), Vec3d(-17.0, 3.3, -0.4), Vec3d(2.0, -9.0, -2.0)}) {
         const double t = 1.7;
         const Vec3d whole = def.farField->position(l, t) - l;
         const Vec3d split = (def.map->position(l, t) - l) + (def.removedBand->position(l, t) - l);
-        EXPECT_LT(length(whole - split), 1e-9) << l[0];
+        EXPECT_LT(length(whole - split), l[2] == 0.0 ? 1e-9 : 0.02 * length(whole)) << l[0];
         EXPECT_GT(length(def.map->position(l, t) - l), 1e-4); // a real sea
     }
 
@@ -302,27 +306,30 @@ TEST(OceanScene, OceanDetailPutsTheRemovedWavesBackOnTheWrittenSurface)
     sim.updateSurface();
     const GridSpec& spec = s.params.grid;
     // RMS of (mesh vertex height - far-field surface) over free-surface vertices in the FAB water.
-    const auto error = [&](const SurfaceDetail* detail) {
+    const auto error = [&](const SurfaceDetail* detail, const ocean::OceanMap& reference) {
         const Simulation::SurfaceBand band = sim.outputSurface(2, detail);
         const io::SurfaceMesh mesh =
             io::writeBandLevelSets({}, band.voxelSize, band.origin, band.voxels, {{"surface", &band.united}}, true);
         double sum = 0;
         int count = 0;
         for (const Vec3d& v : mesh.vertices) {
+            // Off the domain's walls (the cap closes the surface there) and the window's seam.
             const bool fabWater = (v[0] > 0.3 && v[0] < 1.6) || (v[0] > 6.4 && v[0] < 7.7);
-            if (!fabWater || v[2] < -0.3) continue;
-            sum += std::pow(v[2] - def.farField->surfaceHeight(v[0], v[1], sim.time()), 2);
+            if (!fabWater || v[1] < 2 * band.voxelSize || v[1] > 0.25 - 2 * band.voxelSize || v[2] < -0.3) continue;
+            sum += std::pow(v[2] - reference.surfaceHeight(v[0], v[1], sim.time()), 2);
             ++count;
         }
         EXPECT_GT(count, 100);
         return std::sqrt(sum / std::max(count, 1));
     };
-    const double without = error(nullptr), with = error(s.output.surfaceDetail.get());
-    std::printf("written surface vs far field in the FAB water: RMS %.5f m without the detail, %.5f m with it (a = 0.008 m)\n",
-                without, with);
-    EXPECT_GT(without, 0.5 * 0.008 / std::sqrt(2.0)); // the missing wave shows
-    EXPECT_LT(with, 0.25 * without);
-    EXPECT_LT(with, 0.05 * spec.dx);
+    const double without = error(nullptr, *def.farField), with = error(s.output.surfaceDetail.get(), *def.farField);
+    // The floor: the written surface without detail against the simulated ocean it shows.
+    const double floor = error(nullptr, *def.map);
+    std::printf("written surface vs far field in the FAB water: RMS %.5f m without the detail, %.5f m with it "
+                "(a = 0.008 m; without detail against the simulated ocean %.5f m)\n", without, with, floor);
+    EXPECT_GT(without, 0.9 * 0.008 / std::sqrt(2.0)); // the missing wave shows, whole
+    EXPECT_LT(with, 0.15 * without);
+    EXPECT_LT(with, 0.02 * spec.dx);
 
     json bad = j;
     bad["output"]["surface"]["ocean_detail"] = "sea";

@@ -167,11 +167,18 @@ public:
     OceanDetail(ocean::OceanMapPtr simulated, ocean::OceanMapPtr removed) : mSimulated(std::move(simulated)), mRemoved(std::move(removed)) {}
     void sample(std::span<const Vec3d> ys, double t, std::span<Vec3d> offsets, std::span<Vec3d> velocities) const override
     {
+        // The point p of the simulated surface that the detail moves to y solves
+        // p = y - D_r(l(p)): two fixed-point steps from p = y leave an error of order
+        // (k_r a_r)^2 a_r (one left k_r a_r^2: 14% of a_r in the test, against 2% now).
         for (size_t n = 0; n < ys.size(); ++n) {
-            const ocean::OceanMap::Inversion r = mSimulated->label(ys[n], t);
-            Vec3d l = r.converged ? r.label : ys[n];
-            l[2] = std::min(l[2], 0.0); // above the surface: the surface's detail (e^{kh} would amplify it)
-            offsets[n] = mRemoved->position(l, t) - l;
+            Vec3d p = ys[n], l;
+            for (int pass = 0; pass < 2; ++pass) {
+                const ocean::OceanMap::Inversion r = mSimulated->label(p, t);
+                l = r.converged ? r.label : p;
+                l[2] = std::min(l[2], 0.0); // above the surface: the surface's detail (e^{kh} would amplify it)
+                offsets[n] = mRemoved->position(l, t) - l;
+                p = ys[n] - offsets[n];
+            }
             velocities[n] = mRemoved->velocity(l, t);
         }
     }
