@@ -169,16 +169,22 @@ public:
     {
         // The point p of the simulated surface that the detail moves to y solves
         // p = y - D_r(l(p)): two fixed-point steps from p = y leave an error of order
-        // (k_r a_r)^2 a_r (one left k_r a_r^2: 14% of a_r in the test, against 2% now).
+        // (k_r a_r)^2 a_r, one k_r a_r^2 (in the test, a_r = 8 mm: RMS 0.47 mm against the far
+        // field with two, 0.77 mm with one, 5.65 mm without the detail). The
+        // second step's label is the first's moved by J^{-1} (p - y), the simulated map's
+        // Jacobian there: one inversion per point.
         for (size_t n = 0; n < ys.size(); ++n) {
-            Vec3d p = ys[n], l;
-            for (int pass = 0; pass < 2; ++pass) {
-                const ocean::OceanMap::Inversion r = mSimulated->label(p, t);
-                l = r.converged ? r.label : p;
+            const ocean::OceanMap::Inversion r = mSimulated->label(ys[n], t);
+            const Vec3d first = r.converged ? r.label : ys[n];
+            const auto detailAt = [&](Vec3d l) {
                 l[2] = std::min(l[2], 0.0); // above the surface: the surface's detail (e^{kh} would amplify it)
-                offsets[n] = mRemoved->position(l, t) - l;
-                p = ys[n] - offsets[n];
-            }
+                return l;
+            };
+            Vec3d l = detailAt(first);
+            const Vec3d d1 = mRemoved->position(l, t) - l;
+            const double det = determinant(r.jacobian);
+            if (r.converged && det > 1e-9) l = detailAt(first - solve(r.jacobian, d1, det));
+            offsets[n] = mRemoved->position(l, t) - l;
             velocities[n] = mRemoved->velocity(l, t);
         }
     }

@@ -91,24 +91,41 @@ Simulation::SurfaceBand Simulation::outputSurface(int refinement, const SurfaceD
             points[n * perCell + s] = out.origin + Vec3d(v[0], v[1], v[2]) * out.voxelSize;
         }
     }, 256);
-    // With detail, every field is sampled where the detail moves the point from.
-    std::vector<Vec3d> from, detailVelocity;
-    if (detail) {
-        from.resize(points.size());
-        detailVelocity.resize(points.size());
-        constexpr size_t kBatch = 256;
-        parallelFor(0, (points.size() + kBatch - 1) / kBatch, [&](size_t b) {
-            const size_t first = b * kBatch, count = std::min(kBatch, points.size() - first);
-            detail->sample({points.data() + first, count}, mTime, {from.data() + first, count},
-                           {detailVelocity.data() + first, count});
-            for (size_t n = first; n < first + count; ++n) from[n] = points[n] - from[n];
-        }, 1);
-    }
-    const std::vector<Vec3d>& at = detail ? from : points;
     const Particles& particles = withFabs ? mSurfaceParticles : mParticles;
     const std::vector<uint32_t>& cellStart = withFabs ? mSurfaceCellStart : mCellStart;
     std::vector<float> phi;
-    surface::sampleLiquidSdf(particles, cellStart, spec, mParams.surface, at, phi);
+    surface::sampleLiquidSdf(particles, cellStart, spec, mParams.surface, points, phi);
+    std::vector<double> fab(withFabs ? points.size() : 0);
+    if (withFabs) parallelFor(0, points.size(), [&](size_t n) { fab[n] = fabDistance(points[n]); }, 256);
+    // With detail, the fields are sampled again where the detail moves a point from, for the
+    // points within its reach (and two voxels) of a zero level: the others keep their sign and
+    // a value within `bound` of the distance, and the detail (an ocean inversion per point)
+    // is not paid for them.
+    std::vector<size_t> moved;
+    std::vector<Vec3d> detailVelocity(detail ? points.size() : 0, Vec3d(0.0));
+    if (detail) {
+        const double reachOfDetail = detail->bound() + 2.0 * out.voxelSize;
+        for (size_t n = 0; n < points.size(); ++n)
+            if (std::abs(phi[n]) < reachOfDetail || (withFabs && std::abs(fab[n]) < reachOfDetail)) moved.push_back(n);
+        std::vector<Vec3d> from(moved.size()), offsets(moved.size()), velocities(moved.size());
+        constexpr size_t kBatch = 256;
+        parallelFor(0, (moved.size() + kBatch - 1) / kBatch, [&](size_t b) {
+            const size_t first = b * kBatch, count = std::min(kBatch, moved.size() - first);
+            for (size_t m = first; m < first + count; ++m) from[m] = points[moved[m]];
+            detail->sample({from.data() + first, count}, mTime, {offsets.data() + first, count}, {velocities.data() + first, count});
+            for (size_t m = first; m < first + count; ++m) {
+                from[m] -= offsets[m];
+                detailVelocity[moved[m]] = velocities[m];
+                if (withFabs) fab[moved[m]] = fabDistance(from[m]);
+            }
+        }, 1);
+        std::vector<float> movedPhi; // `moved` keeps the points' order, so a cell's points stay together
+        surface::sampleLiquidSdf(particles, cellStart, spec, mParams.surface, from, movedPhi);
+        for (size_t m = 0; m < moved.size(); ++m) {
+            phi[moved[m]] = movedPhi[m];
+            points[moved[m]] = from[m]; // where the velocity is sampled below
+        }
+    }
     const Aabb domain{spec.origin, spec.maxCorner()};
     out.united.resize(points.size());
     out.velocity.resize(points.size());
@@ -117,14 +134,16 @@ Simulation::SurfaceBand Simulation::outputSurface(int refinement, const SurfaceD
         out.fab.resize(points.size());
     }
     parallelFor(0, points.size(), [&](size_t n) {
-        const Vec3d v = mGrid.sampleVelocity(at[n]) + (detail ? detailVelocity[n] : Vec3d(0.0));
+        const Vec3d v = mGrid.sampleVelocity(points[n]) + (detail ? detailVelocity[n] : Vec3d(0.0));
         out.velocity[n] = Vec3f(float(v[0]), float(v[1]), float(v[2]));
-        const double wall = boxDistance(domain, points[n]); // the cap stays on the walls
+        // The cap stays on the walls: at the voxel, not where the detail moved it from.
+        const Vec3i& vox = out.voxels[n];
+        const double wall = boxDistance(domain, out.origin + Vec3d(vox[0], vox[1], vox[2]) * out.voxelSize);
         if (!withFabs) {
             out.united[n] = float(std::max(double(phi[n]), wall));
             return;
         }
-        const double f = fabDistance(at[n]);
+        const double f = fab[n];
         out.united[n] = float(std::max(std::min(double(phi[n]), f), wall));
         out.simulated[n] = float(std::max({double(phi[n]), -f, wall}));
         out.fab[n] = float(std::max(f, wall));
