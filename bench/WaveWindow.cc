@@ -2,7 +2,7 @@
 /// drift and particle count of a static window in a Stokes swell, at a stated resolution, and
 /// the Fig. 9b mistake of a material velocity without its depth decay.
 ///
-///   fabsim_wave_window [--cells 32] [--steepness 0.03] [--kd 3.14159] [--periods 5] [--surface-only-velocity 0|1] [--flip 0|1] [--window-speed 0] [--deep-3d 0|1] [--height-field 0|1]
+///   fabsim_wave_window [--cells 32] [--steepness 0.03] [--kd 3.14159] [--periods 5] [--surface-only-velocity 0|1] [--flip 0|1] [--window-speed 0] [--window-wavelengths 1] [--deep-3d 0|1] [--height-field 0|1]
 #include "Usage.h"
 #include "WaveWindow.h"
 
@@ -16,6 +16,7 @@ int main(int argc, char** argv)
 {
     const char* usage = "fabsim_wave_window: a window in a Stokes swell (issue #8 section 3).\n"
         "  --cells 32 --steepness 0.03 --kd 3.14159 --periods 5 --window-speed 0 (m/s, carried across the swell)\n"
+        "  --window-wavelengths 1 (the slab window's length; longer ones measure the phase speed)\n"
         "  --flip 0|1 --deep-3d 0|1 (three waves in a 3D window)\n"
         "  --surface-only-velocity 0|1 --height-field 0|1 (the Fig. 9b mistakes)\n";
     if (const int code = bench::checkUsage(argc, argv, usage); code >= 0) return code;
@@ -29,6 +30,7 @@ int main(int argc, char** argv)
         else if (key == "--periods") c.periods = v;
         else if (key == "--surface-only-velocity") c.surfaceOnlyVelocity = v != 0;
         else if (key == "--window-speed") c.windowSpeed = v;
+        else if (key == "--window-wavelengths") c.windowWavelengths = v;
         else if (key == "--height-field") c.heightField = v != 0;
         else if (key == "--deep-3d" && v != 0) {
             // Three waves in different directions over deep water (k d = pi for the longest), in 3D.
@@ -43,9 +45,9 @@ int main(int argc, char** argv)
     }
     const testscenes::WaveWindowResult r = testscenes::runWaveWindow(c);
     std::printf("%3.0f cells / wavelength, a / lambda %.3f, k d %.2f, window %.1f m/s%s: RMS error %.2f%% a (%.1f%% of the RMS height), max %.2f%% a, mean %+.2f%% a, "
-                "phase drift %+.2f%% of a period, amplitude %.3f, particle count %+.2f%%, %d substeps\n",
+                "phase drift %+.2f%% of a period, phase speed %+.2f%%, amplitude %.3f, particle count %+.2f%%, %d substeps\n",
                 c.cellsPerWavelength, c.steepness, c.kd, c.windowSpeed, c.surfaceOnlyVelocity ? " (surface-only velocity)" : c.heightField ? " (height-field FAB, surface velocity)" : "", 100 * r.rmsError,
-                100 * r.rmsError / r.rmsHeight, 100 * r.maxError, 100 * r.meanError, 100 * r.phaseDrift, r.amplitudeRatio, 100 * r.countChange, r.substeps);
+                100 * r.rmsError / r.rmsHeight, 100 * r.maxError, 100 * r.meanError, 100 * r.phaseDrift, 100 * r.phaseSpeedError, r.amplitudeRatio, 100 * r.countChange, r.substeps);
     std::printf("  stage seconds:");
     for (size_t n = 0; n < r.times.seconds.size(); ++n)
         if (r.times.seconds[n] > 0.01 * r.times.total()) std::printf(" %s %.2f", std::string(kStageNames[n]).c_str(), r.times.seconds[n]);

@@ -58,3 +58,30 @@ TEST(WaveWindow, WindowCarriedAcrossTheSwellMatchesLikeAStaticOne)
     EXPECT_LT(std::abs(moving.phaseDrift), 0.02);
     EXPECT_LT(std::abs(moving.countChange), 0.02);
 }
+
+TEST(WaveWindow, ProgressiveWavesTravelAtTheirPhaseSpeedAndConverge)
+{
+    // Issue #8 section 0, progressive waves: a slab window four wavelengths long between
+    // wave-FAB ends (the upwind FAB drives the wave in, the downwind one takes it out), a = 1
+    // cell, 5 periods; the phase speed from how the last period's phase lag grows along the
+    // window (WaveWindowResult::phaseSpeedError). At k d = pi and k d = 1, 32 and 64 cells per
+    // wavelength: within 1% at 64 and falling with resolution (the 32-cell figures, -1.3% and
+    // -0.6%, are in bench/RESULTS.md with the 128-cell ones and other amplitudes).
+    for (const double kd : {kPi, 1.0}) {
+        double error[2];
+        for (int level = 0; level < 2; ++level) {
+            testscenes::WaveWindowCase c;
+            c.cellsPerWavelength = 32 << level;
+            c.steepness = 1.0 / c.cellsPerWavelength;
+            c.kd = kd;
+            c.windowWavelengths = 4;
+            const testscenes::WaveWindowResult r = testscenes::runWaveWindow(c);
+            error[level] = r.phaseSpeedError;
+            std::printf("  progressive wave, k d %.2f, %.0f cells / wavelength, a = 1 cell: phase speed %+.2f%%, RMS %.2f%% a, "
+                        "first harmonic %.3f\n", kd, c.cellsPerWavelength, 100 * r.phaseSpeedError, 100 * r.rmsError, r.amplitudeRatio);
+        }
+        EXPECT_LT(std::abs(error[1]), 0.01) << kd;
+        EXPECT_LT(std::abs(error[1]), 0.7 * std::abs(error[0])) << kd;
+        EXPECT_LT(std::abs(error[0]), 0.02) << kd;
+    }
+}

@@ -29,6 +29,7 @@ struct WaveWindowCase {
     double windowSpeed = 0.0;         ///< m/s along +x: the window is carried across the swell (label space)
     std::vector<ocean::StokesWave> extraWaves; ///< more waves superposed on the first (other directions)
     bool threeD = false;              ///< a square window in a 2 x 2 wavelength domain instead of a slab
+    double windowWavelengths = 1.0;   ///< the slab window's length in wavelengths (the domain is half a wavelength longer each side)
 };
 
 struct WaveWindowResult {
@@ -38,6 +39,10 @@ struct WaveWindowResult {
     double rmsHeight = 0;    ///< RMS of the procedural surface at the probes (about its mean), over a
     double amplitudeRatio = 0; ///< last period's first harmonic at the middle probe, simulated / procedural
     double phaseDrift = 0;   ///< last period's lag of the simulated surface behind the procedural, in periods
+    /// The simulated wave's phase speed / the procedural one - 1, from how the last period's
+    /// phase lag grows along the slab's probes (a progressive wave entering at the window's
+    /// upwind seam in phase: lag(x) = -k eps / (1 + eps) (x - seam)); 0 in 3D.
+    double phaseSpeedError = 0;
     double countChange = 0;  ///< simulated particles at the end / at the start - 1
     int substeps = 0;
     StageTimes times; ///< summed over the run
@@ -55,7 +60,8 @@ inline WaveWindowResult runWaveWindow(const WaveWindowCase& c)
     const double omega = train->omega(0), period = 2 * kPi / omega;
     const double travel = std::abs(c.windowSpeed) * c.periods * period; // the domain holds the window's path
     const int ny = c.threeD ? int(std::lround(2 * lambda / dx)) : 2;
-    p.grid.resolution = {int(std::lround((2 * lambda + travel) / dx)), ny, int(std::ceil((d + top) / dx))};
+    const double length = c.threeD ? lambda : c.windowWavelengths * lambda; // of the window along x
+    p.grid.resolution = {int(std::lround((length + lambda + travel) / dx)), ny, int(std::ceil((d + top) / dx))};
     p.grid.dx = dx;
     p.grid.origin = {0.0, 0.0, -d};
     p.transfer.scheme = c.scheme;
@@ -63,7 +69,7 @@ inline WaveWindowResult runWaveWindow(const WaveWindowCase& c)
     const double start = c.windowSpeed >= 0 ? 0.5 * lambda : 0.5 * lambda + travel;
     const ShapePtr water = makeHalfSpace({0, 0, 0}, {0, 0, 1});
     const ShapePtr box = c.threeD ? makeBox({start, 0.5 * lambda, -10}, {start + lambda, 1.5 * lambda, 10})
-                                  : makeBox({start, -10, -10}, {start + lambda, 10, 10});
+                                  : makeBox({start, -10, -10}, {start + length, 10, 10});
     const ShapePtr window = makeIntersection({water, box});
     const ShapePtr ocean = makeDifference(water, box);
     fab::Fab fab;
@@ -83,7 +89,7 @@ inline WaveWindowResult runWaveWindow(const WaveWindowCase& c)
     // ride with a moving window).
     std::vector<Vec3d> probes; // (x, y) of each probe at t = 0
     const double probeStep = c.threeD ? lambda / 8 : lambda / 16;
-    for (double x = 0.25 * lambda; x <= 0.75 * lambda + 1e-9; x += probeStep) {
+    for (double x = 0.25 * lambda; x <= length - 0.25 * lambda + 1e-9; x += probeStep) {
         if (!c.threeD) probes.push_back({start + x, dx, 0.0});
         else
             for (double y = 0.75 * lambda; y <= 1.25 * lambda + 1e-9; y += probeStep) probes.push_back({start + x, y, 0.0});
@@ -92,6 +98,7 @@ inline WaveWindowResult runWaveWindow(const WaveWindowCase& c)
     double sum2 = 0, worst = 0, sum = 0;
     size_t samples = 0;
     std::vector<double> times, simulated, procedural; // the middle probe, for the phase
+    std::vector<std::vector<double>> probeSimulated(probes.size()), probeProcedural(probes.size());
     WaveWindowResult r;
     for (int f = 1; f <= frames; ++f) {
         const FrameReport frame = sim.advanceFrame();
@@ -110,6 +117,8 @@ inline WaveWindowResult runWaveWindow(const WaveWindowCase& c)
             sum += e;
             worst = std::max(worst, std::abs(e));
             ++samples;
+            probeSimulated[q].push_back(eta);
+            probeProcedural[q].push_back(reference);
             if (q == probes.size() / 2) {
                 times.push_back(t);
                 simulated.push_back(eta);
@@ -139,6 +148,20 @@ inline WaveWindowResult runWaveWindow(const WaveWindowCase& c)
     while (lag > kPi) lag -= 2 * kPi;
     while (lag < -kPi) lag += 2 * kPi;
     r.phaseDrift = lag / (2 * kPi);
+    if (!c.threeD && c.windowSpeed == 0.0 && probes.size() > 2) {
+        // Least-squares slope of each probe's lag (unwrapped from the middle probe's) along x.
+        double sx = 0, sy = 0, sxx = 0, sxy = 0, ignored;
+        for (size_t q = 0; q < probes.size(); ++q) {
+            double l = phaseOf(probeSimulated[q], ignored) - phaseOf(probeProcedural[q], ignored);
+            while (l > lag + kPi) l -= 2 * kPi;
+            while (l < lag - kPi) l += 2 * kPi;
+            const double x = probes[q][0];
+            sx += x, sy += l, sxx += x * x, sxy += x * l;
+        }
+        const double n = double(probes.size());
+        const double slope = (n * sxy - sx * sy) / (n * sxx - sx * sx);
+        r.phaseSpeedError = -slope / (k + slope);
+    }
     r.countChange = double(sim.particles().size()) / double(startCount) - 1.0;
     return r;
 }
