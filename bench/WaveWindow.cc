@@ -2,7 +2,7 @@
 /// drift and particle count of a static window in a Stokes swell, at a stated resolution, and
 /// the Fig. 9b mistake of a material velocity without its depth decay.
 ///
-///   fabsim_wave_window [--cells 32] [--steepness 0.03] [--kd 3.14159] [--periods 5] [--surface-only-velocity 0|1] [--flip 0|1] [--window-speed 0] [--window-wavelengths 1] [--deep-3d 0|1] [--height-field 0|1]
+///   fabsim_wave_window [--cells 32] [--steepness 0.03] [--kd 3.14159] [--periods 5] [--surface-only-velocity 0|1] [--flip 0|1] [--window-speed 0] [--window-wavelengths 1] [--cfl 1] [--deep-3d 0|1] [--height-field 0|1]
 #include "Usage.h"
 #include "WaveWindow.h"
 
@@ -16,7 +16,7 @@ int main(int argc, char** argv)
 {
     const char* usage = "fabsim_wave_window: a window in a Stokes swell (issue #8 section 3).\n"
         "  --cells 32 --steepness 0.03 --kd 3.14159 --periods 5 --window-speed 0 (m/s, carried across the swell)\n"
-        "  --window-wavelengths 1 (the slab window's length; longer ones measure the phase speed)\n"
+        "  --window-wavelengths 1 (the slab window's length; longer ones measure the phase speed) --cfl 1\n"
         "  --flip 0|1 --deep-3d 0|1 (three waves in a 3D window)\n"
         "  --surface-only-velocity 0|1 --height-field 0|1 (the Fig. 9b mistakes)\n";
     if (const int code = bench::checkUsage(argc, argv, usage); code >= 0) return code;
@@ -31,6 +31,7 @@ int main(int argc, char** argv)
         else if (key == "--surface-only-velocity") c.surfaceOnlyVelocity = v != 0;
         else if (key == "--window-speed") c.windowSpeed = v;
         else if (key == "--window-wavelengths") c.windowWavelengths = v;
+        else if (key == "--cfl") c.cfl = v;
         else if (key == "--height-field") c.heightField = v != 0;
         else if (key == "--deep-3d" && v != 0) {
             // Three waves in different directions over deep water (k d = pi for the longest), in 3D.
