@@ -227,7 +227,7 @@ TEST(OceanScene, TiledSpectraSplitTheBandBetweenTilesAndTheGridKeepsItsPart)
     ASSERT_EQ(def.tileSizes.size(), 4u);
     EXPECT_DOUBLE_EQ(def.tileSizes.front(), 200.0);
     EXPECT_NEAR(def.tileSizes[1], 200.0 / 3.72, 1e-9);
-    EXPECT_EQ(scene::describeTiles(def), "4 tiles: 200 m, 53.76 m, 14.45 m, 3.885 m");
+    EXPECT_EQ(scene::describeTiles(def), "4 tiles (3 simulated, the rest beyond the band limit): 200 m, 53.76 m, 14.45 m, 3.885 m");
     const auto parts = [](const ocean::OceanMap& map) {
         std::vector<const ocean::SpectralOcean*> list;
         if (const auto* sum = dynamic_cast<const ocean::OceanSum*>(&map))
@@ -251,7 +251,7 @@ TEST(OceanScene, TiledSpectraSplitTheBandBetweenTilesAndTheGridKeepsItsPart)
     // The 200 m tile's lattice stops at 2 x 200 / 128 = 3.1 m, above the cut: nothing removed there.
     EXPECT_EQ(removed.size(), 3u);
     // Exact at the surface; below it each part has its own depth layers, each within its
-    // layer tolerance (1% of a component's amplitude).
+    // layer tolerance (1% of a component's amplitude; two parts' errors add, so 2% here).
     for (const Vec3d& l : {Vec3d(0.3, 0.7, 0.0), Vec3d(5.1, 2.2, 0.0), Vec3d(-17.0, 3.3, -0.4), Vec3d(2.0, -9.0, -2.0)}) {
         const double t = 1.7;
         const Vec3d whole = def.farField->position(l, t) - l;
@@ -279,6 +279,13 @@ TEST(OceanScene, TiledSpectraSplitTheBandBetweenTilesAndTheGridKeepsItsPart)
     bad["oceans"][0]["band_limit"] = json::parse(R"({"enabled": false})");
     EXPECT_NE(errorOf(bad).find("oceans[0].spectrum.tiles.shortest_wavelength: the spectrum's lattice carries"), std::string::npos)
         << errorOf(bad);
+    // ... and the length it suggests is one that works: 1 m x 3.72 / 0.5.
+    EXPECT_NE(errorOf(bad).find("raise tiles.shortest_wavelength to 7.44 m"), std::string::npos) << errorOf(bad);
+    bad["oceans"][0]["spectrum"]["tiles"]["shortest_wavelength"] = 7.44;
+    EXPECT_EQ(errorOf(bad), "");
+    bad = j;
+    bad["oceans"][0]["spectrum"]["tiles"]["lowest_mode"] = 20; // too few nodes for an octave of overlap
+    EXPECT_NE(errorOf(bad).find("lower tiles.lowest_mode"), std::string::npos) << errorOf(bad);
     // One tile narrower than the domain would simulate the same water twice side by side.
     bad = j;
     bad["oceans"][0]["spectrum"].erase("tiles");

@@ -151,12 +151,16 @@ inline WaveWindowResult runWaveWindow(const WaveWindowCase& c)
     while (lag < -kPi) lag += 2 * kPi;
     r.phaseDrift = lag / (2 * kPi);
     if (!c.threeD && c.windowSpeed == 0.0 && probes.size() > 2) {
-        // Least-squares slope of each probe's lag (unwrapped from the middle probe's) along x.
-        double sx = 0, sy = 0, sxx = 0, sxy = 0, ignored;
+        // Least-squares slope of each probe's lag along x, unwrapped probe to probe (they are in
+        // x order, lambda / 16 apart, so neighbours differ by far less than pi).
+        double sx = 0, sy = 0, sxx = 0, sxy = 0, ignored, previous = 0;
         for (size_t q = 0; q < probes.size(); ++q) {
             double l = phaseOf(probeSimulated[q], ignored) - phaseOf(probeProcedural[q], ignored);
-            while (l > lag + kPi) l -= 2 * kPi;
-            while (l < lag - kPi) l += 2 * kPi;
+            if (q > 0) {
+                while (l > previous + kPi) l -= 2 * kPi;
+                while (l < previous - kPi) l += 2 * kPi;
+            }
+            previous = l;
             const double x = probes[q][0];
             sx += x, sy += l, sxx += x * x, sxy += x * l;
         }

@@ -403,17 +403,19 @@ const double* SpectralOcean::Impl::fieldsFast(double t, int group) const
     // points at the same time: each thread remembers the last few (ocean, group, time) it was
     // given, holding their fields alive, so that the lock and the shared count's atomic
     // operations are paid once per change of time rather than per evaluation (they were 12%
-    // of the JONSWAP window's step at one thread). A few slots, for the parts of a tiled ocean
-    // and the times a stage alternates between. A hint can outlive its cache entry (and its
-    // ocean) until the thread's next misses replace it: at most kHints field sets per thread
-    // beyond the cache, none while the hinted times are still cached (the usual case).
+    // of the JONSWAP window's step at one thread). Eight slots: both groups of a four-tile
+    // ocean at one time, or of one ocean at the few times a stage alternates between; more
+    // parts than that take the lock on a miss as before. A hint can outlive its cache entry
+    // (and its ocean) until the thread's next misses replace it: at most kHints field sets per
+    // thread beyond the cache, none while the hinted times are still cached (the usual case).
+    // A hit does not refresh the entry's place in the cache's LRU order.
     struct Hint {
         uint64_t owner = 0;
         int group = 0;
         double t = 0.0;
         std::shared_ptr<const std::vector<double>> data;
     };
-    constexpr size_t kHints = 4;
+    constexpr size_t kHints = 8;
     thread_local std::array<Hint, kHints> hints;
     thread_local size_t next = 0;
     for (const Hint& h : hints)

@@ -122,9 +122,8 @@ ocean::OceanMapPtr makeSpectrum(const std::string& path, const ocean::SpectrumPa
 /// Tiles of `base` [SS17 Sec. 7.3, Fig. 14] from `oceans[i].spectrum.tiles`: sizes chosen from
 /// the widest view and the shortest wave (ocean/OceanTiles.h), their errors named by the keys.
 std::vector<ocean::SpectrumParams> readTilePlan(JsonObject& t, const std::string& spectrumPath, const ocean::SpectrumParams& base,
-                                                double defaultExtent, double defaultShortest)
+                                                double defaultExtent, double defaultShortest, ocean::TileSettings& s)
 {
-    ocean::TileSettings s;
     s.largestExtent = t.number("largest_extent", defaultExtent, Range::positive());
     s.shortestWavelength = t.number("shortest_wavelength", defaultShortest, Range::positive());
     s.lowestMode = t.integer("lowest_mode", s.lowestMode, Range::closed(1, 64));
@@ -134,7 +133,12 @@ std::vector<ocean::SpectrumParams> readTilePlan(JsonObject& t, const std::string
         return ocean::planTiles(base, s);
     } catch (const InputError& e) {
         const std::string field = e.path();
-        const std::string message = std::string(e.what()).substr(field.empty() ? 0 : field.size() + 2);
+        std::string message = std::string(e.what()).substr(field.empty() ? 0 : field.size() + 2);
+        // The planner's own names for its settings, as the scene spells them.
+        for (const auto& [name, key] : {std::pair<std::string, std::string>{"lowestMode", "tiles.lowest_mode"},
+                                        {"give a ratio", "give tiles.ratio"}})
+            for (size_t at = message.find(name); at != std::string::npos; at = message.find(name, at + key.size()))
+                message.replace(at, name.size(), key);
         static const std::pair<const char*, const char*> kKeys[] = {{"tiles.ratio", "ratio"},
                                                                     {"tiles.largestExtent", "largest_extent"},
                                                                     {"tiles.shortestWavelength", "shortest_wavelength"},
@@ -164,7 +168,16 @@ namespace {
 
 class OceanDetail final : public SurfaceDetail {
 public:
-    OceanDetail(ocean::OceanMapPtr simulated, ocean::OceanMapPtr removed) : mSimulated(std::move(simulated)), mRemoved(std::move(removed)) {}
+    /// Well above the surface (labels with h beyond a quarter of the band limit's wavelength:
+    /// spray, splashes) the detail fades as e^{-k (h - lambda / 4)}, k the band limit's
+    /// wavenumber, as the removed waves decay below it. Nearer than that it is whole: the
+    /// voxels beside the zero level set where the mesh crosses (a fade from h = 0 moved the
+    /// written surface, RMS 0.65 against 0.47 mm in the test).
+    OceanDetail(ocean::OceanMapPtr simulated, ocean::OceanMapPtr removed, double bandLimit)
+        : mSimulated(std::move(simulated)), mRemoved(std::move(removed)), mFadeRate(bandLimit > 0.0 ? 2.0 * kPi / bandLimit : 0.0),
+          mFadeStart(0.25 * bandLimit)
+    {
+    }
     void sample(std::span<const Vec3d> ys, double t, std::span<Vec3d> offsets, std::span<Vec3d> velocities) const override
     {
         // The point p of the simulated surface that the detail moves to y solves
@@ -175,23 +188,27 @@ public:
         // Jacobian there: one inversion per point.
         for (size_t n = 0; n < ys.size(); ++n) {
             const ocean::OceanMap::Inversion r = mSimulated->label(ys[n], t);
-            const Vec3d first = r.converged ? r.label : ys[n];
-            const auto detailAt = [&](Vec3d l) {
-                l[2] = std::min(l[2], 0.0); // above the surface: the surface's detail (e^{kh} would amplify it)
-                return l;
-            };
-            Vec3d l = detailAt(first);
-            const Vec3d d1 = mRemoved->position(l, t) - l;
             const double det = determinant(r.jacobian);
-            if (r.converged && det > 1e-9) l = detailAt(first - solve(r.jacobian, d1, det));
-            offsets[n] = mRemoved->position(l, t) - l;
-            velocities[n] = mRemoved->velocity(l, t);
+            if (!r.converged || !(det > 1e-9)) { // no label (air above a steep trough): no detail
+                offsets[n] = velocities[n] = Vec3d(0.0);
+                continue;
+            }
+            // Labels above the surface take the surface's detail (e^{kh} would amplify it), faded.
+            const auto detailAt = [&](const Vec3d& l, Vec3d& velocity) {
+                const Vec3d surface(l[0], l[1], std::min(l[2], 0.0));
+                const double fade = l[2] > mFadeStart ? std::exp(-mFadeRate * (l[2] - mFadeStart)) : 1.0;
+                velocity = mRemoved->velocity(surface, t) * fade;
+                return (mRemoved->position(surface, t) - surface) * fade;
+            };
+            const Vec3d d1 = detailAt(r.label, velocities[n]);
+            offsets[n] = detailAt(r.label - solve(r.jacobian, d1, det), velocities[n]);
         }
     }
     double bound() const override { return mRemoved->displacementBound(); }
 
 private:
     ocean::OceanMapPtr mSimulated, mRemoved;
+    double mFadeRate, mFadeStart; ///< 1/m, m
 };
 
 } // namespace
@@ -199,13 +216,16 @@ private:
 std::shared_ptr<const SurfaceDetail> makeOceanDetail(const OceanDefinition& ocean)
 {
     if (!ocean.removedBand) return nullptr;
-    return std::make_shared<const OceanDetail>(ocean.map, ocean.removedBand);
+    return std::make_shared<const OceanDetail>(ocean.map, ocean.removedBand, ocean.bandLimit);
 }
 
 std::string describeTiles(const OceanDefinition& ocean)
 {
     if (ocean.tileSizes.size() < 2) return {};
-    std::string text = std::to_string(ocean.tileSizes.size()) + " tiles:";
+    std::string text = std::to_string(ocean.tileSizes.size()) + " tiles";
+    if (ocean.simulatedTiles < ocean.tileSizes.size())
+        text += " (" + std::to_string(ocean.simulatedTiles) + " simulated, the rest beyond the band limit)";
+    text += ":";
     for (size_t i = 0; i < ocean.tileSizes.size(); ++i) text += (i ? ", " : " ") + metres(ocean.tileSizes[i]);
     return text;
 }
@@ -256,6 +276,7 @@ Oceans readOceans(std::vector<JsonObject> objects, double dx, const Aabb& domain
         const bool keepUnresolved = band.boolean("keep_unresolved", false);
         band.finish();
         const double shortest = minCells * dx;
+        def.bandLimit = filter ? shortest : 0.0;
 
         std::vector<ocean::StokesWave> kept, removed, all;
         std::vector<size_t> keptIndex, removedIndex, allIndex;
@@ -316,10 +337,11 @@ Oceans readOceans(std::vector<JsonObject> objects, double dx, const Aabb& domain
             // One tile, or tiles from the widest view (default: the far-field surface, at least the
             // domain) down to the shortest wave the far-field surface shows (4 of its voxels).
             std::vector<ocean::SpectrumParams> plan{p};
+            ocean::TileSettings settings;
             if (tiled) {
                 JsonObject t = spectrum.object("tiles");
                 const double extent = std::max({hi[0] - lo[0], hi[1] - lo[1], domain.max[0] - domain.min[0], domain.max[1] - domain.min[1]});
-                plan = readTilePlan(t, path, p, extent, 4.0 * def.surfaceVoxel);
+                plan = readTilePlan(t, path, p, extent, 4.0 * def.surfaceVoxel, settings);
                 t.finish();
             }
             spectrum.finish();
@@ -350,25 +372,30 @@ Oceans readOceans(std::vector<JsonObject> objects, double dx, const Aabb& domain
                     if (plan.size() == 1 ? latticeShortest < shortest : carriesPower(q)) rest.push_back(q);
                 }
                 if (kept.empty())
-                    throw InputError(path + ".tiles.largest_extent", "every tile's waves are shorter than the band limit " + metres(shortest) +
-                                                                        "; nothing is left to simulate (refine the grid or lower "
-                                                                        "band_limit.min_cells_per_wavelength)");
+                    throw InputError(o.childPath("band_limit.min_cells_per_wavelength"),
+                                     "every tile's waves are shorter than the band limit " + metres(shortest) +
+                                         "; nothing is left to simulate (refine the grid or lower band_limit.min_cells_per_wavelength)");
+                def.simulatedTiles = kept.size();
                 simulated.push_back(tiles(kept));
                 farParts.push_back(tiles(plan));
                 if (!rest.empty()) removedParts.push_back(tiles(rest));
             } else {
                 const std::string resolutionKey = tiled ? path + ".tiles.shortest_wavelength" : path + ".resolution";
+                // The smallest tile is at most high_fraction N lambda / 2 and more than that over the
+                // ratio, so its lattice stops above `shortest` once lambda >= shortest ratio / high_fraction.
+                const double tileRatio = plan.size() > 1 ? plan[0].tileSize / plan[1].tileSize : 1.0;
                 if (latticeShortest < shortest && !keepUnresolved)
                     throw InputError(resolutionKey,
                                      "the spectrum's lattice carries waves down to 2 tile_size / resolution = " + metres(latticeShortest) +
                                          ", shorter than the grid carries (" + metres(shortest) + ", " + std::to_string(int(minCells)) +
-                                         " cells); turn band_limit.enabled on, " +
-                                         (tiled ? "raise tiles.shortest_wavelength to " + metres(shortest)
+                                         " cells); turn band_limit.enabled on (the short waves then go to the far field), " +
+                                         (tiled ? "raise tiles.shortest_wavelength to " + metres(shortest * tileRatio / settings.highFraction)
                                                 : "lower the resolution to " + std::to_string(int(2.0 * p.tileSize / shortest)) + " or less") +
                                          ", or set band_limit.keep_unresolved");
                 if (latticeShortest < shortest)
                     warnings.push_back(path + ": simulates waves down to " + metres(latticeShortest) + " although the grid carries " +
                                        metres(shortest) + " (band_limit.keep_unresolved): the window will drift [SS17 Fig. 9b]");
+                def.simulatedTiles = plan.size();
                 simulated.push_back(tiles(plan));
                 farParts.push_back(simulated.back());
             }

@@ -13,7 +13,7 @@
 #include "fabsim/fab/MaterialVelocity.h"
 #include "fabsim/ocean/OceanMap.h"
 #include "fabsim/scene/JsonReader.h"
-#include "fabsim/solver/Simulation.h"
+#include "fabsim/solver/SurfaceDetail.h"
 
 #include <memory>
 #include <string>
@@ -33,6 +33,8 @@ struct OceanDefinition {
     double surfaceVoxel = 0.0;
     /// The spectrum's tile sizes (m), largest first: one without `tiles`, none without a spectrum.
     std::vector<double> tileSizes;
+    size_t simulatedTiles = 0; ///< how many of them carry waves the grid keeps
+    double bandLimit = 0.0;    ///< m: the shortest wave simulated (band_limit; 0 when off)
 };
 
 /// The ocean's removed band as output-surface detail (`output.surface.ocean_detail`): at an

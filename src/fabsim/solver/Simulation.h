@@ -18,11 +18,11 @@
 #include "fabsim/solver/LiquidSurface.h"
 #include "fabsim/solver/Seeding.h"
 #include "fabsim/solver/Separation.h"
+#include "fabsim/solver/SurfaceDetail.h"
 #include "fabsim/solver/Transfer.h"
 
 #include <functional>
 #include <optional>
-#include <span>
 #include <string>
 #include <vector>
 
@@ -94,19 +94,6 @@ struct SimulationState {
     uint64_t step = 0;                ///< substeps taken; keys the reseeding random numbers
     double volumePerParticle = 0.0;   ///< volume control's target per particle (m^3; 0: not yet set)
     double volumeErrorIntegral = 0.0; ///< volume control's integral term (s)
-};
-
-/// Detail added to the output surface only, never simulated: waves the grid cannot carry
-/// (the ocean's removed band, re-applied for rendering [SS17 Secs. 6.2, 7.3]). The surface written
-/// at y is the simulated one at y - offset(y), and velocity(y) adds to the `vel` grid there.
-/// Implementations are immutable and thread-safe.
-class SurfaceDetail {
-public:
-    virtual ~SurfaceDetail() = default;
-    /// Offsets (m) and velocities (m/s) of the detail at points `ys` at time t.
-    virtual void sample(std::span<const Vec3d> ys, double t, std::span<Vec3d> offsets, std::span<Vec3d> velocities) const = 0;
-    /// No offset is longer than this (m).
-    virtual double bound() const = 0;
 };
 
 class Simulation {
