@@ -286,6 +286,26 @@ TEST(OceanScene, TiledSpectraSplitTheBandBetweenTilesAndTheGridKeepsItsPart)
     bad = j;
     bad["oceans"][0]["spectrum"]["tiles"]["lowest_mode"] = 20; // too few nodes for an octave of overlap
     EXPECT_NE(errorOf(bad).find("lower tiles.lowest_mode"), std::string::npos) << errorOf(bad);
+    // The tiles' sum obeys the Jacobian criterion where it is simulated (here the band limit is
+    // 2 cells, so the simulated sea has nearly every wave): each tile alone passes at
+    // amplitude_scale 1.3 but their sum folds; the scale the error suggests passes. The far
+    // field, with shorter waves still, only warns.
+    json steep = j;
+    steep["oceans"][0]["band_limit"] = json::parse(R"({"min_cells_per_wavelength": 2})");
+    steep["oceans"][0]["spectrum"]["wind_speed"] = 8;
+    steep["oceans"][0]["spectrum"]["fetch"] = 100000;
+    steep["oceans"][0]["spectrum"]["amplitude_scale"] = 1.3;
+    const std::string folds = errorOf(steep);
+    EXPECT_NE(folds.find("oceans[0].spectrum.amplitude_scale: the simulated tiles together fold the surface"), std::string::npos) << folds;
+    const size_t at = folds.find("amplitude_scale to about ");
+    ASSERT_NE(at, std::string::npos) << folds;
+    steep["oceans"][0]["spectrum"]["amplitude_scale"] = std::stod(folds.substr(at + 25));
+    EXPECT_EQ(errorOf(steep), "");
+    bool warned = false;
+    for (const std::string& w : scene::parseScene(steep, ".").warnings)
+        warned = warned || w.find("oceans[0].spectrum: the far field's tiles together fold the surface") != std::string::npos;
+    EXPECT_TRUE(warned);
+
     // One tile narrower than the domain would simulate the same water twice side by side.
     bad = j;
     bad["oceans"][0]["spectrum"].erase("tiles");

@@ -36,6 +36,13 @@ ocean::StokesWave readWave(JsonObject w)
     return wave;
 }
 
+std::string number3(double v)
+{
+    char s[64];
+    std::snprintf(s, sizeof s, "%.3g", v);
+    return s;
+}
+
 std::string metres(double v)
 {
     char s[64];
@@ -148,6 +155,28 @@ std::vector<ocean::SpectrumParams> readTilePlan(JsonObject& t, const std::string
             if (field == name) throw InputError(t.childPath(key), message);
         throw InputError(spectrumPath + "." + spectrumKey(field), message);
     }
+}
+
+/// The smallest eigenvalue J- of the horizontal Jacobian of `map`'s surface (labels at h = 0;
+/// the spec's Jacobian criterion, ocean-waves P8) over a square of side `side` sampled at
+/// `perSide`^2 labels, at `times` times over `period`; `worstTime` receives where it is.
+double worstSurfaceJacobian(const ocean::OceanMap& map, double side, int perSide, double period, int times, double& worstTime)
+{
+    double worst = 1.0;
+    for (int n = 0; n < times; ++n) {
+        const double t = period * n / times;
+        for (int j = 0; j < perSide; ++j)
+            for (int i = 0; i < perSide; ++i) {
+                const Mat3d J = map.jacobian({side * (i + 0.5) / perSide, side * (j + 0.5) / perSide, 0.0}, t);
+                const double jxx = J.m[0][0], jyy = J.m[1][1], jxy = 0.5 * (J.m[0][1] + J.m[1][0]);
+                const double jMinus = 0.5 * (jxx + jyy) - std::sqrt(0.25 * (jxx - jyy) * (jxx - jyy) + jxy * jxy);
+                if (jMinus < worst) {
+                    worst = jMinus;
+                    worstTime = t;
+                }
+            }
+    }
+    return worst;
 }
 
 /// Whether some wavenumber of `p`'s lattice carries power through its tile window and band
@@ -400,6 +429,34 @@ Oceans readOceans(std::vector<JsonObject> objects, double dx, const Aabb& domain
                 farParts.push_back(simulated.back());
             }
             for (const ocean::SpectrumParams& q : plan) def.tileSizes.push_back(q.tileSize);
+            if (plan.size() > 1 && !allowBreaking) {
+                // Each tile passed the steepness limits on its own; their sum must too, where the
+                // solver inverts it: the simulated (band-limited) ocean is refused if it folds.
+                // The far field, with the short waves of every tile, only warns (its rendered
+                // surface would show loops). Sampled over the smallest tile at two labels per
+                // node spacing, at 4 times of a peak period (about 0.1 s per map for 128 nodes).
+                const double period = 2.0 * kPi / ocean::peakOmega(p);
+                const auto worstOf = [&](const ocean::OceanMap& map, double& when) {
+                    return worstSurfaceJacobian(map, plan.back().tileSize, 2 * p.resolution, period, 4, when);
+                };
+                const double limit = ocean::minimumSurfaceJacobian();
+                double when = 0.0;
+                const double worst = worstOf(*simulated.back(), when);
+                if (worst < limit) {
+                    // 1 - J- grows linearly with the amplitudes; 2% below the line for the rounding.
+                    const double scale = 0.98 * p.amplitudeScale * (1.0 - limit) / (1.0 - worst);
+                    throw InputError(path + ".amplitude_scale",
+                                     "the simulated tiles together fold the surface toward a cusp: its horizontal Jacobian J- "
+                                     "falls to " + number3(worst) + " at t = " + number3(when) + " s, below " + number3(limit) +
+                                         " (the Jacobian criterion for spectra, ocean-waves P8; each tile alone passes); lower "
+                                         "amplitude_scale to about " + number3(scale) + " (or the wind speed), or set allow_breaking");
+                }
+                const double farWorst = worstOf(*farParts.back(), when);
+                if (farWorst < limit)
+                    warnings.push_back(path + ": the far field's tiles together fold the surface (J- " + number3(farWorst) + " at t = " +
+                                       number3(when) + " s, below " + number3(limit) + "): `fabsim ocean`'s surface and the "
+                                       "re-applied detail may show loops; raise tiles.shortest_wavelength or lower amplitude_scale");
+            }
         }
         if (simulated.empty())
             throw InputError(o.childPath("waves"), "every wave is shorter than the band limit " + metres(shortest) +
