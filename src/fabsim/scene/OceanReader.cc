@@ -433,11 +433,12 @@ Oceans readOceans(std::vector<JsonObject> objects, double dx, const Aabb& domain
                 // Each tile passed the steepness limits on its own; their sum must too, where the
                 // solver inverts it: the simulated (band-limited) ocean is refused if it folds.
                 // The far field, with the short waves of every tile, only warns (its rendered
-                // surface would show loops). Sampled over the smallest tile at two labels per
-                // node spacing, at 4 times of a peak period (about 0.1 s per map for 128 nodes).
+                // surface would show loops). Sampled over the smallest tile at its nodes, at 4
+                // times of a peak period (about 25 ms per map for three 128-node tiles; twice as
+                // dense found the same verdicts in the test's cases at 4x the cost).
                 const double period = 2.0 * kPi / ocean::peakOmega(p);
                 const auto worstOf = [&](const ocean::OceanMap& map, double& when) {
-                    return worstSurfaceJacobian(map, plan.back().tileSize, 2 * p.resolution, period, 4, when);
+                    return worstSurfaceJacobian(map, plan.back().tileSize, p.resolution, period, 4, when);
                 };
                 const double limit = ocean::minimumSurfaceJacobian();
                 double when = 0.0;
