@@ -62,12 +62,18 @@ TEST(OceanTiles, PlanCoversTheExtentAndTheShortestWave)
 
 TEST(OceanTiles, PowerWindowsSumToOne)
 {
-    // O13: sum_i W_i(k) = 1 on the covered band, and each W_i vanishes outside its tile's band.
+    // O13: sum_i W_i(k) = 1 on the covered band (up to the shortest wave), each W_i vanishes
+    // outside its tile's band, and nothing is carried beyond the octave above the shortest wave.
     TileSettings s;
     s.largestExtent = 2000.0;
     s.shortestWavelength = 0.5;
     const std::vector<SpectrumParams> tiles = planTiles(tileBase(), s);
-    const double k0 = 2 * kPi / tiles.front().tileSize, k1 = kPi * 128 / tiles.back().tileSize;
+    const double k0 = 2 * kPi / tiles.front().tileSize, k1 = 2 * kPi / s.shortestWavelength;
+    for (const double k : {2.0 * k1 * (1 + 1e-9), kPi * 128 / tiles.back().tileSize}) {
+        double beyond = 0.0;
+        for (const SpectrumParams& t : tiles) beyond += tileWindow(t, k);
+        EXPECT_EQ(beyond, 0.0) << k;
+    }
     for (int i = 0; i <= 2000; ++i) {
         const double k = k0 * std::pow(k1 / k0, i / 2000.0);
         double sum = 0.0;

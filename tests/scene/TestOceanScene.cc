@@ -288,8 +288,8 @@ TEST(OceanScene, TiledSpectraSplitTheBandBetweenTilesAndTheGridKeepsItsPart)
     EXPECT_NE(errorOf(bad).find("lower tiles.lowest_mode"), std::string::npos) << errorOf(bad);
     // The tiles' sum obeys the Jacobian criterion where it is simulated (here the band limit is
     // 2 cells, so the simulated sea has nearly every wave): each tile alone passes at
-    // amplitude_scale 1.3 but their sum folds; the scale the error suggests passes. The far
-    // field, with shorter waves still, only warns.
+    // amplitude_scale 1.3 but their sum folds; the scale the error suggests passes. A folding
+    // far field, with shorter waves than the grid keeps, only warns.
     json steep = j;
     steep["oceans"][0]["band_limit"] = json::parse(R"({"min_cells_per_wavelength": 2})");
     steep["oceans"][0]["spectrum"]["wind_speed"] = 8;
@@ -301,8 +301,11 @@ TEST(OceanScene, TiledSpectraSplitTheBandBetweenTilesAndTheGridKeepsItsPart)
     ASSERT_NE(at, std::string::npos) << folds;
     steep["oceans"][0]["spectrum"]["amplitude_scale"] = std::stod(folds.substr(at + 25));
     EXPECT_EQ(errorOf(steep), "");
+    json storm = j; // 30 m/s over 100 km: the far field folds (J- 0.43), the 1 m band-limited sea does not
+    storm["oceans"][0]["spectrum"]["wind_speed"] = 30;
+    storm["oceans"][0]["spectrum"]["fetch"] = 100000;
     bool warned = false;
-    for (const std::string& w : scene::parseScene(steep, ".").warnings)
+    for (const std::string& w : scene::parseScene(storm, ".").warnings)
         warned = warned || w.find("oceans[0].spectrum: the far field's tiles together fold the surface") != std::string::npos;
     EXPECT_TRUE(warned);
 

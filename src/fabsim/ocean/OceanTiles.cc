@@ -102,6 +102,11 @@ std::vector<SpectrumParams> planTiles(const SpectrumParams& base, const TileSett
         t.windowLow = 0.0;
         t.windowHigh = std::numeric_limits<double>::infinity();
     }
+    // The smallest tile stops at the shortest wave: its power fades over the octave above it
+    // (centred at sqrt 2 k_s), so no tile carries the waves shorter than the plan is for (the
+    // last tile's lattice would otherwise reach its Nyquist, 2 f_hi^-1 times further: steep
+    // short waves the view never asked for, which fold the surface).
+    tiles.back().windowHigh = std::sqrt(2.0) * 2.0 * kPi / s.shortestWavelength;
     for (int i = 0; i + 1 < count; ++i) {
         // Crossover in the middle (in ln k) of the overlap of tile i's top and tile i+1's bottom.
         const double top = s.highFraction * kPi * n / tiles[i].tileSize;

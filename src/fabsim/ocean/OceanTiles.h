@@ -46,7 +46,8 @@ struct TileSettings {
 };
 
 /// The tiles: copies of `base` with their tileSize, seed and windowLow/windowHigh set (the
-/// base's resolution, band-pass and loop period are shared). Throws InputError for settings
+/// base's resolution, band-pass and loop period are shared). The smallest tile's power fades
+/// over the octave above 2 pi / shortestWavelength. Throws InputError for settings
 /// that cannot overlap (resolution too small for one octave of crossfade).
 std::vector<SpectrumParams> planTiles(const SpectrumParams& base, const TileSettings& settings);
 

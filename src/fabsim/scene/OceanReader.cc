@@ -121,7 +121,13 @@ ocean::OceanMapPtr makeSpectrum(const std::string& path, const ocean::SpectrumPa
         return std::make_shared<const ocean::SpectralOcean>(p);
     } catch (const InputError& e) {
         const std::string field = e.path();
-        const std::string message = std::string(e.what()).substr(field.empty() ? 0 : field.size() + 2);
+        std::string message = std::string(e.what()).substr(field.empty() ? 0 : field.size() + 2);
+        // The spectral ocean's own names for the fixes, as the scene spells them.
+        for (const auto& [name, key] : {std::pair<std::string, std::string>{"amplitudeScale", "amplitude_scale"},
+                                        {"cut short waves with minWavelength", "cut short waves with small_wave_length"},
+                                        {"or allow breaking", "or set allow_breaking"}})
+            for (size_t at = message.find(name); at != std::string::npos; at = message.find(name, at + key.size()))
+                message.replace(at, name.size(), key);
         throw InputError(path + "." + spectrumKey(field), message);
     }
 }
