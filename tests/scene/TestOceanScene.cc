@@ -208,6 +208,10 @@ TEST(OceanScene, ASpectrumIsBandLimitedToTheGridAndItsMistakesNameTheirKeys)
     bad = j;
     bad["oceans"][0]["spectrum"]["wind_speed"] = 40; // a storm on a 32 m tile: too steep
     EXPECT_NE(errorOf(bad).find("oceans[0].spectrum.amplitude_scale"), std::string::npos) << errorOf(bad);
+    // The fix in the scene's words, not the spectral ocean's own names.
+    EXPECT_NE(errorOf(bad).find("lower amplitude_scale to about"), std::string::npos) << errorOf(bad);
+    EXPECT_NE(errorOf(bad).find("or set allow_breaking"), std::string::npos) << errorOf(bad);
+    EXPECT_EQ(errorOf(bad).find("amplitudeScale"), std::string::npos) << errorOf(bad);
 }
 
 TEST(OceanScene, TiledSpectraSplitTheBandBetweenTilesAndTheGridKeepsItsPart)
@@ -277,12 +281,15 @@ TEST(OceanScene, TiledSpectraSplitTheBandBetweenTilesAndTheGridKeepsItsPart)
     EXPECT_NE(errorOf(bad).find("oceans[0].spectrum.tiles.shortest_wave"), std::string::npos) << errorOf(bad);
     bad = j;
     bad["oceans"][0]["band_limit"] = json::parse(R"({"enabled": false})");
-    EXPECT_NE(errorOf(bad).find("oceans[0].spectrum.tiles.shortest_wavelength: the spectrum's lattice carries"), std::string::npos)
+    EXPECT_NE(errorOf(bad).find("oceans[0].spectrum.tiles.shortest_wavelength: the tiles carry waves down to 0.125 m"), std::string::npos)
         << errorOf(bad);
-    // ... and the length it suggests is one that works: 1 m x 3.72 / 0.5.
-    EXPECT_NE(errorOf(bad).find("raise tiles.shortest_wavelength to 7.44 m"), std::string::npos) << errorOf(bad);
-    bad["oceans"][0]["spectrum"]["tiles"]["shortest_wavelength"] = 7.44;
+    // ... and the length it suggests is one that works: twice the grid's shortest wave (the
+    // smallest tile fades out over the octave above its shortest wave).
+    EXPECT_NE(errorOf(bad).find("raise tiles.shortest_wavelength to 2 m"), std::string::npos) << errorOf(bad);
+    bad["oceans"][0]["spectrum"]["tiles"]["shortest_wavelength"] = 2.0;
     EXPECT_EQ(errorOf(bad), "");
+    bad["oceans"][0]["spectrum"]["tiles"]["shortest_wavelength"] = 1.9;
+    EXPECT_NE(errorOf(bad), "");
     bad = j;
     bad["oceans"][0]["spectrum"]["tiles"]["lowest_mode"] = 20; // too few nodes for an octave of overlap
     EXPECT_NE(errorOf(bad).find("lower tiles.lowest_mode"), std::string::npos) << errorOf(bad);

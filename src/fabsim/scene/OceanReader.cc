@@ -124,7 +124,7 @@ ocean::OceanMapPtr makeSpectrum(const std::string& path, const ocean::SpectrumPa
         std::string message = std::string(e.what()).substr(field.empty() ? 0 : field.size() + 2);
         // The spectral ocean's own names for the fixes, as the scene spells them.
         for (const auto& [name, key] : {std::pair<std::string, std::string>{"amplitudeScale", "amplitude_scale"},
-                                        {"cut short waves with minWavelength", "cut short waves with small_wave_length"},
+                                        {"cut short waves with minWavelength", "cut short waves with small_wave_length or the band limit"},
                                         {"or allow breaking", "or set allow_breaking"}})
             for (size_t at = message.find(name); at != std::string::npos; at = message.find(name, at + key.size()))
                 message.replace(at, name.size(), key);
@@ -164,16 +164,17 @@ std::vector<ocean::SpectrumParams> readTilePlan(JsonObject& t, const std::string
 }
 
 /// The smallest eigenvalue J- of the horizontal Jacobian of `map`'s surface (labels at h = 0;
-/// the spec's Jacobian criterion, ocean-waves P8) over a square of side `side` sampled at
-/// `perSide`^2 labels, at `times` times over `period`; `worstTime` receives where it is.
-double worstSurfaceJacobian(const ocean::OceanMap& map, double side, int perSide, double period, int times, double& worstTime)
+/// the spec's Jacobian criterion, ocean-waves P8) at the `perSide`^2 nodes of a square of side
+/// `side` from (x0, y0), at `times` times over `period`; `worstTime` receives where it is.
+double worstSurfaceJacobian(const ocean::OceanMap& map, double x0, double y0, double side, int perSide, double period, int times,
+                            double& worstTime)
 {
     double worst = 1.0;
     for (int n = 0; n < times; ++n) {
         const double t = period * n / times;
         for (int j = 0; j < perSide; ++j)
             for (int i = 0; i < perSide; ++i) {
-                const Mat3d J = map.jacobian({side * (i + 0.5) / perSide, side * (j + 0.5) / perSide, 0.0}, t);
+                const Mat3d J = map.jacobian({x0 + side * i / perSide, y0 + side * j / perSide, 0.0}, t);
                 const double jxx = J.m[0][0], jyy = J.m[1][1], jxy = 0.5 * (J.m[0][1] + J.m[1][0]);
                 const double jMinus = 0.5 * (jxx + jyy) - std::sqrt(0.25 * (jxx - jyy) * (jxx - jyy) + jxy * jxy);
                 if (jMinus < worst) {
@@ -395,7 +396,8 @@ Oceans readOceans(std::vector<JsonObject> objects, double dx, const Aabb& domain
                 return std::make_shared<const ocean::OceanSum>(std::move(parts));
             };
             // The lattice's shortest wave is 2 L / N (its Nyquist); the grid's is `shortest`.
-            const double latticeShortest = 2.0 * plan.back().tileSize / p.resolution;
+            // A tiled plan's smallest tile fades out over the octave above its shortest wave.
+            const double latticeShortest = std::max(2.0 * plan.back().tileSize / p.resolution, tiled ? 0.5 * settings.shortestWavelength : 0.0);
             if (filter) {
                 // Each tile band-limited to the grid; tiles with nothing left are not simulated,
                 // and the removed band holds every tile's complement that carries power.
@@ -416,15 +418,13 @@ Oceans readOceans(std::vector<JsonObject> objects, double dx, const Aabb& domain
                 if (!rest.empty()) removedParts.push_back(tiles(rest));
             } else {
                 const std::string resolutionKey = tiled ? path + ".tiles.shortest_wavelength" : path + ".resolution";
-                // The smallest tile is at most high_fraction N lambda / 2 and more than that over the
-                // ratio, so its lattice stops above `shortest` once lambda >= shortest ratio / high_fraction.
-                const double tileRatio = plan.size() > 1 ? plan[0].tileSize / plan[1].tileSize : 1.0;
+                // Tiles carry waves down to half their shortest wavelength (or their lattice's limit).
                 if (latticeShortest < shortest && !keepUnresolved)
                     throw InputError(resolutionKey,
-                                     "the spectrum's lattice carries waves down to 2 tile_size / resolution = " + metres(latticeShortest) +
-                                         ", shorter than the grid carries (" + metres(shortest) + ", " + std::to_string(int(minCells)) +
-                                         " cells); turn band_limit.enabled on (the short waves then go to the far field), " +
-                                         (tiled ? "raise tiles.shortest_wavelength to " + metres(shortest * tileRatio / settings.highFraction)
+                                     std::string(tiled ? "the tiles carry waves down to " : "the spectrum's lattice carries waves down to 2 tile_size / resolution = ") +
+                                         metres(latticeShortest) + ", shorter than the grid carries (" + metres(shortest) + ", " +
+                                         std::to_string(int(minCells)) + " cells); turn band_limit.enabled on (the short waves then go to the far field), " +
+                                         (tiled ? "raise tiles.shortest_wavelength to " + metres(2.0 * shortest)
                                                 : "lower the resolution to " + std::to_string(int(2.0 * p.tileSize / shortest)) + " or less") +
                                          ", or set band_limit.keep_unresolved");
                 if (latticeShortest < shortest)
@@ -439,26 +439,32 @@ Oceans readOceans(std::vector<JsonObject> objects, double dx, const Aabb& domain
                 // Each tile passed the steepness limits on its own; their sum must too, where the
                 // solver inverts it: the simulated (band-limited) ocean is refused if it folds.
                 // The far field, with the short waves of every tile, only warns (its rendered
-                // surface would show loops). Sampled over the smallest tile at its nodes, at 4
-                // times of a peak period (about 25 ms per map for three 128-node tiles; twice as
-                // dense found the same verdicts in the test's cases at 4x the cost).
+                // surface would show loops). Sampled over the domain (at least the smallest tile)
+                // at about the smallest tile's node spacing (at most 2 N per side), at 4 times of
+                // a peak period; with the scene's waves when it has some.
                 const double period = 2.0 * kPi / ocean::peakOmega(p);
+                const double side = std::max({plan.back().tileSize, domain.max[0] - domain.min[0], domain.max[1] - domain.min[1]});
+                const int perSide = std::min(2 * p.resolution, int(std::ceil(side / plan.back().tileSize * p.resolution)));
                 const auto worstOf = [&](const ocean::OceanMap& map, double& when) {
-                    return worstSurfaceJacobian(map, plan.back().tileSize, p.resolution, period, 4, when);
+                    return worstSurfaceJacobian(map, domain.min[0], domain.min[1], side, perSide, period, 4, when);
                 };
                 const double limit = ocean::minimumSurfaceJacobian();
+                const bool withWaves = simulated.size() > 1;
+                const ocean::OceanMapPtr simulatedSum = withWaves ? std::make_shared<const ocean::OceanSum>(simulated) : simulated.back();
                 double when = 0.0;
-                const double worst = worstOf(*simulated.back(), when);
+                const double worst = worstOf(*simulatedSum, when);
                 if (worst < limit) {
                     // 1 - J- grows linearly with the amplitudes; 2% below the line for the rounding.
                     const double scale = 0.98 * p.amplitudeScale * (1.0 - limit) / (1.0 - worst);
                     throw InputError(path + ".amplitude_scale",
-                                     "the simulated tiles together fold the surface toward a cusp: its horizontal Jacobian J- "
-                                     "falls to " + number3(worst) + " at t = " + number3(when) + " s, below " + number3(limit) +
+                                     std::string(withWaves ? "the simulated tiles and waves" : "the simulated tiles") +
+                                         " together fold the surface toward a cusp: its horizontal Jacobian J- falls to " + number3(worst) +
+                                         " at t = " + number3(when) + " s, below " + number3(limit) +
                                          " (the Jacobian criterion for spectra, ocean-waves P8; each tile alone passes); lower "
-                                         "amplitude_scale to about " + number3(scale) + " (or the wind speed), or set allow_breaking");
+                                         "amplitude_scale to about " + number3(scale) +
+                                         (withWaves ? " or the waves' amplitudes" : " (or the wind speed)") + ", or set allow_breaking");
                 }
-                const double farWorst = worstOf(*farParts.back(), when);
+                const double farWorst = farParts.back() == simulated.back() ? worst : worstOf(*farParts.back(), when);
                 if (farWorst < limit)
                     warnings.push_back(path + ": the far field's tiles together fold the surface (J- " + number3(farWorst) + " at t = " +
                                        number3(when) + " s, below " + number3(limit) + "): `fabsim ocean`'s surface and the "
