@@ -17,6 +17,8 @@ public:
     {
     }
     const std::string& path() const { return mPath; }
+    /// The message without its "path: " prefix (to raise it again under another path).
+    std::string message() const { return std::string(what()).substr(mPath.empty() ? 0 : mPath.size() + 2); }
 
 private:
     std::string mPath;

@@ -9,7 +9,9 @@
 
 #include <cmath>
 #include <cstdio>
+#include <initializer_list>
 #include <limits>
+#include <string_view>
 
 namespace fabsim::scene {
 
@@ -58,7 +60,7 @@ ocean::OceanMapPtr makeTrain(const std::string& path, std::vector<ocean::StokesW
         return std::make_shared<const ocean::WaveTrain>(std::move(waves), depth, g, allowBreaking);
     } catch (const InputError& e) {
         std::string field = e.path();
-        const std::string message = std::string(e.what()).substr(field.empty() ? 0 : field.size() + 2);
+        const std::string message = e.message();
         if (field.rfind("waves[", 0) == 0) { // renumber: the train holds only the kept waves
             const size_t close = field.find(']');
             const size_t i = std::stoul(field.substr(6, close - 6));
@@ -113,6 +115,15 @@ ocean::SpectrumParams readSpectrumParams(JsonObject& o, double depth, double g, 
     return p;
 }
 
+/// `message` with each of a module's own names replaced by the scene's words for it.
+std::string inSceneWords(std::string message, std::initializer_list<std::pair<std::string_view, std::string_view>> renames)
+{
+    for (const auto& [name, key] : renames)
+        for (size_t at = message.find(name); at != std::string::npos; at = message.find(name, at + key.size()))
+            message.replace(at, name.size(), key);
+    return message;
+}
+
 /// A spectral ocean, its errors named by the scene's keys.
 ocean::OceanMapPtr makeSpectrum(const std::string& path, const ocean::SpectrumParams& p)
 {
@@ -120,15 +131,12 @@ ocean::OceanMapPtr makeSpectrum(const std::string& path, const ocean::SpectrumPa
         ocean::validate(p);
         return std::make_shared<const ocean::SpectralOcean>(p);
     } catch (const InputError& e) {
-        const std::string field = e.path();
-        std::string message = std::string(e.what()).substr(field.empty() ? 0 : field.size() + 2);
         // The spectral ocean's own names for the fixes, as the scene spells them.
-        for (const auto& [name, key] : {std::pair<std::string, std::string>{"amplitudeScale", "amplitude_scale"},
-                                        {"cut short waves with minWavelength", "cut short waves with small_wave_length or the band limit"},
-                                        {"or allow breaking", "or set allow_breaking"}})
-            for (size_t at = message.find(name); at != std::string::npos; at = message.find(name, at + key.size()))
-                message.replace(at, name.size(), key);
-        throw InputError(path + "." + spectrumKey(field), message);
+        const std::string message = inSceneWords(e.message(), {{"amplitudeScale", "amplitude_scale"},
+                                                                {"cut short waves with minWavelength",
+                                                                 "cut short waves with small_wave_length or the band limit"},
+                                                                {"or allow breaking", "or set allow_breaking"}});
+        throw InputError(path + "." + spectrumKey(e.path()), message);
     }
 }
 
@@ -146,12 +154,8 @@ std::vector<ocean::SpectrumParams> readTilePlan(JsonObject& t, const std::string
         return ocean::planTiles(base, s);
     } catch (const InputError& e) {
         const std::string field = e.path();
-        std::string message = std::string(e.what()).substr(field.empty() ? 0 : field.size() + 2);
         // The planner's own names for its settings, as the scene spells them.
-        for (const auto& [name, key] : {std::pair<std::string, std::string>{"lowestMode", "tiles.lowest_mode"},
-                                        {"give a ratio", "give tiles.ratio"}})
-            for (size_t at = message.find(name); at != std::string::npos; at = message.find(name, at + key.size()))
-                message.replace(at, name.size(), key);
+        const std::string message = inSceneWords(e.message(), {{"lowestMode", "tiles.lowest_mode"}, {"give a ratio", "give tiles.ratio"}});
         static const std::pair<const char*, const char*> kKeys[] = {{"tiles.ratio", "ratio"},
                                                                     {"tiles.largestExtent", "largest_extent"},
                                                                     {"tiles.shortestWavelength", "shortest_wavelength"},

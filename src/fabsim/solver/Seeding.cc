@@ -9,6 +9,13 @@
 namespace fabsim::seeding {
 
 namespace {
+/// The slot of the lattice of strata holding a point, from the point's lattice coordinates
+/// ((x - origin) / spacing).
+Vec3i slotOf(const Vec3d& latticeCoordinates)
+{
+    return {int(std::floor(latticeCoordinates[0])), int(std::floor(latticeCoordinates[1])), int(std::floor(latticeCoordinates[2]))};
+}
+
 /// Random-number key of a slot of the lattice of strata (its integer index on each axis).
 uint64_t slotKey(const Vec3i& index)
 {
@@ -76,8 +83,7 @@ size_t seedShape(Particles& particles, const GridSpec& spec, const Shape& shape,
                             const double rank = std::floor(u + 0.5);
                             const double inside = u - rank + 0.5;
                             const Vec3d cut = (x + n * (rank * layer) - spec.origin) / layer;
-                            const uint64_t column = slotKey(
-                                Vec3i(int(std::floor(cut[0])), int(std::floor(cut[1])), int(std::floor(cut[2]))));
+                            const uint64_t column = slotKey(slotOf(cut));
                             const bool keep = uniform01(params.seed, column, 0x5eedc01u) < inside;
                             if (rank == 0.0 && !keep) return;
                             m = keep ? rank : rank - 1.0;
@@ -103,8 +109,7 @@ size_t seedShape(Particles& particles, const GridSpec& spec, const Shape& shape,
                         // the face lies on) moves into the slot's inside part. Whole strata to the
                         // slot centre: the 8-cell piston tank (face at 3.2 cells) seeded 0.47%
                         // more than its volume.
-                        const Vec3d slot = (x - spec.origin) / layer;
-                        const Vec3i index(int(std::floor(slot[0])), int(std::floor(slot[1])), int(std::floor(slot[2])));
+                        const Vec3i index = slotOf((x - spec.origin) / layer);
                         const Vec3d centre = spec.origin + (Vec3d(index[0], index[1], index[2]) + Vec3d(0.5)) * layer;
                         const double u = -shape.signedDistance(centre) / layer;
                         if (u < 0.5) {
