@@ -110,7 +110,7 @@ TEST(OceanScene, WavesTheGridCannotCarryAreLeftToTheFarFieldOrRefused)
         EXPECT_EQ(train.size(), 1u);
         ASSERT_TRUE(s.oceans.list[0].removedBand);
         ASSERT_FALSE(s.warnings.empty());
-        EXPECT_NE(s.warnings.back().find("oceans[0].waves[1] (0.5 m)"), std::string::npos) << s.warnings.back();
+        EXPECT_NE(s.warnings.front().find("oceans[0].waves[1] (0.5 m)"), std::string::npos) << s.warnings.front();
     }
     j["oceans"][0]["band_limit"] = json::parse(R"({"enabled": false})");
     EXPECT_NE(errorOf(j).find("oceans[0].waves[1].wavelength: 0.5 m is 8 cells; the grid carries waves of at least 1 m"),
@@ -119,6 +119,42 @@ TEST(OceanScene, WavesTheGridCannotCarryAreLeftToTheFarFieldOrRefused)
     j["oceans"][0]["band_limit"]["keep_unresolved"] = true; // the Fig. 9b failure mode, on purpose
     const scene::Scene kept = scene::parseScene(j, ".");
     EXPECT_EQ(dynamic_cast<const ocean::WaveTrain&>(*kept.oceans.list[0].map).size(), 2u);
+}
+
+TEST(OceanScene, WallsWhereTheOceanStillMovesAreNamedInAWarning)
+{
+    const auto wallWarnings = [](const json& j) {
+        std::vector<std::string> found;
+        for (const std::string& w : scene::parseScene(j, ".").warnings)
+            if (w.find("the liquid reaches") != std::string::npos) found.push_back(w);
+        return found;
+    };
+    // The swell's sea bed is the domain's floor, and a wave along x does not cross the slab's y
+    // walls: nothing is stopped.
+    json j = swellScene();
+    j["oceans"][0]["waves"][0]["direction_degrees"] = 0;
+    EXPECT_TRUE(wallWarnings(j).empty());
+    // At 30 degrees the orbits cross the y walls, which stop them.
+    j["oceans"][0]["waves"][0]["direction_degrees"] = 30;
+    std::vector<std::string> w = wallWarnings(j);
+    ASSERT_EQ(w.size(), 2u);
+    EXPECT_NE(w[0].find("liquid[0].shape: the liquid reaches the y = 0 m wall where the ocean \"swell\" still moves"),
+              std::string::npos) << w[0];
+    EXPECT_NE(w[1].find("the y = 0.25 m wall"), std::string::npos) << w[1];
+    // Deep water: an 8 m wave still moves at the 2 m floor (e^{-k d} = 0.21 of its surface
+    // orbit), so a window standing on the floor lags it; with the FAB's water beneath the
+    // window (the box 0.5 m short of the floor) nothing is stopped.
+    j = swellScene();
+    j["oceans"][0].erase("depth");
+    j["oceans"][0]["waves"][0] = json::parse(R"({"amplitude": 0.1, "wavelength": 8.0, "direction_degrees": 0})");
+    w = wallWarnings(j);
+    ASSERT_EQ(w.size(), 1u);
+    EXPECT_NE(w[0].find("reaches the floor (z = -2 m)"), std::string::npos) << w[0];
+    const double share = std::stod(w[0].substr(w[0].find("moves (") + 7));
+    EXPECT_NEAR(share, 100.0 * std::exp(-2.0 * kPi / 8.0 * (2.0 - 0.03125)) / std::sqrt(2.0), 2.0) << w[0];
+    j["liquid"][0]["shape"]["shapes"][1]["min"][2] = -1.5;
+    j["fabs"][0]["shape"]["shapes"][1]["min"][2] = -1.5;
+    EXPECT_TRUE(wallWarnings(j).empty());
 }
 
 TEST(OceanScene, MistakesNameTheFieldAndTheFix)

@@ -259,6 +259,62 @@ std::shared_ptr<const SurfaceDetail> makeOceanDetail(const OceanDefinition& ocea
     return std::make_shared<const OceanDetail>(ocean.map, ocean.removedBand, ocean.bandLimit);
 }
 
+std::vector<WallContact> oceanAtWalls(const ocean::OceanMap& ocean, const Shape& labelShape, const GridSpec& grid)
+{
+    constexpr int kPerSide = 24;
+    constexpr double kTimes[] = {0.0, 2.1, 4.2, 6.3}; // s: several phases of waves of 1-10 s periods
+    std::vector<WallContact> contacts;
+    if (ocean.isStill()) return contacts;
+    const Vec3d lo = grid.origin, hi = grid.maxCorner();
+    const double top = std::min(hi[2], 0.0); // labels of the water: h <= 0
+    if (top <= lo[2]) return contacts;
+    const auto along = [&](int axis, int n) { // the n-th of kPerSide samples across the water's span of `axis`
+        const double end = axis == 2 ? top : hi[axis];
+        return lo[axis] + (end - lo[axis]) * (n + 0.5) / kPerSide;
+    };
+    double surface = 0.0;
+    for (const double t : kTimes)
+        for (int j = 0; j < kPerSide; ++j)
+            for (int i = 0; i < kPerSide; ++i) {
+                const Vec3d l{along(0, i), along(1, j), 0.0};
+                const Vec3d d = ocean.position(l, t) - l;
+                surface += dot(d, d);
+            }
+    surface /= double(std::size(kTimes) * kPerSide * kPerSide);
+    if (surface <= 0.0) return contacts;
+    for (int axis = 0; axis < 3; ++axis)
+        for (int side = 0; side < 2; ++side) {
+            if (axis == 2 && side == 1) continue; // the top: air
+            const int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
+            Vec3d label;
+            label[axis] = side == 0 ? lo[axis] + 0.5 * grid.dx : hi[axis] - 0.5 * grid.dx; // the first cells' centres
+            if (label[2] > 0.0) continue;
+            double normal = 0.0;
+            size_t count = 0;
+            for (int j = 0; j < kPerSide; ++j)
+                for (int i = 0; i < kPerSide; ++i) {
+                    label[a1] = along(a1, i);
+                    label[a2] = along(a2, j);
+                    if (labelShape.signedDistance(label) >= 0.0) continue;
+                    for (const double t : kTimes) {
+                        const double dn = ocean.position(label, t)[axis] - label[axis];
+                        normal += dn * dn;
+                        ++count;
+                    }
+                }
+            if (count > 0) contacts.push_back({axis, side, std::sqrt(normal / double(count) / surface)});
+        }
+    return contacts;
+}
+
+std::string describeWall(const GridSpec& grid, int axis, int side)
+{
+    const double at = side == 0 ? grid.origin[axis] : grid.maxCorner()[axis];
+    const std::string where = std::string(1, "xyz"[axis]) + " = " + metres(at);
+    if (axis == 2) return std::string(side == 0 ? "the floor (" : "the top (") + where + ")";
+    return "the " + where + " wall";
+}
+
 std::string describeTiles(const OceanDefinition& ocean)
 {
     if (ocean.tileSizes.size() < 2) return {};

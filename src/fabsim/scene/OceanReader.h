@@ -9,6 +9,7 @@
 ///             "surface": {"min": [x, y], "max": [x, y], "voxel_size": dx}}]
 #pragma once
 
+#include "fabsim/core/MacGrid.h"
 #include "fabsim/core/Shape.h"
 #include "fabsim/fab/MaterialVelocity.h"
 #include "fabsim/ocean/OceanMap.h"
@@ -43,6 +44,26 @@ struct OceanDefinition {
 /// space as in the far field (the written surface is the simulated one moved by the detail, to
 /// first order in the detail's slope). Null when the ocean has no removed band.
 std::shared_ptr<const SurfaceDetail> makeOceanDetail(const OceanDefinition& ocean);
+
+/// A closed wall of the domain that an ocean liquid reaches below the still surface.
+struct WallContact {
+    int axis = 0, side = 0; ///< the wall: its normal axis and side (0: the low end)
+    /// The ocean's RMS displacement normal to the wall over the liquid's part of it, against its
+    /// RMS displacement at the surface over the domain: the share of the ocean's motion the wall
+    /// stops (displacements, not speeds: the level lags by what the long waves move, and they
+    /// move far for their speed).
+    double share = 0.0;
+};
+
+/// The domain's walls (its top excepted) that `labelShape`, a liquid seeded from `ocean` in label
+/// space, reaches below the still surface, each with the share of the ocean's motion it stops
+/// there. The walls are closed (u . n = 0): where the ocean still moves through one, the liquid
+/// beside it cannot follow (a deep-water window standing on the floor lags the ocean's level).
+/// Sampled on 24 x 24 points of each wall and of the surface at 4 times over 6.3 s.
+std::vector<WallContact> oceanAtWalls(const ocean::OceanMap& ocean, const Shape& labelShape, const GridSpec& grid);
+
+/// "the floor (z = -3 m)", "the x = 8 m wall": a wall of `grid`'s domain in a message.
+std::string describeWall(const GridSpec& grid, int axis, int side);
 
 /// "3 tiles: 1000 m, 291.4 m, 84.9 m" for a tiled spectrum (what `fabsim run` and `fabsim ocean`
 /// print), empty otherwise.

@@ -282,6 +282,26 @@ void readOutput(JsonObject o, OutputSettings& out)
     o.finish();
 }
 
+/// Closed domain walls where an ocean liquid meets water that still moves (docs/ocean.md,
+/// "Windows"): the wall stops that motion, so the liquid beside it cannot follow the ocean. A
+/// deep-water window standing on the floor is the common case: a 3 m deep JONSWAP window on
+/// its floor read 16% of the wave height in error, 6% with the FAB below it (bench/RESULTS.md).
+void warnOfWallsAgainstTheOcean(const OceanDefinition& ocean, const Shape& labelShape, const GridSpec& grid,
+                                const std::string& path, std::vector<std::string>& warnings)
+{
+    constexpr double kShare = 0.02; // of the RMS displacement at the surface
+    for (const WallContact& c : oceanAtWalls(*ocean.map, labelShape, grid)) {
+        if (c.share <= kShare) continue;
+        char share[32];
+        std::snprintf(share, sizeof share, "%.0f%%", 100.0 * c.share);
+        warnings.push_back(path + ": the liquid reaches " + describeWall(grid, c.axis, c.side) + " where the ocean \"" +
+                           ocean.name + "\" still moves (" + share + " of its RMS displacement at the surface, "
+                           "across the wall); the closed wall stops that motion, so the liquid beside it cannot follow "
+                           "the ocean. End this shape and the ocean FAB's hole a few cells short of the wall, so that "
+                           "the FAB's water lies between them, or move the wall out");
+    }
+}
+
 } // namespace
 
 Scene parseScene(const nlohmann::json& json, const std::filesystem::path& baseDir)
@@ -330,6 +350,7 @@ Scene parseScene(const nlohmann::json& json, const std::filesystem::path& baseDi
         if (l.has("ocean")) { // drawn on the still sea: starts on the procedural surface, with its velocities
             const OceanDefinition& ocean = scene.oceans.named(l, "ocean");
             oceanName = ocean.name;
+            warnOfWallsAgainstTheOcean(ocean, *region.shape, scene.params.grid, shape.path(), scene.warnings);
             region.shape = std::make_shared<ocean::DeformedShape>(ocean.map, region.shape, 0.0);
             if (!l.has("velocity")) region.velocityField = ocean::makeWaveMaterial(ocean.map);
         }
