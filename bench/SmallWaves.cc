@@ -7,6 +7,9 @@
 ///                      [--scheme apic|flip|pic] [--vc 0|1] [--sep 0|1] [--density 0|1] [--walls 0|1]
 ///                      [--density-strength 0.2] [--dead-band 0] [--surface-band 0.1]
 ///                      [--R 2] [--r 0.5054] [--exact 0|1] [--jitter 1] [--flip-ratio 0.97] [--ppc 8]
+///                      [--min-substeps 1] [--speed-memory 12] (with --steps 0: the solver's own
+///                      CFL substeps per frame, and how many substeps its speed is remembered)
+///                      [--trace 1] (prints t and the mode over a after every step or frame)
 ///   fabsim_small_waves --probe-flat 1    the flat-surface error over one cell of sub-cell positions
 #include "StandingWave.h"
 #include "Usage.h"
@@ -29,6 +32,8 @@ struct Options {
     bool exact = true;
     double jitter = 1.0, flipRatio = 0.97;
     int particlesPerCell = 8;
+    int minSubsteps = SimulationParams{}.minSubsteps; ///< per frame, with --steps 0 (the solver's CFL steps)
+    int speedMemory = SimulationParams{}.cflSpeedMemory;
     double densityStrength = density::Params{}.strength, deadBand = density::Params{}.deadBand,
            surfaceDeadBand = density::Params{}.surfaceDeadBand;
 };
@@ -56,6 +61,8 @@ testscenes::StandingWaveCase toCase(const Options& o)
     c.params.seeding.jitter = o.jitter;
     c.params.seeding.particlesPerCell = c.params.surface.particlesPerCell = o.particlesPerCell;
     c.params.transfer.flipRatio = o.flipRatio;
+    c.params.minSubsteps = o.minSubsteps;
+    c.params.cflSpeedMemory = o.speedMemory;
     return c;
 }
 
@@ -146,6 +153,7 @@ int main(int argc, char** argv)
         "  --first-step 1   omega^2 seen by the first step\n";
     if (const int code = bench::checkUsage(argc, argv, usage, {"--scheme"}); code >= 0) return code;
     Options o;
+    bool trace = false;
     for (int i = 1; i + 1 < argc; i += 2) {
         const std::string key = argv[i];
         const char* v = argv[i + 1];
@@ -176,6 +184,9 @@ int main(int argc, char** argv)
         else if (key == "--jitter") o.jitter = std::atof(v);
         else if (key == "--ppc") o.particlesPerCell = std::atoi(v);
         else if (key == "--flip-ratio") o.flipRatio = std::atof(v);
+        else if (key == "--trace") trace = std::atoi(v) != 0;
+        else if (key == "--min-substeps") o.minSubsteps = std::atoi(v);
+        else if (key == "--speed-memory") o.speedMemory = std::atoi(v);
         else if (key == "--scheme")
             o.scheme = std::strcmp(v, "flip") == 0  ? transfer::Scheme::Flip
                        : std::strcmp(v, "pic") == 0 ? transfer::Scheme::Pic
@@ -186,6 +197,10 @@ int main(int argc, char** argv)
         }
     }
     const testscenes::StandingWaveResult r = testscenes::runStandingWave(toCase(o));
+    if (trace) { // the mode's time series, for plotting: t (s), mode / a
+        const double a = o.amplitudeCells / o.cellsPerWavelength;
+        for (size_t s = 0; s < r.times.size(); ++s) std::printf("%.5f %.5f\n", r.times[s], r.modes[s] / a);
+    }
     if (r.crossings < 3) {
         std::fprintf(stderr, "fabsim_small_waves: %zu zero crossings, too few to fit a frequency; run more periods\n",
                      r.crossings);

@@ -204,7 +204,7 @@ TEST(Checkpoint, ADamagedCheckpointIsAClearErrorAndAnEarlierOneIsUsed)
     std::string version = good;
     version[8] = 9;
     writeBytes(newest, version);
-    EXPECT_NE(readError().find("has checkpoint format version 9; this fabsim reads version 2"), std::string::npos)
+    EXPECT_NE(readError().find("has checkpoint format version 9; this fabsim reads version " + std::to_string(scene::kCheckpointVersion)), std::string::npos)
         << readError();
 
     // --resume skips the damaged newest checkpoint for the previous one, and says so.

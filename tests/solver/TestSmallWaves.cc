@@ -108,3 +108,32 @@ TEST(SmallWaves, DensityProjectionLeavesTheDeepStandingWaveAlone)
     EXPECT_NEAR(r.omegaError, 0.0, 0.02);
     EXPECT_GT(r.amplitudeKept, 0.88);
 }
+
+TEST(SmallWaves, TheSolversOwnStepsKeepTheWaveAt32CellsPerWavelength)
+{
+    // The solver's CFL substeps (about 22 to 44 per period here) instead of T / 100. At a = 1
+    // cell the speed crosses the CFL's threshold between 1 and 2 substeps per frame twice a
+    // period; a step that follows the wave's phase drains it (each switch moves the step's
+    // modified energy, by about omega dt x v / 2 of the wave's), so the CFL remembers its speed
+    // over `cflSpeedMemory` substeps (bench/RESULTS.md, issue #8: 0.68 kept without, even with
+    // pure FLIP).
+    const auto run = [](double amplitudeCells, int memory) {
+        testscenes::StandingWaveCase c;
+        c.kd = 1.0;
+        c.cellsPerWavelength = 32;
+        c.amplitudeCells = amplitudeCells;
+        c.periods = 5;
+        c.stepsPerPeriod = 0;
+        c.params.cflSpeedMemory = memory;
+        const testscenes::StandingWaveResult r = testscenes::runStandingWave(c);
+        std::printf("  a = %.1f cells, speed memory %d substeps: omega %+.2f%%, amplitude after 5 periods %.3f\n",
+                    amplitudeCells, memory, 100 * r.omegaError, r.amplitudeKept);
+        return r;
+    };
+    for (double a : {0.2, 0.5, 1.0}) {
+        const testscenes::StandingWaveResult r = run(a, SimulationParams{}.cflSpeedMemory);
+        EXPECT_GT(r.amplitudeKept, 0.9) << "a = " << a << " cells";
+        EXPECT_NEAR(r.omegaError, 0.0, 0.02) << "a = " << a << " cells";
+    }
+    EXPECT_LT(run(1.0, 1).amplitudeKept, 0.75); // the step following the phase
+}

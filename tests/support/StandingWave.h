@@ -30,6 +30,7 @@ struct StandingWaveResult {
     double amplitudeKept = 0;    ///< last period's peak / first period's peak
     double initialAmplitude = 0; ///< measured mode at t = 0, over a
     size_t crossings = 0;
+    std::vector<double> times, modes; ///< the surface's cos(k x) mode (m) after every step or frame
 };
 
 /// Liquid below z = d + a cos(k x), to first order in a k.
@@ -123,6 +124,8 @@ inline StandingWaveResult runStandingWave(const StandingWaveCase& c)
         if (t[s] >= t.back() - period) last = std::max(last, std::abs(A[s]));
     }
     r.amplitudeKept = last / first;
+    r.times = std::move(t);
+    r.modes = std::move(A);
     return r;
 }
 

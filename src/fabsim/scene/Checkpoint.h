@@ -29,7 +29,8 @@
 namespace fabsim::scene {
 
 /// 2: particles in single precision, positions relative to a stored origin (1: double).
-constexpr uint32_t kCheckpointVersion = 2;
+/// 3: the CFL's speed memory (SimulationState).
+constexpr uint32_t kCheckpointVersion = 3;
 
 /// The frame loop's own state at a frame: summary.json totals and the text of the logs.
 struct RunTotals {

@@ -77,6 +77,7 @@ void readSolver(JsonObject o, SimulationParams& p)
     p.gravity = o.vec3("gravity", p.gravity);
     p.pressure.density = o.number("density", p.pressure.density, Range::positive());
     p.cfl = o.number("cfl", p.cfl, Range::positive());
+    p.cflSpeedMemory = o.integer("cfl_speed_memory", p.cflSpeedMemory, Range::closed(1, kSpeedMemory));
     p.fabFluxSubsteps = o.integer("fab_flux_substeps", p.fabFluxSubsteps, Range::closed(1, 64));
     p.minSubsteps = o.integer("min_substeps", p.minSubsteps, Range::closed(1, 1000));
     p.maxSubsteps = o.integer("max_substeps", p.maxSubsteps, Range::closed(1, 1000));

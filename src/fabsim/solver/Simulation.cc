@@ -42,6 +42,7 @@ void Simulation::restore(const SimulationState& state, Particles particles)
     mStep = state.step;
     mVolumePerParticle = state.volumePerParticle;
     mVolumeErrorIntegral = state.volumeErrorIntegral;
+    mRecentSpeeds = state.recentSpeeds;
     mBoundaryRasterised = false;
     mSurfaceSource = {};
     for (Bands& b : mBands) b = Bands();
@@ -234,14 +235,24 @@ double Simulation::maxParticleSpeed() const
     }));
 }
 
-double Simulation::cflTimeStep() const
+double Simulation::rememberSpeed(double speed)
+{
+    const uint64_t memory = uint64_t(std::clamp(mParams.cflSpeedMemory, 1, kSpeedMemory));
+    mRecentSpeeds[size_t(mStep % kSpeedMemory)] = speed;
+    double remembered = speed;
+    for (uint64_t back = 1; back < memory && back <= mStep; ++back)
+        remembered = std::max(remembered, mRecentSpeeds[size_t((mStep - back) % kSpeedMemory)]);
+    return remembered;
+}
+
+double Simulation::cflTimeStep(double particleSpeed) const
 {
     // Boundary speeds over the longest step this can become (a key inside it counts) and over the
     // part of the boundary the grid sees (a FAB or solid may reach far outside the domain).
     const GridSpec& spec = mParams.grid;
     const Aabb visible = Aabb{spec.origin, spec.maxCorner()}.expanded(3.0 * spec.dx);
     const double t1 = mTime + 1.0 / (mParams.frameRate * mParams.minSubsteps);
-    double speed = maxParticleSpeed();
+    double speed = particleSpeed;
     for (const KinematicSolid& s : mSolids) {
         const RigidMotion& m = s.shape.motion;
         const Aabb box = s.shape.bounds(m.at(mTime)).united(s.shape.bounds(m.at(t1))).intersected(visible);
@@ -263,10 +274,10 @@ FrameReport Simulation::advanceFrame(const std::function<void(const StepReport&,
     double done = 0.0;
     while (frameDt - done > 1e-9 * frameDt) {
         const double remaining = frameDt - done;
-        double dt = std::clamp(cflTimeStep(), minDt, maxDt);
+        const double speed = maxParticleSpeed();
+        double dt = std::clamp(cflTimeStep(rememberSpeed(speed)), minDt, maxDt);
         if (frame.substeps + 1 >= mParams.maxSubsteps || dt >= remaining) dt = remaining;
         else if (dt > 0.5 * remaining) dt = 0.5 * remaining; // avoid a sliver step at frame end
-        const double speed = maxParticleSpeed();
         frame.maxCfl = std::max(frame.maxCfl, speed * dt / mParams.grid.dx);
         const StepReport step = advance(dt);
         done += dt;

@@ -22,11 +22,15 @@
 #include "fabsim/solver/Transfer.h"
 
 #include <functional>
+#include <array>
 #include <optional>
 #include <string>
 #include <vector>
 
 namespace fabsim {
+
+/// The most substeps the CFL's speed memory holds (SimulationParams::cflSpeedMemory).
+constexpr int kSpeedMemory = 32;
 
 /// Everything that shapes the time step; plain data with documented defaults.
 struct SimulationParams {
@@ -51,6 +55,15 @@ struct SimulationParams {
     /// Sub-steps for FAB seeding candidates that start in the air (fab::SeedingSettings::fluxSubsteps).
     int fabFluxSubsteps = 4;
     double cfl = 1.0;                ///< max cells a particle may cross per substep
+    /// Substeps whose largest particle speed the CFL reads (1: the speed now; at most
+    /// kSpeedMemory). A step that lengthens and shortens with a wave's phase drains the wave:
+    /// switching between 1 and 2 substeps per frame as its speed crossed the CFL's threshold, a
+    /// standing wave (32 cells per wavelength, a = 1 cell) kept 0.68 of its amplitude over 5
+    /// periods, even with pure FLIP; with 12, 0.93. The drain per switch follows the step's
+    /// change, a frame / N^2 at N substeps per frame, and a memory counted in substeps is long
+    /// where N is small (half a second at one substep per frame) and short where the steps are
+    /// many: the dam break took 3% more substeps (a memory of 0.25 s: 18%; bench/RESULTS.md, issue #8).
+    int cflSpeedMemory = 12;
     int minSubsteps = 1;             ///< per frame
     int maxSubsteps = 16;            ///< per frame; the CFL is exceeded rather than taking more
     int extrapolationLayers = 0;     ///< 0 = ceil(cfl) + 2
@@ -94,6 +107,9 @@ struct SimulationState {
     uint64_t step = 0;                ///< substeps taken; keys the reseeding random numbers
     double volumePerParticle = 0.0;   ///< volume control's target per particle (m^3; 0: not yet set)
     double volumeErrorIntegral = 0.0; ///< volume control's integral term (s)
+    /// The CFL's speed memory (SimulationParams::cflSpeedMemory): the largest particle speed
+    /// (m/s) at the start of substep n, in slot n % kSpeedMemory.
+    std::array<double, kSpeedMemory> recentSpeeds{};
 };
 
 class Simulation {
@@ -111,7 +127,10 @@ public:
     double time() const { return mTime; }
     void setTime(double t) { mTime = t; }
 
-    SimulationState state() const { return {mTime, mStep, mVolumePerParticle, mVolumeErrorIntegral}; }
+    SimulationState state() const
+    {
+        return {mTime, mStep, mVolumePerParticle, mVolumeErrorIntegral, mRecentSpeeds};
+    }
     /// Continue from a stored state and its particles (in their stored order). The boundary is
     /// rasterised afresh at the next step.
     /// @note `updateSurface` is needed before any output, as after `advanceFrame`.
@@ -164,7 +183,10 @@ public:
     SurfaceBand outputSurface(int refinement, const SurfaceDetail* detail = nullptr) const;
 
 private:
-    double cflTimeStep() const;
+    /// The CFL step for particles moving at `particleSpeed` (and the boundaries' own speeds).
+    double cflTimeStep(double particleSpeed) const;
+    /// `speed` (the particles' now) remembered: the largest of the last cflSpeedMemory substeps.
+    double rememberSpeed(double speed);
     /// Order-dependent fingerprint of every particle position (bit patterns, mixed, summed).
     uint64_t positionFingerprint() const;
     double volumeControlDivergence(double dt);
@@ -202,6 +224,7 @@ private:
     double mTime = 0.0;
     double mVolumePerParticle = 0.0; ///< target liquid volume / particle count, set at the first step
     double mVolumeErrorIntegral = 0.0;
+    std::array<double, kSpeedMemory> mRecentSpeeds{}; ///< SimulationState::recentSpeeds
     uint64_t mStep = 0;
     bool mBoundaryRasterised = false;
     /// What mParticlePhi was built from: the time and a fingerprint of the sorted positions.
