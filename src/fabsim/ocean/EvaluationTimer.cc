@@ -1,6 +1,7 @@
 /// @brief The process-wide ocean evaluation time.
 #include "fabsim/ocean/EvaluationTimer.h"
 
+#include <algorithm>
 #include <atomic>
 #include <cstdint>
 
@@ -10,6 +11,37 @@ namespace {
 std::atomic<int64_t> gNanoseconds{0};
 thread_local int tDepth = 0;     ///< timers open on this thread: only the outermost records
 thread_local int tUncounted = 0; ///< UncountedScopes open on this thread
+thread_local uint32_t tDraw = 0x9e3779b9u; ///< xorshift32 state: which outermost calls are timed
+thread_local int64_t tExactNanoseconds = 0; ///< ExactEvaluationTimers' time on this thread
+/// One outermost call in this many is timed, and counts this many times: two clock reads and an
+/// atomic add per call were 5-13% of a JONSWAP window's run (bench/RESULTS.md, issue #8). Drawn
+/// at random, not every 16th: the band's queries come in regular blocks, whose first point
+/// differs from the rest.
+constexpr uint32_t kSampleEvery = 16;
+
+bool drawSample()
+{
+    tDraw ^= tDraw << 13;
+    tDraw ^= tDraw >> 17;
+    tDraw ^= tDraw << 5;
+    return (tDraw & (kSampleEvery - 1)) == 0;
+}
+/// Nanoseconds a sampled timer reads of its own clock reads (the second read's cost and the
+/// tail of the first), measured once: taken out, so the sample counts the evaluation alone.
+int64_t clockOverhead()
+{
+    static const int64_t overhead = [] {
+        using Clock = std::chrono::steady_clock;
+        constexpr int kPairs = 2000;
+        int64_t total = 0;
+        for (int n = 0; n < kPairs; ++n) {
+            const Clock::time_point a = Clock::now();
+            total += std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - a).count();
+        }
+        return total / kPairs;
+    }();
+    return overhead;
+}
 } // namespace
 
 UncountedScope::UncountedScope() { ++tUncounted; }
@@ -17,18 +49,38 @@ UncountedScope::~UncountedScope() { --tUncounted; }
 
 double evaluationSeconds() { return 1e-9 * double(gNanoseconds.load(std::memory_order_relaxed)); }
 
-EvaluationTimer::EvaluationTimer() : mOutermost(tDepth++ == 0 && tUncounted == 0)
+EvaluationTimer::EvaluationTimer()
+    : mOutermost(tDepth++ == 0 && tUncounted == 0 && drawSample())
 {
-    if (mOutermost) mStart = std::chrono::steady_clock::now();
+    if (!mOutermost) return;
+    clockOverhead(); // measured before the first sample, not inside it
+    mExactBefore = tExactNanoseconds;
+    mStart = std::chrono::steady_clock::now();
 }
 
 EvaluationTimer::~EvaluationTimer()
 {
     --tDepth;
     if (!mOutermost) return;
-    const auto elapsed = std::chrono::steady_clock::now() - mStart;
-    gNanoseconds.fetch_add(std::chrono::duration_cast<std::chrono::nanoseconds>(elapsed).count(),
-                           std::memory_order_relaxed);
+    const int64_t elapsed =
+        std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - mStart).count();
+    // The exact parts are counted already; the clock's own cost is not the ocean's.
+    const int64_t sampled = elapsed - (tExactNanoseconds - mExactBefore) - clockOverhead();
+    gNanoseconds.fetch_add(kSampleEvery * std::max<int64_t>(sampled, 0), std::memory_order_relaxed);
+}
+
+ExactEvaluationTimer::ExactEvaluationTimer() : mCounted(tDepth > 0 && tUncounted == 0)
+{
+    if (mCounted) mStart = std::chrono::steady_clock::now();
+}
+
+ExactEvaluationTimer::~ExactEvaluationTimer()
+{
+    if (!mCounted) return;
+    const int64_t elapsed =
+        std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - mStart).count();
+    tExactNanoseconds += elapsed;
+    gNanoseconds.fetch_add(elapsed, std::memory_order_relaxed);
 }
 
 } // namespace fabsim::ocean

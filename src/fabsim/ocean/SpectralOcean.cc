@@ -5,6 +5,8 @@
 /// the same alignment (fftw_alloc_complex) is thread-safe.
 #include "fabsim/ocean/SpectralOcean.h"
 
+#include "fabsim/ocean/EvaluationTimer.h"
+
 #include "fabsim/core/Error.h"
 #include "fabsim/core/Random.h"
 #include "fabsim/ocean/DepthLayers.h"
@@ -376,6 +378,7 @@ std::shared_ptr<const std::vector<double>> SpectralOcean::Impl::compute(double t
 
 std::shared_ptr<const std::vector<double>> SpectralOcean::Impl::fields(double t, int group) const
 {
+    const ExactEvaluationTimer timer; // the wait and the FFTs: rare and long, not for the sample
     std::lock_guard<std::mutex> lock(cacheMutex);
     std::vector<Entry>& entries = cache[group];
     if (entries.empty()) {
