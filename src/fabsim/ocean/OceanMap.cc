@@ -20,6 +20,11 @@ Mat3d OceanMap::jacobian(const Vec3d& l, double t) const
     return j;
 }
 
+namespace {
+/// Newton steps shorter than this times sqrt(tolerance) are the last (OceanMap::label).
+constexpr double kFinalStep = 0.1;
+} // namespace
+
 OceanMap::Inversion OceanMap::label(const Vec3d& x, double t, double tolerance) const
 {
     // Newton from one fixed-point step, l = x - D(x) (O((ka)^2) off instead of O(ka)), with
@@ -47,6 +52,16 @@ OceanMap::Inversion OceanMap::label(const Vec3d& x, double t, double tolerance) 
         const double det = determinant(r.jacobian);
         if (!(det > 1e-6)) return r; // the map folds here: no unique label
         const Vec3d step = solve(r.jacobian, residual, det);
+        if (length(step) <= kFinalStep * std::sqrt(tolerance)) {
+            // Newton's last step: what it leaves is about |d2X| |step|^2 / 2, under `tolerance`
+            // for maps whose second derivative (sum of k^2 a) stays under 200 / m, so it is taken
+            // without evaluating the map again; the Jacobian, from |step| away, stays (one
+            // evaluation of about 3.8 per inversion saved, bench/RESULTS.md issue #8).
+            r.label = r.label - step;
+            r.converged = true;
+            ++r.iterations;
+            return r;
+        }
         double scale = 1.0;
         bool moved = false;
         for (int halving = 0; halving < 12 && !moved; ++halving, scale *= 0.5) {

@@ -40,11 +40,12 @@ public:
 
     struct Inversion {
         Vec3d label;
-        Mat3d jacobian; ///< d position / d label at `label`
+        Mat3d jacobian; ///< d position / d label at `label` (or at most 0.1 sqrt(tolerance) from it)
         int iterations = 0;
         bool converged = false; ///< false also where the map folds (det J <= 0)
     };
-    /// The label whose position at t is x: Newton to `tolerance` (m). Every point in the water
+    /// The label whose position at t is x: Newton to `tolerance` (m; a last step shorter than
+    /// 0.1 sqrt(tolerance) is taken without checking its residual). Every point in the water
     /// has one; a point in the air above a steep trough may have none (the h > 0 label surfaces
     /// fold first), and then `converged` is false.
     Inversion label(const Vec3d& x, double t, double tolerance = 1e-10) const;
