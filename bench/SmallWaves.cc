@@ -148,6 +148,8 @@ int main(int argc, char** argv)
         "  --scheme apic|flip|pic --flip-ratio 0.97 --vc 0|1 --sep 0|1 --walls 0|1 --ppc 8 --jitter 1\n"
         "  --R 2 --r 0.5054 --exact 0|1 (surface kernel radius, particle radius, exact crossings)\n"
         "  --density 0|1 --density-strength 0.2 --dead-band 0 --surface-band 0.1 (density projection; use with --vc 0)\n"
+        "  --min-substeps 1 --speed-memory 12 (with --steps 0: substeps per frame at least, CFL speed memory in substeps)\n"
+        "  --trace 1        print t and the mode / a after every step or frame\n"
         "  --probe-flat 1   flat-surface error over one cell of sub-cell positions\n"
         "  --initial 1      the initial surface column by column\n"
         "  --first-step 1   omega^2 seen by the first step\n";

@@ -61,15 +61,17 @@ double estimateOverTruth(int calls, Cost cost, Exact exact)
 
 TEST(EvaluationTimer, TheSampledSumEstimatesTheEvaluationsTime)
 {
+    // Within 25%: wide enough for a shared machine's descheduling, narrow enough to fail each
+    // wrong design below (a fixed every-16th sample: 6.4x or 0.64x; the exact part also
+    // sampled: 1.44x).
     const auto none = [](int) { return 0; };
     // Uniform calls.
-    EXPECT_NEAR(estimateOverTruth(20000, [](int) { return 1; }, none), 1.0, 0.1);
-    // Every 16th call ten times dearer: timing every 16th call would read 6.4x too much or 0.64x,
-    // by where the pattern starts.
-    EXPECT_NEAR(estimateOverTruth(20000, [](int n) { return n % 16 == 0 ? 10 : 1; }, none), 1.0, 0.1);
+    EXPECT_NEAR(estimateOverTruth(20000, [](int) { return 1; }, none), 1.0, 0.25);
+    // Every 16th call ten times dearer (the bands' blocks come in such patterns).
+    EXPECT_NEAR(estimateOverTruth(20000, [](int n) { return n % 16 == 0 ? 10 : 1; }, none), 1.0, 0.25);
     // A rare expensive part (a spectrum's FFTs at a new time) in one call of 500: counted once.
     EXPECT_NEAR(estimateOverTruth(20000, [](int) { return 1; }, [](int n) { return n % 500 == 0 ? 400 : 0; }), 1.0,
-                0.1);
+                0.25);
     // Nothing is counted outside a timer, nor inside an UncountedScope.
     const double before = ocean::evaluationSeconds();
     {

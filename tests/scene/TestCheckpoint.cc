@@ -164,6 +164,8 @@ TEST(Checkpoint, ACheckpointReadsBackTheExactState)
     EXPECT_EQ(c.outputFrame, 2);
     EXPECT_NEAR(c.state.time, 2.0 / 24.0, 1e-12);
     EXPECT_GT(c.state.step, 1u);
+    // The CFL's speed memory holds the last substep's speed (the sources' liquid moves).
+    EXPECT_GT(c.state.recentSpeeds[(c.state.step - 1) % kSpeedMemory], 0.0);
     EXPECT_EQ(c.sceneHash, scene::sceneHash(scene::checkpointScene(s)));
     EXPECT_TRUE(c.particles.hasAffine());
     EXPECT_GT(c.particles.size(), 0u);

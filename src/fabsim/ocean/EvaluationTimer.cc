@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cstdint>
+#include <limits>
 
 namespace fabsim::ocean {
 
@@ -11,7 +12,9 @@ namespace {
 std::atomic<int64_t> gNanoseconds{0};
 thread_local int tDepth = 0;     ///< timers open on this thread: only the outermost records
 thread_local int tUncounted = 0; ///< UncountedScopes open on this thread
-thread_local uint32_t tDraw = 0x9e3779b9u; ///< xorshift32 state: which outermost calls are timed
+std::atomic<uint32_t> gThreads{0};
+/// xorshift32 state, seeded per thread (Weyl sequence, never 0): which outermost calls are timed.
+thread_local uint32_t tDraw = 0x9e3779b9u * (gThreads.fetch_add(1, std::memory_order_relaxed) + 1) | 1u;
 thread_local int64_t tExactNanoseconds = 0; ///< ExactEvaluationTimers' time on this thread
 /// One outermost call in this many is timed, and counts this many times: two clock reads and an
 /// atomic add per call were 5-13% of a JONSWAP window's run (bench/RESULTS.md, issue #8). Drawn
@@ -27,18 +30,19 @@ bool drawSample()
     return (tDraw & (kSampleEvery - 1)) == 0;
 }
 /// Nanoseconds a sampled timer reads of its own clock reads (the second read's cost and the
-/// tail of the first), measured once: taken out, so the sample counts the evaluation alone.
+/// tail of the first), measured once: taken out, so the sample counts the evaluation alone. The
+/// least of 2000 pairs: a thread descheduled during the measurement must not inflate it.
 int64_t clockOverhead()
 {
     static const int64_t overhead = [] {
         using Clock = std::chrono::steady_clock;
         constexpr int kPairs = 2000;
-        int64_t total = 0;
+        int64_t least = std::numeric_limits<int64_t>::max();
         for (int n = 0; n < kPairs; ++n) {
             const Clock::time_point a = Clock::now();
-            total += std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - a).count();
+            least = std::min<int64_t>(least, std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - a).count());
         }
-        return total / kPairs;
+        return least;
     }();
     return overhead;
 }

@@ -5,7 +5,7 @@
 /// stage's: each entry point of the wave FABs (ocean/WaveFab.h) holds an `EvaluationTimer`, and
 /// the outermost one on a thread adds its wall time to a process-wide sum. The sum is CPU
 /// seconds over all threads; the run's stats divide it by the worker count
-/// (`stage_seconds.ocean`, docs/output.md). Sampled: one outermost call in 16 per thread reads
+/// (`stage_seconds.ocean`, docs/scene-format.md). Sampled: one outermost call in 16 per thread reads
 /// the clock and counts 16 times (timing every call, two clock reads and a shared atomic add of
 /// ~50 ns against an inversion's few hundred, was 5-13% of a JONSWAP window's run). The rare
 /// expensive parts inside (a spectrum's FFTs at a new time, the wait for another thread's) hold

@@ -6,6 +6,7 @@
 #include "fabsim/io/AtomicFile.h"
 
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <cstring>
 #include <fstream>
@@ -57,7 +58,7 @@ struct Scalars {
     int64_t nextId = 0, substeps = 0;
     double initialVolume = 0, finalVolume = 0;
     double origin[3] = {0, 0, 0}; ///< the particles' positions are relative to it
-    double recentSpeeds[kSpeedMemory] = {};
+    std::array<double, kSpeedMemory> recentSpeeds{};
 };
 static_assert(std::is_trivially_copyable_v<Scalars>);
 
@@ -254,7 +255,7 @@ std::string encodeCheckpoint(const Simulation& sim, int frame, int outputFrame, 
     s.time = state.time;
     s.volumePerParticle = state.volumePerParticle;
     s.volumeErrorIntegral = state.volumeErrorIntegral;
-    for (size_t n = 0; n < size_t(kSpeedMemory); ++n) s.recentSpeeds[n] = state.recentSpeeds[n];
+    s.recentSpeeds = state.recentSpeeds;
     s.step = state.step;
     s.nextId = p.nextId();
     s.substeps = totals.substeps;
@@ -345,8 +346,7 @@ Checkpoint readCheckpoint(const fs::path& file)
         throw InputError(name, "holds a scene that does not parse; " + Reader::kFix);
     }
     if (sceneHash(c.scene) != h.sceneHash) throw InputError(name, "holds a scene that does not match its hash; " + Reader::kFix);
-    c.state = {s.time, s.step, s.volumePerParticle, s.volumeErrorIntegral};
-    for (size_t n = 0; n < size_t(kSpeedMemory); ++n) c.state.recentSpeeds[n] = s.recentSpeeds[n];
+    c.state = {s.time, s.step, s.volumePerParticle, s.volumeErrorIntegral, s.recentSpeeds};
     c.totals.substeps = long(s.substeps);
     c.totals.initialVolume = s.initialVolume;
     c.totals.finalVolume = s.finalVolume;

@@ -7,9 +7,11 @@
 #include "fabsim/ocean/WaveFab.h"
 #include "fabsim/ocean/WaveTrain.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <initializer_list>
+#include <iterator>
 #include <limits>
 #include <string_view>
 
@@ -262,7 +264,8 @@ std::shared_ptr<const SurfaceDetail> makeOceanDetail(const OceanDefinition& ocea
 std::vector<WallContact> oceanAtWalls(const ocean::OceanMap& ocean, const Shape& labelShape, const GridSpec& grid)
 {
     constexpr int kPerSide = 24;
-    constexpr double kTimes[] = {0.0, 2.1, 4.2, 6.3}; // s: several phases of waves of 1-10 s periods
+    // s: unevenly spaced, so that no period of 1-10 s puts all of them on one phase
+    constexpr double kTimes[] = {0.0, 1.3, 3.7, 6.1};
     std::vector<WallContact> contacts;
     if (ocean.isStill()) return contacts;
     const Vec3d lo = grid.origin, hi = grid.maxCorner();
@@ -284,11 +287,10 @@ std::vector<WallContact> oceanAtWalls(const ocean::OceanMap& ocean, const Shape&
     if (surface <= 0.0) return contacts;
     for (int axis = 0; axis < 3; ++axis)
         for (int side = 0; side < 2; ++side) {
-            if (axis == 2 && side == 1) continue; // the top: air
             const int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
             Vec3d label;
             label[axis] = side == 0 ? lo[axis] + 0.5 * grid.dx : hi[axis] - 0.5 * grid.dx; // the first cells' centres
-            if (label[2] > 0.0) continue;
+            if (axis == 2 && label[2] > 0.0) continue; // a floor or top in the air (a top above the sea, usually)
             double normal = 0.0;
             size_t count = 0;
             for (int j = 0; j < kPerSide; ++j)

@@ -55,11 +55,11 @@ struct WallContact {
     double share = 0.0;
 };
 
-/// The domain's walls (its top excepted) that `labelShape`, a liquid seeded from `ocean` in label
-/// space, reaches below the still surface, each with the share of the ocean's motion it stops
-/// there. The walls are closed (u . n = 0): where the ocean still moves through one, the liquid
+/// The domain's walls that `labelShape`, a liquid seeded from `ocean` in label space, reaches
+/// below the still surface (a top above z = 0 never), each with the share of the ocean's motion
+/// it stops there. The walls are closed (u . n = 0): where the ocean still moves through one, the liquid
 /// beside it cannot follow (a deep-water window standing on the floor lags the ocean's level).
-/// Sampled on 24 x 24 points of each wall and of the surface at 4 times over 6.3 s.
+/// Sampled on 24 x 24 points of each wall and of the surface at 4 times over 6.1 s.
 std::vector<WallContact> oceanAtWalls(const ocean::OceanMap& ocean, const Shape& labelShape, const GridSpec& grid);
 
 /// "the floor (z = -3 m)", "the x = 8 m wall": a wall of `grid`'s domain in a message.

@@ -6,6 +6,7 @@
 #include "fabsim/scene/MaterialReader.h"
 #include "fabsim/scene/ShapeReader.h"
 
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 
@@ -285,8 +286,8 @@ void readOutput(JsonObject o, OutputSettings& out)
 
 /// Closed domain walls where an ocean liquid meets water that still moves (docs/ocean.md,
 /// "Windows"): the wall stops that motion, so the liquid beside it cannot follow the ocean. A
-/// deep-water window standing on the floor is the common case: a 3 m deep JONSWAP window on
-/// its floor read 16% of the wave height in error, 6% with the FAB below it (bench/RESULTS.md).
+/// deep-water window standing on the floor is the common case: `tiled_ocean_window` on its floor
+/// at 3 m read 16.3% of the wave RMS in error, 6.2% with FAB water beneath it (bench/RESULTS.md).
 void warnOfWallsAgainstTheOcean(const OceanDefinition& ocean, const Shape& labelShape, const GridSpec& grid,
                                 const std::string& path, std::vector<std::string>& warnings)
 {

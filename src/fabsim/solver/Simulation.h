@@ -21,8 +21,8 @@
 #include "fabsim/solver/SurfaceDetail.h"
 #include "fabsim/solver/Transfer.h"
 
-#include <functional>
 #include <array>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -55,8 +55,8 @@ struct SimulationParams {
     /// Sub-steps for FAB seeding candidates that start in the air (fab::SeedingSettings::fluxSubsteps).
     int fabFluxSubsteps = 4;
     double cfl = 1.0;                ///< max cells a particle may cross per substep
-    /// Substeps whose largest particle speed the CFL reads (1: the speed now; at most
-    /// kSpeedMemory). A step that lengthens and shortens with a wave's phase drains the wave:
+    /// `advanceFrame`'s substeps whose largest particle speed the CFL reads (1: the speed now; at
+    /// most kSpeedMemory; substeps taken by `advance` alone are not recorded). A step that lengthens and shortens with a wave's phase drains the wave:
     /// switching between 1 and 2 substeps per frame as its speed crossed the CFL's threshold, a
     /// standing wave (32 cells per wavelength, a = 1 cell) kept 0.68 of its amplitude over 5
     /// periods, even with pure FLIP; with 12, 0.93. The drain per switch follows the step's
