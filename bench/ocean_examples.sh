@@ -8,7 +8,8 @@ shift
 src=$(cd "$(dirname "$0")/.." && pwd)
 examples=("$@")
 [ ${#examples[@]} -eq 0 ] && examples=("$src"/examples/stokes_swell_window.json "$src"/examples/moving_window_swell.json
-  "$src"/examples/fig9b_failure_modes/*.json "$src"/examples/deep_water_window.json "$src"/examples/deep_water_jonswap_window.json)
+  "$src"/examples/fig9b_failure_modes/*.json "$src"/examples/deep_water_window.json "$src"/examples/deep_water_jonswap_window.json
+  "$src"/examples/tiled_ocean_window.json)
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 printf "%-40s %8s %10s %10s %10s %8s\n" example frames rms_m max_m wave_rms_m rms/wave
