@@ -111,6 +111,22 @@ void BM_ParticlesToGrid(benchmark::State& st)
     st.SetBytesProcessed(int64_t(double(st.iterations()) * bytes));
 }
 
+void BM_Sort(benchmark::State& st)
+{
+    std::unique_ptr<tbb::global_control> c;
+    setThreads(st, c);
+    DamBreak& s = state();
+    std::vector<uint32_t> cellStart;
+    for (auto _ : st) {
+        st.PauseTiming();
+        Particles p = s.sim.particles(); // in the order the last sort left (the next step's is close to it)
+        st.ResumeTiming();
+        p.sortByCell(s.sim.params().grid, cellStart);
+        benchmark::DoNotOptimize(cellStart.data());
+    }
+    st.counters["particles/s"] = benchmark::Counter(double(s.sim.particles().size()), benchmark::Counter::kIsIterationInvariantRate);
+}
+
 void BM_PoissonMultiply(benchmark::State& st)
 {
     // y = A x on the dam break's pressure system: the CG kernel that streams the matrix.
@@ -251,6 +267,7 @@ void BM_Meshing(benchmark::State& st)
 
 BENCHMARK(BM_Triad)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_ParticlesToGrid)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Sort)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_PoissonMultiply)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_LiquidSurface)->Args({1, 0})->Args({1, 1})->Args({2, 0})->Args({2, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Projection)->Args({1, 3})->Args({2, 3})->Args({1, 6})->Args({2, 6})->Unit(benchmark::kMillisecond)->UseRealTime();
