@@ -56,13 +56,14 @@ struct SimulationParams {
     int fabFluxSubsteps = 4;
     double cfl = 1.0;                ///< max cells a particle may cross per substep
     /// `advanceFrame`'s substeps whose largest particle speed the CFL reads (1: the speed now; at
-    /// most kSpeedMemory; substeps taken by `advance` alone are not recorded). A step that lengthens and shortens with a wave's phase drains the wave:
-    /// switching between 1 and 2 substeps per frame as its speed crossed the CFL's threshold, a
-    /// standing wave (32 cells per wavelength, a = 1 cell) kept 0.68 of its amplitude over 5
-    /// periods, even with pure FLIP; with 12, 0.93. The drain per switch follows the step's
-    /// change, a frame / N^2 at N substeps per frame, and a memory counted in substeps is long
-    /// where N is small (half a second at one substep per frame) and short where the steps are
-    /// many: the dam break took 3% more substeps (a memory of 0.25 s: 18%; bench/RESULTS.md, issue #8).
+    /// most kSpeedMemory; substeps taken by `advance` alone are not recorded). A step that
+    /// lengthens and shortens with a wave's phase drains the wave: switching between 1 and 2
+    /// substeps per frame as its speed crossed the CFL's threshold, a standing wave (32 cells per
+    /// wavelength, a = 1 cell) kept 0.68 of its amplitude over 5 periods, even with pure FLIP;
+    /// with 12, 0.93. The drain per switch follows the step's change, a frame / N^2 at N
+    /// substeps per frame, and a memory counted in substeps is long where N is small (half a
+    /// second at one substep per frame) and short where the steps are many: the dam break took
+    /// 3% more substeps (a memory of 0.25 s: 18%; bench/RESULTS.md, issue #8).
     int cflSpeedMemory = 12;
     int minSubsteps = 1;             ///< per frame
     int maxSubsteps = 16;            ///< per frame; the CFL is exceeded rather than taking more
