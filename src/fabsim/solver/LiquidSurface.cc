@@ -420,6 +420,20 @@ double liquidFraction(const Array3<double>& phi, const Vec3i& ijk, double dx)
     if (centre >= 1.5 * dx) return 0.0;
     if (centre <= -1.5 * dx) return 1.0;
     const Vec3i res = phi.size();
+    // Every sample below interpolates phi from the cells ijk - 1 .. ijk + 1 (clamped at the
+    // grid's ends): where they all share a sign, so does the interpolant, and the cell is full
+    // or empty exactly. That settles most cells of the band at 27 reads instead of 384.
+    {
+        int negative = 0, total = 0;
+        for (int k = std::max(ijk[2] - 1, 0); k <= std::min(ijk[2] + 1, res[2] - 1); ++k)
+            for (int j = std::max(ijk[1] - 1, 0); j <= std::min(ijk[1] + 1, res[1] - 1); ++j)
+                for (int i = std::max(ijk[0] - 1, 0); i <= std::min(ijk[0] + 1, res[0] - 1); ++i) {
+                    negative += phi(i, j, k) < 0;
+                    ++total;
+                }
+        if (negative == 0) return 0.0;
+        if (negative == total) return 1.0;
+    }
     constexpr int kLines = 4;
     const auto negativeLength = [](double a, double b) { // fraction of [0, 1] where a + (b - a) t < 0
         if (a < 0 && b < 0) return 1.0;

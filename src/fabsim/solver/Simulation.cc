@@ -142,7 +142,11 @@ StepReport Simulation::advance(double dt)
         mSurfaceSource.valid = false;
     }
     if (!reuse) buildSurface(times);
-    const double divergence = volumeControlDivergence(dt); // measured on the simulated liquid only
+    double divergence = 0.0; // the volume controller's, measured on the simulated liquid only
+    {
+        ScopedStageTimer timer(times, Stage::Surface); // it integrates the surface just built
+        divergence = volumeControlDivergence(dt);
+    }
     {
         ScopedStageTimer timer(times, Stage::FabSurface);
         fab::uniteWithFabs(bandsStart, mGrid);
