@@ -171,90 +171,6 @@ double zeroOnEdge(const DistanceAndSlope& f, const Vec3d& x0, double dx, int axi
     return std::clamp(t, 0.0, 1.0);
 }
 
-} // namespace
-
-void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cellStart, MacGrid& grid,
-                    const Params& params, StageTimes* times)
-{
-    ScopedStageTimer timer(times, Stage::Surface);
-    const GridSpec& spec = grid.spec();
-    const Vec3i res = spec.resolution;
-    const double R = params.kernelRadius * spec.dx;
-    const double r = params.particleRadius * spec.dx;
-    const double dx = spec.dx;
-    const int h = int(std::ceil(params.kernelRadius));
-    const int full = (2 * h + 1) * (2 * h + 1) * (2 * h + 1);
-    // Scratch is released as soon as it is used: this stage's temporaries were the step's
-    // second-largest at 128^3 (bench/RESULTS.md issue #9).
-    Array3<uint16_t> counts;
-    Array3<float> radius;
-    {
-        Array3<uint16_t> scratch;
-        boxSum(res, h, [&](size_t c) { return uint16_t(cellStart[c + 1] > cellStart[c]); }, counts, scratch);
-        Array3<float> scratchF;
-        particleRadii(cellStart, spec, params, params.particlesPerCell, radius, scratchF);
-    }
-    const Particles::PositionView xs = particles.positions();
-    Array3<double>& phi = grid.liquidPhi();
-    parallelForLayers(res[2], [&](int k) {
-        for (int j = 0; j < res[1]; ++j)
-            for (int i = 0; i < res[0]; ++i) {
-                const int count = counts(i, j, k);
-                phi(i, j, k) = count == 0      ? R
-                               : count == full ? -r
-                                               : kernelDistance(xs, cellStart, radius, spec, params, spec.cellCenter(i, j, k), {i, j, k});
-            }
-    });
-    counts = Array3<uint16_t>();
-    if (!params.exactCrossings) return;
-    // The Zhu-Bridson function is a distance only outside the liquid (inside it saturates toward
-    // -rbar), so linear interpolation between cell centres, which the ghost-fluid pressure and
-    // every probe use, misplaces its zero by up to 0.01 dx, periodically in the sub-cell position
-    // of the surface. A small wave's restoring force follows the slope of that error, +-6%:
-    // frequencies were off by up to 3.7% at 0.2-cell amplitudes (bench/RESULTS.md, issue #8).
-    // So each cell next to the surface takes the distance to the function's exact zero: the
-    // crossing on each axis edge by regula falsi on the continuous function, and the distance to
-    // the plane through those crossings, 1 / sqrt(sum 1 / d_a^2), which is exact for a plane.
-    Array3<Vec3<float>> crossing(res, Vec3<float>(-1.0f)); // fraction along +axis from this cell, -1 = none
-    const auto distanceAt = [&](const Vec3d& x, int axis, double& slope) {
-        return kernelDistance(xs, cellStart, radius, spec, params, x, spec.cellOf(x), axis, &slope);
-    };
-    parallelForLayers(res[2], [&](int k) {
-        for (int j = 0; j < res[1]; ++j)
-            for (int i = 0; i < res[0]; ++i) {
-                const Vec3i c(i, j, k);
-                for (int a = 0; a < 3; ++a) {
-                    Vec3i n = c;
-                    if (++n[a] >= res[a]) continue;
-                    const double f0 = phi(i, j, k), f1 = phi(n[0], n[1], n[2]);
-                    if ((f0 < 0) == (f1 < 0)) continue;
-                    crossing(i, j, k)[a] = float(zeroOnEdge(distanceAt, spec.cellCenter(i, j, k), dx, a, f0, f1));
-                }
-            }
-    });
-    // In place: a cell's new value reads only the crossings and its own sign.
-    parallelForLayers(res[2], [&](int k) {
-        for (int j = 0; j < res[1]; ++j)
-            for (int i = 0; i < res[0]; ++i) {
-                double inverseSquare = 0;
-                for (int a = 0; a < 3; ++a) {
-                    double d = std::numeric_limits<double>::infinity();
-                    const float up = crossing(i, j, k)[a];
-                    if (up >= 0) d = up;
-                    Vec3i m(i, j, k);
-                    if (--m[a] >= 0) {
-                        const float down = crossing(m[0], m[1], m[2])[a];
-                        if (down >= 0) d = std::min(d, 1.0 - down);
-                    }
-                    if (std::isfinite(d)) inverseSquare += 1.0 / std::max(d * d, 1e-12);
-                }
-                if (inverseSquare > 0) phi(i, j, k) = std::copysign(dx / std::sqrt(inverseSquare), phi(i, j, k) < 0 ? -1.0 : 1.0);
-            }
-    });
-}
-
-namespace {
-
 /// A particle that can reach a group of points: its position relative to the group's centre
 /// (mirrored across the walls as kernelDistance mirrors it) and its radius, in single
 /// precision: the offsets are under 3 R, so a float keeps 1e-7 dx of them.
@@ -262,12 +178,13 @@ struct Candidate {
     float x, y, z, r;
 };
 
-/// The particles of the cells c - h .. c + h (walls mirrored) within R of the box `centre` +-
-/// `half`, in kernelDistance's visiting order. Cells wholly out of reach are skipped; the
-/// per-particle test keeps a margin, and a kept particle out of reach adds exact zeros.
+/// The particles of the cells first .. last (inclusive; walls mirrored) within R of the box
+/// `centre` +- `half`, in kernelDistance's visiting order. Cells wholly out of reach are
+/// skipped; the per-particle test keeps a margin, and a kept particle out of reach adds exact
+/// zeros. For points in one cell c, first = c - h and last = c + h hold every particle within R.
 void gatherCandidates(const Particles& particles, const std::vector<uint32_t>& cellStart, const Array3<float>& radius,
-                      const GridSpec& spec, int h, double R, const Vec3i& c, const Vec3d& centre, const Vec3d& half,
-                      std::vector<Candidate>& out)
+                      const GridSpec& spec, double R, const Vec3i& first, const Vec3i& last, const Vec3d& centre,
+                      const Vec3d& half, std::vector<Candidate>& out)
 {
     const Vec3i res = spec.resolution;
     const Vec3d lo = spec.origin, hi = spec.maxCorner();
@@ -276,11 +193,11 @@ void gatherCandidates(const Particles& particles, const std::vector<uint32_t>& c
     const std::vector<Vec3f>& stored = particles.storedPositions();
     const Vec3d shift = particles.origin() - centre; // stored offsets -> offsets from the centre
     out.clear();
-    for (int dk = -h; dk <= h; ++dk)
-        for (int dj = -h; dj <= h; ++dj)
-            for (int di = -h; di <= h; ++di) {
+    for (int nk = first[2]; nk <= last[2]; ++nk)
+        for (int nj = first[1]; nj <= last[1]; ++nj)
+            for (int ni = first[0]; ni <= last[0]; ++ni) {
                 // The cell's box, where its particles appear (mirrored or not), against the group's.
-                const Vec3i n(c[0] + di, c[1] + dj, c[2] + dk);
+                const Vec3i n(ni, nj, nk);
                 double cellGap2 = 0;
                 for (int a = 0; a < 3; ++a) {
                     const double cellLo = lo[a] + n[a] * dx - centre[a];
@@ -292,6 +209,11 @@ void gatherCandidates(const Particles& particles, const std::vector<uint32_t>& c
                 const size_t cell = size_t(ci) + size_t(res[0]) * (size_t(cj) + size_t(res[1]) * ck);
                 const bool mirrored = ci != n[0] || cj != n[1] || ck != n[2];
                 const float rCell = radius[cell];
+                // Room for all of the cell's particles, written without a branch and kept by
+                // advancing the end only past those within reach.
+                const size_t kept = out.size();
+                out.resize(kept + (cellStart[cell + 1] - cellStart[cell]));
+                Candidate* next = out.data() + kept;
                 for (uint32_t p = cellStart[cell]; p < cellStart[cell + 1]; ++p) {
                     const Vec3f& s = stored[p];
                     Vec3d xp(shift[0] + s[0], shift[1] + s[1], shift[2] + s[2]);
@@ -307,8 +229,10 @@ void gatherCandidates(const Particles& particles, const std::vector<uint32_t>& c
                         const double g = std::max(std::abs(xp[a]) - half[a], 0.0);
                         gap2 += g * g;
                     }
-                    if (gap2 < reach2) out.push_back({float(xp[0]), float(xp[1]), float(xp[2]), rCell});
+                    *next = {float(xp[0]), float(xp[1]), float(xp[2]), rCell};
+                    next += gap2 < reach2;
                 }
+                out.resize(size_t(next - out.data()));
             }
 }
 
@@ -360,6 +284,117 @@ void kernelDistances(const std::vector<Candidate>& cand, const Vec3d& centre, co
 
 } // namespace
 
+void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cellStart, MacGrid& grid,
+                    const Params& params, StageTimes* times)
+{
+    ScopedStageTimer timer(times, Stage::Surface);
+    const GridSpec& spec = grid.spec();
+    const Vec3i res = spec.resolution;
+    const double R = params.kernelRadius * spec.dx;
+    const double r = params.particleRadius * spec.dx;
+    const double dx = spec.dx;
+    const int h = int(std::ceil(params.kernelRadius));
+    const int full = (2 * h + 1) * (2 * h + 1) * (2 * h + 1);
+    // Scratch is released as soon as it is used: this stage's temporaries were the step's
+    // second-largest at 128^3 (bench/RESULTS.md issue #9).
+    Array3<uint16_t> counts;
+    Array3<float> radius;
+    {
+        Array3<uint16_t> scratch;
+        boxSum(res, h, [&](size_t c) { return uint16_t(cellStart[c + 1] > cellStart[c]); }, counts, scratch);
+        Array3<float> scratchF;
+        particleRadii(cellStart, spec, params, params.particlesPerCell, radius, scratchF);
+    }
+    const Particles::PositionView xs = particles.positions();
+    Array3<double>& phi = grid.liquidPhi();
+    // Cells that see no particle within the kernel, or particles in every cell of it, take the
+    // saturated values. The others are summed in blocks of 2 x 2 x 2 cells, the block's centres
+    // together over one gather of the particles that can reach any of them (kernelDistances):
+    // each particle is read once per block instead of once per cell. The sums are single
+    // precision relative to the block's centre (1e-7 dx); the exact-crossing pass below
+    // re-evaluates the cells next to the zero level in double.
+    const int blocksZ = (res[2] + 1) / 2;
+    tbb::parallel_for(tbb::blocked_range<int>(0, blocksZ, 1), [&](const tbb::blocked_range<int>& layers) {
+        std::vector<Candidate> cand; // one per task, reused across its blocks
+        Vec3d points[kLanes];
+        Vec3i cells[kLanes];
+        float values[kLanes];
+        for (int bk = layers.begin(); bk != layers.end(); ++bk)
+            for (int bj = 0; bj < res[1]; bj += 2)
+                for (int bi = 0; bi < res[0]; bi += 2) {
+                    const Vec3i first(bi, bj, 2 * bk);
+                    const Vec3i last(std::min(bi + 1, res[0] - 1), std::min(bj + 1, res[1] - 1), std::min(2 * bk + 1, res[2] - 1));
+                    int count = 0;
+                    Aabb box;
+                    for (int k = first[2]; k <= last[2]; ++k)
+                        for (int j = first[1]; j <= last[1]; ++j)
+                            for (int i = first[0]; i <= last[0]; ++i) {
+                                const int seen = counts(i, j, k);
+                                if (seen == 0 || seen == full) {
+                                    phi(i, j, k) = seen == 0 ? R : -r;
+                                    continue;
+                                }
+                                cells[count] = {i, j, k};
+                                points[count] = spec.cellCenter(i, j, k);
+                                box.min = cwiseMin(box.min, points[count]);
+                                box.max = cwiseMax(box.max, points[count]);
+                                ++count;
+                            }
+                    if (count == 0) continue;
+                    const Vec3d centre = 0.5 * (box.min + box.max), half = 0.5 * (box.max - box.min);
+                    gatherCandidates(particles, cellStart, radius, spec, R, first - Vec3i(h), last + Vec3i(h), centre, half, cand);
+                    kernelDistances(cand, centre, points, count, R, values);
+                    for (int n = 0; n < count; ++n) phi(cells[n][0], cells[n][1], cells[n][2]) = values[n];
+                }
+    });
+    counts = Array3<uint16_t>();
+    if (!params.exactCrossings) return;
+    // The Zhu-Bridson function is a distance only outside the liquid (inside it saturates toward
+    // -rbar), so linear interpolation between cell centres, which the ghost-fluid pressure and
+    // every probe use, misplaces its zero by up to 0.01 dx, periodically in the sub-cell position
+    // of the surface. A small wave's restoring force follows the slope of that error, +-6%:
+    // frequencies were off by up to 3.7% at 0.2-cell amplitudes (bench/RESULTS.md, issue #8).
+    // So each cell next to the surface takes the distance to the function's exact zero: the
+    // crossing on each axis edge by regula falsi on the continuous function, and the distance to
+    // the plane through those crossings, 1 / sqrt(sum 1 / d_a^2), which is exact for a plane.
+    Array3<Vec3<float>> crossing(res, Vec3<float>(-1.0f)); // fraction along +axis from this cell, -1 = none
+    const auto distanceAt = [&](const Vec3d& x, int axis, double& slope) {
+        return kernelDistance(xs, cellStart, radius, spec, params, x, spec.cellOf(x), axis, &slope);
+    };
+    parallelForLayers(res[2], [&](int k) {
+        for (int j = 0; j < res[1]; ++j)
+            for (int i = 0; i < res[0]; ++i) {
+                const Vec3i c(i, j, k);
+                for (int a = 0; a < 3; ++a) {
+                    Vec3i n = c;
+                    if (++n[a] >= res[a]) continue;
+                    const double f0 = phi(i, j, k), f1 = phi(n[0], n[1], n[2]);
+                    if ((f0 < 0) == (f1 < 0)) continue;
+                    crossing(i, j, k)[a] = float(zeroOnEdge(distanceAt, spec.cellCenter(i, j, k), dx, a, f0, f1));
+                }
+            }
+    });
+    // In place: a cell's new value reads only the crossings and its own sign.
+    parallelForLayers(res[2], [&](int k) {
+        for (int j = 0; j < res[1]; ++j)
+            for (int i = 0; i < res[0]; ++i) {
+                double inverseSquare = 0;
+                for (int a = 0; a < 3; ++a) {
+                    double d = std::numeric_limits<double>::infinity();
+                    const float up = crossing(i, j, k)[a];
+                    if (up >= 0) d = up;
+                    Vec3i m(i, j, k);
+                    if (--m[a] >= 0) {
+                        const float down = crossing(m[0], m[1], m[2])[a];
+                        if (down >= 0) d = std::min(d, 1.0 - down);
+                    }
+                    if (std::isfinite(d)) inverseSquare += 1.0 / std::max(d * d, 1e-12);
+                }
+                if (inverseSquare > 0) phi(i, j, k) = std::copysign(dx / std::sqrt(inverseSquare), phi(i, j, k) < 0 ? -1.0 : 1.0);
+            }
+    });
+}
+
 void sampleLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cellStart, const GridSpec& spec,
                      const Params& params, const std::vector<Vec3d>& points, std::vector<float>& phi)
 {
@@ -403,7 +438,7 @@ void sampleLiquidSdf(const Particles& particles, const std::vector<uint32_t>& ce
                     box.max[a] = std::max(box.max[a], points[n][a]);
                 }
             const Vec3d centre = 0.5 * (box.min + box.max), half = 0.5 * (box.max - box.min);
-            gatherCandidates(particles, cellStart, radius, spec, h, R, cell, centre, half, cand);
+            gatherCandidates(particles, cellStart, radius, spec, R, cell - Vec3i(h), cell + Vec3i(h), centre, half, cand);
             for (size_t n = begin; n < end; n += kLanes)
                 kernelDistances(cand, centre, &points[n], int(std::min<size_t>(kLanes, end - n)), R, &phi[n]);
         }

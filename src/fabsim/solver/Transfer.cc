@@ -8,7 +8,7 @@ namespace fabsim::transfer {
 
 namespace {
 
-constexpr int kSlabLayers = 3;
+constexpr int kTileCells = 3;
 
 /// One axis of a quadratic stencil clipped to [0, n): node indices clamped into range (with
 /// zero weight where clamped, so loops need no bounds checks), weights as used by the transfer.
@@ -118,12 +118,11 @@ void particlesToGrid(const Particles& particles, const std::vector<uint32_t>& ce
     ScopedStageTimer timer(times, Stage::ParticlesToGrid);
     const GridSpec& spec = grid.spec();
     const bool apic = params.scheme == Scheme::Apic && particles.hasAffine();
-    const int nz = spec.resolution[2];
-    const size_t layerCells = size_t(spec.resolution[0]) * spec.resolution[1];
-    const int slabs = (nz + kSlabLayers - 1) / kSlabLayers;
-    // One component grid at a time: its sums live for that axis only (two doubles per face of
-    // one axis, where one double per face of all three used to), and the scatter's working
-    // set is one grid's.
+    const int nx = spec.resolution[0], ny = spec.resolution[1], nz = spec.resolution[2];
+    const size_t layerCells = size_t(nx) * ny;
+    const int tilesY = (ny + kTileCells - 1) / kTileCells, tilesZ = (nz + kTileCells - 1) / kTileCells;
+    // The weight sums live for this stage only: afterwards only whether a face was reached
+    // counts (the grid's `weighted` mask), which spares a face field of doubles between steps.
     FaceField weight;
     weight.resize(spec, 0.0);
     Vec3i sizes[3];
@@ -135,15 +134,25 @@ void particlesToGrid(const Particles& particles, const std::vector<uint32_t>& ce
         moms[axis] = grid.velocity()[axis].data();
         ws[axis] = weight[axis].data();
     }
-    for (int colour = 0; colour < 2; ++colour) {
-        const int count = (slabs - colour + 1) / 2;
-        tbb::parallel_for(tbb::blocked_range<int>(0, count, 1), [&](const tbb::blocked_range<int>& r) {
-            for (int s = r.begin(); s != r.end(); ++s) {
-                const int slab = 2 * s + colour;
-                const int k0 = slab * kSlabLayers, k1 = std::min(nz, k0 + kSlabLayers);
-                const size_t begin = cellStart[k0 * layerCells], end = cellStart[k1 * layerCells];
-                if (apic) scatterRange<true>(particles, begin, end, spec, sizes, moms, ws);
-                else scatterRange<false>(particles, begin, end, spec, sizes, moms, ws);
+    // Tiles of 3 x 3 cells in y and z, the full width in x, in four colours: tiles of one colour
+    // are two tiles apart in y and in z, so their stencils never share a node. A tile's particles
+    // are one contiguous range per z-layer (sorted z-slowest, then y). Z-slabs alone gave two
+    // threads 1.7x at 64^3, with the dam break's liquid in a third of the slabs.
+    for (int colour = 0; colour < 4; ++colour) {
+        const int cy = colour & 1, cz = colour >> 1;
+        const int countY = (tilesY - cy + 1) / 2, countZ = (tilesZ - cz + 1) / 2;
+        tbb::parallel_for(tbb::blocked_range<int>(0, countY * countZ, 1), [&](const tbb::blocked_range<int>& r) {
+            for (int t = r.begin(); t != r.end(); ++t) {
+                const int ty = 2 * (t % countY) + cy, tz = 2 * (t / countY) + cz;
+                const int j0 = ty * kTileCells, j1 = std::min(ny, j0 + kTileCells);
+                const int k0 = tz * kTileCells, k1 = std::min(nz, k0 + kTileCells);
+                for (int k = k0; k < k1; ++k) {
+                    const size_t begin = cellStart[k * layerCells + size_t(j0) * nx];
+                    const size_t end = cellStart[k * layerCells + size_t(j1) * nx];
+                    if (begin == end) continue;
+                    if (apic) scatterRange<true>(particles, begin, end, spec, sizes, moms, ws);
+                    else scatterRange<false>(particles, begin, end, spec, sizes, moms, ws);
+                }
             }
         });
     }

@@ -6,9 +6,10 @@
 /// FLIP blends PIC with the grid increment: v_p <- r (v_p + u^{n+1}(x_p) - u^*(x_p)) + (1-r) u^{n+1}(x_p)
 /// [Zhu & Bridson 2005]. The scheme is a value, not a subclass.
 ///
-/// Threading: particle-to-grid scatters in parallel without atomics by colouring z-slabs three
-/// cells thick (a particle's quadratic stencil spans at most 6 node layers, so slabs s and s+2
-/// never share nodes); particles must be sorted by cell first. The sum order is fixed, so the
+/// Threading: particle-to-grid scatters in parallel without atomics by colouring tiles of 3 x 3
+/// cells in y and z in four colours (a particle's quadratic stencil spans at most 5 node layers
+/// per axis from a tile 3 cells wide, so tiles two apart never share nodes); particles must be
+/// sorted by cell first. The sum order is fixed, so the
 /// result does not depend on the thread count. Grid-to-particle is embarrassingly parallel.
 #pragma once
 
