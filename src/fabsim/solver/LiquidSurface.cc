@@ -35,18 +35,23 @@ void boxSum(const Vec3i& res, int h, Value&& value, Array3<T>& sums, Array3<T>& 
     parallelFor(0, sums.count(), [&](size_t c) { sums[c] = T(value(c)); }, 8192);
     Array3<T>* src = &sums;
     Array3<T>* dst = &scratch;
+    const size_t strides[3] = {1, size_t(res[0]), size_t(res[0]) * res[1]};
     for (int axis = 0; axis < 3; ++axis) {
+        const int n = res[axis];
+        const size_t stride = strides[axis];
         parallelForLayers(res[2], [&](int k) {
             for (int j = 0; j < res[1]; ++j)
                 for (int i = 0; i < res[0]; ++i) {
-                    Vec3i c(i, j, k);
-                    const int centre = c[axis];
+                    const size_t at = sums.index(i, j, k);
+                    const int centre = axis == 0 ? i : axis == 1 ? j : k;
+                    const T* line = src->data() + (at - size_t(centre) * stride); // the line's first element
                     T sum = 0;
-                    for (int d = -h; d <= h; ++d) {
-                        c[axis] = mirrorIndex(centre + d, res[axis]);
-                        sum += (*src)(c[0], c[1], c[2]);
+                    if (centre >= h && centre + h < n) { // away from the walls: no mirroring
+                        for (int d = -h; d <= h; ++d) sum += line[size_t(centre + d) * stride];
+                    } else {
+                        for (int d = -h; d <= h; ++d) sum += line[size_t(mirrorIndex(centre + d, n)) * stride];
                     }
-                    (*dst)(i, j, k) = sum;
+                    dst->data()[at] = sum;
                 }
         });
         std::swap(src, dst);

@@ -9,7 +9,11 @@
 /// The domain walls act as mirrors, so the surface does not sag next to a wall.
 ///
 /// Only cells within R of both an occupied and an empty cell are evaluated; cells deep in the
-/// liquid get -r and cells far from any particle get +R. Threading: parallel over z-layers.
+/// liquid get -r and cells far from any particle get +R. The others are summed in blocks of
+/// 2 x 2 x 2 cells over one gather of the particles that can reach the block, in single
+/// precision relative to the block (1e-7 dx), four or eight points to a vector of lanes; the
+/// exact crossings next to the zero level are searched the same way, their iteration in double.
+/// Threading: parallel over z-layers of blocks; the result does not depend on the thread count.
 /// @note phi follows every sub-voxel irregularity of the particles, and the ghost-fluid pressure
 /// follows phi: see seeding::Params::surfaceBand for why seeding keeps surface particles layered.
 #pragma once
@@ -39,7 +43,7 @@ void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cel
 /// particles on `spec`. Points outside the domain are evaluated from the nearest cell.
 /// Consecutive points in one cell are summed together over one gather of the particles that
 /// can reach them, in single precision relative to the cell (within 1e-6 dx of the solver's
-/// double-precision distance; tested): list a cell's points together for speed.
+/// distance; tested): list a cell's points together for speed.
 void sampleLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cellStart, const GridSpec& spec,
                      const Params& params, const std::vector<Vec3d>& points, std::vector<float>& phi);
 
