@@ -1,8 +1,8 @@
 /// @brief Dense 3D array with x-fastest storage, the storage behind `MacGrid` fields.
 ///
 /// Index space only: `(i, j, k)` are integer indices, never world positions. Linear index
-/// `i + nx * (j + ny * k)` so that a z-slab is a contiguous range, which the slab-coloured
-/// particle-to-grid transfer relies on.
+/// `i + nx * (j + ny * k)` so that a row of cells along x is a contiguous range, which the
+/// tile-coloured particle-to-grid transfer relies on (with particles sorted the same way).
 #pragma once
 
 #include "fabsim/core/Math.h"

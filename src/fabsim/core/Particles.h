@@ -3,7 +3,7 @@
 /// Each attribute is its own contiguous array so that a stage streams only what it reads
 /// (advection reads position and velocity, never the APIC matrix). `sortByCell` reorders all
 /// attributes by cell, z-slowest, which gives particle-to-grid its cache locality and makes a
-/// z-slab of cells a contiguous particle range (used for race-free parallel scatter).
+/// row of cells a contiguous particle range (used for race-free parallel scatter by tiles).
 ///
 /// Bookkeeping attributes for outputs travel with every particle through appends, removals and
 /// sorts: a unique `id` (from a counter, in append order, never reused), the birth time (s; age

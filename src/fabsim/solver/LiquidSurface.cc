@@ -245,6 +245,7 @@ void gatherCandidates(const Particles& particles, const std::vector<uint32_t>& c
 /// independent sums, each adding the candidates in order, four floats to a vector register
 /// (GCC/Clang vector extensions; the compilers do not vectorise this form across points).
 constexpr int kLanes = 8;
+static_assert(kLanes >= 8, "buildLiquidSdf sums the 8 cells of a 2 x 2 x 2 block in one call");
 using Float4 = float __attribute__((vector_size(16)));
 
 void kernelDistances(const std::vector<Candidate>& cand, const Vec3d& centre, const Vec3d* points, int count, double R, float* phi)
@@ -316,8 +317,9 @@ void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cel
     // saturated values. The others are summed in blocks of 2 x 2 x 2 cells, the block's centres
     // together over one gather of the particles that can reach any of them (kernelDistances):
     // each particle is read once per block instead of once per cell. The sums are single
-    // precision relative to the block's centre (1e-7 dx); the exact-crossing pass below
-    // re-evaluates the cells next to the zero level in double.
+    // precision relative to the block's centre (1e-7 dx). The exact-crossing pass below
+    // searches the zero in double, on the edges whose ends' signs here differ, from the
+    // linear guess of these values; with exactCrossings off, phi is these values.
     const int blocksZ = (res[2] + 1) / 2;
     tbb::parallel_for(tbb::blocked_range<int>(0, blocksZ, 1), [&](const tbb::blocked_range<int>& layers) {
         std::vector<Candidate> cand; // one per task, reused across its blocks

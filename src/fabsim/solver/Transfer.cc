@@ -8,7 +8,8 @@ namespace fabsim::transfer {
 
 namespace {
 
-constexpr int kTileCells = 3;
+constexpr int kTileCells = 3; ///< particle-to-grid tiles (cells in y and z); the colouring needs >= 3
+static_assert(kTileCells >= 3, "same-colour tiles must not share a node of the quadratic stencils");
 
 /// One axis of a quadratic stencil clipped to [0, n): node indices clamped into range (with
 /// zero weight where clamped, so loops need no bounds checks), weights as used by the transfer.
@@ -65,10 +66,6 @@ inline PointStencils pointStencils(const GridSpec& spec, const Vec3d& xp, MakeSt
     }
     return s;
 }
-
-/// A face's momentum and weight sums side by side, so that the scatter adds both with one
-/// two-lane add and one store (GCC/Clang vector extension; SSE2 on x86-64, NEON on arm64).
-using MomentumWeight = double __attribute__((vector_size(16)));
 
 /// Scatter particles [begin, end) into the momentum/weight sums of every component grid.
 template <bool kApic>
@@ -172,7 +169,8 @@ void particlesToGrid(const Particles& particles, const std::vector<uint32_t>& ce
 
 namespace {
 
-/// Gather stencil: in-range weights renormalised (constants stay exact), offsets from the kept
+/// Gather stencil: a clipped stencil's in-range weights renormalised (a constant stays exact; a
+/// full stencil reproduces it to about 1 ulp), offsets from the kept
 /// nodes' mean, and their variance. A full stencil is the kernel's own: its weights sum to 1, its
 /// mean is g and its variance 1/4 in exact arithmetic, so it skips the renormalisation (which
 /// only moved the last bits, at a third of the transfer's time in the stencils).

@@ -7,9 +7,10 @@
 /// [Zhu & Bridson 2005]. The scheme is a value, not a subclass.
 ///
 /// Threading: particle-to-grid scatters in parallel without atomics by colouring tiles of 3 x 3
-/// cells in y and z in four colours (a particle's quadratic stencil spans at most 5 node layers
-/// per axis from a tile 3 cells wide, so tiles two apart never share nodes); particles must be
-/// sorted by cell first. The sum order is fixed, so the
+/// cells in y and z in four colours: from a tile of cells j0 .. j0 + 2 the quadratic stencils
+/// reach nodes j0 - 1 .. j0 + 3 of a cell-centred grid and j0 - 1 .. j0 + 4 of the face grid
+/// along that axis, and tiles of one colour start 6 cells apart, so they never share a node;
+/// particles must be sorted by cell first. The sum order is fixed, so the
 /// result does not depend on the thread count. Grid-to-particle is embarrassingly parallel.
 #pragma once
 
