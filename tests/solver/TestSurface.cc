@@ -211,9 +211,10 @@ struct PistonTank {
     double seededVolume = 0;
 };
 
-PistonTank pistonTank(double dx, bool volumeControl, bool density, bool push)
+PistonTank pistonTank(double dx, bool volumeControl, bool density, bool push, uint64_t seed = 1)
 {
     SimulationParams params = testscenes::boxParams({int(std::lround(1.0 / dx)), 2, int(std::lround(0.625 / dx))}, dx);
+    params.seeding.seed = seed;
     params.volumeControl = volumeControl;
     params.density.enabled = density;
     RigidMotion motion({{0.0, Vec3d(0.0), Quat()}, {2.0, Vec3d(push ? 0.2 : 0.0, 0, 0), Quat()}}, Vec3d(0.0));
@@ -242,21 +243,36 @@ TEST(LiquidSurface, PistonRaisesTheLevelByItsSweptVolume)
     // by 2/7 of the level the same tank shows with the piston at rest (0.0857 m for 0.3 m): that
     // comparison leaves out what the rise does not depend on (how the seeding and the surface
     // place the level of a tank at rest, asserted against the seeded volume below). At two
-    // resolutions (dx and dt halve).
+    // resolutions (dx and dt halve). At 32 cells the rise depends on the seeding's jitter far
+    // more than at 64: seeds 1-6 gave -1.51, -0.02, -0.37, -0.23, -2.33, -3.01% at 32 cells and
+    // +1.05 .. +1.43% at 64 (bench/RESULTS.md, issue #9's last stop), so at 32 cells the rise
+    // asserted is the mean over those six seeds; each seed's tank at rest and seeded volume are
+    // asserted on their own.
     for (const double dx : {1.0 / 32, 1.0 / 64}) {
         const double width = 2 * dx;
-        const PistonTank still = pistonTank(dx, false, true, false), pushed = pistonTank(dx, false, true, true);
-        const double expectedRise = still.level * 2.0 / 7.0, rise = pushed.level - still.level;
-        const double seededLevel = pushed.seededVolume / (0.7 * width);
-        std::printf("piston, dx = 1/%.0f, density projection: at rest %.4f m (level of the seeded volume %.4f m, geometry 0.3), "
-                    "pushed %.4f m (level of the seeded volume %.4f m, geometry %.4f): rise %.4f m against %.4f (%+.1f%%)\n",
-                    1 / dx, still.level, still.seededVolume / (0.9 * width), pushed.level, seededLevel, 0.27 / 0.7, rise,
-                    expectedRise, 100 * (rise - expectedRise) / expectedRise);
-        EXPECT_NEAR(rise, expectedRise, 0.02 * expectedRise) << "dx " << dx;
-        // The seeding holds the shape's volume (a flat top is not rounded to whole layers).
-        EXPECT_NEAR(pushed.seededVolume, 0.27 * width, 0.005 * 0.27 * width) << "dx " << dx;
-        // The tank at rest reads its seeded level within a quarter cell.
-        EXPECT_NEAR(still.level, still.seededVolume / (0.9 * width), 0.25 * dx) << "dx " << dx;
+        const int seeds = dx > 1.0 / 64 ? 6 : 1;
+        double meanRise = 0, meanExpected = 0;
+        for (int seed = 1; seed <= seeds; ++seed) {
+            const PistonTank still = pistonTank(dx, false, true, false, uint64_t(seed));
+            const PistonTank pushed = pistonTank(dx, false, true, true, uint64_t(seed));
+            const double expectedRise = still.level * 2.0 / 7.0, rise = pushed.level - still.level;
+            const double seededLevel = pushed.seededVolume / (0.7 * width);
+            std::printf("piston, dx = 1/%.0f, seed %d, density projection: at rest %.4f m (level of the seeded volume %.4f m, "
+                        "geometry 0.3), pushed %.4f m (level of the seeded volume %.4f m, geometry %.4f): rise %.4f m against "
+                        "%.4f (%+.2f%%)\n",
+                        1 / dx, seed, still.level, still.seededVolume / (0.9 * width), pushed.level, seededLevel, 0.27 / 0.7, rise,
+                        expectedRise, 100 * (rise - expectedRise) / expectedRise);
+            // The seeding holds the shape's volume (a flat top is not rounded to whole layers).
+            EXPECT_NEAR(pushed.seededVolume, 0.27 * width, 0.005 * 0.27 * width) << "dx " << dx << " seed " << seed;
+            // The tank at rest reads its seeded level within a quarter cell.
+            EXPECT_NEAR(still.level, still.seededVolume / (0.9 * width), 0.25 * dx) << "dx " << dx << " seed " << seed;
+            meanRise += rise / seeds;
+            meanExpected += expectedRise / seeds;
+        }
+        std::printf("piston, dx = 1/%.0f: mean rise over %d seed(s) %.4f m against %.4f (%+.2f%%)\n", 1 / dx, seeds, meanRise,
+                    meanExpected, 100 * (meanRise - meanExpected) / meanExpected);
+        EXPECT_NEAR(meanRise, meanExpected, 0.02 * meanExpected) << "dx " << dx;
+        const double expectedRise = meanExpected;
         if (dx < 1.0 / 32) break;
         // Particles pile up against the moving face (half as dense again in the first cells), and
         // the surface they make holds less volume: the controller steers the particle-surface volume

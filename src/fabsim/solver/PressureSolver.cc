@@ -53,16 +53,29 @@ SolveReport PcgSolver::solve(const PoissonMatrix& A, const std::vector<double>& 
 {
     SolveReport report;
     report.unknowns = A.size();
-    x.assign(A.size(), 0.0);
+    const bool guess = params.useInitialGuess && x.size() == A.size();
+    if (!guess) x.assign(A.size(), 0.0);
     if (A.size() == 0) return report;
     const double bNorm = maxAbs(b);
-    if (bNorm == 0.0) return report;
+    if (bNorm == 0.0) {
+        x.assign(A.size(), 0.0);
+        return report;
+    }
     const double target = params.tolerance * bNorm;
 
+    resizeFitted(mQ, A.size());
+    mR = b;
+    if (guess) { // r = b - A x
+        A.multiply(x, mQ);
+        const double r0 = parallelMax<double>(0, A.size(), 0.0, [&](size_t n) {
+            mR[n] -= mQ[n];
+            return std::abs(mR[n]);
+        });
+        report.residual = r0 / bNorm;
+        if (r0 <= target) return report; // converged, no iteration
+    }
     Preconditioner& M = preconditioner(params.preconditioner);
     M.setup(A);
-    mR = b;
-    resizeFitted(mQ, A.size());
     M.apply(mR, mZ);
     mS = mZ;
     double sigma = dotProduct(mR, mZ);

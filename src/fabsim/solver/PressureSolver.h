@@ -20,6 +20,9 @@ struct SolverParams {
     double tolerance = 1e-6; ///< relative max-norm residual
     int maxIterations = 1000;
     PreconditionerKind preconditioner = PreconditionerKind::Multigrid;
+    /// Start from the x passed in (its size must be the system's) instead of zero; the stopping
+    /// rule stays max|b - A x| <= tolerance max|b|, so the answer is as accurate either way.
+    bool useInitialGuess = false;
 };
 
 /// How the solve went: returned as data, never thrown.

@@ -166,10 +166,22 @@ pressure::SolveReport makeIncompressible(MacGrid& grid, double dt, const Params&
     const Vec3i res = spec.resolution;
     system.released.resize(res, 0);
     system.released.fill(0);
-    std::vector<double> b, p;
+    std::vector<double> b, p, previousP;
+    Array3<int32_t> previousRow;
     pressure::SolveReport report;
     for (int round = 0;; ++round) {
         buildSystem(grid, params, system);
+        // A solve after cells were let go starts from the last round's pressure (the let-go
+        // cells leave the system, the rest keep their value): in the 64^3 dam break 81 of 134
+        // steps solved twice, the second time from zero (CG 8.8 -> 6.0 iterations per step).
+        const bool warm = round > 0;
+        if (warm) {
+            p.assign(system.matrix.size(), 0.0);
+            parallelFor(0, system.row.count(), [&](size_t c) {
+                const int32_t r = system.row[c], old = previousRow[c];
+                if (r >= 0 && old >= 0) p[size_t(r)] = previousP[size_t(old)];
+            }, 8192);
+        }
         // Right-hand side b = -div(u*) with boundary fluxes [Batty et al. 2007, eq. 8].
         b.assign(system.matrix.size(), 0.0);
         parallelFor(0, system.row.count(), [&](size_t c) {
@@ -178,7 +190,8 @@ pressure::SolveReport makeIncompressible(MacGrid& grid, double dt, const Params&
             const Vec3i ijk = grid.liquidPhi().coordinates(c);
             b[size_t(r)] = (targetDivergence - cellDivergence(grid, ijk[0], ijk[1], ijk[2])) * spec.dx;
         }, 4096);
-        const pressure::SolveReport solve = solver.solve(system.matrix, b, p, {params.tolerance, params.maxIterations, params.preconditioner});
+        const pressure::SolveReport solve =
+            solver.solve(system.matrix, b, p, {params.tolerance, params.maxIterations, params.preconditioner, warm});
         report.iterations += solve.iterations;
         report.residual = solve.residual;
         report.converged = solve.converged;
@@ -201,6 +214,8 @@ pressure::SolveReport makeIncompressible(MacGrid& grid, double dt, const Params&
             return 1;
         }, 4096);
         if (released == 0) break;
+        previousRow = system.row;
+        previousP = p;
     }
 
     const double toPascal = params.density * spec.dx / dt;
