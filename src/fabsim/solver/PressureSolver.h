@@ -35,7 +35,8 @@ struct SolveReport {
 
 class PcgSolver {
 public:
-    /// Solve A x = b; x is overwritten (initial guess zero).
+    /// Solve A x = b; x is overwritten. The initial guess is zero, or x as passed in with
+    /// `params.useInitialGuess` (when its size is the system's).
     SolveReport solve(const PoissonMatrix& A, const std::vector<double>& b, std::vector<double>& x,
                       const SolverParams& params);
 
