@@ -208,7 +208,6 @@ void MultigridPreconditioner::finishLevel(Level& level, bool hasCoarser)
     resizeFitted(level.invDiag, n);
     resizeFitted(level.coord, n);
     parallelFor(0, n, [&](size_t r) { level.coord[r] = decode(A.cell[r], A.resolution); }, 1 << 14);
-    resizeFitted(level.r, n);
     if (&level == &mLevels[0]) {
         // The finest level's right-hand side and solution are `apply`'s r and z.
         level.x = std::vector<double>();
@@ -216,6 +215,10 @@ void MultigridPreconditioner::finishLevel(Level& level, bool hasCoarser)
     } else {
         resizeFitted(level.x, n);
         resizeFitted(level.b, n);
+        const std::array<int32_t, 3> res = A.resolution;
+        level.strideX = {1, size_t(res[0] + 2), size_t(res[0] + 2) * size_t(res[1] + 2)};
+        resizeFitted(level.paddedX, level.strideX[2] * size_t(res[2] + 2));
+        parallelFor(0, level.paddedX.size(), [&](size_t c) { level.paddedX[c] = 0.0; }, 1 << 14);
     }
     parallelFor(0, n, [&](size_t r) { level.invDiag[r] = A.diag[r] > 0.0 ? 1.0 / A.diag[r] : 0.0; }, 1 << 14);
 
@@ -246,6 +249,12 @@ void MultigridPreconditioner::finishLevel(Level& level, bool hasCoarser)
     }
 
     if (!hasCoarser) return;
+    {
+        const std::array<int32_t, 3> res = A.resolution;
+        level.strideR = {1, size_t(res[0] + 3), size_t(res[0] + 3) * size_t(res[1] + 3)};
+        resizeFitted(level.paddedR, level.strideR[2] * size_t(res[2] + 3));
+        parallelFor(0, level.paddedR.size(), [&](size_t c) { level.paddedR[c] = 0.0; }, 1 << 14);
+    }
     // Sum of the trilinear weights of the coarse unknowns around each row (renormalisation).
     const Level& coarse = *(&level + 1);
     const std::array<int32_t, 3> nc = coarse.A->resolution;
@@ -351,10 +360,11 @@ void MultigridPreconditioner::smooth(const Level& level, const std::vector<doubl
     }
 }
 
-void MultigridPreconditioner::residual(const Level& level, const std::vector<double>& b,
-                                       const std::vector<double>& x, std::vector<double>& r) const
+void MultigridPreconditioner::residual(Level& level, const std::vector<double>& b, const std::vector<double>& x) const
 {
     const PoissonMatrix& A = *level.A;
+    const std::array<size_t, 3> stride = level.strideR;
+    double* r = level.paddedR.data();
     parallelFor(0, A.size(), [&](size_t n) {
         double s = b[n] - A.diag[n] * x[n];
         for (int a = 0; a < 3; ++a) {
@@ -362,54 +372,69 @@ void MultigridPreconditioner::residual(const Level& level, const std::vector<dou
             if (p >= 0) s -= A.plus[n][a] * x[size_t(p)];
             if (m >= 0) s -= A.plus[size_t(m)][a] * x[size_t(m)];
         }
-        r[n] = s * level.invWeight[n]; // the 1 / W of the prolongation, for its transpose
+        const Coord& c = level.coord[n];
+        r[size_t(c[0] + 1) + size_t(c[1] + 1) * stride[1] + size_t(c[2] + 1) * stride[2]] =
+            s * level.invWeight[n]; // the 1 / W of the prolongation, for its transpose
     }, 4096);
 }
 
-void MultigridPreconditioner::restrictResidual(const Level& fine, const std::vector<double>& rFine,
-                                               Level& coarse) const
+void MultigridPreconditioner::restrictResidual(const Level& fine, Level& coarse) const
 {
-    // b_c = P^T r_f, gathered per coarse row over the fine cells 2I-1 .. 2I+2 of each axis; the
-    // renormalisation 1 / W of P is already in rFine (see `residual`).
-    const std::array<int32_t, 3> nf = fine.A->resolution;
-    const size_t sy = size_t(nf[0]), sz = size_t(nf[0]) * size_t(nf[1]);
+    // b_c = P^T r_f, gathered per coarse row over the fine cells 2I-1 .. 2I+2 of each axis (the
+    // padded lattice holds 0 beyond the grid and off the system); the renormalisation 1 / W of
+    // P is already in the residual (see `residual`).
+    const std::array<size_t, 3> stride = fine.strideR;
     static constexpr double kTap[4] = {kFar, kNear, kNear, kFar};
     parallelFor(0, coarse.A->size(), [&](size_t R) {
         const Coord& IJK = coarse.coord[R];
-        int lo[3], hi[3];
-        for (int a = 0; a < 3; ++a) {
-            lo[a] = std::max(0, 2 * IJK[a] - 1);
-            hi[a] = std::min(nf[a] - 1, 2 * IJK[a] + 2);
-        }
+        // Padded index of fine cell 2I - 1 along each axis: 2I.
+        const double* first = fine.paddedR.data() + size_t(2 * IJK[0]) + size_t(2 * IJK[1]) * stride[1] +
+                              size_t(2 * IJK[2]) * stride[2];
         double s = 0;
-        for (int k = lo[2]; k <= hi[2]; ++k) {
-            const double wk = kTap[k - 2 * IJK[2] + 1];
-            for (int j = lo[1]; j <= hi[1]; ++j) {
-                const double wjk = wk * kTap[j - 2 * IJK[1] + 1];
-                const int32_t* rows = fine.rowOfCell.data() + size_t(k) * sz + size_t(j) * sy;
-                double line = 0;
-                for (int i = lo[0]; i <= hi[0]; ++i) {
-                    const int32_t fr = rows[i];
-                    if (fr >= 0) line += kTap[i - 2 * IJK[0] + 1] * rFine[size_t(fr)];
-                }
-                s += wjk * line;
+        for (int k = 0; k < 4; ++k) {
+            const double wk = kTap[k];
+            for (int j = 0; j < 4; ++j) {
+                const double wjk = wk * kTap[j];
+                const double* line = first + size_t(j) * stride[1] + size_t(k) * stride[2];
+                s += wjk * (((kTap[0] * line[0] + kTap[1] * line[1]) + kTap[2] * line[2]) + kTap[3] * line[3]);
             }
         }
         coarse.b[R] = s;
     }, 1024);
 }
 
-void MultigridPreconditioner::prolongAdd(const Level& coarse, const Level& fine, std::vector<double>& xFine) const
+void MultigridPreconditioner::prolongAdd(Level& coarse, const Level& fine, std::vector<double>& xFine)
 {
-    const std::array<int32_t, 3> nc = coarse.A->resolution;
+    // The coarse solution on its padded lattice (cells off the system stay 0 from setup), then
+    // per fine row the 8 surrounding coarse centres, far neighbour along axis a for bit a of d,
+    // in the order and with the weights of Corners: a missing neighbour adds an exact 0.
+    std::vector<double>& padded = coarse.paddedX;
+    const std::array<size_t, 3> stride = coarse.strideX;
+    parallelFor(0, coarse.A->size(), [&](size_t R) {
+        const Coord& c = coarse.coord[R];
+        padded[size_t(c[0] + 1) + size_t(c[1] + 1) * stride[1] + size_t(c[2] + 1) * stride[2]] = coarse.x[R];
+    }, 4096);
+    static constexpr double kWeight[8] = {kNear * kNear * kNear, kFar * kNear * kNear, kNear * kFar * kNear,
+                                          kFar * kFar * kNear,   kNear * kNear * kFar, kFar * kNear * kFar,
+                                          kNear * kFar * kFar,   kFar * kFar * kFar};
     parallelFor(0, fine.A->size(), [&](size_t r) {
-        const Corners corners(fine.coord[r], nc);
-        double s = 0;
-        for (int d = 0; d < 8; ++d) {
-            if (!corners.inside(d)) continue;
-            const int32_t cr = coarse.rowOfCell[corners.cell(d)];
-            if (cr >= 0) s += corners.weight(d) * coarse.x[size_t(cr)];
+        const Coord& f = fine.coord[r];
+        size_t base = 0;
+        std::ptrdiff_t far[3];
+        for (int a = 0; a < 3; ++a) {
+            base += size_t(f[a] / 2 + 1) * stride[a];
+            far[a] = (f[a] & 1) ? std::ptrdiff_t(stride[a]) : -std::ptrdiff_t(stride[a]);
         }
+        const double* x = padded.data() + base;
+        double s = 0;
+        s += kWeight[0] * x[0];
+        s += kWeight[1] * x[far[0]];
+        s += kWeight[2] * x[far[1]];
+        s += kWeight[3] * x[far[0] + far[1]];
+        s += kWeight[4] * x[far[2]];
+        s += kWeight[5] * x[far[0] + far[2]];
+        s += kWeight[6] * x[far[1] + far[2]];
+        s += kWeight[7] * x[far[0] + far[1] + far[2]];
         xFine[r] += s * fine.invWeight[r];
     }, 4096);
 }
@@ -423,8 +448,8 @@ void MultigridPreconditioner::apply(const std::vector<double>& r, std::vector<do
     for (size_t l = 0; l < last; ++l) {
         Level& level = mLevels[l];
         smooth(level, rhs(l), sol(l), true);
-        residual(level, rhs(l), sol(l), level.r);
-        restrictResidual(level, level.r, mLevels[l + 1]);
+        residual(level, rhs(l), sol(l));
+        restrictResidual(level, mLevels[l + 1]);
     }
     solveCoarsest(rhs(last), sol(last));
     for (size_t l = last; l-- > 0;) {

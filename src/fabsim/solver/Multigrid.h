@@ -66,7 +66,14 @@ private:
         std::vector<int32_t> bandRed, bandBlack; ///< the interface band's rows by colour
         std::vector<double> invDiag;           ///< 0 where the diagonal is 0 (a lone closed cell)
         std::vector<double> invWeight;         ///< 1 / sum of the present trilinear weights (to level + 1)
-        std::vector<double> x, b, r;
+        std::vector<double> x, b;
+        /// Dense lattices padded past each side, 0 off the system (rows are fixed from setup
+        /// to setup, so those cells are never written): x for the prolongation from this level
+        /// (levels > 0; one cell of padding per side), and the weighted residual for the
+        /// restriction to the next (two cells above, one below). The transfers read their
+        /// neighbours without row lookups or bounds tests; a cell off the system adds an exact 0.
+        std::vector<double> paddedX, paddedR;
+        std::array<size_t, 3> strideX{0, 0, 0}, strideR{0, 0, 0};
     };
 
     void buildCoarse(const Level& fine, Level& coarse);
@@ -74,11 +81,11 @@ private:
     void factorCoarsest(const Level& level);
     void solveCoarsest(const std::vector<double>& b, std::vector<double>& x) const;
     void smooth(const Level& level, const std::vector<double>& b, std::vector<double>& x, bool pre) const;
-    /// r = (b - A x) / W per row: the residual with the prolongation weights folded in.
-    void residual(const Level& level, const std::vector<double>& b, const std::vector<double>& x,
-                  std::vector<double>& r) const;
-    void restrictResidual(const Level& fine, const std::vector<double>& rFine, Level& coarse) const;
-    void prolongAdd(const Level& coarse, const Level& fine, std::vector<double>& xFine) const;
+    /// r = (b - A x) / W per row, the residual with the prolongation weights folded in, into
+    /// `level.paddedR`.
+    void residual(Level& level, const std::vector<double>& b, const std::vector<double>& x) const;
+    void restrictResidual(const Level& fine, Level& coarse) const;
+    void prolongAdd(Level& coarse, const Level& fine, std::vector<double>& xFine);
 
     MultigridParams mParams;
     std::vector<Level> mLevels; ///< grows, never shrinks: buffers are reused between solves

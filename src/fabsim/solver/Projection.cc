@@ -62,15 +62,32 @@ void buildSystem(const MacGrid& grid, const Params& params, PoissonSystem& syste
     Array3<int32_t>& row = system.row;
     pressure::PoissonMatrix& A = system.matrix;
 
-    // Natural ordering (x fastest): liquid cells with at least one open face.
+    // Natural ordering (x fastest): liquid cells with at least one open face, marked and
+    // counted per z-layer in parallel, then numbered from the layers' prefix sums.
     row.resize(res, -1);
     const bool anyReleased = system.released.count() == row.count();
-    int32_t unknowns = 0;
-    for (size_t c = 0; c < row.count(); ++c) {
-        const Vec3i ijk = grid.liquidPhi().coordinates(c);
-        const bool released = anyReleased && system.released[c];
-        row[c] = phi[c] < 0.0 && !released && hasOpenFace(grid, ijk[0], ijk[1], ijk[2]) ? unknowns++ : -1;
-    }
+    std::vector<int32_t> layerStart(size_t(res[2]) + 1, 0);
+    parallelForLayers(res[2], [&](int k) {
+        int32_t count = 0;
+        for (int j = 0; j < res[1]; ++j) {
+            const size_t line = row.index(0, j, k);
+            for (int i = 0; i < res[0]; ++i) {
+                const size_t c = line + size_t(i);
+                const bool unknown = phi[c] < 0.0 && !(anyReleased && system.released[c]) && hasOpenFace(grid, i, j, k);
+                row[c] = unknown ? 0 : -1;
+                count += unknown;
+            }
+        }
+        layerStart[size_t(k) + 1] = count;
+    });
+    for (int k = 0; k < res[2]; ++k) layerStart[size_t(k) + 1] += layerStart[size_t(k)];
+    const int32_t unknowns = layerStart.back();
+    parallelForLayers(res[2], [&](int k) {
+        int32_t next = layerStart[size_t(k)];
+        int32_t* layer = row.data() + row.index(0, 0, k);
+        for (size_t c = 0, n = size_t(res[0]) * size_t(res[1]); c < n; ++c)
+            if (layer[c] >= 0) layer[c] = next++;
+    });
     A.resize(size_t(unknowns));
     A.resolution = {res[0], res[1], res[2]};
     parallelForLayers(res[2], [&](int k) {
@@ -129,16 +146,16 @@ void faceGradient(const MacGrid& grid, const PoissonSystem& system, const std::v
     const Vec3i n = spec.faceResolution(axis);
     minusGradient.resize(n, 0.0);
     projected.resize(n, 0);
+    const size_t below = row.strides()[axis]; // cell index of the face's lower cell = upper - below
     parallelForLayers(n[2], [&](int k) {
         for (int j = 0; j < n[1]; ++j)
             for (int i = 0; i < n[0]; ++i) {
-                const Vec3i f(i, j, k);
-                if (f[axis] == 0 || f[axis] == res[axis] || open(i, j, k) == 0.0) continue;
-                Vec3i lo = f;
-                lo[axis] -= 1;
-                const int32_t rl = row(lo[0], lo[1], lo[2]), rh = row(i, j, k);
-                if (rl < 0 && rh < 0) continue;
-                const double phiL = phi(lo[0], lo[1], lo[2]), phiH = phi(i, j, k);
+                const int along = axis == 0 ? i : axis == 1 ? j : k;
+                if (along == 0 || along == res[axis]) continue;
+                const size_t hi = row.index(i, j, k), lo = hi - below; // the face's upper cell is (i, j, k)
+                const int32_t rl = row[lo], rh = row[hi];
+                if ((rl < 0 && rh < 0) || open(i, j, k) == 0.0) continue;
+                const double phiL = phi[lo], phiH = phi[hi];
                 double ql = rl >= 0 ? q[size_t(rl)] : 0.0;
                 double qh = rh >= 0 ? q[size_t(rh)] : 0.0;
                 // Ghost value from the interface at theta, where q = 0.
@@ -184,12 +201,13 @@ pressure::SolveReport makeIncompressible(MacGrid& grid, double dt, const Params&
         }
         // Right-hand side b = -div(u*) with boundary fluxes [Batty et al. 2007, eq. 8].
         b.assign(system.matrix.size(), 0.0);
-        parallelFor(0, system.row.count(), [&](size_t c) {
-            const int32_t r = system.row[c];
-            if (r < 0) return;
-            const Vec3i ijk = grid.liquidPhi().coordinates(c);
-            b[size_t(r)] = (targetDivergence - cellDivergence(grid, ijk[0], ijk[1], ijk[2])) * spec.dx;
-        }, 4096);
+        parallelForLayers(res[2], [&](int k) {
+            for (int j = 0; j < res[1]; ++j)
+                for (int i = 0; i < res[0]; ++i) {
+                    const int32_t r = system.row(i, j, k);
+                    if (r >= 0) b[size_t(r)] = (targetDivergence - cellDivergence(grid, i, j, k)) * spec.dx;
+                }
+        });
         const pressure::SolveReport solve =
             solver.solve(system.matrix, b, p, {params.tolerance, params.maxIterations, params.preconditioner, warm});
         report.iterations += solve.iterations;
@@ -244,13 +262,20 @@ pressure::SolveReport makeIncompressible(MacGrid& grid, double dt, const Params&
         // The increment is a pressure gradient, smooth across the surface, so the first ring
         // is extrapolated linearly (under a wave it grows like e^{kz}; a constant would lag).
         extrapolation::extrapolate(increment, reached, 2, &weighted, true);
-        parallelFor(0, u.count(), [&](size_t c) {
-            const Vec3i f = u.coordinates(c);
-            const bool wall = f[axis] == 0 || f[axis] == res[axis] || open[c] == 0.0;
-            u[c] += reached[c] ? increment[c] : 0.0;
-            // Weighted faces beyond the reach of the liquid (spray) keep u*: ballistic.
-            valid[c] = !wall && (reached[c] || weighted[c]);
-        }, 8192);
+        const Vec3i nf = u.size();
+        parallelForLayers(nf[2], [&](int k) {
+            for (int j = 0; j < nf[1]; ++j) {
+                const size_t line = u.index(0, j, k);
+                for (int i = 0; i < nf[0]; ++i) {
+                    const size_t c = line + size_t(i);
+                    const int along = axis == 0 ? i : axis == 1 ? j : k;
+                    const bool wall = along == 0 || along == res[axis] || open[c] == 0.0;
+                    u[c] += reached[c] ? increment[c] : 0.0;
+                    // Weighted faces beyond the reach of the liquid (spray) keep u*: ballistic.
+                    valid[c] = !wall && (reached[c] || weighted[c]);
+                }
+            }
+        });
     }
     return report;
 }
