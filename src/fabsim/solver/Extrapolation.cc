@@ -11,8 +11,9 @@ void extrapolate(Array3<double>& u, Array3<uint8_t>& valid, int layers, const Ar
     const Vec3i n = u.size();
     const Vec3<size_t> stride = u.strides();
     const auto canFill = [&](size_t f) { return !valid[f] && (!allowed || (*allowed)[f]); };
-    const auto forEachNeighbour = [&](size_t f, auto&& fn) {
-        const Vec3i c = u.coordinates(f);
+    // The face's coordinates c are passed in: the scans know them, and `coordinates` costs
+    // three integer divisions per face.
+    const auto forEachNeighbour = [&](size_t f, const Vec3i& c, auto&& fn) {
         for (int a = 0; a < 3; ++a) {
             if (c[a] > 0) fn(f - stride[a], a, -1, c[a] - 1);
             if (c[a] + 1 < n[a]) fn(f + stride[a], a, +1, c[a] + 1);
@@ -28,7 +29,7 @@ void extrapolate(Array3<double>& u, Array3<uint8_t>& valid, int layers, const Ar
                 const size_t f = u.index(i, j, k);
                 if (!canFill(f)) continue;
                 bool touches = false;
-                forEachNeighbour(f, [&](size_t nb, int, int, int) { touches = touches || valid[nb]; });
+                forEachNeighbour(f, Vec3i(i, j, k), [&](size_t nb, int, int, int) { touches = touches || valid[nb]; });
                 if (touches) perLayer[size_t(k)].push_back(uint32_t(f));
             }
     });
@@ -43,7 +44,7 @@ void extrapolate(Array3<double>& u, Array3<uint8_t>& valid, int layers, const Ar
             const size_t f = front[q];
             double sum = 0;
             int count = 0;
-            forEachNeighbour(f, [&](size_t nb, int a, int d, int cNb) {
+            forEachNeighbour(f, u.coordinates(f), [&](size_t nb, int a, int d, int cNb) {
                 if (!valid[nb]) return;
                 const int c2 = cNb + d;
                 const size_t nb2 = d > 0 ? nb + stride[a] : nb - stride[a];
@@ -60,7 +61,7 @@ void extrapolate(Array3<double>& u, Array3<uint8_t>& valid, int layers, const Ar
         if (layer + 1 == layers) break;
         std::vector<uint32_t> next;
         for (const uint32_t f : front)
-            forEachNeighbour(f, [&](size_t nb, int, int, int) {
+            forEachNeighbour(f, u.coordinates(f), [&](size_t nb, int, int, int) {
                 if (!canFill(nb) || queued[nb]) return;
                 queued[nb] = 1;
                 next.push_back(uint32_t(nb));

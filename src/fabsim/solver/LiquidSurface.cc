@@ -187,9 +187,11 @@ struct Candidate {
 /// `centre` +- `half`, in kernelDistance's visiting order. Cells wholly out of reach are
 /// skipped; the per-particle test keeps a margin, and a kept particle out of reach adds exact
 /// zeros. For points in one cell c, first = c - h and last = c + h hold every particle within R.
-void gatherCandidates(const Particles& particles, const std::vector<uint32_t>& cellStart, const Array3<float>& radius,
-                      const GridSpec& spec, double R, const Vec3i& first, const Vec3i& last, const Vec3d& centre,
-                      const Vec3d& half, std::vector<Candidate>& out)
+/// Writes them to the front of `out`, which only grows (a grown vector zeroes its new elements,
+/// which per cell cost as much as the test), and returns their count.
+size_t gatherCandidates(const Particles& particles, const std::vector<uint32_t>& cellStart, const Array3<float>& radius,
+                        const GridSpec& spec, double R, const Vec3i& first, const Vec3i& last, const Vec3d& centre,
+                        const Vec3d& half, std::vector<Candidate>& out)
 {
     const Vec3i res = spec.resolution;
     const Vec3d lo = spec.origin, hi = spec.maxCorner();
@@ -197,7 +199,7 @@ void gatherCandidates(const Particles& particles, const std::vector<uint32_t>& c
     const double reach2 = R * R * (1.0 + 1e-4);
     const std::vector<Vec3f>& stored = particles.storedPositions();
     const Vec3d shift = particles.origin() - centre; // stored offsets -> offsets from the centre
-    out.clear();
+    size_t kept = 0;
     for (int nk = first[2]; nk <= last[2]; ++nk)
         for (int nj = first[1]; nj <= last[1]; ++nj)
             for (int ni = first[0]; ni <= last[0]; ++ni) {
@@ -216,8 +218,8 @@ void gatherCandidates(const Particles& particles, const std::vector<uint32_t>& c
                 const float rCell = radius[cell];
                 // Room for all of the cell's particles, written without a branch and kept by
                 // advancing the end only past those within reach.
-                const size_t kept = out.size();
-                out.resize(kept + (cellStart[cell + 1] - cellStart[cell]));
+                const size_t room = kept + (cellStart[cell + 1] - cellStart[cell]);
+                if (room > out.size()) out.resize(std::max(room, 2 * out.size()));
                 Candidate* next = out.data() + kept;
                 for (uint32_t p = cellStart[cell]; p < cellStart[cell + 1]; ++p) {
                     const Vec3f& s = stored[p];
@@ -237,8 +239,9 @@ void gatherCandidates(const Particles& particles, const std::vector<uint32_t>& c
                     *next = {float(xp[0]), float(xp[1]), float(xp[2]), rCell};
                     next += gap2 < reach2;
                 }
-                out.resize(size_t(next - out.data()));
+                kept = size_t(next - out.data());
             }
+    return kept;
 }
 
 /// kernelDistance at up to kLanes points at once over shared candidates: the lanes are
@@ -248,7 +251,7 @@ constexpr int kLanes = 8;
 static_assert(kLanes >= 8, "buildLiquidSdf sums the 8 cells of a 2 x 2 x 2 block in one call");
 using Float4 = float __attribute__((vector_size(16)));
 
-void kernelDistances(const std::vector<Candidate>& cand, const Vec3d& centre, const Vec3d* points, int count, double R, float* phi)
+void kernelDistances(const Candidate* cand, size_t n, const Vec3d& centre, const Vec3d* points, int count, double R, float* phi)
 {
     constexpr int kVectors = kLanes / 4;
     const float invR2 = float(1.0 / (R * R));
@@ -261,7 +264,6 @@ void kernelDistances(const std::vector<Candidate>& cand, const Vec3d& centre, co
         pz[l / 4][l % 4] = float(x[2]);
     }
     const Float4 zero = {0.0f, 0.0f, 0.0f, 0.0f};
-    const size_t n = cand.size();
     for (size_t q = 0; q < n; ++q) {
         const float cx = cand[q].x, cy = cand[q].y, cz = cand[q].z, cr = cand[q].r;
         for (int v = 0; v < kVectors; ++v) {
@@ -349,8 +351,9 @@ void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cel
                             }
                     if (count == 0) continue;
                     const Vec3d centre = 0.5 * (box.min + box.max), half = 0.5 * (box.max - box.min);
-                    gatherCandidates(particles, cellStart, radius, spec, R, first - Vec3i(h), last + Vec3i(h), centre, half, cand);
-                    kernelDistances(cand, centre, points, count, R, values);
+                    const size_t found = gatherCandidates(particles, cellStart, radius, spec, R, first - Vec3i(h),
+                                                          last + Vec3i(h), centre, half, cand);
+                    kernelDistances(cand.data(), found, centre, points, count, R, values);
                     for (int n = 0; n < count; ++n) phi(cells[n][0], cells[n][1], cells[n][2]) = values[n];
                 }
     });
@@ -445,9 +448,9 @@ void sampleLiquidSdf(const Particles& particles, const std::vector<uint32_t>& ce
                     box.max[a] = std::max(box.max[a], points[n][a]);
                 }
             const Vec3d centre = 0.5 * (box.min + box.max), half = 0.5 * (box.max - box.min);
-            gatherCandidates(particles, cellStart, radius, spec, R, cell - Vec3i(h), cell + Vec3i(h), centre, half, cand);
+            const size_t found = gatherCandidates(particles, cellStart, radius, spec, R, cell - Vec3i(h), cell + Vec3i(h), centre, half, cand);
             for (size_t n = begin; n < end; n += kLanes)
-                kernelDistances(cand, centre, &points[n], int(std::min<size_t>(kLanes, end - n)), R, &phi[n]);
+                kernelDistances(cand.data(), found, centre, &points[n], int(std::min<size_t>(kLanes, end - n)), R, &phi[n]);
         }
     });
 }
