@@ -519,6 +519,9 @@ double liquidVolume(const MacGrid& grid)
     const Array3<double>& phi = grid.liquidPhi();
     const double dx = grid.spec().dx;
     const double cells = parallelSum<double>(0, phi.count(), [&](size_t c) {
+        // liquidFraction's own first test, before the index divisions of `coordinates`.
+        if (phi[c] >= 1.5 * dx) return 0.0;
+        if (phi[c] <= -1.5 * dx) return 1.0;
         return liquidFraction(phi, phi.coordinates(c), dx);
     }, 1024);
     return cells * dx * dx * dx;
