@@ -575,7 +575,7 @@ void runFrames(const Scene& scene, const RunOptions& options, const FramePlan& p
         const Clock::time_point frameStart = Clock::now();
         const double oceanBefore = ocean::evaluationSeconds();
         int substep = 0;
-        const FrameReport report = sim.advanceFrame([&](const StepReport&, double fraction) {
+        FrameReport report = sim.advanceFrame([&](const StepReport&, double fraction) {
             ++substep;
             if (aborted()) throw RunAborted{};
             if (!options.onProgress) return;
@@ -593,10 +593,15 @@ void runFrames(const Scene& scene, const RunOptions& options, const FramePlan& p
             options.onProgress(p);
         });
         if (aborted()) throw RunAborted{}; // asked during the frame's last substep: discard it
-        const double oceanSeconds = ocean::evaluationSeconds() - oceanBefore; // the steps, not the surface update
+        // The step left the liquid phi of its start; outputs show the end of the frame. The next
+        // frame's first step starts from this surface instead of building its own, so its
+        // stages (the sort, the surface, a FAB's ghosts and bands) and its ocean evaluations
+        // count as the frame's.
+        StageTimes shared;
+        sim.updateSurface(&shared);
+        report.times += shared;
+        const double oceanSeconds = ocean::evaluationSeconds() - oceanBefore;
         summary.oceanSeconds += oceanSeconds;
-        // The step left the liquid phi of its start; outputs show the end of the frame.
-        sim.updateSurface();
         const double volume = sim.simulatedVolume();
         totals.substeps += report.substeps;
         totals.times += report.times;

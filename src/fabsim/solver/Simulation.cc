@@ -352,19 +352,23 @@ void Simulation::buildSurface(StageTimes* times)
     surface::buildLiquidSdf(mSurfaceParticles, mSurfaceCellStart, mGrid, mParams.surface, times);
 }
 
-void Simulation::updateSurface()
+void Simulation::updateSurface(StageTimes* times)
 {
-    mParticles.sortByCell(mParams.grid, mCellStart);
+    {
+        ScopedStageTimer timer(times, Stage::Sort);
+        mParticles.sortByCell(mParams.grid, mCellStart);
+    }
     if (mStep == 0) {
         // The grid holds no velocity before the first step: give frame 0's outputs the initial
         // liquid's (the first step transfers afresh, so the simulation is unchanged).
         transfer::particlesToGrid(mParticles, mCellStart, mGrid, mParams.transfer, nullptr);
         extrapolation::extrapolateVelocity(mGrid, int(std::ceil(mParams.cfl)) + 2, nullptr);
     }
-    buildSurface(nullptr);
+    buildSurface(times);
     mParticlePhi = mGrid.liquidPhi();
     // The simulated volume excludes cells whose centre is inside a FAB (the ghosts fill them).
-    const fab::FabBands bands = ghostBands(nullptr);
+    const fab::FabBands bands = ghostBands(times);
+    ScopedStageTimer timer(times, Stage::FabSurface);
     const double half = 0.5 * mParams.grid.dx;
     Array3<double>& phi = mGrid.liquidPhi();
     parallelFor(0, phi.count(), [&](size_t c) {

@@ -158,7 +158,9 @@ public:
     /// next step starts from this surface instead of building it again when the time and the
     /// particle positions are still the same (a fingerprint of every position, in order: any
     /// change in between, through `particles()` or a Python view, rebuilds it).
-    void updateSurface();
+    /// `times`: where its stages are counted (the next step reuses its surface instead of
+    /// building one, so the work is the step's); null leaves it untimed.
+    void updateSurface(StageTimes* times = nullptr);
     /// |curl u| (1/s) of the grid velocity at each particle (central differences over one cell
     /// of the trilinear face-velocity interpolant), into `out` (resized). Threading: parallel.
     void particleVorticity(std::vector<float>& out) const;
