@@ -124,24 +124,26 @@ StepReport Simulation::advance(double dt)
     const fab::FabBands bandsEnd = refreshBands(BandSlot::End, tEnd, centreWidth, times);
     const fab::FabBands nodesEnd = refreshBands(BandSlot::EndNodes, tEnd, nodeWidth, times);
 
+    // updateSurface sorted these particles and built their surface at this time: then the sort
+    // and the surface are reused (a stable sort of sorted particles changes nothing).
+    bool reuse = false;
     {
         ScopedStageTimer timer(times, Stage::Sort);
-        mParticles.sortByCell(mParams.grid, mCellStart);
+        reuse = mSurfaceSource.valid && mSurfaceSource.time == mTime && mSurfaceSource.positions == positionFingerprint();
+        mSurfaceSource.valid = false;
+        if (!reuse) mParticles.sortByCell(mParams.grid, mCellStart);
     }
     transfer::particlesToGrid(mParticles, mCellStart, mGrid, mParams.transfer, times);
     extrapolation::extrapolateVelocity(mGrid, 2, times);
     if (mParams.transfer.scheme == transfer::Scheme::Flip)
         mGrid.transferredVelocity() = mGrid.velocity(); // u* before forces, for the FLIP increment
     forces::applyGravity(mGrid, mParams.gravity, dt, times);
-    bool reuse = false;
-    {
-        // updateSurface built it from these particles at this time (the sort kept their order)
+    if (reuse) {
         ScopedStageTimer timer(times, Stage::Surface);
-        reuse = mSurfaceSource.valid && mSurfaceSource.time == mTime && mSurfaceSource.positions == positionFingerprint();
-        if (reuse) mGrid.liquidPhi() = mParticlePhi;
-        mSurfaceSource.valid = false;
+        mGrid.liquidPhi() = mParticlePhi;
+    } else {
+        buildSurface(times);
     }
-    if (!reuse) buildSurface(times);
     double divergence = 0.0; // the volume controller's, measured on the simulated liquid only
     {
         ScopedStageTimer timer(times, Stage::Surface); // it integrates the surface just built
