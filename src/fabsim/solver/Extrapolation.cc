@@ -11,8 +11,8 @@ void extrapolate(Array3<double>& u, Array3<uint8_t>& valid, int layers, const Ar
     const Vec3i n = u.size();
     const Vec3<size_t> stride = u.strides();
     const auto canFill = [&](size_t f) { return !valid[f] && (!allowed || (*allowed)[f]); };
-    // The face's coordinates c are passed in: the scans know them, and `coordinates` costs
-    // three integer divisions per face.
+    // The face's coordinates c are passed in: the front scan over the whole grid knows them,
+    // and `coordinates` costs three integer divisions per face.
     const auto forEachNeighbour = [&](size_t f, const Vec3i& c, auto&& fn) {
         for (int a = 0; a < 3; ++a) {
             if (c[a] > 0) fn(f - stride[a], a, -1, c[a] - 1);

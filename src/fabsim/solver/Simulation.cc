@@ -350,7 +350,10 @@ void Simulation::buildSurface(StageTimes* times)
         fab::appendSurfaceGhosts(mSurfaceParticles, mFabs, mTime, mParams.grid, mParams.seeding.particlesPerCell,
                                  ghostDepth(), mGhostCells, bands);
     }
-    mSurfaceParticles.sortByCell(mParams.grid, mSurfaceCellStart);
+    {
+        ScopedStageTimer timer(times, Stage::Sort);
+        mSurfaceParticles.sortByCell(mParams.grid, mSurfaceCellStart);
+    }
     surface::buildLiquidSdf(mSurfaceParticles, mSurfaceCellStart, mGrid, mParams.surface, times);
 }
 
@@ -370,16 +373,24 @@ void Simulation::updateSurface(StageTimes* times)
     mParticlePhi = mGrid.liquidPhi();
     // The simulated volume excludes cells whose centre is inside a FAB (the ghosts fill them).
     const fab::FabBands bands = ghostBands(times);
-    ScopedStageTimer timer(times, Stage::FabSurface);
-    const double half = 0.5 * mParams.grid.dx;
     Array3<double>& phi = mGrid.liquidPhi();
-    parallelFor(0, phi.count(), [&](size_t c) {
-        for (const fab::FabBand* band : bands)
-            if ((*band)[c] < 0.0) phi[c] = std::max(phi[c], half);
-    }, 8192);
-    mSimulatedVolume = surface::liquidVolume(mGrid);
-    fab::uniteWithFabs(bands, mGrid);
-    mSurfaceSource = {true, mTime, positionFingerprint()};
+    if (!bands.empty()) {
+        ScopedStageTimer timer(times, Stage::FabSurface);
+        const double half = 0.5 * mParams.grid.dx;
+        parallelFor(0, phi.count(), [&](size_t c) {
+            for (const fab::FabBand* band : bands)
+                if ((*band)[c] < 0.0) phi[c] = std::max(phi[c], half);
+        }, 8192);
+    }
+    {
+        ScopedStageTimer timer(times, Stage::Surface);
+        mSimulatedVolume = surface::liquidVolume(mGrid);
+        mSurfaceSource = {true, mTime, positionFingerprint()};
+    }
+    if (!bands.empty()) {
+        ScopedStageTimer timer(times, Stage::FabSurface);
+        fab::uniteWithFabs(bands, mGrid);
+    }
 }
 
 } // namespace fabsim
