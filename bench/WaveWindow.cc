@@ -2,7 +2,7 @@
 /// drift and particle count of a static window in a Stokes swell, at a stated resolution, and
 /// the Fig. 9b mistake of a material velocity without its depth decay.
 ///
-///   fabsim_wave_window [--cells 32] [--steepness 0.03] [--kd 3.14159] [--periods 5] [--surface-only-velocity 0|1] [--flip 0|1] [--window-speed 0] [--window-wavelengths 1] [--cfl 1] [--deep-3d 0|1] [--height-field 0|1]
+///   fabsim_wave_window [--cells 32] [--steepness 0.03] [--kd 3.14159] [--periods 5] [--surface-only-velocity 0|1] [--flip 0|1] [--window-speed 0] [--window-wavelengths 1] [--cfl 1] [--deep-3d 0|1] [--height-field 0|1] [--seed 1]
 #include "Usage.h"
 #include "WaveWindow.h"
 
@@ -18,7 +18,8 @@ int main(int argc, char** argv)
         "  --cells 32 --steepness 0.03 --kd 3.14159 --periods 5 --window-speed 0 (m/s, carried across the swell)\n"
         "  --window-wavelengths 1 (the slab window's length; longer ones measure the phase speed) --cfl 1\n"
         "  --flip 0|1 --deep-3d 0|1 (three waves in a 3D window)\n"
-        "  --surface-only-velocity 0|1 --height-field 0|1 (the Fig. 9b mistakes)\n";
+        "  --surface-only-velocity 0|1 --height-field 0|1 (the Fig. 9b mistakes)\n"
+        "  --seed 1 (the seeding's jitter: a figure's spread over seeds)\n";
     if (const int code = bench::checkUsage(argc, argv, usage); code >= 0) return code;
     testscenes::WaveWindowCase c;
     for (int i = 1; i + 1 < argc; i += 2) {
@@ -33,6 +34,7 @@ int main(int argc, char** argv)
         else if (key == "--window-wavelengths") c.windowWavelengths = v;
         else if (key == "--cfl") c.cfl = v;
         else if (key == "--height-field") c.heightField = v != 0;
+        else if (key == "--seed") c.seed = uint64_t(v);
         else if (key == "--deep-3d" && v != 0) {
             // Three waves in different directions over deep water (k d = pi for the longest), in 3D.
             c.threeD = true;

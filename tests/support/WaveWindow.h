@@ -31,6 +31,7 @@ struct WaveWindowCase {
     bool threeD = false;              ///< a square window in a 2 x 2 wavelength domain instead of a slab
     double windowWavelengths = 1.0;   ///< the slab window's length in wavelengths (the domain is half a wavelength longer each side)
     double cfl = 1.0;                 ///< the solver's CFL number (cells per substep)
+    uint64_t seed = 1;                ///< the seeding's jitter seed (seeding::Params::seed)
 };
 
 struct WaveWindowResult {
@@ -67,6 +68,7 @@ inline WaveWindowResult runWaveWindow(const WaveWindowCase& c)
     p.grid.origin = {0.0, 0.0, -d};
     p.transfer.scheme = c.scheme;
     p.cfl = c.cfl;
+    p.seeding.seed = c.seed;
     // Label space: the water is h <= 0; the window x0 in [lambda/2, 3 lambda/2] (the bed is the domain floor).
     const double start = c.windowSpeed >= 0 ? 0.5 * lambda : 0.5 * lambda + travel;
     const ShapePtr water = makeHalfSpace({0, 0, 0}, {0, 0, 1});
