@@ -17,6 +17,10 @@ namespace {
 constexpr double kCoarseScale = 0.5;
 /// Trilinear weight of a cell centre to the nearer / farther coarse centre along one axis.
 constexpr double kNear = 0.75, kFar = 0.25;
+/// The product of those weights for corner d of Corners (far along axis a when bit a is set).
+constexpr double kCornerWeight[8] = {kNear * kNear * kNear, kFar * kNear * kNear, kNear * kFar * kNear,
+                                     kFar * kFar * kNear,   kNear * kNear * kFar, kFar * kNear * kFar,
+                                     kNear * kFar * kFar,   kFar * kFar * kFar};
 
 using Coord = std::array<uint16_t, 3>;
 
@@ -73,18 +77,21 @@ struct Corners {
             if ((d >> a) & 1) c += farOffset[a];
         return size_t(c);
     }
-    static double weight(int d)
-    {
-        double w = 1.0;
-        for (int a = 0; a < 3; ++a) w *= ((d >> a) & 1) ? kFar : kNear;
-        return w;
-    }
+    static double weight(int d) { return kCornerWeight[d]; }
     size_t base;
     std::array<std::ptrdiff_t, 3> farOffset;
     std::array<bool, 3> farInside;
 };
 
 } // namespace
+
+void MultigridPreconditioner::PaddedLattice::reset(const std::array<int32_t, 3>& res, int above)
+{
+    const int pad = 1 + above;
+    stride = {1, size_t(res[0] + pad), size_t(res[0] + pad) * size_t(res[1] + pad)};
+    resizeFitted(values, stride[2] * size_t(res[2] + pad));
+    parallelFor(0, values.size(), [&](size_t c) { values[c] = 0.0; }, 1 << 14);
+}
 
 void MultigridPreconditioner::setup(const PoissonMatrix& A)
 {
@@ -215,10 +222,7 @@ void MultigridPreconditioner::finishLevel(Level& level, bool hasCoarser)
     } else {
         resizeFitted(level.x, n);
         resizeFitted(level.b, n);
-        const std::array<int32_t, 3> res = A.resolution;
-        level.strideX = {1, size_t(res[0] + 2), size_t(res[0] + 2) * size_t(res[1] + 2)};
-        resizeFitted(level.paddedX, level.strideX[2] * size_t(res[2] + 2));
-        parallelFor(0, level.paddedX.size(), [&](size_t c) { level.paddedX[c] = 0.0; }, 1 << 14);
+        level.paddedX.reset(A.resolution, 1);
     }
     parallelFor(0, n, [&](size_t r) { level.invDiag[r] = A.diag[r] > 0.0 ? 1.0 / A.diag[r] : 0.0; }, 1 << 14);
 
@@ -249,12 +253,7 @@ void MultigridPreconditioner::finishLevel(Level& level, bool hasCoarser)
     }
 
     if (!hasCoarser) return;
-    {
-        const std::array<int32_t, 3> res = A.resolution;
-        level.strideR = {1, size_t(res[0] + 3), size_t(res[0] + 3) * size_t(res[1] + 3)};
-        resizeFitted(level.paddedR, level.strideR[2] * size_t(res[2] + 3));
-        parallelFor(0, level.paddedR.size(), [&](size_t c) { level.paddedR[c] = 0.0; }, 1 << 14);
-    }
+    level.paddedR.reset(A.resolution, 2);
     // Sum of the trilinear weights of the coarse unknowns around each row (renormalisation).
     const Level& coarse = *(&level + 1);
     const std::array<int32_t, 3> nc = coarse.A->resolution;
@@ -363,8 +362,7 @@ void MultigridPreconditioner::smooth(const Level& level, const std::vector<doubl
 void MultigridPreconditioner::residual(Level& level, const std::vector<double>& b, const std::vector<double>& x) const
 {
     const PoissonMatrix& A = *level.A;
-    const std::array<size_t, 3> stride = level.strideR;
-    double* r = level.paddedR.data();
+    PaddedLattice& r = level.paddedR;
     parallelFor(0, A.size(), [&](size_t n) {
         double s = b[n] - A.diag[n] * x[n];
         for (int a = 0; a < 3; ++a) {
@@ -372,9 +370,7 @@ void MultigridPreconditioner::residual(Level& level, const std::vector<double>& 
             if (p >= 0) s -= A.plus[n][a] * x[size_t(p)];
             if (m >= 0) s -= A.plus[size_t(m)][a] * x[size_t(m)];
         }
-        const Coord& c = level.coord[n];
-        r[size_t(c[0] + 1) + size_t(c[1] + 1) * stride[1] + size_t(c[2] + 1) * stride[2]] =
-            s * level.invWeight[n]; // the 1 / W of the prolongation, for its transpose
+        r.values[r.index(level.coord[n])] = s * level.invWeight[n]; // the 1 / W of the prolongation, for its transpose
     }, 4096);
 }
 
@@ -383,12 +379,12 @@ void MultigridPreconditioner::restrictResidual(const Level& fine, Level& coarse)
     // b_c = P^T r_f, gathered per coarse row over the fine cells 2I-1 .. 2I+2 of each axis (the
     // padded lattice holds 0 beyond the grid and off the system); the renormalisation 1 / W of
     // P is already in the residual (see `residual`).
-    const std::array<size_t, 3> stride = fine.strideR;
+    const std::array<size_t, 3> stride = fine.paddedR.stride;
     static constexpr double kTap[4] = {kFar, kNear, kNear, kFar};
     parallelFor(0, coarse.A->size(), [&](size_t R) {
         const Coord& IJK = coarse.coord[R];
         // Padded index of fine cell 2I - 1 along each axis: 2I.
-        const double* first = fine.paddedR.data() + size_t(2 * IJK[0]) + size_t(2 * IJK[1]) * stride[1] +
+        const double* first = fine.paddedR.values.data() + size_t(2 * IJK[0]) + size_t(2 * IJK[1]) * stride[1] +
                               size_t(2 * IJK[2]) * stride[2];
         double s = 0;
         for (int k = 0; k < 4; ++k) {
@@ -408,15 +404,10 @@ void MultigridPreconditioner::prolongAdd(Level& coarse, const Level& fine, std::
     // The coarse solution on its padded lattice (cells off the system stay 0 from setup), then
     // per fine row the 8 surrounding coarse centres, far neighbour along axis a for bit a of d,
     // in the order and with the weights of Corners: a missing neighbour adds an exact 0.
-    std::vector<double>& padded = coarse.paddedX;
-    const std::array<size_t, 3> stride = coarse.strideX;
-    parallelFor(0, coarse.A->size(), [&](size_t R) {
-        const Coord& c = coarse.coord[R];
-        padded[size_t(c[0] + 1) + size_t(c[1] + 1) * stride[1] + size_t(c[2] + 1) * stride[2]] = coarse.x[R];
-    }, 4096);
-    static constexpr double kWeight[8] = {kNear * kNear * kNear, kFar * kNear * kNear, kNear * kFar * kNear,
-                                          kFar * kFar * kNear,   kNear * kNear * kFar, kFar * kNear * kFar,
-                                          kNear * kFar * kFar,   kFar * kFar * kFar};
+    PaddedLattice& padded = coarse.paddedX;
+    const std::array<size_t, 3> stride = padded.stride;
+    parallelFor(0, coarse.A->size(), [&](size_t R) { padded.values[padded.index(coarse.coord[R])] = coarse.x[R]; }, 4096);
+    const double* kWeight = kCornerWeight;
     parallelFor(0, fine.A->size(), [&](size_t r) {
         const Coord& f = fine.coord[r];
         size_t base = 0;
@@ -425,7 +416,7 @@ void MultigridPreconditioner::prolongAdd(Level& coarse, const Level& fine, std::
             base += size_t(f[a] / 2 + 1) * stride[a];
             far[a] = (f[a] & 1) ? std::ptrdiff_t(stride[a]) : -std::ptrdiff_t(stride[a]);
         }
-        const double* x = padded.data() + base;
+        const double* x = padded.values.data() + base;
         double s = 0;
         s += kWeight[0] * x[0];
         s += kWeight[1] * x[far[0]];

@@ -57,6 +57,20 @@ public:
     void setParams(const MultigridParams& params) { mParams = params; }
 
 private:
+    /// A level's dense lattice padded past each side, 0 off the system: rows are fixed from
+    /// setup to setup, so those cells are never written. The transfers read their neighbours
+    /// there without row lookups or bounds tests; a cell off the system adds an exact 0.
+    struct PaddedLattice {
+        std::vector<double> values;
+        std::array<size_t, 3> stride{0, 0, 0};
+        /// Sized for `res` cells with one cell of padding below and `above` above, all 0.
+        void reset(const std::array<int32_t, 3>& res, int above);
+        /// Index of cell (i, j, k) of the grid.
+        size_t index(const std::array<uint16_t, 3>& c) const
+        {
+            return size_t(c[0] + 1) + size_t(c[1] + 1) * stride[1] + size_t(c[2] + 1) * stride[2];
+        }
+    };
     struct Level {
         const PoissonMatrix* A = nullptr; ///< level 0: the caller's matrix; else `own`
         PoissonMatrix own;
@@ -67,13 +81,9 @@ private:
         std::vector<double> invDiag;           ///< 0 where the diagonal is 0 (a lone closed cell)
         std::vector<double> invWeight;         ///< 1 / sum of the present trilinear weights (to level + 1)
         std::vector<double> x, b;
-        /// Dense lattices padded past each side, 0 off the system (rows are fixed from setup
-        /// to setup, so those cells are never written): x for the prolongation from this level
-        /// (levels > 0; one cell of padding per side), and the weighted residual for the
-        /// restriction to the next (two cells above, one below). The transfers read their
-        /// neighbours without row lookups or bounds tests; a cell off the system adds an exact 0.
-        std::vector<double> paddedX, paddedR;
-        std::array<size_t, 3> strideX{0, 0, 0}, strideR{0, 0, 0};
+        /// x for the prolongation from this level (levels > 0; one cell of padding per side),
+        /// and the weighted residual for the restriction to the next (one cell below, two above).
+        PaddedLattice paddedX, paddedR;
     };
 
     void buildCoarse(const Level& fine, Level& coarse);

@@ -232,8 +232,9 @@ pressure::SolveReport makeIncompressible(MacGrid& grid, double dt, const Params&
             return 1;
         }, 4096);
         if (released == 0) break;
-        previousRow = system.row;
-        previousP = p;
+        // Kept for the next round's guess: buildSystem and the guess rewrite row and p whole.
+        std::swap(previousRow, system.row);
+        std::swap(previousP, p);
     }
 
     const double toPascal = params.density * spec.dx / dt;
