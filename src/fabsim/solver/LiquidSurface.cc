@@ -79,112 +79,15 @@ void particleRadii(const std::vector<uint32_t>& cellStart, const GridSpec& spec,
     }, 8192);
 }
 
-/// The Zhu-Bridson distance at x, a point of cell c (kernel radius R = h cells at most reaches
-/// cells c - h .. c + h from any point of c); particles in cells beyond a wall are mirrored.
-/// R (far) where no particle is within R. With `slope`, also d phi / d x_axis (analytic).
-double kernelDistance(const Particles::PositionView& xs, const std::vector<uint32_t>& cellStart, const Array3<float>& radius,
-                      const GridSpec& spec, const Params& params, const Vec3d& x, const Vec3i& c, int axis = -1,
-                      double* slope = nullptr)
-{
-    const Vec3i res = spec.resolution;
-    const int h = int(std::ceil(params.kernelRadius));
-    const double R = params.kernelRadius * spec.dx;
-    const double invR2 = 1.0 / (R * R);
-    const Vec3d lo = spec.origin, hi = spec.maxCorner();
-    const bool derivative = slope != nullptr;
-    double wsum = 0, wr = 0, dwsum = 0, dwr = 0;
-    Vec3d wx(0.0), dwx(0.0);
-    for (int dk = -h; dk <= h; ++dk)
-        for (int dj = -h; dj <= h; ++dj)
-            for (int di = -h; di <= h; ++di) {
-                // Mirror flags per axis: a reflected cell holds reflected particles.
-                double fx = 0, fy = 0, fz = 0;
-                const int ci = mirrorCell(c[0] + di, res[0], fx, 0, 0);
-                const int cj = mirrorCell(c[1] + dj, res[1], fy, 0, 0);
-                const int ck = mirrorCell(c[2] + dk, res[2], fz, 0, 0);
-                const size_t cell = size_t(ci) + size_t(res[0]) * (size_t(cj) + size_t(res[1]) * ck);
-                const bool mirrored = ci != c[0] + di || cj != c[1] + dj || ck != c[2] + dk;
-                const double rCell = radius[cell];
-                for (uint32_t p = cellStart[cell]; p < cellStart[cell + 1]; ++p) {
-                    Vec3d xp = xs[p];
-                    if (mirrored) {
-                        double px = xp[0], py = xp[1], pz = xp[2];
-                        mirrorCell(c[0] + di, res[0], px, lo[0], hi[0]);
-                        mirrorCell(c[1] + dj, res[1], py, lo[1], hi[1]);
-                        mirrorCell(c[2] + dk, res[2], pz, lo[2], hi[2]);
-                        xp = Vec3d(px, py, pz);
-                    }
-                    const Vec3d d = xp - x;
-                    const double s2 = dot(d, d) * invR2;
-                    if (s2 >= 1.0) continue;
-                    const double t = 1.0 - s2;
-                    const double w = t * t * t;
-                    wsum += w;
-                    wx += xp * w;
-                    wr += w * rCell;
-                    if (derivative) { // d w / d x_axis = 6 t^2 (x_p - x)_axis / R^2
-                        const double dw = 6.0 * t * t * d[axis] * invR2;
-                        dwsum += dw;
-                        dwx += xp * dw;
-                        dwr += dw * rCell;
-                    }
-                }
-            }
-    if (wsum <= 0) {
-        if (derivative) *slope = 1.0;
-        return R;
-    }
-    // [Zhu & Bridson 2005, Sec. 4]: phi = |x - xbar| - rbar, both kernel-weighted averages.
-    const Vec3d xbar = wx / wsum;
-    const double rbar = wr / wsum;
-    const Vec3d away = x - xbar;
-    const double distance = length(away);
-    if (derivative) {
-        const Vec3d dxbar = (dwx - xbar * dwsum) / wsum;
-        Vec3d e(0.0);
-        e[axis] = 1.0;
-        const double drbar = (dwr - rbar * dwsum) / wsum;
-        *slope = (distance > 0 ? dot(away, e - dxbar) / distance : 1.0) - drbar;
-    }
-    return distance - rbar;
-}
-
-/// The zero of phi on the segment from the centre x0 to x0 + dx e_axis, as a fraction of dx,
-/// given phi(x0) = f0 and phi(x0 + dx e_axis) = f1 of opposite signs: Newton on the analytic
-/// slope from the linear guess, kept inside the shrinking sign bracket (bisection when a step
-/// would leave it), until a step is under 3e-3 dx (the error after it ~1e-5 dx) or 4 evaluations. `f(x, axis, slope)` returns phi and d phi / d x_axis.
-template <typename DistanceAndSlope>
-double zeroOnEdge(const DistanceAndSlope& f, const Vec3d& x0, double dx, int axis, double f0, double f1)
-{
-    double t0 = 0, t1 = 1, t = f0 / (f0 - f1);
-    const bool negativeAtStart = f0 < 0;
-    for (int it = 0; it < 4; ++it) {
-        Vec3d x = x0;
-        x[axis] += t * dx;
-        double slope = 0;
-        const double ft = f(x, axis, slope);
-        if (((ft < 0) == negativeAtStart)) t0 = t;
-        else t1 = t;
-        const double step = slope != 0 ? -ft / (slope * dx) : 0.0;
-        double next = t + step;
-        if (!(next > t0 && next < t1)) next = 0.5 * (t0 + t1);
-        const double change = std::abs(next - t);
-        t = next;
-        if (change < 3e-3) break; // Newton: the error after a step of e is about e^2 / dx
-
-    }
-    return std::clamp(t, 0.0, 1.0);
-}
-
 /// A particle that can reach a group of points: its position relative to the group's centre
-/// (mirrored across the walls as kernelDistance mirrors it) and its radius, in single
+/// (mirrored across the walls: a cell beyond a wall holds its mirror image's particles) and its radius, in single
 /// precision: the offsets are under 3 R, so a float keeps 1e-7 dx of them.
 struct Candidate {
     float x, y, z, r;
 };
 
 /// The particles of the cells first .. last (inclusive; walls mirrored) within R of the box
-/// `centre` +- `half`, in kernelDistance's visiting order. Cells wholly out of reach are
+/// `centre` +- `half`, cell by cell (x fastest). Cells wholly out of reach are
 /// skipped; the per-particle test keeps a margin, and a kept particle out of reach adds exact
 /// zeros. For points in one cell c, first = c - h and last = c + h hold every particle within R.
 /// Writes them to the front of `out`, which only grows (a grown vector zeroes its new elements,
@@ -244,26 +147,37 @@ size_t gatherCandidates(const Particles& particles, const std::vector<uint32_t>&
     return kept;
 }
 
-/// kernelDistance at up to kLanes points at once over shared candidates: the lanes are
-/// independent sums, each adding the candidates in order, four floats to a vector register
-/// (GCC/Clang vector extensions; the compilers do not vectorise this form across points).
+/// The Zhu-Bridson distance at up to kLanes points at once over shared candidates: the lanes
+/// are independent sums, each adding the candidates in order, four floats to a vector register
+/// (GCC/Clang vector extensions; the compilers do not vectorise this form across points). With
+/// kSlope, also d phi / d x_axes[l] at each point l (analytic), for the crossings' Newton search.
 constexpr int kLanes = 8;
 static_assert(kLanes >= 8, "buildLiquidSdf sums the 8 cells of a 2 x 2 x 2 block in one call");
 using Float4 = float __attribute__((vector_size(16)));
 
-void kernelDistances(const Candidate* cand, size_t n, const Vec3d& centre, const Vec3d* points, int count, double R, float* phi)
+template <bool kSlope, int kLaneCount = kLanes>
+void kernelDistances(const Candidate* cand, size_t n, const Vec3d& centre, const Vec3d* points, const int* axes, int count,
+                     double R, double* phi, double* slope)
 {
-    constexpr int kVectors = kLanes / 4;
+    constexpr int kVectors = kLaneCount / 4;
     const float invR2 = float(1.0 / (R * R));
     Float4 px[kVectors] = {}, py[kVectors] = {}, pz[kVectors] = {};
+    Float4 ex[kVectors] = {}, ey[kVectors] = {}, ez[kVectors] = {}; // each lane's axis, one-hot
     Float4 ws[kVectors] = {}, wx[kVectors] = {}, wy[kVectors] = {}, wz[kVectors] = {}, wr[kVectors] = {};
-    for (int l = 0; l < kLanes; ++l) {
+    Float4 dws[kVectors] = {}, dwx[kVectors] = {}, dwy[kVectors] = {}, dwz[kVectors] = {}, dwr[kVectors] = {};
+    for (int l = 0; l < kLaneCount; ++l) {
         const Vec3d x = l < count ? points[l] - centre : Vec3d(4.0 * R); // padding lanes see no particle
         px[l / 4][l % 4] = float(x[0]);
         py[l / 4][l % 4] = float(x[1]);
         pz[l / 4][l % 4] = float(x[2]);
+        if (kSlope && l < count) {
+            ex[l / 4][l % 4] = axes[l] == 0;
+            ey[l / 4][l % 4] = axes[l] == 1;
+            ez[l / 4][l % 4] = axes[l] == 2;
+        }
     }
     const Float4 zero = {0.0f, 0.0f, 0.0f, 0.0f};
+    const float slopeScale = 6.0f * invR2; // d w / d x_a = 6 t^2 (x_p - x)_a / R^2
     for (size_t q = 0; q < n; ++q) {
         const float cx = cand[q].x, cy = cand[q].y, cz = cand[q].z, cr = cand[q].r;
         for (int v = 0; v < kVectors; ++v) {
@@ -276,19 +190,70 @@ void kernelDistances(const Candidate* cand, size_t n, const Vec3d& centre, const
             wy[v] += cy * w;
             wz[v] += cz * w;
             wr[v] += w * cr;
+            if constexpr (kSlope) {
+                const Float4 dw = slopeScale * t * t * (ex[v] * dx + ey[v] * dy + ez[v] * dz);
+                dws[v] += dw;
+                dwx[v] += cx * dw;
+                dwy[v] += cy * dw;
+                dwz[v] += cz * dw;
+                dwr[v] += dw * cr;
+            }
         }
     }
     for (int l = 0; l < count; ++l) {
-        const double wsum = ws[l / 4][l % 4];
+        const int v = l / 4, e = l % 4;
+        const double wsum = ws[v][e];
         if (wsum <= 0) {
-            phi[l] = float(R);
+            phi[l] = R;
+            if (kSlope) slope[l] = 1.0;
             continue;
         }
         // [Zhu & Bridson 2005, Sec. 4]: phi = |x - xbar| - rbar, both kernel-weighted averages.
-        const Vec3d xbar = centre + Vec3d(wx[l / 4][l % 4], wy[l / 4][l % 4], wz[l / 4][l % 4]) / wsum;
-        phi[l] = float(length(points[l] - xbar) - double(wr[l / 4][l % 4]) / wsum);
+        const Vec3d xbar = Vec3d(wx[v][e], wy[v][e], wz[v][e]) / wsum; // relative to the centre
+        const double rbar = double(wr[v][e]) / wsum;
+        const Vec3d away = points[l] - (centre + xbar);
+        const double distance = length(away);
+        phi[l] = distance - rbar;
+        if constexpr (kSlope) {
+            const double dwsum = dws[v][e];
+            const Vec3d dxbar = (Vec3d(dwx[v][e], dwy[v][e], dwz[v][e]) - xbar * dwsum) / wsum;
+            Vec3d axis(0.0);
+            axis[axes[l]] = 1.0;
+            const double drbar = (double(dwr[v][e]) - rbar * dwsum) / wsum;
+            slope[l] = (distance > 0 ? dot(away, axis - dxbar) / distance : 1.0) - drbar;
+        }
     }
 }
+
+/// The search for phi's zero on the edge from the centre of `cell` to the next centre along
+/// `axis`, as a fraction t of dx, between phi = f0 and f1 of opposite signs: Newton on the
+/// analytic slope from the linear guess, kept inside the shrinking sign bracket (bisection when
+/// a step would leave it), until a step is under 3e-3 dx (the error after it ~1e-5 dx) or 4
+/// evaluations. One evaluation at a time (`advance`), so that a block's edges share each pass.
+struct EdgeSearch {
+    Vec3i cell;
+    int axis = 0;
+    bool negativeAtStart = false;
+    bool done = false;
+    int evaluations = 0;
+    double t0 = 0, t1 = 1, t = 0;
+
+    EdgeSearch() = default;
+    EdgeSearch(const Vec3i& c, int a, double f0, double f1) : cell(c), axis(a), negativeAtStart(f0 < 0), t(f0 / (f0 - f1)) {}
+
+    /// Takes phi and d phi / d x_axis at the current t.
+    void advance(double ft, double slope, double dx)
+    {
+        if ((ft < 0) == negativeAtStart) t0 = t;
+        else t1 = t;
+        const double step = slope != 0 ? -ft / (slope * dx) : 0.0;
+        double next = t + step;
+        if (!(next > t0 && next < t1)) next = 0.5 * (t0 + t1);
+        const double change = std::abs(next - t);
+        t = next;
+        done = change < 3e-3 || ++evaluations == 4; // Newton: the error after a step of e is about e^2 / dx
+    }
+};
 
 } // namespace
 
@@ -313,49 +278,51 @@ void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cel
         Array3<float> scratchF;
         particleRadii(cellStart, spec, params, params.particlesPerCell, radius, scratchF);
     }
-    const Particles::PositionView xs = particles.positions();
     Array3<double>& phi = grid.liquidPhi();
     // Cells that see no particle within the kernel, or particles in every cell of it, take the
     // saturated values. The others are summed in blocks of 2 x 2 x 2 cells, the block's centres
     // together over one gather of the particles that can reach any of them (kernelDistances):
     // each particle is read once per block instead of once per cell. The sums are single
     // precision relative to the block's centre (1e-7 dx). The exact-crossing pass below
-    // searches the zero in double, on the edges whose ends' signs here differ, from the
-    // linear guess of these values; with exactCrossings off, phi is these values.
-    const int blocksZ = (res[2] + 1) / 2;
-    tbb::parallel_for(tbb::blocked_range<int>(0, blocksZ, 1), [&](const tbb::blocked_range<int>& layers) {
+    // searches the zero on the edges whose ends' signs here differ, from the linear guess of
+    // these values; with exactCrossings off, phi is these values.
+    // Tasks are rows of blocks along x, not z-layers: the liquid of a settled dam break lies in
+    // a few layers, and layers left one of two threads idle for much of the stage.
+    const int blocksY = (res[1] + 1) / 2, blockRows = blocksY * ((res[2] + 1) / 2);
+    const int blocksX = (res[0] + 1) / 2;
+    tbb::parallel_for(tbb::blocked_range<int>(0, blockRows, 1), [&](const tbb::blocked_range<int>& rows) {
         std::vector<Candidate> cand; // one per task, reused across its blocks
         Vec3d points[kLanes];
         Vec3i cells[kLanes];
-        float values[kLanes];
-        for (int bk = layers.begin(); bk != layers.end(); ++bk)
-            for (int bj = 0; bj < res[1]; bj += 2)
-                for (int bi = 0; bi < res[0]; bi += 2) {
-                    const Vec3i first(bi, bj, 2 * bk);
-                    const Vec3i last(std::min(bi + 1, res[0] - 1), std::min(bj + 1, res[1] - 1), std::min(2 * bk + 1, res[2] - 1));
-                    int count = 0;
-                    Aabb box;
-                    for (int k = first[2]; k <= last[2]; ++k)
-                        for (int j = first[1]; j <= last[1]; ++j)
-                            for (int i = first[0]; i <= last[0]; ++i) {
-                                const int seen = counts(i, j, k);
-                                if (seen == 0 || seen == full) {
-                                    phi(i, j, k) = seen == 0 ? R : -r;
-                                    continue;
-                                }
-                                cells[count] = {i, j, k};
-                                points[count] = spec.cellCenter(i, j, k);
-                                box.min = cwiseMin(box.min, points[count]);
-                                box.max = cwiseMax(box.max, points[count]);
-                                ++count;
+        double values[kLanes];
+        for (int row = rows.begin(); row != rows.end(); ++row)
+            for (int block = 0; block < blocksX; ++block) {
+                const Vec3i first(2 * block, 2 * (row % blocksY), 2 * (row / blocksY));
+                const Vec3i last(std::min(first[0] + 1, res[0] - 1), std::min(first[1] + 1, res[1] - 1),
+                                 std::min(first[2] + 1, res[2] - 1));
+                int count = 0;
+                Aabb box;
+                for (int k = first[2]; k <= last[2]; ++k)
+                    for (int j = first[1]; j <= last[1]; ++j)
+                        for (int i = first[0]; i <= last[0]; ++i) {
+                            const int seen = counts(i, j, k);
+                            if (seen == 0 || seen == full) {
+                                phi(i, j, k) = seen == 0 ? R : -r;
+                                continue;
                             }
-                    if (count == 0) continue;
-                    const Vec3d centre = 0.5 * (box.min + box.max), half = 0.5 * (box.max - box.min);
-                    const size_t found = gatherCandidates(particles, cellStart, radius, spec, R, first - Vec3i(h),
-                                                          last + Vec3i(h), centre, half, cand);
-                    kernelDistances(cand.data(), found, centre, points, count, R, values);
-                    for (int n = 0; n < count; ++n) phi(cells[n][0], cells[n][1], cells[n][2]) = values[n];
-                }
+                            cells[count] = {i, j, k};
+                            points[count] = spec.cellCenter(i, j, k);
+                            box.min = cwiseMin(box.min, points[count]);
+                            box.max = cwiseMax(box.max, points[count]);
+                            ++count;
+                        }
+                if (count == 0) continue;
+                const Vec3d centre = 0.5 * (box.min + box.max), half = 0.5 * (box.max - box.min);
+                const size_t found = gatherCandidates(particles, cellStart, radius, spec, R, first - Vec3i(h),
+                                                      last + Vec3i(h), centre, half, cand);
+                kernelDistances<false>(cand.data(), found, centre, points, nullptr, count, R, values, nullptr);
+                for (int n = 0; n < count; ++n) phi(cells[n][0], cells[n][1], cells[n][2]) = float(values[n]); // single-precision sums
+            }
     });
     counts = Array3<uint16_t>();
     if (!params.exactCrossings) return;
@@ -367,21 +334,62 @@ void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cel
     // So each cell next to the surface takes the distance to the function's exact zero: the
     // crossing on each axis edge by regula falsi on the continuous function, and the distance to
     // the plane through those crossings, 1 / sqrt(sum 1 / d_a^2), which is exact for a plane.
+    // The crossings are searched per 2 x 2 x 2 block as the values above were summed: the edges
+    // from the block's cells to their +axis neighbours whose ends' signs differ, each Newton
+    // round evaluating all of the block's unfinished edges together over one gather of the
+    // particles that can reach any point of them.
     Array3<Vec3<float>> crossing(res, Vec3<float>(-1.0f)); // fraction along +axis from this cell, -1 = none
-    const auto distanceAt = [&](const Vec3d& x, int axis, double& slope) {
-        return kernelDistance(xs, cellStart, radius, spec, params, x, spec.cellOf(x), axis, &slope);
-    };
-    parallelForLayers(res[2], [&](int k) {
-        for (int j = 0; j < res[1]; ++j)
-            for (int i = 0; i < res[0]; ++i) {
-                const Vec3i c(i, j, k);
-                for (int a = 0; a < 3; ++a) {
-                    Vec3i n = c;
-                    if (++n[a] >= res[a]) continue;
-                    const double f0 = phi(i, j, k), f1 = phi(n[0], n[1], n[2]);
-                    if ((f0 < 0) == (f1 < 0)) continue;
-                    crossing(i, j, k)[a] = float(zeroOnEdge(distanceAt, spec.cellCenter(i, j, k), dx, a, f0, f1));
+    tbb::parallel_for(tbb::blocked_range<int>(0, blockRows, 1), [&](const tbb::blocked_range<int>& rows) {
+        // Four lanes, one vector: the slope's sums beside the value's fill the registers.
+        constexpr int kSlopeLanes = 4;
+        std::vector<Candidate> cand; // one per task, reused across its blocks
+        EdgeSearch edges[24];        // 8 cells x 3 axes
+        int active[24];
+        Vec3d points[kSlopeLanes];
+        int axes[kSlopeLanes];
+        double values[kSlopeLanes], slopes[kSlopeLanes];
+        for (int row = rows.begin(); row != rows.end(); ++row)
+            for (int block = 0; block < blocksX; ++block) {
+                const Vec3i first(2 * block, 2 * (row % blocksY), 2 * (row / blocksY));
+                const Vec3i last(std::min(first[0] + 1, res[0] - 1), std::min(first[1] + 1, res[1] - 1),
+                                 std::min(first[2] + 1, res[2] - 1));
+                int count = 0;
+                Aabb box; // of every point an edge's search can visit
+                for (int k = first[2]; k <= last[2]; ++k)
+                    for (int j = first[1]; j <= last[1]; ++j)
+                        for (int i = first[0]; i <= last[0]; ++i)
+                            for (int a = 0; a < 3; ++a) {
+                                Vec3i n(i, j, k);
+                                if (++n[a] >= res[a]) continue;
+                                const double f0 = phi(i, j, k), f1 = phi(n[0], n[1], n[2]);
+                                if ((f0 < 0) == (f1 < 0)) continue;
+                                edges[count++] = EdgeSearch({i, j, k}, a, f0, f1);
+                                box.min = cwiseMin(box.min, spec.cellCenter(i, j, k));
+                                box.max = cwiseMax(box.max, spec.cellCenter(n[0], n[1], n[2]));
+                            }
+                if (count == 0) continue;
+                const Vec3d centre = 0.5 * (box.min + box.max), half = 0.5 * (box.max - box.min);
+                const size_t found = gatherCandidates(particles, cellStart, radius, spec, R, first - Vec3i(h),
+                                                      last + Vec3i(h + 1), centre, half, cand);
+                for (;;) {
+                    int unfinished = 0;
+                    for (int e = 0; e < count; ++e)
+                        if (!edges[e].done) active[unfinished++] = e;
+                    if (unfinished == 0) break;
+                    for (int batch = 0; batch < unfinished; batch += kSlopeLanes) {
+                        const int lanes = std::min(kSlopeLanes, unfinished - batch);
+                        for (int l = 0; l < lanes; ++l) {
+                            const EdgeSearch& edge = edges[active[batch + l]];
+                            points[l] = spec.cellCenter(edge.cell[0], edge.cell[1], edge.cell[2]);
+                            points[l][edge.axis] += edge.t * dx;
+                            axes[l] = edge.axis;
+                        }
+                        kernelDistances<true, kSlopeLanes>(cand.data(), found, centre, points, axes, lanes, R, values, slopes);
+                        for (int l = 0; l < lanes; ++l) edges[active[batch + l]].advance(values[l], slopes[l], dx);
+                    }
                 }
+                for (int e = 0; e < count; ++e)
+                    crossing(edges[e].cell[0], edges[e].cell[1], edges[e].cell[2])[edges[e].axis] = float(std::clamp(edges[e].t, 0.0, 1.0));
             }
     });
     // In place: a cell's new value reads only the crossings and its own sign.
@@ -449,8 +457,12 @@ void sampleLiquidSdf(const Particles& particles, const std::vector<uint32_t>& ce
                 }
             const Vec3d centre = 0.5 * (box.min + box.max), half = 0.5 * (box.max - box.min);
             const size_t found = gatherCandidates(particles, cellStart, radius, spec, R, cell - Vec3i(h), cell + Vec3i(h), centre, half, cand);
-            for (size_t n = begin; n < end; n += kLanes)
-                kernelDistances(cand.data(), found, centre, &points[n], int(std::min<size_t>(kLanes, end - n)), R, &phi[n]);
+            for (size_t n = begin; n < end; n += kLanes) {
+                const int lanes = int(std::min<size_t>(kLanes, end - n));
+                double values[kLanes];
+                kernelDistances<false>(cand.data(), found, centre, &points[n], nullptr, lanes, R, values, nullptr);
+                std::copy(values, values + lanes, phi.begin() + ptrdiff_t(n));
+            }
         }
     });
 }
@@ -465,20 +477,36 @@ double liquidFraction(const Array3<double>& phi, const Vec3i& ijk, double dx)
     if (centre >= 1.5 * dx) return 0.0;
     if (centre <= -1.5 * dx) return 1.0;
     const Vec3i res = phi.size();
-    // Every sample below interpolates phi from the cells ijk - 1 .. ijk + 1 (clamped at the
-    // grid's ends): where they all share a sign, so does the interpolant, and the cell is full
-    // or empty exactly. That settles most cells of the band at 27 reads instead of 384.
-    {
-        int negative = 0, total = 0;
-        for (int k = std::max(ijk[2] - 1, 0); k <= std::min(ijk[2] + 1, res[2] - 1); ++k)
-            for (int j = std::max(ijk[1] - 1, 0); j <= std::min(ijk[1] + 1, res[1] - 1); ++j)
-                for (int i = std::max(ijk[0] - 1, 0); i <= std::min(ijk[0] + 1, res[0] - 1); ++i) {
-                    negative += phi(i, j, k) < 0;
-                    ++total;
-                }
-        if (negative == 0) return 0.0;
-        if (negative == total) return 1.0;
+    // Every sample below interpolates phi from the cells ijk - 1 .. ijk + 1, clamped at the
+    // grid's ends as Array3::sampleLinear clamps: read once into v[dk][dj][di]. Where they all
+    // share a sign, so does the interpolant, and the cell is full or empty exactly. That
+    // settles most cells of the band.
+    double v[3][3][3];
+    int negative = 0;
+    for (int dk = 0; dk < 3; ++dk)
+        for (int dj = 0; dj < 3; ++dj)
+            for (int di = 0; di < 3; ++di) {
+                const int i = std::clamp(ijk[0] + di - 1, 0, res[0] - 1), j = std::clamp(ijk[1] + dj - 1, 0, res[1] - 1),
+                          k = std::clamp(ijk[2] + dk - 1, 0, res[2] - 1);
+                v[dk][dj][di] = phi(i, j, k);
+                negative += v[dk][dj][di] < 0;
+            }
+    if (negative == 0) return 0.0;
+    if (negative == 27) return 1.0;
+    const auto at = [&](const int (&d)[3]) { return v[d[2]][d[1]][d[0]]; }; // d in 0..2 per axis
+    int axis = 0;
+    double steepest = -1;
+    for (int a = 0; a < 3; ++a) {
+        int lo[3] = {1, 1, 1}, hi[3] = {1, 1, 1};
+        lo[a] = 0;
+        hi[a] = 2;
+        const double g = std::abs(at(hi) - at(lo));
+        if (g > steepest) {
+            steepest = g;
+            axis = a;
+        }
     }
+    const int b1 = (axis + 1) % 3, b2 = (axis + 2) % 3;
     constexpr int kLines = 4;
     const auto negativeLength = [](double a, double b) { // fraction of [0, 1] where a + (b - a) t < 0
         if (a < 0 && b < 0) return 1.0;
@@ -486,29 +514,28 @@ double liquidFraction(const Array3<double>& phi, const Vec3i& ijk, double dx)
         const double t = a / (a - b);
         return a < 0 ? t : 1.0 - t;
     };
-    int axis = 0;
-    double steepest = -1;
-    for (int a = 0; a < 3; ++a) {
-        Vec3i lo = ijk, hi = ijk;
-        lo[a] = std::max(lo[a] - 1, 0);
-        hi[a] = std::min(hi[a] + 1, res[a] - 1);
-        const double g = std::abs(phi(hi[0], hi[1], hi[2]) - phi(lo[0], lo[1], lo[2]));
-        if (g > steepest) {
-            steepest = g;
-            axis = a;
-        }
-    }
-    const int b1 = (axis + 1) % 3, b2 = (axis + 2) % 3;
+    const auto lerp = [](double a, double b, double s) { return a + (b - a) * s; };
     double inside = 0;
     for (int s2 = 0; s2 < kLines; ++s2)
         for (int s1 = 0; s1 < kLines; ++s1) {
-            Vec3d q(ijk[0], ijk[1], ijk[2]); // cell-centred index coordinates
-            q[b1] += (s1 + 0.5) / kLines - 0.5;
-            q[b2] += (s2 + 0.5) / kLines - 0.5;
-            Vec3d lo = q, hi = q;
-            lo[axis] -= 0.5;
-            hi[axis] += 0.5;
-            const double pLo = phi.sampleLinear(lo), pMid = phi.sampleLinear(q), pHi = phi.sampleLinear(hi);
+            // The line through the cell along `axis` at offsets o1, o2 (cells) across it: the
+            // bilinear interpolant of each of the three layers along the axis, then the samples
+            // half a cell below, at and half a cell above the centre, linear between the layers.
+            const double o1 = (s1 + 0.5) / kLines - 0.5, o2 = (s2 + 0.5) / kLines - 0.5;
+            const int n1 = o1 < 0 ? 0 : 1, n2 = o2 < 0 ? 0 : 1; // the lower node of each pair
+            const double f1 = o1 < 0 ? 1.0 + o1 : o1, f2 = o2 < 0 ? 1.0 + o2 : o2;
+            double layer[3];
+            for (int l = 0; l < 3; ++l) {
+                int d[3];
+                d[axis] = l;
+                const auto node = [&](int e1, int e2) {
+                    d[b1] = n1 + e1;
+                    d[b2] = n2 + e2;
+                    return at(d);
+                };
+                layer[l] = lerp(lerp(node(0, 0), node(1, 0), f1), lerp(node(0, 1), node(1, 1), f1), f2);
+            }
+            const double pLo = lerp(layer[0], layer[1], 0.5), pMid = layer[1], pHi = lerp(layer[1], layer[2], 0.5);
             inside += 0.5 * (negativeLength(pLo, pMid) + negativeLength(pMid, pHi));
         }
     return inside / (kLines * kLines);

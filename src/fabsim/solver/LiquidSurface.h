@@ -12,8 +12,10 @@
 /// liquid get -r and cells far from any particle get +R. The others are summed in blocks of
 /// 2 x 2 x 2 cells over one gather of the particles that can reach the block, in single
 /// precision relative to the block (1e-7 dx), eight points to two vectors of lanes; the exact
-/// crossings next to the zero level (`Params::exactCrossings`) are then searched in double.
-/// Threading: parallel over z-layers of blocks; the result does not depend on the thread count.
+/// crossings next to the zero level (`Params::exactCrossings`) are then searched per block the
+/// same way, Newton's rounds on all of the block's edges sharing one gather, with the analytic
+/// slope summed beside the value.
+/// Threading: parallel over rows of blocks; the result does not depend on the thread count.
 /// @note phi follows every sub-voxel irregularity of the particles, and the ghost-fluid pressure
 /// follows phi: see seeding::Params::surfaceBand for why seeding keeps surface particles layered.
 #pragma once
