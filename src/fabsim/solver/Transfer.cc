@@ -67,13 +67,10 @@ inline PointStencils pointStencils(const GridSpec& spec, const Vec3d& xp, MakeSt
     return s;
 }
 
-/// A face's momentum and weight sums side by side: a node's two sums are one 16-byte add.
-using Sums = double __attribute__((vector_size(16)));
-
 /// Scatter particles [begin, end) into the momentum/weight sums of every component grid.
 template <bool kApic>
 void scatterRange(const Particles& particles, size_t begin, size_t end, const GridSpec& spec, const Vec3i* sizes,
-                  Sums* const* sums)
+                  double* const* moms, double* const* ws)
 {
     const double dx = spec.dx;
     for (size_t p = begin; p < end; ++p) {
@@ -96,10 +93,13 @@ void scatterRange(const Particles& particles, size_t begin, size_t end, const Gr
                     const double wyz = sy.w[c1] * sz.w[c2];
                     if (wyz == 0.0) continue;
                     const double ayz = c[1] * sy.offset[c1] + c[2] * sz.offset[c2];
-                    Sums* row = sums[axis] + size_t(n[0]) * (size_t(sy.node[c1]) + size_t(n[1]) * size_t(sz.node[c2]));
+                    const size_t row = size_t(n[0]) * (size_t(sy.node[c1]) + size_t(n[1]) * size_t(sz.node[c2]));
+                    double* mrow = moms[axis] + row;
+                    double* wrow = ws[axis] + row;
                     for (int c0 = 0; c0 < 3; ++c0) {
                         const double w = sx.w[c0] * wyz;
-                        row[sx.node[c0]] += Sums{w * (ax[c0] + ayz), w};
+                        mrow[sx.node[c0]] += w * (ax[c0] + ayz);
+                        wrow[sx.node[c0]] += w;
                     }
                 }
             }
@@ -118,18 +118,18 @@ void particlesToGrid(const Particles& particles, const std::vector<uint32_t>& ce
     const int nx = spec.resolution[0], ny = spec.resolution[1], nz = spec.resolution[2];
     const size_t layerCells = size_t(nx) * ny;
     const int tilesY = (ny + kTileCells - 1) / kTileCells, tilesZ = (nz + kTileCells - 1) / kTileCells;
-    // The sums live for this stage only: afterwards only whether a face was reached counts (the
-    // grid's `weighted` mask), which spares a face field of doubles between steps. The velocity's
-    // storage is released while they exist, so the stage's peak is one face array above the
-    // velocity and weight fields it held before (bench/RESULTS.md, issue #9).
-    std::vector<Sums> sums[3];
+    // The weight sums live for this stage only: afterwards only whether a face was reached
+    // counts (the grid's `weighted` mask), which spares a face field of doubles between steps.
+    FaceField weight;
+    weight.resize(spec, 0.0);
     Vec3i sizes[3];
-    Sums* sumData[3];
+    double* moms[3];
+    double* ws[3];
     for (int axis = 0; axis < 3; ++axis) {
-        sizes[axis] = spec.faceResolution(axis);
-        grid.velocity()[axis] = Array3<double>();
-        sums[axis].resize(size_t(sizes[axis][0]) * sizes[axis][1] * sizes[axis][2]);
-        sumData[axis] = sums[axis].data();
+        grid.velocity()[axis].fill(0.0);
+        sizes[axis] = grid.velocity()[axis].size();
+        moms[axis] = grid.velocity()[axis].data();
+        ws[axis] = weight[axis].data();
     }
     // Tiles of 3 x 3 cells in y and z, the full width in x, in four colours: tiles of one colour
     // are two tiles apart in y and in z, so their stencils never share a node. A tile's particles
@@ -147,26 +147,23 @@ void particlesToGrid(const Particles& particles, const std::vector<uint32_t>& ce
                     const size_t begin = cellStart[k * layerCells + size_t(j0) * nx];
                     const size_t end = cellStart[k * layerCells + size_t(j1) * nx];
                     if (begin == end) continue;
-                    if (apic) scatterRange<true>(particles, begin, end, spec, sizes, sumData);
-                    else scatterRange<false>(particles, begin, end, spec, sizes, sumData);
+                    if (apic) scatterRange<true>(particles, begin, end, spec, sizes, moms, ws);
+                    else scatterRange<false>(particles, begin, end, spec, sizes, moms, ws);
                 }
             }
         });
     }
     for (int axis = 0; axis < 3; ++axis) {
         Array3<double>& u = grid.velocity()[axis];
-        u.resize(sizes[axis]);
-        const Sums* sum = sums[axis].data();
+        const Array3<double>& w = weight[axis];
         Array3<uint8_t>& valid = grid.valid()[axis];
         Array3<uint8_t>& weighted = grid.weighted()[axis];
         parallelFor(0, u.count(), [&](size_t i) {
-            const double m = sum[i][0], w = sum[i][1];
-            const bool has = w > 1e-12;
-            u[i] = has ? m / w : 0.0;
+            const bool has = w[i] > 1e-12;
+            u[i] = has ? u[i] / w[i] : 0.0;
             valid[i] = has;
-            weighted[i] = w > 0.0;
+            weighted[i] = w[i] > 0.0;
         }, 8192);
-        sums[axis] = std::vector<Sums>();
     }
 }
 
