@@ -80,8 +80,9 @@ void particleRadii(const std::vector<uint32_t>& cellStart, const GridSpec& spec,
 }
 
 /// A particle that can reach a group of points: its position relative to the group's centre
-/// (mirrored across the walls: a cell beyond a wall holds its mirror image's particles) and its radius, in single
-/// precision: the offsets are under 3 R, so a float keeps 1e-7 dx of them.
+/// (mirrored across the walls: a cell beyond a wall holds its mirror image's particles) and its
+/// radius, in single precision: the offsets are under R + sqrt(3) dx (a block's edges span two
+/// cells), so a float keeps about 1e-7 dx of them.
 struct Candidate {
     float x, y, z, r;
 };
@@ -89,7 +90,8 @@ struct Candidate {
 /// The particles of the cells first .. last (inclusive; walls mirrored) within R of the box
 /// `centre` +- `half`, cell by cell (x fastest). Cells wholly out of reach are
 /// skipped; the per-particle test keeps a margin, and a kept particle out of reach adds exact
-/// zeros. For points in one cell c, first = c - h and last = c + h hold every particle within R.
+/// zeros. For points in one cell c, first = c - h and last = c + h hold every particle within R;
+/// for the points on a block's edges, which reach the next cell's centre, last = c + h + 1.
 /// Writes them to the front of `out`, which only grows (a grown vector zeroes its new elements,
 /// which per cell cost as much as the test), and returns their count.
 size_t gatherCandidates(const Particles& particles, const std::vector<uint32_t>& cellStart, const Array3<float>& radius,
@@ -147,7 +149,7 @@ size_t gatherCandidates(const Particles& particles, const std::vector<uint32_t>&
     return kept;
 }
 
-/// The Zhu-Bridson distance at up to kLanes points at once over shared candidates: the lanes
+/// The Zhu-Bridson distance at up to kLaneCount points at once over shared candidates: the lanes
 /// are independent sums, each adding the candidates in order, four floats to a vector register
 /// (GCC/Clang vector extensions; the compilers do not vectorise this form across points). With
 /// kSlope, also d phi / d x_axes[l] at each point l (analytic), for the crossings' Newton search.
@@ -159,6 +161,7 @@ template <bool kSlope, int kLaneCount = kLanes>
 void kernelDistances(const Candidate* cand, size_t n, const Vec3d& centre, const Vec3d* points, const int* axes, int count,
                      double R, double* phi, double* slope)
 {
+    static_assert(kLaneCount % 4 == 0, "lanes come four to a vector");
     constexpr int kVectors = kLaneCount / 4;
     const float invR2 = float(1.0 / (R * R));
     Float4 px[kVectors] = {}, py[kVectors] = {}, pz[kVectors] = {};
@@ -170,19 +173,20 @@ void kernelDistances(const Candidate* cand, size_t n, const Vec3d& centre, const
         px[l / 4][l % 4] = float(x[0]);
         py[l / 4][l % 4] = float(x[1]);
         pz[l / 4][l % 4] = float(x[2]);
-        if (kSlope && l < count) {
-            ex[l / 4][l % 4] = axes[l] == 0;
-            ey[l / 4][l % 4] = axes[l] == 1;
-            ez[l / 4][l % 4] = axes[l] == 2;
-        }
+        if constexpr (kSlope)
+            if (l < count) {
+                ex[l / 4][l % 4] = axes[l] == 0;
+                ey[l / 4][l % 4] = axes[l] == 1;
+                ez[l / 4][l % 4] = axes[l] == 2;
+            }
     }
     const Float4 zero = {0.0f, 0.0f, 0.0f, 0.0f};
     const float slopeScale = 6.0f * invR2; // d w / d x_a = 6 t^2 (x_p - x)_a / R^2
     for (size_t q = 0; q < n; ++q) {
         const float cx = cand[q].x, cy = cand[q].y, cz = cand[q].z, cr = cand[q].r;
         for (int v = 0; v < kVectors; ++v) {
-            const Float4 dx = cx - px[v], dy = cy - py[v], dz = cz - pz[v];
-            const Float4 s = 1.0f - (dx * dx + dy * dy + dz * dz) * invR2;
+            const Float4 ox = cx - px[v], oy = cy - py[v], oz = cz - pz[v]; // x_p - x
+            const Float4 s = 1.0f - (ox * ox + oy * oy + oz * oz) * invR2;
             const Float4 t = s > zero ? s : zero; // zero out of reach
             const Float4 w = t * t * t;
             ws[v] += w;
@@ -191,7 +195,7 @@ void kernelDistances(const Candidate* cand, size_t n, const Vec3d& centre, const
             wz[v] += cz * w;
             wr[v] += w * cr;
             if constexpr (kSlope) {
-                const Float4 dw = slopeScale * t * t * (ex[v] * dx + ey[v] * dy + ez[v] * dz);
+                const Float4 dw = slopeScale * t * t * (ex[v] * ox + ey[v] * oy + ez[v] * oz);
                 dws[v] += dw;
                 dwx[v] += cx * dw;
                 dwy[v] += cy * dw;
@@ -201,25 +205,25 @@ void kernelDistances(const Candidate* cand, size_t n, const Vec3d& centre, const
         }
     }
     for (int l = 0; l < count; ++l) {
-        const int v = l / 4, e = l % 4;
-        const double wsum = ws[v][e];
+        const int v = l / 4, lane = l % 4;
+        const double wsum = ws[v][lane];
         if (wsum <= 0) {
             phi[l] = R;
-            if (kSlope) slope[l] = 1.0;
+            if constexpr (kSlope) slope[l] = 1.0;
             continue;
         }
         // [Zhu & Bridson 2005, Sec. 4]: phi = |x - xbar| - rbar, both kernel-weighted averages.
-        const Vec3d xbar = Vec3d(wx[v][e], wy[v][e], wz[v][e]) / wsum; // relative to the centre
-        const double rbar = double(wr[v][e]) / wsum;
+        const Vec3d xbar = Vec3d(wx[v][lane], wy[v][lane], wz[v][lane]) / wsum; // relative to the centre
+        const double rbar = double(wr[v][lane]) / wsum;
         const Vec3d away = points[l] - (centre + xbar);
         const double distance = length(away);
         phi[l] = distance - rbar;
         if constexpr (kSlope) {
-            const double dwsum = dws[v][e];
-            const Vec3d dxbar = (Vec3d(dwx[v][e], dwy[v][e], dwz[v][e]) - xbar * dwsum) / wsum;
+            const double dwsum = dws[v][lane];
+            const Vec3d dxbar = (Vec3d(dwx[v][lane], dwy[v][lane], dwz[v][lane]) - xbar * dwsum) / wsum;
             Vec3d axis(0.0);
             axis[axes[l]] = 1.0;
-            const double drbar = (double(dwr[v][e]) - rbar * dwsum) / wsum;
+            const double drbar = (double(dwr[v][lane]) - rbar * dwsum) / wsum;
             slope[l] = (distance > 0 ? dot(away, axis - dxbar) / distance : 1.0) - drbar;
         }
     }
@@ -228,8 +232,8 @@ void kernelDistances(const Candidate* cand, size_t n, const Vec3d& centre, const
 /// The search for phi's zero on the edge from the centre of `cell` to the next centre along
 /// `axis`, as a fraction t of dx, between phi = f0 and f1 of opposite signs: Newton on the
 /// analytic slope from the linear guess, kept inside the shrinking sign bracket (bisection when
-/// a step would leave it), until a step is under 3e-3 dx (the error after it ~1e-5 dx) or 4
-/// evaluations. One evaluation at a time (`advance`), so that a block's edges share each pass.
+/// a step would leave it), until a step is under 3e-3 dx (the error after it ~1e-5 dx, above
+/// the single-precision sums' ~1e-6 dx) or 4 evaluations. One evaluation at a time (`advance`), so that a block's edges share each pass.
 struct EdgeSearch {
     Vec3i cell;
     int axis = 0;
@@ -332,7 +336,7 @@ void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cel
     // of the surface. A small wave's restoring force follows the slope of that error, +-6%:
     // frequencies were off by up to 3.7% at 0.2-cell amplitudes (bench/RESULTS.md, issue #8).
     // So each cell next to the surface takes the distance to the function's exact zero: the
-    // crossing on each axis edge by regula falsi on the continuous function, and the distance to
+    // crossing on each axis edge by Newton on the continuous function, and the distance to
     // the plane through those crossings, 1 / sqrt(sum 1 / d_a^2), which is exact for a plane.
     // The crossings are searched per 2 x 2 x 2 block as the values above were summed: the edges
     // from the block's cells to their +axis neighbours whose ends' signs differ, each Newton
@@ -461,7 +465,7 @@ void sampleLiquidSdf(const Particles& particles, const std::vector<uint32_t>& ce
                 const int lanes = int(std::min<size_t>(kLanes, end - n));
                 double values[kLanes];
                 kernelDistances<false>(cand.data(), found, centre, &points[n], nullptr, lanes, R, values, nullptr);
-                std::copy(values, values + lanes, phi.begin() + ptrdiff_t(n));
+                for (int l = 0; l < lanes; ++l) phi[n + size_t(l)] = float(values[l]);
             }
         }
     });
@@ -523,17 +527,17 @@ double liquidFraction(const Array3<double>& phi, const Vec3i& ijk, double dx)
             // half a cell below, at and half a cell above the centre, linear between the layers.
             const double o1 = (s1 + 0.5) / kLines - 0.5, o2 = (s2 + 0.5) / kLines - 0.5;
             const int n1 = o1 < 0 ? 0 : 1, n2 = o2 < 0 ? 0 : 1; // the lower node of each pair
-            const double f1 = o1 < 0 ? 1.0 + o1 : o1, f2 = o2 < 0 ? 1.0 + o2 : o2;
+            const double frac1 = o1 < 0 ? 1.0 + o1 : o1, frac2 = o2 < 0 ? 1.0 + o2 : o2;
             double layer[3];
             for (int l = 0; l < 3; ++l) {
-                int d[3];
-                d[axis] = l;
                 const auto node = [&](int e1, int e2) {
+                    int d[3];
+                    d[axis] = l;
                     d[b1] = n1 + e1;
                     d[b2] = n2 + e2;
                     return at(d);
                 };
-                layer[l] = lerp(lerp(node(0, 0), node(1, 0), f1), lerp(node(0, 1), node(1, 1), f1), f2);
+                layer[l] = lerp(lerp(node(0, 0), node(1, 0), frac1), lerp(node(0, 1), node(1, 1), frac1), frac2);
             }
             const double pLo = lerp(layer[0], layer[1], 0.5), pMid = layer[1], pHi = lerp(layer[1], layer[2], 0.5);
             inside += 0.5 * (negativeLength(pLo, pMid) + negativeLength(pMid, pHi));

@@ -14,8 +14,9 @@
 /// precision relative to the block (1e-7 dx), eight points to two vectors of lanes; the exact
 /// crossings next to the zero level (`Params::exactCrossings`) are then searched per block the
 /// same way, Newton's rounds on all of the block's edges sharing one gather, with the analytic
-/// slope summed beside the value.
-/// Threading: parallel over rows of blocks; the result does not depend on the thread count.
+/// slope summed beside the value in single precision (the crossings to about 1e-5 dx).
+/// Threading: the block passes are parallel over rows of blocks, the rest over z-layers; the
+/// result does not depend on the thread count.
 /// @note phi follows every sub-voxel irregularity of the particles, and the ghost-fluid pressure
 /// follows phi: see seeding::Params::surfaceBand for why seeding keeps surface particles layered.
 #pragma once
