@@ -243,11 +243,12 @@ TEST(LiquidSurface, PistonRaisesTheLevelByItsSweptVolume)
     // by 2/7 of the level the same tank shows with the piston at rest (0.0857 m for 0.3 m): that
     // comparison leaves out what the rise does not depend on (how the seeding and the surface
     // place the level of a tank at rest, asserted against the seeded volume below). At two
-    // resolutions (dx and dt halve). At 32 cells the rise depends on the seeding's jitter far
-    // more than at 64: seeds 1-6 gave -1.51, -0.02, -0.37, -0.23, -2.33, -3.01% at 32 cells and
-    // +1.05 .. +1.43% at 64 (bench/RESULTS.md, issue #9's last stop), so at 32 cells the rise
-    // asserted is the mean over those six seeds; each seed's tank at rest and seeded volume are
-    // asserted on their own.
+    // resolutions (dx and dt halve). At 32 cells one run's rise is not reproducible to better
+    // than about 1.3 points: seeds 1-6 read -2.34, -0.69, -2.19, -0.97, -1.21, -3.02% before the
+    // surface's crossings were summed in single precision and -1.98, +0.52, +0.36, -2.00,
+    // -1.27, -1.54% after (a change in their last bits; bench/RESULTS.md, issue #7), so the seed
+    // is not what decides them; at 64 cells +0.94 / +0.99%. At 32 cells the rise asserted is the
+    // mean over six seeds; each seed's tank at rest and seeded volume are asserted on their own.
     for (const double dx : {1.0 / 32, 1.0 / 64}) {
         const double width = 2 * dx;
         const int seeds = dx > 1.0 / 64 ? 6 : 1;
