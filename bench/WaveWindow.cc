@@ -2,7 +2,7 @@
 /// drift and particle count of a static window in a Stokes swell, at a stated resolution, and
 /// the Fig. 9b mistake of a material velocity without its depth decay.
 ///
-///   fabsim_wave_window [--cells 32] [--steepness 0.03] [--kd 3.14159] [--periods 5] [--surface-only-velocity 0|1] [--flip 0|1] [--window-speed 0] [--window-wavelengths 1] [--cfl 1] [--deep-3d 0|1] [--height-field 0|1] [--seed 1]
+///   fabsim_wave_window [--cells 32] [--steepness 0.03] [--kd 3.14159] [--periods 5] [--surface-only-velocity 0|1] [--flip 0|1] [--window-speed 0] [--window-wavelengths 1] [--cfl 1] [--deep-3d 0|1] [--height-field 0|1] [--seed 1] [--damping-width 0] [--damping-strength 0] [--damping-profile 1]
 #include "Usage.h"
 #include "WaveWindow.h"
 
@@ -19,7 +19,9 @@ int main(int argc, char** argv)
         "  --window-wavelengths 1 (the slab window's length; longer ones measure the phase speed) --cfl 1\n"
         "  --flip 0|1 --deep-3d 0|1 (three waves in a 3D window)\n"
         "  --surface-only-velocity 0|1 --height-field 0|1 (the Fig. 9b mistakes)\n"
-        "  --seed 1 (the seeding's jitter: a figure's spread over seeds)\n";
+        "  --seed 1 (the seeding's jitter: a figure's spread over seeds)\n"
+        "  --damping-width 0 (m, inside the window from its walls) --damping-strength 0 (1/s at the walls)\n"
+        "  --damping-profile 1 (0 linear, 1 quadratic, 2 smooth)\n";
     if (const int code = bench::checkUsage(argc, argv, usage); code >= 0) return code;
     testscenes::WaveWindowCase c;
     for (int i = 1; i + 1 < argc; i += 2) {
@@ -35,6 +37,9 @@ int main(int argc, char** argv)
         else if (key == "--cfl") c.cfl = v;
         else if (key == "--height-field") c.heightField = v != 0;
         else if (key == "--seed") c.seed = uint64_t(v);
+        else if (key == "--damping-width") c.damping.width = v;
+        else if (key == "--damping-strength") c.damping.strength = v;
+        else if (key == "--damping-profile") c.damping.profile = v == 0 ? fab::DampingProfile::Linear : v == 2 ? fab::DampingProfile::Smooth : fab::DampingProfile::Quadratic;
         else if (key == "--deep-3d" && v != 0) {
             // Three waves in different directions over deep water (k d = pi for the longest), in 3D.
             c.threeD = true;
@@ -51,6 +56,9 @@ int main(int argc, char** argv)
                 "phase drift %+.2f%% of a period, phase speed %+.2f%%, amplitude %.3f, particle count %+.2f%%, %d substeps\n",
                 c.cellsPerWavelength, c.steepness, c.kd, c.windowSpeed, c.surfaceOnlyVelocity ? " (surface-only velocity)" : c.heightField ? " (height-field FAB, surface velocity)" : "", 100 * r.rmsError,
                 100 * r.rmsError / r.rmsHeight, 100 * r.maxError, 100 * r.meanError, 100 * r.phaseDrift, 100 * r.phaseSpeedError, r.amplitudeRatio, 100 * r.countChange, r.substeps);
+    if (r.withError > 0 || r.againstError > 0)
+        std::printf("  error's first harmonic over the last period: %.2f%% a travelling with the swell, %.2f%% a against it\n",
+                    100 * r.withError, 100 * r.againstError);
     std::printf("  stage seconds:");
     for (size_t n = 0; n < r.times.seconds.size(); ++n)
         if (r.times.seconds[n] > 0.01 * r.times.total()) std::printf(" %s %.2f", std::string(kStageNames[n]).c_str(), r.times.seconds[n]);

@@ -48,6 +48,28 @@ TEST(WaveWindow, SwellWindowFollowsTheProceduralSurface)
     EXPECT_GT(heightField.rmsError, 3.0 * fine.rmsError);
 }
 
+TEST(WaveWindow, DampingNearTheWallsAbsorbsTheErrorTheWallsReflect)
+{
+    // The window's walls prescribe the material's normal velocity, so to an error wave inside the
+    // window they are rigid: it reflects and stays. Undamped, the error's first harmonic has a
+    // large part travelling against the swell. Damping toward the material velocity within
+    // lambda / 4 of the walls [SS17 Sec. 3] absorbs it: 32 cells, 5 periods, seed 1 (bench/RESULTS.md).
+    testscenes::WaveWindowCase c;
+    const testscenes::WaveWindowResult plain = testscenes::runWaveWindow(c);
+    c.damping.width = 0.25;     // lambda / 4: the probes start there
+    c.damping.strength = 16.0;  // 1/s at the walls, about 2 omega
+    const testscenes::WaveWindowResult damped = testscenes::runWaveWindow(c);
+    std::printf("  undamped: RMS %.2f%% a, drift %+.2f%%, error's first harmonic %.2f%% a with the swell, %.2f%% a against it\n"
+                "  damped:   RMS %.2f%% a, drift %+.2f%%, error's first harmonic %.2f%% a with the swell, %.2f%% a against it\n",
+                100 * plain.rmsError, 100 * plain.phaseDrift, 100 * plain.withError, 100 * plain.againstError, 100 * damped.rmsError,
+                100 * damped.phaseDrift, 100 * damped.withError, 100 * damped.againstError);
+    EXPECT_GT(plain.againstError, plain.withError); // the reflected part dominates the undamped error
+    EXPECT_LT(damped.againstError, 0.5 * plain.againstError);
+    EXPECT_LT(damped.rmsError, 0.65 * plain.rmsError);
+    EXPECT_LT(std::abs(damped.phaseDrift), 0.005);
+    EXPECT_LT(std::abs(damped.countChange), 0.02);
+}
+
 TEST(WaveWindow, WindowCarriedAcrossTheSwellMatchesLikeAStaticOne)
 {
     // Issue #8: a window moving across the swell at 2 m/s within 1.5x of the static window's

@@ -14,6 +14,7 @@
 #include "fabsim/solver/Simulation.h"
 
 #include <cmath>
+#include <complex>
 #include <vector>
 
 namespace fabsim::testscenes {
@@ -32,6 +33,7 @@ struct WaveWindowCase {
     double windowWavelengths = 1.0;   ///< the slab window's length in wavelengths (the domain is half a wavelength longer each side)
     double cfl = 1.0;                 ///< the solver's CFL number (cells per substep)
     uint64_t seed = 1;                ///< the seeding's jitter seed (seeding::Params::seed)
+    fab::Damping damping;             ///< the FAB's damping of the window's water near its walls (off by default)
 };
 
 struct WaveWindowResult {
@@ -45,6 +47,10 @@ struct WaveWindowResult {
     /// phase lag grows along the slab's probes (a progressive wave entering at the window's
     /// upwind seam in phase: lag(x) = -k eps / (1 + eps) (x - seam)); 0 in 3D.
     double phaseSpeedError = 0;
+    /// The error's first harmonic over the last period along the slab's probes, fitted as a wave
+    /// travelling with the swell plus one travelling against it, amplitudes over a (a partly
+    /// reflected wave shows as `againstError`); 0 in 3D or with a moving window.
+    double withError = 0, againstError = 0;
     double countChange = 0;  ///< simulated particles at the end / at the start - 1
     int substeps = 0;
     StageTimes times; ///< summed over the run
@@ -84,6 +90,7 @@ inline WaveWindowResult runWaveWindow(const WaveWindowCase& c)
     if (c.heightField) fab.shape = ocean::makeHeightFieldFabShape(train, ocean);
     fab.material = ocean::makeWaveMaterial(train, c.surfaceOnlyVelocity ? ocean::MaterialDepth::SurfaceOnly : ocean::MaterialDepth::Orbital);
     if (c.heightField) fab.material = nullptr; // the shape's (surface) velocity
+    fab.damping = c.damping;
     Simulation sim(p, {}, {fab});
     sim.addLiquid(ocean::DeformedShape(train, window, 0.0), *ocean::makeWaveMaterial(train));
     const size_t startCount = sim.particles().size();
@@ -169,6 +176,30 @@ inline WaveWindowResult runWaveWindow(const WaveWindowCase& c)
         const double n = double(probes.size());
         const double slope = (n * sxy - sx * sy) / (n * sxx - sx * sx);
         r.phaseSpeedError = -slope / (k + slope);
+        // The error e_q(t) = Re(E_q e^{-i omega t}) over the last period at each probe, and
+        // E(x) = A e^{i k x} + B e^{-i k x} by least squares (a 2 x 2 complex normal system):
+        // A travels with the swell (+x), B against it.
+        using Complex = std::complex<double>;
+        std::vector<Complex> E(probes.size());
+        for (size_t q = 0; q < probes.size(); ++q) {
+            Complex sum = 0;
+            int count = 0;
+            for (size_t i = 0; i < times.size(); ++i)
+                if (times[i] >= times.back() - period) {
+                    sum += (probeSimulated[q][i] - probeProcedural[q][i]) * std::exp(Complex(0, omega * times[i]));
+                    ++count;
+                }
+            E[q] = 2.0 * sum / double(count);
+        }
+        Complex m11 = 0, m12 = 0, m22 = 0, r1 = 0, r2 = 0;
+        for (size_t q = 0; q < probes.size(); ++q) {
+            const Complex f = std::exp(Complex(0, k * probes[q][0])), g = std::conj(f);
+            m11 += std::conj(f) * f, m12 += std::conj(f) * g, m22 += std::conj(g) * g;
+            r1 += std::conj(f) * E[q], r2 += std::conj(g) * E[q];
+        }
+        const Complex det = m11 * m22 - m12 * std::conj(m12);
+        r.withError = std::abs((m22 * r1 - m12 * r2) / det) / a;
+        r.againstError = std::abs((m11 * r2 - std::conj(m12) * r1) / det) / a;
     }
     r.countChange = double(sim.particles().size()) / double(startCount) - 1.0;
     return r;
