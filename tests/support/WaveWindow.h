@@ -48,8 +48,11 @@ struct WaveWindowResult {
     /// upwind seam in phase: lag(x) = -k eps / (1 + eps) (x - seam)); 0 in 3D.
     double phaseSpeedError = 0;
     /// The error's first harmonic over the last period along the slab's probes, fitted as a wave
-    /// travelling with the swell plus one travelling against it, amplitudes over a (a partly
-    /// reflected wave shows as `againstError`); 0 in 3D or with a moving window.
+    /// travelling with the swell plus one travelling against it at the swell's k, amplitudes
+    /// over a (a partly reflected wave shows as `againstError`); 0 in 3D or with a moving
+    /// window. Over the probes' half wavelength an error of another shape (a phase speed error
+    /// growing along x) splits between the two, and the frames of the "last period" span 1.04
+    /// periods at 24 fps, which mixes the parts by about 4%: a diagnostic, not an exact split.
     double withError = 0, againstError = 0;
     double countChange = 0;  ///< simulated particles at the end / at the start - 1
     int substeps = 0;
