@@ -67,13 +67,22 @@ scene::Scene coarse(const fs::path& file, int cells)
     return scene::parseScene(j, file.parent_path());
 }
 
+/// Outputs off except the FAB level sets when `fabs`.
+scene::OutputSettings outputsOff(bool fabs = false)
+{
+    scene::OutputSettings o;
+    o.particlesVdb = o.particlesPly = o.surfaceVdb = o.surfaceObj = o.preview = false;
+    o.fabsVdb = fabs;
+    return o;
+}
+
 } // namespace
 
 TEST(Runner, SameSceneTwiceOnOneThreadGivesIdenticalStats)
 {
     const tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
     scene::Scene s = coarse(fs::path(FABSIM_SOURCE_DIR) / "examples/dam_break.json", 16);
-    s.output = {false, false, false, false, false, false, {}};
+    s.output = outputsOff();
     std::vector<std::vector<nlohmann::json>> runs;
     for (int r = 0; r < 2; ++r) runs.push_back(statsOfRun(s, "determinism" + std::to_string(r), 4));
     ASSERT_EQ(runs[0].size(), 5u);
@@ -88,7 +97,7 @@ TEST(Runner, OneAndTwoThreadsGiveBitIdenticalStats)
     // change a single bit of the results (checked on a free-surface scene and a FAB scene).
     for (const char* example : {"examples/dam_break.json", "examples/fab_source_sink.json"}) {
         scene::Scene s = coarse(fs::path(FABSIM_SOURCE_DIR) / example, 20);
-        s.output = {false, false, false, false, false, false, {}};
+        s.output = outputsOff();
         std::vector<std::vector<nlohmann::json>> runs;
         for (int threads : {1, 2}) {
             const tbb::global_control limit(tbb::global_control::max_allowed_parallelism, size_t(threads));
@@ -169,7 +178,7 @@ TEST(Runner, FabShapesWrittenPerFrameReadBackAsALevelSetSequence)
     // fabs/fabs.NNNN.vdb of a run is a level_set_sequence: between frames it agrees with the
     // keyframed FAB within half a cell.
     scene::Scene keyed = scene::loadSceneFile(fs::path(FABSIM_SOURCE_DIR) / "examples/lake_moving_window.json");
-    keyed.output = {false, false, false, false, true, false, {}};
+    keyed.output = outputsOff(true);
     const fs::path dir = freshDir("fab_roundtrip");
     scene::RunOptions options;
     options.outputDir = dir;
