@@ -259,6 +259,26 @@ struct EdgeSearch {
     }
 };
 
+/// Calls block(first, last, cand) for each 2 x 2 x 2 block of cells first .. last (clipped at
+/// the grid's ends), with a candidate buffer kept per task. Tasks are rows of blocks along x,
+/// not z-layers: the liquid of a settled dam break lies in a few layers, and layers left one of
+/// two threads idle for much of the stage. Each block's cells belong to it alone.
+template <typename Block>
+void forEachBlock(const Vec3i& res, Block&& block)
+{
+    const int blocksX = (res[0] + 1) / 2, blocksY = (res[1] + 1) / 2, rows = blocksY * ((res[2] + 1) / 2);
+    tbb::parallel_for(tbb::blocked_range<int>(0, rows, 1), [&](const tbb::blocked_range<int>& range) {
+        std::vector<Candidate> cand; // reused across the task's blocks
+        for (int row = range.begin(); row != range.end(); ++row)
+            for (int b = 0; b < blocksX; ++b) {
+                const Vec3i first(2 * b, 2 * (row % blocksY), 2 * (row / blocksY));
+                const Vec3i last(std::min(first[0] + 1, res[0] - 1), std::min(first[1] + 1, res[1] - 1),
+                                 std::min(first[2] + 1, res[2] - 1));
+                block(first, last, cand);
+            }
+    });
+}
+
 } // namespace
 
 void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cellStart, MacGrid& grid,
@@ -290,43 +310,32 @@ void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cel
     // precision relative to the block's centre (1e-7 dx). The exact-crossing pass below
     // searches the zero on the edges whose ends' signs here differ, from the linear guess of
     // these values; with exactCrossings off, phi is these values.
-    // Tasks are rows of blocks along x, not z-layers: the liquid of a settled dam break lies in
-    // a few layers, and layers left one of two threads idle for much of the stage.
-    const int blocksY = (res[1] + 1) / 2, blockRows = blocksY * ((res[2] + 1) / 2);
-    const int blocksX = (res[0] + 1) / 2;
-    tbb::parallel_for(tbb::blocked_range<int>(0, blockRows, 1), [&](const tbb::blocked_range<int>& rows) {
-        std::vector<Candidate> cand; // one per task, reused across its blocks
+    forEachBlock(res, [&](const Vec3i& first, const Vec3i& last, std::vector<Candidate>& cand) {
         Vec3d points[kLanes];
         Vec3i cells[kLanes];
         double values[kLanes];
-        for (int row = rows.begin(); row != rows.end(); ++row)
-            for (int block = 0; block < blocksX; ++block) {
-                const Vec3i first(2 * block, 2 * (row % blocksY), 2 * (row / blocksY));
-                const Vec3i last(std::min(first[0] + 1, res[0] - 1), std::min(first[1] + 1, res[1] - 1),
-                                 std::min(first[2] + 1, res[2] - 1));
-                int count = 0;
-                Aabb box;
-                for (int k = first[2]; k <= last[2]; ++k)
-                    for (int j = first[1]; j <= last[1]; ++j)
-                        for (int i = first[0]; i <= last[0]; ++i) {
-                            const int seen = counts(i, j, k);
-                            if (seen == 0 || seen == full) {
-                                phi(i, j, k) = seen == 0 ? R : -r;
-                                continue;
-                            }
-                            cells[count] = {i, j, k};
-                            points[count] = spec.cellCenter(i, j, k);
-                            box.min = cwiseMin(box.min, points[count]);
-                            box.max = cwiseMax(box.max, points[count]);
-                            ++count;
-                        }
-                if (count == 0) continue;
-                const Vec3d centre = 0.5 * (box.min + box.max), half = 0.5 * (box.max - box.min);
-                const size_t found = gatherCandidates(particles, cellStart, radius, spec, R, first - Vec3i(h),
-                                                      last + Vec3i(h), centre, half, cand);
-                kernelDistances<false>(cand.data(), found, centre, points, nullptr, count, R, values, nullptr);
-                for (int n = 0; n < count; ++n) phi(cells[n][0], cells[n][1], cells[n][2]) = float(values[n]); // single-precision sums
-            }
+        int count = 0;
+        Aabb box;
+        for (int k = first[2]; k <= last[2]; ++k)
+            for (int j = first[1]; j <= last[1]; ++j)
+                for (int i = first[0]; i <= last[0]; ++i) {
+                    const int seen = counts(i, j, k);
+                    if (seen == 0 || seen == full) {
+                        phi(i, j, k) = seen == 0 ? R : -r;
+                        continue;
+                    }
+                    cells[count] = {i, j, k};
+                    points[count] = spec.cellCenter(i, j, k);
+                    box.min = cwiseMin(box.min, points[count]);
+                    box.max = cwiseMax(box.max, points[count]);
+                    ++count;
+                }
+        if (count == 0) return;
+        const Vec3d centre = 0.5 * (box.min + box.max), half = 0.5 * (box.max - box.min);
+        const size_t found = gatherCandidates(particles, cellStart, radius, spec, R, first - Vec3i(h),
+                                              last + Vec3i(h), centre, half, cand);
+        kernelDistances<false>(cand.data(), found, centre, points, nullptr, count, R, values, nullptr);
+        for (int n = 0; n < count; ++n) phi(cells[n][0], cells[n][1], cells[n][2]) = float(values[n]); // single-precision sums
     });
     counts = Array3<uint16_t>();
     if (!params.exactCrossings) return;
@@ -343,58 +352,51 @@ void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cel
     // round evaluating all of the block's unfinished edges together over one gather of the
     // particles that can reach any point of them.
     Array3<Vec3<float>> crossing(res, Vec3<float>(-1.0f)); // fraction along +axis from this cell, -1 = none
-    tbb::parallel_for(tbb::blocked_range<int>(0, blockRows, 1), [&](const tbb::blocked_range<int>& rows) {
+    forEachBlock(res, [&](const Vec3i& first, const Vec3i& last, std::vector<Candidate>& cand) {
         // Four lanes, one vector: the slope's sums beside the value's fill the registers.
         constexpr int kSlopeLanes = 4;
-        std::vector<Candidate> cand; // one per task, reused across its blocks
         EdgeSearch edges[24];        // 8 cells x 3 axes
         int active[24];
         Vec3d points[kSlopeLanes];
         int axes[kSlopeLanes];
         double values[kSlopeLanes], slopes[kSlopeLanes];
-        for (int row = rows.begin(); row != rows.end(); ++row)
-            for (int block = 0; block < blocksX; ++block) {
-                const Vec3i first(2 * block, 2 * (row % blocksY), 2 * (row / blocksY));
-                const Vec3i last(std::min(first[0] + 1, res[0] - 1), std::min(first[1] + 1, res[1] - 1),
-                                 std::min(first[2] + 1, res[2] - 1));
-                int count = 0;
-                Aabb box; // of every point an edge's search can visit
-                for (int k = first[2]; k <= last[2]; ++k)
-                    for (int j = first[1]; j <= last[1]; ++j)
-                        for (int i = first[0]; i <= last[0]; ++i)
-                            for (int a = 0; a < 3; ++a) {
-                                Vec3i n(i, j, k);
-                                if (++n[a] >= res[a]) continue;
-                                const double f0 = phi(i, j, k), f1 = phi(n[0], n[1], n[2]);
-                                if ((f0 < 0) == (f1 < 0)) continue;
-                                edges[count++] = EdgeSearch({i, j, k}, a, f0, f1);
-                                box.min = cwiseMin(box.min, spec.cellCenter(i, j, k));
-                                box.max = cwiseMax(box.max, spec.cellCenter(n[0], n[1], n[2]));
-                            }
-                if (count == 0) continue;
-                const Vec3d centre = 0.5 * (box.min + box.max), half = 0.5 * (box.max - box.min);
-                const size_t found = gatherCandidates(particles, cellStart, radius, spec, R, first - Vec3i(h),
-                                                      last + Vec3i(h + 1), centre, half, cand);
-                for (;;) {
-                    int unfinished = 0;
-                    for (int e = 0; e < count; ++e)
-                        if (!edges[e].done) active[unfinished++] = e;
-                    if (unfinished == 0) break;
-                    for (int batch = 0; batch < unfinished; batch += kSlopeLanes) {
-                        const int lanes = std::min(kSlopeLanes, unfinished - batch);
-                        for (int l = 0; l < lanes; ++l) {
-                            const EdgeSearch& edge = edges[active[batch + l]];
-                            points[l] = spec.cellCenter(edge.cell[0], edge.cell[1], edge.cell[2]);
-                            points[l][edge.axis] += edge.t * dx;
-                            axes[l] = edge.axis;
-                        }
-                        kernelDistances<true, kSlopeLanes>(cand.data(), found, centre, points, axes, lanes, R, values, slopes);
-                        for (int l = 0; l < lanes; ++l) edges[active[batch + l]].advance(values[l], slopes[l], dx);
+        int count = 0;
+        Aabb box; // of every point an edge's search can visit
+        for (int k = first[2]; k <= last[2]; ++k)
+            for (int j = first[1]; j <= last[1]; ++j)
+                for (int i = first[0]; i <= last[0]; ++i)
+                    for (int a = 0; a < 3; ++a) {
+                        Vec3i n(i, j, k);
+                        if (++n[a] >= res[a]) continue;
+                        const double f0 = phi(i, j, k), f1 = phi(n[0], n[1], n[2]);
+                        if ((f0 < 0) == (f1 < 0)) continue;
+                        edges[count++] = EdgeSearch({i, j, k}, a, f0, f1);
+                        box.min = cwiseMin(box.min, spec.cellCenter(i, j, k));
+                        box.max = cwiseMax(box.max, spec.cellCenter(n[0], n[1], n[2]));
                     }
+        if (count == 0) return;
+        const Vec3d centre = 0.5 * (box.min + box.max), half = 0.5 * (box.max - box.min);
+        const size_t found = gatherCandidates(particles, cellStart, radius, spec, R, first - Vec3i(h),
+                                              last + Vec3i(h + 1), centre, half, cand);
+        for (;;) {
+            int unfinished = 0;
+            for (int e = 0; e < count; ++e)
+                if (!edges[e].done) active[unfinished++] = e;
+            if (unfinished == 0) break;
+            for (int batch = 0; batch < unfinished; batch += kSlopeLanes) {
+                const int lanes = std::min(kSlopeLanes, unfinished - batch);
+                for (int l = 0; l < lanes; ++l) {
+                    const EdgeSearch& edge = edges[active[batch + l]];
+                    points[l] = spec.cellCenter(edge.cell[0], edge.cell[1], edge.cell[2]);
+                    points[l][edge.axis] += edge.t * dx;
+                    axes[l] = edge.axis;
                 }
-                for (int e = 0; e < count; ++e)
-                    crossing(edges[e].cell[0], edges[e].cell[1], edges[e].cell[2])[edges[e].axis] = float(std::clamp(edges[e].t, 0.0, 1.0));
+                kernelDistances<true, kSlopeLanes>(cand.data(), found, centre, points, axes, lanes, R, values, slopes);
+                for (int l = 0; l < lanes; ++l) edges[active[batch + l]].advance(values[l], slopes[l], dx);
             }
+        }
+        for (int e = 0; e < count; ++e)
+            crossing(edges[e].cell[0], edges[e].cell[1], edges[e].cell[2])[edges[e].axis] = float(std::clamp(edges[e].t, 0.0, 1.0));
     });
     // In place: a cell's new value reads only the crossings and its own sign.
     parallelForLayers(res[2], [&](int k) {
