@@ -144,18 +144,23 @@ inline WaveWindowResult runWaveWindow(const WaveWindowCase& c)
     r.maxError = worst;
     r.meanError = sum / double(samples);
     r.rmsHeight = std::sqrt(std::max(0.0, heightSum2 / double(samples) - std::pow(heightSum / double(samples), 2)));
-    // Phase over the last period: the lag that best aligns the two series (least squares of
-    // sin/cos projections at omega).
+    // The first harmonic over the last period, sum of s(t) e^{i omega t}, and the samples in it;
+    // the phase there is the lag that best aligns two series (least squares of sin/cos
+    // projections at omega).
+    using Complex = std::complex<double>;
+    int lastPeriod = 0;
+    for (const double t : times) lastPeriod += t >= times.back() - period;
+    const auto harmonicOf = [&](const std::vector<double>& s) {
+        Complex sum = 0;
+        for (size_t i = 0; i < times.size(); ++i)
+            if (times[i] >= times.back() - period) sum += s[i] * Complex(std::cos(omega * times[i]), std::sin(omega * times[i]));
+        return sum;
+    };
     double amplitude[2] = {0, 0};
     const auto phaseOf = [&](const std::vector<double>& s, double& harmonic) {
-        double sc = 0, ss = 0;
-        for (size_t i = 0; i < times.size(); ++i)
-            if (times[i] >= times.back() - period) {
-                sc += s[i] * std::cos(omega * times[i]);
-                ss += s[i] * std::sin(omega * times[i]);
-            }
-        harmonic = std::hypot(sc, ss);
-        return std::atan2(ss, sc);
+        const Complex h = harmonicOf(s);
+        harmonic = std::hypot(h.real(), h.imag());
+        return std::atan2(h.imag(), h.real());
     };
     double lag = phaseOf(simulated, amplitude[0]) - phaseOf(procedural, amplitude[1]);
     r.amplitudeRatio = amplitude[0] / amplitude[1];
@@ -182,18 +187,9 @@ inline WaveWindowResult runWaveWindow(const WaveWindowCase& c)
         // The error e_q(t) = Re(E_q e^{-i omega t}) over the last period at each probe, and
         // E(x) = A e^{i k x} + B e^{-i k x} by least squares (a 2 x 2 complex normal system):
         // A travels with the swell (+x), B against it.
-        using Complex = std::complex<double>;
         std::vector<Complex> E(probes.size());
-        for (size_t q = 0; q < probes.size(); ++q) {
-            Complex sum = 0;
-            int count = 0;
-            for (size_t i = 0; i < times.size(); ++i)
-                if (times[i] >= times.back() - period) {
-                    sum += (probeSimulated[q][i] - probeProcedural[q][i]) * std::exp(Complex(0, omega * times[i]));
-                    ++count;
-                }
-            E[q] = 2.0 * sum / double(count);
-        }
+        for (size_t q = 0; q < probes.size(); ++q)
+            E[q] = 2.0 * (harmonicOf(probeSimulated[q]) - harmonicOf(probeProcedural[q])) / double(lastPeriod);
         Complex m11 = 0, m12 = 0, m22 = 0, r1 = 0, r2 = 0;
         for (size_t q = 0; q < probes.size(); ++q) {
             const Complex f = std::exp(Complex(0, k * probes[q][0])), g = std::conj(f);

@@ -4,6 +4,7 @@
 #include "fabsim/core/Parallel.h"
 
 #include <limits>
+#include <type_traits>
 
 namespace fabsim::surface {
 
@@ -235,15 +236,20 @@ void kernelDistances(const Candidate* cand, size_t n, const Vec3d& centre, const
 /// a step would leave it), until a step is under 3e-3 dx (the error after it ~1e-5 dx, above
 /// the single-precision sums' ~1e-6 dx) or 4 evaluations. One evaluation at a time (`advance`), so that a block's edges share each pass.
 struct EdgeSearch {
-    Vec3i cell;
-    int axis = 0;
-    bool negativeAtStart = false;
-    bool done = false;
-    int evaluations = 0;
-    double t0 = 0, t1 = 1, t = 0;
+    int cell[3];
+    int axis;
+    bool negativeAtStart;
+    bool done;
+    int evaluations;
+    double t0, t1, t;
 
+    /// Left uninitialised (trivial): every block declares 24, and fills only those it uses.
     EdgeSearch() = default;
-    EdgeSearch(const Vec3i& c, int a, double f0, double f1) : cell(c), axis(a), negativeAtStart(f0 < 0), t(f0 / (f0 - f1)) {}
+    EdgeSearch(const Vec3i& c, int a, double f0, double f1)
+        : cell{c[0], c[1], c[2]}, axis(a), negativeAtStart(f0 < 0), done(false), evaluations(0), t0(0), t1(1),
+          t(f0 / (f0 - f1))
+    {
+    }
 
     /// Takes phi and d phi / d x_axis at the current t.
     void advance(double ft, double slope, double dx)
@@ -258,6 +264,7 @@ struct EdgeSearch {
         done = change < 3e-3 || ++evaluations == 4; // Newton: the error after a step of e is about e^2 / dx
     }
 };
+static_assert(std::is_trivially_default_constructible_v<EdgeSearch>);
 
 /// Calls block(first, last, cand) for each 2 x 2 x 2 block of cells first .. last (clipped at
 /// the grid's ends), with a candidate buffer kept per task. Tasks are rows of blocks along x,

@@ -407,7 +407,6 @@ void MultigridPreconditioner::prolongAdd(Level& coarse, const Level& fine, std::
     PaddedLattice& padded = coarse.paddedX;
     const std::array<size_t, 3> stride = padded.stride;
     parallelFor(0, coarse.A->size(), [&](size_t R) { padded.values[padded.index(coarse.coord[R])] = coarse.x[R]; }, 4096);
-    const double* kWeight = kCornerWeight;
     parallelFor(0, fine.A->size(), [&](size_t r) {
         const Coord& f = fine.coord[r];
         size_t base = 0;
@@ -418,14 +417,14 @@ void MultigridPreconditioner::prolongAdd(Level& coarse, const Level& fine, std::
         }
         const double* x = padded.values.data() + base;
         double s = 0;
-        s += kWeight[0] * x[0];
-        s += kWeight[1] * x[far[0]];
-        s += kWeight[2] * x[far[1]];
-        s += kWeight[3] * x[far[0] + far[1]];
-        s += kWeight[4] * x[far[2]];
-        s += kWeight[5] * x[far[0] + far[2]];
-        s += kWeight[6] * x[far[1] + far[2]];
-        s += kWeight[7] * x[far[0] + far[1] + far[2]];
+        s += kCornerWeight[0] * x[0];
+        s += kCornerWeight[1] * x[far[0]];
+        s += kCornerWeight[2] * x[far[1]];
+        s += kCornerWeight[3] * x[far[0] + far[1]];
+        s += kCornerWeight[4] * x[far[2]];
+        s += kCornerWeight[5] * x[far[0] + far[2]];
+        s += kCornerWeight[6] * x[far[1] + far[2]];
+        s += kCornerWeight[7] * x[far[0] + far[1] + far[2]];
         xFine[r] += s * fine.invWeight[r];
     }, 4096);
 }
