@@ -82,6 +82,7 @@ target_link_libraries(fabsim_fab PUBLIC fabsim_core PRIVATE fabsim_warnings)
 add_library(fabsim_ocean
   src/fabsim/ocean/DepthLayers.cc
   src/fabsim/ocean/EvaluationTimer.cc
+  src/fabsim/ocean/InverseLattice.cc
   src/fabsim/ocean/OceanMap.cc
   src/fabsim/ocean/OceanTiles.cc
   src/fabsim/ocean/SpectralOcean.cc

@@ -16,7 +16,7 @@ fabsim_test(test_solver fabsim_solver solver/TestTransfer.cc solver/TestProjecti
             solver/TestSmallWaves.cc)
 fabsim_test(test_io fabsim_io io/TestIo.cc io/TestOrientation.cc io/TestPreview.cc)
 fabsim_test(test_fab fabsim_scene fab/TestFab.cc fab/TestFabBand.cc fab/TestFabFlux.cc fab/TestFabWindows.cc fab/TestShapeSequence.cc fab/TestMaterialVelocity.cc)
-fabsim_test(test_ocean "fabsim_ocean;fabsim_solver" ocean/TestWaveTrain.cc ocean/TestWaveWindow.cc)
+fabsim_test(test_ocean "fabsim_ocean;fabsim_solver" ocean/TestWaveTrain.cc ocean/TestWaveWindow.cc ocean/TestInverseLattice.cc)
 fabsim_test(test_spectral_ocean fabsim_ocean ocean/TestSpectrum.cc ocean/TestSpectralOcean.cc ocean/TestOceanTiles.cc
             ocean/TestEvaluationTimer.cc)
 fabsim_test(test_scene fabsim_scene scene/TestSceneFile.cc scene/TestOceanScene.cc scene/TestRunner.cc scene/TestCheckpoint.cc scene/TestOutputSurface.cc

@@ -42,25 +42,37 @@ std::string errorOf(const json& scene) { return testfiles::sceneError(scene, "."
 
 TEST(OceanScene, AnOceanFabIsTheLabelShapeDeformedByTheWavesWithTheWavesMaterial)
 {
+    // Exact with the inverse lattice off; with it (the default: here H = 2 dx = lambda / 16) within
+    // its interpolation error, a thousandth of a cell and of the orbital speed a omega = 0.33 m/s.
+    json exactScene = swellScene();
+    exactScene["oceans"][0]["inverse_lattice"] = {{"enabled", false}};
+    const scene::Scene exact = scene::parseScene(exactScene, ".");
+    EXPECT_FALSE(exact.oceans.list[0].inverse);
     const scene::Scene s = scene::parseScene(swellScene(), ".");
+    ASSERT_TRUE(s.oceans.list[0].inverse);
+    EXPECT_DOUBLE_EQ(s.oceans.list[0].inverse->spacing(), 0.125);
     ASSERT_EQ(s.oceans.list.size(), 1u);
     const ocean::OceanMap& map = *s.oceans.list[0].map;
     ASSERT_EQ(s.fabs.size(), 1u);
-    const fab::Fab& f = s.fabs[0];
-    const double t = 0.37;
-    const fab::BoundaryPtr shape = f.shape->at(t);
-    // Off the axes: the 30-degree wave moves the FAB's surface to the procedural one everywhere
-    // outside the window, and the material there is the map's orbital velocity at the label.
-    for (double x : {0.4, 1.3, 6.8, 7.5}) {
-        const double eta = map.surfaceHeight(x, 0.1, t);
-        EXPECT_NEAR(shape->signedDistance({x, 0.1, eta}), 0.0, 1e-6) << x;
-        EXPECT_LT(shape->signedDistance({x, 0.1, eta - 0.05}), 0.0) << x;
-        EXPECT_GT(shape->signedDistance({x, 0.1, eta + 0.05}), 0.0) << x;
-        const Vec3d p(x, 0.1, -0.3);
-        const Vec3d expected = map.velocity(map.label(p, t).label, t);
-        EXPECT_LT(length(f.material->velocity(p, t) - expected), 1e-9) << x;
-        EXPECT_GT(length(expected), 0.01); // not a trivially still sea
+    const double t = 0.37, dx = 0.0625;
+    for (const scene::Scene* scene : {&exact, &s}) {
+        const bool lattice = scene == &s;
+        const fab::Fab& f = scene->fabs[0];
+        const fab::BoundaryPtr shape = f.shape->at(t);
+        // Off the axes: the 30-degree wave moves the FAB's surface to the procedural one everywhere
+        // outside the window, and the material there is the map's orbital velocity at the label.
+        for (double x : {0.4, 1.3, 6.8, 7.5}) {
+            const double eta = map.surfaceHeight(x, 0.1, t);
+            EXPECT_NEAR(shape->signedDistance({x, 0.1, eta}), 0.0, lattice ? 1e-3 * dx : 1e-6) << x;
+            EXPECT_LT(shape->signedDistance({x, 0.1, eta - 0.05}), 0.0) << x;
+            EXPECT_GT(shape->signedDistance({x, 0.1, eta + 0.05}), 0.0) << x;
+            const Vec3d p(x, 0.1, -0.3);
+            const Vec3d expected = map.velocity(map.label(p, t).label, t);
+            EXPECT_LT(length(f.material->velocity(p, t) - expected), lattice ? 3.3e-4 : 1e-9) << x;
+            EXPECT_GT(length(expected), 0.01); // not a trivially still sea
+        }
     }
+    const fab::BoundaryPtr shape = s.fabs[0].shape->at(t);
     // Inside the window (label x0 in [2, 6]) the FAB is absent.
     EXPECT_GT(shape->signedDistance(map.position({4.0, 0.1, -0.5}, t)), 0.0);
     // The probe's reference is the scene's only ocean.
@@ -90,13 +102,13 @@ TEST(OceanScene, LabelSpaceMotionCarriesTheWindowAcrossTheOcean)
     // and x0 = 2.5, in the window at t = 0, is now in the FAB.
     const double t = 0.5;
     const Vec3d face = map.position({3.0, 0.1, -0.4}, t);
-    EXPECT_NEAR(s.fabs[0].shape->at(t)->signedDistance(face), 0.0, 1e-6);
+    EXPECT_NEAR(s.fabs[0].shape->at(t)->signedDistance(face), 0.0, 1e-4); // the inverse lattice's error
     EXPECT_GT(s.fabs[0].shape->at(0.0)->signedDistance(map.position({2.5, 0.1, -0.4}, 0.0)), 0.0);
     EXPECT_LT(s.fabs[0].shape->at(t)->signedDistance(map.position({2.5, 0.1, -0.4}, t)), 0.0);
     // Shape velocity there: the orbital velocity plus J times the 2 m/s label motion.
     const Vec3d l = map.label(face, t).label;
     const Vec3d expected = map.velocity(l, t) + map.jacobian(l, t) * Vec3d(2.0, 0.0, 0.0);
-    EXPECT_LT(length(s.fabs[0].shape->velocity(face, t) - expected), 1e-9);
+    EXPECT_LT(length(s.fabs[0].shape->velocity(face, t) - expected), 1e-6); // at the lattice's label
     EXPECT_FALSE(s.fabs[0].shape->isStatic());
 }
 
@@ -442,4 +454,18 @@ TEST(OceanScene, TheHeightFieldMistakeMovesTheSurfaceOnlyUpAndDown)
     j["fabs"][0]["motion"] = json::parse(R"({"keyframes": [{"time": 0}, {"time": 1, "translate": [1, 0, 0]}]})");
     EXPECT_NE(errorOf(j).find("fabs[0].deformation: \"height_field\" (the Fig. 9b mistake) takes a label-static shape"),
               std::string::npos);
+}
+
+TEST(OceanScene, TheInverseLatticesSettingsAreCheckedAndItsSpacingFollowsTheShortestWave)
+{
+    json j = swellScene();
+    j["oceans"][0]["inverse_lattice"] = {{"nodes_per_wavelength", 2}};
+    EXPECT_NE(errorOf(j).find("oceans[0].inverse_lattice.nodes_per_wavelength"), std::string::npos) << errorOf(j);
+    j["oceans"][0]["inverse_lattice"] = {{"enabeld", false}};
+    EXPECT_NE(errorOf(j).find("enabeld"), std::string::npos) << errorOf(j);
+    // 2 m waves at 32 nodes per wavelength: 1/16 m (finer than 2 dx = 1/8 m).
+    j["oceans"][0]["inverse_lattice"] = {{"nodes_per_wavelength", 32}};
+    const scene::Scene s = scene::parseScene(j, ".");
+    EXPECT_DOUBLE_EQ(s.oceans.list[0].inverse->spacing(), 2.0 / 32);
+    EXPECT_EQ(s.resolved["oceans"][0]["inverse_lattice"]["enabled"], true);
 }

@@ -73,6 +73,14 @@ struct MovingShape {
         return shape->signedDistance(motion.toLocal(s, world));
     }
     double signedDistance(const Vec3d& world, double t) const { return signedDistance(motion.at(t), world); }
+    /// The distance at state `s` and its world-space gradient (Shape::distanceAndGradient, rotated).
+    double distanceAndGradient(const RigidState& s, const Vec3d& world, Vec3d& gradient) const
+    {
+        Vec3d local;
+        const double d = shape->distanceAndGradient(motion.toLocal(s, world), local);
+        gradient = s.rotation * local;
+        return d;
+    }
     /// World-space box enclosing the shape at state `s` (the rotated local box).
     Aabb bounds(const RigidState& s) const;
 };

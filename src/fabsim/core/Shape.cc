@@ -14,6 +14,17 @@ Vec3d Shape::normal(const Vec3d& p, double h) const
     return centralDifferenceNormal([this](const Vec3d& x) { return signedDistance(x); }, p, h);
 }
 
+double Shape::distanceAndGradient(const Vec3d& p, Vec3d& gradient) const
+{
+    for (int a = 0; a < 3; ++a) {
+        Vec3d lo = p, hi = p;
+        lo[a] -= kGradientStep;
+        hi[a] += kGradientStep;
+        gradient[a] = (signedDistance(hi) - signedDistance(lo)) / (2.0 * kGradientStep);
+    }
+    return signedDistance(p);
+}
+
 namespace {
 
 class Box final : public Shape {
@@ -25,6 +36,21 @@ public:
         const Vec3d outside = cwiseMax(q, Vec3d(0.0));
         return length(outside) + std::min(maxComponent(q), 0.0);
     }
+    double distanceAndGradient(const Vec3d& p, Vec3d& gradient) const override
+    {
+        const Vec3d r = p - mCenter;
+        const Vec3d q = cwiseAbs(r) - mHalf;
+        const Vec3d outside = cwiseMax(q, Vec3d(0.0));
+        const double away = length(outside);
+        gradient = Vec3d(0.0);
+        if (away > 0.0) { // outside: toward the nearest point of the box
+            for (int a = 0; a < 3; ++a) gradient[a] = std::copysign(outside[a] / away, r[a]);
+            return away;
+        }
+        const int a = q[0] >= q[1] && q[0] >= q[2] ? 0 : q[1] >= q[2] ? 1 : 2; // the nearest face
+        gradient[a] = std::copysign(1.0, r[a]);
+        return q[a];
+    }
     Aabb bounds() const override { return {mCenter - mHalf, mCenter + mHalf}; }
 
 private:
@@ -35,6 +61,12 @@ class Sphere final : public Shape {
 public:
     Sphere(const Vec3d& c, double r) : mCenter(c), mRadius(r) {}
     double signedDistance(const Vec3d& p) const override { return length(p - mCenter) - mRadius; }
+    double distanceAndGradient(const Vec3d& p, Vec3d& gradient) const override
+    {
+        const double r = length(p - mCenter);
+        gradient = r > 0.0 ? (p - mCenter) / r : Vec3d(0.0, 0.0, 1.0);
+        return r - mRadius;
+    }
     Aabb bounds() const override { return {mCenter - Vec3d(mRadius), mCenter + Vec3d(mRadius)}; }
 
 private:
@@ -46,6 +78,11 @@ class HalfSpace final : public Shape {
 public:
     HalfSpace(const Vec3d& p, const Vec3d& n) : mPoint(p), mNormal(normalized(n)) {}
     double signedDistance(const Vec3d& p) const override { return dot(p - mPoint, mNormal); }
+    double distanceAndGradient(const Vec3d& p, Vec3d& gradient) const override
+    {
+        gradient = mNormal;
+        return dot(p - mPoint, mNormal);
+    }
     Aabb bounds() const override
     {
         // Finite only along an axis-aligned normal, e.g. the water level plane of Fig. 12b.
@@ -71,6 +108,19 @@ public:
         for (const ShapePtr& s : mShapes) d = std::min(d, s->signedDistance(p));
         return d;
     }
+    double distanceAndGradient(const Vec3d& p, Vec3d& gradient) const override
+    {
+        double d = std::numeric_limits<double>::infinity();
+        for (const ShapePtr& s : mShapes) {
+            Vec3d g;
+            const double e = s->distanceAndGradient(p, g);
+            if (e < d) {
+                d = e;
+                gradient = g;
+            }
+        }
+        return d;
+    }
     Aabb bounds() const override
     {
         Aabb b;
@@ -91,6 +141,19 @@ public:
         for (const ShapePtr& s : mShapes) d = std::max(d, s->signedDistance(p));
         return d;
     }
+    double distanceAndGradient(const Vec3d& p, Vec3d& gradient) const override
+    {
+        double d = -std::numeric_limits<double>::infinity();
+        for (const ShapePtr& s : mShapes) {
+            Vec3d g;
+            const double e = s->distanceAndGradient(p, g);
+            if (e > d) {
+                d = e;
+                gradient = g;
+            }
+        }
+        return d;
+    }
     Aabb bounds() const override
     {
         Aabb b = Aabb::infinite();
@@ -109,6 +172,13 @@ public:
     {
         return std::max(mA->signedDistance(p), -mB->signedDistance(p));
     }
+    double distanceAndGradient(const Vec3d& p, Vec3d& gradient) const override
+    {
+        Vec3d ga, gb;
+        const double a = mA->distanceAndGradient(p, ga), b = -mB->distanceAndGradient(p, gb);
+        gradient = a >= b ? ga : gb * -1.0;
+        return std::max(a, b);
+    }
     Aabb bounds() const override { return mA->bounds(); }
 
 private:
@@ -119,6 +189,10 @@ class Offset final : public Shape {
 public:
     Offset(ShapePtr s, double d) : mShape(std::move(s)), mDistance(d) {}
     double signedDistance(const Vec3d& p) const override { return mShape->signedDistance(p) - mDistance; }
+    double distanceAndGradient(const Vec3d& p, Vec3d& gradient) const override
+    {
+        return mShape->distanceAndGradient(p, gradient) - mDistance;
+    }
     Aabb bounds() const override
     {
         const Aabb b = mShape->bounds();

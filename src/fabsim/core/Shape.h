@@ -44,6 +44,12 @@ public:
     /// Box containing the inside of the shape (possibly infinite, e.g. a half-space).
     virtual Aabb bounds() const = 0;
 
+    /// The signed distance and its gradient. Analytic for the primitives and CSG below (where
+    /// the distance has a kink, the gradient of the branch that gives the distance); by default
+    /// central differences with steps of kGradientStep.
+    virtual double distanceAndGradient(const Vec3d& xyz, Vec3d& gradient) const;
+    static constexpr double kGradientStep = 1e-4; ///< m
+
     bool isInside(const Vec3d& xyz) const { return signedDistance(xyz) < 0.0; }
     /// Outward unit normal from a central difference of the distance with step h.
     Vec3d normal(const Vec3d& xyz, double h) const;

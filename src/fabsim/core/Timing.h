@@ -8,11 +8,11 @@
 namespace fabsim {
 
 enum class Stage { FabShapes, FabBands, Sort, ParticlesToGrid, Forces, Surface, FabSurface, Boundary, Projection,
-                   Extrapolation, GridToParticles, Advection, Separation, Density, MaterialSet, Reseeding, Count };
+                   Extrapolation, GridToParticles, FabDamping, Advection, Separation, Density, MaterialSet, Reseeding, Count };
 
 constexpr std::array<std::string_view, size_t(Stage::Count)> kStageNames = {
     "fab_shapes", "fab_bands", "sort", "p2g", "forces", "surface", "fab_surface", "boundary", "projection",
-    "extrapolation", "g2p", "advection", "separation", "density", "material_set", "reseeding"};
+    "extrapolation", "g2p", "fab_damping", "advection", "separation", "density", "material_set", "reseeding"};
 
 /// Seconds spent per stage; add with `+=` to accumulate over substeps.
 struct StageTimes {

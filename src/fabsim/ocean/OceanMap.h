@@ -34,6 +34,9 @@ public:
     virtual double slopeBound() const = 0;
     /// True when the map is the identity at all times (no waves).
     virtual bool isStill() const = 0;
+    /// The largest wavenumber carried (rad/m; 0 without waves): what sets how finely the map
+    /// must be sampled (InverseLattice).
+    virtual double maxWavenumber() const = 0;
 
     Vec3d position(const Vec3d& label, double t) const;
     Mat3d jacobian(const Vec3d& label, double t) const;

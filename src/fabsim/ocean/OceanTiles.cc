@@ -5,6 +5,7 @@
 #include "fabsim/core/Random.h"
 #include "fabsim/ocean/SpectralOcean.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace fabsim::ocean {
@@ -63,6 +64,13 @@ double OceanSum::slopeBound() const
     double s = 0.0;
     for (const OceanMapPtr& part : mParts) s += part->slopeBound();
     return s;
+}
+
+double OceanSum::maxWavenumber() const
+{
+    double k = 0.0;
+    for (const OceanMapPtr& part : mParts) k = std::max(k, part->maxWavenumber());
+    return k;
 }
 
 bool OceanSum::isStill() const

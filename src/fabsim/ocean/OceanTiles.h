@@ -32,6 +32,7 @@ public:
     double displacementBound() const override;
     double slopeBound() const override;
     bool isStill() const override;
+    double maxWavenumber() const override;
 
 private:
     std::vector<OceanMapPtr> mParts;

@@ -84,7 +84,7 @@ public:
     double minSurfaceJacobian() const;
     /// Smallest and largest |k| carried (rad/m).
     double minWavenumber() const;
-    double maxWavenumber() const;
+    double maxWavenumber() const override;
     std::vector<SpectralComponent> components() const;
     /// Transform the fields of time t now (the first call at t does it anyway): for timing.
     void prepare(double t) const;

@@ -1,9 +1,11 @@
 /// @brief Wave FABs: deformed label-space shapes and the wave material velocity.
 #include "fabsim/ocean/WaveFab.h"
 
+#include "fabsim/core/Error.h"
 #include "fabsim/ocean/EvaluationTimer.h"
 
 #include <cmath>
+#include <string>
 
 namespace fabsim::ocean {
 
@@ -27,23 +29,38 @@ double speedBound(const OceanMap& ocean, const Aabb& region)
 
 class WaveMaterial final : public fab::MaterialVelocity {
 public:
-    explicit WaveMaterial(OceanMapPtr ocean) : mOcean(std::move(ocean)) {}
+    WaveMaterial(OceanMapPtr ocean, InverseCachePtr inverse) : mOcean(std::move(ocean)), mInverse(std::move(inverse)) {}
     Vec3d velocity(const Vec3d& x, double t) const override
     {
         const EvaluationTimer timer;
+        if (const InverseLattice* lattice = latticeAt(t)) {
+            Vec3d v, l;
+            if (lattice->velocity(x, v)) return v;
+            if (lattice->label(x, l)) { // across the surface: the label's velocity, h clamped
+                l[2] = std::min(l[2], 0.0);
+                return mOcean->velocity(l, t);
+            }
+        }
         return mOcean->velocity(waterLabel(*mOcean, x, t), t);
     }
     Mat3d gradient(const Vec3d& x, double t, double h) const override
     {
         const EvaluationTimer timer;
+        if (const InverseLattice* lattice = latticeAt(t)) {
+            Vec3d v;
+            Mat3d g;
+            if (lattice->velocity(x, v, &g)) return g;
+        }
         return gradientAt(mOcean->label(x, t), x, t, h);
     }
-    /// One inversion per point gives both v and G.
+    /// One inversion per point gives both v and G (none where the lattice answers).
     void sample(std::span<const Vec3d> xs, double t, std::span<Vec3d> velocities, std::span<Mat3d> gradients,
                 double h) const override
     {
         const EvaluationTimer timer;
+        const InverseLattice* lattice = latticeAt(t);
         for (size_t n = 0; n < xs.size(); ++n) {
+            if (lattice && lattice->velocity(xs[n], velocities[n], gradients.empty() ? nullptr : &gradients[n])) continue;
             const OceanMap::Inversion r = mOcean->label(xs[n], t);
             Vec3d l = r.converged ? r.label : xs[n];
             l[2] = std::min(l[2], 0.0);
@@ -61,6 +78,8 @@ public:
     const OceanMap* ocean() const { return mOcean.get(); }
 
 private:
+    const InverseLattice* latticeAt(double t) const { return mInverse ? mInverse->find(t) : nullptr; }
+
     /// Analytic: d v / d x = (d v / d l) J^{-1} (one inversion instead of six velocity samples).
     Mat3d gradientAt(const OceanMap::Inversion& r, const Vec3d& x, double t, double h) const
     {
@@ -80,6 +99,7 @@ private:
     }
 
     OceanMapPtr mOcean;
+    InverseCachePtr mInverse;
 };
 
 /// The Fig. 9b mistake of carrying the surface velocity down to every depth (no e^{kh}).
@@ -99,12 +119,16 @@ private:
     OceanMapPtr mOcean;
 };
 
-/// Velocity of the shape point at x: the material's, plus the label motion mapped by J.
+/// Velocity of the shape point at x: the material's, plus the label motion mapped by J; from
+/// `lattice` (at t) where it answers.
 Vec3d shapeVelocity(const OceanMap& ocean, const MovingShape& labelShape, const RigidState& state, const Vec3d& x,
-                    double t)
+                    double t, const InverseLattice* lattice)
 {
-    const Vec3d l = waterLabel(ocean, x, t);
-    Vec3d v = ocean.velocity(l, t);
+    Vec3d v, l;
+    if (lattice && labelShape.motion.isStatic() && lattice->velocity(x, v)) return v;
+    if (lattice && lattice->label(x, l)) l[2] = std::min(l[2], 0.0);
+    else l = waterLabel(ocean, x, t);
+    v = ocean.velocity(l, t);
     if (!labelShape.motion.isStatic()) v += ocean.jacobian(l, t) * labelShape.motion.pointVelocity(state, l);
     return v;
 }
@@ -123,15 +147,16 @@ double shapeSpeedBound(const OceanMap& ocean, const MovingShape& labelShape, dou
 /// The deformed shape frozen at t; its velocity is the shape's (the material's for a label-static shape).
 class WaveBoundary final : public BoundaryField {
 public:
-    WaveBoundary(OceanMapPtr ocean, const MovingShape& labelShape, double t)
-        : mShape(ocean, labelShape, t), mOcean(ocean), mLabelShape(labelShape), mState(labelShape.motion.at(t))
+    WaveBoundary(OceanMapPtr ocean, const MovingShape& labelShape, double t, std::shared_ptr<const InverseLattice> lattice)
+        : mShape(ocean, labelShape, t, std::move(lattice)), mOcean(ocean), mLabelShape(labelShape),
+          mState(labelShape.motion.at(t))
     {
     }
     double signedDistance(const Vec3d& x) const override { return mShape.signedDistance(x); }
     Vec3d velocity(const Vec3d& x) const override
     {
         const EvaluationTimer timer;
-        return shapeVelocity(*mOcean, mLabelShape, mState, x, mShape.time());
+        return shapeVelocity(*mOcean, mLabelShape, mState, x, mShape.time(), mShape.lattice());
     }
     Aabb bounds() const override { return mShape.bounds(); }
     double maxSpeed(const Aabb& region) const override
@@ -148,12 +173,18 @@ private:
 
 class WaveFabShape final : public fab::FabShape {
 public:
-    WaveFabShape(OceanMapPtr ocean, MovingShape labelShape) : mOcean(std::move(ocean)), mLabelShape(std::move(labelShape)) {}
-    fab::BoundaryPtr at(double t) const override { return std::make_shared<WaveBoundary>(mOcean, mLabelShape, t); }
+    WaveFabShape(OceanMapPtr ocean, MovingShape labelShape, InverseCachePtr inverse)
+        : mOcean(std::move(ocean)), mLabelShape(std::move(labelShape)), mInverse(std::move(inverse))
+    {
+    }
+    fab::BoundaryPtr at(double t) const override
+    {
+        return std::make_shared<WaveBoundary>(mOcean, mLabelShape, t, mInverse ? mInverse->at(t) : nullptr);
+    }
     Vec3d velocity(const Vec3d& x, double t) const override
     {
         const EvaluationTimer timer;
-        return shapeVelocity(*mOcean, mLabelShape, mLabelShape.motion.at(t), x, t);
+        return shapeVelocity(*mOcean, mLabelShape, mLabelShape.motion.at(t), x, t, mInverse ? mInverse->find(t) : nullptr);
     }
     bool isStatic() const override { return mOcean->isStill() && mLabelShape.motion.isStatic(); }
     double maxSpeed(double t0, double t1, const Aabb& region) const override
@@ -174,6 +205,7 @@ public:
 private:
     OceanMapPtr mOcean;
     MovingShape mLabelShape;
+    InverseCachePtr mInverse;
 };
 
 /// d eta / dt by central differences (the exported surface carries no orbital velocity).
@@ -233,20 +265,33 @@ fab::FabShapePtr makeHeightFieldFabShape(OceanMapPtr ocean, ShapePtr labelShape)
     return std::make_shared<HeightFieldFabShape>(std::move(ocean), std::move(labelShape));
 }
 
-fab::MaterialVelocityPtr makeWaveMaterial(OceanMapPtr ocean, MaterialDepth depth)
+namespace {
+void checkSameOcean(const OceanMapPtr& ocean, const InverseCachePtr& inverse, const char* where)
 {
+    if (inverse && inverse->ocean() != ocean.get())
+        throw InternalError(std::string(where) + ": the inverse lattice's cache belongs to another ocean");
+}
+} // namespace
+
+fab::MaterialVelocityPtr makeWaveMaterial(OceanMapPtr ocean, MaterialDepth depth, InverseCachePtr inverse)
+{
+    checkSameOcean(ocean, inverse, "makeWaveMaterial");
     if (depth == MaterialDepth::SurfaceOnly) return std::make_shared<SurfaceOnlyMaterial>(std::move(ocean));
-    return std::make_shared<WaveMaterial>(std::move(ocean));
+    return std::make_shared<WaveMaterial>(std::move(ocean), std::move(inverse));
 }
 
-DeformedShape::DeformedShape(OceanMapPtr ocean, MovingShape labelShape, double t)
-    : mOcean(std::move(ocean)), mLabelShape(std::move(labelShape)), mState(mLabelShape.motion.at(t)), mTime(t)
+DeformedShape::DeformedShape(OceanMapPtr ocean, MovingShape labelShape, double t, std::shared_ptr<const InverseLattice> lattice)
+    : mOcean(std::move(ocean)), mLabelShape(std::move(labelShape)), mState(mLabelShape.motion.at(t)), mTime(t),
+      mLattice(std::move(lattice))
 {
+    if (mLattice && mLattice->time() != t) throw InternalError("DeformedShape: the inverse lattice is of another time");
 }
 
 Vec3d DeformedShape::labelOf(const Vec3d& x) const
 {
     const EvaluationTimer timer;
+    Vec3d l;
+    if (mLattice && mLattice->label(x, l)) return l;
     const OceanMap::Inversion r = mOcean->label(x, mTime);
     return r.converged ? r.label : Vec3d(x[0], x[1], std::min(x[2], 0.0));
 }
@@ -254,21 +299,22 @@ Vec3d DeformedShape::labelOf(const Vec3d& x) const
 double DeformedShape::signedDistance(const Vec3d& x) const
 {
     const EvaluationTimer timer;
+    // grad_x d = J^{-T} grad_l d, so |grad_x d| = |J^{-T} g|: J exact at the label (J^{-1}
+    // interpolated errs by up to 25% a cell above a steep wave's surface, where it varies as e^{2kh}).
+    Vec3d l, g;
+    if (mLattice && mLattice->label(x, l)) {
+        const double d = mLabelShape.distanceAndGradient(mState, l, g);
+        const Mat3d jt = mOcean->jacobian(l, mTime).transposed();
+        const double det = determinant(jt);
+        if (!(det > 1e-9)) return d;
+        const double norm = length(solve(jt, g, det));
+        return norm > 1e-12 ? d / norm : d;
+    }
     const OceanMap::Inversion r = mOcean->label(x, mTime);
     if (!r.converged) // in the air above a steep trough: outside every shape within h <= 0
         return std::max(x[2] - mOcean->surfaceHeight(x[0], x[1], mTime), 1e-6);
-    const Vec3d l = r.label;
-    const auto labelDistance = [&](const Vec3d& p) { return mLabelShape.signedDistance(mState, p); };
-    const double d = labelDistance(l);
-    // grad_x d = J^{-T} grad_l d, so |grad_x d| = |J^{-T} g|; solve J^T y = g.
-    const double h = 1e-4 * std::max(1.0, mOcean->displacementBound());
-    Vec3d g;
-    for (int a = 0; a < 3; ++a) {
-        Vec3d lo = l, hi = l;
-        lo[a] -= h;
-        hi[a] += h;
-        g[a] = (labelDistance(hi) - labelDistance(lo)) / (2 * h);
-    }
+    const double d = mLabelShape.distanceAndGradient(mState, r.label, g);
+    // Solve J^T y = g.
     const Mat3d jt = r.jacobian.transposed();
     const double det = determinant(jt);
     if (!(det > 1e-9)) return d;
@@ -284,9 +330,10 @@ Aabb DeformedShape::bounds() const
     return b.expanded(mOcean->displacementBound() * 1.01);
 }
 
-fab::FabShapePtr makeWaveFabShape(OceanMapPtr ocean, MovingShape labelShape)
+fab::FabShapePtr makeWaveFabShape(OceanMapPtr ocean, MovingShape labelShape, InverseCachePtr inverse)
 {
-    return std::make_shared<WaveFabShape>(std::move(ocean), std::move(labelShape));
+    checkSameOcean(ocean, inverse, "makeWaveFabShape");
+    return std::make_shared<WaveFabShape>(std::move(ocean), std::move(labelShape), std::move(inverse));
 }
 
 } // namespace fabsim::ocean

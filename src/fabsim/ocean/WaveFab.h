@@ -14,6 +14,7 @@
 #include "fabsim/core/Shape.h"
 #include "fabsim/fab/FabShape.h"
 #include "fabsim/fab/MaterialVelocity.h"
+#include "fabsim/ocean/InverseLattice.h"
 #include "fabsim/ocean/OceanMap.h"
 
 #include <memory>
@@ -28,7 +29,11 @@ enum class MaterialDepth {
 
 /// v(x, t) = dX/dt at the label of x; displacement(x, t) = x - X(label, 0) (the lattice the
 /// material set update carries, exact for the map); gradient analytic, through J^{-1}.
-fab::MaterialVelocityPtr makeWaveMaterial(OceanMapPtr ocean, MaterialDepth depth = MaterialDepth::Orbital);
+/// With `inverse` (the cache the ocean's FAB shapes fill, for the same map), velocities and
+/// gradients at a time that has a lattice are interpolated from it (InverseLattice.h; third
+/// order); the displacement always inverts exactly.
+fab::MaterialVelocityPtr makeWaveMaterial(OceanMapPtr ocean, MaterialDepth depth = MaterialDepth::Orbital,
+                                          InverseCachePtr inverse = nullptr);
 
 /// `labelShape` (signed distance in label coordinates (x0, y0, h), inside h <= 0: the water),
 /// carried through label space by its rigid motion (a window keyframed on the still sea) and
@@ -37,27 +42,33 @@ fab::MaterialVelocityPtr makeWaveMaterial(OceanMapPtr ocean, MaterialDepth depth
 /// J^{-T}; exact on the zero level, which is all that decides inside and outside.
 class DeformedShape final : public Shape {
 public:
-    DeformedShape(OceanMapPtr ocean, MovingShape labelShape, double t);
+    /// With `lattice` (the map's InverseLattice at t), labels come from it where it answers.
+    DeformedShape(OceanMapPtr ocean, MovingShape labelShape, double t,
+                  std::shared_ptr<const InverseLattice> lattice = nullptr);
     /// A label shape at rest on the still sea.
     DeformedShape(OceanMapPtr ocean, ShapePtr labelShape, double t) : DeformedShape(std::move(ocean), MovingShape{std::move(labelShape), {}}, t) {}
     double signedDistance(const Vec3d& x) const override;
     Aabb bounds() const override;
-    /// The label of x at this shape's time (Newton; `x` itself if it does not converge).
+    /// The label of x at this shape's time (the lattice, or Newton; `x` itself if it does not converge).
     Vec3d labelOf(const Vec3d& x) const;
     double time() const { return mTime; }
+    const InverseLattice* lattice() const { return mLattice.get(); }
 
 private:
     OceanMapPtr mOcean;
     MovingShape mLabelShape;
     RigidState mState; ///< the label motion at mTime
     double mTime;
+    std::shared_ptr<const InverseLattice> mLattice;
 };
 
 /// The FAB shape: `labelShape` deformed at every substep time. Its points move with the
 /// material, plus the label motion mapped by J: the shape velocity is dX/dt + J V(l), with V the
 /// rigid label-space velocity, so a moving window lets material cross it and the material set
 /// update exchanges water [SS17 Fig. 3d]; a label-static shape neither emits nor takes water.
-fab::FabShapePtr makeWaveFabShape(OceanMapPtr ocean, MovingShape labelShape);
+/// With `inverse` (for the same map), each instant the shape is frozen at (`at(t)`: the bands,
+/// the boundary, damping) takes the cache's lattice at t for its distances and velocities.
+fab::FabShapePtr makeWaveFabShape(OceanMapPtr ocean, MovingShape labelShape, InverseCachePtr inverse = nullptr);
 
 /// The SS17 Fig. 9b mistake of building the FAB from the ocean *surface* alone, as a height-field
 /// or level-set export carries it: `labelShape` shifted up by the procedural height eta(x, y, t)

@@ -14,6 +14,7 @@
 
 #include "fabsim/ocean/OceanMap.h"
 
+#include <algorithm>
 #include <limits>
 #include <string>
 #include <vector>
@@ -58,6 +59,7 @@ public:
     double displacementBound() const override { return mAmplitudeSum; }
     double slopeBound() const override { return mSteepnessSum; }
     bool isStill() const override { return mWaves.empty(); }
+    double maxWavenumber() const override { return mK.empty() ? 0.0 : *std::max_element(mK.begin(), mK.end()); }
 
 private:
     /// C_i(h) and S_i(h), stable for any k d (and deep water).

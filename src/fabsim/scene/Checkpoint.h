@@ -30,7 +30,8 @@ namespace fabsim::scene {
 
 /// 2: particles in single precision, positions relative to a stored origin (1: double).
 /// 3: the CFL's speed memory (SimulationState).
-constexpr uint32_t kCheckpointVersion = 3;
+/// 4: the `fab_damping` stage's time (one more stage).
+constexpr uint32_t kCheckpointVersion = 4;
 
 /// The frame loop's own state at a frame: summary.json totals and the text of the logs.
 struct RunTotals {

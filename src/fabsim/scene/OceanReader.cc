@@ -373,6 +373,10 @@ Oceans readOceans(std::vector<JsonObject> objects, double dx, const Aabb& domain
         const double minCells = band.number("min_cells_per_wavelength", ocean::kMinCellsPerWavelength, Range::closed(2.0, 1024.0));
         const bool keepUnresolved = band.boolean("keep_unresolved", false);
         band.finish();
+        JsonObject lattice = o.object("inverse_lattice");
+        const bool useLattice = lattice.boolean("enabled", true);
+        const double nodesPerWavelength = lattice.number("nodes_per_wavelength", 8.0, Range::closed(4.0, 64.0));
+        lattice.finish();
         const double shortest = minCells * dx;
         def.bandLimit = filter ? shortest : 0.0;
 
@@ -543,6 +547,9 @@ Oceans readOceans(std::vector<JsonObject> objects, double dx, const Aabb& domain
             return std::make_shared<const ocean::OceanSum>(std::move(parts));
         };
         def.map = combine(std::move(simulated));
+        if (useLattice) // the FABs' labels and velocities from a lattice over the domain (InverseLattice.h)
+            def.inverse = std::make_shared<const ocean::InverseCache>(
+                def.map, domain.expanded(2.0 * dx), ocean::inverseLatticeSpacing(*def.map, dx, nodesPerWavelength));
         def.removedBand = combine(std::move(removedParts));
         def.farField = combine(std::move(farParts));
 
@@ -571,7 +578,7 @@ fab::MaterialVelocityPtr readOceanMaterial(JsonObject& m, const Oceans& oceans, 
     const ocean::MaterialDepth depth = m.enumeration<ocean::MaterialDepth>(
         "depth_profile", ocean::MaterialDepth::Orbital,
         {{"orbital", ocean::MaterialDepth::Orbital}, {"surface_only", ocean::MaterialDepth::SurfaceOnly}});
-    return ocean::makeWaveMaterial(def->map, depth);
+    return ocean::makeWaveMaterial(def->map, depth, def->inverse);
 }
 
 } // namespace fabsim::scene

@@ -6,12 +6,14 @@
 ///                        "phase_degrees": 0}],
 ///             "spectrum": {"type": "jonswap", "wind_speed": 10, ...},
 ///             "band_limit": {"min_cells_per_wavelength": 16, "enabled": true},
+///             "inverse_lattice": {"enabled": true, "nodes_per_wavelength": 8},
 ///             "surface": {"min": [x, y], "max": [x, y], "voxel_size": dx}}]
 #pragma once
 
 #include "fabsim/core/MacGrid.h"
 #include "fabsim/core/Shape.h"
 #include "fabsim/fab/MaterialVelocity.h"
+#include "fabsim/ocean/InverseLattice.h"
 #include "fabsim/ocean/OceanMap.h"
 #include "fabsim/scene/JsonReader.h"
 #include "fabsim/solver/SurfaceDetail.h"
@@ -26,6 +28,8 @@ namespace fabsim::scene {
 struct OceanDefinition {
     std::string name;
     ocean::OceanMapPtr map; ///< the simulated (band-limited) ocean
+    /// The lattices of `map`'s inverse its FABs share (null with inverse_lattice.enabled false).
+    ocean::InverseCachePtr inverse;
     /// Waves left out because the grid cannot carry them (shorter than the band limit): kept for
     /// the procedural far field the outputs may show.
     ocean::OceanMapPtr removedBand;

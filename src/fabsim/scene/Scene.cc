@@ -194,7 +194,7 @@ fab::Fab readFab(JsonObject o, const std::filesystem::path& baseDir, double dx, 
             throw InputError(o.childPath("deformation"), "\"height_field\" (the Fig. 9b mistake) takes a label-static shape; "
                                                          "remove \"motion\" or use \"orbital\"");
         f.shape = heightField ? ocean::makeHeightFieldFabShape(ocean.map, label.shape)
-                              : ocean::makeWaveFabShape(ocean.map, std::move(label));
+                              : ocean::makeWaveFabShape(ocean.map, std::move(label), ocean.inverse);
     } else if (isShapeSequence(shape)) {
         if (o.has("motion"))
             throw InputError(o.childPath("motion"), "a level_set_sequence is animated by its frames; remove \"motion\" "

@@ -173,7 +173,10 @@ StepReport Simulation::advance(double dt)
     extrapolation::extrapolateVelocity(mGrid, layers, times);
     extrapolation::applyBoundaryVelocity(mGrid, times);
     transfer::gridToParticles(mGrid, mParticles, mParams.transfer, times);
-    fab::applyDamping(mParticles, mFabs, mParams.grid, tEnd, dt);
+    {
+        ScopedStageTimer timer(times, Stage::FabDamping);
+        fab::applyDamping(mParticles, mFabs, mParams.grid, tEnd, dt);
+    }
     advection::moveParticles(mParticles, mGrid, solids, dt, times);
     separation::separateParticles(mParticles, mParams.grid, solids, mParams.seeding.particlesPerCell,
                                   mParams.separation, times);

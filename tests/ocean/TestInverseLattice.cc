@@ -1,0 +1,211 @@
+/// @brief The inverse lattice (ocean/InverseLattice.h): labels, velocities and their gradients
+/// interpolated to third order, against Newton's exact inverse, for waves off the grid axes, in
+/// finite depth, for a spectrum, and the wave FABs that use it.
+#include "fabsim/ocean/InverseLattice.h"
+#include "fabsim/ocean/SpectralOcean.h"
+#include "fabsim/ocean/WaveFab.h"
+#include "fabsim/ocean/WaveTrain.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <random>
+
+using namespace fabsim;
+using namespace fabsim::ocean;
+
+namespace {
+
+StokesWave wave(double amplitude, double wavelength, double degrees, double phase = 0.0)
+{
+    const double r = degrees * kPi / 180.0;
+    return {{std::cos(r), std::sin(r), 0.0}, amplitude, wavelength, phase};
+}
+
+double maxAbs(const Vec3d& v) { return std::max({std::abs(v[0]), std::abs(v[1]), std::abs(v[2])}); }
+double maxAbs(const Mat3d& m)
+{
+    double r = 0.0;
+    for (int i = 0; i < 3; ++i) r = std::max(r, maxAbs(m.row(i)));
+    return r;
+}
+
+/// The largest lattice errors of label, d label / d x, velocity and d v / d x over random points
+/// of `region` (points the lattice does not answer are skipped and counted).
+struct Errors {
+    double label = 0, inverseJacobian = 0, velocity = 0, gradient = 0;
+    int answered = 0, velocities = 0;
+};
+
+Errors measure(const OceanMapPtr& ocean, double t, const Aabb& region, double spacing, int points, uint64_t seed)
+{
+    const InverseLattice lattice(ocean, t, region.expanded(spacing), spacing);
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    Errors e;
+    for (int n = 0; n < points; ++n) {
+        Vec3d x;
+        for (int a = 0; a < 3; ++a) x[a] = region.min[a] + u(rng) * (region.max[a] - region.min[a]);
+        const OceanMap::Inversion r = ocean->label(x, t);
+        if (!r.converged) continue;
+        Vec3d l, v;
+        Mat3d jinv, g;
+        if (lattice.label(x, l, &jinv)) {
+            ++e.answered;
+            e.label = std::max(e.label, maxAbs(l - r.label));
+            Mat3d product = r.jacobian * jinv; // identity where exact
+            for (int i = 0; i < 3; ++i) product.m[i][i] -= 1.0;
+            e.inverseJacobian = std::max(e.inverseJacobian, maxAbs(product));
+        }
+        if (lattice.velocity(x, v, &g)) {
+            ++e.velocities;
+            Vec3d lc = r.label;
+            lc[2] = std::min(lc[2], 0.0);
+            e.velocity = std::max(e.velocity, maxAbs(v - ocean->velocity(lc, t)));
+            const Mat3d exact = makeWaveMaterial(ocean)->gradient(x, t, 1e-4);
+            for (int i = 0; i < 3; ++i) e.gradient = std::max(e.gradient, maxAbs(g.row(i) - exact.row(i)));
+        }
+    }
+    return e;
+}
+
+} // namespace
+
+TEST(InverseLattice, LabelsAndVelocitiesConvergeAtThirdOrderOffTheAxes)
+{
+    // One Gerstner wave at 30 degrees, a = 0.05 m, lambda = 2 m (ka = 0.157), in 3 m of water,
+    // sampled in the water and up to 0.25 m above it at H = lambda / 8 and lambda / 16 (higher,
+    // e^{kh} folds the continued map: those nodes do not converge and the lattice does not answer).
+    const double a = 0.05, lambda = 2.0, k = 2 * kPi / lambda, omega = dispersionOmega(k, 3.0, 9.81);
+    const auto train = std::make_shared<const WaveTrain>(std::vector<StokesWave>{wave(a, lambda, 30.0, 0.4)}, 3.0);
+    // The order is measured under z = -0.5 m (near the surface a coarse cell's top nodes sit
+    // higher, where e^{kh} is larger, than a fine one's, so the two max-norms compare different
+    // places); the errors near and above the surface are bounded separately.
+    const Aabb region{{-1.3, -0.7, -1.5}, {1.9, 2.2, -0.5}};
+    const Errors coarse = measure(train, 0.37, region, lambda / 8, 4000, 1);
+    const Errors fine = measure(train, 0.37, region, lambda / 16, 4000, 1);
+    const Errors air = measure(train, 0.37, {{-1.3, -0.7, -0.05}, {1.9, 2.2, 0.25}}, lambda / 8, 4000, 1);
+    std::printf("near and above the surface: %d labels answered, error %.3g m\n", air.answered, air.label);
+    EXPECT_LT(air.label, 0.02 * a); // 1.8% of a measured: e^{kh} and the inverse's curvature grow toward the fold
+    EXPECT_GT(air.answered, 800);   // of 4000: the rest lie above ln 2 / k
+    // Cells across the surface (velocities) and above ln 2 / k = 0.22 m are left to the exact inverse.
+    std::printf("answered %d labels, %d velocities of 4000 points\n", coarse.answered, coarse.velocities);
+    ASSERT_GT(coarse.answered, 3300);
+    ASSERT_GT(coarse.velocities, 2800);
+    // The bound of InverseLattice.h: |s (1 - s) (2 s - 1)| / 12 (k H)^3 a <= 0.0039 a at H = lambda / 8.
+    const double bound = 0.00802 * std::pow(k * lambda / 8, 3) * a;
+    std::printf("label error %.3g m (bound %.3g) at lambda/8, %.3g at lambda/16: order %.2f; velocity %.3g, %.3g m/s "
+                "(a omega %.3g); d l / d x %.3g, %.3g; d v / d x %.3g, %.3g 1/s\n",
+                coarse.label, bound, fine.label, std::log2(coarse.label / fine.label), coarse.velocity, fine.velocity,
+                a * omega, coarse.inverseJacobian, fine.inverseJacobian, coarse.gradient, fine.gradient);
+    EXPECT_LT(coarse.label, bound);
+    EXPECT_GT(coarse.label, 0.1 * bound); // the bound is the error's size, not a loose cap
+    EXPECT_GT(std::log2(coarse.label / fine.label), 2.6);
+    EXPECT_LT(coarse.velocity, 0.00802 * std::pow(k * lambda / 8, 3) * a * omega);
+    EXPECT_GT(std::log2(coarse.velocity / fine.velocity), 2.6);
+    // The gradients are trilinear means of exact corner values: second order.
+    EXPECT_LT(coarse.inverseJacobian, 0.02);
+    EXPECT_GT(std::log2(coarse.inverseJacobian / fine.inverseJacobian), 1.8);
+    EXPECT_GT(std::log2(coarse.gradient / fine.gradient), 1.8);
+}
+
+TEST(InverseLattice, ASpectrumsLabelsStayWithinTheBoundOfItsShortestWave)
+{
+    // The JONSWAP window's sea (docs/ocean.md), band-limited at 2 m, at the spacing the scene picks.
+    SpectrumParams p;
+    p.windSpeed = 5.0;
+    p.fetch = 10000;
+    p.windDirection = 20;
+    p.tileSize = 32;
+    p.resolution = 64;
+    p.seed = 7;
+    p.minWavelength = 2.0;
+    const auto sea = std::make_shared<const SpectralOcean>(p);
+    const double spacing = inverseLatticeSpacing(*sea, 0.125);
+    EXPECT_NEAR(spacing, std::min(0.25, 2.0 * kPi / sea->maxWavenumber() / 8), 1e-12);
+    const Errors e = measure(sea, 1.3, {{0.2, 0.4, -2.5}, {7.8, 7.6, 0.0}}, spacing, 3000, 2);
+    const Errors above = measure(sea, 1.3, {{0.2, 0.4, 0.0}, {7.8, 7.6, 0.3}}, spacing, 3000, 2);
+    ASSERT_GT(e.answered, 2900);
+    // Each component errs by at most 0.39% of its amplitude (kH <= pi / 4): under 0.4% of their sum.
+    std::printf("spectrum: spacing %.3f m, label error %.3g m under z = 0, %.3g m above (sum of amplitudes %.3g m), "
+                "velocity %.3g m/s\n", spacing, e.label, above.label, sea->displacementBound(), e.velocity);
+    EXPECT_LT(e.label, 0.004 * sea->displacementBound());
+    EXPECT_LT(e.label, 0.005 * 0.125); // measured 0.0035 cells (0.43 mm) at dx = 0.125 m
+    EXPECT_LT(above.label, 0.005 * 0.125);
+}
+
+TEST(InverseLattice, AnswersOnlyWhereItsInterpolationHolds)
+{
+    const auto train = std::make_shared<const WaveTrain>(std::vector<StokesWave>{wave(0.05, 2.0, 0.0)});
+    // Nodes every 0.1 m from z = -1 to 0.2; the crest (+0.05 m) is at x = 0, the trough at x = 1.
+    const InverseLattice lattice(train, 0.0, {{0, 0, -1}, {2, 2, 0.2}}, 0.1);
+    Vec3d l, v;
+    EXPECT_FALSE(lattice.label({-0.1, 1.0, -0.5}, l));    // outside its region
+    EXPECT_FALSE(lattice.velocity({0.05, 1.0, 0.02}, v)); // a cell across the surface (the crest's nodes at z = 0 are under it)
+    EXPECT_TRUE(lattice.label({0.05, 1.0, 0.02}, l));     // the label needs no clamp
+    EXPECT_TRUE(lattice.velocity({1.0, 1.0, -0.6}, v));
+    EXPECT_TRUE(lattice.velocity({1.05, 1.0, 0.05}, v));  // above the trough: the surface's velocity
+    EXPECT_FALSE(lattice.label({1.05, 1.0, 0.15}, l));    // labels above ln 2 / k = 0.22 m
+    // Lazy: a label query fills one tile's labels, no velocities.
+    const InverseLattice lazy(train, 0.0, {{0, 0, -1}, {2, 2, 0.2}}, 0.25);
+    EXPECT_TRUE(lazy.label({0.3, 0.3, -0.7}, l));
+    EXPECT_EQ(lazy.labelNodes(), 64u);
+    EXPECT_EQ(lazy.velocityNodes(), 0u);
+}
+
+TEST(InverseLattice, ValuesDoNotDependOnTheOrderOfQueries)
+{
+    const auto train = std::make_shared<const WaveTrain>(std::vector<StokesWave>{wave(0.04, 1.5, 63.0, 1.1)});
+    const Aabb region{{0, 0, -1}, {3, 3, 0.3}};
+    const InverseLattice forward(train, 0.2, region, 0.2), backward(train, 0.2, region, 0.2);
+    std::vector<Vec3d> xs;
+    std::mt19937_64 rng(3);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    for (int n = 0; n < 500; ++n) xs.push_back({3 * u(rng), 3 * u(rng), -1 + 1.3 * u(rng)});
+    std::vector<Vec3d> a(xs.size()), b(xs.size());
+    for (size_t n = 0; n < xs.size(); ++n) forward.label(xs[n], a[n]);
+    for (size_t n = xs.size(); n-- > 0;) backward.label(xs[n], b[n]);
+    for (size_t n = 0; n < xs.size(); ++n)
+        for (int c = 0; c < 3; ++c) EXPECT_EQ(a[n][c], b[n][c]);
+}
+
+TEST(InverseLattice, CacheKeepsTheLastTimesAndMaterialsUseThemOnlyWhenMade)
+{
+    const auto train = std::make_shared<const WaveTrain>(std::vector<StokesWave>{wave(0.05, 2.0, 45.0)});
+    const auto cache = std::make_shared<const InverseCache>(train, Aabb{{0, 0, -2}, {4, 4, 0.5}}, 0.25);
+    const auto first = cache->at(0.1);
+    EXPECT_EQ(cache->at(0.1), first);
+    EXPECT_EQ(cache->find(0.1), first.get());
+    EXPECT_EQ(cache->find(0.2), nullptr);
+    for (double t : {0.2, 0.3, 0.4, 0.5}) cache->at(t);
+    EXPECT_NE(cache->at(0.1), first); // the oldest of kTimes + 1 was dropped and is made afresh
+
+    // A wave FAB with the cache against one without: the same shape and material within the bound.
+    const MovingShape label{makeBox({0.5, 0.5, -1.5}, {3.5, 3.5, 0.0}), {}};
+    const fab::FabShapePtr exactShape = makeWaveFabShape(train, label), cachedShape = makeWaveFabShape(train, label, cache);
+    const fab::MaterialVelocityPtr exactMaterial = makeWaveMaterial(train),
+                                   cachedMaterial = makeWaveMaterial(train, MaterialDepth::Orbital, cache);
+    const double t = 0.77;
+    const double k = kPi, bound = 0.00802 * std::pow(k * 0.25, 3) * 0.05;
+    EXPECT_EQ(cache->find(t), nullptr);
+    const Vec3d probe(1.3, 2.1, -0.4);
+    EXPECT_EQ(cachedMaterial->velocity(probe, t)[0], exactMaterial->velocity(probe, t)[0]); // no lattice at t yet
+    const fab::BoundaryPtr exact = exactShape->at(t), cached = cachedShape->at(t); // made by the shape
+    ASSERT_NE(cache->find(t), nullptr);
+    std::mt19937_64 rng(4);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    double distance = 0, velocity = 0;
+    for (int n = 0; n < 2000; ++n) {
+        const Vec3d x(0.2 + 3.6 * u(rng), 0.2 + 3.6 * u(rng), -1.9 + 2.2 * u(rng));
+        distance = std::max(distance, std::abs(cached->signedDistance(x) - exact->signedDistance(x)));
+        velocity = std::max(velocity, maxAbs(cachedMaterial->velocity(x, t) - exactMaterial->velocity(x, t)));
+        if (std::abs(exact->signedDistance(x)) > 2 * bound) {
+            EXPECT_EQ(cached->signedDistance(x) < 0.0, exact->signedDistance(x) < 0.0);
+        }
+    }
+    std::printf("wave FAB with the lattice: distance within %.3g m, velocity within %.3g m/s (label bound %.3g m)\n",
+                distance, velocity, bound);
+    EXPECT_LT(distance, 0.01 * 0.125); // a hundredth of the cell the scene's spacing (2 dx) implies
+    EXPECT_LT(velocity, bound * dispersionOmega(k, std::numeric_limits<double>::infinity(), 9.81) * 2);
+}
