@@ -299,15 +299,20 @@ Vec3d DeformedShape::labelOf(const Vec3d& x) const
 double DeformedShape::signedDistance(const Vec3d& x) const
 {
     const EvaluationTimer timer;
-    // grad_x d = J^{-T} grad_l d, so |grad_x d| = |J^{-T} g|: J exact at the label (J^{-1}
-    // interpolated errs by up to 25% a cell above a steep wave's surface, where it varies as e^{2kh}).
+    // grad_x d = J^{-T} grad_l d, so |grad_x d| = |J^{-T} g|. From the lattice, the zero level
+    // moves by the label's error only; the normalisation takes the interpolated J^{-1} (second
+    // order: within 4% of |d| above a steep wave's surface, where J^{-1} varies as e^{2kh}),
+    // and within half a lattice cell of the zero level J exact at the label (one map evaluation).
     Vec3d l, g;
-    if (mLattice && mLattice->label(x, l)) {
+    Mat3d inverseJacobian;
+    if (mLattice && mLattice->label(x, l, &inverseJacobian)) {
         const double d = mLabelShape.distanceAndGradient(mState, l, g);
-        const Mat3d jt = mOcean->jacobian(l, mTime).transposed();
-        const double det = determinant(jt);
-        if (!(det > 1e-9)) return d;
-        const double norm = length(solve(jt, g, det));
+        double norm = length(inverseJacobian.transposed() * g);
+        if (std::abs(d) < 0.5 * mLattice->spacing() * norm) {
+            const Mat3d jt = mOcean->jacobian(l, mTime).transposed();
+            const double det = determinant(jt);
+            if (det > 1e-9) norm = length(solve(jt, g, det));
+        }
         return norm > 1e-12 ? d / norm : d;
     }
     const OceanMap::Inversion r = mOcean->label(x, mTime);

@@ -46,7 +46,10 @@ public:
     DeformedShape(OceanMapPtr ocean, MovingShape labelShape, double t,
                   std::shared_ptr<const InverseLattice> lattice = nullptr);
     /// A label shape at rest on the still sea.
-    DeformedShape(OceanMapPtr ocean, ShapePtr labelShape, double t) : DeformedShape(std::move(ocean), MovingShape{std::move(labelShape), {}}, t) {}
+    DeformedShape(OceanMapPtr ocean, ShapePtr labelShape, double t, std::shared_ptr<const InverseLattice> lattice = nullptr)
+        : DeformedShape(std::move(ocean), MovingShape{std::move(labelShape), {}}, t, std::move(lattice))
+    {
+    }
     double signedDistance(const Vec3d& x) const override;
     Aabb bounds() const override;
     /// The label of x at this shape's time (the lattice, or Newton; `x` itself if it does not converge).
