@@ -2,7 +2,7 @@
 /// drift and particle count of a static window in a Stokes swell, at a stated resolution, and
 /// the Fig. 9b mistake of a material velocity without its depth decay.
 ///
-///   fabsim_wave_window [--cells 32] [--steepness 0.03] [--kd 3.14159] [--periods 5] [--surface-only-velocity 0|1] [--flip 0|1] [--window-speed 0] [--window-wavelengths 1] [--cfl 1] [--deep-3d 0|1] [--height-field 0|1] [--seed 1] [--damping-width 0] [--damping-strength 0] [--damping-profile 1]
+///   fabsim_wave_window [--cells 32] [--steepness 0.03] [--kd 3.14159] [--periods 5] [--surface-only-velocity 0|1] [--flip 0|1] [--window-speed 0] [--window-wavelengths 1] [--cfl 1] [--deep-3d 0|1] [--height-field 0|1] [--seed 1] [--damping-width 0] [--damping-strength 0] [--damping-profile 1] [--inverse-lattice 1]
 #include "Usage.h"
 #include "WaveWindow.h"
 
@@ -21,7 +21,8 @@ int main(int argc, char** argv)
         "  --surface-only-velocity 0|1 --height-field 0|1 (the Fig. 9b mistakes)\n"
         "  --seed 1 (the seeding's jitter: a figure's spread over seeds)\n"
         "  --damping-width 0 (m, inside the window from its walls) --damping-strength 0 (1/s at the walls)\n"
-        "  --damping-profile 1 (0 linear, 1 quadratic, 2 smooth)\n";
+        "  --damping-profile 1 (0 linear, 1 quadratic, 2 smooth)\n"
+        "  --inverse-lattice 1 (0: the FAB inverts the wave map by Newton at every point)\n";
     if (const int code = bench::checkUsage(argc, argv, usage); code >= 0) return code;
     testscenes::WaveWindowCase c;
     for (int i = 1; i + 1 < argc; i += 2) {
@@ -39,6 +40,7 @@ int main(int argc, char** argv)
         else if (key == "--seed") c.seed = uint64_t(v);
         else if (key == "--damping-width") c.damping.width = v;
         else if (key == "--damping-strength") c.damping.strength = v;
+        else if (key == "--inverse-lattice") c.inverseLattice = v != 0;
         else if (key == "--damping-profile") c.damping.profile = v == 0 ? fab::DampingProfile::Linear : v == 2 ? fab::DampingProfile::Smooth : fab::DampingProfile::Quadratic;
         else if (key == "--deep-3d" && v != 0) {
             // Three waves in different directions over deep water (k d = pi for the longest), in 3D.

@@ -34,6 +34,7 @@ struct WaveWindowCase {
     double cfl = 1.0;                 ///< the solver's CFL number (cells per substep)
     uint64_t seed = 1;                ///< the seeding's jitter seed (seeding::Params::seed)
     fab::Damping damping;             ///< the FAB's damping of the window's water near its walls (off by default)
+    bool inverseLattice = true;       ///< the FAB's labels from the ocean's inverse lattice, as scenes do (false: Newton everywhere)
 };
 
 struct WaveWindowResult {
@@ -89,13 +90,18 @@ inline WaveWindowResult runWaveWindow(const WaveWindowCase& c)
     fab.name = "swell";
     const double keyTime = 1e3; // longer than any run: the window moves at a constant speed from t = 0
     const RigidMotion windowMotion({Keyframe{0.0, {}, {}}, Keyframe{keyTime, {c.windowSpeed * keyTime, 0, 0}, {}}}, Vec3d(0.0));
-    fab.shape = ocean::makeWaveFabShape(train, {ocean, windowMotion});
+    // The lattice as the scene makes it (scene/OceanReader.cc): over the domain and 2 dx around.
+    const Aabb domain{p.grid.origin, p.grid.origin + Vec3d(p.grid.resolution[0], p.grid.resolution[1], p.grid.resolution[2]) * dx};
+    const ocean::InverseCachePtr inverse =
+        c.inverseLattice ? std::make_shared<const ocean::InverseCache>(train, domain.expanded(2 * dx), ocean::inverseLatticeSpacing(*train, dx))
+                         : nullptr;
+    fab.shape = ocean::makeWaveFabShape(train, {ocean, windowMotion}, inverse);
     if (c.heightField) fab.shape = ocean::makeHeightFieldFabShape(train, ocean);
-    fab.material = ocean::makeWaveMaterial(train, c.surfaceOnlyVelocity ? ocean::MaterialDepth::SurfaceOnly : ocean::MaterialDepth::Orbital);
+    fab.material = ocean::makeWaveMaterial(train, c.surfaceOnlyVelocity ? ocean::MaterialDepth::SurfaceOnly : ocean::MaterialDepth::Orbital, inverse);
     if (c.heightField) fab.material = nullptr; // the shape's (surface) velocity
     fab.damping = c.damping;
     Simulation sim(p, {}, {fab});
-    sim.addLiquid(ocean::DeformedShape(train, window, 0.0), *ocean::makeWaveMaterial(train));
+    sim.addLiquid(ocean::DeformedShape(train, window, 0.0), *ocean::makeWaveMaterial(train)); // exact, as scenes seed
     const size_t startCount = sim.particles().size();
 
     const int frames = int(std::lround(c.periods * period * p.frameRate));

@@ -353,12 +353,12 @@ Scene parseScene(const nlohmann::json& json, const std::filesystem::path& baseDi
             const OceanDefinition& ocean = scene.oceans.named(l, "ocean");
             oceanName = ocean.name;
             warnOfWallsAgainstTheOcean(ocean, *region.shape, scene.params.grid, shape.path(), scene.warnings);
-            // Seeded at t = 0 through the ocean's inverse lattice (its labels within 0.005 cells
-            // of Newton's; bench/RESULTS.md), as the FABs see the same sea.
-            region.shape = std::make_shared<ocean::DeformedShape>(ocean.map, region.shape, 0.0,
-                                                                  ocean.inverse ? ocean.inverse->at(0.0) : nullptr);
-            if (!l.has("velocity"))
-                region.velocityField = ocean::makeWaveMaterial(ocean.map, ocean::MaterialDepth::Orbital, ocean.inverse);
+            // Seeded with Newton's exact labels, not the FABs' inverse lattice: the layered seeding
+            // takes normals by central differences of the distance, and the lattice's distance
+            // is only C0 between its cells (the swell window's phase drift went from +1.78% to
+            // +2.24% of a period with it; bench/RESULTS.md).
+            region.shape = std::make_shared<ocean::DeformedShape>(ocean.map, region.shape, 0.0);
+            if (!l.has("velocity")) region.velocityField = ocean::makeWaveMaterial(ocean.map);
         }
         if (l.has("velocity") && l.raw("velocity").is_object()) { // a velocity field, as FAB materials are given
             JsonObject v = l.object("velocity");
