@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The FABs' cost per step (issue #7): runs each scene with every output off for N frames and
 # prints, per substep, the wall time, the simulation stages that do not touch FABs, and the rest:
-# the FAB cost (fab_shapes, fab_bands, fab_surface, material_set, boundary and what no stage
+# the FAB cost (fab_shapes, fab_bands, fab_surface, fab_damping, material_set, boundary and what no stage
 # timer covers: the per-frame surface update for outputs and probes, the CFL bound, the frame
 # loop), over frames 1..N (not the set-up). The formula does not depend on which stages a build
 # times, so builds compare.
@@ -40,7 +40,7 @@ solver = ["sort", "p2g", "forces", "surface", "projection", "extrapolation", "g2
 steps = sum(r["substeps"] for r in rows)
 wall = sum(r["wall_seconds"] for r in rows)
 other = sum(st.get(k, 0.0) for k in solver)
-fab = {k: round(1e3 * st[k] / steps, 2) for k in ["fab_shapes", "fab_bands", "fab_surface", "material_set", "boundary"] if k in st}
+fab = {k: round(1e3 * st[k] / steps, 2) for k in ["fab_shapes", "fab_bands", "fab_surface", "fab_damping", "material_set", "boundary"] if k in st}
 print(json.dumps({"scene": sys.argv[2], "substeps": steps, "particles": rows[-1]["particles"],
                   "wall_ms_per_step": round(1e3 * wall / steps, 1),
                   "solver_ms_per_step": round(1e3 * other / steps, 1),

@@ -102,13 +102,14 @@ TEST(OceanScene, LabelSpaceMotionCarriesTheWindowAcrossTheOcean)
     // and x0 = 2.5, in the window at t = 0, is now in the FAB.
     const double t = 0.5;
     const Vec3d face = map.position({3.0, 0.1, -0.4}, t);
-    EXPECT_NEAR(s.fabs[0].shape->at(t)->signedDistance(face), 0.0, 1e-4); // the inverse lattice's error
+    EXPECT_NEAR(s.fabs[0].shape->at(t)->signedDistance(face), 0.0, 1e-3 * 0.0625); // the inverse lattice's error
     EXPECT_GT(s.fabs[0].shape->at(0.0)->signedDistance(map.position({2.5, 0.1, -0.4}, 0.0)), 0.0);
     EXPECT_LT(s.fabs[0].shape->at(t)->signedDistance(map.position({2.5, 0.1, -0.4}, t)), 0.0);
     // Shape velocity there: the orbital velocity plus J times the 2 m/s label motion.
     const Vec3d l = map.label(face, t).label;
     const Vec3d expected = map.velocity(l, t) + map.jacobian(l, t) * Vec3d(2.0, 0.0, 0.0);
-    EXPECT_LT(length(s.fabs[0].shape->velocity(face, t) - expected), 1e-6); // at the lattice's label
+    // At the lattice's label (within 1e-3 dx): off by at most k a omega |dl| = 1.04 /s x 6.25e-5 m.
+    EXPECT_LT(length(s.fabs[0].shape->velocity(face, t) - expected), 6.5e-5);
     EXPECT_FALSE(s.fabs[0].shape->isStatic());
 }
 

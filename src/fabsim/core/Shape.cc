@@ -111,6 +111,7 @@ public:
     double distanceAndGradient(const Vec3d& p, Vec3d& gradient) const override
     {
         double d = std::numeric_limits<double>::infinity();
+        gradient = Vec3d(0.0);
         for (const ShapePtr& s : mShapes) {
             Vec3d g;
             const double e = s->distanceAndGradient(p, g);
@@ -144,6 +145,7 @@ public:
     double distanceAndGradient(const Vec3d& p, Vec3d& gradient) const override
     {
         double d = -std::numeric_limits<double>::infinity();
+        gradient = Vec3d(0.0);
         for (const ShapePtr& s : mShapes) {
             Vec3d g;
             const double e = s->distanceAndGradient(p, g);

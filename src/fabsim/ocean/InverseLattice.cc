@@ -38,13 +38,21 @@ template <typename Fill>
 void fillOnce(std::atomic<uint8_t>& state, Fill&& fill)
 {
     if (state.load(std::memory_order_acquire) == kReady) return;
-    uint8_t expected = kEmpty;
-    if (state.compare_exchange_strong(expected, kFilling, std::memory_order_acq_rel)) {
-        fill();
-        state.store(kReady, std::memory_order_release);
-        return;
+    for (;;) {
+        uint8_t expected = kEmpty;
+        if (state.compare_exchange_strong(expected, kFilling, std::memory_order_acq_rel)) {
+            try {
+                fill();
+            } catch (...) {
+                state.store(kEmpty, std::memory_order_release); // a waiter fills it (or throws) itself
+                throw;
+            }
+            state.store(kReady, std::memory_order_release);
+            return;
+        }
+        while ((expected = state.load(std::memory_order_acquire)) == kFilling) std::this_thread::yield();
+        if (expected == kReady) return;
     }
-    while (state.load(std::memory_order_acquire) != kReady) std::this_thread::yield();
 }
 
 } // namespace
@@ -74,7 +82,9 @@ InverseLattice::InverseLattice(OceanMapPtr ocean, double t, const Aabb& region, 
     if (!(spacing > 0.0) || region.isEmpty())
         throw InternalError("InverseLattice: a positive spacing and a non-empty region are needed");
     for (int a = 0; a < 3; ++a) {
-        mNodes[a] = std::max(2, int(std::ceil((region.max[a] - region.min[a]) / spacing)) + 1);
+        const double nodes = std::ceil((region.max[a] - region.min[a]) / spacing) + 1.0;
+        if (!(nodes < 1 << 24)) throw InternalError("InverseLattice: the region is too many nodes wide; raise the spacing");
+        mNodes[a] = std::max(2, int(nodes));
         mTileCount[a] = (mNodes[a] + kTile - 1) / kTile;
     }
     const size_t tiles = size_t(mTileCount[0]) * size_t(mTileCount[1]) * size_t(mTileCount[2]);
@@ -239,9 +249,9 @@ bool InverseLattice::velocity(const Vec3d& x, Vec3d& v, Mat3d* gradient) const
 namespace {
 std::atomic<uint64_t> gNextCacheId{1};
 
-/// The last lattice a thread found: its cache's id and time.
+/// The last lattice a thread found: its cache's id, generation and time (null: none there).
 struct FoundLattice {
-    uint64_t cache = 0;
+    uint64_t cache = 0, generation = 0;
     double time = 0.0;
     std::shared_ptr<const InverseLattice> lattice;
 };
@@ -263,29 +273,39 @@ std::shared_ptr<const InverseLattice> InverseCache::at(double t) const
     auto made = std::make_shared<const InverseLattice>(mOcean, t, mRegion, mSpacing);
     if (mLattices.size() >= kTimes) mLattices.erase(mLattices.begin());
     mLattices.push_back(made);
+    mGeneration.fetch_add(1, std::memory_order_release);
     return made;
+}
+
+std::shared_ptr<const InverseLattice> InverseCache::held(double t) const
+{
+    const std::lock_guard lock(mMutex);
+    for (const auto& lattice : mLattices)
+        if (lattice->time() == t) return lattice;
+    return nullptr;
 }
 
 const InverseLattice* InverseCache::find(double t) const
 {
-    if (tFound.cache == mId && tFound.time == t) return tFound.lattice.get();
+    const uint64_t generation = mGeneration.load(std::memory_order_acquire);
+    if (tFound.cache == mId && tFound.generation == generation && tFound.time == t) return tFound.lattice.get();
     std::shared_ptr<const InverseLattice> found;
+    uint64_t seen;
     {
         const std::lock_guard lock(mMutex);
+        seen = mGeneration.load(std::memory_order_relaxed);
         for (const auto& lattice : mLattices)
             if (lattice->time() == t) found = lattice;
     }
-    if (!found) return nullptr; // not remembered: the lattice may be made later
-    tFound = {mId, t, std::move(found)};
+    tFound = {mId, seen, t, std::move(found)}; // a miss is remembered too, until the cache changes
     return tFound.lattice.get();
 }
 
 double inverseLatticeSpacing(const OceanMap& ocean, double dx, double nodesPerWavelength)
 {
     const double k = ocean.maxWavenumber();
-    const double spacing = 2.0 * dx;
-    if (!(k > 0.0)) return spacing;
-    return std::min(spacing, 2.0 * std::numbers::pi / k / nodesPerWavelength);
+    if (!(k > 0.0)) return 2.0 * dx;
+    return std::clamp(2.0 * std::numbers::pi / k / nodesPerWavelength, 0.5 * dx, 2.0 * dx);
 }
 
 } // namespace fabsim::ocean

@@ -3,18 +3,20 @@
 /// node instead of once per point (bench/RESULTS.md, issue #8: the ocean's share of the step).
 ///
 /// A wave FAB's stages ask the label of an Eulerian point, l(x, t) (OceanMap::label, Newton on
-/// the map), at every band point, node and closed face of the grid: about 300,000 inversions per
-/// step in the JONSWAP window, most of its step. The label and the material velocity are smooth
+/// the map), at every band point, node and closed face of the grid and at every damped particle:
+/// about 500,000 queries per step in the JONSWAP window, most of its step. The label and the material velocity are smooth
 /// at the lattice scale (the simulated ocean is band-limited to waves of 16 cells and more), so
 /// they are sampled exactly (Newton to 1e-10 m) at the nodes of a lattice of spacing H, with
 /// their gradients (d l / d x = J^{-1}; d v / d x = (d v / d l) J^{-1}), and interpolated by
 ///     f(x) = sum_c w_c(x) (f_c + (1/2) grad f_c . (x - x_c)),
 /// w_c the trilinear weights of the cell's 8 corners: the mean of trilinear interpolation and
 /// of the corners' first-order Taylor expansions, whose second-order errors are equal and
-/// opposite (1-D: +-(1/2) f'' H^2 s (1 - s)), so the scheme is third order: the error is at most
-/// H^3 |f'''| / 125 per axis (|s (1 - s) (2 s - 1)| / 12 <= 0.0080), 0.39% of a component's
-/// amplitude at H = lambda / 8 (tested; the gradient is the trilinear mean of the corners',
-/// second order).
+/// opposite (1-D: +-(1/2) f'' H^2 s (1 - s)), so the scheme is third order. It reproduces every
+/// quadratic and the mixed cubics (x^2 y, x y z) exactly; each axis's pure cube errs by at most
+/// H^3 |f_aaa| / 125 (|s (1 - s) (2 s - 1)| / 12 <= 0.0080), so a wave component of amplitude a
+/// and direction khat errs by at most 0.0080 (k H)^3 a e^{kh} (|khat_x|^3 + |khat_y|^3 + 1):
+/// 0.39% to 0.77% of a at the surface at H = lambda / 8 (tested; the gradient is the trilinear
+/// mean of the corners', second order).
 ///
 /// The lattice answers only where this holds; elsewhere the caller inverts exactly (`false`):
 /// outside its region, next to a node whose inversion did not converge (air above a steep
@@ -27,7 +29,8 @@
 /// Nodes are filled lazily in tiles of 4^3 (the labels and the velocities separately), on the
 /// first query that needs them, so a lattice costs what its queries reach: a FAB's bands, not
 /// its region. A node's values are a pure function of its position and time, so results do not
-/// depend on the thread count or on which queries came first. Thread-safe.
+/// depend on the thread count or on which queries came first. Thread-safe; a fill that throws
+/// leaves its tile empty for the next query.
 /// Units: metres, seconds.
 #pragma once
 
@@ -89,19 +92,24 @@ private:
     mutable std::atomic<size_t> mLabelNodes{0}, mVelocityNodes{0};
 };
 
-/// The lattices of an ocean at the last few times a FAB was frozen at (InverseCache::at), shared
-/// by the ocean's FAB shapes and material velocities: the shapes create them (the bands and the
-/// boundary at a step's two ends), the materials use one when it exists for their time and
-/// otherwise invert exactly (a temporary particle's sub-step times get no lattice).
-/// Thread-safe.
+/// The lattices of an ocean at the last kTimes times made, shared by the ocean's FAB shapes and
+/// material velocities. Only a shape frozen for the stages (`WaveFabShape::at`) makes one, on
+/// its first distance or velocity query: in a step, its two ends (the bands, the boundary,
+/// damping, the material set's deletion). Bounds-only uses (the CFL's) and the material set's
+/// sub-step samples (`sampleAt`) make none, and a material uses a lattice only where one exists
+/// (`find`), so which points interpolate does not depend on threads or timing. Thread-safe.
 class InverseCache {
 public:
     /// Lattices of spacing `spacing` over `region` (the domain, with a margin).
     InverseCache(OceanMapPtr ocean, const Aabb& region, double spacing);
     /// The lattice at t, made if there is none (the least recently made of kTimes is dropped).
     std::shared_ptr<const InverseLattice> at(double t) const;
-    /// The lattice at t if one was made, else null. The calling thread holds it until its next
-    /// `find` of another time or cache (a thread-local hint, so a span of queries takes no lock).
+    /// The lattice at t if the cache holds one, else null.
+    std::shared_ptr<const InverseLattice> held(double t) const;
+    /// The lattice at t if the cache holds one, else null. The calling thread holds it until its
+    /// next `find` of another time or cache (a thread-local hint, so a span of queries takes no
+    /// lock; it is checked against the cache's generation, so a lattice the cache has dropped is
+    /// not used).
     const InverseLattice* find(double t) const;
     double spacing() const { return mSpacing; }
     const Aabb& region() const { return mRegion; }
@@ -114,6 +122,7 @@ private:
     Aabb mRegion;
     double mSpacing;
     uint64_t mId; ///< unique per cache, for the threads' hints
+    mutable std::atomic<uint64_t> mGeneration{0}; ///< changes whenever a lattice is added or dropped
     mutable std::mutex mMutex;
     mutable std::vector<std::shared_ptr<const InverseLattice>> mLattices; ///< oldest first
 };
@@ -121,8 +130,9 @@ private:
 using InverseCachePtr = std::shared_ptr<const InverseCache>;
 
 /// The lattice spacing for an ocean on a grid of cell dx: the shortest carried wave over
-/// `nodesPerWavelength` (at 8 the interpolation errs by at most 0.39% of a component's
-/// amplitude), and at most 2 dx.
+/// `nodesPerWavelength` (at 8 the interpolation errs by at most 0.39-0.77% of a component's
+/// amplitude at the surface), within [dx / 2, 2 dx] (finer than half a cell would cost more
+/// nodes than the points they serve).
 double inverseLatticeSpacing(const OceanMap& ocean, double dx, double nodesPerWavelength = 8.0);
 
 } // namespace fabsim::ocean

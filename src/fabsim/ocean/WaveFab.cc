@@ -4,6 +4,7 @@
 #include "fabsim/core/Error.h"
 #include "fabsim/ocean/EvaluationTimer.h"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -147,8 +148,8 @@ double shapeSpeedBound(const OceanMap& ocean, const MovingShape& labelShape, dou
 /// The deformed shape frozen at t; its velocity is the shape's (the material's for a label-static shape).
 class WaveBoundary final : public BoundaryField {
 public:
-    WaveBoundary(OceanMapPtr ocean, const MovingShape& labelShape, double t, std::shared_ptr<const InverseLattice> lattice)
-        : mShape(ocean, labelShape, t, std::move(lattice)), mOcean(ocean), mLabelShape(labelShape),
+    WaveBoundary(OceanMapPtr ocean, const MovingShape& labelShape, double t, InverseCachePtr inverse, bool makeLattice)
+        : mShape(ocean, labelShape, t, std::move(inverse), makeLattice), mOcean(ocean), mLabelShape(labelShape),
           mState(labelShape.motion.at(t))
     {
     }
@@ -177,9 +178,12 @@ public:
         : mOcean(std::move(ocean)), mLabelShape(std::move(labelShape)), mInverse(std::move(inverse))
     {
     }
-    fab::BoundaryPtr at(double t) const override
+    /// Frozen for the stages: the first query makes the cache's lattice at t.
+    fab::BoundaryPtr at(double t) const override { return std::make_shared<WaveBoundary>(mOcean, mLabelShape, t, mInverse, true); }
+    /// For a few queries between the step's ends: a lattice only if the cache holds one at t.
+    fab::BoundaryPtr sampleAt(double t) const override
     {
-        return std::make_shared<WaveBoundary>(mOcean, mLabelShape, t, mInverse ? mInverse->at(t) : nullptr);
+        return std::make_shared<WaveBoundary>(mOcean, mLabelShape, t, mInverse, false);
     }
     Vec3d velocity(const Vec3d& x, double t) const override
     {
@@ -287,11 +291,26 @@ DeformedShape::DeformedShape(OceanMapPtr ocean, MovingShape labelShape, double t
     if (mLattice && mLattice->time() != t) throw InternalError("DeformedShape: the inverse lattice is of another time");
 }
 
+DeformedShape::DeformedShape(OceanMapPtr ocean, MovingShape labelShape, double t, InverseCachePtr cache, bool make)
+    : mOcean(std::move(ocean)), mLabelShape(std::move(labelShape)), mState(mLabelShape.motion.at(t)), mTime(t),
+      mCache(std::move(cache)), mMakeLattice(make)
+{
+    if (mCache && mCache->ocean() != mOcean.get())
+        throw InternalError("DeformedShape: the inverse lattice's cache belongs to another ocean");
+}
+
+const InverseLattice* DeformedShape::lattice() const
+{
+    if (!mCache) return mLattice.get();
+    std::call_once(mLatticeTaken, [&] { mLattice = mMakeLattice ? mCache->at(mTime) : mCache->held(mTime); });
+    return mLattice.get();
+}
+
 Vec3d DeformedShape::labelOf(const Vec3d& x) const
 {
     const EvaluationTimer timer;
     Vec3d l;
-    if (mLattice && mLattice->label(x, l)) return l;
+    if (const InverseLattice* lattice = this->lattice(); lattice && lattice->label(x, l)) return l;
     const OceanMap::Inversion r = mOcean->label(x, mTime);
     return r.converged ? r.label : Vec3d(x[0], x[1], std::min(x[2], 0.0));
 }
@@ -302,16 +321,23 @@ double DeformedShape::signedDistance(const Vec3d& x) const
     // grad_x d = J^{-T} grad_l d, so |grad_x d| = |J^{-T} g|. From the lattice, the zero level
     // moves by the label's error only; the normalisation takes the interpolated J^{-1} (second
     // order: within 4% of |d| above a steep wave's surface, where J^{-1} varies as e^{2kh}),
-    // and within half a lattice cell of the zero level J exact at the label (one map evaluation).
+    // and near the zero level J exact at the label (one map evaluation).
     Vec3d l, g;
     Mat3d inverseJacobian;
-    if (mLattice && mLattice->label(x, l, &inverseJacobian)) {
+    const InverseLattice* lattice = this->lattice();
+    if (lattice && lattice->label(x, l, &inverseJacobian)) {
         const double d = mLabelShape.distanceAndGradient(mState, l, g);
         double norm = length(inverseJacobian.transposed() * g);
-        if (std::abs(d) < 0.5 * mLattice->spacing() * norm) {
+        // Within a lattice cell of the zero level J exact at the label, blended into the
+        // interpolated J^{-1} over the second half so that the distance stays continuous.
+        const double reach = lattice->spacing() * norm, s = std::abs(d) / reach;
+        if (s < 1.0) {
             const Mat3d jt = mOcean->jacobian(l, mTime).transposed();
             const double det = determinant(jt);
-            if (det > 1e-9) norm = length(solve(jt, g, det));
+            if (det > 1e-9) {
+                const double exact = length(solve(jt, g, det)), w = std::clamp(2.0 * s - 1.0, 0.0, 1.0);
+                norm = (1.0 - w) * exact + w * norm;
+            }
         }
         return norm > 1e-12 ? d / norm : d;
     }

@@ -18,6 +18,7 @@
 #include "fabsim/ocean/OceanMap.h"
 
 #include <memory>
+#include <mutex>
 
 namespace fabsim::ocean {
 
@@ -45,6 +46,9 @@ public:
     /// With `lattice` (the map's InverseLattice at t), labels come from it where it answers.
     DeformedShape(OceanMapPtr ocean, MovingShape labelShape, double t,
                   std::shared_ptr<const InverseLattice> lattice = nullptr);
+    /// The lattice taken from `cache` at the first query: made there if `make`, else the one the
+    /// cache holds at t, if any (InverseCache).
+    DeformedShape(OceanMapPtr ocean, MovingShape labelShape, double t, InverseCachePtr cache, bool make);
     /// A label shape at rest on the still sea.
     DeformedShape(OceanMapPtr ocean, ShapePtr labelShape, double t, std::shared_ptr<const InverseLattice> lattice = nullptr)
         : DeformedShape(std::move(ocean), MovingShape{std::move(labelShape), {}}, t, std::move(lattice))
@@ -55,14 +59,18 @@ public:
     /// The label of x at this shape's time (the lattice, or Newton; `x` itself if it does not converge).
     Vec3d labelOf(const Vec3d& x) const;
     double time() const { return mTime; }
-    const InverseLattice* lattice() const { return mLattice.get(); }
+    /// The lattice labels come from (null: Newton everywhere).
+    const InverseLattice* lattice() const;
 
 private:
     OceanMapPtr mOcean;
     MovingShape mLabelShape;
     RigidState mState; ///< the label motion at mTime
     double mTime;
-    std::shared_ptr<const InverseLattice> mLattice;
+    InverseCachePtr mCache; ///< where mLattice comes from at the first query (null: it is given)
+    bool mMakeLattice = false;
+    mutable std::once_flag mLatticeTaken;
+    mutable std::shared_ptr<const InverseLattice> mLattice;
 };
 
 /// The FAB shape: `labelShape` deformed at every substep time. Its points move with the
