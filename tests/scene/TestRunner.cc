@@ -94,8 +94,11 @@ TEST(Runner, OneAndTwoThreadsGiveBitIdenticalStats)
 {
     // Reductions are deterministic, P2G's slab colouring and the preconditioner's blocks depend
     // on the grid only, and FAB candidates are kept in cell order: the thread count does not
-    // change a single bit of the results (checked on a free-surface scene and a FAB scene).
-    for (const char* example : {"examples/dam_break.json", "examples/fab_source_sink.json"}) {
+    // change a single bit of the results (checked on a free-surface scene, a FAB scene, and two
+    // ocean windows: their FABs' inverse lattices fill tiles in whatever order threads reach them,
+    // and the moving one seeds).
+    for (const char* example : {"examples/dam_break.json", "examples/fab_source_sink.json", "examples/moving_window_swell.json",
+                                "examples/deep_water_jonswap_window.json"}) {
         scene::Scene s = coarse(fs::path(FABSIM_SOURCE_DIR) / example, 20);
         s.output = outputsOff();
         std::vector<std::vector<nlohmann::json>> runs;
