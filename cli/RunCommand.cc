@@ -80,9 +80,14 @@ int runCommand(const RunArgs& args)
                      args.startFrame >= 0 ? args.startFrame : offset, offset + s.frames, s.params.frameRate, args.threads > 0 ? args.threads : int(tbb::global_control::active_value(
                                                                                tbb::global_control::max_allowed_parallelism)));
     if (!args.quiet)
-        for (const scene::OceanDefinition& o : s.oceans.list)
+        for (const scene::OceanDefinition& o : s.oceans.list) {
             if (const std::string tiles = scene::describeTiles(o); !tiles.empty())
                 std::fprintf(stderr, "fabsim: ocean \"%s\": %s (spectrum.tiles)\n", o.name.c_str(), tiles.c_str());
+            if (o.inverse)
+                std::fprintf(stderr, "fabsim: ocean \"%s\": FAB labels interpolated from an inverse lattice of %.4g m "
+                                     "(inverse_lattice; \"enabled\": false inverts at every point)\n",
+                             o.name.c_str(), o.inverse->spacing());
+        }
     std::signal(SIGINT, onSignal);
     std::signal(SIGTERM, onSignal);
     std::signal(SIGXFSZ, SIG_IGN);

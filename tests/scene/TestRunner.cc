@@ -112,6 +112,20 @@ TEST(Runner, OneAndTwoThreadsGiveBitIdenticalStats)
     }
 }
 
+TEST(Runner, WritingAnOceanWindowsFabsDoesNotChangeItsSimulation)
+{
+    // The output thread samples the FAB shapes of a frame while the next frame simulates; with
+    // the inverse lattice those samples must not change the cache the stages read (they take the
+    // lattice the cache held when the frame was snapshot, and never make one).
+    scene::Scene s = coarse(fs::path(FABSIM_SOURCE_DIR) / "examples/deep_water_jonswap_window.json", 20);
+    s.output = outputsOff();
+    const std::vector<nlohmann::json> quiet = statsOfRun(s, "ocean_outputs_off", 4);
+    s.output = outputsOff(true);
+    const std::vector<nlohmann::json> written = statsOfRun(s, "ocean_outputs_fabs", 4);
+    ASSERT_EQ(quiet.size(), written.size());
+    for (size_t f = 0; f < quiet.size(); ++f) EXPECT_EQ(quiet[f].dump(), written[f].dump()) << "frame " << f;
+}
+
 TEST(Runner, EveryExampleSceneRunsTwoCoarseFramesWithCompleteOutputs)
 {
     int examples = 0;

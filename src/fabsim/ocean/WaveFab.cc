@@ -292,17 +292,20 @@ DeformedShape::DeformedShape(OceanMapPtr ocean, MovingShape labelShape, double t
 }
 
 DeformedShape::DeformedShape(OceanMapPtr ocean, MovingShape labelShape, double t, InverseCachePtr cache, bool make)
-    : mOcean(std::move(ocean)), mLabelShape(std::move(labelShape)), mState(mLabelShape.motion.at(t)), mTime(t),
-      mCache(std::move(cache)), mMakeLattice(make)
+    : mOcean(std::move(ocean)), mLabelShape(std::move(labelShape)), mState(mLabelShape.motion.at(t)), mTime(t)
 {
-    if (mCache && mCache->ocean() != mOcean.get())
-        throw InternalError("DeformedShape: the inverse lattice's cache belongs to another ocean");
+    if (!cache) return;
+    if (cache->ocean() != mOcean.get()) throw InternalError("DeformedShape: the inverse lattice's cache belongs to another ocean");
+    // The lattice the cache holds now, so that a shape handed to another thread (the outputs')
+    // never changes the cache the stages read; else, if `make`, the one its first query makes.
+    mLattice = cache->held(t);
+    if (!mLattice && make) mCache = std::move(cache);
 }
 
 const InverseLattice* DeformedShape::lattice() const
 {
     if (!mCache) return mLattice.get();
-    std::call_once(mLatticeTaken, [&] { mLattice = mMakeLattice ? mCache->at(mTime) : mCache->held(mTime); });
+    std::call_once(mLatticeTaken, [&] { mLattice = mCache->at(mTime); });
     return mLattice.get();
 }
 

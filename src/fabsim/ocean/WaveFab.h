@@ -46,8 +46,8 @@ public:
     /// With `lattice` (the map's InverseLattice at t), labels come from it where it answers.
     DeformedShape(OceanMapPtr ocean, MovingShape labelShape, double t,
                   std::shared_ptr<const InverseLattice> lattice = nullptr);
-    /// The lattice taken from `cache` at the first query: made there if `make`, else the one the
-    /// cache holds at t, if any (InverseCache).
+    /// The lattice `cache` holds at t now; if it holds none and `make`, the one this shape's first
+    /// query makes there (InverseCache).
     DeformedShape(OceanMapPtr ocean, MovingShape labelShape, double t, InverseCachePtr cache, bool make);
     /// A label shape at rest on the still sea.
     DeformedShape(OceanMapPtr ocean, ShapePtr labelShape, double t, std::shared_ptr<const InverseLattice> lattice = nullptr)
@@ -67,8 +67,7 @@ private:
     MovingShape mLabelShape;
     RigidState mState; ///< the label motion at mTime
     double mTime;
-    InverseCachePtr mCache; ///< where mLattice comes from at the first query (null: it is given)
-    bool mMakeLattice = false;
+    InverseCachePtr mCache; ///< where the first query makes mLattice (null: it is given, or none)
     mutable std::once_flag mLatticeTaken;
     mutable std::shared_ptr<const InverseLattice> mLattice;
 };
