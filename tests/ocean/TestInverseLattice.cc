@@ -194,10 +194,16 @@ TEST(InverseLattice, CacheKeepsTheLastTimesAndMaterialsUseThemOnlyWhereAShapeMad
     const auto cache = std::make_shared<const InverseCache>(train, Aabb{{0, 0, -2}, {4, 4, 0.5}}, 0.25);
     const auto first = cache->at(0.1);
     EXPECT_EQ(cache->at(0.1), first);
-    EXPECT_EQ(cache->find(0.1), first.get());
-    EXPECT_EQ(cache->find(0.2), nullptr);
-    for (double t : {0.2, 0.3, 0.4, 0.5}) cache->at(t);
-    EXPECT_NE(cache->at(0.1), first); // the oldest of kTimes + 1 was dropped and is made afresh
+    EXPECT_EQ(cache->find(0.1), first.get()); // this thread's hint now holds it
+    for (size_t n = 1; n <= InverseCache::kTimes; ++n) cache->at(0.1 + 0.01 * double(n));
+    EXPECT_EQ(cache->find(0.1), nullptr); // dropped: the hint sees the cache's generation change
+    EXPECT_NE(cache->at(0.1), first);     // and it is made afresh
+    // Least recently *used* is dropped: a lattice asked for between the makes stays.
+    const auto kept = cache->at(2.0);
+    for (size_t n = 1; n <= InverseCache::kTimes; ++n) {
+        cache->at(3.0 + 0.01 * double(n));
+        EXPECT_EQ(cache->held(2.0), kept) << n;
+    }
 
     // A wave FAB with the cache against one without: the same shape and material within the bound.
     const MovingShape label{makeBox({0.5, 0.5, -1.5}, {3.5, 3.5, 0.0}), {}};
@@ -213,6 +219,8 @@ TEST(InverseLattice, CacheKeepsTheLastTimesAndMaterialsUseThemOnlyWhereAShapeMad
     (void)cached->bounds(); // bounds-only uses (the CFL's) make no lattice
     EXPECT_EQ(cache->find(t), nullptr);
     (void)cachedShape->sampleAt(t)->signedDistance(probe); // nor do the material set's sub-step samples
+    EXPECT_EQ(cache->find(t), nullptr);
+    (void)cachedShape->outputAt(t)->signedDistance(probe); // nor the output thread's shapes
     EXPECT_EQ(cache->find(t), nullptr);
     (void)cached->signedDistance(probe); // the stages' first query makes it
     ASSERT_NE(cache->find(t), nullptr);

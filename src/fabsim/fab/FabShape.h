@@ -43,6 +43,10 @@ public:
     /// between the step's ends): cheaper to build than `at(t)` where that builds a grid, possibly
     /// dearer per query. Distances are only needed near the surface. Default: `at(t)`.
     virtual BoundaryPtr sampleAt(double t) const { return at(t); }
+    /// The shape at t for another thread (the outputs, written while the next frame simulates):
+    /// like `at(t)`, but it must not change any state the stages share (a wave FAB's inverse
+    /// lattices). Default: `at(t)`.
+    virtual BoundaryPtr outputAt(double t) const { return at(t); }
 };
 
 using FabShapePtr = std::shared_ptr<const FabShape>;

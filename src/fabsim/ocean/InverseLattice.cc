@@ -263,13 +263,25 @@ InverseCache::InverseCache(OceanMapPtr ocean, const Aabb& region, double spacing
 {
     if (!(spacing > 0.0) || region.isEmpty())
         throw InternalError("InverseCache: a positive spacing and a non-empty region are needed");
+    for (int a = 0; a < 3; ++a)
+        if (!((region.max[a] - region.min[a]) / spacing < double(1 << 24)))
+            throw InternalError("InverseCache: the region is too many nodes wide; raise the spacing");
+}
+
+std::shared_ptr<const InverseLattice> InverseCache::usedLocked(double t) const
+{
+    for (size_t n = 0; n < mLattices.size(); ++n)
+        if (mLattices[n]->time() == t) {
+            std::rotate(mLattices.begin() + std::ptrdiff_t(n), mLattices.begin() + std::ptrdiff_t(n) + 1, mLattices.end());
+            return mLattices.back(); // the most recently used last
+        }
+    return nullptr;
 }
 
 std::shared_ptr<const InverseLattice> InverseCache::at(double t) const
 {
     const std::lock_guard lock(mMutex);
-    for (const auto& lattice : mLattices)
-        if (lattice->time() == t) return lattice;
+    if (auto lattice = usedLocked(t)) return lattice;
     auto made = std::make_shared<const InverseLattice>(mOcean, t, mRegion, mSpacing);
     if (mLattices.size() >= kTimes) mLattices.erase(mLattices.begin());
     mLattices.push_back(made);
@@ -280,9 +292,7 @@ std::shared_ptr<const InverseLattice> InverseCache::at(double t) const
 std::shared_ptr<const InverseLattice> InverseCache::held(double t) const
 {
     const std::lock_guard lock(mMutex);
-    for (const auto& lattice : mLattices)
-        if (lattice->time() == t) return lattice;
-    return nullptr;
+    return usedLocked(t);
 }
 
 const InverseLattice* InverseCache::find(double t) const

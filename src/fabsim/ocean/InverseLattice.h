@@ -92,30 +92,33 @@ private:
     mutable std::atomic<size_t> mLabelNodes{0}, mVelocityNodes{0};
 };
 
-/// The lattices of an ocean at the last kTimes times made, shared by the ocean's FAB shapes and
-/// material velocities. Only a shape frozen for the stages (`WaveFabShape::at`) makes one, on
-/// its first distance or velocity query: in a step, its two ends (the bands, the boundary,
-/// damping, the material set's deletion). Bounds-only uses (the CFL's) and the material set's
-/// sub-step samples (`sampleAt`) make none, and a material uses a lattice only where one exists
-/// (`find`), so which points interpolate does not depend on threads or timing. Thread-safe.
+/// The lattices of an ocean at the last kTimes times used, shared by the ocean's FAB shapes and
+/// material velocities. Only a shape frozen for the stages (`WaveFabShape::at`, on the
+/// simulation's thread) makes one, on its first distance or velocity query: in a step, its two
+/// ends (the bands, the boundary, damping, the material set's deletion). Bounds-only uses (the
+/// CFL's), the material set's sub-step samples (`sampleAt`) and the output thread's shapes
+/// (`outputAt`) make none, and a material uses a lattice only where one exists (`find`), so
+/// which points interpolate does not depend on threads or timing. Thread-safe.
 class InverseCache {
 public:
     /// Lattices of spacing `spacing` over `region` (the domain, with a margin).
     InverseCache(OceanMapPtr ocean, const Aabb& region, double spacing);
-    /// The lattice at t, made if there is none (the least recently made of kTimes is dropped).
+    /// The lattice at t, made if there is none (the least recently used of kTimes is dropped).
     std::shared_ptr<const InverseLattice> at(double t) const;
-    /// The lattice at t if the cache holds one, else null.
+    /// The lattice at t if the cache holds one, else null (it counts as used).
     std::shared_ptr<const InverseLattice> held(double t) const;
     /// The lattice at t if the cache holds one, else null. The calling thread holds it until its
-    /// next `find` of another time or cache (a thread-local hint, so a span of queries takes no
-    /// lock; it is checked against the cache's generation, so a lattice the cache has dropped is
-    /// not used).
+    /// next `find` that misses its hint (another time or cache, or a change of the cache since):
+    /// a thread-local hint, so a span of queries takes no lock; it is checked against the
+    /// cache's generation, so a lattice the cache has dropped is not used. Not a use (no lock).
     const InverseLattice* find(double t) const;
     double spacing() const { return mSpacing; }
     const Aabb& region() const { return mRegion; }
     const OceanMap* ocean() const { return mOcean.get(); }
 
-    static constexpr size_t kTimes = 4;
+    /// Times kept. A simulation uses two at once (its step's ends, each asked every step through
+    /// `at` or `held`), so several simulations of one scene (Python) can share a cache.
+    static constexpr size_t kTimes = 8;
 
 private:
     OceanMapPtr mOcean;
@@ -124,7 +127,10 @@ private:
     uint64_t mId; ///< unique per cache, for the threads' hints
     mutable std::atomic<uint64_t> mGeneration{0}; ///< changes whenever a lattice is added or dropped
     mutable std::mutex mMutex;
-    mutable std::vector<std::shared_ptr<const InverseLattice>> mLattices; ///< oldest first
+    /// The lattice at t, moved to the back as the most recently used, or null; under mMutex.
+    std::shared_ptr<const InverseLattice> usedLocked(double t) const;
+
+    mutable std::vector<std::shared_ptr<const InverseLattice>> mLattices; ///< least recently used first
 };
 
 using InverseCachePtr = std::shared_ptr<const InverseCache>;

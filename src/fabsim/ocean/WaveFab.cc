@@ -180,11 +180,13 @@ public:
     }
     /// Frozen for the stages: the first query makes the cache's lattice at t.
     fab::BoundaryPtr at(double t) const override { return std::make_shared<WaveBoundary>(mOcean, mLabelShape, t, mInverse, true); }
-    /// For a few queries between the step's ends: a lattice only if the cache holds one at t.
+    /// For a few queries between the step's ends, or for the output thread: a lattice only if
+    /// the cache holds one at t now (the cache is not changed).
     fab::BoundaryPtr sampleAt(double t) const override
     {
         return std::make_shared<WaveBoundary>(mOcean, mLabelShape, t, mInverse, false);
     }
+    fab::BoundaryPtr outputAt(double t) const override { return sampleAt(t); }
     Vec3d velocity(const Vec3d& x, double t) const override
     {
         const EvaluationTimer timer;
@@ -305,7 +307,10 @@ DeformedShape::DeformedShape(OceanMapPtr ocean, MovingShape labelShape, double t
 const InverseLattice* DeformedShape::lattice() const
 {
     if (!mCache) return mLattice.get();
-    std::call_once(mLatticeTaken, [&] { mLattice = mCache->at(mTime); });
+    if (const InverseLattice* taken = mLatticeTaken.load(std::memory_order_acquire)) return taken;
+    const std::lock_guard lock(mLatticeMutex); // not std::call_once: a throwing make must not hang the others
+    if (!mLattice) mLattice = mCache->at(mTime);
+    mLatticeTaken.store(mLattice.get(), std::memory_order_release);
     return mLattice.get();
 }
 

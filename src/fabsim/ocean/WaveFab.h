@@ -17,6 +17,7 @@
 #include "fabsim/ocean/InverseLattice.h"
 #include "fabsim/ocean/OceanMap.h"
 
+#include <atomic>
 #include <memory>
 #include <mutex>
 
@@ -68,7 +69,8 @@ private:
     RigidState mState; ///< the label motion at mTime
     double mTime;
     InverseCachePtr mCache; ///< where the first query makes mLattice (null: it is given, or none)
-    mutable std::once_flag mLatticeTaken;
+    mutable std::mutex mLatticeMutex; ///< guards mLattice's making
+    mutable std::atomic<const InverseLattice*> mLatticeTaken{nullptr};
     mutable std::shared_ptr<const InverseLattice> mLattice;
 };
 

@@ -160,7 +160,7 @@ void takeSnapshot(const Scene& scene, const Simulation& sim, int number, FrameSn
         OutputTimer timer(snap.times, 3);
         const Aabb domain = Aabb{spec.origin, spec.maxCorner()}.expanded(2 * spec.dx);
         for (const fab::Fab& f : sim.fabs()) {
-            FrozenShape shape(f.shape->at(sim.time()));
+            FrozenShape shape(f.shape->outputAt(sim.time()));
             const Aabb box = shape.bounds().expanded(3 * spec.dx).intersected(domain);
             if (box.isEmpty()) continue;
             snap.fabShapes.push_back(std::move(shape));
@@ -174,8 +174,7 @@ void takeSnapshot(const Scene& scene, const Simulation& sim, int number, FrameSn
         snap.spec = spec;
         snap.liquidPhi = sim.grid().liquidPhi();
         std::vector<ShapePtr> fabShapes;
-        for (const fab::BoundaryPtr& b : fab::fabShapesAt(sim.fabs(), sim.time()))
-            fabShapes.push_back(std::make_shared<FrozenShape>(b));
+        for (const fab::Fab& f : sim.fabs()) fabShapes.push_back(std::make_shared<FrozenShape>(f.shape->outputAt(sim.time())));
         snap.previewFabMaterial = fabShapes.empty() ? nullptr : makeUnion(fabShapes);
         snap.solids = sim.solidsAt(sim.time());
     }

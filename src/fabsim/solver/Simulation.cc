@@ -103,7 +103,8 @@ StepReport Simulation::advance(double dt)
                                                        : int(std::ceil(mParams.cfl)) + 2;
     {
         // FAB shapes at the step's ends (level-set sequences build them here, SS17 Sec. 4.3; the
-        // shape at tEnd is the next step's shape at its start).
+        // shape at tEnd is the next step's shape at its start; a wave FAB makes its inverse
+        // lattice at its first query instead).
         ScopedStageTimer timer(times, Stage::FabShapes);
         for (const fab::Fab& f : mFabs) {
             f.shape->at(mTime);
