@@ -91,7 +91,7 @@ inline WaveWindowResult runWaveWindow(const WaveWindowCase& c)
     const double keyTime = 1e3; // longer than any run: the window moves at a constant speed from t = 0
     const RigidMotion windowMotion({Keyframe{0.0, {}, {}}, Keyframe{keyTime, {c.windowSpeed * keyTime, 0, 0}, {}}}, Vec3d(0.0));
     // The lattice as the scene makes it (scene/OceanReader.cc): over the domain and 2 dx around.
-    const Aabb domain{p.grid.origin, p.grid.origin + Vec3d(p.grid.resolution[0], p.grid.resolution[1], p.grid.resolution[2]) * dx};
+    const Aabb domain{p.grid.origin, p.grid.maxCorner()};
     const ocean::InverseCachePtr inverse =
         c.inverseLattice ? std::make_shared<const ocean::InverseCache>(train, domain.expanded(2 * dx), ocean::inverseLatticeSpacing(*train, dx))
                          : nullptr;

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <string>
 #include <thread>
 
 namespace fabsim::ocean {
@@ -31,6 +32,19 @@ Mat3d inverse(const Mat3d& a, double det)
     r.m[2][1] = (m[0][1] * m[2][0] - m[0][0] * m[2][1]) / det;
     r.m[2][2] = (m[0][0] * m[1][1] - m[0][1] * m[1][0]) / det;
     return r;
+}
+
+/// Node n (x fastest) of the tile whose first node is `first`.
+Vec3i tileNode(const Vec3i& first, int n) { return first + Vec3i(n % kTile, (n / kTile) % kTile, n / (kTile * kTile)); }
+
+/// Throws unless `spacing` and `region` give a lattice of a sane size.
+void checkLattice(const Aabb& region, double spacing, const char* who)
+{
+    if (!(spacing > 0.0) || region.isEmpty())
+        throw InternalError(std::string(who) + ": a positive spacing and a non-empty region are needed");
+    for (int a = 0; a < 3; ++a)
+        if (!((region.max[a] - region.min[a]) / spacing < double(1 << 24)))
+            throw InternalError(std::string(who) + ": the region is too many nodes wide; raise the spacing");
 }
 
 /// Runs `fill` once for `state` (kEmpty -> kFilling -> kReady); other threads wait for it.
@@ -79,12 +93,9 @@ InverseLattice::InverseLattice(OceanMapPtr ocean, double t, const Aabb& region, 
     : mOcean(std::move(ocean)), mTime(t), mSpacing(spacing), mOrigin(region.min),
       mMaxHeight(mOcean->maxWavenumber() > 0.0 ? std::log(2.0) / mOcean->maxWavenumber() : spacing)
 {
-    if (!(spacing > 0.0) || region.isEmpty())
-        throw InternalError("InverseLattice: a positive spacing and a non-empty region are needed");
+    checkLattice(region, spacing, "InverseLattice");
     for (int a = 0; a < 3; ++a) {
-        const double nodes = std::ceil((region.max[a] - region.min[a]) / spacing) + 1.0;
-        if (!(nodes < 1 << 24)) throw InternalError("InverseLattice: the region is too many nodes wide; raise the spacing");
-        mNodes[a] = std::max(2, int(nodes));
+        mNodes[a] = std::max(2, int(std::ceil((region.max[a] - region.min[a]) / spacing)) + 1);
         mTileCount[a] = (mNodes[a] + kTile - 1) / kTile;
     }
     const size_t tiles = size_t(mTileCount[0]) * size_t(mTileCount[1]) * size_t(mTileCount[2]);
@@ -105,7 +116,7 @@ void InverseLattice::fillLabels(Tile& tile, const Vec3i& first) const
 {
     size_t filled = 0;
     for (int n = 0; n < kTileNodes; ++n) {
-        const Vec3i node = first + Vec3i(n % kTile, (n / kTile) % kTile, n / (kTile * kTile));
+        const Vec3i node = tileNode(first, n);
         if (node[0] >= mNodes[0] || node[1] >= mNodes[1] || node[2] >= mNodes[2]) continue;
         const Vec3d x = mOrigin + Vec3d(node[0], node[1], node[2]) * mSpacing;
         const OceanMap::Inversion r = mOcean->label(x, mTime);
@@ -129,7 +140,7 @@ void InverseLattice::fillVelocities(Tile& tile, const Vec3i& first) const
     for (int n = 0; n < kTileNodes; ++n) {
         const Tile::Label& node = tile.labels[n];
         if (!node.converged) continue;
-        const Vec3i at = first + Vec3i(n % kTile, (n / kTile) % kTile, n / (kTile * kTile));
+        const Vec3i at = tileNode(first, n);
         const Vec3d y = Vec3d(at[0], at[1], at[2]) * mSpacing;
         Vec3d l = node.offset + node.inverseJacobian * y * 0.5;
         l[2] = std::min(l[2], 0.0);
@@ -261,11 +272,7 @@ thread_local FoundLattice tFound;
 InverseCache::InverseCache(OceanMapPtr ocean, const Aabb& region, double spacing)
     : mOcean(std::move(ocean)), mRegion(region), mSpacing(spacing), mId(gNextCacheId.fetch_add(1))
 {
-    if (!(spacing > 0.0) || region.isEmpty())
-        throw InternalError("InverseCache: a positive spacing and a non-empty region are needed");
-    for (int a = 0; a < 3; ++a)
-        if (!((region.max[a] - region.min[a]) / spacing < double(1 << 24)))
-            throw InternalError("InverseCache: the region is too many nodes wide; raise the spacing");
+    checkLattice(region, spacing, "InverseCache"); // here, not at the first lattice
 }
 
 std::shared_ptr<const InverseLattice> InverseCache::usedLocked(double t) const

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <string>
 
 namespace fabsim::ocean {
@@ -13,13 +14,32 @@ namespace fabsim::ocean {
 namespace {
 
 /// The label of x with h clamped to the water (h <= 0): above the surface the material is the
-/// surface's (e^{kh} would amplify short waves there, ocean-waves P9).
-Vec3d waterLabel(const OceanMap& ocean, const Vec3d& x, double t)
+/// surface's (e^{kh} would amplify short waves there, ocean-waves P9). From `lattice` (at t)
+/// where it answers, else Newton.
+Vec3d waterLabel(const OceanMap& ocean, const Vec3d& x, double t, const InverseLattice* lattice = nullptr)
 {
-    const OceanMap::Inversion r = ocean.label(x, t);
-    Vec3d l = r.converged ? r.label : x;
+    Vec3d l;
+    if (!lattice || !lattice->label(x, l)) {
+        const OceanMap::Inversion r = ocean.label(x, t);
+        l = r.converged ? r.label : x;
+    }
     l[2] = std::min(l[2], 0.0);
     return l;
+}
+
+/// |J^{-T} g| (the norm of a label-space gradient g mapped to x), or nothing where J is singular.
+std::optional<double> mappedGradientNorm(const Mat3d& jacobian, const Vec3d& g)
+{
+    const Mat3d jt = jacobian.transposed();
+    const double det = determinant(jt);
+    if (!(det > 1e-9)) return std::nullopt;
+    return length(solve(jt, g, det));
+}
+
+void checkSameOcean(const OceanMapPtr& ocean, const InverseCachePtr& inverse, const char* where)
+{
+    if (inverse && inverse->ocean() != ocean.get())
+        throw InternalError(std::string(where) + ": the inverse lattice's cache belongs to another ocean");
 }
 
 /// Material speed bound: labels in the water only, h <= min(0, top of region + sum a).
@@ -34,15 +54,9 @@ public:
     Vec3d velocity(const Vec3d& x, double t) const override
     {
         const EvaluationTimer timer;
-        if (const InverseLattice* lattice = latticeAt(t)) {
-            Vec3d v, l;
-            if (lattice->velocity(x, v)) return v;
-            if (lattice->label(x, l)) { // across the surface: the label's velocity, h clamped
-                l[2] = std::min(l[2], 0.0);
-                return mOcean->velocity(l, t);
-            }
-        }
-        return mOcean->velocity(waterLabel(*mOcean, x, t), t);
+        const InverseLattice* lattice = latticeAt(t);
+        if (Vec3d v; lattice && lattice->velocity(x, v)) return v;
+        return mOcean->velocity(waterLabel(*mOcean, x, t, lattice), t); // across the surface: at the label
     }
     Mat3d gradient(const Vec3d& x, double t, double h) const override
     {
@@ -125,10 +139,9 @@ private:
 Vec3d shapeVelocity(const OceanMap& ocean, const MovingShape& labelShape, const RigidState& state, const Vec3d& x,
                     double t, const InverseLattice* lattice)
 {
-    Vec3d v, l;
+    Vec3d v;
     if (lattice && labelShape.motion.isStatic() && lattice->velocity(x, v)) return v;
-    if (lattice && lattice->label(x, l)) l[2] = std::min(l[2], 0.0);
-    else l = waterLabel(ocean, x, t);
+    const Vec3d l = waterLabel(ocean, x, t, lattice);
     v = ocean.velocity(l, t);
     if (!labelShape.motion.isStatic()) v += ocean.jacobian(l, t) * labelShape.motion.pointVelocity(state, l);
     return v;
@@ -271,14 +284,6 @@ fab::FabShapePtr makeHeightFieldFabShape(OceanMapPtr ocean, ShapePtr labelShape)
     return std::make_shared<HeightFieldFabShape>(std::move(ocean), std::move(labelShape));
 }
 
-namespace {
-void checkSameOcean(const OceanMapPtr& ocean, const InverseCachePtr& inverse, const char* where)
-{
-    if (inverse && inverse->ocean() != ocean.get())
-        throw InternalError(std::string(where) + ": the inverse lattice's cache belongs to another ocean");
-}
-} // namespace
-
 fab::MaterialVelocityPtr makeWaveMaterial(OceanMapPtr ocean, MaterialDepth depth, InverseCachePtr inverse)
 {
     checkSameOcean(ocean, inverse, "makeWaveMaterial");
@@ -297,7 +302,7 @@ DeformedShape::DeformedShape(OceanMapPtr ocean, MovingShape labelShape, double t
     : mOcean(std::move(ocean)), mLabelShape(std::move(labelShape)), mState(mLabelShape.motion.at(t)), mTime(t)
 {
     if (!cache) return;
-    if (cache->ocean() != mOcean.get()) throw InternalError("DeformedShape: the inverse lattice's cache belongs to another ocean");
+    checkSameOcean(mOcean, cache, "DeformedShape");
     // The lattice the cache holds now, so that a shape handed to another thread (the outputs')
     // never changes the cache the stages read; else, if `make`, the one its first query makes.
     mLattice = cache->held(t);
@@ -339,27 +344,19 @@ double DeformedShape::signedDistance(const Vec3d& x) const
         // Within a lattice cell of the zero level J exact at the label, blended into the
         // interpolated J^{-1} over the second half so that the distance stays continuous.
         const double reach = lattice->spacing() * norm, s = std::abs(d) / reach;
-        if (s < 1.0) {
-            const Mat3d jt = mOcean->jacobian(l, mTime).transposed();
-            const double det = determinant(jt);
-            if (det > 1e-9) {
-                const double exact = length(solve(jt, g, det)), w = std::clamp(2.0 * s - 1.0, 0.0, 1.0);
-                norm = (1.0 - w) * exact + w * norm;
+        if (s < 1.0)
+            if (const std::optional<double> exact = mappedGradientNorm(mOcean->jacobian(l, mTime), g)) {
+                const double w = std::clamp(2.0 * s - 1.0, 0.0, 1.0);
+                norm = (1.0 - w) * *exact + w * norm;
             }
-        }
         return norm > 1e-12 ? d / norm : d;
     }
     const OceanMap::Inversion r = mOcean->label(x, mTime);
     if (!r.converged) // in the air above a steep trough: outside every shape within h <= 0
         return std::max(x[2] - mOcean->surfaceHeight(x[0], x[1], mTime), 1e-6);
     const double d = mLabelShape.distanceAndGradient(mState, r.label, g);
-    // Solve J^T y = g.
-    const Mat3d jt = r.jacobian.transposed();
-    const double det = determinant(jt);
-    if (!(det > 1e-9)) return d;
-    const Vec3d y = solve(jt, g, det);
-    const double norm = length(y);
-    return norm > 1e-12 ? d / norm : d;
+    const std::optional<double> norm = mappedGradientNorm(r.jacobian, g);
+    return norm && *norm > 1e-12 ? d / *norm : d;
 }
 
 Aabb DeformedShape::bounds() const
