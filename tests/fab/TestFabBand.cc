@@ -19,7 +19,7 @@ struct BandCheck {
 };
 
 /// Every lattice point of `band` against a direct query of `shape`.
-BandCheck check(const BoundaryField& shape, const GridSpec& spec, fab::FabBand::Lattice lattice, double width)
+BandCheck check(const BoundaryField& shape, const GridSpec& spec, fab::FabBand::Lattice lattice, fab::FabBand::Width width)
 {
     fab::FabBand band;
     band.build(shape, spec, lattice, width, 0.0);
@@ -33,13 +33,14 @@ BandCheck check(const BoundaryField& shape, const GridSpec& spec, fab::FabBand::
                 ++c.points;
                 const double exact = shape.signedDistance(spec.origin + Vec3d(i + offset, j + offset, k + offset) * spec.dx);
                 const double value = band(i, j, k);
-                if (std::abs(exact) < width) {
+                const double side = exact < 0.0 ? width.inside : width.outside;
+                if (std::abs(exact) < side) {
                     ++c.inBand;
                     c.mismatches += value != exact;
                     continue;
                 }
                 c.wrongSign += (value < 0.0) != (exact < 0.0);
-                c.tooSmall += std::abs(value) < width;
+                c.tooSmall += std::abs(value) < side;
                 c.notBelow += std::abs(value) > std::abs(exact) + 1e-12; // a bound, never farther than the truth
             }
     return c;
@@ -50,7 +51,7 @@ BandCheck check(const BoundaryField& shape, const GridSpec& spec, fab::FabBand::
 void expectExactBands(const BoundaryField& shape, const GridSpec& spec, bool trueDistance)
 {
     for (const auto lattice : {fab::FabBand::Lattice::CellCentres, fab::FabBand::Lattice::Nodes}) {
-        const BandCheck c = check(shape, spec, lattice, 4.87 * spec.dx);
+        const BandCheck c = check(shape, spec, lattice, {4.87 * spec.dx, 4.87 * spec.dx});
         std::printf("lattice %d: %zu points, %zu in the band, %zu queries (%.2f per band point)\n", int(lattice), c.points,
                     c.inBand, c.queries, double(c.queries) / double(c.inBand));
         EXPECT_GT(c.inBand, 1000u);
@@ -80,6 +81,32 @@ TEST(FabBand, TurnedShapeIsExactInTheBandAndBoundedBeyondOnBothLattices)
     const MovingShape cube{makeDifference(makeBox(Vec3d(-0.3), Vec3d(0.3)), makeSphere({0.3, 0.3, 0.3}, 0.2)), turn};
     const RigidBoundary field(cube, 0.0);
     expectExactBands(field, spec, true);
+}
+
+TEST(FabBand, NarrowerOutsideIsExactOnEachSideAndQueriesLess)
+{
+    // The stages' widths: the ghosts' 3.87 cells inside, the union's 2.87 cells outside
+    // (Simulation::surfaceWidth). Each side exact to its own width, bounded beyond; fewer
+    // queries than the band as wide outside as inside.
+    GridSpec spec;
+    spec.resolution = {64, 60, 56};
+    spec.dx = 1.0 / 56;
+    const RigidMotion turn({Keyframe{0.0, {0.55, 0.5, 0.5}, Quat::fromAxisAngle(normalized(Vec3d(-2, 1, 3)), 29 * kPi / 180)}},
+                           Vec3d(0.0));
+    const MovingShape cube{makeDifference(makeBox(Vec3d(-0.28), Vec3d(0.28)), makeSphere({-0.25, 0.2, 0.3}, 0.18)), turn};
+    const RigidBoundary field(cube, 0.0); // holds a reference to the shape
+    for (const auto lattice : {fab::FabBand::Lattice::CellCentres, fab::FabBand::Lattice::Nodes}) {
+        const BandCheck narrow = check(field, spec, lattice, {3.87 * spec.dx, 2.87 * spec.dx});
+        const BandCheck wide = check(field, spec, lattice, {3.87 * spec.dx, 3.87 * spec.dx});
+        std::printf("lattice %d: outside 2.87 cells %zu queries, 3.87 cells %zu\n", int(lattice), narrow.queries, wide.queries);
+        EXPECT_GT(narrow.inBand, 1000u);
+        EXPECT_EQ(narrow.mismatches, 0u);
+        EXPECT_EQ(narrow.wrongSign, 0u);
+        EXPECT_EQ(narrow.tooSmall, 0u);
+        EXPECT_EQ(narrow.notBelow, 0u);
+        // A flat band's queried depth goes from 2 (3.87 + 1.3) + 2 to (3.87 + 2.87 + 2.6) + 2 cells.
+        EXPECT_LT(double(narrow.queries), 0.95 * double(wide.queries));
+    }
 }
 
 TEST(FabBand, WaveDeformedShapeIsExactInTheBandWithTheRightSignBeyond)

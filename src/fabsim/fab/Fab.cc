@@ -241,7 +241,7 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
         if (reach.relative <= 0.0) continue;
         // A cell whose centre is farther than this from the surface holds no band point.
         const double cellReach = reach.band + 0.87 * spec.dx;
-        if (band0.band() < cellReach)
+        if (!band0.width().holds({cellReach, cellReach}))
             throw InternalError("updateMaterialSet: the FAB band at t is narrower than the seeding band");
         const double stratum = stratumSpacing(spec.dx, seeding.particlesPerCell);
         const std::vector<Vec3i>& tiles = band0.bandTiles();

@@ -23,7 +23,7 @@ double distanceToBox(const Aabb& box, const Vec3d& x)
 
 } // namespace
 
-void FabBand::build(const BoundaryField& shape, const GridSpec& spec, Lattice lattice, double band, double time)
+void FabBand::build(const BoundaryField& shape, const GridSpec& spec, Lattice lattice, Width width, double time)
 {
     const Vec3i n = lattice == Lattice::Nodes ? spec.nodeResolution() : spec.resolution;
     const double offset = lattice == Lattice::Nodes ? 0.0 : 0.5;
@@ -52,14 +52,15 @@ void FabBand::build(const BoundaryField& shape, const GridSpec& spec, Lattice la
         const double radius = std::sqrt(r2) * dx;
         const Vec3d centre = point(mid[0], mid[1], mid[2]);
         const double outside = distanceToBox(box, centre);
-        if (outside > band + radius) {
+        if (outside > width.outside + radius) {
             bound = outside - radius; // the distance to the box is 1-Lipschitz: no safety needed
             return true;
         }
         const double d = shape.signedDistance(centre);
         queries.fetch_add(1, std::memory_order_relaxed);
-        if (std::abs(d) <= band + kLipschitz * radius) return false;
-        bound = std::copysign(std::abs(d) - kLipschitz * radius, d);
+        const double reach = kLipschitz * radius;
+        if (d - reach <= width.outside && d + reach >= -width.inside) return false;
+        bound = std::copysign(std::abs(d) - reach, d);
         return true;
     };
     const auto fill = [&](const Vec3i& lo, const Vec3i& hi, double value) {
@@ -108,7 +109,7 @@ void FabBand::build(const BoundaryField& shape, const GridSpec& spec, Lattice la
     }, 1);
     mQueries = queries.load() + points.load();
     mLattice = lattice;
-    mBand = band;
+    mWidth = width;
     mTime = time;
     mBuilt = true;
 }

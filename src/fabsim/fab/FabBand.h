@@ -6,14 +6,18 @@
 /// deletion and the closed cells of the boundary solve at t + dt, the face fractions at the nodes
 /// at t + dt [SS17 Sec. 4.1, Fig. 5]. One `FabBand` per FAB, lattice and instant holds it for all
 /// of them, so each point is queried once per step rather than once per stage (a wave FAB
-/// inverts its map per query), and only where a stage can use the exact value: within `band` of
-/// the surface.
+/// inverts its map per query), and only where a stage can use the exact value: within the band's
+/// inside width below the surface and its outside width above it (`Width`). The two differ: the
+/// surface ghosts reach (R + 1) dx into the FAB, while outside it the liquid union reads no value
+/// past the particle surface's kernel radius R (the particles' phi is at most R there) and the
+/// seeding only as far as the material travels relative to the surface in a step.
 ///
 /// The lattice is visited in tiles of 4^3 points. A distance is 1-Lipschitz, so the query at a
 /// tile's centre bounds the whole tile: a tile whose centre lies farther than band + L r from the
 /// surface (r the tile's radius, L = 1.5 covering the first-order distance of deformed wave shapes
-/// and interpolated level sets) is wholly inside or outside, and its points hold that bound
-/// (|value| >= band, the sign exact) without a query. Tiles outside the shape's box hold the
+/// and interpolated level sets) on the inside, or farther than outside + L r on the outside, is
+/// wholly inside or outside, and its points hold that bound (beyond the width on their side, the
+/// sign exact) without a query. Tiles outside the shape's box hold the
 /// distance to the box, without a query. The remaining tiles are the band, listed (the FAB's
 /// active set) for the stages that work in the band only; within them blocks of 2^3 points are
 /// bounded the same way, and the points of the rest are queried.
@@ -35,25 +39,32 @@ public:
     static constexpr int kTile = 4;          ///< points per tile edge
     static constexpr double kLipschitz = 1.5; ///< safety on the distance's slope for the tile test
 
-    /// Sample `shape` at time `time` on `lattice`, exact within `band` metres of its surface.
-    void build(const BoundaryField& shape, const GridSpec& spec, Lattice lattice, double band, double time);
+    /// The band's half-widths (m): exact for -inside <= d <= outside.
+    struct Width {
+        double inside = 0.0, outside = 0.0;
+        Width grown(double by) const { return {inside + by, outside + by}; }
+        bool holds(const Width& w) const { return inside >= w.inside && outside >= w.outside; }
+    };
+
+    /// Sample `shape` at time `time` on `lattice`, exact within `width` of its surface.
+    void build(const BoundaryField& shape, const GridSpec& spec, Lattice lattice, Width width, double time);
     /// Forget the samples (the next `covers` is false).
     void clear() { mBuilt = false; }
 
-    /// True when built at `time` on `lattice` with a band at least `band` wide.
-    bool covers(Lattice lattice, double band, double time) const
+    /// True when built at `time` on `lattice` with a band at least `width` wide on each side.
+    bool covers(Lattice lattice, const Width& width, double time) const
     {
-        return mBuilt && mLattice == lattice && mBand >= band && mTime == time;
+        return mBuilt && mLattice == lattice && mWidth.holds(width) && mTime == time;
     }
     /// Keep these samples for another instant (a FAB that does not move).
     void retime(double time) { mTime = time; }
 
     /// The distance at lattice point (i, j, k): exact within the band, a bound of the right sign
-    /// beyond it.
+    /// beyond it (|value| greater than the width on its side).
     double operator()(int i, int j, int k) const { return mDistance(i, j, k); }
     double operator[](size_t n) const { return mDistance[n]; }
     const Array3<double>& values() const { return mDistance; }
-    double band() const { return mBand; }
+    const Width& width() const { return mWidth; }
     double time() const { return mTime; }
 
     /// Tiles within the band (their first lattice point, in z, y, x order), and one tile's end.
@@ -70,7 +81,7 @@ private:
     Array3<double> mDistance;
     std::vector<Vec3i> mBandTiles;
     Lattice mLattice = Lattice::CellCentres;
-    double mBand = 0.0;
+    Width mWidth;
     double mTime = 0.0;
     size_t mQueries = 0;
     bool mBuilt = false;

@@ -48,7 +48,8 @@ void Simulation::restore(const SimulationState& state, Particles particles)
     for (Bands& b : mBands) b = Bands();
 }
 
-fab::FabBands Simulation::refreshBands(BandSlot slot, double t, const std::vector<double>& width, StageTimes* times)
+fab::FabBands Simulation::refreshBands(BandSlot slot, double t, const std::vector<fab::FabBand::Width>& width,
+                                       StageTimes* times)
 {
     const fab::FabBand::Lattice lattice =
         slot == BandSlot::EndNodes ? fab::FabBand::Lattice::Nodes : fab::FabBand::Lattice::CellCentres;
@@ -62,17 +63,23 @@ fab::FabBands Simulation::refreshBands(BandSlot slot, double t, const std::vecto
             b.retime(t);
             continue;
         }
-        // A cell of headroom, so that a slightly longer step next time does not rebuild it.
         ScopedStageTimer timer(times, Stage::FabBands);
-        b.build(*mFabs[f].shape->at(t), mParams.grid, lattice, width[f] + mParams.grid.dx, t);
+        b.build(*mFabs[f].shape->at(t), mParams.grid, lattice, width[f], t);
     }
     return bands;
 }
 
+fab::FabBand::Width Simulation::surfaceWidth() const
+{
+    // Outside: the union's min(phi, d) keeps phi wherever d > R, and the deletion test and the
+    // ghosts read no value above one cell.
+    const double dx = mParams.grid.dx;
+    return {ghostDepth() + 0.87 * dx, std::max(mParams.surface.kernelRadius, 1.0) * dx + 0.87 * dx};
+}
+
 fab::FabBands Simulation::ghostBands(StageTimes* times)
 {
-    const std::vector<double> width(mFabs.size(), ghostDepth() + 0.87 * mParams.grid.dx);
-    return refreshBands(BandSlot::Start, mTime, width, times);
+    return refreshBands(BandSlot::Start, mTime, std::vector<fab::FabBand::Width>(mFabs.size(), surfaceWidth()), times);
 }
 
 size_t Simulation::addLiquid(const Shape& shape, const Vec3d& velocity)
@@ -118,9 +125,18 @@ StepReport Simulation::advance(double dt)
     // centres at t (surface ghosts, union, seeding) and t + dt (deletion, closed cells), nodes at
     // t + dt (face fractions). The end of this step is the start of the next.
     const double dx = mParams.grid.dx;
-    std::vector<double> centreWidth(mFabs.size()), nodeWidth(mFabs.size(), 3.0 * dx);
-    for (size_t f = 0; f < mFabs.size(); ++f)
-        centreWidth[f] = std::max(ghostDepth(), fab::seedingReach(mFabs[f], mParams.grid, mTime, dt).band) + 0.87 * dx;
+    std::vector<fab::FabBand::Width> centreWidth(mFabs.size(), surfaceWidth()), nodeWidth(mFabs.size(), {3.0 * dx, 3.0 * dx});
+    for (size_t f = 0; f < mFabs.size(); ++f) {
+        // Where material crosses the FAB's surface, the seeding band on both sides (candidates
+        // just outside are followed in sub-steps), with a cell of headroom so that a slightly
+        // longer step next time does not rebuild it. Where none does (a wave window at rest in
+        // label space) nothing is seeded, and outside the surface's width is enough.
+        const fab::SeedingReach reach = fab::seedingReach(mFabs[f], mParams.grid, mTime, dt);
+        if (reach.relative > 0.0) {
+            const double w = std::max(ghostDepth(), reach.band) + 1.87 * dx;
+            centreWidth[f] = {w, w};
+        }
+    }
     const fab::FabBands bandsStart = refreshBands(BandSlot::Start, mTime, centreWidth, times);
     const fab::FabBands bandsEnd = refreshBands(BandSlot::End, tEnd, centreWidth, times);
     const fab::FabBands nodesEnd = refreshBands(BandSlot::EndNodes, tEnd, nodeWidth, times);

@@ -199,7 +199,10 @@ private:
     /// kept when it already covers that (the last step's end, or a FAB whose shape never moves),
     /// built otherwise. Returns the bands in FAB order.
     enum class BandSlot { Start, End, EndNodes };
-    fab::FabBands refreshBands(BandSlot slot, double t, const std::vector<double>& width, StageTimes* times);
+    fab::FabBands refreshBands(BandSlot slot, double t, const std::vector<fab::FabBand::Width>& width, StageTimes* times);
+    /// The cell-centre band the surface needs: the ghosts' depth inside, the liquid union's reach
+    /// outside (the particles' phi is at most R there), each + 0.87 dx for the points of a cell.
+    fab::FabBand::Width surfaceWidth() const;
     /// How deep the surface ghosts reach into a FAB, and the FABs' bands at the current time
     /// that cover it.
     double ghostDepth() const { return (mParams.surface.kernelRadius + 1.0) * mParams.grid.dx; }
