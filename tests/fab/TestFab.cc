@@ -255,6 +255,54 @@ TEST(Fab, DampingBlendsApicAffineMatrixTowardTheMaterialGradient)
     EXPECT_EQ(particles.affine(3).m[0][1], double(float(c0.m[0][1]))); // beyond the zone: untouched
 }
 
+TEST(Fab, DampingDistanceFromTheCellCornersFollowsATurnedBox)
+{
+    // A cube turned 33 degrees about (2, -1, 3), material at rest, linear profile: one step's
+    // blend b = 1 - e^{-k s dt}, s = 1 - phi / width, gives back the phi each particle was damped
+    // with; it must match the exact distance of the turned cube (trilinear interpolation from
+    // the corners of the particle's cell, fab::applyDamping) at two resolutions. Next to an
+    // edge, where the distance curves with radius r, trilinear interpolation errs by about
+    // dx^2 / (8 r): 0.19 cells at r = 0.02 m and 32^3, falling (in metres) as dx^2.
+    const double k = 4.0, width = 0.25, dt = 0.01;
+    const RigidMotion turn({Keyframe{0.0, {0.5, 0.5, 0.5}, Quat::fromAxisAngle(normalized(Vec3d(2, -1, 3)), 33 * kPi / 180)}},
+                           Vec3d(0.0));
+    const MovingShape cube{makeBox(Vec3d(-0.2), Vec3d(0.2)), turn};
+    const RigidBoundary exact(cube, 0.0);
+    fab::Fab fab;
+    fab.shape = fab::makeRigidFabShape(cube);
+    fab.material = fab::makeConstantVelocity(Vec3d(0.0));
+    fab.damping = {width, k, fab::DampingProfile::Linear};
+    const auto worstError = [&](int n) {
+        GridSpec spec;
+        spec.resolution = Vec3i(n);
+        spec.dx = 1.0 / n;
+        Particles particles;
+        uint32_t state = 12345;
+        const auto next = [&] { return (state = state * 1664525u + 1013904223u) / 4294967296.0; };
+        std::vector<double> phis;
+        while (particles.size() < 4000) {
+            const Vec3d x(next(), next(), next());
+            const double phi = exact.signedDistance(x);
+            if (phi < 0.02 || phi > 0.9 * width) continue; // within the zone, off the surface
+            particles.append(x, Vec3d(1.0, 0.0, 0.0));
+            phis.push_back(phi);
+        }
+        fab::applyDamping(particles, {fab}, spec, 0.0, dt);
+        double worst = 0.0;
+        for (size_t p = 0; p < particles.size(); ++p) {
+            const double blend = 1.0 - particles.velocity(p)[0];
+            const double s = -std::log(1.0 - blend) / (k * dt);
+            worst = std::max(worst, std::abs(width * (1.0 - s) - phis[p]) / spec.dx);
+        }
+        return worst;
+    };
+    const double coarse = worstError(32), fine = worstError(64);
+    std::printf("damping distance: worst error %.4f cells at 32^3, %.4f cells at 64^3\n", coarse, fine);
+    EXPECT_LT(coarse, 0.25);
+    EXPECT_LT(fine, 0.25);
+    EXPECT_LT(fine / 64, 0.5 * coarse / 32); // in metres, falling faster than dx (0.34 measured)
+}
+
 TEST(Fab, NothingSurvivesOutsideTheKillBox)
 {
     // A source stream runs out of the kill box: every particle that leaves it is deleted.

@@ -5,6 +5,8 @@
 #include "fabsim/core/Parallel.h"
 #include "fabsim/core/Strata.h"
 
+#include <atomic>
+
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
@@ -126,6 +128,8 @@ void appendSurfaceGhosts(Particles& particles, const std::vector<Fab>& fabs, dou
                          int particlesPerCell, double depth, const Array3<uint8_t>& wanted, const FabBands& centres)
 {
     const std::vector<BoundaryPtr> shapes = fabShapesAt(fabs, t);
+    // The farthest a stratum point lies from its cell's centre, times the bands' Lipschitz safety.
+    const double reach = FabBand::kLipschitz * std::sqrt(3.0) * 0.5 * (spec.dx - stratumSpacing(spec.dx, particlesPerCell));
     for (size_t fi = 0; fi < fabs.size(); ++fi) {
         const BoundaryPtr& shape = shapes[fi];
         const FabBand& band = *centres[fi];
@@ -139,10 +143,16 @@ void appendSurfaceGhosts(Particles& particles, const std::vector<Fab>& fabs, dou
                         if (!wanted(i, j, k)) continue;
                         const double dc = band(i, j, k);
                         if (dc > 0.87 * spec.dx || dc < -depth - 0.87 * spec.dx) continue;
+                        // A cell whose centre lies deeper than `reach` inside and not within
+                        // `reach` of the ghosts' depth holds ghosts at all its points: none is asked.
+                        const bool all = dc + reach < 0.0 && dc - reach >= -depth;
                         forEachStratumPoint(spec, {i, j, k}, particlesPerCell, 0, 0.0, Vec3d(0.0), [&](const Vec3d& x) {
-                            const double d = shape->signedDistance(x);
+                            if (!all) {
+                                const double d = shape->signedDistance(x);
+                                if (!(d < 0.0 && d >= -depth)) return;
+                            }
                             // Material in an overlap belongs to the first FAB: one ghost, not two.
-                            if (d < 0.0 && d >= -depth && !inEarlierFab(shapes, fi, x)) perTile[b].push_back(x);
+                            if (!inEarlierFab(shapes, fi, x)) perTile[b].push_back(x);
                         });
                     }
         }, 1);
@@ -334,7 +344,8 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
     return report;
 }
 
-void applyDamping(Particles& particles, const std::vector<Fab>& fabs, const GridSpec& spec, double t, double dt)
+void applyDamping(Particles& particles, const std::vector<Fab>& fabs, const GridSpec& spec, double t, double dt,
+                  DampingScratch& scratch)
 {
     std::vector<BoundaryPtr> shapes;
     std::vector<size_t> damped; // FABs with a damping zone, in order
@@ -344,15 +355,49 @@ void applyDamping(Particles& particles, const std::vector<Fab>& fabs, const Grid
         shapes.push_back(fabs[f].shape->at(t));
         damped.push_back(f);
     }
-    if (damped.empty()) return;
+    if (damped.empty() || particles.empty()) return;
+
+    // The distances at the corners of every cell that holds a particle: one query per node
+    // instead of one per particle (8 per cell; a wave shape inverts its map per query).
+    const Vec3i nodes = spec.nodeResolution();
+    Array3<uint8_t>& needed = scratch.needed;
+    if (needed.size() != nodes) needed.resize(nodes);
+    needed.fill(0);
+    const auto inGrid = [&](const Vec3d& x) {
+        const Vec3d f = spec.worldToIndex(x);
+        return f[0] >= 0.0 && f[1] >= 0.0 && f[2] >= 0.0 && f[0] < spec.resolution[0] && f[1] < spec.resolution[1] &&
+               f[2] < spec.resolution[2];
+    };
+    parallelFor(0, particles.size(), [&](size_t p) {
+        const Vec3d x = particles.position(p);
+        if (!inGrid(x)) return;
+        const Vec3i c = spec.cellOf(x);
+        for (int n = 0; n < 8; ++n)
+            std::atomic_ref<uint8_t>(needed(c[0] + (n & 1), c[1] + ((n >> 1) & 1), c[2] + (n >> 2)))
+                .store(1, std::memory_order_relaxed);
+    }, 4096);
+    scratch.distance.resize(damped.size());
+    for (size_t z = 0; z < damped.size(); ++z) {
+        Array3<double>& distance = scratch.distance[z];
+        if (distance.size() != nodes) distance.resize(nodes);
+        const BoundaryField& shape = *shapes[z];
+        parallelForLayers(nodes[2], [&](int k) {
+            for (int j = 0; j < nodes[1]; ++j)
+                for (int i = 0; i < nodes[0]; ++i)
+                    if (needed(i, j, k)) distance(i, j, k) = shape.signedDistance(spec.node(i, j, k));
+        });
+    }
+
     const double h = 0.25 * spec.dx;
     const bool affine = particles.hasAffine();
     parallelFor(0, particles.size(), [&](size_t p) {
         const Vec3d x = particles.position(p);
+        const bool interpolated = inGrid(x);
+        const Vec3d at = spec.worldToIndex(x);
         for (size_t z = 0; z < damped.size(); ++z) {
             const Fab& fab = fabs[damped[z]];
             const Damping& d = fab.damping;
-            const double phi = shapes[z]->signedDistance(x);
+            const double phi = interpolated ? scratch.distance[z].sampleLinear(at) : shapes[z]->signedDistance(x);
             if (phi < 0.0 || phi >= d.width) continue;
             const double s = 1.0 - phi / d.width; // 1 at the FAB surface, 0 at the zone's edge
             const double profile = d.profile == DampingProfile::Linear      ? s

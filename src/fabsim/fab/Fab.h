@@ -173,10 +173,27 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
                                     const GridSpec& spec, const BoundaryList& solids, const SeedingSettings& seeding,
                                     const FabBands& before, const FabBands& after, double t, double dt);
 
+/// What `applyDamping` keeps between calls, so that a step allocates nothing.
+struct DampingScratch {
+    Array3<uint8_t> needed;               ///< grid nodes at a corner of a particle's cell
+    std::vector<Array3<double>> distance; ///< per damped FAB, its distance at the needed nodes
+};
+
 /// Blend particle velocities (and APIC's C, toward the material velocity gradient) toward the
 /// material near FABs (after grid-to-particle): v += (m - v)(1 - exp(-strength profile dt)), the
 /// closed form of dv/dt = -strength profile (v - m) over the step. A particle in the damping
-/// zones of several FABs is damped by the first of them in order.
-void applyDamping(Particles& particles, const std::vector<Fab>& fabs, const GridSpec& spec, double t, double dt);
+/// zones of several FABs is damped by the first of them in order. The profile's distance is
+/// interpolated trilinearly from the FAB's distances at the corners of the particle's cell
+/// (asked once per node of the cells that hold particles, not once per particle). That is exact
+/// for a planar surface and errs by about dx^2 / (8 r) where the distance curves with radius r
+/// (0.19 dx at 0.64 cells from a turned cube's edge, tested); a particle outside the grid asks
+/// the shape.
+void applyDamping(Particles& particles, const std::vector<Fab>& fabs, const GridSpec& spec, double t, double dt,
+                  DampingScratch& scratch);
+inline void applyDamping(Particles& particles, const std::vector<Fab>& fabs, const GridSpec& spec, double t, double dt)
+{
+    DampingScratch scratch;
+    applyDamping(particles, fabs, spec, t, dt, scratch);
+}
 
 } // namespace fabsim::fab

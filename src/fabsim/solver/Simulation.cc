@@ -192,7 +192,7 @@ StepReport Simulation::advance(double dt)
     transfer::gridToParticles(mGrid, mParticles, mParams.transfer, times);
     {
         ScopedStageTimer timer(times, Stage::FabDamping);
-        fab::applyDamping(mParticles, mFabs, mParams.grid, tEnd, dt);
+        fab::applyDamping(mParticles, mFabs, mParams.grid, tEnd, dt, mDamping);
     }
     advection::moveParticles(mParticles, mGrid, solids, dt, times);
     separation::separateParticles(mParticles, mParams.grid, solids, mParams.seeding.particlesPerCell,

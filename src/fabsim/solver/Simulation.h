@@ -211,6 +211,7 @@ private:
     SimulationParams mParams;
     std::vector<KinematicSolid> mSolids;
     std::vector<fab::Fab> mFabs;
+    fab::DampingScratch mDamping; ///< kept across steps
     std::optional<Aabb> mKillBox;
     double mSimulatedVolume = 0.0;
     Particles mParticles;
