@@ -129,6 +129,62 @@ TEST(WaveTrain, InverseMapRoundTripsAndDetectsFolding)
     EXPECT_GT(refused, 0);
 }
 
+namespace {
+/// A map that counts its evaluations (the cost of an inversion).
+class CountingMap final : public OceanMap {
+public:
+    explicit CountingMap(const OceanMap& map) : mMap(map) {}
+    void evaluate(const Vec3d& l, double t, Vec3d& x, Mat3d* j) const override
+    {
+        ++evaluations;
+        mMap.evaluate(l, t, x, j);
+    }
+    Vec3d velocity(const Vec3d& l, double t) const override { return mMap.velocity(l, t); }
+    Mat3d velocityJacobian(const Vec3d& l, double t) const override { return mMap.velocityJacobian(l, t); }
+    double maxSpeed(double h) const override { return mMap.maxSpeed(h); }
+    double displacementBound() const override { return mMap.displacementBound(); }
+    double slopeBound() const override { return mMap.slopeBound(); }
+    bool isStill() const override { return mMap.isStill(); }
+    double maxWavenumber() const override { return mMap.maxWavenumber(); }
+    mutable long evaluations = 0;
+
+private:
+    const OceanMap& mMap;
+};
+} // namespace
+
+TEST(WaveTrain, AirWithoutALabelIsFoundCheaply)
+{
+    // Over the trough of a steep wave (sum k a = 0.455) the h > 0 continuation folds, and points
+    // high enough in the air have no label. Newton gives up after 4 halvings from a label in the
+    // air (12 in the water): 6.6 map evaluations per failure, where 12 halvings took 20.9.
+    // Points that have a label still get it, to 1e-9.
+    const double lambda = 1.0;
+    const WaveTrain train({wave(0.43 / (2 * kPi), lambda, 25.0), wave(0.004, 0.3, 140.0, 0.5)});
+    const CountingMap counted(train);
+    long failedEvaluations = 0;
+    int failed = 0, found = 0;
+    for (int n = 0; n < 400; ++n) {
+        Vec3d x(std::fmod(n * 0.618, 2.0), std::fmod(n * 0.377, 1.0), 0.0);
+        x[2] = train.surfaceHeight(x[0], x[1], 0.7) + 1e-3 + 0.2 * lambda * std::fmod(n * 0.123, 1.0);
+        const long before = counted.evaluations;
+        const OceanMap::Inversion r = counted.label(x, 0.7);
+        if (r.converged) {
+            ++found;
+            EXPECT_LT(length(train.position(r.label, 0.7) - x), 1e-9 * lambda);
+        } else {
+            ++failed;
+            failedEvaluations += counted.evaluations - before;
+        }
+    }
+    const double perFailure = double(failedEvaluations) / std::max(1, failed);
+    std::printf("air over a steep wave: %d of 400 points have a label; %d fail after %.1f map evaluations each\n", found,
+                failed, perFailure);
+    EXPECT_GT(failed, 40);
+    EXPECT_GT(found, 80); // 113 with 4 halvings and with 12
+    EXPECT_LT(perFailure, 12.0);
+}
+
 TEST(WaveTrain, TrochoidSurfaceHasTheStokesProfileAndTravelsAlongItsDirection)
 {
     // O10: mean level -k a^2 / 2 and first harmonic a (1 - 3/8 (ka)^2), error O((ka)^4); the

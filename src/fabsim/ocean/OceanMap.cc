@@ -23,6 +23,11 @@ Mat3d OceanMap::jacobian(const Vec3d& l, double t) const
 namespace {
 /// Newton steps shorter than this times sqrt(tolerance) are the last (OceanMap::label).
 constexpr double kFinalStep = 0.1;
+/// Step halvings tried from a label in the air (h > 0) before giving up. There the continued map
+/// folds above steep troughs and a point may have no label: in the deep-water window such
+/// points took 25 map evaluations each to fail with 12 halvings, 7.4 with 4, and 5 of 2.97
+/// million inversions that converged before no longer do (they take the caller's fallback).
+constexpr int kAirHalvings = 4;
 } // namespace
 
 OceanMap::Inversion OceanMap::label(const Vec3d& x, double t, double tolerance) const
@@ -64,7 +69,8 @@ OceanMap::Inversion OceanMap::label(const Vec3d& x, double t, double tolerance) 
         }
         double scale = 1.0;
         bool moved = false;
-        for (int halving = 0; halving < 12 && !moved; ++halving, scale *= 0.5) {
+        const int halvings = r.label[2] > 0.0 ? kAirHalvings : 12;
+        for (int halving = 0; halving < halvings && !moved; ++halving, scale *= 0.5) {
             const Vec3d candidate = r.label - step * scale;
             Mat3d j;
             evaluate(candidate, t, at, &j);
