@@ -202,3 +202,34 @@ TEST(FabBand, SeedingBandFollowsTheRelativeSpeedOfMaterialAndShape)
     naive.shape = fab::makeRigidFabShape({makeBox(Vec3d(0.0), Vec3d(1.0)), drift});
     EXPECT_EQ(naive.maxRelativeSpeed(0.5, 0.6, region), 0.0);
 }
+
+TEST(FabBand, AirOverTheSeaNeverEntersAWaveFabThatLiesInTheWater)
+{
+    // The seeding follows candidates just outside a FAB in sub-steps only where the material may
+    // enter it (FabShape::mayEnter): a wave window's label shape lies in h <= 0, its material is
+    // the water, and the air over the sea (label h > 0) moves with the surface. A point in the
+    // water may enter; a shape lifted above h = 0 or tilted, or another ocean's material, may
+    // be entered anywhere.
+    const std::vector<ocean::StokesWave> waves{{{1, 0, 0}, 0.12, 4.0, 0.0}, {{0.6, 0.8, 0}, 0.06, 3.0, 0.52}};
+    auto train = std::make_shared<const ocean::WaveTrain>(waves);
+    const ShapePtr label = makeDifference(makeHalfSpace({0, 0, 0}, {0, 0, 1}), makeBox({1.5, 1.5, -10}, {3.5, 3.5, 10}));
+    const RigidMotion drift({Keyframe{0.0, {}, {}}, Keyframe{10.0, {3.0, 4.0, 0.0}, {}}}, Vec3d(0.0));
+    const RigidMotion lift({Keyframe{0.0, {}, {}}, Keyframe{10.0, {0.0, 0.0, 0.5}, {}}}, Vec3d(0.0));
+    const RigidMotion tilt({Keyframe{0.0, {}, {}}, Keyframe{10.0, {}, Quat::fromAxisAngle({1, 0, 0}, 0.1)}}, Vec3d(0.0));
+    const fab::MaterialVelocityPtr material = ocean::makeWaveMaterial(train);
+    const fab::MaterialVelocityPtr other = ocean::makeWaveMaterial(std::make_shared<const ocean::WaveTrain>(waves));
+    const auto moving = ocean::makeWaveFabShape(train, {label, drift});
+    int air = 0, water = 0;
+    for (int i = 0; i < 20; ++i) {
+        const double x = 0.21 * i, y = 0.13 * i, eta = train->surfaceHeight(x, y, 1.0);
+        air += !moving->mayEnter(*material, {x, y, eta + 0.01 + 0.05 * i}, 1.0, 1.02);
+        water += moving->mayEnter(*material, {x, y, eta - 0.01 - 0.05 * i}, 1.0, 1.02);
+    }
+    EXPECT_EQ(air, 20);
+    EXPECT_EQ(water, 20);
+    const Vec3d above(1.0, 1.0, 0.3);
+    EXPECT_TRUE(moving->mayEnter(*other, above, 1.0, 1.02));
+    EXPECT_TRUE(ocean::makeWaveFabShape(train, {label, lift})->mayEnter(*material, above, 1.0, 1.02));
+    EXPECT_TRUE(ocean::makeWaveFabShape(train, {label, tilt})->mayEnter(*material, above, 1.0, 1.02));
+    EXPECT_TRUE(fab::makeRigidFabShape({label, drift})->mayEnter(*material, above, 1.0, 1.02));
+}

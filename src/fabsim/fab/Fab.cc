@@ -128,8 +128,11 @@ void appendSurfaceGhosts(Particles& particles, const std::vector<Fab>& fabs, dou
                          int particlesPerCell, double depth, const Array3<uint8_t>& wanted, const FabBands& centres)
 {
     const std::vector<BoundaryPtr> shapes = fabShapesAt(fabs, t);
-    // The farthest a stratum point lies from its cell's centre, times the bands' Lipschitz safety.
-    const double reach = FabBand::kLipschitz * std::sqrt(3.0) * 0.5 * (spec.dx - stratumSpacing(spec.dx, particlesPerCell));
+    // The farthest a ghost point lies from its cell's centre (strata when the count is a cube,
+    // else anywhere in the cell: Strata.h), times the bands' Lipschitz safety.
+    const int strata = int(std::lround(std::cbrt(double(particlesPerCell))));
+    const double spread = strata * strata * strata == particlesPerCell ? spec.dx - stratumSpacing(spec.dx, particlesPerCell) : spec.dx;
+    const double reach = FabBand::kLipschitz * std::sqrt(3.0) * 0.5 * spread;
     for (size_t fi = 0; fi < fabs.size(); ++fi) {
         const BoundaryPtr& shape = shapes[fi];
         const FabBand& band = *centres[fi];
@@ -298,6 +301,7 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
                             if (inside ? d0 < -reach.band : (subs == 1 || d0 >= reach.relative)) return;
                             const int first = ownerOf(x0, inside);
                             if (inside ? first != int(fi) : first >= 0 || !isAir(x0)) return;
+                            if (!inside && fab.material && !fab.shape->mayEnter(*fab.material, x0, t, t1)) return;
                             ++temporaries[b];
                             if (inside) {
                                 w.x0.push_back(x0);

@@ -13,7 +13,7 @@
 /// seeding only as far as the material travels relative to the surface in a step.
 ///
 /// The lattice is visited in tiles of 4^3 points. A distance is 1-Lipschitz, so the query at a
-/// tile's centre bounds the whole tile: a tile whose centre lies farther than band + L r from the
+/// tile's centre bounds the whole tile: a tile whose centre lies farther than inside + L r from the
 /// surface (r the tile's radius, L = 1.5 covering the first-order distance of deformed wave shapes
 /// and interpolated level sets) on the inside, or farther than outside + L r on the outside, is
 /// wholly inside or outside, and its points hold that bound (beyond the width on their side, the

@@ -39,6 +39,12 @@ public:
     {
         return -1.0;
     }
+    /// False only where `material` at x, outside the shape at t0, provably stays outside it
+    /// until t1, so that the seeding need not follow it in sub-steps (updateMaterialSet). An
+    /// ocean FAB whose label shape lies in the water says so for the air over the sea: the
+    /// FAB's material is water, and the air's velocity (the surface's) keeps it above the
+    /// surface. Default: true.
+    virtual bool mayEnter(const MaterialVelocity&, const Vec3d&, double, double) const { return true; }
     /// The shape at t for a few point queries (inside tests along seeding trajectories at times
     /// between the step's ends): cheaper to build than `at(t)` where that builds a grid, possibly
     /// dearer per query. Distances are only needed near the surface. Default: `at(t)`.

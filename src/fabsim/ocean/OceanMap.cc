@@ -23,31 +23,35 @@ Mat3d OceanMap::jacobian(const Vec3d& l, double t) const
 namespace {
 /// Newton steps shorter than this times sqrt(tolerance) are the last (OceanMap::label).
 constexpr double kFinalStep = 0.1;
-/// Step halvings tried from a label in the air (h > 0) before giving up. There the continued map
-/// folds above steep troughs and a point may have no label: in the deep-water window such
-/// points took 25 map evaluations each to fail with 12 halvings, 7.4 with 4, and 5 of 2.97
-/// million inversions that converged before no longer do (they take the caller's fallback).
+/// Step halvings tried from a label in the air (h > 0) before giving up (12 in the water). There
+/// the continued map folds above steep troughs and a point may have no label: in the
+/// deep-water window such points took 25 map evaluations each to fail with 12 halvings. A point
+/// below the surface whose iterate overshot into the air and stopped is searched again with 12
+/// (OceanMap::label), so only points in the air can lose a label to the limit.
 constexpr int kAirHalvings = 4;
-} // namespace
 
-OceanMap::Inversion OceanMap::label(const Vec3d& x, double t, double tolerance) const
+/// Newton on `map` (OceanMap::label); `stoppedInAir` tells whether it gave up for want of a
+/// descent after `airHalvings` halvings from a label in the air.
+OceanMap::Inversion invert(const OceanMap& map, const Vec3d& x, double t, double tolerance, int airHalvings,
+                           bool& stoppedInAir)
 {
+    stoppedInAir = false;
     // Newton from one fixed-point step, l = x - D(x) (O((ka)^2) off instead of O(ka)), with
     // backtracking: a full step near a steep crest can overshoot into labels high above the
     // surface, where e^{kh} makes the map fold. Position and Jacobian share one evaluation.
-    Inversion r;
+    OceanMap::Inversion r;
     Vec3d at;
-    evaluate(x, t, at, nullptr);
+    map.evaluate(x, t, at, nullptr);
     const Vec3d fromX = at - x;
     r.label = x - fromX;
-    evaluate(r.label, t, at, &r.jacobian);
+    map.evaluate(r.label, t, at, &r.jacobian);
     Vec3d residual = at - x;
     if (length(residual) > length(fromX)) { // a fold in the way: start from x
         r.label = x;
-        evaluate(x, t, at, &r.jacobian);
+        map.evaluate(x, t, at, &r.jacobian);
         residual = at - x;
     }
-    const bool foldFreeBelow = slopeBound() < 1.0; // det J >= 1 - sum k a e^{kh} > 0 for h <= 0
+    const bool foldFreeBelow = map.slopeBound() < 1.0; // det J >= 1 - sum k a e^{kh} > 0 for h <= 0
     for (r.iterations = 0; r.iterations < 50; ++r.iterations) {
         const double size = length(residual);
         if (size <= tolerance) {
@@ -69,11 +73,12 @@ OceanMap::Inversion OceanMap::label(const Vec3d& x, double t, double tolerance) 
         }
         double scale = 1.0;
         bool moved = false;
-        const int halvings = r.label[2] > 0.0 ? kAirHalvings : 12;
+        const bool inAir = r.label[2] > 0.0;
+        const int halvings = inAir ? airHalvings : 12;
         for (int halving = 0; halving < halvings && !moved; ++halving, scale *= 0.5) {
             const Vec3d candidate = r.label - step * scale;
             Mat3d j;
-            evaluate(candidate, t, at, &j);
+            map.evaluate(candidate, t, at, &j);
             const Vec3d next = at - x;
             if (length(next) < size && ((candidate[2] <= 0.0 && foldFreeBelow) || determinant(j) > 1e-6)) {
                 r.label = candidate;
@@ -82,8 +87,24 @@ OceanMap::Inversion OceanMap::label(const Vec3d& x, double t, double tolerance) 
                 moved = true;
             }
         }
-        if (!moved) return r; // no descent: give up rather than wander
+        if (!moved) { // no descent: give up rather than wander
+            stoppedInAir = inAir && halvings < 12;
+            return r;
+        }
     }
+    return r;
+}
+
+} // namespace
+
+OceanMap::Inversion OceanMap::label(const Vec3d& x, double t, double tolerance) const
+{
+    bool stoppedInAir = false;
+    const Inversion r = invert(*this, x, t, tolerance, kAirHalvings, stoppedInAir);
+    // A point in the water whose iterate overshot into the air gets the full search again (a
+    // point above every crest is in the air without asking the surface).
+    if (stoppedInAir && x[2] <= displacementBound() && x[2] <= surfaceHeight(x[0], x[1], t))
+        return invert(*this, x, t, tolerance, 12, stoppedInAir);
     return r;
 }
 

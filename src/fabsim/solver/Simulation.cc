@@ -71,10 +71,12 @@ fab::FabBands Simulation::refreshBands(BandSlot slot, double t, const std::vecto
 
 fab::FabBand::Width Simulation::surfaceWidth() const
 {
-    // Outside: the union's min(phi, d) keeps phi wherever d > R, and the deletion test and the
-    // ghosts read no value above one cell.
+    // Inside: the ghosts' depth, and the closed faces' (boundary::kPrescribedDepth). Outside:
+    // the union's min(phi, d) keeps phi wherever d > R, and the deletion test and the ghosts
+    // read no value above one cell.
     const double dx = mParams.grid.dx;
-    return {ghostDepth() + 0.87 * dx, std::max(mParams.surface.kernelRadius, 1.0) * dx + 0.87 * dx};
+    return {std::max(ghostDepth(), boundary::kPrescribedDepth * dx) + 0.87 * dx,
+            std::max(mParams.surface.kernelRadius, 1.0) * dx + 0.87 * dx};
 }
 
 fab::FabBands Simulation::ghostBands(StageTimes* times)
@@ -125,7 +127,9 @@ StepReport Simulation::advance(double dt)
     // centres at t (surface ghosts, union, seeding) and t + dt (deletion, closed cells), nodes at
     // t + dt (face fractions). The end of this step is the start of the next.
     const double dx = mParams.grid.dx;
-    std::vector<fab::FabBand::Width> centreWidth(mFabs.size(), surfaceWidth()), nodeWidth(mFabs.size(), {3.0 * dx, 3.0 * dx});
+    // Nodes: the face fractions' 3 dx and the density correction's reach into solidPhi (up to
+    // 3.5 dx from a FAB's surface, DensityCorrection.cc); 4 dx on both sides.
+    std::vector<fab::FabBand::Width> centreWidth(mFabs.size(), surfaceWidth()), nodeWidth(mFabs.size(), {4.0 * dx, 4.0 * dx});
     for (size_t f = 0; f < mFabs.size(); ++f) {
         // Where material crosses the FAB's surface, the seeding band on both sides (candidates
         // just outside are followed in sub-steps), with a cell of headroom so that a slightly

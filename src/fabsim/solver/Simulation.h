@@ -200,8 +200,9 @@ private:
     /// built otherwise. Returns the bands in FAB order.
     enum class BandSlot { Start, End, EndNodes };
     fab::FabBands refreshBands(BandSlot slot, double t, const std::vector<fab::FabBand::Width>& width, StageTimes* times);
-    /// The cell-centre band the surface needs: the ghosts' depth inside, the liquid union's reach
-    /// outside (the particles' phi is at most R there), each + 0.87 dx for the points of a cell.
+    /// The cell-centre band the surface needs: the ghosts' depth (and the closed faces') inside,
+    /// the liquid union's reach outside (the particles' phi is at most R there), each + 0.87 dx
+    /// for the points of a cell.
     fab::FabBand::Width surfaceWidth() const;
     /// How deep the surface ghosts reach into a FAB, and the FABs' bands at the current time
     /// that cover it.
