@@ -3,6 +3,8 @@
 /// deformed by waves; the band is queried instead of the whole grid; static FABs build it once.
 #include "TestScenes.h"
 
+#include "fabsim/core/Strata.h"
+#include "fabsim/fab/Fab.h"
 #include "fabsim/fab/FabBand.h"
 #include "fabsim/ocean/WaveFab.h"
 #include "fabsim/ocean/WaveTrain.h"
@@ -232,4 +234,50 @@ TEST(FabBand, AirOverTheSeaNeverEntersAWaveFabThatLiesInTheWater)
     EXPECT_TRUE(ocean::makeWaveFabShape(train, {label, lift})->mayEnter(*material, above, 1.0, 1.02));
     EXPECT_TRUE(ocean::makeWaveFabShape(train, {label, tilt})->mayEnter(*material, above, 1.0, 1.02));
     EXPECT_TRUE(fab::makeRigidFabShape({label, drift})->mayEnter(*material, above, 1.0, 1.02));
+}
+
+TEST(FabBand, SurfaceGhostsSkipOnlyQueriesNotPoints)
+{
+    // appendSurfaceGhosts asks no point of a cell whose centre is surely inside the ghost layer
+    // (by the bands' Lipschitz safety and the farthest its points lie from the centre). The
+    // ghosts must be exactly those of asking every point: for a cube turned about a general
+    // axis, at a cube count of points per cell (strata) and at counts that are not cubes
+    // (points anywhere in the cell: a shortcut sized for strata would keep points outside).
+    GridSpec spec;
+    spec.resolution = {40, 36, 32};
+    spec.dx = 1.0 / 32;
+    const RigidMotion turn({Keyframe{0.0, {0.62, 0.56, 0.5}, Quat::fromAxisAngle(normalized(Vec3d(1, -2, 2)), 41 * kPi / 180)}},
+                           Vec3d(0.0));
+    fab::Fab f;
+    f.shape = fab::makeRigidFabShape({makeBox(Vec3d(-0.25), Vec3d(0.25)), turn});
+    f.material = fab::makeConstantVelocity(Vec3d(0.0));
+    const fab::BoundaryPtr shape = f.shape->at(0.0);
+    const double depth = 3.0 * spec.dx;
+    fab::FabBand band;
+    band.build(*shape, spec, fab::FabBand::Lattice::CellCentres, {depth + 0.87 * spec.dx, 0.87 * spec.dx}, 0.0);
+    const Array3<uint8_t> wanted(spec.resolution, 1);
+    for (const int count : {8, 2, 4, 27}) {
+        Particles ghosts;
+        fab::appendSurfaceGhosts(ghosts, {f}, 0.0, spec, count, depth, wanted, {&band});
+        std::vector<std::array<double, 3>> got, expected;
+        for (size_t p = 0; p < ghosts.size(); ++p) {
+            const Vec3d x = ghosts.position(p);
+            got.push_back({x[0], x[1], x[2]});
+        }
+        for (int k = 0; k < spec.resolution[2]; ++k)
+            for (int j = 0; j < spec.resolution[1]; ++j)
+                for (int i = 0; i < spec.resolution[0]; ++i)
+                    forEachStratumPoint(spec, {i, j, k}, count, 0, 0.0, Vec3d(0.0), [&](const Vec3d& x) {
+                        const double d = shape->signedDistance(x);
+                        if (d < 0.0 && d >= -depth) {
+                            const Vec3d stored = widen(narrow(x)); // as Particles keeps it (origin 0)
+                            expected.push_back({stored[0], stored[1], stored[2]});
+                        }
+                    });
+        std::sort(got.begin(), got.end());
+        std::sort(expected.begin(), expected.end());
+        std::printf("%d points per cell: %zu ghosts, %zu by asking every point\n", count, got.size(), expected.size());
+        EXPECT_GT(expected.size(), 1000u);
+        EXPECT_EQ(got, expected) << count << " points per cell";
+    }
 }

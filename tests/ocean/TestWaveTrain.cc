@@ -183,6 +183,16 @@ TEST(WaveTrain, AirWithoutALabelIsFoundCheaply)
     EXPECT_GT(failed, 40);
     EXPECT_GT(found, 80); // 113 with 4 halvings and with 12
     EXPECT_LT(perFailure, 12.0);
+    // Just under the surface, where an iterate can overshoot into the air, every point keeps
+    // its label (searched again with 12 halvings when it stopped in the air).
+    for (int n = 0; n < 400; ++n) {
+        Vec3d x(std::fmod(n * 0.618, 2.0), std::fmod(n * 0.377, 1.0), 0.0);
+        x[2] = train.surfaceHeight(x[0], x[1], 0.7) - 1e-6 - 0.02 * lambda * std::fmod(n * 0.123, 1.0);
+        const OceanMap::Inversion r = train.label(x, 0.7);
+        ASSERT_TRUE(r.converged) << n;
+        EXPECT_LE(r.label[2], 1e-9) << n;
+        EXPECT_LT(length(train.position(r.label, 0.7) - x), 1e-9 * lambda);
+    }
 }
 
 TEST(WaveTrain, TrochoidSurfaceHasTheStokesProfileAndTravelsAlongItsDirection)
