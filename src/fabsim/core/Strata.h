@@ -21,12 +21,26 @@ inline double stratumSpacing(double dx, int pointsPerCell)
     return dx / std::max(1.0, std::round(std::cbrt(double(pointsPerCell))));
 }
 
+/// True when `pointsPerCell` is a cube s^3: then `forEachStratumPoint` puts one point in each
+/// of the cell's s^3 strata; otherwise its points lie anywhere in the cell.
+inline bool isStratified(int pointsPerCell)
+{
+    const int s = int(std::lround(std::cbrt(double(pointsPerCell))));
+    return s * s * s == pointsPerCell;
+}
+
+/// The farthest an unjittered point of `forEachStratumPoint` lies from its cell's centre.
+inline double stratumReach(double dx, int pointsPerCell)
+{
+    return std::sqrt(3.0) * 0.5 * (isStratified(pointsPerCell) ? dx - stratumSpacing(dx, pointsPerCell) : dx);
+}
+
 template <typename Fn>
 void forEachStratumPoint(const GridSpec& spec, const Vec3i& c, int pointsPerCell, uint64_t seed, double jitter,
                          const Vec3d& normal, Fn&& fn)
 {
     const int s = int(std::lround(std::cbrt(double(pointsPerCell))));
-    const bool stratified = s * s * s == pointsPerCell;
+    const bool stratified = isStratified(pointsPerCell);
     const uint64_t key = uint64_t(c[0]) +
                          uint64_t(spec.resolution[0]) * (uint64_t(c[1]) + uint64_t(spec.resolution[1]) * uint64_t(c[2]));
     const Vec3d corner = spec.node(c[0], c[1], c[2]);

@@ -128,11 +128,8 @@ void appendSurfaceGhosts(Particles& particles, const std::vector<Fab>& fabs, dou
                          int particlesPerCell, double depth, const Array3<uint8_t>& wanted, const FabBands& centres)
 {
     const std::vector<BoundaryPtr> shapes = fabShapesAt(fabs, t);
-    // The farthest a ghost point lies from its cell's centre (strata when the count is a cube,
-    // else anywhere in the cell: Strata.h), times the bands' Lipschitz safety.
-    const int strata = int(std::lround(std::cbrt(double(particlesPerCell))));
-    const double spread = strata * strata * strata == particlesPerCell ? spec.dx - stratumSpacing(spec.dx, particlesPerCell) : spec.dx;
-    const double reach = FabBand::kLipschitz * std::sqrt(3.0) * 0.5 * spread;
+    // The farthest a ghost point lies from its cell's centre, times the bands' Lipschitz safety.
+    const double reach = FabBand::kLipschitz * stratumReach(spec.dx, particlesPerCell);
     for (size_t fi = 0; fi < fabs.size(); ++fi) {
         const BoundaryPtr& shape = shapes[fi];
         const FabBand& band = *centres[fi];

@@ -42,7 +42,6 @@ public:
     /// The band's half-widths (m): exact for -inside <= d <= outside.
     struct Width {
         double inside = 0.0, outside = 0.0;
-        Width grown(double by) const { return {inside + by, outside + by}; }
         bool holds(const Width& w) const { return inside >= w.inside && outside >= w.outside; }
     };
 
