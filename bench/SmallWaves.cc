@@ -12,6 +12,7 @@
 ///                      [--trace 1] (prints t and the mode over a after every step or frame)
 ///   fabsim_small_waves --probe-flat 1    the flat-surface error over one cell of sub-cell positions
 #include "StandingWave.h"
+#include "fabsim/solver/Transfer.h"
 #include "Usage.h"
 
 #include <cmath>
@@ -30,6 +31,7 @@ struct Options {
     bool volumeControl = true, separation = true, walls = true, density = false;
     double kernelRadius = 2.0, particleRadius = surface::Params{}.particleRadius;
     bool exact = true;
+    bool curvature = true;
     double jitter = 1.0, flipRatio = 0.97;
     int particlesPerCell = 8;
     int minSubsteps = SimulationParams{}.minSubsteps; ///< per frame, with --steps 0 (the solver's CFL steps)
@@ -58,6 +60,7 @@ testscenes::StandingWaveCase toCase(const Options& o)
     c.params.surface.kernelRadius = o.kernelRadius;
     c.params.surface.particleRadius = o.particleRadius;
     c.params.surface.exactCrossings = o.exact;
+    c.params.surface.curvatureCorrection = o.curvature;
     c.params.seeding.jitter = o.jitter;
     c.params.seeding.particlesPerCell = c.params.surface.particlesPerCell = o.particlesPerCell;
     c.params.transfer.flipRatio = o.flipRatio;
@@ -81,6 +84,7 @@ void probeFlat(const Options& o)
         p.surface.kernelRadius = o.kernelRadius;
         p.surface.particleRadius = o.particleRadius;
         p.surface.exactCrossings = o.exact;
+        p.surface.curvatureCorrection = o.curvature;
         Simulation sim(p, {});
         sim.addLiquid(*makeBox({-1, -1, -1}, {2, 2, top}), Vec3d(0.0));
         sim.updateSurface();
@@ -104,7 +108,7 @@ void probeFlat(const Options& o)
 /// omega^2 seen by the first step: the particles' vertical velocity after one step from rest,
 /// against -a omega^2 dt cos(kx) sinh(kz)/sinh(kd) (least squares over all particles, and over
 /// the particles within a cell of the surface).
-void probeFirstStep(const Options& o)
+void probeFirstStep(const Options& o, bool detail)
 {
     testscenes::StandingWaveTank tank = testscenes::makeStandingWave(toCase(o));
     const double k = tank.k, d = tank.d, a = tank.a, dx = tank.dx;
@@ -120,6 +124,65 @@ void probeFirstStep(const Options& o)
         if (x[2] > d - dx) vfTop += v * f, ffTop += f * f;
     }
     std::printf("first step: omega^2 ratio %.4f (all particles), %.4f (within a cell of the surface)\n", vf / ff, vfTop / ffTop);
+    if (!detail) return;
+    // The exact first step's velocity (its pressure is the mode's, p = rho g a cos(kx) cosh(kz) / cosh(kd)).
+    const auto exactW = [&](double x, double z) { return -a * omega2 * dt * std::cos(k * x) * std::sinh(k * z) / std::sinh(k * d); };
+    const auto exactU = [&](double x, double z) { return a * omega2 * dt * std::sin(k * x) * std::cosh(k * z) / std::sinh(k * d); };
+    const MacGrid& grid = tank.sim.grid();
+    const Array3<double>& w = grid.velocity()[2];
+    const Array3<double>& u = grid.velocity()[0];
+    const Array3<double>& phi = grid.liquidPhi();
+    // The projection alone: the faces' share of the exact velocity, level by level.
+    double interior = 0;
+    for (int level = 1; level + 1 < w.size()[2]; ++level) {
+        double wf = 0, ww = 0, uf = 0, uu = 0;
+        for (int j = 0; j < w.size()[1]; ++j)
+            for (int i = 0; i < w.size()[0]; ++i) {
+                const double fw = exactW((i + 0.5) * dx, level * dx);
+                wf += w(i, j, level) * fw, ww += fw * fw;
+                if (i > 0 && i + 1 < u.size()[0]) {
+                    const double fu = exactU(i * dx, (level + 0.5) * dx);
+                    uf += u(i, j, level) * fu, uu += fu * fu;
+                }
+            }
+        if (level == 1) interior = wf / ww;
+        std::printf("  z faces at %2d cells (the surface at %.2f +- %.2f): w %.4f, u of the cells above %.4f of the exact\n", level,
+                    d / dx, a / dx, wf / ww, uf / uu);
+    }
+    // The surface the ghost fluid sees (phi's linear zero between cell centres), column by column.
+    for (int i = 0; i < phi.size()[0]; ++i) {
+        const double x = (i + 0.5) * dx, exact = d + a * std::cos(k * x);
+        for (int level = 0; level + 1 < phi.size()[2]; ++level) {
+            const double below = phi(i, 0, level), above = phi(i, 0, level + 1);
+            if (below >= 0 || above < 0) continue;
+            const double h = (level + 0.5 + below / (below - above)) * dx;
+            std::printf("  column %2d: surface %.4f cells, the ghost fluid's %+.4f cells from it\n", i, exact / dx, (h - exact) / dx);
+            break;
+        }
+    }
+    // The particles' share again with the faces above the exact surface set to the exact field
+    // (times the projection's interior share): what the air faces' velocities cost the particles.
+    MacGrid exactAir = grid;
+    for (int axis = 0; axis < 3; axis += 2) {
+        Array3<double>& f = exactAir.velocity()[axis];
+        for (int level = 0; level < f.size()[2]; ++level)
+            for (int j = 0; j < f.size()[1]; ++j)
+                for (int i = 0; i < f.size()[0]; ++i) {
+                    const double x = axis == 0 ? i * dx : (i + 0.5) * dx, z = axis == 2 ? level * dx : (level + 0.5) * dx;
+                    if (z > d + a * std::cos(k * x)) f(i, j, level) = interior * (axis == 2 ? exactW(x, z) : exactU(x, z));
+                }
+    }
+    Particles again = particles;
+    transfer::gridToParticles(exactAir, again, tank.sim.params().transfer);
+    double all = 0, allF = 0, top = 0, topF = 0;
+    for (size_t i = 0; i < again.size(); ++i) {
+        const Vec3d& x = again.position(i);
+        const double f = exactW(x[0], x[2]), v = again.velocity(i)[2];
+        all += v * f, allF += f * f;
+        if (x[2] > d - dx) top += v * f, topF += f * f;
+    }
+    std::printf("  with the air faces exact (x %.4f): omega^2 ratio %.4f (all particles), %.4f (within a cell of the surface)\n",
+                interior, all / allF, top / topF);
 }
 
 /// The initial surface column by column against d + a cos(kx).
@@ -152,10 +215,13 @@ int main(int argc, char** argv)
         "  --trace 1        print t and the mode / a after every step or frame\n"
         "  --probe-flat 1   flat-surface error over one cell of sub-cell positions\n"
         "  --initial 1      the initial surface column by column\n"
-        "  --first-step 1   omega^2 seen by the first step\n";
+        "  --first-step 1   omega^2 seen by the first step (2: also per face level, per column of the surface, and\n"
+        "                   the particles' share with the air faces' velocities exact)\n"
+        "  --curvature 1    the particle surface's curvature correction (surface::Params::curvatureCorrection)\n";
     if (const int code = bench::checkUsage(argc, argv, usage, {"--scheme"}); code >= 0) return code;
     Options o;
     bool trace = false;
+    char probe = 0; // a probe instead of the run, after every option is read
     for (int i = 1; i + 1 < argc; i += 2) {
         const std::string key = argv[i];
         const char* v = argv[i + 1];
@@ -173,16 +239,11 @@ int main(int argc, char** argv)
         else if (key == "--walls") o.walls = std::atoi(v) != 0;
         else if (key == "--R") o.kernelRadius = std::atof(v);
         else if (key == "--r") o.particleRadius = std::atof(v);
-        else if (key == "--initial") {
-            probeInitial(o);
-            return 0;
-        } else if (key == "--first-step") {
-            probeFirstStep(o);
-            return 0;
-        } else if (key == "--probe-flat") {
-            probeFlat(o);
-            return 0;
-        } else if (key == "--exact") o.exact = std::atoi(v) != 0;
+        else if (key == "--initial") probe = std::atoi(v) != 0 ? 'i' : probe;
+        else if (key == "--first-step") probe = std::atoi(v) == 2 ? 'F' : std::atoi(v) != 0 ? 'f' : probe;
+        else if (key == "--probe-flat") probe = std::atoi(v) != 0 ? 'p' : probe;
+        else if (key == "--exact") o.exact = std::atoi(v) != 0;
+        else if (key == "--curvature") o.curvature = std::atoi(v) != 0;
         else if (key == "--jitter") o.jitter = std::atof(v);
         else if (key == "--ppc") o.particlesPerCell = std::atoi(v);
         else if (key == "--flip-ratio") o.flipRatio = std::atof(v);
@@ -198,6 +259,10 @@ int main(int argc, char** argv)
             return 2;
         }
     }
+    if (probe == 'i') probeInitial(o);
+    if (probe == 'f' || probe == 'F') probeFirstStep(o, probe == 'F');
+    if (probe == 'p') probeFlat(o);
+    if (probe) return 0;
     const testscenes::StandingWaveResult r = testscenes::runStandingWave(toCase(o));
     if (trace) { // the mode's time series, for plotting: t (s), mode / a
         const double a = o.amplitudeCells / o.cellsPerWavelength;

@@ -19,7 +19,7 @@ int main(int argc, char** argv)
         "  --window-wavelengths 1 (the slab window's length; longer ones measure the phase speed) --cfl 1\n"
         "  --flip 0|1 --deep-3d 0|1 (three waves in a 3D window)\n"
         "  --surface-only-velocity 0|1 --height-field 0|1 (the Fig. 9b mistakes)\n"
-        "  --seed 1 (the seeding's jitter: a figure's spread over seeds)\n"
+        "  --seed 1 (the seeding's jitter: a figure's spread over seeds) --curvature 1 (the particle surface's curvature correction)\n"
         "  --damping-width 0 (m, inside the window from its walls) --damping-strength 0 (1/s at the walls)\n"
         "  --damping-profile 1 (0 linear, 1 quadratic, 2 smooth)\n"
         "  --inverse-lattice 1 (0: the FAB inverts the wave map by Newton at every point)\n";
@@ -38,6 +38,7 @@ int main(int argc, char** argv)
         else if (key == "--cfl") c.cfl = v;
         else if (key == "--height-field") c.heightField = v != 0;
         else if (key == "--seed") c.seed = uint64_t(v);
+        else if (key == "--curvature") c.curvatureCorrection = v != 0.0;
         else if (key == "--damping-width") c.damping.width = v;
         else if (key == "--damping-strength") c.damping.strength = v;
         else if (key == "--inverse-lattice") c.inverseLattice = v != 0;

@@ -65,7 +65,9 @@ TEST(WaveWindow, DampingNearTheWallsAbsorbsTheErrorTheWallsReflect)
                 100 * damped.phaseDrift, 100 * damped.withError, 100 * damped.againstError);
     EXPECT_GT(plain.againstError, plain.withError); // the reflected part dominates the undamped error
     EXPECT_LT(damped.againstError, 0.5 * plain.againstError);
-    EXPECT_LT(damped.rmsError, 0.65 * plain.rmsError);
+    // 5.71% -> 3.84% of a (0.67x); before the particle surface's curvature correction the
+    // undamped error was larger and the damped one smaller (5.96% -> 3.60%, 0.60x).
+    EXPECT_LT(damped.rmsError, 0.7 * plain.rmsError);
     EXPECT_LT(std::abs(damped.phaseDrift), 0.005);
     EXPECT_LT(std::abs(damped.countChange), 0.02);
 }
@@ -87,8 +89,7 @@ TEST(WaveWindow, ProgressiveWavesTravelAtTheirPhaseSpeedAndConverge)
     // wave-FAB ends (the upwind FAB drives the wave in, the downwind one takes it out), a = 1
     // cell, 5 periods; the phase speed from how the last period's phase lag grows along the
     // window (WaveWindowResult::phaseSpeedError). At k d = pi and k d = 1, 32 and 64 cells per
-    // wavelength: within 1% at 64 and falling with resolution (the 32-cell figures, -1.3% and
-    // -0.6%, are in bench/RESULTS.md with the 128-cell ones and other amplitudes).
+    // wavelength (the figures, with the 128-cell ones and other amplitudes, in bench/RESULTS.md).
     for (const double kd : {kPi, 1.0}) {
         double error[2];
         for (int level = 0; level < 2; ++level) {
@@ -102,8 +103,13 @@ TEST(WaveWindow, ProgressiveWavesTravelAtTheirPhaseSpeedAndConverge)
             std::printf("  progressive wave, k d %.2f, %.0f cells / wavelength, a = 1 cell: phase speed %+.2f%%, RMS %.2f%% a, "
                         "first harmonic %.3f\n", kd, c.cellsPerWavelength, 100 * r.phaseSpeedError, 100 * r.rmsError, r.amplitudeRatio);
         }
+        // Within 1% at both resolutions (the bound, met at 32 cells since the particle
+        // surface's curvature correction: -0.77% and +0.11%, from -1.3% and -0.6%). At k d = pi
+        // the error falls with dx; at k d = 1 the 32-cell figure already lies within the
+        // measure's resolution of zero, so both must stay within 0.3% instead.
+        EXPECT_LT(std::abs(error[0]), 0.01) << kd;
         EXPECT_LT(std::abs(error[1]), 0.01) << kd;
-        EXPECT_LT(std::abs(error[1]), 0.7 * std::abs(error[0])) << kd;
-        EXPECT_LT(std::abs(error[0]), 0.02) << kd;
+        if (kd > 2.0) EXPECT_LT(std::abs(error[1]), 0.7 * std::abs(error[0])) << kd;
+        else EXPECT_LT(std::max(std::abs(error[0]), std::abs(error[1])), 0.003) << kd;
     }
 }

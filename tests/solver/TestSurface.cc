@@ -1,5 +1,6 @@
 /// @brief Free-surface claims: the particle surface sits where the liquid is; a dam break keeps
 /// its volume (small waves: TestSmallWaves.cc).
+#include "StandingWave.h"
 #include "TestScenes.h"
 
 #include "fabsim/core/Random.h"
@@ -24,6 +25,82 @@ TEST(LiquidSurface, FlatBlockSurfaceIsWithinAFewHundredthsOfACell)
     EXPECT_LT(worst / params.grid.dx, 0.05);
     const double volume = surface::liquidVolume(sim.grid());
     EXPECT_NEAR(volume / (0.8 * 0.8 * top), 1.0, 0.01);
+}
+
+TEST(LiquidSurface, TheCurvatureCorrectionPutsASmallWavesSurfaceOnItsParticles)
+{
+    // The kernel's weighted mean lies inside a convex surface: a small wave's crests read low
+    // and its troughs high by c kappa dx^2 (c = 0.2 at R = 2), 0.8% of the amplitude at 32
+    // cells per wavelength, which weakens its restoring force (bench/RESULTS.md, issue #8).
+    // Each column's zero against d + a cos(kx), a = 0.5 cells, k d = 1.
+    const auto worstError = [](double cells, bool corrected) {
+        testscenes::StandingWaveCase c;
+        c.cellsPerWavelength = cells;
+        c.amplitudeCells = 0.5;
+        c.params.surface.curvatureCorrection = corrected;
+        testscenes::StandingWaveTank tank = testscenes::makeStandingWave(c);
+        tank.sim.updateSurface();
+        double worst = 0;
+        for (int i = 0; i < tank.n; ++i) {
+            const double x = (i + 0.5) * tank.dx, below = 0.5 * tank.d;
+            const double h = surface::surfaceHeightAbove(tank.sim.grid(), {x, 0.5 * tank.dx, below}) + below;
+            worst = std::max(worst, std::abs(h - (tank.d + tank.a * std::cos(tank.k * x))));
+        }
+        return worst / tank.dx;
+    };
+    const double off32 = worstError(32, false), on32 = worstError(32, true), on64 = worstError(64, true);
+    std::printf("  worst column error: %.4f cells uncorrected, %.4f corrected (32 cells per wavelength), %.4f (64)\n",
+                off32, on32, on64);
+    // What stays is the ghost fluid's linear interpolation between cell centres across a curved
+    // surface (about kappa theta (1 - theta) dx^2), which falls with dx.
+    EXPECT_GT(off32, 0.003); // the bias the correction is for
+    EXPECT_LT(on32, 0.4 * off32);
+    EXPECT_LT(on32, 0.002);
+    EXPECT_LT(on64, 0.6 * on32);
+}
+
+TEST(LiquidSurface, TheCurvatureCorrectionMovesABallsSurfaceOutAndLeavesDropletsAlone)
+{
+    // A ball's mean curvature is 2 / r: the surface moves out by c (2 / r) dx^2 (c = 0.2), in
+    // full up to kappa dx = 0.25 (r = 8 cells) and fading to nothing at kappa dx = 0.5 (r = 4).
+    // Measured as the mean change of phi over the cells next to the surface. A droplet of 1.5
+    // cells is past the correction's range: its surface is the uncorrected one, bit for bit.
+    const auto surfacePhi = [](double radiusCells, bool corrected) {
+        SimulationParams params = testscenes::boxParams({32, 32, 32}, 0.05);
+        params.surface.curvatureCorrection = corrected;
+        Simulation sim(params, {});
+        sim.addLiquid(*makeSphere({0.8, 0.8, 0.8}, radiusCells * 0.05), Vec3d(0.0));
+        sim.updateSurface();
+        return sim.grid().liquidPhi();
+    };
+    for (const double r : {12.0, 6.0}) {
+        const Array3<double> off = surfacePhi(r, false), on = surfacePhi(r, true);
+        double shift = 0;
+        int cells = 0;
+        for (size_t c = 0; c < off.count(); ++c) {
+            const Vec3i ijk = off.coordinates(c);
+            bool next = false; // a neighbour across the zero level
+            for (int a = 0; a < 3; ++a)
+                for (int side = -1; side <= 1; side += 2) {
+                    Vec3i n = ijk;
+                    n[a] += side;
+                    next = next || (n[a] >= 0 && n[a] < 32 && (off(n[0], n[1], n[2]) < 0) != (off[c] < 0));
+                }
+            if (!next) continue;
+            shift += (off[c] - on[c]) / 0.05;
+            ++cells;
+        }
+        shift /= cells;
+        const double kappa = 2.0 / r, fade = kappa <= 0.25 ? 1.0 : (0.5 - kappa) / 0.25, expected = 0.2 * kappa * fade;
+        std::printf("  ball of %.0f cells: the surface moved out by %.4f cells (expected %.4f), over %d cells\n", r, shift,
+                    expected, cells);
+        EXPECT_GT(cells, 500);
+        // In the fade (r = 6) some cells' 5 x 5 columns no longer fit one quadric: less moves.
+        if (kappa <= 0.25) EXPECT_NEAR(shift, expected, 0.2 * expected) << r;
+        else EXPECT_TRUE(shift > 0.25 * expected && shift < 1.1 * expected) << r << ": " << shift;
+    }
+    const Array3<double> dropOff = surfacePhi(1.5, false), dropOn = surfacePhi(1.5, true);
+    for (size_t c = 0; c < dropOff.count(); ++c) ASSERT_EQ(dropOff[c], dropOn[c]) << c;
 }
 
 TEST(LiquidSurface, DamBreakKeepsItsVolumeOverThreeSeconds)

@@ -35,6 +35,7 @@ struct WaveWindowCase {
     uint64_t seed = 1;                ///< the seeding's jitter seed (seeding::Params::seed)
     fab::Damping damping;             ///< the FAB's damping of the window's water near its walls (off by default)
     bool inverseLattice = true;       ///< the FAB's labels from the ocean's inverse lattice, as scenes do (false: Newton everywhere)
+    bool curvatureCorrection = surface::Params{}.curvatureCorrection; ///< the particle surface's (surface::Params)
 };
 
 struct WaveWindowResult {
@@ -79,6 +80,7 @@ inline WaveWindowResult runWaveWindow(const WaveWindowCase& c)
     p.transfer.scheme = c.scheme;
     p.cfl = c.cfl;
     p.seeding.seed = c.seed;
+    p.surface.curvatureCorrection = c.curvatureCorrection;
     // Label space: the water is h <= 0; the window x0 in [lambda/2, 3 lambda/2] (the bed is the domain floor).
     const double start = c.windowSpeed >= 0 ? 0.5 * lambda : 0.5 * lambda + travel;
     const ShapePtr water = makeHalfSpace({0, 0, 0}, {0, 0, 1});

@@ -103,6 +103,7 @@ void readSolver(JsonObject o, SimulationParams& p)
         p.surface.kernelRadius = surface.number("kernel_radius", p.surface.kernelRadius, Range::closed(1.0, 4.0));
         p.surface.particleRadius = surface.number("particle_radius", p.surface.particleRadius, {0.0, 2.0, true, false});
         p.surface.exactCrossings = surface.boolean("exact_crossings", p.surface.exactCrossings);
+        p.surface.curvatureCorrection = surface.boolean("curvature_correction", p.surface.curvatureCorrection);
         surface.finish();
     }
     {

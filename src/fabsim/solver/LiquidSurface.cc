@@ -3,7 +3,9 @@
 
 #include "fabsim/core/Parallel.h"
 
+#include <array>
 #include <limits>
+#include <mutex>
 #include <type_traits>
 
 namespace fabsim::surface {
@@ -286,11 +288,165 @@ void forEachBlock(const Vec3i& res, Block&& block)
     });
 }
 
+/// The Zhu-Bridson zero of a particle-filled half-space bent to mean curvature kappa lies
+/// c kappa dx^2 inside the bent surface, to first order in kappa: this returns c for the
+/// kernel's radius R and the particles' radius r (both in cells). Computed once per (R, r) on
+/// the continuum (uniform particle density), with the kernel's weights integrated exactly
+/// along z and a 256^2 quadrature across: 0.200 for R = 2, r = 0.5054 (a layered lattice of
+/// particles under a small wave at 32 cells per wavelength read 0.203).
+double curvatureBias(double R, double r)
+{
+    static std::mutex mutex;
+    static std::vector<std::array<double, 3>> known; // R, r, c
+    std::lock_guard lock(mutex);
+    for (const auto& e : known)
+        if (e[0] == R && e[1] == r) return e[2];
+    constexpr int kN = 256;
+    struct Column {
+        double x, length, a;
+    };
+    std::vector<Column> columns;
+    for (int i = 0; i < kN; ++i)
+        for (int j = 0; j < kN; ++j) {
+            const double x = ((i + 0.5) / kN * 2.0 - 1.0) * R, y = ((j + 0.5) / kN * 2.0 - 1.0) * R;
+            const double a = R * R - x * x - y * y;
+            if (a > 0) columns.push_back({x, std::sqrt(a), a});
+        }
+    // phi at height h above the vertex of the cylinder z = -kappa x^2 / 2 (liquid below), R^6
+    // times the kernel (1 - s^2)^3 = (a - z^2)^3 / R^6 integrated over z up to the surface.
+    const auto phiAt = [&](double h, double kappa) {
+        double w = 0, wx = 0, wz = 0;
+        for (const Column& c : columns) {
+            const double a = c.a;
+            const auto f0 = [a](double z) { return z * (a * a * a - a * a * z * z + 0.6 * a * z * z * z * z - z * z * z * z * z * z / 7.0); };
+            const auto f1 = [a](double z) {
+                const double z2 = z * z;
+                return z2 * (0.5 * a * a * a - 0.75 * a * a * z2 + 0.5 * a * z2 * z2 - z2 * z2 * z2 / 8.0);
+            };
+            const double top = std::clamp(-0.5 * kappa * c.x * c.x - h, -c.length, c.length);
+            const double w0 = f0(top) - f0(-c.length);
+            w += w0;
+            wx += w0 * c.x;
+            wz += f1(top) - f1(-c.length);
+        }
+        return w > 0 ? std::hypot(wx / w, wz / w) - r : R;
+    };
+    const auto zero = [&](double kappa) {
+        double lo = -R, hi = R;
+        for (int it = 0; it < 60; ++it) (phiAt(0.5 * (lo + hi), kappa) < 0 ? lo : hi) = 0.5 * (lo + hi);
+        return 0.5 * (lo + hi);
+    };
+    constexpr double kKappa = 0.02;
+    const double c = (zero(-kKappa) - zero(kKappa)) / (2.0 * kKappa);
+    known.push_back({R, r, c});
+    return c;
+}
+
+/// Moves the zero level of `phi` out by c kappa dx^2 (curvatureBias) at every cell next to it,
+/// kappa the mean curvature of the liquid (positive where it is convex) from the heights of the
+/// exact crossings (`crossing`, the fraction along +axis from each cell) in the 5 x 5 columns
+/// along the surface's dominant axis, through a least-squares quadric. The correction sharpens:
+/// a one-cell second difference would raise grid-scale noise of the surface by up to 1.8x, the
+/// five-point least-squares one by at most 1.17x along an axis (1.35x on a diagonal mode),
+/// and it damps the grid's Nyquist mode (0.89x).
+/// The bias is a resolved surface's: the correction fades out between kappa dx = 0.25 and 0.5
+/// (balls of 8 and 4 cells' radius), so that spray, thin sheets and corners keep their surface.
+/// `moves` lists what moved (for the output surface).
+void correctCurvatureBias(const Array3<Vec3<float>>& crossing, Array3<double>& phi, const GridSpec& spec, double bias,
+                          std::vector<SurfaceShift>* moves)
+{
+    const Vec3i res = spec.resolution;
+    const double dx = spec.dx;
+    constexpr double kFullUpTo = 0.25, kNoneFrom = 0.5; // |kappa| dx
+    std::vector<std::vector<std::pair<size_t, double>>> shifts(static_cast<size_t>(res[2]));
+    parallelForLayers(res[2], [&](int k) {
+        for (int j = 0; j < res[1]; ++j)
+            for (int i = 0; i < res[0]; ++i) {
+                const Vec3i c(i, j, k);
+                bool next = false;
+                for (int a = 0; a < 3 && !next; ++a) {
+                    Vec3i m = c;
+                    --m[a];
+                    next = crossing(i, j, k)[a] >= 0 || (m[a] >= 0 && crossing(m[0], m[1], m[2])[a] >= 0);
+                }
+                if (!next) continue;
+                Vec3d g;
+                for (int a = 0; a < 3; ++a) {
+                    Vec3i lo = c, hi = c;
+                    lo[a] = std::max(c[a] - 1, 0);
+                    hi[a] = std::min(c[a] + 1, res[a] - 1);
+                    g[a] = hi[a] > lo[a] ? (phi(hi[0], hi[1], hi[2]) - phi(lo[0], lo[1], lo[2])) / (hi[a] - lo[a]) : 0.0;
+                }
+                int a = 0;
+                for (int b = 1; b < 3; ++b)
+                    if (std::abs(g[b]) > std::abs(g[a])) a = b;
+                if (g[a] == 0.0) continue;
+                const bool airAbove = g[a] > 0; // along +a the column leaves the liquid
+                const int b1 = (a + 1) % 3, b2 = (a + 2) % 3;
+                // Heights (cells, along a, from c) of the zero in the 5 x 5 columns around c: in
+                // each column the crossing of the right orientation nearest to where the plane
+                // through c's own crossing, with phi's slope, meets it.
+                const auto columnHeight = [&](int o1, int o2, double predicted, int reach) {
+                    Vec3i q = c;
+                    q[b1] = mirrorIndex(c[b1] + o1, res[b1]);
+                    q[b2] = mirrorIndex(c[b2] + o2, res[b2]);
+                    double best = std::numeric_limits<double>::infinity();
+                    const int from = int(std::floor(predicted)) - reach, to = int(std::floor(predicted)) + reach;
+                    for (int t = from; t <= to; ++t) {
+                        Vec3i e = q;
+                        e[a] = c[a] + t;
+                        if (e[a] < 0 || e[a] + 1 >= res[a]) continue;
+                        const float f = crossing(e[0], e[1], e[2])[a];
+                        if (f < 0 || (phi(e[0], e[1], e[2]) < 0) != airAbove) continue;
+                        const double hgt = t + double(f);
+                        if (std::abs(hgt - predicted) < std::abs(best - predicted)) best = hgt;
+                    }
+                    return best;
+                };
+                const double own = columnHeight(0, 0, 0.0, 1);
+                if (!std::isfinite(own)) continue;
+                const double slope1 = -g[b1] / g[a], slope2 = -g[b2] / g[a];
+                double height[5][5];
+                bool found = true;
+                for (int o1 = 0; o1 < 5 && found; ++o1)
+                    for (int o2 = 0; o2 < 5 && found; ++o2) {
+                        height[o1][o2] = columnHeight(o1 - 2, o2 - 2, own + slope1 * (o1 - 2) + slope2 * (o2 - 2), 2);
+                        found = std::isfinite(height[o1][o2]);
+                    }
+                if (!found) continue;
+                // The least-squares quadric over the 25 heights (orthogonal on the symmetric grid).
+                double hx = 0, hy = 0, hxx = 0, hyy = 0, hxy = 0;
+                for (int o1 = 0; o1 < 5; ++o1)
+                    for (int o2 = 0; o2 < 5; ++o2) {
+                        const double u = o1 - 2, v = o2 - 2, hgt = height[o1][o2];
+                        hx += u * hgt / 50.0;
+                        hy += v * hgt / 50.0;
+                        hxx += (u * u - 2.0) * hgt / 35.0;
+                        hyy += (v * v - 2.0) * hgt / 35.0;
+                        hxy += u * v * hgt / 100.0;
+                    }
+                const double q = 1.0 + hx * hx + hy * hy;
+                // Liquid below the heights (air above): convex where the heights peak.
+                const double kappa = (airAbove ? -1.0 : 1.0) *
+                                     (hxx * (1.0 + hy * hy) + hyy * (1.0 + hx * hx) - 2.0 * hxy * hx * hy) / (q * std::sqrt(q));
+                const double size = std::abs(kappa);
+                const double weight = size <= kFullUpTo ? 1.0 : size >= kNoneFrom ? 0.0 : (kNoneFrom - size) / (kNoneFrom - kFullUpTo);
+                if (weight > 0.0) shifts[size_t(k)].push_back({phi.index(i, j, k), bias * kappa * weight * dx});
+            }
+    });
+    for (const auto& layer : shifts)
+        for (const auto& [cell, shift] : layer) {
+            phi[cell] -= shift;
+            if (moves) moves->push_back({uint32_t(cell), float(shift)});
+        }
+}
+
 } // namespace
 
 void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cellStart, MacGrid& grid,
-                    const Params& params, StageTimes* times)
+                    const Params& params, StageTimes* times, std::vector<SurfaceShift>* shifts)
 {
+    if (shifts) shifts->clear();
     ScopedStageTimer timer(times, Stage::Surface);
     const GridSpec& spec = grid.spec();
     const Vec3i res = spec.resolution;
@@ -424,6 +580,8 @@ void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cel
                 if (inverseSquare > 0) phi(i, j, k) = std::copysign(dx / std::sqrt(inverseSquare), phi(i, j, k) < 0 ? -1.0 : 1.0);
             }
     });
+    if (params.curvatureCorrection)
+        correctCurvatureBias(crossing, phi, spec, curvatureBias(params.kernelRadius, params.particleRadius), shifts);
 }
 
 void sampleLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cellStart, const GridSpec& spec,

@@ -15,6 +15,11 @@
 /// crossings next to the zero level (`Params::exactCrossings`) are then searched per block the
 /// same way, Newton's rounds on all of the block's edges sharing one gather, with the analytic
 /// slope summed beside the value in single precision (the crossings to about 1e-5 dx).
+/// On a curved surface the kernel's weighted mean lies inside the particles' surface, by
+/// c kappa dx^2 to first order in the mean curvature kappa (c = 0.200 for R = 2, r = 0.5054, on
+/// the continuum): a small wave reads flattened, a ball shrunk. With `curvatureCorrection` the
+/// cells next to the surface move the zero out by that much, kappa from a least-squares quadric
+/// through the exact crossings' heights in the 5 x 5 columns around the cell.
 /// Threading: the block passes are parallel over rows of blocks, the rest over z-layers; the
 /// result does not depend on the thread count.
 /// @note phi follows every sub-voxel irregularity of the particles, and the ghost-fluid pressure
@@ -37,10 +42,22 @@ struct Params {
     int particlesPerCell = 8;     ///< the seeding density, which says what "sparse" is
     /// Cells next to the surface take the distance to the function's exact zero (buildLiquidSdf).
     bool exactCrossings = true;
+    /// With the exact crossings, the zero level next to the surface moves out by the kernel's
+    /// curvature bias (c kappa dx^2, c = 0.200 at R = 2), which otherwise flattens a small wave
+    /// by 0.8% at 32 cells per wavelength and shrinks a sphere of 8 cells by 0.05 cells.
+    bool curvatureCorrection = true;
 };
 
+/// A cell's move of the zero level by the curvature correction: phi there was lowered by `shift` (m).
+struct SurfaceShift {
+    uint32_t cell;
+    float shift;
+};
+
+/// With `shifts`, the curvature correction's moves are listed too (the output surface, which
+/// samples the kernel function between cell centres, applies them interpolated).
 void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cellStart, MacGrid& grid,
-                    const Params& params, StageTimes* times = nullptr);
+                    const Params& params, StageTimes* times = nullptr, std::vector<SurfaceShift>* shifts = nullptr);
 
 /// The same distance at arbitrary points (outputs sample it at dx / 2): `cellStart` bins the
 /// particles on `spec`. Points outside the domain are evaluated from the nearest cell.

@@ -93,8 +93,21 @@ Simulation::SurfaceBand Simulation::outputSurface(int refinement, const SurfaceD
     }, 256);
     const Particles& particles = withFabs ? mSurfaceParticles : mParticles;
     const std::vector<uint32_t>& cellStart = withFabs ? mSurfaceCellStart : mCellStart;
+    // The curvature correction's moves of the solver's zero level (listed per cell by the
+    // last updateSurface), interpolated between cell centres onto the voxels, so that the
+    // written surface is the one the solver measures.
+    Array3<float> shift;
+    if (!mSurfaceShifts.empty()) {
+        shift.resize(res, 0.0f);
+        for (const surface::SurfaceShift& s : mSurfaceShifts) shift[s.cell] = s.shift;
+    }
+    const auto correct = [&](const std::vector<Vec3d>& at, std::vector<float>& values) {
+        if (shift.count() == 0) return;
+        parallelFor(0, at.size(), [&](size_t n) { values[n] -= shift.sampleLinear(spec.worldToIndex(at[n]) - Vec3d(0.5)); }, 1024);
+    };
     std::vector<float> phi;
     surface::sampleLiquidSdf(particles, cellStart, spec, mParams.surface, points, phi);
+    correct(points, phi);
     std::vector<double> fab(withFabs ? points.size() : 0);
     if (withFabs) parallelFor(0, points.size(), [&](size_t n) { fab[n] = fabDistance(points[n]); }, 256);
     // With detail, the fields are sampled again where the detail moves a point from, for the
@@ -121,6 +134,7 @@ Simulation::SurfaceBand Simulation::outputSurface(int refinement, const SurfaceD
         }, 1);
         std::vector<float> movedPhi; // `moved` keeps the points' order, so a cell's points stay together
         surface::sampleLiquidSdf(particles, cellStart, spec, mParams.surface, from, movedPhi);
+        correct(from, movedPhi);
         for (size_t m = 0; m < moved.size(); ++m) {
             phi[moved[m]] = movedPhi[m];
             points[moved[m]] = from[m]; // where the velocity is sampled below

@@ -356,10 +356,10 @@ void markCellsNear(const std::vector<uint32_t>& cellStart, const Vec3i& n, int r
 
 } // namespace
 
-void Simulation::buildSurface(StageTimes* times)
+void Simulation::buildSurface(StageTimes* times, std::vector<surface::SurfaceShift>* shifts)
 {
     if (mFabs.empty()) {
-        surface::buildLiquidSdf(mParticles, mCellStart, mGrid, mParams.surface, times);
+        surface::buildLiquidSdf(mParticles, mCellStart, mGrid, mParams.surface, times, shifts);
         return;
     }
     // The particles plus FAB material just inside the FABs, so the seam is not read as a hole;
@@ -378,7 +378,7 @@ void Simulation::buildSurface(StageTimes* times)
         ScopedStageTimer timer(times, Stage::Sort);
         mSurfaceParticles.sortByCell(mParams.grid, mSurfaceCellStart);
     }
-    surface::buildLiquidSdf(mSurfaceParticles, mSurfaceCellStart, mGrid, mParams.surface, times);
+    surface::buildLiquidSdf(mSurfaceParticles, mSurfaceCellStart, mGrid, mParams.surface, times, shifts);
 }
 
 void Simulation::updateSurface(StageTimes* times)
@@ -393,7 +393,7 @@ void Simulation::updateSurface(StageTimes* times)
         transfer::particlesToGrid(mParticles, mCellStart, mGrid, mParams.transfer, nullptr);
         extrapolation::extrapolateVelocity(mGrid, int(std::ceil(mParams.cfl)) + 2, nullptr);
     }
-    buildSurface(times);
+    buildSurface(times, &mSurfaceShifts);
     mParticlePhi = mGrid.liquidPhi();
     // The simulated volume excludes cells whose centre is inside a FAB (the ghosts fill them).
     const fab::FabBands bands = ghostBands(times);
