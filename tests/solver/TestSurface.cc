@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include <map>
+
 using namespace fabsim;
 
 TEST(LiquidSurface, FlatBlockSurfaceIsWithinAFewHundredthsOfACell)
@@ -33,24 +35,57 @@ TEST(LiquidSurface, TheCurvatureCorrectionPutsASmallWavesSurfaceOnItsParticles)
     // and its troughs high by c kappa dx^2 (c = 0.2 at R = 2), 0.8% of the amplitude at 32
     // cells per wavelength, which weakens its restoring force (bench/RESULTS.md, issue #8).
     // Each column's zero against d + a cos(kx), a = 0.5 cells, k d = 1.
-    const auto worstError = [](double cells, bool corrected) {
+    // The written surface (the output band: dx / 2 voxels of the kernel function itself) moves
+    // with it: in the solver's columns and in the voxel columns, the move between the runs
+    // without and with the correction, fitted to the bias c a k^2 dx^2 cos(kx) (c = 0.2), must
+    // be that bias.
+    struct Columns {
+        double worst = 0;                  // the solver's, against the wave (cells)
+        std::map<double, double> solver, written; // x -> the surface's height (m)
+    };
+    double dx = 0, a = 0, k = 0;
+    const auto columns = [&](double cells, bool corrected) {
         testscenes::StandingWaveCase c;
         c.cellsPerWavelength = cells;
         c.amplitudeCells = 0.5;
         c.params.surface.curvatureCorrection = corrected;
         testscenes::StandingWaveTank tank = testscenes::makeStandingWave(c);
         tank.sim.updateSurface();
-        double worst = 0;
+        dx = tank.dx, a = tank.a, k = tank.k;
+        Columns out;
         for (int i = 0; i < tank.n; ++i) {
             const double x = (i + 0.5) * tank.dx, below = 0.5 * tank.d;
             const double h = surface::surfaceHeightAbove(tank.sim.grid(), {x, 0.5 * tank.dx, below}) + below;
-            worst = std::max(worst, std::abs(h - (tank.d + tank.a * std::cos(tank.k * x))));
+            out.worst = std::max(out.worst, std::abs(h - (tank.d + tank.a * std::cos(tank.k * x))) / tank.dx);
+            out.solver[x] = h;
         }
-        return worst / tank.dx;
+        const Simulation::SurfaceBand band = tank.sim.outputSurface(2);
+        std::map<std::pair<int, int>, float> voxel; // (x, z) -> value, at y voxel 0
+        for (size_t n = 0; n < band.voxels.size(); ++n)
+            if (band.voxels[n][1] == 0) voxel[{band.voxels[n][0], band.voxels[n][2]}] = band.united[n];
+        for (const auto& [key, value] : voxel) {
+            const auto above = voxel.find({key.first, key.second + 1});
+            if (value >= 0 || above == voxel.end() || above->second < 0) continue;
+            out.written[band.origin[0] + key.first * band.voxelSize] =
+                band.origin[2] + (key.second + value / (value - above->second)) * band.voxelSize;
+        }
+        return out;
     };
-    const double off32 = worstError(32, false), on32 = worstError(32, true), on64 = worstError(64, true);
-    std::printf("  worst column error: %.4f cells uncorrected, %.4f corrected (32 cells per wavelength), %.4f (64)\n",
-                off32, on32, on64);
+    const auto moveOverBias = [&](const std::map<double, double>& off, const std::map<double, double>& on) {
+        double fit = 0, norm = 0;
+        for (const auto& [x, h] : on) {
+            const double bias = 0.2 * a * k * k * dx * dx * std::cos(k * x);
+            fit += (h - off.at(x)) * bias, norm += bias * bias;
+        }
+        return fit / norm;
+    };
+    const Columns o32 = columns(32, false), c32 = columns(32, true);
+    const double solverMove = moveOverBias(o32.solver, c32.solver), writtenMove = moveOverBias(o32.written, c32.written);
+    const double off32 = o32.worst, on32 = c32.worst, on64 = columns(64, true).worst;
+    std::printf("  worst column error: %.4f cells uncorrected, %.4f corrected (32 cells per wavelength), %.4f (64); "
+                "the move over the bias: %.3f (solver), %.3f (written)\n", off32, on32, on64, solverMove, writtenMove);
+    EXPECT_NEAR(solverMove, 1.0, 0.15);
+    EXPECT_NEAR(writtenMove, 1.0, 0.2);
     // What stays is the ghost fluid's linear interpolation between cell centres across a curved
     // surface (about kappa theta (1 - theta) dx^2), which falls with dx.
     EXPECT_GT(off32, 0.003); // the bias the correction is for
@@ -63,8 +98,9 @@ TEST(LiquidSurface, TheCurvatureCorrectionMovesABallsSurfaceOutAndLeavesDroplets
 {
     // A ball's mean curvature is 2 / r: the surface moves out by c (2 / r) dx^2 (c = 0.2), in
     // full up to kappa dx = 0.25 (r = 8 cells) and fading to nothing at kappa dx = 0.5 (r = 4).
-    // Measured as the mean change of phi over the cells next to the surface. A droplet of 1.5
-    // cells is past the correction's range: its surface is the uncorrected one, bit for bit.
+    // Measured as the mean change of phi over the cells next to the surface. A ball of 3.5
+    // cells (kappa dx = 0.57) is past the correction's range: its surface is the uncorrected
+    // one, bit for bit.
     const auto surfacePhi = [](double radiusCells, bool corrected) {
         SimulationParams params = testscenes::boxParams({32, 32, 32}, 0.05);
         params.surface.curvatureCorrection = corrected;
@@ -99,7 +135,7 @@ TEST(LiquidSurface, TheCurvatureCorrectionMovesABallsSurfaceOutAndLeavesDroplets
         if (kappa <= 0.25) EXPECT_NEAR(shift, expected, 0.2 * expected) << r;
         else EXPECT_TRUE(shift > 0.25 * expected && shift < 1.1 * expected) << r << ": " << shift;
     }
-    const Array3<double> dropOff = surfacePhi(1.5, false), dropOn = surfacePhi(1.5, true);
+    const Array3<double> dropOff = surfacePhi(3.5, false), dropOn = surfacePhi(3.5, true);
     for (size_t c = 0; c < dropOff.count(); ++c) ASSERT_EQ(dropOff[c], dropOn[c]) << c;
 }
 

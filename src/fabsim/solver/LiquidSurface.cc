@@ -293,14 +293,19 @@ void forEachBlock(const Vec3i& res, Block&& block)
 /// kernel's radius R and the particles' radius r (both in cells). Computed once per (R, r) on
 /// the continuum (uniform particle density), with the kernel's weights integrated exactly
 /// along z and a 256^2 quadrature across: 0.200 for R = 2, r = 0.5054 (a layered lattice of
-/// particles under a small wave at 32 cells per wavelength read 0.203).
-double curvatureBias(double R, double r)
+/// particles under a small wave at 32 cells per wavelength read 0.203), and the function's
+/// slope across a flat surface at its zero (0.61 there), which the output surface, sampling the
+/// function itself rather than the distance to its zero, needs. Where the function has no zero
+/// (r >= R: every point within the kernel reads liquid) both are 0: no correction.
+} // namespace
+
+KernelCurvature kernelCurvature(double R, double r)
 {
     static std::mutex mutex;
-    static std::vector<std::array<double, 3>> known; // R, r, c
+    static std::vector<std::pair<std::array<double, 2>, KernelCurvature>> known;
     std::lock_guard lock(mutex);
-    for (const auto& e : known)
-        if (e[0] == R && e[1] == r) return e[2];
+    for (const auto& [key, value] : known)
+        if (key[0] == R && key[1] == r) return value;
     constexpr int kN = 256;
     struct Column {
         double x, length, a;
@@ -336,19 +341,26 @@ double curvatureBias(double R, double r)
         for (int it = 0; it < 60; ++it) (phiAt(0.5 * (lo + hi), kappa) < 0 ? lo : hi) = 0.5 * (lo + hi);
         return 0.5 * (lo + hi);
     };
-    constexpr double kKappa = 0.02;
-    const double c = (zero(-kKappa) - zero(kKappa)) / (2.0 * kKappa);
-    known.push_back({R, r, c});
-    return c;
+    KernelCurvature result;
+    const double flat = zero(0.0);
+    if (phiAt(flat - 0.05, 0.0) < 0 && phiAt(flat + 0.05, 0.0) > 0) {
+        constexpr double kKappa = 0.02;
+        result.bias = (zero(-kKappa) - zero(kKappa)) / (2.0 * kKappa);
+        result.slope = (phiAt(flat + 0.01, 0.0) - phiAt(flat - 0.01, 0.0)) / 0.02;
+    }
+    known.push_back({{R, r}, result});
+    return result;
 }
 
-/// Moves the zero level of `phi` out by c kappa dx^2 (curvatureBias) at every cell next to it,
+namespace {
+
+/// Moves the zero level of `phi` out by c kappa dx^2 (kernelCurvature) at every cell next to it,
 /// kappa the mean curvature of the liquid (positive where it is convex) from the heights of the
 /// exact crossings (`crossing`, the fraction along +axis from each cell) in the 5 x 5 columns
 /// along the surface's dominant axis, through a least-squares quadric. The correction sharpens:
-/// a one-cell second difference would raise grid-scale noise of the surface by up to 1.8x, the
-/// five-point least-squares one by at most 1.17x along an axis (1.35x on a diagonal mode),
-/// and it damps the grid's Nyquist mode (0.89x).
+/// a one-cell second difference would raise grid-scale noise of the surface by up to 1.8x along
+/// an axis (2.6x on the diagonal checkerboard), the five-point least-squares one by at most
+/// 1.18x, and it damps the grid's Nyquist mode (0.89x).
 /// The bias is a resolved surface's: the correction fades out between kappa dx = 0.25 and 0.5
 /// (balls of 8 and 4 cells' radius), so that spray, thin sheets and corners keep their surface.
 /// `moves` lists what moved (for the output surface).
@@ -410,7 +422,9 @@ void correctCurvatureBias(const Array3<Vec3<float>>& crossing, Array3<double>& p
                 bool found = true;
                 for (int o1 = 0; o1 < 5 && found; ++o1)
                     for (int o2 = 0; o2 < 5 && found; ++o2) {
-                        height[o1][o2] = columnHeight(o1 - 2, o2 - 2, own + slope1 * (o1 - 2) + slope2 * (o2 - 2), 2);
+                        // Past a wall the column is the mirror image of one inside: predicted there.
+                        const int at1 = mirrorIndex(c[b1] + o1 - 2, res[b1]) - c[b1], at2 = mirrorIndex(c[b2] + o2 - 2, res[b2]) - c[b2];
+                        height[o1][o2] = columnHeight(o1 - 2, o2 - 2, own + slope1 * at1 + slope2 * at2, 2);
                         found = std::isfinite(height[o1][o2]);
                     }
                 if (!found) continue;
@@ -581,7 +595,7 @@ void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cel
             }
     });
     if (params.curvatureCorrection)
-        correctCurvatureBias(crossing, phi, spec, curvatureBias(params.kernelRadius, params.particleRadius), shifts);
+        correctCurvatureBias(crossing, phi, spec, kernelCurvature(params.kernelRadius, params.particleRadius).bias, shifts);
 }
 
 void sampleLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cellStart, const GridSpec& spec,

@@ -48,6 +48,14 @@ struct Params {
     bool curvatureCorrection = true;
 };
 
+/// The kernel's curvature bias c (the zero lies c kappa dx^2 inside a surface of mean curvature
+/// kappa, in cells) and the function's slope at the zero of a flat surface, for kernel radius R
+/// and particle radius r (cells). Both 0 where the function has no zero (r >= R).
+struct KernelCurvature {
+    double bias = 0.0, slope = 0.0;
+};
+KernelCurvature kernelCurvature(double R, double r);
+
 /// A cell's move of the zero level by the curvature correction: phi there was lowered by `shift` (m).
 struct SurfaceShift {
     uint32_t cell;

@@ -95,11 +95,16 @@ Simulation::SurfaceBand Simulation::outputSurface(int refinement, const SurfaceD
     const std::vector<uint32_t>& cellStart = withFabs ? mSurfaceCellStart : mCellStart;
     // The curvature correction's moves of the solver's zero level (listed per cell by the
     // last updateSurface), interpolated between cell centres onto the voxels, so that the
-    // written surface is the one the solver measures.
+    // written surface is the one the solver measures. The solver moved a distance; the voxels
+    // sample the kernel function, whose slope at its zero is the flat surface's (0.61 at R =
+    // 2), so they move by the shift times that slope. Where a corner of a voxel's cube of
+    // cell centres is not next to the surface (a tilted surface) the interpolated move is a
+    // fraction low there: at most a small part of the shift, itself at most 0.05 dx.
     Array3<float> shift;
+    const double slope = surface::kernelCurvature(mParams.surface.kernelRadius, mParams.surface.particleRadius).slope;
     if (!mSurfaceShifts.empty()) {
         shift.resize(res, 0.0f);
-        for (const surface::SurfaceShift& s : mSurfaceShifts) shift[s.cell] = s.shift;
+        for (const surface::SurfaceShift& s : mSurfaceShifts) shift[s.cell] = float(s.shift * slope);
     }
     const auto correct = [&](const std::vector<Vec3d>& at, std::vector<float>& values) {
         if (shift.count() == 0) return;

@@ -45,6 +45,7 @@ void Simulation::restore(const SimulationState& state, Particles particles)
     mRecentSpeeds = state.recentSpeeds;
     mBoundaryRasterised = false;
     mSurfaceSource = {};
+    mSurfaceShifts.clear();
     for (Bands& b : mBands) b = Bands();
 }
 
