@@ -6,11 +6,15 @@
 ///   fabsim_small_waves [--kd 1] [--cells 64] [--amp 0.3] [--periods 5] [--steps 100]
 ///                      [--scheme apic|flip|pic] [--vc 0|1] [--sep 0|1] [--density 0|1] [--walls 0|1]
 ///                      [--density-strength 0.2] [--dead-band 0] [--surface-band 0.1]
-///                      [--R 2] [--r 0.5054] [--exact 0|1] [--jitter 1] [--flip-ratio 0.97] [--ppc 8]
+///                      [--R 2] [--r 0.5054] [--exact 0|1] [--curvature 0|1] [--jitter 1] [--flip-ratio 0.97] [--ppc 8]
 ///                      [--min-substeps 1] [--speed-memory 12] (with --steps 0: the solver's own
 ///                      CFL substeps per frame, and how many substeps its speed is remembered)
 ///                      [--trace 1] (prints t and the mode over a after every step or frame)
 ///   fabsim_small_waves --probe-flat 1    the flat-surface error over one cell of sub-cell positions
+///   fabsim_small_waves --initial 1       the initial surface column by column
+///   fabsim_small_waves --first-step 1|2  omega^2 seen by the first step (2: per face level, per
+///                                        column, and with the air faces' velocities exact)
+/// A probe runs after every option is read, so the options around it set its case.
 #include "StandingWave.h"
 #include "fabsim/solver/Transfer.h"
 #include "Usage.h"

@@ -65,8 +65,9 @@ TEST(WaveWindow, DampingNearTheWallsAbsorbsTheErrorTheWallsReflect)
                 100 * damped.phaseDrift, 100 * damped.withError, 100 * damped.againstError);
     EXPECT_GT(plain.againstError, plain.withError); // the reflected part dominates the undamped error
     EXPECT_LT(damped.againstError, 0.5 * plain.againstError);
-    // 5.71% -> 3.84% of a (0.67x); before the particle surface's curvature correction the
-    // undamped error was larger and the damped one smaller (5.96% -> 3.60%, 0.60x).
+    // 5.71% -> 3.75% of a (0.66x); before the particle surface's curvature correction the
+    // undamped error was larger and the damped one smaller (5.96% -> 3.60%, 0.60x). Other
+    // seeds read 0.72x and 0.78x with the correction (bench/RESULTS.md): this is seed 1's.
     EXPECT_LT(damped.rmsError, 0.7 * plain.rmsError);
     EXPECT_LT(std::abs(damped.phaseDrift), 0.005);
     EXPECT_LT(std::abs(damped.countChange), 0.02);

@@ -131,8 +131,9 @@ TEST(SmallWaves, TheSolversOwnStepsKeepTheWaveAt32CellsPerWavelength)
         return r;
     };
     // With the particle surface's curvature correction the frequency is within the issue's 1%
-    // (-0.74%, -0.49%, -0.68%; -1.12%, -0.92%, -1.18% without). It costs APIC some amplitude
-    // at a = 1 cell: 0.898 kept, against 0.925 without (bench/RESULTS.md, issue #8): the
+    // (-0.74%, -0.49%, -0.68%; -1.12%, -0.92%, -1.18% without). At a = 1 cell the amplitude
+    // kept falls to 0.898 (0.925 without): where the CFL's step switches fall moved (with
+    // fixed steps, or no switching, the correction keeps it; bench/RESULTS.md, issue #8). The
     // issue's 0.9 is missed there by that much, and asserted at 0.88.
     for (double a : {0.2, 0.5, 1.0}) {
         const testscenes::StandingWaveResult r = run(a, SimulationParams{}.cflSpeedMemory);

@@ -60,9 +60,9 @@ TEST(LiquidSurface, TheCurvatureCorrectionPutsASmallWavesSurfaceOnItsParticles)
             out.solver[x] = h;
         }
         const Simulation::SurfaceBand band = tank.sim.outputSurface(2);
-        std::map<std::pair<int, int>, float> voxel; // (x, z) -> value, at y voxel 0
+        std::map<std::pair<int, int>, float> voxel; // (x, z) -> value, at y voxel 1 (the first is a quarter cell from the wall)
         for (size_t n = 0; n < band.voxels.size(); ++n)
-            if (band.voxels[n][1] == 0) voxel[{band.voxels[n][0], band.voxels[n][2]}] = band.united[n];
+            if (band.voxels[n][1] == 1) voxel[{band.voxels[n][0], band.voxels[n][2]}] = band.united[n];
         for (const auto& [key, value] : voxel) {
             const auto above = voxel.find({key.first, key.second + 1});
             if (value >= 0 || above == voxel.end() || above->second < 0) continue;
@@ -74,8 +74,10 @@ TEST(LiquidSurface, TheCurvatureCorrectionPutsASmallWavesSurfaceOnItsParticles)
     const auto moveOverBias = [&](const std::map<double, double>& off, const std::map<double, double>& on) {
         double fit = 0, norm = 0;
         for (const auto& [x, h] : on) {
+            const auto before = off.find(x);
+            if (before == off.end()) continue;
             const double bias = 0.2 * a * k * k * dx * dx * std::cos(k * x);
-            fit += (h - off.at(x)) * bias, norm += bias * bias;
+            fit += (h - before->second) * bias, norm += bias * bias;
         }
         return fit / norm;
     };
@@ -85,7 +87,7 @@ TEST(LiquidSurface, TheCurvatureCorrectionPutsASmallWavesSurfaceOnItsParticles)
     std::printf("  worst column error: %.4f cells uncorrected, %.4f corrected (32 cells per wavelength), %.4f (64); "
                 "the move over the bias: %.3f (solver), %.3f (written)\n", off32, on32, on64, solverMove, writtenMove);
     EXPECT_NEAR(solverMove, 1.0, 0.15);
-    EXPECT_NEAR(writtenMove, 1.0, 0.2);
+    EXPECT_NEAR(writtenMove, 1.0, 0.1);
     // What stays is the ghost fluid's linear interpolation between cell centres across a curved
     // surface (about kappa theta (1 - theta) dx^2), which falls with dx.
     EXPECT_GT(off32, 0.003); // the bias the correction is for
@@ -100,7 +102,8 @@ TEST(LiquidSurface, TheCurvatureCorrectionMovesABallsSurfaceOutAndLeavesDroplets
     // full up to kappa dx = 0.25 (r = 8 cells) and fading to nothing at kappa dx = 0.5 (r = 4).
     // Measured as the mean change of phi over the cells next to the surface. A ball of 3.5
     // cells (kappa dx = 0.57) is past the correction's range: its surface is the uncorrected
-    // one, bit for bit.
+    // one, bit for bit (near its poles the fit reads kappa dx of about 0.7 and fades; nearer
+    // 45 degrees the columns two cells out miss the ball and no fit is made).
     const auto surfacePhi = [](double radiusCells, bool corrected) {
         SimulationParams params = testscenes::boxParams({32, 32, 32}, 0.05);
         params.surface.curvatureCorrection = corrected;

@@ -334,16 +334,19 @@ KernelCurvature kernelCurvature(double R, double r)
             wx += w0 * c.x;
             wz += f1(top) - f1(-c.length);
         }
-        return w > 0 ? std::hypot(wx / w, wz / w) - r : R;
+        return w > 0 ? std::hypot(wx / w, wz / w) - r : std::numeric_limits<double>::quiet_NaN(); // no particle reached
     };
     const auto zero = [&](double kappa) {
         double lo = -R, hi = R;
-        for (int it = 0; it < 60; ++it) (phiAt(0.5 * (lo + hi), kappa) < 0 ? lo : hi) = 0.5 * (lo + hi);
+        for (int it = 0; it < 60; ++it) (phiAt(0.5 * (lo + hi), kappa) < 0 ? lo : hi) = 0.5 * (lo + hi); // NaN: above
         return 0.5 * (lo + hi);
     };
     KernelCurvature result;
     const double flat = zero(0.0);
-    if (phiAt(flat - 0.05, 0.0) < 0 && phiAt(flat + 0.05, 0.0) > 0) {
+    // A zero only where particles still reach both sides of it (with r >= R the function is
+    // negative wherever any particle is in reach, and the bisection would stop at the kernel's edge).
+    const double below = phiAt(flat - 0.05, 0.0), above = phiAt(flat + 0.05, 0.0);
+    if (r < R && std::isfinite(below) && std::isfinite(above) && below < 0 && above > 0) {
         constexpr double kKappa = 0.02;
         result.bias = (zero(-kKappa) - zero(kKappa)) / (2.0 * kKappa);
         result.slope = (phiAt(flat + 0.01, 0.0) - phiAt(flat - 0.01, 0.0)) / 0.02;

@@ -14,6 +14,7 @@
 #include "fabsim/core/Parallel.h"
 
 #include <cmath>
+#include <limits>
 
 namespace fabsim {
 
@@ -95,20 +96,38 @@ Simulation::SurfaceBand Simulation::outputSurface(int refinement, const SurfaceD
     const std::vector<uint32_t>& cellStart = withFabs ? mSurfaceCellStart : mCellStart;
     // The curvature correction's moves of the solver's zero level (listed per cell by the
     // last updateSurface), interpolated between cell centres onto the voxels, so that the
-    // written surface is the one the solver measures. The solver moved a distance; the voxels
-    // sample the kernel function, whose slope at its zero is the flat surface's (0.61 at R =
-    // 2), so they move by the shift times that slope. Where a corner of a voxel's cube of
-    // cell centres is not next to the surface (a tilted surface) the interpolated move is a
-    // fraction low there: at most a small part of the shift, itself at most 0.05 dx.
+    // written surface is the one the solver measures. Only the cells next to the zero moved,
+    // so the interpolation weighs those alone (a voxel between a moved cell and one farther
+    // out takes the moved one's shift, not a fraction of it). The solver moved a distance; the
+    // voxels sample the kernel function, whose slope at its zero is the flat surface's (0.61
+    // at R = 2), so they move by the shift times that slope.
     Array3<float> shift;
     const double slope = surface::kernelCurvature(mParams.surface.kernelRadius, mParams.surface.particleRadius).slope;
     if (!mSurfaceShifts.empty()) {
-        shift.resize(res, 0.0f);
+        shift.resize(res, std::numeric_limits<float>::quiet_NaN()); // NaN: not moved
         for (const surface::SurfaceShift& s : mSurfaceShifts) shift[s.cell] = float(s.shift * slope);
     }
+    const auto shiftAt = [&](const Vec3d& x) {
+        const Vec3d g = spec.worldToIndex(x) - Vec3d(0.5);
+        int base[3];
+        double f[3];
+        for (int a = 0; a < 3; ++a) {
+            base[a] = int(std::floor(g[a]));
+            f[a] = g[a] - base[a];
+        }
+        double sum = 0, weight = 0;
+        for (int c = 0; c < 8; ++c) {
+            const int i = base[0] + (c & 1), j = base[1] + ((c >> 1) & 1), k = base[2] + (c >> 2);
+            if (!shift.inBounds(i, j, k) || std::isnan(shift(i, j, k))) continue;
+            const double w = (c & 1 ? f[0] : 1 - f[0]) * (c & 2 ? f[1] : 1 - f[1]) * (c & 4 ? f[2] : 1 - f[2]);
+            sum += w * shift(i, j, k);
+            weight += w;
+        }
+        return weight > 0 ? sum / weight : 0.0;
+    };
     const auto correct = [&](const std::vector<Vec3d>& at, std::vector<float>& values) {
         if (shift.count() == 0) return;
-        parallelFor(0, at.size(), [&](size_t n) { values[n] -= shift.sampleLinear(spec.worldToIndex(at[n]) - Vec3d(0.5)); }, 1024);
+        parallelFor(0, at.size(), [&](size_t n) { values[n] -= float(shiftAt(at[n])); }, 1024);
     };
     std::vector<float> phi;
     surface::sampleLiquidSdf(particles, cellStart, spec, mParams.surface, points, phi);
