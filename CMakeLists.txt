@@ -98,6 +98,7 @@ add_library(fabsim_solver
   src/fabsim/solver/Extrapolation.cc
   src/fabsim/solver/Forces.cc
   src/fabsim/solver/LiquidSurface.cc
+  src/fabsim/solver/SurfaceCurvature.cc
   src/fabsim/solver/Mic0.cc
   src/fabsim/solver/Multigrid.cc
   src/fabsim/solver/OutputSurface.cc

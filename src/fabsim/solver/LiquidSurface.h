@@ -29,6 +29,7 @@
 #include "fabsim/core/MacGrid.h"
 #include "fabsim/core/Particles.h"
 #include "fabsim/core/Timing.h"
+#include "fabsim/solver/SurfaceCurvature.h"
 
 #include <cstdint>
 #include <vector>
@@ -46,20 +47,6 @@ struct Params {
     /// curvature bias (c kappa dx^2, c = 0.200 at R = 2), which otherwise flattens a small wave
     /// by 0.8% at 32 cells per wavelength and shrinks a sphere of 8 cells by 0.05 cells.
     bool curvatureCorrection = true;
-};
-
-/// The kernel's curvature bias c (the zero lies c kappa dx^2 inside a surface of mean curvature
-/// kappa, in cells) and the function's slope at the zero of a flat surface, for kernel radius R
-/// and particle radius r (cells). Both 0 where the function has no zero (r >= R).
-struct KernelCurvature {
-    double bias = 0.0, slope = 0.0;
-};
-KernelCurvature kernelCurvature(double R, double r);
-
-/// A cell's move of the zero level by the curvature correction: phi there was lowered by `shift` (m).
-struct SurfaceShift {
-    uint32_t cell;
-    float shift;
 };
 
 /// With `shifts`, the curvature correction's moves are listed too (the output surface, which
