@@ -237,6 +237,62 @@ TEST(FabBand, AirOverTheSeaNeverEntersAWaveFabThatLiesInTheWater)
     EXPECT_TRUE(fab::makeRigidFabShape({label, drift})->mayEnter(*material, above, 1.0, 1.02));
 }
 
+TEST(FabBand, WaterStaysInAWaveFabWhereItsLabelStaysInside)
+{
+    // The seeding advects a candidate inside a FAB only where its material may leave by the
+    // step's end (FabShape::mayLeave). A wave FAB on its own ocean answers from the label,
+    // which its material keeps: a window (a hole in the sea, in label space) drifting at 5 m/s
+    // uncovers the water at its leading walls, and nothing leaves through the sea surface.
+    // Sound: every point the shape says stays must be inside at the end (its label mapped by
+    // the wave map at t1), over points that crowd the walls and the surface. Useful: the band
+    // along the surface (2 cm to 0.3 m deep) is skipped. Elsewhere (another ocean's material,
+    // a rigid FAB) every candidate may leave.
+    const std::vector<ocean::StokesWave> waves{{{1, 0, 0}, 0.12, 4.0, 0.0}, {{0.6, 0.8, 0}, 0.06, 3.0, 0.52}};
+    auto train = std::make_shared<const ocean::WaveTrain>(waves);
+    const ShapePtr label = makeDifference(makeHalfSpace({0, 0, 0}, {0, 0, 1}), makeBox({1.5, 1.5, -10}, {3.5, 3.5, 10}));
+    const RigidMotion drift({Keyframe{0.0, {}, {}}, Keyframe{10.0, {30.0, 40.0, 0.0}, {}}}, Vec3d(0.0));
+    const fab::MaterialVelocityPtr material = ocean::makeWaveMaterial(train);
+    const auto moving = ocean::makeWaveFabShape(train, {label, drift});
+    const double t0 = 1.0, t1 = 1.02; // the box moves by (0.06, 0.08) m
+    const fab::BoundaryPtr start = moving->at(t0), end = moving->at(t1);
+    int tested = 0, stays = 0, unsound = 0, leaves = 0, surfaceSkipped = 0, surfaceTested = 0;
+    for (int i = 0; i < 100; ++i)
+        for (int j = 0; j < 100; ++j)
+            for (const double depth : {0.003, 0.02, 0.1, 0.3}) {
+                // Points around the box's leading corner at t0, (6.5, 7.5) m, about 1 cm apart.
+                const double lx = 6.0 + 0.013 * i + 0.003 * j, ly = 7.0 + 0.011 * j;
+                const double eta = train->surfaceHeight(lx, ly, t0);
+                const Vec3d x(lx, ly, eta - depth);
+                if (!(start->signedDistance(x) < 0.0)) continue;
+                ++tested;
+                // Farther from the walls than the orbits (0.18 m) and the step's drift (0.1 m).
+                const bool far = std::min(std::abs(lx - 6.5), std::abs(ly - 7.5)) > 0.4;
+                const bool may = moving->mayLeave(*material, x, t0, t1);
+                stays += !may;
+                if (far && depth > 0.01) { // deeper than the margin, 5% of the amplitudes' sum
+                    ++surfaceTested;
+                    surfaceSkipped += !may;
+                }
+                // Where the material at x is at t1: its label, mapped at t1.
+                const ocean::OceanMap::Inversion r = train->label(x, t0);
+                ASSERT_TRUE(r.converged);
+                const bool insideAtEnd = end->signedDistance(train->position(r.label, t1)) < 0.0;
+                unsound += !may && !insideAtEnd;
+                leaves += !insideAtEnd;
+            }
+    std::printf("  %d points inside at t0: %d stay by the label, %d leave by t1; along the surface %d of %d skipped\n", tested, stays,
+                leaves, surfaceSkipped, surfaceTested);
+    EXPECT_EQ(unsound, 0);
+    EXPECT_GT(leaves, 100);
+    EXPECT_GT(surfaceTested, 1000);
+    EXPECT_EQ(surfaceSkipped, surfaceTested);
+    const Vec3d deep(5.0, 5.0, -0.5);
+    EXPECT_FALSE(moving->mayLeave(*material, deep, t0, t1));
+    const fab::MaterialVelocityPtr other = ocean::makeWaveMaterial(std::make_shared<const ocean::WaveTrain>(waves));
+    EXPECT_TRUE(moving->mayLeave(*other, deep, t0, t1));
+    EXPECT_TRUE(fab::makeRigidFabShape({label, drift})->mayLeave(*material, deep, t0, t1));
+}
+
 TEST(FabBand, SurfaceGhostsSkipOnlyQueriesNotPoints)
 {
     // appendSurfaceGhosts asks no point of a cell whose centre is surely inside the ghost layer
@@ -293,7 +349,7 @@ TEST(FabBand, TheBoundaryFromTheNodeBandEqualsTheExactOne)
     // window 1.5 dx above the sea held a bound: there the first-order distance is steeper than
     // the band's 1.5-Lipschitz safety.)
     const auto compare = [](const std::vector<fab::Fab>& fabs, const GridSpec& spec, double t, double zMax) {
-        const BoundaryList boundaries = fab::fabBoundaries(fabs, t);
+        const BoundaryList boundaries = fab::fabBoundaries(fabs, t, t);
         std::vector<fab::FabBand> nodes(fabs.size()), centres(fabs.size());
         std::vector<boundary::BoundarySamples> samples;
         for (size_t f = 0; f < fabs.size(); ++f) {

@@ -5,6 +5,7 @@
 #include "fabsim/core/Parallel.h"
 #include "fabsim/core/Strata.h"
 
+#include <array>
 #include <atomic>
 
 #include <tbb/enumerable_thread_specific.h>
@@ -96,10 +97,28 @@ size_t MaterialSetReport::deleted() const
     return n;
 }
 
-BoundaryList fabBoundaries(const std::vector<Fab>& fabs, double t)
+void FabBoundary::velocities(std::span<const Vec3d> xs, std::span<Vec3d> out) const
+{
+    if (!mFab.material) {
+        mShape->velocities(xs, out);
+        return;
+    }
+    mFab.material->sample(xs, mT1, out, {}, 0.0);
+    if (mT0 == mT1) return;
+    // The values at t0 in chunks on the stack: a call allocates nothing.
+    constexpr size_t kChunk = 64;
+    std::array<Vec3d, kChunk> early;
+    for (size_t begin = 0; begin < xs.size(); begin += kChunk) {
+        const size_t n = std::min(kChunk, xs.size() - begin);
+        mFab.material->sample(xs.subspan(begin, n), mT0, std::span<Vec3d>(early.data(), n), {}, 0.0);
+        for (size_t i = 0; i < n; ++i) out[begin + i] = (early[i] + out[begin + i]) * 0.5;
+    }
+}
+
+BoundaryList fabBoundaries(const std::vector<Fab>& fabs, double t0, double t1)
 {
     BoundaryList list;
-    for (const Fab& f : fabs) list.push_back(std::make_shared<FabBoundary>(f, t));
+    for (const Fab& f : fabs) list.push_back(std::make_shared<FabBoundary>(f, t0, t1));
     return list;
 }
 
@@ -298,7 +317,9 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
                             if (inside ? d0 < -reach.band : (subs == 1 || d0 >= reach.relative)) return;
                             const int first = ownerOf(x0, inside);
                             if (inside ? first != int(fi) : first >= 0 || !isAir(x0)) return;
-                            if (!inside && fab.material && !fab.shape->mayEnter(*fab.material, x0, t, t1)) return;
+                            if (fab.material && !(inside ? fab.shape->mayLeave(*fab.material, x0, t, t1)
+                                                         : fab.shape->mayEnter(*fab.material, x0, t, t1)))
+                                return;
                             ++temporaries[b];
                             if (inside) {
                                 w.x0.push_back(x0);

@@ -83,35 +83,43 @@ struct SeedingReach {
 SeedingReach seedingReach(const Fab& fab, const GridSpec& spec, double t, double dt);
 
 /// A FAB frozen at time t for the boundary value solve: its shape, and its *material* velocity.
+/// A FAB as the boundary of the step from t0 to t1: its shape at t1 and, on its faces, the mean of
+/// its material velocity at t0 and t1 (without material, the shape's velocity at t1). The grid
+/// velocity the projection makes is the one the liquid moves with from t0 to t1, so the flux a
+/// face carries over the step is the time integral of m . n, which the trapezoid rule takes to
+/// second order in dt (m at t1 alone is first order: in a standing swell window it put the
+/// window's wave a fraction of omega dt ahead; bench/RESULTS.md, issue #8). The two instants are
+/// those the FAB's bands and an ocean's inverse lattices already hold.
 class FabBoundary final : public BoundaryField {
 public:
-    FabBoundary(const Fab& fab, double t) : mFab(fab), mShape(fab.shape->at(t)), mTime(t) {}
+    FabBoundary(const Fab& fab, double t0, double t1) : mFab(fab), mShape(fab.shape->at(t1)), mT0(t0), mT1(t1) {}
     double signedDistance(const Vec3d& x) const override { return mShape->signedDistance(x); }
     Vec3d velocity(const Vec3d& x) const override
     {
-        return mFab.material ? mFab.material->velocity(x, mTime) : mShape->velocity(x);
+        if (!mFab.material) return mShape->velocity(x);
+        const Vec3d v1 = mFab.material->velocity(x, mT1);
+        return mT0 == mT1 ? v1 : (mFab.material->velocity(x, mT0) + v1) * 0.5;
     }
-    void velocities(std::span<const Vec3d> xs, std::span<Vec3d> out) const override
-    {
-        if (mFab.material) mFab.material->sample(xs, mTime, out, {}, 0.0);
-        else mShape->velocities(xs, out);
-    }
+    void velocities(std::span<const Vec3d> xs, std::span<Vec3d> out) const override;
     Aabb bounds() const override { return mShape->bounds(); }
     double maxSpeed(const Aabb& region) const override
     {
         const double shape = mShape->maxSpeed(region);
         const Aabb box = bounds().intersected(region);
-        return mFab.material && !box.isEmpty() ? std::max(shape, mFab.material->maxSpeed(box, mTime)) : shape;
+        return mFab.material && !box.isEmpty()
+                   ? std::max({shape, mFab.material->maxSpeed(box, mT0), mFab.material->maxSpeed(box, mT1)})
+                   : shape;
     }
     bool closesCells() const override { return true; }
 
 private:
     const Fab& mFab;
     BoundaryPtr mShape;
-    double mTime;
+    double mT0, mT1;
 };
 
-BoundaryList fabBoundaries(const std::vector<Fab>& fabs, double t);
+/// Every FAB as the boundary of the step from t0 to t1 (`FabBoundary`), in FAB order.
+BoundaryList fabBoundaries(const std::vector<Fab>& fabs, double t0, double t1);
 /// Every FAB's shape frozen at t (shape velocity), in FAB order.
 std::vector<BoundaryPtr> fabShapesAt(const std::vector<Fab>& fabs, double t);
 

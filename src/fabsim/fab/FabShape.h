@@ -45,6 +45,12 @@ public:
     /// FAB's material is water, and the air's velocity (the surface's) keeps it above the
     /// surface. Default: true.
     virtual bool mayEnter(const MaterialVelocity&, const Vec3d&, double, double) const { return true; }
+    /// False only where `material` at x, inside the shape at t0, is provably still inside it at
+    /// t1, so that the seeding need not advect it (updateMaterialSet keeps a candidate inside at
+    /// t0 only if it ends outside). An ocean FAB on its own ocean says so from the label, which
+    /// its material keeps: most of its band lies along the sea surface, which no material
+    /// crosses. Default: true.
+    virtual bool mayLeave(const MaterialVelocity&, const Vec3d&, double, double) const { return true; }
     /// The shape at t for a few point queries (inside tests along seeding trajectories at times
     /// between the step's ends): cheaper to build than `at(t)` where that builds a grid, possibly
     /// dearer per query. Distances are only needed near the surface. Default: `at(t)`.

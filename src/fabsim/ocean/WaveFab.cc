@@ -249,7 +249,30 @@ public:
         return r.converged && r.label[2] <= 0.0; // no label: the air over a steep trough
     }
 
+    /// The material of its own ocean keeps its label l, so it is inside at t1 where the label
+    /// shape at t1 holds l. Kept "may leave" within a margin of that shape's surface: the
+    /// seeding's own end test reads the label of the advected point, which differs from l by
+    /// the inverse lattice's error (at most 0.77% of each wave's amplitude, TestInverseLattice)
+    /// and the advection's (smaller), so a candidate skipped here is one that test would not
+    /// keep. The margin, kLabelMargin of the sum of the amplitudes, is 6x the lattice's bound.
+    bool mayLeave(const fab::MaterialVelocity& material, const Vec3d& x, double t0, double t1) const override
+    {
+        const auto* wave = dynamic_cast<const WaveMaterial*>(&material);
+        if (!wave || wave->ocean() != mOcean.get()) return true;
+        const EvaluationTimer timer;
+        Vec3d l;
+        const InverseLattice* lattice = mInverse ? mInverse->find(t0) : nullptr;
+        if (!lattice || !lattice->label(x, l)) {
+            const OceanMap::Inversion r = mOcean->label(x, t0);
+            if (!r.converged) return true;
+            l = r.label;
+        }
+        return mLabelShape.signedDistance(l, t1) >= -kLabelMargin * mOcean->displacementBound();
+    }
+
 private:
+    static constexpr double kLabelMargin = 0.05;
+
     OceanMapPtr mOcean;
     MovingShape mLabelShape;
     InverseCachePtr mInverse;

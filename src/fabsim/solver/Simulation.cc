@@ -125,7 +125,7 @@ StepReport Simulation::advance(double dt)
     }
     const BoundaryList solids = solidsAt(tEnd);
     BoundaryList boundaries = solids;
-    for (const auto& f : fab::fabBoundaries(mFabs, tEnd)) boundaries.push_back(f);
+    for (const auto& f : fab::fabBoundaries(mFabs, mTime, tEnd)) boundaries.push_back(f);
     // Each FAB's distance near its surface, once per step for every stage that reads it: cell
     // centres at t (surface ghosts, union, seeding) and t + dt (deletion, closed cells), nodes at
     // t + dt (face fractions). The end of this step is the start of the next.
