@@ -12,6 +12,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <tuple>
+
 using namespace fabsim;
 
 namespace {
@@ -237,60 +240,101 @@ TEST(FabBand, AirOverTheSeaNeverEntersAWaveFabThatLiesInTheWater)
     EXPECT_TRUE(fab::makeRigidFabShape({label, drift})->mayEnter(*material, above, 1.0, 1.02));
 }
 
-TEST(FabBand, WaterStaysInAWaveFabWhereItsLabelStaysInside)
+TEST(FabBand, TheBoundaryTakesTheMaterialVelocitysMeanOverTheStep)
 {
-    // The seeding advects a candidate inside a FAB only where its material may leave by the
-    // step's end (FabShape::mayLeave). A wave FAB on its own ocean answers from the label,
-    // which its material keeps: a window (a hole in the sea, in label space) drifting at 5 m/s
-    // uncovers the water at its leading walls, and nothing leaves through the sea surface.
-    // Sound: every point the shape says stays must be inside at the end (its label mapped by
-    // the wave map at t1), over points that crowd the walls and the surface. Useful: the band
-    // along the surface (2 cm to 0.3 m deep) is skipped. Elsewhere (another ocean's material,
-    // a rigid FAB) every candidate may leave.
+    // FabBoundary(fab, t0, t1) is the FAB over the step: its shape at t1 and, on its faces, the
+    // mean of the material velocity at t0 and t1 (the trapezoid rule for the step's flux), the
+    // same point by point and in a batch longer than its chunk of 64; with t0 == t1, the value
+    // at t1. Material: a swell, whose velocity turns by 0.4 rad over the step.
+    const std::vector<ocean::StokesWave> waves{{{1, 0, 0}, 0.12, 4.0, 0.0}, {{0.6, 0.8, 0}, 0.06, 3.0, 0.52}};
+    auto train = std::make_shared<const ocean::WaveTrain>(waves);
+    const ShapePtr label = makeDifference(makeHalfSpace({0, 0, 0}, {0, 0, 1}), makeBox({1.5, 1.5, -10}, {3.5, 3.5, 10}));
+    const RigidMotion drift({Keyframe{0.0, {}, {}}, Keyframe{10.0, {3.0, 4.0, 0.0}, {}}}, Vec3d(0.0));
+    fab::Fab fab;
+    fab.shape = ocean::makeWaveFabShape(train, {label, drift});
+    fab.material = ocean::makeWaveMaterial(train);
+    const double t0 = 1.0, t1 = 1.1;
+    const fab::FabBoundary step(fab, t0, t1), instant(fab, t1, t1);
+    const fab::BoundaryPtr shapeAtEnd = fab.shape->at(t1);
+    std::vector<Vec3d> xs;
+    for (int n = 0; n < 150; ++n) xs.push_back({0.3 + 0.037 * n, 0.2 + 0.011 * n, -0.05 - 0.004 * n});
+    std::vector<Vec3d> batch(xs.size()), batchAtEnd(xs.size());
+    step.velocities(xs, batch);
+    instant.velocities(xs, batchAtEnd);
+    double worst = 0, worstEnd = 0, turned = 0;
+    for (size_t n = 0; n < xs.size(); ++n) {
+        const Vec3d m0 = fab.material->velocity(xs[n], t0), m1 = fab.material->velocity(xs[n], t1);
+        worst = std::max({worst, length(batch[n] - (m0 + m1) * 0.5), length(step.velocity(xs[n]) - (m0 + m1) * 0.5)});
+        worstEnd = std::max({worstEnd, length(batchAtEnd[n] - m1), length(instant.velocity(xs[n]) - m1)});
+        turned = std::max(turned, length(m1 - m0));
+        EXPECT_EQ(step.signedDistance(xs[n]), shapeAtEnd->signedDistance(xs[n]));
+    }
+    EXPECT_LT(worst, 1e-12);
+    EXPECT_LT(worstEnd, 1e-12);
+    EXPECT_GT(turned, 0.1); // the two instants differ: the mean is not either one
+}
+
+TEST(FabBand, AWaveFabSeedsEachLeavingLabelOnce)
+{
+    // A wave FAB on its own ocean seeds from its labels (FabShape::leavingMaterial): the points of
+    // the label lattice (strata half a stratum apart below h = 0) that its label shape holds at
+    // t0 and not at t1, each by the cell its position at t0 lies in. Over every cell of a grid
+    // around a window's leading corner, drifting at 5 m/s on two waves in two directions, the
+    // pairs must be exactly the brute-force set of leaving lattice points in the grid, each once,
+    // at X(l, t0) and X(l, t1).
     const std::vector<ocean::StokesWave> waves{{{1, 0, 0}, 0.12, 4.0, 0.0}, {{0.6, 0.8, 0}, 0.06, 3.0, 0.52}};
     auto train = std::make_shared<const ocean::WaveTrain>(waves);
     const ShapePtr label = makeDifference(makeHalfSpace({0, 0, 0}, {0, 0, 1}), makeBox({1.5, 1.5, -10}, {3.5, 3.5, 10}));
     const RigidMotion drift({Keyframe{0.0, {}, {}}, Keyframe{10.0, {30.0, 40.0, 0.0}, {}}}, Vec3d(0.0));
+    const MovingShape moving{label, drift};
     const fab::MaterialVelocityPtr material = ocean::makeWaveMaterial(train);
-    const auto moving = ocean::makeWaveFabShape(train, {label, drift});
-    const double t0 = 1.0, t1 = 1.02; // the box moves by (0.06, 0.08) m
-    const fab::BoundaryPtr start = moving->at(t0), end = moving->at(t1);
-    int tested = 0, stays = 0, unsound = 0, leaves = 0, surfaceSkipped = 0, surfaceTested = 0;
-    for (int i = 0; i < 100; ++i)
-        for (int j = 0; j < 100; ++j)
-            for (const double depth : {0.003, 0.02, 0.1, 0.3}) {
-                // Points around the box's leading corner at t0, (6.5, 7.5) m, about 1 cm apart.
-                const double lx = 6.0 + 0.013 * i + 0.003 * j, ly = 7.0 + 0.011 * j;
-                const double eta = train->surfaceHeight(lx, ly, t0);
-                const Vec3d x(lx, ly, eta - depth);
-                if (!(start->signedDistance(x) < 0.0)) continue;
-                ++tested;
-                // Farther from the walls than the orbits (0.18 m) and the step's drift (0.1 m).
-                const bool far = std::min(std::abs(lx - 6.5), std::abs(ly - 7.5)) > 0.4;
-                const bool may = moving->mayLeave(*material, x, t0, t1);
-                stays += !may;
-                if (far && depth > 0.01) { // deeper than the margin, 5% of the amplitudes' sum
-                    ++surfaceTested;
-                    surfaceSkipped += !may;
-                }
-                // Where the material at x is at t1: its label, mapped at t1.
-                const ocean::OceanMap::Inversion r = train->label(x, t0);
-                ASSERT_TRUE(r.converged);
-                const bool insideAtEnd = end->signedDistance(train->position(r.label, t1)) < 0.0;
-                unsound += !may && !insideAtEnd;
-                leaves += !insideAtEnd;
+    const auto shape = ocean::makeWaveFabShape(train, moving);
+    GridSpec spec; // around the box's leading corner at t0, (6.5, 7.5) m
+    spec.resolution = {24, 24, 12};
+    spec.dx = 0.05;
+    spec.origin = {5.9, 6.9, -0.45};
+    const double t0 = 1.0, t1 = 1.02, stratum = 0.5 * spec.dx;
+    std::vector<std::pair<Vec3d, Vec3d>> found, cellPairs;
+    int misplaced = 0;
+    for (int k = 0; k < spec.resolution[2]; ++k)
+        for (int j = 0; j < spec.resolution[1]; ++j)
+            for (int i = 0; i < spec.resolution[0]; ++i) {
+                cellPairs.clear();
+                ASSERT_TRUE(shape->leavingMaterial(*material, spec, {i, j, k}, stratum, t0, t1, cellPairs));
+                for (const auto& p : cellPairs) misplaced += spec.cellOf(p.first) != Vec3i(i, j, k);
+                found.insert(found.end(), cellPairs.begin(), cellPairs.end());
             }
-    std::printf("  %d points inside at t0: %d stay by the label, %d leave by t1; along the surface %d of %d skipped\n", tested, stays,
-                leaves, surfaceSkipped, surfaceTested);
-    EXPECT_EQ(unsound, 0);
-    EXPECT_GT(leaves, 100);
-    EXPECT_GT(surfaceTested, 1000);
-    EXPECT_EQ(surfaceSkipped, surfaceTested);
-    const Vec3d deep(5.0, 5.0, -0.5);
-    EXPECT_FALSE(moving->mayLeave(*material, deep, t0, t1));
+    // Brute force over labels wider than the grid by the waves' displacement.
+    const Aabb grid{spec.origin, spec.maxCorner()};
+    std::vector<std::pair<Vec3d, Vec3d>> expected;
+    const RigidState s0 = drift.at(t0), s1 = drift.at(t1);
+    for (int nz = -40; nz <= -1; ++nz)
+        for (int ny = -12; ny < 2 * 24 + 12; ++ny)
+            for (int nx = -12; nx < 2 * 24 + 12; ++nx) {
+                const Vec3d l(spec.origin[0] + (nx + 0.5) * stratum, spec.origin[1] + (ny + 0.5) * stratum, (nz + 0.5) * stratum);
+                if (!(moving.signedDistance(s0, l) < 0.0) || moving.signedDistance(s1, l) < 0.0) continue;
+                const Vec3d x0 = train->position(l, t0);
+                if (grid.contains(x0)) expected.emplace_back(x0, train->position(l, t1));
+            }
+    const auto order = [](const std::pair<Vec3d, Vec3d>& a, const std::pair<Vec3d, Vec3d>& b) {
+        return std::tie(a.first[0], a.first[1], a.first[2]) < std::tie(b.first[0], b.first[1], b.first[2]);
+    };
+    std::sort(found.begin(), found.end(), order);
+    std::sort(expected.begin(), expected.end(), order);
+    std::printf("  %zu leaving lattice points seeded, %zu by brute force\n", found.size(), expected.size());
+    EXPECT_EQ(misplaced, 0);
+    EXPECT_GT(expected.size(), 200u);
+    ASSERT_EQ(found.size(), expected.size());
+    double worst = 0;
+    for (size_t n = 0; n < found.size(); ++n)
+        worst = std::max({worst, length(found[n].first - expected[n].first), length(found[n].second - expected[n].second)});
+    EXPECT_EQ(worst, 0.0);
+    // Another ocean's material, or a label shape lifted out of the water: the seeding's own.
     const fab::MaterialVelocityPtr other = ocean::makeWaveMaterial(std::make_shared<const ocean::WaveTrain>(waves));
-    EXPECT_TRUE(moving->mayLeave(*other, deep, t0, t1));
-    EXPECT_TRUE(fab::makeRigidFabShape({label, drift})->mayLeave(*material, deep, t0, t1));
+    EXPECT_FALSE(shape->leavingMaterial(*other, spec, {0, 0, 0}, stratum, t0, t1, cellPairs));
+    const RigidMotion lift({Keyframe{0.0, {}, {}}, Keyframe{10.0, {0.0, 0.0, 0.5}, {}}}, Vec3d(0.0));
+    EXPECT_FALSE(ocean::makeWaveFabShape(train, {label, lift})->leavingMaterial(*material, spec, {0, 0, 0}, stratum, t0, t1, cellPairs));
+    EXPECT_FALSE(fab::makeRigidFabShape({label, drift})->leavingMaterial(*material, spec, {0, 0, 0}, stratum, t0, t1, cellPairs));
 }
 
 TEST(FabBand, SurfaceGhostsSkipOnlyQueriesNotPoints)

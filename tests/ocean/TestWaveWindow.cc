@@ -79,38 +79,14 @@ TEST(WaveWindow, WindowCarriedAcrossTheSwellMatchesLikeAStaticOne)
     // Issue #8: a window moving across the swell at 2 m/s within 1.5x of the static window's
     // error. The window is keyframed in label space, so material crosses its FAB and the
     // material set update exchanges water at both seams [SS17 Fig. 3d]. Three periods (CI time).
-    // MISSED: 6.26% against the static window's 3.01% of a (2.08x). It held (6.13 / 4.27%,
-    // 1.44x) until the walls' velocity became their mean over the step, which took the static
-    // window's error down and left the moving one's: its floor is a dent of 0.4 dx behind the
-    // seam the window moves into, independent of dt (bench/RESULTS.md). Asserted here: the
-    // moving window's own figure, so that it does not grow while the cause is open, and that
-    // the static one is the lower.
+    // The water it takes in is seeded from the ocean's labels (FabShape::leavingMaterial), in
+    // strata along the surface; seeded on a lattice carried from t = 0, which a wavy surface
+    // cuts at any height, the seam it moves into left a dent of 0.4 dx and the moving window
+    // read 6.26% against the static one's 3.01% (bench/RESULTS.md).
     const testscenes::WaveWindowResult still = window(32, false, 0.0, 3), moving = window(32, false, 2.0, 3);
-    EXPECT_LT(moving.rmsError, 0.07);
-    EXPECT_LT(still.rmsError, moving.rmsError);
+    EXPECT_LT(moving.rmsError, 1.5 * still.rmsError);
     EXPECT_LT(std::abs(moving.phaseDrift), 0.02);
     EXPECT_LT(std::abs(moving.countChange), 0.02);
-}
-
-TEST(WaveWindow, SeedingShortcutsChangeNothingButTheWork)
-{
-    // A moving window seeds at its walls, and its FAB's band runs along the whole sea surface.
-    // The shape's shortcuts (air over the sea never enters, water whose label stays inside never
-    // leaves: FabShape::mayEnter, mayLeave) skip candidates the seeding would not keep, so the
-    // run must be the same bit for bit with every candidate followed, with fewer of them.
-    testscenes::WaveWindowCase c;
-    c.cellsPerWavelength = 16;
-    c.windowSpeed = 2.0;
-    c.periods = 0.5;
-    const testscenes::WaveWindowResult fast = testscenes::runWaveWindow(c);
-    c.seedingShortcuts = false;
-    const testscenes::WaveWindowResult full = testscenes::runWaveWindow(c);
-    std::printf("  candidates followed: %zu with the shortcuts, %zu without\n", fast.temporaryParticles, full.temporaryParticles);
-    EXPECT_EQ(fast.rmsError, full.rmsError);
-    EXPECT_EQ(fast.maxError, full.maxError);
-    EXPECT_EQ(fast.countChange, full.countChange);
-    EXPECT_EQ(fast.substeps, full.substeps);
-    EXPECT_LT(fast.temporaryParticles, full.temporaryParticles / 4);
 }
 
 TEST(WaveWindow, ProgressiveWavesTravelAtTheirPhaseSpeedAndConverge)

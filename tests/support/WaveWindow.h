@@ -37,28 +37,6 @@ struct WaveWindowCase {
     fab::Damping damping;             ///< the FAB's damping of the window's water near its walls (off by default)
     bool inverseLattice = true;       ///< the FAB's labels from the ocean's inverse lattice, as scenes do (false: Newton everywhere)
     bool curvatureCorrection = surface::Params{}.curvatureCorrection; ///< the particle surface's (surface::Params)
-    bool seedingShortcuts = true;     ///< false: the FAB shape answers mayEnter / mayLeave with "yes" (every candidate followed)
-};
-
-/// A FAB shape that forwards everything but the seeding's shortcuts (FabShape::mayEnter,
-/// mayLeave), which keep their "yes" defaults: the reference the shortcuts must equal.
-class WithoutSeedingShortcuts final : public fab::FabShape {
-public:
-    explicit WithoutSeedingShortcuts(fab::FabShapePtr shape) : mShape(std::move(shape)) {}
-    fab::BoundaryPtr at(double t) const override { return mShape->at(t); }
-    Vec3d velocity(const Vec3d& x, double t) const override { return mShape->velocity(x, t); }
-    Mat3d velocityGradient(const Vec3d& x, double t, double h) const override { return mShape->velocityGradient(x, t, h); }
-    bool isStatic() const override { return mShape->isStatic(); }
-    double maxSpeed(double t0, double t1, const Aabb& region) const override { return mShape->maxSpeed(t0, t1, region); }
-    double maxSpeedRelativeTo(const fab::MaterialVelocity& m, double t0, double t1, const Aabb& region) const override
-    {
-        return mShape->maxSpeedRelativeTo(m, t0, t1, region);
-    }
-    fab::BoundaryPtr sampleAt(double t) const override { return mShape->sampleAt(t); }
-    fab::BoundaryPtr outputAt(double t) const override { return mShape->outputAt(t); }
-
-private:
-    fab::FabShapePtr mShape;
 };
 
 struct WaveWindowResult {
@@ -124,7 +102,6 @@ inline WaveWindowResult runWaveWindow(const WaveWindowCase& c)
                          : nullptr;
     fab.shape = ocean::makeWaveFabShape(train, {ocean, windowMotion}, inverse);
     if (c.heightField) fab.shape = ocean::makeHeightFieldFabShape(train, ocean);
-    if (!c.seedingShortcuts) fab.shape = std::make_shared<const WithoutSeedingShortcuts>(fab.shape);
     fab.material = ocean::makeWaveMaterial(train, c.surfaceOnlyVelocity ? ocean::MaterialDepth::SurfaceOnly : ocean::MaterialDepth::Orbital, inverse);
     if (c.heightField) fab.material = nullptr; // the shape's (surface) velocity
     fab.damping = c.damping;

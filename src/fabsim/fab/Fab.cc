@@ -191,6 +191,7 @@ struct Candidate {
 struct SeedScratch {
     std::vector<Vec3d> x0, mid, x1, v; // a tile's candidates
     std::vector<Mat3d> c;
+    std::vector<std::pair<Vec3d, Vec3d>> leaving; // a cell's, from FabShape::leavingMaterial
 };
 
 } // namespace
@@ -273,6 +274,7 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
         if (!band0.width().holds({cellReach, cellReach}))
             throw InternalError("updateMaterialSet: the FAB band at t is narrower than the seeding band");
         const double stratum = stratumSpacing(spec.dx, seeding.particlesPerCell);
+        const bool stratified = isStratified(seeding.particlesPerCell);
         const std::vector<Vec3i>& tiles = band0.bandTiles();
         std::vector<std::vector<Candidate>> perTile(tiles.size());
         std::vector<size_t> temporaries(tiles.size(), 0);
@@ -303,6 +305,19 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
                 for (int j = lo[1]; j < hi[1]; ++j)
                     for (int i = lo[0]; i < hi[0]; ++i) {
                         if (std::abs(band0(i, j, k)) > cellReach) continue;
+                        // A shape that knows where its material is seeds the cell itself: the
+                        // leaving points of a lattice its material carries exactly.
+                        if (fab.material && stratified) {
+                            w.leaving.clear();
+                            if (fab.shape->leavingMaterial(*fab.material, spec, {i, j, k}, stratum, t, t1, w.leaving)) {
+                                for (const auto& [x0, x1] : w.leaving) {
+                                    if (ownerOf(x0, true) != int(fi)) continue;
+                                    ++temporaries[b];
+                                    w.x1.push_back(x1);
+                                }
+                                continue;
+                            }
+                        }
                         // Candidates sit on the stratum lattice carried by the material
                         // displacement, so that each lattice point of material crosses the FAB
                         // surface once (no aliasing with the flux, no sampling noise), and
@@ -317,9 +332,7 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
                             if (inside ? d0 < -reach.band : (subs == 1 || d0 >= reach.relative)) return;
                             const int first = ownerOf(x0, inside);
                             if (inside ? first != int(fi) : first >= 0 || !isAir(x0)) return;
-                            if (fab.material && !(inside ? fab.shape->mayLeave(*fab.material, x0, t, t1)
-                                                         : fab.shape->mayEnter(*fab.material, x0, t, t1)))
-                                return;
+                            if (!inside && fab.material && !fab.shape->mayEnter(*fab.material, x0, t, t1)) return;
                             ++temporaries[b];
                             if (inside) {
                                 w.x0.push_back(x0);

@@ -82,7 +82,6 @@ struct SeedingReach {
 };
 SeedingReach seedingReach(const Fab& fab, const GridSpec& spec, double t, double dt);
 
-/// A FAB frozen at time t for the boundary value solve: its shape, and its *material* velocity.
 /// A FAB as the boundary of the step from t0 to t1: its shape at t1 and, on its faces, the mean of
 /// its material velocity at t0 and t1 (without material, the shape's velocity at t1). The grid
 /// velocity the projection makes is the one the liquid moves with from t0 to t1, so the flux a

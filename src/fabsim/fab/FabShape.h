@@ -7,10 +7,13 @@
 #pragma once
 
 #include "fabsim/core/BoundaryField.h"
+#include "fabsim/core/MacGrid.h"
 #include "fabsim/core/Motion.h"
 #include "fabsim/fab/MaterialVelocity.h"
 
 #include <memory>
+#include <utility>
+#include <vector>
 
 namespace fabsim::fab {
 
@@ -45,12 +48,19 @@ public:
     /// FAB's material is water, and the air's velocity (the surface's) keeps it above the
     /// surface. Default: true.
     virtual bool mayEnter(const MaterialVelocity&, const Vec3d&, double, double) const { return true; }
-    /// False only where `material` at x, inside the shape at t0, is provably still inside it at
-    /// t1, so that the seeding need not advect it (updateMaterialSet keeps a candidate inside at
-    /// t0 only if it ends outside). An ocean FAB on its own ocean says so from the label, which
-    /// its material keeps: most of its band lies along the sea surface, which no material
-    /// crosses. Default: true.
-    virtual bool mayLeave(const MaterialVelocity&, const Vec3d&, double, double) const { return true; }
+    /// The material that leaves the shape over [t0, t1] from the world cell `cell`, for a shape
+    /// that knows where each point of `material` is at any time (a wave FAB on its own ocean:
+    /// its material keeps its label): the points of a lattice of spacing `stratum` in the
+    /// material's reference space whose position at t0 lies in the cell, inside the shape at t0
+    /// and outside at t1, as (position at t0, position at t1) pairs appended to `out`. Such a
+    /// lattice is carried exactly and lies in strata along the reference space's free surface,
+    /// as the initial liquid does. False where the shape cannot say (the seeding then places
+    /// and follows the cell's candidates itself). Default: false.
+    virtual bool leavingMaterial(const MaterialVelocity&, const GridSpec&, const Vec3i&, double, double, double,
+                                 std::vector<std::pair<Vec3d, Vec3d>>&) const
+    {
+        return false;
+    }
     /// The shape at t for a few point queries (inside tests along seeding trajectories at times
     /// between the step's ends): cheaper to build than `at(t)` where that builds a grid, possibly
     /// dearer per query. Distances are only needed near the surface. Default: `at(t)`.

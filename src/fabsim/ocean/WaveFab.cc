@@ -249,30 +249,61 @@ public:
         return r.converged && r.label[2] <= 0.0; // no label: the air over a steep trough
     }
 
-    /// The material of its own ocean keeps its label l, so it is inside at t1 where the label
-    /// shape at t1 holds l. Kept "may leave" within a margin of that shape's surface: the
-    /// seeding's own end test reads the label of the advected point, which differs from l by
-    /// the inverse lattice's error (at most 0.77% of each wave's amplitude, TestInverseLattice)
-    /// and the advection's (smaller), so a candidate skipped here is one that test would not
-    /// keep. The margin, kLabelMargin of the sum of the amplitudes, is 6x the lattice's bound.
-    bool mayLeave(const fab::MaterialVelocity& material, const Vec3d& x, double t0, double t1) const override
+    /// The label lattice: (n + 1/2) stratum from the domain's corner across, and below the still
+    /// sea (h = 0) down, so its top stratum lies half a stratum under the surface. A label is
+    /// seeded where the label shape holds it at t0 and not at t1, at X(label, t1); the cell
+    /// whose labels are enumerated is the one X(label, t0) lies in.
+    bool leavingMaterial(const fab::MaterialVelocity& material, const GridSpec& spec, const Vec3i& cell, double stratum,
+                         double t0, double t1, std::vector<std::pair<Vec3d, Vec3d>>& out) const override
     {
         const auto* wave = dynamic_cast<const WaveMaterial*>(&material);
-        if (!wave || wave->ocean() != mOcean.get()) return true;
+        if (!wave || wave->ocean() != mOcean.get()) return false;
+        // Only the water keeps its label (above h = 0 the material takes the surface's velocity).
+        const RigidState s0 = mLabelShape.motion.at(t0), s1 = mLabelShape.motion.at(t1);
+        if (!inTheWater(mLabelShape, s0) || !inTheWater(mLabelShape, s1)) return false;
         const EvaluationTimer timer;
-        Vec3d l;
+        const Vec3d centre = spec.cellCenter(cell[0], cell[1], cell[2]);
+        Vec3d lc;
+        Mat3d inverse; // d label / d x at the centre
         const InverseLattice* lattice = mInverse ? mInverse->find(t0) : nullptr;
-        if (!lattice || !lattice->label(x, l)) {
-            const OceanMap::Inversion r = mOcean->label(x, t0);
-            if (!r.converged) return true;
-            l = r.label;
+        if (!lattice || !lattice->label(centre, lc, &inverse)) {
+            const OceanMap::Inversion r = mOcean->label(centre, t0);
+            const double det = determinant(r.jacobian);
+            if (!r.converged || !(det > 1e-6)) return false; // the air over a steep trough: the seeding's own candidates
+            lc = r.label;
+            for (int c = 0; c < 3; ++c) {
+                Vec3d e(0.0);
+                e[c] = 1.0;
+                const Vec3d column = solve(r.jacobian, e, det);
+                for (int a = 0; a < 3; ++a) inverse.m[a][c] = column[a];
+            }
         }
-        return mLabelShape.signedDistance(l, t1) >= -kLabelMargin * mOcean->displacementBound();
+        // The cell's labels lie within J^{-1} of half a cell of the centre's, give or take the
+        // map's curvature over the cell and the lattice's error (both far under the margin).
+        const double margin = 0.25 * spec.dx;
+        int lo[3], hi[3];
+        const Vec3d origin(spec.origin[0], spec.origin[1], 0.0);
+        for (int a = 0; a < 3; ++a) {
+            const double half = 0.5 * spec.dx * (std::abs(inverse.m[a][0]) + std::abs(inverse.m[a][1]) + std::abs(inverse.m[a][2])) + margin;
+            lo[a] = int(std::ceil((lc[a] - half - origin[a]) / stratum - 0.5));
+            hi[a] = int(std::floor((lc[a] + half - origin[a]) / stratum - 0.5));
+        }
+        hi[2] = std::min(hi[2], -1); // the water: h <= 0
+        for (int nz = lo[2]; nz <= hi[2]; ++nz)
+            for (int ny = lo[1]; ny <= hi[1]; ++ny)
+                for (int nx = lo[0]; nx <= hi[0]; ++nx) {
+                    const Vec3d l = origin + Vec3d(nx + 0.5, ny + 0.5, nz + 0.5) * stratum;
+                    if (!(mLabelShape.signedDistance(s0, l) < 0.0) || mLabelShape.signedDistance(s1, l) < 0.0) continue;
+                    const Vec3d x0 = mOcean->position(l, t0);
+                    const Vec3d at = spec.worldToIndex(x0); // not clamped: a point outside the grid is no cell's
+                    if (int(std::floor(at[0])) != cell[0] || int(std::floor(at[1])) != cell[1] || int(std::floor(at[2])) != cell[2])
+                        continue;
+                    out.emplace_back(x0, mOcean->position(l, t1));
+                }
+        return true;
     }
 
 private:
-    static constexpr double kLabelMargin = 0.05;
-
     OceanMapPtr mOcean;
     MovingShape mLabelShape;
     InverseCachePtr mInverse;

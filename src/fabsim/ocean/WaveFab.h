@@ -7,7 +7,8 @@
 /// h <= 0 and eroded, or the cavity of simulated water. Its points move with the material, so
 /// the deformed shape's velocity is the material velocity and the FAB neither emits nor takes
 /// water through its own surface; the window's water is exchanged where material crosses the
-/// shape it leaves (the carried lattice seeds it, `displacement` below).
+/// shape it leaves, seeded from the labels (`FabShape::leavingMaterial`: a label lattice in
+/// strata under the still sea, mapped exactly).
 #pragma once
 
 #include "fabsim/core/Motion.h"
@@ -30,7 +31,8 @@ enum class MaterialDepth {
 };
 
 /// v(x, t) = dX/dt at the label of x; displacement(x, t) = x - X(label, 0) (the lattice the
-/// material set update carries, exact for the map); gradient analytic, through J^{-1}.
+/// material set update carries where the FAB shape does not seed from labels itself, see
+/// WaveFabShape::leavingMaterial); gradient analytic, through J^{-1}.
 /// With `inverse` (the cache the ocean's FAB shapes fill, for the same map), velocities and
 /// gradients at a time that has a lattice are interpolated from it (InverseLattice.h; third
 /// order); the displacement always inverts exactly.
