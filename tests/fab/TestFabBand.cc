@@ -274,67 +274,123 @@ TEST(FabBand, TheBoundaryTakesTheMaterialVelocitysMeanOverTheStep)
     EXPECT_GT(turned, 0.1); // the two instants differ: the mean is not either one
 }
 
-TEST(FabBand, AWaveFabSeedsEachLeavingLabelOnce)
+namespace {
+
+/// Every cell of `spec` asked for its leaving labels (FabShape::leavingMaterial) against the
+/// brute-force set of the label lattice's points (n + 1/2 strata across from the grid's corner,
+/// below h = 0 down) that the label shape holds at t0 and not at t1, within the slack, whose
+/// position at t0 lies in the grid. Returns the cells that could not say.
+struct LeavingCount {
+    size_t found = 0, expected = 0, exactlyLeaving = 0, missing = 0, misplaced = 0, duplicates = 0, fallbacks = 0;
+    double worst = 0; ///< largest position difference of a matched pair (m)
+};
+LeavingCount countLeaving(const ocean::OceanMapPtr& ocean, const MovingShape& moving, const ocean::InverseCachePtr& cache,
+                          const GridSpec& spec, double t0, double t1)
 {
-    // A wave FAB on its own ocean seeds from its labels (FabShape::leavingMaterial): the points of
-    // the label lattice (strata half a stratum apart below h = 0) that its label shape holds at
-    // t0 and not at t1, each by the cell its position at t0 lies in. Over every cell of a grid
-    // around a window's leading corner, drifting at 5 m/s on two waves in two directions, the
-    // pairs must be exactly the brute-force set of leaving lattice points in the grid, each once,
-    // at X(l, t0) and X(l, t1).
-    const std::vector<ocean::StokesWave> waves{{{1, 0, 0}, 0.12, 4.0, 0.0}, {{0.6, 0.8, 0}, 0.06, 3.0, 0.52}};
-    auto train = std::make_shared<const ocean::WaveTrain>(waves);
-    const ShapePtr label = makeDifference(makeHalfSpace({0, 0, 0}, {0, 0, 1}), makeBox({1.5, 1.5, -10}, {3.5, 3.5, 10}));
-    const RigidMotion drift({Keyframe{0.0, {}, {}}, Keyframe{10.0, {30.0, 40.0, 0.0}, {}}}, Vec3d(0.0));
-    const MovingShape moving{label, drift};
-    const fab::MaterialVelocityPtr material = ocean::makeWaveMaterial(train);
-    const auto shape = ocean::makeWaveFabShape(train, moving);
-    GridSpec spec; // around the box's leading corner at t0, (6.5, 7.5) m
-    spec.resolution = {24, 24, 12};
-    spec.dx = 0.05;
-    spec.origin = {5.9, 6.9, -0.45};
-    const double t0 = 1.0, t1 = 1.02, stratum = 0.5 * spec.dx;
+    const fab::MaterialVelocityPtr material = ocean::makeWaveMaterial(ocean, ocean::MaterialDepth::Orbital, cache);
+    const auto shape = ocean::makeWaveFabShape(ocean, moving, cache);
+    shape->at(t0); // the lattices, as the step's shapes make them
+    shape->at(t1);
+    const double stratum = 0.5 * spec.dx, slack = 0.1 * ocean->displacementBound();
+    LeavingCount n;
     std::vector<std::pair<Vec3d, Vec3d>> found, cellPairs;
-    int misplaced = 0;
     for (int k = 0; k < spec.resolution[2]; ++k)
         for (int j = 0; j < spec.resolution[1]; ++j)
             for (int i = 0; i < spec.resolution[0]; ++i) {
                 cellPairs.clear();
-                ASSERT_TRUE(shape->leavingMaterial(*material, spec, {i, j, k}, stratum, t0, t1, cellPairs));
-                for (const auto& p : cellPairs) misplaced += spec.cellOf(p.first) != Vec3i(i, j, k);
+                if (!shape->leavingMaterial(*material, spec, {i, j, k}, stratum, t0, t1, cellPairs)) {
+                    ++n.fallbacks;
+                    continue;
+                }
+                for (const auto& p : cellPairs) n.misplaced += spec.cellOf(p.first) != Vec3i(i, j, k);
                 found.insert(found.end(), cellPairs.begin(), cellPairs.end());
             }
-    // Brute force over labels wider than the grid by the waves' displacement.
     const Aabb grid{spec.origin, spec.maxCorner()};
+    const Vec3d reach(ocean->displacementBound() + 2 * spec.dx);
+    const RigidState s0 = moving.motion.at(t0), s1 = moving.motion.at(t1);
     std::vector<std::pair<Vec3d, Vec3d>> expected;
-    const RigidState s0 = drift.at(t0), s1 = drift.at(t1);
-    for (int nz = -40; nz <= -1; ++nz)
-        for (int ny = -12; ny < 2 * 24 + 12; ++ny)
-            for (int nx = -12; nx < 2 * 24 + 12; ++nx) {
+    for (int nz = int(std::floor((spec.origin[2] - reach[2]) / stratum)); nz <= -1; ++nz)
+        for (int ny = -int(reach[1] / stratum) - 1; ny < int((grid.max[1] - grid.min[1] + reach[1]) / stratum) + 1; ++ny)
+            for (int nx = -int(reach[0] / stratum) - 1; nx < int((grid.max[0] - grid.min[0] + reach[0]) / stratum) + 1; ++nx) {
                 const Vec3d l(spec.origin[0] + (nx + 0.5) * stratum, spec.origin[1] + (ny + 0.5) * stratum, (nz + 0.5) * stratum);
-                if (!(moving.signedDistance(s0, l) < 0.0) || moving.signedDistance(s1, l) < 0.0) continue;
-                const Vec3d x0 = train->position(l, t0);
-                if (grid.contains(x0)) expected.emplace_back(x0, train->position(l, t1));
+                const double d0 = moving.signedDistance(s0, l), d1 = moving.signedDistance(s1, l);
+                if (!(d0 < slack) || d1 < -slack) continue;
+                const Vec3d x0 = ocean->position(l, t0);
+                const Vec3d f = spec.worldToIndex(x0);
+                if (!(f[0] >= 0 && f[1] >= 0 && f[2] >= 0 && f[0] < spec.resolution[0] && f[1] < spec.resolution[1] &&
+                      f[2] < spec.resolution[2]))
+                    continue;
+                expected.emplace_back(x0, ocean->position(l, t1));
+                n.exactlyLeaving += d0 < 0.0 && d1 >= 0.0;
             }
     const auto order = [](const std::pair<Vec3d, Vec3d>& a, const std::pair<Vec3d, Vec3d>& b) {
         return std::tie(a.first[0], a.first[1], a.first[2]) < std::tie(b.first[0], b.first[1], b.first[2]);
     };
     std::sort(found.begin(), found.end(), order);
     std::sort(expected.begin(), expected.end(), order);
-    std::printf("  %zu leaving lattice points seeded, %zu by brute force\n", found.size(), expected.size());
-    EXPECT_EQ(misplaced, 0);
-    EXPECT_GT(expected.size(), 200u);
-    ASSERT_EQ(found.size(), expected.size());
-    double worst = 0;
-    for (size_t n = 0; n < found.size(); ++n)
-        worst = std::max({worst, length(found[n].first - expected[n].first), length(found[n].second - expected[n].second)});
-    EXPECT_EQ(worst, 0.0);
+    for (size_t m = 1; m < found.size(); ++m) n.duplicates += found[m].first == found[m - 1].first;
+    n.found = found.size();
+    n.expected = expected.size();
+    size_t f = 0;
+    for (const auto& e : expected) { // both sorted: walk them together
+        while (f < found.size() && order(found[f], e)) ++f;
+        if (f < found.size() && found[f].first == e.first) n.worst = std::max(n.worst, length(found[f].second - e.second));
+        else ++n.missing;
+    }
+    return n;
+}
+
+} // namespace
+
+TEST(FabBand, AWaveFabSeedsEachLeavingLabelOnce)
+{
+    // A wave FAB on its own ocean names the labels it may give up over a step
+    // (FabShape::leavingMaterial): the points of the label lattice (strata half a stratum apart
+    // below h = 0) that its label shape holds at t0 and not at t1 (within a slack the seeding
+    // then decides with the FAB itself), each by the cell its position at t0 lies in. Over every
+    // cell of a grid around a window's leading corner, the pairs must be the brute-force set
+    // exactly, each once, at X(l, t0) and X(l, t1): two waves in two directions with Newton
+    // labels, and a steep wave (k a = 0.4, by the steepness limit; 16 cells per wavelength) with the inverse lattice,
+    // whose cells over the troughs have centres without a label.
+    const ShapePtr label = makeDifference(makeHalfSpace({0, 0, 0}, {0, 0, 1}), makeBox({1.5, 1.5, -10}, {3.5, 3.5, 10}));
+    const RigidMotion drift({Keyframe{0.0, {}, {}}, Keyframe{10.0, {30.0, 40.0, 0.0}, {}}}, Vec3d(0.0));
+    const MovingShape moving{label, drift};
+    GridSpec spec; // around the box's leading corner at t = 1, (6.5, 7.5) m
+    spec.resolution = {24, 24, 12};
+    spec.dx = 0.05;
+    spec.origin = {5.9, 6.9, -0.45};
+    const std::vector<ocean::StokesWave> waves{{{1, 0, 0}, 0.12, 4.0, 0.0}, {{0.6, 0.8, 0}, 0.06, 3.0, 0.52}};
+    const auto two = std::make_shared<const ocean::WaveTrain>(waves);
+    GridSpec steepSpec = spec; // 16 cells per 1 m wavelength, k a = 0.4
+    steepSpec.dx = 1.0 / 16;
+    steepSpec.resolution = {20, 20, 12};
+    steepSpec.origin = {5.9, 6.9, -0.5};
+    const auto steep = std::make_shared<const ocean::WaveTrain>(std::vector<ocean::StokesWave>{{{1, 0, 0}, 0.4 / (2 * kPi), 1.0, 0.3}});
+    const Aabb steepRegion{steepSpec.origin - Vec3d(0.5), steepSpec.maxCorner() + Vec3d(0.5)};
+    const auto cache = std::make_shared<const ocean::InverseCache>(steep, steepRegion, ocean::inverseLatticeSpacing(*steep, steepSpec.dx));
+    for (const bool isSteep : {false, true}) {
+        const LeavingCount n = isSteep ? countLeaving(steep, moving, cache, steepSpec, 1.0, 1.02) : countLeaving(two, moving, nullptr, spec, 1.0, 1.02);
+        std::printf("  %s: %zu labels named, %zu by brute force (%zu leaving exactly), %zu missing, %zu cells could not say\n",
+                    isSteep ? "k a = 0.4, inverse lattice" : "two waves, Newton", n.found, n.expected, n.exactlyLeaving, n.missing,
+                    n.fallbacks);
+        EXPECT_EQ(n.misplaced, 0u);
+        EXPECT_EQ(n.duplicates, 0u);
+        EXPECT_EQ(n.missing, 0u);
+        EXPECT_EQ(n.found, n.expected);
+        EXPECT_GT(n.exactlyLeaving, 200u);
+        EXPECT_EQ(n.worst, 0.0);
+        EXPECT_EQ(n.fallbacks, 0u);
+    }
     // Another ocean's material, or a label shape lifted out of the water: the seeding's own.
+    std::vector<std::pair<Vec3d, Vec3d>> pairs;
+    const auto shape = ocean::makeWaveFabShape(two, moving);
+    const fab::MaterialVelocityPtr material = ocean::makeWaveMaterial(two);
     const fab::MaterialVelocityPtr other = ocean::makeWaveMaterial(std::make_shared<const ocean::WaveTrain>(waves));
-    EXPECT_FALSE(shape->leavingMaterial(*other, spec, {0, 0, 0}, stratum, t0, t1, cellPairs));
+    const double stratum = 0.5 * spec.dx;
+    EXPECT_FALSE(shape->leavingMaterial(*other, spec, {0, 0, 0}, stratum, 1.0, 1.02, pairs));
     const RigidMotion lift({Keyframe{0.0, {}, {}}, Keyframe{10.0, {0.0, 0.0, 0.5}, {}}}, Vec3d(0.0));
-    EXPECT_FALSE(ocean::makeWaveFabShape(train, {label, lift})->leavingMaterial(*material, spec, {0, 0, 0}, stratum, t0, t1, cellPairs));
-    EXPECT_FALSE(fab::makeRigidFabShape({label, drift})->leavingMaterial(*material, spec, {0, 0, 0}, stratum, t0, t1, cellPairs));
+    EXPECT_FALSE(ocean::makeWaveFabShape(two, {label, lift})->leavingMaterial(*material, spec, {0, 0, 0}, stratum, 1.0, 1.02, pairs));
+    EXPECT_FALSE(fab::makeRigidFabShape({label, drift})->leavingMaterial(*material, spec, {0, 0, 0}, stratum, 1.0, 1.02, pairs));
 }
 
 TEST(FabBand, SurfaceGhostsSkipOnlyQueriesNotPoints)

@@ -85,6 +85,7 @@ TEST(WaveWindow, WindowCarriedAcrossTheSwellMatchesLikeAStaticOne)
     // read 6.26% against the static one's 3.01% (bench/RESULTS.md).
     const testscenes::WaveWindowResult still = window(32, false, 0.0, 3), moving = window(32, false, 2.0, 3);
     EXPECT_LT(moving.rmsError, 1.5 * still.rmsError);
+    EXPECT_LT(moving.rmsError, 0.025); // 1.8% of a: the window's own figure, so that it cannot grow 2.5x unseen
     EXPECT_LT(std::abs(moving.phaseDrift), 0.02);
     EXPECT_LT(std::abs(moving.countChange), 0.02);
 }

@@ -307,11 +307,15 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
                         if (std::abs(band0(i, j, k)) > cellReach) continue;
                         // A shape that knows where its material is seeds the cell itself: the
                         // leaving points of a lattice its material carries exactly.
+                        // Inside at t and outside at t + dt are decided as for every candidate
+                        // (this FAB at t, `keep` at t + dt), with the deletion's lattices.
                         if (fab.material && stratified) {
+                            // No point of a cell whose centre is this far out is inside.
+                            if (band0(i, j, k) > FabBand::kLipschitz * 0.87 * spec.dx) continue;
                             w.leaving.clear();
                             if (fab.shape->leavingMaterial(*fab.material, spec, {i, j, k}, stratum, t, t1, w.leaving)) {
                                 for (const auto& [x0, x1] : w.leaving) {
-                                    if (ownerOf(x0, true) != int(fi)) continue;
+                                    if (!(shape0.signedDistance(x0) < 0.0) || ownerOf(x0, true) != int(fi)) continue;
                                     ++temporaries[b];
                                     w.x1.push_back(x1);
                                 }

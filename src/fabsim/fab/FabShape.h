@@ -48,14 +48,16 @@ public:
     /// FAB's material is water, and the air's velocity (the surface's) keeps it above the
     /// surface. Default: true.
     virtual bool mayEnter(const MaterialVelocity&, const Vec3d&, double, double) const { return true; }
-    /// The material that leaves the shape over [t0, t1] from the world cell `cell`, for a shape
-    /// that knows where each point of `material` is at any time (a wave FAB on its own ocean:
-    /// its material keeps its label): the points of a lattice of spacing `stratum` in the
-    /// material's reference space whose position at t0 lies in the cell, inside the shape at t0
-    /// and outside at t1, as (position at t0, position at t1) pairs appended to `out`. Such a
-    /// lattice is carried exactly and lies in strata along the reference space's free surface,
-    /// as the initial liquid does. False where the shape cannot say (the seeding then places
-    /// and follows the cell's candidates itself). Default: false.
+    /// The material that may leave the shape over [t0, t1] from the world cell `cell`, for a
+    /// shape that knows where each point of `material` is at any time (a wave FAB on its own
+    /// ocean: its material keeps its label): the points of a lattice of spacing `stratum` in the
+    /// material's reference space whose position at t0 lies in the cell and that the shape
+    /// holds at t0 and not at t1 (or nearly: the seeding decides both with the shape itself), as
+    /// (position at t0, position at t1) pairs appended to `out`. Such a lattice is carried
+    /// exactly and lies in strata along the reference space's free surface. True replaces all
+    /// of the cell's candidates, the air's too: for a shape whose air never enters
+    /// (`mayEnter`). False where the shape cannot say (the seeding then places and follows the
+    /// cell's candidates itself). Default: false.
     virtual bool leavingMaterial(const MaterialVelocity&, const GridSpec&, const Vec3i&, double, double, double,
                                  std::vector<std::pair<Vec3d, Vec3d>>&) const
     {

@@ -250,9 +250,11 @@ public:
     }
 
     /// The label lattice: (n + 1/2) stratum from the domain's corner across, and below the still
-    /// sea (h = 0) down, so its top stratum lies half a stratum under the surface. A label is
-    /// seeded where the label shape holds it at t0 and not at t1, at X(label, t1); the cell
-    /// whose labels are enumerated is the one X(label, t0) lies in.
+    /// sea (h = 0) down, so its top stratum lies about half a stratum under the surface. The
+    /// labels the label shape may give up over the step (inside at t0 within kLabelSlack of its
+    /// surface, outside at t1 within it: the slack covers the inverse lattice's label error, so
+    /// that the seeding decides inside and outside with the same lattices as the deletion),
+    /// at X(label, t0) and X(label, t1), from the cell X(label, t0) lies in.
     bool leavingMaterial(const fab::MaterialVelocity& material, const GridSpec& spec, const Vec3i& cell, double stratum,
                          double t0, double t1, std::vector<std::pair<Vec3d, Vec3d>>& out) const override
     {
@@ -262,41 +264,54 @@ public:
         const RigidState s0 = mLabelShape.motion.at(t0), s1 = mLabelShape.motion.at(t1);
         if (!inTheWater(mLabelShape, s0) || !inTheWater(mLabelShape, s1)) return false;
         const EvaluationTimer timer;
-        const Vec3d centre = spec.cellCenter(cell[0], cell[1], cell[2]);
-        Vec3d lc;
-        Mat3d inverse; // d label / d x at the centre
         const InverseLattice* lattice = mInverse ? mInverse->find(t0) : nullptr;
-        if (!lattice || !lattice->label(centre, lc, &inverse)) {
-            const OceanMap::Inversion r = mOcean->label(centre, t0);
+        // The label of a point of the cell and d label / d x there: the centre, or, where the
+        // centre is in the air with no label (over a steep trough), the point of its column just
+        // under the surface.
+        const Vec3d centre = spec.cellCenter(cell[0], cell[1], cell[2]);
+        const auto labelAt = [&](const Vec3d& x, Vec3d& l, Mat3d& inverse) {
+            if (lattice && lattice->label(x, l, &inverse)) return true;
+            const OceanMap::Inversion r = mOcean->label(x, t0);
             const double det = determinant(r.jacobian);
-            if (!r.converged || !(det > 1e-6)) return false; // the air over a steep trough: the seeding's own candidates
-            lc = r.label;
+            if (!r.converged || !(det > 1e-6)) return false;
+            l = r.label;
             for (int c = 0; c < 3; ++c) {
                 Vec3d e(0.0);
                 e[c] = 1.0;
                 const Vec3d column = solve(r.jacobian, e, det);
                 for (int a = 0; a < 3; ++a) inverse.m[a][c] = column[a];
             }
+            return true;
+        };
+        Vec3d at = centre, lc;
+        Mat3d inverse;
+        if (!labelAt(at, lc, inverse)) {
+            at[2] = std::min(at[2], mOcean->surfaceHeight(at[0], at[1], t0) - 0.01 * spec.dx);
+            if (!labelAt(at, lc, inverse)) return false; // the seeding's own candidates
         }
-        // The cell's labels lie within J^{-1} of half a cell of the centre's, give or take the
-        // map's curvature over the cell and the lattice's error (both far under the margin).
-        const double margin = 0.25 * spec.dx;
+        // The cell's labels: within J^{-1} of the cell's half extent (and of the step to `at`) of
+        // lc, give or take the map's curvature over the cell (for a Gerstner wave of steepness
+        // k a, under k (k a) / (1 - k a)^3 (0.87 dx)^2 / 2: 0.21 dx at k a = 0.5 and 16 cells per
+        // wavelength) and the lattice's error: the margin.
+        const double margin = 0.5 * spec.dx;
         int lo[3], hi[3];
         const Vec3d origin(spec.origin[0], spec.origin[1], 0.0);
         for (int a = 0; a < 3; ++a) {
-            const double half = 0.5 * spec.dx * (std::abs(inverse.m[a][0]) + std::abs(inverse.m[a][1]) + std::abs(inverse.m[a][2])) + margin;
+            double half = margin;
+            for (int b = 0; b < 3; ++b) half += std::abs(inverse.m[a][b]) * (0.5 * spec.dx + std::abs(at[b] - centre[b]));
             lo[a] = int(std::ceil((lc[a] - half - origin[a]) / stratum - 0.5));
             hi[a] = int(std::floor((lc[a] + half - origin[a]) / stratum - 0.5));
         }
         hi[2] = std::min(hi[2], -1); // the water: h <= 0
+        const double slack = kLabelSlack * mOcean->displacementBound();
         for (int nz = lo[2]; nz <= hi[2]; ++nz)
             for (int ny = lo[1]; ny <= hi[1]; ++ny)
                 for (int nx = lo[0]; nx <= hi[0]; ++nx) {
                     const Vec3d l = origin + Vec3d(nx + 0.5, ny + 0.5, nz + 0.5) * stratum;
-                    if (!(mLabelShape.signedDistance(s0, l) < 0.0) || mLabelShape.signedDistance(s1, l) < 0.0) continue;
+                    if (!(mLabelShape.signedDistance(s0, l) < slack) || mLabelShape.signedDistance(s1, l) < -slack) continue;
                     const Vec3d x0 = mOcean->position(l, t0);
-                    const Vec3d at = spec.worldToIndex(x0); // not clamped: a point outside the grid is no cell's
-                    if (int(std::floor(at[0])) != cell[0] || int(std::floor(at[1])) != cell[1] || int(std::floor(at[2])) != cell[2])
+                    const Vec3d f = spec.worldToIndex(x0); // not clamped: a point outside the grid is no cell's
+                    if (int(std::floor(f[0])) != cell[0] || int(std::floor(f[1])) != cell[1] || int(std::floor(f[2])) != cell[2])
                         continue;
                     out.emplace_back(x0, mOcean->position(l, t1));
                 }
@@ -304,6 +319,10 @@ public:
     }
 
 private:
+    /// Of the waves' displacement bound (the sum of their amplitudes): well over the inverse
+    /// lattice's label error (0.8% of each amplitude at 8 nodes per wavelength, 6% at 4).
+    static constexpr double kLabelSlack = 0.1;
+
     OceanMapPtr mOcean;
     MovingShape mLabelShape;
     InverseCachePtr mInverse;
