@@ -342,6 +342,54 @@ LeavingCount countLeaving(const ocean::OceanMapPtr& ocean, const MovingShape& mo
 
 } // namespace
 
+TEST(FabBand, ClosedFacesReuseTheLastStepsEndVelocities)
+{
+    // A FAB's closed faces take the mean of its material velocity at the step's two ends; the
+    // boundary solve keeps the later ones (boundary::FaceVelocityMemory) and the next step,
+    // whose earlier end that is, reads them instead of asking the ocean again. Three steps of a
+    // window drifting across two waves: the face velocities equal those of asking every face,
+    // bit for bit, and at the second and third steps the memory holds most faces from the step before.
+    const std::vector<ocean::StokesWave> waves{{{1, 0, 0}, 0.12, 4.0, 0.0}, {{0.6, 0.8, 0}, 0.06, 3.0, 0.52}};
+    auto train = std::make_shared<const ocean::WaveTrain>(waves);
+    const ShapePtr label = makeDifference(makeHalfSpace({0, 0, 0}, {0, 0, 1}), makeBox({1.5, 1.5, -10}, {3.5, 3.5, 10}));
+    const RigidMotion drift({Keyframe{0.0, {}, {}}, Keyframe{10.0, {3.0, 4.0, 0.0}, {}}}, Vec3d(0.0));
+    std::vector<fab::Fab> fabs(1);
+    fabs[0].shape = ocean::makeWaveFabShape(train, {label, drift});
+    fabs[0].material = ocean::makeWaveMaterial(train);
+    GridSpec spec;
+    spec.resolution = {24, 24, 12};
+    spec.dx = 0.05;
+    spec.origin = {3.2, 3.3, -0.45}; // around the box's corner at t = 1, (3.8, 3.9) m
+    boundary::FaceVelocityMemory memory;
+    size_t reused = 0, faces = 0, differing = 0;
+    for (int step = 0; step < 3; ++step) {
+        const double t0 = 1.0 + 0.02 * step, t1 = t0 + 0.02;
+        const BoundaryList boundaries = fab::fabBoundaries(fabs, t0, t1);
+        MacGrid remembered(spec), asked(spec);
+        const std::vector<boundary::BoundarySamples> withMemory{{nullptr, nullptr, &memory}};
+        // Count the faces the memory holds at t0 before the step rewrites it.
+        size_t held = 0;
+        if (memory.time == t0)
+            for (const auto& axis : memory.layers)
+                for (const auto& layer : axis) held += layer.size();
+        boundary::rasterize(boundaries, remembered, nullptr, withMemory);
+        boundary::rasterize(boundaries, asked, nullptr, {});
+        size_t closed = 0;
+        for (int axis = 0; axis < 3; ++axis)
+            for (size_t i = 0; i < asked.boundaryVelocity()[axis].count(); ++i) {
+                differing += remembered.boundaryVelocity()[axis][i] != asked.boundaryVelocity()[axis][i];
+                closed += asked.prescribed()[axis][i] != 0;
+            }
+        if (step > 0) {
+            reused += held;
+            faces += closed;
+        }
+    }
+    std::printf("  steps 2-3: %zu closed faces, %zu held from the step before\n", faces, reused);
+    EXPECT_EQ(differing, 0u);
+    EXPECT_GT(reused, faces / 2);
+}
+
 TEST(FabBand, AWaveFabSeedsEachLeavingLabelOnce)
 {
     // A wave FAB on its own ocean names the labels it may give up over a step

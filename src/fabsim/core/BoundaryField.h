@@ -27,6 +27,14 @@ public:
     {
         for (size_t n = 0; n < xs.size(); ++n) out[n] = velocity(xs[n]);
     }
+    /// For a boundary whose velocity is the mean of its velocities at two instants (a FAB over a
+    /// step, fab::FabBoundary): the velocities at the earlier (`early`) or the later instant, so
+    /// that a caller may keep the later ones for the next step, whose earlier instant it is
+    /// (`velocity` is then (early + late) * 0.5, bit for bit). False otherwise. Default: false.
+    virtual bool velocitiesAt(bool /*early*/, std::span<const Vec3d>, std::span<Vec3d>) const { return false; }
+    /// The two instants of such a boundary (equal for any other).
+    virtual double earlyTime() const { return 0.0; }
+    virtual double lateTime() const { return 0.0; }
     /// Box enclosing the inside (may be infinite).
     virtual Aabb bounds() const = 0;
     /// Upper bound of |velocity| over the boundary's support within `region` (a finite box: the

@@ -100,6 +100,14 @@ public:
         return mT0 == mT1 ? v1 : (mFab.material->velocity(x, mT0) + v1) * 0.5;
     }
     void velocities(std::span<const Vec3d> xs, std::span<Vec3d> out) const override;
+    bool velocitiesAt(bool early, std::span<const Vec3d> xs, std::span<Vec3d> out) const override
+    {
+        if (!mFab.material || mT0 == mT1) return false;
+        mFab.material->sample(xs, early ? mT0 : mT1, out, {}, 0.0);
+        return true;
+    }
+    double earlyTime() const override { return mT0; }
+    double lateTime() const override { return mT1; }
     Aabb bounds() const override { return mShape->bounds(); }
     double maxSpeed(const Aabb& region) const override
     {

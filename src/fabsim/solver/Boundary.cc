@@ -169,6 +169,16 @@ void prescribeClosedCells(const BoundaryList& boundaries, const Array3<int16_t>&
     for (const auto& b : boundaries) any = any || b->closesCells();
     if (!any) return;
     const double deep = kPrescribedDepth * spec.dx;
+    // The memories hold a layer per z-layer of each face grid (a new layout forgets them).
+    for (const BoundarySamples& sample : samples)
+        if (sample.memory)
+            for (int axis = 0; axis < 3; ++axis) {
+                auto& layers = sample.memory->layers[size_t(axis)];
+                if (layers.size() != size_t(grid.openFraction()[axis].size()[2])) {
+                    layers.assign(size_t(grid.openFraction()[axis].size()[2]), {});
+                    sample.memory->time = std::numeric_limits<double>::quiet_NaN();
+                }
+            }
     for (int axis = 0; axis < 3; ++axis) {
         Array3<float>& open = grid.openFraction()[axis];
         Array3<double>& ub = grid.boundaryVelocity()[axis];
@@ -199,7 +209,8 @@ void prescribeClosedCells(const BoundaryList& boundaries, const Array3<int16_t>&
                     faces.push_back(idx);
                     owners.push_back(owner);
                 }
-            std::vector<Vec3d> xs, vs;
+            std::vector<Vec3d> xs, vs, missing, early;
+            std::vector<double> earlyAxis;
             for (size_t b = 0; b < boundaries.size(); ++b) {
                 xs.clear();
                 for (size_t f = 0; f < faces.size(); ++f)
@@ -207,15 +218,63 @@ void prescribeClosedCells(const BoundaryList& boundaries, const Array3<int16_t>&
                         const Vec3i ijk = open.coordinates(faces[f]);
                         xs.push_back(spec.faceCenter(axis, ijk[0], ijk[1], ijk[2]));
                     }
-                if (xs.empty()) continue;
+                FaceVelocityMemory* memory = samples.empty() ? nullptr : samples[b].memory;
+                std::vector<std::pair<size_t, double>>* kept = nullptr;
+                if (memory) {
+                    auto& layers = memory->layers[size_t(axis)];
+                    if (layers.size() != size_t(n[2])) memory = nullptr; // sized by rasterize before the layers run
+                    else kept = &layers[size_t(k)];
+                }
+                if (xs.empty()) {
+                    if (kept) kept->clear();
+                    continue;
+                }
                 vs.resize(xs.size());
-                boundaries[b]->velocities(xs, vs);
-                size_t m = 0;
-                for (size_t f = 0; f < faces.size(); ++f)
-                    if (owners[f] == int16_t(b)) ub[faces[f]] = vs[m++][axis];
+                const BoundaryField& field = *boundaries[b];
+                if (!memory || !field.velocitiesAt(false, xs, vs)) {
+                    field.velocities(xs, vs);
+                    if (kept) kept->clear();
+                    size_t m = 0;
+                    for (size_t f = 0; f < faces.size(); ++f)
+                        if (owners[f] == int16_t(b)) ub[faces[f]] = vs[m++][axis];
+                    continue;
+                }
+                // The later instant's velocities are in vs; the earlier ones from the memory where
+                // the last step left them at this instant, else asked now.
+                const bool fresh = memory->time == field.earlyTime();
+                earlyAxis.assign(xs.size(), 0.0);
+                missing.clear();
+                std::vector<size_t> missingAt;
+                size_t m = 0, r = 0;
+                for (size_t f = 0; f < faces.size(); ++f) {
+                    if (owners[f] != int16_t(b)) continue;
+                    if (fresh)
+                        while (r < kept->size() && (*kept)[r].first < faces[f]) ++r;
+                    if (fresh && r < kept->size() && (*kept)[r].first == faces[f]) earlyAxis[m] = (*kept)[r].second;
+                    else {
+                        missing.push_back(xs[m]);
+                        missingAt.push_back(m);
+                    }
+                    ++m;
+                }
+                if (!missing.empty()) {
+                    early.resize(missing.size());
+                    field.velocitiesAt(true, missing, early);
+                    for (size_t q = 0; q < missing.size(); ++q) earlyAxis[missingAt[q]] = early[q][axis];
+                }
+                kept->clear();
+                m = 0;
+                for (size_t f = 0; f < faces.size(); ++f) {
+                    if (owners[f] != int16_t(b)) continue;
+                    ub[faces[f]] = (earlyAxis[m] + vs[m][axis]) * 0.5; // FabBoundary::velocities, per component
+                    kept->emplace_back(faces[f], vs[m][axis]);
+                    ++m;
+                }
             }
         });
     }
+    for (size_t b = 0; b < samples.size(); ++b)
+        if (samples[b].memory) samples[b].memory->time = boundaries[b]->lateTime();
 }
 
 } // namespace fabsim::boundary

@@ -13,7 +13,11 @@
 #include "fabsim/core/MacGrid.h"
 #include "fabsim/core/Timing.h"
 
+#include <array>
+#include <limits>
 #include <span>
+#include <utility>
+#include <vector>
 
 namespace fabsim::boundary {
 
@@ -25,9 +29,22 @@ double areaFractionInside(double p00, double p10, double p01, double p11);
 /// A boundary's distances already sampled on the grid's nodes and cell centres (a FAB's bands,
 /// fab/FabBand.h: exact within 3 dx of its surface, the sign exact beyond), so that rasterising
 /// does not query it again; null members are queried.
+struct BoundarySamples;
+
+/// What the closed faces of a boundary whose velocity is a mean over a step
+/// (BoundaryField::velocitiesAt) read at the step's later instant: per axis and z-layer, the
+/// faces (linear index, ascending) and their velocity component then. The next step, whose
+/// earlier instant that is, takes those faces' earlier velocities from here instead of asking
+/// the boundary again (a wave FAB's closed faces ask its ocean; bit-identical either way).
+struct FaceVelocityMemory {
+    double time = std::numeric_limits<double>::quiet_NaN(); ///< the instant the values are at
+    std::array<std::vector<std::vector<std::pair<size_t, double>>>, 3> layers;
+};
+
 struct BoundarySamples {
     const Array3<double>* nodes = nullptr;
     const Array3<double>* centres = nullptr;
+    FaceVelocityMemory* memory = nullptr; ///< read and rewritten by `rasterize`; null: none
 };
 
 /// `samples`: empty, or one entry per boundary.

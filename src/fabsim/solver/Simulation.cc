@@ -49,6 +49,7 @@ void Simulation::restore(const SimulationState& state, Particles particles)
     mSurfaceSource = {};
     mSurfaceShifts.clear();
     for (Bands& b : mBands) b = Bands();
+    for (boundary::FaceVelocityMemory& m : mFaceMemory) m = {};
 }
 
 fab::FabBands Simulation::refreshBands(BandSlot slot, double t, const std::vector<fab::FabBand::Width>& width,
@@ -187,7 +188,9 @@ StepReport Simulation::advance(double dt)
     for (const fab::Fab& f : mFabs) moving = moving || !f.isStatic();
     if (moving || !mBoundaryRasterised) {
         std::vector<boundary::BoundarySamples> samples(solids.size());
-        for (size_t f = 0; f < mFabs.size(); ++f) samples.push_back({&nodesEnd[f]->values(), &bandsEnd[f]->values()});
+        mFaceMemory.resize(mFabs.size());
+        for (size_t f = 0; f < mFabs.size(); ++f)
+            samples.push_back({&nodesEnd[f]->values(), &bandsEnd[f]->values(), &mFaceMemory[f]});
         boundary::rasterize(boundaries, mGrid, times, samples);
     }
     mBoundaryRasterised = true;

@@ -12,6 +12,7 @@
 #include "fabsim/core/Particles.h"
 #include "fabsim/core/Timing.h"
 #include "fabsim/fab/Fab.h"
+#include "fabsim/solver/Boundary.h"
 #include "fabsim/solver/DensityCorrection.h"
 #include "fabsim/solver/Projection.h"
 #include "fabsim/solver/Reseeding.h"
@@ -230,6 +231,7 @@ private:
         fab::FabBand start, end, endNodes;
     };
     std::vector<Bands> mBands;
+    std::vector<boundary::FaceVelocityMemory> mFaceMemory; ///< per FAB: its closed faces' velocities at the last step's end
     double mTime = 0.0;
     double mVolumePerParticle = 0.0; ///< target liquid volume / particle count, set at the first step
     double mVolumeErrorIntegral = 0.0;
