@@ -211,6 +211,7 @@ void prescribeClosedCells(const BoundaryList& boundaries, const Array3<int16_t>&
                 }
             std::vector<Vec3d> xs, vs, missing, early;
             std::vector<double> earlyAxis;
+            std::vector<size_t> missingAt;
             for (size_t b = 0; b < boundaries.size(); ++b) {
                 xs.clear();
                 for (size_t f = 0; f < faces.size(); ++f)
@@ -244,7 +245,7 @@ void prescribeClosedCells(const BoundaryList& boundaries, const Array3<int16_t>&
                 const bool fresh = memory->time == field.earlyTime();
                 earlyAxis.assign(xs.size(), 0.0);
                 missing.clear();
-                std::vector<size_t> missingAt;
+                missingAt.clear();
                 size_t m = 0, r = 0;
                 for (size_t f = 0; f < faces.size(); ++f) {
                     if (owners[f] != int16_t(b)) continue;
