@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
 #include <tuple>
 
 using namespace fabsim;
@@ -342,52 +343,97 @@ LeavingCount countLeaving(const ocean::OceanMapPtr& ocean, const MovingShape& mo
 
 } // namespace
 
+namespace {
+
+/// A material that counts the points it is asked for at one time (thread-safe), forwarding all.
+class CountingMaterial final : public fab::MaterialVelocity {
+public:
+    explicit CountingMaterial(fab::MaterialVelocityPtr m) : mMaterial(std::move(m)) {}
+    Vec3d velocity(const Vec3d& x, double t) const override
+    {
+        count(t, 1);
+        return mMaterial->velocity(x, t);
+    }
+    Mat3d gradient(const Vec3d& x, double t, double h) const override { return mMaterial->gradient(x, t, h); }
+    Vec3d displacement(const Vec3d& x, double t) const override { return mMaterial->displacement(x, t); }
+    double maxSpeed(const Aabb& region, double t) const override { return mMaterial->maxSpeed(region, t); }
+    bool isSteady() const override { return mMaterial->isSteady(); }
+    void sample(std::span<const Vec3d> xs, double t, std::span<Vec3d> v, std::span<Mat3d> g, double h) const override
+    {
+        count(t, xs.size());
+        mMaterial->sample(xs, t, v, g, h);
+    }
+    void watch(double t) const
+    {
+        mWatched = t;
+        mAsked = 0;
+    }
+    size_t asked() const { return mAsked; }
+
+private:
+    void count(double t, size_t n) const
+    {
+        if (t == mWatched) mAsked += n;
+    }
+    fab::MaterialVelocityPtr mMaterial;
+    mutable double mWatched = -1.0;
+    mutable std::atomic<size_t> mAsked{0};
+};
+
+} // namespace
+
 TEST(FabBand, ClosedFacesReuseTheLastStepsEndVelocities)
 {
     // A FAB's closed faces take the mean of its material velocity at the step's two ends; the
     // boundary solve keeps the later ones (boundary::FaceVelocityMemory) and the next step,
-    // whose earlier end that is, reads them instead of asking the ocean again. Three steps of a
-    // window drifting across two waves: the face velocities equal those of asking every face,
-    // bit for bit, and at the second and third steps the memory holds most faces from the step before.
+    // whose earlier end that is, reads them instead of asking the ocean again. Steps of a
+    // window drifting across two waves, with Newton labels and with the ocean's inverse lattice:
+    // the face velocities must equal those of asking every face, bit for bit; a step that
+    // follows its predecessor asks the material at its start for few faces, and a step that
+    // does not (a jump in time) for all of them.
     const std::vector<ocean::StokesWave> waves{{{1, 0, 0}, 0.12, 4.0, 0.0}, {{0.6, 0.8, 0}, 0.06, 3.0, 0.52}};
     auto train = std::make_shared<const ocean::WaveTrain>(waves);
     const ShapePtr label = makeDifference(makeHalfSpace({0, 0, 0}, {0, 0, 1}), makeBox({1.5, 1.5, -10}, {3.5, 3.5, 10}));
     const RigidMotion drift({Keyframe{0.0, {}, {}}, Keyframe{10.0, {3.0, 4.0, 0.0}, {}}}, Vec3d(0.0));
-    std::vector<fab::Fab> fabs(1);
-    fabs[0].shape = ocean::makeWaveFabShape(train, {label, drift});
-    fabs[0].material = ocean::makeWaveMaterial(train);
     GridSpec spec;
     spec.resolution = {24, 24, 12};
     spec.dx = 0.05;
     spec.origin = {3.2, 3.3, -0.45}; // around the box's corner at t = 1, (3.8, 3.9) m
-    boundary::FaceVelocityMemory memory;
-    size_t reused = 0, faces = 0, differing = 0;
-    for (int step = 0; step < 3; ++step) {
-        const double t0 = 1.0 + 0.02 * step, t1 = t0 + 0.02;
-        const BoundaryList boundaries = fab::fabBoundaries(fabs, t0, t1);
-        MacGrid remembered(spec), asked(spec);
-        const std::vector<boundary::BoundarySamples> withMemory{{nullptr, nullptr, &memory}};
-        // Count the faces the memory holds at t0 before the step rewrites it.
-        size_t held = 0;
-        if (memory.time == t0)
-            for (const auto& axis : memory.layers)
-                for (const auto& layer : axis) held += layer.size();
-        boundary::rasterize(boundaries, remembered, nullptr, withMemory);
-        boundary::rasterize(boundaries, asked, nullptr, {});
-        size_t closed = 0;
-        for (int axis = 0; axis < 3; ++axis)
-            for (size_t i = 0; i < asked.boundaryVelocity()[axis].count(); ++i) {
-                differing += remembered.boundaryVelocity()[axis][i] != asked.boundaryVelocity()[axis][i];
-                closed += asked.prescribed()[axis][i] != 0;
-            }
-        if (step > 0) {
-            reused += held;
-            faces += closed;
+    const Aabb region{spec.origin - Vec3d(0.5), spec.maxCorner() + Vec3d(0.5)};
+    for (const bool withLattice : {false, true}) {
+        const ocean::InverseCachePtr cache =
+            withLattice ? std::make_shared<const ocean::InverseCache>(train, region, ocean::inverseLatticeSpacing(*train, spec.dx)) : nullptr;
+        const auto counting = std::make_shared<const CountingMaterial>(ocean::makeWaveMaterial(train, ocean::MaterialDepth::Orbital, cache));
+        std::vector<fab::Fab> fabs(1);
+        fabs[0].shape = ocean::makeWaveFabShape(train, {label, drift}, cache);
+        fabs[0].material = counting;
+        boundary::FaceVelocityMemory memory;
+        size_t differing = 0;
+        const double starts[] = {1.0, 1.02, 1.04, 1.07}; // the last one jumps
+        for (int step = 0; step < 4; ++step) {
+            const double t0 = starts[step], t1 = t0 + 0.02;
+            fabs[0].shape->at(t0); // the lattices, as the step's shapes make them
+            fabs[0].shape->at(t1);
+            const BoundaryList boundaries = fab::fabBoundaries(fabs, t0, t1);
+            MacGrid remembered(spec), asked(spec);
+            const std::vector<boundary::BoundarySamples> withMemory{{nullptr, nullptr, &memory}};
+            counting->watch(t0);
+            boundary::rasterize(boundaries, asked, nullptr, {});
+            const size_t all = counting->asked();
+            counting->watch(t0);
+            boundary::rasterize(boundaries, remembered, nullptr, withMemory);
+            const size_t fewer = counting->asked();
+            for (int axis = 0; axis < 3; ++axis)
+                for (size_t i = 0; i < asked.boundaryVelocity()[axis].count(); ++i)
+                    differing += remembered.boundaryVelocity()[axis][i] != asked.boundaryVelocity()[axis][i];
+            std::printf("  %s, step %d: the material asked at the step's start for %zu points with the memory, %zu without\n",
+                        withLattice ? "inverse lattice" : "Newton", step + 1, fewer, all);
+            if (step == 1 || step == 2) EXPECT_LT(fewer, all / 4);
+            if (step == 0 || step == 3) EXPECT_EQ(fewer, all);
+            EXPECT_GT(all, 1000u);
         }
+        EXPECT_EQ(differing, 0u);
     }
-    std::printf("  steps 2-3: %zu closed faces, %zu held from the step before\n", faces, reused);
-    EXPECT_EQ(differing, 0u);
-    EXPECT_GT(reused, faces / 2);
 }
 
 TEST(FabBand, AWaveFabSeedsEachLeavingLabelOnce)

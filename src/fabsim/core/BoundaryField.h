@@ -30,7 +30,8 @@ public:
     /// For a boundary whose velocity is the mean of its velocities at two instants (a FAB over a
     /// step, fab::FabBoundary): the velocities at the earlier (`early`) or the later instant, so
     /// that a caller may keep the later ones for the next step, whose earlier instant it is
-    /// (`velocity` is then (early + late) * 0.5, bit for bit). False otherwise. Default: false.
+    /// (`velocities` is then (early + late) * 0.5, bit for bit; each point's value depends on
+    /// the point and the instant alone: MaterialVelocity::sample). False otherwise. Default: false.
     virtual bool velocitiesAt(bool /*early*/, std::span<const Vec3d>, std::span<Vec3d>) const { return false; }
     /// The two instants of such a boundary (equal for any other).
     virtual double earlyTime() const { return 0.0; }

@@ -169,16 +169,16 @@ void prescribeClosedCells(const BoundaryList& boundaries, const Array3<int16_t>&
     for (const auto& b : boundaries) any = any || b->closesCells();
     if (!any) return;
     const double deep = kPrescribedDepth * spec.dx;
-    // The memories hold a layer per z-layer of each face grid (a new layout forgets them).
-    for (const BoundarySamples& sample : samples)
-        if (sample.memory)
-            for (int axis = 0; axis < 3; ++axis) {
-                auto& layers = sample.memory->layers[size_t(axis)];
-                if (layers.size() != size_t(grid.openFraction()[axis].size()[2])) {
-                    layers.assign(size_t(grid.openFraction()[axis].size()[2]), {});
-                    sample.memory->time = std::numeric_limits<double>::quiet_NaN();
-                }
-            }
+    // The memories hold a layer per z-layer of each face grid; another grid forgets them.
+    for (const BoundarySamples& sample : samples) {
+        if (!sample.memory) continue;
+        FaceVelocityMemory& memory = *sample.memory;
+        if (!(memory.spec.resolution == spec.resolution) || memory.spec.dx != spec.dx || !(memory.spec.origin == spec.origin)) {
+            memory = {};
+            memory.spec = spec;
+        }
+        for (int axis = 0; axis < 3; ++axis) memory.layers[size_t(axis)].resize(size_t(grid.openFraction()[axis].size()[2]));
+    }
     for (int axis = 0; axis < 3; ++axis) {
         Array3<float>& open = grid.openFraction()[axis];
         Array3<double>& ub = grid.boundaryVelocity()[axis];

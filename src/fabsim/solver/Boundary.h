@@ -38,6 +38,7 @@ struct BoundarySamples;
 /// the boundary again (a wave FAB's closed faces ask its ocean; bit-identical either way).
 struct FaceVelocityMemory {
     double time = std::numeric_limits<double>::quiet_NaN(); ///< the instant the values are at
+    GridSpec spec;                                          ///< the grid they are on (another one forgets them)
     std::array<std::vector<std::vector<std::pair<size_t, double>>>, 3> layers;
 };
 
