@@ -315,7 +315,7 @@ LeavingCount countLeaving(const ocean::OceanMapPtr& ocean, const MovingShape& mo
             for (int nx = -int(reach[0] / stratum) - 1; nx < int((grid.max[0] - grid.min[0] + reach[0]) / stratum) + 1; ++nx) {
                 const Vec3d l(spec.origin[0] + (nx + 0.5) * stratum, spec.origin[1] + (ny + 0.5) * stratum, (nz + 0.5) * stratum);
                 const double d0 = moving.signedDistance(s0, l), d1 = moving.signedDistance(s1, l);
-                if (!(d0 < slack) || d1 < -slack) continue;
+                if (!(d0 < slack) || d1 < -slack || d0 == d1) continue;
                 const Vec3d x0 = ocean->position(l, t0);
                 const Vec3d f = spec.worldToIndex(x0);
                 if (!(f[0] >= 0 && f[1] >= 0 && f[2] >= 0 && f[0] < spec.resolution[0] && f[1] < spec.resolution[1] &&
@@ -428,8 +428,11 @@ TEST(FabBand, ClosedFacesReuseTheLastStepsEndVelocities)
                     differing += remembered.boundaryVelocity()[axis][i] != asked.boundaryVelocity()[axis][i];
             std::printf("  %s, step %d: the material asked at the step's start for %zu points with the memory, %zu without\n",
                         withLattice ? "inverse lattice" : "Newton", step + 1, fewer, all);
-            if (step == 1 || step == 2) EXPECT_LT(fewer, all / 4);
-            if (step == 0 || step == 3) EXPECT_EQ(fewer, all);
+            if (step == 1 || step == 2) {
+                EXPECT_LT(fewer, all / 4);
+            } else {
+                EXPECT_EQ(fewer, all); // the first step, and one that jumps in time
+            }
             EXPECT_GT(all, 1000u);
         }
         EXPECT_EQ(differing, 0u);
@@ -440,7 +443,7 @@ TEST(FabBand, AWaveFabSeedsEachLeavingLabelOnce)
 {
     // A wave FAB on its own ocean names the labels it may give up over a step
     // (FabShape::leavingMaterial): the points of the label lattice (strata half a stratum apart
-    // below h = 0) that its label shape holds at t0 and not at t1 (within a slack the seeding
+    // below h = 0), moved relative to it, that its label shape holds at t0 and not at t1 (within a slack the seeding
     // then decides with the FAB itself), each by the cell its position at t0 lies in. Over every
     // cell of a grid around a window's leading corner, the pairs must be the brute-force set
     // exactly, each once, at X(l, t0) and X(l, t1): two waves in two directions with Newton

@@ -252,9 +252,10 @@ public:
     /// The label lattice: (n + 1/2) stratum from the domain's corner across, and below the still
     /// sea (h = 0) down, so its top stratum lies about half a stratum under the surface. The
     /// labels the label shape may give up over the step (inside at t0 within kLabelSlack of its
-    /// surface, outside at t1 within it: the slack covers the inverse lattice's label error, so
-    /// that the seeding decides inside and outside with the same lattices as the deletion),
-    /// at X(label, t0) and X(label, t1), from the cell X(label, t0) lies in.
+    /// surface, outside at t1 within it, and moved relative to it: the slack covers the inverse
+    /// lattice's label error, so that the seeding decides inside and outside with the same
+    /// lattices as the deletion), at X(label, t0) and X(label, t1), from the cell X(label, t0)
+    /// lies in.
     bool leavingMaterial(const fab::MaterialVelocity& material, const GridSpec& spec, const Vec3i& cell, double stratum,
                          double t0, double t1, std::vector<std::pair<Vec3d, Vec3d>>& out) const override
     {
@@ -308,7 +309,10 @@ public:
             for (int ny = lo[1]; ny <= hi[1]; ++ny)
                 for (int nx = lo[0]; nx <= hi[0]; ++nx) {
                     const Vec3d l = origin + Vec3d(nx + 0.5, ny + 0.5, nz + 0.5) * stratum;
-                    if (!(mLabelShape.signedDistance(s0, l) < slack) || mLabelShape.signedDistance(s1, l) < -slack) continue;
+                    // A label whose distance the motion leaves unchanged (along the still sea,
+                    // far from the moving walls) stays where it is.
+                    const double d0 = mLabelShape.signedDistance(s0, l), d1 = mLabelShape.signedDistance(s1, l);
+                    if (!(d0 < slack) || d1 < -slack || d0 == d1) continue;
                     const Vec3d x0 = mOcean->position(l, t0);
                     const Vec3d f = spec.worldToIndex(x0); // not clamped: a point outside the grid is no cell's
                     if (int(std::floor(f[0])) != cell[0] || int(std::floor(f[1])) != cell[1] || int(std::floor(f[2])) != cell[2])
