@@ -134,6 +134,23 @@ inline double determinant(const Mat3d& a)
            a.m[0][2] * (a.m[1][0] * a.m[2][1] - a.m[1][1] * a.m[2][0]);
 }
 
+/// a^{-1} by cofactors, given det = determinant(a) != 0 (small, well-conditioned matrices).
+inline Mat3d inverse(const Mat3d& a, double det)
+{
+    Mat3d r;
+    const auto& m = a.m;
+    r.m[0][0] = (m[1][1] * m[2][2] - m[1][2] * m[2][1]) / det;
+    r.m[0][1] = (m[0][2] * m[2][1] - m[0][1] * m[2][2]) / det;
+    r.m[0][2] = (m[0][1] * m[1][2] - m[0][2] * m[1][1]) / det;
+    r.m[1][0] = (m[1][2] * m[2][0] - m[1][0] * m[2][2]) / det;
+    r.m[1][1] = (m[0][0] * m[2][2] - m[0][2] * m[2][0]) / det;
+    r.m[1][2] = (m[0][2] * m[1][0] - m[0][0] * m[1][2]) / det;
+    r.m[2][0] = (m[1][0] * m[2][1] - m[1][1] * m[2][0]) / det;
+    r.m[2][1] = (m[0][1] * m[2][0] - m[0][0] * m[2][1]) / det;
+    r.m[2][2] = (m[0][0] * m[1][1] - m[0][1] * m[1][0]) / det;
+    return r;
+}
+
 /// x with a x = b by Cramer's rule, given det = determinant(a) != 0 (for small, well-conditioned
 /// systems such as the Jacobian of a near-identity map).
 inline Vec3d solve(const Mat3d& a, const Vec3d& b, double det)

@@ -18,22 +18,6 @@ constexpr int kTileNodes = kTile * kTile * kTile;
 
 enum : uint8_t { kEmpty = 0, kFilling = 1, kReady = 2 };
 
-Mat3d inverse(const Mat3d& a, double det)
-{
-    Mat3d r;
-    const auto& m = a.m;
-    r.m[0][0] = (m[1][1] * m[2][2] - m[1][2] * m[2][1]) / det;
-    r.m[0][1] = (m[0][2] * m[2][1] - m[0][1] * m[2][2]) / det;
-    r.m[0][2] = (m[0][1] * m[1][2] - m[0][2] * m[1][1]) / det;
-    r.m[1][0] = (m[1][2] * m[2][0] - m[1][0] * m[2][2]) / det;
-    r.m[1][1] = (m[0][0] * m[2][2] - m[0][2] * m[2][0]) / det;
-    r.m[1][2] = (m[0][2] * m[1][0] - m[0][0] * m[1][2]) / det;
-    r.m[2][0] = (m[1][0] * m[2][1] - m[1][1] * m[2][0]) / det;
-    r.m[2][1] = (m[0][1] * m[2][0] - m[0][0] * m[2][1]) / det;
-    r.m[2][2] = (m[0][0] * m[1][1] - m[0][1] * m[1][0]) / det;
-    return r;
-}
-
 /// Node n (x fastest) of the tile whose first node is `first`.
 Vec3i tileNode(const Vec3i& first, int n) { return first + Vec3i(n % kTile, (n / kTile) % kTile, n / (kTile * kTile)); }
 

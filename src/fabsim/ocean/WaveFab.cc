@@ -276,12 +276,7 @@ public:
             const double det = determinant(r.jacobian);
             if (!r.converged || !(det > 1e-6)) return false;
             l = r.label;
-            for (int c = 0; c < 3; ++c) {
-                Vec3d e(0.0);
-                e[c] = 1.0;
-                const Vec3d column = solve(r.jacobian, e, det);
-                for (int a = 0; a < 3; ++a) inverse.m[a][c] = column[a];
-            }
+            inverse = fabsim::inverse(r.jacobian, det);
             return true;
         };
         Vec3d at = centre, lc;
