@@ -3,6 +3,9 @@
 
 #include "fabsim/core/Parallel.h"
 
+#include <algorithm>
+#include <cassert>
+#include <cstring>
 #include <limits>
 #include <type_traits>
 
@@ -80,6 +83,9 @@ void particleRadii(const std::vector<uint32_t>& cellStart, const GridSpec& spec,
     }, 8192);
 }
 
+/// Four floats to a vector register (GCC/Clang vector extensions).
+using Float4 = float __attribute__((vector_size(16)));
+
 /// A particle that can reach a group of points: its position relative to the group's centre
 /// (mirrored across the walls: a cell beyond a wall holds its mirror image's particles) and its
 /// radius, in single precision: the offsets are under R + sqrt(3) dx (a block's edges span two
@@ -105,48 +111,100 @@ size_t gatherCandidates(const Particles& particles, const std::vector<uint32_t>&
     const double reach2 = R * R * (1.0 + 1e-4);
     const std::vector<Vec3f>& stored = particles.storedPositions();
     const Vec3d shift = particles.origin() - centre; // stored offsets -> offsets from the centre
+    static_assert(sizeof(Vec3f) == 12 && sizeof(Candidate) == sizeof(Float4));
+    Float4 shiftHi, shiftLo, halfF;
+    for (int a = 0; a < 3; ++a) {
+        shiftHi[a] = float(shift[a]);
+        shiftLo[a] = float(shift[a] - double(shiftHi[a]));
+        halfF[a] = float(half[a]);
+    }
+    shiftHi[3] = shiftLo[3] = halfF[3] = 0.0f;
+    const float reach2F = float(reach2);
+    // Per axis, each cell's squared gap to the group's box and its mirrored index: the cell's
+    // box is where its particles appear, mirrored or not.
+    constexpr int kMaxSpan = 16; // 2 + 2 h + 1 cells, h = ceil(kernel_radius) <= 4
+    double gap2[3][kMaxSpan];
+    int index[3][kMaxSpan];
+    for (int a = 0; a < 3; ++a) {
+        assert(last[a] - first[a] < kMaxSpan);
+        for (int n = first[a]; n <= last[a]; ++n) {
+            const double cellLo = lo[a] + n * dx - centre[a];
+            const double g = std::max({cellLo - half[a], -half[a] - (cellLo + dx), 0.0});
+            gap2[a][n - first[a]] = g * g;
+            index[a][n - first[a]] = mirrorIndex(n, res[a]);
+        }
+    }
     size_t kept = 0;
     for (int nk = first[2]; nk <= last[2]; ++nk)
-        for (int nj = first[1]; nj <= last[1]; ++nj)
+        for (int nj = first[1]; nj <= last[1]; ++nj) {
+            const int dk = nk - first[2], dj = nj - first[1];
+            const double rowGap2 = gap2[1][dj] + gap2[2][dk];
+            if (rowGap2 >= reach2) continue;
+            const int cj = index[1][dj], ck = index[2][dk];
+            const size_t row = size_t(res[0]) * (size_t(cj) + size_t(res[1]) * ck);
             for (int ni = first[0]; ni <= last[0]; ++ni) {
-                // The cell's box, where its particles appear (mirrored or not), against the group's.
+                const int di = ni - first[0];
+                if (gap2[0][di] + rowGap2 >= reach2) continue; // no particle of the cell within reach
                 const Vec3i n(ni, nj, nk);
-                double cellGap2 = 0;
-                for (int a = 0; a < 3; ++a) {
-                    const double cellLo = lo[a] + n[a] * dx - centre[a];
-                    const double g = std::max({cellLo - half[a], -half[a] - (cellLo + dx), 0.0});
-                    cellGap2 += g * g;
-                }
-                if (cellGap2 >= reach2) continue;
-                const int ci = mirrorIndex(n[0], res[0]), cj = mirrorIndex(n[1], res[1]), ck = mirrorIndex(n[2], res[2]);
-                const size_t cell = size_t(ci) + size_t(res[0]) * (size_t(cj) + size_t(res[1]) * ck);
-                const bool mirrored = ci != n[0] || cj != n[1] || ck != n[2];
+                const int ci = index[0][di];
+                const size_t cell = size_t(ci) + row;
+                const bool mirrored = ci != ni || cj != nj || ck != nk;
                 const float rCell = radius[cell];
                 // Room for all of the cell's particles, written without a branch and kept by
                 // advancing the end only past those within reach.
-                const size_t room = kept + (cellStart[cell + 1] - cellStart[cell]);
+                const uint32_t begin = cellStart[cell], end = cellStart[cell + 1];
+                const size_t room = kept + (end - begin);
                 if (room > out.size()) out.resize(std::max(room, 2 * out.size()));
                 Candidate* next = out.data() + kept;
-                for (uint32_t p = cellStart[cell]; p < cellStart[cell + 1]; ++p) {
+                if (!mirrored) {
+                    // One particle to a vector: its offset from the centre in single precision,
+                    // the shift added as a rounded part and its remainder (about 1 ulp of the
+                    // offset, where the double sum rounded once), and the box test in floats
+                    // with the margin above. This loop was 10% of a 64^3 dam-break step in
+                    // doubles, one coordinate at a time (bench/RESULTS.md issue #9). The 16-byte
+                    // load reads the next particle's x as the fourth lane, which the radius
+                    // replaces; the array's last particle is read by its 12 bytes.
+                    uint32_t p = begin;
+                    const uint32_t wideEnd = std::min<uint32_t>(end, uint32_t(stored.size() - 1));
+                    const auto keep = [&](Float4 x) {
+                        x = (x + shiftHi) + shiftLo;
+                        const Float4 a = x < 0.0f ? -x : x;
+                        const Float4 g = a - halfF;
+                        const Float4 gPos = g > 0.0f ? g : 0.0f;
+                        const Float4 g2 = gPos * gPos;
+                        x[3] = rCell;
+                        std::memcpy(next, &x, sizeof(Candidate));
+                        next += g2[0] + g2[1] + g2[2] < reach2F;
+                    };
+                    for (; p < wideEnd; ++p) {
+                        Float4 x;
+                        std::memcpy(&x, &stored[p], sizeof(Float4));
+                        keep(x);
+                    }
+                    for (; p < end; ++p) keep(Float4{stored[p][0], stored[p][1], stored[p][2], 0.0f});
+                    kept = size_t(next - out.data());
+                    continue;
+                }
+                // A cell beyond a wall: its mirror image's particles, reflected, in doubles.
+                for (uint32_t p = begin; p < end; ++p) {
                     const Vec3f& s = stored[p];
                     Vec3d xp(shift[0] + s[0], shift[1] + s[1], shift[2] + s[2]);
-                    if (mirrored) {
-                        xp += centre;
-                        mirrorCell(n[0], res[0], xp[0], lo[0], hi[0]);
-                        mirrorCell(n[1], res[1], xp[1], lo[1], hi[1]);
-                        mirrorCell(n[2], res[2], xp[2], lo[2], hi[2]);
-                        xp -= centre;
-                    }
-                    double gap2 = 0;
+                    xp += centre;
+                    mirrorCell(n[0], res[0], xp[0], lo[0], hi[0]);
+                    mirrorCell(n[1], res[1], xp[1], lo[1], hi[1]);
+                    mirrorCell(n[2], res[2], xp[2], lo[2], hi[2]);
+                    xp -= centre;
+                    double particleGap2 = 0;
                     for (int a = 0; a < 3; ++a) {
                         const double g = std::max(std::abs(xp[a]) - half[a], 0.0);
-                        gap2 += g * g;
+                        particleGap2 += g * g;
                     }
                     *next = {float(xp[0]), float(xp[1]), float(xp[2]), rCell};
-                    next += gap2 < reach2;
+                    next += particleGap2 < reach2;
                 }
                 kept = size_t(next - out.data());
             }
+        }
     return kept;
 }
 
@@ -156,7 +214,6 @@ size_t gatherCandidates(const Particles& particles, const std::vector<uint32_t>&
 /// kSlope, also d phi / d x_axes[l] at each point l (analytic), for the crossings' Newton search.
 constexpr int kLanes = 8;
 static_assert(kLanes >= 8, "buildLiquidSdf sums the 8 cells of a 2 x 2 x 2 block in one call");
-using Float4 = float __attribute__((vector_size(16)));
 
 template <bool kSlope, int kLaneCount = kLanes>
 void kernelDistances(const Candidate* cand, size_t n, const Vec3d& centre, const Vec3d* points, const int* axes, int count,
