@@ -399,7 +399,9 @@ void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cel
         const Vec3d centre = 0.5 * (box.min + box.max), half = 0.5 * (box.max - box.min);
         const size_t found = gatherCandidates(particles, cellStart, radius, spec, R, first - Vec3i(h),
                                               last + Vec3i(h), centre, half, cand);
-        kernelDistances<false>(cand.data(), found, centre, points, nullptr, count, R, values, nullptr);
+        // Four lanes where four cells or fewer need sums: each lane's sum is the same either way.
+        if (count <= 4) kernelDistances<false, 4>(cand.data(), found, centre, points, nullptr, count, R, values, nullptr);
+        else kernelDistances<false>(cand.data(), found, centre, points, nullptr, count, R, values, nullptr);
         for (int n = 0; n < count; ++n) phi(cells[n][0], cells[n][1], cells[n][2]) = float(values[n]); // single-precision sums
     });
     counts = Array3<uint16_t>();
@@ -420,8 +422,9 @@ void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cel
     forEachBlock(res, [&](const Vec3i& first, const Vec3i& last, std::vector<Candidate>& cand) {
         // Four lanes, one vector: the slope's sums beside the value's fill the registers.
         constexpr int kSlopeLanes = 4;
-        EdgeSearch edges[24];        // 8 cells x 3 axes
-        int active[24];
+        constexpr int kRing = 24;    // 8 cells x 3 axes: no more are ever waiting
+        EdgeSearch edges[kRing];
+        int active[kRing];
         Vec3d points[kSlopeLanes];
         int axes[kSlopeLanes];
         double values[kSlopeLanes], slopes[kSlopeLanes];
@@ -443,21 +446,26 @@ void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cel
         const Vec3d centre = 0.5 * (box.min + box.max), half = 0.5 * (box.max - box.min);
         const size_t found = gatherCandidates(particles, cellStart, radius, spec, R, first - Vec3i(h),
                                               last + Vec3i(h + 1), centre, half, cand);
-        for (;;) {
-            int unfinished = 0;
-            for (int e = 0; e < count; ++e)
-                if (!edges[e].done) active[unfinished++] = e;
-            if (unfinished == 0) break;
-            for (int batch = 0; batch < unfinished; batch += kSlopeLanes) {
-                const int lanes = std::min(kSlopeLanes, unfinished - batch);
-                for (int l = 0; l < lanes; ++l) {
-                    const EdgeSearch& edge = edges[active[batch + l]];
-                    points[l] = spec.cellCenter(edge.cell[0], edge.cell[1], edge.cell[2]);
-                    points[l][edge.axis] += edge.t * dx;
-                    axes[l] = edge.axis;
-                }
-                kernelDistances<true, kSlopeLanes>(cand.data(), found, centre, points, axes, lanes, R, values, slopes);
-                for (int l = 0; l < lanes; ++l) edges[active[batch + l]].advance(values[l], slopes[l], dx);
+        // The unfinished edges wait in a ring; each evaluation takes the first kSlopeLanes and
+        // puts back those that need another step, so the lanes stay full until the last few
+        // (an edge's search does not depend on which edges share its evaluation).
+        int head = 0, tail = 0;
+        for (int e = 0; e < count; ++e) active[tail++ % kRing] = e;
+        while (head != tail) {
+            const int lanes = std::min(kSlopeLanes, tail - head);
+            int taken[kSlopeLanes];
+            for (int l = 0; l < lanes; ++l) {
+                taken[l] = active[head++ % kRing];
+                const EdgeSearch& edge = edges[taken[l]];
+                points[l] = spec.cellCenter(edge.cell[0], edge.cell[1], edge.cell[2]);
+                points[l][edge.axis] += edge.t * dx;
+                axes[l] = edge.axis;
+            }
+            kernelDistances<true, kSlopeLanes>(cand.data(), found, centre, points, axes, lanes, R, values, slopes);
+            for (int l = 0; l < lanes; ++l) {
+                EdgeSearch& edge = edges[taken[l]];
+                edge.advance(values[l], slopes[l], dx);
+                if (!edge.done) active[tail++ % kRing] = taken[l];
             }
         }
         for (int e = 0; e < count; ++e)
