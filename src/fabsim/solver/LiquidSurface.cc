@@ -29,38 +29,62 @@ inline int mirrorCell(int c, int n, double& x, double lo, double hi)
     return c;
 }
 
+/// One axis of `boxSum`: dst = the sum of src over [c - h, c + h] along `axis` (walls mirrored),
+/// for each of the grid's lines along it. Away from the walls by a running sum (the previous
+/// cell's sum, one value added and one removed): exact for the integer-valued sums it is used
+/// for (counts, and counts as floats below 2^24), so it equals the direct sum bit for bit, and
+/// it reads 3 values per cell where the direct sum read 2 h + 1.
+template <typename T>
+void boxSumAxis(const Vec3i& res, int h, int axis, const Array3<T>& src, Array3<T>& dst)
+{
+    using Wide = std::conditional_t<std::is_integral_v<T>, int64_t, T>;
+    const int n = res[axis];
+    const Vec3<size_t> strides = src.strides();
+    const size_t stride = strides[size_t(axis)];
+    // The lines: along x, one per (j, k); along y and z, a whole row of x at a time (neighbouring
+    // lines side by side, which the compiler vectorises).
+    const int width = axis == 0 ? 1 : res[0];
+    const int otherAxis = axis == 2 ? 1 : 2; // the axis the tasks split (z, or y for the z pass)
+    const int lines = axis == 0 ? res[1] : 1;
+    const auto directSum = [&](const T* line, int c, int i) {
+        Wide sum = 0;
+        for (int d = -h; d <= h; ++d) sum += line[size_t(mirrorIndex(c + d, n)) * stride + size_t(i)];
+        return sum;
+    };
+    parallelFor(0, size_t(res[otherAxis]), [&](size_t task) {
+        for (int line = 0; line < lines; ++line) {
+            // The first element of the line (or row of lines) at c = 0.
+            const size_t base = axis == 0 ? size_t(line) * strides[1] + task * strides[2]
+                                          : task * strides[size_t(otherAxis)];
+            const T* in = src.data() + base;
+            T* out = dst.data() + base;
+            for (int c = 0; c < n; ++c) {
+                T* o = out + size_t(c) * stride;
+                if (c - h - 1 >= 0 && c + h < n) {
+                    const T* before = o - stride; // the previous sum: exact, so it carries the running sum
+                    const T* enter = in + size_t(c + h) * stride;
+                    const T* leave = in + size_t(c - h - 1) * stride;
+                    for (int i = 0; i < width; ++i) o[i] = T(Wide(before[i]) + Wide(enter[i]) - Wide(leave[i]));
+                } else {
+                    for (int i = 0; i < width; ++i) o[i] = T(directSum(in, c, i));
+                }
+            }
+        }
+    }, 1);
+}
+
 /// sums[c] = sum of value(c') over the (2h+1)^3 box of cells c' around c (walls mirrored), by
-/// three separable passes.
+/// three separable passes. The values must be integers (the running sums are exact only then).
 template <typename T, typename Value>
 void boxSum(const Vec3i& res, int h, Value&& value, Array3<T>& sums, Array3<T>& scratch)
 {
     sums.resize(res);
     scratch.resize(res);
     parallelFor(0, sums.count(), [&](size_t c) { sums[c] = T(value(c)); }, 8192);
-    Array3<T>* src = &sums;
-    Array3<T>* dst = &scratch;
-    const size_t strides[3] = {1, size_t(res[0]), size_t(res[0]) * res[1]};
-    for (int axis = 0; axis < 3; ++axis) {
-        const int n = res[axis];
-        const size_t stride = strides[axis];
-        parallelForLayers(res[2], [&](int k) {
-            for (int j = 0; j < res[1]; ++j)
-                for (int i = 0; i < res[0]; ++i) {
-                    const size_t at = sums.index(i, j, k);
-                    const int centre = axis == 0 ? i : axis == 1 ? j : k;
-                    const T* line = src->data() + (at - size_t(centre) * stride); // the line's first element
-                    T sum = 0;
-                    if (centre >= h && centre + h < n) { // away from the walls: no mirroring
-                        for (int d = -h; d <= h; ++d) sum += line[size_t(centre + d) * stride];
-                    } else {
-                        for (int d = -h; d <= h; ++d) sum += line[size_t(mirrorIndex(centre + d, n)) * stride];
-                    }
-                    dst->data()[at] = sum;
-                }
-        });
-        std::swap(src, dst);
-    }
-    if (src != &sums) sums = *src;
+    boxSumAxis(res, h, 0, sums, scratch);
+    boxSumAxis(res, h, 1, scratch, sums);
+    boxSumAxis(res, h, 2, sums, scratch);
+    std::swap(sums, scratch);
 }
 
 /// The radius (m) of the particles of each cell. A particle among many (a flat or curved free
