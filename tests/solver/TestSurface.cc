@@ -353,6 +353,33 @@ PistonTank pistonTank(double dx, bool volumeControl, bool density, bool push, ui
 
 } // namespace
 
+TEST(LiquidSurface, AKernelWiderThanTheGatherHoldsIsAnErrorNotAnOverrun)
+{
+    // The gather keeps per-axis tables for 2 h + 3 cells (h = ceil(kernelRadius)): a wider
+    // kernel from a library caller (scenes stop at 4 voxels) must throw, in Release too.
+    GridSpec spec;
+    spec.resolution = {12, 12, 12};
+    spec.dx = 0.1;
+    Particles particles;
+    particles.setOrigin(spec.origin);
+    for (int n = 0; n < 500; ++n)
+        particles.append(Vec3d(0.3 + 0.4 * uniform01(3, n, 0), 0.3 + 0.4 * uniform01(3, n, 1), 0.4 * uniform01(3, n, 2)),
+                         Vec3d(0.0));
+    std::vector<uint32_t> cellStart;
+    particles.sortByCell(spec, cellStart);
+    MacGrid grid(spec);
+    surface::Params params;
+    params.kernelRadius = 6.0; // h = 6: 15 cells, the widest the tables hold
+    EXPECT_NO_THROW(surface::buildLiquidSdf(particles, cellStart, grid, params));
+    std::vector<float> phi;
+    for (const double bad : {6.5, 0.0, -1.0}) {
+        params.kernelRadius = bad;
+        EXPECT_THROW(surface::buildLiquidSdf(particles, cellStart, grid, params), std::invalid_argument) << bad;
+        EXPECT_THROW(surface::sampleLiquidSdf(particles, cellStart, spec, params, {Vec3d(0.5)}, phi), std::invalid_argument)
+            << bad;
+    }
+}
+
 TEST(LiquidSurface, PistonRaisesTheLevelByItsSweptVolume)
 {
     // The liquid fills 0.9 m of the tank before the push and 0.7 m after it, so the level rises

@@ -5,7 +5,10 @@
 
 #include <algorithm>
 #include <cassert>
+#include <cstddef>
 #include <cstring>
+#include <stdexcept>
+#include <string>
 #include <limits>
 #include <type_traits>
 
@@ -118,6 +121,21 @@ struct Candidate {
     float x, y, z, r;
 };
 
+/// The widest gather spans 2 h + 3 cells per axis (a block's 2 cells, h either side and the
+/// crossings' next cell): the per-axis tables of `gatherCandidates` hold that many.
+constexpr int kMaxSpan = 16;
+
+/// h = ceil(kernelRadius), the cells the kernel reaches; throws beyond what the gather holds
+/// (scenes are limited to kernel_radius <= 4 before this, callers of the library here).
+int kernelCells(const Params& params)
+{
+    const int h = int(std::ceil(params.kernelRadius));
+    if (!(params.kernelRadius > 0.0) || 2 * h + 3 > kMaxSpan)
+        throw std::invalid_argument("surface::Params::kernelRadius must lie in (0, " + std::to_string((kMaxSpan - 3) / 2) +
+                                    "] voxels, got " + std::to_string(params.kernelRadius));
+    return h;
+}
+
 /// The particles of the cells first .. last (inclusive; walls mirrored) within R of the box
 /// `centre` +- `half`, cell by cell (x fastest). Cells wholly out of reach are
 /// skipped; the per-particle test keeps a margin, and a kept particle out of reach adds exact
@@ -146,7 +164,6 @@ size_t gatherCandidates(const Particles& particles, const std::vector<uint32_t>&
     const float reach2F = float(reach2);
     // Per axis, each cell's squared gap to the group's box and its mirrored index: the cell's
     // box is where its particles appear, mirrored or not.
-    constexpr int kMaxSpan = 16; // 2 + 2 h + 1 cells, h = ceil(kernel_radius) <= 4
     double gap2[3][kMaxSpan];
     int index[3][kMaxSpan];
     for (int a = 0; a < 3; ++a) {
@@ -202,7 +219,7 @@ size_t gatherCandidates(const Particles& particles, const std::vector<uint32_t>&
                     };
                     for (; p < wideEnd; ++p) {
                         Float4 x;
-                        std::memcpy(&x, &stored[p], sizeof(Float4));
+                        std::memcpy(&x, reinterpret_cast<const std::byte*>(stored.data()) + size_t(p) * sizeof(Vec3f), sizeof(Float4));
                         keep(x);
                     }
                     for (; p < end; ++p) keep(Float4{stored[p][0], stored[p][1], stored[p][2], 0.0f});
@@ -379,7 +396,7 @@ void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cel
     const double R = params.kernelRadius * spec.dx;
     const double r = params.particleRadius * spec.dx;
     const double dx = spec.dx;
-    const int h = int(std::ceil(params.kernelRadius));
+    const int h = kernelCells(params);
     const int full = (2 * h + 1) * (2 * h + 1) * (2 * h + 1);
     // Scratch is released as soon as it is used: this stage's temporaries were the step's
     // second-largest at 128^3 (bench/RESULTS.md issue #9).
@@ -526,7 +543,7 @@ void sampleLiquidSdf(const Particles& particles, const std::vector<uint32_t>& ce
     // As buildLiquidSdf: a point whose cell sees no particle within the kernel, or particles in
     // every cell of it, takes the saturated value without summing the kernel (an output band
     // along a FAB's walls lies mostly deep in the water).
-    const int h = int(std::ceil(params.kernelRadius));
+    const int h = kernelCells(params);
     const int full = (2 * h + 1) * (2 * h + 1) * (2 * h + 1);
     Array3<uint16_t> counts, countScratch;
     boxSum(spec.resolution, h, [&](size_t c) { return uint16_t(cellStart[c + 1] > cellStart[c]); }, counts, countScratch);
