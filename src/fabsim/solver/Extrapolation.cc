@@ -22,29 +22,16 @@ void extrapolate(Array3<double>& u, Array3<uint8_t>& valid, int layers, const Ar
 
     // The front: fillable faces touching a known one. Found with one scan, then grown ring by
     // ring, so the cost follows the front's area instead of the grid's volume per ring.
-    // Row by row: whether a face touches a known one is the OR of its six neighbours' flags,
-    // formed for the whole row from the shifted rows (byte loops the compiler vectorises); the
-    // scan visited every face of the grid with a branch per neighbour, nine times a step.
     std::vector<std::vector<uint32_t>> perLayer(static_cast<size_t>(n[2]));
     parallelForLayers(n[2], [&](int k) {
-        std::vector<uint8_t> touches(static_cast<size_t>(n[0]));
-        uint8_t* t = touches.data();
-        for (int j = 0; j < n[1]; ++j) {
-            const size_t row = u.index(0, j, k);
-            const uint8_t* v = valid.data() + row;
-            for (int i = 0; i < n[0]; ++i) t[i] = 0;
-            for (int i = 1; i < n[0]; ++i) t[i] |= v[i - 1];
-            for (int i = 0; i + 1 < n[0]; ++i) t[i] |= v[i + 1];
-            const auto orRow = [&](const uint8_t* other) {
-                for (int i = 0; i < n[0]; ++i) t[i] |= other[i];
-            };
-            if (j > 0) orRow(v - stride[1]);
-            if (j + 1 < n[1]) orRow(v + stride[1]);
-            if (k > 0) orRow(v - stride[2]);
-            if (k + 1 < n[2]) orRow(v + stride[2]);
-            for (int i = 0; i < n[0]; ++i)
-                if (t[i] && canFill(row + size_t(i))) perLayer[size_t(k)].push_back(uint32_t(row + size_t(i)));
-        }
+        for (int j = 0; j < n[1]; ++j)
+            for (int i = 0; i < n[0]; ++i) {
+                const size_t f = u.index(i, j, k);
+                if (!canFill(f)) continue;
+                bool touches = false;
+                forEachNeighbour(f, Vec3i(i, j, k), [&](size_t nb, int, int, int) { touches = touches || valid[nb]; });
+                if (touches) perLayer[size_t(k)].push_back(uint32_t(f));
+            }
     });
     std::vector<uint32_t> front;
     for (const auto& l : perLayer) front.insert(front.end(), l.begin(), l.end());
