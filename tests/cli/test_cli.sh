@@ -283,8 +283,9 @@ JSON
 "$fabsim" run "$work/ckpt.json" --out "$work/whole" --threads 1 -q > /dev/null 2>&1 || fail "checkpoint scene run"
 "$fabsim" run "$work/ckpt.json" --out "$work/killed" --threads 1 -q > /dev/null 2>&1 &
 pid=$!
-for _ in $(seq 1 1200); do [ -f "$work/killed/checkpoint/checkpoint.0003.fabck" ] && break; sleep 0.05; done
-sleep 0.15
+# Killed as soon as the checkpoint of frame 3 appears: it lives until frame 9's replaces it, about
+# 0.17 s of this 16^3 run on the CI machine, which a 0.05 s poll and a 0.15 s sleep could miss.
+for _ in $(seq 1 6000); do [ -f "$work/killed/checkpoint/checkpoint.0003.fabck" ] && break; sleep 0.01; done
 kill -KILL $pid
 wait $pid 2> /dev/null
 [ -f "$work/killed/checkpoint/checkpoint.0003.fabck" ] || fail "no checkpoint of frame 3 before the SIGKILL"
