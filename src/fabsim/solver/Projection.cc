@@ -266,15 +266,21 @@ pressure::SolveReport makeIncompressible(MacGrid& grid, double dt, const Params&
         const Vec3i nf = u.size();
         parallelForLayers(nf[2], [&](int k) {
             for (int j = 0; j < nf[1]; ++j) {
+                // A row at a time, without branches (the loops vectorise): the domain walls
+                // across the row's axis close the whole row, along x its two ends.
                 const size_t line = u.index(0, j, k);
-                for (int i = 0; i < nf[0]; ++i) {
-                    const size_t c = line + size_t(i);
-                    const int along = axis == 0 ? i : axis == 1 ? j : k;
-                    const bool wall = along == 0 || along == res[axis] || open[c] == 0.0;
-                    u[c] += reached[c] ? increment[c] : 0.0;
-                    // Weighted faces beyond the reach of the liquid (spray) keep u*: ballistic.
-                    valid[c] = !wall && (reached[c] || weighted[c]);
-                }
+                const bool rowWall = (axis == 1 && (j == 0 || j == res[1])) || (axis == 2 && (k == 0 || k == res[2]));
+                double* __restrict ur = u.data() + line;
+                const double* __restrict inc = increment.data() + line;
+                const uint8_t* __restrict re = reached.data() + line;
+                const uint8_t* __restrict we = weighted.data() + line;
+                const float* __restrict op = open.data() + line;
+                uint8_t* __restrict va = valid.data() + line;
+                const int nx = nf[0];
+                for (int i = 0; i < nx; ++i) ur[i] += re[i] ? inc[i] : 0.0;
+                // Weighted faces beyond the reach of the liquid (spray) keep u*: ballistic.
+                for (int i = 0; i < nx; ++i) va[i] = uint8_t(!rowWall && op[i] != 0.0f && (re[i] || we[i]));
+                if (axis == 0) va[0] = va[nx - 1] = 0;
             }
         });
     }
