@@ -110,17 +110,22 @@ struct Columns {
     double height(int o1, int o2, double predicted, int reach) const
     {
         const Vec3i res = phi.size();
+        double best = std::numeric_limits<double>::infinity();
+        // The edges c[a] + t for t in from .. to that lie inside (an edge needs its upper cell),
+        // walked by the axis' stride.
+        const int from = std::max(int(std::floor(predicted)) - reach, -c[a]);
+        const int to = std::min(int(std::floor(predicted)) + reach, res[a] - 2 - c[a]);
+        if (from > to) return best;
         Vec3i q = c;
         q[b1] = mirrorIndex(c[b1] + o1, res[b1]);
         q[b2] = mirrorIndex(c[b2] + o2, res[b2]);
-        double best = std::numeric_limits<double>::infinity();
-        const int from = int(std::floor(predicted)) - reach, to = int(std::floor(predicted)) + reach;
-        for (int t = from; t <= to; ++t) {
-            Vec3i e = q;
-            e[a] = c[a] + t;
-            if (e[a] < 0 || e[a] + 1 >= res[a]) continue;
-            const float f = crossing(e[0], e[1], e[2])[a];
-            if (f < 0 || (phi(e[0], e[1], e[2]) < 0) != airAbove) continue;
+        q[a] = c[a] + from;
+        const size_t stride = phi.strides()[size_t(a)];
+        const Vec3<float>* edge = crossing.data() + phi.index(q[0], q[1], q[2]);
+        const double* side = phi.data() + phi.index(q[0], q[1], q[2]);
+        for (int t = from; t <= to; ++t, edge += stride, side += stride) {
+            const float f = (*edge)[a];
+            if (f < 0 || (*side < 0) != airAbove) continue;
             const double hgt = t + double(f);
             if (std::abs(hgt - predicted) < std::abs(best - predicted)) best = hgt;
         }
