@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <map>
 
 using namespace fabsim;
@@ -372,7 +373,8 @@ TEST(LiquidSurface, AKernelWiderThanTheGatherHoldsIsAnErrorNotAnOverrun)
     params.kernelRadius = 6.0; // h = 6: 15 cells, the widest the tables hold
     EXPECT_NO_THROW(surface::buildLiquidSdf(particles, cellStart, grid, params));
     std::vector<float> phi;
-    for (const double bad : {6.5, 0.0, -1.0}) {
+    for (const double bad : {6.5, 0.0, -1.0, 1e10, std::numeric_limits<double>::infinity(),
+                             std::numeric_limits<double>::quiet_NaN()}) {
         params.kernelRadius = bad;
         EXPECT_THROW(surface::buildLiquidSdf(particles, cellStart, grid, params), std::invalid_argument) << bad;
         EXPECT_THROW(surface::sampleLiquidSdf(particles, cellStart, spec, params, {Vec3d(0.5)}, phi), std::invalid_argument)

@@ -123,18 +123,7 @@ struct Candidate {
 
 /// The widest gather spans 2 h + 3 cells per axis (a block's 2 cells, h either side and the
 /// crossings' next cell): the per-axis tables of `gatherCandidates` hold that many.
-constexpr int kMaxSpan = 16;
-
-/// h = ceil(kernelRadius), the cells the kernel reaches; throws beyond what the gather holds
-/// (scenes are limited to kernel_radius <= 4 before this, callers of the library here).
-int kernelCells(const Params& params)
-{
-    const int h = int(std::ceil(params.kernelRadius));
-    if (!(params.kernelRadius > 0.0) || 2 * h + 3 > kMaxSpan)
-        throw std::invalid_argument("surface::Params::kernelRadius must lie in (0, " + std::to_string((kMaxSpan - 3) / 2) +
-                                    "] voxels, got " + std::to_string(params.kernelRadius));
-    return h;
-}
+constexpr int kMaxSpan = 2 * kMaxKernelCells + 3;
 
 /// The particles of the cells first .. last (inclusive; walls mirrored) within R of the box
 /// `centre` +- `half`, cell by cell (x fastest). Cells wholly out of reach are
@@ -385,6 +374,15 @@ void forEachBlock(const Vec3i& res, Block&& block)
 }
 
 } // namespace
+
+int kernelCells(const Params& params)
+{
+    // The radius is checked as a double first: a huge or infinite one would overflow the int.
+    if (!(params.kernelRadius > 0.0 && params.kernelRadius <= double(kMaxKernelCells)))
+        throw std::invalid_argument("surface::Params::kernelRadius must lie in (0, " + std::to_string(kMaxKernelCells) +
+                                    "] voxels, got " + std::to_string(params.kernelRadius));
+    return int(std::ceil(params.kernelRadius));
+}
 
 void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cellStart, MacGrid& grid,
                     const Params& params, StageTimes* times, std::vector<SurfaceShift>* shifts)

@@ -49,6 +49,13 @@ struct Params {
     bool curvatureCorrection = true;
 };
 
+/// The most cells the kernel may reach (h = ceil(kernelRadius)): what the particle gather's
+/// tables hold. Scenes stop at 4 voxels (kernel_radius).
+constexpr int kMaxKernelCells = 6;
+/// h = ceil(kernelRadius), the cells the kernel reaches; throws std::invalid_argument unless
+/// 0 < kernelRadius <= kMaxKernelCells.
+int kernelCells(const Params& params);
+
 /// With `shifts`, the curvature correction's moves are listed too (the output surface, which
 /// samples the kernel function between cell centres, applies them interpolated).
 void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cellStart, MacGrid& grid,

@@ -378,7 +378,7 @@ void Simulation::buildSurface(StageTimes* times, std::vector<surface::SurfaceShi
     const fab::FabBands bands = ghostBands(times);
     {
         ScopedStageTimer timer(times, Stage::FabSurface);
-        markCellsNear(mCellStart, mParams.grid.resolution, int(std::ceil(mParams.surface.kernelRadius)) + 1,
+        markCellsNear(mCellStart, mParams.grid.resolution, surface::kernelCells(mParams.surface) + 1,
                       mGhostCells);
         fab::appendSurfaceGhosts(mSurfaceParticles, mFabs, mTime, mParams.grid, mParams.seeding.particlesPerCell,
                                  ghostDepth(), mGhostCells, bands);
