@@ -24,6 +24,7 @@ struct GridSpec {
     double dx = 1.0;
     Vec3d origin{0, 0, 0};
 
+    bool operator==(const GridSpec&) const = default;
     Vec3d extent() const { return {resolution[0] * dx, resolution[1] * dx, resolution[2] * dx}; }
     Vec3d maxCorner() const { return origin + extent(); }
     size_t cellCount() const { return size_t(resolution[0]) * resolution[1] * resolution[2]; }

@@ -173,7 +173,7 @@ void prescribeClosedCells(const BoundaryList& boundaries, const Array3<int16_t>&
     for (const BoundarySamples& sample : samples) {
         if (!sample.memory) continue;
         FaceVelocityMemory& memory = *sample.memory;
-        if (!(memory.spec.resolution == spec.resolution) || memory.spec.dx != spec.dx || !(memory.spec.origin == spec.origin)) {
+        if (memory.spec != spec) {
             memory = {};
             memory.spec = spec;
         }

@@ -7,9 +7,9 @@
 #include <cassert>
 #include <cstddef>
 #include <cstring>
+#include <limits>
 #include <stdexcept>
 #include <string>
-#include <limits>
 #include <type_traits>
 
 namespace fabsim::surface {
@@ -175,7 +175,6 @@ size_t gatherCandidates(const Particles& particles, const std::vector<uint32_t>&
             for (int ni = first[0]; ni <= last[0]; ++ni) {
                 const int di = ni - first[0];
                 if (gap2[0][di] + rowGap2 >= reach2) continue; // no particle of the cell within reach
-                const Vec3i n(ni, nj, nk);
                 const int ci = index[0][di];
                 const size_t cell = size_t(ci) + row;
                 const bool mirrored = ci != ni || cj != nj || ck != nk;
@@ -216,6 +215,7 @@ size_t gatherCandidates(const Particles& particles, const std::vector<uint32_t>&
                     continue;
                 }
                 // A cell beyond a wall: its mirror image's particles, reflected, in doubles.
+                const Vec3i n(ni, nj, nk);
                 for (uint32_t p = begin; p < end; ++p) {
                     const Vec3f& s = stored[p];
                     Vec3d xp(shift[0] + s[0], shift[1] + s[1], shift[2] + s[2]);

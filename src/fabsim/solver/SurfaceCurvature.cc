@@ -120,9 +120,9 @@ struct Columns {
         q[b1] = mirrorIndex(c[b1] + o1, res[b1]);
         q[b2] = mirrorIndex(c[b2] + o2, res[b2]);
         q[a] = c[a] + from;
-        const size_t stride = phi.strides()[size_t(a)];
-        const Vec3<float>* edge = crossing.data() + phi.index(q[0], q[1], q[2]);
-        const double* side = phi.data() + phi.index(q[0], q[1], q[2]);
+        const size_t stride = phi.strides()[size_t(a)], first = phi.index(q[0], q[1], q[2]);
+        const Vec3<float>* edge = crossing.data() + first; // crossing and phi share the grid
+        const double* side = phi.data() + first;
         for (int t = from; t <= to; ++t, edge += stride, side += stride) {
             const float f = (*edge)[a];
             if (f < 0 || (*side < 0) != airAbove) continue;
