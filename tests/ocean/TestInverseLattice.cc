@@ -134,6 +134,58 @@ TEST(InverseLattice, ASpectrumsLabelsStayWithinTheBoundOfItsShortestWave)
     EXPECT_LT(e.label, 0.004 * sea->displacementBound());
     EXPECT_LT(e.label, 0.005 * 0.125); // measured 0.0035 cells (0.43 mm) at dx = 0.125 m
     EXPECT_LT(above.label, 0.005 * 0.125);
+    // A spectrum continues its map linearly above h = 0 (SpectralOcean::latticeHeight), so the
+    // lattice answers labels up to 2.5 / k_max = 0.8 m above still water, where a wave train's
+    // would stop at ln 2 / k_max = 0.22 m: every point up to 0.2 m above it (a label over the
+    // deepest trough, 0.35 m, plus a lattice cell's height), and most up to 0.7 m.
+    EXPECT_NEAR(sea->latticeHeight(), kLinearContinuationHeight / sea->maxWavenumber(), 1e-12);
+    const Errors low = measure(sea, 1.3, {{0.2, 0.4, 0.0}, {7.8, 7.6, 0.2}}, spacing, 3000, 3);
+    const Errors high = measure(sea, 1.3, {{0.2, 0.4, 0.2}, {7.8, 7.6, 0.7}}, spacing, 3000, 3);
+    std::printf("spectrum above still water: %d of 3000 labels answered up to 0.2 m, error %.3g m; %d to 0.7 m, %.3g m\n",
+                low.answered, low.label, high.answered, high.label);
+    EXPECT_EQ(low.answered, 3000); // about 800 at ln 2 / k_max (measured)
+    EXPECT_LT(low.label, 0.005 * 0.125);
+    EXPECT_GT(high.answered, 1800); // 2115 measured
+    EXPECT_LT(high.label, 0.01 * 0.125); // 0.0055 cells measured
+    const Errors higher = measure(sea, 1.3, {{0.2, 0.4, 1.2}, {7.8, 7.6, 1.4}}, spacing, 1000, 4);
+    EXPECT_LT(higher.answered, 200); // labels above 0.8 m are left to Newton
+}
+
+TEST(InverseLattice, AWaveMaterialsBatchAnswersAsItsPointQueriesAcrossTheSurface)
+{
+    // The stages ask the closed faces' and damped particles' velocities in batches and the
+    // seeded particles' one by one: both take the lattice's velocity where it answers, else
+    // (a cell across the surface) the exact velocity at the lattice's label, else Newton.
+    const auto train = std::make_shared<const WaveTrain>(std::vector<StokesWave>{wave(0.06, 2.0, 35.0, 0.3), wave(0.03, 1.3, -50.0)});
+    const auto cache = std::make_shared<const InverseCache>(train, Aabb{{0, 0, -2}, {4, 4, 0.5}}, 0.25);
+    const fab::MaterialVelocityPtr cached = makeWaveMaterial(train, MaterialDepth::Orbital, cache),
+                                   exact = makeWaveMaterial(train);
+    const double t = 0.41;
+    const auto lattice = cache->at(t);
+    std::mt19937_64 rng(9);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    std::vector<Vec3d> xs;
+    for (int n = 0; n < 600; ++n) xs.push_back({0.3 + 3.4 * u(rng), 0.3 + 3.4 * u(rng), -0.15 + 0.3 * u(rng)}); // across the surface
+    std::vector<Vec3d> v(xs.size());
+    std::vector<Mat3d> g(xs.size());
+    cached->sample(xs, t, v, g, 1e-4);
+    int acrossTheSurface = 0;
+    double error = 0.0;
+    for (size_t n = 0; n < xs.size(); ++n) {
+        EXPECT_EQ(v[n][0], cached->velocity(xs[n], t)[0]) << n;
+        EXPECT_EQ(v[n][2], cached->velocity(xs[n], t)[2]) << n;
+        EXPECT_EQ(g[n].m[0][1], cached->gradient(xs[n], t, 1e-4).m[0][1]) << n;
+        Vec3d lv, l;
+        if (!lattice->velocity(xs[n], lv) && lattice->label(xs[n], l)) ++acrossTheSurface;
+        error = std::max(error, maxAbs(v[n] - exact->velocity(xs[n], t)));
+    }
+    std::printf("%d of %zu points across the surface from the lattice's label; velocity within %.3g m/s of Newton's\n",
+                acrossTheSurface, xs.size(), error);
+    EXPECT_GT(acrossTheSurface, 100);
+    // The label's bound (InverseLattice.h, for the longer wave at H = lambda / 8) times omega
+    // and the slope's share (the error bound of the cached-material test below).
+    const double k = kPi, bound = 0.00802 * std::pow(k * 0.25, 3) * 0.09;
+    EXPECT_LT(error, bound * dispersionOmega(k, std::numeric_limits<double>::infinity(), 9.81) * 2);
 }
 
 TEST(InverseLattice, AnswersOnlyWhereItsInterpolationHolds)

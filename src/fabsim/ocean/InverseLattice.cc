@@ -75,7 +75,7 @@ struct InverseLattice::Tile {
 
 InverseLattice::InverseLattice(OceanMapPtr ocean, double t, const Aabb& region, double spacing)
     : mOcean(std::move(ocean)), mTime(t), mSpacing(spacing), mOrigin(region.min),
-      mMaxHeight(mOcean->maxWavenumber() > 0.0 ? std::log(2.0) / mOcean->maxWavenumber() : spacing)
+      mMaxHeight(mOcean->maxWavenumber() > 0.0 ? mOcean->latticeHeight() : spacing)
 {
     checkLattice(region, spacing, "InverseLattice");
     for (int a = 0; a < 3; ++a) {
@@ -106,8 +106,9 @@ void InverseLattice::fillLabels(Tile& tile, const Vec3i& first) const
         const OceanMap::Inversion r = mOcean->label(x, mTime);
         const double det = determinant(r.jacobian);
         Tile::Label& out = tile.labels[n];
-        // Above the surface the continued map grows as e^{kh} and the inverse turns nonlinear
-        // toward its fold: nodes higher than mMaxHeight are left to the exact inverse.
+        // Above the surface the continued map's curvature grows with h (as e^{kh} for a wave
+        // train) and the inverse turns nonlinear toward its fold: nodes higher than the map's
+        // latticeHeight are left to the exact inverse.
         out.converged = r.converged && det > 1e-9 && r.label[2] <= mMaxHeight;
         if (!out.converged) continue;
         out.inverseJacobian = inverse(r.jacobian, det);

@@ -20,11 +20,14 @@
 ///
 /// The lattice answers only where this holds; elsewhere the caller inverts exactly (`false`):
 /// outside its region, next to a node whose inversion did not converge (air above a steep
-/// trough) or whose label lies higher than ln 2 / k_max above the still surface (there the
-/// continued map grows as e^{kh} and its inverse turns nonlinear toward the fold: a cell above
-/// a steep wave erred by 25% in J^{-1}, measured), and, for the velocity (whose label is clamped to the water, h <= 0, WaveFab.cc), in a
-/// cell whose corners lie on both sides of the surface (the clamp's kink). The label itself
-/// needs no clamp: the map continues smoothly above the surface.
+/// trough) or whose label lies higher above the still surface than the map's `latticeHeight`
+/// (a wave train continues as e^{kh} and stops at ln 2 / k_max: higher, its inverse turns
+/// nonlinear toward the fold, and a cell above a steep wave erred by 25% in J^{-1}, measured;
+/// a spectral ocean continues linearly and reaches 2.5 / k_max), and, for the velocity (whose
+/// label is clamped to the water, h <= 0, WaveFab.cc), in a cell whose corners lie on both
+/// sides of the surface (the clamp's kink; the wave material then takes the exact velocity at
+/// the interpolated label). The label itself needs no clamp: the map continues smoothly above
+/// the surface.
 ///
 /// Nodes are filled lazily in tiles of 4^3 (the labels and the velocities separately), on the
 /// first query that needs them, so a lattice costs what its queries reach: a FAB's bands, not
@@ -85,7 +88,7 @@ private:
     double mTime;
     double mSpacing;
     Vec3d mOrigin;
-    double mMaxHeight; ///< m: nodes whose label h is higher are not used (ln 2 / k_max: e^{kh} <= 2)
+    double mMaxHeight; ///< m: nodes whose label h is higher are not used (OceanMap::latticeHeight)
     Vec3i mNodes;      ///< nodes per axis
     Vec3i mTileCount;  ///< tiles per axis
     mutable std::unique_ptr<std::atomic<Tile*>[]> mTiles;

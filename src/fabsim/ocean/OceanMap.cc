@@ -2,6 +2,7 @@
 #include "fabsim/ocean/OceanMap.h"
 
 #include <cmath>
+#include <limits>
 
 namespace fabsim::ocean {
 
@@ -18,6 +19,12 @@ Mat3d OceanMap::jacobian(const Vec3d& l, double t) const
     Mat3d j;
     evaluate(l, t, x, &j);
     return j;
+}
+
+double OceanMap::latticeHeight() const
+{
+    const double k = maxWavenumber();
+    return k > 0.0 ? std::log(2.0) / k : std::numeric_limits<double>::infinity();
 }
 
 namespace {

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace fabsim::ocean {
 
@@ -71,6 +72,13 @@ double OceanSum::maxWavenumber() const
     double k = 0.0;
     for (const OceanMapPtr& part : mParts) k = std::max(k, part->maxWavenumber());
     return k;
+}
+
+double OceanSum::latticeHeight() const
+{
+    double h = std::numeric_limits<double>::infinity();
+    for (const OceanMapPtr& part : mParts) h = std::min(h, part->latticeHeight());
+    return h;
 }
 
 bool OceanSum::isStill() const

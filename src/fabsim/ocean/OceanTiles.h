@@ -33,6 +33,8 @@ public:
     double slopeBound() const override;
     bool isStill() const override;
     double maxWavenumber() const override;
+    /// The lowest of the parts' (the sum's curvature is the parts' sum).
+    double latticeHeight() const override;
 
 private:
     std::vector<OceanMapPtr> mParts;

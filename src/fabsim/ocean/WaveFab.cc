@@ -55,27 +55,29 @@ public:
     {
         const EvaluationTimer timer;
         const InverseLattice* lattice = latticeAt(t);
-        if (Vec3d v; lattice && lattice->velocity(x, v)) return v;
-        return mOcean->velocity(waterLabel(*mOcean, x, t, lattice), t); // across the surface: at the label
+        if (Vec3d v; lattice && (lattice->velocity(x, v) || acrossTheSurface(*lattice, x, t, v, nullptr))) return v;
+        return mOcean->velocity(waterLabel(*mOcean, x, t), t);
     }
     Mat3d gradient(const Vec3d& x, double t, double h) const override
     {
         const EvaluationTimer timer;
-        if (const InverseLattice* lattice = latticeAt(t)) {
-            Vec3d v;
-            Mat3d g;
-            if (lattice->velocity(x, v, &g)) return g;
-        }
+        const InverseLattice* lattice = latticeAt(t);
+        Vec3d v;
+        Mat3d g;
+        if (lattice && (lattice->velocity(x, v, &g) || acrossTheSurface(*lattice, x, t, v, &g))) return g;
         return gradientAt(mOcean->label(x, t), x, t, h);
     }
-    /// One inversion per point gives both v and G (none where the lattice answers).
+    /// One inversion per point gives both v and G (none where the lattice answers), and the
+    /// same values as `velocity` and `gradient` point by point.
     void sample(std::span<const Vec3d> xs, double t, std::span<Vec3d> velocities, std::span<Mat3d> gradients,
                 double h) const override
     {
         const EvaluationTimer timer;
         const InverseLattice* lattice = latticeAt(t);
         for (size_t n = 0; n < xs.size(); ++n) {
-            if (lattice && lattice->velocity(xs[n], velocities[n], gradients.empty() ? nullptr : &gradients[n])) continue;
+            Mat3d* g = gradients.empty() ? nullptr : &gradients[n];
+            if (lattice && (lattice->velocity(xs[n], velocities[n], g) || acrossTheSurface(*lattice, xs[n], t, velocities[n], g)))
+                continue;
             const OceanMap::Inversion r = mOcean->label(xs[n], t);
             Vec3d l = r.converged ? r.label : xs[n];
             l[2] = std::min(l[2], 0.0);
@@ -94,6 +96,28 @@ public:
 
 private:
     const InverseLattice* latticeAt(double t) const { return mInverse ? mInverse->find(t) : nullptr; }
+
+    /// Where the lattice's velocity does not answer (a cell across the surface, whose clamp to
+    /// h <= 0 kinks the velocity) but its label does: the velocity exactly at the interpolated
+    /// label clamped to the water, and G = (d v / d l) J^{-1} with the interpolated J^{-1} (the
+    /// lattice's own G is second order too). One map evaluation instead of Newton's three to
+    /// four with their Jacobians; the label's error is the lattice's (InverseLattice.h).
+    bool acrossTheSurface(const InverseLattice& lattice, const Vec3d& x, double t, Vec3d& v, Mat3d* gradient) const
+    {
+        Vec3d l;
+        Mat3d inverseJacobian;
+        if (!lattice.label(x, l, gradient ? &inverseJacobian : nullptr)) return false;
+        const bool above = l[2] > 0.0; // the surface's velocity continues upward: no h dependence
+        l[2] = std::min(l[2], 0.0);
+        v = mOcean->velocity(l, t);
+        if (gradient) {
+            Mat3d vl = mOcean->velocityJacobian(l, t);
+            if (above)
+                for (int i = 0; i < 3; ++i) vl.m[i][2] = 0.0;
+            *gradient = vl * inverseJacobian;
+        }
+        return true;
+    }
 
     /// Analytic: d v / d x = (d v / d l) J^{-1} (one inversion instead of six velocity samples).
     Mat3d gradientAt(const OceanMap::Inversion& r, const Vec3d& x, double t, double h) const
