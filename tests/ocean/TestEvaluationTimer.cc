@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <vector>
 
 using namespace fabsim;
@@ -26,12 +27,25 @@ void work(int units)
     gSink = gSink + s;
 }
 
-/// The estimate over the wall time of `calls` timed calls, the n-th costing cost(n) units and
-/// holding an exact part of exact(n) units.
-template <typename Cost, typename Exact>
-double oneRound(int calls, Cost cost, Exact exact)
+/// A round: the estimate over the wall time of `calls` timed calls, the n-th costing cost(n)
+/// units and holding an exact part of exact(n) units, and whether the thread ran the whole
+/// round (its CPU time within 5% of the wall time).
+struct Round {
+    double ratio = 0.0;
+    bool ran = false;
+};
+
+double threadSeconds()
 {
-    const double before = ocean::evaluationSeconds();
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
+
+template <typename Cost, typename Exact>
+Round oneRound(int calls, Cost cost, Exact exact)
+{
+    const double before = ocean::evaluationSeconds(), cpuBefore = threadSeconds();
     const auto start = std::chrono::steady_clock::now();
     for (int n = 0; n < calls; ++n) {
         const ocean::EvaluationTimer timer;
@@ -42,19 +56,29 @@ double oneRound(int calls, Cost cost, Exact exact)
         }
     }
     const double truth = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    return (ocean::evaluationSeconds() - before) / truth;
+    return {(ocean::evaluationSeconds() - before) / truth, threadSeconds() - cpuBefore > 0.95 * truth};
 }
 
-/// The median of 5 rounds: a thread descheduled inside a sampled call counts 16 times, and the
-/// machine is shared.
+/// The median of 5 rounds the thread ran whole. A thread descheduled inside a sampled call
+/// counts the pause 16 times, and a round is about 10 ms: one pause of a few ms spoils it (a
+/// local `ctest -j 2` in a noisy spell once read a median of 2.08x over 5 rounds, 0.48-4.59x).
+/// That is the machine, not the estimator this test is about, so such rounds are drawn again
+/// (at most 40 rounds; with fewer than 5 whole ones the median takes every round).
 template <typename Cost, typename Exact>
 double estimateOverTruth(int calls, Cost cost, Exact exact)
 {
-    std::vector<double> ratios;
-    for (int round = 0; round < 5; ++round) ratios.push_back(oneRound(calls, cost, exact));
+    std::vector<double> whole, all;
+    for (int round = 0; round < 40 && whole.size() < 5; ++round) {
+        const Round r = oneRound(calls, cost, exact);
+        all.push_back(r.ratio);
+        if (r.ran) whole.push_back(r.ratio);
+    }
+    std::vector<double>& ratios = whole.size() >= 5 ? whole : all;
     std::sort(ratios.begin(), ratios.end());
-    std::printf("  estimate / wall: median %.3f (%.3f .. %.3f)\n", ratios[2], ratios.front(), ratios.back());
-    return ratios[2];
+    const double median = ratios[ratios.size() / 2];
+    std::printf("  estimate / wall: median %.3f (%.3f .. %.3f) of %zu rounds, %zu run whole\n", median, ratios.front(),
+                ratios.back(), all.size(), whole.size());
+    return median;
 }
 
 } // namespace
