@@ -96,6 +96,20 @@ void scatterRange(const Particles& particles, size_t begin, size_t end, const Gr
                     const size_t row = size_t(n[0]) * (size_t(sy.node[c1]) + size_t(n[1]) * size_t(sz.node[c2]));
                     double* mrow = moms[axis] + row;
                     double* wrow = ws[axis] + row;
+                    if (sx.complete) {
+                        // Three consecutive nodes (the stencil is not clipped): the same sums
+                        // in the same order, without the per-node index loads.
+                        double* __restrict m = mrow + sx.node[0];
+                        double* __restrict wr = wrow + sx.node[0];
+                        const double w0 = sx.w[0] * wyz, w1 = sx.w[1] * wyz, w2 = sx.w[2] * wyz;
+                        m[0] += w0 * (ax[0] + ayz);
+                        wr[0] += w0;
+                        m[1] += w1 * (ax[1] + ayz);
+                        wr[1] += w1;
+                        m[2] += w2 * (ax[2] + ayz);
+                        wr[2] += w2;
+                        continue;
+                    }
                     for (int c0 = 0; c0 < 3; ++c0) {
                         const double w = sx.w[c0] * wyz;
                         mrow[sx.node[c0]] += w * (ax[c0] + ayz);
