@@ -301,3 +301,30 @@ TEST(InverseLattice, CacheKeepsTheLastTimesAndMaterialsUseThemOnlyWhereAShapeMad
     // surface takes the exact velocity at the interpolated label (k a = 0.16 of slope on its error).
     EXPECT_LT(velocity, bound * dispersionOmega(k, std::numeric_limits<double>::infinity(), 9.81) * 2);
 }
+
+TEST(InverseLattice, AWaveShapesSideHasTheSignOfItsDistance)
+{
+    // The inside tests (deletion, ownership, ghosts) ask `sideOf`, which skips the distance's
+    // normalisation and the exact Jacobian near the zero level: the same sign and zeros as
+    // `signedDistance`, with the lattice and with Newton, at points crowded near the zero level.
+    const auto train = std::make_shared<const WaveTrain>(std::vector<StokesWave>{wave(0.08, 2.0, 25.0, 0.2), wave(0.04, 1.4, -60.0)});
+    const auto cache = std::make_shared<const InverseCache>(train, Aabb{{0, 0, -2}, {4, 4, 0.5}}, 0.25);
+    const MovingShape label{makeDifference(makeHalfSpace({0, 0, 0}, {0, 0, 1}), makeBox({1.0, 1.2, -1.5}, {3.0, 2.8, 1.0})), {}};
+    const double t = 0.63;
+    const fab::BoundaryPtr withLattice = makeWaveFabShape(train, label, cache)->at(t), exact = makeWaveFabShape(train, label)->at(t);
+    std::mt19937_64 rng(11);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    int inside = 0, near = 0;
+    for (int n = 0; n < 4000; ++n) {
+        const Vec3d x(0.3 + 3.4 * u(rng), 0.3 + 3.4 * u(rng), -1.8 + 2.2 * u(rng));
+        for (const fab::BoundaryPtr& shape : {withLattice, exact}) {
+            const double d = shape->signedDistance(x), side = shape->sideOf(x);
+            EXPECT_EQ(d < 0.0, side < 0.0) << n;
+            EXPECT_EQ(d <= 0.0, side <= 0.0) << n;
+            inside += d < 0.0;
+            near += std::abs(d) < 0.25; // within a lattice cell: where the exact Jacobian is taken
+        }
+    }
+    EXPECT_GT(inside, 2000);
+    EXPECT_GT(near, 1000);
+}

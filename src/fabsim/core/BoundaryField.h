@@ -20,6 +20,10 @@ public:
     virtual ~BoundaryField() = default;
     /// Signed distance (m), negative inside the boundary.
     virtual double signedDistance(const Vec3d& xyz) const = 0;
+    /// A value with the sign of `signedDistance(xyz)`, zero where it is zero, and no meaning in
+    /// its magnitude: what an inside-or-outside test reads. A boundary whose distance costs more
+    /// than its sign (a wave FAB normalises by the map's Jacobian) overrides it.
+    virtual double sideOf(const Vec3d& xyz) const { return signedDistance(xyz); }
     /// Velocity (m/s) that the boundary imposes on liquid faces it covers.
     virtual Vec3d velocity(const Vec3d& xyz) const = 0;
     /// `velocity` at a span of points (the boundary solve asks for whole layers of faces at once).

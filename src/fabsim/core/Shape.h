@@ -41,6 +41,9 @@ public:
     virtual ~Shape() = default;
     /// Signed distance in metres, negative inside.
     virtual double signedDistance(const Vec3d& xyz) const = 0;
+    /// A value with the sign of `signedDistance(xyz)`, zero where it is zero, no meaning in its
+    /// magnitude (BoundaryField::sideOf).
+    virtual double sideOf(const Vec3d& xyz) const { return signedDistance(xyz); }
     /// Box containing the inside of the shape (possibly infinite, e.g. a half-space).
     virtual Aabb bounds() const = 0;
 

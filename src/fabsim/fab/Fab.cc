@@ -79,7 +79,7 @@ std::vector<BoundaryPtr> fabShapesAt(const std::vector<Fab>& fabs, double t)
 int containingFab(const std::vector<BoundaryPtr>& shapes, const Vec3d& x)
 {
     for (size_t f = 0; f < shapes.size(); ++f)
-        if (shapes[f]->signedDistance(x) < 0.0) return int(f);
+        if (shapes[f]->sideOf(x) < 0.0) return int(f);
     return -1;
 }
 
@@ -128,7 +128,7 @@ namespace {
 bool inEarlierFab(const std::vector<BoundaryPtr>& shapes, size_t fab, const Vec3d& x)
 {
     for (size_t g = 0; g < fab; ++g)
-        if (shapes[g]->signedDistance(x) < 0.0) return true;
+        if (shapes[g]->sideOf(x) < 0.0) return true;
     return false;
 }
 
@@ -163,10 +163,14 @@ void appendSurfaceGhosts(Particles& particles, const std::vector<Fab>& fabs, dou
                         const double dc = band(i, j, k);
                         if (dc > 0.87 * spec.dx || dc < -depth - 0.87 * spec.dx) continue;
                         // A cell whose centre lies deeper than `reach` inside and not within
-                        // `reach` of the ghosts' depth holds ghosts at all its points: none is asked.
-                        const bool all = dc + reach < 0.0 && dc - reach >= -depth;
+                        // `reach` of the ghosts' depth holds ghosts at all its points: none is
+                        // asked. Not within `reach` of the depth, a point inside is a ghost: only
+                        // the side is asked (a wave FAB's costs less than its distance).
+                        const bool shallow = dc - reach >= -depth, all = dc + reach < 0.0 && shallow;
                         forEachStratumPoint(spec, {i, j, k}, particlesPerCell, 0, 0.0, Vec3d(0.0), [&](const Vec3d& x) {
-                            if (!all) {
+                            if (shallow && !all) {
+                                if (!(shape->sideOf(x) < 0.0)) return;
+                            } else if (!all) {
                                 const double d = shape->signedDistance(x);
                                 if (!(d < 0.0 && d >= -depth)) return;
                             }
@@ -285,7 +289,7 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
                     if (inside) return int(fi);
                     continue;
                 }
-                if (shapesBefore[g]->signedDistance(x0) < 0.0) return int(g);
+                if (shapesBefore[g]->sideOf(x0) < 0.0) return int(g);
             }
             return -1;
         };
@@ -293,7 +297,7 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
             if (!domain.contains(x1) || (killBox && !killBox->contains(x1))) return false;
             if (containingFab(shapesAfter, x1) >= 0) return false;
             for (const auto& s : solids)
-                if (s->signedDistance(x1) <= 0.0) return false;
+                if (s->sideOf(x1) <= 0.0) return false;
             return true;
         };
         parallelFor(0, tiles.size(), [&](size_t b) {
@@ -315,7 +319,7 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
                             w.leaving.clear();
                             if (fab.shape->leavingMaterial(*fab.material, spec, {i, j, k}, stratum, t, t1, w.leaving)) {
                                 for (const auto& [x0, x1] : w.leaving) {
-                                    if (!(shape0.signedDistance(x0) < 0.0) || ownerOf(x0, true) != int(fi)) continue;
+                                    if (!(shape0.sideOf(x0) < 0.0) || ownerOf(x0, true) != int(fi)) continue;
                                     ++temporaries[b];
                                     w.x1.push_back(x1);
                                 }

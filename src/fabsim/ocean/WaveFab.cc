@@ -201,6 +201,7 @@ public:
     {
     }
     double signedDistance(const Vec3d& x) const override { return mShape.signedDistance(x); }
+    double sideOf(const Vec3d& x) const override { return mShape.sideOf(x); }
     Vec3d velocity(const Vec3d& x) const override
     {
         const EvaluationTimer timer;
@@ -481,6 +482,18 @@ double DeformedShape::signedDistance(const Vec3d& x) const
     const double d = mLabelShape.distanceAndGradient(mState, r.label, g);
     const std::optional<double> norm = mappedGradientNorm(r.jacobian, g);
     return norm && *norm > 1e-12 ? d / *norm : d;
+}
+
+double DeformedShape::sideOf(const Vec3d& x) const
+{
+    const EvaluationTimer timer;
+    // The same label and label distance as signedDistance, so the same sign and the same zeros.
+    Vec3d l, g;
+    const InverseLattice* lattice = this->lattice();
+    if (lattice && lattice->label(x, l)) return mLabelShape.distanceAndGradient(mState, l, g);
+    const OceanMap::Inversion r = mOcean->label(x, mTime);
+    if (!r.converged) return std::max(x[2] - mOcean->surfaceHeight(x[0], x[1], mTime), 1e-6);
+    return mLabelShape.distanceAndGradient(mState, r.label, g);
 }
 
 Aabb DeformedShape::bounds() const

@@ -58,6 +58,10 @@ public:
     {
     }
     double signedDistance(const Vec3d& x) const override;
+    /// The label shape's distance at x's label: the sign of `signedDistance` (which divides it
+    /// by |J^{-T} grad|, a positive number), without the normalisation or the exact Jacobian
+    /// near the zero level.
+    double sideOf(const Vec3d& x) const override;
     Aabb bounds() const override;
     /// The label of x at this shape's time (the lattice, or Newton; `x` itself if it does not converge).
     Vec3d labelOf(const Vec3d& x) const;
