@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdio>
 #include <ctime>
+#include <optional>
 #include <vector>
 
 using namespace fabsim;
@@ -29,7 +30,7 @@ void work(int units)
 
 /// A round: the estimate over the wall time of `calls` timed calls, the n-th costing cost(n)
 /// units and holding an exact part of exact(n) units, and whether the thread ran the whole
-/// round (its CPU time within 5% of the wall time).
+/// round (its CPU time within 2% of the wall time).
 struct Round {
     double ratio = 0.0;
     bool ran = false;
@@ -56,29 +57,30 @@ Round oneRound(int calls, Cost cost, Exact exact)
         }
     }
     const double truth = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    return {(ocean::evaluationSeconds() - before) / truth, threadSeconds() - cpuBefore > 0.95 * truth};
+    return {(ocean::evaluationSeconds() - before) / truth, threadSeconds() - cpuBefore > 0.98 * truth};
 }
 
-/// The median of 5 rounds the thread ran whole. A thread descheduled inside a sampled call
-/// counts the pause 16 times, and a round is about 10 ms: one pause of a few ms spoils it (a
-/// local `ctest -j 2` in a noisy spell once read a median of 2.08x over 5 rounds, 0.48-4.59x).
-/// That is the machine, not the estimator this test is about, so such rounds are drawn again
-/// (at most 40 rounds; with fewer than 5 whole ones the median takes every round).
+/// The median of 5 rounds the thread ran whole, or nothing when 40 rounds gave fewer. A thread
+/// descheduled inside a sampled call counts the pause 16 times, and a round is about 10 ms: one
+/// pause of a few ms spoils it (a local `ctest -j 2` in a noisy spell once read a median of
+/// 2.08x over 5 rounds, 0.48-4.59x). A pause in one of the 15 unsampled calls of 16 is never
+/// counted, so disturbed rounds read about the thread's share of a core, below 1 (0.52-0.77
+/// with three busy loops on two cores): their median says nothing about the estimator.
 template <typename Cost, typename Exact>
-double estimateOverTruth(int calls, Cost cost, Exact exact)
+std::optional<double> estimateOverTruth(int calls, Cost cost, Exact exact)
 {
-    std::vector<double> whole, all;
-    for (int round = 0; round < 40 && whole.size() < 5; ++round) {
-        const Round r = oneRound(calls, cost, exact);
-        all.push_back(r.ratio);
-        if (r.ran) whole.push_back(r.ratio);
+    std::vector<double> whole;
+    int rounds = 0;
+    for (; rounds < 40 && whole.size() < 5; ++rounds)
+        if (const Round r = oneRound(calls, cost, exact); r.ran) whole.push_back(r.ratio);
+    if (whole.size() < 5) {
+        std::printf("  %zu of %d rounds ran undisturbed\n", whole.size(), rounds);
+        return std::nullopt;
     }
-    std::vector<double>& ratios = whole.size() >= 5 ? whole : all;
-    std::sort(ratios.begin(), ratios.end());
-    const double median = ratios[ratios.size() / 2];
-    std::printf("  estimate / wall: median %.3f (%.3f .. %.3f) of %zu rounds, %zu run whole\n", median, ratios.front(),
-                ratios.back(), all.size(), whole.size());
-    return median;
+    std::sort(whole.begin(), whole.end());
+    std::printf("  estimate / wall: median %.3f (%.3f .. %.3f) of 5 undisturbed rounds in %d\n", whole[2], whole.front(),
+                whole.back(), rounds);
+    return whole[2];
 }
 
 } // namespace
@@ -90,13 +92,21 @@ TEST(EvaluationTimer, TheSampledSumEstimatesTheEvaluationsTime)
     // sampled: 1.44x).
     const auto none = [](int) { return 0; };
     // Uniform calls.
-    EXPECT_NEAR(estimateOverTruth(20000, [](int) { return 1; }, none), 1.0, 0.25);
+    const std::optional<double> uniform = estimateOverTruth(20000, [](int) { return 1; }, none);
     // Every 16th call ten times dearer (the bands' blocks come in such patterns).
-    EXPECT_NEAR(estimateOverTruth(20000, [](int n) { return n % 16 == 0 ? 10 : 1; }, none), 1.0, 0.25);
+    const std::optional<double> patterned = estimateOverTruth(20000, [](int n) { return n % 16 == 0 ? 10 : 1; }, none);
     // A rare expensive part (a spectrum's FFTs at a new time) in one call of 500: counted once.
-    EXPECT_NEAR(estimateOverTruth(20000, [](int) { return 1; }, [](int n) { return n % 500 == 0 ? 400 : 0; }), 1.0,
-                0.25);
-    // Nothing is counted outside a timer, nor inside an UncountedScope.
+    const std::optional<double> rare =
+        estimateOverTruth(20000, [](int) { return 1; }, [](int n) { return n % 500 == 0 ? 400 : 0; });
+    if (!uniform || !patterned || !rare)
+        GTEST_SKIP() << "the machine was too busy to time: fewer than 5 of 40 rounds ran undisturbed";
+    EXPECT_NEAR(*uniform, 1.0, 0.25);
+    EXPECT_NEAR(*patterned, 1.0, 0.25);
+    EXPECT_NEAR(*rare, 1.0, 0.25);
+}
+
+TEST(EvaluationTimer, NothingIsCountedOutsideATimerNorInAnUncountedScope)
+{
     const double before = ocean::evaluationSeconds();
     {
         const ocean::ExactEvaluationTimer alone;

@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -145,7 +146,7 @@ TEST(InverseLattice, ASpectrumsLabelsStayWithinTheBoundOfItsShortestWave)
                 low.answered, low.label, high.answered, high.label);
     EXPECT_EQ(low.answered, 3000); // about 800 at ln 2 / k_max (measured)
     EXPECT_LT(low.label, 0.005 * 0.125);
-    EXPECT_GT(high.answered, 1800); // 2115 measured
+    EXPECT_GT(high.answered, 1800); // 2318 measured
     EXPECT_LT(high.label, 0.01 * 0.125); // 0.0055 cells measured
     const Errors higher = measure(sea, 1.3, {{0.2, 0.4, 1.2}, {7.8, 7.6, 1.4}}, spacing, 1000, 4);
     EXPECT_LT(higher.answered, 200); // labels above 0.8 m are left to Newton
@@ -165,27 +166,52 @@ TEST(InverseLattice, AWaveMaterialsBatchAnswersAsItsPointQueriesAcrossTheSurface
     std::mt19937_64 rng(9);
     std::uniform_real_distribution<double> u(0.0, 1.0);
     std::vector<Vec3d> xs;
-    for (int n = 0; n < 600; ++n) xs.push_back({0.3 + 3.4 * u(rng), 0.3 + 3.4 * u(rng), -0.15 + 0.3 * u(rng)}); // across the surface
+    for (int n = 0; n < 4000; ++n) xs.push_back({0.3 + 3.4 * u(rng), 0.3 + 3.4 * u(rng), -0.15 + 0.3 * u(rng)}); // across the surface
     std::vector<Vec3d> v(xs.size());
     std::vector<Mat3d> g(xs.size());
     cached->sample(xs, t, v, g, 1e-4);
     int acrossTheSurface = 0;
     double error = 0.0;
+    std::vector<double> gradientErrors;
     for (size_t n = 0; n < xs.size(); ++n) {
-        EXPECT_EQ(v[n][0], cached->velocity(xs[n], t)[0]) << n;
-        EXPECT_EQ(v[n][2], cached->velocity(xs[n], t)[2]) << n;
-        EXPECT_EQ(g[n].m[0][1], cached->gradient(xs[n], t, 1e-4).m[0][1]) << n;
+        const Vec3d pv = cached->velocity(xs[n], t);
+        const Mat3d pg = cached->gradient(xs[n], t, 1e-4);
+        for (int i = 0; i < 3; ++i) {
+            EXPECT_EQ(v[n][i], pv[i]) << n;
+            for (int j = 0; j < 3; ++j) EXPECT_EQ(g[n].m[i][j], pg.m[i][j]) << n;
+        }
         Vec3d lv, l;
-        if (!lattice->velocity(xs[n], lv) && lattice->label(xs[n], l)) ++acrossTheSurface;
+        if (lattice->velocity(xs[n], lv) || !lattice->label(xs[n], l)) continue;
+        ++acrossTheSurface;
         error = std::max(error, maxAbs(v[n] - exact->velocity(xs[n], t)));
+        // Newton's gradient jumps where its label crosses h = 0 (the clamp): compare the points
+        // whose interpolated label lies on the same side as the exact one.
+        const OceanMap::Inversion r = train->label(xs[n], t);
+        if (r.converged && (l[2] > 0.0) == (r.label[2] > 0.0)) {
+            const Mat3d e = exact->gradient(xs[n], t, 1e-4);
+            double worst = 0.0;
+            for (int i = 0; i < 3; ++i) worst = std::max(worst, maxAbs(g[n].row(i) - e.row(i)));
+            gradientErrors.push_back(worst);
+        }
     }
-    std::printf("%d of %zu points across the surface from the lattice's label; velocity within %.3g m/s of Newton's\n",
-                acrossTheSurface, xs.size(), error);
-    EXPECT_GT(acrossTheSurface, 100);
-    // The label's bound (InverseLattice.h, for the longer wave at H = lambda / 8) times omega
-    // and the slope's share (the error bound of the cached-material test below).
-    const double k = kPi, bound = 0.00802 * std::pow(k * 0.25, 3) * 0.09;
-    EXPECT_LT(error, bound * dispersionOmega(k, std::numeric_limits<double>::infinity(), 9.81) * 2);
+    std::sort(gradientErrors.begin(), gradientErrors.end());
+    const double gradient99 = gradientErrors.empty() ? 0.0 : gradientErrors[gradientErrors.size() * 99 / 100];
+    std::printf("%d of %zu points across the surface from the lattice's label; velocity within %.3g m/s of Newton's, "
+                "gradient within %.3g 1/s at 99%% of %zu\n",
+                acrossTheSurface, xs.size(), error, gradient99, gradientErrors.size());
+    EXPECT_GT(acrossTheSurface, 800);
+    // The label's bound (InverseLattice.h) for each wave at H = 0.25 m, at a node up to a lattice
+    // cell above the surface (e^{kH}), times omega, twice (the slope's share, as for the cached
+    // material below): 0.025 m/s; 0.007-0.010 m/s measured over seeds.
+    double bound = 0.0;
+    for (const auto& [a, lambda] : {std::pair{0.06, 2.0}, std::pair{0.03, 1.3}}) {
+        const double k = 2 * kPi / lambda, kh = k * 0.25;
+        bound += 0.00802 * kh * kh * kh * a * std::exp(kh) * dispersionOmega(k, std::numeric_limits<double>::infinity(), 9.81);
+    }
+    EXPECT_LT(error, 2 * bound);
+    // G = (d v / d l) J^{-1} with J^{-1} interpolated (second order), the h column dropped above
+    // the surface: the waves' a omega k is about 1 / s each.
+    EXPECT_LT(gradient99, 0.3);
 }
 
 TEST(InverseLattice, AnswersOnlyWhereItsInterpolationHolds)

@@ -17,8 +17,9 @@ namespace fabsim::ocean {
 
 /// The inverse lattice's height over still water for a map continued linearly above h = 0
 /// (OceanMap::latticeHeight), in units of 1 / k_max: there the continuation's curvature grows
-/// as 1 + k h, not e^{kh}. 2.5 is 0.8 m at the default 16-cell band limit of a 0.125 m grid,
-/// which covers the FAB bands' 4 cells above the surface and a lattice spacing. Measured
+/// as 1 + k h (the vertical field as 1 + k h coth(k d) in finite depth), not e^{kh}. 2.5 is
+/// 0.8 m at the default 16-cell band limit of a 0.125 m grid, which covers the FAB bands' 4
+/// cells above the surface and a lattice spacing. Measured
 /// (bench/RESULTS.md, issue #8): the JONSWAP window's sea interpolates its labels within 0.008
 /// cells up to 0.8 m above still water (0.004 at the surface), the same sea at twice its
 /// amplitude, near the steepness limit, within 0.06 cells.
@@ -50,7 +51,7 @@ public:
     /// (InverseLattice.h): above the surface each map continues its own way, and the
     /// continuation's curvature, which the lattice's interpolation error follows, grows with h.
     /// The default, ln 2 / k_max, is where an e^{kh} continuation has doubled (a wave train's);
-    /// infinite without waves.
+    /// infinite without waves (an InverseLattice then stops at its spacing).
     virtual double latticeHeight() const;
 
     Vec3d position(const Vec3d& label, double t) const;
