@@ -384,13 +384,14 @@ private:
 
 TEST(FabBand, ClosedFacesReuseTheLastStepsEndVelocities)
 {
-    // A FAB's closed faces take the mean of its material velocity at the step's two ends; the
-    // boundary solve keeps the later ones (boundary::FaceVelocityMemory) and the next step,
+    // A FAB's closed and cut faces take the mean of its material velocity at the step's two ends;
+    // the boundary solve keeps the later ones (boundary::FaceVelocityMemory) and the next step,
     // whose earlier end that is, reads them instead of asking the ocean again. Steps of a
     // window drifting across two waves, with Newton labels and with the ocean's inverse lattice:
     // the face velocities must equal those of asking every face, bit for bit; a step that
-    // follows its predecessor asks the material at its start for few faces, and a step that
-    // does not (a jump in time) for all of them.
+    // follows its predecessor asks the material at its start only for the faces newly closed or
+    // cut (under 5%; 20% when the cut faces were asked every time), and a step that does not (a
+    // jump in time) for all of them.
     const std::vector<ocean::StokesWave> waves{{{1, 0, 0}, 0.12, 4.0, 0.0}, {{0.6, 0.8, 0}, 0.06, 3.0, 0.52}};
     auto train = std::make_shared<const ocean::WaveTrain>(waves);
     const ShapePtr label = makeDifference(makeHalfSpace({0, 0, 0}, {0, 0, 1}), makeBox({1.5, 1.5, -10}, {3.5, 3.5, 10}));
@@ -429,7 +430,7 @@ TEST(FabBand, ClosedFacesReuseTheLastStepsEndVelocities)
             std::printf("  %s, step %d: the material asked at the step's start for %zu points with the memory, %zu without\n",
                         withLattice ? "inverse lattice" : "Newton", step + 1, fewer, all);
             if (step == 1 || step == 2) {
-                EXPECT_LT(fewer, all / 4);
+                EXPECT_LT(fewer, all / 10);
             } else {
                 EXPECT_EQ(fewer, all); // the first step, and one that jumps in time
             }

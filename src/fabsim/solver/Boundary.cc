@@ -49,6 +49,79 @@ double areaFractionInside(double p00, double p10, double p01, double p11)
                    triangleFractionInside(p11, p01, pc) + triangleFractionInside(p01, p00, pc));
 }
 
+namespace {
+
+/// Memories sized for this grid's face layers (another grid's are forgotten).
+void sizeMemories(std::span<const BoundarySamples> samples, const MacGrid& grid)
+{
+    const GridSpec& spec = grid.spec();
+    for (const BoundarySamples& sample : samples) {
+        if (!sample.memory) continue;
+        FaceVelocityMemory& memory = *sample.memory;
+        if (memory.spec != spec) {
+            memory = {};
+            memory.spec = spec;
+        }
+        for (int axis = 0; axis < 3; ++axis) {
+            const size_t layers = size_t(grid.openFraction()[axis].size()[2]);
+            memory.layers[size_t(axis)].resize(layers);
+            memory.cutLayers[size_t(axis)].resize(layers);
+        }
+    }
+}
+
+/// The `axis` components of `field`'s velocities at face centres `xs` (faces `faces`, ascending,
+/// of z-layer `k`) into `out`: through `kept` (the memory's list for this layer, or null) the
+/// step-mean velocity (early + late) / 2 takes the early values the last step left at this
+/// instant and keeps the late ones for the next; without a memory, `velocities`. The same
+/// values either way (BoundaryField::velocitiesAt).
+struct FaceBatch {
+    std::vector<Vec3d> vs, missing, early;
+    std::vector<double> earlyAxis;
+    std::vector<size_t> missingAt;
+};
+
+void faceVelocities(const BoundaryField& field, int axis, std::span<const size_t> faces, std::span<const Vec3d> xs,
+                    const FaceVelocityMemory* memory, std::vector<std::pair<size_t, double>>* kept, FaceBatch& w,
+                    std::span<double> out)
+{
+    w.vs.resize(xs.size());
+    if (!kept || !field.velocitiesAt(false, xs, w.vs)) {
+        field.velocities(xs, w.vs);
+        if (kept) kept->clear();
+        for (size_t m = 0; m < xs.size(); ++m) out[m] = w.vs[m][axis];
+        return;
+    }
+    // The later instant's velocities are in vs; the earlier ones from the memory where the last
+    // step left them at this instant, else asked now.
+    const bool fresh = memory->time == field.earlyTime();
+    w.earlyAxis.assign(xs.size(), 0.0);
+    w.missing.clear();
+    w.missingAt.clear();
+    size_t r = 0;
+    for (size_t m = 0; m < faces.size(); ++m) {
+        if (fresh)
+            while (r < kept->size() && (*kept)[r].first < faces[m]) ++r;
+        if (fresh && r < kept->size() && (*kept)[r].first == faces[m]) w.earlyAxis[m] = (*kept)[r].second;
+        else {
+            w.missing.push_back(xs[m]);
+            w.missingAt.push_back(m);
+        }
+    }
+    if (!w.missing.empty()) {
+        w.early.resize(w.missing.size());
+        field.velocitiesAt(true, w.missing, w.early);
+        for (size_t q = 0; q < w.missing.size(); ++q) w.earlyAxis[w.missingAt[q]] = w.early[q][axis];
+    }
+    kept->clear();
+    for (size_t m = 0; m < faces.size(); ++m) {
+        out[m] = (w.earlyAxis[m] + w.vs[m][axis]) * 0.5; // FabBoundary::velocities, per component
+        kept->emplace_back(faces[m], w.vs[m][axis]);
+    }
+}
+
+} // namespace
+
 void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times, std::span<const BoundarySamples> samples)
 {
     ScopedStageTimer timer(times, Stage::Boundary);
@@ -96,12 +169,17 @@ void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times,
         return (lo[axis] >= 0 && closer(lo[0], lo[1], lo[2]) >= 0) ||
                (f[axis] < spec.resolution[axis] && closer(f[0], f[1], f[2]) >= 0);
     };
+    sizeMemories(samples, grid);
     for (int axis = 0; axis < 3; ++axis) {
         Array3<float>& open = grid.openFraction()[axis];
         double* ub = none ? nullptr : grid.boundaryVelocity()[axis].data();
         const Vec3i n = open.size();
         const int b1 = (axis + 1) % 3, b2 = (axis + 2) % 3;
         parallelForLayers(n[2], [&](int k) {
+            // The layer's cut faces (ascending) and the boundary nearest each, whose velocity
+            // they take, asked a boundary at a time after the layer.
+            std::vector<size_t> cut;
+            std::vector<int16_t> cutOwner;
             for (int j = 0; j < n[1]; ++j)
                 for (int i = 0; i < n[0]; ++i) {
                     const Vec3i f(i, j, k);
@@ -131,9 +209,35 @@ void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times,
                         continue;
                     }
                     open[idx] = float(1.0 - areaFractionInside(corner[0], corner[1], corner[2], corner[3]));
-                    ub[idx] = nearest >= 0 ? boundaries[size_t(nearest)]->velocity(spec.faceCenter(axis, i, j, k))[axis]
-                                           : 0.0; // nearestPhi < dx: some boundary exists, so ub does
+                    ub[idx] = 0.0; // nearestPhi < dx: some boundary exists, so ub does
+                    if (nearest >= 0) {
+                        cut.push_back(idx);
+                        cutOwner.push_back(int16_t(nearest));
+                    }
                 }
+            std::vector<size_t> faces;
+            std::vector<Vec3d> xs;
+            std::vector<double> out;
+            FaceBatch w;
+            for (size_t b = 0; b < boundaries.size(); ++b) {
+                FaceVelocityMemory* memory = samples.empty() ? nullptr : samples[b].memory;
+                std::vector<std::pair<size_t, double>>* kept = memory ? &memory->cutLayers[size_t(axis)][size_t(k)] : nullptr;
+                faces.clear();
+                xs.clear();
+                for (size_t f = 0; f < cut.size(); ++f)
+                    if (cutOwner[f] == int16_t(b)) {
+                        faces.push_back(cut[f]);
+                        const Vec3i ijk = open.coordinates(cut[f]);
+                        xs.push_back(spec.faceCenter(axis, ijk[0], ijk[1], ijk[2]));
+                    }
+                if (xs.empty()) {
+                    if (kept) kept->clear();
+                    continue;
+                }
+                out.resize(xs.size());
+                faceVelocities(*boundaries[b], axis, faces, xs, memory, kept, w, out);
+                for (size_t m = 0; m < faces.size(); ++m) ub[faces[m]] = out[m];
+            }
         });
     }
     prescribeClosedCells(boundaries, closer, grid, samples);
@@ -169,16 +273,7 @@ void prescribeClosedCells(const BoundaryList& boundaries, const Array3<int16_t>&
     for (const auto& b : boundaries) any = any || b->closesCells();
     if (!any) return;
     const double deep = kPrescribedDepth * spec.dx;
-    // The memories hold a layer per z-layer of each face grid; another grid forgets them.
-    for (const BoundarySamples& sample : samples) {
-        if (!sample.memory) continue;
-        FaceVelocityMemory& memory = *sample.memory;
-        if (memory.spec != spec) {
-            memory = {};
-            memory.spec = spec;
-        }
-        for (int axis = 0; axis < 3; ++axis) memory.layers[size_t(axis)].resize(size_t(grid.openFraction()[axis].size()[2]));
-    }
+    sizeMemories(samples, grid); // a layer per z-layer of each face grid; another grid forgets them
     for (int axis = 0; axis < 3; ++axis) {
         Array3<float>& open = grid.openFraction()[axis];
         Array3<double>& ub = grid.boundaryVelocity()[axis];
@@ -209,68 +304,28 @@ void prescribeClosedCells(const BoundaryList& boundaries, const Array3<int16_t>&
                     faces.push_back(idx);
                     owners.push_back(owner);
                 }
-            std::vector<Vec3d> xs, vs, missing, early;
-            std::vector<double> earlyAxis;
-            std::vector<size_t> missingAt;
+            std::vector<size_t> mine;
+            std::vector<Vec3d> xs;
+            std::vector<double> out;
+            FaceBatch w;
             for (size_t b = 0; b < boundaries.size(); ++b) {
+                mine.clear();
                 xs.clear();
                 for (size_t f = 0; f < faces.size(); ++f)
                     if (owners[f] == int16_t(b)) {
+                        mine.push_back(faces[f]);
                         const Vec3i ijk = open.coordinates(faces[f]);
                         xs.push_back(spec.faceCenter(axis, ijk[0], ijk[1], ijk[2]));
                     }
                 FaceVelocityMemory* memory = samples.empty() ? nullptr : samples[b].memory;
-                std::vector<std::pair<size_t, double>>* kept = nullptr;
-                if (memory) {
-                    auto& layers = memory->layers[size_t(axis)];
-                    if (layers.size() != size_t(n[2])) memory = nullptr; // sized by rasterize before the layers run
-                    else kept = &layers[size_t(k)];
-                }
+                std::vector<std::pair<size_t, double>>* kept = memory ? &memory->layers[size_t(axis)][size_t(k)] : nullptr;
                 if (xs.empty()) {
                     if (kept) kept->clear();
                     continue;
                 }
-                vs.resize(xs.size());
-                const BoundaryField& field = *boundaries[b];
-                if (!memory || !field.velocitiesAt(false, xs, vs)) {
-                    field.velocities(xs, vs);
-                    if (kept) kept->clear();
-                    size_t m = 0;
-                    for (size_t f = 0; f < faces.size(); ++f)
-                        if (owners[f] == int16_t(b)) ub[faces[f]] = vs[m++][axis];
-                    continue;
-                }
-                // The later instant's velocities are in vs; the earlier ones from the memory where
-                // the last step left them at this instant, else asked now.
-                const bool fresh = memory->time == field.earlyTime();
-                earlyAxis.assign(xs.size(), 0.0);
-                missing.clear();
-                missingAt.clear();
-                size_t m = 0, r = 0;
-                for (size_t f = 0; f < faces.size(); ++f) {
-                    if (owners[f] != int16_t(b)) continue;
-                    if (fresh)
-                        while (r < kept->size() && (*kept)[r].first < faces[f]) ++r;
-                    if (fresh && r < kept->size() && (*kept)[r].first == faces[f]) earlyAxis[m] = (*kept)[r].second;
-                    else {
-                        missing.push_back(xs[m]);
-                        missingAt.push_back(m);
-                    }
-                    ++m;
-                }
-                if (!missing.empty()) {
-                    early.resize(missing.size());
-                    field.velocitiesAt(true, missing, early);
-                    for (size_t q = 0; q < missing.size(); ++q) earlyAxis[missingAt[q]] = early[q][axis];
-                }
-                kept->clear();
-                m = 0;
-                for (size_t f = 0; f < faces.size(); ++f) {
-                    if (owners[f] != int16_t(b)) continue;
-                    ub[faces[f]] = (earlyAxis[m] + vs[m][axis]) * 0.5; // FabBoundary::velocities, per component
-                    kept->emplace_back(faces[f], vs[m][axis]);
-                    ++m;
-                }
+                out.resize(xs.size());
+                faceVelocities(*boundaries[b], axis, mine, xs, memory, kept, w, out);
+                for (size_t m = 0; m < mine.size(); ++m) ub[mine[m]] = out[m];
             }
         });
     }

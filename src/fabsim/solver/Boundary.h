@@ -40,6 +40,9 @@ struct FaceVelocityMemory {
     double time = std::numeric_limits<double>::quiet_NaN(); ///< the instant the values are at
     GridSpec spec;                                          ///< the grid they are on (another one forgets them)
     std::array<std::vector<std::vector<std::pair<size_t, double>>>, 3> layers;
+    /// The same for the faces the boundary only cuts (fractional faces next to its zero level,
+    /// which take the velocity of the boundary nearest them).
+    std::array<std::vector<std::vector<std::pair<size_t, double>>>, 3> cutLayers;
 };
 
 struct BoundarySamples {
