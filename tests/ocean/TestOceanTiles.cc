@@ -140,3 +140,32 @@ TEST(OceanTiles, TilesTogetherCarryTheSpectrumPowerOnce)
                 mean / lattice, std::sqrt(var / realisations) / lattice, realisations, cross / crossNorm);
     EXPECT_LT(std::abs(cross) / crossNorm, 0.1);
 }
+
+TEST(OceanTiles, VelocityAndJacobianInOneCallAreTheSeparateCallsBitForBit)
+{
+    // The inverse lattice's velocity nodes and the wave material's surface cells ask both at a
+    // label in one call (a spectrum evaluates its fields once for both): the same bits as the
+    // two calls, in the water, below the deepest layer and above the surface (h > 0).
+    SpectrumParams a = tileBase(), b = tileBase();
+    a.resolution = 32;
+    b.resolution = 32;
+    b.tileSize = 37.0;
+    b.seed = 5;
+    b.depth = 12.0;
+    const auto first = std::make_shared<const SpectralOcean>(a), second = std::make_shared<const SpectralOcean>(b);
+    const OceanSum sum({first, second});
+    for (const OceanMap* map : {static_cast<const OceanMap*>(first.get()), static_cast<const OceanMap*>(&sum)})
+        for (int n = 0; n < 200; ++n) {
+            const Vec3d l(0.37 * n, 1.3 - 0.11 * n, -60.0 + 0.31 * n); // h from -60 m (below the layers) to +2 m
+            const double t = 0.05 * n;
+            Vec3d v;
+            Mat3d g;
+            map->velocityAndJacobian(l, t, v, g);
+            const Vec3d v1 = map->velocity(l, t);
+            const Mat3d g1 = map->velocityJacobian(l, t);
+            for (int i = 0; i < 3; ++i) {
+                EXPECT_EQ(v[i], v1[i]) << n;
+                for (int j = 0; j < 3; ++j) EXPECT_EQ(g.m[i][j], g1.m[i][j]) << n;
+            }
+        }
+}

@@ -131,11 +131,13 @@ void InverseLattice::fillVelocities(Tile& tile, const Vec3i& first) const
         l[2] = std::min(l[2], 0.0);
         Tile::Velocity& out = tile.velocities[n];
         // d v / d x = (d v / d l) J^{-1}; above the surface the velocity does not vary with h.
-        Mat3d vl = mOcean->velocityJacobian(l, mTime);
+        Vec3d v;
+        Mat3d vl;
+        mOcean->velocityAndJacobian(l, mTime, v, vl);
         if (node.above)
             for (int i = 0; i < 3; ++i) vl.m[i][2] = 0.0;
         out.gradient = vl * node.inverseJacobian;
-        out.offset = mOcean->velocity(l, mTime) - out.gradient * y * 0.5;
+        out.offset = v - out.gradient * y * 0.5;
         ++filled;
     }
     mVelocityNodes.fetch_add(filled, std::memory_order_relaxed);

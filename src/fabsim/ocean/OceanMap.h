@@ -35,6 +35,13 @@ public:
     virtual Vec3d velocity(const Vec3d& label, double t) const = 0;
     /// d velocity / d label.
     virtual Mat3d velocityJacobian(const Vec3d& label, double t) const = 0;
+    /// `velocity` and `velocityJacobian` at one label, the same values bit for bit: a map that
+    /// gets both from one evaluation (a spectrum's fields and their derivatives) overrides it.
+    virtual void velocityAndJacobian(const Vec3d& label, double t, Vec3d& v, Mat3d& g) const
+    {
+        v = velocity(label, t);
+        g = velocityJacobian(label, t);
+    }
     /// Upper bound of the material speed for labels with h <= hMax.
     virtual double maxSpeed(double hMax) const = 0;
     /// No point of the surface is further than this from z = 0, and no label moves further.

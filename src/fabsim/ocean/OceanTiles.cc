@@ -35,6 +35,20 @@ Vec3d OceanSum::velocity(const Vec3d& label, double t) const
     return v;
 }
 
+void OceanSum::velocityAndJacobian(const Vec3d& label, double t, Vec3d& v, Mat3d& g) const
+{
+    v = Vec3d(0.0);
+    g = Mat3d();
+    for (const OceanMapPtr& part : mParts) {
+        Vec3d vi;
+        Mat3d gi;
+        part->velocityAndJacobian(label, t, vi, gi);
+        v += vi;
+        for (int r = 0; r < 3; ++r)
+            for (int c = 0; c < 3; ++c) g.m[r][c] += gi.m[r][c];
+    }
+}
+
 Mat3d OceanSum::velocityJacobian(const Vec3d& label, double t) const
 {
     Mat3d g;

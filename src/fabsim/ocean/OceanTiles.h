@@ -28,6 +28,7 @@ public:
     void evaluate(const Vec3d& label, double t, Vec3d& x, Mat3d* jacobian) const override;
     Vec3d velocity(const Vec3d& label, double t) const override;
     Mat3d velocityJacobian(const Vec3d& label, double t) const override;
+    void velocityAndJacobian(const Vec3d& label, double t, Vec3d& v, Mat3d& g) const override;
     double maxSpeed(double hMax) const override;
     double displacementBound() const override;
     double slopeBound() const override;

@@ -595,6 +595,12 @@ Vec3d SpectralOcean::velocity(const Vec3d& label, double t) const
     return v;
 }
 
+void SpectralOcean::velocityAndJacobian(const Vec3d& label, double t, Vec3d& v, Mat3d& g) const
+{
+    // The value rows of the derivative evaluation are the plain evaluation's, term for term.
+    mImpl->sample(kVelocity, label, t, true, v, &g);
+}
+
 Mat3d SpectralOcean::velocityJacobian(const Vec3d& label, double t) const
 {
     Vec3d v;

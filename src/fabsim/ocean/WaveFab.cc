@@ -109,13 +109,15 @@ private:
         if (!lattice.label(x, l, gradient ? &inverseJacobian : nullptr)) return false;
         const bool above = l[2] > 0.0; // the surface's velocity continues upward: no h dependence
         l[2] = std::min(l[2], 0.0);
-        v = mOcean->velocity(l, t);
-        if (gradient) {
-            Mat3d vl = mOcean->velocityJacobian(l, t);
-            if (above)
-                for (int i = 0; i < 3; ++i) vl.m[i][2] = 0.0;
-            *gradient = vl * inverseJacobian;
+        if (!gradient) {
+            v = mOcean->velocity(l, t);
+            return true;
         }
+        Mat3d vl;
+        mOcean->velocityAndJacobian(l, t, v, vl);
+        if (above)
+            for (int i = 0; i < 3; ++i) vl.m[i][2] = 0.0;
+        *gradient = vl * inverseJacobian;
         return true;
     }
 
