@@ -436,6 +436,26 @@ TEST(FabBand, ClosedFacesReuseTheLastStepsEndVelocities)
             }
             EXPECT_GT(all, 1000u);
         }
+        // The closed faces' pass alone (it is public) must not make the cut faces' memory look
+        // current: after it, a step that follows asks the cut faces afresh (a review found
+        // 1,719 of 2,381 wrong when the two lists shared one instant).
+        {
+            const BoundaryList between = fab::fabBoundaries(fabs, 1.09, 1.11);
+            fabs[0].shape->at(1.09);
+            fabs[0].shape->at(1.11);
+            MacGrid alone(spec);
+            alone.boundaryVelocity().resize(spec, 0.0); // as rasterize sizes it before this pass
+            const std::vector<boundary::BoundarySamples> withMemory{{nullptr, nullptr, &memory}};
+            boundary::prescribeClosedCells(between, boundary::closedCells(between, spec), alone, withMemory);
+            fabs[0].shape->at(1.13);
+            const BoundaryList next = fab::fabBoundaries(fabs, 1.11, 1.13);
+            MacGrid remembered(spec), asked(spec);
+            boundary::rasterize(next, asked, nullptr, {});
+            boundary::rasterize(next, remembered, nullptr, withMemory);
+            for (int axis = 0; axis < 3; ++axis)
+                for (size_t i = 0; i < asked.boundaryVelocity()[axis].count(); ++i)
+                    differing += remembered.boundaryVelocity()[axis][i] != asked.boundaryVelocity()[axis][i];
+        }
         EXPECT_EQ(differing, 0u);
     }
 }

@@ -71,10 +71,10 @@ void sizeMemories(std::span<const BoundarySamples> samples, const MacGrid& grid)
 }
 
 /// The `axis` components of `field`'s velocities at face centres `xs` (faces `faces`, ascending,
-/// of z-layer `k`) into `out`: through `kept` (the memory's list for this layer, or null) the
-/// step-mean velocity (early + late) / 2 takes the early values the last step left at this
-/// instant and keeps the late ones for the next; without a memory, `velocities`. The same
-/// values either way (BoundaryField::velocitiesAt).
+/// of one z-layer) into `out`: through `kept` (a memory's list for this layer, at instant
+/// `keptTime`, or null) the step-mean velocity (early + late) / 2 takes the early values the
+/// last step left at this instant and keeps the late ones for the next; without a memory,
+/// `velocities`. The same values either way (BoundaryField::velocitiesAt).
 struct FaceBatch {
     std::vector<Vec3d> vs, missing, early;
     std::vector<double> earlyAxis;
@@ -82,8 +82,7 @@ struct FaceBatch {
 };
 
 void faceVelocities(const BoundaryField& field, int axis, std::span<const size_t> faces, std::span<const Vec3d> xs,
-                    const FaceVelocityMemory* memory, std::vector<std::pair<size_t, double>>* kept, FaceBatch& w,
-                    std::span<double> out)
+                    double keptTime, std::vector<std::pair<size_t, double>>* kept, FaceBatch& w, std::span<double> out)
 {
     w.vs.resize(xs.size());
     if (!kept || !field.velocitiesAt(false, xs, w.vs)) {
@@ -94,7 +93,7 @@ void faceVelocities(const BoundaryField& field, int axis, std::span<const size_t
     }
     // The later instant's velocities are in vs; the earlier ones from the memory where the last
     // step left them at this instant, else asked now.
-    const bool fresh = memory->time == field.earlyTime();
+    const bool fresh = keptTime == field.earlyTime();
     w.earlyAxis.assign(xs.size(), 0.0);
     w.missing.clear();
     w.missingAt.clear();
@@ -235,11 +234,13 @@ void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times,
                     continue;
                 }
                 out.resize(xs.size());
-                faceVelocities(*boundaries[b], axis, faces, xs, memory, kept, w, out);
+                faceVelocities(*boundaries[b], axis, faces, xs, memory ? memory->cutTime : 0.0, kept, w, out);
                 for (size_t m = 0; m < faces.size(); ++m) ub[faces[m]] = out[m];
             }
         });
     }
+    for (size_t b = 0; b < samples.size(); ++b)
+        if (samples[b].memory) samples[b].memory->cutTime = boundaries[b]->lateTime();
     prescribeClosedCells(boundaries, closer, grid, samples);
 }
 
@@ -324,7 +325,7 @@ void prescribeClosedCells(const BoundaryList& boundaries, const Array3<int16_t>&
                     continue;
                 }
                 out.resize(xs.size());
-                faceVelocities(*boundaries[b], axis, mine, xs, memory, kept, w, out);
+                faceVelocities(*boundaries[b], axis, mine, xs, memory ? memory->time : 0.0, kept, w, out);
                 for (size_t m = 0; m < mine.size(); ++m) ub[mine[m]] = out[m];
             }
         });

@@ -6,7 +6,7 @@
 /// wall: its outer faces are fully closed with zero velocity.
 ///
 /// Threading: nodes and faces are filled in parallel over z-layers; the velocities of the faces a
-/// boundary closes are asked for a layer at a time (BoundaryField::velocities).
+/// boundary closes or cuts are asked for a layer at a time (BoundaryField::velocities).
 #pragma once
 
 #include "fabsim/core/BoundaryField.h"
@@ -31,17 +31,19 @@ double areaFractionInside(double p00, double p10, double p01, double p11);
 /// does not query it again; null members are queried.
 struct BoundarySamples;
 
-/// What the closed faces of a boundary whose velocity is a mean over a step
+/// What the closed and cut faces of a boundary whose velocity is a mean over a step
 /// (BoundaryField::velocitiesAt) read at the step's later instant: per axis and z-layer, the
 /// faces (linear index, ascending) and their velocity component then. The next step, whose
 /// earlier instant that is, takes those faces' earlier velocities from here instead of asking
-/// the boundary again (a wave FAB's closed faces ask its ocean; bit-identical either way).
+/// the boundary again (a wave FAB's faces ask its ocean; bit-identical either way).
 struct FaceVelocityMemory {
-    double time = std::numeric_limits<double>::quiet_NaN(); ///< the instant the values are at
+    double time = std::numeric_limits<double>::quiet_NaN(); ///< the instant `layers` are at
     GridSpec spec;                                          ///< the grid they are on (another one forgets them)
-    std::array<std::vector<std::vector<std::pair<size_t, double>>>, 3> layers;
-    /// The same for the faces the boundary only cuts (fractional faces next to its zero level,
-    /// which take the velocity of the boundary nearest them).
+    std::array<std::vector<std::vector<std::pair<size_t, double>>>, 3> layers; ///< the closed faces (prescribeClosedCells)
+    /// The faces the boundary only cuts (fractional faces next to its zero level, which take the
+    /// velocity of the boundary nearest them; `rasterize`), and the instant they are at: their
+    /// own, since `prescribeClosedCells` may run alone.
+    double cutTime = std::numeric_limits<double>::quiet_NaN();
     std::array<std::vector<std::vector<std::pair<size_t, double>>>, 3> cutLayers;
 };
 

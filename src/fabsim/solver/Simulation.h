@@ -231,7 +231,7 @@ private:
         fab::FabBand start, end, endNodes;
     };
     std::vector<Bands> mBands;
-    std::vector<boundary::FaceVelocityMemory> mFaceMemory; ///< per FAB: its closed faces' velocities at the last step's end
+    std::vector<boundary::FaceVelocityMemory> mFaceMemory; ///< per FAB: its closed and cut faces' velocities at the last step's end
     double mTime = 0.0;
     double mVolumePerParticle = 0.0; ///< target liquid volume / particle count, set at the first step
     double mVolumeErrorIntegral = 0.0;
