@@ -119,6 +119,38 @@ void faceVelocities(const BoundaryField& field, int axis, std::span<const size_t
     }
 }
 
+/// The velocities of one z-layer's closed (`cut` false) or cut faces `faces` (ascending), each
+/// asked of its boundary `owners[f]`, a boundary at a time, through that boundary's memory.
+void layerVelocities(const BoundaryList& boundaries, std::span<const BoundarySamples> samples, const GridSpec& spec,
+                     const Array3<float>& open, int axis, int k, bool cut, std::span<const size_t> faces,
+                     std::span<const int16_t> owners, double* ub)
+{
+    std::vector<size_t> mine;
+    std::vector<Vec3d> xs;
+    std::vector<double> out;
+    FaceBatch w;
+    for (size_t b = 0; b < boundaries.size(); ++b) {
+        mine.clear();
+        xs.clear();
+        for (size_t f = 0; f < faces.size(); ++f)
+            if (owners[f] == int16_t(b)) {
+                mine.push_back(faces[f]);
+                const Vec3i ijk = open.coordinates(faces[f]);
+                xs.push_back(spec.faceCenter(axis, ijk[0], ijk[1], ijk[2]));
+            }
+        FaceVelocityMemory* memory = samples.empty() ? nullptr : samples[b].memory;
+        std::vector<std::pair<size_t, double>>* kept =
+            memory ? &(cut ? memory->cutLayers : memory->layers)[size_t(axis)][size_t(k)] : nullptr;
+        if (xs.empty()) {
+            if (kept) kept->clear();
+            continue;
+        }
+        out.resize(xs.size());
+        faceVelocities(*boundaries[b], axis, mine, xs, memory ? (cut ? memory->cutTime : memory->time) : 0.0, kept, w, out);
+        for (size_t m = 0; m < mine.size(); ++m) ub[mine[m]] = out[m];
+    }
+}
+
 } // namespace
 
 void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times, std::span<const BoundarySamples> samples)
@@ -214,29 +246,7 @@ void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times,
                         cutOwner.push_back(int16_t(nearest));
                     }
                 }
-            std::vector<size_t> faces;
-            std::vector<Vec3d> xs;
-            std::vector<double> out;
-            FaceBatch w;
-            for (size_t b = 0; b < boundaries.size(); ++b) {
-                FaceVelocityMemory* memory = samples.empty() ? nullptr : samples[b].memory;
-                std::vector<std::pair<size_t, double>>* kept = memory ? &memory->cutLayers[size_t(axis)][size_t(k)] : nullptr;
-                faces.clear();
-                xs.clear();
-                for (size_t f = 0; f < cut.size(); ++f)
-                    if (cutOwner[f] == int16_t(b)) {
-                        faces.push_back(cut[f]);
-                        const Vec3i ijk = open.coordinates(cut[f]);
-                        xs.push_back(spec.faceCenter(axis, ijk[0], ijk[1], ijk[2]));
-                    }
-                if (xs.empty()) {
-                    if (kept) kept->clear();
-                    continue;
-                }
-                out.resize(xs.size());
-                faceVelocities(*boundaries[b], axis, faces, xs, memory ? memory->cutTime : 0.0, kept, w, out);
-                for (size_t m = 0; m < faces.size(); ++m) ub[faces[m]] = out[m];
-            }
+            if (ub) layerVelocities(boundaries, samples, spec, open, axis, k, true, cut, cutOwner, ub);
         });
     }
     for (size_t b = 0; b < samples.size(); ++b)
@@ -305,29 +315,7 @@ void prescribeClosedCells(const BoundaryList& boundaries, const Array3<int16_t>&
                     faces.push_back(idx);
                     owners.push_back(owner);
                 }
-            std::vector<size_t> mine;
-            std::vector<Vec3d> xs;
-            std::vector<double> out;
-            FaceBatch w;
-            for (size_t b = 0; b < boundaries.size(); ++b) {
-                mine.clear();
-                xs.clear();
-                for (size_t f = 0; f < faces.size(); ++f)
-                    if (owners[f] == int16_t(b)) {
-                        mine.push_back(faces[f]);
-                        const Vec3i ijk = open.coordinates(faces[f]);
-                        xs.push_back(spec.faceCenter(axis, ijk[0], ijk[1], ijk[2]));
-                    }
-                FaceVelocityMemory* memory = samples.empty() ? nullptr : samples[b].memory;
-                std::vector<std::pair<size_t, double>>* kept = memory ? &memory->layers[size_t(axis)][size_t(k)] : nullptr;
-                if (xs.empty()) {
-                    if (kept) kept->clear();
-                    continue;
-                }
-                out.resize(xs.size());
-                faceVelocities(*boundaries[b], axis, mine, xs, memory ? memory->time : 0.0, kept, w, out);
-                for (size_t m = 0; m < mine.size(); ++m) ub[mine[m]] = out[m];
-            }
+            layerVelocities(boundaries, samples, spec, open, axis, k, false, faces, owners, ub.data());
         });
     }
     for (size_t b = 0; b < samples.size(); ++b)
