@@ -168,9 +168,8 @@ void appendSurfaceGhosts(Particles& particles, const std::vector<Fab>& fabs, dou
                         // the side is asked (a wave FAB's costs less than its distance).
                         const bool shallow = dc - reach >= -depth, all = dc + reach < 0.0 && shallow;
                         forEachStratumPoint(spec, {i, j, k}, particlesPerCell, 0, 0.0, Vec3d(0.0), [&](const Vec3d& x) {
-                            if (shallow && !all) {
-                                if (!(shape->sideOf(x) < 0.0)) return;
-                            } else if (!all) {
+                            if (!all && shallow && !(shape->sideOf(x) < 0.0)) return;
+                            if (!all && !shallow) {
                                 const double d = shape->signedDistance(x);
                                 if (!(d < 0.0 && d >= -depth)) return;
                             }

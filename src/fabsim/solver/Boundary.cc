@@ -64,23 +64,24 @@ void sizeMemories(std::span<const BoundarySamples> samples, const MacGrid& grid)
         }
         for (int axis = 0; axis < 3; ++axis) {
             const size_t layers = size_t(grid.openFraction()[axis].size()[2]);
-            memory.layers[size_t(axis)].resize(layers);
-            memory.cutLayers[size_t(axis)].resize(layers);
+            memory.closed.layers[size_t(axis)].resize(layers);
+            memory.cut.layers[size_t(axis)].resize(layers);
         }
     }
 }
 
-/// The `axis` components of `field`'s velocities at face centres `xs` (faces `faces`, ascending,
-/// of one z-layer) into `out`: through `kept` (a memory's list for this layer, at instant
-/// `keptTime`, or null) the step-mean velocity (early + late) / 2 takes the early values the
-/// last step left at this instant and keeps the late ones for the next; without a memory,
-/// `velocities`. The same values either way (BoundaryField::velocitiesAt).
+/// A layer's scratch for `faceVelocities`, reused across its boundaries.
 struct FaceBatch {
     std::vector<Vec3d> vs, missing, early;
     std::vector<double> earlyAxis;
     std::vector<size_t> missingAt;
 };
 
+/// The `axis` components of `field`'s velocities at face centres `xs` (faces `faces`, ascending,
+/// of one z-layer) into `out`: through `kept` (a memory's list for this layer, at instant
+/// `keptTime`, or null) the step-mean velocity (early + late) / 2 takes the early values the
+/// last step left at this instant and keeps the late ones for the next; without a memory,
+/// `velocities`. The same values either way (BoundaryField::velocitiesAt).
 void faceVelocities(const BoundaryField& field, int axis, std::span<const size_t> faces, std::span<const Vec3d> xs,
                     double keptTime, std::vector<std::pair<size_t, double>>* kept, FaceBatch& w, std::span<double> out)
 {
@@ -119,11 +120,12 @@ void faceVelocities(const BoundaryField& field, int axis, std::span<const size_t
     }
 }
 
-/// The velocities of one z-layer's closed (`cut` false) or cut faces `faces` (ascending), each
-/// asked of its boundary `owners[f]`, a boundary at a time, through that boundary's memory.
+/// The velocities of one z-layer's faces `faces` (ascending) of one kind (`kind`: the closed or
+/// the cut faces of a memory), each asked of its boundary `owners[f]`, a boundary at a time,
+/// through that boundary's memory.
 void layerVelocities(const BoundaryList& boundaries, std::span<const BoundarySamples> samples, const GridSpec& spec,
-                     const Array3<float>& open, int axis, int k, bool cut, std::span<const size_t> faces,
-                     std::span<const int16_t> owners, double* ub)
+                     const Array3<float>& open, int axis, int k, FaceVelocityMemory::Faces FaceVelocityMemory::*kind,
+                     std::span<const size_t> faces, std::span<const int16_t> owners, double* ub)
 {
     std::vector<size_t> mine;
     std::vector<Vec3d> xs;
@@ -138,15 +140,14 @@ void layerVelocities(const BoundaryList& boundaries, std::span<const BoundarySam
                 const Vec3i ijk = open.coordinates(faces[f]);
                 xs.push_back(spec.faceCenter(axis, ijk[0], ijk[1], ijk[2]));
             }
-        FaceVelocityMemory* memory = samples.empty() ? nullptr : samples[b].memory;
-        std::vector<std::pair<size_t, double>>* kept =
-            memory ? &(cut ? memory->cutLayers : memory->layers)[size_t(axis)][size_t(k)] : nullptr;
+        FaceVelocityMemory::Faces* memory = samples.empty() || !samples[b].memory ? nullptr : &(samples[b].memory->*kind);
+        std::vector<std::pair<size_t, double>>* kept = memory ? &memory->layers[size_t(axis)][size_t(k)] : nullptr;
         if (xs.empty()) {
             if (kept) kept->clear();
             continue;
         }
         out.resize(xs.size());
-        faceVelocities(*boundaries[b], axis, mine, xs, memory ? (cut ? memory->cutTime : memory->time) : 0.0, kept, w, out);
+        faceVelocities(*boundaries[b], axis, mine, xs, memory ? memory->time : 0.0, kept, w, out);
         for (size_t m = 0; m < mine.size(); ++m) ub[mine[m]] = out[m];
     }
 }
@@ -246,11 +247,11 @@ void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times,
                         cutOwner.push_back(int16_t(nearest));
                     }
                 }
-            if (ub) layerVelocities(boundaries, samples, spec, open, axis, k, true, cut, cutOwner, ub);
+            if (ub) layerVelocities(boundaries, samples, spec, open, axis, k, &FaceVelocityMemory::cut, cut, cutOwner, ub);
         });
     }
     for (size_t b = 0; b < samples.size(); ++b)
-        if (samples[b].memory) samples[b].memory->cutTime = boundaries[b]->lateTime();
+        if (samples[b].memory) samples[b].memory->cut.time = boundaries[b]->lateTime();
     prescribeClosedCells(boundaries, closer, grid, samples);
 }
 
@@ -315,11 +316,11 @@ void prescribeClosedCells(const BoundaryList& boundaries, const Array3<int16_t>&
                     faces.push_back(idx);
                     owners.push_back(owner);
                 }
-            layerVelocities(boundaries, samples, spec, open, axis, k, false, faces, owners, ub.data());
+            layerVelocities(boundaries, samples, spec, open, axis, k, &FaceVelocityMemory::closed, faces, owners, ub.data());
         });
     }
     for (size_t b = 0; b < samples.size(); ++b)
-        if (samples[b].memory) samples[b].memory->time = boundaries[b]->lateTime();
+        if (samples[b].memory) samples[b].memory->closed.time = boundaries[b]->lateTime();
 }
 
 } // namespace fabsim::boundary

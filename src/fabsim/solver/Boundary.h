@@ -37,14 +37,17 @@ struct BoundarySamples;
 /// earlier instant that is, takes those faces' earlier velocities from here instead of asking
 /// the boundary again (a wave FAB's faces ask its ocean; bit-identical either way).
 struct FaceVelocityMemory {
-    double time = std::numeric_limits<double>::quiet_NaN(); ///< the instant `layers` are at
-    GridSpec spec;                                          ///< the grid they are on (another one forgets them)
-    std::array<std::vector<std::vector<std::pair<size_t, double>>>, 3> layers; ///< the closed faces (prescribeClosedCells)
+    /// One kind of faces: per axis and z-layer, (face, velocity component), and their instant.
+    struct Faces {
+        double time = std::numeric_limits<double>::quiet_NaN();
+        std::array<std::vector<std::vector<std::pair<size_t, double>>>, 3> layers;
+    };
+    GridSpec spec; ///< the grid they are on (another one forgets them)
+    Faces closed;  ///< the faces of closed cells (prescribeClosedCells)
     /// The faces the boundary only cuts (fractional faces next to its zero level, which take the
-    /// velocity of the boundary nearest them; `rasterize`), and the instant they are at: their
-    /// own, since `prescribeClosedCells` may run alone.
-    double cutTime = std::numeric_limits<double>::quiet_NaN();
-    std::array<std::vector<std::vector<std::pair<size_t, double>>>, 3> cutLayers;
+    /// velocity of the boundary nearest them; `rasterize`). Their own instant: the closed faces'
+    /// pass may run alone.
+    Faces cut;
 };
 
 struct BoundarySamples {
