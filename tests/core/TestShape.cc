@@ -34,6 +34,51 @@ TEST(Shape, CsgBuildsTheWindowOfFigure12)
     EXPECT_TRUE(water->bounds().max[2] == 0.0);
 }
 
+TEST(Shape, LocalFormsAgreeWithTheInsideTestsAndFindThePlanes)
+{
+    // A lake minus a window, a turned half-space, a union with a sphere: in balls of random
+    // centres and radii, every point of the ball is on the side the form says (a plane's
+    // points on its side of the plane), and the lake's surface away from the window is a plane.
+    const ShapePtr lake = makeDifference(makeIntersection({makeBox({-10, -10, -10}, {10, 10, 10}),
+                                                           makeHalfSpace({0, 0, 0.5}, {0, 0, 1})}),
+                                         makeBox({-0.5, -0.5, -1.0}, {0.5, 0.5, 5.0}));
+    const ShapePtr turned = makeHalfSpace({0.2, -0.1, 0.3}, {0.3, -0.5, 0.8});
+    const ShapePtr mixed = makeUnion({makeSphere({1, 1, 0}, 0.6), makeDifference(makeBox({-1, -1, -1}, {1, 1, 1}), turned)});
+    uint64_t state = 12345;
+    const auto uniform = [&] {
+        state = state * 6364136223846793005ull + 1442695040888963407ull;
+        return double(state >> 11) * 0x1.0p-53;
+    };
+    int forms[4] = {0, 0, 0, 0};
+    for (const ShapePtr& shape : {lake, turned, mixed})
+        for (int ball = 0; ball < 400; ++ball) {
+            const Vec3d c(4 * uniform() - 2, 4 * uniform() - 2, 3 * uniform() - 1.5);
+            const double r = 0.05 + 0.5 * uniform();
+            const LocalForm f = shape->localForm(c, r);
+            ++forms[int(f.kind)];
+            if (f.kind == LocalForm::Kind::Other) continue;
+            for (int n = 0; n < 200; ++n) {
+                Vec3d x;
+                do x = Vec3d(2 * uniform() - 1, 2 * uniform() - 1, 2 * uniform() - 1);
+                while (length(x) > 1.0);
+                x = c + x * r;
+                const double d = shape->signedDistance(x);
+                if (f.kind == LocalForm::Kind::Inside) ASSERT_LT(d, 0.0);
+                else if (f.kind == LocalForm::Kind::Outside) ASSERT_GT(d, 0.0);
+                else if (std::abs(dot(x, f.normal) - f.offset) > 1e-12) ASSERT_EQ(d < 0.0, dot(x, f.normal) < f.offset);
+            }
+        }
+    std::printf("forms: %d inside, %d outside, %d planes, %d other\n", forms[0], forms[1], forms[2], forms[3]);
+    EXPECT_GT(forms[int(LocalForm::Kind::Plane)], 100);
+    const LocalForm surface = lake->localForm({3.0, 2.0, 0.45}, 0.3);
+    ASSERT_EQ(surface.kind, LocalForm::Kind::Plane);
+    EXPECT_EQ(surface.normal, Vec3d(0, 0, 1));
+    EXPECT_EQ(surface.offset, 0.5);
+    EXPECT_EQ(lake->localForm({0.5, 0.0, 0.45}, 0.3).kind, LocalForm::Kind::Other); // the window's wall meets it
+    EXPECT_EQ(lake->localForm({0.5, 0.0, -0.2}, 0.3).kind, LocalForm::Kind::Plane);  // the wall alone, normal -x
+    EXPECT_EQ(lake->localForm({0.5, 0.0, -0.2}, 0.3).normal, Vec3d(-1, 0, 0));
+}
+
 TEST(Shape, SampledSdfInterpolatesAndExtendsOutside)
 {
     const double h = 0.1;

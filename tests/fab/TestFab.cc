@@ -324,3 +324,43 @@ TEST(Fab, NothingSurvivesOutsideTheKillBox)
     EXPECT_GT(killed, 1000u);
     EXPECT_EQ(outside, 0u);
 }
+
+TEST(Fab, MaterialKeptByAShapeWhereItSlidesAlongAPlaneOnly)
+{
+    // FabShape::keepsMaterialNear, the seeding's skip: a cube at (0.75, 0.5, 0.5) moving along x
+    // at s with material m. Near the middle of a face whose normal is across the motion
+    // (dot(m - s, n) = 0) nothing can leave; at the leading and trailing faces, at an edge, or
+    // for a turning shape, it may.
+    const auto cube = [](double s, const Vec3d& m, bool turn) {
+        fab::Fab f;
+        const Quat end = turn ? Quat::fromAxisAngle({0, 0, 1}, 0.5) : Quat();
+        f.shape = fab::makeRigidFabShape(
+            {makeBox(Vec3d(-0.25), Vec3d(0.25)),
+             RigidMotion({Keyframe{0.0, {0.75, 0.5, 0.5}, Quat()}, Keyframe{1.0, {0.75 + s, 0.5, 0.5}, end}}, Vec3d(0.0))});
+        f.material = fab::makeConstantVelocity(m);
+        return f;
+    };
+    const double t0 = 0.2, t1 = 0.2 + 1.0 / 96, r = 0.05;
+    const auto keeps = [&](const fab::Fab& f, const Vec3d& x) { return f.shape->keepsMaterialNear(*f.material, x, r, t0, t1); };
+    const fab::Fab still = cube(1.0, {0, 0, 0}, false);
+    const Vec3d centre(0.95, 0.5, 0.5); // the cube's centre at t0
+    EXPECT_TRUE(keeps(still, centre + Vec3d(0, 0, 0.25)));   // top: slides along it
+    EXPECT_TRUE(keeps(still, centre + Vec3d(0, -0.25, 0)));  // side
+    EXPECT_TRUE(keeps(still, centre));                        // deep inside
+    EXPECT_TRUE(keeps(still, centre + Vec3d(0, 0, 0.6)));    // far outside
+    EXPECT_FALSE(keeps(still, centre + Vec3d(-0.25, 0, 0))); // trailing face: the material is left behind
+    EXPECT_TRUE(keeps(still, centre + Vec3d(0.25, 0, 0)));   // leading face: it sweeps material in
+    EXPECT_FALSE(keeps(still, centre + Vec3d(0, 0.25, 0.25))); // an edge
+    // A source: material along +y leaves through the +y face only.
+    const fab::Fab source = cube(0.0, {0, 1, 0}, false);
+    const Vec3d home(0.75, 0.5, 0.5);
+    EXPECT_FALSE(keeps(source, home + Vec3d(0, 0.25, 0)));
+    EXPECT_TRUE(keeps(source, home + Vec3d(0, -0.25, 0)));
+    EXPECT_TRUE(keeps(source, home + Vec3d(0, 0, 0.25)));
+    // Turning: a plane's normal turns, so only the inside and outside balls are kept.
+    const fab::Fab turning = cube(1.0, {0, 0, 0}, true);
+    EXPECT_FALSE(keeps(turning, centre + Vec3d(0, 0, 0.25)));
+    EXPECT_TRUE(keeps(turning, centre));
+    // A material too fast for the ball: no claim.
+    EXPECT_FALSE(keeps(cube(0.0, {0, 0, 20}, false), home));
+}

@@ -151,3 +151,31 @@ TEST(FabWindow, TurningWindowLeavesTheLakeCalmAndStepsLikeAStraightOne)
     // moving straight at twice the wall speed, which at dx = 1/16 is one or two per frame.
     EXPECT_LE(turned.substeps, 2 * int(std::lround(T * 24)));
 }
+
+TEST(FabWindow, TheLakeAwayFromTheWindowSeedsNothingAndIsNotVisited)
+{
+    // The lake slides along its own surface (material at rest, the FAB translating along the
+    // plane), so only the window's walls emit: the tiles elsewhere are skipped
+    // (FabShape::keepsMaterialNear), and the particles are those of the long way, bit for bit.
+    const RigidMotion motion = translation({0.9, 0.9, 0.0}, normalized(Vec3d(1.0, 0.7, 0.0)), 100.0);
+    Simulation fast = testscenes::lakeWindow({64, 64, 16}, kDx, motion, false, kDepth, true);
+    Simulation slow = testscenes::lakeWindow({64, 64, 16}, kDx, motion, false, kDepth, false);
+    size_t fastTemporaries = 0, slowTemporaries = 0, seeded = 0;
+    for (int f = 0; f < 6; ++f) {
+        const FrameReport a = fast.advanceFrame(), b = slow.advanceFrame();
+        fastTemporaries += a.temporaryParticles;
+        slowTemporaries += b.temporaryParticles;
+        seeded += a.seeded;
+        ASSERT_EQ(a.substeps, b.substeps);
+    }
+    ASSERT_EQ(fast.particles().size(), slow.particles().size());
+    for (size_t p = 0; p < fast.particles().size(); ++p) {
+        ASSERT_EQ(fast.particles().position(p), slow.particles().position(p)) << "particle " << p;
+        ASSERT_EQ(fast.particles().velocity(p), slow.particles().velocity(p)) << "particle " << p;
+    }
+    std::printf("lake window along (1, 0.7, 0), 6 frames: %zu seeded, temporaries %zu (long way %zu, %.2fx)\n", seeded,
+                fastTemporaries, slowTemporaries, double(slowTemporaries) / double(std::max<size_t>(1, fastTemporaries)));
+    EXPECT_GT(seeded, 100u);
+    // The lake's surface here (15 m^2) is 7.5x the window walls' (2 m^2).
+    EXPECT_LT(2 * fastTemporaries, slowTemporaries);
+}

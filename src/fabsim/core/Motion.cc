@@ -2,6 +2,7 @@
 #include "fabsim/core/Motion.h"
 
 #include <algorithm>
+#include <limits>
 
 namespace fabsim {
 
@@ -106,6 +107,24 @@ double RigidMotion::maxPointSpeed(double t0, double t1, const Aabb& region) cons
         }
     }
     return speed;
+}
+
+bool RigidMotion::leastTranslationAlong(double t0, double t1, const Vec3d& direction, double& least) const
+{
+    least = 0.0;
+    if (isStatic()) return true;
+    const auto piece = [&](double t) {
+        const RigidState s = at(t);
+        const bool still = s.angularVelocity[0] == 0.0 && s.angularVelocity[1] == 0.0 && s.angularVelocity[2] == 0.0;
+        const double along = dot(s.linearVelocity, direction);
+        least = std::min(least, along);
+        return still;
+    };
+    least = std::numeric_limits<double>::infinity();
+    bool still = piece(t0);
+    for (const Keyframe& k : mKeys)
+        if (k.time > t0 && k.time < t1) still = piece(k.time) && still;
+    return still;
 }
 
 Aabb MovingShape::bounds(const RigidState& s) const

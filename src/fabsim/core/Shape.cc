@@ -25,7 +25,46 @@ double Shape::distanceAndGradient(const Vec3d& p, Vec3d& gradient) const
     return signedDistance(p);
 }
 
+LocalForm LocalForm::complement() const
+{
+    switch (kind) {
+    case Kind::Inside: return {Kind::Outside};
+    case Kind::Outside: return {Kind::Inside};
+    case Kind::Plane: return {Kind::Plane, normal * -1.0, -offset};
+    case Kind::Other: break;
+    }
+    return {};
+}
+
+LocalForm Shape::localForm(const Vec3d&, double) const { return {}; }
+
 namespace {
+
+using Kind = LocalForm::Kind;
+
+/// The half-space {x : dot(x, normal) < offset} within the ball: `distance` is the centre's
+/// signed distance to its plane.
+LocalForm halfSpaceForm(double distance, double radius, const Vec3d& normal, double offset)
+{
+    if (distance < -radius) return {Kind::Inside};
+    if (distance > radius) return {Kind::Outside};
+    return {Kind::Plane, normal, offset};
+}
+
+/// An intersection's form from its members': outside where one member is, inside where all
+/// are, else the one member that is neither (two planes meet in an edge: `Other`).
+LocalForm intersectionForm(const LocalForm* forms, size_t count)
+{
+    LocalForm only{Kind::Inside};
+    int open = 0;
+    for (size_t n = 0; n < count; ++n) {
+        if (forms[n].kind == Kind::Outside) return forms[n];
+        if (forms[n].kind == Kind::Inside) continue;
+        only = forms[n];
+        ++open;
+    }
+    return open <= 1 ? only : LocalForm{};
+}
 
 class Box final : public Shape {
 public:
@@ -52,6 +91,19 @@ public:
         return q[a];
     }
     Aabb bounds() const override { return {mCenter - mHalf, mCenter + mHalf}; }
+    LocalForm localForm(const Vec3d& c, double radius) const override
+    {
+        // The intersection of its six face half-spaces: x_a < max_a and -x_a < -min_a.
+        LocalForm faces[6];
+        for (int a = 0; a < 3; ++a) {
+            const double lo = mCenter[a] - mHalf[a], hi = mCenter[a] + mHalf[a];
+            Vec3d e(0.0);
+            e[a] = 1.0;
+            faces[2 * a] = halfSpaceForm(c[a] - hi, radius, e, hi);
+            faces[2 * a + 1] = halfSpaceForm(lo - c[a], radius, e * -1.0, -lo);
+        }
+        return intersectionForm(faces, 6);
+    }
 
 private:
     Vec3d mCenter, mHalf;
@@ -68,6 +120,13 @@ public:
         return r - mRadius;
     }
     Aabb bounds() const override { return {mCenter - Vec3d(mRadius), mCenter + Vec3d(mRadius)}; }
+    LocalForm localForm(const Vec3d& c, double radius) const override
+    {
+        const double d = signedDistance(c);
+        if (d < -radius) return {Kind::Inside};
+        if (d > radius) return {Kind::Outside};
+        return {};
+    }
 
 private:
     Vec3d mCenter;
@@ -93,6 +152,10 @@ public:
             else b.min[a] = mPoint[a];
         }
         return b;
+    }
+    LocalForm localForm(const Vec3d& c, double radius) const override
+    {
+        return halfSpaceForm(signedDistance(c), radius, mNormal, dot(mPoint, mNormal));
     }
 
 private:
@@ -128,6 +191,20 @@ public:
         for (const ShapePtr& s : mShapes) b = b.united(s->bounds());
         return b;
     }
+    LocalForm localForm(const Vec3d& c, double radius) const override
+    {
+        // The complement of the intersection of the complements.
+        LocalForm only{Kind::Outside};
+        int open = 0;
+        for (const ShapePtr& s : mShapes) {
+            const LocalForm f = s->localForm(c, radius);
+            if (f.kind == Kind::Inside) return f;
+            if (f.kind == Kind::Outside) continue;
+            only = f;
+            ++open;
+        }
+        return open <= 1 ? only : LocalForm{};
+    }
 
 private:
     std::vector<ShapePtr> mShapes;
@@ -162,6 +239,19 @@ public:
         for (const ShapePtr& s : mShapes) b = b.intersected(s->bounds());
         return b;
     }
+    LocalForm localForm(const Vec3d& c, double radius) const override
+    {
+        LocalForm only{Kind::Inside};
+        int open = 0;
+        for (const ShapePtr& s : mShapes) {
+            const LocalForm f = s->localForm(c, radius);
+            if (f.kind == Kind::Outside) return f;
+            if (f.kind == Kind::Inside) continue;
+            only = f;
+            ++open;
+        }
+        return open <= 1 ? only : LocalForm{};
+    }
 
 private:
     std::vector<ShapePtr> mShapes;
@@ -182,6 +272,11 @@ public:
         return std::max(a, b);
     }
     Aabb bounds() const override { return mA->bounds(); }
+    LocalForm localForm(const Vec3d& c, double radius) const override
+    {
+        const LocalForm forms[2] = {mA->localForm(c, radius), mB->localForm(c, radius).complement()};
+        return intersectionForm(forms, 2);
+    }
 
 private:
     ShapePtr mA, mB;

@@ -36,6 +36,19 @@ struct Aabb {
     }
 };
 
+/// What a shape is within a ball (`Shape::localForm`): the whole ball inside, the whole ball
+/// outside, the one half-space {x : dot(x, normal) < offset} (normal of unit length), or
+/// something else (curved, a corner, or not known).
+struct LocalForm {
+    enum class Kind { Inside, Outside, Plane, Other };
+    Kind kind = Kind::Other;
+    Vec3d normal{0.0};
+    double offset = 0.0;
+
+    /// The form of the shape's complement (a difference's subtrahend).
+    LocalForm complement() const;
+};
+
 class Shape {
 public:
     virtual ~Shape() = default;
@@ -46,6 +59,11 @@ public:
     virtual double sideOf(const Vec3d& xyz) const { return signedDistance(xyz); }
     /// Box containing the inside of the shape (possibly infinite, e.g. a half-space).
     virtual Aabb bounds() const = 0;
+    /// The shape within the ball of `radius` around `centre`, as a set (not as a distance): exact
+    /// for the primitives and their CSG; `Other` wherever it cannot be shown (sphere surfaces,
+    /// edges, offsets, sampled grids). A FAB whose surface is one plane there can tell that
+    /// its material does not cross it (FabShape::keepsMaterialNear).
+    virtual LocalForm localForm(const Vec3d& centre, double radius) const;
 
     /// The signed distance and its gradient. Analytic for the primitives and CSG below (where
     /// the distance has a kink, the gradient of the branch that gives the distance); by default

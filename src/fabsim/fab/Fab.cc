@@ -304,6 +304,15 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
             w.x0.clear();
             w.x1.clear();
             const Vec3i lo = tiles[b], hi = band0.tileEnd(lo);
+            // A tile whose material cannot leave the shape has nothing to seed: where the
+            // surface slides along itself (a lake window's lake away from the window), its
+            // candidates would all end inside again.
+            if (fab.material) {
+                const Vec3d first = spec.origin + Vec3d(lo[0], lo[1], lo[2]) * spec.dx;
+                const Vec3d last = spec.origin + Vec3d(hi[0], hi[1], hi[2]) * spec.dx;
+                if (fab.shape->keepsMaterialNear(*fab.material, 0.5 * (first + last), 0.5 * length(last - first), t, t1))
+                    return;
+            }
             for (int k = lo[2]; k < hi[2]; ++k)
                 for (int j = lo[1]; j < hi[1]; ++j)
                     for (int i = lo[0]; i < hi[0]; ++i) {

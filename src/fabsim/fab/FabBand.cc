@@ -39,9 +39,11 @@ void FabBand::build(const BoundaryField& shape, const GridSpec& spec, Lattice la
     };
 
     // The bound a box of points [lo, hi) takes from one query at its centre, or false when the
-    // box may hold a point within the band (then its points are queried).
+    // box may hold a point within the band (then its points are queried). Queries are counted
+    // per task and added once: an atomic counted per query is one cache line both threads
+    // write, which made this stage slower on two threads than on one.
     std::atomic<size_t> queries{0};
-    const auto boundOf = [&](const Vec3i& lo, const Vec3i& hi, double& bound) {
+    const auto boundOf = [&](const Vec3i& lo, const Vec3i& hi, double& bound, size_t& queried) {
         Vec3d mid;
         double r2 = 0.0;
         for (int a = 0; a < 3; ++a) {
@@ -57,7 +59,7 @@ void FabBand::build(const BoundaryField& shape, const GridSpec& spec, Lattice la
             return true;
         }
         const double d = shape.signedDistance(centre);
-        queries.fetch_add(1, std::memory_order_relaxed);
+        ++queried;
         const double reach = kLipschitz * radius;
         if (d - reach <= width.outside && d + reach >= -width.inside) return false;
         bound = std::copysign(std::abs(d) - reach, d);
@@ -71,12 +73,16 @@ void FabBand::build(const BoundaryField& shape, const GridSpec& spec, Lattice la
 
     // Pass 1: one query (or the box distance) per tile; far tiles get their bound, band tiles a flag.
     std::vector<uint8_t> inBand(tileCount, 0);
-    parallelFor(0, tileCount, [&](size_t t) {
-        const Vec3i lo = firstOf(t), hi = tileEnd(lo);
-        double bound;
-        if (boundOf(lo, hi, bound)) fill(lo, hi, bound);
-        else inBand[t] = 1;
-    }, 16);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, tileCount, 16), [&](const tbb::blocked_range<size_t>& r) {
+        size_t queried = 0;
+        for (size_t t = r.begin(); t != r.end(); ++t) {
+            const Vec3i lo = firstOf(t), hi = tileEnd(lo);
+            double bound;
+            if (boundOf(lo, hi, bound, queried)) fill(lo, hi, bound);
+            else inBand[t] = 1;
+        }
+        queries.fetch_add(queried, std::memory_order_relaxed);
+    });
 
     mBandTiles.clear();
     for (size_t t = 0; t < tileCount; ++t)
@@ -94,7 +100,7 @@ void FabBand::build(const BoundaryField& shape, const GridSpec& spec, Lattice la
                     const Vec3i lo(bi, bj, bk), hi(std::min(bi + 2, end[0]), std::min(bj + 2, end[1]), std::min(bk + 2, end[2]));
                     const bool single = hi[0] - lo[0] == 1 && hi[1] - lo[1] == 1 && hi[2] - lo[2] == 1;
                     double bound;
-                    if (!single && boundOf(lo, hi, bound)) {
+                    if (!single && boundOf(lo, hi, bound, queried)) {
                         fill(lo, hi, bound);
                         continue;
                     }

@@ -35,6 +35,31 @@ public:
         const Aabb box = mShape.bounds(m.at(t0)).united(mShape.bounds(m.at(t1))).intersected(region);
         return m.maxPointSpeed(t0, t1, box);
     }
+    bool keepsMaterialNear(const MaterialVelocity& material, const Vec3d& centre, double radius, double t0,
+                           double t1) const override
+    {
+        // A point starting in the ball moves at most V dt; with V bounded over the ball twice
+        // as wide, and V dt within the radius, its path stays in that wider ball.
+        const RigidMotion& m = mShape.motion;
+        const double dt = t1 - t0;
+        const Aabb wide{centre - Vec3d(2.0 * radius), centre + Vec3d(2.0 * radius)};
+        const double materialSpeed = std::max(material.maxSpeed(wide, t0), material.maxSpeed(wide, t1));
+        const double shapeSpeed = m.maxPointSpeed(t0, t1, wide);
+        if (materialSpeed * dt > radius) return false;
+        // In the shape's frame at t0 the path lies within the wider ball plus the frame's own
+        // displacement: the shape there is inside, outside or one half-space.
+        const RigidState s0 = m.at(t0);
+        const LocalForm form = mShape.shape->localForm(m.toLocal(s0, centre), 2.0 * radius + shapeSpeed * dt);
+        if (form.kind == LocalForm::Kind::Inside || form.kind == LocalForm::Kind::Outside) return true;
+        if (form.kind != LocalForm::Kind::Plane) return false;
+        // A translating frame keeps the plane's normal: a point's distance to it changes at
+        // dot(m - dT/dt, n), at most the material's largest speed along n less the frame's least.
+        const Vec3d n = s0.rotation * form.normal;
+        double frame = 0.0;
+        if (!m.leastTranslationAlong(t0, t1, n, frame)) return false;
+        const double along = std::max(material.maxAlong(wide, t0, n), material.maxAlong(wide, t1, n));
+        return along - frame <= 0.0;
+    }
 
 private:
     MovingShape mShape;

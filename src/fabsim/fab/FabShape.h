@@ -48,6 +48,16 @@ public:
     /// FAB's material is water, and the air's velocity (the surface's) keeps it above the
     /// surface. Default: true.
     virtual bool mayEnter(const MaterialVelocity&, const Vec3d&, double, double) const { return true; }
+    /// True only where no point of `material` within `radius` of `centre` at t0 can be inside
+    /// the shape at t0 and outside it at t1, nor enter and leave it in between: there the
+    /// seeding has nothing to emit (updateMaterialSet). A rigidly translating shape says so
+    /// where its surface near the ball is one plane the material does not cross outward,
+    /// dot(m - s, n) <= 0 (the lake of a lake window away from the window, which the lake's
+    /// motion slides along its own plane). Default: false.
+    virtual bool keepsMaterialNear(const MaterialVelocity&, const Vec3d&, double, double, double) const
+    {
+        return false;
+    }
     /// The material that may leave the shape over [t0, t1] from the world cell `cell`, for a
     /// shape that knows where each point of `material` is at any time (a wave FAB on its own
     /// ocean: its material keeps its label): the points of a lattice of spacing `stratum` in the

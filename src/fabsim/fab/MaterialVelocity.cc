@@ -24,6 +24,7 @@ public:
     Vec3d velocity(const Vec3d&, double) const override { return mV; }
     Mat3d gradient(const Vec3d&, double, double) const override { return Mat3d(); }
     double maxSpeed(const Aabb&, double) const override { return length(mV); }
+    double maxAlong(const Aabb&, double, const Vec3d& direction) const override { return dot(mV, direction); }
     bool isSteady() const override { return true; }
 
 private:

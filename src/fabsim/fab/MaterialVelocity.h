@@ -30,6 +30,9 @@ public:
     virtual Vec3d displacement(const Vec3d& xyz, double t) const { return velocity(xyz, t) * t; }
     /// Upper bound of |v| over `region` at time t (for the CFL condition and the seeding band).
     virtual double maxSpeed(const Aabb& region, double t) const = 0;
+    /// Upper bound of dot(v, direction) over `region` at time t, `direction` of unit length;
+    /// maxSpeed unless overridden.
+    virtual double maxAlong(const Aabb& region, double t, const Vec3d&) const { return maxSpeed(region, t); }
     /// True when v does not depend on t (a FAB with a static shape is then rasterised once).
     virtual bool isSteady() const { return false; }
 

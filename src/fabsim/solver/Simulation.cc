@@ -343,22 +343,60 @@ FrameReport Simulation::advanceFrame(const std::function<void(const StepReport&,
 
 namespace {
 
+/// out = in dilated by `reach` cells along `axis`: a window of 2 reach + 1 cells slides along
+/// each line, its occupied cells counted, a whole x-row of lines at once for y and z (rows are
+/// contiguous), so each cell is read twice and no index is divided.
+void dilateAlong(const Array3<uint8_t>& in, int axis, int reach, Array3<uint8_t>& out)
+{
+    const Vec3i n = in.size();
+    const size_t nx = size_t(n[0]);
+    if (axis == 0) {
+        parallelFor(0, size_t(n[1]) * size_t(n[2]), [&](size_t row) {
+            const uint8_t* a = &in[row * nx];
+            uint8_t* b = &out[row * nx];
+            int count = 0;
+            for (int i = 0; i < std::min(reach, n[0]); ++i) count += a[i];
+            for (int i = 0; i < n[0]; ++i) {
+                if (i + reach < n[0]) count += a[i + reach];
+                b[i] = count > 0;
+                if (i - reach >= 0) count -= a[i - reach];
+            }
+        }, 64);
+        return;
+    }
+    // Along y (lines in one z-layer) or z (lines in one y-column of rows): `outer` picks the
+    // other coordinate, `step` is the row stride along the axis.
+    const int lines = n[axis], outer = axis == 1 ? n[2] : n[1];
+    const size_t step = axis == 1 ? nx : nx * size_t(n[1]);
+    const size_t outerStride = axis == 1 ? nx * size_t(n[1]) : nx;
+    parallelFor(0, size_t(outer), [&](size_t o) {
+        std::vector<uint16_t> count(nx, 0);
+        const uint8_t* a = &in[o * outerStride];
+        uint8_t* b = &out[o * outerStride];
+        const auto add = [&](int line, int sign) {
+            const uint8_t* r = a + size_t(line) * step;
+            for (size_t i = 0; i < nx; ++i) count[i] = uint16_t(count[i] + sign * r[i]);
+        };
+        for (int l = 0; l < std::min(reach, lines); ++l) add(l, 1);
+        for (int l = 0; l < lines; ++l) {
+            if (l + reach < lines) add(l + reach, 1);
+            uint8_t* r = b + size_t(l) * step;
+            for (size_t i = 0; i < nx; ++i) r[i] = count[i] > 0;
+            if (l - reach >= 0) add(l - reach, -1);
+        }
+    }, 1);
+}
+
 /// mask(c) = 1 where a particle lies within `reach` cells (a box) of cell c: occupancy from the
 /// sorted cell ranges, dilated axis by axis.
-void markCellsNear(const std::vector<uint32_t>& cellStart, const Vec3i& n, int reach, Array3<uint8_t>& mask)
+void markCellsNear(const std::vector<uint32_t>& cellStart, const Vec3i& n, int reach, Array3<uint8_t>& mask,
+                   Array3<uint8_t>& scratch)
 {
-    mask.resize(n, 0);
-    parallelFor(0, mask.count(), [&](size_t c) { mask[c] = cellStart[c + 1] > cellStart[c]; });
-    Array3<uint8_t> scratch(n, 0);
-    const Vec3<size_t> stride = mask.strides();
+    if (mask.size() != n) mask.resize(n, 0);
+    if (scratch.size() != n) scratch.resize(n, 0);
+    parallelFor(0, mask.count(), [&](size_t c) { mask[c] = cellStart[c + 1] > cellStart[c]; }, 8192);
     for (int axis = 0; axis < 3; ++axis) {
-        parallelFor(0, mask.count(), [&](size_t c) {
-            const int i = mask.coordinates(c)[axis];
-            uint8_t any = 0;
-            for (int d = std::max(0, i - reach); d <= std::min(n[axis] - 1, i + reach) && !any; ++d)
-                any = mask[c + (size_t(d) - size_t(i)) * stride[axis]];
-            scratch[c] = any;
-        });
+        dilateAlong(mask, axis, reach, scratch);
         std::swap(mask, scratch);
     }
 }
@@ -379,7 +417,7 @@ void Simulation::buildSurface(StageTimes* times, std::vector<surface::SurfaceShi
     {
         ScopedStageTimer timer(times, Stage::FabSurface);
         markCellsNear(mCellStart, mParams.grid.resolution, surface::kernelCells(mParams.surface) + 1,
-                      mGhostCells);
+                      mGhostCells, mGhostScratch);
         fab::appendSurfaceGhosts(mSurfaceParticles, mFabs, mTime, mParams.grid, mParams.seeding.particlesPerCell,
                                  ghostDepth(), mGhostCells, bands);
     }

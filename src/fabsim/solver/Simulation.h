@@ -224,6 +224,7 @@ private:
     Particles mSurfaceParticles; ///< particles + FAB ghosts for the surface (only with FABs)
     std::vector<uint32_t> mSurfaceCellStart;
     Array3<uint8_t> mGhostCells; ///< cells that get FAB ghosts (near simulated particles)
+    Array3<uint8_t> mGhostScratch; ///< markCellsNear's, kept across steps
     Array3<double> mParticlePhi; ///< particle (and ghost) distance of the last updateSurface, before the FAB union
     std::vector<surface::SurfaceShift> mSurfaceShifts; ///< its curvature correction's moves (the output surface's too)
     /// Per FAB: its distance at the cell centres at the step's start and end, at the nodes at its end.
