@@ -195,44 +195,49 @@ void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times,
     // Cells a FAB closes first: their faces get the FAB's velocity below, so the fractional pass
     // skips them (each face's velocity is sampled once; a wave FAB inverts its map per sample).
     const Array3<int16_t> closer = closedCells(boundaries, spec, samples);
-    const auto touchesClosedCell = [&](int axis, const Vec3i& f) {
-        Vec3i lo = f;
-        lo[axis] -= 1;
-        return (lo[axis] >= 0 && closer(lo[0], lo[1], lo[2]) >= 0) ||
-               (f[axis] < spec.resolution[axis] && closer(f[0], f[1], f[2]) >= 0);
-    };
     sizeMemories(samples, grid);
+    const Vec3<size_t> nodeStride = phi.strides(), cellStride = closer.strides();
     for (int axis = 0; axis < 3; ++axis) {
         Array3<float>& open = grid.openFraction()[axis];
         double* ub = none ? nullptr : grid.boundaryVelocity()[axis].data();
         const Vec3i n = open.size();
         const int b1 = (axis + 1) % 3, b2 = (axis + 2) % 3;
+        // A face's four corners, as offsets from its first node (the node of its own index).
+        size_t cornerOffset[4];
+        for (int c = 0; c < 4; ++c) cornerOffset[c] = (c & 1) * nodeStride[b1] + ((c >> 1) & 1) * nodeStride[b2];
         parallelForLayers(n[2], [&](int k) {
             // The layer's cut faces (ascending) and the boundary nearest each, whose velocity
-            // they take, asked a boundary at a time after the layer.
+            // they take, asked a boundary at a time after the layer. A row at a time, through
+            // pointers: the face's cells either side and its corners are fixed offsets.
             std::vector<size_t> cut;
             std::vector<int16_t> cutOwner;
-            for (int j = 0; j < n[1]; ++j)
+            for (int j = 0; j < n[1]; ++j) {
+                const size_t row = open.index(0, j, k), firstNode = phi.index(0, j, k);
+                const double* corners = phi.data() + firstNode;
+                const int16_t* owners = owner.data() + firstNode;
+                // The cells below and above the face along `axis` (their first cell of the row),
+                // where they exist: a face on a domain wall is closed before either is read.
+                const bool wallRow = (axis == 1 && (j == 0 || j == spec.resolution[1])) ||
+                                     (axis == 2 && (k == 0 || k == spec.resolution[2]));
+                const int16_t* above = wallRow ? nullptr : closer.data() + closer.index(0, std::min(j, spec.resolution[1] - 1), std::min(k, spec.resolution[2] - 1));
+                const int16_t* below = wallRow ? nullptr : above - (axis == 0 ? 0 : cellStride[axis]);
                 for (int i = 0; i < n[0]; ++i) {
-                    const Vec3i f(i, j, k);
-                    const size_t idx = open.index(i, j, k);
-                    if (f[axis] == 0 || f[axis] == spec.resolution[axis]) {
+                    const size_t idx = row + size_t(i);
+                    if (wallRow || (axis == 0 && (i == 0 || i == spec.resolution[0]))) {
                         open[idx] = 0.0; // closed domain wall
                         if (ub) ub[idx] = 0.0;
                         continue;
                     }
-                    if (touchesClosedCell(axis, f)) continue; // prescribed below
+                    // Touches a closed cell: prescribed below.
+                    if (axis == 0 ? (above[i - 1] >= 0 || above[i] >= 0) : (below[i] >= 0 || above[i] >= 0)) continue;
                     double corner[4];
                     int nearest = -1;
                     double nearestPhi = std::numeric_limits<double>::infinity();
                     for (int c = 0; c < 4; ++c) {
-                        Vec3i node = f;
-                        node[b1] += c & 1;
-                        node[b2] += (c >> 1) & 1;
-                        corner[c] = phi(node[0], node[1], node[2]);
+                        corner[c] = corners[size_t(i) + cornerOffset[c]];
                         if (corner[c] < nearestPhi) {
                             nearestPhi = corner[c];
-                            nearest = owner(node[0], node[1], node[2]);
+                            nearest = owners[size_t(i) + cornerOffset[c]];
                         }
                     }
                     if (nearestPhi >= dx) {
@@ -247,6 +252,7 @@ void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times,
                         cutOwner.push_back(int16_t(nearest));
                     }
                 }
+            }
             if (ub) layerVelocities(boundaries, samples, spec, open, axis, k, &FaceVelocityMemory::cut, cut, cutOwner, ub);
         });
     }
@@ -294,28 +300,38 @@ void prescribeClosedCells(const BoundaryList& boundaries, const Array3<int16_t>&
             // The layer's closed faces, then their velocities a boundary at a time.
             std::vector<size_t> faces;
             std::vector<int16_t> owners;
-            for (int j = 0; j < n[1]; ++j)
+            const Vec3i res = spec.resolution;
+            const size_t step = closer.strides()[axis]; // from a face's upper cell to its lower one
+            for (int j = 0; j < n[1]; ++j) {
+                // The row's upper cells (index i, j, k) and lower cells (one step down along
+                // `axis`), each where it exists; a row of faces past the last cells along y or z
+                // has only lower ones.
+                const bool upperRow = j < res[1] && k < res[2];
+                const bool lowerRow = axis == 0 || (axis == 1 ? j > 0 : k > 0);
+                const size_t cellRow = closer.index(0, std::min(j, res[1] - 1), std::min(k, res[2] - 1));
+                const size_t upperRowIndex = upperRow ? cellRow : cellRow + step; // the lower cells' row + step
+                const size_t row = open.index(0, j, k);
                 for (int i = 0; i < n[0]; ++i) {
-                    Vec3i lo(i, j, k);
-                    lo[axis] -= 1;
-                    const int16_t a = lo[axis] >= 0 ? closer(lo[0], lo[1], lo[2]) : int16_t(-1);
-                    const int16_t c = i < spec.resolution[0] && j < spec.resolution[1] && k < spec.resolution[2]
-                                          ? closer(i, j, k)
-                                          : int16_t(-1);
+                    const bool hasUpper = upperRow && i < res[0];
+                    const bool hasLower = lowerRow && (axis != 0 || i > 0);
+                    const size_t upperCell = upperRowIndex + size_t(i);
+                    const int16_t a = hasLower ? closer[upperCell - step] : int16_t(-1);
+                    const int16_t c = hasUpper ? closer[upperCell] : int16_t(-1);
                     const int16_t owner = a >= 0 ? a : c;
                     if (owner < 0) continue;
-                    const size_t idx = open.index(i, j, k);
+                    const size_t idx = row + size_t(i);
                     open[idx] = 0.0;
                     grid.prescribed()[axis][idx] = 1;
                     const Array3<double>* centres = samples.empty() ? nullptr : samples[size_t(owner)].centres;
-                    if (centres && a == owner && c == owner && (*centres)(lo[0], lo[1], lo[2]) < -deep &&
-                        (*centres)(i, j, k) < -deep) {
+                    if (centres && a == owner && c == owner && (*centres)[upperCell - step] < -deep &&
+                        (*centres)[upperCell] < -deep) {
                         ub[idx] = 0.0; // deep inside: nothing reads it
                         continue;
                     }
                     faces.push_back(idx);
                     owners.push_back(owner);
                 }
+            }
             layerVelocities(boundaries, samples, spec, open, axis, k, &FaceVelocityMemory::closed, faces, owners, ub.data());
         });
     }

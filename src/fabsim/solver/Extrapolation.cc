@@ -10,9 +10,11 @@ void extrapolate(Array3<double>& u, Array3<uint8_t>& valid, int layers, const Ar
 {
     const Vec3i n = u.size();
     const Vec3<size_t> stride = u.strides();
+    // valid: 0 unknown, 1 known, kQueued in the next ring (known once it is filled); so a
+    // ring reads only faces known before it, and no per-call mask of the grid is needed.
+    constexpr uint8_t kQueued = 2;
     const auto canFill = [&](size_t f) { return !valid[f] && (!allowed || (*allowed)[f]); };
-    // The face's coordinates c are passed in: the front scan over the whole grid knows them,
-    // and `coordinates` costs three integer divisions per face.
+    // The face's coordinates c are passed in: `coordinates` costs three integer divisions.
     const auto forEachNeighbour = [&](size_t f, const Vec3i& c, auto&& fn) {
         for (int a = 0; a < 3; ++a) {
             if (c[a] > 0) fn(f - stride[a], a, -1, c[a] - 1);
@@ -20,23 +22,30 @@ void extrapolate(Array3<double>& u, Array3<uint8_t>& valid, int layers, const Ar
         }
     };
 
-    // The front: fillable faces touching a known one. Found with one scan, then grown ring by
-    // ring, so the cost follows the front's area instead of the grid's volume per ring.
+    // The front: fillable faces touching a known one. Found with one scan (a row at a time,
+    // its neighbour rows through pointers), then grown ring by ring, so the cost follows the
+    // front's area instead of the grid's volume per ring.
     std::vector<std::vector<uint32_t>> perLayer(static_cast<size_t>(n[2]));
     parallelForLayers(n[2], [&](int k) {
-        for (int j = 0; j < n[1]; ++j)
+        for (int j = 0; j < n[1]; ++j) {
+            const size_t row = u.index(0, j, k);
+            const uint8_t* v = valid.data() + row;
+            const uint8_t* fillable = allowed ? allowed->data() + row : nullptr;
+            const uint8_t* yLo = j > 0 ? v - stride[1] : nullptr;
+            const uint8_t* yHi = j + 1 < n[1] ? v + stride[1] : nullptr;
+            const uint8_t* zLo = k > 0 ? v - stride[2] : nullptr;
+            const uint8_t* zHi = k + 1 < n[2] ? v + stride[2] : nullptr;
             for (int i = 0; i < n[0]; ++i) {
-                const size_t f = u.index(i, j, k);
-                if (!canFill(f)) continue;
-                bool touches = false;
-                forEachNeighbour(f, Vec3i(i, j, k), [&](size_t nb, int, int, int) { touches = touches || valid[nb]; });
-                if (touches) perLayer[size_t(k)].push_back(uint32_t(f));
+                if (v[i] || (fillable && !fillable[i])) continue;
+                const bool touches = (i > 0 && v[i - 1]) || (i + 1 < n[0] && v[i + 1]) || (yLo && yLo[i]) ||
+                                     (yHi && yHi[i]) || (zLo && zLo[i]) || (zHi && zHi[i]);
+                if (touches) perLayer[size_t(k)].push_back(uint32_t(row + size_t(i)));
             }
+        }
     });
     std::vector<uint32_t> front;
     for (const auto& l : perLayer) front.insert(front.end(), l.begin(), l.end());
     std::vector<double> values;
-    std::vector<uint8_t> queued(u.count(), 0);
     for (int layer = 0; layer < layers && !front.empty(); ++layer) {
         values.assign(front.size(), 0.0);
         // Jacobi: every front face reads only faces known before this ring.
@@ -45,10 +54,10 @@ void extrapolate(Array3<double>& u, Array3<uint8_t>& valid, int layers, const Ar
             double sum = 0;
             int count = 0;
             forEachNeighbour(f, u.coordinates(f), [&](size_t nb, int a, int d, int cNb) {
-                if (!valid[nb]) return;
+                if (valid[nb] != 1) return;
                 const int c2 = cNb + d;
                 const size_t nb2 = d > 0 ? nb + stride[a] : nb - stride[a];
-                const bool linear = linearFirstLayer && layer == 0 && c2 >= 0 && c2 < n[a] && valid[nb2];
+                const bool linear = linearFirstLayer && layer == 0 && c2 >= 0 && c2 < n[a] && valid[nb2] == 1;
                 sum += linear ? 2.0 * u[nb] - u[nb2] : u[nb];
                 ++count;
             });
@@ -62,8 +71,8 @@ void extrapolate(Array3<double>& u, Array3<uint8_t>& valid, int layers, const Ar
         std::vector<uint32_t> next;
         for (const uint32_t f : front)
             forEachNeighbour(f, u.coordinates(f), [&](size_t nb, int, int, int) {
-                if (!canFill(nb) || queued[nb]) return;
-                queued[nb] = 1;
+                if (!canFill(nb)) return; // known, queued, or not allowed
+                valid[nb] = kQueued;
                 next.push_back(uint32_t(nb));
             });
         front.swap(next);
