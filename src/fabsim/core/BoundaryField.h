@@ -49,6 +49,9 @@ public:
     /// True when every grid cell whose centre is inside is a boundary cell with all faces closed
     /// (FABs: the material there is prescribed, never solved for). Solids keep fractional faces.
     virtual bool closesCells() const { return false; }
+    /// The boundary at this instant within the ball of `radius` around `centre`, as a set and as a
+    /// distance (Shape::localForm); `Other` unless overridden.
+    virtual LocalForm localForm(const Vec3d&, double) const { return {}; }
 
     /// Outward unit normal from a central difference of the distance with step h.
     Vec3d normal(const Vec3d& xyz, double h) const
@@ -66,6 +69,17 @@ public:
     double signedDistance(const Vec3d& xyz) const override { return mShape.signedDistance(mState, xyz); }
     Vec3d velocity(const Vec3d& xyz) const override { return mShape.motion.pointVelocity(mState, xyz); }
     Aabb bounds() const override { return mShape.bounds(mState); }
+    LocalForm localForm(const Vec3d& centre, double radius) const override
+    {
+        // The local plane x_l . n < o at x_l = R^T (x - pivot - T) + pivot is x . (R n) < o - pivot . n + (pivot + T) . (R n).
+        LocalForm f = mShape.shape->localForm(mShape.motion.toLocal(mState, centre), radius);
+        if (f.kind != LocalForm::Kind::Plane) return f;
+        const Vec3d& pivot = mShape.motion.pivot();
+        const Vec3d n = mState.rotation * f.normal;
+        f.offset = f.offset - dot(pivot, f.normal) + dot(pivot + mState.translate, n);
+        f.normal = n;
+        return f;
+    }
     double maxSpeed(const Aabb& region) const override
     {
         // The velocity is affine in x, so its norm over a box is largest at a corner.

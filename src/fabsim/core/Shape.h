@@ -59,10 +59,14 @@ public:
     virtual double sideOf(const Vec3d& xyz) const { return signedDistance(xyz); }
     /// Box containing the inside of the shape (possibly infinite, e.g. a half-space).
     virtual Aabb bounds() const = 0;
-    /// The shape within the ball of `radius` around `centre`, as a set (not as a distance): exact
-    /// for the primitives and their CSG; `Other` wherever it cannot be shown (sphere surfaces,
-    /// edges, offsets, sampled grids). A FAB whose surface is one plane there can tell that
-    /// its material does not cross it (FabShape::keepsMaterialNear).
+    /// The shape within the ball of `radius` around `centre`: exact for the primitives and their
+    /// CSG; `Other` wherever it cannot be shown (sphere surfaces, edges, offsets, sampled grids).
+    /// As a distance too, since the primitives' distances are exact (by induction over the CSG's
+    /// min and max): for x in the ball and g = radius - |x - centre|, `Inside` means
+    /// signedDistance(x) <= -g, `Outside` >= g, and `Plane` that signedDistance(x) is the
+    /// plane's distance dot(x, normal) - offset (to rounding) wherever that is under g in
+    /// magnitude. A FAB whose surface is one plane there can tell that its material does not
+    /// cross it (FabShape::keepsMaterialNear), and its band takes the plane's distance (FabBand).
     virtual LocalForm localForm(const Vec3d& centre, double radius) const;
 
     /// The signed distance and its gradient. Analytic for the primitives and CSG below (where

@@ -91,9 +91,25 @@ void FabBand::build(const BoundaryField& shape, const GridSpec& spec, Lattice la
     // Pass 2: the band's tiles in blocks of 2^3 points, bounded the same way (the tile's reach
     // is 2.6 dx, a block's 0.87 dx: the points queried hug the band); the rest queried.
     std::atomic<size_t> points{0};
+    // A tile where the shape is one plane within the band's reach of every point (a lake's
+    // surface away from its window) takes the plane's distance, which is the shape's there
+    // (Shape::localForm), at one query for the tile.
+    const double reach = std::max(width.inside, width.outside) + 0.5 * dx;
     parallelFor(0, mBandTiles.size(), [&](size_t b) {
         const Vec3i first = mBandTiles[b], end = tileEnd(first);
         size_t queried = 0;
+        {
+            const Vec3d lo = point(first[0], first[1], first[2]), hi = point(end[0] - 1, end[1] - 1, end[2] - 1);
+            const LocalForm form = shape.localForm(0.5 * (lo + hi), 0.5 * length(hi - lo) + reach);
+            if (form.kind == LocalForm::Kind::Plane) {
+                for (int k = first[2]; k < end[2]; ++k)
+                    for (int j = first[1]; j < end[1]; ++j)
+                        for (int i = first[0]; i < end[0]; ++i)
+                            mDistance(i, j, k) = dot(point(i, j, k), form.normal) - form.offset;
+                points.fetch_add(1, std::memory_order_relaxed);
+                return;
+            }
+        }
         for (int bk = first[2]; bk < end[2]; bk += 2)
             for (int bj = first[1]; bj < end[1]; bj += 2)
                 for (int bi = first[0]; bi < end[0]; bi += 2) {

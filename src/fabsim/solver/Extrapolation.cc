@@ -3,6 +3,8 @@
 
 #include "fabsim/core/Parallel.h"
 
+#include <cstring>
+
 namespace fabsim::extrapolation {
 
 void extrapolate(Array3<double>& u, Array3<uint8_t>& valid, int layers, const Array3<uint8_t>* allowed,
@@ -35,7 +37,25 @@ void extrapolate(Array3<double>& u, Array3<uint8_t>& valid, int layers, const Ar
             const uint8_t* yHi = j + 1 < n[1] ? v + stride[1] : nullptr;
             const uint8_t* zLo = k > 0 ? v - stride[2] : nullptr;
             const uint8_t* zHi = k + 1 < n[2] ? v + stride[2] : nullptr;
+            // Eight faces at a time where none of them has a known neighbour (most of a grid
+            // away from the liquid): valid holds 0 or 1 here, so the bytes' OR is their any.
+            const auto word = [](const uint8_t* p) {
+                uint64_t w;
+                std::memcpy(&w, p, sizeof w);
+                return w;
+            };
             for (int i = 0; i < n[0]; ++i) {
+                if (i > 0 && i + 9 <= n[0]) {
+                    uint64_t near = word(v + i - 1) | word(v + i + 1);
+                    if (yLo) near |= word(yLo + i);
+                    if (yHi) near |= word(yHi + i);
+                    if (zLo) near |= word(zLo + i);
+                    if (zHi) near |= word(zHi + i);
+                    if (near == 0) {
+                        i += 7;
+                        continue;
+                    }
+                }
                 if (v[i] || (fillable && !fillable[i])) continue;
                 const bool touches = (i > 0 && v[i - 1]) || (i + 1 < n[0] && v[i + 1]) || (yLo && yLo[i]) ||
                                      (yHi && yHi[i]) || (zLo && zLo[i]) || (zHi && zHi[i]);
