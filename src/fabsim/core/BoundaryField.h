@@ -37,6 +37,9 @@ public:
     /// (`velocities` is then (early + late) * 0.5, bit for bit; each point's value depends on
     /// the point and the instant alone: MaterialVelocity::sample). False otherwise. Default: false.
     virtual bool velocitiesAt(bool /*early*/, std::span<const Vec3d>, std::span<Vec3d>) const { return false; }
+    /// True, with the velocity in `v`, when the boundary imposes one velocity everywhere (a FAB
+    /// whose material is uniform): the same values as `velocities`, bit for bit. Default: false.
+    virtual bool uniformVelocity(Vec3d& /*v*/) const { return false; }
     /// The two instants of such a boundary (equal for any other).
     virtual double earlyTime() const { return 0.0; }
     virtual double lateTime() const { return 0.0; }

@@ -107,6 +107,7 @@ public:
         mFab.material->sample(xs, early ? mT0 : mT1, out, {}, 0.0);
         return true;
     }
+    bool uniformVelocity(Vec3d& v) const override { return mFab.material && mFab.material->isUniform(v); } // (v + v) / 2 = v
     double earlyTime() const override { return mT0; }
     double lateTime() const override { return mT1; }
     Aabb bounds() const override { return mShape->bounds(); }

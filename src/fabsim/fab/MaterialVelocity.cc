@@ -26,6 +26,11 @@ public:
     double maxSpeed(const Aabb&, double) const override { return length(mV); }
     double maxAlong(const Aabb&, double, const Vec3d& direction) const override { return dot(mV, direction); }
     bool isSteady() const override { return true; }
+    bool isUniform(Vec3d& v) const override
+    {
+        v = mV;
+        return true;
+    }
 
 private:
     Vec3d mV;

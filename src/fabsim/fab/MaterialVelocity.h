@@ -35,6 +35,9 @@ public:
     virtual double maxAlong(const Aabb& region, double t, const Vec3d&) const { return maxSpeed(region, t); }
     /// True when v does not depend on t (a FAB with a static shape is then rasterised once).
     virtual bool isSteady() const { return false; }
+    /// True, with the velocity in `v`, when v is the same everywhere and at all times (the
+    /// boundary solve then writes it without asking per face). Default: false.
+    virtual bool isUniform(Vec3d& /*v*/) const { return false; }
 
     /// The velocities at a span of points, and their gradients (step h) when `gradients` is not
     /// empty (its size is then that of `xs`): the batch form the stages call. A field that

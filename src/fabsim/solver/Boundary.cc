@@ -132,6 +132,15 @@ void layerVelocities(const BoundaryList& boundaries, std::span<const BoundarySam
     std::vector<double> out;
     FaceBatch w;
     for (size_t b = 0; b < boundaries.size(); ++b) {
+        FaceVelocityMemory::Faces* memory = samples.empty() || !samples[b].memory ? nullptr : &(samples[b].memory->*kind);
+        std::vector<std::pair<size_t, double>>* kept = memory ? &memory->layers[size_t(axis)][size_t(k)] : nullptr;
+        Vec3d uniform;
+        if (boundaries[b]->uniformVelocity(uniform)) { // no point to ask, nothing to keep
+            if (kept) kept->clear();
+            for (size_t f = 0; f < faces.size(); ++f)
+                if (owners[f] == int16_t(b)) ub[faces[f]] = uniform[axis];
+            continue;
+        }
         mine.clear();
         xs.clear();
         for (size_t f = 0; f < faces.size(); ++f)
@@ -140,8 +149,6 @@ void layerVelocities(const BoundaryList& boundaries, std::span<const BoundarySam
                 const Vec3i ijk = open.coordinates(faces[f]);
                 xs.push_back(spec.faceCenter(axis, ijk[0], ijk[1], ijk[2]));
             }
-        FaceVelocityMemory::Faces* memory = samples.empty() || !samples[b].memory ? nullptr : &(samples[b].memory->*kind);
-        std::vector<std::pair<size_t, double>>* kept = memory ? &memory->layers[size_t(axis)][size_t(k)] : nullptr;
         if (xs.empty()) {
             if (kept) kept->clear();
             continue;
@@ -181,14 +188,19 @@ void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times,
         if (lo[0] >= hi[0] || lo[1] >= hi[1] || lo[2] >= hi[2]) continue;
         tbb::parallel_for(tbb::blocked_range<int>(lo[2], hi[2], 1), [&](const tbb::blocked_range<int>& r) {
             for (int k = r.begin(); k != r.end(); ++k)
-                for (int j = lo[1]; j < hi[1]; ++j)
+                for (int j = lo[1]; j < hi[1]; ++j) {
+                    const size_t row = phi.index(0, j, k);
+                    double* p = phi.data() + row;
+                    int16_t* o = owner.data() + row;
+                    const double* given = sampled ? sampled->data() + row : nullptr;
                     for (int i = lo[0]; i < hi[0]; ++i) {
-                        const double d = sampled ? (*sampled)(i, j, k) : field.signedDistance(spec.node(i, j, k));
-                        if (d < phi(i, j, k)) {
-                            if (phi(i, j, k) >= 0.0) owner(i, j, k) = int16_t(b); // no earlier one contains it
-                            phi(i, j, k) = d;
+                        const double d = given ? given[i] : field.signedDistance(spec.node(i, j, k));
+                        if (d < p[i]) {
+                            if (p[i] >= 0.0) o[i] = int16_t(b); // no earlier one contains it
+                            p[i] = d;
                         }
                     }
+                }
         });
     }
 
@@ -271,11 +283,14 @@ Array3<int16_t> closedCells(const BoundaryList& boundaries, const GridSpec& spec
         const BoundaryField& field = *boundaries[b];
         const Array3<double>* sampled = samples.empty() ? nullptr : samples[b].centres;
         parallelForLayers(spec.resolution[2], [&](int k) {
-            for (int j = 0; j < spec.resolution[1]; ++j)
+            for (int j = 0; j < spec.resolution[1]; ++j) {
+                const size_t row = closer.index(0, j, k);
+                int16_t* c = closer.data() + row;
+                const double* given = sampled ? sampled->data() + row : nullptr;
                 for (int i = 0; i < spec.resolution[0]; ++i)
-                    if (closer(i, j, k) < 0 &&
-                        (sampled ? (*sampled)(i, j, k) : field.signedDistance(spec.cellCenter(i, j, k))) < 0.0)
-                        closer(i, j, k) = int16_t(b);
+                    if (c[i] < 0 && (given ? given[i] : field.signedDistance(spec.cellCenter(i, j, k))) < 0.0)
+                        c[i] = int16_t(b);
+            }
         });
     }
     return closer;
