@@ -43,7 +43,9 @@ BandCheck check(const BoundaryField& shape, const GridSpec& spec, fab::FabBand::
                 const double side = exact < 0.0 ? width.inside : width.outside;
                 if (std::abs(exact) < side) {
                     ++c.inBand;
-                    c.mismatches += value != exact;
+                    // Exact: the shape's own value, or where the shape is one plane there the
+                    // plane's distance (FabBand.cc), the same to rounding (1e-12 m).
+                    c.mismatches += std::abs(value - exact) > 1e-12;
                     continue;
                 }
                 c.wrongSign += (value < 0.0) != (exact < 0.0);

@@ -3,6 +3,7 @@
 
 #include "fabsim/core/Parallel.h"
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 
@@ -92,20 +93,27 @@ void FabBand::build(const BoundaryField& shape, const GridSpec& spec, Lattice la
     // is 2.6 dx, a block's 0.87 dx: the points queried hug the band); the rest queried.
     std::atomic<size_t> points{0};
     // A tile where the shape is one plane within the band's reach of every point (a lake's
-    // surface away from its window) takes the plane's distance, which is the shape's there
-    // (Shape::localForm), at one query for the tile.
+    // surface away from its window) takes the plane's distance at one query for the tile: it
+    // is the shape's (to rounding) at x wherever it is under g = R - |x - c| in magnitude, R
+    // and c the ball's, which holds in the band (|d| <= width < reach <= g); beyond g the
+    // shape's is at least g in magnitude (Shape::localForm), so +-g bounds it there.
     const double reach = std::max(width.inside, width.outside) + 0.5 * dx;
     parallelFor(0, mBandTiles.size(), [&](size_t b) {
         const Vec3i first = mBandTiles[b], end = tileEnd(first);
         size_t queried = 0;
         {
             const Vec3d lo = point(first[0], first[1], first[2]), hi = point(end[0] - 1, end[1] - 1, end[2] - 1);
-            const LocalForm form = shape.localForm(0.5 * (lo + hi), 0.5 * length(hi - lo) + reach);
+            const Vec3d centre = 0.5 * (lo + hi);
+            const double radius = 0.5 * length(hi - lo) + reach;
+            const LocalForm form = shape.localForm(centre, radius);
             if (form.kind == LocalForm::Kind::Plane) {
                 for (int k = first[2]; k < end[2]; ++k)
                     for (int j = first[1]; j < end[1]; ++j)
-                        for (int i = first[0]; i < end[0]; ++i)
-                            mDistance(i, j, k) = dot(point(i, j, k), form.normal) - form.offset;
+                        for (int i = first[0]; i < end[0]; ++i) {
+                            const Vec3d x = point(i, j, k);
+                            const double g = radius - length(x - centre);
+                            mDistance(i, j, k) = std::clamp(dot(x, form.normal) - form.offset, -g, g);
+                        }
                 points.fetch_add(1, std::memory_order_relaxed);
                 return;
             }
