@@ -62,10 +62,19 @@ TEST(Shape, LocalFormsAgreeWithTheInsideTestsAndFindThePlanes)
                 do x = Vec3d(2 * uniform() - 1, 2 * uniform() - 1, 2 * uniform() - 1);
                 while (length(x) > 1.0);
                 x = c + x * r;
-                const double d = shape->signedDistance(x);
-                if (f.kind == LocalForm::Kind::Inside) ASSERT_LT(d, 0.0);
-                else if (f.kind == LocalForm::Kind::Outside) ASSERT_GT(d, 0.0);
-                else if (std::abs(dot(x, f.normal) - f.offset) > 1e-12) ASSERT_EQ(d < 0.0, dot(x, f.normal) < f.offset);
+                // As a distance: g = r - |x - c| bounds it inside and outside; on a plane it is
+                // the plane's distance under g, and at least g of the plane's sign beyond.
+                const double d = shape->signedDistance(x), g = r - length(x - c);
+                if (f.kind == LocalForm::Kind::Inside) ASSERT_LE(d, -g);
+                else if (f.kind == LocalForm::Kind::Outside) ASSERT_GE(d, g);
+                else {
+                    const double plane = dot(x, f.normal) - f.offset;
+                    if (std::abs(plane) < g) ASSERT_NEAR(d, plane, 1e-12);
+                    else {
+                        ASSERT_EQ(d < 0.0, plane < 0.0);
+                        ASSERT_GE(std::abs(d), g - 1e-12);
+                    }
+                }
             }
         }
     std::printf("forms: %d inside, %d outside, %d planes, %d other\n", forms[0], forms[1], forms[2], forms[3]);

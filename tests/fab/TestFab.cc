@@ -329,8 +329,8 @@ TEST(Fab, MaterialKeptByAShapeWhereItSlidesAlongAPlaneOnly)
 {
     // FabShape::keepsMaterialNear, the seeding's skip: a cube at (0.75, 0.5, 0.5) moving along x
     // at s with material m. Near the middle of a face whose normal is across the motion
-    // (dot(m - s, n) = 0) nothing can leave; at the leading and trailing faces, at an edge, or
-    // for a turning shape, it may.
+    // (dot(m - s, n) = 0) or against it (the leading face sweeps material in) nothing can
+    // leave; at the trailing face, at an edge, or for a turning shape, the shape cannot say.
     const auto cube = [](double s, const Vec3d& m, bool turn) {
         fab::Fab f;
         const Quat end = turn ? Quat::fromAxisAngle({0, 0, 1}, 0.5) : Quat();
@@ -357,10 +357,46 @@ TEST(Fab, MaterialKeptByAShapeWhereItSlidesAlongAPlaneOnly)
     EXPECT_FALSE(keeps(source, home + Vec3d(0, 0.25, 0)));
     EXPECT_TRUE(keeps(source, home + Vec3d(0, -0.25, 0)));
     EXPECT_TRUE(keeps(source, home + Vec3d(0, 0, 0.25)));
-    // Turning: a plane's normal turns, so only the inside and outside balls are kept.
+    // Turning: a point's frame velocity depends on where it is, so the shape claims nothing.
     const fab::Fab turning = cube(1.0, {0, 0, 0}, true);
     EXPECT_FALSE(keeps(turning, centre + Vec3d(0, 0, 0.25)));
-    EXPECT_TRUE(keeps(turning, centre));
+    EXPECT_FALSE(keeps(turning, centre));
     // A material too fast for the ball: no claim.
     EXPECT_FALSE(keeps(cube(0.0, {0, 0, 20}, false), home));
+}
+
+TEST(Fab, SeedingSkipLeavesTheEmittedParticlesAsTheyWere)
+{
+    // A box turned about a general axis (held turned) moving along a diagonal, its material fast
+    // along another, seeded at 2 and 8 particles per cell (a non-cube count shifts candidates up
+    // to a stratum past their cell): with and without FabShape::keepsMaterialNear, the same
+    // particles after 12 steps.
+    const Quat turn = Quat::fromAxisAngle(normalized(Vec3d(1, 2, 3)), 0.6);
+    for (const int perCell : {2, 8}) {
+        const auto run = [&](bool shortcuts) {
+            SimulationParams params = testscenes::boxParams({48, 48, 48}, 1.0 / 48);
+            params.gravity = Vec3d(0.0);
+            params.seeding.particlesPerCell = perCell;
+            fab::Fab box;
+            box.shape = fab::makeRigidFabShape({makeBox(Vec3d(-0.3), Vec3d(0.3)),
+                                                RigidMotion({Keyframe{0.0, {0.5, 0.5, 0.5}, turn},
+                                                             Keyframe{1.0, {0.9, 0.7, 0.5}, turn}},
+                                                            Vec3d(0.0))});
+            if (!shortcuts) box.shape = std::make_shared<testscenes::WithoutSeedingShortcuts>(box.shape);
+            box.material = fab::makeConstantVelocity({1.5, -0.8, 1.1});
+            Simulation sim(params, {}, {box});
+            size_t temporaries = 0;
+            for (int s = 0; s < 12; ++s) temporaries += sim.advance(1.0 / 120).fabs.temporary;
+            return std::make_pair(std::move(sim), temporaries);
+        };
+        const auto [fast, fastTemporaries] = run(true);
+        const auto [slow, slowTemporaries] = run(false);
+        std::printf("%d per cell: %zu particles, candidates %zu (without the skip %zu)\n", perCell, fast.particles().size(),
+                    fastTemporaries, slowTemporaries);
+        EXPECT_LT(fastTemporaries, slowTemporaries); // the skip took tiles (the faces the material leaves behind)
+        ASSERT_GT(fast.particles().size(), 1000u);
+        ASSERT_EQ(fast.particles().size(), slow.particles().size()) << perCell << " per cell";
+        for (size_t p = 0; p < fast.particles().size(); ++p)
+            ASSERT_EQ(fast.particles().position(p), slow.particles().position(p)) << perCell << " per cell, particle " << p;
+    }
 }

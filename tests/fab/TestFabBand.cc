@@ -43,9 +43,11 @@ BandCheck check(const BoundaryField& shape, const GridSpec& spec, fab::FabBand::
                 const double side = exact < 0.0 ? width.inside : width.outside;
                 if (std::abs(exact) < side) {
                     ++c.inBand;
-                    // Exact: the shape's own value, or where the shape is one plane there the
-                    // plane's distance (FabBand.cc), the same to rounding (1e-12 m).
-                    c.mismatches += std::abs(value - exact) > 1e-12;
+                    // Exact: the shape's own value, bit for bit, or where the shape is one plane
+                    // around the point the plane's distance (FabBand.cc), the same to rounding.
+                    const Vec3d x = spec.origin + Vec3d(i + offset, j + offset, k + offset) * spec.dx;
+                    const bool plane = shape.localForm(x, side).kind == LocalForm::Kind::Plane;
+                    c.mismatches += plane ? std::abs(value - exact) > 1e-12 : value != exact;
                     continue;
                 }
                 c.wrongSign += (value < 0.0) != (exact < 0.0);

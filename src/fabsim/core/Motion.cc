@@ -77,10 +77,18 @@ RigidState RigidMotion::at(double t) const
     const double span = k1.time - k0.time;
     const double u = (t - k0.time) / span;
     s.translate = k0.translate + (k1.translate - k0.translate) * u;
-    s.rotation = slerp(k0.rotate, k1.rotate, u).toMatrix();
     s.linearVelocity = (k1.translate - k0.translate) / span;
+    // A rotation held between two keys does not turn: q1 q0^-1 of equal keys reads a few 1e-18
+    // rad/s, and slerp of equal keys a rotation a rounding away from theirs.
+    const Quat& q0 = k0.rotate;
+    const Quat& q1 = k1.rotate;
+    if (q0.w == q1.w && q0.x == q1.x && q0.y == q1.y && q0.z == q1.z) {
+        s.rotation = q0.toMatrix();
+        return s;
+    }
+    s.rotation = slerp(q0, q1, u).toMatrix();
     // Slerp turns at a constant rate about a fixed world axis: omega = log(q1 q0^-1) / span.
-    s.angularVelocity = (k1.rotate * k0.rotate.conjugate()).log() / span;
+    s.angularVelocity = (q1 * q0.conjugate()).log() / span;
     return s;
 }
 

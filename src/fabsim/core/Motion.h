@@ -59,7 +59,7 @@ public:
     double maxPointSpeed(double t0, double t1, const Aabb& region) const;
     /// The least of dot(dT/dt, direction) over the times [t0, t1] (the pieces entered at t0 and
     /// at each key inside), in `least`; false when the motion turns anywhere in [t0, t1] (then
-    /// a point's velocity also depends on where it is, and `least` is not set).
+    /// a point's velocity also depends on where it is, and `least` means nothing).
     bool leastTranslationAlong(double t0, double t1, const Vec3d& direction, double& least) const;
 
 private:

@@ -65,7 +65,7 @@ public:
     /// min and max): for x in the ball and g = radius - |x - centre|, `Inside` means
     /// signedDistance(x) <= -g, `Outside` >= g, and `Plane` that signedDistance(x) is the
     /// plane's distance dot(x, normal) - offset (to rounding) wherever that is under g in
-    /// magnitude. A FAB whose surface is one plane there can tell that its material does not
+    /// magnitude, and at least g in magnitude, of the same sign, wherever the plane's is. A FAB whose surface is one plane there can tell that its material does not
     /// cross it (FabShape::keepsMaterialNear), and its band takes the plane's distance (FabBand).
     virtual LocalForm localForm(const Vec3d& centre, double radius) const;
 

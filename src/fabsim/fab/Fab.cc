@@ -308,8 +308,10 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
             // surface slides along itself (a lake window's lake away from the window), its
             // candidates would all end inside again.
             if (fab.material) {
+                // The box the tile's candidates occupy: its cells, and for a particle count that
+                // is not a cube, the cell's points shifted by up to a stratum (forEachLatticePoint).
                 const Vec3d first = spec.origin + Vec3d(lo[0], lo[1], lo[2]) * spec.dx;
-                const Vec3d last = spec.origin + Vec3d(hi[0], hi[1], hi[2]) * spec.dx;
+                const Vec3d last = spec.origin + Vec3d(hi[0], hi[1], hi[2]) * spec.dx + Vec3d(stratified ? 0.0 : stratum);
                 if (fab.shape->keepsMaterialNear(*fab.material, 0.5 * (first + last), 0.5 * length(last - first), t, t1))
                     return;
             }

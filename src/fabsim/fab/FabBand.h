@@ -58,8 +58,9 @@ public:
     /// Keep these samples for another instant (a FAB that does not move).
     void retime(double time) { mTime = time; }
 
-    /// The distance at lattice point (i, j, k): exact within the band, a bound of the right sign
-    /// beyond it (|value| greater than the width on its side).
+    /// The distance at lattice point (i, j, k): exact within the band (to rounding in a tile
+    /// that takes a plane's distance, FabBand.cc), a bound of the right sign beyond it (|value|
+    /// greater than the width on its side).
     double operator()(int i, int j, int k) const { return mDistance(i, j, k); }
     double operator[](size_t n) const { return mDistance[n]; }
     const Array3<double>& values() const { return mDistance; }

@@ -39,9 +39,14 @@ public:
                            double t1) const override
     {
         // A point starting in the ball moves at most V dt; with V bounded over the ball twice
-        // as wide, and V dt within the radius, its path stays in that wider ball.
+        // as wide, and V dt within the radius, its path stays in that wider ball. Translations
+        // only: then the shape's frame moves every point alike, and a plane keeps its normal.
+        // The material's bound over [t0, t1] is the larger of its bounds at the two ends, as for
+        // the seeding band and the CFL bound.
         const RigidMotion& m = mShape.motion;
         const double dt = t1 - t0;
+        double frame = 0.0;
+        if (!m.leastTranslationAlong(t0, t1, Vec3d(1.0, 0.0, 0.0), frame)) return false;
         const Aabb wide{centre - Vec3d(2.0 * radius), centre + Vec3d(2.0 * radius)};
         const double materialSpeed = std::max(material.maxSpeed(wide, t0), material.maxSpeed(wide, t1));
         const double shapeSpeed = m.maxPointSpeed(t0, t1, wide);
@@ -53,10 +58,11 @@ public:
         if (form.kind == LocalForm::Kind::Inside || form.kind == LocalForm::Kind::Outside) return true;
         if (form.kind != LocalForm::Kind::Plane) return false;
         // A translating frame keeps the plane's normal: a point's distance to it changes at
-        // dot(m - dT/dt, n), at most the material's largest speed along n less the frame's least.
+        // dot(m - dT/dt, n), at most the material's largest speed along n less the frame's least
+        // (to rounding: where that is exactly 0, a candidate within rounding of the plane may
+        // have flipped sides; the lake's plane is axis-aligned, and its distances are exact).
         const Vec3d n = s0.rotation * form.normal;
-        double frame = 0.0;
-        if (!m.leastTranslationAlong(t0, t1, n, frame)) return false;
+        m.leastTranslationAlong(t0, t1, n, frame);
         const double along = std::max(material.maxAlong(wide, t0, n), material.maxAlong(wide, t1, n));
         return along - frame <= 0.0;
     }

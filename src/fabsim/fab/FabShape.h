@@ -51,9 +51,10 @@ public:
     /// True only where no point of `material` within `radius` of `centre` at t0 can be inside
     /// the shape at t0 and outside it at t1, nor enter and leave it in between: there the
     /// seeding has nothing to emit (updateMaterialSet). A rigidly translating shape says so
-    /// where its surface near the ball is one plane the material does not cross outward,
-    /// dot(m - s, n) <= 0 (the lake of a lake window away from the window, which the lake's
-    /// motion slides along its own plane). Default: false.
+    /// where it is wholly inside or outside near the ball, or its surface there is one plane
+    /// the material does not cross outward, dot(m - s, n) <= 0 (the lake of a lake window away
+    /// from the window, which the lake's motion slides along its own plane): exactly, up to
+    /// candidates within rounding of such a plane. Default: false.
     virtual bool keepsMaterialNear(const MaterialVelocity&, const Vec3d&, double, double, double) const
     {
         return false;
