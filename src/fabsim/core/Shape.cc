@@ -51,16 +51,21 @@ LocalForm halfSpaceForm(double distance, double radius, const Vec3d& normal, dou
     return {Kind::Plane, normal, offset};
 }
 
-/// An intersection's form from its members': outside where one member is, inside where all
-/// are, else the one member that is neither (two planes meet in an edge: `Other`).
-LocalForm intersectionForm(const LocalForm* forms, size_t count)
+/// A union's or an intersection's form from its members' forms (`formAt(n)`, asked in turn):
+/// `absorbing` (inside for a union, outside for an intersection) where one member is, the other
+/// of the two where all are, else the one member that is neither (two planes meet in an edge:
+/// `Other`).
+template <typename FormAt>
+LocalForm combinedForm(size_t count, FormAt&& formAt, Kind absorbing)
 {
-    LocalForm only{Kind::Inside};
+    const Kind neutral = absorbing == Kind::Inside ? Kind::Outside : Kind::Inside;
+    LocalForm only{neutral};
     int open = 0;
     for (size_t n = 0; n < count; ++n) {
-        if (forms[n].kind == Kind::Outside) return forms[n];
-        if (forms[n].kind == Kind::Inside) continue;
-        only = forms[n];
+        const LocalForm f = formAt(n);
+        if (f.kind == absorbing) return f;
+        if (f.kind == neutral) continue;
+        only = f;
         ++open;
     }
     return open <= 1 ? only : LocalForm{};
@@ -102,7 +107,7 @@ public:
             faces[2 * a] = halfSpaceForm(c[a] - hi, radius, e, hi);
             faces[2 * a + 1] = halfSpaceForm(lo - c[a], radius, e * -1.0, -lo);
         }
-        return intersectionForm(faces, 6);
+        return combinedForm(6, [&](size_t n) { return faces[n]; }, Kind::Outside);
     }
 
 private:
@@ -193,17 +198,7 @@ public:
     }
     LocalForm localForm(const Vec3d& c, double radius) const override
     {
-        // The complement of the intersection of the complements.
-        LocalForm only{Kind::Outside};
-        int open = 0;
-        for (const ShapePtr& s : mShapes) {
-            const LocalForm f = s->localForm(c, radius);
-            if (f.kind == Kind::Inside) return f;
-            if (f.kind == Kind::Outside) continue;
-            only = f;
-            ++open;
-        }
-        return open <= 1 ? only : LocalForm{};
+        return combinedForm(mShapes.size(), [&](size_t n) { return mShapes[n]->localForm(c, radius); }, Kind::Inside);
     }
 
 private:
@@ -241,16 +236,7 @@ public:
     }
     LocalForm localForm(const Vec3d& c, double radius) const override
     {
-        LocalForm only{Kind::Inside};
-        int open = 0;
-        for (const ShapePtr& s : mShapes) {
-            const LocalForm f = s->localForm(c, radius);
-            if (f.kind == Kind::Outside) return f;
-            if (f.kind == Kind::Inside) continue;
-            only = f;
-            ++open;
-        }
-        return open <= 1 ? only : LocalForm{};
+        return combinedForm(mShapes.size(), [&](size_t n) { return mShapes[n]->localForm(c, radius); }, Kind::Outside);
     }
 
 private:
@@ -275,7 +261,7 @@ public:
     LocalForm localForm(const Vec3d& c, double radius) const override
     {
         const LocalForm forms[2] = {mA->localForm(c, radius), mB->localForm(c, radius).complement()};
-        return intersectionForm(forms, 2);
+        return combinedForm(2, [&](size_t n) { return forms[n]; }, Kind::Outside);
     }
 
 private:
