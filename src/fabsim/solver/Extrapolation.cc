@@ -116,17 +116,24 @@ void applyBoundaryVelocity(MacGrid& grid, StageTimes* times)
         const Array3<float>& open = grid.openFraction()[axis];
         const auto ub = [&](int i, int j, int k) { return grid.boundaryVelocityAt(axis, u.index(i, j, k)); };
         const Vec3i n = u.size();
+        const Array3<uint8_t>& prescribed = grid.prescribed()[axis];
+        const double* given = grid.boundaryVelocity()[axis].count() ? grid.boundaryVelocity()[axis].data() : nullptr;
         parallelForLayers(n[2], [&](int k) {
-            for (int j = 0; j < n[1]; ++j)
+            for (int j = 0; j < n[1]; ++j) {
+                // A row through pointers; the faces a FAB closes take its velocity at once.
+                const size_t row = u.index(0, j, k);
+                const float* openRow = open.data() + row;
+                const uint8_t* prescribedRow = prescribed.data() + row;
+                double* uRow = u.data() + row;
                 for (int i = 0; i < n[0]; ++i) {
-                    if (open(i, j, k) > 0.0) continue;
+                    if (openRow[i] > 0.0f) continue;
                     const Vec3i f(i, j, k);
                     if (f[axis] == 0 || f[axis] == spec.resolution[axis]) {
-                        u(i, j, k) = 0.0;
+                        uRow[i] = 0.0;
                         continue;
                     }
-                    if (grid.prescribed()[axis](i, j, k)) { // inside a FAB: the material velocity
-                        u(i, j, k) = ub(i, j, k);
+                    if (prescribedRow[i]) { // inside a FAB: the material velocity
+                        uRow[i] = given ? given[row + size_t(i)] : 0.0;
                         continue;
                     }
                     const Vec3d x = spec.faceCenter(axis, i, j, k);
@@ -141,6 +148,7 @@ void applyBoundaryVelocity(MacGrid& grid, StageTimes* times)
                     const double tangential = 1.0 - normal[axis] * normal[axis];
                     u(i, j, k) = ub(i, j, k) + (u(i, j, k) - ub(i, j, k)) * tangential;
                 }
+            }
         });
     }
 }
