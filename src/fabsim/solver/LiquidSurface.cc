@@ -511,23 +511,26 @@ void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cel
             crossing(edges[e].cell[0], edges[e].cell[1], edges[e].cell[2])[edges[e].axis] = float(std::clamp(edges[e].t, 0.0, 1.0));
     });
     // In place: a cell's new value reads only the crossings and its own sign.
+    // A row at a time, with the rows below it in y and z (the cells below along each axis).
     parallelForLayers(res[2], [&](int k) {
-        for (int j = 0; j < res[1]; ++j)
+        for (int j = 0; j < res[1]; ++j) {
+            const Vec3<float>* row = &crossing(0, j, k);
+            const Vec3<float>* belowY = j > 0 ? &crossing(0, j - 1, k) : nullptr;
+            const Vec3<float>* belowZ = k > 0 ? &crossing(0, j, k - 1) : nullptr;
             for (int i = 0; i < res[0]; ++i) {
+                const float below[3] = {i > 0 ? row[i - 1][0] : -1.0f, belowY ? belowY[i][1] : -1.0f,
+                                        belowZ ? belowZ[i][2] : -1.0f};
                 double inverseSquare = 0;
                 for (int a = 0; a < 3; ++a) {
                     double d = std::numeric_limits<double>::infinity();
-                    const float up = crossing(i, j, k)[a];
+                    const float up = row[i][a];
                     if (up >= 0) d = up;
-                    Vec3i m(i, j, k);
-                    if (--m[a] >= 0) {
-                        const float down = crossing(m[0], m[1], m[2])[a];
-                        if (down >= 0) d = std::min(d, 1.0 - down);
-                    }
+                    if (below[a] >= 0) d = std::min(d, 1.0 - below[a]);
                     if (std::isfinite(d)) inverseSquare += 1.0 / std::max(d * d, 1e-12);
                 }
                 if (inverseSquare > 0) phi(i, j, k) = std::copysign(dx / std::sqrt(inverseSquare), phi(i, j, k) < 0 ? -1.0 : 1.0);
             }
+        }
     });
     if (params.curvatureCorrection)
         correctCurvatureBias(crossing, phi, spec, kernelCurvature(params.kernelRadius, params.particleRadius).bias, shifts);

@@ -199,14 +199,17 @@ void correctCurvatureBias(const Array3<Vec3<float>>& crossing, Array3<double>& p
     // its neighbours' fits, and the result does not depend on the thread count.
     std::vector<std::vector<std::pair<size_t, double>>> shifts(static_cast<size_t>(res[2]));
     parallelForLayers(res[2], [&](int k) {
-        for (int j = 0; j < res[1]; ++j)
+        for (int j = 0; j < res[1]; ++j) {
+            // The row and the rows below it in y and z, through pointers (most of a grid has no
+            // crossing: the scan is the cost there).
+            const Vec3<float>* row = &crossing(0, j, k);
+            const Vec3<float>* belowY = j > 0 ? &crossing(0, j - 1, k) : nullptr;
+            const Vec3<float>* belowZ = k > 0 ? &crossing(0, j, k - 1) : nullptr;
             for (int i = 0; i < res[0]; ++i) {
-                bool next = false; // a crossing on one of the cell's edges
-                for (int a = 0; a < 3 && !next; ++a) {
-                    Vec3i m(i, j, k);
-                    --m[a];
-                    next = crossing(i, j, k)[a] >= 0 || (m[a] >= 0 && crossing(m[0], m[1], m[2])[a] >= 0);
-                }
+                // A crossing on one of the cell's edges: its own along each axis, or the cell
+                // below's along that axis.
+                const bool next = row[i][0] >= 0 || row[i][1] >= 0 || row[i][2] >= 0 || (i > 0 && row[i - 1][0] >= 0) ||
+                                  (belowY && belowY[i][1] >= 0) || (belowZ && belowZ[i][2] >= 0);
                 if (!next) continue;
                 const double kappa = curvatureAt(crossing, phi, {i, j, k});
                 if (std::isnan(kappa)) continue;
@@ -214,6 +217,7 @@ void correctCurvatureBias(const Array3<Vec3<float>>& crossing, Array3<double>& p
                 const double weight = size <= kFullUpTo ? 1.0 : size >= kNoneFrom ? 0.0 : (kNoneFrom - size) / (kNoneFrom - kFullUpTo);
                 if (weight > 0.0) shifts[size_t(k)].push_back({phi.index(i, j, k), bias * kappa * weight * dx});
             }
+        }
     });
     for (const auto& layer : shifts)
         for (const auto& [cell, shift] : layer) {
