@@ -104,15 +104,23 @@ void FabBand::build(const BoundaryField& shape, const GridSpec& spec, Lattice la
         {
             const Vec3d lo = point(first[0], first[1], first[2]), hi = point(end[0] - 1, end[1] - 1, end[2] - 1);
             const Vec3d centre = 0.5 * (lo + hi);
-            const double radius = 0.5 * length(hi - lo) + reach;
+            const double halfDiagonal = 0.5 * length(hi - lo), radius = halfDiagonal + reach;
             const LocalForm form = shape.localForm(centre, radius);
             if (form.kind == LocalForm::Kind::Plane) {
+                // g >= reach at every point of the tile: where no point's plane distance can
+                // reach it (the centre's plus the half diagonal), nothing is clamped.
+                const bool clamp = std::abs(dot(centre, form.normal) - form.offset) + halfDiagonal >= reach;
                 for (int k = first[2]; k < end[2]; ++k)
                     for (int j = first[1]; j < end[1]; ++j)
                         for (int i = first[0]; i < end[0]; ++i) {
                             const Vec3d x = point(i, j, k);
+                            const double d = dot(x, form.normal) - form.offset;
+                            if (!clamp) {
+                                mDistance(i, j, k) = d;
+                                continue;
+                            }
                             const double g = radius - length(x - centre);
-                            mDistance(i, j, k) = std::clamp(dot(x, form.normal) - form.offset, -g, g);
+                            mDistance(i, j, k) = std::clamp(d, -g, g);
                         }
                 points.fetch_add(1, std::memory_order_relaxed);
                 return;
