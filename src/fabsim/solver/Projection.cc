@@ -148,13 +148,18 @@ void faceGradient(const MacGrid& grid, const PoissonSystem& system, const std::v
     projected.resize(n, 0);
     const size_t below = row.strides()[axis]; // cell index of the face's lower cell = upper - below
     parallelForLayers(n[2], [&](int k) {
-        for (int j = 0; j < n[1]; ++j)
-            for (int i = 0; i < n[0]; ++i) {
-                const int along = axis == 0 ? i : axis == 1 ? j : k;
-                if (along == 0 || along == res[axis]) continue;
-                const size_t hi = row.index(i, j, k), lo = hi - below; // the face's upper cell is (i, j, k)
-                const int32_t rl = row[lo], rh = row[hi];
-                if ((rl < 0 && rh < 0) || open(i, j, k) == 0.0) continue;
+        for (int j = 0; j < n[1]; ++j) {
+            // A row at a time: faces on the domain's walls stay zero, the others read their
+            // upper cell (i, j, k) and lower cell through pointers.
+            if ((axis == 1 && (j == 0 || j == res[1])) || (axis == 2 && (k == 0 || k == res[2]))) continue;
+            const size_t cellRow = row.index(0, j, k);
+            const int32_t* rows = row.data() + cellRow;
+            const float* openRow = open.data() + open.index(0, j, k);
+            const int first = axis == 0 ? 1 : 0, last = axis == 0 ? res[0] - 1 : n[0] - 1;
+            for (int i = first; i <= last; ++i) {
+                const size_t hi = cellRow + size_t(i), lo = hi - below; // the face's upper cell is (i, j, k)
+                const int32_t rl = rows[ptrdiff_t(i) - ptrdiff_t(below)], rh = rows[i];
+                if ((rl < 0 && rh < 0) || openRow[i] == 0.0f) continue;
                 const double phiL = phi[lo], phiH = phi[hi];
                 double ql = rl >= 0 ? q[size_t(rl)] : 0.0;
                 double qh = rh >= 0 ? q[size_t(rh)] : 0.0;
@@ -164,6 +169,7 @@ void faceGradient(const MacGrid& grid, const PoissonSystem& system, const std::v
                 minusGradient(i, j, k) = -(qh - ql);
                 projected(i, j, k) = 1;
             }
+        }
     });
 }
 
