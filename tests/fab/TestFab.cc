@@ -341,7 +341,12 @@ TEST(Fab, MaterialKeptByAShapeWhereItSlidesAlongAPlaneOnly)
         return f;
     };
     const double t0 = 0.2, t1 = 0.2 + 1.0 / 96, r = 0.05;
-    const auto keeps = [&](const fab::Fab& f, const Vec3d& x) { return f.shape->keepsMaterialNear(*f.material, x, r, t0, t1); };
+    const auto keeps = [&](const fab::Fab& f, const Vec3d& x) {
+        const fab::FabShape::Ball ball{x, r};
+        uint8_t kept = 0;
+        f.shape->keepsMaterialNear(*f.material, {&ball, 1}, t0, t1, {&kept, 1});
+        return kept == 1;
+    };
     const fab::Fab still = cube(1.0, {0, 0, 0}, false);
     const Vec3d centre(0.95, 0.5, 0.5); // the cube's centre at t0
     EXPECT_TRUE(keeps(still, centre + Vec3d(0, 0, 0.25)));   // top: slides along it

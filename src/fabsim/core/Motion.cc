@@ -117,21 +117,31 @@ double RigidMotion::maxPointSpeed(double t0, double t1, const Aabb& region) cons
     return speed;
 }
 
-bool RigidMotion::leastTranslationAlong(double t0, double t1, const Vec3d& direction, double& least) const
+bool RigidMotion::translationsOver(double t0, double t1, std::vector<Vec3d>& velocities) const
 {
-    least = 0.0;
-    if (isStatic()) return true;
+    velocities.clear();
+    if (isStatic()) {
+        velocities.push_back(Vec3d(0.0));
+        return true;
+    }
+    bool still = true;
     const auto piece = [&](double t) {
         const RigidState s = at(t);
-        const bool still = s.angularVelocity[0] == 0.0 && s.angularVelocity[1] == 0.0 && s.angularVelocity[2] == 0.0;
-        const double along = dot(s.linearVelocity, direction);
-        least = std::min(least, along);
-        return still;
+        still = still && s.angularVelocity[0] == 0.0 && s.angularVelocity[1] == 0.0 && s.angularVelocity[2] == 0.0;
+        velocities.push_back(s.linearVelocity);
     };
-    least = std::numeric_limits<double>::infinity();
-    bool still = piece(t0);
+    piece(t0);
     for (const Keyframe& k : mKeys)
-        if (k.time > t0 && k.time < t1) still = piece(k.time) && still;
+        if (k.time > t0 && k.time < t1) piece(k.time);
+    return still;
+}
+
+bool RigidMotion::leastTranslationAlong(double t0, double t1, const Vec3d& direction, double& least) const
+{
+    std::vector<Vec3d> velocities;
+    const bool still = translationsOver(t0, t1, velocities);
+    least = std::numeric_limits<double>::infinity();
+    for (const Vec3d& v : velocities) least = std::min(least, dot(v, direction));
     return still;
 }
 

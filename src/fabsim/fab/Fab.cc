@@ -299,22 +299,33 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
                 if (s->sideOf(x1) <= 0.0) return false;
             return true;
         };
+        // A tile whose material cannot leave the shape has nothing to seed: where the surface
+        // slides along itself (a lake window's lake away from the window), its candidates
+        // would all end inside again. The ball of a tile holds the box its candidates occupy:
+        // its cells, and for a particle count that is not a cube, the cell's points shifted by
+        // up to a stratum (forEachLatticePoint). Asked in chunks of tiles.
+        std::vector<uint8_t> kept(tiles.size(), 0);
+        if (fab.material) {
+            std::vector<FabShape::Ball> balls(tiles.size());
+            for (size_t b = 0; b < tiles.size(); ++b) {
+                const Vec3i lo = tiles[b], hi = band0.tileEnd(lo);
+                const Vec3d first = spec.origin + Vec3d(lo[0], lo[1], lo[2]) * spec.dx;
+                const Vec3d last = spec.origin + Vec3d(hi[0], hi[1], hi[2]) * spec.dx + Vec3d(stratified ? 0.0 : stratum);
+                balls[b] = {0.5 * (first + last), 0.5 * length(last - first)};
+            }
+            constexpr size_t kChunk = 64;
+            parallelFor(0, (tiles.size() + kChunk - 1) / kChunk, [&](size_t c) {
+                const size_t begin = c * kChunk, n = std::min(kChunk, tiles.size() - begin);
+                fab.shape->keepsMaterialNear(*fab.material, std::span<const FabShape::Ball>(balls).subspan(begin, n), t, t1,
+                                             std::span<uint8_t>(kept).subspan(begin, n));
+            }, 1);
+        }
         parallelFor(0, tiles.size(), [&](size_t b) {
             SeedScratch& w = scratch.local();
             w.x0.clear();
             w.x1.clear();
             const Vec3i lo = tiles[b], hi = band0.tileEnd(lo);
-            // A tile whose material cannot leave the shape has nothing to seed: where the
-            // surface slides along itself (a lake window's lake away from the window), its
-            // candidates would all end inside again.
-            if (fab.material) {
-                // The box the tile's candidates occupy: its cells, and for a particle count that
-                // is not a cube, the cell's points shifted by up to a stratum (forEachLatticePoint).
-                const Vec3d first = spec.origin + Vec3d(lo[0], lo[1], lo[2]) * spec.dx;
-                const Vec3d last = spec.origin + Vec3d(hi[0], hi[1], hi[2]) * spec.dx + Vec3d(stratified ? 0.0 : stratum);
-                if (fab.shape->keepsMaterialNear(*fab.material, 0.5 * (first + last), 0.5 * length(last - first), t, t1))
-                    return;
-            }
+            if (kept[b]) return;
             for (int k = lo[2]; k < hi[2]; ++k)
                 for (int j = lo[1]; j < hi[1]; ++j)
                     for (int i = lo[0]; i < hi[0]; ++i) {

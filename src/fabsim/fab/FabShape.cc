@@ -1,6 +1,9 @@
 /// @brief Rigid FAB shapes and the default shape-velocity gradient.
 #include "fabsim/fab/FabShape.h"
 
+#include <algorithm>
+#include <limits>
+
 namespace fabsim::fab {
 
 Mat3d FabShape::velocityGradient(const Vec3d& x, double t, double h) const
@@ -35,36 +38,47 @@ public:
         const Aabb box = mShape.bounds(m.at(t0)).united(mShape.bounds(m.at(t1))).intersected(region);
         return m.maxPointSpeed(t0, t1, box);
     }
-    bool keepsMaterialNear(const MaterialVelocity& material, const Vec3d& centre, double radius, double t0,
-                           double t1) const override
+    void keepsMaterialNear(const MaterialVelocity& material, std::span<const Ball> balls, double t0, double t1,
+                           std::span<uint8_t> keeps) const override
     {
-        // A point starting in the ball moves at most V dt; with V bounded over the ball twice
-        // as wide, and V dt within the radius, its path stays in that wider ball. Translations
-        // only: then the shape's frame moves every point alike, and a plane keeps its normal.
-        // The material's bound over [t0, t1] is the larger of its bounds at the two ends, as for
-        // the seeding band and the CFL bound.
+        std::fill(keeps.begin(), keeps.end(), uint8_t(0));
+        // Translations only: then the shape's frame moves every point alike (at the speed S of
+        // the fastest piece), and a plane keeps its normal.
         const RigidMotion& m = mShape.motion;
+        std::vector<Vec3d> pieces;
+        if (balls.empty() || !m.translationsOver(t0, t1, pieces)) return;
         const double dt = t1 - t0;
-        double frame = 0.0;
-        if (!m.leastTranslationAlong(t0, t1, Vec3d(1.0, 0.0, 0.0), frame)) return false;
-        const Aabb wide{centre - Vec3d(2.0 * radius), centre + Vec3d(2.0 * radius)};
-        const double materialSpeed = std::max(material.maxSpeed(wide, t0), material.maxSpeed(wide, t1));
-        const double shapeSpeed = m.maxPointSpeed(t0, t1, wide);
-        if (materialSpeed * dt > radius) return false;
-        // In the shape's frame at t0 the path lies within the wider ball plus the frame's own
-        // displacement: the shape there is inside, outside or one half-space.
+        double shapeSpeed = 0.0;
+        for (const Vec3d& v : pieces) shapeSpeed = std::max(shapeSpeed, length(v));
         const RigidState s0 = m.at(t0);
-        const LocalForm form = mShape.shape->localForm(m.toLocal(s0, centre), 2.0 * radius + shapeSpeed * dt);
-        if (form.kind == LocalForm::Kind::Inside || form.kind == LocalForm::Kind::Outside) return true;
-        if (form.kind != LocalForm::Kind::Plane) return false;
-        // A translating frame keeps the plane's normal: a point's distance to it changes at
-        // dot(m - dT/dt, n), at most the material's largest speed along n less the frame's least
-        // (to rounding: where that is exactly 0, a candidate within rounding of the plane may
-        // have flipped sides; the lake's plane is axis-aligned, and its distances are exact).
-        const Vec3d n = s0.rotation * form.normal;
-        m.leastTranslationAlong(t0, t1, n, frame);
-        const double along = std::max(material.maxAlong(wide, t0, n), material.maxAlong(wide, t1, n));
-        return along - frame <= 0.0;
+        for (size_t b = 0; b < balls.size(); ++b) {
+            const Vec3d& centre = balls[b].centre;
+            const double radius = balls[b].radius;
+            // A point starting in the ball moves at most V dt; with V bounded over the ball twice
+            // as wide, and V dt within the radius, its path stays in that wider ball. The
+            // material's bound over [t0, t1] is the larger of its bounds at the two ends, as for
+            // the seeding band and the CFL bound.
+            const Aabb wide{centre - Vec3d(2.0 * radius), centre + Vec3d(2.0 * radius)};
+            const double materialSpeed = std::max(material.maxSpeed(wide, t0), material.maxSpeed(wide, t1));
+            if (materialSpeed * dt > radius) continue;
+            // In the shape's frame at t0 the path lies within the wider ball plus the frame's own
+            // displacement: the shape there is inside, outside or one half-space.
+            const LocalForm form = mShape.shape->localForm(m.toLocal(s0, centre), 2.0 * radius + shapeSpeed * dt);
+            if (form.kind == LocalForm::Kind::Inside || form.kind == LocalForm::Kind::Outside) {
+                keeps[b] = 1;
+                continue;
+            }
+            if (form.kind != LocalForm::Kind::Plane) continue;
+            // A point's distance to the plane changes at dot(m - dT/dt, n): at most the
+            // material's largest speed along n less the frame's least (to rounding: where that
+            // is exactly 0, a candidate within rounding of the plane may have flipped sides; the
+            // lake's plane is axis-aligned, and its distances are exact).
+            const Vec3d n = s0.rotation * form.normal;
+            double frame = std::numeric_limits<double>::infinity();
+            for (const Vec3d& v : pieces) frame = std::min(frame, dot(v, n));
+            const double along = std::max(material.maxAlong(wide, t0, n), material.maxAlong(wide, t1, n));
+            keeps[b] = along - frame <= 0.0;
+        }
     }
 
 private:

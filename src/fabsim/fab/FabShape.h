@@ -11,7 +11,10 @@
 #include "fabsim/core/Motion.h"
 #include "fabsim/fab/MaterialVelocity.h"
 
+#include <algorithm>
+#include <cstdint>
 #include <memory>
+#include <span>
 #include <utility>
 #include <vector>
 
@@ -48,16 +51,24 @@ public:
     /// FAB's material is water, and the air's velocity (the surface's) keeps it above the
     /// surface. Default: true.
     virtual bool mayEnter(const MaterialVelocity&, const Vec3d&, double, double) const { return true; }
-    /// True only where no point of `material` within `radius` of `centre` at t0 can be inside
-    /// the shape at t0 and outside it at t1, nor enter and leave it in between: there the
-    /// seeding has nothing to emit (updateMaterialSet). A rigidly translating shape says so
-    /// where it is wholly inside or outside near the ball, or its surface there is one plane
-    /// the material does not cross outward, dot(m - s, n) <= 0 (the lake of a lake window away
-    /// from the window, which the lake's motion slides along its own plane): exactly, up to
-    /// candidates within rounding of such a plane. Default: false.
-    virtual bool keepsMaterialNear(const MaterialVelocity&, const Vec3d&, double, double, double) const
+    /// A ball of world space (the seeding asks for its tiles' balls together).
+    struct Ball {
+        Vec3d centre;
+        double radius = 0.0;
+    };
+    /// keeps[n] = 1 only where no point of `material` in ball n at t0 can be inside the shape at
+    /// t0 and outside it at t1, nor enter and leave it in between: there the seeding has
+    /// nothing to emit (updateMaterialSet); 0 where the shape cannot say. A rigidly translating
+    /// shape says so where it is wholly inside or outside near the ball, or its surface there is
+    /// one plane the material does not cross outward, dot(m - s, n) <= 0 (the lake of a lake
+    /// window away from the window, which the lake's motion slides along its own plane):
+    /// exactly, up to candidates within rounding of such a plane. The balls are asked together
+    /// so that what depends on the step alone (the motion's state and pieces) is found once.
+    /// Default: 0 everywhere.
+    virtual void keepsMaterialNear(const MaterialVelocity&, std::span<const Ball>, double, double,
+                                   std::span<uint8_t> keeps) const
     {
-        return false;
+        std::fill(keeps.begin(), keeps.end(), uint8_t(0));
     }
     /// The material that may leave the shape over [t0, t1] from the world cell `cell`, for a
     /// shape that knows where each point of `material` is at any time (a wave FAB on its own
