@@ -138,6 +138,10 @@ bool RigidMotion::translationsOver(double t0, double t1, std::vector<Vec3d>& vel
 
 bool RigidMotion::leastTranslationAlong(double t0, double t1, const Vec3d& direction, double& least) const
 {
+    if (isStatic()) {
+        least = 0.0;
+        return true;
+    }
     std::vector<Vec3d> velocities;
     const bool still = translationsOver(t0, t1, velocities);
     least = std::numeric_limits<double>::infinity();

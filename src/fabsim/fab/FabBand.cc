@@ -108,8 +108,9 @@ void FabBand::build(const BoundaryField& shape, const GridSpec& spec, Lattice la
             const LocalForm form = shape.localForm(centre, radius);
             if (form.kind == LocalForm::Kind::Plane) {
                 // g >= reach at every point of the tile: where no point's plane distance can
-                // reach it (the centre's plus the half diagonal), nothing is clamped.
-                const bool clamp = std::abs(dot(centre, form.normal) - form.offset) + halfDiagonal >= reach;
+                // reach it (the centre's plus the half diagonal, with a margin for rounding),
+                // nothing is clamped.
+                const bool clamp = std::abs(dot(centre, form.normal) - form.offset) + halfDiagonal >= 0.999 * reach;
                 for (int k = first[2]; k < end[2]; ++k)
                     for (int j = first[1]; j < end[1]; ++j)
                         for (int i = first[0]; i < end[0]; ++i) {

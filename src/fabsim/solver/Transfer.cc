@@ -173,7 +173,8 @@ void particlesToGrid(const Particles& particles, const std::vector<uint32_t>& ce
         Array3<uint8_t>& valid = grid.valid()[axis];
         Array3<uint8_t>& weighted = grid.weighted()[axis];
         // Eight faces at a time: where no particle reached any of them (most of a grid away from
-        // the liquid) u holds the fill's zeros, and only the masks are written.
+        // the liquid) they are zero and unknown without a division (u is written too: a
+        // non-finite particle velocity times a zero weight would leave a NaN there).
         constexpr size_t kRun = 8;
         const size_t count = u.count();
         parallelFor(0, (count + kRun - 1) / kRun, [&](size_t r) {
@@ -181,6 +182,7 @@ void particlesToGrid(const Particles& particles, const std::vector<uint32_t>& ce
             bool any = false;
             for (size_t i = begin; i < end; ++i) any = any || w[i] != 0.0;
             if (!any) {
+                std::fill(&u[begin], &u[begin] + (end - begin), 0.0);
                 std::fill(&valid[begin], &valid[begin] + (end - begin), uint8_t(0));
                 std::fill(&weighted[begin], &weighted[begin] + (end - begin), uint8_t(0));
                 return;
