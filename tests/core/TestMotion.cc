@@ -30,7 +30,7 @@ TEST(RigidMotion, VelocityMatchesFiniteDifferenceOfThePath)
 TEST(Motion, ARotationHeldBetweenKeysDoesNotTurn)
 {
     // Two keys with the same turned rotation: no angular velocity (q1 q0^-1 read a few 1e-18
-    // rad/s), the keys' rotation itself, and the motion a translation for leastTranslationAlong.
+    // rad/s), the keys' rotation itself, and the motion a translation for translationsOver.
     const Quat turn = Quat::fromAxisAngle(normalized(Vec3d(1, 2, 3)), 0.6);
     const RigidMotion m({Keyframe{0.0, {0.5, 0.5, 0.5}, turn}, Keyframe{1.0, {0.9, 0.7, 0.5}, turn}}, Vec3d(0.0));
     const RigidState s = m.at(0.37);
@@ -38,9 +38,10 @@ TEST(Motion, ARotationHeldBetweenKeysDoesNotTurn)
     const Mat3d held = turn.toMatrix();
     for (int r = 0; r < 3; ++r)
         for (int c = 0; c < 3; ++c) EXPECT_EQ(s.rotation.m[r][c], held.m[r][c]);
-    double least = 0.0;
-    EXPECT_TRUE(m.leastTranslationAlong(0.2, 0.3, normalized(Vec3d(1, 1, 0)), least));
-    EXPECT_NEAR(least, dot(Vec3d(0.4, 0.2, 0.0), normalized(Vec3d(1, 1, 0))), 1e-12);
+    std::vector<Vec3d> pieces;
+    EXPECT_TRUE(m.translationsOver(0.2, 0.3, pieces));
+    ASSERT_EQ(pieces.size(), 1u);
+    EXPECT_NEAR(dot(pieces[0], normalized(Vec3d(1, 1, 0))), dot(Vec3d(0.4, 0.2, 0.0), normalized(Vec3d(1, 1, 0))), 1e-12);
     const RigidMotion turning({Keyframe{0.0, Vec3d(0.0), Quat()}, Keyframe{1.0, Vec3d(0.0), turn}}, Vec3d(0.0));
-    EXPECT_FALSE(turning.leastTranslationAlong(0.2, 0.3, Vec3d(1, 0, 0), least));
+    EXPECT_FALSE(turning.translationsOver(0.2, 0.3, pieces));
 }

@@ -2,7 +2,6 @@
 #include "fabsim/core/Motion.h"
 
 #include <algorithm>
-#include <limits>
 
 namespace fabsim {
 
@@ -133,19 +132,6 @@ bool RigidMotion::translationsOver(double t0, double t1, std::vector<Vec3d>& vel
     piece(t0);
     for (const Keyframe& k : mKeys)
         if (k.time > t0 && k.time < t1) piece(k.time);
-    return still;
-}
-
-bool RigidMotion::leastTranslationAlong(double t0, double t1, const Vec3d& direction, double& least) const
-{
-    if (isStatic()) {
-        least = 0.0;
-        return true;
-    }
-    std::vector<Vec3d> velocities;
-    const bool still = translationsOver(t0, t1, velocities);
-    least = std::numeric_limits<double>::infinity();
-    for (const Vec3d& v : velocities) least = std::min(least, dot(v, direction));
     return still;
 }
 

@@ -57,10 +57,6 @@ public:
     /// an affine function of t and of x, so its norm is largest at a corner of the box at one end
     /// of a piece: the bound is exact.
     double maxPointSpeed(double t0, double t1, const Aabb& region) const;
-    /// The least of dot(dT/dt, direction) over the times [t0, t1] (the pieces entered at t0 and
-    /// at each key inside), in `least`; false when the motion turns anywhere in [t0, t1] (then
-    /// a point's velocity also depends on where it is, and `least` means nothing).
-    bool leastTranslationAlong(double t0, double t1, const Vec3d& direction, double& least) const;
     /// The linear velocities of the pieces over [t0, t1] (entered at t0 and at each key inside)
     /// into `velocities`; false when the motion turns anywhere in [t0, t1].
     bool translationsOver(double t0, double t1, std::vector<Vec3d>& velocities) const;

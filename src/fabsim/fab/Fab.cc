@@ -321,11 +321,11 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
             }, 1);
         }
         parallelFor(0, tiles.size(), [&](size_t b) {
+            if (kept[b]) return;
             SeedScratch& w = scratch.local();
             w.x0.clear();
             w.x1.clear();
             const Vec3i lo = tiles[b], hi = band0.tileEnd(lo);
-            if (kept[b]) return;
             for (int k = lo[2]; k < hi[2]; ++k)
                 for (int j = lo[1]; j < hi[1]; ++j)
                     for (int i = lo[0]; i < hi[0]; ++i) {

@@ -159,6 +159,37 @@ void layerVelocities(const BoundaryList& boundaries, std::span<const BoundarySam
     }
 }
 
+/// The cells either side of the row (j, k) of `axis` faces, through pointers into `closer`: face
+/// (i, j, k)'s upper cell is cell (i, j, k), its lower one a step down along `axis`; their
+/// closer, or -1 where the cell does not exist (past a domain wall).
+class FaceRowCells {
+public:
+    FaceRowCells(const Array3<int16_t>& closer, int axis, int j, int k) : mAxis(axis)
+    {
+        const Vec3i res = closer.size();
+        mStep = closer.strides()[axis];
+        mUpperRow = j < res[1] && k < res[2];
+        mLowerRow = axis == 0 || (axis == 1 ? j > 0 : k > 0);
+        mUpperCount = res[0];
+        // A row of faces past the last cells along y or z has only lower cells: the pointer is
+        // then the row one step past the lower cells', never read.
+        const size_t lowerRow = closer.index(0, std::min(j, res[1] - 1), std::min(k, res[2] - 1));
+        mUpper = closer.data() + (mUpperRow ? lowerRow : lowerRow + mStep);
+    }
+    /// Face i's upper and lower cells' closer (-1 where the cell does not exist).
+    int16_t upper(int i) const { return mUpperRow && i < mUpperCount ? mUpper[i] : int16_t(-1); }
+    int16_t lower(int i) const { return mLowerRow && (mAxis != 0 || i > 0) ? mUpper[ptrdiff_t(i) - ptrdiff_t(mStep)] : int16_t(-1); }
+    /// The index of face i's upper cell in the cell grid (its lower cell: minus `step`).
+    size_t upperIndex(const Array3<int16_t>& closer, int i) const { return size_t(mUpper - closer.data()) + size_t(i); }
+    size_t step() const { return mStep; }
+
+private:
+    const int16_t* mUpper;
+    size_t mStep;
+    int mAxis, mUpperCount;
+    bool mUpperRow, mLowerRow;
+};
+
 } // namespace
 
 void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times, std::span<const BoundarySamples> samples)
@@ -208,7 +239,7 @@ void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times,
     // skips them (each face's velocity is sampled once; a wave FAB inverts its map per sample).
     const Array3<int16_t> closer = closedCells(boundaries, spec, samples);
     sizeMemories(samples, grid);
-    const Vec3<size_t> nodeStride = phi.strides(), cellStride = closer.strides();
+    const Vec3<size_t> nodeStride = phi.strides();
     for (int axis = 0; axis < 3; ++axis) {
         Array3<float>& open = grid.openFraction()[axis];
         double* ub = none ? nullptr : grid.boundaryVelocity()[axis].data();
@@ -227,12 +258,9 @@ void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times,
                 const size_t row = open.index(0, j, k), firstNode = phi.index(0, j, k);
                 const double* corners = phi.data() + firstNode;
                 const int16_t* owners = owner.data() + firstNode;
-                // The cells below and above the face along `axis` (their first cell of the row),
-                // where they exist: a face on a domain wall is closed before either is read.
                 const bool wallRow = (axis == 1 && (j == 0 || j == spec.resolution[1])) ||
                                      (axis == 2 && (k == 0 || k == spec.resolution[2]));
-                const int16_t* above = wallRow ? nullptr : closer.data() + closer.index(0, std::min(j, spec.resolution[1] - 1), std::min(k, spec.resolution[2] - 1));
-                const int16_t* below = wallRow ? nullptr : above - (axis == 0 ? 0 : cellStride[axis]);
+                const FaceRowCells cells(closer, axis, j, k);
                 for (int i = 0; i < n[0]; ++i) {
                     const size_t idx = row + size_t(i);
                     if (wallRow || (axis == 0 && (i == 0 || i == spec.resolution[0]))) {
@@ -241,7 +269,7 @@ void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times,
                         continue;
                     }
                     // Touches a closed cell: prescribed below.
-                    if (axis == 0 ? (above[i - 1] >= 0 || above[i] >= 0) : (below[i] >= 0 || above[i] >= 0)) continue;
+                    if (cells.lower(i) >= 0 || cells.upper(i) >= 0) continue;
                     double corner[4];
                     int nearest = -1;
                     double nearestPhi = std::numeric_limits<double>::infinity();
@@ -315,30 +343,19 @@ void prescribeClosedCells(const BoundaryList& boundaries, const Array3<int16_t>&
             // The layer's closed faces, then their velocities a boundary at a time.
             std::vector<size_t> faces;
             std::vector<int16_t> owners;
-            const Vec3i res = spec.resolution;
-            const size_t step = closer.strides()[axis]; // from a face's upper cell to its lower one
             for (int j = 0; j < n[1]; ++j) {
-                // The row's upper cells (index i, j, k) and lower cells (one step down along
-                // `axis`), each where it exists; a row of faces past the last cells along y or z
-                // has only lower ones.
-                const bool upperRow = j < res[1] && k < res[2];
-                const bool lowerRow = axis == 0 || (axis == 1 ? j > 0 : k > 0);
-                const size_t cellRow = closer.index(0, std::min(j, res[1] - 1), std::min(k, res[2] - 1));
-                const size_t upperRowIndex = upperRow ? cellRow : cellRow + step; // the lower cells' row + step
+                const FaceRowCells cells(closer, axis, j, k);
                 const size_t row = open.index(0, j, k);
                 for (int i = 0; i < n[0]; ++i) {
-                    const bool hasUpper = upperRow && i < res[0];
-                    const bool hasLower = lowerRow && (axis != 0 || i > 0);
-                    const size_t upperCell = upperRowIndex + size_t(i);
-                    const int16_t a = hasLower ? closer[upperCell - step] : int16_t(-1);
-                    const int16_t c = hasUpper ? closer[upperCell] : int16_t(-1);
+                    const int16_t a = cells.lower(i), c = cells.upper(i);
                     const int16_t owner = a >= 0 ? a : c;
                     if (owner < 0) continue;
                     const size_t idx = row + size_t(i);
                     open[idx] = 0.0;
                     grid.prescribed()[axis][idx] = 1;
                     const Array3<double>* centres = samples.empty() ? nullptr : samples[size_t(owner)].centres;
-                    if (centres && a == owner && c == owner && (*centres)[upperCell - step] < -deep &&
+                    const size_t upperCell = cells.upperIndex(closer, i);
+                    if (centres && a == owner && c == owner && (*centres)[upperCell - cells.step()] < -deep &&
                         (*centres)[upperCell] < -deep) {
                         ub[idx] = 0.0; // deep inside: nothing reads it
                         continue;

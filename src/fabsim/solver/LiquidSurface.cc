@@ -514,18 +514,14 @@ void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cel
     // A row at a time, with the rows below it in y and z (the cells below along each axis).
     parallelForLayers(res[2], [&](int k) {
         for (int j = 0; j < res[1]; ++j) {
-            const Vec3<float>* row = &crossing(0, j, k);
-            const Vec3<float>* belowY = j > 0 ? &crossing(0, j - 1, k) : nullptr;
-            const Vec3<float>* belowZ = k > 0 ? &crossing(0, j, k - 1) : nullptr;
+            const CrossingRow row(crossing, j, k);
             for (int i = 0; i < res[0]; ++i) {
-                const float below[3] = {i > 0 ? row[i - 1][0] : -1.0f, belowY ? belowY[i][1] : -1.0f,
-                                        belowZ ? belowZ[i][2] : -1.0f};
                 double inverseSquare = 0;
                 for (int a = 0; a < 3; ++a) {
                     double d = std::numeric_limits<double>::infinity();
-                    const float up = row[i][a];
+                    const float up = row.up(i, a), down = row.below(i, a);
                     if (up >= 0) d = up;
-                    if (below[a] >= 0) d = std::min(d, 1.0 - below[a]);
+                    if (down >= 0) d = std::min(d, 1.0 - down);
                     if (std::isfinite(d)) inverseSquare += 1.0 / std::max(d * d, 1e-12);
                 }
                 if (inverseSquare > 0) phi(i, j, k) = std::copysign(dx / std::sqrt(inverseSquare), phi(i, j, k) < 0 ? -1.0 : 1.0);

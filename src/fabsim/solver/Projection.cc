@@ -67,20 +67,13 @@ void buildSystem(const MacGrid& grid, const Params& params, PoissonSystem& syste
     row.resize(res, -1);
     const bool anyReleased = system.released.count() == row.count();
     std::vector<int32_t> layerStart(size_t(res[2]) + 1, 0);
-    const FaceFractions& open = grid.openFraction();
     parallelForLayers(res[2], [&](int k) {
         int32_t count = 0;
         for (int j = 0; j < res[1]; ++j) {
             const size_t line = row.index(0, j, k);
-            // The row's faces on each side along each axis (hasOpenFace through pointers: the
-            // liquid union makes every cell inside a FAB a candidate, half a lake window's grid).
-            const float* x = &open[0](0, j, k);
-            const float *y0 = &open[1](0, j, k), *y1 = &open[1](0, j + 1, k);
-            const float *z0 = &open[2](0, j, k), *z1 = &open[2](0, j, k + 1);
             for (int i = 0; i < res[0]; ++i) {
                 const size_t c = line + size_t(i);
-                const bool unknown = phi[c] < 0.0 && !(anyReleased && system.released[c]) &&
-                                     (x[i] > 0.0f || x[i + 1] > 0.0f || y0[i] > 0.0f || y1[i] > 0.0f || z0[i] > 0.0f || z1[i] > 0.0f);
+                const bool unknown = phi[c] < 0.0 && !(anyReleased && system.released[c]) && hasOpenFace(grid, i, j, k);
                 row[c] = unknown ? 0 : -1;
                 count += unknown;
             }

@@ -200,16 +200,11 @@ void correctCurvatureBias(const Array3<Vec3<float>>& crossing, Array3<double>& p
     std::vector<std::vector<std::pair<size_t, double>>> shifts(static_cast<size_t>(res[2]));
     parallelForLayers(res[2], [&](int k) {
         for (int j = 0; j < res[1]; ++j) {
-            // The row and the rows below it in y and z, through pointers (most of a grid has no
-            // crossing: the scan is the cost there).
-            const Vec3<float>* row = &crossing(0, j, k);
-            const Vec3<float>* belowY = j > 0 ? &crossing(0, j - 1, k) : nullptr;
-            const Vec3<float>* belowZ = k > 0 ? &crossing(0, j, k - 1) : nullptr;
+            // Through pointers (most of a grid has no crossing: the scan is the cost there).
+            const CrossingRow row(crossing, j, k);
             for (int i = 0; i < res[0]; ++i) {
-                // A crossing on one of the cell's edges: its own along each axis, or the cell
-                // below's along that axis.
-                const bool next = row[i][0] >= 0 || row[i][1] >= 0 || row[i][2] >= 0 || (i > 0 && row[i - 1][0] >= 0) ||
-                                  (belowY && belowY[i][1] >= 0) || (belowZ && belowZ[i][2] >= 0);
+                bool next = false; // a crossing on one of the cell's edges
+                for (int a = 0; a < 3 && !next; ++a) next = row.up(i, a) >= 0 || row.below(i, a) >= 0;
                 if (!next) continue;
                 const double kappa = curvatureAt(crossing, phi, {i, j, k});
                 if (std::isnan(kappa)) continue;

@@ -31,6 +31,30 @@ struct SurfaceShift {
     float shift;
 };
 
+/// The exact crossings (fraction along +axis from a cell to the zero, -1 where none) of the
+/// cells of row (j, k) and of the cells below them along each axis, through pointers: the
+/// crossing on the edge from the cell below along `axis` up to cell (i, j, k) is `below(i, axis)`.
+class CrossingRow {
+public:
+    CrossingRow(const Array3<Vec3<float>>& crossing, int j, int k)
+        : mRow(&crossing(0, j, k)), mBelowY(j > 0 ? &crossing(0, j - 1, k) : nullptr),
+          mBelowZ(k > 0 ? &crossing(0, j, k - 1) : nullptr)
+    {
+    }
+    float up(int i, int axis) const { return mRow[i][axis]; }
+    float below(int i, int axis) const
+    {
+        if (axis == 0) return i > 0 ? mRow[i - 1][0] : -1.0f;
+        const Vec3<float>* r = axis == 1 ? mBelowY : mBelowZ;
+        return r ? r[i][axis] : -1.0f;
+    }
+
+private:
+    const Vec3<float>* mRow;
+    const Vec3<float>* mBelowY;
+    const Vec3<float>* mBelowZ;
+};
+
 /// Moves the zero level of the cell-centred distance `phi` out by bias kappa dx^2 at every cell
 /// next to it; `crossing` holds the exact crossings (the fraction along +axis from each cell to
 /// the zero, -1 where none). With `moves`, what moved is listed (for the output surface).

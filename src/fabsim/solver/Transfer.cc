@@ -172,28 +172,12 @@ void particlesToGrid(const Particles& particles, const std::vector<uint32_t>& ce
         const Array3<double>& w = weight[axis];
         Array3<uint8_t>& valid = grid.valid()[axis];
         Array3<uint8_t>& weighted = grid.weighted()[axis];
-        // Eight faces at a time: where no particle reached any of them (most of a grid away from
-        // the liquid) they are zero and unknown without a division (u is written too: a
-        // non-finite particle velocity times a zero weight would leave a NaN there).
-        constexpr size_t kRun = 8;
-        const size_t count = u.count();
-        parallelFor(0, (count + kRun - 1) / kRun, [&](size_t r) {
-            const size_t begin = r * kRun, end = std::min(count, begin + kRun);
-            bool any = false;
-            for (size_t i = begin; i < end; ++i) any = any || w[i] != 0.0;
-            if (!any) {
-                std::fill(&u[begin], &u[begin] + (end - begin), 0.0);
-                std::fill(&valid[begin], &valid[begin] + (end - begin), uint8_t(0));
-                std::fill(&weighted[begin], &weighted[begin] + (end - begin), uint8_t(0));
-                return;
-            }
-            for (size_t i = begin; i < end; ++i) {
-                const bool has = w[i] > 1e-12;
-                u[i] = has ? u[i] / w[i] : 0.0;
-                valid[i] = has;
-                weighted[i] = w[i] > 0.0;
-            }
-        }, 1024);
+        parallelFor(0, u.count(), [&](size_t i) {
+            const bool has = w[i] > 1e-12;
+            u[i] = has ? u[i] / w[i] : 0.0;
+            valid[i] = has;
+            weighted[i] = w[i] > 0.0;
+        }, 8192);
     }
 }
 
