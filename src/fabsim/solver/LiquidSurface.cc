@@ -99,15 +99,40 @@ void boxSum(const Vec3i& res, int h, Value&& value, Array3<T>& sums, Array3<T>& 
 /// fill f below 0.12 of 27 ppc takes the sparse radius, above 0.3 the full one, smoothly between
 /// (a flat surface's cells have f >= 0.5, a one-particle sheet 0.17).
 void particleRadii(const std::vector<uint32_t>& cellStart, const GridSpec& spec, const Params& params,
-                   int particlesPerCell, Array3<float>& radius, Array3<float>& scratch)
+                   int particlesPerCell, Array3<float>& radius)
 {
-    boxSum(spec.resolution, 1, [&](size_t c) { return float(cellStart[c + 1] - cellStart[c]); }, radius, scratch);
+    // Only cells that hold particles read their radius (gatherCandidates), so only they sum
+    // their 3^3 block, a z-layer at a time: along x the sorted particles' cell starts are a
+    // prefix sum, so a row of three cells is one difference (walls mirrored: the cell beyond a
+    // wall is the wall's own). The sums are integers, as the separable box sum's were, so the
+    // radii are the same bit for bit, and a grid mostly empty (a window in a large domain)
+    // costs its particles' cells instead of five passes over every cell.
+    const Vec3i n = spec.resolution;
+    radius.resize(n, 0.0f);
     const double full = 27.0 * particlesPerCell, lo = 0.12, hi = 0.3;
-    parallelFor(0, radius.count(), [&](size_t c) {
-        const double u = std::clamp((radius[c] / full - lo) / (hi - lo), 0.0, 1.0);
-        const double s = u * u * (3.0 - 2.0 * u);
-        radius[c] = float((params.sparseRadius + (params.particleRadius - params.sparseRadius) * s) * spec.dx);
-    }, 8192);
+    const auto rowOfThree = [&](size_t row, int i) -> uint32_t {
+        const uint32_t* c = cellStart.data() + row;
+        if (i > 0 && i + 1 < n[0]) return c[i + 2] - c[i - 1];
+        if (n[0] == 1) return 3 * (c[1] - c[0]);
+        if (i == 0) return 2 * (c[1] - c[0]) + (c[2] - c[1]);
+        return 2 * (c[i + 1] - c[i]) + (c[i] - c[i - 1]); // i = n - 1
+    };
+    parallelForLayers(n[2], [&](int k) {
+        for (int j = 0; j < n[1]; ++j) {
+            const size_t row = radius.index(0, j, k);
+            for (int i = 0; i < n[0]; ++i) {
+                if (cellStart[row + size_t(i) + 1] == cellStart[row + size_t(i)]) continue;
+                uint32_t sum = 0;
+                for (int dk = -1; dk <= 1; ++dk)
+                    for (int dj = -1; dj <= 1; ++dj)
+                        sum += rowOfThree(radius.index(0, mirrorIndex(j + dj, n[1]), mirrorIndex(k + dk, n[2])), i);
+                const double u = std::clamp((float(sum) / full - lo) / (hi - lo), 0.0, 1.0);
+                const double s = u * u * (3.0 - 2.0 * u);
+                radius[row + size_t(i)] =
+                    float((params.sparseRadius + (params.particleRadius - params.sparseRadius) * s) * spec.dx);
+            }
+        }
+    });
 }
 
 /// Four floats to a vector register (GCC/Clang vector extensions).
@@ -403,8 +428,7 @@ void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cel
     {
         Array3<uint16_t> scratch;
         boxSum(res, h, [&](size_t c) { return uint16_t(cellStart[c + 1] > cellStart[c]); }, counts, scratch);
-        Array3<float> scratchF;
-        particleRadii(cellStart, spec, params, params.particlesPerCell, radius, scratchF);
+        particleRadii(cellStart, spec, params, params.particlesPerCell, radius);
     }
     Array3<double>& phi = grid.liquidPhi();
     // Cells that see no particle within the kernel, or particles in every cell of it, take the
@@ -535,8 +559,8 @@ void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cel
 void sampleLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cellStart, const GridSpec& spec,
                      const Params& params, const std::vector<Vec3d>& points, std::vector<float>& phi)
 {
-    Array3<float> radius, scratch;
-    particleRadii(cellStart, spec, params, params.particlesPerCell, radius, scratch);
+    Array3<float> radius;
+    particleRadii(cellStart, spec, params, params.particlesPerCell, radius);
     // As buildLiquidSdf: a point whose cell sees no particle within the kernel, or particles in
     // every cell of it, takes the saturated value without summing the kernel (an output band
     // along a FAB's walls lies mostly deep in the water).
