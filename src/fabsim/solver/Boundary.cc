@@ -335,32 +335,42 @@ void prescribeClosedCells(const BoundaryList& boundaries, const Array3<int16_t>&
     if (!any) return;
     const double deep = kPrescribedDepth * spec.dx;
     sizeMemories(samples, grid); // a layer per z-layer of each face grid; another grid forgets them
+    // Each boundary's sampled centre distances, or null (looked up once, not per face).
+    std::vector<const double*> centresOf(boundaries.size(), nullptr);
+    for (size_t b = 0; b < samples.size() && b < boundaries.size(); ++b)
+        if (samples[b].centres) centresOf[b] = samples[b].centres->data();
     for (int axis = 0; axis < 3; ++axis) {
         Array3<float>& open = grid.openFraction()[axis];
         Array3<double>& ub = grid.boundaryVelocity()[axis];
+        Array3<uint8_t>& prescribed = grid.prescribed()[axis];
         const Vec3i n = open.size();
         parallelForLayers(n[2], [&](int k) {
-            // The layer's closed faces, then their velocities a boundary at a time.
+            // The layer's closed faces, then their velocities a boundary at a time. A row at a
+            // time through pointers held in locals (the compiler cannot keep the arrays' own
+            // pointers in registers across the stores).
             std::vector<size_t> faces;
             std::vector<int16_t> owners;
             for (int j = 0; j < n[1]; ++j) {
                 const FaceRowCells cells(closer, axis, j, k);
                 const size_t row = open.index(0, j, k);
+                float* openRow = open.data() + row;
+                uint8_t* prescribedRow = prescribed.data() + row;
+                double* ubRow = ub.data() + row;
+                const size_t step = cells.step();
+                const size_t firstUpper = cells.upperIndex(closer, 0);
                 for (int i = 0; i < n[0]; ++i) {
                     const int16_t a = cells.lower(i), c = cells.upper(i);
                     const int16_t owner = a >= 0 ? a : c;
                     if (owner < 0) continue;
-                    const size_t idx = row + size_t(i);
-                    open[idx] = 0.0;
-                    grid.prescribed()[axis][idx] = 1;
-                    const Array3<double>* centres = samples.empty() ? nullptr : samples[size_t(owner)].centres;
-                    const size_t upperCell = cells.upperIndex(closer, i);
-                    if (centres && a == owner && c == owner && (*centres)[upperCell - cells.step()] < -deep &&
-                        (*centres)[upperCell] < -deep) {
-                        ub[idx] = 0.0; // deep inside: nothing reads it
+                    openRow[i] = 0.0f;
+                    prescribedRow[i] = 1;
+                    const double* centres = centresOf[size_t(owner)];
+                    const size_t upperCell = firstUpper + size_t(i);
+                    if (centres && a == owner && c == owner && centres[upperCell - step] < -deep && centres[upperCell] < -deep) {
+                        ubRow[i] = 0.0; // deep inside: nothing reads it
                         continue;
                     }
-                    faces.push_back(idx);
+                    faces.push_back(row + size_t(i));
                     owners.push_back(owner);
                 }
             }
