@@ -13,6 +13,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <bit>
+#include <cstdint>
 #include <atomic>
 #include <tuple>
 
@@ -643,5 +645,41 @@ TEST(FabBand, TheBoundaryFromTheNodeBandEqualsTheExactOne)
         // sum k a e^{kh} passes 1 and the map folds, so its value is no distance there (the faces
         // still agree; FabBand.WaveDeformedShapeIsExactInTheBandWithTheRightSignBeyond).
         compare({f}, spec, 0.7, 0.25);
+    }
+}
+
+TEST(FabBand, ARebuiltBandEqualsAFreshOneWhereItsPlaneTilesAreKept)
+{
+    // A lake minus a window, sliding along its own surface (x and y) and then sinking (z): a
+    // band rebuilt in place keeps the tiles whose plane did not change and must hold exactly the
+    // values of a band built from nothing at every instant, on both lattices.
+    GridSpec spec;
+    spec.resolution = {48, 20, 16};
+    spec.dx = 1.0 / 16;
+    const ShapePtr lake = makeDifference(makeIntersection({makeBox(Vec3d(-10.0), Vec3d(10.0)), makeHalfSpace({0, 0, 0.5}, {0, 0, 1})}),
+                                         makeBox({-0.5, -0.5, -1}, {0.5, 0.5, 5}));
+    const RigidMotion slide({Keyframe{0.0, {1.0, 0.6, 0.0}, Quat()}, Keyframe{1.0, {1.7, 0.65, 0.0}, Quat()},
+                             Keyframe{2.0, {1.9, 0.7, -0.13}, Quat()}},
+                            Vec3d(0.0));
+    const MovingShape moving{lake, slide};
+    const fab::FabBand::Width width{4.87 * spec.dx, 2.87 * spec.dx};
+    for (const auto lattice : {fab::FabBand::Lattice::CellCentres, fab::FabBand::Lattice::Nodes}) {
+        fab::FabBand kept;
+        size_t differing = 0, compared = 0;
+        for (const double t : {0.0, 0.02, 0.04, 0.5, 0.52, 1.5, 1.52, 2.0}) {
+            const RigidBoundary field(moving, t);
+            kept.build(field, spec, lattice, width, t);
+            fab::FabBand fresh;
+            fresh.build(field, spec, lattice, width, t);
+            const Array3<double>& a = kept.values();
+            const Array3<double>& b = fresh.values();
+            ASSERT_EQ(a.size(), b.size());
+            for (size_t n = 0; n < a.count(); ++n) {
+                ++compared;
+                differing += std::bit_cast<uint64_t>(a[n]) != std::bit_cast<uint64_t>(b[n]);
+            }
+            EXPECT_EQ(kept.bandTiles(), fresh.bandTiles());
+        }
+        EXPECT_EQ(differing, 0u) << "lattice " << int(lattice) << ", of " << compared;
     }
 }

@@ -4,6 +4,8 @@
 #include "fabsim/core/Parallel.h"
 
 #include <algorithm>
+#include <bit>
+#include <cstdint>
 #include <atomic>
 #include <cmath>
 
@@ -22,15 +24,23 @@ double distanceToBox(const Aabb& box, const Vec3d& x)
     return std::sqrt(s);
 }
 
+/// Bit for bit (a plane's -0 and +0 components give values that differ in their sign bits).
+bool same(double a, double b) { return std::bit_cast<uint64_t>(a) == std::bit_cast<uint64_t>(b); }
+
 } // namespace
 
 void FabBand::build(const BoundaryField& shape, const GridSpec& spec, Lattice lattice, Width width, double time)
 {
     const Vec3i n = lattice == Lattice::Nodes ? spec.nodeResolution() : spec.resolution;
     const double offset = lattice == Lattice::Nodes ? 0.0 : 0.5;
-    if (mDistance.size() != n) mDistance.resize(n);
     const Vec3i tiles((n[0] + kTile - 1) / kTile, (n[1] + kTile - 1) / kTile, (n[2] + kTile - 1) / kTile);
     const size_t tileCount = size_t(tiles[0]) * size_t(tiles[1]) * size_t(tiles[2]);
+    // The values a tile's plane left are those of this lattice of this grid only.
+    if (mDistance.size() != n || !mBuilt || mLattice != lattice || mSpec != spec) {
+        mDistance.resize(n);
+        mPlaneTiles.assign(tileCount, PlaneTile());
+    }
+    mSpec = spec;
     const Aabb box = shape.bounds();
     const double dx = spec.dx;
     const auto point = [&](double i, double j, double k) { return spec.origin + Vec3d(i + offset, j + offset, k + offset) * dx; };
@@ -79,15 +89,23 @@ void FabBand::build(const BoundaryField& shape, const GridSpec& spec, Lattice la
         for (size_t t = r.begin(); t != r.end(); ++t) {
             const Vec3i lo = firstOf(t), hi = tileEnd(lo);
             double bound;
-            if (boundOf(lo, hi, bound, queried)) fill(lo, hi, bound);
-            else inBand[t] = 1;
+            if (boundOf(lo, hi, bound, queried)) {
+                fill(lo, hi, bound);
+                mPlaneTiles[t].reach = -1.0;
+            } else {
+                inBand[t] = 1;
+            }
         }
         queries.fetch_add(queried, std::memory_order_relaxed);
     });
 
     mBandTiles.clear();
+    std::vector<size_t> bandIndex; // each band tile's index among all tiles
     for (size_t t = 0; t < tileCount; ++t)
-        if (inBand[t]) mBandTiles.push_back(firstOf(t));
+        if (inBand[t]) {
+            mBandTiles.push_back(firstOf(t));
+            bandIndex.push_back(t);
+        }
 
     // Pass 2: the band's tiles in blocks of 2^3 points, bounded the same way (the tile's reach
     // is 2.6 dx, a block's 0.87 dx: the points queried hug the band); the rest queried.
@@ -106,7 +124,16 @@ void FabBand::build(const BoundaryField& shape, const GridSpec& spec, Lattice la
             const Vec3d centre = 0.5 * (lo + hi);
             const double halfDiagonal = 0.5 * length(hi - lo), radius = halfDiagonal + reach;
             const LocalForm form = shape.localForm(centre, radius);
+            PlaneTile& held = mPlaneTiles[bandIndex[b]];
             if (form.kind == LocalForm::Kind::Plane) {
+                // The plane the tile's values came from last time (a lake's surface that its
+                // window slides along): its values are these, bit for bit.
+                if (same(held.reach, reach) && same(held.offset, form.offset) && same(held.normal[0], form.normal[0]) &&
+                    same(held.normal[1], form.normal[1]) && same(held.normal[2], form.normal[2])) {
+                    points.fetch_add(1, std::memory_order_relaxed);
+                    return;
+                }
+                held = {form.normal, form.offset, reach};
                 // g >= reach at every point of the tile: where no point's plane distance can
                 // reach it (the centre's plus the half diagonal, with a margin for rounding),
                 // nothing is clamped.
@@ -127,6 +154,7 @@ void FabBand::build(const BoundaryField& shape, const GridSpec& spec, Lattice la
                 return;
             }
         }
+        mPlaneTiles[bandIndex[b]].reach = -1.0; // its points are queried (or bounded in blocks) below
         for (int bk = first[2]; bk < end[2]; bk += 2)
             for (int bj = first[1]; bj < end[1]; bj += 2)
                 for (int bi = first[0]; bi < end[0]; bi += 2) {

@@ -78,7 +78,16 @@ public:
     size_t queries() const { return mQueries; }
 
 private:
+    /// The plane a tile's points took their distance from at the last build (FabBand.cc), so a
+    /// build that finds the same plane with the same reach leaves the tile's values as they are.
+    struct PlaneTile {
+        Vec3d normal{0.0};
+        double offset = 0.0, reach = -1.0; ///< reach < 0: the tile holds no plane's values
+    };
+
     Array3<double> mDistance;
+    GridSpec mSpec; ///< the grid of the last build
+    std::vector<PlaneTile> mPlaneTiles; ///< per tile of the lattice (x fastest)
     std::vector<Vec3i> mBandTiles;
     Lattice mLattice = Lattice::CellCentres;
     Width mWidth;

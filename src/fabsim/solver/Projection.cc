@@ -155,19 +155,25 @@ void faceGradient(const MacGrid& grid, const PoissonSystem& system, const std::v
             const size_t cellRow = row.index(0, j, k);
             const int32_t* rows = row.data() + cellRow;
             const float* openRow = open.data() + open.index(0, j, k);
+            // Pointers in locals: a byte stored to `projected` would make the compiler reload
+            // the arrays' own per face.
+            const double* const phiData = phi.data();
+            const double* const qData = q.data();
+            double* const gradientRow = minusGradient.data() + minusGradient.index(0, j, k);
+            uint8_t* const projectedRow = projected.data() + projected.index(0, j, k);
             const int first = axis == 0 ? 1 : 0, last = axis == 0 ? res[0] - 1 : n[0] - 1;
             for (int i = first; i <= last; ++i) {
                 const size_t hi = cellRow + size_t(i), lo = hi - below; // the face's upper cell is (i, j, k)
                 const int32_t rl = rows[ptrdiff_t(i) - ptrdiff_t(below)], rh = rows[i];
                 if ((rl < 0 && rh < 0) || openRow[i] == 0.0f) continue;
-                const double phiL = phi[lo], phiH = phi[hi];
-                double ql = rl >= 0 ? q[size_t(rl)] : 0.0;
-                double qh = rh >= 0 ? q[size_t(rh)] : 0.0;
+                const double phiL = phiData[lo], phiH = phiData[hi];
+                double ql = rl >= 0 ? qData[size_t(rl)] : 0.0;
+                double qh = rh >= 0 ? qData[size_t(rh)] : 0.0;
                 // Ghost value from the interface at theta, where q = 0.
                 if (rl >= 0 && rh < 0 && phiH >= 0.0) qh = ql * (1.0 - 1.0 / ghostTheta(phiL, phiH, minTheta));
                 if (rh >= 0 && rl < 0 && phiL >= 0.0) ql = qh * (1.0 - 1.0 / ghostTheta(phiH, phiL, minTheta));
-                minusGradient(i, j, k) = -(qh - ql);
-                projected(i, j, k) = 1;
+                gradientRow[i] = -(qh - ql);
+                projectedRow[i] = 1;
             }
         }
     });
