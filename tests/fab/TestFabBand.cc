@@ -650,27 +650,37 @@ TEST(FabBand, TheBoundaryFromTheNodeBandEqualsTheExactOne)
 
 TEST(FabBand, ARebuiltBandEqualsAFreshOneWhereItsPlaneTilesAreKept)
 {
-    // A lake minus a window, sliding along its own surface (x and y) and then sinking (z): a
-    // band rebuilt in place keeps the tiles whose plane did not change and must hold exactly the
-    // values of a band built from nothing at every instant, on both lattices.
+    // A lake minus a window, sliding along its own surface (x and y) over tiles that go from the
+    // lake's plane to the window's walls or its inside and back, then sinking (z), and a wider
+    // band at the end: a band rebuilt in place keeps the tiles whose plane and reach did not
+    // change and must hold exactly the values of a band built from nothing at every instant, on
+    // both lattices.
     GridSpec spec;
-    spec.resolution = {48, 20, 16};
+    spec.resolution = {80, 40, 16};
     spec.dx = 1.0 / 16;
+    // The window 32 x 24 cells: its middle lies farther from its walls than the band reaches.
     const ShapePtr lake = makeDifference(makeIntersection({makeBox(Vec3d(-10.0), Vec3d(10.0)), makeHalfSpace({0, 0, 0.5}, {0, 0, 1})}),
-                                         makeBox({-0.5, -0.5, -1}, {0.5, 0.5, 5}));
-    const RigidMotion slide({Keyframe{0.0, {1.0, 0.6, 0.0}, Quat()}, Keyframe{1.0, {1.7, 0.65, 0.0}, Quat()},
-                             Keyframe{2.0, {1.9, 0.7, -0.13}, Quat()}},
+                                         makeBox({-1, -0.75, -1}, {1, 0.75, 5}));
+    const RigidMotion slide({Keyframe{0.0, {1.0, 1.2, 0.0}, Quat()}, Keyframe{1.0, {4.4, 1.25, 0.0}, Quat()},
+                             Keyframe{2.0, {4.6, 1.3, -0.13}, Quat()}},
                             Vec3d(0.0));
     const MovingShape moving{lake, slide};
-    const fab::FabBand::Width width{4.87 * spec.dx, 2.87 * spec.dx};
+    const fab::FabBand::Width width{4.87 * spec.dx, 2.87 * spec.dx}, wider{5.87 * spec.dx, 2.87 * spec.dx};
     for (const auto lattice : {fab::FabBand::Lattice::CellCentres, fab::FabBand::Lattice::Nodes}) {
         fab::FabBand kept;
-        size_t differing = 0, compared = 0;
-        for (const double t : {0.0, 0.02, 0.04, 0.5, 0.52, 1.5, 1.52, 2.0}) {
+        size_t differing = 0, compared = 0, keptTiles = 0;
+        // Steps of 0.5 jump tiles from the lake's plane to the window's middle and back (x = 2.6:
+        // plane, far inside the window, plane); 0.3 and 0.7 pass them by the window's walls.
+        const std::vector<double> times{0.0, 0.02, 0.04, 0.5, 0.52, 1.0, 1.02, 0.3, 0.7, 1.5, 1.52, 2.0, 2.0};
+        for (size_t s = 0; s < times.size(); ++s) {
+            const double t = times[s];
             const RigidBoundary field(moving, t);
-            kept.build(field, spec, lattice, width, t);
+            const fab::FabBand::Width w = s + 1 == times.size() ? wider : width; // the last: the reach changes
+            kept.build(field, spec, lattice, w, t);
+            keptTiles += kept.keptTiles();
             fab::FabBand fresh;
-            fresh.build(field, spec, lattice, width, t);
+            fresh.build(field, spec, lattice, w, t);
+            EXPECT_EQ(fresh.keptTiles(), 0u);
             const Array3<double>& a = kept.values();
             const Array3<double>& b = fresh.values();
             ASSERT_EQ(a.size(), b.size());
@@ -681,5 +691,6 @@ TEST(FabBand, ARebuiltBandEqualsAFreshOneWhereItsPlaneTilesAreKept)
             EXPECT_EQ(kept.bandTiles(), fresh.bandTiles());
         }
         EXPECT_EQ(differing, 0u) << "lattice " << int(lattice) << ", of " << compared;
+        EXPECT_GT(keptTiles, 100u) << "lattice " << int(lattice); // the skip is taken
     }
 }

@@ -109,7 +109,7 @@ void FabBand::build(const BoundaryField& shape, const GridSpec& spec, Lattice la
 
     // Pass 2: the band's tiles in blocks of 2^3 points, bounded the same way (the tile's reach
     // is 2.6 dx, a block's 0.87 dx: the points queried hug the band); the rest queried.
-    std::atomic<size_t> points{0};
+    std::atomic<size_t> points{0}, kept{0};
     // A tile where the shape is one plane within the band's reach of every point (a lake's
     // surface away from its window) takes the plane's distance at one query for the tile: it
     // is the shape's (to rounding) at x wherever it is under g = R - |x - c| in magnitude, R
@@ -131,6 +131,7 @@ void FabBand::build(const BoundaryField& shape, const GridSpec& spec, Lattice la
                 if (same(held.reach, reach) && same(held.offset, form.offset) && same(held.normal[0], form.normal[0]) &&
                     same(held.normal[1], form.normal[1]) && same(held.normal[2], form.normal[2])) {
                     points.fetch_add(1, std::memory_order_relaxed);
+                    kept.fetch_add(1, std::memory_order_relaxed);
                     return;
                 }
                 held = {form.normal, form.offset, reach};
@@ -175,6 +176,7 @@ void FabBand::build(const BoundaryField& shape, const GridSpec& spec, Lattice la
         points.fetch_add(queried, std::memory_order_relaxed);
     }, 1);
     mQueries = queries.load() + points.load();
+    mKeptTiles = kept.load();
     mLattice = lattice;
     mWidth = width;
     mTime = time;

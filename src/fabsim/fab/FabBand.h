@@ -76,6 +76,9 @@ public:
     }
     /// Distance queries spent by the last build (tile centres included).
     size_t queries() const { return mQueries; }
+    /// Band tiles the last build left as they were: their plane was the one their values came
+    /// from at the build before.
+    size_t keptTiles() const { return mKeptTiles; }
 
 private:
     /// The plane a tile's points took their distance from at the last build (FabBand.cc), so a
@@ -92,7 +95,7 @@ private:
     Lattice mLattice = Lattice::CellCentres;
     Width mWidth;
     double mTime = 0.0;
-    size_t mQueries = 0;
+    size_t mQueries = 0, mKeptTiles = 0;
     bool mBuilt = false;
 };
 
