@@ -15,7 +15,8 @@
 ///   fabsim_small_waves --first-step 1|2  omega^2 seen by the first step (2: per face level, per
 ///                                        column, and with the air faces' velocities exact)
 ///   fabsim_small_waves --transfer 1|2    a quarter period in, the z faces' transferred w against
-///                                        the particles' own (2: the exact field, transferred without C)
+///                                        the particles' own (2: the exact field, transferred without C;
+///                                        3: the exact field with its exact gradient as C)
 /// A probe runs after every option is read, so the options around it set its case.
 #include "StandingWave.h"
 #include "fabsim/solver/Transfer.h"
@@ -197,7 +198,7 @@ void probeFirstStep(const Options& o, bool detail)
 /// velocity at its largest): the particles' w fitted to B cos(kx) sinh(kz) / sinh(kd), then the
 /// z faces' transferred w against that fit, level by level (FLIP keeps the particles' velocity,
 /// so a transfer that reads it low near the surface slows the wave).
-void probeTransfer(const Options& o, bool exactField)
+void probeTransfer(const Options& o, int mode)
 {
     testscenes::StandingWaveTank tank = testscenes::makeStandingWave(toCase(o));
     const double k = tank.k, d = tank.d, a = tank.a, dx = tank.dx;
@@ -237,14 +238,24 @@ void probeTransfer(const Options& o, bool exactField)
             std::printf("  particles in cell level %2d: %5d, w fit %.4f of B, rms residual %.3g\n", l, lcount[l], lvf[l] / lff[l] / B,
                         std::sqrt(lres[l] / lcount[l]));
     MacGrid grid = tank.sim.grid();
-    if (exactField) { // the transfer of the fitted exact field, as PIC (without C), instead
-        transfer::Params pic = tank.sim.params().transfer;
-        pic.scheme = transfer::Scheme::Pic;
+    if (mode >= 2) { // the fitted exact field instead: as PIC (without C), or (3) with its exact gradient as C
+        transfer::Params params = tank.sim.params().transfer;
+        if (mode == 2) params.scheme = transfer::Scheme::Pic;
         for (size_t i = 0; i < sorted.size(); ++i) {
             const Vec3d& x = sorted.position(i);
-            sorted.setVelocity(i, Vec3d(-B * std::sin(k * x[0]) * std::cosh(k * x[2]) / std::sinh(k * d), 0.0, B * shape(x[0], x[2])));
+            const double sx = std::sin(k * x[0]), cx = std::cos(k * x[0]);
+            const double ch = std::cosh(k * x[2]) / std::sinh(k * d), sh = std::sinh(k * x[2]) / std::sinh(k * d);
+            sorted.setVelocity(i, Vec3d(-B * sx * ch, 0.0, B * cx * sh));
+            if (mode == 3 && sorted.hasAffine()) {
+                Mat3d c; // d v_r / d x_q of u = -B sin(kx) C(z), w = B cos(kx) S(z)
+                c.m[0][0] = -B * k * cx * ch;
+                c.m[0][2] = -B * k * sx * sh;
+                c.m[2][0] = -B * k * sx * sh;
+                c.m[2][2] = B * k * cx * ch;
+                sorted.setAffine(i, c);
+            }
         }
-        transfer::particlesToGrid(sorted, cellStart, grid, pic);
+        transfer::particlesToGrid(sorted, cellStart, grid, params);
     } else
     transfer::particlesToGrid(sorted, cellStart, grid, tank.sim.params().transfer);
     const Array3<double>& w = grid.velocity()[2];
@@ -321,7 +332,7 @@ int main(int argc, char** argv)
         "                   the particles' share with the air faces' velocities exact)\n"
         "  --curvature 1    the particle surface's curvature correction (surface::Params::curvatureCorrection)\n"
         "  --transfer 1|2   a quarter period in, the z faces' transferred w against the particles' fit, level by level\n"
-        "                   (2: the fitted field itself transferred without C)\n"
+        "                   (2: the fitted field itself transferred without C; 3: with its exact gradient as C)\n"
         "  --flip-affine 1  FLIP's particles carry C for the transfers (transfer::Params::flipAffine)\n";
     if (const int code = bench::checkUsage(argc, argv, usage, {"--scheme"}); code >= 0) return code;
     Options o;
@@ -346,7 +357,7 @@ int main(int argc, char** argv)
         else if (key == "--r") o.particleRadius = std::atof(v);
         else if (key == "--initial") probe = std::atoi(v) != 0 ? 'i' : probe;
         else if (key == "--first-step") probe = std::atoi(v) == 2 ? 'F' : std::atoi(v) != 0 ? 'f' : probe;
-        else if (key == "--transfer") probe = std::atoi(v) == 2 ? 'T' : std::atoi(v) != 0 ? 't' : probe;
+        else if (key == "--transfer") probe = std::atoi(v) == 3 ? 'U' : std::atoi(v) == 2 ? 'T' : std::atoi(v) != 0 ? 't' : probe;
         else if (key == "--sheets") probe = std::atoi(v) != 0 ? 's' : probe;
         else if (key == "--probe-flat") probe = std::atoi(v) != 0 ? 'p' : probe;
         else if (key == "--exact") o.exact = std::atoi(v) != 0;
@@ -371,11 +382,11 @@ int main(int argc, char** argv)
     if (probe == 'f' || probe == 'F') probeFirstStep(o, probe == 'F');
     if (probe == 'p') probeFlat(o);
     if (probe == 's') probeSheets(o);
-    if ((probe == 't' || probe == 'T') && !(o.stepsPerPeriod > 0)) {
+    if ((probe == 't' || probe == 'T' || probe == 'U') && !(o.stepsPerPeriod > 0)) {
         std::fprintf(stderr, "fabsim_small_waves: --transfer steps a quarter period at T / --steps; give --steps > 0\n");
         return 2;
     }
-    if (probe == 't' || probe == 'T') probeTransfer(o, probe == 'T');
+    if (probe == 't' || probe == 'T' || probe == 'U') probeTransfer(o, probe == 'U' ? 3 : probe == 'T' ? 2 : 1);
     if (probe) return 0;
     const testscenes::StandingWaveResult r = testscenes::runStandingWave(toCase(o));
     if (trace) { // the mode's time series, for plotting: t (s), mode / a
