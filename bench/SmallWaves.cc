@@ -14,7 +14,7 @@
 ///   fabsim_small_waves --initial 1       the initial surface column by column
 ///   fabsim_small_waves --first-step 1|2  omega^2 seen by the first step (2: per face level, per
 ///                                        column, and with the air faces' velocities exact)
-///   fabsim_small_waves --transfer 1|2    a quarter period in, the z faces' transferred w against
+///   fabsim_small_waves --transfer 1|2|3  a quarter period in, the z faces' transferred w against
 ///                                        the particles' own (2: the exact field, transferred without C;
 ///                                        3: the exact field with its exact gradient as C)
 /// A probe runs after every option is read, so the options around it set its case.
