@@ -4,6 +4,8 @@
 #include "fabsim/core/Parallel.h"
 #include "fabsim/solver/Extrapolation.h"
 
+#include <algorithm>
+
 namespace fabsim::projection {
 
 namespace {
@@ -289,6 +291,15 @@ pressure::SolveReport makeIncompressible(MacGrid& grid, double dt, const Params&
                 const float* __restrict op = open.data() + line;
                 uint8_t* __restrict va = valid.data() + line;
                 const int nx = nf[0];
+                // A row no liquid reaches and no particle weighted (air away from the water, or
+                // deep in a FAB) keeps u and has no valid face: one OR over its two masks instead
+                // of the update's five arrays.
+                uint8_t any = 0;
+                for (int i = 0; i < nx; ++i) any |= re[i] | we[i];
+                if (!any) {
+                    std::fill(va, va + nx, uint8_t(0));
+                    continue;
+                }
                 for (int i = 0; i < nx; ++i) ur[i] += re[i] ? inc[i] : 0.0;
                 // Weighted faces beyond the reach of the liquid (spray) keep u*: ballistic.
                 for (int i = 0; i < nx; ++i) va[i] = uint8_t(!rowWall && op[i] != 0.0f && (re[i] || we[i]));
