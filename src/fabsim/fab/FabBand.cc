@@ -4,8 +4,6 @@
 #include "fabsim/core/Parallel.h"
 
 #include <algorithm>
-#include <bit>
-#include <cstdint>
 #include <atomic>
 #include <cmath>
 
@@ -23,9 +21,6 @@ double distanceToBox(const Aabb& box, const Vec3d& x)
     }
     return std::sqrt(s);
 }
-
-/// Bit for bit (a plane's -0 and +0 components give values that differ in their sign bits).
-bool same(double a, double b) { return std::bit_cast<uint64_t>(a) == std::bit_cast<uint64_t>(b); }
 
 } // namespace
 
@@ -100,12 +95,11 @@ void FabBand::build(const BoundaryField& shape, const GridSpec& spec, Lattice la
     });
 
     mBandTiles.clear();
-    std::vector<size_t> bandIndex; // each band tile's index among all tiles
     for (size_t t = 0; t < tileCount; ++t)
-        if (inBand[t]) {
-            mBandTiles.push_back(firstOf(t));
-            bandIndex.push_back(t);
-        }
+        if (inBand[t]) mBandTiles.push_back(firstOf(t));
+    const auto tileOf = [&](const Vec3i& first) { // firstOf's inverse
+        return size_t(first[0] / kTile) + size_t(tiles[0]) * (size_t(first[1] / kTile) + size_t(tiles[1]) * size_t(first[2] / kTile));
+    };
 
     // Pass 2: the band's tiles in blocks of 2^3 points, bounded the same way (the tile's reach
     // is 2.6 dx, a block's 0.87 dx: the points queried hug the band); the rest queried.
@@ -124,12 +118,11 @@ void FabBand::build(const BoundaryField& shape, const GridSpec& spec, Lattice la
             const Vec3d centre = 0.5 * (lo + hi);
             const double halfDiagonal = 0.5 * length(hi - lo), radius = halfDiagonal + reach;
             const LocalForm form = shape.localForm(centre, radius);
-            PlaneTile& held = mPlaneTiles[bandIndex[b]];
+            PlaneTile& held = mPlaneTiles[tileOf(first)];
             if (form.kind == LocalForm::Kind::Plane) {
                 // The plane the tile's values came from last time (a lake's surface that its
                 // window slides along): its values are these, bit for bit.
-                if (same(held.reach, reach) && same(held.offset, form.offset) && same(held.normal[0], form.normal[0]) &&
-                    same(held.normal[1], form.normal[1]) && same(held.normal[2], form.normal[2])) {
+                if (held.holds(form, reach)) {
                     points.fetch_add(1, std::memory_order_relaxed);
                     kept.fetch_add(1, std::memory_order_relaxed);
                     return;
@@ -155,7 +148,7 @@ void FabBand::build(const BoundaryField& shape, const GridSpec& spec, Lattice la
                 return;
             }
         }
-        mPlaneTiles[bandIndex[b]].reach = -1.0; // its points are queried (or bounded in blocks) below
+        mPlaneTiles[tileOf(first)].reach = -1.0; // its points are queried (or bounded in blocks) below
         for (int bk = first[2]; bk < end[2]; bk += 2)
             for (int bj = first[1]; bj < end[1]; bj += 2)
                 for (int bi = first[0]; bi < end[0]; bi += 2) {

@@ -28,6 +28,7 @@
 #include "fabsim/core/BoundaryField.h"
 #include "fabsim/core/MacGrid.h"
 
+#include <bit>
 #include <cstdint>
 #include <vector>
 
@@ -86,6 +87,14 @@ private:
     struct PlaneTile {
         Vec3d normal{0.0};
         double offset = 0.0, reach = -1.0; ///< reach < 0: the tile holds no plane's values
+        /// The values are this plane's at this reach: bit for bit (a -0 and a +0 component give
+        /// values that differ in their sign bits).
+        bool holds(const LocalForm& form, double atReach) const
+        {
+            const auto same = [](double x, double y) { return std::bit_cast<uint64_t>(x) == std::bit_cast<uint64_t>(y); };
+            return same(reach, atReach) && same(offset, form.offset) && same(normal[0], form.normal[0]) &&
+                   same(normal[1], form.normal[1]) && same(normal[2], form.normal[2]);
+        }
     };
 
     Array3<double> mDistance;

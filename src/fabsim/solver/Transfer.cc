@@ -168,23 +168,19 @@ void particlesToGrid(const Particles& particles, const std::vector<uint32_t>& ce
         });
     }
     for (int axis = 0; axis < 3; ++axis) {
-        // Pointers in locals: through the arrays (or a closure's captures), every byte stored to
-        // `valid` would make the compiler reload them (a char store may alias anything).
-        double* u = grid.velocity()[axis].data();
-        const double* w = weight[axis].data();
-        uint8_t* valid = grid.valid()[axis].data();
-        uint8_t* weighted = grid.weighted()[axis].data();
         const size_t count = grid.velocity()[axis].count();
         tbb::parallel_for(tbb::blocked_range<size_t>(0, count, 8192), [&](const tbb::blocked_range<size_t>& r) {
-            double* const ur = u;
-            const double* const wr = w;
-            uint8_t* const vr = valid;
-            uint8_t* const hr = weighted;
+            // Pointers in locals: through the arrays (or the closure's captures), every byte
+            // stored to `valid` would make the compiler reload them (a char store may alias anything).
+            double* const u = grid.velocity()[axis].data();
+            const double* const w = weight[axis].data();
+            uint8_t* const valid = grid.valid()[axis].data();
+            uint8_t* const weighted = grid.weighted()[axis].data();
             for (size_t i = r.begin(); i != r.end(); ++i) {
-                const bool has = wr[i] > 1e-12;
-                ur[i] = has ? ur[i] / wr[i] : 0.0;
-                vr[i] = has;
-                hr[i] = wr[i] > 0.0;
+                const bool has = w[i] > 1e-12;
+                u[i] = has ? u[i] / w[i] : 0.0;
+                valid[i] = has;
+                weighted[i] = w[i] > 0.0;
             }
         });
     }
