@@ -11,7 +11,7 @@ function(fabsim_test name libs)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 endfunction()
 
-fabsim_test(test_core fabsim_solver core/TestShape.cc core/TestMotion.cc core/TestParticles.cc core/TestAllocator.cc)
+fabsim_test(test_core fabsim_solver core/TestShape.cc core/TestMotion.cc core/TestParticles.cc core/TestAllocator.cc core/TestSinCos.cc)
 fabsim_test(test_solver fabsim_solver solver/TestTransfer.cc solver/TestProjection.cc solver/TestMultigrid.cc solver/TestSurface.cc
             solver/TestSmallWaves.cc)
 fabsim_test(test_io fabsim_io io/TestIo.cc io/TestOrientation.cc io/TestPreview.cc)
