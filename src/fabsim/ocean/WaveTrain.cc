@@ -68,92 +68,78 @@ void WaveTrain::depthFactors(size_t i, double h, double& c, double& s) const
     s = (e - reflected) * mInverseDenominator[i];
 }
 
-void WaveTrain::phases(const Vec3d& l, double t, size_t first, size_t count, double* sn, double* cs) const
+template <typename Visit>
+void WaveTrain::forEachWave(const Vec3d& l, double t, Visit&& visit) const
 {
-    double theta[kChunk];
-    for (size_t m = 0; m < count; ++m) {
-        const size_t i = first + m;
-        theta[m] = mK[i] * (mDir[i][0] * l[0] + mDir[i][1] * l[1]) - mOmega[i] * t + mWaves[i].phase;
+    // The phases of up to kChunk waves at a time, their sin and cos in one batch, which
+    // vectorises (core/SinCos.h).
+    constexpr size_t kChunk = 8;
+    for (size_t first = 0; first < mWaves.size(); first += kChunk) {
+        const size_t count = std::min(kChunk, mWaves.size() - first);
+        double theta[kChunk], sines[kChunk], cosines[kChunk];
+        for (size_t m = 0; m < count; ++m) {
+            const size_t i = first + m;
+            theta[m] = mK[i] * (mDir[i][0] * l[0] + mDir[i][1] * l[1]) - mOmega[i] * t + mWaves[i].phase;
+        }
+        sinCos(theta, sines, cosines, count);
+        for (size_t m = 0; m < count; ++m) {
+            double c, s;
+            depthFactors(first + m, l[2], c, s);
+            visit(first + m, c, s, sines[m], cosines[m]);
+        }
     }
-    sinCos(theta, sn, cs, count);
 }
 
 void WaveTrain::evaluate(const Vec3d& l, double t, Vec3d& x, Mat3d* jacobian) const
 {
     x = l;
     if (jacobian) *jacobian = Mat3d::identity();
-    for (size_t first = 0; first < mWaves.size(); first += kChunk) {
-        const size_t count = std::min(kChunk, mWaves.size() - first);
-        double sines[kChunk], cosines[kChunk];
-        phases(l, t, first, count, sines, cosines);
-        for (size_t m = 0; m < count; ++m) {
-            const size_t i = first + m;
-            double c, s;
-            depthFactors(i, l[2], c, s);
-            const double k = mK[i], a = mWaves[i].amplitude;
-            const Vec3d& n = mDir[i];
-            const double sn = sines[m], cs = cosines[m];
-            const double horizontal = -a * c * sn;
-            x[0] += horizontal * n[0];
-            x[1] += horizontal * n[1];
-            x[2] += a * s * cs;
-            if (!jacobian) continue;
-            // d theta / d x0 = k n, dC / dh = k S, dS / dh = k C.
-            Mat3d& j = *jacobian;
-            for (int r = 0; r < 2; ++r) {
-                for (int q = 0; q < 2; ++q) j.m[r][q] -= a * c * cs * k * n[r] * n[q];
-                j.m[r][2] -= a * k * s * sn * n[r];
-            }
-            for (int q = 0; q < 2; ++q) j.m[2][q] -= a * s * sn * k * n[q];
-            j.m[2][2] += a * k * c * cs;
+    forEachWave(l, t, [&](size_t i, double c, double s, double sn, double cs) {
+        const double k = mK[i], a = mWaves[i].amplitude;
+        const Vec3d& n = mDir[i];
+        const double horizontal = -a * c * sn;
+        x[0] += horizontal * n[0];
+        x[1] += horizontal * n[1];
+        x[2] += a * s * cs;
+        if (!jacobian) return;
+        // d theta / d x0 = k n, dC / dh = k S, dS / dh = k C.
+        Mat3d& j = *jacobian;
+        for (int r = 0; r < 2; ++r) {
+            for (int q = 0; q < 2; ++q) j.m[r][q] -= a * c * cs * k * n[r] * n[q];
+            j.m[r][2] -= a * k * s * sn * n[r];
         }
-    }
+        for (int q = 0; q < 2; ++q) j.m[2][q] -= a * s * sn * k * n[q];
+        j.m[2][2] += a * k * c * cs;
+    });
 }
 
 Vec3d WaveTrain::velocity(const Vec3d& l, double t) const
 {
     Vec3d v(0.0);
-    for (size_t first = 0; first < mWaves.size(); first += kChunk) {
-        const size_t count = std::min(kChunk, mWaves.size() - first);
-        double sines[kChunk], cosines[kChunk];
-        phases(l, t, first, count, sines, cosines);
-        for (size_t m = 0; m < count; ++m) {
-            const size_t i = first + m;
-            double c, s;
-            depthFactors(i, l[2], c, s);
-            const double aw = mWaves[i].amplitude * mOmega[i];
-            const double horizontal = aw * c * cosines[m];
-            v[0] += horizontal * mDir[i][0];
-            v[1] += horizontal * mDir[i][1];
-            v[2] += aw * s * sines[m];
-        }
-    }
+    forEachWave(l, t, [&](size_t i, double c, double s, double sn, double cs) {
+        const double aw = mWaves[i].amplitude * mOmega[i];
+        const double horizontal = aw * c * cs;
+        v[0] += horizontal * mDir[i][0];
+        v[1] += horizontal * mDir[i][1];
+        v[2] += aw * s * sn;
+    });
     return v;
 }
 
 Mat3d WaveTrain::velocityJacobian(const Vec3d& l, double t) const
 {
     Mat3d g;
-    for (size_t first = 0; first < mWaves.size(); first += kChunk) {
-        const size_t count = std::min(kChunk, mWaves.size() - first);
-        double sines[kChunk], cosines[kChunk];
-        phases(l, t, first, count, sines, cosines);
-        for (size_t m = 0; m < count; ++m) {
-            const size_t i = first + m;
-            double c, s;
-            depthFactors(i, l[2], c, s);
-            const double k = mK[i], aw = mWaves[i].amplitude * mOmega[i];
-            const Vec3d& n = mDir[i];
-            const double sn = sines[m], cs = cosines[m];
-            // v = aw (C cos(theta) n, S sin(theta)).
-            for (int r = 0; r < 2; ++r) {
-                for (int q = 0; q < 2; ++q) g.m[r][q] -= aw * c * sn * k * n[r] * n[q];
-                g.m[r][2] += aw * k * s * cs * n[r];
-            }
-            for (int q = 0; q < 2; ++q) g.m[2][q] += aw * s * cs * k * n[q];
-            g.m[2][2] += aw * k * c * sn;
+    forEachWave(l, t, [&](size_t i, double c, double s, double sn, double cs) {
+        const double k = mK[i], aw = mWaves[i].amplitude * mOmega[i];
+        const Vec3d& n = mDir[i];
+        // v = aw (C cos(theta) n, S sin(theta)).
+        for (int r = 0; r < 2; ++r) {
+            for (int q = 0; q < 2; ++q) g.m[r][q] -= aw * c * sn * k * n[r] * n[q];
+            g.m[r][2] += aw * k * s * cs * n[r];
         }
-    }
+        for (int q = 0; q < 2; ++q) g.m[2][q] += aw * s * cs * k * n[q];
+        g.m[2][2] += aw * k * c * sn;
+    });
     return g;
 }
 

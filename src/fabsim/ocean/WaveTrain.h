@@ -64,10 +64,9 @@ public:
 private:
     /// C_i(h) and S_i(h), stable for any k d (and deep water).
     void depthFactors(size_t i, double h, double& c, double& s) const;
-    /// sin and cos of the phases theta_i at label l, time t, of waves [first, first + count),
-    /// count <= kChunk: one batch, which vectorises (core/SinCos.h).
-    static constexpr size_t kChunk = 8;
-    void phases(const Vec3d& l, double t, size_t first, size_t count, double* sn, double* cs) const;
+    /// visit(i, C_i(h), S_i(h), sin theta_i, cos theta_i) for every wave i at label l, time t.
+    template <typename Visit>
+    void forEachWave(const Vec3d& l, double t, Visit&& visit) const;
 
     std::vector<StokesWave> mWaves;
     std::vector<double> mK, mOmega;
