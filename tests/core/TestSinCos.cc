@@ -3,49 +3,65 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <vector>
 
 namespace fabsim {
 namespace {
 
-/// Distance in units in the last place of the reference (its spacing at |ref|, the smallest
-/// normal's below it so that a zero reference does not divide by a denormal).
+/// Distance in units in the last place of the reference: the spacing just below |ref| (the
+/// smaller one at a power of two), the smallest normal's below it.
 double ulps(double value, double reference)
 {
-    const double spacing = std::nextafter(std::max(std::abs(reference), std::numeric_limits<double>::min()),
-                                          std::numeric_limits<double>::infinity()) -
-                           std::max(std::abs(reference), std::numeric_limits<double>::min());
-    return std::abs(value - reference) / spacing;
+    const double magnitude = std::max(std::abs(reference), std::numeric_limits<double>::min());
+    return std::abs(value - reference) / (magnitude - std::nextafter(magnitude, 0.0));
 }
 
-TEST(SinCos, WithinTwoUlpOfLibmOverTheReducedRangeAndLibmBeyondIt)
+TEST(SinCos, WithinTwoUlpOfLibmAndNearItsZerosWithin2e20More)
 {
     // Angles as the waves make them (a few hundred rad over a long shot), then out to the
-    // range's end; values near the quadrants' ends, where the reduction cancels most.
+    // range's end; values near the quadrants' ends, where the reduction cancels most, out to
+    // the range's end too.
     std::vector<double> x;
     for (int i = -200000; i <= 200000; ++i) x.push_back(i * 1e-3 + 1e-7 * std::sin(double(i)));
     for (int i = 0; i < 100000; ++i) x.push_back(kSinCosRange * (i / 100000.0) * (i % 2 ? 1 : -1));
-    for (int n = -1000; n <= 1000; ++n) {
+    for (int m = -1000; m <= 1000; ++m) {
+        const double n = m * (m % 2 ? 1.0 : 1000.0); // to |n| = 10^6, below the range's 1.02e6
         const double q = n * 1.5707963267948966;
-        x.insert(x.end(), {q, std::nextafter(q, 1e9), std::nextafter(q, -1e9)});
+        x.insert(x.end(), {q, std::nextafter(q, 2e6), std::nextafter(q, -2e6)});
     }
-    double worstSin = 0, worstCos = 0, worstAbsolute = 0;
+    double worstSin = 0, worstCos = 0, worstNearZero = -1.0;
+    size_t nonFinite = 0, nearZero = 0;
+    const auto check = [&](double value, double reference, double& worst) {
+        nonFinite += !std::isfinite(value);
+        if (std::abs(reference) > 1e-3) {
+            worst = std::max(worst, ulps(value, reference));
+        } else {
+            // Near a zero the error beyond 2 ulp of the value is the reduction's: n times the
+            // tail of pi/2 rounded, under 1.4e-20 at the range's end (libm's value a rounding
+            // of the same remainder).
+            const double magnitude = std::max(std::abs(reference), std::numeric_limits<double>::min());
+            const double twoUlp = 2.0 * (magnitude - std::nextafter(magnitude, 0.0));
+            worstNearZero = std::max(worstNearZero, std::abs(value - reference) - twoUlp);
+            ++nearZero;
+        }
+    };
     for (const double xi : x) {
         double s, c;
         sinCos(xi, s, c);
-        // Relative in ulp where the value is not tiny; absolute where it is (at a multiple of
-        // pi/2 the reference itself is a rounding of the reduction's remainder).
-        if (std::abs(std::sin(xi)) > 1e-3) worstSin = std::max(worstSin, ulps(s, std::sin(xi)));
-        if (std::abs(std::cos(xi)) > 1e-3) worstCos = std::max(worstCos, ulps(c, std::cos(xi)));
-        worstAbsolute = std::max({worstAbsolute, std::abs(s - std::sin(xi)), std::abs(c - std::cos(xi))});
+        check(s, std::sin(xi), worstSin);
+        check(c, std::cos(xi), worstCos);
     }
-    std::printf("  worst: sin %.2f ulp, cos %.2f ulp, absolute %.3g over %zu angles\n", worstSin, worstCos, worstAbsolute,
-                x.size());
+    std::printf("  worst: sin %.2f ulp, cos %.2f ulp, %.3g beyond 2 ulp at %zu values under 1e-3, over %zu angles\n", worstSin,
+                worstCos, worstNearZero, nearZero, x.size());
+    EXPECT_EQ(nonFinite, 0u);
     EXPECT_LE(worstSin, 2.0);
     EXPECT_LE(worstCos, 2.0);
-    EXPECT_LE(worstAbsolute, 2e-16 * kSinCosRange);
+    EXPECT_GT(nearZero, 6000u);
+    EXPECT_LE(worstNearZero, 2e-20);
 
     // The batch gives the single calls' values bit for bit.
     std::vector<double> s(x.size()), c(x.size());
@@ -59,7 +75,7 @@ TEST(SinCos, WithinTwoUlpOfLibmOverTheReducedRangeAndLibmBeyondIt)
     EXPECT_EQ(differ, 0u);
 }
 
-TEST(SinCos, OutsideTheRangeAndNonFiniteAnglesAreLibms)
+TEST(SinCos, BeyondTheRangeAndForNonFiniteAnglesLibmAnswers)
 {
     const double inf = std::numeric_limits<double>::infinity();
     const std::vector<double> x = {2 * kSinCosRange, -1e12, 1e300, inf, -inf, std::numeric_limits<double>::quiet_NaN()};

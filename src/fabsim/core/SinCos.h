@@ -5,9 +5,10 @@
 /// The angle is reduced to r = x - n pi/2, |r| <= pi/4 (Cody and Waite's split of pi/2 into a
 /// head whose product with n is exact and a tail), and sin r, cos r are their Taylor
 /// polynomials to r^15 and r^16, whose first dropped terms are under 5e-17 on |r| <= pi/4;
-/// the quadrant n mod 4 picks and signs them. Within 2 ulp of libm (tests/core/TestSinCos.cc)
-/// for |x| <= kSinCosRange (sin(-0) reads +0); beyond it (or for inf / NaN) the libm functions
-/// answer.
+/// the quadrant n mod 4 picks and signs them. For |x| <= kSinCosRange: within 2 ulp of libm
+/// where the value exceeds 1e-3 in magnitude, and within about 1e-20 absolute nearer the zeros,
+/// where the tail's rounding in the reduction (n times 6e-11) decides (tests/core/TestSinCos.cc);
+/// sin(-0) reads +0. Beyond the range (or for inf / NaN) the libm functions answer.
 #pragma once
 
 #include <bit>
@@ -18,7 +19,7 @@
 namespace fabsim {
 
 /// Largest |x| reduced here: n = x 2 / pi stays below 2^20, so n times the head of pi/2
-/// (33 significant bits) is exact.
+/// (31 significant bits) is exact.
 constexpr double kSinCosRange = 1.6e6;
 
 namespace detail {
