@@ -1,5 +1,5 @@
 /// @brief Oracles for the Stokes wave map (../shared/reference/ocean-waves.md Sec. 5: O1, O7,
-/// O8, O10, O14), off the grid axes and in finite depth.
+/// O8, O9, O10, O11, O14), off the grid axes and in finite depth.
 #include "fabsim/core/Error.h"
 #include "fabsim/ocean/WaveFab.h"
 #include "fabsim/ocean/WaveTrain.h"
@@ -268,4 +268,93 @@ TEST(WaveFab, DeformedShapeZeroIsTheProceduralSurface)
     // The carried box's face x0 = 0.5 + 2 t: at t = 0.6 the label x0 = 1.7 lies on it.
     const Vec3d onFace = train->position({1.7, 0.1, -0.2}, 0.6);
     EXPECT_NEAR(carried->at(0.6)->signedDistance(onFace), 0.0, 1e-6);
+}
+
+TEST(WaveTrain, CrestsCompressHorizontallyWithTheSmallestJacobianOneMinusKa)
+{
+    // O9 (the choppy sign): along the wave's own direction the surface labels crowd at the
+    // crests, d(khat . X) / d(khat . x0) = 1 - k a C(0) cos(theta), below 1 where the surface
+    // stands above still water and smallest, 1 - k a C(0), at the crest. C(0) = 1 in deep water,
+    // coth(k d) over a bed. A direction off the axes, deep and finite depth. (fabsim has no
+    // closed-form surface normal to check against the displaced tangents: the written ocean
+    // mesh takes its normals from its own heights, cli/OceanCommand.cc.)
+    for (const double depth : {kDeep, 0.6}) {
+        const double a = 0.04, lambda = 1.2, k = 2 * kPi / lambda;
+        const WaveTrain train({wave(a, lambda, 35.0, 0.3)}, depth);
+        const Vec3d n = train.wave(0).direction;
+        const double c0 = std::isfinite(depth) ? 1.0 / std::tanh(k * depth) : 1.0;
+        double smallest = 2.0, zAtSmallest = 0.0, worstCrestSide = -1.0;
+        for (int s = 0; s < 720; ++s) {
+            const Vec3d l = n * (lambda * s / 720.0) + Vec3d(-0.4 * n[1], 0.4 * n[0], 0.0); // off the origin's line
+            const Mat3d j = train.jacobian(l, 1.7);
+            double along = 0.0; // khat . J khat
+            for (int r = 0; r < 2; ++r)
+                for (int q = 0; q < 2; ++q) along += n[r] * j.m[r][q] * n[q];
+            const double z = train.position(l, 1.7)[2];
+            if (along < smallest) smallest = along, zAtSmallest = z;
+            if (z > 1e-9) worstCrestSide = std::max(worstCrestSide, along - 1.0);
+        }
+        EXPECT_NEAR(smallest, 1.0 - k * a * c0, 1e-4 * k * a) << "depth " << depth;
+        EXPECT_GT(zAtSmallest, 0.999 * a) << "the crowding is at the crest (its height a S(0) = a)";
+        EXPECT_LT(worstCrestSide, 0.0) << "above still water the labels crowd (J < 1)";
+    }
+}
+
+TEST(WaveTrain, TracersInTheEulerianFieldCloseTheirOrbitsWhereAiryTracersDrift)
+{
+    // O11: tracers advected by RK4 (dt = T / 200) for 10 periods through the wave's Eulerian
+    // velocity, v(x, t) = dX/dt at the label of x (OceanMap::label), return to their start:
+    // the map's orbits are closed. The same harness through the Airy Eulerian field
+    // u = a omega e^{kz} cos(theta) khat, w = a omega e^{kz} sin(theta) (evaluated at x) drifts
+    // by omega k a^2 e^{2kz} t along khat [ocean-waves Sec. 5, O11], which shows the harness
+    // sees a drift where there is one. Deep water, a direction off the axes.
+    const double a = 0.015, lambda = 1.0, k = 2 * kPi / lambda; // k a = 0.094
+    const WaveTrain train({wave(a, lambda, -25.0, 0.6)});
+    const Vec3d n = train.wave(0).direction;
+    const double omega = train.omega(0), period = 2 * kPi / omega, dt = period / 200;
+    const auto eulerian = [&](const Vec3d& x, double t) {
+        const OceanMap::Inversion r = train.label(x, t);
+        EXPECT_TRUE(r.converged);
+        return train.velocity(r.label, t);
+    };
+    const auto airy = [&](const Vec3d& x, double t) {
+        const double theta = k * (n[0] * x[0] + n[1] * x[1]) - omega * t + 0.6;
+        const double e = a * omega * std::exp(k * x[2]);
+        return Vec3d(e * std::cos(theta) * n[0], e * std::cos(theta) * n[1], e * std::sin(theta));
+    };
+    // The drift is the tracer's mean position along khat over the last period less its mean
+    // over the first, over the 9 periods between them (the orbit averages out of a period's
+    // mean; the end point alone would carry a part of an orbit, since the drift shifts the
+    // phase the tracer ends at); the depth factor at the tracer's mean height.
+    double meanZ = 0.0, slope = 0.0;
+    const auto advect = [&](auto&& field, Vec3d x) {
+        double t = 0.0, first = 0.0, last = 0.0;
+        const int steps = 2000, perPeriod = 200;
+        meanZ = 0.0;
+        for (int s = 0; s < steps; ++s, t += dt) {
+            const double along = dot(x, n); // at t, before the step
+            if (s < perPeriod) first += along / perPeriod;
+            if (s >= steps - perPeriod) last += along / perPeriod;
+            meanZ += x[2] / steps;
+            const Vec3d k1 = field(x, t), k2 = field(x + k1 * (0.5 * dt), t + 0.5 * dt);
+            const Vec3d k3 = field(x + k2 * (0.5 * dt), t + 0.5 * dt), k4 = field(x + k3 * dt, t + dt);
+            x += (k1 + 2.0 * k2 + 2.0 * k3 + k4) * (dt / 6.0);
+        }
+        slope = (last - first) / (9 * period);
+        return x;
+    };
+    for (const double z0 : {-0.05, -0.2}) {
+        const Vec3d start = train.position(Vec3d(0.3, -0.2, z0), 0.0); // a water point at t = 0
+        const Vec3d closed = advect(eulerian, start) - start;
+        const double closedSlope = slope;
+        advect(airy, start);
+        const double drifted = slope * 10 * period;
+        const double stokes = omega * k * a * a * std::exp(2 * k * meanZ) * 10 * period;
+        std::printf("  z0 = %.2f: Stokes drift %.5f m over 10 periods; the map's field: back within %.2e m, drift %.2e m; "
+                    "the Airy field's drift %.5f m\n",
+                    z0, stokes, length(closed), closedSlope * 10 * period, drifted);
+        EXPECT_LT(length(closed), 1e-6 * stokes) << "z0 " << z0;
+        EXPECT_LT(std::abs(closedSlope * 10 * period), 1e-6 * stokes) << "z0 " << z0;
+        EXPECT_NEAR(drifted, stokes, 0.02 * stokes) << "z0 " << z0;
+    }
 }
