@@ -405,3 +405,64 @@ TEST(Fab, SeedingSkipLeavesTheEmittedParticlesAsTheyWere)
             ASSERT_EQ(fast.particles().position(p), slow.particles().position(p)) << perCell << " per cell, particle " << p;
     }
 }
+
+TEST(Fab, DampingWithTheBandsSkipsOnlyCellsOutsideTheZone)
+{
+    // applyDamping given the FAB's band on the cell centres at t asks the distance only at the
+    // corners of cells its bound leaves in the zone, and must give the same velocities and C
+    // bit for bit as without it. A cube turned about a general axis, material spinning,
+    // particles everywhere (inside, in the zone, beyond), a zone narrower than the band's exact
+    // width (2 cells: there the cells' own distances decide) and one wider (8 cells: there the
+    // band's tile bounds do).
+    const RigidMotion turn({Keyframe{0.0, {0.5, 0.5, 0.5}, Quat::fromAxisAngle(normalized(Vec3d(2, -1, 3)), 33 * kPi / 180)}},
+                           Vec3d(0.0));
+    const MovingShape cube{makeBox(Vec3d(-0.2), Vec3d(0.2)), turn};
+    GridSpec spec;
+    spec.resolution = Vec3i(32);
+    spec.dx = 1.0 / 32;
+    fab::FabBand band;
+    fab::Fab fab;
+    fab.shape = fab::makeRigidFabShape(cube);
+    fab.material = fab::makeRigidVelocity(Vec3d(0.1, -0.2, 0.05), Vec3d(0.5, -1.0, 2.0), {0.5, 0.5, 0.5});
+    band.build(*fab.shape->at(0.0), spec, fab::FabBand::Lattice::CellCentres, {3 * spec.dx, 3 * spec.dx}, 0.0);
+    const fab::FabBands bands{&band};
+    Particles seeded;
+    seeded.setHasAffine(true);
+    uint32_t state = 777;
+    const auto next = [&] { return (state = state * 1664525u + 1013904223u) / 4294967296.0; };
+    for (int n = 0; n < 20000; ++n) {
+        Mat3d c;
+        for (int r = 0; r < 3; ++r)
+            for (int q = 0; q < 3; ++q) c.m[r][q] = next() - 0.5;
+        seeded.append({next(), next(), next()}, {next() - 0.5, next() - 0.5, next() - 0.5}, c);
+    }
+    for (const double cells : {2.0, 8.0}) {
+        fab.damping = {cells * spec.dx, 6.0, fab::DampingProfile::Quadratic};
+        Particles plain = seeded, banded = seeded;
+        fab::DampingScratch plainScratch, bandedScratch;
+        fab::applyDamping(plain, {fab}, spec, 0.0, 0.02, plainScratch);
+        fab::applyDamping(banded, {fab}, spec, 0.0, 0.02, bandedScratch, &bands);
+        size_t differ = 0, damped = 0;
+        for (size_t p = 0; p < plain.size(); ++p) {
+            const Vec3d v = plain.velocity(p);
+            damped += v != seeded.velocity(p);
+            bool same = v == banded.velocity(p);
+            for (int r = 0; r < 3; ++r)
+                for (int q = 0; q < 3; ++q) same = same && plain.affine(p).m[r][q] == banded.affine(p).m[r][q];
+            differ += !same;
+        }
+        size_t plainNodes = 0, bandedNodes = 0;
+        for (size_t n = 0; n < plainScratch.needed.count(); ++n) {
+            plainNodes += plainScratch.needed[n];
+            bandedNodes += bandedScratch.needed[n];
+        }
+        std::printf("  zone %.0f cells: %zu of %zu particles damped, %zu differ; distances asked at %zu nodes with the "
+                    "band, %zu without\n",
+                    cells, damped, plain.size(), differ, bandedNodes, plainNodes);
+        EXPECT_GT(damped, 1000u) << cells;
+        EXPECT_EQ(differ, 0u) << cells;
+        // The saving: most cells of a narrow zone's grid; a wide zone reaches past the band,
+        // where the tiles' bounds are looser and fewer cells are left out.
+        EXPECT_LT(double(bandedNodes), (cells < 3 ? 0.5 : 1.0) * double(plainNodes)) << cells;
+    }
+}

@@ -409,17 +409,31 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
 }
 
 void applyDamping(Particles& particles, const std::vector<Fab>& fabs, const GridSpec& spec, double t, double dt,
-                  DampingScratch& scratch)
+                  DampingScratch& scratch, const FabBands* bands)
 {
     std::vector<BoundaryPtr> shapes;
     std::vector<size_t> damped; // FABs with a damping zone, in order
+    std::vector<const FabBand*> zoneBands; // per damped FAB: its band on the cell centres at t, or null
     for (size_t f = 0; f < fabs.size(); ++f) {
         const Damping& d = fabs[f].damping;
         if (d.width <= 0.0 || d.strength <= 0.0) continue;
         shapes.push_back(fabs[f].shape->at(t));
         damped.push_back(f);
+        const FabBand* band = bands && f < bands->size() ? (*bands)[f] : nullptr;
+        zoneBands.push_back(band && band->covers(FabBand::Lattice::CellCentres, {0.0, 0.0}, t) ? band : nullptr);
     }
     if (damped.empty() || particles.empty()) return;
+    // A cell outside damped FAB z's zone by its band: every corner's distance is at least the
+    // centre's bound less the band's Lipschitz reach to a corner, so past the width (or inside
+    // the FAB), and the interpolated distance with it (a margin covers the interpolation's
+    // rounding). Such a cell's distances are not asked and its particles are not damped by z.
+    const double cornerReach = FabBand::kLipschitz * 0.5 * std::sqrt(3.0) * spec.dx, margin = 1e-9 * spec.dx;
+    const auto outsideZone = [&](size_t z, const Vec3i& c) {
+        const FabBand* band = zoneBands[z];
+        if (!band) return false;
+        const double b = (*band)(c[0], c[1], c[2]);
+        return b - cornerReach >= fabs[damped[z]].damping.width + margin || b + cornerReach < -margin;
+    };
 
     // The distances at the corners of every cell that holds a particle: one query per node
     // instead of one per particle (8 per cell; a wave shape inverts its map per query).
@@ -436,6 +450,9 @@ void applyDamping(Particles& particles, const std::vector<Fab>& fabs, const Grid
         const Vec3d x = particles.position(p);
         if (!inGrid(x)) return;
         const Vec3i c = spec.cellOf(x);
+        bool anyZone = false;
+        for (size_t z = 0; z < damped.size() && !anyZone; ++z) anyZone = !outsideZone(z, c);
+        if (!anyZone) return;
         for (int n = 0; n < 8; ++n)
             std::atomic_ref<uint8_t>(needed(c[0] + (n & 1), c[1] + ((n >> 1) & 1), c[2] + (n >> 2)))
                 .store(1, std::memory_order_relaxed);
@@ -458,9 +475,11 @@ void applyDamping(Particles& particles, const std::vector<Fab>& fabs, const Grid
         const Vec3d x = particles.position(p);
         const bool interpolated = inGrid(x);
         const Vec3d at = spec.worldToIndex(x);
+        const Vec3i cell = interpolated ? spec.cellOf(x) : Vec3i(0);
         for (size_t z = 0; z < damped.size(); ++z) {
             const Fab& fab = fabs[damped[z]];
             const Damping& d = fab.damping;
+            if (interpolated && outsideZone(z, cell)) continue;
             const double phi = interpolated ? scratch.distance[z].sampleLinear(at) : shapes[z]->signedDistance(x);
             if (phi < 0.0 || phi >= d.width) continue;
             const double s = 1.0 - phi / d.width; // 1 at the FAB surface, 0 at the zone's edge

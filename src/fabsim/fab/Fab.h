@@ -204,9 +204,12 @@ struct DampingScratch {
 /// (asked once per node of the cells that hold particles, not once per particle). That is exact
 /// for a planar surface and errs by about dx^2 / (8 r) where the distance curves with radius r
 /// (0.19 dx at 0.64 cells from a turned cube's edge, tested); a particle outside the grid asks
-/// the shape.
+/// the shape. With `bands` (each FAB's band on the cell centres at t), a cell whose band value
+/// puts all its corners beyond the zone's width or inside the FAB (the band's Lipschitz bound,
+/// FabBand.h) asks nothing and damps nothing: the same result, with the distances asked only
+/// near the FAB's surface.
 void applyDamping(Particles& particles, const std::vector<Fab>& fabs, const GridSpec& spec, double t, double dt,
-                  DampingScratch& scratch);
+                  DampingScratch& scratch, const FabBands* bands = nullptr);
 inline void applyDamping(Particles& particles, const std::vector<Fab>& fabs, const GridSpec& spec, double t, double dt)
 {
     DampingScratch scratch;

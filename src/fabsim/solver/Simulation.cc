@@ -205,7 +205,7 @@ StepReport Simulation::advance(double dt)
     transfer::gridToParticles(mGrid, mParticles, mParams.transfer, times);
     {
         ScopedStageTimer timer(times, Stage::FabDamping);
-        fab::applyDamping(mParticles, mFabs, mParams.grid, tEnd, dt, mDamping);
+        fab::applyDamping(mParticles, mFabs, mParams.grid, tEnd, dt, mDamping, &bandsEnd);
     }
     advection::moveParticles(mParticles, mGrid, solids, dt, times);
     separation::separateParticles(mParticles, mParams.grid, solids, mParams.seeding.particlesPerCell,
