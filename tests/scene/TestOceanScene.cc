@@ -204,6 +204,17 @@ TEST(OceanScene, MistakesNameTheFieldAndTheFix)
     j["fabs"].push_back(json::parse(R"({"shape": {"type": "box", "min": [0, 0, -1], "max": [0.5, 0.25, 0]},
                                          "material": {"type": "ocean"}})"));
     expectError(j, "fabs[1].material.ocean: required: the scene has several oceans; name one");
+    // The far-field extent is horizontal, [x, y] as docs/ocean.md writes it ([x, y, z] is read
+    // too, its z ignored); anything else names the key.
+    j = swellScene();
+    j["oceans"][0]["surface"] = json::parse(R"({"min": [-2, -1], "max": [10, 1.25], "voxel_size": 0.125})");
+    EXPECT_EQ(errorOf(j), "");
+    j["oceans"][0]["surface"]["min"] = json::array({-2, -1, -5});
+    EXPECT_EQ(errorOf(j), "");
+    j["oceans"][0]["surface"]["min"] = json::array({-2});
+    expectError(j, "oceans[0].surface.min: expected a horizontal point [x, y], got");
+    j["oceans"][0]["surface"]["min"] = json::array({12, -1});
+    expectError(j, "oceans[0].surface.max: must exceed surface.min in x and y");
 }
 
 TEST(OceanScene, ProbesReportTheirErrorAgainstTheProceduralSurface)

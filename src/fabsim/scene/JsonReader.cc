@@ -185,6 +185,24 @@ Vec3d JsonObject::vec3(const std::string& key, const Vec3d& fallback)
     return x;
 }
 
+Vec3d JsonObject::horizontal(const std::string& key, const Vec3d& fallback)
+{
+    Vec3d x = fallback;
+    if (mValue.contains(key)) {
+        const Json& v = fetch(key);
+        if (!v.is_array() || (v.size() != 2 && v.size() != 3))
+            fail(key, "expected a horizontal point [x, y], got " + describeType(v));
+        for (int a = 0; a < 2; ++a) {
+            if (!v[a].is_number()) fail(key, "component " + std::to_string(a) + " must be a number, got " + describeType(v[a]));
+            x[a] = v[a].get<double>();
+            if (!std::isfinite(x[a])) fail(key, "component " + std::to_string(a) + " must be finite");
+        }
+    }
+    mUsed.insert(key);
+    mResolved[key] = {x[0], x[1]};
+    return x;
+}
+
 Vec3d JsonObject::requiredVec3(const std::string& key)
 {
     if (!mValue.contains(key)) fail(key, "required [x, y, z] is missing");

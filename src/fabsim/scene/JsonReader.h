@@ -54,6 +54,8 @@ public:
     std::filesystem::path requiredFile(const std::string& key, const std::filesystem::path& baseDir);
     Vec3d vec3(const std::string& key, const Vec3d& fallback);
     Vec3d requiredVec3(const std::string& key);
+    /// A horizontal point [x, y] (z from `fallback`); [x, y, z] is read too, its z ignored.
+    Vec3d horizontal(const std::string& key, const Vec3d& fallback);
 
     /// A string enum: the value must be one of `choices`' keys.
     template <typename E>

@@ -424,7 +424,7 @@ Oceans readOceans(std::vector<JsonObject> objects, double dx, const Aabb& domain
         if (!removed.empty()) removedParts.push_back(makeTrain(o.path(), std::move(removed), depth, g, allowBreaking, removedIndex));
         if (!all.empty()) farParts.push_back(kept.size() == all.size() ? simulated.front() : makeTrain(o.path(), std::move(all), depth, g, allowBreaking, allIndex));
         JsonObject surface = o.object("surface");
-        const Vec3d lo = surface.vec3("min", domain.min), hi = surface.vec3("max", domain.max);
+        const Vec3d lo = surface.horizontal("min", domain.min), hi = surface.horizontal("max", domain.max);
         if (!(hi[0] > lo[0] && hi[1] > lo[1]))
             throw InputError(surface.childPath("max"), "must exceed surface.min in x and y");
         def.surfaceVoxel = surface.number("voxel_size", dx, Range::positive());
