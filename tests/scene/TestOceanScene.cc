@@ -272,6 +272,13 @@ TEST(OceanScene, ASpectrumIsBandLimitedToTheGridAndItsMistakesNameTheirKeys)
     EXPECT_NE(errorOf(bad).find("lower amplitude_scale to about"), std::string::npos) << errorOf(bad);
     EXPECT_NE(errorOf(bad).find("or set allow_breaking"), std::string::npos) << errorOf(bad);
     EXPECT_EQ(errorOf(bad).find("amplitudeScale"), std::string::npos) << errorOf(bad);
+    // A field that is the ocean's, not the spectrum's, is named where the scene takes it: a TMA
+    // spectrum needs oceans[i].depth (spectrum.depth is an unknown key).
+    bad = j;
+    bad["oceans"][0]["spectrum"]["type"] = "tma";
+    EXPECT_NE(errorOf(bad).find("oceans[0].depth: the TMA spectrum is a finite-depth spectrum"), std::string::npos) << errorOf(bad);
+    bad["oceans"][0]["depth"] = 5.0;
+    EXPECT_EQ(errorOf(bad), "");
 }
 
 TEST(OceanScene, TiledSpectraSplitTheBandBetweenTilesAndTheGridKeepsItsPart)
@@ -285,6 +292,10 @@ TEST(OceanScene, TiledSpectraSplitTheBandBetweenTilesAndTheGridKeepsItsPart)
     j["oceans"][0]["spectrum"] = json::parse(R"({"type": "jonswap", "wind_speed": 5, "fetch": 10000,
                                                  "resolution": 128, "seed": 3, "tiles": {"largest_extent": 200}})");
     const scene::Scene s = scene::parseScene(j, ".");
+    // The resolved scene reads back to itself: it must not gain a tile_size beside "tiles"
+    // (which is an error) from the default that a single tile would take.
+    EXPECT_FALSE(s.resolved["oceans"][0]["spectrum"].contains("tile_size"));
+    EXPECT_EQ(scene::parseScene(s.resolved, ".").resolved.dump(), s.resolved.dump());
     const scene::OceanDefinition& def = s.oceans.list[0];
     // 200 m down to 4 far-field voxels (0.25 m): 0.5 x 128 x 0.25 / 2 = 8 m is the smallest
     // tile size needed, at the automatic ratio 0.93 x 8 / 2 = 3.72: 200, 53.8, 14.5, 3.9 m.

@@ -72,18 +72,22 @@ ocean::OceanMapPtr makeTrain(const std::string& path, std::vector<ocean::StokesW
     }
 }
 
-/// The scene key of a SpectrumParams field, for the spectral ocean's own errors.
-std::string spectrumKey(const std::string& field)
+/// The scene path of a SpectrumParams field, for the spectral ocean's own errors: most are keys
+/// of `spectrumPath` (oceans[i].spectrum), but the depth, the gravity and the band limit are the
+/// ocean's own keys (oceans[i].depth, oceans[i].band_limit.min_cells_per_wavelength).
+std::string spectrumFieldPath(const std::string& spectrumPath, const std::string& field)
 {
+    const std::string ocean = spectrumPath.substr(0, spectrumPath.rfind(".spectrum"));
+    if (field == "depth" || field == "gravity") return ocean + "." + field;
+    if (field == "minWavelength") return ocean + ".band_limit.min_cells_per_wavelength";
     static const std::pair<const char*, const char*> kKeys[] = {
         {"windSpeed", "wind_speed"}, {"fetch", "fetch"}, {"gamma", "gamma"}, {"spreadingExponent", "spreading_exponent"},
         {"swell", "swell"}, {"smallWaveLength", "small_wave_length"}, {"tileSize", "tile_size"},
-        {"resolution", "resolution"}, {"depth", "depth"}, {"loopPeriod", "loop_period"},
-        {"amplitudeScale", "amplitude_scale"}, {"depthLayers", "depth_layers"}, {"layerTolerance", "layer_tolerance"},
-        {"minWavelength", "band_limit"}, {"maxWavelength", "max_wavelength"}, {"gravity", "gravity"}};
+        {"resolution", "resolution"}, {"loopPeriod", "loop_period"}, {"amplitudeScale", "amplitude_scale"},
+        {"depthLayers", "depth_layers"}, {"layerTolerance", "layer_tolerance"}, {"maxWavelength", "max_wavelength"}};
     for (const auto& [name, key] : kKeys)
-        if (field == name) return key;
-    return field;
+        if (field == name) return spectrumPath + "." + key;
+    return spectrumPath + "." + field;
 }
 
 /// {"type": "jonswap", "wind_speed": 10, ...}: a Tessendorf FFT ocean (ocean/SpectralOcean.h), its
@@ -101,7 +105,9 @@ ocean::SpectrumParams readSpectrumParams(JsonObject& o, double depth, double g, 
     p.spreadingExponent = o.number("spreading_exponent", p.spreadingExponent, Range::positive());
     p.swell = o.number("swell", p.swell, Range::atLeast(-1.0));
     p.smallWaveLength = o.number("small_wave_length", p.smallWaveLength, Range::nonNegative());
-    p.tileSize = o.number("tile_size", p.tileSize, Range::positive());
+    // With "tiles" the sizes are chosen (readTilePlan) and tile_size beside it is an error, so
+    // the resolved scene must not gain one either (it would not read back).
+    if (!o.has("tiles")) p.tileSize = o.number("tile_size", p.tileSize, Range::positive());
     p.resolution = o.integer("resolution", p.resolution, Range::closed(8, 4096));
     p.seed = uint64_t(o.integer("seed", int(p.seed), Range::nonNegative()));
     p.loopPeriod = o.number("loop_period", p.loopPeriod, Range::nonNegative());
@@ -138,7 +144,7 @@ ocean::OceanMapPtr makeSpectrum(const std::string& path, const ocean::SpectrumPa
                                                                 {"cut short waves with minWavelength",
                                                                  "cut short waves with small_wave_length or the band limit"},
                                                                 {"or allow breaking", "or set allow_breaking"}});
-        throw InputError(path + "." + spectrumKey(e.path()), message);
+        throw InputError(spectrumFieldPath(path, e.path()), message);
     }
 }
 
@@ -165,7 +171,7 @@ std::vector<ocean::SpectrumParams> readTilePlan(JsonObject& t, const std::string
                                                                     {"tiles.highFraction", "high_fraction"}};
         for (const auto& [name, key] : kKeys)
             if (field == name) throw InputError(t.childPath(key), message);
-        throw InputError(spectrumPath + "." + spectrumKey(field), message);
+        throw InputError(spectrumFieldPath(spectrumPath, field), message);
     }
 }
 

@@ -257,6 +257,8 @@ void readOutput(JsonObject o, OutputSettings& out)
                 out.surfaceOceanDetail = surface.boolean("ocean_detail", false) ? "*" : "";
             else
                 out.surfaceOceanDetail = surface.requiredString("ocean_detail");
+        } else {
+            surface.boolean("ocean_detail", false); // the default, into the resolved scene
         }
         surface.finish();
     }
