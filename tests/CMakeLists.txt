@@ -12,7 +12,7 @@ function(fabsim_test name libs)
 endfunction()
 
 fabsim_test(test_core fabsim_solver core/TestShape.cc core/TestMotion.cc core/TestParticles.cc core/TestAllocator.cc core/TestSinCos.cc)
-fabsim_test(test_solver fabsim_solver solver/TestTransfer.cc solver/TestProjection.cc solver/TestMultigrid.cc solver/TestSurface.cc
+fabsim_test(test_solver fabsim_solver solver/TestSimulation.cc solver/TestTransfer.cc solver/TestProjection.cc solver/TestMultigrid.cc solver/TestSurface.cc
             solver/TestSmallWaves.cc)
 fabsim_test(test_io fabsim_io io/TestIo.cc io/TestOrientation.cc io/TestPreview.cc)
 fabsim_test(test_fab fabsim_scene fab/TestFab.cc fab/TestFabBand.cc fab/TestFabFlux.cc fab/TestFabWindows.cc fab/TestShapeSequence.cc fab/TestMaterialVelocity.cc)

@@ -171,6 +171,19 @@ def test_tank_at_rest_pressure_grid_is_hydrostatic():
     assert np.all(sim.liquid_phi()[:, :, :nz_liquid] < 0)
 
 
+def test_advance_frame_ends_on_the_next_frame_boundary_after_a_step():
+    # From part-way into a frame (after step) advance_frame finishes that frame, so the
+    # frames stay on the grid the outputs are numbered by (docs/python.md).
+    scene = coarse_example("tank_at_rest.json", 1 / 16, 3)
+    sim = fabsim.Simulation(scene)
+    sim.step(0.01)
+    first = sim.advance_frame()
+    assert sim.time == pytest.approx(1 / scene.fps, abs=1e-12)
+    assert first["frame"] == 1
+    sim.advance_frame()
+    assert sim.time == pytest.approx(2 / scene.fps, abs=1e-12)
+
+
 # --- zero-copy views ------------------------------------------------------------------------------
 
 def test_particle_views_share_the_simulation_s_memory():

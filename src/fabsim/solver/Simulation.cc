@@ -310,9 +310,14 @@ FrameReport Simulation::advanceFrame(const std::function<void(const StepReport&,
     const double frameDt = 1.0 / mParams.frameRate;
     const double minDt = frameDt / mParams.maxSubsteps, maxDt = frameDt / mParams.minSubsteps;
     const StageTimes before = mTimes;
+    // To the next frame boundary: a whole frame from a boundary (the frame loop's case, within
+    // rounding of it), the rest of the frame from part-way into one (after `advance`, or a
+    // frame stopped between substeps).
+    const double frames = mTime * mParams.frameRate, nearest = std::round(frames);
+    const double length = std::abs(frames - nearest) <= 1e-9 ? frameDt : (std::floor(frames) + 1.0) / mParams.frameRate - mTime;
     double done = 0.0;
-    while (frameDt - done > 1e-9 * frameDt) {
-        const double remaining = frameDt - done;
+    while (length - done > 1e-9 * frameDt) {
+        const double remaining = length - done;
         const double speed = maxParticleSpeed();
         double dt = std::clamp(cflTimeStep(rememberSpeed(speed)), minDt, maxDt);
         if (frame.substeps + 1 >= mParams.maxSubsteps || dt >= remaining) dt = remaining;
@@ -333,7 +338,7 @@ FrameReport Simulation::advanceFrame(const std::function<void(const StepReport&,
             frame.fabCounts[f].deleted += step.fabs.perFab[f].deleted;
         }
         frame.temporaryParticles += step.fabs.temporary;
-        if (onSubstep) onSubstep(step, done / frameDt);
+        if (onSubstep) onSubstep(step, (frameDt - length + done) / frameDt); // of the whole frame, not of what was left
     }
     frame.maxSpeed = maxParticleSpeed();
     for (size_t s = 0; s < frame.times.seconds.size(); ++s)
