@@ -115,6 +115,23 @@ TEST(SceneFile, OutOfRangeValuesSayTheRuleAndTheValue)
     s["solver"]["transfer"] = "apci";
     EXPECT_NE(errorOf(s).find("solver.transfer: unknown value \"apci\""), std::string::npos) << errorOf(s);
     EXPECT_NE(errorOf(s).find("did you mean \"apic\""), std::string::npos) << errorOf(s);
+    // Values no shot has (a unit mistake) are refused before they overflow the step's arithmetic:
+    // they crashed a run before (bench/RESULTS.md, the CLI check).
+    s = minimalScene();
+    s["domain"]["max"] = json::array({1e50, 1, 1});
+    EXPECT_NE(errorOf(s).find("domain.max: component 0 lies beyond 1e7 m"), std::string::npos) << errorOf(s);
+    s = minimalScene();
+    s["domain"]["min"] = json::array({-6e6, 0, 0});
+    s["domain"]["max"] = json::array({6e6, 1, 1});
+    EXPECT_NE(errorOf(s).find("domain.max: the domain spans more than 1e6 m along axis 0"), std::string::npos) << errorOf(s);
+    s = minimalScene();
+    s["solver"]["gravity"] = json::array({0, 0, -1e300});
+    EXPECT_NE(errorOf(s).find("solver.gravity: |g| = 1e+300 m/s^2 is over 100 times Earth's"), std::string::npos) << errorOf(s);
+    s = minimalScene();
+    s["liquid"][0]["velocity"] = json::array({2e4, 0, 0});
+    EXPECT_NE(errorOf(s).find("liquid[0].velocity: |v| = 2e+04 m/s is over 10 km/s"), std::string::npos) << errorOf(s);
+    s["liquid"][0]["velocity"] = json::array({9e3, 0, 0});
+    EXPECT_EQ(errorOf(s), "");
 }
 
 TEST(SceneFile, DensityProjectionIsOffByDefaultAndItsSettingsAreChecked)

@@ -29,12 +29,29 @@ std::string lineColumn(const std::string& text, size_t offset)
     return std::to_string(line) + ":" + std::to_string(column);
 }
 
+/// A number for a message: 3 significant digits ("1e+50", "inf").
+std::string shortNumber(double v)
+{
+    char text[32];
+    std::snprintf(text, sizeof text, "%.3g", v);
+    return text;
+}
+
 GridSpec readDomain(JsonObject o, std::vector<std::string>& warnings)
 {
     const Vec3d lo = o.requiredVec3("min"), hi = o.requiredVec3("max");
+    // Metres at a shot's scale: a coordinate past 10,000 km or a box wider than 1,000 km is a
+    // unit mistake (and overflows the cell arithmetic), not a scene.
+    for (const auto& [key, x] : {std::pair<const char*, Vec3d>{"min", lo}, {"max", hi}})
+        for (int a = 0; a < 3; ++a)
+            if (std::abs(x[a]) > 1e7)
+                throw InputError(o.childPath(key), "component " + std::to_string(a) + " lies beyond 1e7 m; give the domain in metres, near the origin");
     for (int a = 0; a < 3; ++a)
         if (hi[a] <= lo[a]) throw InputError(o.childPath("max"), "must exceed domain.min on every axis");
     const Vec3d extent = hi - lo;
+    for (int a = 0; a < 3; ++a)
+        if (extent[a] > 1e6)
+            throw InputError(o.childPath("max"), "the domain spans more than 1e6 m along axis " + std::to_string(a) + "; give it in metres");
     const bool hasVoxel = o.has("voxel_size"), hasResolution = o.has("resolution");
     if (hasVoxel == hasResolution)
         throw InputError(o.path(), "give exactly one of \"voxel_size\" (metres) or \"resolution\" (cells along the longest axis)");
@@ -77,6 +94,9 @@ void readSolver(JsonObject o, SimulationParams& p)
     p.transfer.flipRatio = o.number("flip_ratio", p.transfer.flipRatio, Range::closed(0, 1));
     p.transfer.flipAffine = o.boolean("flip_affine", p.transfer.flipAffine);
     p.gravity = o.vec3("gravity", p.gravity);
+    if (const double g = std::hypot(p.gravity[0], p.gravity[1], p.gravity[2]); g > 1000.0) // hypot: no overflow
+        throw InputError(o.childPath("gravity"), "|g| = " + shortNumber(g) +
+                                                     " m/s^2 is over 100 times Earth's; give m/s^2 (Earth: [0, 0, -9.81])");
     p.pressure.density = o.number("density", p.pressure.density, Range::positive());
     p.cfl = o.number("cfl", p.cfl, Range::positive());
     p.cflSpeedMemory = o.integer("cfl_speed_memory", p.cflSpeedMemory, Range::closed(1, kSpeedMemory));
@@ -372,6 +392,9 @@ Scene parseScene(const nlohmann::json& json, const std::filesystem::path& baseDi
                                                       "\"rigid\", \"volume\", \"particles\" or \"ocean\"");
         } else if (!region.velocityField) {
             region.velocity = l.vec3("velocity", Vec3d(0.0));
+            if (const double v = std::hypot(region.velocity[0], region.velocity[1], region.velocity[2]); v > 1e4)
+                throw InputError(l.childPath("velocity"), "|v| = " + shortNumber(v) +
+                                                              " m/s is over 10 km/s; give m/s");
         }
         l.finish();
         scene.liquids.push_back(region);

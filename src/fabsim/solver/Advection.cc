@@ -1,7 +1,12 @@
 /// @brief RK2 particle advection and solid push-out.
 #include "fabsim/solver/Advection.h"
 
+#include "fabsim/core/Error.h"
 #include "fabsim/core/Parallel.h"
+
+#include <atomic>
+#include <cmath>
+#include <string>
 
 namespace fabsim::advection {
 
@@ -50,12 +55,27 @@ void moveParticles(Particles& particles, const MacGrid& grid, const BoundaryList
     ScopedStageTimer timer(times, Stage::Advection);
     const GridSpec& spec = grid.spec();
     const double margin = 0.01 * spec.dx;
+    // A velocity that is not finite (a diverged solve: absurd velocities, forces or steps) would
+    // put NaN into the positions and every index taken from them: stop with a message instead.
+    std::atomic<bool> diverged{false};
     parallelFor(0, particles.size(), [&](size_t p) {
         const Vec3d x0 = particles.position(p);
         const Vec3d mid = x0 + grid.sampleVelocity(x0) * (0.5 * dt);
+        if (!std::isfinite(mid[0] + mid[1] + mid[2])) { // before it is sampled at
+            diverged.store(true, std::memory_order_relaxed);
+            return;
+        }
         const Vec3d x1 = x0 + grid.sampleVelocity(mid) * dt;
+        if (!std::isfinite(x1[0] + x1[1] + x1[2])) {
+            diverged.store(true, std::memory_order_relaxed);
+            return;
+        }
         particles.setPosition(p, pushOut(x1, solids, spec, margin));
     }, 2048);
+    if (diverged.load())
+        throw InputError("", "the simulation diverged: the grid velocity is not finite after this step (dt = " +
+                                 std::to_string(dt) + " s). Check the scene's velocities, forces (solver.gravity) and "
+                                 "solver.cfl for values far from a real shot's, in m and m/s");
 }
 
 } // namespace fabsim::advection
