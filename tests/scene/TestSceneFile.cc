@@ -189,6 +189,13 @@ TEST(SceneFile, MissingMeshFilesNameTheFieldAndTheFile)
     const std::string e = errorOf(s);
     EXPECT_NE(e.find("solids[0].shape.file"), std::string::npos) << e;
     EXPECT_NE(e.find("no/such/paddle.obj"), std::string::npos) << e;
+    // A mesh voxel so fine that its level set would not fit names voxel_size and a size that
+    // does (it hung, filling memory, before: bench/RESULTS.md, the CLI check).
+    const std::string paddle = (fs::path(FABSIM_SOURCE_DIR) / "examples" / "meshes" / "paddle.obj").string();
+    s["solids"] = json::array({{{"shape", {{"type", "mesh"}, {"file", paddle}, {"voxel_size", 1e-4}}}}});
+    const std::string fine = errorOf(s);
+    EXPECT_NE(fine.find("solids[0].shape.voxel_size: 0.0001 m voxels make a grid of"), std::string::npos) << fine;
+    EXPECT_NE(fine.find("give a voxel_size of at least"), std::string::npos) << fine;
 }
 
 TEST(SceneFile, StructuralMistakesAreCaught)

@@ -6,6 +6,9 @@
 #include "fabsim/io/Vdb.h"
 #include "fabsim/scene/FrameFiles.h"
 
+#include <cmath>
+#include <cstdio>
+
 namespace fabsim::scene {
 
 namespace {
@@ -22,6 +25,32 @@ std::vector<ShapePtr> readChildren(JsonObject& object, const std::filesystem::pa
     std::vector<ShapePtr> shapes;
     for (JsonObject& c : children) shapes.push_back(readShape(c, baseDir, voxelSize, up));
     return shapes;
+}
+
+/// A mesh's level set is sampled over its box at `voxel` (the interior filled): refuse a voxel
+/// so fine that the grid would not fit (it hung, filling memory, at 1e-4 m for a 0.3 m mesh),
+/// naming the key that sets it and the voxel that would.
+void checkMeshVoxels(const io::TriangleMesh& mesh, double voxel, const std::string& key)
+{
+    if (mesh.vertices.empty()) return;
+    Vec3d lo = mesh.vertices.front(), hi = lo;
+    for (const Vec3d& v : mesh.vertices) lo = cwiseMin(lo, v), hi = cwiseMax(hi, v);
+    constexpr double kMaxVoxels = double(1 << 28); // 1 GiB of float distances
+    const auto count = [&](double h) {
+        double n = 1.0;
+        for (int a = 0; a < 3; ++a) n *= (hi[a] - lo[a]) / h + 8.0; // the band's padding
+        return n;
+    };
+    const double voxels = count(voxel);
+    if (voxels <= kMaxVoxels) return;
+    double side = std::cbrt(voxels / kMaxVoxels) * voxel; // a voxel that fits, the padding included
+    while (count(side) > kMaxVoxels) side *= 1.01;
+    char text[256];
+    std::snprintf(text, sizeof text,
+                  "%.3g m voxels make a grid of %.3g voxels over the mesh's %.3g x %.3g x %.3g m box (at most %.3g); "
+                  "give a voxel_size of at least %.3g m (the default is half a cell)",
+                  voxel, voxels, hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2], kMaxVoxels, side);
+    throw InputError(key, text);
 }
 
 } // namespace
@@ -86,8 +115,10 @@ ShapePtr readShape(JsonObject& o, const std::filesystem::path& baseDir, double v
         const io::UpAxis fileUp = readUpAxis(o, up);
         try {
             const io::TriangleMesh mesh = io::readObj(path, fileUp);
+            checkMeshVoxels(mesh, h, o.childPath("voxel_size"));
             shape = io::meshToSdf(mesh.vertices, mesh.triangles, h, path.string());
         } catch (const InputError& e) {
+            if (e.path() == o.childPath("voxel_size")) throw;
             throw InputError(o.childPath("file"), e.what());
         }
         break;
@@ -141,6 +172,7 @@ fab::FabShapePtr readShapeSequence(JsonObject& o, const std::filesystem::path& b
         try {
             if (!meshes) return io::loadLevelSetVdb(file, grid, 6.0 * dx, fileUp);
             const io::TriangleMesh mesh = io::readObj(file, fileUp);
+            checkMeshVoxels(mesh, voxel, file.string() + " (voxel_size)");
             return io::meshToSdf(mesh.vertices, mesh.triangles, voxel, file.string(), 6.0 * dx);
         } catch (const InputError& e) {
             throw InputError(frames.jsonPath, e.what());
