@@ -83,6 +83,16 @@ TEST(SceneFile, SyntaxErrorsNameTheLineAndColumn)
         EXPECT_NE(std::string(e.what()).find(":3:"), std::string::npos) << e.what();
         EXPECT_NE(std::string(e.what()).find("syntax error"), std::string::npos) << e.what();
     }
+    // A number past a double's range is the parser's too: named with its place (it was an
+    // internal error).
+    const auto huge = writeTemp("huge.json", "{\n  \"version\": 1,\n  \"domain\": {\"resolution\": 1e400}\n}\n");
+    try {
+        scene::loadSceneFile(huge);
+        FAIL() << "accepted 1e400";
+    } catch (const InputError& e) {
+        EXPECT_NE(std::string(e.what()).find(":3:"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("the number 1e400 is beyond a double's range"), std::string::npos) << e.what();
+    }
 }
 
 TEST(SceneFile, UnknownKeysAreRejectedWithASuggestion)
@@ -132,6 +142,12 @@ TEST(SceneFile, OutOfRangeValuesSayTheRuleAndTheValue)
     EXPECT_NE(errorOf(s).find("liquid[0].velocity: |v| = 2e+04 m/s is over 10 km/s"), std::string::npos) << errorOf(s);
     s["liquid"][0]["velocity"] = json::array({9e3, 0, 0});
     EXPECT_EQ(errorOf(s), "");
+    // A voxel so small that the cell count overflows an int read as a 1 x 1 x 1 grid before.
+    s = minimalScene();
+    s["domain"].erase("resolution");
+    s["domain"]["voxel_size"] = 1e-12;
+    EXPECT_NE(errorOf(s).find("domain.voxel_size: gives 1e+36 cells (1e+12 x 1e+12 x 1e+12)"), std::string::npos) << errorOf(s);
+    EXPECT_NE(errorOf(s).find("use a voxel_size of at least"), std::string::npos) << errorOf(s);
 }
 
 TEST(SceneFile, DensityProjectionIsOffByDefaultAndItsSettingsAreChecked)

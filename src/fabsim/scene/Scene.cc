@@ -65,17 +65,24 @@ GridSpec readDomain(JsonObject o, std::vector<std::string>& warnings)
     GridSpec spec;
     spec.dx = dx;
     spec.origin = lo;
+    // Counted in doubles first: a tiny voxel's count overflows an int (it read as 1 x 1 x 1).
     double cells = 1;
+    Vec3d counts;
     for (int a = 0; a < 3; ++a) {
-        spec.resolution[a] = std::max(1, int(std::lround(extent[a] / dx)));
-        cells *= spec.resolution[a];
+        counts[a] = std::max(1.0, std::round(extent[a] / dx));
+        cells *= counts[a];
     }
     // Cell indices are 32-bit (particle cell keys, pressure rows); the memory a grid needs is
     // checked before a run against what is available (scene/SceneCheck.h).
-    if (cells >= 2147483648.0)
-        throw InputError(o.childPath(hasVoxel ? "voxel_size" : "resolution"),
-                         "gives " + std::to_string(size_t(cells)) + " cells, more than fabsim's 2^31 - 1 (about 1290^3); "
-                         "use a coarser grid");
+    if (cells >= 2147483648.0) {
+        char text[200];
+        std::snprintf(text, sizeof text,
+                      "gives %.3g cells (%.3g x %.3g x %.3g), more than fabsim's 2^31 - 1 (about 1290^3); use a voxel_size "
+                      "of at least %.3g m",
+                      cells, counts[0], counts[1], counts[2], std::cbrt(extent[0] * extent[1] * extent[2] / 2.0e9));
+        throw InputError(o.childPath(hasVoxel ? "voxel_size" : "resolution"), text);
+    }
+    for (int a = 0; a < 3; ++a) spec.resolution[a] = int(counts[a]);
     const Vec3d actual = spec.maxCorner();
     if (length(actual - hi) > 1e-9 * length(extent)) {
         std::ostringstream s;
@@ -461,6 +468,15 @@ Scene loadSceneText(const std::string& text, const std::string& sourceName, cons
         const size_t colon = what.find("syntax error");
         throw InputError(sourceName + ":" + lineColumn(text, e.byte == 0 ? 0 : e.byte - 1),
                          "JSON " + (colon == std::string::npos ? what : what.substr(colon)));
+    } catch (const nlohmann::json::out_of_range& e) {
+        // A number past a double's range (1e400): the parser names it but not where it is.
+        std::string what = e.what();
+        const size_t quote = what.find("parsing '");
+        const std::string number = quote == std::string::npos ? std::string() : what.substr(quote + 9, what.find('\'', quote + 9) - quote - 9);
+        const size_t at = number.empty() ? std::string::npos : text.find(number);
+        throw InputError(at == std::string::npos ? sourceName : sourceName + ":" + lineColumn(text, at),
+                         "the number " + (number.empty() ? std::string("given") : number) +
+                             " is beyond a double's range (about 1.8e308); give a value in the field's units");
     }
     // Overrides go in before parsing, so inputs read with them and the resolved scene shows them
     // (a scene or "output" that is not an object is reported by the parser as it is).
