@@ -182,6 +182,8 @@ std::string describeParseError(const CLI::ParseError& e, const CLI::App& app)
     if (e.get_name() == "ExtrasError") return what + "; " + help;
     if (e.get_name() == "ArgumentMismatch") {
         const std::string flag = what.substr(0, what.find(':'));
+        if (what.find("At Most") != std::string::npos) // CLI11's words for a flag given twice
+            return flag + " is given more than once; give it once; " + help;
         return flag + " needs a value (e.g. " + (flag == "--out" ? "--out out/dam_break" : flag + " VALUE") + "); " + help;
     }
     return what + "; " + help;
