@@ -85,6 +85,29 @@ CLI::Validator existingSceneFile()
         "FILE");
 }
 
+CLI::Validator outputFolder(const std::string& example)
+{
+    return CLI::Validator(
+        [example](std::string& text) -> std::string {
+            if (text.empty()) return "is empty; give the folder for the files, e.g. " + example;
+            std::error_code ec;
+            // The nearest part of the path that exists must be a folder (a regular file there
+            // cannot hold the output, and the error would be the file system's).
+            for (std::filesystem::path p = std::filesystem::path(text); !p.empty(); p = p.parent_path()) {
+                const std::filesystem::file_status s = std::filesystem::status(p, ec);
+                if (!std::filesystem::exists(s)) {
+                    if (p == p.parent_path()) break;
+                    continue;
+                }
+                if (!std::filesystem::is_directory(s))
+                    return inQuotes(p.string()) + " is a file, not a folder; give a folder for the files, e.g. " + example;
+                break;
+            }
+            return "";
+        },
+        "DIR");
+}
+
 std::optional<std::array<double, 3>> parsePoint(const std::string& text)
 {
     std::array<double, 3> v{};

@@ -19,6 +19,8 @@ CLI::Validator memorySize();
 CLI::Validator existingSceneFile();
 /// "z" or "y".
 CLI::Validator upAxisName();
+/// An output folder: not empty, and not below a regular file (`example` shows a good one).
+CLI::Validator outputFolder(const std::string& example);
 
 /// Three numbers "x,y,z" (a point in metres, the scene's z-up frame).
 CLI::Validator pointXyz(const std::string& example);

@@ -45,7 +45,8 @@ int main(int argc, char** argv)
     CLI::App* runCmd = app.add_subcommand("run", "Simulate a scene and write frames, previews and stats");
     runCmd->add_option("scene", run.scene, "Scene file (JSON, see docs/scene-format.md)")->required()->check(existingSceneFile());
     runCmd->add_option("--out,-o", run.out, "Output folder (created if missing; must be empty unless --overwrite or --resume)")
-        ->required();
+        ->required()
+        ->check(outputFolder("--out out/dam_break"));
     runCmd->add_option("--frames,-f", run.frames, "Number of frames (default: the scene's time.frames)")
         ->check(wholeNumber(0, 1000000, "--frames 24"));
     runCmd->add_option("--start-frame", run.startFrame,
@@ -70,7 +71,7 @@ int main(int argc, char** argv)
     OceanArgs oceanArgs;
     CLI::App* oceanCmd = app.add_subcommand("ocean", "Write the procedural ocean surface of a scene per frame (OBJ + VDB level set)");
     oceanCmd->add_option("scene", oceanArgs.scene, "Scene file with \"oceans\"")->required()->check(existingSceneFile());
-    oceanCmd->add_option("--out,-o", oceanArgs.out, "Output folder; frames go to OUT/ocean/")->required();
+    oceanCmd->add_option("--out,-o", oceanArgs.out, "Output folder; frames go to OUT/ocean/")->required()->check(outputFolder("--out out/sea"));
     oceanCmd->add_option("--frames,-f", oceanArgs.frames, "Number of frames after frame 0 (default: the scene's time.frames)")
         ->check(wholeNumber(0, 1000000, "--frames 24"));
     oceanCmd->add_option("--ocean", oceanArgs.ocean, "Which of the scene's oceans (default: the first)");
@@ -99,7 +100,8 @@ int main(int argc, char** argv)
         ->check(wholeNumber(0, 2000000, "--start-frame 1010"));
     previewCmd->add_option("--end-frame", previewArgs.endFrame, "Last frame (file number)")
         ->check(wholeNumber(0, 2000000, "--end-frame 1100"));
-    previewCmd->add_option("--out-dir", previewArgs.outDir, "Folder for the PNGs (default: OUT/preview, replacing the run's)");
+    previewCmd->add_option("--out-dir", previewArgs.outDir, "Folder for the PNGs (default: OUT/preview, replacing the run's)")
+        ->check(outputFolder("--out-dir out/dam_break/look"));
     previewCmd->add_flag("--quiet,-q", previewArgs.quiet, "No progress");
     try {
         app.parse(argc, argv);

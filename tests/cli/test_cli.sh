@@ -42,6 +42,8 @@ expect_usage_error 'scene: no such file "nope.json"' run nope.json --out "$work/
 expect_usage_error "--bogus; \`fabsim run --help\` lists the flags" run "$src/examples/dam_break.json" --out "$work/x" --bogus
 expect_usage_error "--out needs a value" run "$src/examples/dam_break.json" --out
 expect_usage_error "--frames is given more than once; give it once" run "$src/examples/dam_break.json" --out "$work/x" --frames 1 --frames 2
+expect_usage_error "--out: is empty; give the folder for the files" run "$src/examples/dam_break.json" --out ""
+expect_usage_error "--out: is empty; give the folder for the files" ocean "$src/examples/deep_water_window.json" --out ""
 expect_usage_error "give a command: \`fabsim run SCENE --out DIR\`"
 expect_usage_error "the scene file is required" validate
 [ ! -e "$work/x" ] || fail "a command-line mistake created the output folder"
