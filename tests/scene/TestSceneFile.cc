@@ -212,6 +212,12 @@ TEST(SceneFile, MissingMeshFilesNameTheFieldAndTheFile)
     const std::string fine = errorOf(s);
     EXPECT_NE(fine.find("solids[0].shape.voxel_size: 0.0001 m voxels make a grid of"), std::string::npos) << fine;
     EXPECT_NE(fine.find("give a voxel_size of at least"), std::string::npos) << fine;
+    // A folder or a VDB given as the mesh says so (it said "the mesh has no faces").
+    s["solids"] = json::array({{{"shape", {{"type", "mesh"}, {"file", FABSIM_SOURCE_DIR}}}}});
+    EXPECT_NE(errorOf(s).find("is a folder, not an OBJ mesh file"), std::string::npos) << errorOf(s);
+    const auto vdb = writeTemp("not_a_mesh.vdb", "");
+    s["solids"] = json::array({{{"shape", {{"type", "mesh"}, {"file", vdb.string()}}}}});
+    EXPECT_NE(errorOf(s).find("is a VDB file, and a mesh shape reads OBJ"), std::string::npos) << errorOf(s);
 }
 
 TEST(SceneFile, StructuralMistakesAreCaught)

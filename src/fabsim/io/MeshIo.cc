@@ -4,6 +4,7 @@
 #include "fabsim/core/Error.h"
 #include "fabsim/io/AtomicFile.h"
 
+#include <cctype>
 #include <charconv>
 #include <fstream>
 #include <sstream>
@@ -29,6 +30,14 @@ bool parseIndex(const std::string& token, long vertexCount, uint32_t& out)
 
 TriangleMesh readObj(const std::filesystem::path& path, UpAxis up)
 {
+    std::error_code ec;
+    if (std::filesystem::is_directory(path, ec))
+        throw InputError(path.string(), "is a folder, not an OBJ mesh file; give the mesh's .obj file");
+    std::string extension = path.extension().string();
+    for (char& c : extension) c = char(std::tolower(static_cast<unsigned char>(c)));
+    if (extension == ".vdb")
+        throw InputError(path.string(), "is a VDB file, and a mesh shape reads OBJ; for a VDB level set give "
+                                        "{\"type\": \"level_set\", \"file\": ...} instead");
     std::ifstream in(path);
     if (!in) throw InputError(path.string(), "cannot open the mesh file (check the path; relative paths are relative to the scene file)");
     TriangleMesh mesh;
