@@ -2,6 +2,7 @@
 #include "fabsim/scene/JsonReader.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <sstream>
 
 namespace fabsim::scene {
@@ -14,6 +15,17 @@ std::string formatNumber(double v)
     s << v;
     return s.str();
 }
+
+} // namespace
+
+std::string shortNumber(double v)
+{
+    char text[32];
+    std::snprintf(text, sizeof text, "%.3g", v);
+    return text;
+}
+
+namespace {
 
 size_t editDistance(const std::string& a, const std::string& b)
 {
@@ -168,39 +180,33 @@ std::filesystem::path JsonObject::requiredFile(const std::string& key, const std
     return path;
 }
 
-Vec3d JsonObject::vec3(const std::string& key, const Vec3d& fallback)
+Vec3d JsonObject::components(const std::string& key, const Vec3d& fallback, int count, bool zOptional,
+                              const std::string& expected)
 {
     Vec3d x = fallback;
     if (mValue.contains(key)) {
         const Json& v = fetch(key);
-        if (!v.is_array() || v.size() != 3) fail(key, "expected an array of 3 numbers [x, y, z], got " + describeType(v));
-        for (int a = 0; a < 3; ++a) {
+        if (!v.is_array() || !(v.size() == size_t(count) || (zOptional && v.size() == 3)))
+            fail(key, "expected " + expected + ", got " + describeType(v));
+        for (int a = 0; a < count; ++a) {
             if (!v[a].is_number()) fail(key, "component " + std::to_string(a) + " must be a number, got " + describeType(v[a]));
             x[a] = v[a].get<double>();
             if (!std::isfinite(x[a])) fail(key, "component " + std::to_string(a) + " must be finite");
         }
     }
     mUsed.insert(key);
-    mResolved[key] = {x[0], x[1], x[2]};
+    mResolved[key] = count == 3 ? Json{x[0], x[1], x[2]} : Json{x[0], x[1]};
     return x;
+}
+
+Vec3d JsonObject::vec3(const std::string& key, const Vec3d& fallback)
+{
+    return components(key, fallback, 3, false, "an array of 3 numbers [x, y, z]");
 }
 
 Vec3d JsonObject::horizontal(const std::string& key, const Vec3d& fallback)
 {
-    Vec3d x = fallback;
-    if (mValue.contains(key)) {
-        const Json& v = fetch(key);
-        if (!v.is_array() || (v.size() != 2 && v.size() != 3))
-            fail(key, "expected a horizontal point [x, y], got " + describeType(v));
-        for (int a = 0; a < 2; ++a) {
-            if (!v[a].is_number()) fail(key, "component " + std::to_string(a) + " must be a number, got " + describeType(v[a]));
-            x[a] = v[a].get<double>();
-            if (!std::isfinite(x[a])) fail(key, "component " + std::to_string(a) + " must be finite");
-        }
-    }
-    mUsed.insert(key);
-    mResolved[key] = {x[0], x[1]};
-    return x;
+    return components(key, fallback, 2, true, "a horizontal point [x, y]");
 }
 
 Vec3d JsonObject::requiredVec3(const std::string& key)

@@ -73,6 +73,9 @@ public:
     const Json& raw(const std::string& key) const { return mValue.at(key); }
 
 private:
+    /// `count` numbers (2: x, y; 3: x, y, z) into `fallback`'s place; with `zOptional` a third
+    /// is accepted and ignored. `expected` names the form in the error.
+    Vec3d components(const std::string& key, const Vec3d& fallback, int count, bool zOptional, const std::string& expected);
     const Json& fetch(const std::string& key) const;
     [[noreturn]] void fail(const std::string& key, const std::string& message) const;
     double checkedNumber(const std::string& key, const Json& v, const Range& range) const;
@@ -85,6 +88,8 @@ private:
 
 /// Human-readable JSON type name ("a number", "a string", ...).
 std::string describeType(const Json& v);
+/// A number for a message, to 3 significant digits ("0.0235", "1e+50", "inf").
+std::string shortNumber(double v);
 /// Closest candidate by edit distance, if it is plausibly a typo.
 std::optional<std::string> closestMatch(const std::string& word, const std::vector<std::string>& candidates);
 

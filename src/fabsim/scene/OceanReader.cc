@@ -40,13 +40,6 @@ ocean::StokesWave readWave(JsonObject w)
     return wave;
 }
 
-std::string number3(double v)
-{
-    char s[64];
-    std::snprintf(s, sizeof s, "%.3g", v);
-    return s;
-}
-
 std::string metres(double v)
 {
     char s[64];
@@ -530,16 +523,16 @@ Oceans readOceans(std::vector<JsonObject> objects, double dx, const Aabb& domain
                     const double scale = 0.98 * p.amplitudeScale * (1.0 - limit) / (1.0 - worst);
                     throw InputError(path + ".amplitude_scale",
                                      std::string(withWaves ? "the simulated tiles and waves" : "the simulated tiles") +
-                                         " together fold the surface toward a cusp: its horizontal Jacobian J- falls to " + number3(worst) +
-                                         " at t = " + number3(when) + " s, below " + number3(limit) +
+                                         " together fold the surface toward a cusp: its horizontal Jacobian J- falls to " + shortNumber(worst) +
+                                         " at t = " + shortNumber(when) + " s, below " + shortNumber(limit) +
                                          " (the Jacobian criterion for spectra, ocean-waves P8; each tile alone passes); lower "
-                                         "amplitude_scale to about " + number3(scale) +
+                                         "amplitude_scale to about " + shortNumber(scale) +
                                          (withWaves ? " or the waves' amplitudes" : " (or the wind speed)") + ", or set allow_breaking");
                 }
                 const double farWorst = farParts.back() == simulated.back() ? worst : worstOf(*farParts.back(), when);
                 if (farWorst < limit)
-                    warnings.push_back(path + ": the far field's tiles together fold the surface (J- " + number3(farWorst) + " at t = " +
-                                       number3(when) + " s, below " + number3(limit) + "): `fabsim ocean`'s surface and the "
+                    warnings.push_back(path + ": the far field's tiles together fold the surface (J- " + shortNumber(farWorst) + " at t = " +
+                                       shortNumber(when) + " s, below " + shortNumber(limit) + "): `fabsim ocean`'s surface and the "
                                        "re-applied detail may show loops; raise tiles.shortest_wavelength or lower amplitude_scale");
             }
         }

@@ -29,14 +29,6 @@ std::string lineColumn(const std::string& text, size_t offset)
     return std::to_string(line) + ":" + std::to_string(column);
 }
 
-/// A number for a message: 3 significant digits ("1e+50", "inf").
-std::string shortNumber(double v)
-{
-    char text[32];
-    std::snprintf(text, sizeof text, "%.3g", v);
-    return text;
-}
-
 GridSpec readDomain(JsonObject o, std::vector<std::string>& warnings)
 {
     const Vec3d lo = o.requiredVec3("min"), hi = o.requiredVec3("max");
