@@ -155,14 +155,10 @@ TEST(ShapeSequence, ObjMeshSequenceMatchesKeyframesAtSubstepTimes)
     EXPECT_NE(missing.find("fabs[0].shape.files: 13 of 13 frame files are missing"), std::string::npos) << missing;
     std::ofstream(dir / "slab.0002.obj") << "v 0 0 0\nf 1 2 3\n";
     shape["files"] = "slab.####.obj";
-    const scene::Scene broken = scene::parseScene(sceneWithSequence(shape), dir);
-    try {
-        broken.fabs[0].shape->at(1.5 / kFps);
-        ADD_FAILURE() << "a malformed OBJ frame was accepted";
-    } catch (const InputError& e) {
-        EXPECT_NE(std::string(e.what()).find("fabs[0].shape.files: " + (dir / "slab.0002.obj").string()), std::string::npos)
-            << e.what();
-    }
+    // Refused when the scene is read (every frame is parsed then), not when the run reaches it.
+    const std::string broken = sceneError(sceneWithSequence(shape), dir);
+    EXPECT_NE(broken.find("fabs[0].shape.files: " + (dir / "slab.0002.obj").string() + ":2: face index '2'"), std::string::npos)
+        << broken;
 }
 
 TEST(ShapeSequence, FiniteDifferenceVelocityConvergesToTheNormalVelocityOfTheMotion)
@@ -269,4 +265,27 @@ TEST(ShapeSequence, BadSequencesAreRejectedWithTheJsonPath)
         EXPECT_NE(std::string(e.what()).find("export every frame of the sequence at the same voxel size"), std::string::npos)
             << e.what();
     }
+}
+
+TEST(ShapeSequence, ABrokenLaterFrameIsFoundWhenTheSceneIsRead)
+{
+    // A frame the run would reach later (frame 3 of 4) that is not a VDB, or holds another grid:
+    // refused when the scene is read, before anything is written (it stopped the run after
+    // frame 0 had been written: bench/RESULTS.md, bad input from the command line).
+    const auto dir = freshDir("seq_late");
+    writeFrames(dir, acceleratingSphere(), 4, 0.5 * kDx);
+    EXPECT_EQ(sceneError(sceneWithSequence(sequenceJson(4)), dir), "");
+    std::ofstream(dir / "shape.0003.vdb") << "not a vdb at all";
+    const std::string garbage = sceneError(sceneWithSequence(sequenceJson(4)), dir);
+    EXPECT_NE(garbage.find("fabs[0].shape.files:"), std::string::npos) << garbage;
+    EXPECT_NE(garbage.find("shape.0003.vdb: not a readable OpenVDB file"), std::string::npos) << garbage;
+    io::writeVectorGridVdb(dir / "shape.0003.vdb", [](const Vec3d&) { return Vec3d(1, 0, 0); }, {Vec3d(0.0), Vec3d(0.25)},
+                           kDx, "v");
+    const std::string vector = sceneError(sceneWithSequence(sequenceJson(4)), dir);
+    EXPECT_NE(vector.find("shape.0003.vdb: holds no float level set; grids in the file: v (vec3s"), std::string::npos) << vector;
+    json named = sequenceJson(4);
+    named["grid"] = "surface"; // writeLevelSetVdb's name: frames 1, 2 and 4 hold it, frame 3 does not
+    writeFrames(dir, acceleratingSphere(), 2, 0.5 * kDx);
+    const std::string missingGrid = sceneError(sceneWithSequence(named), dir);
+    EXPECT_NE(missingGrid.find("shape.0003.vdb: has no grid \"surface\""), std::string::npos) << missingGrid;
 }

@@ -220,6 +220,32 @@ TEST(SceneFile, MissingMeshFilesNameTheFieldAndTheFile)
     EXPECT_NE(errorOf(s).find("is a VDB file, and a mesh shape reads OBJ"), std::string::npos) << errorOf(s);
 }
 
+TEST(SceneFile, AMeshThatIsNotClosedIsNamedInAWarning)
+{
+    // A unit cube as 12 triangles; its vertices split along one edge (as exporters do at UV
+    // seams) must still read as closed.
+    const std::string vertices = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\nv 0 0 0\n";
+    const std::string sides = "f 1 2 6\nf 1 6 5\nf 2 3 7\nf 2 7 6\nf 3 4 8\nf 3 8 7\nf 4 9 5\nf 4 5 8\nf 5 6 7\nf 5 7 8\n";
+    const std::string bottom = "f 1 3 2\nf 1 4 3\n";
+    const auto warningsOf = [](const fs::path& mesh) {
+        json s = json::parse(R"({"version": 1, "domain": {"min": [-1, -1, -1], "max": [2, 2, 2], "resolution": 12}})");
+        s["solids"] = json::array({{{"shape", {{"type", "mesh"}, {"file", mesh.string()}}}}});
+        return scene::parseScene(s, ".").warnings;
+    };
+    EXPECT_TRUE(warningsOf(writeTemp("closed_cube.obj", vertices + sides + bottom)).empty());
+    // Without its bottom: the 4 edges of the hole border one face each.
+    const std::vector<std::string> open = warningsOf(writeTemp("open_cube.obj", vertices + sides));
+    ASSERT_EQ(open.size(), 1u);
+    EXPECT_NE(open[0].find("solids[0].shape.file: "), std::string::npos) << open[0];
+    EXPECT_NE(open[0].find("open_cube.obj is not a closed surface: 4 edge(s) border one face only"), std::string::npos) << open[0];
+    EXPECT_NE(open[0].find("close the mesh (Houdini: PolyFill"), std::string::npos) << open[0];
+    // A fin on the closed cube: its edge is shared by three faces.
+    const std::vector<std::string> fin = warningsOf(writeTemp("fin_cube.obj", vertices + "v 0.5 -1 0.5\n" + sides + bottom + "f 1 2 10\n"));
+    ASSERT_EQ(fin.size(), 1u);
+    EXPECT_NE(fin[0].find("2 edge(s) border one face only"), std::string::npos) << fin[0];
+    EXPECT_NE(fin[0].find("1 edge(s) are shared by more than two faces"), std::string::npos) << fin[0];
+}
+
 TEST(SceneFile, StructuralMistakesAreCaught)
 {
     json s = minimalScene();

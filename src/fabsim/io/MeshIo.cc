@@ -4,11 +4,13 @@
 #include "fabsim/core/Error.h"
 #include "fabsim/io/AtomicFile.h"
 
+#include <algorithm>
 #include <cctype>
 #include <charconv>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
+#include <tuple>
 
 namespace fabsim::io {
 
@@ -71,6 +73,49 @@ TriangleMesh readObj(const std::filesystem::path& path, UpAxis up)
     if (mesh.triangles.empty())
         throw InputError(path.string(), "the mesh has no faces; export it as a closed triangle or polygon mesh");
     return mesh;
+}
+
+MeshEdges meshEdges(const TriangleMesh& mesh)
+{
+    // Weld by position: each vertex maps to the first vertex with the same coordinates.
+    std::vector<uint32_t> order(mesh.vertices.size()), weld(mesh.vertices.size());
+    for (uint32_t v = 0; v < order.size(); ++v) order[v] = v;
+    const auto less = [&](uint32_t a, uint32_t b) {
+        const Vec3d& p = mesh.vertices[a];
+        const Vec3d& q = mesh.vertices[b];
+        return std::tie(p[0], p[1], p[2], a) < std::tie(q[0], q[1], q[2], b);
+    };
+    std::sort(order.begin(), order.end(), less);
+    for (size_t n = 0; n < order.size(); ++n)
+        weld[order[n]] = n > 0 && mesh.vertices[order[n]] == mesh.vertices[order[n - 1]] ? weld[order[n - 1]] : order[n];
+    // Each triangle's three edges as (smaller, larger) welded vertex pairs, counted after a sort.
+    struct Edge {
+        uint64_t key;
+        uint32_t a, b; ///< the vertices as read, for the message
+    };
+    std::vector<Edge> edges;
+    edges.reserve(3 * mesh.triangles.size());
+    for (const auto& t : mesh.triangles)
+        for (int e = 0; e < 3; ++e) {
+            const uint32_t a = t[size_t(e)], b = t[size_t((e + 1) % 3)];
+            uint64_t u = weld[a], w = weld[b];
+            if (u == w) continue; // a degenerate triangle's collapsed edge
+            if (u > w) std::swap(u, w);
+            edges.push_back({(u << 32) | w, a, b});
+        }
+    std::sort(edges.begin(), edges.end(), [](const Edge& x, const Edge& y) { return x.key < y.key; });
+    MeshEdges out;
+    for (size_t n = 0; n < edges.size();) {
+        size_t m = n + 1;
+        while (m < edges.size() && edges[m].key == edges[n].key) ++m;
+        if (m - n == 1) {
+            if (out.open++ == 0) out.firstOpen = {edges[n].a, edges[n].b};
+        } else if (m - n > 2) {
+            ++out.nonManifold;
+        }
+        n = m;
+    }
+    return out;
 }
 
 void writeObj(const std::filesystem::path& path, const std::vector<Vec3d>& vertices,

@@ -21,6 +21,15 @@ struct TriangleMesh {
 /// Throws InputError naming the file and line for malformed input, and for empty meshes.
 TriangleMesh readObj(const std::filesystem::path& path, UpAxis up = UpAxis::Z);
 
+/// How closed a mesh is: its edges (vertices welded where their positions are equal, as
+/// exporters split them at UV seams) that border one triangle only (holes, an open deck) and
+/// more than two (fins, touching shells). A level set's inside is well defined when both are 0.
+struct MeshEdges {
+    size_t open = 0, nonManifold = 0;
+    std::array<uint32_t, 2> firstOpen{0, 0}; ///< an open edge's vertices (0-based, as read), when open > 0
+};
+MeshEdges meshEdges(const TriangleMesh& mesh);
+
 /// Write an OBJ atomically: scene-frame vertices (and unit vertex normals, `vn`, when `normals`
 /// is not empty: one per vertex) turned into a file whose up axis is `up`, and 1-based faces
 /// (quads kept as quads; `f a//a ...` with normals).

@@ -76,6 +76,11 @@ std::shared_ptr<SampledSdf> meshToSdf(const std::vector<Vec3d>& vertices,
 std::shared_ptr<SampledSdf> loadLevelSetVdb(const std::filesystem::path& path, const std::string& gridName = "",
                                             double minHalfWidth = 0.0, UpAxis up = UpAxis::Z);
 
+/// What `loadLevelSetVdb` would refuse that a file's header shows, without reading its voxels:
+/// a missing or unreadable file, no such grid, not a float level set, voxels not cubic. (A file
+/// cut short inside its voxels passes, and fails when loaded.)
+void checkLevelSetVdb(const std::filesystem::path& path, const std::string& gridName = "");
+
 /// Several level sets of one file, read once (the grids of `surface/surface.NNNN.vdb`, for
 /// re-rendering previews): one entry per name of `gridNames`, null when the file has no grid of
 /// that name or its level set is empty (a frame without liquid). Narrow bands are kept as they

@@ -167,13 +167,15 @@ std::shared_ptr<SampledSdf> meshToSdf(const std::vector<Vec3d>& vertices,
     return toSampled(*grid, source);
 }
 
-std::shared_ptr<SampledSdf> loadLevelSetVdb(const std::filesystem::path& path, const std::string& gridName,
-                                            double minHalfWidth, UpAxis up)
+namespace {
+
+/// The level set `loadLevelSetVdb` reads of `grids` (the file's, with or without their trees):
+/// the first float level set, or the grid named `gridName`; InputError naming the file otherwise.
+openvdb::FloatGrid::Ptr chooseLevelSet(const openvdb::GridPtrVec& grids, const std::string& gridName,
+                                       const std::filesystem::path& path)
 {
-    initialiseOpenVdb();
-    const openvdb::GridPtrVecPtr grids = detail::readGrids(path);
     std::string available;
-    for (const auto& g : *grids) {
+    for (const auto& g : grids) {
         detail::listGrid(available, *g, true);
         if (!gridName.empty() && g->getName() != gridName) continue;
         const auto fgrid = openvdb::gridPtrCast<openvdb::FloatGrid>(g);
@@ -184,10 +186,37 @@ std::shared_ptr<SampledSdf> loadLevelSetVdb(const std::filesystem::path& path, c
             continue;
         }
         detail::requireCubicVoxels(*fgrid, path);
-        return toSampled(*fgrid, path.string(), minHalfWidth, up);
+        return fgrid;
     }
     throw InputError(path.string(), (gridName.empty() ? std::string("holds no float level set") : "has no grid \"" + gridName + "\"") +
                                         "; grids in the file: " + (available.empty() ? "none" : available));
+}
+
+} // namespace
+
+std::shared_ptr<SampledSdf> loadLevelSetVdb(const std::filesystem::path& path, const std::string& gridName,
+                                            double minHalfWidth, UpAxis up)
+{
+    initialiseOpenVdb();
+    const openvdb::GridPtrVecPtr grids = detail::readGrids(path);
+    return toSampled(*chooseLevelSet(*grids, gridName, path), path.string(), minHalfWidth, up);
+}
+
+void checkLevelSetVdb(const std::filesystem::path& path, const std::string& gridName)
+{
+    initialiseOpenVdb();
+    if (!std::filesystem::exists(path))
+        throw InputError(path.string(), "file not found (relative paths are relative to the scene file)");
+    openvdb::GridPtrVecPtr grids;
+    try {
+        openvdb::io::File file(path.string());
+        file.open();
+        grids = file.readAllGridMetadata();
+        file.close();
+    } catch (const openvdb::Exception& e) {
+        throw InputError(path.string(), std::string("not a readable OpenVDB file: ") + e.what());
+    }
+    chooseLevelSet(*grids, gridName, path);
 }
 
 std::vector<std::shared_ptr<SampledSdf>> loadLevelSetsVdb(const std::filesystem::path& path,

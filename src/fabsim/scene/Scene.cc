@@ -195,7 +195,8 @@ fab::MaterialVelocityPtr readAnyMaterial(JsonObject& m, const std::filesystem::p
     return readMaterial(m, baseDir, dx, up);
 }
 
-fab::Fab readFab(JsonObject o, const std::filesystem::path& baseDir, double dx, int index, io::UpAxis up, const Oceans& oceans)
+fab::Fab readFab(JsonObject o, const std::filesystem::path& baseDir, double dx, int index, io::UpAxis up, const Oceans& oceans,
+                 std::vector<std::string>& warnings)
 {
     fab::Fab f;
     f.name = o.string("name", "fab" + std::to_string(index));
@@ -208,7 +209,7 @@ fab::Fab readFab(JsonObject o, const std::filesystem::path& baseDir, double dx, 
             throw InputError(shape.childPath("type"), "an ocean FAB's shape is drawn on the still sea (label space) and "
                                                       "moved by \"motion\"; sequences are not deformed by waves");
         MovingShape label;
-        label.shape = readShape(shape, baseDir, 0.5 * dx, up);
+        label.shape = readShape(shape, baseDir, 0.5 * dx, up, warnings);
         label.motion = readMotion(o.object("motion"));
         const bool heightField = o.enumeration<bool>("deformation", false, {{"orbital", false}, {"height_field", true}});
         if (heightField && !label.motion.isStatic())
@@ -220,10 +221,10 @@ fab::Fab readFab(JsonObject o, const std::filesystem::path& baseDir, double dx, 
         if (o.has("motion"))
             throw InputError(o.childPath("motion"), "a level_set_sequence is animated by its frames; remove \"motion\" "
                                                     "(or bake the motion into the frames)");
-        f.shape = readShapeSequence(shape, baseDir, dx, up);
+        f.shape = readShapeSequence(shape, baseDir, dx, up, warnings);
     } else {
         MovingShape moving;
-        moving.shape = readShape(shape, baseDir, 0.5 * dx, up);
+        moving.shape = readShape(shape, baseDir, 0.5 * dx, up, warnings);
         moving.motion = readMotion(o.object("motion"));
         f.shape = fab::makeRigidFabShape(std::move(moving));
     }
@@ -370,7 +371,7 @@ Scene parseScene(const nlohmann::json& json, const std::filesystem::path& baseDi
     for (JsonObject l : root.objects("liquid")) {
         LiquidRegion region;
         JsonObject shape = l.object("shape", true);
-        region.shape = readShape(shape, baseDir, 0.5 * dx, up);
+        region.shape = readShape(shape, baseDir, 0.5 * dx, up, scene.warnings);
         std::string oceanName;
         if (l.has("ocean")) { // drawn on the still sea: starts on the procedural surface, with its velocities
             const OceanDefinition& ocean = scene.oceans.named(l, "ocean");
@@ -403,13 +404,13 @@ Scene parseScene(const nlohmann::json& json, const std::filesystem::path& baseDi
         KinematicSolid solid;
         solid.name = s.string("name", "solid" + std::to_string(index++));
         JsonObject shape = s.object("shape", true);
-        solid.shape.shape = readShape(shape, baseDir, 0.5 * dx, up);
+        solid.shape.shape = readShape(shape, baseDir, 0.5 * dx, up, scene.warnings);
         solid.shape.motion = readMotion(s.object("motion"));
         s.finish();
         scene.solids.push_back(std::move(solid));
     }
     index = 0;
-    for (JsonObject f : root.objects("fabs")) scene.fabs.push_back(readFab(f, baseDir, dx, index++, up, scene.oceans));
+    for (JsonObject f : root.objects("fabs")) scene.fabs.push_back(readFab(f, baseDir, dx, index++, up, scene.oceans, scene.warnings));
     if (root.has("kill_box")) {
         JsonObject k = root.object("kill_box");
         const Vec3d lo = k.requiredVec3("min"), hi = k.requiredVec3("max");

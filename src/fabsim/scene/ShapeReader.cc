@@ -16,14 +16,14 @@ namespace {
 enum class ShapeType { Box, Sphere, HalfSpace, Union, Intersection, Difference, Offset, Mesh, LevelSet };
 
 std::vector<ShapePtr> readChildren(JsonObject& object, const std::filesystem::path& baseDir, double voxelSize,
-                                   size_t minCount, io::UpAxis up)
+                                   size_t minCount, io::UpAxis up, std::vector<std::string>& warnings)
 {
     std::vector<JsonObject> children = object.objects("shapes", true);
     if (children.size() < minCount)
         throw InputError(object.childPath("shapes"), "needs at least " + std::to_string(minCount) + " shapes, got " +
                                                          std::to_string(children.size()));
     std::vector<ShapePtr> shapes;
-    for (JsonObject& c : children) shapes.push_back(readShape(c, baseDir, voxelSize, up));
+    for (JsonObject& c : children) shapes.push_back(readShape(c, baseDir, voxelSize, up, warnings));
     return shapes;
 }
 
@@ -53,6 +53,24 @@ void checkMeshVoxels(const io::TriangleMesh& mesh, double voxel, const std::stri
     throw InputError(key, text);
 }
 
+/// A mesh that is not closed has no inside of its own: OpenVDB's conversion decides one by
+/// flood-filling the signs from outside, which leaks through a hole (the solid may come out
+/// hollow, or fill its box). Named with an edge to find the hole by, and the usual fixes.
+void warnOfOpenEdges(const io::TriangleMesh& mesh, const std::string& where, std::vector<std::string>& warnings)
+{
+    const io::MeshEdges e = io::meshEdges(mesh);
+    if (e.open == 0 && e.nonManifold == 0) return;
+    std::string text = where + " is not a closed surface:";
+    if (e.open > 0)
+        text += " " + std::to_string(e.open) + " edge(s) border one face only (e.g. between vertices " +
+                std::to_string(e.firstOpen[0] + 1) + " and " + std::to_string(e.firstOpen[1] + 1) + ", 1-based)";
+    if (e.nonManifold > 0)
+        text += std::string(e.open > 0 ? ";" : "") + " " + std::to_string(e.nonManifold) + " edge(s) are shared by more than two faces";
+    text += ". Its inside is guessed by flood-filling the level set's signs, which leaks through holes; close the "
+            "mesh (Houdini: PolyFill or PolyCap; Blender: Select All by Trait > Non Manifold, then Fill)";
+    warnings.push_back(text);
+}
+
 } // namespace
 
 io::UpAxis readUpAxis(JsonObject& o, io::UpAxis fallback)
@@ -65,7 +83,8 @@ io::UpAxis readUpAxis(JsonObject& o, io::UpAxis fallback)
     return *up;
 }
 
-ShapePtr readShape(JsonObject& o, const std::filesystem::path& baseDir, double voxelSize, io::UpAxis up)
+ShapePtr readShape(JsonObject& o, const std::filesystem::path& baseDir, double voxelSize, io::UpAxis up,
+                   std::vector<std::string>& warnings)
 {
     if (!o.has("type"))
         throw InputError(o.childPath("type"), "required; one of \"box\", \"sphere\", \"half_space\", \"union\", "
@@ -95,17 +114,17 @@ ShapePtr readShape(JsonObject& o, const std::filesystem::path& baseDir, double v
         shape = makeHalfSpace(point, normal);
         break;
     }
-    case ShapeType::Union: shape = makeUnion(readChildren(o, baseDir, voxelSize, 1, up)); break;
-    case ShapeType::Intersection: shape = makeIntersection(readChildren(o, baseDir, voxelSize, 1, up)); break;
+    case ShapeType::Union: shape = makeUnion(readChildren(o, baseDir, voxelSize, 1, up, warnings)); break;
+    case ShapeType::Intersection: shape = makeIntersection(readChildren(o, baseDir, voxelSize, 1, up, warnings)); break;
     case ShapeType::Difference: {
-        std::vector<ShapePtr> s = readChildren(o, baseDir, voxelSize, 2, up);
+        std::vector<ShapePtr> s = readChildren(o, baseDir, voxelSize, 2, up, warnings);
         if (s.size() != 2) throw InputError(o.childPath("shapes"), "difference takes exactly 2 shapes [a, b] (a minus b)");
         shape = makeDifference(s[0], s[1]);
         break;
     }
     case ShapeType::Offset: {
         JsonObject inner = o.object("shape", true);
-        const ShapePtr base = readShape(inner, baseDir, voxelSize, up);
+        const ShapePtr base = readShape(inner, baseDir, voxelSize, up, warnings);
         shape = makeOffset(base, o.requiredNumber("distance"));
         break;
     }
@@ -116,6 +135,7 @@ ShapePtr readShape(JsonObject& o, const std::filesystem::path& baseDir, double v
         try {
             const io::TriangleMesh mesh = io::readObj(path, fileUp);
             checkMeshVoxels(mesh, h, o.childPath("voxel_size"));
+            warnOfOpenEdges(mesh, o.childPath("file") + ": " + path.string(), warnings);
             shape = io::meshToSdf(mesh.vertices, mesh.triangles, h, path.string());
         } catch (const InputError& e) {
             if (e.path() == o.childPath("voxel_size")) throw;
@@ -147,7 +167,8 @@ bool isShapeSequence(const JsonObject& object)
     return type == "level_set_sequence" || type == "mesh_sequence";
 }
 
-fab::FabShapePtr readShapeSequence(JsonObject& o, const std::filesystem::path& baseDir, double dx, io::UpAxis up)
+fab::FabShapePtr readShapeSequence(JsonObject& o, const std::filesystem::path& baseDir, double dx, io::UpAxis up,
+                                   std::vector<std::string>& warnings)
 {
     const bool meshes = o.requiredString("type") == "mesh_sequence";
     const FrameFiles frames = readFrameFiles(o, baseDir);
@@ -178,6 +199,30 @@ fab::FabShapePtr readShapeSequence(JsonObject& o, const std::filesystem::path& b
             throw InputError(frames.jsonPath, e.what());
         }
     };
+    // Every frame checked now: a broken frame found when the simulation reaches it would stop
+    // the run after frames were written. The first frame is loaded by the sequence below.
+    std::vector<std::string> open;
+    for (size_t n = 0; n < frames.files.size(); ++n) {
+        const std::filesystem::path& file = frames.files[n];
+        try {
+            if (!meshes) {
+                if (n > 0) io::checkLevelSetVdb(file, grid);
+                continue;
+            }
+            const io::TriangleMesh mesh = io::readObj(file, fileUp);
+            checkMeshVoxels(mesh, voxel, file.string() + " (voxel_size)");
+            if (const io::MeshEdges e = io::meshEdges(mesh); e.open > 0 || e.nonManifold > 0) open.push_back(file.filename().string());
+        } catch (const InputError& e) {
+            throw InputError(frames.jsonPath, e.what());
+        }
+    }
+    if (!open.empty())
+        warnings.push_back(frames.jsonPath + ": " + std::to_string(open.size()) + " of the " +
+                           std::to_string(frames.files.size()) + " meshes are not closed surfaces (" + open.front() +
+                           (open.size() > 1 ? ", ..., " + open.back() : std::string()) +
+                           "): edges border one face only, or more than two. Their insides are guessed by flood-filling "
+                           "the level set's signs, which leaks through holes; close the meshes (Houdini: PolyFill or "
+                           "PolyCap; Blender: Select All by Trait > Non Manifold, then Fill)");
     return std::make_shared<fab::ShapeSequence>(std::move(loader), settings);
 }
 

@@ -7,6 +7,8 @@
 #include "fabsim/scene/JsonReader.h"
 
 #include <filesystem>
+#include <string>
+#include <vector>
 
 namespace fabsim::scene {
 
@@ -16,8 +18,9 @@ io::UpAxis readUpAxis(JsonObject& object, io::UpAxis fallback);
 
 /// `voxelSize` is the default sampling step for meshes (the simulation dx / 2). `up` is the
 /// default up axis of the files shapes read ("mesh", "level_set"; each may set "up_axis").
-ShapePtr readShape(JsonObject& object, const std::filesystem::path& baseDir, double voxelSize,
-                   io::UpAxis up = io::UpAxis::Z);
+/// Non-fatal findings (a mesh that is not closed) are appended to `warnings`.
+ShapePtr readShape(JsonObject& object, const std::filesystem::path& baseDir, double voxelSize, io::UpAxis up,
+                   std::vector<std::string>& warnings);
 
 /// True when `object` is {"type": "level_set_sequence" | "mesh_sequence", ...} (a FAB shape
 /// animated by its frames).
@@ -27,10 +30,12 @@ bool isShapeSequence(const JsonObject& object);
 ///  "fps": 24, "start_time": 0, "grid": "", "subframe": "hybrid" | "advect", "downsample": 2}, or
 /// {"type": "mesh_sequence", "files": "anim/boat.####.obj", ..., "voxel_size": dx / 2} (closed
 /// OBJ meshes, each converted to a level set when the simulation reaches it).
-/// Every file must exist (checked here); the first is loaded and checked now, the others when
-/// the simulation reaches them. `dx` is the simulation cell size: the frames' narrow bands are
-/// widened to cover the FAB seeding band (4 dx).
-fab::FabShapePtr readShapeSequence(JsonObject& object, const std::filesystem::path& baseDir, double dx,
-                                   io::UpAxis up = io::UpAxis::Z);
+/// Every file is checked here, so that a broken frame is found before the run writes anything:
+/// each VDB's header (a float level set of that name, cubic voxels), each OBJ parsed. The first
+/// is loaded now, the others converted when the simulation reaches them. `dx` is the simulation
+/// cell size: the frames' narrow bands are widened to cover the FAB seeding band (4 dx). Frames
+/// of a mesh sequence that are not closed are named in `warnings`.
+fab::FabShapePtr readShapeSequence(JsonObject& object, const std::filesystem::path& baseDir, double dx, io::UpAxis up,
+                                   std::vector<std::string>& warnings);
 
 } // namespace fabsim::scene
