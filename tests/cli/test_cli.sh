@@ -194,6 +194,14 @@ expect_usage_error "--fov: must be between 0 and 179" preview "$work/paddle" --f
 cp -r "$work/paddle" "$work/paddle_broken"
 rm "$work/paddle_broken/surface/surface.0001.vdb"
 expect_usage_error "surface.0001.vdb: is missing, though stats.jsonl lists frame 1" preview "$work/paddle_broken"
+# A damaged later frame: refused with its file named, and frame 0's preview, drawn before the
+# damage is found, is not replaced (all frames or none; it was replaced).
+echo "not a vdb" > "$work/paddle_broken/surface/surface.0001.vdb"
+cp "$work/paddle_broken/preview/preview.0000.png" "$work/pv_before.png"
+expect_usage_error "surface.0001.vdb: not a readable OpenVDB file" preview "$work/paddle_broken" --width 200 --height 120
+grep -qF "no preview was written or replaced" "$work/err" || fail "failed preview message: $(cat "$work/err")"
+cmp -s "$work/pv_before.png" "$work/paddle_broken/preview/preview.0000.png" || fail "a failed preview replaced frame 0's PNG"
+if ls -A "$work/paddle_broken/preview" | grep -q '^\.'; then fail "a failed preview left temporaries"; fi
 
 # expect_whole_frames DIR N WHEN: frames 0 to N-1 have every file, frame N has none.
 expect_whole_frames() {

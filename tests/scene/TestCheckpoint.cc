@@ -10,7 +10,13 @@
 
 #include <atomic>
 #include <fstream>
+#include <map>
 #include <sstream>
+
+#include <fcntl.h>
+#include <linux/fs.h>
+#include <sys/ioctl.h>
+#include <unistd.h>
 
 #include "TestFiles.h"
 
@@ -376,4 +382,103 @@ TEST(FrameRange, ResumeWithAStartFrameContinuesFromACheckpointBeforeIt)
     const std::string e = inputError([&] { scene::runScene(s, options); });
     EXPECT_NE(e.find("--start-frame: the checkpoints in"), std::string::npos) << e;
     EXPECT_NE(e.find("none before --start-frame 1"), std::string::npos) << e;
+}
+
+namespace {
+
+/// Every file under `dir` with its bytes.
+std::map<std::string, std::string> folderContents(const fs::path& dir)
+{
+    std::map<std::string, std::string> files;
+    for (const fs::directory_entry& e : fs::recursive_directory_iterator(dir))
+        files[fs::relative(e.path(), dir).string()] = e.is_regular_file() ? readBytes(e.path()) : std::string("(folder)");
+    return files;
+}
+
+/// Sets or clears the immutable attribute of `file` (chattr +i / -i); false where the file
+/// system or the user's privileges do not allow it.
+bool setImmutable(const fs::path& file, bool on)
+{
+    const int fd = ::open(file.c_str(), O_RDONLY);
+    if (fd < 0) return false;
+    int flags = 0;
+    bool ok = ::ioctl(fd, FS_IOC_GETFLAGS, &flags) == 0;
+    if (ok) {
+        flags = on ? flags | FS_IMMUTABLE_FL : flags & ~FS_IMMUTABLE_FL;
+        ok = ::ioctl(fd, FS_IOC_SETFLAGS, &flags) == 0;
+    }
+    ::close(fd);
+    return ok;
+}
+
+} // namespace
+
+TEST(Checkpoint, AResumeThatWouldDropLaterFramesIsRefusedAndChangesNothing)
+{
+    // A run of 8 frames resumed with --end-frame 6: the checkpoint of frame 4 is the one to
+    // continue from, and frames 7 and 8 would be removed and not computed again (they were,
+    // silently). Refused before anything changes.
+    const scene::Scene s = parse(coarseJson("dam_break.json", 10, 2));
+    const fs::path dir = freshDir("drop_later");
+    run(s, dir, 8);
+    const auto before = folderContents(dir);
+    scene::RunOptions options;
+    options.outputDir = dir;
+    options.resume = true;
+    options.endFrame = 6;
+    const std::string e = inputError([&] { scene::runScene(s, options); });
+    EXPECT_NE(e.find("--end-frame: " + dir.string() + " holds frames up to 8, past this run's last frame 6; resuming "
+                     "would delete frames 7 to 8 without computing them again. Give --end-frame 8 or later"),
+              std::string::npos)
+        << e;
+    EXPECT_TRUE(folderContents(dir) == before) << "the refused resume changed the folder";
+    options.endFrame = 8; // the whole run: continued from its last checkpoint
+    EXPECT_EQ(scene::runScene(s, options).status, "complete");
+}
+
+TEST(Checkpoint, AFileThatCannotBeRemovedLeavesTheEarlierRunWhole)
+{
+    // --overwrite and --resume remove an earlier run's files all or none: one that cannot be
+    // removed (here immutable; a read-only folder for a user who is not root) leaves every file
+    // in place, with the summary as it was. It deleted the files listed before it.
+    const scene::Scene s = parse(coarseJson("dam_break.json", 10, 2));
+    const fs::path dir = freshDir("cannot_remove");
+    run(s, dir, 6);
+    const fs::path stuck = dir / frameFile("surface", 5, "obj");
+    if (!setImmutable(stuck, true)) GTEST_SKIP() << "cannot make a file immutable here (needs CAP_LINUX_IMMUTABLE and ext4/xfs)";
+    const auto before = folderContents(dir);
+    std::string overwriteError, resumeError;
+    scene::RunOptions options;
+    options.outputDir = dir;
+    options.overwrite = true;
+    try {
+        scene::runScene(s, options);
+    } catch (const IoError& e) {
+        overwriteError = e.what();
+    }
+    const auto afterOverwrite = folderContents(dir);
+    options.overwrite = false;
+    options.resume = true;
+    options.startFrame = 5; // from the checkpoint of frame 4: frames 5 and 6 are removed first
+    try {
+        scene::runScene(s, options);
+    } catch (const IoError& e) {
+        resumeError = e.what();
+    }
+    const auto afterResume = folderContents(dir);
+    setImmutable(stuck, false);
+    EXPECT_NE(overwriteError.find("cannot remove " + stuck.string() + " (an earlier run's output, --overwrite): "),
+              std::string::npos)
+        << overwriteError;
+    EXPECT_NE(overwriteError.find("nothing was removed"), std::string::npos) << overwriteError;
+    EXPECT_NE(resumeError.find("cannot remove " + stuck.string() + " (a frame after the checkpoint"), std::string::npos)
+        << resumeError;
+    EXPECT_TRUE(afterOverwrite == before) << "the refused --overwrite changed the folder";
+    EXPECT_TRUE(afterResume == before) << "the refused --resume changed the folder";
+    options.resume = false;
+    options.startFrame.reset();
+    options.overwrite = true;
+    EXPECT_EQ(scene::runScene(s, options).status, "complete");
+    EXPECT_FALSE(fs::exists(dir / ".fabsim-removing"));
+    EXPECT_FALSE(fs::exists(dir / "surface" / ".fabsim-removing"));
 }

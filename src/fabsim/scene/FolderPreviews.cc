@@ -162,12 +162,23 @@ FolderPreviewSummary renderFolderPreviews(const FolderPreviewOptions& options)
                                                "; was it moved or deleted?");
     }
     io::ensureDirectory(summary.previewDir);
+    // All frames or none: each image is staged under a temporary name and the batch renamed into
+    // place once every frame has rendered, so a damaged frame leaves the earlier previews as they
+    // were (it replaced the frames before it).
+    io::FileBatch batch;
     int done = 0;
-    for (int frame : summary.frames) {
-        renderFrame(scene, dir / "surface" / frameFile("surface", frame, ".vdb"), complete.at(frame), summary.settings,
-                    summary.previewDir / frameFile("preview", frame, ".png"));
-        if (options.onProgress) options.onProgress(frame, ++done, int(summary.frames.size()));
+    try {
+        for (int frame : summary.frames) {
+            renderFrame(scene, dir / "surface" / frameFile("surface", frame, ".vdb"), complete.at(frame), summary.settings,
+                        batch.stage(summary.previewDir / frameFile("preview", frame, ".png")));
+            if (options.onProgress) options.onProgress(frame, ++done, int(summary.frames.size()));
+        }
+    } catch (const InputError& e) {
+        throw InputError(e.path(), e.message() + "; no preview was written or replaced (give --frames to leave the frame out)");
+    } catch (const IoError& e) {
+        throw IoError(batch.withTargetNames(e.what()) + "; no preview was written or replaced");
     }
+    batch.commit();
     return summary;
 }
 

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cctype>
 #include <limits>
+#include <optional>
 
 namespace fabsim::scene {
 
@@ -55,7 +56,66 @@ std::vector<fs::path> listFolder(const fs::path& dir)
     return entries;
 }
 
+/// The hidden folder `removeAllOrNothing` moves files into, beside them.
+constexpr const char* kRemovingFolder = ".fabsim-removing";
+
+/// Removes `files` (an earlier run's, `what` says which), or none of them. Each is first moved
+/// into a hidden folder beside it (a rename within its own folder, so on its own file system);
+/// a file that cannot be moved (a read-only folder, an immutable file) moves the others back
+/// before the error, and only when all have moved are the hidden folders deleted. Removing the
+/// files one by one left an `--overwrite` of a read-only run half deleted.
+void removeAllOrNothing(const std::vector<fs::path>& files, const std::string& what)
+{
+    struct Moved {
+        fs::path from, to;
+    };
+    std::vector<Moved> moved;
+    std::vector<fs::path> holds;
+    const auto undo = [&] {
+        std::error_code ec;
+        for (auto m = moved.rbegin(); m != moved.rend(); ++m) fs::rename(m->to, m->from, ec);
+        for (const fs::path& h : holds) fs::remove(h, ec);
+    };
+    const auto refuse = [&](const fs::path& p, const std::error_code& ec) {
+        undo();
+        throw IoError("cannot remove " + p.string() + " (" + what + "): " + ec.message() +
+                      "; nothing was removed. Make the folder and its files writable (chmod -R u+w, or chattr -i for an "
+                      "immutable file), or give another --out");
+    };
+    for (const fs::path& p : files) {
+        std::error_code ec;
+        const fs::path hold = p.parent_path() / kRemovingFolder;
+        if (std::find(holds.begin(), holds.end(), hold) == holds.end()) {
+            fs::remove_all(hold, ec); // one a killed clean-up left
+            fs::create_directory(hold, ec);
+            if (ec) refuse(p, ec);
+            holds.push_back(hold);
+        }
+        fs::rename(p, hold / p.filename(), ec);
+        if (ec) refuse(p, ec);
+        moved.push_back({p, hold / p.filename()});
+    }
+    for (const fs::path& h : holds) {
+        std::error_code ec;
+        fs::remove_all(h, ec);
+        if (ec) throw IoError("cannot remove " + h.string() + " (" + what + ", moved there to be removed): " + ec.message());
+    }
+}
+
 } // namespace
+
+std::optional<long> lastFrameWritten(const fs::path& dir)
+{
+    std::optional<long> last;
+    for (const Sequence& seq : sequences()) {
+        const fs::path sub = dir / seq.folder;
+        if (std::string(seq.folder) == "checkpoint" || !fs::is_directory(sub)) continue;
+        for (const fs::path& p : listFolder(sub))
+            if (long number = 0; fs::is_regular_file(p) && isFrameFile(p.filename().string(), seq, &number))
+                last = std::max(last.value_or(number), number);
+    }
+    return last;
+}
 
 std::vector<fs::path> earlierOutputs(const fs::path& dir)
 {
@@ -104,10 +164,7 @@ void prepareOutputFolder(const fs::path& dir, bool overwrite, bool resume)
         throw InputError(dir.string(), what + "; give another --out, or --overwrite to replace the earlier run's "
                                               "outputs (other files in the folder are kept)");
     }
-    for (const fs::path& p : earlier) {
-        fs::remove(p, ec);
-        if (ec) throw IoError("cannot remove " + p.string() + " (an earlier run's output): " + ec.message());
-    }
+    removeAllOrNothing(earlier, "an earlier run's output, --overwrite");
     for (const Sequence& seq : sequences()) {
         const fs::path sub = dir / seq.folder;
         if (fs::is_directory(sub) && fs::is_empty(sub, ec)) fs::remove(sub, ec);
@@ -116,7 +173,7 @@ void prepareOutputFolder(const fs::path& dir, bool overwrite, bool resume)
 
 void removeOutputsAfter(const fs::path& dir, int frame)
 {
-    std::error_code ec;
+    std::vector<fs::path> remove;
     for (const Sequence& seq : sequences()) {
         const fs::path sub = dir / seq.folder;
         if (!fs::is_directory(sub)) continue;
@@ -124,14 +181,12 @@ void removeOutputsAfter(const fs::path& dir, int frame)
             const std::string name = p.filename().string();
             long number = 0;
             const bool after = isFrameFile(name, seq, &number) && number > frame;
-            if (fs::is_regular_file(p) && (after || io::isTemporaryName(name))) {
-                fs::remove(p, ec);
-                if (ec) throw IoError("cannot remove " + p.string() + " (an earlier run's output): " + ec.message());
-            }
+            if (fs::is_regular_file(p) && (after || io::isTemporaryName(name))) remove.push_back(p);
         }
     }
     for (const fs::path& p : listFolder(dir))
-        if (fs::is_regular_file(p) && io::isTemporaryName(p.filename().string())) fs::remove(p, ec);
+        if (fs::is_regular_file(p) && io::isTemporaryName(p.filename().string())) remove.push_back(p);
+    removeAllOrNothing(remove, "a frame after the checkpoint, --resume computes it again");
 }
 
 } // namespace fabsim::scene

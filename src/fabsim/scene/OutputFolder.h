@@ -5,6 +5,7 @@
 #include "fabsim/scene/Scene.h"
 
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -16,14 +17,19 @@ namespace fabsim::scene {
 /// files are not listed.
 std::vector<std::filesystem::path> earlierOutputs(const std::filesystem::path& dir);
 
+/// The highest frame number of the frame files in particles/, surface/, preview/ and fabs/
+/// (checkpoints aside), or nothing when there are none.
+std::optional<long> lastFrameWritten(const std::filesystem::path& dir);
+
 /// Create `dir` for a run. When it exists and holds anything, throw InputError naming it and
 /// the fix, unless `overwrite`: then remove `earlierOutputs(dir)` (and sequence folders left
 /// empty), keeping every other file; or unless `resume` (the run continues what is there; an
-/// empty or missing folder is an InputError then). Throws IoError when a file cannot be removed.
+/// empty or missing folder is an InputError then). Files are removed all or none: when one
+/// cannot be (a read-only folder, an immutable file), IoError names it and nothing is removed.
 void prepareOutputFolder(const std::filesystem::path& dir, bool overwrite, bool resume = false);
 
 /// Remove the frame files and checkpoints of `earlierOutputs(dir)` numbered after `frame`, and
-/// every temporary (a resumed run computes those frames again).
+/// every temporary (a resumed run computes those frames again); all or none, as above.
 void removeOutputsAfter(const std::filesystem::path& dir, int frame);
 
 } // namespace fabsim::scene

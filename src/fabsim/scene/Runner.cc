@@ -489,8 +489,8 @@ int startRun(const Scene& scene, const RunOptions& options, const FramePlan& pla
         summary.resumedFrom = c.outputFrame;
         sim.restore(c.state, std::move(c.particles));
         totals = std::move(c.totals);
-        // The frames after the checkpoint are computed again; the logs continue from its copies.
-        removeOutputsAfter(dir, c.outputFrame);
+        // The frames after the checkpoint (removed by runScene) are computed again; the logs
+        // continue from its copies.
         writeLog(dir / "stats.jsonl", totals.stats);
         if (withProbes) writeLog(dir / "probes.csv", totals.probes);
         return c.frame;
@@ -708,7 +708,27 @@ RunSummary runScene(const Scene& scene, const RunOptions& options)
     prepareOutputFolder(options.outputDir, options.overwrite, options.resume);
     // Before anything is written: a resume that cannot start leaves the folder as it was.
     std::optional<Checkpoint> resumed;
-    if (options.resume) resumed = findCheckpoint(options.outputDir, scene, checkpointScene(scene), plan, options);
+    if (options.resume) {
+        resumed = findCheckpoint(options.outputDir, scene, checkpointScene(scene), plan, options);
+        // The frames after the checkpoint are removed and computed again up to the plan's last:
+        // frames written past it would be removed and not computed again.
+        const std::optional<long> written = lastFrameWritten(options.outputDir);
+        if (const long last = plan.offset + plan.last; written && *written > last) {
+            const std::string dropped = *written == last + 1
+                                            ? "frame " + std::to_string(*written) + " without computing it"
+                                            : "frames " + std::to_string(last + 1) + " to " + std::to_string(*written) +
+                                                  " without computing them";
+            throw InputError("--end-frame", options.outputDir.string() + " holds frames up to " + std::to_string(*written) +
+                                                ", past this run's last frame " + std::to_string(last) +
+                                                "; resuming would delete " + dropped + " again. Give --end-frame " +
+                                                std::to_string(*written) + " or later (or --frames that reach it) to "
+                                                "continue the run, or copy the folder first and remove the frames you "
+                                                "do not want");
+        }
+        // All or none, and before the run's summary is written: a resume refused here leaves the
+        // folder as it was.
+        removeOutputsAfter(options.outputDir, resumed->outputFrame);
+    }
     RunSummary summary;
     summary.outputDir = options.outputDir;
     summary.lastFrame = plan.offset;
