@@ -469,39 +469,62 @@ void applyDamping(Particles& particles, const std::vector<Fab>& fabs, const Grid
         });
     }
 
+    // Each particle's zone (the first damped FAB whose zone holds it) and blend, then each
+    // zone's material sampled once per block of particles: a span of points in, a span of
+    // velocities out (a wave material inverts or interpolates its map per point either way; one
+    // call per block instead of a virtual call, a timer and a lattice lookup per particle).
     const double h = 0.25 * spec.dx;
     const bool affine = particles.hasAffine();
-    parallelFor(0, particles.size(), [&](size_t p) {
-        const Vec3d x = particles.position(p);
-        const bool interpolated = inGrid(x);
-        const Vec3d at = spec.worldToIndex(x);
-        const Vec3i cell = interpolated ? spec.cellOf(x) : Vec3i(0);
-        for (size_t z = 0; z < damped.size(); ++z) {
-            const Fab& fab = fabs[damped[z]];
-            const Damping& d = fab.damping;
-            if (interpolated && outsideZone(z, cell)) continue;
-            const double phi = interpolated ? scratch.distance[z].sampleLinear(at) : shapes[z]->signedDistance(x);
-            if (phi < 0.0 || phi >= d.width) continue;
-            const double s = 1.0 - phi / d.width; // 1 at the FAB surface, 0 at the zone's edge
-            const double profile = d.profile == DampingProfile::Linear      ? s
-                                   : d.profile == DampingProfile::Quadratic ? s * s
-                                                                            : s * s * (3.0 - 2.0 * s);
-            // Exact decay of dv/dt = -strength profile (v - m) over dt, for any dt.
-            const double blend = 1.0 - std::exp(-d.strength * profile * dt);
-            Vec3d m;
-            Mat3d g;
-            fab.sampleMaterial({&x, 1}, t, {&m, 1}, affine ? std::span<Mat3d>(&g, 1) : std::span<Mat3d>(), h);
-            const Vec3d v = particles.velocity(p);
-            particles.setVelocity(p, v + (m - v) * blend);
-            if (affine) {
-                Mat3d c = particles.affine(p);
-                for (int r = 0; r < 3; ++r)
-                    for (int col = 0; col < 3; ++col) c.m[r][col] += (g.m[r][col] - c.m[r][col]) * blend;
-                particles.setAffine(p, c);
+    constexpr size_t kBlock = 4096;
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, particles.size(), kBlock), [&](const tbb::blocked_range<size_t>& r) {
+        struct Zone {
+            std::vector<uint32_t> particle;
+            std::vector<double> blend;
+            std::vector<Vec3d> x, m;
+            std::vector<Mat3d> g;
+        };
+        std::vector<Zone> zones(damped.size());
+        for (size_t p = r.begin(); p != r.end(); ++p) {
+            const Vec3d x = particles.position(p);
+            const bool interpolated = inGrid(x);
+            const Vec3d at = spec.worldToIndex(x);
+            const Vec3i cell = interpolated ? spec.cellOf(x) : Vec3i(0);
+            for (size_t z = 0; z < damped.size(); ++z) {
+                const Damping& d = fabs[damped[z]].damping;
+                if (interpolated && outsideZone(z, cell)) continue;
+                const double phi = interpolated ? scratch.distance[z].sampleLinear(at) : shapes[z]->signedDistance(x);
+                if (phi < 0.0 || phi >= d.width) continue;
+                const double s = 1.0 - phi / d.width; // 1 at the FAB surface, 0 at the zone's edge
+                const double profile = d.profile == DampingProfile::Linear      ? s
+                                       : d.profile == DampingProfile::Quadratic ? s * s
+                                                                                : s * s * (3.0 - 2.0 * s);
+                // Exact decay of dv/dt = -strength profile (v - m) over dt, for any dt.
+                zones[z].particle.push_back(uint32_t(p));
+                zones[z].blend.push_back(1.0 - std::exp(-d.strength * profile * dt));
+                zones[z].x.push_back(x);
+                break; // the first FAB whose zone holds the particle
             }
-            return; // the first FAB whose zone holds the particle
         }
-    }, 4096);
+        for (size_t z = 0; z < damped.size(); ++z) {
+            Zone& zone = zones[z];
+            if (zone.particle.empty()) continue;
+            zone.m.resize(zone.x.size());
+            zone.g.resize(affine ? zone.x.size() : 0);
+            fabs[damped[z]].sampleMaterial(zone.x, t, zone.m, zone.g, h);
+            for (size_t n = 0; n < zone.particle.size(); ++n) {
+                const size_t p = zone.particle[n];
+                const double blend = zone.blend[n];
+                const Vec3d v = particles.velocity(p);
+                particles.setVelocity(p, v + (zone.m[n] - v) * blend);
+                if (affine) {
+                    Mat3d c = particles.affine(p);
+                    for (int row = 0; row < 3; ++row)
+                        for (int col = 0; col < 3; ++col) c.m[row][col] += (zone.g[n].m[row][col] - c.m[row][col]) * blend;
+                    particles.setAffine(p, c);
+                }
+            }
+        }
+    });
 }
 
 } // namespace fabsim::fab
