@@ -6,7 +6,9 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <cstdio>
 
 using namespace fabsim;
 using namespace fabsim::ocean;
@@ -73,6 +75,106 @@ TEST(WaveTrain, VelocityAndJacobianAreTheMapsDerivatives)
                 for (int r = 0; r < 3; ++r) EXPECT_NEAR(j.m[r][c], col[r], 1e-8);
             }
         }
+}
+
+namespace {
+
+/// dX/dt, dX/dl and dV/dl of `train` against central differences at labels off the axes (in
+/// water 0.3 m deep or more),
+/// returning the worst error of each (m/s, 1, 1/s).
+std::array<double, 3> derivativeErrors(const WaveTrain& train)
+{
+    std::array<double, 3> worst{0, 0, 0};
+    for (const Vec3d l : {Vec3d(0.1, 0.2, -0.05), Vec3d(-1.3, 0.7, -0.25), Vec3d(2.0, -0.3, 0.0)})
+        for (double t : {0.0, 0.37, 3.1}) {
+            const double dt = 1e-6;
+            const Vec3d fd = (train.position(l, t + dt) - train.position(l, t - dt)) / (2 * dt);
+            worst[0] = std::max(worst[0], length(train.velocity(l, t) - fd));
+            const Mat3d j = train.jacobian(l, t), g = train.velocityJacobian(l, t);
+            for (int c = 0; c < 3; ++c) {
+                Vec3d lo = l, hi = l;
+                lo[c] -= 1e-6;
+                hi[c] += 1e-6;
+                const Vec3d col = (train.position(hi, t) - train.position(lo, t)) / 2e-6;
+                const Vec3d vcol = (train.velocity(hi, t) - train.velocity(lo, t)) / 2e-6;
+                for (int r = 0; r < 3; ++r) {
+                    worst[1] = std::max(worst[1], std::abs(j.m[r][c] - col[r]));
+                    worst[2] = std::max(worst[2], std::abs(g.m[r][c] - vcol[r]));
+                }
+            }
+        }
+    return worst;
+}
+
+/// The largest change over one long period of det dX/dl at labels from the surface down, for
+/// the train's waves: what the superposition does to the volume of its material.
+double volumeChange(const WaveTrain& train)
+{
+    double worst = 0.0;
+    for (const Vec3d x0 : {Vec3d(0.3, -0.2, 0.0), Vec3d(-1.1, 0.8, 0.0)})
+        for (double h : {0.0, -0.1, -0.25}) { // above the bed of the finite-depth case
+            double lo = 1e30, hi = -1e30;
+            for (double t = 0.0; t < 6.0; t += 0.01) {
+                const double det = determinant(train.jacobian({x0[0], x0[1], h}, t));
+                lo = std::min(lo, det);
+                hi = std::max(hi, det);
+            }
+            worst = std::max(worst, hi - lo);
+        }
+    return worst;
+}
+
+} // namespace
+
+TEST(WaveTrain, TheVolumeCorrectedSumKeepsItsMaterialsVolumeToSecondOrder)
+{
+    // Three waves off the axes, two of them one wavelength (the pair's equal-k integrals), in
+    // deep water and over 0.3 m (k d = 0.94 and 1.45). The linear sum's det dX/dl changes in time by
+    // O(k_i a_i k_j a_j); the corrected one by O((k a)^3) only: halving the amplitudes divides
+    // the change by about 4 for the linear sum and by about 8 for the corrected one.
+    const auto train = [](double scale, double depth, Superposition s) {
+        return WaveTrain({wave(0.08 * scale, 2.0, 20.0, 0.4), wave(0.04 * scale, 1.3, 115.0, 1.0), wave(0.05 * scale, 2.0, -50.0, 2.0)},
+                         depth, 9.81, false, s);
+    };
+    for (double depth : {kDeep, 0.3}) {
+        // k a = 0.126, 0.097 and 0.079 (the deep_water_window example's are 0.19, 0.13, 0.13).
+        const double linear = volumeChange(train(0.5, depth, Superposition::Linear));
+        const double corrected = volumeChange(train(0.5, depth, Superposition::VolumeCorrected));
+        const double linearHalf = volumeChange(train(0.25, depth, Superposition::Linear));
+        const double correctedHalf = volumeChange(train(0.25, depth, Superposition::VolumeCorrected));
+        std::printf("depth %g: det J changes by %.2e (linear) and %.2e (corrected); at half amplitude %.2e and %.2e\n", depth,
+                    linear, corrected, linearHalf, correctedHalf);
+        // What is left is third order: it falls 8x per halving (asserted below), and is 16% of
+        // the linear sum's change here in deep water, 26% over the shallow bed (k d ~ 1).
+        EXPECT_GT(linear, 0.03);
+        EXPECT_LT(corrected, (std::isfinite(depth) ? 0.3 : 0.2) * linear);
+        EXPECT_NEAR(linear / linearHalf, 4.0, 0.6);
+        EXPECT_GT(corrected / correctedHalf, 6.5);
+        // The derivatives the inverse, the FABs and the CFL bound read are the map's.
+        const std::array<double, 3> e = derivativeErrors(train(1.0, depth, Superposition::VolumeCorrected));
+        EXPECT_LT(e[0], 1e-8);
+        EXPECT_LT(e[1], 1e-8);
+        EXPECT_LT(e[2], 1e-7);
+        // The bounds hold the correction: speed, displacement and slope over the water.
+        const WaveTrain c = train(1.0, depth, Superposition::VolumeCorrected);
+        double speed = 0.0, lift = 0.0, slope = 0.0;
+        for (double t = 0.0; t < 6.0; t += 0.05)
+            for (const Vec3d x0 : {Vec3d(0.3, -0.2, 0.0), Vec3d(-1.1, 0.8, 0.0), Vec3d(0.9, 2.1, 0.0)}) {
+                speed = std::max(speed, length(c.velocity(x0, t)));
+                lift = std::max(lift, length(c.position(x0, t) - x0));
+                const Mat3d j = c.jacobian(x0, t);
+                for (int r = 0; r < 3; ++r)
+                    for (int q = 0; q < 3; ++q) slope = std::max(slope, std::abs(j.m[r][q] - (r == q ? 1.0 : 0.0)));
+            }
+        EXPECT_LE(speed, c.maxSpeed(0.0));
+        EXPECT_LE(lift, c.displacementBound());
+        EXPECT_LE(slope, c.slopeBound());
+        EXPECT_GT(c.displacementBound(), train(1.0, depth, Superposition::Linear).displacementBound());
+    }
+    // One wave has no pair: the two sums are the same map, bit for bit.
+    const WaveTrain one({wave(0.05, 1.0, 37.0)}, kDeep, 9.81, false, Superposition::VolumeCorrected);
+    const WaveTrain oneLinear({wave(0.05, 1.0, 37.0)});
+    EXPECT_EQ(one.position({0.3, -0.2, -0.1}, 0.7), oneLinear.position({0.3, -0.2, -0.1}, 0.7));
 }
 
 TEST(WaveTrain, DeepWaveJacobianIsConstantInTime)

@@ -23,8 +23,9 @@ double dispersionSlope(double k, double depth, double g)
     return g * (th + k * depth * (1.0 - th * th)) / (2.0 * omega); // [ocean-waves Sec. 1.1]
 }
 
-WaveTrain::WaveTrain(std::vector<StokesWave> waves, double depth, double gravity, bool allowBreaking)
-    : mWaves(std::move(waves)), mDepth(depth)
+WaveTrain::WaveTrain(std::vector<StokesWave> waves, double depth, double gravity, bool allowBreaking,
+                     Superposition superposition)
+    : mWaves(std::move(waves)), mSuperposition(superposition), mDepth(depth)
 {
     if (!(depth > 0.0)) throw InputError("depth", "must be positive (infinity for deep water)");
     for (size_t i = 0; i < mWaves.size(); ++i) {
@@ -51,6 +52,135 @@ WaveTrain::WaveTrain(std::vector<StokesWave> waves, double depth, double gravity
         mAmplitudeSum += w.amplitude;
         mSteepnessSum += mK.back() * w.amplitude;
     }
+    if (superposition != Superposition::VolumeCorrected) return;
+    for (uint32_t i = 0; i < mWaves.size(); ++i)
+        for (uint32_t j = i + 1; j < mWaves.size(); ++j) {
+            const double both = mK[i] * mWaves[i].amplitude * mK[j] * mWaves[j].amplitude;
+            const double mu = dot(mDir[i], mDir[j]);
+            if (both > 0.0) mPairs.push_back({i, j, both * (1.0 + mu * mu), both * 2.0 * mu});
+        }
+    // Over a bed one wave alone changes its volume too: its det dX/dl - 1 is
+    // -(k a)^2 (C^2 cos^2 th + S^2 sin^2 th), whose part -(k a)^2 (C^2 - S^2) / 2 cos 2 th varies
+    // in time (C^2 - S^2 = 1 / sinh^2(k d); 0 in deep water). Its correction is
+    // sigma (h + d) cos 2 th, sigma = (k a)^2 / (2 sinh^2(k d)).
+    if (std::isfinite(mDepth))
+        for (uint32_t i = 0; i < mWaves.size(); ++i) {
+            const double cosech = 2.0 * std::exp(-mK[i] * mDepth) * mInverseDenominator[i];
+            const double ka = mK[i] * mWaves[i].amplitude, sigma = 0.5 * ka * ka * cosech * cosech;
+            if (sigma > 0.0) {
+                mSelf.push_back({i, sigma});
+                mCorrectionBound += sigma * mDepth;
+                mCorrectionSlope += sigma * (2.0 * mDepth * mK[i] + 1.0);
+            }
+        }
+    // The bounds over the water (h <= 0, where IC, IS, C C and S S are largest at h = 0).
+    for (const Pair& pair : mPairs) {
+        Phase a{}, b{};
+        depthFactors(pair.i, 0.0, a.c, a.s);
+        depthFactors(pair.j, 0.0, b.c, b.s);
+        double ic, is;
+        pairIntegrals(pair.i, pair.j, 0.0, a, b, ic, is);
+        const double lift = std::abs(pair.p) * ic + std::abs(pair.q) * is;
+        mCorrectionBound += lift;
+        mCorrectionSlope += lift * (mK[pair.i] + mK[pair.j]) + std::abs(pair.p) * a.c * b.c + std::abs(pair.q) * a.s * b.s;
+    }
+    mSteepnessSum += mCorrectionSlope;
+}
+
+void WaveTrain::pairIntegrals(size_t i, size_t j, double h, const Phase& a, const Phase& b, double& ic, double& is) const
+{
+    const double ki = mK[i], kj = mK[j];
+    if (!std::isfinite(mDepth)) { // C = S = e^{kh}: the integrals from -inf are e^{(ki + kj) h} / (ki + kj)
+        ic = is = a.c * b.c / (ki + kj);
+        return;
+    }
+    if (std::abs(ki - kj) > 1e-7 * std::max(ki, kj)) {
+        // d(C_i S_j)/dh = kj C_i C_j + ki S_i S_j and d(S_i C_j)/dh = ki C_i C_j + kj S_i S_j,
+        // both 0 at the bed: IC and IS from them, from the stable depth factors.
+        const double cs = a.c * b.s, sc = a.s * b.c;
+        ic = (kj * cs - ki * sc) / (kj * kj - ki * ki);
+        is = (ki * cs - kj * sc) / (ki * ki - kj * kj);
+        return;
+    }
+    // Equal wavenumbers: the integrals of cosh^2 and sinh^2 of k (h + d), over sinh^2(k d).
+    const double u = std::max(h + mDepth, 0.0);
+    const double cosech = 2.0 * std::exp(-ki * mDepth) * mInverseDenominator[i]; // 1 / sinh(k d)
+    const double linear = u * cosech * cosech, product = a.c * a.s / ki;
+    ic = 0.5 * (product + linear);
+    is = 0.5 * (product - linear);
+}
+
+void WaveTrain::addPairs(const Vec3d& l, double t, const Phase* ph, Vec3d* x, Mat3d* jacobian, Vec3d* v, Mat3d* g) const
+{
+    (void)t;
+    const double u = std::max(l[2] + mDepth, 0.0); // the height over the bed (finite depth only)
+    for (const Self& self : mSelf) {
+        const size_t i = self.i;
+        const Phase& a = ph[i];
+        const double cos2 = a.cs * a.cs - a.sn * a.sn, sin2 = 2.0 * a.sn * a.cs;
+        const double k = mK[i], w = mOmega[i], sigma = self.sigma;
+        const Vec3d& n = mDir[i];
+        if (x) (*x)[2] += sigma * u * cos2;
+        if (jacobian) {
+            for (int q = 0; q < 2; ++q) jacobian->m[2][q] -= 2.0 * sigma * u * sin2 * k * n[q];
+            jacobian->m[2][2] += sigma * cos2;
+        }
+        if (v) (*v)[2] += 2.0 * sigma * u * w * sin2;
+        if (g) {
+            for (int q = 0; q < 2; ++q) g->m[2][q] += 4.0 * sigma * u * w * cos2 * k * n[q];
+            g->m[2][2] += 2.0 * sigma * w * sin2;
+        }
+    }
+    for (const Pair& pair : mPairs) {
+        const size_t i = pair.i, j = pair.j;
+        const Phase& a = ph[i];
+        const Phase& b = ph[j];
+        double ic, is;
+        pairIntegrals(i, j, l[2], a, b, ic, is);
+        const double pc = pair.p * ic, qs = pair.q * is;
+        const double cc = a.cs * b.cs, ss = a.sn * b.sn, sc = a.sn * b.cs, cs = a.cs * b.sn;
+        const double dz = pc * cc + qs * ss;
+        // d dZ / d theta_i and d theta_j; theta = k (khat . x0) - omega t + phase.
+        const double di = -pc * sc + qs * cs, dj = -pc * cs + qs * sc;
+        const Vec3d& ni = mDir[i];
+        const Vec3d& nj = mDir[j];
+        const double ki = mK[i], kj = mK[j], wi = mOmega[i], wj = mOmega[j];
+        // d dZ / dh: the integrands themselves.
+        const double pC = pair.p * a.c * b.c, qS = pair.q * a.s * b.s;
+        if (x) (*x)[2] += dz;
+        if (jacobian) {
+            for (int q = 0; q < 2; ++q) jacobian->m[2][q] += di * ki * ni[q] + dj * kj * nj[q];
+            jacobian->m[2][2] += pC * cc + qS * ss;
+        }
+        if (v) (*v)[2] -= wi * di + wj * dj;
+        if (g) {
+            const double dij = pc * ss + qs * cc; // d^2 dZ / d theta_i d theta_j (d^2 / d theta_i^2 is -dz)
+            const double wI = wi * dz - wj * dij, wJ = wj * dz - wi * dij;
+            for (int q = 0; q < 2; ++q) g->m[2][q] += wI * ki * ni[q] + wJ * kj * nj[q];
+            g->m[2][2] -= wi * (-pC * sc + qS * cs) + wj * (-pC * cs + qS * sc);
+        }
+    }
+}
+
+void WaveTrain::phases(const Vec3d& l, double t, Phase* out) const
+{
+    forEachWave(l, t, [&](size_t i, double c, double s, double sn, double cs) { out[i] = {c, s, sn, cs}; });
+}
+
+template <typename F>
+void WaveTrain::withPhases(const Vec3d& l, double t, F&& f) const
+{
+    constexpr size_t kOnStack = 16;
+    if (mWaves.size() <= kOnStack) {
+        Phase onStack[kOnStack];
+        phases(l, t, onStack);
+        f(static_cast<const Phase*>(onStack));
+        return;
+    }
+    thread_local std::vector<Phase> many;
+    many.resize(mWaves.size());
+    phases(l, t, many.data());
+    f(static_cast<const Phase*>(many.data()));
 }
 
 void WaveTrain::depthFactors(size_t i, double h, double& c, double& s) const
@@ -94,7 +224,7 @@ void WaveTrain::evaluate(const Vec3d& l, double t, Vec3d& x, Mat3d* jacobian) co
 {
     x = l;
     if (jacobian) *jacobian = Mat3d::identity();
-    forEachWave(l, t, [&](size_t i, double c, double s, double sn, double cs) {
+    const auto add = [&](size_t i, double c, double s, double sn, double cs) {
         const double k = mK[i], a = mWaves[i].amplitude;
         const Vec3d& n = mDir[i];
         const double horizontal = -a * c * sn;
@@ -110,18 +240,31 @@ void WaveTrain::evaluate(const Vec3d& l, double t, Vec3d& x, Mat3d* jacobian) co
         }
         for (int q = 0; q < 2; ++q) j.m[2][q] -= a * s * sn * k * n[q];
         j.m[2][2] += a * k * c * cs;
+    };
+    if (!corrected()) return forEachWave(l, t, add);
+    withPhases(l, t, [&](const Phase* ph) {
+        for (size_t i = 0; i < mWaves.size(); ++i) add(i, ph[i].c, ph[i].s, ph[i].sn, ph[i].cs);
+        addPairs(l, t, ph, &x, jacobian, nullptr, nullptr);
     });
 }
 
 Vec3d WaveTrain::velocity(const Vec3d& l, double t) const
 {
     Vec3d v(0.0);
-    forEachWave(l, t, [&](size_t i, double c, double s, double sn, double cs) {
+    const auto add = [&](size_t i, double c, double s, double sn, double cs) {
         const double aw = mWaves[i].amplitude * mOmega[i];
         const double horizontal = aw * c * cs;
         v[0] += horizontal * mDir[i][0];
         v[1] += horizontal * mDir[i][1];
         v[2] += aw * s * sn;
+    };
+    if (!corrected()) {
+        forEachWave(l, t, add);
+        return v;
+    }
+    withPhases(l, t, [&](const Phase* ph) {
+        for (size_t i = 0; i < mWaves.size(); ++i) add(i, ph[i].c, ph[i].s, ph[i].sn, ph[i].cs);
+        addPairs(l, t, ph, nullptr, nullptr, &v, nullptr);
     });
     return v;
 }
@@ -129,7 +272,7 @@ Vec3d WaveTrain::velocity(const Vec3d& l, double t) const
 Mat3d WaveTrain::velocityJacobian(const Vec3d& l, double t) const
 {
     Mat3d g;
-    forEachWave(l, t, [&](size_t i, double c, double s, double sn, double cs) {
+    const auto add = [&](size_t i, double c, double s, double sn, double cs) {
         const double k = mK[i], aw = mWaves[i].amplitude * mOmega[i];
         const Vec3d& n = mDir[i];
         // v = aw (C cos(theta) n, S sin(theta)).
@@ -139,6 +282,14 @@ Mat3d WaveTrain::velocityJacobian(const Vec3d& l, double t) const
         }
         for (int q = 0; q < 2; ++q) g.m[2][q] += aw * s * cs * k * n[q];
         g.m[2][2] += aw * k * c * sn;
+    };
+    if (!corrected()) {
+        forEachWave(l, t, add);
+        return g;
+    }
+    withPhases(l, t, [&](const Phase* ph) {
+        for (size_t i = 0; i < mWaves.size(); ++i) add(i, ph[i].c, ph[i].s, ph[i].sn, ph[i].cs);
+        addPairs(l, t, ph, nullptr, nullptr, nullptr, &g);
     });
     return g;
 }
@@ -151,6 +302,17 @@ double WaveTrain::maxSpeed(double hMax) const
         depthFactors(i, std::isfinite(mDepth) ? std::max(hMax, -mDepth) : hMax, c, s);
         speed += mWaves[i].amplitude * mOmega[i] * c; // C >= S, so |(C cos, S sin)| <= C
     }
+    // The pairs' vertical velocity, |omega_i dZ_i + omega_j dZ_j| with |dZ_i| <= |p| IC + |q| IS.
+    const double h = std::isfinite(mDepth) ? std::max(hMax, -mDepth) : hMax;
+    for (const Pair& pair : mPairs) {
+        Phase a{}, b{};
+        depthFactors(pair.i, h, a.c, a.s);
+        depthFactors(pair.j, h, b.c, b.s);
+        double ic, is;
+        pairIntegrals(pair.i, pair.j, h, a, b, ic, is);
+        speed += (mOmega[pair.i] + mOmega[pair.j]) * (std::abs(pair.p) * ic + std::abs(pair.q) * is);
+    }
+    for (const Self& self : mSelf) speed += 2.0 * self.sigma * std::max(h + mDepth, 0.0) * mOmega[self.i];
     return speed;
 }
 

@@ -15,6 +15,7 @@
 #include "fabsim/ocean/OceanMap.h"
 
 #include <algorithm>
+#include <cstdint>
 #include <limits>
 #include <string>
 #include <vector>
@@ -37,12 +38,26 @@ struct StokesWave {
 /// The steepest a / lambda that [SS17 eq. 2] allows (Michell's limit with a margin).
 constexpr double kSteepnessLimit = 0.069;
 
+/// How the waves of a train add up.
+/// - `Linear`: the maps' displacements summed, [SS17 eq. 4] as it stands. One wave keeps
+///   the volume of its material (det dX/dl is constant in time, ocean-waves Sec. 1.4); several
+///   do only to first order: det dX/dl - 1 holds the cross terms -sum_{i<j} k_i a_i k_j a_j
+///   (C_i C_j (1 + mu^2) cos th_i cos th_j + 2 mu S_i S_j sin th_i sin th_j), mu = khat_i .
+///   khat_j, which change in time (ocean-waves Sec. 2.5).
+/// - `VolumeCorrected`: Z also holds dZ = the integral of those terms from the bed (or h = -inf)
+///   up to h, so that the column below every label keeps its volume to second order (det
+///   dX/dl is constant in time but for O((k a)^3) terms). The simulated water is
+///   incompressible: in a window it follows this map, not the linear sum (bench/RESULTS.md,
+///   issue #8, "the deep window's error"). Over a bed one wave's own term varies too, as
+///   -(k a)^2 cos 2 th / (2 sinh^2(k d)), and is corrected the same way.
+enum class Superposition : uint8_t { Linear, VolumeCorrected };
+
 class WaveTrain final : public OceanMap {
 public:
     /// `depth` = infinity for deep water. Throws InputError ("waves[i]") when a / lambda
     /// reaches kSteepnessLimit, unless `allowBreaking` (breaking waves exceed it on purpose).
     WaveTrain(std::vector<StokesWave> waves, double depth = std::numeric_limits<double>::infinity(),
-              double gravity = 9.81, bool allowBreaking = false);
+              double gravity = 9.81, bool allowBreaking = false, Superposition superposition = Superposition::Linear);
 
     size_t size() const { return mWaves.size(); }
     double depth() const { return mDepth; }
@@ -56,10 +71,11 @@ public:
     Vec3d velocity(const Vec3d& label, double t) const override;
     Mat3d velocityJacobian(const Vec3d& label, double t) const override;
     double maxSpeed(double hMax) const override;
-    double displacementBound() const override { return mAmplitudeSum; }
+    double displacementBound() const override { return mAmplitudeSum + mCorrectionBound; }
     double slopeBound() const override { return mSteepnessSum; }
     bool isStill() const override { return mWaves.empty(); }
     double maxWavenumber() const override { return mK.empty() ? 0.0 : *std::max_element(mK.begin(), mK.end()); }
+    Superposition superposition() const { return mSuperposition; }
 
 private:
     /// C_i(h) and S_i(h), stable for any k d (and deep water).
@@ -68,12 +84,43 @@ private:
     template <typename Visit>
     void forEachWave(const Vec3d& l, double t, Visit&& visit) const;
 
+    /// One pair of waves' volume correction (VolumeCorrected): dZ = p IC cos th_i cos th_j +
+    /// q IS sin th_i sin th_j, with IC and IS the integrals of C_i C_j and S_i S_j from the bed.
+    struct Pair {
+        uint32_t i, j;
+        double p, q; ///< k_i a_i k_j a_j (1 + mu^2) and k_i a_i k_j a_j 2 mu
+    };
+    /// One wave's own correction over a bed (VolumeCorrected): dZ = sigma (h + d) cos 2 th.
+    struct Self {
+        uint32_t i;
+        double sigma; ///< (k a)^2 / (2 sinh^2(k d))
+    };
+    bool corrected() const { return !mPairs.empty() || !mSelf.empty(); }
+    /// Per wave at one label and time: C, S, sin th, cos th (the pairs read them all).
+    struct Phase {
+        double c, s, sn, cs;
+    };
+    /// IC and IS of waves i and j at h, stable for any k d, and equal wavenumbers.
+    void pairIntegrals(size_t i, size_t j, double h, const Phase& a, const Phase& b, double& ic, double& is) const;
+    /// Adds the pairs' dZ (and d dZ / dl) to x (and the jacobian's last row); with `velocity`,
+    /// their d dZ / dt (and its gradient) to v (and g).
+    void addPairs(const Vec3d& l, double t, const Phase* phases, Vec3d* x, Mat3d* jacobian, Vec3d* v, Mat3d* g) const;
+    /// The phases of every wave at (l, t), into `out` (size() entries).
+    void phases(const Vec3d& l, double t, Phase* out) const;
+    /// Calls f(phases) with the waves' phases at (l, t), from the stack for small trains.
+    template <typename F>
+    void withPhases(const Vec3d& l, double t, F&& f) const;
+
     std::vector<StokesWave> mWaves;
+    Superposition mSuperposition = Superposition::Linear;
+    std::vector<Pair> mPairs; ///< empty for Linear and single waves
+    std::vector<Self> mSelf;  ///< empty for Linear and deep water
     std::vector<double> mK, mOmega;
     std::vector<double> mBedReflection, mInverseDenominator; ///< e^{-2kd} and 1 / (1 - e^{-2kd})
     std::vector<Vec3d> mDir;
     double mDepth, mAmplitudeSum = 0.0;
-    double mSteepnessSum = 0.0; ///< sum of k a
+    double mSteepnessSum = 0.0; ///< sum of k a, and the volume correction's slope bound
+    double mCorrectionBound = 0.0, mCorrectionSlope = 0.0; ///< bounds of |dZ| and |d dZ / dl| over the water
 };
 
 } // namespace fabsim::ocean

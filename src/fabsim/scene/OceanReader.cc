@@ -49,10 +49,10 @@ std::string metres(double v)
 
 /// Turns the wave train's own errors ("waves[i].amplitude") into the scene's JSON paths.
 ocean::OceanMapPtr makeTrain(const std::string& path, std::vector<ocean::StokesWave> waves, double depth, double g,
-                             bool allowBreaking, const std::vector<size_t>& indices)
+                             bool allowBreaking, ocean::Superposition superposition, const std::vector<size_t>& indices)
 {
     try {
-        return std::make_shared<const ocean::WaveTrain>(std::move(waves), depth, g, allowBreaking);
+        return std::make_shared<const ocean::WaveTrain>(std::move(waves), depth, g, allowBreaking, superposition);
     } catch (const InputError& e) {
         std::string field = e.path();
         const std::string message = e.message();
@@ -418,10 +418,31 @@ Oceans readOceans(std::vector<JsonObject> objects, double dx, const Aabb& domain
             throw InputError(o.childPath("waves"), "every wave is shorter than the band limit " + metres(shortest) +
                                                        "; nothing is left to simulate (refine the grid or lower "
                                                        "band_limit.min_cells_per_wavelength)");
+        // The waves' sum: the linear one of [SS17 eq. 4], or corrected so that the water keeps its
+        // volume to second order, as the simulated water does (ocean/WaveTrain.h).
+        if (o.has("superposition") && waves.empty())
+            throw InputError(o.childPath("superposition"), "applies to \"waves\"; a spectrum's components add linearly. "
+                                                           "Remove it, or give the waves");
+        const ocean::Superposition superposition =
+            waves.empty() ? ocean::Superposition::Linear
+                          : o.enumeration<ocean::Superposition>(
+                                "superposition", ocean::Superposition::VolumeCorrected,
+                                {{"volume_corrected", ocean::Superposition::VolumeCorrected}, {"linear", ocean::Superposition::Linear}});
+        const bool corrected = superposition == ocean::Superposition::VolumeCorrected;
         std::vector<ocean::OceanMapPtr> simulated, removedParts, farParts;
-        if (!kept.empty()) simulated.push_back(makeTrain(o.path(), kept, depth, g, allowBreaking, keptIndex));
-        if (!removed.empty()) removedParts.push_back(makeTrain(o.path(), std::move(removed), depth, g, allowBreaking, removedIndex));
-        if (!all.empty()) farParts.push_back(kept.size() == all.size() ? simulated.front() : makeTrain(o.path(), std::move(all), depth, g, allowBreaking, allIndex));
+        if (!kept.empty()) simulated.push_back(makeTrain(o.path(), kept, depth, g, allowBreaking, superposition, keptIndex));
+        if (!removed.empty())
+            removedParts.push_back(makeTrain(o.path(), std::move(removed), depth, g, allowBreaking, superposition, removedIndex));
+        // The far field is what the window's outputs show (the simulated waves plus the removed
+        // band): with the correction, each train corrected on its own, so that no pair between
+        // the two is in one and not in the other.
+        if (corrected && !simulated.empty() && !removedParts.empty()) {
+            farParts.push_back(simulated.front());
+            farParts.push_back(removedParts.front());
+        } else if (!all.empty()) {
+            farParts.push_back(kept.size() == all.size() ? simulated.front()
+                                                         : makeTrain(o.path(), std::move(all), depth, g, allowBreaking, superposition, allIndex));
+        }
         JsonObject surface = o.object("surface");
         const Vec3d lo = surface.horizontal("min", domain.min), hi = surface.horizontal("max", domain.max);
         if (!(hi[0] > lo[0] && hi[1] > lo[1]))
