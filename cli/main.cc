@@ -7,6 +7,7 @@
 
 #include "fabsim/core/Allocator.h"
 #include "fabsim/core/Error.h"
+#include "fabsim/scene/Runner.h"
 
 #include <CLI/CLI.hpp>
 
@@ -29,7 +30,7 @@ void addCheckFlags(CLI::App* command, fabsim::cli::CheckArgs& check)
     command->add_option("--frame-offset", check.frameOffset,
                         "Number of the first frame (t = 0) in file names and stats, overriding the scene's "
                         "output.frame_offset (e.g. 1001)")
-        ->check(fabsim::cli::wholeNumber(0, 1000000, "--frame-offset 1001"));
+        ->check(fabsim::cli::wholeNumber(0, fabsim::scene::kMaxFrames, "--frame-offset 1001"));
 }
 
 } // namespace
@@ -48,18 +49,18 @@ int main(int argc, char** argv)
         ->required()
         ->check(outputFolder("--out out/dam_break"));
     runCmd->add_option("--frames,-f", run.frames, "Number of frames (default: the scene's time.frames)")
-        ->check(wholeNumber(0, 1000000, "--frames 24"));
+        ->check(wholeNumber(0, fabsim::scene::kMaxFrames, "--frames 24"));
     runCmd->add_option("--start-frame", run.startFrame,
                        "First frame to write (file numbering); earlier frames are simulated from t = 0, or from a "
                        "checkpoint with --resume, but not written")
-        ->check(wholeNumber(0, 2000000, "--start-frame 1010"));
+        ->check(wholeNumber(0, fabsim::scene::kMaxFrameNumber, "--start-frame 1010"));
     runCmd->add_option("--end-frame", run.endFrame, "Last frame to simulate and write (file numbering; instead of --frames)")
-        ->check(wholeNumber(0, 2000000, "--end-frame 1100"));
+        ->check(wholeNumber(0, fabsim::scene::kMaxFrameNumber, "--end-frame 1100"));
     runCmd->add_flag("--resume", run.resume,
                      "Continue the run in --out from its last checkpoint (output.checkpoint_every); the frames after "
                      "it are computed again");
     runCmd->add_option("--threads,-j", run.threads, "Worker threads (default: all cores)")
-        ->check(wholeNumber(1, 1024, "--threads 2"));
+        ->check(wholeNumber(1, fabsim::scene::kMaxThreads, "--threads 2"));
     runCmd->add_flag("--quiet,-q", run.quiet, "No progress bar");
     runCmd->add_flag("--overwrite", run.overwrite,
                      "Replace the outputs of an earlier run in --out (other files in it are kept)");
@@ -73,7 +74,7 @@ int main(int argc, char** argv)
     oceanCmd->add_option("scene", oceanArgs.scene, "Scene file with \"oceans\"")->required()->check(existingSceneFile());
     oceanCmd->add_option("--out,-o", oceanArgs.out, "Output folder; frames go to OUT/ocean/")->required()->check(outputFolder("--out out/sea"));
     oceanCmd->add_option("--frames,-f", oceanArgs.frames, "Number of frames after frame 0 (default: the scene's time.frames)")
-        ->check(wholeNumber(0, 1000000, "--frames 24"));
+        ->check(wholeNumber(0, fabsim::scene::kMaxFrames, "--frames 24"));
     oceanCmd->add_option("--ocean", oceanArgs.ocean, "Which of the scene's oceans (default: the first)");
     oceanCmd->add_flag("--quiet,-q", oceanArgs.quiet, "No progress");
     oceanCmd->add_flag("--overwrite", oceanArgs.overwrite, "Replace the ocean frames of an earlier `fabsim ocean` in OUT/ocean/");
@@ -97,9 +98,9 @@ int main(int argc, char** argv)
                            "Frames FIRST-LAST (file numbers) or one frame (default: every complete frame)")
         ->check(frameRange());
     previewCmd->add_option("--start-frame", previewArgs.startFrame, "First frame (file number)")
-        ->check(wholeNumber(0, 2000000, "--start-frame 1010"));
+        ->check(wholeNumber(0, fabsim::scene::kMaxFrameNumber, "--start-frame 1010"));
     previewCmd->add_option("--end-frame", previewArgs.endFrame, "Last frame (file number)")
-        ->check(wholeNumber(0, 2000000, "--end-frame 1100"));
+        ->check(wholeNumber(0, fabsim::scene::kMaxFrameNumber, "--end-frame 1100"));
     previewCmd->add_option("--out-dir", previewArgs.outDir, "Folder for the PNGs (default: OUT/preview, replacing the run's)")
         ->check(outputFolder("--out-dir out/dam_break/look"));
     previewCmd->add_flag("--quiet,-q", previewArgs.quiet, "No progress");

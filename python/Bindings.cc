@@ -8,6 +8,7 @@
 
 #include "fabsim/core/Allocator.h"
 #include "fabsim/core/Error.h"
+#include "fabsim/scene/Scene.h"
 
 #include <tbb/global_control.h>
 
@@ -59,8 +60,15 @@ void setThreads(py::object count)
 {
     gThreadLimit.reset();
     if (count.is_none()) return;
-    const long n = count.cast<long>();
-    if (n < 1) throw InputError("threads", std::to_string(n) + " is not a thread count; give 1 or more, or None for every core");
+    const long long n = PyLong_AsLongLong(count.ptr());
+    if (n == -1 && PyErr_Occurred()) {
+        PyErr_Clear();
+        throw InputError("threads", py::str(count).cast<std::string>() + " is not a thread count; give 1 to " +
+                                        std::to_string(scene::kMaxThreads) + ", or None for every core");
+    }
+    if (n < 1 || n > scene::kMaxThreads)
+        throw InputError("threads", std::to_string(n) + " is not a thread count; give 1 to " + std::to_string(scene::kMaxThreads) +
+                                        ", or None for every core");
     gThreadLimit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(n));
 }
 

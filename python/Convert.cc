@@ -7,18 +7,43 @@
 
 namespace fabsim::python {
 
-nlohmann::json toJson(py::handle value, const std::string& path)
+namespace {
+
+/// Deeper than this a scene is not a scene: a dict that holds itself would recurse until the
+/// stack ran out. Scene files nest six or seven levels.
+constexpr int kMaxDepth = 64;
+
+nlohmann::json convert(py::handle value, const std::string& path, int depth)
 {
+    if (depth > kMaxDepth)
+        throw InputError(path, "nests more than " + std::to_string(kMaxDepth) +
+                                   " levels of dicts and lists (does it contain itself?); a scene nests a few levels");
+    const auto toJson = [depth](py::handle item, const std::string& at) { return convert(item, at, depth + 1); };
     // bool before int: Python's bool is an int.
     if (value.is_none()) return nullptr;
     if (py::isinstance<py::bool_>(value)) return value.cast<bool>();
-    if (py::isinstance<py::int_>(value)) return value.cast<int64_t>();
+    if (py::isinstance<py::int_>(value)) {
+        const long long n = PyLong_AsLongLong(value.ptr());
+        if (n == -1 && PyErr_Occurred()) {
+            PyErr_Clear();
+            throw InputError(path, "is " + py::str(value).cast<std::string>() + ", beyond a 64-bit integer; give a smaller number");
+        }
+        return int64_t(n);
+    }
     if (py::isinstance<py::float_>(value)) {
         const double x = value.cast<double>();
         if (!std::isfinite(x)) throw InputError(path, "is " + py::str(value).cast<std::string>() + "; give a finite number");
         return x;
     }
-    if (py::isinstance<py::str>(value)) return value.cast<std::string>();
+    if (py::isinstance<py::str>(value)) {
+        Py_ssize_t size = 0;
+        const char* utf8 = PyUnicode_AsUTF8AndSize(value.ptr(), &size);
+        if (!utf8) {
+            PyErr_Clear();
+            throw InputError(path, "is a string that is not valid Unicode (a lone surrogate?); give text that UTF-8 can hold");
+        }
+        return std::string(utf8, size_t(size));
+    }
     if (py::isinstance<py::dict>(value)) {
         nlohmann::json object = nlohmann::json::object();
         for (const auto& [key, item] : value.cast<py::dict>()) {
@@ -40,6 +65,10 @@ nlohmann::json toJson(py::handle value, const std::string& path)
     throw InputError(path, "is a " + py::type::of(value).attr("__name__").cast<std::string>() +
                                "; give a dict, list, str, number, bool or None");
 }
+
+} // namespace
+
+nlohmann::json toJson(py::handle value, const std::string& path) { return convert(value, path, 0); }
 
 py::object toPython(const nlohmann::json& json)
 {

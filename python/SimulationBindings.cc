@@ -18,6 +18,7 @@
 #include <chrono>
 #include <cmath>
 #include <memory>
+#include <mutex>
 
 namespace fabsim::python {
 
@@ -44,7 +45,22 @@ struct SimulationHandle {
     Simulation sim;
     FrameReport lastFrame;
     double lastFrameSeconds = 0.0;
+    /// Held while a call steps, writes or changes the simulation (without the GIL): a second
+    /// thread, or a progress callback that steps the same simulation, is refused instead of
+    /// corrupting it.
+    std::mutex busy;
 };
+
+/// The simulation's lock, or an InputError when another call holds it.
+std::unique_lock<std::mutex> exclusive(SimulationHandle& h, const char* what)
+{
+    std::unique_lock<std::mutex> lock(h.busy, std::try_to_lock);
+    if (!lock)
+        throw InputError(what, "the simulation is being stepped or written by another call (another thread, or a progress "
+                               "callback of its own advance_frame); step one Simulation from one thread at a time, or "
+                               "make one Simulation per thread");
+    return lock;
+}
 
 /// The Python object of `h` (the one the caller holds), the base of its views.
 py::object owner(SimulationHandle& h) { return py::cast(&h, py::return_value_policy::reference); }
@@ -63,6 +79,7 @@ std::function<void(const StepReport&, double)> substepCallback(const py::object&
 
 py::dict advanceFrame(SimulationHandle& h, const py::object& progress)
 {
+    const auto lock = exclusive(h, "advance_frame");
     const auto start = std::chrono::steady_clock::now();
     int substep = 0;
     {
@@ -82,6 +99,7 @@ py::dict advanceFrame(SimulationHandle& h, const py::object& progress)
 py::dict step(SimulationHandle& h, double dt)
 {
     if (!(dt > 0) || !std::isfinite(dt)) throw InputError("dt", "is " + std::to_string(dt) + "; give a time step > 0 (s)");
+    const auto lock = exclusive(h, "step");
     StepReport r;
     {
         py::gil_scoped_release release;
@@ -104,6 +122,7 @@ py::dict step(SimulationHandle& h, double dt)
 /// float64 copies (read-only: writing to a copy would change nothing) and `set_positions`.
 py::array positions(SimulationHandle& h)
 {
+    const auto lock = exclusive(h, "positions");
     const Particles& p = h.sim.particles();
     py::array_t<double> out({py::ssize_t(p.size()), py::ssize_t(3)});
     double* x = out.mutable_data();
@@ -128,10 +147,21 @@ void setPositions(SimulationHandle& h, const py::array_t<double, py::array::c_st
     if (x.ndim() != 2 || x.shape(1) != 3 || size_t(x.shape(0)) != p.size())
         throw InputError("positions", "has shape " + shapeText(x) + "; give an (N, 3) array with N = len(sim) = " +
                                           std::to_string(p.size()));
+    const auto lock = exclusive(h, "set_positions");
     const double* xs = x.data();
-    for (size_t i = 0; i < 3 * p.size(); ++i)
-        if (!std::isfinite(xs[i]))
-            throw InputError("positions", "row " + std::to_string(i / 3) + " is not finite; give finite positions (m)");
+    const GridSpec& grid = h.sim.grid().spec();
+    const Vec3d lo = grid.origin, hi = grid.maxCorner();
+    for (size_t i = 0; i < p.size(); ++i) {
+        const Vec3d xi(xs[3 * i], xs[3 * i + 1], xs[3 * i + 2]);
+        if (!std::isfinite(xi[0]) || !std::isfinite(xi[1]) || !std::isfinite(xi[2]))
+            throw InputError("positions", "row " + std::to_string(i) + " is not finite; give finite positions (m)");
+        for (int a = 0; a < 3; ++a)
+            if (!(xi[a] > lo[a] && xi[a] < hi[a]))
+                throw InputError("positions", "row " + std::to_string(i) + " (" + std::to_string(xi[0]) + ", " + std::to_string(xi[1]) +
+                                                  ", " + std::to_string(xi[2]) + ") lies outside the domain [" +
+                                                  std::to_string(lo[a]) + ", " + std::to_string(hi[a]) + "] along " + "xyz"[a] +
+                                                  "; keep particles inside the domain (remove them by stepping a FAB or a kill box)");
+    }
     for (size_t i = 0; i < p.size(); ++i) p.setPosition(i, Vec3d(xs[3 * i], xs[3 * i + 1], xs[3 * i + 2]));
 }
 
@@ -150,6 +180,10 @@ py::object affine(SimulationHandle& h)
 
 void writeFrame(SimulationHandle& h, const fs::path& outputDir, std::optional<int> frame)
 {
+    if (outputDir.empty()) throw InputError("out_dir", "is empty; give the folder for the files, e.g. \"out/frames\"");
+    if (frame && (*frame < 0 || *frame > scene::kMaxFrameNumber))
+        throw InputError("frame", std::to_string(*frame) + " is not a frame number; give 0 to " + std::to_string(scene::kMaxFrameNumber));
+    const auto lock = exclusive(h, "write_frame");
     py::gil_scoped_release release;
     scene::writeFrameOutputs(*h.scene, h.sim, outputDir, frame ? *frame : h.frameNumber());
 }
@@ -185,7 +219,8 @@ void bindSimulation(py::module_& m)
              "One substep of dt seconds (no CFL bound: keep dt * max speed under dx), then rebuild the\n"
              "surface. Returns\n"
              "{'dt', 'time', 'particles', 'seeded', 'deleted', 'pressure_iterations', ...}.")
-        .def("stats", [](const SimulationHandle& h) {
+        .def("stats", [](SimulationHandle& h) {
+                 const auto lock = exclusive(h, "stats");
                  return toPython(scene::frameStats(h.frameNumber(), h.sim, h.lastFrame, h.sim.simulatedVolume(),
                                                    h.lastFrameSeconds));
              },
@@ -202,7 +237,7 @@ void bindSimulation(py::module_& m)
         .def("set_positions", &setPositions, py::arg("positions"),
              "Replace the particle positions (m) by an (N, 3) array, N = len(sim); stored in float32\n"
              "relative to the domain's origin (rounded to about 1e-7 of the domain's size). Raises\n"
-             "InputError for another shape or a value that is not finite.")
+             "InputError for another shape, a value that is not finite, or a position outside the domain.")
         .def("velocities", &velocities,
              (std::string("Particle velocities (m/s), (N, 3) float32 (fabsim's storage), writable.") + kParticleNote).c_str())
         .def("affine", &affine,

@@ -348,3 +348,58 @@ def test_threads_can_be_limited():
     finally:
         fabsim.set_threads(None)
     assert fabsim.threads() >= 1
+    # The CLI's bound: 2**31 - 1 threads hung creating them; 2**40 read back as 0.
+    for count in (0, 1025, 2**31 - 1, 2**40):
+        with pytest.raises(fabsim.InputError, match="give 1 to 1024"):
+            fabsim.set_threads(count)
+    assert fabsim.threads() >= 1
+
+
+def test_a_dict_that_holds_itself_raises_input_error():
+    # It recursed until the stack ran out (a segfault), as did 20,000 nested dicts.
+    looped = copy.deepcopy(FOUNTAIN)
+    looped["me"] = looped
+    with pytest.raises(fabsim.InputError, match="nests more than 64 levels"):
+        fabsim.Scene.from_dict(looped)
+    deep = copy.deepcopy(FOUNTAIN)
+    level = deep["description"] = {}
+    for _ in range(20000):
+        level["a"] = {}
+        level = level["a"]
+    with pytest.raises(fabsim.InputError, match="nests more than 64 levels"):
+        fabsim.Scene.from_dict(deep)
+    big = copy.deepcopy(FOUNTAIN)
+    big["domain"] = {"min": [0, 0, 0], "max": [1, 1, 1], "resolution": 2**100}
+    with pytest.raises(fabsim.InputError, match="beyond a 64-bit integer") as e:
+        fabsim.Scene.from_dict(big)
+    assert e.value.json_path == "domain.resolution"
+
+
+def test_a_simulation_stepped_twice_at_once_is_refused():
+    # A progress callback that steps its own simulation (and, the same way, a second thread)
+    # is refused; it corrupted the particles (double free) from several threads.
+    sim = fabsim.Simulation(fountain(frames=2))
+
+    def step_again(fraction, substep):
+        sim.advance_frame()
+
+    with pytest.raises(fabsim.InputError, match="being stepped or written by another call"):
+        sim.advance_frame(progress=step_again)
+    sim.advance_frame()  # the lock is released after the refusal
+    assert sim.frame >= 1
+
+
+def test_arguments_past_the_cli_s_bounds_raise_input_error(tmp_path):
+    sim = fabsim.Simulation(fountain(frames=1))
+    sim.advance_frame()  # the nozzle has emitted
+    outside = sim.positions().copy()
+    outside[0, 0] += 5.0
+    with pytest.raises(fabsim.InputError, match="lies outside the domain"):
+        sim.set_positions(outside)
+    with pytest.raises(fabsim.InputError, match="frame: -1 is not a frame number"):
+        sim.write_frame(tmp_path, frame=-1)
+    with pytest.raises(fabsim.InputError, match="out_dir: is empty"):
+        sim.write_frame("")
+    with pytest.raises(fabsim.InputError, match="frames: 10000000 is not a frame count"):
+        fabsim.run(fountain(frames=1), tmp_path / "run", frames=10**7)
+    assert not (tmp_path / "run").exists()

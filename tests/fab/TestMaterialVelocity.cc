@@ -232,7 +232,7 @@ TEST(MaterialVelocity, BadVelocityInputIsRejectedWithTheJsonPath)
         {{{"type", "particles"}, {"file", "points.vdb"}, {"attribute", "vel"}},
          "the points have no attribute \"vel\" (they have: P, v)"},
         {{{"type", "particles"}, {"file", "novel.ply"}}, "the vertices have no velocity vx vy vz (properties: x y z)"},
-        {{{"type", "particles"}, {"file", "short.ply"}}, "the file ends after 1 of 3 vertices"},
+        {{{"type", "particles"}, {"file", "short.ply"}}, "the header declares 3 vertices, but the 18 bytes after it hold at most 1; the file is cut short"},
         {{{"type", "particles"}, {"file", "vel.txt"}}, "particle velocities are read from .ply or .vdb (points) files"},
         {{{"type", "particle"}, {"file", "vel.ply"}}, "fabs[0].material.type: unknown value \"particle\""},
     };

@@ -246,6 +246,77 @@ TEST(SceneFile, AMeshThatIsNotClosedIsNamedInAWarning)
     EXPECT_NE(fin[0].find("1 edge(s) are shared by more than two faces"), std::string::npos) << fin[0];
 }
 
+TEST(SceneFile, NamesAndNumbersTheOutputsCannotHoldAreRefused)
+{
+    // Each was accepted and broke an output or a read-back (bench/RESULTS.md, the night's bad
+    // input): a seed past 2^31 wrapped to -2^31, so the resolved scene did not read back; a
+    // probe name with a comma added a column to probes.csv, and one with a line break ended the
+    // run with an internal error; two FABs of one name wrote two grids of that name.
+    json s = minimalScene();
+    s["solver"] = {{"seed", 4294967301LL}};
+    EXPECT_NE(errorOf(s).find("solver.seed: is 4294967301, beyond the whole numbers fabsim reads"), std::string::npos) << errorOf(s);
+    for (const char* name : {"a,b", "a\nb", "say \"hi\"", ""}) {
+        s = minimalScene();
+        s["probes"] = json::array({{{"name", name}, {"position", {0.5, 0.5, 0.25}}}});
+        EXPECT_NE(errorOf(s).find("probes[0].name: "), std::string::npos) << name << ": " << errorOf(s);
+        EXPECT_NE(errorOf(s).find("cannot be a column of probes.csv"), std::string::npos) << errorOf(s);
+    }
+    s = minimalScene();
+    s["probes"] = json::array({{{"name", "bow"}, {"position", {0.5, 0.5, 0.25}}}, {{"name", "bow"}, {"position", {0.2, 0.5, 0.25}}}});
+    EXPECT_NE(errorOf(s).find("probes[1].name: \"bow\" names two probes"), std::string::npos) << errorOf(s);
+    s = minimalScene();
+    const json fab = {{"name", "jet"}, {"shape", {{"type", "box"}, {"min", {0.6, 0.4, 0.0}}, {"max", {0.8, 0.6, 0.2}}}},
+                      {"material", {{"type", "constant"}, {"velocity", {0, 0, 1}}}}};
+    s["fabs"] = json::array({fab, fab});
+    EXPECT_NE(errorOf(s).find("fabs[1].name: \"jet\" also names fabs[0]; names must differ"), std::string::npos) << errorOf(s);
+    s["fabs"] = json::array({fab});
+    s["fabs"][0]["name"] = "";
+    EXPECT_NE(errorOf(s).find("fabs[0].name: is empty"), std::string::npos) << errorOf(s);
+    // A sequence of 10^9 frames stat'ed every file name before saying they were missing (a hang).
+    s = minimalScene();
+    s["fabs"] = json::array({fab});
+    s["fabs"][0]["shape"] = {{"type", "level_set_sequence"}, {"files", "no/shape.####.vdb"}, {"first_frame", 0}, {"last_frame", 1000000000}};
+    EXPECT_NE(errorOf(s).find("fabs[0].shape.last_frame: 1000000001 frames from first_frame 0; a sequence holds at most 1000000"),
+              std::string::npos)
+        << errorOf(s);
+    // A material past 10 km/s emitted nothing without a word (the liquid's plain velocity was
+    // already refused); a spin of 1e12 deg/s stepped at 3e7 m/s.
+    s["fabs"] = json::array({fab});
+    s["fabs"][0]["material"]["velocity"] = {0, 0, 1e5};
+    EXPECT_NE(errorOf(s).find("fabs[0].material.velocity: its length 1e+05 m/s is over 1e+04 m/s; give m/s"), std::string::npos)
+        << errorOf(s);
+    s["fabs"][0]["material"] = {{"type", "rigid"}, {"angular_velocity_degrees", {0, 0, 1e12}}};
+    EXPECT_NE(errorOf(s).find("fabs[0].material.angular_velocity_degrees: its length 1e+12 deg/s is over"), std::string::npos)
+        << errorOf(s);
+    s = minimalScene();
+    s["liquid"][0]["velocity"] = {{"type", "constant"}, {"velocity", {0, 0, 1e5}}};
+    EXPECT_NE(errorOf(s).find("liquid[0].velocity.velocity: its length 1e+05 m/s is over"), std::string::npos) << errorOf(s);
+}
+
+TEST(SceneFile, ParticleFilesWithADamagedHeaderOrValuesNameTheProblem)
+{
+    // A header that claims more vertices than the file holds asked for that memory ("out of
+    // memory"); a value that is not a number read as a file cut short.
+    json s = minimalScene();
+    const auto withPly = [&](const std::string& name, const std::string& text) {
+        s["fabs"] = json::array({{{"name", "jet"},
+                                  {"shape", {{"type", "box"}, {"min", {0.6, 0.4, 0.0}}, {"max", {0.8, 0.6, 0.2}}}},
+                                  {"material", {{"type", "particles"}, {"file", writeTemp(name, text).string()}}}}});
+        return errorOf(s);
+    };
+    const std::string header = "ply\nformat ascii 1.0\nelement vertex 4000000000\nproperty float x\nproperty float y\nproperty "
+                               "float z\nproperty float vx\nproperty float vy\nproperty float vz\nend_header\n";
+    const std::string huge = withPly("huge.ply", header + "0.7 0.5 0.1 0 0 1\n");
+    EXPECT_NE(huge.find("the header declares 4000000000 vertices, but the 18 bytes after it hold at most 1;"), std::string::npos) << huge;
+    std::string one = header;
+    one.replace(one.find("4000000000"), 10, "1");
+    const std::string nan = withPly("nan.ply", one + "0.7 0.5 0.1 nan 0 1\n");
+    EXPECT_NE(nan.find("vertex 0: its vx is nan; give finite positions"), std::string::npos) << nan;
+    const std::string word = withPly("word.ply", one + "0.7 0.5 up 0 0 1\n");
+    EXPECT_NE(word.find("vertex 0: \"up\" is not a number (property z)"), std::string::npos) << word;
+    EXPECT_EQ(withPly("fine.ply", one + "0.7 0.5 0.1 0 0 1\n"), "");
+}
+
 TEST(SceneFile, StructuralMistakesAreCaught)
 {
     json s = minimalScene();

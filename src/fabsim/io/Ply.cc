@@ -7,6 +7,8 @@
 #include <algorithm>
 #include <array>
 #include <bit>
+#include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <map>
@@ -174,18 +176,42 @@ void readParticlesPly(const std::filesystem::path& path, std::vector<Vec3d>& pos
         }
     std::vector<int> offset(props.size() + 1, 0);
     for (size_t p = 0; p < props.size(); ++p) offset[p + 1] = offset[p] + props[p].bytes;
+    // The vertex count of the header against the bytes after it (a row takes its properties'
+    // bytes, or in ASCII at least a digit and a separator each): a damaged header must not ask
+    // for more memory than the file could fill.
+    const std::streampos dataStart = in.tellg();
+    in.seekg(0, std::ios::end);
+    const double bytesLeft = double(in.tellg() - dataStart);
+    in.seekg(dataStart);
+    const double rowBytes = format == "ascii" ? 2.0 * double(props.size()) : double(offset.back());
+    if (double(count) * rowBytes > bytesLeft)
+        throw InputError(where, "the header declares " + std::to_string(count) + " vertices, but the " +
+                                    std::to_string(int64_t(bytesLeft)) + " bytes after it hold at most " +
+                                    std::to_string(int64_t(bytesLeft / std::max(rowBytes, 1.0))) +
+                                    "; the file is cut short or its header is damaged: export it again");
     positions.assign(count, Vec3d(0.0));
     velocities.assign(count, Vec3d(0.0));
     std::vector<char> row(size_t(offset.back()));
     std::vector<double> values(props.size());
+    std::string token;
     for (size_t n = 0; n < count; ++n) {
         if (format == "ascii") {
-            for (double& v : values) in >> v;
+            for (size_t p = 0; p < props.size() && in >> token; ++p) {
+                char* end = nullptr;
+                values[p] = std::strtod(token.c_str(), &end);
+                if (end == token.c_str() || *end != '\0')
+                    throw InputError(where, "vertex " + std::to_string(n) + ": \"" + token + "\" is not a number (property " +
+                                                props[p].name + ")");
+            }
         } else {
             in.read(row.data(), std::streamsize(row.size()));
             for (size_t p = 0; p < props.size(); ++p) values[p] = decode(row.data() + offset[p], props[p]);
         }
         if (!in) throw InputError(where, "the file ends after " + std::to_string(n) + " of " + std::to_string(count) + " vertices");
+        for (int c = 0; c < 6; ++c)
+            if (const double v = values[size_t(column[size_t(c)])]; !std::isfinite(v))
+                throw InputError(where, "vertex " + std::to_string(n) + ": its " + props[size_t(column[size_t(c)])].name + " is " +
+                                            std::to_string(v) + "; give finite positions (m) and velocities (m/s)");
         for (int a = 0; a < 3; ++a) {
             positions[n][a] = values[size_t(column[size_t(a)])];
             velocities[n][a] = values[size_t(column[size_t(a + 3)])];

@@ -130,7 +130,9 @@ void validate(const SpectrumParams& p)
     require(p.amplitudeScale >= 0.0 && std::isfinite(p.amplitudeScale), "amplitudeScale", "must be zero or positive (1: physical amplitudes)");
     require(p.minWavelength >= 0.0, "minWavelength", "must be zero (no cut) or a wavelength in m");
     require(p.maxWavelength > p.minWavelength, "maxWavelength",
-            "must be longer than minWavelength (" + number(p.minWavelength) + " m); infinity keeps the longest waves");
+            "must be longer than the shortest simulated wave (" + number(p.minWavelength) +
+                " m: the ocean's band limit, band_limit.min_cells_per_wavelength x the voxel size); infinity keeps the "
+                "longest waves");
     require(p.bandRampRatio > 1.0, "bandRampRatio", "must exceed 1 (2: the smooth edge spans one octave)");
     require(p.windowLow >= 0.0 && p.windowHigh > p.windowLow, "windowLow", "tile windows need 0 <= windowLow < windowHigh");
     require(p.depthLayers == 0 || (p.depthLayers >= 2 && p.depthLayers <= 64), "depthLayers",

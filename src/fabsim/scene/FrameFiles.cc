@@ -2,6 +2,7 @@
 #include "fabsim/scene/FrameFiles.h"
 
 #include "fabsim/core/Error.h"
+#include "fabsim/scene/Scene.h"
 
 namespace fabsim::scene {
 
@@ -35,6 +36,10 @@ FrameFiles readFrameFiles(JsonObject& o, const std::filesystem::path& baseDir)
     const size_t hashCount = (end == std::string::npos ? pattern.size() : end) - hashAt;
     const int first = o.integer("first_frame", 1);
     const int last = o.integer("last_frame", first, Range::atLeast(double(first)));
+    if (double(last) - double(first) >= double(kMaxFrames))
+        throw InputError(o.childPath("last_frame"), std::to_string(last - int64_t(first) + 1) + " frames from first_frame " +
+                                                        std::to_string(first) + "; a sequence holds at most " +
+                                                        std::to_string(kMaxFrames) + " (is a digit too many?)");
     out.fps = o.number("fps", 24.0, Range::positive());
     out.startTime = o.number("start_time", 0.0);
     std::string missing;

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <limits>
 #include <sstream>
 
 namespace fabsim::scene {
@@ -132,7 +133,11 @@ int JsonObject::integer(const std::string& key, int fallback, const Range& range
         const Json& v = fetch(key);
         if (!v.is_number_integer() && !(v.is_number_float() && v.get<double>() == std::floor(v.get<double>())))
             fail(key, "expected an integer, got " + describeType(v));
-        x = int(checkedNumber(key, v, range));
+        const double n = checkedNumber(key, v, range);
+        if (n < double(std::numeric_limits<int>::min()) || n > double(std::numeric_limits<int>::max()))
+            fail(key, "is " + (std::abs(n) < 1e18 ? std::to_string(int64_t(n)) : formatNumber(n)) +
+                          ", beyond the whole numbers fabsim reads (-2147483648 to 2147483647); give a smaller one");
+        x = int(n);
     }
     mUsed.insert(key);
     mResolved[key] = x;

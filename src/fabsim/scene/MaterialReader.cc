@@ -8,6 +8,8 @@
 #include "fabsim/scene/FrameFiles.h"
 #include "fabsim/scene/ShapeReader.h"
 
+#include <cmath>
+
 namespace fabsim::scene {
 
 namespace {
@@ -41,6 +43,18 @@ fab::MaterialVelocityPtr readFileOrSequence(JsonObject& m, const std::filesystem
     return fab::makeVelocitySequence(std::move(loader), frames.startTime, frames.fps, int(frames.files.size()));
 }
 
+/// A vector key whose length must stay under `limit` (units in `unit`): past it the value is a
+/// unit mistake, and a material that fast emits nothing or takes absurd steps without a word.
+Vec3d boundedVec3(JsonObject& m, const std::string& key, const Vec3d& fallback, double limit, const char* unit,
+                  const char* fix, bool required = false)
+{
+    const Vec3d v = required ? m.requiredVec3(key) : m.vec3(key, fallback);
+    if (const double size = std::hypot(v[0], v[1], v[2]); size > limit) // hypot: no overflow
+        throw InputError(m.childPath(key), "its length " + shortNumber(size) + " " + unit + " is over " + shortNumber(limit) +
+                                               " " + unit + "; " + fix);
+    return v;
+}
+
 } // namespace
 
 fab::MaterialVelocityPtr readMaterial(JsonObject& m, const std::filesystem::path& baseDir, double dx, io::UpAxis up)
@@ -53,11 +67,16 @@ fab::MaterialVelocityPtr readMaterial(JsonObject& m, const std::filesystem::path
          {"particles", MaterialType::Particles}, {"shape", MaterialType::Shape}});
     fab::MaterialVelocityPtr material;
     switch (type) {
-    case MaterialType::Constant: material = fab::makeConstantVelocity(m.requiredVec3("velocity")); break;
+    case MaterialType::Constant:
+        material = fab::makeConstantVelocity(boundedVec3(m, "velocity", Vec3d(0.0), 1e4, "m/s", "give m/s", true));
+        break;
     case MaterialType::Rigid: {
-        const Vec3d v = m.vec3("velocity", Vec3d(0.0));
-        const Vec3d w = m.vec3("angular_velocity_degrees", Vec3d(0.0)) * (kPi / 180.0);
-        material = fab::makeRigidVelocity(v, w, m.vec3("center", Vec3d(0.0)));
+        const Vec3d v = boundedVec3(m, "velocity", Vec3d(0.0), 1e4, "m/s", "give m/s");
+        const Vec3d w = boundedVec3(m, "angular_velocity_degrees", Vec3d(0.0), 3.6e6, "deg/s",
+                                    "give degrees per second (3.6e6 is 10,000 turns a second)") *
+                        (kPi / 180.0);
+        const Vec3d centre = boundedVec3(m, "center", Vec3d(0.0), 1e7, "m from the origin", "give it in m, near the domain");
+        material = fab::makeRigidVelocity(v, w, centre);
         break;
     }
     case MaterialType::Volume: {

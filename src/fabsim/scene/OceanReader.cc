@@ -107,7 +107,7 @@ ocean::SpectrumParams readSpectrumParams(JsonObject& o, double depth, double g, 
     p.amplitudeScale = o.number("amplitude_scale", p.amplitudeScale, Range::nonNegative());
     p.maxWavelength = o.has("max_wavelength") ? o.number("max_wavelength", 0.0, Range::positive()) : p.maxWavelength;
     p.depthLayers = o.integer("depth_layers", p.depthLayers, Range::closed(0, 64));
-    p.layerTolerance = o.number("layer_tolerance", p.layerTolerance, {0.0, 1.0, true, false});
+    p.layerTolerance = o.number("layer_tolerance", p.layerTolerance, {0.0, 0.5, true, true}); // SpectralOcean's rule
     p.bandFilter = o.enumeration<ocean::BandFilter>("filter", p.bandFilter,
                                                     {{"smooth", ocean::BandFilter::Smooth}, {"sharp", ocean::BandFilter::Sharp}});
     p.depth = depth;
@@ -146,8 +146,9 @@ ocean::OceanMapPtr makeSpectrum(const std::string& path, const ocean::SpectrumPa
 std::vector<ocean::SpectrumParams> readTilePlan(JsonObject& t, const std::string& spectrumPath, const ocean::SpectrumParams& base,
                                                 double defaultExtent, double defaultShortest, ocean::TileSettings& s)
 {
-    s.largestExtent = t.number("largest_extent", defaultExtent, Range::positive());
-    s.shortestWavelength = t.number("shortest_wavelength", defaultShortest, Range::positive());
+    // At most the widest domain fabsim takes (1e6 m): past it a tile's window is below rounding.
+    s.largestExtent = t.number("largest_extent", defaultExtent, Range{0.0, 1e6, true, false});
+    s.shortestWavelength = t.number("shortest_wavelength", defaultShortest, Range{0.0, 1e6, true, false});
     s.lowestMode = t.integer("lowest_mode", s.lowestMode, Range::closed(1, 64));
     s.highFraction = t.number("high_fraction", s.highFraction, {0.0, 1.0, true, false});
     s.ratio = t.has("ratio") ? t.number("ratio", 0.0, Range::atLeast(2.0)) : 0.0;
@@ -364,7 +365,8 @@ Oceans readOceans(std::vector<JsonObject> objects, double dx, const Aabb& domain
         for (const OceanDefinition& other : oceans.list)
             if (other.name == def.name) throw InputError(o.childPath("name"), "\"" + def.name + "\" names two oceans; names must differ");
         const double depth = o.has("depth") ? o.number("depth", 0.0, Range::positive()) : std::numeric_limits<double>::infinity();
-        const double g = o.number("gravity", gravity, Range::positive());
+        // As solver.gravity: past 1000 m/s^2 it is a unit mistake (and an absurd flow).
+        const double g = o.number("gravity", gravity, Range{0.0, 1000.0, true, false});
         const bool allowBreaking = o.boolean("allow_breaking", false);
 
         JsonObject band = o.object("band_limit");

@@ -254,7 +254,7 @@ void readOutput(JsonObject o, OutputSettings& out)
 {
     out.upAxis = readUpAxis(o, out.upAxis);
     out.checkpointEvery = o.integer("checkpoint_every", out.checkpointEvery, Range::closed(0, 1000000));
-    out.frameOffset = o.integer("frame_offset", out.frameOffset, Range::closed(0, 1000000));
+    out.frameOffset = o.integer("frame_offset", out.frameOffset, Range::closed(0, kMaxFrames));
     out.writeInBackground = o.boolean("write_in_background", out.writeInBackground);
     {
         JsonObject particles = o.object("particles");
@@ -348,7 +348,7 @@ Scene parseScene(const nlohmann::json& json, const std::filesystem::path& baseDi
     {
         JsonObject time = root.object("time");
         scene.params.frameRate = time.number("fps", scene.params.frameRate, Range::positive());
-        scene.frames = time.integer("frames", scene.frames, Range::closed(0, 1000000));
+        scene.frames = time.integer("frames", scene.frames, Range::closed(0, kMaxFrames));
         time.finish();
     }
     // First: its up axis is the default frame of every input file below.
@@ -410,7 +410,18 @@ Scene parseScene(const nlohmann::json& json, const std::filesystem::path& baseDi
         scene.solids.push_back(std::move(solid));
     }
     index = 0;
-    for (JsonObject f : root.objects("fabs")) scene.fabs.push_back(readFab(f, baseDir, dx, index++, up, scene.oceans, scene.warnings));
+    for (JsonObject f : root.objects("fabs")) {
+        scene.fabs.push_back(readFab(f, baseDir, dx, index, up, scene.oceans, scene.warnings));
+        // The name is a grid's name in fabs/fabs.NNNN.vdb (which a sequence reads back by name)
+        // and the key of the FAB's stats.
+        const std::string& name = scene.fabs.back().name;
+        const std::string path = "fabs[" + std::to_string(index++) + "].name";
+        if (name.empty()) throw InputError(path, "is empty; give the FAB a name (its grid's name in fabs/fabs.NNNN.vdb)");
+        for (size_t other = 0; other + 1 < scene.fabs.size(); ++other)
+            if (scene.fabs[other].name == name)
+                throw InputError(path, "\"" + name + "\" also names fabs[" + std::to_string(other) +
+                                           "]; names must differ (each is a grid in fabs/fabs.NNNN.vdb)");
+    }
     if (root.has("kill_box")) {
         JsonObject k = root.object("kill_box");
         const Vec3d lo = k.requiredVec3("min"), hi = k.requiredVec3("max");
@@ -425,6 +436,14 @@ Scene parseScene(const nlohmann::json& json, const std::filesystem::path& baseDi
     for (JsonObject p : root.objects("probes")) {
         Probe probe;
         probe.name = p.string("name", "probe" + std::to_string(index++));
+        // The name is a field of probes.csv: a comma, a quote or a line break would break its rows.
+        if (probe.name.empty() || probe.name.find_first_of(",\"\r\n") != std::string::npos ||
+            std::any_of(probe.name.begin(), probe.name.end(), [](char c) { return static_cast<unsigned char>(c) < 0x20; }))
+            throw InputError(p.childPath("name"), "\"" + probe.name + "\" cannot be a column of probes.csv; give a name without "
+                                                  "commas, quotes or control characters, e.g. \"bow\"");
+        for (const Probe& other : scene.probes)
+            if (other.name == probe.name)
+                throw InputError(p.childPath("name"), "\"" + probe.name + "\" names two probes; names must differ");
         probe.position = p.requiredVec3("position");
         if (!domain.contains(probe.position)) throw InputError(p.childPath("position"), "lies outside the domain");
         if (p.has("reference")) {

@@ -16,6 +16,14 @@
 
 namespace fabsim::scene {
 
+/// Limits every front end shares (CLI flags, Python arguments, scene files): frames a run takes,
+/// the highest frame number (an offset plus the frames), and worker threads. Past them a value
+/// is a typo, and would only exhaust the machine.
+inline constexpr int kMaxFrames = 1000000;
+inline constexpr int kMaxFrameNumber = 2000000;
+inline constexpr int kMaxThreads = 1024;
+
+
 constexpr int kSceneVersion = 1;
 
 struct LiquidRegion {
