@@ -49,13 +49,20 @@ py::dict progressDict(const scene::Progress& p)
 struct RunControl {
     std::atomic<bool> stop{false}, abort{false};
     std::optional<py::error_already_set> error; ///< touched with the GIL held only
+    std::string abortReason; ///< what ended the run at once, for summary.json (GIL held)
     int interrupts = 0;
 
-    /// Called with the GIL held.
-    void onPythonError(py::error_already_set e)
+    /// Called with the GIL held. `source`: what raised it ("the progress callback").
+    void onPythonError(py::error_already_set e, const char* source)
     {
-        if (e.matches(PyExc_KeyboardInterrupt) && ++interrupts == 1) stop = true;
-        else abort = true;
+        const bool interrupt = e.matches(PyExc_KeyboardInterrupt);
+        if (interrupt && ++interrupts == 1) stop = true;
+        else {
+            abort = true;
+            if (!interrupt && abortReason.empty())
+                abortReason = std::string(source) + " raising " + py::str(py::type::handle_of(e.value()).attr("__name__")).cast<std::string>() +
+                              ": " + py::str(e.value()).cast<std::string>();
+        }
         if (!error) error = std::move(e);
     }
 };
@@ -97,10 +104,11 @@ py::object run(const std::shared_ptr<scene::Scene>& scenePtr, const fs::path& ou
     options.resume = resume;
     options.stopRequested = &control.stop;
     options.abortRequested = &control.abort;
+    options.abortReason = [&control] { return control.abortReason; }; // read after the run, on this thread
     options.onProgress = [&](const scene::Progress& p) {
         py::gil_scoped_acquire acquire;
         if (PyErr_CheckSignals() != 0) {
-            control.onPythonError(py::error_already_set());
+            control.onPythonError(py::error_already_set(), "a signal handler");
             return;
         }
         if (progress.is_none()) return;
@@ -108,7 +116,7 @@ py::object run(const std::shared_ptr<scene::Scene>& scenePtr, const fs::path& ou
             const py::object answer = progress(progressDict(p));
             if (answer.is(py::bool_(false))) control.stop = true;
         } catch (py::error_already_set& e) {
-            control.onPythonError(std::move(e));
+            control.onPythonError(std::move(e), "the progress callback");
         }
     };
     options.onWarning = [&](const std::string& message) {
@@ -116,7 +124,7 @@ py::object run(const std::shared_ptr<scene::Scene>& scenePtr, const fs::path& ou
         try {
             warn(message);
         } catch (py::error_already_set& e) {
-            control.onPythonError(std::move(e));
+            control.onPythonError(std::move(e), "a warning filter");
         }
     };
     runWithGilReleased(s, options, threads);

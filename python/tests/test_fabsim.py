@@ -331,6 +331,8 @@ def test_another_exception_in_progress_aborts_and_is_raised(tmp_path):
         fabsim.run(fountain(frames=5), tmp_path, progress=fail)
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["status"] == "aborted" and summary["frames_written"] == 0
+    # The reason names the exception (it said "a second request (Ctrl-C)", which never came).
+    assert "the progress callback raising RuntimeError: boom" in summary["reason"], summary["reason"]
 
 
 def test_write_frame_writes_one_frame_s_files(tmp_path):

@@ -147,6 +147,15 @@ TEST(OceanScene, WallsWhereTheOceanStillMovesAreNamedInAWarning)
     json j = swellScene();
     j["oceans"][0]["waves"][0]["direction_degrees"] = 0;
     EXPECT_TRUE(wallWarnings(j).empty());
+    for (const std::string& w : scene::parseScene(j, ".").warnings) EXPECT_EQ(w.find("lies above the domain's floor"), std::string::npos) << w;
+    // A bed above the floor: the water below it has no ocean motion, said as such (the wall
+    // warning alone read "the floor still moves (198%)").
+    json shallow = j;
+    shallow["oceans"][0]["depth"] = 0.5;
+    bool named = false;
+    for (const std::string& w : scene::parseScene(shallow, ".").warnings)
+        named = named || w.find("oceans[0].depth: the bed at z = -0.5 m lies above the domain's floor (z = -2 m)") != std::string::npos;
+    EXPECT_TRUE(named);
     // At 30 degrees the orbits cross the y walls, which stop them.
     j["oceans"][0]["waves"][0]["direction_degrees"] = 30;
     std::vector<std::string> w = wallWarnings(j);
@@ -235,6 +244,14 @@ TEST(OceanScene, ASpectrumIsBandLimitedToTheGridAndItsMistakesNameTheirKeys)
                                                  "tile_size": 32, "resolution": 128, "seed": 3})");
     const scene::Scene s = scene::parseScene(j, ".");
     const scene::OceanDefinition& def = s.oceans.list[0];
+    for (const std::string& w : s.warnings) EXPECT_EQ(w.find("the window will be flat"), std::string::npos) << w;
+    // A fetch of 1e-300 m leaves nothing: said in a warning (the window was flat without a word).
+    json flat = j;
+    flat["oceans"][0]["spectrum"]["fetch"] = 1e-300;
+    bool warned = false;
+    for (const std::string& w : scene::parseScene(flat, ".").warnings)
+        warned = warned || w.find("oceans[0].spectrum: its simulated waves are at most 0 m high") != std::string::npos;
+    EXPECT_TRUE(warned);
     // The lattice reaches 2 L / N = 0.5 m, the grid 16 dx = 1 m: the simulated ocean keeps the
     // band above 1 m, the removed band holds the rest, and the far field has both.
     const auto& simulated = dynamic_cast<const ocean::SpectralOcean&>(*def.map);

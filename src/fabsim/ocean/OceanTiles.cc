@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 namespace fabsim::ocean {
@@ -114,12 +115,20 @@ std::vector<SpectrumParams> planTiles(const SpectrumParams& base, const TileSett
     const double ratio = s.ratio > 0.0 ? s.ratio : 0.93 * usable / 2.0;
     // Neighbouring bands must overlap by the crossfade's octave (usable / ratio >= 2), and
     // successive crossovers be an octave apart (ratio >= 2) so that a tile's two fades do not meet.
-    if (!(usable / ratio >= 2.0) || !(ratio >= 2.0))
-        throw InputError(s.ratio > 0.0 ? "tiles.ratio" : "resolution",
-                         "tiles of " + std::to_string(n) + " cells cannot both overlap by an octave and keep their crossovers an octave apart "
-                         "(usable band ratio " + std::to_string(usable) + ", tile ratio " + std::to_string(ratio) +
-                             "); raise the resolution (N >= 128 with lowestMode 4), lower lowestMode, or give a ratio in [2, " +
-                             std::to_string(usable / 2.0) + "]");
+    if (!(usable / ratio >= 2.0) || !(ratio >= 2.0)) {
+        // A ratio in [2, usable / 2] exists only when usable >= 4, i.e. N >= 8 lowestMode / highFraction.
+        int needed = 1;
+        while (needed < 8.0 * s.lowestMode / s.highFraction && needed < (1 << 20)) needed *= 2;
+        char text[512];
+        std::snprintf(text, sizeof text,
+                      "tiles of %d cells cannot both overlap by an octave and keep their crossovers an octave apart (each "
+                      "tile's usable band spans a ratio of %.3g, the tiles' ratio is %.3g); %s",
+                      n, usable, ratio,
+                      usable >= 4.0 ? ("give tiles.ratio between 2 and " + std::to_string(usable / 2.0)).c_str()
+                                    : ("raise the resolution to " + std::to_string(needed) + " or more, lower tiles.lowest_mode (" +
+                                       std::to_string(s.lowestMode) + "), or raise tiles.high_fraction").c_str());
+        throw InputError(s.ratio > 0.0 ? "tiles.ratio" : "resolution", text);
+    }
     const double kp = peakOmega(base) * peakOmega(base) / base.gravity; // deep-water peak wavenumber
     const double largest = std::max(s.largestExtent, 10.0 * 2.0 * kPi / kp);
     const double smallest = s.highFraction * n * s.shortestWavelength / 2.0; // f_hi pi N / L >= 2 pi / lambda_min

@@ -366,6 +366,12 @@ Oceans readOceans(std::vector<JsonObject> objects, double dx, const Aabb& domain
             if (other.name == def.name) throw InputError(o.childPath("name"), "\"" + def.name + "\" names two oceans; names must differ");
         const double depth = o.has("depth") ? o.number("depth", 0.0, Range::positive()) : std::numeric_limits<double>::infinity();
         // As solver.gravity: past 1000 m/s^2 it is a unit mistake (and an absurd flow).
+        // Labels below the bed move by a continuation of cosh and sinh, not as water: the
+        // domain's floor should not lie below it.
+        if (std::isfinite(depth) && domain.min[2] < -depth - 0.5 * dx)
+            warnings.push_back(o.childPath("depth") + ": the bed at z = " + metres(-depth) + " lies above the domain's floor (z = " +
+                               metres(domain.min[2]) + "): liquid and FABs below the bed move by no ocean's motion. Give the "
+                               "depth of the floor (" + metres(-domain.min[2]) + "), or raise domain.min");
         const double g = o.number("gravity", gravity, Range{0.0, 1000.0, true, false});
         const bool allowBreaking = o.boolean("allow_breaking", false);
 
@@ -522,6 +528,12 @@ Oceans readOceans(std::vector<JsonObject> objects, double dx, const Aabb& domain
                 simulated.push_back(tiles(plan));
                 farParts.push_back(simulated.back());
             }
+            // A spectrum whose parameters leave it nothing (a fetch of 1e-300 m, a wind of 1e-300
+            // m/s, a small_wave_length past the tile) simulates a flat sea without a word.
+            if (const double high = simulated.back()->displacementBound(); high < 1e-3 * dx)
+                warnings.push_back(path + ": its simulated waves are at most " + metres(high) + " high, under a thousandth of a " +
+                                   "cell: the window will be flat. Check wind_speed, fetch, amplitude_scale and small_wave_length, "
+                                   "or the band limit (" + metres(shortest) + ")");
             for (const ocean::SpectrumParams& q : plan) def.tileSizes.push_back(q.tileSize);
             if (plan.size() > 1 && !allowBreaking) {
                 // Each tile passed the steepness limits on its own; their sum must too, where the

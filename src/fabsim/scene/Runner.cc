@@ -734,11 +734,15 @@ RunSummary runScene(const Scene& scene, const RunOptions& options)
     summary.lastFrame = plan.offset;
     int lastFrame = 0;
     const auto number = [&](int frame) { return std::to_string(plan.offset + frame); };
+    const auto abortCause = [&] {
+        const std::string why = options.abortReason ? options.abortReason() : std::string();
+        return why.empty() ? std::string("a second request (Ctrl-C)") : why;
+    };
     try {
         runFrames(scene, options, plan, std::move(resumed), summary, lastFrame);
         if (options.abortRequested && options.abortRequested->load()) {
             summary.status = "aborted";
-            summary.reason = "stopped at once on a second request (Ctrl-C); frames up to " + number(summary.framesWritten) +
+            summary.reason = "stopped at once on " + abortCause() + "; frames up to " + number(summary.framesWritten) +
                              " are complete";
         } else if (summary.interrupted) {
             summary.status = "interrupted";
@@ -747,7 +751,7 @@ RunSummary runScene(const Scene& scene, const RunOptions& options)
     } catch (const RunAborted&) {
         summary.interrupted = true;
         summary.status = "aborted";
-        summary.reason = "stopped at once on a second request (Ctrl-C): frame " + number(lastFrame) +
+        summary.reason = "stopped at once on " + abortCause() + ": frame " + number(lastFrame) +
                          " was discarded, frames up to " + number(summary.framesWritten) + " are complete";
     } catch (const std::exception& e) {
         summary.status = "error";

@@ -57,6 +57,9 @@ struct RunOptions {
     const std::atomic<bool>* stopRequested = nullptr; ///< checked between frames
     /// Checked after every substep and file: the frame in progress is discarded and the run ends.
     const std::atomic<bool>* abortRequested = nullptr;
+    /// Why the abort was requested, for summary.json (called after the run; empty or unset: "a
+    /// second request (Ctrl-C)"), e.g. the exception a Python progress callback raised.
+    std::function<std::string()> abortReason;
     /// An output folder with files in it is refused (InputError) unless this is set; then the
     /// earlier run's outputs are removed first (scene/OutputFolder.h).
     bool overwrite = false;
