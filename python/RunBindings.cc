@@ -114,7 +114,10 @@ py::object run(const std::shared_ptr<scene::Scene>& scenePtr, const fs::path& ou
         if (progress.is_none()) return;
         try {
             const py::object answer = progress(progressDict(p));
-            if (answer.is(py::bool_(false))) control.stop = true;
+            // False, or a NumPy boolean that is false (np.False_ from a comparison).
+            const bool numpyFalse = !answer.is_none() && py::hasattr(answer, "dtype") &&
+                                    answer.attr("dtype").attr("kind").cast<std::string>() == "b" && !answer.cast<bool>();
+            if (answer.is(py::bool_(false)) || numpyFalse) control.stop = true;
         } catch (py::error_already_set& e) {
             control.onPythonError(std::move(e), "the progress callback");
         }

@@ -178,11 +178,17 @@ py::object affine(SimulationHandle& h)
     return recordView(reinterpret_cast<const float*>(p.storedAffine().data()), p.size(), {3, 3}, owner(h), true);
 }
 
-void writeFrame(SimulationHandle& h, const fs::path& outputDir, std::optional<int> frame)
+void writeFrame(SimulationHandle& h, const fs::path& outputDir, std::optional<int> frame, bool overwrite)
 {
     if (outputDir.empty()) throw InputError("out_dir", "is empty; give the folder for the files, e.g. \"out/frames\"");
     if (frame && (*frame < 0 || *frame > scene::kMaxFrameNumber))
         throw InputError("frame", std::to_string(*frame) + " is not a frame number; give 0 to " + std::to_string(scene::kMaxFrameNumber));
+    // A run's folder describes its frames in stats.jsonl: a frame written over one of them
+    // without a word would contradict it.
+    std::error_code ec;
+    if (!overwrite && fs::exists(outputDir / "stats.jsonl", ec))
+        throw InputError("out_dir", outputDir.string() + " holds a run's outputs (stats.jsonl); write into another folder, or "
+                                                         "give overwrite=True to replace the frame's files anyway");
     const auto lock = exclusive(h, "write_frame");
     py::gil_scoped_release release;
     scene::writeFrameOutputs(*h.scene, h.sim, outputDir, frame ? *frame : h.frameNumber());
@@ -227,10 +233,11 @@ void bindSimulation(py::module_& m)
              "The stats of now as a stats.jsonl line: frame, time, particles, liquid_volume (m^3, the\n"
              "simulated liquid outside FABs), per-FAB sourced_volume and sunk_volume; the solver figures\n"
              "(substeps, pressure iterations, seeded, deleted) are those of the last advance_frame.")
-        .def("write_frame", &writeFrame, py::arg("out_dir"), py::arg("frame") = py::none(),
+        .def("write_frame", &writeFrame, py::arg("out_dir"), py::arg("frame") = py::none(), py::arg("overwrite") = false,
              "Write the output files of now (those the scene's `output` asks for: particles, surface, FABs,\n"
              "preview) into out_dir as a run does, numbered `frame` (default: the current frame plus\n"
-             "output.frame_offset). Replaces that frame's files; raises IoError.")
+             "output.frame_offset). Replaces that frame's files; a folder holding a run (stats.jsonl) is\n"
+             "refused unless overwrite=True. Raises IoError when the disk refuses.")
         .def("positions", &positions,
              "Particle positions (m), (N, 3) float64: a read-only copy (fabsim stores them in float32\n"
              "relative to the domain's origin); change them with set_positions.")

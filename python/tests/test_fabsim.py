@@ -273,6 +273,9 @@ def test_progress_returning_false_stops_after_the_frame(tmp_path):
     summary = fabsim.run(fountain(frames=5), tmp_path, progress=lambda p: False)
     assert summary["status"] == "interrupted" and summary["frames_written"] == 1
     assert [s["frame"] for s in read_stats(tmp_path)] == [0, 1]
+    # A false NumPy boolean (a comparison's result) stops the same way; it was ignored.
+    again = fabsim.run(fountain(frames=5), tmp_path / "numpy", progress=lambda p: np.float64(p["done"]) > 2.0)
+    assert again["status"] == "interrupted" and again["frames_written"] == 1
 
 
 def test_keyboard_interrupt_in_progress_stops_after_the_frame_and_is_raised(tmp_path):
@@ -405,3 +408,11 @@ def test_arguments_past_the_cli_s_bounds_raise_input_error(tmp_path):
     with pytest.raises(fabsim.InputError, match="frames: 10000000 is not a frame count"):
         fabsim.run(fountain(frames=1), tmp_path / "run", frames=10**7)
     assert not (tmp_path / "run").exists()
+    # A run's folder: its frame 0 is not replaced by another state without overwrite=True.
+    fabsim.run(fountain(frames=1), tmp_path / "run")
+    before = (tmp_path / "run" / "particles" / "particles.0000.vdb").read_bytes()
+    with pytest.raises(fabsim.InputError, match="holds a run's outputs"):
+        sim.write_frame(tmp_path / "run", frame=0)
+    assert (tmp_path / "run" / "particles" / "particles.0000.vdb").read_bytes() == before
+    sim.write_frame(tmp_path / "run", frame=0, overwrite=True)
+    assert (tmp_path / "run" / "particles" / "particles.0000.vdb").read_bytes() != before

@@ -197,6 +197,12 @@ TEST(OceanScene, MistakesNameTheFieldAndTheFix)
     j["oceans"][0]["depth"] = -1;
     expectError(j, "oceans[0].depth");
     j = swellScene();
+    j["oceans"][0]["name"] = "none"; // a probe's word for no reference
+    expectError(j, "oceans[0].name: \"none\" cannot name an ocean");
+    j = swellScene();
+    j["oceans"][0]["gravity"] = 1e5;
+    expectError(j, "oceans[0].gravity: must be in (0, 1000]");
+    j = swellScene();
     j["oceans"][0]["waves"][0]["direction"] = json::array({0, 0, 1});
     j["oceans"][0]["waves"][0].erase("direction_degrees");
     expectError(j, "oceans[0].waves[0].direction: needs a horizontal component");

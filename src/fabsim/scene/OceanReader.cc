@@ -364,6 +364,9 @@ Oceans readOceans(std::vector<JsonObject> objects, double dx, const Aabb& domain
         def.name = o.string("name", "ocean" + std::to_string(index++));
         for (const OceanDefinition& other : oceans.list)
             if (other.name == def.name) throw InputError(o.childPath("name"), "\"" + def.name + "\" names two oceans; names must differ");
+        if (def.name == "none" || def.name.empty())
+            throw InputError(o.childPath("name"), "\"" + def.name + "\" cannot name an ocean (a probe's \"reference\": \"none\" "
+                                                  "means no ocean); give another name, e.g. \"sea\"");
         const double depth = o.has("depth") ? o.number("depth", 0.0, Range::positive()) : std::numeric_limits<double>::infinity();
         // As solver.gravity: past 1000 m/s^2 it is a unit mistake (and an absurd flow).
         // Labels below the bed move by a continuation of cosh and sinh, not as water: the
