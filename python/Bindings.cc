@@ -58,8 +58,10 @@ void translate(std::exception_ptr error)
 
 void setThreads(py::object count)
 {
-    gThreadLimit.reset();
-    if (count.is_none()) return;
+    if (count.is_none()) {
+        gThreadLimit.reset();
+        return;
+    }
     const long long n = PyLong_AsLongLong(count.ptr());
     if (n == -1 && PyErr_Occurred()) {
         PyErr_Clear();
@@ -69,6 +71,7 @@ void setThreads(py::object count)
     if (n < 1 || n > scene::kMaxThreads)
         throw InputError("threads", std::to_string(n) + " is not a thread count; give 1 to " + std::to_string(scene::kMaxThreads) +
                                         ", or None for every core");
+    gThreadLimit.reset(); // the old limit goes before the new one is made (global_controls nest)
     gThreadLimit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(n));
 }
 

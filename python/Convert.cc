@@ -49,7 +49,13 @@ nlohmann::json convert(py::handle value, const std::string& path, int depth)
         for (const auto& [key, item] : value.cast<py::dict>()) {
             if (!py::isinstance<py::str>(key))
                 throw InputError(path, "has the key " + py::repr(key).cast<std::string>() + "; keys must be strings");
-            const std::string name = key.cast<std::string>();
+            Py_ssize_t size = 0;
+            const char* utf8 = PyUnicode_AsUTF8AndSize(key.ptr(), &size);
+            if (!utf8) {
+                PyErr_Clear();
+                throw InputError(path, "has a key that is not valid Unicode (a lone surrogate?); give keys that UTF-8 can hold");
+            }
+            const std::string name(utf8, size_t(size));
             object[name] = toJson(item, path.empty() ? name : path + "." + name);
         }
         return object;

@@ -45,6 +45,21 @@ py::dict progressDict(const scene::Progress& p)
     return d;
 }
 
+/// A false NumPy boolean scalar (np.False_, what a comparison returns); anything else, arrays
+/// and other libraries' objects included, is not a request to stop.
+bool isNumpyFalse(const py::object& answer)
+{
+    try {
+        const py::object type = py::type::of(answer);
+        if (!py::hasattr(type, "__module__") || type.attr("__module__").cast<std::string>() != "numpy") return false;
+        return answer.attr("dtype").attr("kind").cast<std::string>() == "b" && answer.attr("ndim").cast<int>() == 0 &&
+               !answer.cast<bool>();
+    } catch (const std::exception&) {
+        PyErr_Clear();
+        return false;
+    }
+}
+
 /// What the callbacks of one run share: the stop flags and the first Python exception.
 struct RunControl {
     std::atomic<bool> stop{false}, abort{false};
@@ -114,10 +129,7 @@ py::object run(const std::shared_ptr<scene::Scene>& scenePtr, const fs::path& ou
         if (progress.is_none()) return;
         try {
             const py::object answer = progress(progressDict(p));
-            // False, or a NumPy boolean that is false (np.False_ from a comparison).
-            const bool numpyFalse = !answer.is_none() && py::hasattr(answer, "dtype") &&
-                                    answer.attr("dtype").attr("kind").cast<std::string>() == "b" && !answer.cast<bool>();
-            if (answer.is(py::bool_(false)) || numpyFalse) control.stop = true;
+            if (answer.is(py::bool_(false)) || isNumpyFalse(answer)) control.stop = true;
         } catch (py::error_already_set& e) {
             control.onPythonError(std::move(e), "the progress callback");
         }

@@ -15,10 +15,10 @@
 #include <pybind11/stl.h>
 #include <pybind11/stl/filesystem.h>
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <memory>
-#include <mutex>
 
 namespace fabsim::python {
 
@@ -45,22 +45,31 @@ struct SimulationHandle {
     Simulation sim;
     FrameReport lastFrame;
     double lastFrameSeconds = 0.0;
-    /// Held while a call steps, writes or changes the simulation (without the GIL): a second
-    /// thread, or a progress callback that steps the same simulation, is refused instead of
-    /// corrupting it.
-    std::mutex busy;
+    /// Set while a call steps, writes or reads the simulation (without the GIL): a second
+    /// thread, or a progress callback that steps the same simulation on the same thread, is
+    /// refused instead of corrupting it. A flag, not a mutex: the callback's call comes from the
+    /// thread that holds it.
+    std::atomic<bool> busy{false};
 };
 
-/// The simulation's lock, or an InputError when another call holds it.
-std::unique_lock<std::mutex> exclusive(SimulationHandle& h, const char* what)
-{
-    std::unique_lock<std::mutex> lock(h.busy, std::try_to_lock);
-    if (!lock)
-        throw InputError(what, "the simulation is being stepped or written by another call (another thread, or a progress "
-                               "callback of its own advance_frame); step one Simulation from one thread at a time, or "
-                               "make one Simulation per thread");
-    return lock;
-}
+/// The simulation claimed for one call, released when it ends (also by an exception).
+class Exclusive {
+public:
+    Exclusive(SimulationHandle& h, const char* what) : mBusy(h.busy)
+    {
+        bool expected = false;
+        if (!mBusy.compare_exchange_strong(expected, true, std::memory_order_acquire))
+            throw InputError(what, "the simulation is being stepped or written by another call (another thread, or a "
+                                   "progress callback of its own advance_frame); step one Simulation from one thread at a "
+                                   "time, or make one Simulation per thread");
+    }
+    ~Exclusive() { mBusy.store(false, std::memory_order_release); }
+    Exclusive(const Exclusive&) = delete;
+    Exclusive& operator=(const Exclusive&) = delete;
+
+private:
+    std::atomic<bool>& mBusy;
+};
 
 /// The Python object of `h` (the one the caller holds), the base of its views.
 py::object owner(SimulationHandle& h) { return py::cast(&h, py::return_value_policy::reference); }
@@ -79,7 +88,7 @@ std::function<void(const StepReport&, double)> substepCallback(const py::object&
 
 py::dict advanceFrame(SimulationHandle& h, const py::object& progress)
 {
-    const auto lock = exclusive(h, "advance_frame");
+    const Exclusive lock(h, "advance_frame");
     const auto start = std::chrono::steady_clock::now();
     int substep = 0;
     {
@@ -99,7 +108,7 @@ py::dict advanceFrame(SimulationHandle& h, const py::object& progress)
 py::dict step(SimulationHandle& h, double dt)
 {
     if (!(dt > 0) || !std::isfinite(dt)) throw InputError("dt", "is " + std::to_string(dt) + "; give a time step > 0 (s)");
-    const auto lock = exclusive(h, "step");
+    const Exclusive lock(h, "step");
     StepReport r;
     {
         py::gil_scoped_release release;
@@ -122,7 +131,7 @@ py::dict step(SimulationHandle& h, double dt)
 /// float64 copies (read-only: writing to a copy would change nothing) and `set_positions`.
 py::array positions(SimulationHandle& h)
 {
-    const auto lock = exclusive(h, "positions");
+    const Exclusive lock(h, "positions");
     const Particles& p = h.sim.particles();
     py::array_t<double> out({py::ssize_t(p.size()), py::ssize_t(3)});
     double* x = out.mutable_data();
@@ -143,11 +152,11 @@ std::string shapeText(const py::array& a)
 
 void setPositions(SimulationHandle& h, const py::array_t<double, py::array::c_style | py::array::forcecast>& x)
 {
+    const Exclusive lock(h, "set_positions");
     Particles& p = h.sim.particles();
     if (x.ndim() != 2 || x.shape(1) != 3 || size_t(x.shape(0)) != p.size())
         throw InputError("positions", "has shape " + shapeText(x) + "; give an (N, 3) array with N = len(sim) = " +
                                           std::to_string(p.size()));
-    const auto lock = exclusive(h, "set_positions");
     const double* xs = x.data();
     const GridSpec& grid = h.sim.grid().spec();
     const Vec3d lo = grid.origin, hi = grid.maxCorner();
@@ -189,7 +198,7 @@ void writeFrame(SimulationHandle& h, const fs::path& outputDir, std::optional<in
     if (!overwrite && fs::exists(outputDir / "stats.jsonl", ec))
         throw InputError("out_dir", outputDir.string() + " holds a run's outputs (stats.jsonl); write into another folder, or "
                                                          "give overwrite=True to replace the frame's files anyway");
-    const auto lock = exclusive(h, "write_frame");
+    const Exclusive lock(h, "write_frame");
     py::gil_scoped_release release;
     scene::writeFrameOutputs(*h.scene, h.sim, outputDir, frame ? *frame : h.frameNumber());
 }
@@ -226,7 +235,7 @@ void bindSimulation(py::module_& m)
              "surface. Returns\n"
              "{'dt', 'time', 'particles', 'seeded', 'deleted', 'pressure_iterations', ...}.")
         .def("stats", [](SimulationHandle& h) {
-                 const auto lock = exclusive(h, "stats");
+                 const Exclusive lock(h, "stats");
                  return toPython(scene::frameStats(h.frameNumber(), h.sim, h.lastFrame, h.sim.simulatedVolume(),
                                                    h.lastFrameSeconds));
              },

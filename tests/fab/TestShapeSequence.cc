@@ -257,14 +257,11 @@ TEST(ShapeSequence, BadSequencesAreRejectedWithTheJsonPath)
     io::writeLevelSetVdb(dir / "shape.0001.vdb", first, first.bounds().expanded(0.1), 0.5 * kDx);
     const Posed second(sphere, 1 / kFps);
     io::writeLevelSetVdb(dir / "shape.0002.vdb", second, second.bounds().expanded(0.1), 0.25 * kDx);
-    const scene::Scene s = scene::parseScene(sceneWithSequence(sequenceJson(3)), dir);
-    try {
-        s.fabs[0].shape->at(0.5 / kFps);
-        ADD_FAILURE() << "mixed voxel sizes were accepted";
-    } catch (const InputError& e) {
-        EXPECT_NE(std::string(e.what()).find("export every frame of the sequence at the same voxel size"), std::string::npos)
-            << e.what();
-    }
+    // Refused when the scene is read, from the headers (it was found when the run reached frame 2).
+    const std::string mixed = sceneError(sceneWithSequence(sequenceJson(3)), dir);
+    EXPECT_NE(mixed.find("fabs[0].shape.files: " + (dir / "shape.0002.vdb").string() + ": has voxel size"), std::string::npos)
+        << mixed;
+    EXPECT_NE(mixed.find("export every frame of the sequence at the same voxel size"), std::string::npos) << mixed;
 }
 
 TEST(ShapeSequence, ABrokenLaterFrameIsFoundWhenTheSceneIsRead)

@@ -144,10 +144,10 @@ TEST(WaveTrain, TheVolumeCorrectedSumKeepsItsMaterialsVolumeToSecondOrder)
         const double correctedHalf = volumeChange(train(0.25, depth, Superposition::VolumeCorrected));
         std::printf("depth %g: det J changes by %.2e (linear) and %.2e (corrected); at half amplitude %.2e and %.2e\n", depth,
                     linear, corrected, linearHalf, correctedHalf);
-        // What is left is third order: it falls 8x per halving (asserted below), and is 16% of
-        // the linear sum's change here in deep water, 26% over the shallow bed (k d ~ 1).
+        // What is left is third order: it falls 8x per halving (asserted below), and is 9% of
+        // the linear sum's change here in deep water, 17% over the shallow bed (k d ~ 1).
         EXPECT_GT(linear, 0.03);
-        EXPECT_LT(corrected, (std::isfinite(depth) ? 0.3 : 0.2) * linear);
+        EXPECT_LT(corrected, (std::isfinite(depth) ? 0.25 : 0.15) * linear);
         EXPECT_NEAR(linear / linearHalf, 4.0, 0.6);
         EXPECT_GT(corrected / correctedHalf, 6.5);
         // The derivatives the inverse, the FABs and the CFL bound read are the map's.
@@ -170,6 +170,18 @@ TEST(WaveTrain, TheVolumeCorrectedSumKeepsItsMaterialsVolumeToSecondOrder)
         EXPECT_LE(lift, c.displacementBound());
         EXPECT_LE(slope, c.slopeBound());
         EXPECT_GT(c.displacementBound(), train(1.0, depth, Superposition::Linear).displacementBound());
+    }
+    // Two collinear halves of one wave are that wave: their pair's difference-frequency term is
+    // constant in time and is left alone (it lifted the surface by k a^2 / 4 when corrected).
+    for (double depth : {kDeep, 0.3}) {
+        const WaveTrain whole({wave(0.05, 1.0, 37.0, 0.3)}, depth, 9.81, false, Superposition::VolumeCorrected);
+        const WaveTrain halves({wave(0.025, 1.0, 37.0, 0.3), wave(0.025, 1.0, 37.0, 0.3)}, depth, 9.81, false,
+                               Superposition::VolumeCorrected);
+        for (const Vec3d l : {Vec3d(0.3, -0.2, 0.0), Vec3d(-1.1, 0.8, -0.2)})
+            for (double t : {0.0, 0.9}) {
+                EXPECT_LT(length(whole.position(l, t) - halves.position(l, t)), 1e-14) << depth;
+                EXPECT_LT(length(whole.velocity(l, t) - halves.velocity(l, t)), 1e-13) << depth;
+            }
     }
     // One wave has no pair: the two sums are the same map, bit for bit.
     const WaveTrain one({wave(0.05, 1.0, 37.0)}, kDeep, 9.81, false, Superposition::VolumeCorrected);

@@ -445,7 +445,16 @@ TEST(Checkpoint, AFileThatCannotBeRemovedLeavesTheEarlierRunWhole)
     const fs::path dir = freshDir("cannot_remove");
     run(s, dir, 6);
     const fs::path stuck = dir / frameFile("surface", 5, "obj");
-    if (!setImmutable(stuck, true)) GTEST_SKIP() << "cannot make a file immutable here (needs CAP_LINUX_IMMUTABLE and ext4/xfs)";
+    // Immutable (root), or for a user who is not root a read-only folder around it.
+    const bool immutable = setImmutable(stuck, true);
+    const bool readOnly = !immutable && ::geteuid() != 0;
+    if (readOnly) fs::permissions(stuck.parent_path(), fs::perms::owner_write | fs::perms::group_write | fs::perms::others_write,
+                                  fs::perm_options::remove);
+    const auto unlock = [&] {
+        if (immutable) setImmutable(stuck, false);
+        if (readOnly) fs::permissions(stuck.parent_path(), fs::perms::owner_write, fs::perm_options::add);
+    };
+    if (!immutable && !readOnly) GTEST_SKIP() << "root without CAP_LINUX_IMMUTABLE (or a file system without it): no file it cannot remove";
     const auto before = folderContents(dir);
     std::string overwriteError, resumeError;
     scene::RunOptions options;
@@ -466,12 +475,16 @@ TEST(Checkpoint, AFileThatCannotBeRemovedLeavesTheEarlierRunWhole)
         resumeError = e.what();
     }
     const auto afterResume = folderContents(dir);
-    setImmutable(stuck, false);
-    EXPECT_NE(overwriteError.find("cannot remove " + stuck.string() + " (an earlier run's output, --overwrite): "),
+    unlock();
+    // The file that cannot move is the stuck one (immutable), or the first of its read-only folder.
+    EXPECT_NE(overwriteError.find(immutable ? "cannot remove " + stuck.string() + " (an earlier run's output, --overwrite): "
+                                            : "(an earlier run's output, --overwrite): "),
               std::string::npos)
         << overwriteError;
     EXPECT_NE(overwriteError.find("nothing was removed"), std::string::npos) << overwriteError;
-    EXPECT_NE(resumeError.find("cannot remove " + stuck.string() + " (a frame after the checkpoint"), std::string::npos)
+    EXPECT_NE(resumeError.find(immutable ? "cannot remove " + stuck.string() + " (a frame after the checkpoint"
+                                         : "(a frame after the checkpoint"),
+              std::string::npos)
         << resumeError;
     EXPECT_TRUE(afterOverwrite == before) << "the refused --overwrite changed the folder";
     EXPECT_TRUE(afterResume == before) << "the refused --resume changed the folder";

@@ -478,7 +478,7 @@ void applyDamping(Particles& particles, const std::vector<Fab>& fabs, const Grid
     constexpr size_t kBlock = 4096;
     tbb::parallel_for(tbb::blocked_range<size_t>(0, particles.size(), kBlock), [&](const tbb::blocked_range<size_t>& r) {
         struct Zone {
-            std::vector<uint32_t> particle;
+            std::vector<size_t> particle;
             std::vector<double> blend;
             std::vector<Vec3d> x, m;
             std::vector<Mat3d> g;
@@ -499,7 +499,7 @@ void applyDamping(Particles& particles, const std::vector<Fab>& fabs, const Grid
                                        : d.profile == DampingProfile::Quadratic ? s * s
                                                                                 : s * s * (3.0 - 2.0 * s);
                 // Exact decay of dv/dt = -strength profile (v - m) over dt, for any dt.
-                zones[z].particle.push_back(uint32_t(p));
+                zones[z].particle.push_back(p);
                 zones[z].blend.push_back(1.0 - std::exp(-d.strength * profile * dt));
                 zones[z].x.push_back(x);
                 break; // the first FAB whose zone holds the particle

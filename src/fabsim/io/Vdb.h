@@ -78,8 +78,8 @@ std::shared_ptr<SampledSdf> loadLevelSetVdb(const std::filesystem::path& path, c
 
 /// What `loadLevelSetVdb` would refuse that a file's header shows, without reading its voxels:
 /// a missing or unreadable file, no such grid, not a float level set, voxels not cubic. (A file
-/// cut short inside its voxels passes, and fails when loaded.)
-void checkLevelSetVdb(const std::filesystem::path& path, const std::string& gridName = "");
+/// cut short inside its voxels passes, and fails when loaded.) Returns the grid's voxel size (m).
+double checkLevelSetVdb(const std::filesystem::path& path, const std::string& gridName = "");
 
 /// Several level sets of one file, read once (the grids of `surface/surface.NNNN.vdb`, for
 /// re-rendering previews): one entry per name of `gridNames`, null when the file has no grid of

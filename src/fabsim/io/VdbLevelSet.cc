@@ -202,7 +202,7 @@ std::shared_ptr<SampledSdf> loadLevelSetVdb(const std::filesystem::path& path, c
     return toSampled(*chooseLevelSet(*grids, gridName, path), path.string(), minHalfWidth, up);
 }
 
-void checkLevelSetVdb(const std::filesystem::path& path, const std::string& gridName)
+double checkLevelSetVdb(const std::filesystem::path& path, const std::string& gridName)
 {
     initialiseOpenVdb();
     if (!std::filesystem::exists(path))
@@ -216,7 +216,7 @@ void checkLevelSetVdb(const std::filesystem::path& path, const std::string& grid
     } catch (const openvdb::Exception& e) {
         throw InputError(path.string(), std::string("not a readable OpenVDB file: ") + e.what());
     }
-    chooseLevelSet(*grids, gridName, path);
+    return chooseLevelSet(*grids, gridName, path)->voxelSize()[0];
 }
 
 std::vector<std::shared_ptr<SampledSdf>> loadLevelSetsVdb(const std::filesystem::path& path,

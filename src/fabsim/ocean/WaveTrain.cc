@@ -57,7 +57,11 @@ WaveTrain::WaveTrain(std::vector<StokesWave> waves, double depth, double gravity
         for (uint32_t j = i + 1; j < mWaves.size(); ++j) {
             const double both = mK[i] * mWaves[i].amplitude * mK[j] * mWaves[j].amplitude;
             const double mu = dot(mDir[i], mDir[j]);
-            if (both > 0.0) mPairs.push_back({i, j, both * (1.0 + mu * mu), both * 2.0 * mu});
+            // Of cos th_i cos th_j and sin th_i sin th_j, the difference frequency
+            // cos(th_i - th_j) is constant in time for two waves of one frequency: only their
+            // sum frequency is corrected then (two collinear halves of one wave are that wave).
+            const bool sameFrequency = std::abs(mOmega[i] - mOmega[j]) <= 1e-12 * std::max(mOmega[i], mOmega[j]);
+            if (both > 0.0) mPairs.push_back({i, j, both * (1.0 + mu * mu), both * 2.0 * mu, sameFrequency});
         }
     // Over a bed one wave alone changes its volume too: its det dX/dl - 1 is
     // -(k a)^2 (C^2 cos^2 th + S^2 sin^2 th), whose part -(k a)^2 (C^2 - S^2) / 2 cos 2 th varies
@@ -80,7 +84,7 @@ WaveTrain::WaveTrain(std::vector<StokesWave> waves, double depth, double gravity
         depthFactors(pair.j, 0.0, b.c, b.s);
         double ic, is;
         pairIntegrals(pair.i, pair.j, 0.0, a, b, ic, is);
-        const double lift = std::abs(pair.p) * ic + std::abs(pair.q) * is;
+        const double lift = std::abs(pair.p) * ic + std::abs(pair.q) * is; // also bounds the one-frequency part
         mCorrectionBound += lift;
         mCorrectionSlope += lift * (mK[pair.i] + mK[pair.j]) + std::abs(pair.p) * a.c * b.c + std::abs(pair.q) * a.s * b.s;
     }
@@ -113,7 +117,8 @@ void WaveTrain::pairIntegrals(size_t i, size_t j, double h, const Phase& a, cons
 void WaveTrain::addPairs(const Vec3d& l, double t, const Phase* ph, Vec3d* x, Mat3d* jacobian, Vec3d* v, Mat3d* g) const
 {
     (void)t;
-    const double u = std::max(l[2] + mDepth, 0.0); // the height over the bed (finite depth only)
+    if (l[2] < -mDepth) return; // below the bed: no water, nothing to correct
+    const double u = l[2] + mDepth; // the height over the bed (finite depth only)
     for (const Self& self : mSelf) {
         const size_t i = self.i;
         const Phase& a = ph[i];
@@ -137,7 +142,15 @@ void WaveTrain::addPairs(const Vec3d& l, double t, const Phase* ph, Vec3d* x, Ma
         const Phase& b = ph[j];
         double ic, is;
         pairIntegrals(i, j, l[2], a, b, ic, is);
-        const double pc = pair.p * ic, qs = pair.q * is;
+        // dZ = pc cc + qs ss (and d dZ / dh = pC cc + qS ss); for one frequency, only the part
+        // in cos(th_i + th_j) = cc - ss: half of pc - qs on cc and minus that on ss.
+        double pc = pair.p * ic, qs = pair.q * is, pC = pair.p * a.c * b.c, qS = pair.q * a.s * b.s;
+        if (pair.sameFrequency) {
+            pc = 0.5 * (pc - qs);
+            qs = -pc;
+            pC = 0.5 * (pC - qS);
+            qS = -pC;
+        }
         const double cc = a.cs * b.cs, ss = a.sn * b.sn, sc = a.sn * b.cs, cs = a.cs * b.sn;
         const double dz = pc * cc + qs * ss;
         // d dZ / d theta_i and d theta_j; theta = k (khat . x0) - omega t + phase.
@@ -145,8 +158,6 @@ void WaveTrain::addPairs(const Vec3d& l, double t, const Phase* ph, Vec3d* x, Ma
         const Vec3d& ni = mDir[i];
         const Vec3d& nj = mDir[j];
         const double ki = mK[i], kj = mK[j], wi = mOmega[i], wj = mOmega[j];
-        // d dZ / dh: the integrands themselves.
-        const double pC = pair.p * a.c * b.c, qS = pair.q * a.s * b.s;
         if (x) (*x)[2] += dz;
         if (jacobian) {
             for (int q = 0; q < 2; ++q) jacobian->m[2][q] += di * ki * ni[q] + dj * kj * nj[q];

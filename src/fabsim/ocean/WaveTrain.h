@@ -88,7 +88,8 @@ private:
     /// q IS sin th_i sin th_j, with IC and IS the integrals of C_i C_j and S_i S_j from the bed.
     struct Pair {
         uint32_t i, j;
-        double p, q; ///< k_i a_i k_j a_j (1 + mu^2) and k_i a_i k_j a_j 2 mu
+        double p, q;        ///< k_i a_i k_j a_j (1 + mu^2) and k_i a_i k_j a_j 2 mu
+        bool sameFrequency; ///< omega_i = omega_j: cos(th_i - th_j) is constant, only cos(th_i + th_j) is corrected
     };
     /// One wave's own correction over a bed (VolumeCorrected): dZ = sigma (h + d) cos 2 th.
     struct Self {

@@ -71,22 +71,36 @@ void removeAllOrNothing(const std::vector<fs::path>& files, const std::string& w
     };
     std::vector<Moved> moved;
     std::vector<fs::path> holds;
+    // Moves the files back; returns those that would not go (left in their hidden folder).
     const auto undo = [&] {
+        std::string stuck;
         std::error_code ec;
-        for (auto m = moved.rbegin(); m != moved.rend(); ++m) fs::rename(m->to, m->from, ec);
-        for (const fs::path& h : holds) fs::remove(h, ec);
+        for (auto m = moved.rbegin(); m != moved.rend(); ++m) {
+            fs::rename(m->to, m->from, ec);
+            if (ec) stuck += (stuck.empty() ? "" : ", ") + m->to.string();
+        }
+        for (const fs::path& h : holds) fs::remove(h, ec); // only if empty
+        return stuck;
     };
     const auto refuse = [&](const fs::path& p, const std::error_code& ec) {
-        undo();
+        const std::string stuck = undo();
         throw IoError("cannot remove " + p.string() + " (" + what + "): " + ec.message() +
-                      "; nothing was removed. Make the folder and its files writable (chmod -R u+w, or chattr -i for an "
-                      "immutable file), or give another --out");
+                      (stuck.empty() ? "; nothing was removed"
+                                     : "; the files moved aside could not all be put back: " + stuck + " (move them back by hand)") +
+                      ". Make the folder and its files writable (chmod -R u+w, or chattr -i for an immutable file), or "
+                      "give another --out");
     };
     for (const fs::path& p : files) {
         std::error_code ec;
         const fs::path hold = p.parent_path() / kRemovingFolder;
         if (std::find(holds.begin(), holds.end(), hold) == holds.end()) {
-            fs::remove_all(hold, ec); // one a killed clean-up left
+            // One an interrupted clean-up left holds files that were being removed: not ours to
+            // delete without a word.
+            if (fs::exists(hold, ec) && !fs::is_empty(hold, ec)) {
+                undo();
+                throw IoError(hold.string() + " holds files an interrupted clean-up was removing (" + what +
+                              "); delete the folder, or move its files back, and run again");
+            }
             fs::create_directory(hold, ec);
             if (ec) refuse(p, ec);
             holds.push_back(hold);
@@ -98,7 +112,9 @@ void removeAllOrNothing(const std::vector<fs::path>& files, const std::string& w
     for (const fs::path& h : holds) {
         std::error_code ec;
         fs::remove_all(h, ec);
-        if (ec) throw IoError("cannot remove " + h.string() + " (" + what + ", moved there to be removed): " + ec.message());
+        if (ec)
+            throw IoError("cannot remove " + h.string() + " (" + what + "): " + ec.message() +
+                          "; the earlier files are all in it, out of the way: delete it by hand");
     }
 }
 

@@ -202,11 +202,17 @@ fab::FabShapePtr readShapeSequence(JsonObject& o, const std::filesystem::path& b
     // Every frame checked now: a broken frame found when the simulation reaches it would stop
     // the run after frames were written. The first frame is loaded by the sequence below.
     std::vector<std::string> open;
+    double firstVoxel = 0.0;
     for (size_t n = 0; n < frames.files.size(); ++n) {
         const std::filesystem::path& file = frames.files[n];
         try {
             if (!meshes) {
-                if (n > 0) io::checkLevelSetVdb(file, grid);
+                const double voxel = io::checkLevelSetVdb(file, grid);
+                if (n == 0) firstVoxel = voxel;
+                else if (std::abs(voxel - firstVoxel) > 1e-6 * firstVoxel)
+                    throw InputError(file.string(), "has voxel size " + std::to_string(voxel) + " m but the first frame " +
+                                                        std::to_string(firstVoxel) +
+                                                        " m; export every frame of the sequence at the same voxel size");
                 continue;
             }
             const io::TriangleMesh mesh = io::readObj(file, fileUp);
