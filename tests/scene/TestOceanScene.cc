@@ -5,6 +5,7 @@
 #include "fabsim/ocean/OceanTiles.h"
 #include "fabsim/ocean/SpectralOcean.h"
 #include "fabsim/ocean/WaveTrain.h"
+#include "fabsim/scene/Runner.h"
 #include "fabsim/scene/Scene.h"
 
 #include "TestFiles.h"
@@ -12,6 +13,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
 
 using namespace fabsim;
 using nlohmann::json;
@@ -514,4 +518,68 @@ TEST(OceanScene, TheInverseLatticesSettingsAreCheckedAndItsSpacingFollowsTheShor
     const scene::Scene s = scene::parseScene(j, ".");
     EXPECT_DOUBLE_EQ(s.oceans.list[0].inverse->spacing(), 2.0 / 32);
     EXPECT_EQ(s.resolved["oceans"][0]["inverse_lattice"]["enabled"], true);
+}
+
+namespace {
+
+/// The probes' RMS error against the procedural surface over a run's frames [first, last], as a
+/// share of the RMS wave height they see (bench/ocean_examples.sh's measure).
+double probeErrorShare(const std::filesystem::path& probesCsv, int first, int last)
+{
+    std::ifstream in(probesCsv);
+    std::string line;
+    std::getline(in, line); // frame,time,probe,x,y,z,height,reference_height
+    double error = 0.0, sum = 0.0, square = 0.0;
+    int n = 0;
+    while (std::getline(in, line)) {
+        std::vector<std::string> f;
+        std::stringstream row(line);
+        for (std::string cell; std::getline(row, cell, ',');) f.push_back(cell);
+        if (f.size() < 8) continue;
+        const int frame = std::stoi(f[0]);
+        if (frame < first || frame > last) continue;
+        const double height = std::stod(f[6]), reference = std::stod(f[7]);
+        error += (height - reference) * (height - reference);
+        sum += reference;
+        square += reference * reference;
+        ++n;
+    }
+    if (n == 0) return 1e9;
+    const double mean = sum / n;
+    return std::sqrt(error / n) / std::sqrt(std::max(square / n - mean * mean, 1e-30));
+}
+
+/// examples/deep_water_window.json, outputs off, run for `frames` frames into a fresh folder.
+std::filesystem::path runDeepWindow(const std::string& superposition, int frames)
+{
+    const std::filesystem::path examples = std::filesystem::path(FABSIM_SOURCE_DIR) / "examples";
+    std::ifstream file(examples / "deep_water_window.json");
+    json j = json::parse(file);
+    j["output"] = {{"particles", {{"vdb", false}}}, {"surface", {{"vdb", false}, {"obj", false}}}, {"fabs", {{"vdb", false}}},
+                   {"preview", {{"enabled", false}}}, {"checkpoint_every", 0}};
+    j["oceans"][0]["superposition"] = superposition;
+    const scene::Scene s = scene::parseScene(j, examples);
+    scene::RunOptions options;
+    options.outputDir = testfiles::absentDir("test_deep_window_" + superposition);
+    options.frames = frames;
+    scene::runScene(s, options);
+    return options.outputDir;
+}
+
+} // namespace
+
+TEST(OceanScene, TheDeepWaterWindowMatchesTheProceduralSeaWithinTenPercent)
+{
+    // Issue #8 section 3, Fig. 9d: three waves in three directions (k a = 0.19, 0.13, 0.13), a
+    // 3D window, 120 frames (3 peak periods): the probes' RMS error <= 10% of the RMS wave
+    // height. Measured 6.8% (bench/RESULTS.md). With the plain sum the window's incompressible
+    // water cannot follow the columns' second-order breathing: 11.5%, there from the first frames.
+    const std::filesystem::path corrected = runDeepWindow("volume_corrected", 120);
+    const double share = probeErrorShare(corrected / "probes.csv", 0, 120);
+    std::printf("deep window: probe error %.1f%% of the wave RMS over 120 frames\n", 100 * share);
+    EXPECT_LT(share, 0.10);
+    const std::filesystem::path linear = runDeepWindow("linear", 48);
+    const double early = probeErrorShare(corrected / "probes.csv", 0, 48), earlyLinear = probeErrorShare(linear / "probes.csv", 0, 48);
+    std::printf("deep window, frames 0-48: %.1f%% volume-corrected, %.1f%% linear\n", 100 * early, 100 * earlyLinear);
+    EXPECT_GT(earlyLinear, 1.5 * early);
 }
