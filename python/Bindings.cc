@@ -5,6 +5,7 @@
 /// fabsim.IoError (an OSError), InternalError as fabsim.InternalError (a RuntimeError).
 /// Threads: TBB's worker count, process-wide, as the command line's --threads.
 #include "Bindings.h"
+#include "Convert.h"
 
 #include "fabsim/core/Allocator.h"
 #include "fabsim/core/Error.h"
@@ -12,6 +13,7 @@
 
 #include <tbb/global_control.h>
 
+#include <limits>
 #include <memory>
 
 namespace fabsim::python {
@@ -63,14 +65,10 @@ void setThreads(py::object count)
         return;
     }
     const long long n = PyLong_AsLongLong(count.ptr());
-    if (n == -1 && PyErr_Occurred()) {
-        PyErr_Clear();
-        throw InputError("threads", py::str(count).cast<std::string>() + " is not a thread count; give 1 to " +
-                                        std::to_string(scene::kMaxThreads) + ", or None for every core");
-    }
-    if (n < 1 || n > scene::kMaxThreads)
-        throw InputError("threads", std::to_string(n) + " is not a thread count; give 1 to " + std::to_string(scene::kMaxThreads) +
-                                        ", or None for every core");
+    const bool unreadable = n == -1 && PyErr_Occurred();
+    if (unreadable) PyErr_Clear(); // past 64 bits, or not an int: reported as the most there is
+    requireInRange("threads", unreadable ? std::numeric_limits<long long>::max() : n, 1, scene::kMaxThreads, "thread count",
+                   ", or None for every core");
     gThreadLimit.reset(); // the old limit goes before the new one is made (global_controls nest)
     gThreadLimit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(n));
 }

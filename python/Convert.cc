@@ -76,6 +76,14 @@ nlohmann::json convert(py::handle value, const std::string& path, int depth)
 
 nlohmann::json toJson(py::handle value, const std::string& path) { return convert(value, path, 0); }
 
+void requireInRange(const std::string& key, long long value, long long lo, long long hi, const std::string& noun,
+                    const std::string& tail)
+{
+    if (value < lo || value > hi)
+        throw InputError(key, std::to_string(value) + " is not a " + noun + "; give " + std::to_string(lo) + " to " +
+                                  std::to_string(hi) + tail);
+}
+
 py::object toPython(const nlohmann::json& json)
 {
     switch (json.type()) {

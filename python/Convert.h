@@ -26,6 +26,11 @@ nlohmann::json toJson(py::handle value, const std::string& path = "");
 /// JSON as plain Python objects.
 py::object toPython(const nlohmann::json& json);
 
+/// Throws InputError(`key`, "V is not a `noun`; give lo to hi`tail`") unless lo <= value <= hi:
+/// the bounds the CLI's flags have (scene/Scene.h's kMaxFrames, kMaxThreads).
+void requireInRange(const std::string& key, long long value, long long lo, long long hi, const std::string& noun,
+                    const std::string& tail = "");
+
 /// A view of `count` records of `shape` T each (e.g. {3} for a Vec3d, {3, 3} for a Mat3d) at
 /// `data`: shape (count, shape...), C order, base `owner`; read-only unless `writable`.
 template <typename T>

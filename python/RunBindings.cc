@@ -96,14 +96,10 @@ py::object run(const std::shared_ptr<scene::Scene>& scenePtr, const fs::path& ou
                bool resume, const py::object& progress)
 {
     if (!scenePtr) throw InputError("scene", "give a fabsim.Scene");
-    if (threads && (*threads < 1 || *threads > scene::kMaxThreads))
-        throw InputError("threads", std::to_string(*threads) + " is not a thread count; give 1 to " +
-                                        std::to_string(scene::kMaxThreads) + ", or None");
-    if (frames && (*frames < 0 || *frames > scene::kMaxFrames))
-        throw InputError("frames", std::to_string(*frames) + " is not a frame count; give 0 to " + std::to_string(scene::kMaxFrames));
-    for (const auto& [name, value] : {std::pair{"start_frame", startFrame}, std::pair{"end_frame", endFrame}})
-        if (value && (*value < 0 || *value > scene::kMaxFrameNumber))
-            throw InputError(name, std::to_string(*value) + " is not a frame number; give 0 to " + std::to_string(scene::kMaxFrameNumber));
+    if (threads) requireInRange("threads", *threads, 1, scene::kMaxThreads, "thread count", ", or None");
+    if (frames) requireInRange("frames", *frames, 0, scene::kMaxFrames, "frame count");
+    if (startFrame) requireInRange("start_frame", *startFrame, 0, scene::kMaxFrameNumber, "frame number");
+    if (endFrame) requireInRange("end_frame", *endFrame, 0, scene::kMaxFrameNumber, "frame number");
     scene::Scene s = *scenePtr;
     if (frames) {
         // As the CLI's --frames: the resolved scene shows the frame count actually run.

@@ -190,8 +190,7 @@ py::object affine(SimulationHandle& h)
 void writeFrame(SimulationHandle& h, const fs::path& outputDir, std::optional<int> frame, bool overwrite)
 {
     if (outputDir.empty()) throw InputError("out_dir", "is empty; give the folder for the files, e.g. \"out/frames\"");
-    if (frame && (*frame < 0 || *frame > scene::kMaxFrameNumber))
-        throw InputError("frame", std::to_string(*frame) + " is not a frame number; give 0 to " + std::to_string(scene::kMaxFrameNumber));
+    if (frame) requireInRange("frame", *frame, 0, scene::kMaxFrameNumber, "frame number");
     // A run's folder describes its frames in stats.jsonl: a frame written over one of them
     // without a word would contradict it.
     std::error_code ec;

@@ -33,6 +33,17 @@ std::string errorOf(const json& scene)
     return "";
 }
 
+/// The InputError message of loading the scene file `path`, or "" if it loaded.
+std::string loadError(const std::filesystem::path& path)
+{
+    try {
+        scene::loadSceneFile(path);
+    } catch (const InputError& e) {
+        return e.what();
+    }
+    return "";
+}
+
 std::filesystem::path writeTemp(const std::string& name, const std::string& text)
 {
     const std::filesystem::path p = std::filesystem::temp_directory_path() / ("fabsim_test_" + name);
@@ -75,24 +86,17 @@ TEST(SceneFile, ResolvedSceneNamesFilesByAbsolutePathAndReadsBackFromAnyFolder)
 
 TEST(SceneFile, SyntaxErrorsNameTheLineAndColumn)
 {
-    const auto path = writeTemp("syntax.json", "{\n  \"version\": 1,\n  \"domain\": {\"min\": [0, 0, 0],,}\n}\n");
-    try {
-        scene::loadSceneFile(path);
-        FAIL() << "accepted a syntax error";
-    } catch (const InputError& e) {
-        EXPECT_NE(std::string(e.what()).find(":3:"), std::string::npos) << e.what();
-        EXPECT_NE(std::string(e.what()).find("syntax error"), std::string::npos) << e.what();
-    }
+    const std::string syntax =
+        loadError(writeTemp("syntax.json", "{\n  \"version\": 1,\n  \"domain\": {\"min\": [0, 0, 0],,}\n}\n"));
+    ASSERT_NE(syntax, "") << "accepted a syntax error";
+    EXPECT_NE(syntax.find(":3:"), std::string::npos) << syntax;
+    EXPECT_NE(syntax.find("syntax error"), std::string::npos) << syntax;
     // A number past a double's range is the parser's too: named with its place (it was an
     // internal error).
-    const auto huge = writeTemp("huge.json", "{\n  \"version\": 1,\n  \"domain\": {\"resolution\": 1e400}\n}\n");
-    try {
-        scene::loadSceneFile(huge);
-        FAIL() << "accepted 1e400";
-    } catch (const InputError& e) {
-        EXPECT_NE(std::string(e.what()).find(":3:"), std::string::npos) << e.what();
-        EXPECT_NE(std::string(e.what()).find("the number 1e400 is beyond a double's range"), std::string::npos) << e.what();
-    }
+    const std::string huge = loadError(writeTemp("huge.json", "{\n  \"version\": 1,\n  \"domain\": {\"resolution\": 1e400}\n}\n"));
+    ASSERT_NE(huge, "") << "accepted 1e400";
+    EXPECT_NE(huge.find(":3:"), std::string::npos) << huge;
+    EXPECT_NE(huge.find("the number 1e400 is beyond a double's range"), std::string::npos) << huge;
 }
 
 TEST(SceneFile, UnknownKeysAreRejectedWithASuggestion)

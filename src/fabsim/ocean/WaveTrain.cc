@@ -79,16 +79,23 @@ WaveTrain::WaveTrain(std::vector<StokesWave> waves, double depth, double gravity
         }
     // The bounds over the water (h <= 0, where IC, IS, C C and S S are largest at h = 0).
     for (const Pair& pair : mPairs) {
-        Phase a{}, b{};
-        depthFactors(pair.i, 0.0, a.c, a.s);
-        depthFactors(pair.j, 0.0, b.c, b.s);
-        double ic, is;
-        pairIntegrals(pair.i, pair.j, 0.0, a, b, ic, is);
-        const double lift = std::abs(pair.p) * ic + std::abs(pair.q) * is; // also bounds the one-frequency part
+        double lift, rate;
+        pairBounds(pair, 0.0, lift, rate);
         mCorrectionBound += lift;
-        mCorrectionSlope += lift * (mK[pair.i] + mK[pair.j]) + std::abs(pair.p) * a.c * b.c + std::abs(pair.q) * a.s * b.s;
+        mCorrectionSlope += lift * (mK[pair.i] + mK[pair.j]) + rate;
     }
     mSteepnessSum += mCorrectionSlope;
+}
+
+void WaveTrain::pairBounds(const Pair& pair, double h, double& lift, double& rate) const
+{
+    Phase a{}, b{};
+    depthFactors(pair.i, h, a.c, a.s);
+    depthFactors(pair.j, h, b.c, b.s);
+    double ic, is;
+    pairIntegrals(pair.i, pair.j, h, a, b, ic, is);
+    lift = std::abs(pair.p) * ic + std::abs(pair.q) * is; // also bounds the one-frequency part
+    rate = std::abs(pair.p) * a.c * b.c + std::abs(pair.q) * a.s * b.s;
 }
 
 void WaveTrain::pairIntegrals(size_t i, size_t j, double h, const Phase& a, const Phase& b, double& ic, double& is) const
@@ -114,9 +121,8 @@ void WaveTrain::pairIntegrals(size_t i, size_t j, double h, const Phase& a, cons
     is = 0.5 * (product - linear);
 }
 
-void WaveTrain::addPairs(const Vec3d& l, double t, const Phase* ph, Vec3d* x, Mat3d* jacobian, Vec3d* v, Mat3d* g) const
+void WaveTrain::addPairs(const Vec3d& l, const Phase* ph, Vec3d* x, Mat3d* jacobian, Vec3d* v, Mat3d* g) const
 {
-    (void)t;
     if (l[2] < -mDepth) return; // below the bed: no water, nothing to correct
     const double u = l[2] + mDepth; // the height over the bed (finite depth only)
     for (const Self& self : mSelf) {
@@ -178,20 +184,19 @@ void WaveTrain::phases(const Vec3d& l, double t, Phase* out) const
     forEachWave(l, t, [&](size_t i, double c, double s, double sn, double cs) { out[i] = {c, s, sn, cs}; });
 }
 
-template <typename F>
-void WaveTrain::withPhases(const Vec3d& l, double t, F&& f) const
+template <typename Add, typename Pairs>
+void WaveTrain::accumulate(const Vec3d& l, double t, Add&& add, Pairs&& pairs) const
 {
+    if (!corrected()) return forEachWave(l, t, add);
+    // The pairs read every wave's phase: all of them first (on the stack for small trains).
     constexpr size_t kOnStack = 16;
-    if (mWaves.size() <= kOnStack) {
-        Phase onStack[kOnStack];
-        phases(l, t, onStack);
-        f(static_cast<const Phase*>(onStack));
-        return;
-    }
+    Phase onStack[kOnStack];
     thread_local std::vector<Phase> many;
-    many.resize(mWaves.size());
-    phases(l, t, many.data());
-    f(static_cast<const Phase*>(many.data()));
+    if (mWaves.size() > kOnStack) many.resize(mWaves.size());
+    Phase* ph = mWaves.size() > kOnStack ? many.data() : onStack;
+    phases(l, t, ph);
+    for (size_t i = 0; i < mWaves.size(); ++i) add(i, ph[i].c, ph[i].s, ph[i].sn, ph[i].cs);
+    pairs(static_cast<const Phase*>(ph));
 }
 
 void WaveTrain::depthFactors(size_t i, double h, double& c, double& s) const
@@ -252,11 +257,7 @@ void WaveTrain::evaluate(const Vec3d& l, double t, Vec3d& x, Mat3d* jacobian) co
         for (int q = 0; q < 2; ++q) j.m[2][q] -= a * s * sn * k * n[q];
         j.m[2][2] += a * k * c * cs;
     };
-    if (!corrected()) return forEachWave(l, t, add);
-    withPhases(l, t, [&](const Phase* ph) {
-        for (size_t i = 0; i < mWaves.size(); ++i) add(i, ph[i].c, ph[i].s, ph[i].sn, ph[i].cs);
-        addPairs(l, t, ph, &x, jacobian, nullptr, nullptr);
-    });
+    accumulate(l, t, add, [&](const Phase* ph) { addPairs(l, ph, &x, jacobian, nullptr, nullptr); });
 }
 
 Vec3d WaveTrain::velocity(const Vec3d& l, double t) const
@@ -269,14 +270,7 @@ Vec3d WaveTrain::velocity(const Vec3d& l, double t) const
         v[1] += horizontal * mDir[i][1];
         v[2] += aw * s * sn;
     };
-    if (!corrected()) {
-        forEachWave(l, t, add);
-        return v;
-    }
-    withPhases(l, t, [&](const Phase* ph) {
-        for (size_t i = 0; i < mWaves.size(); ++i) add(i, ph[i].c, ph[i].s, ph[i].sn, ph[i].cs);
-        addPairs(l, t, ph, nullptr, nullptr, &v, nullptr);
-    });
+    accumulate(l, t, add, [&](const Phase* ph) { addPairs(l, ph, nullptr, nullptr, &v, nullptr); });
     return v;
 }
 
@@ -294,34 +288,24 @@ Mat3d WaveTrain::velocityJacobian(const Vec3d& l, double t) const
         for (int q = 0; q < 2; ++q) g.m[2][q] += aw * s * cs * k * n[q];
         g.m[2][2] += aw * k * c * sn;
     };
-    if (!corrected()) {
-        forEachWave(l, t, add);
-        return g;
-    }
-    withPhases(l, t, [&](const Phase* ph) {
-        for (size_t i = 0; i < mWaves.size(); ++i) add(i, ph[i].c, ph[i].s, ph[i].sn, ph[i].cs);
-        addPairs(l, t, ph, nullptr, nullptr, nullptr, &g);
-    });
+    accumulate(l, t, add, [&](const Phase* ph) { addPairs(l, ph, nullptr, nullptr, nullptr, &g); });
     return g;
 }
 
 double WaveTrain::maxSpeed(double hMax) const
 {
     double speed = 0.0;
+    const double h = std::isfinite(mDepth) ? std::max(hMax, -mDepth) : hMax;
     for (size_t i = 0; i < mWaves.size(); ++i) {
         double c, s;
-        depthFactors(i, std::isfinite(mDepth) ? std::max(hMax, -mDepth) : hMax, c, s);
+        depthFactors(i, h, c, s);
         speed += mWaves[i].amplitude * mOmega[i] * c; // C >= S, so |(C cos, S sin)| <= C
     }
     // The pairs' vertical velocity, |omega_i dZ_i + omega_j dZ_j| with |dZ_i| <= |p| IC + |q| IS.
-    const double h = std::isfinite(mDepth) ? std::max(hMax, -mDepth) : hMax;
     for (const Pair& pair : mPairs) {
-        Phase a{}, b{};
-        depthFactors(pair.i, h, a.c, a.s);
-        depthFactors(pair.j, h, b.c, b.s);
-        double ic, is;
-        pairIntegrals(pair.i, pair.j, h, a, b, ic, is);
-        speed += (mOmega[pair.i] + mOmega[pair.j]) * (std::abs(pair.p) * ic + std::abs(pair.q) * is);
+        double lift, rate;
+        pairBounds(pair, h, lift, rate);
+        speed += (mOmega[pair.i] + mOmega[pair.j]) * lift;
     }
     for (const Self& self : mSelf) speed += 2.0 * self.sigma * std::max(h + mDepth, 0.0) * mOmega[self.i];
     return speed;

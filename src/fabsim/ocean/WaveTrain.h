@@ -103,14 +103,18 @@ private:
     };
     /// IC and IS of waves i and j at h, stable for any k d, and equal wavenumbers.
     void pairIntegrals(size_t i, size_t j, double h, const Phase& a, const Phase& b, double& ic, double& is) const;
-    /// Adds the pairs' dZ (and d dZ / dl) to x (and the jacobian's last row); with `velocity`,
-    /// their d dZ / dt (and its gradient) to v (and g).
-    void addPairs(const Vec3d& l, double t, const Phase* phases, Vec3d* x, Mat3d* jacobian, Vec3d* v, Mat3d* g) const;
+    /// Bounds of a pair's |dZ| (lift: |p| IC + |q| IS) and |d dZ / dh| (rate: |p| C C + |q| S S)
+    /// at h, where both are largest over the labels below it.
+    void pairBounds(const Pair& pair, double h, double& lift, double& rate) const;
+    /// Adds the corrections' dZ (and d dZ / dl) to x (and the jacobian's last row), their
+    /// d dZ / dt (and its gradient) to v (and g), at label l with the waves' phases there.
+    void addPairs(const Vec3d& l, const Phase* phases, Vec3d* x, Mat3d* jacobian, Vec3d* v, Mat3d* g) const;
     /// The phases of every wave at (l, t), into `out` (size() entries).
     void phases(const Vec3d& l, double t, Phase* out) const;
-    /// Calls f(phases) with the waves' phases at (l, t), from the stack for small trains.
-    template <typename F>
-    void withPhases(const Vec3d& l, double t, F&& f) const;
+    /// add(i, C, S, sin, cos) for every wave at (l, t), then, with the corrections,
+    /// pairs(phases of all waves).
+    template <typename Add, typename Pairs>
+    void accumulate(const Vec3d& l, double t, Add&& add, Pairs&& pairs) const;
 
     std::vector<StokesWave> mWaves;
     Superposition mSuperposition = Superposition::Linear;

@@ -53,6 +53,11 @@ void checkMeshVoxels(const io::TriangleMesh& mesh, double voxel, const std::stri
     throw InputError(key, text);
 }
 
+/// What a mesh that is not closed does to its level set, and the fixes (both warnings end with it).
+constexpr const char* kCloseTheMesh =
+    "flood-filling the level set's signs, which leaks through holes; close the mesh (Houdini: PolyFill or PolyCap; Blender: "
+    "Select All by Trait > Non Manifold, then Fill)";
+
 /// A mesh that is not closed has no inside of its own: OpenVDB's conversion decides one by
 /// flood-filling the signs from outside, which leaks through a hole (the solid may come out
 /// hollow, or fill its box). Named with an edge to find the hole by, and the usual fixes.
@@ -66,8 +71,7 @@ void warnOfOpenEdges(const io::TriangleMesh& mesh, const std::string& where, std
                 std::to_string(e.firstOpen[0] + 1) + " and " + std::to_string(e.firstOpen[1] + 1) + ", 1-based)";
     if (e.nonManifold > 0)
         text += std::string(e.open > 0 ? ";" : "") + " " + std::to_string(e.nonManifold) + " edge(s) are shared by more than two faces";
-    text += ". Its inside is guessed by flood-filling the level set's signs, which leaks through holes; close the "
-            "mesh (Houdini: PolyFill or PolyCap; Blender: Select All by Trait > Non Manifold, then Fill)";
+    text += std::string(". Its inside is guessed by ") + kCloseTheMesh;
     warnings.push_back(text);
 }
 
@@ -226,9 +230,8 @@ fab::FabShapePtr readShapeSequence(JsonObject& o, const std::filesystem::path& b
         warnings.push_back(frames.jsonPath + ": " + std::to_string(open.size()) + " of the " +
                            std::to_string(frames.files.size()) + " meshes are not closed surfaces (" + open.front() +
                            (open.size() > 1 ? ", ..., " + open.back() : std::string()) +
-                           "): edges border one face only, or more than two. Their insides are guessed by flood-filling "
-                           "the level set's signs, which leaks through holes; close the meshes (Houdini: PolyFill or "
-                           "PolyCap; Blender: Select All by Trait > Non Manifold, then Fill)");
+                           "): edges border one face only, or more than two. Each one's inside is guessed by " +
+                           kCloseTheMesh);
     return std::make_shared<fab::ShapeSequence>(std::move(loader), settings);
 }
 
