@@ -104,15 +104,17 @@ void FabBand::build(const BoundaryField& shape, const GridSpec& spec, Lattice la
     // Pass 2: the band's tiles in blocks of 2^3 points, bounded the same way (the tile's reach
     // is 2.6 dx, a block's 0.87 dx: the points queried hug the band); the rest queried.
     std::atomic<size_t> points{0}, kept{0};
+    // Counted per chunk of tiles and added once per chunk, as in pass 1: two atomics per tile
+    // on one shared line made this pass slower on two threads than on one (bench/RESULTS.md,
+    // issue #9: the lake x4's fab_bands 1.77 ms per step on one thread, 2.52 on two).
     // A tile where the shape is one plane within the band's reach of every point (a lake's
     // surface away from its window) takes the plane's distance at one query for the tile: it
     // is the shape's (to rounding) at x wherever it is under g = R - |x - c| in magnitude, R
     // and c the ball's, which holds in the band (|d| <= width < reach <= g); beyond g the
     // shape's is at least g in magnitude (Shape::localForm), so +-g bounds it there.
     const double reach = std::max(width.inside, width.outside) + 0.5 * dx;
-    parallelFor(0, mBandTiles.size(), [&](size_t b) {
+    const auto buildTile = [&](size_t b, size_t& queried, size_t& keptHere) {
         const Vec3i first = mBandTiles[b], end = tileEnd(first);
-        size_t queried = 0;
         {
             const Vec3d lo = point(first[0], first[1], first[2]), hi = point(end[0] - 1, end[1] - 1, end[2] - 1);
             const Vec3d centre = 0.5 * (lo + hi);
@@ -123,8 +125,8 @@ void FabBand::build(const BoundaryField& shape, const GridSpec& spec, Lattice la
                 // The plane the tile's values came from last time (a lake's surface that its
                 // window slides along): its values are these, bit for bit.
                 if (held.holds(form, reach)) {
-                    points.fetch_add(1, std::memory_order_relaxed);
-                    kept.fetch_add(1, std::memory_order_relaxed);
+                    ++queried;
+                    ++keptHere;
                     return;
                 }
                 held = {form.normal, form.offset, reach};
@@ -144,7 +146,7 @@ void FabBand::build(const BoundaryField& shape, const GridSpec& spec, Lattice la
                             const double g = radius - length(x - centre);
                             mDistance(i, j, k) = std::clamp(d, -g, g);
                         }
-                points.fetch_add(1, std::memory_order_relaxed);
+                ++queried;
                 return;
             }
         }
@@ -166,8 +168,13 @@ void FabBand::build(const BoundaryField& shape, const GridSpec& spec, Lattice la
                                 ++queried;
                             }
                 }
+    };
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, mBandTiles.size(), 4), [&](const tbb::blocked_range<size_t>& r) {
+        size_t queried = 0, keptHere = 0;
+        for (size_t b = r.begin(); b != r.end(); ++b) buildTile(b, queried, keptHere);
         points.fetch_add(queried, std::memory_order_relaxed);
-    }, 1);
+        kept.fetch_add(keptHere, std::memory_order_relaxed);
+    });
     mQueries = queries.load() + points.load();
     mKeptTiles = kept.load();
     mLattice = lattice;

@@ -23,7 +23,6 @@
 #include <cstdio>
 #include <limits>
 #include <mutex>
-#include <new>
 #include <utility>
 
 namespace fabsim::ocean {
@@ -47,10 +46,10 @@ constexpr int kDepthField[3] = {4, 5, 3};
 /// its two ends (a window moving across a spectral sea too, measured), and a material set update
 /// that samples its middle and each flux sub-step's, with t = 0 for displacements, for up to
 /// six: a cache of 3 once recomputed the FFTs on nearly every call (220 s per frame in the
-/// JONSWAP window example instead of a fraction of a second). More is worse: 32 times of 5 MB
-/// kept a fresh buffer, zeroed and page-faulted in, for each of the first 32 steps (a fifth of
-/// the tiled window's step, bench/RESULTS.md), and 700 MB of memory; at 8 the buffers of the
-/// times dropped are reused (FieldPool) from the eighth step on.
+/// JONSWAP window example instead of a fraction of a second). More is worse: with 32 times of
+/// 5 MB, each of the first 32 steps allocated its times afresh, zeroed and page-faulted in (a
+/// fifth of the tiled window's step), and held 700 MB; once the cache is full the allocator
+/// reuses the dropped times' memory (a pool of buffers measured no faster, bench/RESULTS.md).
 constexpr size_t kCacheBytes = size_t(64) << 20;
 constexpr size_t kMinCachedTimes = 4, kMaxCachedTimes = 8;
 enum Group { kPosition = 0, kVelocity = 1 };
@@ -85,66 +84,6 @@ std::string number(double v)
 
 double minimumSurfaceJacobian() { return 1.0 - 2.0 * kPi * kSteepnessLimit; }
 
-/// The field buffers of one ocean, handed out again once their last holder (a cache entry, a
-/// thread's hint) lets go. A transformed time is 0.8 MB per layer: allocated fresh per time, it
-/// was zeroed and page-faulted in on every FFT, three quarters of the FFTs' time and a quarter
-/// of the tiled window's step (bench/RESULTS.md, issue #8). A buffer's deleter holds the pool,
-/// so a hint that outlives its ocean frees its buffer safely.
-class FieldPool : public std::enable_shared_from_this<FieldPool> {
-public:
-    explicit FieldPool(size_t doubles) : mDoubles(doubles) {}
-
-    /// A buffer of `doubles` values, not initialised.
-    std::shared_ptr<double> take()
-    {
-        std::unique_ptr<double[]> buffer;
-        {
-            std::lock_guard<std::mutex> lock(mMutex);
-            if (!mSpare.empty()) {
-                buffer = std::move(mSpare.back());
-                mSpare.pop_back();
-            }
-        }
-        if (!buffer) buffer.reset(new double[mDoubles]);
-        double* raw = buffer.release();
-        return std::shared_ptr<double>(raw, [pool = shared_from_this()](double* b) { pool->give(b); });
-    }
-
-private:
-    /// Spares kept: the cache's replacements and the hints' turnover (more are freed).
-    static constexpr size_t kMaxSpare = 8;
-    void give(double* buffer)
-    {
-        std::unique_ptr<double[]> owned(buffer);
-        std::lock_guard<std::mutex> lock(mMutex);
-        if (mSpare.size() < kMaxSpare) mSpare.push_back(std::move(owned));
-    }
-
-    size_t mDoubles;
-    std::mutex mMutex;
-    std::vector<std::unique_ptr<double[]>> mSpare;
-};
-
-/// This thread's FFT buffer of at least `modes` values (fftw_alloc_complex: the plans' alignment).
-Complex* scratchBuffer(size_t modes)
-{
-    struct Scratch {
-        Complex* data = nullptr;
-        size_t size = 0;
-        ~Scratch() { fftw_free(reinterpret_cast<fftw_complex*>(data)); }
-    };
-    thread_local Scratch scratch;
-    if (scratch.size < modes) {
-        fftw_free(reinterpret_cast<fftw_complex*>(scratch.data));
-        scratch.data = nullptr;
-        scratch.size = 0;
-        scratch.data = reinterpret_cast<Complex*>(fftw_alloc_complex(modes));
-        if (!scratch.data) throw std::bad_alloc();
-        scratch.size = modes;
-    }
-    return scratch.data;
-}
-
 struct SpectralOcean::Impl {
     SpectrumParams p;
     int n = 0;
@@ -164,9 +103,8 @@ struct SpectralOcean::Impl {
     struct Entry {
         double t = 0;
         uint64_t lastUse = 0;
-        std::shared_ptr<const double> data;
+        std::shared_ptr<const std::vector<double>> data;
     };
-    mutable std::shared_ptr<FieldPool> pool; ///< made with the first transformed time
     mutable std::mutex cacheMutex;
     mutable std::vector<Entry> cache[2]; ///< least recently used replaced first
     mutable uint64_t uses = 0;
@@ -211,9 +149,8 @@ struct SpectralOcean::Impl {
                 for (int i = ib; i < ib + b; ++i)
                     for (int j = (ib == jb ? i + 1 : jb); j < jb + b; ++j) std::swap(a[size_t(i) * n + j], a[size_t(j) * n + i]);
     }
-    /// The fields of (t, group), all layers, in a buffer from `pool`; under cacheMutex.
-    std::shared_ptr<const double> compute(double t, int group) const;
-    std::shared_ptr<const double> fields(double t, int group) const;
+    std::shared_ptr<const std::vector<double>> compute(double t, int group) const;
+    std::shared_ptr<const std::vector<double>> fields(double t, int group) const;
     /// The fields of (t, group) through this thread's hints, without the cache's lock.
     const double* fieldsFast(double t, int group) const;
     template <bool Derivatives>
@@ -401,11 +338,10 @@ void SpectralOcean::Impl::measureSurface(bool check)
     }
 }
 
-std::shared_ptr<const double> SpectralOcean::Impl::compute(double t, int group) const
+std::shared_ptr<const std::vector<double>> SpectralOcean::Impl::compute(double t, int group) const
 {
     const size_t modes = h0.size(), nLayers = layers.h.size();
-    if (!pool) pool = std::make_shared<FieldPool>(nLayers * modes * kFields);
-    const std::shared_ptr<double> out = pool->take();
+    auto out = std::make_shared<std::vector<double>>(nLayers * modes * kFields);
     std::vector<Complex> h, g;
     timePair(t, h, g);
     // Three complex transforms per layer, two real fields each; one task per transform.
@@ -415,7 +351,7 @@ std::shared_ptr<const double> SpectralOcean::Impl::compute(double t, int group) 
             const int pair = int(task % 3);
             const std::vector<double>& cj = layerC[j];
             const std::vector<double>& sj = layerS[j];
-            Complex* buffer = scratchBuffer(modes);
+            Complex* buffer = reinterpret_cast<Complex*>(fftw_alloc_complex(modes));
             for (size_t idx = 0; idx < modes; ++idx) {
                 const double kk = k[idx] > 0.0 ? k[idx] : 1.0, ux = kx[idx] / kk, uy = ky[idx] / kk;
                 const double c = cj[idx], s = sj[idx];
@@ -434,17 +370,18 @@ std::shared_ptr<const double> SpectralOcean::Impl::compute(double t, int group) 
                 buffer[idx] = value;
             }
             transform(buffer);
-            double* layer = out.get() + j * modes * kFields;
+            double* layer = out->data() + j * modes * kFields;
             for (size_t node = 0; node < modes; ++node) {
                 layer[node * kFields + 2 * pair] = buffer[node].real();
                 layer[node * kFields + 2 * pair + 1] = buffer[node].imag();
             }
+            fftw_free(reinterpret_cast<fftw_complex*>(buffer));
         });
     });
     return out;
 }
 
-std::shared_ptr<const double> SpectralOcean::Impl::fields(double t, int group) const
+std::shared_ptr<const std::vector<double>> SpectralOcean::Impl::fields(double t, int group) const
 {
     const ExactEvaluationTimer timer; // the wait and the FFTs: rare and long, not for the sample
     std::lock_guard<std::mutex> lock(cacheMutex);
@@ -462,7 +399,6 @@ std::shared_ptr<const double> SpectralOcean::Impl::fields(double t, int group) c
         }
         if (e.lastUse < oldest->lastUse) oldest = &e;
     }
-    oldest->data.reset(); // its buffer back to the pool first, unless a hint still holds it
     oldest->data = compute(t, group);
     oldest->t = t;
     oldest->lastUse = uses;
@@ -485,20 +421,20 @@ const double* SpectralOcean::Impl::fieldsFast(double t, int group) const
         uint64_t owner = 0;
         int group = 0;
         double t = 0.0;
-        std::shared_ptr<const double> data;
+        std::shared_ptr<const std::vector<double>> data;
     };
     constexpr size_t kHints = 8;
     thread_local std::array<Hint, kHints> hints;
     thread_local size_t next = 0;
     for (const Hint& h : hints)
-        if (h.owner == serial && h.group == group && h.t == t) return h.data.get();
+        if (h.owner == serial && h.group == group && h.t == t) return h.data->data();
     Hint& slot = hints[next];
     next = (next + 1) % kHints;
     slot.data = fields(t, group);
     slot.owner = serial;
     slot.group = group;
     slot.t = t;
-    return slot.data.get();
+    return slot.data->data();
 }
 
 template <bool Derivatives>
