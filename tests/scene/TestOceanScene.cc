@@ -245,6 +245,43 @@ TEST(OceanScene, ProbesReportTheirErrorAgainstTheProceduralSurface)
     EXPECT_NE(errorOf(j).find("probes[0].reference: unknown ocean \"sea\""), std::string::npos);
 }
 
+TEST(OceanScene, KeysThatDoNotApplyAreNamedInAWarning)
+{
+    const auto warned = [](const json& j, const std::string& text) {
+        for (const std::string& w : scene::parseScene(j, ".").warnings)
+            if (w.find(text) != std::string::npos) return true;
+        return false;
+    };
+    // keep_unresolved acts only with the band limit off; on, it was ignored without a word.
+    json j = swellScene();
+    EXPECT_FALSE(warned(j, "keep_unresolved"));
+    j["oceans"][0]["band_limit"]["keep_unresolved"] = true;
+    EXPECT_TRUE(warned(j, "oceans[0].band_limit.keep_unresolved: ignored while band_limit.enabled is true"));
+    j["oceans"][0]["band_limit"]["enabled"] = false;
+    EXPECT_FALSE(warned(j, "keep_unresolved: ignored"));
+
+    // spreading_exponent is the cos-2s exponent: with another spreading it is named, and the
+    // resolved scene of a spreading that has none carries none (it reads back without a word).
+    json sea = swellScene();
+    sea["oceans"][0].erase("waves");
+    sea["oceans"][0].erase("depth");
+    sea["oceans"][0]["spectrum"] = json::parse(R"({"type": "jonswap", "wind_speed": 5, "fetch": 10000,
+                                                   "tile_size": 32, "resolution": 64, "seed": 3, "spreading": "hasselmann"})");
+    EXPECT_FALSE(warned(sea, "spreading_exponent"));
+    const scene::Scene resolvedFrom = scene::parseScene(sea, ".");
+    EXPECT_FALSE(resolvedFrom.resolved["oceans"][0]["spectrum"].contains("spreading_exponent")) << resolvedFrom.resolved["oceans"][0]["spectrum"];
+    sea["oceans"][0]["spectrum"]["spreading_exponent"] = 12;
+    EXPECT_TRUE(warned(sea, "oceans[0].spectrum.spreading_exponent: ignored with spreading \"hasselmann\" (its exponent follows the frequency)"));
+    sea["oceans"][0]["spectrum"]["spreading"] = "donelan_banner";
+    EXPECT_TRUE(warned(sea, "ignored with spreading \"donelan_banner\" (it has no exponent)"));
+    // With cos2s it is the exponent: read, and written to the resolved scene as given.
+    sea["oceans"][0]["spectrum"]["spreading"] = "cos2s";
+    EXPECT_FALSE(warned(sea, "spreading_exponent"));
+    EXPECT_EQ(scene::parseScene(sea, ".").resolved["oceans"][0]["spectrum"]["spreading_exponent"], 12);
+    sea["oceans"][0]["spectrum"].erase("spreading_exponent");
+    EXPECT_TRUE(scene::parseScene(sea, ".").resolved["oceans"][0]["spectrum"].contains("spreading_exponent"));
+}
+
 TEST(OceanScene, ASpectrumIsBandLimitedToTheGridAndItsMistakesNameTheirKeys)
 {
     json j = swellScene();

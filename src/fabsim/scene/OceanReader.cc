@@ -85,7 +85,7 @@ std::string spectrumFieldPath(const std::string& spectrumPath, const std::string
 
 /// {"type": "jonswap", "wind_speed": 10, ...}: a Tessendorf FFT ocean (ocean/SpectralOcean.h), its
 /// band (`minWavelength`) and whether to keep the complement instead.
-ocean::SpectrumParams readSpectrumParams(JsonObject& o, double depth, double g, bool allowBreaking)
+ocean::SpectrumParams readSpectrumParams(JsonObject& o, double depth, double g, bool allowBreaking, std::vector<std::string>& warnings)
 {
     ocean::SpectrumParams p;
     const std::string type = o.string("type", "jonswap");
@@ -95,7 +95,18 @@ ocean::SpectrumParams readSpectrumParams(JsonObject& o, double depth, double g, 
     p.fetch = o.number("fetch", p.fetch, Range::positive());
     p.windDirection = o.number("wind_direction_degrees", p.windDirection);
     p.gamma = o.number("gamma", p.gamma, Range::atLeast(1.0));
-    p.spreadingExponent = o.number("spreading_exponent", p.spreadingExponent, Range::positive());
+    // The exponent s is the cos-2s family's own; Mitsuyasu's and Hasselmann's come from the
+    // frequency and the others have none. Read (and so written to the resolved scene) only
+    // where given or used.
+    const bool ownExponent = p.spreading == ocean::SpreadingKind::Cos2s;
+    if (o.has("spreading_exponent") && !ownExponent)
+        warnings.push_back(o.childPath("spreading_exponent") + ": ignored with spreading \"" + ocean::spreadingName(p.spreading) + "\"" +
+                           (p.spreading == ocean::SpreadingKind::Mitsuyasu || p.spreading == ocean::SpreadingKind::Hasselmann
+                                ? " (its exponent follows the frequency)"
+                                : " (it has no exponent)") +
+                           "; it applies to \"cos2s\" only. Remove it, or set spreading to \"cos2s\"");
+    if (ownExponent || o.has("spreading_exponent"))
+        p.spreadingExponent = o.number("spreading_exponent", p.spreadingExponent, Range::positive());
     p.swell = o.number("swell", p.swell, Range::atLeast(-1.0));
     p.smallWaveLength = o.number("small_wave_length", p.smallWaveLength, Range::nonNegative());
     // With "tiles" the sizes are chosen (readTilePlan) and tile_size beside it is an error, so
@@ -382,6 +393,10 @@ Oceans readOceans(std::vector<JsonObject> objects, double dx, const Aabb& domain
         const bool filter = band.boolean("enabled", true);
         const double minCells = band.number("min_cells_per_wavelength", ocean::kMinCellsPerWavelength, Range::closed(2.0, 1024.0));
         const bool keepUnresolved = band.boolean("keep_unresolved", false);
+        if (filter && keepUnresolved)
+            warnings.push_back(band.childPath("keep_unresolved") + ": ignored while band_limit.enabled is true (the band limit "
+                                                                   "leaves the unresolved waves to the far field); set enabled to "
+                                                                   "false to simulate them anyway [SS17 Fig. 9b], or remove it");
         band.finish();
         JsonObject lattice = o.object("inverse_lattice");
         const bool useLattice = lattice.boolean("enabled", true);
@@ -466,7 +481,7 @@ Oceans readOceans(std::vector<JsonObject> objects, double dx, const Aabb& domain
             if (tiled && spectrum.has("tile_size"))
                 throw InputError(spectrum.childPath("tile_size"), "is chosen by \"tiles\" (from tiles.largest_extent and "
                                                                   "tiles.shortest_wavelength); remove tile_size or tiles");
-            ocean::SpectrumParams p = readSpectrumParams(spectrum, depth, g, allowBreaking);
+            ocean::SpectrumParams p = readSpectrumParams(spectrum, depth, g, allowBreaking, warnings);
             // One tile, or tiles from the widest view (default: the far-field surface, at least the
             // domain) down to the shortest wave the far-field surface shows (4 of its voxels).
             std::vector<ocean::SpectrumParams> plan{p};
