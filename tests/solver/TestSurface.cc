@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <limits>
 #include <map>
 
@@ -353,6 +354,64 @@ PistonTank pistonTank(double dx, bool volumeControl, bool density, bool push, ui
 }
 
 } // namespace
+
+TEST(LiquidSurface, TheParticlesBoxLeavesEveryValueAsTheWholeGridGivesIt)
+{
+    // buildLiquidSdf sums, searches crossings and corrects curvature only in the box of cells a
+    // particle's kernel reaches (phi = R beyond it). A lump against the x = 0 wall with a
+    // curved top and spray, in a grid much larger than it; then the same with one particle in
+    // the far corner, which stretches the box over nearly the whole grid: every cell beyond that
+    // particle's kernel must read the same, bit for bit, with and without the curvature
+    // correction, and beyond the box phi is R.
+    GridSpec spec;
+    spec.resolution = {40, 27, 22};
+    spec.dx = 0.05;
+    spec.origin = {-0.3, 0.1, 0.0};
+    const auto lump = [&](bool farParticle) {
+        Particles particles;
+        particles.setOrigin(spec.origin);
+        for (int n = 0; n < 6000; ++n) {
+            const Vec3d u(uniform01(11, n, 0), uniform01(11, n, 1), uniform01(11, n, 2));
+            const Vec3d x(0.3 * u[0], 0.4 + 0.35 * u[1], 0.25 * u[2] * (1.0 - 0.5 * u[1]) + 0.05 * u[0]);
+            const Vec3d spray(0.5 * u[0], 0.3 + 0.5 * u[1], 0.3 + 0.3 * u[2]);
+            particles.append(spec.origin + (n % 9 == 0 ? spray : x), Vec3d(0.0));
+        }
+        if (farParticle) particles.append(spec.origin + Vec3d(1.97, 1.32, 1.07), Vec3d(0.0));
+        std::vector<uint32_t> cellStart;
+        particles.sortByCell(spec, cellStart);
+        return std::make_pair(particles, cellStart);
+    };
+    for (const bool corrected : {false, true}) {
+        surface::Params params;
+        params.curvatureCorrection = corrected;
+        const double R = params.kernelRadius * spec.dx;
+        MacGrid small(spec), large(spec);
+        {
+            auto [particles, cellStart] = lump(false);
+            surface::buildLiquidSdf(particles, cellStart, small, params);
+        }
+        {
+            auto [particles, cellStart] = lump(true);
+            surface::buildLiquidSdf(particles, cellStart, large, params);
+        }
+        const Vec3i far = spec.cellOf(spec.origin + Vec3d(1.97, 1.32, 1.07));
+        const int reach = surface::kernelCells(params) + 2;
+        size_t compared = 0, inside = 0, beyondBox = 0;
+        for (int k = 0; k < spec.resolution[2]; ++k)
+            for (int j = 0; j < spec.resolution[1]; ++j)
+                for (int i = 0; i < spec.resolution[0]; ++i) {
+                    if (std::abs(i - far[0]) <= reach && std::abs(j - far[1]) <= reach && std::abs(k - far[2]) <= reach) continue;
+                    const double a = small.liquidPhi()(i, j, k), b = large.liquidPhi()(i, j, k);
+                    EXPECT_EQ(std::bit_cast<uint64_t>(a), std::bit_cast<uint64_t>(b)) << i << " " << j << " " << k << ": " << a << " " << b;
+                    ++compared;
+                    inside += a < 0.0;
+                    beyondBox += i > 20 && a == R;
+                }
+        EXPECT_GT(compared, 20000u);
+        EXPECT_GT(inside, 300u); // the lump is there (444 liquid cells)
+        EXPECT_GT(beyondBox, 10000u); // and most of the grid lies beyond its box
+    }
+}
 
 TEST(LiquidSurface, AKernelWiderThanTheGatherHoldsIsAnErrorNotAnOverrun)
 {

@@ -90,6 +90,46 @@ void boxSum(const Vec3i& res, int h, Value&& value, Array3<T>& sums, Array3<T>& 
     std::swap(sums, scratch);
 }
 
+/// The cells [lo, hi) where a particle's kernel can reach: the cells holding particles grown by
+/// `grow` on each side and clipped to the grid, the low corner rounded down to even (the 2^3
+/// blocks' alignment, so that a block's single-precision sums are the same as over the whole
+/// grid). Beyond it every cell sees no particle. A window in a large domain (the lake x4)
+/// pays for its water's box instead of five passes over every cell (bench/RESULTS.md, issue #9).
+struct CellBox {
+    Vec3i lo{0}, hi{0};
+    bool empty() const { return lo[0] >= hi[0] || lo[1] >= hi[1] || lo[2] >= hi[2]; }
+    bool covers(const Vec3i& res) const { return lo == Vec3i(0) && hi == res; }
+    Vec3i size() const { return hi - lo; }
+};
+
+CellBox particleBox(const std::vector<uint32_t>& cellStart, const Vec3i& res, int grow)
+{
+    // A row's particles are one difference of the sorted cell starts; its first and last
+    // occupied cells a scan from each end.
+    Vec3i lo = res, hi(0);
+    const size_t nx = size_t(res[0]);
+    for (int k = 0; k < res[2]; ++k)
+        for (int j = 0; j < res[1]; ++j) {
+            const size_t row = (size_t(k) * size_t(res[1]) + size_t(j)) * nx;
+            if (cellStart[row + nx] == cellStart[row]) continue;
+            int first = 0, last = res[0] - 1;
+            while (cellStart[row + size_t(first) + 1] == cellStart[row + size_t(first)]) ++first;
+            while (cellStart[row + size_t(last) + 1] == cellStart[row + size_t(last)]) --last;
+            const Vec3i from(first, j, k), to(last + 1, j + 1, k + 1);
+            for (int a = 0; a < 3; ++a) {
+                lo[a] = std::min(lo[a], from[a]);
+                hi[a] = std::max(hi[a], to[a]);
+            }
+        }
+    CellBox box;
+    if (hi[0] <= lo[0]) return box;
+    for (int a = 0; a < 3; ++a) {
+        box.lo[a] = std::max(0, lo[a] - grow) & ~1;
+        box.hi[a] = std::min(res[a], hi[a] + grow);
+    }
+    return box;
+}
+
 /// The radius (m) of the particles of each cell. A particle among many (a flat or curved free
 /// surface, the bulk) takes `particleRadius`, which puts the zero level of a layered block on its
 /// top. Sparse particles (spray, sheets one particle thick) take `sparseRadius` instead: with
@@ -99,7 +139,7 @@ void boxSum(const Vec3i& res, int h, Value&& value, Array3<T>& sums, Array3<T>& 
 /// fill f below 0.12 of 27 ppc takes the sparse radius, above 0.3 the full one, smoothly between
 /// (a flat surface's cells have f >= 0.5, a one-particle sheet 0.17).
 void particleRadii(const std::vector<uint32_t>& cellStart, const GridSpec& spec, const Params& params,
-                   int particlesPerCell, Array3<float>& radius)
+                   int particlesPerCell, const CellBox& active, Array3<float>& radius)
 {
     // Only cells that hold particles read their radius (gatherCandidates), so only they sum
     // their 3^3 block, a z-layer at a time: along x the sorted particles' cell starts are a
@@ -117,21 +157,23 @@ void particleRadii(const std::vector<uint32_t>& cellStart, const GridSpec& spec,
         if (i == 0) return 2 * (c[1] - c[0]) + (c[2] - c[1]);
         return 2 * (c[i + 1] - c[i]) + (c[i] - c[i - 1]); // i = n - 1
     };
-    parallelForLayers(n[2], [&](int k) {
-        for (int j = 0; j < n[1]; ++j) {
-            const size_t row = radius.index(0, j, k);
-            for (int i = 0; i < n[0]; ++i) {
-                if (cellStart[row + size_t(i) + 1] == cellStart[row + size_t(i)]) continue;
-                uint32_t sum = 0;
-                for (int dk = -1; dk <= 1; ++dk)
-                    for (int dj = -1; dj <= 1; ++dj)
-                        sum += rowOfThree(radius.index(0, mirrorIndex(j + dj, n[1]), mirrorIndex(k + dk, n[2])), i);
-                const double u = std::clamp((float(sum) / full - lo) / (hi - lo), 0.0, 1.0);
-                const double s = u * u * (3.0 - 2.0 * u);
-                radius[row + size_t(i)] =
-                    float((params.sparseRadius + (params.particleRadius - params.sparseRadius) * s) * spec.dx);
+    // Every particle's cell lies in `active`.
+    tbb::parallel_for(tbb::blocked_range<int>(active.lo[2], active.hi[2], 1), [&](const tbb::blocked_range<int>& layers) {
+        for (int k = layers.begin(); k != layers.end(); ++k)
+            for (int j = active.lo[1]; j < active.hi[1]; ++j) {
+                const size_t row = radius.index(0, j, k);
+                for (int i = active.lo[0]; i < active.hi[0]; ++i) {
+                    if (cellStart[row + size_t(i) + 1] == cellStart[row + size_t(i)]) continue;
+                    uint32_t sum = 0;
+                    for (int dk = -1; dk <= 1; ++dk)
+                        for (int dj = -1; dj <= 1; ++dj)
+                            sum += rowOfThree(radius.index(0, mirrorIndex(j + dj, n[1]), mirrorIndex(k + dk, n[2])), i);
+                    const double u = std::clamp((float(sum) / full - lo) / (hi - lo), 0.0, 1.0);
+                    const double s = u * u * (3.0 - 2.0 * u);
+                    radius[row + size_t(i)] =
+                        float((params.sparseRadius + (params.particleRadius - params.sparseRadius) * s) * spec.dx);
+                }
             }
-        }
     });
 }
 
@@ -379,18 +421,21 @@ struct EdgeSearch {
 static_assert(std::is_trivially_default_constructible_v<EdgeSearch>);
 
 /// Calls block(first, last, cand) for each 2 x 2 x 2 block of cells first .. last (clipped at
-/// the grid's ends), with a candidate buffer kept per task. Tasks are rows of blocks along x,
+/// the grid's ends) of `box`, with a candidate buffer kept per task. Tasks are rows of blocks along x,
 /// not z-layers: the liquid of a settled dam break lies in a few layers, and layers left one of
 /// two threads idle for much of the stage. Each block's cells belong to it alone.
 template <typename Block>
-void forEachBlock(const Vec3i& res, Block&& block)
+void forEachBlock(const Vec3i& res, const CellBox& box, Block&& block)
 {
-    const int blocksX = (res[0] + 1) / 2, blocksY = (res[1] + 1) / 2, rows = blocksY * ((res[2] + 1) / 2);
+    // The box's low corner is even (CellBox), so its blocks are the grid's.
+    const Vec3i blocks0 = box.lo / 2;
+    const int blocksX = (box.hi[0] - box.lo[0] + 1) / 2, blocksY = (box.hi[1] - box.lo[1] + 1) / 2;
+    const int rows = blocksY * ((box.hi[2] - box.lo[2] + 1) / 2);
     tbb::parallel_for(tbb::blocked_range<int>(0, rows, 1), [&](const tbb::blocked_range<int>& range) {
         std::vector<Candidate> cand; // reused across the task's blocks
         for (int row = range.begin(); row != range.end(); ++row)
             for (int b = 0; b < blocksX; ++b) {
-                const Vec3i first(2 * b, 2 * (row % blocksY), 2 * (row / blocksY));
+                const Vec3i first(2 * (blocks0[0] + b), 2 * (blocks0[1] + row % blocksY), 2 * (blocks0[2] + row / blocksY));
                 const Vec3i last(std::min(first[0] + 1, res[0] - 1), std::min(first[1] + 1, res[1] - 1),
                                  std::min(first[2] + 1, res[2] - 1));
                 block(first, last, cand);
@@ -423,14 +468,26 @@ void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cel
     const int full = (2 * h + 1) * (2 * h + 1) * (2 * h + 1);
     // Scratch is released as soon as it is used: this stage's temporaries were the step's
     // second-largest at 128^3 (bench/RESULTS.md issue #9).
-    Array3<uint16_t> counts;
+    // Counts in the box (a cell within h + 1 of an inner side sees no particle, so the box sum's
+    // mirror there reads zeros, and at a domain wall the box's side is the wall: the counts are
+    // the whole grid's), phi = R beyond it.
+    const CellBox active = particleBox(cellStart, res, h + 1);
+    const Vec3i boxSize = active.size();
+    Array3<uint16_t> counts; // over the box, indexed from box.lo
     Array3<float> radius;
+    Array3<double>& phi = grid.liquidPhi();
+    if (!active.covers(res)) phi.fill(R);
+    if (active.empty()) return;
     {
         Array3<uint16_t> scratch;
-        boxSum(res, h, [&](size_t c) { return uint16_t(cellStart[c + 1] > cellStart[c]); }, counts, scratch);
-        particleRadii(cellStart, spec, params, params.particlesPerCell, radius);
+        const size_t bx = size_t(boxSize[0]), by = size_t(boxSize[1]);
+        boxSum(boxSize, h, [&](size_t c) {
+            const size_t i = c % bx, j = (c / bx) % by, k = c / (bx * by);
+            const size_t g = phi.index(active.lo[0] + int(i), active.lo[1] + int(j), active.lo[2] + int(k));
+            return uint16_t(cellStart[g + 1] > cellStart[g]);
+        }, counts, scratch);
+        particleRadii(cellStart, spec, params, params.particlesPerCell, active, radius);
     }
-    Array3<double>& phi = grid.liquidPhi();
     // Cells that see no particle within the kernel, or particles in every cell of it, take the
     // saturated values. The others are summed in blocks of 2 x 2 x 2 cells, the block's centres
     // together over one gather of the particles that can reach any of them (kernelDistances):
@@ -438,7 +495,7 @@ void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cel
     // precision relative to the block's centre (1e-7 dx). The exact-crossing pass below
     // searches the zero on the edges whose ends' signs here differ, from the linear guess of
     // these values; with exactCrossings off, phi is these values.
-    forEachBlock(res, [&](const Vec3i& first, const Vec3i& last, std::vector<Candidate>& cand) {
+    forEachBlock(res, active, [&](const Vec3i& first, const Vec3i& last, std::vector<Candidate>& cand) {
         Vec3d points[kLanes];
         Vec3i cells[kLanes];
         double values[kLanes];
@@ -447,7 +504,7 @@ void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cel
         for (int k = first[2]; k <= last[2]; ++k)
             for (int j = first[1]; j <= last[1]; ++j)
                 for (int i = first[0]; i <= last[0]; ++i) {
-                    const int seen = counts(i, j, k);
+                    const int seen = i < active.hi[0] && j < active.hi[1] && k < active.hi[2] ? counts(i - active.lo[0], j - active.lo[1], k - active.lo[2]) : 0;
                     if (seen == 0 || seen == full) {
                         phi(i, j, k) = seen == 0 ? R : -r;
                         continue;
@@ -482,7 +539,7 @@ void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cel
     // round evaluating all of the block's unfinished edges together over one gather of the
     // particles that can reach any point of them.
     Array3<Vec3<float>> crossing(res, Vec3<float>(-1.0f)); // fraction along +axis from this cell, -1 = none
-    forEachBlock(res, [&](const Vec3i& first, const Vec3i& last, std::vector<Candidate>& cand) {
+    forEachBlock(res, active, [&](const Vec3i& first, const Vec3i& last, std::vector<Candidate>& cand) {
         // Four lanes, one vector: the slope's sums beside the value's fill the registers.
         constexpr int kSlopeLanes = 4;
         constexpr int kRing = 24;    // 8 cells x 3 axes: no more are ever waiting
@@ -536,31 +593,33 @@ void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cel
     });
     // In place: a cell's new value reads only the crossings and its own sign.
     // A row at a time, with the rows below it in y and z (the cells below along each axis).
-    parallelForLayers(res[2], [&](int k) {
-        for (int j = 0; j < res[1]; ++j) {
-            const CrossingRow row(crossing, j, k);
-            for (int i = 0; i < res[0]; ++i) {
-                double inverseSquare = 0;
-                for (int a = 0; a < 3; ++a) {
-                    double d = std::numeric_limits<double>::infinity();
-                    const float up = row.up(i, a), down = row.below(i, a);
-                    if (up >= 0) d = up;
-                    if (down >= 0) d = std::min(d, 1.0 - down);
-                    if (std::isfinite(d)) inverseSquare += 1.0 / std::max(d * d, 1e-12);
+    tbb::parallel_for(tbb::blocked_range<int>(active.lo[2], active.hi[2], 1), [&](const tbb::blocked_range<int>& layers) {
+        for (int k = layers.begin(); k != layers.end(); ++k)
+            for (int j = active.lo[1]; j < active.hi[1]; ++j) {
+                const CrossingRow row(crossing, j, k);
+                for (int i = active.lo[0]; i < active.hi[0]; ++i) {
+                    double inverseSquare = 0;
+                    for (int a = 0; a < 3; ++a) {
+                        double d = std::numeric_limits<double>::infinity();
+                        const float up = row.up(i, a), down = row.below(i, a);
+                        if (up >= 0) d = up;
+                        if (down >= 0) d = std::min(d, 1.0 - down);
+                        if (std::isfinite(d)) inverseSquare += 1.0 / std::max(d * d, 1e-12);
+                    }
+                    if (inverseSquare > 0) phi(i, j, k) = std::copysign(dx / std::sqrt(inverseSquare), phi(i, j, k) < 0 ? -1.0 : 1.0);
                 }
-                if (inverseSquare > 0) phi(i, j, k) = std::copysign(dx / std::sqrt(inverseSquare), phi(i, j, k) < 0 ? -1.0 : 1.0);
             }
-        }
     });
     if (params.curvatureCorrection)
-        correctCurvatureBias(crossing, phi, spec, kernelCurvature(params.kernelRadius, params.particleRadius).bias, shifts);
+        correctCurvatureBias(crossing, phi, spec, kernelCurvature(params.kernelRadius, params.particleRadius).bias, active.lo,
+                             active.hi, shifts);
 }
 
 void sampleLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cellStart, const GridSpec& spec,
                      const Params& params, const std::vector<Vec3d>& points, std::vector<float>& phi)
 {
     Array3<float> radius;
-    particleRadii(cellStart, spec, params, params.particlesPerCell, radius);
+    particleRadii(cellStart, spec, params, params.particlesPerCell, particleBox(cellStart, spec.resolution, 0), radius);
     // As buildLiquidSdf: a point whose cell sees no particle within the kernel, or particles in
     // every cell of it, takes the saturated value without summing the kernel (an output band
     // along a FAB's walls lies mostly deep in the water).

@@ -191,18 +191,20 @@ double curvatureAt(const Array3<Vec3<float>>& crossing, const Array3<double>& ph
 /// (balls of 8 and 4 cells' radius), so that spray, thin sheets and corners keep their surface.
 /// `moves` lists what moved (for the output surface).
 void correctCurvatureBias(const Array3<Vec3<float>>& crossing, Array3<double>& phi, const GridSpec& spec, double bias,
-                          std::vector<SurfaceShift>* moves)
+                          const Vec3i& lo, const Vec3i& hi, std::vector<SurfaceShift>* moves)
 {
     const Vec3i res = spec.resolution;
     const double dx = spec.dx;
     // Computed from phi and the crossings as they are, then applied: a cell's move never feeds
-    // its neighbours' fits, and the result does not depend on the thread count.
+    // its neighbours' fits, and the result does not depend on the thread count. Only cells next
+    // to a crossing move, and every crossing and both its cells lie in [lo, hi): the scan stays there.
     std::vector<std::vector<std::pair<size_t, double>>> shifts(static_cast<size_t>(res[2]));
     parallelForLayers(res[2], [&](int k) {
-        for (int j = 0; j < res[1]; ++j) {
+        if (k < lo[2] || k >= hi[2]) return;
+        for (int j = lo[1]; j < hi[1]; ++j) {
             // Through pointers (most of a grid has no crossing: the scan is the cost there).
             const CrossingRow row(crossing, j, k);
-            for (int i = 0; i < res[0]; ++i) {
+            for (int i = lo[0]; i < hi[0]; ++i) {
                 bool next = false; // a crossing on one of the cell's edges
                 for (int a = 0; a < 3 && !next; ++a) next = row.up(i, a) >= 0 || row.below(i, a) >= 0;
                 if (!next) continue;

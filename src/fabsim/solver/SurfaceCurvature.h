@@ -57,8 +57,9 @@ private:
 
 /// Moves the zero level of the cell-centred distance `phi` out by bias kappa dx^2 at every cell
 /// next to it; `crossing` holds the exact crossings (the fraction along +axis from each cell to
-/// the zero, -1 where none). With `moves`, what moved is listed (for the output surface).
+/// the zero, -1 where none), all of them in the cells [lo, hi). With `moves`, what moved is
+/// listed (for the output surface).
 void correctCurvatureBias(const Array3<Vec3<float>>& crossing, Array3<double>& phi, const GridSpec& spec, double bias,
-                          std::vector<SurfaceShift>* moves);
+                          const Vec3i& lo, const Vec3i& hi, std::vector<SurfaceShift>* moves);
 
 } // namespace fabsim::surface
