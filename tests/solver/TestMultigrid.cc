@@ -123,6 +123,63 @@ TEST(Multigrid, PressureEqualsTheMic0PressureWithGhostFluidAndSolidFractions)
     EXPECT_LT(mg.iterations * 2, ic.iterations);
 }
 
+TEST(Multigrid, TheUnknownsBoxGivesTheWholeGridsLevelsRowForRow)
+{
+    // buildSystem hands the preconditioner the box of the unknowns (its low corner a multiple of
+    // 64) instead of the grid. A lump of water in the middle of a long tank, from cell 66 (so its
+    // box starts at 64): the same matrix on the whole grid's geometry must give the same
+    // iterations and the same pressure, bit for bit. (With the corner rounded only to even, at
+    // 66, the second level's aggregates and colours shift and the pressure differs.)
+    GridSpec spec;
+    spec.resolution = {160, 24, 20};
+    spec.dx = 0.05;
+    spec.origin = Vec3d(0.0);
+    MacGrid grid(spec);
+    const ShapePtr lump = makeIntersection({makeBox({3.3, -1, -1}, {5.0, 2, 2}), // cells 66 to 99
+                                            makeHalfSpace({4.4, 0.6, 0.6}, normalized(Vec3d(0.2, 0.1, 1.0)))});
+    Array3<double>& phi = grid.liquidPhi();
+    for (size_t c = 0; c < phi.count(); ++c) {
+        const Vec3i ijk = phi.coordinates(c);
+        phi[c] = lump->signedDistance(spec.cellCenter(ijk[0], ijk[1], ijk[2]));
+    }
+    boundary::rasterize({}, grid);
+    for (int axis = 0; axis < 3; ++axis) {
+        Array3<double>& u = grid.velocity()[axis];
+        for (size_t c = 0; c < u.count(); ++c) {
+            const Vec3i f = u.coordinates(c);
+            u[c] = axis == 2 ? -0.04 + 0.1 * std::sin(3.0 * f[0] * spec.dx) : 0.05 * std::cos(2.0 * f[1] * spec.dx + f[2] * spec.dx);
+        }
+    }
+    projection::PoissonSystem system;
+    projection::buildSystem(grid, projection::Params{}, system);
+    const pressure::PoissonMatrix& boxed = system.matrix;
+    ASSERT_GT(boxed.size(), 5000u); // 9,630 unknowns: several levels below the 256-row coarsest
+    EXPECT_EQ(boxed.origin[0], 64);
+    EXPECT_LT(boxed.resolution[0], 64);
+    std::vector<double> b(boxed.size(), 0.0);
+    for (size_t c = 0; c < system.row.count(); ++c) {
+        const int32_t r = system.row[c];
+        if (r < 0) continue;
+        const Vec3i ijk = system.row.coordinates(c);
+        b[size_t(r)] = -projection::cellDivergence(grid, ijk[0], ijk[1], ijk[2]) * spec.dx;
+    }
+    pressure::PoissonMatrix whole = boxed;
+    whole.origin = {0, 0, 0};
+    whole.resolution = {spec.resolution[0], spec.resolution[1], spec.resolution[2]};
+    for (size_t r = 0; r < whole.size(); ++r) {
+        const int32_t c = boxed.cell[r], nx = boxed.resolution[0], ny = boxed.resolution[1];
+        const int32_t i = c % nx + boxed.origin[0], j = (c / nx) % ny + boxed.origin[1], k = c / (nx * ny) + boxed.origin[2];
+        whole.cell[r] = int32_t(phi.index(i, j, k));
+    }
+    std::vector<double> xBoxed, xWhole;
+    const pressure::SolveReport rb = solveWith(PreconditionerKind::Multigrid, boxed, b, xBoxed);
+    const pressure::SolveReport rw = solveWith(PreconditionerKind::Multigrid, whole, b, xWhole);
+    EXPECT_TRUE(rb.converged);
+    EXPECT_EQ(rb.iterations, rw.iterations);
+    EXPECT_EQ(rb.residual, rw.residual);
+    EXPECT_TRUE(xBoxed == xWhole) << "the boxed geometry's pressure differs from the whole grid's";
+}
+
 TEST(Multigrid, IterationsGrowLessThanOneAndAHalfTimesFrom32To64)
 {
     const FreeSurface coarse = makeFreeSurface(32), fine = makeFreeSurface(64);

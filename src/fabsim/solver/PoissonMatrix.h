@@ -22,8 +22,12 @@ struct PoissonMatrix {
     std::vector<std::array<int32_t, 3>> plusRow;  ///< row of the +axis neighbour, -1 if none
     std::vector<std::array<int32_t, 3>> minusRow; ///< row of the -axis neighbour, -1 if none
     std::vector<int32_t> blockStart;              ///< MIC(0) blocks, ends with size()
-    std::array<int32_t, 3> resolution{0, 0, 0};   ///< cells of the grid the rows live on
-    std::vector<int32_t> cell; ///< linear cell index i + nx (j + ny k) of each row (increasing)
+    /// The box of cells the rows live on (projection::buildSystem: the unknowns' box, its first
+    /// cell `origin` of the grid, a multiple of 64 on every axis), and each row's linear index
+    /// i + nx (j + ny k) in it, increasing.
+    std::array<int32_t, 3> resolution{0, 0, 0};
+    std::array<int32_t, 3> origin{0, 0, 0};
+    std::vector<int32_t> cell;
 
     std::size_t size() const { return diag.size(); }
     /// n rows without couplings (cells zero); `resolution` and `blockStart` are the caller's.
