@@ -257,6 +257,10 @@ TEST(OceanScene, KeysThatDoNotApplyAreNamedInAWarning)
     EXPECT_FALSE(warned(j, "keep_unresolved"));
     j["oceans"][0]["band_limit"]["keep_unresolved"] = true;
     EXPECT_TRUE(warned(j, "oceans[0].band_limit.keep_unresolved: ignored while band_limit.enabled is true"));
+    // The ignored key is left out of the resolved scene, which reads back without the warning.
+    const json resolvedKeep = scene::parseScene(j, ".").resolved;
+    EXPECT_FALSE(resolvedKeep["oceans"][0]["band_limit"].contains("keep_unresolved")) << resolvedKeep["oceans"][0]["band_limit"];
+    EXPECT_FALSE(warned(resolvedKeep, "keep_unresolved"));
     j["oceans"][0]["band_limit"]["enabled"] = false;
     EXPECT_FALSE(warned(j, "keep_unresolved: ignored"));
 
@@ -272,6 +276,13 @@ TEST(OceanScene, KeysThatDoNotApplyAreNamedInAWarning)
     EXPECT_FALSE(resolvedFrom.resolved["oceans"][0]["spectrum"].contains("spreading_exponent")) << resolvedFrom.resolved["oceans"][0]["spectrum"];
     sea["oceans"][0]["spectrum"]["spreading_exponent"] = 12;
     EXPECT_TRUE(warned(sea, "oceans[0].spectrum.spreading_exponent: ignored with spreading \"hasselmann\" (its exponent follows the frequency)"));
+    const json resolvedSea = scene::parseScene(sea, ".").resolved;
+    EXPECT_FALSE(resolvedSea["oceans"][0]["spectrum"].contains("spreading_exponent"));
+    EXPECT_FALSE(warned(resolvedSea, "spreading_exponent"));
+    // Ignored, its value is not checked either (0 is no cos-2s exponent, but none is used).
+    json zero = sea;
+    zero["oceans"][0]["spectrum"]["spreading_exponent"] = 0;
+    EXPECT_TRUE(warned(zero, "spreading_exponent: ignored"));
     sea["oceans"][0]["spectrum"]["spreading"] = "donelan_banner";
     EXPECT_TRUE(warned(sea, "ignored with spreading \"donelan_banner\" (it has no exponent)"));
     // With cos2s it is the exponent: read, and written to the resolved scene as given.

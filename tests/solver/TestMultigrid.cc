@@ -125,11 +125,11 @@ TEST(Multigrid, PressureEqualsTheMic0PressureWithGhostFluidAndSolidFractions)
 
 TEST(Multigrid, TheUnknownsBoxGivesTheWholeGridsLevelsRowForRow)
 {
-    // buildSystem hands the preconditioner the box of the unknowns (its low corner a multiple of
-    // 64) instead of the grid. A lump of water in the middle of a long tank, from cell 66 (so its
-    // box starts at 64): the same matrix on the whole grid's geometry must give the same
-    // iterations and the same pressure, bit for bit. (With the corner rounded only to even, at
-    // 66, the second level's aggregates and colours shift and the pressure differs.)
+    // buildSystem hands the preconditioner the cells from the grid's first to the unknowns' last
+    // on each axis instead of the grid. A lump of water in cells 66-99 of a 160-cell tank, lower
+    // than its top: the same matrix on the whole grid's geometry must give the same iterations
+    // and the same pressure, bit for bit. (A box whose low side started at cell 66 shifted the
+    // second level's aggregates and colours, and the residual read 3.84e-7 against 3.89e-7.)
     GridSpec spec;
     spec.resolution = {160, 24, 20};
     spec.dx = 0.05;
@@ -154,8 +154,9 @@ TEST(Multigrid, TheUnknownsBoxGivesTheWholeGridsLevelsRowForRow)
     projection::buildSystem(grid, projection::Params{}, system);
     const pressure::PoissonMatrix& boxed = system.matrix;
     ASSERT_GT(boxed.size(), 5000u); // 9,630 unknowns: several levels below the 256-row coarsest
-    EXPECT_EQ(boxed.origin[0], 64);
-    EXPECT_LT(boxed.resolution[0], 64);
+    EXPECT_EQ(boxed.resolution[0], 100);
+    EXPECT_EQ(boxed.resolution[1], spec.resolution[1]);
+    EXPECT_LT(boxed.resolution[2], spec.resolution[2]);
     std::vector<double> b(boxed.size(), 0.0);
     for (size_t c = 0; c < system.row.count(); ++c) {
         const int32_t r = system.row[c];
@@ -164,12 +165,10 @@ TEST(Multigrid, TheUnknownsBoxGivesTheWholeGridsLevelsRowForRow)
         b[size_t(r)] = -projection::cellDivergence(grid, ijk[0], ijk[1], ijk[2]) * spec.dx;
     }
     pressure::PoissonMatrix whole = boxed;
-    whole.origin = {0, 0, 0};
     whole.resolution = {spec.resolution[0], spec.resolution[1], spec.resolution[2]};
     for (size_t r = 0; r < whole.size(); ++r) {
         const int32_t c = boxed.cell[r], nx = boxed.resolution[0], ny = boxed.resolution[1];
-        const int32_t i = c % nx + boxed.origin[0], j = (c / nx) % ny + boxed.origin[1], k = c / (nx * ny) + boxed.origin[2];
-        whole.cell[r] = int32_t(phi.index(i, j, k));
+        whole.cell[r] = int32_t(phi.index(c % nx, (c / nx) % ny, c / (nx * ny)));
     }
     std::vector<double> xBoxed, xWhole;
     const pressure::SolveReport rb = solveWith(PreconditionerKind::Multigrid, boxed, b, xBoxed);

@@ -359,10 +359,10 @@ TEST(LiquidSurface, TheParticlesBoxLeavesEveryValueAsTheWholeGridGivesIt)
 {
     // buildLiquidSdf sums, searches crossings and corrects curvature only in the box of cells a
     // particle's kernel reaches (phi = R beyond it). A lump against the x = 0 wall with a
-    // curved top and spray, in a grid much larger than it; then the same with one particle in
-    // the far corner, which stretches the box over nearly the whole grid: every cell beyond that
-    // particle's kernel must read the same, bit for bit, with and without the curvature
-    // correction, and beyond the box phi is R.
+    // curved top and spray, in a grid much larger than it, its box's low side inside the grid
+    // in y; then the same with a particle in the grid's first cell and one in its last, which
+    // make the box the whole grid: every cell beyond those two particles' kernels must read the
+    // same, bit for bit, with and without the curvature correction, and beyond the box phi is R.
     GridSpec spec;
     spec.resolution = {40, 27, 22};
     spec.dx = 0.05;
@@ -376,7 +376,10 @@ TEST(LiquidSurface, TheParticlesBoxLeavesEveryValueAsTheWholeGridGivesIt)
             const Vec3d spray(0.5 * u[0], 0.3 + 0.5 * u[1], 0.3 + 0.3 * u[2]);
             particles.append(spec.origin + (n % 9 == 0 ? spray : x), Vec3d(0.0));
         }
-        if (farParticle) particles.append(spec.origin + Vec3d(1.97, 1.32, 1.07), Vec3d(0.0));
+        if (farParticle) { // the grid's last cell and its first: the box is the whole grid
+            particles.append(spec.origin + Vec3d(1.97, 1.32, 1.07), Vec3d(0.0));
+            particles.append(spec.origin + Vec3d(0.02, 0.02, 0.02), Vec3d(0.0));
+        }
         std::vector<uint32_t> cellStart;
         particles.sortByCell(spec, cellStart);
         return std::make_pair(particles, cellStart);
@@ -394,13 +397,16 @@ TEST(LiquidSurface, TheParticlesBoxLeavesEveryValueAsTheWholeGridGivesIt)
             auto [particles, cellStart] = lump(true);
             surface::buildLiquidSdf(particles, cellStart, large, params);
         }
-        const Vec3i far = spec.cellOf(spec.origin + Vec3d(1.97, 1.32, 1.07));
+        const Vec3i far = spec.cellOf(spec.origin + Vec3d(1.97, 1.32, 1.07)), first(0);
         const int reach = surface::kernelCells(params) + 2;
+        const auto near = [&](const Vec3i& c, int i, int j, int k) {
+            return std::abs(i - c[0]) <= reach && std::abs(j - c[1]) <= reach && std::abs(k - c[2]) <= reach;
+        };
         size_t compared = 0, inside = 0, beyondBox = 0;
         for (int k = 0; k < spec.resolution[2]; ++k)
             for (int j = 0; j < spec.resolution[1]; ++j)
                 for (int i = 0; i < spec.resolution[0]; ++i) {
-                    if (std::abs(i - far[0]) <= reach && std::abs(j - far[1]) <= reach && std::abs(k - far[2]) <= reach) continue;
+                    if (near(far, i, j, k) || near(first, i, j, k)) continue;
                     const double a = small.liquidPhi()(i, j, k), b = large.liquidPhi()(i, j, k);
                     EXPECT_EQ(std::bit_cast<uint64_t>(a), std::bit_cast<uint64_t>(b)) << i << " " << j << " " << k << ": " << a << " " << b;
                     ++compared;

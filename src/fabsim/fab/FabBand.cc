@@ -104,9 +104,10 @@ void FabBand::build(const BoundaryField& shape, const GridSpec& spec, Lattice la
     // Pass 2: the band's tiles in blocks of 2^3 points, bounded the same way (the tile's reach
     // is 2.6 dx, a block's 0.87 dx: the points queried hug the band); the rest queried.
     std::atomic<size_t> points{0}, kept{0};
-    // Counted per chunk of tiles and added once per chunk, as in pass 1: two atomics per tile
-    // on one shared line made this pass slower on two threads than on one (bench/RESULTS.md,
-    // issue #9: the lake x4's fab_bands 1.77 ms per step on one thread, 2.52 on two).
+    // Counted per chunk of tiles and added once per chunk, as in pass 1: an atomic per tile (two
+    // for a kept plane tile) on one shared line made this pass slower on two threads than on one
+    // (bench/RESULTS.md, issue #9: the lake x4's fab_bands 1.77 ms per step on one thread, 2.52
+    // on two).
     // A tile where the shape is one plane within the band's reach of every point (a lake's
     // surface away from its window) takes the plane's distance at one query for the tile: it
     // is the shape's (to rounding) at x wherever it is under g = R - |x - c| in magnitude, R

@@ -42,16 +42,18 @@ std::mutex& plannerMutex()
 constexpr int kFields = 6;
 constexpr int kValueField[3] = {0, 1, 2};
 constexpr int kDepthField[3] = {4, 5, 3};
-/// Transformed times kept per group: as many as fit in kCacheBytes, from 4 to 8. A step asks for
-/// its two ends (a window moving across a spectral sea too, measured), and a material set update
-/// that samples its middle and each flux sub-step's, with t = 0 for displacements, for up to
-/// six: a cache of 3 once recomputed the FFTs on nearly every call (220 s per frame in the
-/// JONSWAP window example instead of a fraction of a second). More is worse: with 32 times of
-/// 5 MB, each of the first 32 steps allocated its times afresh, zeroed and page-faulted in (a
-/// fifth of the tiled window's step), and held 700 MB; once the cache is full the allocator
-/// reuses the dropped times' memory (a pool of buffers measured no faster, bench/RESULTS.md).
-constexpr size_t kCacheBytes = size_t(64) << 20;
-constexpr size_t kMinCachedTimes = 4, kMaxCachedTimes = 8;
+/// Transformed times kept per group: as many as fit in kCacheBytes, from 4 to 12. A static or
+/// moving window asks one new time per step (counted), but a material set update whose
+/// candidates start in the air follows each through the flux sub-steps' midpoint rule, t + m
+/// dt / 8 for m = 0..7 with the default 4, besides t + dt and t = 0 for displacements: ten
+/// times in a cycle, which a least-recently-used cache of fewer recomputes on every call (a
+/// cache of 3 once made the JONSWAP window 220 s per frame instead of a fraction of a second).
+/// More costs memory and time: with 32 times of 5 MB, each of the first 32 steps allocated its
+/// times afresh, zeroed and page-faulted in (a fifth of the tiled window's step), and held
+/// 700 MB; once the cache is full the allocator reuses a dropped time's memory
+/// (bench/RESULTS.md, issue #8).
+constexpr size_t kCacheBytes = size_t(96) << 20;
+constexpr size_t kMinCachedTimes = 4, kMaxCachedTimes = 12;
 enum Group { kPosition = 0, kVelocity = 1 };
 
 /// Catmull-Rom (Keys, a = -1/2) weights of the nodes at offsets -1..2 and their derivatives.

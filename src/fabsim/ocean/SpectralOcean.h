@@ -23,7 +23,7 @@
 /// equals finite differences of the position.
 ///
 /// Threading: immutable after construction except for a cache of transformed fields, keyed by
-/// time (4 to 8 times, as many as fit in 64 MB, the least recently used replaced first;
+/// time (4 to 12 times, as many as fit in 96 MB, the least recently used replaced first;
 /// position and velocity fields separately), filled under a mutex on first use; the FFTs of
 /// one time run in parallel (TBB, isolated so that a waiting thread never picks up a caller's
 /// task), each one by one thread with an FFTW_ESTIMATE plan,

@@ -255,6 +255,12 @@ std::vector<JsonObject> JsonObject::objects(const std::string& key, bool require
     return out;
 }
 
+void JsonObject::ignore(const std::string& key)
+{
+    mUsed.insert(key);
+    if (mResolved.is_object()) mResolved.erase(key);
+}
+
 void JsonObject::finish() const
 {
     std::vector<std::string> known(mUsed.begin(), mUsed.end());

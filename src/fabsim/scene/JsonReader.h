@@ -66,6 +66,10 @@ public:
     /// Array of objects; each element is read with its own reader ("key[3]").
     std::vector<JsonObject> objects(const std::string& key, bool required = false);
 
+    /// A key that has no effect here (the caller warns): accepted, and left out of the resolved
+    /// scene, so that the resolved scene reads back without the warning.
+    void ignore(const std::string& key);
+
     /// Throw for keys present but never read. Call after all getters.
     void finish() const;
 

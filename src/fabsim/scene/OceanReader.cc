@@ -96,17 +96,18 @@ ocean::SpectrumParams readSpectrumParams(JsonObject& o, double depth, double g, 
     p.windDirection = o.number("wind_direction_degrees", p.windDirection);
     p.gamma = o.number("gamma", p.gamma, Range::atLeast(1.0));
     // The exponent s is the cos-2s family's own; Mitsuyasu's and Hasselmann's come from the
-    // frequency and the others have none. Read (and so written to the resolved scene) only
-    // where given or used.
-    const bool ownExponent = p.spreading == ocean::SpreadingKind::Cos2s;
-    if (o.has("spreading_exponent") && !ownExponent)
+    // frequency and the others have none. Elsewhere it is named in a warning and left out of
+    // the resolved scene.
+    if (p.spreading == ocean::SpreadingKind::Cos2s) {
+        p.spreadingExponent = o.number("spreading_exponent", p.spreadingExponent, Range::positive());
+    } else if (o.has("spreading_exponent")) {
         warnings.push_back(o.childPath("spreading_exponent") + ": ignored with spreading \"" + ocean::spreadingName(p.spreading) + "\"" +
                            (p.spreading == ocean::SpreadingKind::Mitsuyasu || p.spreading == ocean::SpreadingKind::Hasselmann
                                 ? " (its exponent follows the frequency)"
                                 : " (it has no exponent)") +
                            "; it applies to \"cos2s\" only. Remove it, or set spreading to \"cos2s\"");
-    if (ownExponent || o.has("spreading_exponent"))
-        p.spreadingExponent = o.number("spreading_exponent", p.spreadingExponent, Range::positive());
+        o.ignore("spreading_exponent");
+    }
     p.swell = o.number("swell", p.swell, Range::atLeast(-1.0));
     p.smallWaveLength = o.number("small_wave_length", p.smallWaveLength, Range::nonNegative());
     // With "tiles" the sizes are chosen (readTilePlan) and tile_size beside it is an error, so
@@ -393,10 +394,12 @@ Oceans readOceans(std::vector<JsonObject> objects, double dx, const Aabb& domain
         const bool filter = band.boolean("enabled", true);
         const double minCells = band.number("min_cells_per_wavelength", ocean::kMinCellsPerWavelength, Range::closed(2.0, 1024.0));
         const bool keepUnresolved = band.boolean("keep_unresolved", false);
-        if (filter && keepUnresolved)
+        if (filter && keepUnresolved) {
             warnings.push_back(band.childPath("keep_unresolved") + ": ignored while band_limit.enabled is true (the band limit "
                                                                    "leaves the unresolved waves to the far field); set enabled to "
                                                                    "false to simulate them anyway [SS17 Fig. 9b], or remove it");
+            band.ignore("keep_unresolved");
+        }
         band.finish();
         JsonObject lattice = o.object("inverse_lattice");
         const bool useLattice = lattice.boolean("enabled", true);

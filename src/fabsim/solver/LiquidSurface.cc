@@ -93,8 +93,9 @@ void boxSum(const Vec3i& res, int h, Value&& value, Array3<T>& sums, Array3<T>& 
 /// The cells [lo, hi) where a particle's kernel can reach: the cells holding particles grown by
 /// `grow` on each side and clipped to the grid, the low corner rounded down to even (the 2^3
 /// blocks' alignment, so that a block's single-precision sums are the same as over the whole
-/// grid). Beyond it every cell sees no particle. A window in a large domain (the lake x4)
-/// pays for its water's box instead of five passes over every cell (bench/RESULTS.md, issue #9).
+/// grid). Beyond it every cell sees no particle. A window in a large domain (the lake x4) pays
+/// for its water's box in the passes instead of five passes over every cell; a fill of phi and
+/// the crossings' array stay grid-sized (bench/RESULTS.md, issue #9).
 struct CellBox {
     Vec3i lo{0}, hi{0};
     bool empty() const { return lo[0] >= hi[0] || lo[1] >= hi[1] || lo[2] >= hi[2]; }
@@ -428,6 +429,7 @@ template <typename Block>
 void forEachBlock(const Vec3i& res, const CellBox& box, Block&& block)
 {
     // The box's low corner is even (CellBox), so its blocks are the grid's.
+    assert(box.lo[0] % 2 == 0 && box.lo[1] % 2 == 0 && box.lo[2] % 2 == 0);
     const Vec3i blocks0 = box.lo / 2;
     const int blocksX = (box.hi[0] - box.lo[0] + 1) / 2, blocksY = (box.hi[1] - box.lo[1] + 1) / 2;
     const int rows = blocksY * ((box.hi[2] - box.lo[2] + 1) / 2);
@@ -468,9 +470,9 @@ void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cel
     const int full = (2 * h + 1) * (2 * h + 1) * (2 * h + 1);
     // Scratch is released as soon as it is used: this stage's temporaries were the step's
     // second-largest at 128^3 (bench/RESULTS.md issue #9).
-    // Counts in the box (a cell within h + 1 of an inner side sees no particle, so the box sum's
-    // mirror there reads zeros, and at a domain wall the box's side is the wall: the counts are
-    // the whole grid's), phi = R beyond it.
+    // Counts in the box (the cells within h + 1 of an inner side hold no particle, so the box
+    // sum's mirror there reads zeros, and at a domain wall the box's side is the wall: the
+    // counts are the whole grid's), phi = R beyond it.
     const CellBox active = particleBox(cellStart, res, h + 1);
     const Vec3i boxSize = active.size();
     Array3<uint16_t> counts; // over the box, indexed from box.lo
@@ -504,7 +506,9 @@ void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cel
         for (int k = first[2]; k <= last[2]; ++k)
             for (int j = first[1]; j <= last[1]; ++j)
                 for (int i = first[0]; i <= last[0]; ++i) {
-                    const int seen = i < active.hi[0] && j < active.hi[1] && k < active.hi[2] ? counts(i - active.lo[0], j - active.lo[1], k - active.lo[2]) : 0;
+                    // A block's second cell may lie past the box's odd high side: no particle there.
+                    const bool inBox = i < active.hi[0] && j < active.hi[1] && k < active.hi[2];
+                    const int seen = inBox ? counts(i - active.lo[0], j - active.lo[1], k - active.lo[2]) : 0;
                     if (seen == 0 || seen == full) {
                         phi(i, j, k) = seen == 0 ? R : -r;
                         continue;

@@ -1,8 +1,8 @@
 /// @brief The 7-point pressure Poisson matrix and the interface of its CG preconditioners.
 ///
 /// The matrix is stored over its unknown rows only (liquid cells with an open face) with the
-/// grid geometry that a geometric preconditioner needs: the grid's resolution and the cell of
-/// each row. Assembled by `projection::buildSystem` (Projection.h).
+/// grid geometry that a geometric preconditioner needs: the box of cells the rows live on and
+/// the cell of each row. Assembled by `projection::buildSystem` (Projection.h).
 #pragma once
 
 #include <array>
@@ -22,11 +22,10 @@ struct PoissonMatrix {
     std::vector<std::array<int32_t, 3>> plusRow;  ///< row of the +axis neighbour, -1 if none
     std::vector<std::array<int32_t, 3>> minusRow; ///< row of the -axis neighbour, -1 if none
     std::vector<int32_t> blockStart;              ///< MIC(0) blocks, ends with size()
-    /// The box of cells the rows live on (projection::buildSystem: the unknowns' box, its first
-    /// cell `origin` of the grid, a multiple of 64 on every axis), and each row's linear index
-    /// i + nx (j + ny k) in it, increasing.
+    /// The box of cells the rows live on, from the grid's first cell (projection::buildSystem:
+    /// to the unknowns' last on each axis), and each row's linear index i + nx (j + ny k) in it,
+    /// increasing.
     std::array<int32_t, 3> resolution{0, 0, 0};
-    std::array<int32_t, 3> origin{0, 0, 0};
     std::vector<int32_t> cell;
 
     std::size_t size() const { return diag.size(); }

@@ -70,10 +70,10 @@ void buildSystem(const MacGrid& grid, const Params& params, PoissonSystem& syste
     row.resize(res, -1);
     const bool anyReleased = system.released.count() == row.count();
     std::vector<int32_t> layerStart(size_t(res[2]) + 1, 0);
-    std::vector<std::array<int32_t, 4>> layerBox(size_t(res[2]), {res[0], 0, res[1], 0}); // the unknowns' i and j ranges
+    std::vector<std::array<int32_t, 2>> layerReach(size_t(res[2]), {0, 0}); // past the unknowns' last i and j
     parallelForLayers(res[2], [&](int k) {
         int32_t count = 0;
-        std::array<int32_t, 4>& box = layerBox[size_t(k)];
+        std::array<int32_t, 2>& reach = layerReach[size_t(k)];
         for (int j = 0; j < res[1]; ++j) {
             const size_t line = row.index(0, j, k);
             for (int i = 0; i < res[0]; ++i) {
@@ -81,7 +81,7 @@ void buildSystem(const MacGrid& grid, const Params& params, PoissonSystem& syste
                 const bool unknown = phi[c] < 0.0 && !(anyReleased && system.released[c]) && hasOpenFace(grid, i, j, k);
                 row[c] = unknown ? 0 : -1;
                 count += unknown;
-                if (unknown) box = {std::min(box[0], i), std::max(box[1], i + 1), std::min(box[2], j), std::max(box[3], j + 1)};
+                if (unknown) reach = {std::max(reach[0], i + 1), std::max(reach[1], j + 1)};
             }
         }
         layerStart[size_t(k) + 1] = count;
@@ -95,31 +95,24 @@ void buildSystem(const MacGrid& grid, const Params& params, PoissonSystem& syste
             if (layer[c] >= 0) layer[c] = next++;
     });
     A.resize(size_t(unknowns));
-    // The geometry a geometric preconditioner coarsens: the box of the unknowns instead of the
-    // whole grid, whose dense per-level lattices a window in a large domain paid for
-    // (bench/RESULTS.md, issue #9). Its low corner is a multiple of 2^6 cells, so that the 2^3
-    // aggregates and red-black colours of the multigrid's first 7 levels (6 coarsenings, as
-    // about 256^3 unknowns take to reach its 256-row coarsest level) are the grid's: the
-    // levels are the same, row for row. (Rounded only to even, the colours of the second level
-    // flipped wherever the box started at an odd multiple of 2.)
-    std::array<int32_t, 3> lo{res[0], res[1], res[2]}, hi{0, 0, 0};
+    // The geometry a geometric preconditioner coarsens: from the grid's first cell to the
+    // unknowns' last on each axis, instead of the whole grid, whose dense per-level lattices a
+    // window in a large domain paid for (bench/RESULTS.md, issue #9). The low side is not
+    // trimmed: a box starting at cell o would shift the 2^3 aggregates and red-black colours of
+    // every level l where o / 2^l is odd, and a flat box can take more than 8 levels.
+    std::array<int32_t, 3> hi{1, 1, 1};
     for (int k = 0; k < res[2]; ++k) {
         if (layerStart[size_t(k) + 1] == layerStart[size_t(k)]) continue;
-        const std::array<int32_t, 4>& box = layerBox[size_t(k)];
-        lo = {std::min(lo[0], box[0]), std::min(lo[1], box[2]), std::min(lo[2], k)};
-        hi = {std::max(hi[0], box[1]), std::max(hi[1], box[3]), k + 1};
+        const std::array<int32_t, 2>& reach = layerReach[size_t(k)];
+        hi = {std::max(hi[0], reach[0]), std::max(hi[1], reach[1]), k + 1};
     }
-    if (unknowns == 0) lo = {0, 0, 0}, hi = {1, 1, 1};
-    constexpr int32_t kAlignment = 1 << 6;
-    for (int a = 0; a < 3; ++a) lo[size_t(a)] &= ~(kAlignment - 1);
-    A.resolution = {hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]};
-    A.origin = lo;
+    A.resolution = hi;
     parallelForLayers(res[2], [&](int k) {
         for (int j = 0; j < res[1]; ++j)
             for (int i = 0; i < res[0]; ++i) {
                 const int32_t r = row(i, j, k);
                 if (r < 0) continue;
-                A.cell[size_t(r)] = int32_t(((k - lo[2]) * A.resolution[1] + (j - lo[1])) * A.resolution[0] + (i - lo[0]));
+                A.cell[size_t(r)] = int32_t((k * A.resolution[1] + j) * A.resolution[0] + i);
                 double diag = 0;
                 for (int axis = 0; axis < 3; ++axis)
                     for (int side = 0; side < 2; ++side) {
