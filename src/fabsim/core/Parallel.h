@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cstddef>
+#include <utility>
 
 namespace fabsim {
 
@@ -22,13 +23,20 @@ void parallelFor(size_t begin, size_t end, Fn&& fn, size_t grain = 1024)
     });
 }
 
-/// Calls fn(k) for each z-layer k in [0, nz) in parallel (one task per layer or block of layers).
+/// Calls fn(k) for each z-layer k in [begin, end) in parallel (one task per layer or block of layers).
+template <typename Fn>
+void parallelForLayers(int begin, int end, Fn&& fn)
+{
+    tbb::parallel_for(tbb::blocked_range<int>(begin, end, 1), [&](const tbb::blocked_range<int>& r) {
+        for (int k = r.begin(); k != r.end(); ++k) fn(k);
+    });
+}
+
+/// Calls fn(k) for each z-layer k in [0, nz) in parallel.
 template <typename Fn>
 void parallelForLayers(int nz, Fn&& fn)
 {
-    tbb::parallel_for(tbb::blocked_range<int>(0, nz, 1), [&](const tbb::blocked_range<int>& r) {
-        for (int k = r.begin(); k != r.end(); ++k) fn(k);
-    });
+    parallelForLayers(0, nz, std::forward<Fn>(fn));
 }
 
 /// Deterministic parallel sum of fn(n) over [begin, end).

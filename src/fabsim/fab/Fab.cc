@@ -476,14 +476,21 @@ void applyDamping(Particles& particles, const std::vector<Fab>& fabs, const Grid
     const double h = 0.25 * spec.dx;
     const bool affine = particles.hasAffine();
     constexpr size_t kBlock = 4096;
+    struct Zone {
+        std::vector<size_t> particle;
+        std::vector<double> blend;
+        std::vector<Vec3d> x, m;
+        std::vector<Mat3d> g;
+    };
+    tbb::enumerable_thread_specific<std::vector<Zone>> perThread; // reused across a thread's blocks
     tbb::parallel_for(tbb::blocked_range<size_t>(0, particles.size(), kBlock), [&](const tbb::blocked_range<size_t>& r) {
-        struct Zone {
-            std::vector<size_t> particle;
-            std::vector<double> blend;
-            std::vector<Vec3d> x, m;
-            std::vector<Mat3d> g;
-        };
-        std::vector<Zone> zones(damped.size());
+        std::vector<Zone>& zones = perThread.local();
+        zones.resize(damped.size());
+        for (Zone& zone : zones) {
+            zone.particle.clear();
+            zone.blend.clear();
+            zone.x.clear();
+        }
         for (size_t p = r.begin(); p != r.end(); ++p) {
             const Vec3d x = particles.position(p);
             const bool interpolated = inGrid(x);

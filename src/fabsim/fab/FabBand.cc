@@ -103,7 +103,7 @@ void FabBand::build(const BoundaryField& shape, const GridSpec& spec, Lattice la
 
     // Pass 2: the band's tiles in blocks of 2^3 points, bounded the same way (the tile's reach
     // is 2.6 dx, a block's 0.87 dx: the points queried hug the band); the rest queried.
-    std::atomic<size_t> points{0}, kept{0};
+    std::atomic<size_t> kept{0};
     // Counted per chunk of tiles and added once per chunk, as in pass 1: an atomic per tile (two
     // for a kept plane tile) on one shared line made this pass slower on two threads than on one
     // (bench/RESULTS.md, issue #9: the lake x4's fab_bands 1.77 ms per step on one thread, 2.52
@@ -173,10 +173,10 @@ void FabBand::build(const BoundaryField& shape, const GridSpec& spec, Lattice la
     tbb::parallel_for(tbb::blocked_range<size_t>(0, mBandTiles.size(), 4), [&](const tbb::blocked_range<size_t>& r) {
         size_t queried = 0, keptHere = 0;
         for (size_t b = r.begin(); b != r.end(); ++b) buildTile(b, queried, keptHere);
-        points.fetch_add(queried, std::memory_order_relaxed);
+        queries.fetch_add(queried, std::memory_order_relaxed);
         kept.fetch_add(keptHere, std::memory_order_relaxed);
     });
-    mQueries = queries.load() + points.load();
+    mQueries = queries.load();
     mKeptTiles = kept.load();
     mLattice = lattice;
     mWidth = width;

@@ -25,7 +25,7 @@ double dispersionSlope(double k, double depth, double g)
 
 WaveTrain::WaveTrain(std::vector<StokesWave> waves, double depth, double gravity, bool allowBreaking,
                      Superposition superposition)
-    : mWaves(std::move(waves)), mSuperposition(superposition), mDepth(depth)
+    : mWaves(std::move(waves)), mDepth(depth)
 {
     if (!(depth > 0.0)) throw InputError("depth", "must be positive (infinity for deep water)");
     for (size_t i = 0; i < mWaves.size(); ++i) {
@@ -67,6 +67,7 @@ WaveTrain::WaveTrain(std::vector<StokesWave> waves, double depth, double gravity
     // -(k a)^2 (C^2 cos^2 th + S^2 sin^2 th), whose part -(k a)^2 (C^2 - S^2) / 2 cos 2 th varies
     // in time (C^2 - S^2 = 1 / sinh^2(k d); 0 in deep water). Its correction is
     // sigma (h + d) cos 2 th, sigma = (k a)^2 / (2 sinh^2(k d)).
+    double slope = 0.0; // bound of |d dZ / dl| over the water, part of the slope bound
     if (std::isfinite(mDepth))
         for (uint32_t i = 0; i < mWaves.size(); ++i) {
             const double cosech = 2.0 * std::exp(-mK[i] * mDepth) * mInverseDenominator[i];
@@ -74,7 +75,7 @@ WaveTrain::WaveTrain(std::vector<StokesWave> waves, double depth, double gravity
             if (sigma > 0.0) {
                 mSelf.push_back({i, sigma});
                 mCorrectionBound += sigma * mDepth;
-                mCorrectionSlope += sigma * (2.0 * mDepth * mK[i] + 1.0);
+                slope += sigma * (2.0 * mDepth * mK[i] + 1.0);
             }
         }
     // The bounds over the water (h <= 0, where IC, IS, C C and S S are largest at h = 0).
@@ -82,9 +83,9 @@ WaveTrain::WaveTrain(std::vector<StokesWave> waves, double depth, double gravity
         double lift, rate;
         pairBounds(pair, 0.0, lift, rate);
         mCorrectionBound += lift;
-        mCorrectionSlope += lift * (mK[pair.i] + mK[pair.j]) + rate;
+        slope += lift * (mK[pair.i] + mK[pair.j]) + rate;
     }
-    mSteepnessSum += mCorrectionSlope;
+    mSteepnessSum += slope;
 }
 
 void WaveTrain::pairBounds(const Pair& pair, double h, double& lift, double& rate) const

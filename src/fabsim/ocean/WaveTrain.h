@@ -75,7 +75,6 @@ public:
     double slopeBound() const override { return mSteepnessSum; }
     bool isStill() const override { return mWaves.empty(); }
     double maxWavenumber() const override { return mK.empty() ? 0.0 : *std::max_element(mK.begin(), mK.end()); }
-    Superposition superposition() const { return mSuperposition; }
 
 private:
     /// C_i(h) and S_i(h), stable for any k d (and deep water).
@@ -117,7 +116,6 @@ private:
     void accumulate(const Vec3d& l, double t, Add&& add, Pairs&& pairs) const;
 
     std::vector<StokesWave> mWaves;
-    Superposition mSuperposition = Superposition::Linear;
     std::vector<Pair> mPairs; ///< empty for Linear and single waves
     std::vector<Self> mSelf;  ///< empty for Linear and deep water
     std::vector<double> mK, mOmega;
@@ -125,7 +123,7 @@ private:
     std::vector<Vec3d> mDir;
     double mDepth, mAmplitudeSum = 0.0;
     double mSteepnessSum = 0.0; ///< sum of k a, and the volume correction's slope bound
-    double mCorrectionBound = 0.0, mCorrectionSlope = 0.0; ///< bounds of |dZ| and |d dZ / dl| over the water
+    double mCorrectionBound = 0.0; ///< bound of |dZ| over the water
 };
 
 } // namespace fabsim::ocean

@@ -253,7 +253,7 @@ fab::Fab readFab(JsonObject o, const std::filesystem::path& baseDir, double dx, 
 void readOutput(JsonObject o, OutputSettings& out)
 {
     out.upAxis = readUpAxis(o, out.upAxis);
-    out.checkpointEvery = o.integer("checkpoint_every", out.checkpointEvery, Range::closed(0, 1000000));
+    out.checkpointEvery = o.integer("checkpoint_every", out.checkpointEvery, Range::closed(0, kMaxFrames));
     out.frameOffset = o.integer("frame_offset", out.frameOffset, Range::closed(0, kMaxFrames));
     out.writeInBackground = o.boolean("write_in_background", out.writeInBackground);
     {
@@ -411,11 +411,11 @@ Scene parseScene(const nlohmann::json& json, const std::filesystem::path& baseDi
     }
     index = 0;
     for (JsonObject f : root.objects("fabs")) {
-        scene.fabs.push_back(readFab(f, baseDir, dx, index, up, scene.oceans, scene.warnings));
+        scene.fabs.push_back(readFab(f, baseDir, dx, index++, up, scene.oceans, scene.warnings));
         // The name is a grid's name in fabs/fabs.NNNN.vdb (which a sequence reads back by name)
         // and the key of the FAB's stats.
         const std::string& name = scene.fabs.back().name;
-        const std::string path = "fabs[" + std::to_string(index++) + "].name";
+        const std::string path = f.childPath("name");
         if (name.empty()) throw InputError(path, "is empty; give the FAB a name (its grid's name in fabs/fabs.NNNN.vdb)");
         for (size_t other = 0; other + 1 < scene.fabs.size(); ++other)
             if (scene.fabs[other].name == name)

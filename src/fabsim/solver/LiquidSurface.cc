@@ -105,23 +105,24 @@ struct CellBox {
 
 CellBox particleBox(const std::vector<uint32_t>& cellStart, const Vec3i& res, int grow)
 {
-    // A row's particles are one difference of the sorted cell starts; its first and last
-    // occupied cells a scan from each end.
+    // The sorted particles' cell starts are a prefix sum: a layer's or a row's particles are
+    // one difference, and a row's first and last occupied cells two binary searches.
     Vec3i lo = res, hi(0);
-    const size_t nx = size_t(res[0]);
-    for (int k = 0; k < res[2]; ++k)
+    const size_t nx = size_t(res[0]), layer = nx * size_t(res[1]);
+    for (int k = 0; k < res[2]; ++k) {
+        if (cellStart[(size_t(k) + 1) * layer] == cellStart[size_t(k) * layer]) continue;
         for (int j = 0; j < res[1]; ++j) {
-            const size_t row = (size_t(k) * size_t(res[1]) + size_t(j)) * nx;
-            if (cellStart[row + nx] == cellStart[row]) continue;
-            int first = 0, last = res[0] - 1;
-            while (cellStart[row + size_t(first) + 1] == cellStart[row + size_t(first)]) ++first;
-            while (cellStart[row + size_t(last) + 1] == cellStart[row + size_t(last)]) --last;
+            const uint32_t* c = cellStart.data() + size_t(k) * layer + size_t(j) * nx;
+            if (c[nx] == c[0]) continue;
+            const int first = int(std::upper_bound(c, c + nx + 1, c[0]) - c) - 1;
+            const int last = int(std::lower_bound(c, c + nx + 1, c[nx]) - c) - 1;
             const Vec3i from(first, j, k), to(last + 1, j + 1, k + 1);
             for (int a = 0; a < 3; ++a) {
                 lo[a] = std::min(lo[a], from[a]);
                 hi[a] = std::max(hi[a], to[a]);
             }
         }
+    }
     CellBox box;
     if (hi[0] <= lo[0]) return box;
     for (int a = 0; a < 3; ++a) {
@@ -159,22 +160,20 @@ void particleRadii(const std::vector<uint32_t>& cellStart, const GridSpec& spec,
         return 2 * (c[i + 1] - c[i]) + (c[i] - c[i - 1]); // i = n - 1
     };
     // Every particle's cell lies in `active`.
-    tbb::parallel_for(tbb::blocked_range<int>(active.lo[2], active.hi[2], 1), [&](const tbb::blocked_range<int>& layers) {
-        for (int k = layers.begin(); k != layers.end(); ++k)
-            for (int j = active.lo[1]; j < active.hi[1]; ++j) {
-                const size_t row = radius.index(0, j, k);
-                for (int i = active.lo[0]; i < active.hi[0]; ++i) {
-                    if (cellStart[row + size_t(i) + 1] == cellStart[row + size_t(i)]) continue;
-                    uint32_t sum = 0;
-                    for (int dk = -1; dk <= 1; ++dk)
-                        for (int dj = -1; dj <= 1; ++dj)
-                            sum += rowOfThree(radius.index(0, mirrorIndex(j + dj, n[1]), mirrorIndex(k + dk, n[2])), i);
-                    const double u = std::clamp((float(sum) / full - lo) / (hi - lo), 0.0, 1.0);
-                    const double s = u * u * (3.0 - 2.0 * u);
-                    radius[row + size_t(i)] =
-                        float((params.sparseRadius + (params.particleRadius - params.sparseRadius) * s) * spec.dx);
-                }
+    parallelForLayers(active.lo[2], active.hi[2], [&](int k) {
+        for (int j = active.lo[1]; j < active.hi[1]; ++j) {
+            const size_t row = radius.index(0, j, k);
+            for (int i = active.lo[0]; i < active.hi[0]; ++i) {
+                if (cellStart[row + size_t(i) + 1] == cellStart[row + size_t(i)]) continue;
+                uint32_t sum = 0;
+                for (int dk = -1; dk <= 1; ++dk)
+                    for (int dj = -1; dj <= 1; ++dj) sum += rowOfThree(radius.mirroredIndex(0, j + dj, k + dk), i);
+                const double u = std::clamp((float(sum) / full - lo) / (hi - lo), 0.0, 1.0);
+                const double s = u * u * (3.0 - 2.0 * u);
+                radius[row + size_t(i)] =
+                    float((params.sparseRadius + (params.particleRadius - params.sparseRadius) * s) * spec.dx);
             }
+        }
     });
 }
 
@@ -478,15 +477,14 @@ void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cel
     Array3<uint16_t> counts; // over the box, indexed from box.lo
     Array3<float> radius;
     Array3<double>& phi = grid.liquidPhi();
-    if (!active.covers(res)) phi.fill(R);
+    if (!active.covers(res)) parallelFor(0, phi.count(), [&](size_t c) { phi[c] = R; }, 1 << 14);
     if (active.empty()) return;
     {
         Array3<uint16_t> scratch;
-        const size_t bx = size_t(boxSize[0]), by = size_t(boxSize[1]);
-        boxSum(boxSize, h, [&](size_t c) {
-            const size_t i = c % bx, j = (c / bx) % by, k = c / (bx * by);
-            const size_t g = phi.index(active.lo[0] + int(i), active.lo[1] + int(j), active.lo[2] + int(k));
-            return uint16_t(cellStart[g + 1] > cellStart[g]);
+        boxSum(boxSize, h, [&](size_t c) { // counts is the box's size when its values are asked
+            const Vec3i g = active.lo + counts.coordinates(c);
+            const size_t cell = phi.index(g[0], g[1], g[2]);
+            return uint16_t(cellStart[cell + 1] > cellStart[cell]);
         }, counts, scratch);
         particleRadii(cellStart, spec, params, params.particlesPerCell, active, radius);
     }
@@ -597,22 +595,21 @@ void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cel
     });
     // In place: a cell's new value reads only the crossings and its own sign.
     // A row at a time, with the rows below it in y and z (the cells below along each axis).
-    tbb::parallel_for(tbb::blocked_range<int>(active.lo[2], active.hi[2], 1), [&](const tbb::blocked_range<int>& layers) {
-        for (int k = layers.begin(); k != layers.end(); ++k)
-            for (int j = active.lo[1]; j < active.hi[1]; ++j) {
-                const CrossingRow row(crossing, j, k);
-                for (int i = active.lo[0]; i < active.hi[0]; ++i) {
-                    double inverseSquare = 0;
-                    for (int a = 0; a < 3; ++a) {
-                        double d = std::numeric_limits<double>::infinity();
-                        const float up = row.up(i, a), down = row.below(i, a);
-                        if (up >= 0) d = up;
-                        if (down >= 0) d = std::min(d, 1.0 - down);
-                        if (std::isfinite(d)) inverseSquare += 1.0 / std::max(d * d, 1e-12);
-                    }
-                    if (inverseSquare > 0) phi(i, j, k) = std::copysign(dx / std::sqrt(inverseSquare), phi(i, j, k) < 0 ? -1.0 : 1.0);
+    parallelForLayers(active.lo[2], active.hi[2], [&](int k) {
+        for (int j = active.lo[1]; j < active.hi[1]; ++j) {
+            const CrossingRow row(crossing, j, k);
+            for (int i = active.lo[0]; i < active.hi[0]; ++i) {
+                double inverseSquare = 0;
+                for (int a = 0; a < 3; ++a) {
+                    double d = std::numeric_limits<double>::infinity();
+                    const float up = row.up(i, a), down = row.below(i, a);
+                    if (up >= 0) d = up;
+                    if (down >= 0) d = std::min(d, 1.0 - down);
+                    if (std::isfinite(d)) inverseSquare += 1.0 / std::max(d * d, 1e-12);
                 }
+                if (inverseSquare > 0) phi(i, j, k) = std::copysign(dx / std::sqrt(inverseSquare), phi(i, j, k) < 0 ? -1.0 : 1.0);
             }
+        }
     });
     if (params.curvatureCorrection)
         correctCurvatureBias(crossing, phi, spec, kernelCurvature(params.kernelRadius, params.particleRadius).bias, active.lo,

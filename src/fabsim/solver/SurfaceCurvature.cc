@@ -199,8 +199,7 @@ void correctCurvatureBias(const Array3<Vec3<float>>& crossing, Array3<double>& p
     // its neighbours' fits, and the result does not depend on the thread count. Only cells next
     // to a crossing move, and every crossing and both its cells lie in [lo, hi): the scan stays there.
     std::vector<std::vector<std::pair<size_t, double>>> shifts(static_cast<size_t>(res[2]));
-    parallelForLayers(res[2], [&](int k) {
-        if (k < lo[2] || k >= hi[2]) return;
+    parallelForLayers(lo[2], hi[2], [&](int k) {
         for (int j = lo[1]; j < hi[1]; ++j) {
             // Through pointers (most of a grid has no crossing: the scan is the cost there).
             const CrossingRow row(crossing, j, k);
