@@ -64,9 +64,12 @@ void setThreads(py::object count)
         gThreadLimit.reset();
         return;
     }
+    if (!py::isinstance<py::int_>(count) || py::isinstance<py::bool_>(count))
+        throw InputError("threads", "give an int from 1 to " + std::to_string(scene::kMaxThreads) + ", or None for every core; got " +
+                                        std::string(py::str(py::type::of(count).attr("__name__"))));
     const long long n = PyLong_AsLongLong(count.ptr());
     const bool unreadable = n == -1 && PyErr_Occurred();
-    if (unreadable) PyErr_Clear(); // past 64 bits, or not an int: reported as the most there is
+    if (unreadable) PyErr_Clear(); // past 64 bits: reported as the most there is
     requireInRange("threads", unreadable ? std::numeric_limits<long long>::max() : n, 1, scene::kMaxThreads, "thread count",
                    ", or None for every core");
     gThreadLimit.reset(); // the old limit goes before the new one is made (global_controls nest)

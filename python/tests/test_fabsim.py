@@ -358,6 +358,11 @@ def test_threads_can_be_limited():
         with pytest.raises(fabsim.InputError, match="give 1 to 1024"):
             fabsim.set_threads(count)
     assert fabsim.threads() >= 1
+    # Not an int: named as such (it read "9223372036854775807 is not a thread count").
+    for count in ("4", 2.0, True):
+        with pytest.raises(fabsim.InputError, match="give an int from 1 to 1024"):
+            fabsim.set_threads(count)
+    assert fabsim.threads() >= 1
 
 
 def test_a_dict_that_holds_itself_raises_input_error():

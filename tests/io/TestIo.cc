@@ -3,6 +3,7 @@
 #include "fabsim/core/Error.h"
 #include "fabsim/io/AtomicFile.h"
 #include "fabsim/io/MeshIo.h"
+#include "fabsim/io/Ply.h"
 #include "fabsim/io/Vdb.h"
 
 #include <gtest/gtest.h>
@@ -120,4 +121,28 @@ TEST(AtomicFile, AFrameBatchAppearsWholeOnCommitAndLeavesNothingWhenAbandoned)
     EXPECT_EQ(std::distance(fs::directory_iterator(dir), fs::directory_iterator()), 2);
     EXPECT_FALSE(io::isTemporaryName("a.0003.txt"));
     EXPECT_FALSE(io::isTemporaryName(".hidden_notes"));
+}
+
+TEST(Ply, TheSmallestAsciiFileIsReadAndOneByteLessIsRefused)
+{
+    // The row count the header declares is checked against the bytes after it (a digit and a
+    // separator per value, the last value of the file needing none): one vertex of single
+    // digits without a final newline is whole; a byte less is cut short.
+    const std::filesystem::path dir = std::filesystem::temp_directory_path() / "fabsim_ply_smallest";
+    std::filesystem::create_directories(dir);
+    const std::string header = "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+                               "property float z\nproperty float vx\nproperty float vy\nproperty float vz\nend_header\n";
+    std::ofstream(dir / "whole.ply", std::ios::binary) << header << "1 2 3 4 5 6";
+    std::ofstream(dir / "short.ply", std::ios::binary) << header << "1 2 3 4 56";
+    std::vector<Vec3d> x, v;
+    io::readParticlesPly(dir / "whole.ply", x, v);
+    ASSERT_EQ(x.size(), 1u);
+    EXPECT_EQ(x[0], Vec3d(1, 2, 3));
+    EXPECT_EQ(v[0], Vec3d(4, 5, 6));
+    try {
+        io::readParticlesPly(dir / "short.ply", x, v);
+        ADD_FAILURE() << "a file a byte short of its one vertex was read";
+    } catch (const InputError& e) {
+        EXPECT_NE(std::string(e.what()).find("the header declares 1 vertices, but the 10 bytes after it"), std::string::npos) << e.what();
+    }
 }

@@ -177,14 +177,14 @@ void readParticlesPly(const std::filesystem::path& path, std::vector<Vec3d>& pos
     std::vector<int> offset(props.size() + 1, 0);
     for (size_t p = 0; p < props.size(); ++p) offset[p + 1] = offset[p] + props[p].bytes;
     // The vertex count of the header against the bytes after it (a row takes its properties'
-    // bytes, or in ASCII at least a digit and a separator each): a damaged header must not ask
-    // for more memory than the file could fill.
+    // bytes, or in ASCII at least a digit and a separator each, the last row's last value needing
+    // none): a damaged header must not ask for more memory than the file could fill.
     const std::streampos dataStart = in.tellg();
     in.seekg(0, std::ios::end);
     const double bytesLeft = double(in.tellg() - dataStart);
     in.seekg(dataStart);
     const double rowBytes = format == "ascii" ? 2.0 * double(props.size()) : double(offset.back());
-    if (double(count) * rowBytes > bytesLeft)
+    if (double(count) * rowBytes - (format == "ascii" && count > 0 ? 1.0 : 0.0) > bytesLeft)
         throw InputError(where, "the header declares " + std::to_string(count) + " vertices, but the " +
                                     std::to_string(int64_t(bytesLeft)) + " bytes after it hold at most " +
                                     std::to_string(int64_t(bytesLeft / std::max(rowBytes, 1.0))) +

@@ -97,9 +97,11 @@ void removeAllOrNothing(const std::vector<fs::path>& files, const std::string& w
             // One an interrupted clean-up left holds files that were being removed: not ours to
             // delete without a word.
             if (fs::exists(hold, ec) && !fs::is_empty(hold, ec)) {
-                undo();
+                const std::string stuck = undo();
                 throw IoError(hold.string() + " holds files an interrupted clean-up was removing (" + what +
-                              "); delete the folder, or move its files back, and run again");
+                              "); delete the folder, or move its files back, and run again" +
+                              (stuck.empty() ? "" : "; the files this run moved aside could not all be put back: " + stuck +
+                                                        " (move them back by hand)"));
             }
             fs::create_directory(hold, ec);
             if (ec) refuse(p, ec);
