@@ -1,6 +1,7 @@
 /// @brief Zhu-Bridson particle surface with mirrored domain walls; volume and height probes.
 #include "fabsim/solver/LiquidSurface.h"
 
+#include "fabsim/core/CellBox.h"
 #include "fabsim/core/Parallel.h"
 
 #include <algorithm>
@@ -88,48 +89,6 @@ void boxSum(const Vec3i& res, int h, Value&& value, Array3<T>& sums, Array3<T>& 
     boxSumAxis(res, h, 1, scratch, sums);
     boxSumAxis(res, h, 2, sums, scratch);
     std::swap(sums, scratch);
-}
-
-/// The cells [lo, hi) where a particle's kernel can reach: the cells holding particles grown by
-/// `grow` on each side and clipped to the grid, the low corner rounded down to even (the 2^3
-/// blocks' alignment, so that a block's single-precision sums are the same as over the whole
-/// grid). Beyond it every cell sees no particle. A window in a large domain (the lake x4) pays
-/// for its water's box in the passes instead of five passes over every cell; a fill of phi and
-/// the crossings' array stay grid-sized (bench/RESULTS.md, issue #9).
-struct CellBox {
-    Vec3i lo{0}, hi{0};
-    bool empty() const { return lo[0] >= hi[0] || lo[1] >= hi[1] || lo[2] >= hi[2]; }
-    bool covers(const Vec3i& res) const { return lo == Vec3i(0) && hi == res; }
-    Vec3i size() const { return hi - lo; }
-};
-
-CellBox particleBox(const std::vector<uint32_t>& cellStart, const Vec3i& res, int grow)
-{
-    // The sorted particles' cell starts are a prefix sum: a layer's or a row's particles are
-    // one difference, and a row's first and last occupied cells two binary searches.
-    Vec3i lo = res, hi(0);
-    const size_t nx = size_t(res[0]), layer = nx * size_t(res[1]);
-    for (int k = 0; k < res[2]; ++k) {
-        if (cellStart[(size_t(k) + 1) * layer] == cellStart[size_t(k) * layer]) continue;
-        for (int j = 0; j < res[1]; ++j) {
-            const uint32_t* c = cellStart.data() + size_t(k) * layer + size_t(j) * nx;
-            if (c[nx] == c[0]) continue;
-            const int first = int(std::upper_bound(c, c + nx + 1, c[0]) - c) - 1;
-            const int last = int(std::lower_bound(c, c + nx + 1, c[nx]) - c) - 1;
-            const Vec3i from(first, j, k), to(last + 1, j + 1, k + 1);
-            for (int a = 0; a < 3; ++a) {
-                lo[a] = std::min(lo[a], from[a]);
-                hi[a] = std::max(hi[a], to[a]);
-            }
-        }
-    }
-    CellBox box;
-    if (hi[0] <= lo[0]) return box;
-    for (int a = 0; a < 3; ++a) {
-        box.lo[a] = std::max(0, lo[a] - grow) & ~1;
-        box.hi[a] = std::min(res[a], hi[a] + grow);
-    }
-    return box;
 }
 
 /// The radius (m) of the particles of each cell. A particle among many (a flat or curved free

@@ -1,8 +1,11 @@
 /// @brief PIC / FLIP / APIC transfers on a MAC grid with quadratic B-splines [Jiang et al. 2015].
 #include "fabsim/solver/Transfer.h"
 
+#include "fabsim/core/CellBox.h"
 #include "fabsim/core/Error.h"
 #include "fabsim/core/Parallel.h"
+
+#include <memory>
 
 namespace fabsim::transfer {
 
@@ -132,18 +135,39 @@ void particlesToGrid(const Particles& particles, const std::vector<uint32_t>& ce
     const int nx = spec.resolution[0], ny = spec.resolution[1], nz = spec.resolution[2];
     const size_t layerCells = size_t(nx) * ny;
     const int tilesY = (ny + kTileCells - 1) / kTileCells, tilesZ = (nz + kTileCells - 1) / kTileCells;
+    // The faces a particle's stencil can reach: the particles' cells grown by two (a stencil
+    // spans cells c - 1 .. c + 1, and faces c - 1 .. c + 2 along its own axis). Only they are
+    // summed and divided; beyond them every face has no weight, u = 0 and no flag, as the whole
+    // grid's pass gave them (a window in a large domain pays for its water's box here).
+    const CellBox cells = particleBox(cellStart, spec.resolution, 2);
     // The weight sums live for this stage only: afterwards only whether a face was reached
     // counts (the grid's `weighted` mask), which spares a face field of doubles between steps.
-    FaceField weight;
-    weight.resize(spec, 0.0);
-    Vec3i sizes[3];
+    // Grid-sized, so that the scatter indexes them as the velocity, but zeroed (and read) in
+    // the box only.
+    std::unique_ptr<double[]> weight[3];
+    Vec3i sizes[3], faceLo[3], faceHi[3];
     double* moms[3];
     double* ws[3];
     for (int axis = 0; axis < 3; ++axis) {
-        grid.velocity()[axis].fill(0.0);
-        sizes[axis] = grid.velocity()[axis].size();
-        moms[axis] = grid.velocity()[axis].data();
-        ws[axis] = weight[axis].data();
+        Array3<double>& u = grid.velocity()[axis];
+        u.fill(0.0);
+        grid.valid()[axis].fill(0);
+        grid.weighted()[axis].fill(0);
+        sizes[axis] = u.size();
+        moms[axis] = u.data();
+        weight[axis].reset(new double[u.count()]); // uninitialised: zeroed below where read
+        ws[axis] = weight[axis].get();
+        for (int a = 0; a < 3; ++a) {
+            faceLo[axis][a] = cells.lo[a];
+            faceHi[axis][a] = cells.empty() ? cells.lo[a] : std::min(sizes[axis][a], cells.hi[a] + (a == axis));
+        }
+        const Vec3i lo = faceLo[axis], hi = faceHi[axis];
+        parallelForLayers(lo[2], hi[2], [&](int k) {
+            for (int j = lo[1]; j < hi[1]; ++j) {
+                double* w = ws[axis] + u.index(lo[0], j, k);
+                std::fill(w, w + (hi[0] - lo[0]), 0.0);
+            }
+        });
     }
     // Tiles of 3 x 3 cells in y and z, the full width in x, in four colours: tiles of one colour
     // are two tiles apart in y and in z, so their stencils never share a node. A tile's particles
@@ -168,19 +192,23 @@ void particlesToGrid(const Particles& particles, const std::vector<uint32_t>& ce
         });
     }
     for (int axis = 0; axis < 3; ++axis) {
-        const size_t count = grid.velocity()[axis].count();
-        tbb::parallel_for(tbb::blocked_range<size_t>(0, count, 8192), [&](const tbb::blocked_range<size_t>& r) {
-            // Pointers in locals: through the arrays (or the closure's captures), every byte
-            // stored to `valid` would make the compiler reload them (a char store may alias anything).
-            double* const u = grid.velocity()[axis].data();
-            const double* const w = weight[axis].data();
-            uint8_t* const valid = grid.valid()[axis].data();
-            uint8_t* const weighted = grid.weighted()[axis].data();
-            for (size_t i = r.begin(); i != r.end(); ++i) {
-                const bool has = w[i] > 1e-12;
-                u[i] = has ? u[i] / w[i] : 0.0;
-                valid[i] = has;
-                weighted[i] = w[i] > 0.0;
+        const Vec3i lo = faceLo[axis], hi = faceHi[axis];
+        const Array3<double>& field = grid.velocity()[axis];
+        parallelForLayers(lo[2], hi[2], [&](int k) {
+            for (int j = lo[1]; j < hi[1]; ++j) {
+                // Pointers in locals: through the arrays (or the closure's captures), every byte
+                // stored to `valid` would make the compiler reload them (a char store may alias anything).
+                const size_t row = field.index(lo[0], j, k);
+                double* const u = moms[axis] + row;
+                const double* const w = ws[axis] + row;
+                uint8_t* const valid = grid.valid()[axis].data() + row;
+                uint8_t* const weighted = grid.weighted()[axis].data() + row;
+                for (int i = 0; i < hi[0] - lo[0]; ++i) {
+                    const bool has = w[i] > 1e-12;
+                    u[i] = has ? u[i] / w[i] : 0.0;
+                    valid[i] = has;
+                    weighted[i] = w[i] > 0.0;
+                }
             }
         });
     }
