@@ -70,10 +70,11 @@ void buildSystem(const MacGrid& grid, const Params& params, PoissonSystem& syste
     row.resize(res, -1);
     const bool anyReleased = system.released.count() == row.count();
     std::vector<int32_t> layerStart(size_t(res[2]) + 1, 0);
-    std::vector<std::array<int32_t, 2>> layerReach(size_t(res[2]), {0, 0}); // past the unknowns' last i and j
+    // Per layer, the unknowns' first i and j and one past their last.
+    std::vector<std::array<int32_t, 4>> layerBox(size_t(res[2]), {res[0], res[1], 0, 0});
     parallelForLayers(res[2], [&](int k) {
         int32_t count = 0;
-        std::array<int32_t, 2>& reach = layerReach[size_t(k)];
+        std::array<int32_t, 4>& box = layerBox[size_t(k)];
         for (int j = 0; j < res[1]; ++j) {
             const size_t line = row.index(0, j, k);
             for (int i = 0; i < res[0]; ++i) {
@@ -81,18 +82,32 @@ void buildSystem(const MacGrid& grid, const Params& params, PoissonSystem& syste
                 const bool unknown = phi[c] < 0.0 && !(anyReleased && system.released[c]) && hasOpenFace(grid, i, j, k);
                 row[c] = unknown ? 0 : -1;
                 count += unknown;
-                if (unknown) reach = {std::max(reach[0], i + 1), std::max(reach[1], j + 1)};
+                if (unknown)
+                    box = {std::min(box[0], i), std::min(box[1], j), std::max(box[2], i + 1), std::max(box[3], j + 1)};
             }
         }
         layerStart[size_t(k) + 1] = count;
     });
     for (int k = 0; k < res[2]; ++k) layerStart[size_t(k) + 1] += layerStart[size_t(k)];
     const int32_t unknowns = layerStart.back();
-    parallelForLayers(res[2], [&](int k) {
+    system.lo = res;
+    system.hi = Vec3i(0);
+    for (int k = 0; k < res[2]; ++k) {
+        if (layerStart[size_t(k) + 1] == layerStart[size_t(k)]) continue;
+        const std::array<int32_t, 4>& box = layerBox[size_t(k)];
+        system.lo = {std::min(system.lo[0], box[0]), std::min(system.lo[1], box[1]), std::min(system.lo[2], k)};
+        system.hi = {std::max(system.hi[0], box[2]), std::max(system.hi[1], box[3]), k + 1};
+    }
+    if (unknowns == 0) system.lo = system.hi = Vec3i(0);
+    const Vec3i lo = system.lo, hi = system.hi;
+    // Numbered in natural order within the box (the same order as over the whole grid).
+    parallelForLayers(lo[2], hi[2], [&](int k) {
         int32_t next = layerStart[size_t(k)];
-        int32_t* layer = row.data() + row.index(0, 0, k);
-        for (size_t c = 0, n = size_t(res[0]) * size_t(res[1]); c < n; ++c)
-            if (layer[c] >= 0) layer[c] = next++;
+        for (int j = lo[1]; j < hi[1]; ++j) {
+            int32_t* line = row.data() + row.index(0, j, k);
+            for (int i = lo[0]; i < hi[0]; ++i)
+                if (line[i] >= 0) line[i] = next++;
+        }
     });
     A.resize(size_t(unknowns));
     // The geometry a geometric preconditioner coarsens: from the grid's first cell to the
@@ -100,16 +115,10 @@ void buildSystem(const MacGrid& grid, const Params& params, PoissonSystem& syste
     // window in a large domain paid for (bench/RESULTS.md, issue #9). The low side is not
     // trimmed: a box starting at cell o would shift the 2^3 aggregates and red-black colours of
     // every level l where o / 2^l is odd, and a flat box can take more than 8 levels.
-    std::array<int32_t, 3> hi{1, 1, 1};
-    for (int k = 0; k < res[2]; ++k) {
-        if (layerStart[size_t(k) + 1] == layerStart[size_t(k)]) continue;
-        const std::array<int32_t, 2>& reach = layerReach[size_t(k)];
-        hi = {std::max(hi[0], reach[0]), std::max(hi[1], reach[1]), k + 1};
-    }
-    A.resolution = hi;
-    parallelForLayers(res[2], [&](int k) {
-        for (int j = 0; j < res[1]; ++j)
-            for (int i = 0; i < res[0]; ++i) {
+    A.resolution = {std::max(1, hi[0]), std::max(1, hi[1]), std::max(1, hi[2])};
+    parallelForLayers(lo[2], hi[2], [&](int k) {
+        for (int j = lo[1]; j < hi[1]; ++j)
+            for (int i = lo[0]; i < hi[0]; ++i) {
                 const int32_t r = row(i, j, k);
                 if (r < 0) continue;
                 A.cell[size_t(r)] = int32_t((k * A.resolution[1] + j) * A.resolution[0] + i);
@@ -141,15 +150,10 @@ void buildSystem(const MacGrid& grid, const Params& params, PoissonSystem& syste
     });
     // Preconditioner blocks: equal ranges of z-layers, independent of the thread count.
     const int blocks = std::clamp(res[2] / 16, 1, 8);
+    // A block starts at the first unknown at or after its first layer: numbered in natural
+    // order, that is the layer's first number (`unknowns` when none follows).
     A.blockStart.assign(size_t(blocks) + 1, unknowns);
-    for (int blk = 0; blk < blocks; ++blk) {
-        const size_t firstCell = row.index(0, 0, res[2] * blk / blocks);
-        for (size_t c = firstCell; c < row.count(); ++c)
-            if (row[c] >= 0) {
-                A.blockStart[size_t(blk)] = row[c];
-                break;
-            }
-    }
+    for (int blk = 0; blk < blocks; ++blk) A.blockStart[size_t(blk)] = layerStart[size_t(res[2] * blk / blocks)];
 }
 
 void faceGradient(const MacGrid& grid, const PoissonSystem& system, const std::vector<double>& q,
@@ -164,8 +168,12 @@ void faceGradient(const MacGrid& grid, const PoissonSystem& system, const std::v
     minusGradient.resize(n, 0.0);
     projected.resize(n, 0);
     const size_t below = row.strides()[axis]; // cell index of the face's lower cell = upper - below
-    parallelForLayers(n[2], [&](int k) {
-        for (int j = 0; j < n[1]; ++j) {
+    // Only faces with an unknown on a side are set: those of the unknowns' box (along the axis
+    // one more), the rest stay zero.
+    Vec3i lo = system.lo, hi = system.hi;
+    if (hi[axis] > lo[axis]) hi[axis] += 1;
+    parallelForLayers(lo[2], hi[2], [&](int k) {
+        for (int j = lo[1]; j < hi[1]; ++j) {
             // A row at a time: faces on the domain's walls stay zero, the others read their
             // upper cell (i, j, k) and lower cell through pointers.
             if ((axis == 1 && (j == 0 || j == res[1])) || (axis == 2 && (k == 0 || k == res[2]))) continue;
@@ -178,7 +186,7 @@ void faceGradient(const MacGrid& grid, const PoissonSystem& system, const std::v
             const double* const qData = q.data();
             double* const gradientRow = minusGradient.data() + minusGradient.index(0, j, k);
             uint8_t* const projectedRow = projected.data() + projected.index(0, j, k);
-            const int first = axis == 0 ? 1 : 0, last = axis == 0 ? res[0] - 1 : n[0] - 1;
+            const int first = std::max(lo[0], axis == 0 ? 1 : 0), last = std::min(hi[0] - 1, axis == 0 ? res[0] - 1 : n[0] - 1);
             for (int i = first; i <= last; ++i) {
                 const size_t hi = cellRow + size_t(i), lo = hi - below; // the face's upper cell is (i, j, k)
                 const int32_t rl = rows[ptrdiff_t(i) - ptrdiff_t(below)], rh = rows[i];
@@ -230,9 +238,9 @@ pressure::SolveReport makeIncompressible(MacGrid& grid, double dt, const Params&
         }
         // Right-hand side b = -div(u*) with boundary fluxes [Batty et al. 2007, eq. 8].
         b.assign(system.matrix.size(), 0.0);
-        parallelForLayers(res[2], [&](int k) {
-            for (int j = 0; j < res[1]; ++j)
-                for (int i = 0; i < res[0]; ++i) {
+        parallelForLayers(system.lo[2], system.hi[2], [&](int k) {
+            for (int j = system.lo[1]; j < system.hi[1]; ++j)
+                for (int i = system.lo[0]; i < system.hi[0]; ++i) {
                     const int32_t r = system.row(i, j, k);
                     if (r >= 0) b[size_t(r)] = (targetDivergence - cellDivergence(grid, i, j, k)) * spec.dx;
                 }

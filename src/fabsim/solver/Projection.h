@@ -46,6 +46,10 @@ struct PoissonSystem {
     /// 1 on liquid cells let go from a wall (see Params::separatingWalls): p = 0 there, no
     /// unknown. Empty or all zero: none.
     Array3<uint8_t> released;
+    /// The cells [lo, hi) that hold every unknown (empty without unknowns): the passes over
+    /// cells and faces next to the liquid run in it (a window in a large domain pays for its
+    /// water's box, bench/RESULTS.md issue #9).
+    Vec3i lo{0}, hi{0};
 };
 
 /// Number the liquid cells and assemble the matrix (open fractions, ghost-fluid diagonal);
