@@ -190,6 +190,64 @@ private:
     bool mUpperRow, mLowerRow;
 };
 
+/// The closed faces' pass over one face row (prescribeClosedCells), which `rasterize` runs in
+/// its own sweep: face i of the row touches a cell a boundary closes (`cells`). Such a face is
+/// closed and carries its owner's velocity (the lower cell's closer, else the upper's): 0
+/// between two cells deeper than `deep` inside one owner by its sampled centre distances
+/// (`centresOf`, null where a boundary has none), which nothing reads; the others are appended
+/// to (faces, owners) to be asked. False where face i touches no closed cell (nothing is written).
+class ClosedFaceRow {
+public:
+    ClosedFaceRow(const FaceRowCells& cells, const Array3<int16_t>& closer, std::span<const double* const> centresOf,
+                  double deep, float* open, uint8_t* prescribed, double* ub, size_t row)
+        : mCells(cells), mCentresOf(centresOf), mDeep(deep), mOpen(open), mPrescribed(prescribed), mUb(ub), mRow(row),
+          mFirstUpper(cells.upperIndex(closer, 0))
+    {
+    }
+    bool close(int i, std::vector<size_t>& faces, std::vector<int16_t>& owners) const
+    {
+        const int16_t a = mCells.lower(i), c = mCells.upper(i);
+        const int16_t owner = a >= 0 ? a : c;
+        if (owner < 0) return false;
+        mOpen[i] = 0.0f;
+        mPrescribed[i] = 1;
+        const double* centres = mCentresOf[size_t(owner)];
+        const size_t upperCell = mFirstUpper + size_t(i);
+        if (centres && a == owner && c == owner && centres[upperCell - mCells.step()] < -mDeep && centres[upperCell] < -mDeep) {
+            mUb[i] = 0.0; // deep inside: nothing reads it
+            return true;
+        }
+        faces.push_back(mRow + size_t(i));
+        owners.push_back(owner);
+        return true;
+    }
+
+private:
+    const FaceRowCells& mCells;
+    std::span<const double* const> mCentresOf;
+    double mDeep;
+    float* mOpen;
+    uint8_t* mPrescribed;
+    double* mUb;
+    size_t mRow, mFirstUpper;
+};
+
+/// Each boundary's sampled centre distances, or null (looked up once, not per face).
+std::vector<const double*> sampledCentres(const BoundaryList& boundaries, std::span<const BoundarySamples> samples)
+{
+    std::vector<const double*> centresOf(boundaries.size(), nullptr);
+    for (size_t b = 0; b < samples.size() && b < boundaries.size(); ++b)
+        if (samples[b].centres) centresOf[b] = samples[b].centres->data();
+    return centresOf;
+}
+
+bool anyClosesCells(const BoundaryList& boundaries)
+{
+    for (const auto& b : boundaries)
+        if (b->closesCells()) return true;
+    return false;
+}
+
 } // namespace
 
 void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times, std::span<const BoundarySamples> samples)
@@ -237,11 +295,18 @@ void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times,
 
     // Cells a FAB closes first: their faces get the FAB's velocity below, so the fractional pass
     // skips them (each face's velocity is sampled once; a wave FAB inverts its map per sample).
+    // One sweep over the faces closes those of closed cells (as prescribeClosedCells) and cuts
+    // the others: two sweeps over the grid's faces were most of this stage in a window whose
+    // FAB covers the domain (bench/RESULTS.md, issue #9).
     const Array3<int16_t> closer = closedCells(boundaries, spec, samples);
+    const bool closing = anyClosesCells(boundaries);
+    const std::vector<const double*> centresOf = sampledCentres(boundaries, samples);
+    const double deep = kPrescribedDepth * dx;
     sizeMemories(samples, grid);
     const Vec3<size_t> nodeStride = phi.strides();
     for (int axis = 0; axis < 3; ++axis) {
         Array3<float>& open = grid.openFraction()[axis];
+        Array3<uint8_t>& prescribed = grid.prescribed()[axis];
         double* ub = none ? nullptr : grid.boundaryVelocity()[axis].data();
         const Vec3i n = open.size();
         const int b1 = (axis + 1) % 3, b2 = (axis + 2) % 3;
@@ -252,24 +317,28 @@ void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times,
             // The layer's cut faces (ascending) and the boundary nearest each, whose velocity
             // they take, asked a boundary at a time after the layer. A row at a time, through
             // pointers: the face's cells either side and its corners are fixed offsets.
-            std::vector<size_t> cut;
-            std::vector<int16_t> cutOwner;
+            std::vector<size_t> cut, closedFaces;
+            std::vector<int16_t> cutOwner, closedOwner;
             for (int j = 0; j < n[1]; ++j) {
                 const size_t row = open.index(0, j, k), firstNode = phi.index(0, j, k);
                 const double* corners = phi.data() + firstNode;
                 const int16_t* owners = owner.data() + firstNode;
+                uint8_t* prescribedRow = prescribed.data() + row;
                 const bool wallRow = (axis == 1 && (j == 0 || j == spec.resolution[1])) ||
                                      (axis == 2 && (k == 0 || k == spec.resolution[2]));
                 const FaceRowCells cells(closer, axis, j, k);
+                const ClosedFaceRow closedRow(cells, closer, centresOf, deep, open.data() + row, prescribedRow,
+                                              ub ? ub + row : nullptr, row);
                 for (int i = 0; i < n[0]; ++i) {
+                    // Touches a closed cell (a domain wall's face too): closed, the owner's velocity.
+                    if (closedRow.close(i, closedFaces, closedOwner)) continue;
+                    prescribedRow[i] = 0;
                     const size_t idx = row + size_t(i);
                     if (wallRow || (axis == 0 && (i == 0 || i == spec.resolution[0]))) {
                         open[idx] = 0.0; // closed domain wall
                         if (ub) ub[idx] = 0.0;
                         continue;
                     }
-                    // Touches a closed cell: prescribed below.
-                    if (cells.lower(i) >= 0 || cells.upper(i) >= 0) continue;
                     double corner[4];
                     int nearest = -1;
                     double nearestPhi = std::numeric_limits<double>::infinity();
@@ -294,11 +363,16 @@ void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times,
                 }
             }
             if (ub) layerVelocities(boundaries, samples, spec, open, axis, k, &FaceVelocityMemory::cut, cut, cutOwner, ub);
+            if (closing)
+                layerVelocities(boundaries, samples, spec, open, axis, k, &FaceVelocityMemory::closed, closedFaces,
+                                closedOwner, ub);
         });
     }
-    for (size_t b = 0; b < samples.size(); ++b)
-        if (samples[b].memory) samples[b].memory->cut.time = boundaries[b]->lateTime();
-    prescribeClosedCells(boundaries, closer, grid, samples);
+    for (size_t b = 0; b < samples.size(); ++b) {
+        if (!samples[b].memory) continue;
+        samples[b].memory->cut.time = boundaries[b]->lateTime();
+        if (closing) samples[b].memory->closed.time = boundaries[b]->lateTime();
+    }
 }
 
 Array3<int16_t> closedCells(const BoundaryList& boundaries, const GridSpec& spec, std::span<const BoundarySamples> samples)
@@ -330,49 +404,25 @@ void prescribeClosedCells(const BoundaryList& boundaries, const Array3<int16_t>&
     // Every face a closed cell touches is closed and carries that boundary's velocity.
     const GridSpec& spec = grid.spec();
     for (int axis = 0; axis < 3; ++axis) grid.prescribed()[axis].fill(0);
-    bool any = false;
-    for (const auto& b : boundaries) any = any || b->closesCells();
-    if (!any) return;
+    if (!anyClosesCells(boundaries)) return;
     const double deep = kPrescribedDepth * spec.dx;
     sizeMemories(samples, grid); // a layer per z-layer of each face grid; another grid forgets them
-    // Each boundary's sampled centre distances, or null (looked up once, not per face).
-    std::vector<const double*> centresOf(boundaries.size(), nullptr);
-    for (size_t b = 0; b < samples.size() && b < boundaries.size(); ++b)
-        if (samples[b].centres) centresOf[b] = samples[b].centres->data();
+    const std::vector<const double*> centresOf = sampledCentres(boundaries, samples);
     for (int axis = 0; axis < 3; ++axis) {
         Array3<float>& open = grid.openFraction()[axis];
         Array3<double>& ub = grid.boundaryVelocity()[axis];
         Array3<uint8_t>& prescribed = grid.prescribed()[axis];
         const Vec3i n = open.size();
         parallelForLayers(n[2], [&](int k) {
-            // The layer's closed faces, then their velocities a boundary at a time. A row at a
-            // time through pointers held in locals (the compiler cannot keep the arrays' own
-            // pointers in registers across the stores).
+            // The layer's closed faces, then their velocities a boundary at a time.
             std::vector<size_t> faces;
             std::vector<int16_t> owners;
             for (int j = 0; j < n[1]; ++j) {
                 const FaceRowCells cells(closer, axis, j, k);
                 const size_t row = open.index(0, j, k);
-                float* openRow = open.data() + row;
-                uint8_t* prescribedRow = prescribed.data() + row;
-                double* ubRow = ub.data() + row;
-                const size_t step = cells.step();
-                const size_t firstUpper = cells.upperIndex(closer, 0);
-                for (int i = 0; i < n[0]; ++i) {
-                    const int16_t a = cells.lower(i), c = cells.upper(i);
-                    const int16_t owner = a >= 0 ? a : c;
-                    if (owner < 0) continue;
-                    openRow[i] = 0.0f;
-                    prescribedRow[i] = 1;
-                    const double* centres = centresOf[size_t(owner)];
-                    const size_t upperCell = firstUpper + size_t(i);
-                    if (centres && a == owner && c == owner && centres[upperCell - step] < -deep && centres[upperCell] < -deep) {
-                        ubRow[i] = 0.0; // deep inside: nothing reads it
-                        continue;
-                    }
-                    faces.push_back(row + size_t(i));
-                    owners.push_back(owner);
-                }
+                const ClosedFaceRow closedRow(cells, closer, centresOf, deep, open.data() + row, prescribed.data() + row,
+                                              ub.data() + row, row);
+                for (int i = 0; i < n[0]; ++i) closedRow.close(i, faces, owners);
             }
             layerVelocities(boundaries, samples, spec, open, axis, k, &FaceVelocityMemory::closed, faces, owners, ub.data());
         });
