@@ -31,13 +31,6 @@ public:
         mSize = size;
         mData.assign(size_t(size[0]) * size_t(size[1]) * size_t(size[2]), value);
     }
-    /// `size` without setting the values: those kept from before are unspecified (new ones are
-    /// T()). For scratch whose caller writes every value it reads.
-    void reshape(const Vec3i& size)
-    {
-        mSize = size;
-        mData.resize(size_t(size[0]) * size_t(size[1]) * size_t(size[2]));
-    }
     void fill(T value) { std::fill(mData.begin(), mData.end(), value); }
 
     const Vec3i& size() const { return mSize; }

@@ -157,8 +157,7 @@ void buildSystem(const MacGrid& grid, const Params& params, PoissonSystem& syste
 }
 
 void faceGradient(const MacGrid& grid, const PoissonSystem& system, const std::vector<double>& q,
-                  double minTheta, int axis, Array3<double>& minusGradient, Array3<uint8_t>& projected,
-                  bool zeroElsewhere)
+                  double minTheta, int axis, Array3<double>& minusGradient, Array3<uint8_t>& projected)
 {
     const GridSpec& spec = grid.spec();
     const Vec3i res = spec.resolution;
@@ -166,8 +165,7 @@ void faceGradient(const MacGrid& grid, const PoissonSystem& system, const std::v
     const Array3<int32_t>& row = system.row;
     const Array3<float>& open = grid.openFraction()[axis];
     const Vec3i n = spec.faceResolution(axis);
-    if (zeroElsewhere) minusGradient.resize(n, 0.0);
-    else minusGradient.reshape(n);
+    minusGradient.resize(n, 0.0);
     projected.resize(n, 0);
     const size_t below = row.strides()[axis]; // cell index of the face's lower cell = upper - below
     // Only faces with an unknown on a side are set: those of the unknowns' box (along the axis
@@ -285,13 +283,11 @@ pressure::SolveReport makeIncompressible(MacGrid& grid, double dt, const Params&
 
     // One axis at a time (the axes do not couple here): the increment and its masks are live
     // for one axis only, a third of a face field instead of all three (the projection's
-    // temporaries were the step's peak of memory at 128^3, bench/RESULTS.md issue #9). The
-    // increment is kept between steps and never cleared: it is read only where `reached`, and
-    // its fill was a third of the gradients' cost in a window in a large domain.
-    Array3<double>& increment = system.increment;
+    // temporaries were the step's peak of memory at 128^3, bench/RESULTS.md issue #9).
+    Array3<double> increment;
     Array3<uint8_t> reached;
     for (int axis = 0; axis < 3; ++axis) {
-        faceGradient(grid, system, p, params.minTheta, axis, increment, reached, false);
+        faceGradient(grid, system, p, params.minTheta, axis, increment, reached);
         Array3<double>& u = grid.velocity()[axis];
         Array3<uint8_t>& valid = grid.valid()[axis];
         const Array3<float>& open = grid.openFraction()[axis];

@@ -50,9 +50,6 @@ struct PoissonSystem {
     /// cells and faces next to the liquid run in it (a window in a large domain pays for its
     /// water's box, bench/RESULTS.md issue #9).
     Vec3i lo{0}, hi{0};
-    /// makeIncompressible's pressure increment on one axis's faces, kept between steps (its
-    /// values where no face is projected are not read, so it is never cleared).
-    Array3<double> increment;
 };
 
 /// Number the liquid cells and assemble the matrix (open fractions, ghost-fluid diagonal);
@@ -63,12 +60,9 @@ void buildSystem(const MacGrid& grid, const Params& params, PoissonSystem& syste
 /// values at the free surface; `projected` marks those faces.
 void faceGradient(const MacGrid& grid, const PoissonSystem& system, const std::vector<double>& q,
                   double minTheta, FaceField& minusGradient, FaceMask& projected);
-/// The same for the faces normal to one axis. With `zeroElsewhere` false, `minusGradient` is
-/// unspecified where `projected` is 0 (a caller that reads it only where projected spares a
-/// fill of the face grid).
+/// The same for the faces normal to one axis.
 void faceGradient(const MacGrid& grid, const PoissonSystem& system, const std::vector<double>& q,
-                  double minTheta, int axis, Array3<double>& minusGradient, Array3<uint8_t>& projected,
-                  bool zeroElsewhere = true);
+                  double minTheta, int axis, Array3<double>& minusGradient, Array3<uint8_t>& projected);
 
 /// Project `grid.velocity()` so that every liquid cell has divergence `targetDivergence` (1/s;
 /// zero for an incompressible step, non-zero only for volume control). Marks projected faces valid.
