@@ -88,6 +88,65 @@ TEST(Shape, LocalFormsAgreeWithTheInsideTestsAndFindThePlanes)
     EXPECT_EQ(lake->localForm({0.5, 0.0, -0.2}, 0.3).normal, Vec3d(-1, 0, 0));
 }
 
+TEST(Shape, LocalHalfSpacesKeepEveryPointThatLeavesNoneOfThem)
+{
+    // Shape::localHalfSpaces: where it answers, a point inside the shape that moves by d with
+    // dot(d, n) <= 0 for every normal n it lists stays inside (within the ball). A lake with its
+    // end and a window, a box minus a turned half-space, in balls of random centres and radii.
+    const ShapePtr lake = makeDifference(makeIntersection({makeBox({-10, -10, -10}, {1, 10, 10}),
+                                                           makeHalfSpace({0, 0, 0.5}, {0, 0, 1})}),
+                                         makeBox({-0.5, -0.5, -1.0}, {0.5, 0.5, 5.0}));
+    const ShapePtr turned = makeDifference(makeBox({-1, -1, -1}, {1, 1, 1}), makeHalfSpace({0.2, -0.1, 0.3}, {0.3, -0.5, 0.8}));
+    uint64_t state = 777;
+    const auto uniform = [&] {
+        state = state * 6364136223846793005ull + 1442695040888963407ull;
+        return double(state >> 11) * 0x1.0p-53;
+    };
+    int answered = 0, moves = 0;
+    std::vector<Vec3d> normals;
+    for (const ShapePtr& shape : {lake, turned})
+        for (int ball = 0; ball < 400; ++ball) {
+            const Vec3d c(3 * uniform() - 1.5, 3 * uniform() - 1.5, 2 * uniform() - 1.0);
+            const double r = 0.05 + 0.5 * uniform();
+            normals.clear();
+            ASSERT_TRUE(shape->localHalfSpaces(c, r, normals)); // boxes and half-spaces only
+            answered += normals.size() >= 2;
+            for (int pair = 0; pair < 200; ++pair) {
+                const auto inBall = [&] {
+                    for (;;) {
+                        const Vec3d u(2 * uniform() - 1, 2 * uniform() - 1, 2 * uniform() - 1);
+                        if (dot(u, u) <= 1.0) return c + u * r;
+                    }
+                };
+                const Vec3d x = inBall(), y = inBall();
+                if (!shape->isInside(x)) continue;
+                bool leavesNone = true;
+                for (const Vec3d& n : normals) leavesNone = leavesNone && dot(y - x, n) <= 0.0;
+                if (!leavesNone) continue;
+                ++moves;
+                ASSERT_TRUE(shape->isInside(y)) << "ball " << ball << ": " << normals.size() << " half-spaces";
+            }
+        }
+    std::printf("%d balls with two or more half-spaces, %d moves that leave none\n", answered, moves);
+    EXPECT_GT(answered, 50);
+    EXPECT_GT(moves, 5000);
+    // The lake's surface meeting its end: the end's +x and the surface's +z.
+    normals.clear();
+    ASSERT_TRUE(lake->localHalfSpaces({1.0, 2.0, 0.45}, 0.2, normals));
+    ASSERT_EQ(normals.size(), 2u);
+    EXPECT_EQ(normals[0], Vec3d(1, 0, 0));
+    EXPECT_EQ(normals[1], Vec3d(0, 0, 1));
+    // The window's wall meeting the surface: the window's +x face, turned, is the lake's wall,
+    // whose outward normal points into the window (-x).
+    normals.clear();
+    ASSERT_TRUE(lake->localHalfSpaces({0.5, 0.0, 0.45}, 0.2, normals));
+    EXPECT_EQ(normals.back(), Vec3d(-1, 0, 0));
+    // A sphere's surface in the ball: no answer.
+    normals.clear();
+    EXPECT_FALSE(makeSphere({0, 0, 0}, 1.0)->localHalfSpaces({1.0, 0.0, 0.0}, 0.1, normals));
+    EXPECT_TRUE(makeSphere({0, 0, 0}, 1.0)->localHalfSpaces({3.0, 0.0, 0.0}, 0.1, normals));
+}
+
 TEST(Shape, SampledSdfInterpolatesAndExtendsOutside)
 {
     const double h = 0.1;

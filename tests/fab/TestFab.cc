@@ -330,7 +330,8 @@ TEST(Fab, MaterialKeptByAShapeWhereItSlidesAlongAPlaneOnly)
     // FabShape::keepsMaterialNear, the seeding's skip: a cube at (0.75, 0.5, 0.5) moving along x
     // at s with material m. Near the middle of a face whose normal is across the motion
     // (dot(m - s, n) = 0) or against it (the leading face sweeps material in) nothing can
-    // leave; at the trailing face, at an edge, or for a turning shape, the shape cannot say.
+    // leave, nor at an edge or corner of such faces (Shape::localHalfSpaces); at the trailing
+    // face, at its edges, or for a turning shape, the shape cannot say.
     const auto cube = [](double s, const Vec3d& m, bool turn) {
         fab::Fab f;
         const Quat end = turn ? Quat::fromAxisAngle({0, 0, 1}, 0.5) : Quat();
@@ -355,13 +356,18 @@ TEST(Fab, MaterialKeptByAShapeWhereItSlidesAlongAPlaneOnly)
     EXPECT_TRUE(keeps(still, centre + Vec3d(0, 0, 0.6)));    // far outside
     EXPECT_FALSE(keeps(still, centre + Vec3d(-0.25, 0, 0))); // trailing face: the material is left behind
     EXPECT_TRUE(keeps(still, centre + Vec3d(0.25, 0, 0)));   // leading face: it sweeps material in
-    EXPECT_FALSE(keeps(still, centre + Vec3d(0, 0.25, 0.25))); // an edge
+    EXPECT_TRUE(keeps(still, centre + Vec3d(0, 0.25, 0.25)));     // an edge along the motion
+    EXPECT_TRUE(keeps(still, centre + Vec3d(0.25, 0.25, 0.25)));  // a leading corner
+    EXPECT_FALSE(keeps(still, centre + Vec3d(-0.25, 0, 0.25)));   // the trailing face's edge
+    EXPECT_FALSE(keeps(still, centre + Vec3d(-0.25, 0.25, 0.25))); // a trailing corner
     // A source: material along +y leaves through the +y face only.
     const fab::Fab source = cube(0.0, {0, 1, 0}, false);
     const Vec3d home(0.75, 0.5, 0.5);
     EXPECT_FALSE(keeps(source, home + Vec3d(0, 0.25, 0)));
     EXPECT_TRUE(keeps(source, home + Vec3d(0, -0.25, 0)));
     EXPECT_TRUE(keeps(source, home + Vec3d(0, 0, 0.25)));
+    EXPECT_TRUE(keeps(source, home + Vec3d(0, -0.25, 0.25)));  // the edge of two faces it does not leave
+    EXPECT_FALSE(keeps(source, home + Vec3d(0, 0.25, 0.25)));  // an edge of the face it leaves
     // Turning: a point's frame velocity depends on where it is, so the shape claims nothing.
     const fab::Fab turning = cube(1.0, {0, 0, 0}, true);
     EXPECT_FALSE(keeps(turning, centre + Vec3d(0, 0, 0.25)));

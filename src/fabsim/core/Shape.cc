@@ -71,6 +71,14 @@ LocalForm combinedForm(size_t count, FormAt&& formAt, Kind absorbing)
     return open <= 1 ? only : LocalForm{};
 }
 
+/// The members' half-spaces (Shape::localHalfSpaces), or false where one cannot say.
+bool membersHalfSpaces(const std::vector<ShapePtr>& members, const Vec3d& c, double radius, std::vector<Vec3d>& normals)
+{
+    for (const ShapePtr& m : members)
+        if (!m->localHalfSpaces(c, radius, normals)) return false;
+    return true;
+}
+
 class Box final : public Shape {
 public:
     Box(const Vec3d& min, const Vec3d& max) : mCenter((min + max) * 0.5), mHalf((max - min) * 0.5) {}
@@ -109,6 +117,17 @@ public:
         }
         return combinedForm(6, [&](size_t n) { return faces[n]; }, Kind::Outside);
     }
+    bool localHalfSpaces(const Vec3d& c, double radius, std::vector<Vec3d>& normals) const override
+    {
+        for (int a = 0; a < 3; ++a) {
+            const double lo = mCenter[a] - mHalf[a], hi = mCenter[a] + mHalf[a];
+            Vec3d e(0.0);
+            e[a] = 1.0;
+            if (std::abs(c[a] - hi) <= radius) normals.push_back(e);
+            if (std::abs(lo - c[a]) <= radius) normals.push_back(e * -1.0);
+        }
+        return true;
+    }
 
 private:
     Vec3d mCenter, mHalf;
@@ -131,6 +150,10 @@ public:
         if (d < -radius) return {Kind::Inside};
         if (d > radius) return {Kind::Outside};
         return {};
+    }
+    bool localHalfSpaces(const Vec3d& c, double radius, std::vector<Vec3d>&) const override
+    {
+        return std::abs(signedDistance(c)) > radius; // wholly inside or outside: no plane
     }
 
 private:
@@ -161,6 +184,11 @@ public:
     LocalForm localForm(const Vec3d& c, double radius) const override
     {
         return halfSpaceForm(signedDistance(c), radius, mNormal, dot(mPoint, mNormal));
+    }
+    bool localHalfSpaces(const Vec3d& c, double radius, std::vector<Vec3d>& normals) const override
+    {
+        if (std::abs(signedDistance(c)) <= radius) normals.push_back(mNormal);
+        return true;
     }
 
 private:
@@ -200,6 +228,10 @@ public:
     {
         return combinedForm(mShapes.size(), [&](size_t n) { return mShapes[n]->localForm(c, radius); }, Kind::Inside);
     }
+    bool localHalfSpaces(const Vec3d& c, double radius, std::vector<Vec3d>& normals) const override
+    {
+        return membersHalfSpaces(mShapes, c, radius, normals);
+    }
 
 private:
     std::vector<ShapePtr> mShapes;
@@ -238,6 +270,10 @@ public:
     {
         return combinedForm(mShapes.size(), [&](size_t n) { return mShapes[n]->localForm(c, radius); }, Kind::Outside);
     }
+    bool localHalfSpaces(const Vec3d& c, double radius, std::vector<Vec3d>& normals) const override
+    {
+        return membersHalfSpaces(mShapes, c, radius, normals);
+    }
 
 private:
     std::vector<ShapePtr> mShapes;
@@ -262,6 +298,15 @@ public:
     {
         const LocalForm forms[2] = {mA->localForm(c, radius), mB->localForm(c, radius).complement()};
         return combinedForm(2, [&](size_t n) { return forms[n]; }, Kind::Outside);
+    }
+    bool localHalfSpaces(const Vec3d& c, double radius, std::vector<Vec3d>& normals) const override
+    {
+        if (!mA->localHalfSpaces(c, radius, normals)) return false;
+        const size_t subtrahend = normals.size();
+        if (!mB->localHalfSpaces(c, radius, normals)) return false;
+        // Outside B is the union and intersection of B's half-spaces' complements (De Morgan).
+        for (size_t n = subtrahend; n < normals.size(); ++n) normals[n] = normals[n] * -1.0;
+        return true;
     }
 
 private:

@@ -68,6 +68,17 @@ public:
     /// magnitude, and at least g in magnitude, of the same sign, wherever the plane's is. A FAB whose surface is one plane there can tell that its material does not
     /// cross it (FabShape::keepsMaterialNear), and its band takes the plane's distance (FabBand).
     virtual LocalForm localForm(const Vec3d& centre, double radius) const;
+    /// Where `localForm` sees more than one plane (an edge or corner of a box, a lake's surface
+    /// meeting its end): the outward normals of half-spaces whose intersections and unions,
+    /// with no complement, make the shape within the ball, appended to `normals`. A point then
+    /// leaves the shape only by leaving one of them (FabShape::keepsMaterialNear). A difference
+    /// takes its subtrahend's normals turned (the complement of a half-space is a half-space). A
+    /// member wholly inside or outside the ball adds none. False where the shape cannot say
+    /// (curved surfaces, offsets, sampled grids): the default.
+    virtual bool localHalfSpaces(const Vec3d& /*centre*/, double /*radius*/, std::vector<Vec3d>& /*normals*/) const
+    {
+        return false;
+    }
 
     /// The signed distance and its gradient. Analytic for the primitives and CSG below (where
     /// the distance has a kink, the gradient of the branch that gives the distance); by default

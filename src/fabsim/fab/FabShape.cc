@@ -51,6 +51,7 @@ public:
         double shapeSpeed = 0.0;
         for (const Vec3d& v : pieces) shapeSpeed = std::max(shapeSpeed, length(v));
         const RigidState s0 = m.at(t0);
+        std::vector<Vec3d> normals; // a ball's half-spaces, where its shape is more than one plane
         for (size_t b = 0; b < balls.size(); ++b) {
             const Vec3d& centre = balls[b].centre;
             const double radius = balls[b].radius;
@@ -63,21 +64,36 @@ public:
             if (materialSpeed * dt > radius) continue;
             // In the shape's frame at t0 the path lies within the wider ball plus the frame's own
             // displacement: the shape there is inside, outside or one half-space.
-            const LocalForm form = mShape.shape->localForm(m.toLocal(s0, centre), 2.0 * radius + shapeSpeed * dt);
+            const Vec3d local = m.toLocal(s0, centre);
+            const double reach = 2.0 * radius + shapeSpeed * dt;
+            const LocalForm form = mShape.shape->localForm(local, reach);
             if (form.kind == LocalForm::Kind::Inside || form.kind == LocalForm::Kind::Outside) {
                 keeps[b] = 1;
                 continue;
             }
-            if (form.kind != LocalForm::Kind::Plane) continue;
-            // A point's distance to the plane changes at dot(m - dT/dt, n): at most the
-            // material's largest speed along n less the frame's least (to rounding: where that
-            // is exactly 0, a candidate within rounding of the plane may have flipped sides; the
-            // lake's plane is axis-aligned, and its distances are exact).
-            const Vec3d n = s0.rotation * form.normal;
-            double frame = std::numeric_limits<double>::infinity();
-            for (const Vec3d& v : pieces) frame = std::min(frame, dot(v, n));
-            const double along = std::max(material.maxAlong(wide, t0, n), material.maxAlong(wide, t1, n));
-            keeps[b] = along - frame <= 0.0;
+            // A point's distance to a plane changes at dot(m - dT/dt, n): at most the material's
+            // largest speed along n less the frame's least (to rounding: where that is exactly
+            // 0, a candidate within rounding of the plane may have flipped sides; the lake's
+            // plane is axis-aligned, and its distances are exact).
+            const auto crossesOutward = [&](const Vec3d& localNormal) {
+                const Vec3d n = s0.rotation * localNormal;
+                double frame = std::numeric_limits<double>::infinity();
+                for (const Vec3d& v : pieces) frame = std::min(frame, dot(v, n));
+                const double along = std::max(material.maxAlong(wide, t0, n), material.maxAlong(wide, t1, n));
+                return along - frame > 0.0;
+            };
+            if (form.kind == LocalForm::Kind::Plane) {
+                keeps[b] = !crossesOutward(form.normal);
+                continue;
+            }
+            // Several planes (an edge or a corner, the lake's surface meeting its end): the
+            // material leaves the shape only by leaving one of their half-spaces, so none may be
+            // crossed outward (Shape::localHalfSpaces).
+            normals.clear();
+            if (!mShape.shape->localHalfSpaces(local, reach, normals)) continue;
+            bool none = true;
+            for (const Vec3d& n : normals) none = none && !crossesOutward(n);
+            keeps[b] = none;
         }
     }
 

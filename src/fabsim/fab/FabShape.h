@@ -61,8 +61,10 @@ public:
     /// nothing to emit (updateMaterialSet); 0 where the shape cannot say. A rigidly translating
     /// shape says so where it is wholly inside or outside near the ball, or its surface there is
     /// one plane the material does not cross outward, dot(m - s, n) <= 0 (the lake of a lake
-    /// window away from the window, which the lake's motion slides along its own plane):
-    /// exactly, up to candidates within rounding of such a plane. The balls are asked together
+    /// window away from the window, which the lake's motion slides along its own plane), or
+    /// several planes none of which it crosses outward (an edge or corner of such faces, a
+    /// lake's surface meeting its end: Shape::localHalfSpaces): exactly, up to candidates
+    /// within rounding of such a plane. The balls are asked together
     /// so that what depends on the step alone (the motion's state and pieces) is found once.
     /// Default: 0 everywhere.
     virtual void keepsMaterialNear(const MaterialVelocity&, std::span<const Ball>, double, double,
