@@ -74,7 +74,8 @@ public:
     /// leaves the shape only by leaving one of them (FabShape::keepsMaterialNear). A difference
     /// takes its subtrahend's normals turned (the complement of a half-space is a half-space). A
     /// member wholly inside or outside the ball adds none. False where the shape cannot say
-    /// (curved surfaces, offsets, sampled grids): the default.
+    /// (curved surfaces, offsets, sampled grids): the default; `normals` may then hold a part of
+    /// the list.
     virtual bool localHalfSpaces(const Vec3d& /*centre*/, double /*radius*/, std::vector<Vec3d>& /*normals*/) const
     {
         return false;

@@ -63,7 +63,7 @@ public:
             const double materialSpeed = std::max(material.maxSpeed(wide, t0), material.maxSpeed(wide, t1));
             if (materialSpeed * dt > radius) continue;
             // In the shape's frame at t0 the path lies within the wider ball plus the frame's own
-            // displacement: the shape there is inside, outside or one half-space.
+            // displacement: the shape there is inside, outside, one half-space or several (below).
             const Vec3d local = m.toLocal(s0, centre);
             const double reach = 2.0 * radius + shapeSpeed * dt;
             const LocalForm form = mShape.shape->localForm(local, reach);

@@ -43,7 +43,7 @@ struct FaceVelocityMemory {
         std::array<std::vector<std::vector<std::pair<size_t, double>>>, 3> layers;
     };
     GridSpec spec; ///< the grid they are on (another one forgets them)
-    Faces closed;  ///< the faces of closed cells (prescribeClosedCells)
+    Faces closed;  ///< the faces of closed cells (rasterize, or prescribeClosedCells alone)
     /// The faces the boundary only cuts (fractional faces next to its zero level, which take the
     /// velocity of the boundary nearest them; `rasterize`). Their own instant: the closed faces'
     /// pass may run alone.
@@ -64,7 +64,8 @@ void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times 
 /// boundary, -1 elsewhere.
 Array3<int16_t> closedCells(const BoundaryList& boundaries, const GridSpec& spec,
                             std::span<const BoundarySamples> samples = {});
-/// Close every face of `closer`'s cells with their owner's velocity (`rasterize` calls both).
+/// Close every face of `closer`'s cells with their owner's velocity (`rasterize` calls
+/// `closedCells` and closes the same faces in its own sweep).
 /// With `samples`, a face between two cells more than kPrescribedDepth inside its owner (by the
 /// sampled centre distances) gets velocity 0 instead of a query: no stage reads it (the
 /// projection reads faces next to simulated cells, the grid-to-particle transfer and the written

@@ -170,10 +170,10 @@ void faceGradient(const MacGrid& grid, const PoissonSystem& system, const std::v
     const size_t below = row.strides()[axis]; // cell index of the face's lower cell = upper - below
     // Only faces with an unknown on a side are set: those of the unknowns' box (along the axis
     // one more), the rest stay zero.
-    Vec3i lo = system.lo, hi = system.hi;
-    if (hi[axis] > lo[axis]) hi[axis] += 1;
-    parallelForLayers(lo[2], hi[2], [&](int k) {
-        for (int j = lo[1]; j < hi[1]; ++j) {
+    Vec3i boxLo = system.lo, boxHi = system.hi;
+    if (boxHi[axis] > boxLo[axis]) boxHi[axis] += 1;
+    parallelForLayers(boxLo[2], boxHi[2], [&](int k) {
+        for (int j = boxLo[1]; j < boxHi[1]; ++j) {
             // A row at a time: faces on the domain's walls stay zero, the others read their
             // upper cell (i, j, k) and lower cell through pointers.
             if ((axis == 1 && (j == 0 || j == res[1])) || (axis == 2 && (k == 0 || k == res[2]))) continue;
@@ -186,7 +186,8 @@ void faceGradient(const MacGrid& grid, const PoissonSystem& system, const std::v
             const double* const qData = q.data();
             double* const gradientRow = minusGradient.data() + minusGradient.index(0, j, k);
             uint8_t* const projectedRow = projected.data() + projected.index(0, j, k);
-            const int first = std::max(lo[0], axis == 0 ? 1 : 0), last = std::min(hi[0] - 1, axis == 0 ? res[0] - 1 : n[0] - 1);
+            const int first = std::max(boxLo[0], axis == 0 ? 1 : 0);
+            const int last = std::min(boxHi[0] - 1, axis == 0 ? res[0] - 1 : n[0] - 1);
             for (int i = first; i <= last; ++i) {
                 const size_t hi = cellRow + size_t(i), lo = hi - below; // the face's upper cell is (i, j, k)
                 const int32_t rl = rows[ptrdiff_t(i) - ptrdiff_t(below)], rh = rows[i];
