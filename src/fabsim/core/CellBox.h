@@ -15,6 +15,26 @@ struct CellBox {
     bool empty() const { return lo[0] >= hi[0] || lo[1] >= hi[1] || lo[2] >= hi[2]; }
     bool covers(const Vec3i& res) const { return lo == Vec3i(0) && hi == res; }
     Vec3i size() const { return hi - lo; }
+    /// Grown to hold the cells [from, to) (an empty box becomes them).
+    void include(const Vec3i& from, const Vec3i& to)
+    {
+        if (empty()) {
+            lo = from;
+            hi = to;
+            return;
+        }
+        for (int a = 0; a < 3; ++a) {
+            lo[a] = std::min(lo[a], from[a]);
+            hi[a] = std::max(hi[a], to[a]);
+        }
+    }
+    /// The faces normal to `axis` of the box's cells: one more along the axis (none if empty).
+    CellBox faces(int axis) const
+    {
+        CellBox f = *this;
+        if (!empty()) ++f.hi[axis];
+        return f;
+    }
 };
 
 /// The cells [lo, hi) where a particle's kernel can reach: the cells holding particles grown by
@@ -28,7 +48,7 @@ inline CellBox particleBox(const std::vector<uint32_t>& cellStart, const Vec3i& 
 {
     // The sorted particles' cell starts are a prefix sum: a layer's or a row's particles are
     // one difference, and a row's first and last occupied cells two binary searches.
-    Vec3i lo = res, hi(0);
+    CellBox occupied;
     const size_t nx = size_t(res[0]), layer = nx * size_t(res[1]);
     for (int k = 0; k < res[2]; ++k) {
         if (cellStart[(size_t(k) + 1) * layer] == cellStart[size_t(k) * layer]) continue;
@@ -37,18 +57,14 @@ inline CellBox particleBox(const std::vector<uint32_t>& cellStart, const Vec3i& 
             if (c[nx] == c[0]) continue;
             const int first = int(std::upper_bound(c, c + nx + 1, c[0]) - c) - 1;
             const int last = int(std::lower_bound(c, c + nx + 1, c[nx]) - c) - 1;
-            const Vec3i from(first, j, k), to(last + 1, j + 1, k + 1);
-            for (int a = 0; a < 3; ++a) {
-                lo[a] = std::min(lo[a], from[a]);
-                hi[a] = std::max(hi[a], to[a]);
-            }
+            occupied.include({first, j, k}, {last + 1, j + 1, k + 1});
         }
     }
     CellBox box;
-    if (hi[0] <= lo[0]) return box;
+    if (occupied.empty()) return box;
     for (int a = 0; a < 3; ++a) {
-        box.lo[a] = std::max(0, lo[a] - grow) & ~1;
-        box.hi[a] = std::min(res[a], hi[a] + grow);
+        box.lo[a] = std::max(0, occupied.lo[a] - grow) & ~1;
+        box.hi[a] = std::min(res[a], occupied.hi[a] + grow);
     }
     return box;
 }

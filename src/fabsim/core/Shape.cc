@@ -106,8 +106,24 @@ public:
     Aabb bounds() const override { return {mCenter - mHalf, mCenter + mHalf}; }
     LocalForm localForm(const Vec3d& c, double radius) const override
     {
-        // The intersection of its six face half-spaces: x_a < max_a and -x_a < -min_a.
         LocalForm faces[6];
+        faceForms(c, radius, faces);
+        return combinedForm(6, [&](size_t n) { return faces[n]; }, Kind::Outside);
+    }
+    bool localHalfSpaces(const Vec3d& c, double radius, std::vector<Vec3d>& normals) const override
+    {
+        LocalForm faces[6];
+        faceForms(c, radius, faces);
+        for (const LocalForm& f : faces)
+            if (f.kind == Kind::Plane) normals.push_back(f.normal);
+        return true;
+    }
+
+private:
+    /// Its six face half-spaces within the ball (it is their intersection): x_a < max_a and
+    /// -x_a < -min_a.
+    void faceForms(const Vec3d& c, double radius, LocalForm (&faces)[6]) const
+    {
         for (int a = 0; a < 3; ++a) {
             const double lo = mCenter[a] - mHalf[a], hi = mCenter[a] + mHalf[a];
             Vec3d e(0.0);
@@ -115,21 +131,8 @@ public:
             faces[2 * a] = halfSpaceForm(c[a] - hi, radius, e, hi);
             faces[2 * a + 1] = halfSpaceForm(lo - c[a], radius, e * -1.0, -lo);
         }
-        return combinedForm(6, [&](size_t n) { return faces[n]; }, Kind::Outside);
-    }
-    bool localHalfSpaces(const Vec3d& c, double radius, std::vector<Vec3d>& normals) const override
-    {
-        for (int a = 0; a < 3; ++a) {
-            const double lo = mCenter[a] - mHalf[a], hi = mCenter[a] + mHalf[a];
-            Vec3d e(0.0);
-            e[a] = 1.0;
-            if (std::abs(c[a] - hi) <= radius) normals.push_back(e);
-            if (std::abs(lo - c[a]) <= radius) normals.push_back(e * -1.0);
-        }
-        return true;
     }
 
-private:
     Vec3d mCenter, mHalf;
 };
 
@@ -153,7 +156,7 @@ public:
     }
     bool localHalfSpaces(const Vec3d& c, double radius, std::vector<Vec3d>&) const override
     {
-        return std::abs(signedDistance(c)) > radius; // wholly inside or outside: no plane
+        return localForm(c, radius).kind != Kind::Other; // wholly inside or outside: no plane
     }
 
 private:
@@ -187,7 +190,8 @@ public:
     }
     bool localHalfSpaces(const Vec3d& c, double radius, std::vector<Vec3d>& normals) const override
     {
-        if (std::abs(signedDistance(c)) <= radius) normals.push_back(mNormal);
+        const LocalForm f = localForm(c, radius);
+        if (f.kind == Kind::Plane) normals.push_back(f.normal);
         return true;
     }
 

@@ -82,18 +82,13 @@ public:
                 const double along = std::max(material.maxAlong(wide, t0, n), material.maxAlong(wide, t1, n));
                 return along - frame > 0.0;
             };
-            if (form.kind == LocalForm::Kind::Plane) {
-                keeps[b] = !crossesOutward(form.normal);
-                continue;
-            }
-            // Several planes (an edge or a corner, the lake's surface meeting its end): the
-            // material leaves the shape only by leaving one of their half-spaces, so none may be
-            // crossed outward (Shape::localHalfSpaces).
+            // One plane, or several (an edge or a corner, the lake's surface meeting its end):
+            // the material leaves the shape only by leaving one of their half-spaces, so none
+            // may be crossed outward (Shape::localHalfSpaces).
             normals.clear();
-            if (!mShape.shape->localHalfSpaces(local, reach, normals)) continue;
-            bool none = true;
-            for (const Vec3d& n : normals) none = none && !crossesOutward(n);
-            keeps[b] = none;
+            if (form.kind == LocalForm::Kind::Plane) normals.push_back(form.normal);
+            else if (!mShape.shape->localHalfSpaces(local, reach, normals)) continue;
+            keeps[b] = std::none_of(normals.begin(), normals.end(), crossesOutward);
         }
     }
 

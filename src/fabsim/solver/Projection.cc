@@ -90,16 +90,13 @@ void buildSystem(const MacGrid& grid, const Params& params, PoissonSystem& syste
     });
     for (int k = 0; k < res[2]; ++k) layerStart[size_t(k) + 1] += layerStart[size_t(k)];
     const int32_t unknowns = layerStart.back();
-    system.lo = res;
-    system.hi = Vec3i(0);
+    system.box = CellBox();
     for (int k = 0; k < res[2]; ++k) {
         if (layerStart[size_t(k) + 1] == layerStart[size_t(k)]) continue;
         const std::array<int32_t, 4>& box = layerBox[size_t(k)];
-        system.lo = {std::min(system.lo[0], box[0]), std::min(system.lo[1], box[1]), std::min(system.lo[2], k)};
-        system.hi = {std::max(system.hi[0], box[2]), std::max(system.hi[1], box[3]), k + 1};
+        system.box.include({box[0], box[1], k}, {box[2], box[3], k + 1});
     }
-    if (unknowns == 0) system.lo = system.hi = Vec3i(0);
-    const Vec3i lo = system.lo, hi = system.hi;
+    const Vec3i lo = system.box.lo, hi = system.box.hi;
     // Numbered in natural order within the box (the same order as over the whole grid).
     parallelForLayers(lo[2], hi[2], [&](int k) {
         int32_t next = layerStart[size_t(k)];
@@ -170,8 +167,7 @@ void faceGradient(const MacGrid& grid, const PoissonSystem& system, const std::v
     const size_t below = row.strides()[axis]; // cell index of the face's lower cell = upper - below
     // Only faces with an unknown on a side are set: those of the unknowns' box (along the axis
     // one more), the rest stay zero.
-    Vec3i boxLo = system.lo, boxHi = system.hi;
-    if (boxHi[axis] > boxLo[axis]) boxHi[axis] += 1;
+    const Vec3i boxLo = system.box.faces(axis).lo, boxHi = system.box.faces(axis).hi;
     parallelForLayers(boxLo[2], boxHi[2], [&](int k) {
         for (int j = boxLo[1]; j < boxHi[1]; ++j) {
             // A row at a time: faces on the domain's walls stay zero, the others read their
@@ -239,9 +235,10 @@ pressure::SolveReport makeIncompressible(MacGrid& grid, double dt, const Params&
         }
         // Right-hand side b = -div(u*) with boundary fluxes [Batty et al. 2007, eq. 8].
         b.assign(system.matrix.size(), 0.0);
-        parallelForLayers(system.lo[2], system.hi[2], [&](int k) {
-            for (int j = system.lo[1]; j < system.hi[1]; ++j)
-                for (int i = system.lo[0]; i < system.hi[0]; ++i) {
+        const CellBox& box = system.box;
+        parallelForLayers(box.lo[2], box.hi[2], [&](int k) {
+            for (int j = box.lo[1]; j < box.hi[1]; ++j)
+                for (int i = box.lo[0]; i < box.hi[0]; ++i) {
                     const int32_t r = system.row(i, j, k);
                     if (r >= 0) b[size_t(r)] = (targetDivergence - cellDivergence(grid, i, j, k)) * spec.dx;
                 }

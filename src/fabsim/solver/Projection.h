@@ -11,6 +11,7 @@
 /// this is where a FAB's material velocity enters the solve [SS17 Sec. 4.1].
 #pragma once
 
+#include "fabsim/core/CellBox.h"
 #include "fabsim/core/MacGrid.h"
 #include "fabsim/core/Timing.h"
 #include "fabsim/solver/PressureSolver.h"
@@ -49,7 +50,7 @@ struct PoissonSystem {
     /// The cells [lo, hi) that hold every unknown (empty without unknowns): the passes over
     /// cells and faces next to the liquid run in it (a window in a large domain pays for its
     /// water's box, bench/RESULTS.md issue #9).
-    Vec3i lo{0}, hi{0};
+    CellBox box;
 };
 
 /// Number the liquid cells and assemble the matrix (open fractions, ghost-fluid diagonal);

@@ -145,23 +145,21 @@ void particlesToGrid(const Particles& particles, const std::vector<uint32_t>& ce
     // Grid-sized, so that the scatter indexes them as the velocity, but zeroed (and read) in
     // the box only.
     std::unique_ptr<double[]> weight[3];
-    Vec3i sizes[3], faceLo[3], faceHi[3];
+    Vec3i sizes[3];
     double* moms[3];
     double* ws[3];
     for (int axis = 0; axis < 3; ++axis) {
         Array3<double>& u = grid.velocity()[axis];
         u.fill(0.0);
-        grid.valid()[axis].fill(0);
-        grid.weighted()[axis].fill(0);
+        if (!cells.covers(spec.resolution)) { // else the division below sets every face's flags
+            grid.valid()[axis].fill(0);
+            grid.weighted()[axis].fill(0);
+        }
         sizes[axis] = u.size();
         moms[axis] = u.data();
         weight[axis].reset(new double[u.count()]); // uninitialised: zeroed below where read
         ws[axis] = weight[axis].get();
-        for (int a = 0; a < 3; ++a) {
-            faceLo[axis][a] = cells.lo[a];
-            faceHi[axis][a] = cells.empty() ? cells.lo[a] : std::min(sizes[axis][a], cells.hi[a] + (a == axis));
-        }
-        const Vec3i lo = faceLo[axis], hi = faceHi[axis];
+        const Vec3i lo = cells.faces(axis).lo, hi = cells.faces(axis).hi;
         parallelForLayers(lo[2], hi[2], [&](int k) {
             for (int j = lo[1]; j < hi[1]; ++j) {
                 double* w = ws[axis] + u.index(lo[0], j, k);
@@ -192,7 +190,7 @@ void particlesToGrid(const Particles& particles, const std::vector<uint32_t>& ce
         });
     }
     for (int axis = 0; axis < 3; ++axis) {
-        const Vec3i lo = faceLo[axis], hi = faceHi[axis];
+        const Vec3i lo = cells.faces(axis).lo, hi = cells.faces(axis).hi;
         const Array3<double>& field = grid.velocity()[axis];
         parallelForLayers(lo[2], hi[2], [&](int k) {
             for (int j = lo[1]; j < hi[1]; ++j) {
