@@ -517,6 +517,96 @@ TEST(FabBand, AWaveFabSeedsEachLeavingLabelOnce)
     EXPECT_FALSE(fab::makeRigidFabShape({label, drift})->leavingMaterial(*material, spec, {0, 0, 0}, stratum, 1.0, 1.02, pairs));
 }
 
+TEST(FabBand, AMovingWaveWindowKeepsItsMaterialAlongTheStillSea)
+{
+    // A wave FAB on its own ocean skips the seeding's tiles (FabShape::keepsMaterialNear) where
+    // its label shape, translating, moves along itself: the still sea's surface as the window
+    // slides, away from its walls. A kept tile must hold no label the brute force finds leaving
+    // (inside at t0 within the slack, not inside at t1 beyond it, its distance changed), for a
+    // window turned 25 degrees about the vertical, moving along (3, 4, 0) m/s, on two waves in
+    // two directions (Newton labels) and on a steep wave (k a = 0.4) with the inverse lattice;
+    // and most of the tiles along the surface away from the walls must be kept.
+    const ShapePtr label = makeDifference(makeHalfSpace({0, 0, 0}, {0, 0, 1}), makeBox({1.5, 1.5, -10}, {3.5, 3.5, 10}));
+    const Quat turn = Quat::fromAxisAngle({0, 0, 1}, 25 * kPi / 180);
+    const RigidMotion drift({Keyframe{0.0, {}, turn}, Keyframe{10.0, {30.0, 40.0, 0.0}, turn}}, Vec3d(0.0));
+    const MovingShape moving{label, drift};
+    GridSpec spec; // around the turned box's leading corner at t = 1, about (4.69, 8.65) m
+    spec.resolution = {48, 48, 12};
+    spec.dx = 0.05;
+    spec.origin = {3.9, 7.8, -0.45};
+    const auto two = std::make_shared<const ocean::WaveTrain>(
+        std::vector<ocean::StokesWave>{{{1, 0, 0}, 0.12, 4.0, 0.0}, {{0.6, 0.8, 0}, 0.06, 3.0, 0.52}});
+    const auto steep = std::make_shared<const ocean::WaveTrain>(std::vector<ocean::StokesWave>{{{1, 0, 0}, 0.4 / (2 * kPi), 1.0, 0.3}});
+    const Aabb region{spec.origin - Vec3d(0.5), spec.maxCorner() + Vec3d(0.5)};
+    const auto cache = std::make_shared<const ocean::InverseCache>(steep, region, ocean::inverseLatticeSpacing(*steep, spec.dx));
+    const double t0 = 1.0, t1 = 1.02, stratum = 0.5 * spec.dx;
+    for (const bool isSteep : {false, true}) {
+        const ocean::OceanMapPtr ocean = isSteep ? ocean::OceanMapPtr(steep) : ocean::OceanMapPtr(two);
+        const ocean::InverseCachePtr inverse = isSteep ? cache : nullptr;
+        const auto shape = ocean::makeWaveFabShape(ocean, moving, inverse);
+        const fab::MaterialVelocityPtr material = ocean::makeWaveMaterial(ocean, ocean::MaterialDepth::Orbital, inverse);
+        shape->at(t0);
+        shape->at(t1);
+        // The balls of 4^3-cell tiles, as the seeding makes them for strata.
+        std::vector<fab::FabShape::Ball> balls;
+        for (int k = 0; k < spec.resolution[2]; k += 4)
+            for (int j = 0; j < spec.resolution[1]; j += 4)
+                for (int i = 0; i < spec.resolution[0]; i += 4) {
+                    const Vec3d first = spec.origin + Vec3d(i, j, k) * spec.dx, last = first + Vec3d(4 * spec.dx);
+                    balls.push_back({0.5 * (first + last), 0.5 * length(last - first)});
+                }
+        std::vector<uint8_t> kept(balls.size(), 0);
+        shape->keepsMaterialNear(*material, balls, t0, t1, kept);
+        // The brute-force leaving labels (as leavingMaterial's criterion), at their positions at t0.
+        const RigidState s0 = drift.at(t0), s1 = drift.at(t1);
+        const double slack = 0.1 * ocean->displacementBound(), reach = ocean->displacementBound() + 2 * spec.dx;
+        std::vector<Vec3d> leaving;
+        for (double z = -0.5 * stratum; z > spec.origin[2] - reach; z -= stratum)
+            for (double y = spec.origin[1] - reach; y < spec.maxCorner()[1] + reach; y += stratum)
+                for (double x = spec.origin[0] - reach; x < spec.maxCorner()[0] + reach; x += stratum) {
+                    const Vec3d l(x, y, z);
+                    const double d0 = moving.signedDistance(s0, l), d1 = moving.signedDistance(s1, l);
+                    if (!(d0 < slack) || d1 < -slack || d0 == d1) continue;
+                    leaving.push_back(ocean->position(l, t0));
+                }
+        size_t keptBalls = 0, wrong = 0, surfaceBalls = 0, surfaceKept = 0;
+        for (size_t b = 0; b < balls.size(); ++b) {
+            // Tiles across the still sea's surface (their ball reaches h = 0) at least 0.6 m from
+            // the window's walls at t0: the slide along the sea's surface alone.
+            const Vec3d local = drift.toLocal(s0, balls[b].centre);
+            const double wall = std::max(std::abs(local[0] - 2.5), std::abs(local[1] - 2.5)) - 1.0;
+            if (std::abs(balls[b].centre[2]) < balls[b].radius && std::abs(wall) > 0.6) {
+                ++surfaceBalls;
+                surfaceKept += kept[b];
+            }
+            if (!kept[b]) continue;
+            ++keptBalls;
+            for (const Vec3d& x : leaving) wrong += length(x - balls[b].centre) <= balls[b].radius;
+        }
+        std::printf("  %s: %zu of %zu tiles kept (%zu of %zu along the surface away from the walls), %zu leaving labels\n",
+                    isSteep ? "k a = 0.4, inverse lattice" : "two waves, Newton", keptBalls, balls.size(), surfaceKept,
+                    surfaceBalls, leaving.size());
+        EXPECT_EQ(wrong, 0u);
+        EXPECT_GT(leaving.size(), 1000u);
+        EXPECT_GT(surfaceBalls, 20u);
+        EXPECT_EQ(surfaceKept, surfaceBalls);
+        EXPECT_LT(keptBalls, balls.size()); // the tiles at the walls are not
+    }
+    // Another ocean's material, or a label shape lifted out of the water: nothing kept.
+    const auto shape = ocean::makeWaveFabShape(two, moving);
+    const fab::MaterialVelocityPtr other = ocean::makeWaveMaterial(std::make_shared<const ocean::WaveTrain>(
+        std::vector<ocean::StokesWave>{{{1, 0, 0}, 0.12, 4.0, 0.0}}));
+    const RigidMotion lift({Keyframe{0.0, {}, {}}, Keyframe{10.0, {0.0, 0.0, 0.5}, {}}}, Vec3d(0.0));
+    const fab::FabShape::Ball ball{{6.0, 9.0, 0.0}, 0.2};
+    uint8_t keptOther = 1, keptLifted = 1;
+    shape->keepsMaterialNear(*other, {&ball, 1}, t0, t1, {&keptOther, 1});
+    ocean::makeWaveFabShape(two, {label, lift})->keepsMaterialNear(*ocean::makeWaveMaterial(two), {&ball, 1}, t0, t1, {&keptLifted, 1});
+    EXPECT_EQ(keptOther, 0);
+    EXPECT_EQ(keptLifted, 0);
+    EXPECT_FALSE(shape->seedsFromLabels(*other, t0, t1));
+    EXPECT_TRUE(shape->seedsFromLabels(*ocean::makeWaveMaterial(two), t0, t1));
+}
+
 TEST(FabBand, SurfaceGhostsSkipOnlyQueriesNotPoints)
 {
     // appendSurfaceGhosts asks no point of a cell whose centre is surely inside the ghost layer

@@ -13,6 +13,13 @@
 
 namespace fabsim::fab {
 
+namespace {
+/// Cells (of dx) outside a FAB within which a cell may hold a point inside it: the cell's half
+/// diagonal, 0.87 dx, at the band's Lipschitz bound. The seeding from a material's own lattice
+/// (FabShape::leavingMaterial) visits no cell farther out.
+constexpr double kLabelSeedingReach = FabBand::kLipschitz * 0.87;
+} // namespace
+
 Vec3d Fab::materialVelocity(const Vec3d& x, double t) const
 {
     return material ? material->velocity(x, t) : shape->velocity(x, t);
@@ -51,13 +58,14 @@ double Fab::maxRelativeSpeed(double t0, double t1, const Aabb& region) const
     return own >= 0.0 ? own : maxMaterialSpeed(t0, t1, region) + maxShapeSpeed(t0, t1, region);
 }
 
-SeedingReach seedingReach(const Fab& fab, const GridSpec& spec, double t, double dt)
+SeedingReach seedingReach(const Fab& fab, const GridSpec& spec, int particlesPerCell, double t, double dt)
 {
     const Aabb visible = Aabb{spec.origin, spec.maxCorner()}.expanded(spec.dx);
     const double t1 = t + dt;
     SeedingReach r;
     r.relative = fab.maxRelativeSpeed(t, t1, visible) * dt;
     r.band = r.relative + fab.bandMargin * spec.dx;
+    r.fromLabels = fab.material && isStratified(particlesPerCell) && fab.shape->seedsFromLabels(*fab.material, t, t1);
     return r;
 }
 
@@ -266,7 +274,7 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
         const Fab& fab = fabs[fi];
         const BoundaryField& shape0 = *shapesBefore[fi];
         const FabBand& band0 = *before[fi];
-        const SeedingReach reach = seedingReach(fab, spec, t, dt);
+        const SeedingReach reach = seedingReach(fab, spec, seeding.particlesPerCell, t, dt);
         // Material that moves with its shape (no relative speed over the step: a kinematic
         // solid [SS17 Fig. 6], or a wave window at rest in label space, whose shape rides its
         // own ocean) never leaves it, so it has nothing to seed. The band's temporaries would
@@ -274,7 +282,7 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
         if (reach.relative <= 0.0) continue;
         // A cell whose centre is farther than this from the surface holds no band point.
         const double cellReach = reach.band + 0.87 * spec.dx;
-        if (!band0.width().holds({cellReach, cellReach}))
+        if (!band0.width().holds({cellReach, reach.fromLabels ? kLabelSeedingReach * spec.dx : cellReach}))
             throw InternalError("updateMaterialSet: the FAB band at t is narrower than the seeding band");
         const double stratum = stratumSpacing(spec.dx, seeding.particlesPerCell);
         const bool stratified = isStratified(seeding.particlesPerCell);
@@ -336,7 +344,7 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
                         // (this FAB at t, `keep` at t + dt), with the deletion's lattices.
                         if (fab.material && stratified) {
                             // No point of a cell whose centre is this far out is inside.
-                            if (band0(i, j, k) > FabBand::kLipschitz * 0.87 * spec.dx) continue;
+                            if (band0(i, j, k) > kLabelSeedingReach * spec.dx) continue;
                             w.leaving.clear();
                             if (fab.shape->leavingMaterial(*fab.material, spec, {i, j, k}, stratum, t, t1, w.leaving)) {
                                 for (const auto& [x0, x1] : w.leaving) {

@@ -76,11 +76,15 @@ struct Fab {
 /// How far the seeding reaches into a FAB over [t, t + dt]: `relative`, the farthest the material
 /// moves relative to the FAB surface (Fab::maxRelativeSpeed over the whole step, a key inside it
 /// included, on the part of the FAB in view), and `band`, the seeding band's depth (relative + the FAB's
-/// margin in cells) [SS17 Fig. 7].
+/// margin in cells) [SS17 Fig. 7]. `fromLabels`: the shape seeds every cell from its material's
+/// own lattice (FabShape::seedsFromLabels, with a stratified particle count), so the seeding reads
+/// the FAB's band outside it only within a cell's reach (1.5 x 0.87 dx; a cell farther out holds
+/// no point inside and the shape's air never enters), not as deep as the band.
 struct SeedingReach {
     double relative = 0.0, band = 0.0;
+    bool fromLabels = false;
 };
-SeedingReach seedingReach(const Fab& fab, const GridSpec& spec, double t, double dt);
+SeedingReach seedingReach(const Fab& fab, const GridSpec& spec, int particlesPerCell, double t, double dt);
 
 /// A FAB as the boundary of the step from t0 to t1: its shape at t1 and, on its faces, the mean of
 /// its material velocity at t0 and t1 (without material, the shape's velocity at t1). The grid

@@ -87,6 +87,10 @@ public:
     {
         return false;
     }
+    /// True when `leavingMaterial` answers for `material` over [t0, t1] (but at a cell whose
+    /// label it cannot find) and `mayEnter` is false in the air: then a stratified seeding reads
+    /// the shape's band no farther outside than a cell's reach (seedingReach). Default: false.
+    virtual bool seedsFromLabels(const MaterialVelocity&, double /*t0*/, double /*t1*/) const { return false; }
     /// The shape at t for a few point queries (inside tests along seeding trajectories at times
     /// between the step's ends): cheaper to build than `at(t)` where that builds a grid, possibly
     /// dearer per query. Distances are only needed near the surface. Default: `at(t)`.

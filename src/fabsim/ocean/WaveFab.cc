@@ -276,6 +276,61 @@ public:
         return r.converged && r.label[2] <= 0.0; // no label: the air over a steep trough
     }
 
+    /// leavingMaterial answers, and mayEnter is false in the air, whenever the label shape lies in
+    /// the water at the step's ends and middle on its own ocean.
+    bool seedsFromLabels(const fab::MaterialVelocity& material, double t0, double t1) const override
+    {
+        const auto* wave = dynamic_cast<const WaveMaterial*>(&material);
+        if (!wave || wave->ocean() != mOcean.get()) return false;
+        const RigidMotion& m = mLabelShape.motion;
+        return inTheWater(mLabelShape, m.at(t0)) && inTheWater(mLabelShape, m.at(0.5 * (t0 + t1))) &&
+               inTheWater(mLabelShape, m.at(t1));
+    }
+
+    /// On its own ocean the material keeps its label, so in label space it stands still and only
+    /// the label shape moves. A ball's material has its labels within the map's largest
+    /// displacement of the ball (labelRegion); where the label shape there is inside, outside,
+    /// or half-spaces that its translation does not move toward the material (a window's
+    /// still-sea surface as the window slides along it, away from its walls), no label
+    /// leaves it, and the air never enters (mayEnter): nothing to seed. The label motion must
+    /// be translations over the step, as for a rigid FAB (RigidFabShape::keepsMaterialNear).
+    void keepsMaterialNear(const fab::MaterialVelocity& material, std::span<const Ball> balls, double t0, double t1,
+                           std::span<uint8_t> keeps) const override
+    {
+        std::fill(keeps.begin(), keeps.end(), uint8_t(0));
+        const auto* wave = dynamic_cast<const WaveMaterial*>(&material);
+        if (!wave || wave->ocean() != mOcean.get() || balls.empty()) return;
+        const RigidMotion& m = mLabelShape.motion;
+        std::vector<Vec3d> pieces;
+        if (!m.translationsOver(t0, t1, pieces)) return;
+        const RigidState s0 = m.at(t0);
+        if (!inTheWater(mLabelShape, s0) || !inTheWater(mLabelShape, m.at(0.5 * (t0 + t1))) ||
+            !inTheWater(mLabelShape, m.at(t1)))
+            return;
+        double shapeSpeed = 0.0;
+        for (const Vec3d& v : pieces) shapeSpeed = std::max(shapeSpeed, length(v));
+        const double travel = shapeSpeed * (t1 - t0), displacement = mOcean->displacementBound();
+        std::vector<Vec3d> normals;
+        for (size_t b = 0; b < balls.size(); ++b) {
+            const Vec3d local = m.toLocal(s0, balls[b].centre);
+            const double reach = balls[b].radius + displacement + travel;
+            const LocalForm form = mLabelShape.shape->localForm(local, reach);
+            if (form.kind == LocalForm::Kind::Inside || form.kind == LocalForm::Kind::Outside) {
+                keeps[b] = 1;
+                continue;
+            }
+            normals.clear();
+            if (form.kind == LocalForm::Kind::Plane) normals.push_back(form.normal);
+            else if (!mLabelShape.shape->localHalfSpaces(local, reach, normals)) continue;
+            // A still label's distance to a plane moving at v changes at -dot(v, n).
+            const auto crossesOutward = [&](const Vec3d& localNormal) {
+                const Vec3d n = s0.rotation * localNormal;
+                return std::any_of(pieces.begin(), pieces.end(), [&](const Vec3d& v) { return dot(v, n) < 0.0; });
+            };
+            keeps[b] = std::none_of(normals.begin(), normals.end(), crossesOutward);
+        }
+    }
+
     /// The label lattice: (n + 1/2) stratum from the domain's corner across, and below the still
     /// sea (h = 0) down, so its top stratum lies about half a stratum under the surface. The
     /// labels the label shape may give up over the step (inside at t0 within kLabelSlack of its

@@ -141,11 +141,13 @@ StepReport Simulation::advance(double dt)
         // Where material crosses the FAB's surface, the seeding band on both sides (candidates
         // just outside are followed in sub-steps), with a cell of headroom so that a slightly
         // longer step next time does not rebuild it. Where none does (a wave window at rest in
-        // label space) nothing is seeded, and outside the surface's width is enough.
-        const fab::SeedingReach reach = fab::seedingReach(mFabs[f], mParams.grid, mTime, dt);
+        // label space) nothing is seeded, and outside the surface's width is enough; so too
+        // where the shape seeds from its material's labels (a moving wave window: its air
+        // never enters, and no cell farther out than the surface's width holds a point inside).
+        const fab::SeedingReach reach = fab::seedingReach(mFabs[f], mParams.grid, mParams.seeding.particlesPerCell, mTime, dt);
         if (reach.relative > 0.0) {
             const double w = std::max(ghostDepth(), reach.band) + 1.87 * dx;
-            centreWidth[f] = {w, w};
+            centreWidth[f] = {w, reach.fromLabels ? centreWidth[f].outside : w};
         }
     }
     const fab::FabBands bandsStart = refreshBands(BandSlot::Start, mTime, centreWidth, times);
