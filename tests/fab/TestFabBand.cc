@@ -607,6 +607,135 @@ TEST(FabBand, AMovingWaveWindowKeepsItsMaterialAlongTheStillSea)
     EXPECT_TRUE(shape->seedsFromLabels(*ocean::makeWaveMaterial(two), t0, t1));
 }
 
+TEST(FabBand, FarFromTheWaterATileIsCoarseAndRefinesToTheExactBand)
+{
+    // With a fab::NearWater, a band tile it does not touch (and that is not one plane) holds the
+    // trilinear interpolation of its corners' distances: exactAt is false there and only there,
+    // and a value there is within L sum_c w_c |x - c| of the distance (L the band's Lipschitz
+    // safety, w_c the corners' weights). Every other point is the full build's, bit for bit;
+    // when the water moves, refine makes the tiles near it exact, bit for bit again. A cube
+    // turned about (1, 2, 3) with a spherical bite, and the wave-deformed window, on both
+    // lattices; a quarter of the band tiles or more coarse, for 60% of the queries or fewer.
+    const RigidMotion turn({Keyframe{0.0, {0.6, 0.55, 0.5}, Quat::fromAxisAngle(normalized(Vec3d(1, 2, 3)), 37 * kPi / 180)}},
+                           Vec3d(0.0));
+    const MovingShape cube{makeDifference(makeBox(Vec3d(-0.3), Vec3d(0.3)), makeSphere({0.3, 0.3, 0.3}, 0.2)), turn};
+    const RigidBoundary cubeField(cube, 0.0);
+    GridSpec cubeSpec;
+    cubeSpec.resolution = {80, 72, 64};
+    cubeSpec.dx = 1.0 / 64;
+    const std::vector<ocean::StokesWave> waves{{{1, 0, 0}, 0.12, 4.0, 0.0},
+                                               {{0.5, std::sqrt(0.75), 0}, 0.06, 3.0, 0.52},
+                                               {{std::sqrt(0.5), -std::sqrt(0.5), 0}, 0.05, 2.5, 1.31}};
+    const fab::FabShapePtr window = ocean::makeWaveFabShape(
+        std::make_shared<const ocean::WaveTrain>(waves),
+        MovingShape{makeDifference(makeHalfSpace({0, 0, 0}, {0, 0, 1}), makeBox({1.5, 1.5, -10}, {3.5, 3.5, 10})), {}});
+    const fab::BoundaryPtr windowField = window->at(0.7);
+    GridSpec windowSpec;
+    windowSpec.resolution = {40, 40, 22};
+    windowSpec.dx = 0.125;
+    windowSpec.origin = {0.0, 0.0, -2.25};
+    struct Case {
+        const char* name;
+        const BoundaryField& field;
+        GridSpec spec;
+        Vec3d water, moved; ///< a cluster of particles, and where it goes
+        double zMax;        ///< the bound is checked below this height
+    };
+    // Higher than 0.25 m over the still sea the window's map folds (sum k a e^{kh} nears 1) and
+    // its value is no distance (TheBoundaryFromTheNodeBandEqualsTheExactOne).
+    const Case cases[] = {{"turned cube with a bite", cubeField, cubeSpec, {0.2, 0.3, 0.5}, {0.95, 0.85, 0.7}, 2.0},
+                          {"wave window", *windowField, windowSpec, {2.5, 2.5, -0.5}, {4.5, 1.0, -0.2}, 0.25}};
+    for (const Case& c : cases) {
+        for (const auto lattice : {fab::FabBand::Lattice::CellCentres, fab::FabBand::Lattice::Nodes}) {
+            const fab::FabBand::Width width{4.87 * c.spec.dx, 4.87 * c.spec.dx};
+            const auto cluster = [&](const Vec3d& at) {
+                Particles p(c.spec.origin);
+                for (int n = 0; n < 27; ++n)
+                    p.append(at + Vec3d(n % 3 - 1, (n / 3) % 3 - 1, n / 9 - 1) * (0.5 * c.spec.dx), Vec3d(0.0));
+                return p;
+            };
+            fab::NearWater near, later;
+            near.build(cluster(c.water), c.spec, 7);
+            later.build(cluster(c.moved), c.spec, 7);
+            // Within the margin (7 cells) of the cluster's cells, near; two blocks past it, not.
+            for (const Vec3d& along : {Vec3d(1, 0, 0), Vec3d(0, -1, 0), Vec3d(0, 0, -1)}) {
+                const Vec3d inside = c.water + along * (8.0 * c.spec.dx), beyond = c.water + along * (16.5 * c.spec.dx);
+                EXPECT_TRUE(near.touches(inside, inside));
+                EXPECT_FALSE(near.touches(beyond, beyond));
+            }
+            fab::FabBand full, banded;
+            full.build(c.field, c.spec, lattice, width, 0.0);
+            banded.build(c.field, c.spec, lattice, width, 0.0, &near);
+            const size_t queried = banded.queries();
+            const Vec3i n = full.values().size();
+            const double offset = lattice == fab::FabBand::Lattice::Nodes ? 0.0 : 0.5;
+            size_t exactDiffering = 0, coarsePoints = 0, coarseNear = 0, overBound = 0;
+            double worst = 0.0, worstAtZero = 0.0;
+            for (int k = 0; k < n[2]; ++k)
+                for (int j = 0; j < n[1]; ++j)
+                    for (int i = 0; i < n[0]; ++i) {
+                        const Vec3d x = c.spec.origin + Vec3d(i + offset, j + offset, k + offset) * c.spec.dx;
+                        if (banded.exactAt(i, j, k)) {
+                            exactDiffering += std::bit_cast<uint64_t>(banded(i, j, k)) != std::bit_cast<uint64_t>(full(i, j, k));
+                            continue;
+                        }
+                        ++coarsePoints;
+                        coarseNear += near.touches(x, x);
+                        if (x[2] > c.zMax) continue;
+                        const double exact = c.field.signedDistance(x), error = std::abs(banded(i, j, k) - exact);
+                        worst = std::max(worst, error);
+                        if (std::abs(exact) < c.spec.dx) worstAtZero = std::max(worstAtZero, error);
+                        // The tile's corners (first and last point on each axis) and x's weights.
+                        const Vec3i first(i / fab::FabBand::kTile * fab::FabBand::kTile, j / fab::FabBand::kTile * fab::FabBand::kTile,
+                                          k / fab::FabBand::kTile * fab::FabBand::kTile);
+                        const Vec3i end = banded.tileEnd(first), ijk(i, j, k);
+                        double bound = 0.0;
+                        for (int corner = 0; corner < 8; ++corner) {
+                            double w = 1.0;
+                            Vec3d at;
+                            for (int a = 0; a < 3; ++a) {
+                                const int last = end[a] - 1, side = (corner >> a) & 1;
+                                const double t = last == first[a] ? 0.0 : double(ijk[a] - first[a]) / double(last - first[a]);
+                                w *= side ? t : 1.0 - t;
+                                at[a] = side ? last : first[a];
+                            }
+                            bound += w * length(x - (c.spec.origin + (at + Vec3d(offset)) * c.spec.dx));
+                        }
+                        overBound += error > fab::FabBand::kLipschitz * bound + 1e-9 * c.spec.dx;
+                    }
+            const bool refining = banded.needsRefining(later);
+            const size_t coarseBefore = banded.coarseTiles();
+            banded.refine(c.field, later);
+            size_t refinedDiffering = 0, nearCoarse = 0;
+            for (int k = 0; k < n[2]; ++k)
+                for (int j = 0; j < n[1]; ++j)
+                    for (int i = 0; i < n[0]; ++i) {
+                        const Vec3d x = c.spec.origin + Vec3d(i + offset, j + offset, k + offset) * c.spec.dx;
+                        if (!banded.exactAt(i, j, k)) {
+                            nearCoarse += later.touches(x, x);
+                            continue;
+                        }
+                        refinedDiffering += std::bit_cast<uint64_t>(banded(i, j, k)) != std::bit_cast<uint64_t>(full(i, j, k));
+                    }
+            std::printf("  %s, lattice %d: %zu coarse tiles of %zu in the band, %zu queries against %zu; worst coarse error %.3f dx (%.3f dx "
+                        "within a cell of the zero); %zu tiles coarse after refining\n",
+                        c.name, int(lattice), coarseBefore, banded.bandTiles().size(), queried, full.queries(),
+                        worst / c.spec.dx, worstAtZero / c.spec.dx, banded.coarseTiles());
+            EXPECT_EQ(exactDiffering, 0u);
+            EXPECT_GT(coarseBefore, banded.bandTiles().size() / 4);
+            EXPECT_LT(double(queried), 0.6 * double(full.queries()));
+            EXPECT_GT(coarsePoints, 0u);
+            EXPECT_EQ(coarseNear, 0u);
+            EXPECT_EQ(overBound, 0u);
+            EXPECT_TRUE(refining);
+            EXPECT_LT(banded.coarseTiles(), coarseBefore);
+            EXPECT_EQ(nearCoarse, 0u);
+            EXPECT_EQ(refinedDiffering, 0u);
+            EXPECT_FALSE(banded.needsRefining(later));
+        }
+    }
+}
+
 TEST(FabBand, SurfaceGhostsSkipOnlyQueriesNotPoints)
 {
     // appendSurfaceGhosts asks no point of a cell whose centre is surely inside the ghost layer

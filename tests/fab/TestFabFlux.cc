@@ -216,3 +216,52 @@ TEST(FabFlux, MotionKeyedFromTimeZeroEmitsItsFullFluxFromTheFirstStep)
                 100 * (e.volume / expected - 1));
     EXPECT_NEAR(e.volume / expected, 1.0, 0.03);
 }
+
+TEST(FabFlux, TheCoarseBandFarFromTheWaterChangesNoFlux)
+{
+    // Far from the simulated water a moving FAB's band tiles are interpolated (fab::NearWater),
+    // and the seeding asks the shape itself there: a source that starts in an empty domain (its
+    // first step's bands all coarse) and a sink downstream moving against it (a sphere emitting
+    // along a direction off the axes, s = 0.5, m = 1.5, and the turned cube, which the jet
+    // reaches, its band coarse until it does) must emit and delete exactly what they do with
+    // every band exact, and the water must move alike.
+    const FabCase c = turnedCube(), s = sphere();
+    const double T = 12.0 / 24;
+    const std::vector<fab::Fab> fabs{
+        movingFab("source", s.local, s.rotation, {0.55, 0.36, 0.4}, kDirection, 0.5, kDirection * 1.5, T + 1.0),
+        movingFab("sink", c.local, c.rotation, Vec3d(0.55, 0.36, 0.4) + kDirection * 1.2, -kDirection, 0.6, Vec3d(0.0), T + 1.0)};
+    struct Run {
+        size_t seeded = 0, deleted = 0, live = 0, mostCoarse = 0;
+        double meanAlong = 0.0;
+    };
+    const auto run = [&](bool exactFarField) {
+        SimulationParams params = testscenes::boxParams({128, 32, 32}, kDx);
+        params.gravity = Vec3d(0.0);
+        params.fabExactFarField = exactFarField;
+        Simulation sim(params, {}, fabs);
+        Run r;
+        for (int f = 0; f < int(std::lround(T * params.frameRate)); ++f) {
+            const FrameReport report = sim.advanceFrame([&](const StepReport&, double) {
+                r.mostCoarse = std::max(r.mostCoarse, sim.coarseBandTiles());
+            });
+            for (const fab::FabCounts& counts : report.fabCounts) {
+                r.seeded += counts.seeded;
+                r.deleted += counts.deleted;
+            }
+        }
+        r.live = sim.particles().size();
+        for (size_t p = 0; p < r.live; ++p) r.meanAlong += dot(sim.particles().velocity(p), kDirection) / double(r.live);
+        return r;
+    };
+    const Run near = run(false), exact = run(true);
+    std::printf("coarse far field: %zu seeded, %zu deleted, %zu live, up to %zu coarse tiles; exact: %zu, %zu, %zu\n",
+                near.seeded, near.deleted, near.live, near.mostCoarse, exact.seeded, exact.deleted, exact.live);
+    EXPECT_GT(near.mostCoarse, 100u);
+    EXPECT_EQ(exact.mostCoarse, 0u);
+    EXPECT_GT(near.seeded, 1000u);
+    EXPECT_GT(near.deleted, 100u);
+    EXPECT_EQ(near.seeded, exact.seeded);
+    EXPECT_EQ(near.deleted, exact.deleted);
+    EXPECT_EQ(near.live, exact.live);
+    EXPECT_NEAR(near.meanAlong, exact.meanAlong, 1e-9);
+}

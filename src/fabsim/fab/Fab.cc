@@ -168,7 +168,7 @@ void appendSurfaceGhosts(Particles& particles, const std::vector<Fab>& fabs, dou
                 for (int j = lo[1]; j < hi[1]; ++j)
                     for (int i = lo[0]; i < hi[0]; ++i) {
                         if (!wanted(i, j, k)) continue;
-                        const double dc = band(i, j, k);
+                        const double dc = band.exactAt(i, j, k) ? band(i, j, k) : shape->signedDistance(spec.cellCenter(i, j, k));
                         if (dc > 0.87 * spec.dx || dc < -depth - 0.87 * spec.dx) continue;
                         // A cell whose centre lies deeper than `reach` inside and not within
                         // `reach` of the ghosts' depth holds ghosts at all its points: none is
@@ -226,13 +226,9 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
     std::vector<int32_t> owner(count, -1);
     const Aabb domain{spec.origin, spec.maxCorner()};
     const Vec3i res = spec.resolution;
-    const auto cellIndex = [&](const Vec3d& x) {
-        const Vec3i c = spec.cellOf(x);
-        return size_t(c[0]) + size_t(res[0]) * (size_t(c[1]) + size_t(res[1]) * size_t(c[2]));
-    };
-    const auto nearFab = [&](size_t c) {
+    const auto nearFab = [&](const Vec3i& c, size_t n) {
         for (const FabBand* band : after)
-            if ((*band)[c] < spec.dx) return true;
+            if ((*band)[n] < spec.dx || !band->exactAt(c[0], c[1], c[2])) return true;
         return false;
     };
     parallelFor(0, count, [&](size_t p) {
@@ -241,7 +237,10 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
             remove[p] = 1;
             return;
         }
-        if (domain.contains(x) && !nearFab(cellIndex(x))) return;
+        if (domain.contains(x)) {
+            const Vec3i c = spec.cellOf(x);
+            if (!nearFab(c, size_t(c[0]) + size_t(res[0]) * (size_t(c[1]) + size_t(res[1]) * size_t(c[2])))) return;
+        }
         owner[p] = containingFab(shapesAfter, x);
         remove[p] = owner[p] >= 0;
     }, 4096);
@@ -337,14 +336,16 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
             for (int k = lo[2]; k < hi[2]; ++k)
                 for (int j = lo[1]; j < hi[1]; ++j)
                     for (int i = lo[0]; i < hi[0]; ++i) {
-                        if (std::abs(band0(i, j, k)) > cellReach) continue;
+                        // Far from the water the band may be coarse: the shape's own distance.
+                        const double dc = band0.exactAt(i, j, k) ? band0(i, j, k) : shape0.signedDistance(spec.cellCenter(i, j, k));
+                        if (std::abs(dc) > cellReach) continue;
                         // A shape that knows where its material is seeds the cell itself: the
                         // leaving points of a lattice its material carries exactly.
                         // Inside at t and outside at t + dt are decided as for every candidate
                         // (this FAB at t, `keep` at t + dt), with the deletion's lattices.
                         if (fab.material && stratified) {
                             // No point of a cell whose centre is this far out is inside.
-                            if (band0(i, j, k) > kLabelSeedingReach * spec.dx) continue;
+                            if (dc > kLabelSeedingReach * spec.dx) continue;
                             w.leaving.clear();
                             if (fab.shape->leavingMaterial(*fab.material, spec, {i, j, k}, stratum, t, t1, w.leaving)) {
                                 for (const auto& [x0, x1] : w.leaving) {
@@ -438,7 +439,7 @@ void applyDamping(Particles& particles, const std::vector<Fab>& fabs, const Grid
     const double cornerReach = FabBand::kLipschitz * 0.5 * std::sqrt(3.0) * spec.dx, margin = 1e-9 * spec.dx;
     const auto outsideZone = [&](size_t z, const Vec3i& c) {
         const FabBand* band = zoneBands[z];
-        if (!band) return false;
+        if (!band || !band->exactAt(c[0], c[1], c[2])) return false;
         const double b = (*band)(c[0], c[1], c[2]);
         return b - cornerReach >= fabs[damped[z]].damping.width + margin || b + cornerReach < -margin;
     };

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <vector>
 
 namespace fabsim::fab {
 
@@ -24,10 +25,201 @@ double distanceToBox(const Aabb& box, const Vec3d& x)
 
 } // namespace
 
-void FabBand::build(const BoundaryField& shape, const GridSpec& spec, Lattice lattice, Width width, double time)
+void NearWater::build(const Particles& particles, const GridSpec& spec, int marginCells, std::span<const Aabb> boxes)
+{
+    mSpec = spec;
+    for (int a = 0; a < 3; ++a) mBlocks[a] = (spec.resolution[a] + kBlock - 1) / kBlock;
+    const size_t count = size_t(mBlocks[0]) * size_t(mBlocks[1]) * size_t(mBlocks[2]);
+    std::vector<uint8_t> marked(count, 0);
+    const auto blockIndex = [&](const Vec3i& b) { return size_t(b[0]) + size_t(mBlocks[0]) * (size_t(b[1]) + size_t(mBlocks[1]) * size_t(b[2])); };
+    parallelFor(0, particles.size(), [&](size_t p) {
+        const Vec3i c = spec.cellOf(particles.position(p));
+        std::atomic_ref<uint8_t>(marked[blockIndex({c[0] / kBlock, c[1] / kBlock, c[2] / kBlock})]).store(1, std::memory_order_relaxed);
+    }, 4096);
+    // Dilated by the margin in whole blocks, one axis at a time: a cell within the margin of a
+    // particle's cell lies within ceil(margin / kBlock) blocks of the particle's block.
+    const int reach = (std::max(marginCells, 0) + kBlock - 1) / kBlock;
+    std::vector<uint8_t> next(count, 0);
+    for (int axis = 0; axis < 3; ++axis) {
+        Vec3i b;
+        for (b[2] = 0; b[2] < mBlocks[2]; ++b[2])
+            for (b[1] = 0; b[1] < mBlocks[1]; ++b[1])
+                for (b[0] = 0; b[0] < mBlocks[0]; ++b[0]) {
+                    uint8_t any = 0;
+                    Vec3i o = b;
+                    for (o[axis] = std::max(b[axis] - reach, 0); o[axis] <= std::min(b[axis] + reach, mBlocks[axis] - 1) && !any; ++o[axis])
+                        any = marked[blockIndex(o)];
+                    next[blockIndex(b)] = any;
+                }
+        std::swap(marked, next);
+    }
+    for (const Aabb& box : boxes) {
+        Vec3i lo, hi;
+        for (int a = 0; a < 3; ++a) {
+            lo[a] = std::clamp(int(std::floor((box.min[a] - spec.origin[a]) / spec.dx)), 0, spec.resolution[a] - 1) / kBlock;
+            hi[a] = std::clamp(int(std::floor((box.max[a] - spec.origin[a]) / spec.dx)), 0, spec.resolution[a] - 1) / kBlock;
+        }
+        for (int k = lo[2]; k <= hi[2]; ++k)
+            for (int j = lo[1]; j <= hi[1]; ++j)
+                for (int i = lo[0]; i <= hi[0]; ++i) marked[blockIndex({i, j, k})] = 1;
+    }
+    mNear = std::move(marked);
+}
+
+bool NearWater::touches(const Vec3d& lo, const Vec3d& hi) const
+{
+    if (mNear.empty()) return false;
+    int first[3], last[3];
+    for (int a = 0; a < 3; ++a) {
+        const int l = std::clamp(int(std::floor((lo[a] - mSpec.origin[a]) / mSpec.dx)), 0, mSpec.resolution[a] - 1);
+        const int h = std::clamp(int(std::floor((hi[a] - mSpec.origin[a]) / mSpec.dx)), 0, mSpec.resolution[a] - 1);
+        first[a] = l / kBlock;
+        last[a] = h / kBlock;
+    }
+    for (int k = first[2]; k <= last[2]; ++k)
+        for (int j = first[1]; j <= last[1]; ++j)
+            for (int i = first[0]; i <= last[0]; ++i)
+                if (mNear[size_t(i) + size_t(mBlocks[0]) * (size_t(j) + size_t(mBlocks[1]) * size_t(k))]) return true;
+    return false;
+}
+
+size_t NearWater::nearBlocks() const { return size_t(std::count(mNear.begin(), mNear.end(), uint8_t(1))); }
+
+bool FabBand::boundOf(const BoundaryField& shape, const Vec3i& lo, const Vec3i& hi, double& bound, size_t& queried) const
+{
+    const double dx = mSpec.dx;
+    Vec3d mid;
+    double r2 = 0.0;
+    for (int a = 0; a < 3; ++a) {
+        const double half = 0.5 * (hi[a] - 1 - lo[a]);
+        mid[a] = lo[a] + half;
+        r2 += half * half;
+    }
+    const double radius = std::sqrt(r2) * dx;
+    const Vec3d centre = point(mid[0], mid[1], mid[2]);
+    const double outside = distanceToBox(mBox, centre);
+    if (outside > mWidth.outside + radius) {
+        bound = outside - radius; // the distance to the box is 1-Lipschitz: no safety needed
+        return true;
+    }
+    const double d = shape.signedDistance(centre);
+    ++queried;
+    const double reach = kLipschitz * radius;
+    if (d - reach <= mWidth.outside && d + reach >= -mWidth.inside) return false;
+    bound = std::copysign(std::abs(d) - reach, d);
+    return true;
+}
+
+void FabBand::fill(const Vec3i& lo, const Vec3i& hi, double value)
+{
+    for (int k = lo[2]; k < hi[2]; ++k)
+        for (int j = lo[1]; j < hi[1]; ++j)
+            for (int i = lo[0]; i < hi[0]; ++i) mDistance(i, j, k) = value;
+}
+
+// A tile where the shape is one plane within the band's reach of every point (a lake's
+// surface away from its window) takes the plane's distance at one query for the tile: it
+// is the shape's (to rounding) at x wherever it is under g = R - |x - c| in magnitude, R
+// and c the ball's, which holds in the band (|d| <= width < reach <= g); beyond g the
+// shape's is at least g in magnitude (Shape::localForm), so +-g bounds it there.
+bool FabBand::planeTile(const BoundaryField& shape, const Vec3i& first, double reach, size_t& queried, size_t& kept)
+{
+    const Vec3i end = tileEnd(first);
+    const Vec3d lo = point(first[0], first[1], first[2]), hi = point(end[0] - 1, end[1] - 1, end[2] - 1);
+    const Vec3d centre = 0.5 * (lo + hi);
+    const double halfDiagonal = 0.5 * length(hi - lo), radius = halfDiagonal + reach;
+    const LocalForm form = shape.localForm(centre, radius);
+    if (form.kind != LocalForm::Kind::Plane) return false;
+    PlaneTile& held = mPlaneTiles[tileOf(first)];
+    // The plane the tile's values came from last time (a lake's surface that its window
+    // slides along): its values are these, bit for bit.
+    if (held.holds(form, reach)) {
+        ++queried;
+        ++kept;
+        return true;
+    }
+    held = {form.normal, form.offset, reach};
+    // g >= reach at every point of the tile: where no point's plane distance can reach it
+    // (the centre's plus the half diagonal, with a margin for rounding), nothing is clamped.
+    const bool clamp = std::abs(dot(centre, form.normal) - form.offset) + halfDiagonal >= 0.999 * reach;
+    for (int k = first[2]; k < end[2]; ++k)
+        for (int j = first[1]; j < end[1]; ++j)
+            for (int i = first[0]; i < end[0]; ++i) {
+                const Vec3d x = point(i, j, k);
+                const double d = dot(x, form.normal) - form.offset;
+                if (!clamp) {
+                    mDistance(i, j, k) = d;
+                    continue;
+                }
+                const double g = radius - length(x - centre);
+                mDistance(i, j, k) = std::clamp(d, -g, g);
+            }
+    ++queried;
+    return true;
+}
+
+// The band's tiles in blocks of 2^3 points, bounded as the tiles are (the tile's reach is
+// 2.6 dx, a block's 0.87 dx: the points queried hug the band); the rest queried.
+void FabBand::exactTile(const BoundaryField& shape, const Vec3i& first, size_t& queried)
+{
+    const Vec3i end = tileEnd(first);
+    mPlaneTiles[tileOf(first)].reach = -1.0;
+    for (int bk = first[2]; bk < end[2]; bk += 2)
+        for (int bj = first[1]; bj < end[1]; bj += 2)
+            for (int bi = first[0]; bi < end[0]; bi += 2) {
+                const Vec3i lo(bi, bj, bk), hi(std::min(bi + 2, end[0]), std::min(bj + 2, end[1]), std::min(bk + 2, end[2]));
+                const bool single = hi[0] - lo[0] == 1 && hi[1] - lo[1] == 1 && hi[2] - lo[2] == 1;
+                double bound;
+                if (!single && boundOf(shape, lo, hi, bound, queried)) {
+                    fill(lo, hi, bound);
+                    continue;
+                }
+                for (int k = lo[2]; k < hi[2]; ++k)
+                    for (int j = lo[1]; j < hi[1]; ++j)
+                        for (int i = lo[0]; i < hi[0]; ++i) {
+                            mDistance(i, j, k) = shape.signedDistance(point(i, j, k));
+                            ++queried;
+                        }
+            }
+}
+
+// Far from the water: the trilinear interpolation of the distances at the tile's corner points
+// (one point on an axis where the tile is one point thick).
+void FabBand::coarseTile(const BoundaryField& shape, const Vec3i& first, size_t& queried)
+{
+    const Vec3i end = tileEnd(first), last(end[0] - 1, end[1] - 1, end[2] - 1);
+    mPlaneTiles[tileOf(first)].reach = -1.0;
+    double corner[2][2][2];
+    for (int c = 0; c < 8; ++c) {
+        const int a = c & 1, b = (c >> 1) & 1, e = c >> 2;
+        if ((a && last[0] == first[0]) || (b && last[1] == first[1]) || (e && last[2] == first[2])) continue;
+        corner[e][b][a] = shape.signedDistance(point(a ? last[0] : first[0], b ? last[1] : first[1], e ? last[2] : first[2]));
+        ++queried;
+    }
+    const auto weight = [&](int axis, int n) { return last[axis] == first[axis] ? 0.0 : double(n - first[axis]) / double(last[axis] - first[axis]); };
+    for (int k = first[2]; k < end[2]; ++k) {
+        const double wz = weight(2, k);
+        for (int j = first[1]; j < end[1]; ++j) {
+            const double wy = weight(1, j);
+            for (int i = first[0]; i < end[0]; ++i) {
+                const double wx = weight(0, i);
+                double v = 0.0;
+                for (int c = 0; c < 8; ++c) {
+                    const int a = c & 1, b = (c >> 1) & 1, e = c >> 2;
+                    const double w = (a ? wx : 1.0 - wx) * (b ? wy : 1.0 - wy) * (e ? wz : 1.0 - wz);
+                    if (w != 0.0) v += w * corner[e][b][a];
+                }
+                mDistance(i, j, k) = v;
+            }
+        }
+    }
+}
+
+void FabBand::build(const BoundaryField& shape, const GridSpec& spec, Lattice lattice, Width width, double time,
+                    const NearWater* near)
 {
     const Vec3i n = lattice == Lattice::Nodes ? spec.nodeResolution() : spec.resolution;
-    const double offset = lattice == Lattice::Nodes ? 0.0 : 0.5;
+    mOffset = lattice == Lattice::Nodes ? 0.0 : 0.5;
     const Vec3i tiles((n[0] + kTile - 1) / kTile, (n[1] + kTile - 1) / kTile, (n[2] + kTile - 1) / kTile);
     const size_t tileCount = size_t(tiles[0]) * size_t(tiles[1]) * size_t(tiles[2]);
     // The values a tile's plane left are those of this lattice of this grid only.
@@ -36,55 +228,27 @@ void FabBand::build(const BoundaryField& shape, const GridSpec& spec, Lattice la
         mPlaneTiles.assign(tileCount, PlaneTile());
     }
     mSpec = spec;
-    const Aabb box = shape.bounds();
-    const double dx = spec.dx;
-    const auto point = [&](double i, double j, double k) { return spec.origin + Vec3d(i + offset, j + offset, k + offset) * dx; };
+    mTiles = tiles;
+    mBox = shape.bounds();
+    mWidth = width;
+    mCoarse.assign(tileCount, 0);
+    mCoarseTiles = 0;
     const auto firstOf = [&](size_t t) {
         return Vec3i(int(t % size_t(tiles[0])) * kTile, int((t / size_t(tiles[0])) % size_t(tiles[1])) * kTile,
                      int(t / (size_t(tiles[0]) * size_t(tiles[1]))) * kTile);
     };
 
-    // The bound a box of points [lo, hi) takes from one query at its centre, or false when the
-    // box may hold a point within the band (then its points are queried). Queries are counted
-    // per task and added once: an atomic counted per query is one cache line both threads
-    // write, which made this stage slower on two threads than on one.
+    // Pass 1: one query (or the box distance) per tile; far tiles get their bound, band tiles a
+    // flag. Queries are counted per task and added once: an atomic counted per query is one
+    // cache line both threads write, which made this stage slower on two threads than on one.
     std::atomic<size_t> queries{0};
-    const auto boundOf = [&](const Vec3i& lo, const Vec3i& hi, double& bound, size_t& queried) {
-        Vec3d mid;
-        double r2 = 0.0;
-        for (int a = 0; a < 3; ++a) {
-            const double half = 0.5 * (hi[a] - 1 - lo[a]);
-            mid[a] = lo[a] + half;
-            r2 += half * half;
-        }
-        const double radius = std::sqrt(r2) * dx;
-        const Vec3d centre = point(mid[0], mid[1], mid[2]);
-        const double outside = distanceToBox(box, centre);
-        if (outside > width.outside + radius) {
-            bound = outside - radius; // the distance to the box is 1-Lipschitz: no safety needed
-            return true;
-        }
-        const double d = shape.signedDistance(centre);
-        ++queried;
-        const double reach = kLipschitz * radius;
-        if (d - reach <= width.outside && d + reach >= -width.inside) return false;
-        bound = std::copysign(std::abs(d) - reach, d);
-        return true;
-    };
-    const auto fill = [&](const Vec3i& lo, const Vec3i& hi, double value) {
-        for (int k = lo[2]; k < hi[2]; ++k)
-            for (int j = lo[1]; j < hi[1]; ++j)
-                for (int i = lo[0]; i < hi[0]; ++i) mDistance(i, j, k) = value;
-    };
-
-    // Pass 1: one query (or the box distance) per tile; far tiles get their bound, band tiles a flag.
     std::vector<uint8_t> inBand(tileCount, 0);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, tileCount, 16), [&](const tbb::blocked_range<size_t>& r) {
         size_t queried = 0;
         for (size_t t = r.begin(); t != r.end(); ++t) {
             const Vec3i lo = firstOf(t), hi = tileEnd(lo);
             double bound;
-            if (boundOf(lo, hi, bound, queried)) {
+            if (boundOf(shape, lo, hi, bound, queried)) {
                 fill(lo, hi, bound);
                 mPlaneTiles[t].reach = -1.0;
             } else {
@@ -97,91 +261,62 @@ void FabBand::build(const BoundaryField& shape, const GridSpec& spec, Lattice la
     mBandTiles.clear();
     for (size_t t = 0; t < tileCount; ++t)
         if (inBand[t]) mBandTiles.push_back(firstOf(t));
-    const auto tileOf = [&](const Vec3i& first) { // firstOf's inverse
-        return size_t(first[0] / kTile) + size_t(tiles[0]) * (size_t(first[1] / kTile) + size_t(tiles[1]) * size_t(first[2] / kTile));
-    };
 
-    // Pass 2: the band's tiles in blocks of 2^3 points, bounded the same way (the tile's reach
-    // is 2.6 dx, a block's 0.87 dx: the points queried hug the band); the rest queried.
-    std::atomic<size_t> kept{0};
-    // Counted per chunk of tiles and added once per chunk, as in pass 1: an atomic per tile (two
+    // Pass 2: the band's tiles: one plane's, exact, or (far from the water) coarse.
+    // Counted per chunk of 4 tiles and added once per chunk, as in pass 1: an atomic per tile (two
     // for a kept plane tile) on one shared line made this pass slower on two threads than on one
     // (bench/RESULTS.md, issue #9: the lake x4's fab_bands 1.77 ms per step on one thread, 2.52
     // on two).
-    // A tile where the shape is one plane within the band's reach of every point (a lake's
-    // surface away from its window) takes the plane's distance at one query for the tile: it
-    // is the shape's (to rounding) at x wherever it is under g = R - |x - c| in magnitude, R
-    // and c the ball's, which holds in the band (|d| <= width < reach <= g); beyond g the
-    // shape's is at least g in magnitude (Shape::localForm), so +-g bounds it there.
-    const double reach = std::max(width.inside, width.outside) + 0.5 * dx;
-    const auto buildTile = [&](size_t b, size_t& queried, size_t& keptHere) {
-        const Vec3i first = mBandTiles[b], end = tileEnd(first);
-        {
-            const Vec3d lo = point(first[0], first[1], first[2]), hi = point(end[0] - 1, end[1] - 1, end[2] - 1);
-            const Vec3d centre = 0.5 * (lo + hi);
-            const double halfDiagonal = 0.5 * length(hi - lo), radius = halfDiagonal + reach;
-            const LocalForm form = shape.localForm(centre, radius);
-            PlaneTile& held = mPlaneTiles[tileOf(first)];
-            if (form.kind == LocalForm::Kind::Plane) {
-                // The plane the tile's values came from last time (a lake's surface that its
-                // window slides along): its values are these, bit for bit.
-                if (held.holds(form, reach)) {
-                    ++queried;
-                    ++keptHere;
-                    return;
-                }
-                held = {form.normal, form.offset, reach};
-                // g >= reach at every point of the tile: where no point's plane distance can
-                // reach it (the centre's plus the half diagonal, with a margin for rounding),
-                // nothing is clamped.
-                const bool clamp = std::abs(dot(centre, form.normal) - form.offset) + halfDiagonal >= 0.999 * reach;
-                for (int k = first[2]; k < end[2]; ++k)
-                    for (int j = first[1]; j < end[1]; ++j)
-                        for (int i = first[0]; i < end[0]; ++i) {
-                            const Vec3d x = point(i, j, k);
-                            const double d = dot(x, form.normal) - form.offset;
-                            if (!clamp) {
-                                mDistance(i, j, k) = d;
-                                continue;
-                            }
-                            const double g = radius - length(x - centre);
-                            mDistance(i, j, k) = std::clamp(d, -g, g);
-                        }
-                ++queried;
-                return;
-            }
-        }
-        mPlaneTiles[tileOf(first)].reach = -1.0; // its points are queried (or bounded in blocks) below
-        for (int bk = first[2]; bk < end[2]; bk += 2)
-            for (int bj = first[1]; bj < end[1]; bj += 2)
-                for (int bi = first[0]; bi < end[0]; bi += 2) {
-                    const Vec3i lo(bi, bj, bk), hi(std::min(bi + 2, end[0]), std::min(bj + 2, end[1]), std::min(bk + 2, end[2]));
-                    const bool single = hi[0] - lo[0] == 1 && hi[1] - lo[1] == 1 && hi[2] - lo[2] == 1;
-                    double bound;
-                    if (!single && boundOf(lo, hi, bound, queried)) {
-                        fill(lo, hi, bound);
-                        continue;
-                    }
-                    for (int k = lo[2]; k < hi[2]; ++k)
-                        for (int j = lo[1]; j < hi[1]; ++j)
-                            for (int i = lo[0]; i < hi[0]; ++i) {
-                                mDistance(i, j, k) = shape.signedDistance(point(i, j, k));
-                                ++queried;
-                            }
-                }
-    };
+    mReach = std::max(width.inside, width.outside) + 0.5 * spec.dx;
+    std::atomic<size_t> kept{0}, coarse{0};
     tbb::parallel_for(tbb::blocked_range<size_t>(0, mBandTiles.size(), 4), [&](const tbb::blocked_range<size_t>& r) {
-        size_t queried = 0, keptHere = 0;
-        for (size_t b = r.begin(); b != r.end(); ++b) buildTile(b, queried, keptHere);
+        size_t queried = 0, keptHere = 0, coarseHere = 0;
+        for (size_t b = r.begin(); b != r.end(); ++b) {
+            const Vec3i first = mBandTiles[b];
+            if (planeTile(shape, first, mReach, queried, keptHere)) continue;
+            if (near && !touches(*near, first)) {
+                coarseTile(shape, first, queried);
+                mCoarse[tileOf(first)] = 1;
+                ++coarseHere;
+                continue;
+            }
+            exactTile(shape, first, queried);
+        }
         queries.fetch_add(queried, std::memory_order_relaxed);
         kept.fetch_add(keptHere, std::memory_order_relaxed);
+        coarse.fetch_add(coarseHere, std::memory_order_relaxed);
     });
     mQueries = queries.load();
     mKeptTiles = kept.load();
+    mCoarseTiles = coarse.load();
     mLattice = lattice;
-    mWidth = width;
     mTime = time;
     mBuilt = true;
+}
+
+bool FabBand::needsRefining(const NearWater& near) const
+{
+    if (mCoarseTiles == 0) return false;
+    for (const Vec3i& first : mBandTiles)
+        if (mCoarse[tileOf(first)] && touches(near, first)) return true;
+    return false;
+}
+
+void FabBand::refine(const BoundaryField& shape, const NearWater& near)
+{
+    if (mCoarseTiles == 0) return;
+    std::vector<Vec3i> refined;
+    for (const Vec3i& first : mBandTiles)
+        if (mCoarse[tileOf(first)] && touches(near, first)) refined.push_back(first);
+    std::atomic<size_t> queries{0};
+    parallelFor(0, refined.size(), [&](size_t b) {
+        size_t queried = 0, keptHere = 0;
+        if (!planeTile(shape, refined[b], mReach, queried, keptHere)) exactTile(shape, refined[b], queried);
+        mCoarse[tileOf(refined[b])] = 0;
+        queries.fetch_add(queried, std::memory_order_relaxed);
+    }, 1);
+    mCoarseTiles -= refined.size();
+    mQueries += queries.load();
 }
 
 } // namespace fabsim::fab

@@ -21,18 +21,48 @@
 /// distance to the box, without a query. The remaining tiles are the band, listed (the FAB's
 /// active set) for the stages that work in the band only; within them blocks of 2^3 points are
 /// bounded the same way, and the points of the rest are queried.
+///
+/// Only near the simulated water must the band be exact (`NearWater`): the union, the closed
+/// cells and the face fractions far from every particle shape no cell the liquid reaches (an
+/// ocean window's sea beyond its walls, a lake's far end). There a band tile that is not one
+/// plane is *coarse*: its values are the trilinear interpolation of the shape's distances at
+/// the tile's eight corner points, 8 queries instead of up to 64 (`exactAt` is false). A reader
+/// that needs the exact value or bound (the seeding, the deletion, the damping, the ghosts)
+/// asks the shape there itself; `refine` makes coarse tiles exact where the water has come near.
 /// Units: metres. Thread-safe to read after `build`.
 #pragma once
 
 #include "fabsim/core/Array3.h"
 #include "fabsim/core/BoundaryField.h"
 #include "fabsim/core/MacGrid.h"
+#include "fabsim/core/Particles.h"
 
 #include <bit>
 #include <cstdint>
+#include <span>
 #include <vector>
 
 namespace fabsim::fab {
+
+/// Blocks of kBlock^3 grid cells within a margin of the cells that hold particles: where the FAB
+/// bands are exact (FabBand). Thread-safe to read after `build`.
+class NearWater {
+public:
+    static constexpr int kBlock = 4;
+    /// The blocks within `marginCells` cells of a cell holding one of `particles`, and those
+    /// `boxes` (world space) touch.
+    void build(const Particles& particles, const GridSpec& spec, int marginCells, std::span<const Aabb> boxes = {});
+    /// True when the world box [lo, hi] touches a near block (clamped to the grid).
+    bool touches(const Vec3d& lo, const Vec3d& hi) const;
+    /// Near blocks, of `blockCount`.
+    size_t nearBlocks() const;
+    size_t blockCount() const { return mNear.size(); }
+
+private:
+    GridSpec mSpec;
+    Vec3i mBlocks{0};
+    std::vector<uint8_t> mNear; ///< per block, x fastest
+};
 
 class FabBand {
 public:
@@ -46,8 +76,14 @@ public:
         bool holds(const Width& w) const { return inside >= w.inside && outside >= w.outside; }
     };
 
-    /// Sample `shape` at time `time` on `lattice`, exact within `width` of its surface.
-    void build(const BoundaryField& shape, const GridSpec& spec, Lattice lattice, Width width, double time);
+    /// Sample `shape` at time `time` on `lattice`, exact within `width` of its surface; with
+    /// `near`, only in the tiles it touches (elsewhere coarse: see above).
+    void build(const BoundaryField& shape, const GridSpec& spec, Lattice lattice, Width width, double time,
+               const NearWater* near = nullptr);
+    /// True when a coarse tile touches `near`; `refine` then builds those tiles exactly from
+    /// `shape` (the shape at `time()`).
+    bool needsRefining(const NearWater& near) const;
+    void refine(const BoundaryField& shape, const NearWater& near);
     /// Forget the samples (the next `covers` is false).
     void clear() { mBuilt = false; }
 
@@ -75,6 +111,13 @@ public:
         const Vec3i n = mDistance.size();
         return {std::min(first[0] + kTile, n[0]), std::min(first[1] + kTile, n[1]), std::min(first[2] + kTile, n[2])};
     }
+    /// False at a point of a coarse tile: its value is interpolated, neither exact nor a bound.
+    bool exactAt(int i, int j, int k) const
+    {
+        return mCoarseTiles == 0 || !mCoarse[size_t(i / kTile) + size_t(mTiles[0]) * (size_t(j / kTile) + size_t(mTiles[1]) * size_t(k / kTile))];
+    }
+    /// Band tiles the last build (and refines) left coarse.
+    size_t coarseTiles() const { return mCoarseTiles; }
     /// Distance queries spent by the last build (tile centres included).
     size_t queries() const { return mQueries; }
     /// Band tiles the last build left as they were: their plane was the one their values came
@@ -97,8 +140,34 @@ private:
         }
     };
 
+    /// A band tile's values: one plane's (true), or else from its points' queries within the
+    /// band (blocks of 2^3 bounded as the tiles are).
+    bool planeTile(const BoundaryField& shape, const Vec3i& first, double reach, size_t& queried, size_t& kept);
+    void exactTile(const BoundaryField& shape, const Vec3i& first, size_t& queried);
+    void coarseTile(const BoundaryField& shape, const Vec3i& first, size_t& queried);
+    /// The bound a box of lattice points [lo, hi) takes from one query at its centre, or false
+    /// when the box may hold a point within the band.
+    bool boundOf(const BoundaryField& shape, const Vec3i& lo, const Vec3i& hi, double& bound, size_t& queried) const;
+    void fill(const Vec3i& lo, const Vec3i& hi, double value);
+    Vec3d point(double i, double j, double k) const { return mSpec.origin + Vec3d(i + mOffset, j + mOffset, k + mOffset) * mSpec.dx; }
+    size_t tileOf(const Vec3i& first) const
+    {
+        return size_t(first[0] / kTile) + size_t(mTiles[0]) * (size_t(first[1] / kTile) + size_t(mTiles[1]) * size_t(first[2] / kTile));
+    }
+    bool touches(const NearWater& near, const Vec3i& first) const
+    {
+        const Vec3i end = tileEnd(first);
+        return near.touches(point(first[0], first[1], first[2]), point(end[0] - 1, end[1] - 1, end[2] - 1));
+    }
+
     Array3<double> mDistance;
     GridSpec mSpec; ///< the grid of the last build
+    double mOffset = 0.5; ///< the lattice's offset from the grid's nodes, in cells
+    Vec3i mTiles{0};
+    Aabb mBox;          ///< the shape's bounds at the last build
+    double mReach = 0.0; ///< a band tile's plane reach at the last build
+    std::vector<uint8_t> mCoarse; ///< per tile of the lattice (x fastest): a coarse band tile
+    size_t mCoarseTiles = 0;
     std::vector<PlaneTile> mPlaneTiles; ///< per tile of the lattice (x fastest)
     std::vector<Vec3i> mBandTiles;
     Lattice mLattice = Lattice::CellCentres;

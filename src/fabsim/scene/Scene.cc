@@ -100,6 +100,7 @@ void readSolver(JsonObject o, SimulationParams& p)
     p.cfl = o.number("cfl", p.cfl, Range::positive());
     p.cflSpeedMemory = o.integer("cfl_speed_memory", p.cflSpeedMemory, Range::closed(1, kSpeedMemory));
     p.fabFluxSubsteps = o.integer("fab_flux_substeps", p.fabFluxSubsteps, Range::closed(1, 64));
+    p.fabExactFarField = o.boolean("fab_exact_far_field", p.fabExactFarField);
     p.minSubsteps = o.integer("min_substeps", p.minSubsteps, Range::closed(1, 1000));
     p.maxSubsteps = o.integer("max_substeps", p.maxSubsteps, Range::closed(1, 1000));
     if (p.maxSubsteps < p.minSubsteps)
@@ -501,6 +502,14 @@ Scene loadSceneText(const std::string& text, const std::string& sourceName, cons
 Simulation makeSimulation(const Scene& scene)
 {
     Simulation sim(scene.params, scene.solids, scene.fabs, scene.killBox);
+    // A probe reads the liquid's distance at the cell centres within a cell of its column, from
+    // the domain's floor to its lid (surface::surfaceHeightAbove).
+    std::vector<Aabb> columns;
+    const GridSpec& spec = scene.params.grid;
+    for (const Probe& probe : scene.probes)
+        columns.push_back({{probe.position[0] - spec.dx, probe.position[1] - spec.dx, spec.origin[2]},
+                           {probe.position[0] + spec.dx, probe.position[1] + spec.dx, spec.maxCorner()[2]}});
+    sim.keepFabBandsExactIn(std::move(columns));
     for (const LiquidRegion& l : scene.liquids) {
         if (l.velocityField) sim.addLiquid(*l.shape, *l.velocityField);
         else sim.addLiquid(*l.shape, l.velocity);

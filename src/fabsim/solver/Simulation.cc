@@ -49,6 +49,7 @@ void Simulation::restore(const SimulationState& state, Particles particles)
     mSurfaceSource = {};
     mSurfaceShifts.clear();
     for (Bands& b : mBands) b = Bands();
+    mNearWaterKey = {};
     for (boundary::FaceVelocityMemory& m : mFaceMemory) m = {};
 }
 
@@ -62,15 +63,41 @@ fab::FabBands Simulation::refreshBands(BandSlot slot, double t, const std::vecto
         Bands& all = mBands[f];
         fab::FabBand& b = slot == BandSlot::Start ? all.start : slot == BandSlot::End ? all.end : all.endNodes;
         bands.push_back(&b);
-        if (b.covers(lattice, width[f], t)) continue;
-        if (mFabs[f].shape->isStatic() && b.covers(lattice, width[f], b.time())) {
-            b.retime(t);
+        // A FAB that never moves is built once, so exact everywhere: the water may come near any
+        // part of it later. A moving one is exact near the water, and made so where the water
+        // has come near since it was built (the last step's end is this step's start).
+        const bool isStatic = mFabs[f].shape->isStatic();
+        const fab::NearWater* near = isStatic ? nullptr : nearWater();
+        if (b.covers(lattice, width[f], t) || (isStatic && b.covers(lattice, width[f], b.time()))) {
+            if (isStatic) b.retime(t);
+            if (near && b.needsRefining(*near)) {
+                ScopedStageTimer timer(times, Stage::FabBands);
+                b.refine(*mFabs[f].shape->at(t), *near);
+            }
             continue;
         }
         ScopedStageTimer timer(times, Stage::FabBands);
-        b.build(*mFabs[f].shape->at(t), mParams.grid, lattice, width[f], t);
+        b.build(*mFabs[f].shape->at(t), mParams.grid, lattice, width[f], t, near);
     }
     return bands;
+}
+
+size_t Simulation::coarseBandTiles() const
+{
+    size_t n = 0;
+    for (const Bands& b : mBands) n += b.start.coarseTiles() + b.end.coarseTiles() + b.endNodes.coarseTiles();
+    return n;
+}
+
+const fab::NearWater* Simulation::nearWater()
+{
+    if (mParams.fabExactFarField) return nullptr;
+    const NearWaterKey key{mStep, mTime, mParticles.size()};
+    if (key == mNearWaterKey) return &mNearWater;
+    const int layers = mParams.extrapolationLayers > 0 ? mParams.extrapolationLayers : int(std::ceil(mParams.cfl)) + 2;
+    mNearWater.build(mParticles, mParams.grid, int(std::ceil(mParams.surface.kernelRadius)) + layers + 2, mExactBoxes);
+    mNearWaterKey = key;
+    return &mNearWater;
 }
 
 fab::FabBand::Width Simulation::surfaceWidth() const

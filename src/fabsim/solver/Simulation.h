@@ -55,6 +55,9 @@ struct SimulationParams {
     double volumeControlSteps = 5.0;
     /// Sub-steps for FAB seeding candidates that start in the air (fab::SeedingSettings::fluxSubsteps).
     int fabFluxSubsteps = 4;
+    /// FAB bands exact at every tile, not only near the simulated water (fab::NearWater; far
+    /// from it a moving FAB's band tiles are interpolated from their corners).
+    bool fabExactFarField = false;
     double cfl = 1.0;                ///< max cells a particle may cross per substep
     /// `advanceFrame`'s substeps whose largest particle speed the CFL reads (1: the speed now; at
     /// most kSpeedMemory; substeps taken by `advance` alone are not recorded). A step that
@@ -143,6 +146,17 @@ public:
     /// The same with the velocity of a field at the current time (and, where the particles carry C, its gradient as C).
     size_t addLiquid(const Shape& shape, const fab::MaterialVelocity& velocity);
 
+    /// World boxes where the moving FABs' bands stay exact though no simulated water is near
+    /// (fab::NearWater): where an output reads the liquid surface, a probe's column.
+    void keepFabBandsExactIn(std::vector<Aabb> boxes)
+    {
+        mExactBoxes = std::move(boxes);
+        mNearWaterKey = {};
+    }
+
+    /// The FAB bands' coarse tiles now, over every FAB and band (fab::FabBand::coarseTiles).
+    size_t coarseBandTiles() const;
+
     /// One substep of length dt (s).
     StepReport advance(double dt);
     /// Substep until the next frame boundary; `onSubstep(report, fractionOfFrameDone)` after each.
@@ -209,6 +223,11 @@ private:
     /// that cover it.
     double ghostDepth() const { return (mParams.surface.kernelRadius + 1.0) * mParams.grid.dx; }
     fab::FabBands ghostBands(StageTimes* times);
+    /// Where the moving FABs' bands must be exact at the current step: the blocks within the
+    /// particle surface's kernel, the extrapolation's layers and two cells of a simulated
+    /// particle (null with fabExactFarField). Rebuilt once per step and particle count.
+    const fab::NearWater* nearWater();
+    std::vector<Aabb> mExactBoxes; ///< keepFabBandsExactIn's
 
     SimulationParams mParams;
     std::vector<KinematicSolid> mSolids;
@@ -232,6 +251,13 @@ private:
         fab::FabBand start, end, endNodes;
     };
     std::vector<Bands> mBands;
+    fab::NearWater mNearWater;
+    struct NearWaterKey {
+        uint64_t step = ~uint64_t(0);
+        double time = 0.0;
+        size_t particles = 0;
+        bool operator==(const NearWaterKey&) const = default;
+    } mNearWaterKey; ///< what mNearWater was built for
     std::vector<boundary::FaceVelocityMemory> mFaceMemory; ///< per FAB: its closed and cut faces' velocities at the last step's end
     double mTime = 0.0;
     double mVolumePerParticle = 0.0; ///< target liquid volume / particle count, set at the first step
