@@ -8,6 +8,8 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <cmath>
 #include <fstream>
 
 using namespace fabsim;
@@ -59,6 +61,86 @@ TEST(Vdb, LevelSetRoundTripsThroughAFile)
     EXPECT_THROW(io::loadLevelSetVdb(p, "no_such_grid"), InputError);
     std::ofstream(tempFile("garbage.vdb")) << "not a vdb";
     EXPECT_THROW(io::loadLevelSetVdb(tempFile("garbage.vdb")), InputError);
+}
+
+TEST(Vdb, ALevelSetSampledInTilesIsTheOneOfEveryVoxelQueried)
+{
+    // writeLevelSetVdb bounds tiles of 4^3 voxels by one query at their centre and queries the
+    // voxels of the rest only. Read back, every voxel of the box must be the shape's own value
+    // where it lies within the band (3 voxels) and carry its sign beyond: for a cube turned about
+    // (1, 2, 3) with a spherical bite, in a box that cuts through it (its inside reaches the
+    // box's faces), for fewer than a third of the queries of every voxel; and for a sea (a half-space,
+    // slightly tilted) in a thin box, as an ocean FAB in a 2D-like window is written.
+    struct Counted final : Shape {
+        ShapePtr inner;
+        mutable std::atomic<size_t> queries{0};
+        double signedDistance(const Vec3d& x) const override
+        {
+            queries.fetch_add(1, std::memory_order_relaxed);
+            return inner->signedDistance(x);
+        }
+        Aabb bounds() const override { return inner->bounds(); }
+    };
+    Counted shape;
+    const Mat3d r = Quat::fromAxisAngle(normalized(Vec3d(1, 2, 3)), 37 * kPi / 180).toMatrix();
+    const ShapePtr local = makeDifference(makeBox(Vec3d(-0.3), Vec3d(0.3)), makeSphere({0.3, 0.3, 0.3}, 0.2));
+    struct Turned final : Shape {
+        ShapePtr local;
+        Mat3d r;
+        double signedDistance(const Vec3d& x) const override { return local->signedDistance(r.transposed() * (x - Vec3d(0.5))); }
+        Aabb bounds() const override { return {Vec3d(0.0), Vec3d(1.0)}; }
+    };
+    auto turned = std::make_shared<Turned>();
+    turned->local = local;
+    turned->r = r;
+    shape.inner = turned;
+    const double h = 1.0 / 128;
+    const Aabb box{Vec3d(0.1), Vec3d(0.7, 0.75, 0.8)};
+    const fs::path p = tempFile("tiles.vdb");
+    io::writeLevelSetVdb(p, shape, box, h, "cube");
+    const ShapePtr sea = makeHalfSpace({0, 0, 0}, normalized(Vec3d(0.02, 0.01, 1.0)));
+    const auto compare = [&](const Shape& truth, const Aabb& box, double h, size_t& voxels, size_t& inBand, size_t& differing,
+                             size_t& wrongSign) {
+    const auto sdf = io::loadLevelSetVdb(p);
+    for (int k = int(std::floor(box.min[2] / h)); k <= int(std::ceil(box.max[2] / h)); ++k)
+        for (int j = int(std::floor(box.min[1] / h)); j <= int(std::ceil(box.max[1] / h)); ++j)
+            for (int i = int(std::floor(box.min[0] / h)); i <= int(std::ceil(box.max[0] / h)); ++i) {
+                ++voxels;
+                const Vec3d x = Vec3d(i, j, k) * h;
+                const float exact = float(truth.signedDistance(x)), read = float(sdf->signedDistance(x));
+                if (std::abs(exact) < float(3 * h)) {
+                    ++inBand;
+                    differing += read != exact;
+                } else if (std::abs(exact) < float(5 * h) || &truth != sea.get()) {
+                    // The sea's far voxels lie outside what loadLevelSetVdb reads back (the
+                    // active voxels' box and 2 voxels): their signs are not seen here.
+                    wrongSign += (read < 0.0f) != (exact < 0.0f);
+                }
+            }
+    };
+    size_t voxels = 0, inBand = 0, differing = 0, wrongSign = 0;
+    compare(*turned, box, h, voxels, inBand, differing, wrongSign);
+    std::printf("  %zu voxels, %zu in the band, %zu queries\n", voxels, inBand, shape.queries.load());
+    EXPECT_GT(inBand, 10000u);
+    EXPECT_EQ(differing, 0u);
+    EXPECT_EQ(wrongSign, 0u);
+    // The writer samples the box widened to whole leaves of 8^3 voxels.
+    size_t sampled = 1;
+    for (int a = 0; a < 3; ++a) {
+        const int first = int(std::floor(box.min[a] / h)) / 8 * 8, last = (int(std::ceil(box.max[a] / h)) / 8 + 1) * 8;
+        sampled *= size_t(last - first);
+    }
+    EXPECT_LT(3 * shape.queries.load(), sampled);
+
+    const double seaVoxel = 1.0 / 32;
+    const Aabb thin{{0.0, 0.0, -0.5}, {2.0, 0.25, 0.5}};
+    io::writeLevelSetVdb(p, *sea, thin, seaVoxel, "sea");
+    size_t seaVoxels = 0, seaBand = 0, seaDiffering = 0, seaWrongSign = 0;
+    compare(*sea, thin, seaVoxel, seaVoxels, seaBand, seaDiffering, seaWrongSign);
+    std::printf("  sea: %zu voxels, %zu in the band, %zu of the rest with the wrong sign\n", seaVoxels, seaBand, seaWrongSign);
+    EXPECT_GT(seaBand, 1000u);
+    EXPECT_EQ(seaDiffering, 0u);
+    EXPECT_EQ(seaWrongSign, 0u);
 }
 
 TEST(AtomicFile, FailedWritesLeaveNeitherTargetNorTemporary)

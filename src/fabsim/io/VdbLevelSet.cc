@@ -10,6 +10,7 @@
 
 #include <tbb/parallel_for.h>
 #include <openvdb/tools/MeshToVolume.h>
+#include <openvdb/tools/Prune.h>
 #include <openvdb/tools/SignedFloodFill.h>
 #include <openvdb/tools/VolumeToMesh.h>
 
@@ -241,26 +242,109 @@ std::vector<std::shared_ptr<SampledSdf>> loadLevelSetsVdb(const std::filesystem:
 namespace {
 
 /// `shape` sampled at the voxels of `box` as a narrow-band (3 voxels) level set in the file
-/// frame `up` (scene voxel (i, j, k) is file voxel toFileIndex(i, j, k)).
+/// frame `up` (scene voxel (i, j, k) is file voxel toFileIndex(i, j, k)). The box is visited in
+/// tiles of 4^3 voxels: a distance is 1-Lipschitz (kLipschitz covers the first-order distance of
+/// wave-deformed shapes and interpolated level sets, as fab::FabBand assumes), so one query at a
+/// tile's centre bounds the tile, and a tile farther than the band plus kLipschitz times its
+/// radius from the surface is wholly inside (written as inactive inside voxels) or outside (not
+/// written) without querying its voxels: the same grid as querying every voxel, for a fraction
+/// of the queries (a wave FAB inverts its map per query; the moving swell window's FAB file took
+/// 410,000 a frame).
 openvdb::FloatGrid::Ptr sampleLevelSet(const Shape& shape, const Aabb& box, double voxelSize, const std::string& name,
                                        UpAxis up)
 {
+    constexpr int kTile = 4;
+    constexpr double kLipschitz = 1.5;
     openvdb::FloatGrid::Ptr grid = openvdb::createLevelSet<openvdb::FloatGrid>(float(voxelSize), 3.0f);
     grid->setName(name);
     const float background = 3.0f * float(voxelSize);
     auto accessor = grid->getAccessor();
+    // The box's voxels, widened to whole leaves of the file's tree (8^3 voxels): the flood fill
+    // carries a sign along scanlines through a leaf, and through voxels of it that were never
+    // written it carried the inside of a sea the box cut into the air over it.
     const openvdb::CoordBBox voxels = detail::voxelsCovering(box, voxelSize);
-    const openvdb::Coord lo = voxels.min(), hi = voxels.max();
+    openvdb::Coord lo, hi;
+    {
+        constexpr int kLeaf = int(openvdb::FloatTree::LeafNodeType::DIM);
+        const Vec3i a = toFileIndex(up, {voxels.min().x(), voxels.min().y(), voxels.min().z()});
+        const Vec3i b = toFileIndex(up, {voxels.max().x(), voxels.max().y(), voxels.max().z()});
+        Vec3i fileLo, fileHi;
+        for (int axis = 0; axis < 3; ++axis) {
+            const auto floorTo = [](int v) { return v >= 0 ? v / kLeaf * kLeaf : -((-v + kLeaf - 1) / kLeaf) * kLeaf; };
+            fileLo[axis] = floorTo(std::min(a[axis], b[axis]));
+            fileHi[axis] = floorTo(std::max(a[axis], b[axis])) + kLeaf - 1;
+        }
+        // Back to the scene's voxels: toFileIndex is (x, y, z) or, y-up, (x, z, -y).
+        const Vec3i sceneLo = up == UpAxis::Y ? Vec3i(fileLo[0], -fileHi[2], fileLo[1]) : fileLo;
+        const Vec3i sceneHi = up == UpAxis::Y ? Vec3i(fileHi[0], -fileLo[2], fileHi[1]) : fileHi;
+        lo = openvdb::Coord(sceneLo[0], sceneLo[1], sceneLo[2]);
+        hi = openvdb::Coord(sceneHi[0], sceneHi[1], sceneHi[2]);
+    }
     // The distances in parallel (a wave FAB's costs a Newton inversion each), the tree serially.
     const openvdb::Coord n = hi - lo + openvdb::Coord(1);
     const size_t layer = size_t(n.x()) * size_t(n.y());
     std::vector<float> distance(layer * size_t(n.z()));
-    tbb::parallel_for(tbb::blocked_range<int>(0, n.z()), [&](const tbb::blocked_range<int>& r) {
-        for (int k = r.begin(); k < r.end(); ++k)
-            for (int j = 0; j < n.y(); ++j)
-                for (int i = 0; i < n.x(); ++i)
-                    distance[size_t(k) * layer + size_t(j) * n.x() + i] =
-                        float(shape.signedDistance(Vec3d(lo.x() + i, lo.y() + j, lo.z() + k) * voxelSize));
+    const int tiles[3] = {(n.x() + kTile - 1) / kTile, (n.y() + kTile - 1) / kTile, (n.z() + kTile - 1) / kTile};
+    const auto at = [&](double i, double j, double k) { return Vec3d(lo.x() + i, lo.y() + j, lo.z() + k) * voxelSize; };
+    // A box of voxels [first, end) with squared half-diagonal r2 (voxels): its bound from the
+    // centre's query, or its blocks of 2^3 the same way, or its voxels queried.
+    // Outside the shape's bounds the distance to them is a lower bound of the shape's: taken
+    // where the shape's own value is less (high over a wave FAB, where its map folds and its
+    // value is no distance, it may even be negative), and without a query for a box of voxels
+    // that lies wholly farther out than the band.
+    const Aabb bounds = shape.bounds();
+    const auto toBounds = [&](const Vec3d& x) {
+        double s = 0.0;
+        for (int a = 0; a < 3; ++a) {
+            const double o = std::max({bounds.min[a] - x[a], x[a] - bounds.max[a], 0.0});
+            s += o * o;
+        }
+        return std::sqrt(s);
+    };
+    const auto distanceAt = [&](const Vec3d& x) {
+        const double outside = toBounds(x);
+        return outside > 0.0 ? std::max(shape.signedDistance(x), outside) : shape.signedDistance(x);
+    };
+    const auto sampleBox = [&](const int* first, const int* end, double r2, auto&& self) -> void {
+        double mid[3];
+        for (int a = 0; a < 3; ++a) mid[a] = 0.5 * (first[a] + end[a] - 1);
+        const Vec3d x = at(mid[0], mid[1], mid[2]);
+        const double outside = toBounds(x), radius = std::sqrt(r2) * voxelSize;
+        const bool beyond = outside - radius >= double(background);
+        const double centre = beyond ? outside : distanceAt(x);
+        const double bound = beyond ? outside - radius : std::abs(centre) - kLipschitz * radius;
+        if (bound >= double(background)) {
+            for (int k = first[2]; k < end[2]; ++k)
+                for (int j = first[1]; j < end[1]; ++j)
+                    for (int i = first[0]; i < end[0]; ++i) distance[size_t(k) * layer + size_t(j) * n.x() + i] = float(std::copysign(bound, centre));
+            return;
+        }
+        if (end[0] - first[0] > 2 || end[1] - first[1] > 2 || end[2] - first[2] > 2) {
+            for (int bk = first[2]; bk < end[2]; bk += 2)
+                for (int bj = first[1]; bj < end[1]; bj += 2)
+                    for (int bi = first[0]; bi < end[0]; bi += 2) {
+                        const int blo[3] = {bi, bj, bk}, bhi[3] = {std::min(bi + 2, end[0]), std::min(bj + 2, end[1]), std::min(bk + 2, end[2])};
+                        double b2 = 0.0;
+                        for (int a = 0; a < 3; ++a) b2 += 0.25 * (bhi[a] - 1 - blo[a]) * (bhi[a] - 1 - blo[a]);
+                        self(blo, bhi, b2, self);
+                    }
+            return;
+        }
+        for (int k = first[2]; k < end[2]; ++k)
+            for (int j = first[1]; j < end[1]; ++j)
+                for (int i = first[0]; i < end[0]; ++i)
+                    distance[size_t(k) * layer + size_t(j) * n.x() + i] = float(distanceAt(at(i, j, k)));
+    };
+    tbb::parallel_for(tbb::blocked_range<int>(0, tiles[2] * tiles[1]), [&](const tbb::blocked_range<int>& r) {
+        for (int row = r.begin(); row < r.end(); ++row)
+            for (int ti = 0; ti < tiles[0]; ++ti) {
+                const int first[3] = {ti * kTile, (row % tiles[1]) * kTile, (row / tiles[1]) * kTile};
+                const int end[3] = {std::min(first[0] + kTile, n.x()), std::min(first[1] + kTile, n.y()),
+                                    std::min(first[2] + kTile, n.z())};
+                double r2 = 0.0;
+                for (int a = 0; a < 3; ++a) r2 += 0.25 * (end[a] - 1 - first[a]) * (end[a] - 1 - first[a]);
+                sampleBox(first, end, r2, sampleBox);
+            }
     });
     for (int k = 0; k < n.z(); ++k)
         for (int j = 0; j < n.y(); ++j)
@@ -268,10 +352,20 @@ openvdb::FloatGrid::Ptr sampleLevelSet(const Shape& shape, const Aabb& box, doub
                 const float d = distance[size_t(k) * layer + size_t(j) * n.x() + i];
                 const Vec3i f = toFileIndex(up, {lo.x() + i, lo.y() + j, lo.z() + k});
                 const openvdb::Coord c(f[0], f[1], f[2]);
-                if (std::abs(d) < background) accessor.setValue(c, d);
-                else if (d < 0) accessor.setValueOff(c, -background);
+                if (std::abs(d) < background) {
+                    accessor.setValue(c, d);
+                    continue;
+                }
+                // Beyond the band an inactive voxel of its sign, in an allocated leaf (setting an
+                // inactive background tile's own value allocates nothing): the flood fill keeps
+                // the sign of a leaf without band voxels, where it gave an unallocated one its
+                // neighbour's in scan order, which where the box cuts a window's water or the
+                // sea was the other side's. Leaves of one inactive value are pruned to tiles after.
+                accessor.touchLeaf(c);
+                accessor.setValueOff(c, d < 0 ? -background : background);
             }
     openvdb::tools::signedFloodFill(grid->tree());
+    openvdb::tools::pruneLevelSet(grid->tree());
     grid->insertMeta("fabsim_up_axis", openvdb::StringMetadata(std::string(upAxisName(up))));
     return grid;
 }
