@@ -70,7 +70,8 @@ TEST(Vdb, ALevelSetSampledInTilesIsTheOneOfEveryVoxelQueried)
     // where it lies within the band (3 voxels) and carry its sign beyond: for a cube turned about
     // (1, 2, 3) with a spherical bite, in a box that cuts through it (its inside reaches the
     // box's faces), for fewer than a third of the queries of every voxel; and for a sea (a half-space,
-    // slightly tilted) in a thin box, as an ocean FAB in a 2D-like window is written.
+    // slightly tilted) in a thin box, as an ocean FAB in a 2D-like window is written; and a
+    // sphere written y-up at negative coordinates.
     struct Counted final : Shape {
         ShapePtr inner;
         mutable std::atomic<size_t> queries{0};
@@ -100,23 +101,23 @@ TEST(Vdb, ALevelSetSampledInTilesIsTheOneOfEveryVoxelQueried)
     io::writeLevelSetVdb(p, shape, box, h, "cube");
     const ShapePtr sea = makeHalfSpace({0, 0, 0}, normalized(Vec3d(0.02, 0.01, 1.0)));
     const auto compare = [&](const Shape& truth, const Aabb& box, double h, size_t& voxels, size_t& inBand, size_t& differing,
-                             size_t& wrongSign) {
-    const auto sdf = io::loadLevelSetVdb(p);
-    for (int k = int(std::floor(box.min[2] / h)); k <= int(std::ceil(box.max[2] / h)); ++k)
-        for (int j = int(std::floor(box.min[1] / h)); j <= int(std::ceil(box.max[1] / h)); ++j)
-            for (int i = int(std::floor(box.min[0] / h)); i <= int(std::ceil(box.max[0] / h)); ++i) {
-                ++voxels;
-                const Vec3d x = Vec3d(i, j, k) * h;
-                const float exact = float(truth.signedDistance(x)), read = float(sdf->signedDistance(x));
-                if (std::abs(exact) < float(3 * h)) {
-                    ++inBand;
-                    differing += read != exact;
-                } else if (std::abs(exact) < float(5 * h) || &truth != sea.get()) {
-                    // The sea's far voxels lie outside what loadLevelSetVdb reads back (the
-                    // active voxels' box and 2 voxels): their signs are not seen here.
-                    wrongSign += (read < 0.0f) != (exact < 0.0f);
+                             size_t& wrongSign, io::UpAxis up = io::UpAxis::Z) {
+        const auto sdf = io::loadLevelSetVdb(p, "", 0.0, up);
+        for (int k = int(std::floor(box.min[2] / h)); k <= int(std::ceil(box.max[2] / h)); ++k)
+            for (int j = int(std::floor(box.min[1] / h)); j <= int(std::ceil(box.max[1] / h)); ++j)
+                for (int i = int(std::floor(box.min[0] / h)); i <= int(std::ceil(box.max[0] / h)); ++i) {
+                    ++voxels;
+                    const Vec3d x = Vec3d(i, j, k) * h;
+                    const float exact = float(truth.signedDistance(x)), read = float(sdf->signedDistance(x));
+                    if (std::abs(exact) < float(3 * h)) {
+                        ++inBand;
+                        differing += read != exact;
+                    } else if (std::abs(exact) < float(5 * h) || &truth != sea.get()) {
+                        // The sea's far voxels lie outside what loadLevelSetVdb reads back (the
+                        // active voxels' box and 2 voxels): their signs are not seen here.
+                        wrongSign += (read < 0.0f) != (exact < 0.0f);
+                    }
                 }
-            }
     };
     size_t voxels = 0, inBand = 0, differing = 0, wrongSign = 0;
     compare(*turned, box, h, voxels, inBand, differing, wrongSign);
@@ -141,6 +142,21 @@ TEST(Vdb, ALevelSetSampledInTilesIsTheOneOfEveryVoxelQueried)
     EXPECT_GT(seaBand, 1000u);
     EXPECT_EQ(seaDiffering, 0u);
     EXPECT_EQ(seaWrongSign, 0u);
+
+    // A sphere at negative coordinates in a box much larger than its bounds (most tiles are
+    // bounded by the distance to them, without a query), written y-up (the leaves are whole in
+    // the file's frame, whose z is the scene's -y).
+    Counted ball;
+    ball.inner = makeSphere({-0.4, -0.3, -0.2}, 0.15);
+    const Aabb wide{{-0.8, -0.7, -0.6}, {0.1, 0.2, 0.3}};
+    io::writeLevelSetVdb(p, ball, wide, 1.0 / 64, "ball", io::UpAxis::Y);
+    size_t ballVoxels = 0, ballBand = 0, ballDiffering = 0, ballWrongSign = 0;
+    compare(*ball.inner, wide, 1.0 / 64, ballVoxels, ballBand, ballDiffering, ballWrongSign, io::UpAxis::Y);
+    std::printf("  ball, y-up: %zu voxels, %zu in the band, %zu queries\n", ballVoxels, ballBand, ball.queries.load());
+    EXPECT_GT(ballBand, 3000u);
+    EXPECT_EQ(ballDiffering, 0u);
+    EXPECT_EQ(ballWrongSign, 0u);
+    EXPECT_LT(10 * ball.queries.load(), ballVoxels);
 }
 
 TEST(AtomicFile, FailedWritesLeaveNeitherTargetNorTemporary)

@@ -146,7 +146,8 @@ using FabBands = std::vector<const FabBand*>;
 /// Liquid phi <- min(liquid phi, FAB phi) at cell centres: the material inside FABs is liquid,
 /// so the free surface runs on across the seam. `centres`: the FABs' cell-centre bands at the
 /// liquid's time. Beyond a band the FAB phi is its bound (the sign exact): deep inside a FAB the
-/// united phi is a negative bound rather than the distance, which only sign tests read.
+/// united phi is a negative bound rather than the distance, which only sign tests read. Far from
+/// the water a band's coarse tiles give interpolated values (FabBand::exactAt).
 void uniteWithFabs(const FabBands& centres, MacGrid& grid);
 
 /// Append positions of FAB material just inside each FAB (strata points, no jitter, within
@@ -154,7 +155,8 @@ void uniteWithFabs(const FabBands& centres, MacGrid& grid);
 /// average sees liquid on the FAB side of the seam, as it is, instead of a hole. Only cells
 /// where `wanted` is non-zero (those the surface kernel of a simulated particle reaches) get
 /// ghosts; elsewhere the FAB's own distance is the surface (`uniteWithFabs`). Only the cells of
-/// each FAB's band are visited: `centres` (at t) must be exact within depth + 0.87 dx.
+/// each FAB's band are visited: `centres` (at t) must be exact within depth + 0.87 dx where a
+/// tile is exact; in a coarse tile the shape is asked at the cell's centre.
 void appendSurfaceGhosts(Particles& particles, const std::vector<Fab>& fabs, double t, const GridSpec& spec,
                          int particlesPerCell, double depth, const Array3<uint8_t>& wanted, const FabBands& centres);
 

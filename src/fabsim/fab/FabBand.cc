@@ -2,6 +2,7 @@
 #include "fabsim/fab/FabBand.h"
 
 #include "fabsim/core/Parallel.h"
+#include "fabsim/core/Particles.h"
 
 #include <algorithm>
 #include <atomic>
@@ -189,7 +190,7 @@ void FabBand::coarseTile(const BoundaryField& shape, const Vec3i& first, size_t&
 {
     const Vec3i end = tileEnd(first), last(end[0] - 1, end[1] - 1, end[2] - 1);
     mPlaneTiles[tileOf(first)].reach = -1.0;
-    double corner[2][2][2];
+    double corner[2][2][2] = {};
     for (int c = 0; c < 8; ++c) {
         const int a = c & 1, b = (c >> 1) & 1, e = c >> 2;
         if ((a && last[0] == first[0]) || (b && last[1] == first[1]) || (e && last[2] == first[2])) continue;

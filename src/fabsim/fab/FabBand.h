@@ -22,9 +22,11 @@
 /// active set) for the stages that work in the band only; within them blocks of 2^3 points are
 /// bounded the same way, and the points of the rest are queried.
 ///
-/// Only near the simulated water must the band be exact (`NearWater`): the union, the closed
-/// cells and the face fractions far from every particle shape no cell the liquid reaches (an
-/// ocean window's sea beyond its walls, a lake's far end). There a band tile that is not one
+/// Only near the simulated water must the band be exact (`NearWater`): far from every particle
+/// (an ocean window's sea beyond its walls, a lake's far end) only the union, the closed cells
+/// and the face fractions read it, and their cells there touch no particle (the union's cells
+/// under the FAB's surface enter the pressure solve, and move its solution near the water by
+/// rounding only, bench/RESULTS.md). There a band tile that is not one
 /// plane is *coarse*: its values are the trilinear interpolation of the shape's distances at
 /// the tile's eight corner points, 8 queries instead of up to 64 (`exactAt` is false). A reader
 /// that needs the exact value or bound (the seeding, the deletion, the damping, the ghosts)
@@ -35,12 +37,15 @@
 #include "fabsim/core/Array3.h"
 #include "fabsim/core/BoundaryField.h"
 #include "fabsim/core/MacGrid.h"
-#include "fabsim/core/Particles.h"
 
 #include <bit>
 #include <cstdint>
 #include <span>
 #include <vector>
+
+namespace fabsim {
+class Particles;
+}
 
 namespace fabsim::fab {
 
@@ -97,7 +102,8 @@ public:
 
     /// The distance at lattice point (i, j, k): exact within the band (to rounding in a tile
     /// that takes a plane's distance, FabBand.cc), a bound of the right sign beyond it (|value|
-    /// greater than the width on its side).
+    /// greater than the width on its side); in a coarse tile (`exactAt` false) an interpolated
+    /// value, neither.
     double operator()(int i, int j, int k) const { return mDistance(i, j, k); }
     double operator[](size_t n) const { return mDistance[n]; }
     const Array3<double>& values() const { return mDistance; }
@@ -118,7 +124,7 @@ public:
     }
     /// Band tiles the last build (and refines) left coarse.
     size_t coarseTiles() const { return mCoarseTiles; }
-    /// Distance queries spent by the last build (tile centres included).
+    /// Distance queries spent by the last build and the refines since (tile centres included).
     size_t queries() const { return mQueries; }
     /// Band tiles the last build left as they were: their plane was the one their values came
     /// from at the build before.
@@ -154,10 +160,13 @@ private:
     {
         return size_t(first[0] / kTile) + size_t(mTiles[0]) * (size_t(first[1] / kTile) + size_t(mTiles[1]) * size_t(first[2] / kTile));
     }
+    /// A node is a corner of the cells on both sides of it: the tile's box reaches half a cell
+    /// lower on the node lattice, into the cells its first nodes are the upper corners of.
     bool touches(const NearWater& near, const Vec3i& first) const
     {
         const Vec3i end = tileEnd(first);
-        return near.touches(point(first[0], first[1], first[2]), point(end[0] - 1, end[1] - 1, end[2] - 1));
+        const double below = mOffset == 0.0 ? 0.5 : 0.0;
+        return near.touches(point(first[0] - below, first[1] - below, first[2] - below), point(end[0] - 1, end[1] - 1, end[2] - 1));
     }
 
     Array3<double> mDistance;

@@ -246,22 +246,21 @@ namespace {
 /// tiles of 4^3 voxels: a distance is 1-Lipschitz (kLipschitz covers the first-order distance of
 /// wave-deformed shapes and interpolated level sets, as fab::FabBand assumes), so one query at a
 /// tile's centre bounds the tile, and a tile farther than the band plus kLipschitz times its
-/// radius from the surface is wholly inside (written as inactive inside voxels) or outside (not
-/// written) without querying its voxels: the same grid as querying every voxel, for a fraction
-/// of the queries (a wave FAB inverts its map per query; the moving swell window's FAB file took
-/// 410,000 a frame).
+/// radius from the surface is wholly inside or outside without querying its voxels (blocks of
+/// 2^3 are bounded the same way in the rest): the band's values are those of querying every
+/// voxel, for a fraction of the queries (a wave FAB inverts its map per query). Every voxel past
+/// the band is written as an inactive voxel of its side.
 openvdb::FloatGrid::Ptr sampleLevelSet(const Shape& shape, const Aabb& box, double voxelSize, const std::string& name,
                                        UpAxis up)
 {
     constexpr int kTile = 4;
-    constexpr double kLipschitz = 1.5;
+    constexpr double kLipschitz = 1.5; // fab::FabBand::kLipschitz's safety (io does not depend on fab)
     openvdb::FloatGrid::Ptr grid = openvdb::createLevelSet<openvdb::FloatGrid>(float(voxelSize), 3.0f);
     grid->setName(name);
     const float background = 3.0f * float(voxelSize);
     auto accessor = grid->getAccessor();
     // The box's voxels, widened to whole leaves of the file's tree (8^3 voxels): the flood fill
-    // carries a sign along scanlines through a leaf, and through voxels of it that were never
-    // written it carried the inside of a sea the box cut into the air over it.
+    // carries a side along scanlines through a leaf, so every voxel of a leaf is sampled.
     const openvdb::CoordBBox voxels = detail::voxelsCovering(box, voxelSize);
     openvdb::Coord lo, hi;
     {
@@ -356,11 +355,11 @@ openvdb::FloatGrid::Ptr sampleLevelSet(const Shape& shape, const Aabb& box, doub
                     accessor.setValue(c, d);
                     continue;
                 }
-                // Beyond the band an inactive voxel of its sign, in an allocated leaf (setting an
+                // Beyond the band an inactive voxel of its side, in an allocated leaf (setting an
                 // inactive background tile's own value allocates nothing): the flood fill keeps
-                // the sign of a leaf without band voxels, where it gave an unallocated one its
-                // neighbour's in scan order, which where the box cuts a window's water or the
-                // sea was the other side's. Leaves of one inactive value are pruned to tiles after.
+                // the side of a leaf without band voxels, but gives an unallocated one the side
+                // its neighbour in scan order ends on. Leaves of one inactive value are pruned to
+                // tiles after.
                 accessor.touchLeaf(c);
                 accessor.setValueOff(c, d < 0 ? -background : background);
             }

@@ -309,11 +309,14 @@ public:
             return;
         double shapeSpeed = 0.0;
         for (const Vec3d& v : pieces) shapeSpeed = std::max(shapeSpeed, length(v));
+        // The reach covers leavingMaterial's slack too: it names labels within kLabelSlack of
+        // the label shape's surface at the step's ends (decided then with the FAB itself).
         const double travel = shapeSpeed * (t1 - t0), displacement = mOcean->displacementBound();
+        const double slack = kLabelSlack * displacement;
         std::vector<Vec3d> normals;
         for (size_t b = 0; b < balls.size(); ++b) {
             const Vec3d local = m.toLocal(s0, balls[b].centre);
-            const double reach = balls[b].radius + displacement + travel;
+            const double reach = balls[b].radius + displacement + travel + slack;
             const LocalForm form = mLabelShape.shape->localForm(local, reach);
             if (form.kind == LocalForm::Kind::Inside || form.kind == LocalForm::Kind::Outside) {
                 keeps[b] = 1;

@@ -27,8 +27,9 @@ namespace fabsim::boundary {
 double areaFractionInside(double p00, double p10, double p01, double p11);
 
 /// A boundary's distances already sampled on the grid's nodes and cell centres (a FAB's bands,
-/// fab/FabBand.h: exact within 3 dx of its surface, the sign exact beyond), so that rasterising
-/// does not query it again; null members are queried.
+/// fab/FabBand.h: exact within their width of its surface, the sign exact beyond, and
+/// interpolated far from the water), so that rasterising does not query it again; null members
+/// are queried.
 struct BoundarySamples;
 
 /// What the closed and cut faces of a boundary whose velocity is a mean over a step

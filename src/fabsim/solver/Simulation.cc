@@ -49,7 +49,7 @@ void Simulation::restore(const SimulationState& state, Particles particles)
     mSurfaceSource = {};
     mSurfaceShifts.clear();
     for (Bands& b : mBands) b = Bands();
-    mNearWaterKey = {};
+    mNearWaterValid = false;
     for (boundary::FaceVelocityMemory& m : mFaceMemory) m = {};
 }
 
@@ -92,11 +92,10 @@ size_t Simulation::coarseBandTiles() const
 const fab::NearWater* Simulation::nearWater()
 {
     if (mParams.fabExactFarField) return nullptr;
-    const NearWaterKey key{mStep, mTime, mParticles.size()};
-    if (key == mNearWaterKey) return &mNearWater;
+    if (mNearWaterValid) return &mNearWater;
     const int layers = mParams.extrapolationLayers > 0 ? mParams.extrapolationLayers : int(std::ceil(mParams.cfl)) + 2;
     mNearWater.build(mParticles, mParams.grid, int(std::ceil(mParams.surface.kernelRadius)) + layers + 2, mExactBoxes);
-    mNearWaterKey = key;
+    mNearWaterValid = true;
     return &mNearWater;
 }
 
@@ -151,6 +150,7 @@ StepReport Simulation::advance(double dt)
             f.shape->at(tEnd);
         }
     }
+    mNearWaterValid = false; // the particles may have moved since (a Python view): found afresh
     const BoundaryList solids = solidsAt(tEnd);
     BoundaryList boundaries = solids;
     for (const auto& f : fab::fabBoundaries(mFabs, mTime, tEnd)) boundaries.push_back(f);
@@ -464,6 +464,7 @@ void Simulation::buildSurface(StageTimes* times, std::vector<surface::SurfaceShi
 
 void Simulation::updateSurface(StageTimes* times)
 {
+    mNearWaterValid = false;
     {
         ScopedStageTimer timer(times, Stage::Sort);
         mParticles.sortByCell(mParams.grid, mCellStart);
@@ -482,6 +483,7 @@ void Simulation::updateSurface(StageTimes* times)
     if (!bands.empty()) {
         ScopedStageTimer timer(times, Stage::FabSurface);
         const double half = 0.5 * mParams.grid.dx;
+        // It raises phi only where phi < dx / 2, next to a particle, where the bands are exact.
         parallelFor(0, phi.count(), [&](size_t c) {
             for (const fab::FabBand* band : bands)
                 if ((*band)[c] < 0.0) phi[c] = std::max(phi[c], half);

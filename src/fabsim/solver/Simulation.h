@@ -151,7 +151,7 @@ public:
     void keepFabBandsExactIn(std::vector<Aabb> boxes)
     {
         mExactBoxes = std::move(boxes);
-        mNearWaterKey = {};
+        mNearWaterValid = false;
     }
 
     /// The FAB bands' coarse tiles now, over every FAB and band (fab::FabBand::coarseTiles).
@@ -225,7 +225,8 @@ private:
     fab::FabBands ghostBands(StageTimes* times);
     /// Where the moving FABs' bands must be exact at the current step: the blocks within the
     /// particle surface's kernel, the extrapolation's layers and two cells of a simulated
-    /// particle (null with fabExactFarField). Rebuilt once per step and particle count.
+    /// particle (null with fabExactFarField). Found afresh at each step's start and each
+    /// updateSurface, once for all the bands built there.
     const fab::NearWater* nearWater();
     std::vector<Aabb> mExactBoxes; ///< keepFabBandsExactIn's
 
@@ -252,12 +253,7 @@ private:
     };
     std::vector<Bands> mBands;
     fab::NearWater mNearWater;
-    struct NearWaterKey {
-        uint64_t step = ~uint64_t(0);
-        double time = 0.0;
-        size_t particles = 0;
-        bool operator==(const NearWaterKey&) const = default;
-    } mNearWaterKey; ///< what mNearWater was built for
+    bool mNearWaterValid = false; ///< mNearWater holds the particles as they are
     std::vector<boundary::FaceVelocityMemory> mFaceMemory; ///< per FAB: its closed and cut faces' velocities at the last step's end
     double mTime = 0.0;
     double mVolumePerParticle = 0.0; ///< target liquid volume / particle count, set at the first step
