@@ -736,6 +736,90 @@ TEST(FabBand, FarFromTheWaterATileIsCoarseAndRefinesToTheExactBand)
     }
 }
 
+TEST(FabBand, WhereTheBandIsCoarseItsReadersAskTheShape)
+{
+    // The material set update (deletion and seeding), the damping and the surface ghosts read a
+    // FAB's band, and where a tile is coarse (fab::NearWater: here none, so every tile that is
+    // not one plane) they ask the shape instead. Their results must be those of full bands, bit
+    // for bit: a cube turned about (2, -1, 3) with a spherical bite, moving off the axes and
+    // sourcing a spinning material, 20,000 particles everywhere (inside, in the zone, beyond).
+    // Without their fallbacks the deletion and the ghosts fail here; the seeding's and the
+    // damping's skip tests carry slack enough (0.87 and 1.3 cells) that the coarse values
+    // changed none of their decisions in this scene.
+    GridSpec spec;
+    spec.resolution = Vec3i(32);
+    spec.dx = 1.0 / 32;
+    const Quat q = Quat::fromAxisAngle(normalized(Vec3d(2, -1, 3)), 33 * kPi / 180);
+    const RigidMotion move({Keyframe{0.0, {0.5, 0.5, 0.5}, q}, Keyframe{1.0, {0.8, 0.35, 0.6}, q}}, Vec3d(0.0));
+    fab::Fab fab;
+    fab.shape = fab::makeRigidFabShape({makeDifference(makeBox(Vec3d(-0.2), Vec3d(0.2)), makeSphere({0.2, 0.2, 0.2}, 0.12)), move});
+    fab.material = fab::makeRigidVelocity(Vec3d(0.6, -0.4, 0.3), Vec3d(0.5, -1.0, 2.0), {0.5, 0.5, 0.5});
+    fab.damping = {4 * spec.dx, 6.0, fab::DampingProfile::Quadratic};
+    const std::vector<fab::Fab> fabs{fab};
+    const double t = 0.1, dt = 0.01, w = 6 * spec.dx;
+    Particles seeded;
+    seeded.setHasAffine(true);
+    uint32_t state = 4242;
+    const auto next = [&] { return (state = state * 1664525u + 1013904223u) / 4294967296.0; };
+    for (int n = 0; n < 20000; ++n)
+        seeded.append({next(), next(), next()}, {next() - 0.5, next() - 0.5, next() - 0.5}, Mat3d());
+    const fab::NearWater nowhere = [&] {
+        fab::NearWater near;
+        near.build(Particles(), spec, 7);
+        return near;
+    }();
+    fab::FabBand full0, full1, coarse0, coarse1;
+    const auto shape0 = fab.shape->at(t), shape1 = fab.shape->at(t + dt);
+    full0.build(*shape0, spec, fab::FabBand::Lattice::CellCentres, {w, w}, t);
+    full1.build(*shape1, spec, fab::FabBand::Lattice::CellCentres, {w, w}, t + dt);
+    coarse0.build(*shape0, spec, fab::FabBand::Lattice::CellCentres, {w, w}, t, &nowhere);
+    coarse1.build(*shape1, spec, fab::FabBand::Lattice::CellCentres, {w, w}, t + dt, &nowhere);
+    EXPECT_GT(coarse0.coarseTiles(), coarse0.bandTiles().size() / 4);
+    EXPECT_GT(coarse1.coarseTiles(), coarse1.bandTiles().size() / 4);
+    const auto same = [](const Particles& a, const Particles& b) {
+        if (a.size() != b.size()) return false;
+        for (size_t p = 0; p < a.size(); ++p)
+            if (a.position(p) != b.position(p) || a.velocity(p) != b.velocity(p)) return false;
+        return true;
+    };
+    // The material set update: the deletion at t + dt, the seeding from the band at t.
+    fab::SeedingSettings seeding;
+    seeding.withAffine = true;
+    Particles viaFull = seeded, viaCoarse = seeded;
+    const fab::MaterialSetReport a = fab::updateMaterialSet(viaFull, fabs, std::nullopt, spec, {}, seeding, {&full0}, {&full1}, t, dt);
+    const fab::MaterialSetReport b =
+        fab::updateMaterialSet(viaCoarse, fabs, std::nullopt, spec, {}, seeding, {&coarse0}, {&coarse1}, t, dt);
+    std::printf("  material set: %zu deleted, %zu seeded; coarse tiles %zu of %zu\n", a.deleted(), a.seeded(),
+                coarse0.coarseTiles(), coarse0.bandTiles().size());
+    EXPECT_GT(a.deleted(), 1000u);
+    EXPECT_GT(a.seeded(), 100u);
+    EXPECT_EQ(a.deleted(), b.deleted());
+    EXPECT_EQ(a.seeded(), b.seeded());
+    EXPECT_TRUE(same(viaFull, viaCoarse));
+    // The damping, from the band at t + dt, in a zone of 1 and of 4 cells.
+    size_t damped = 0;
+    for (const double cells : {1.0, 4.0}) {
+        std::vector<fab::Fab> zoned = fabs;
+        zoned[0].damping.width = cells * spec.dx;
+        Particles dampedFull = seeded, dampedCoarse = seeded;
+        fab::DampingScratch scratchFull, scratchCoarse;
+        const fab::FabBands bandsFull{&full1}, bandsCoarse{&coarse1};
+        fab::applyDamping(dampedFull, zoned, spec, t + dt, dt, scratchFull, &bandsFull);
+        fab::applyDamping(dampedCoarse, zoned, spec, t + dt, dt, scratchCoarse, &bandsCoarse);
+        for (size_t p = 0; p < seeded.size(); ++p) damped += dampedFull.velocity(p) != seeded.velocity(p);
+        EXPECT_TRUE(same(dampedFull, dampedCoarse)) << cells << " cells";
+    }
+    EXPECT_GT(damped, 1000u);
+    // The surface ghosts, from the band at t, in every cell.
+    Array3<uint8_t> wanted(spec.resolution, 1);
+    Particles ghostsFull, ghostsCoarse;
+    fab::appendSurfaceGhosts(ghostsFull, fabs, t, spec, 8, 3 * spec.dx, wanted, {&full0});
+    fab::appendSurfaceGhosts(ghostsCoarse, fabs, t, spec, 8, 3 * spec.dx, wanted, {&coarse0});
+    std::printf("  %zu damped, %zu ghosts\n", damped, ghostsFull.size());
+    EXPECT_GT(ghostsFull.size(), 10000u);
+    EXPECT_TRUE(same(ghostsFull, ghostsCoarse));
+}
+
 TEST(FabBand, SurfaceGhostsSkipOnlyQueriesNotPoints)
 {
     // appendSurfaceGhosts asks no point of a cell whose centre is surely inside the ghost layer
