@@ -10,6 +10,8 @@
 #include "fabsim/core/Array3.h"
 #include "fabsim/core/Math.h"
 
+#include <algorithm>
+#include <cmath>
 #include <limits>
 #include <memory>
 #include <vector>
@@ -33,6 +35,16 @@ struct Aabb {
     {
         return p[0] >= min[0] && p[1] >= min[1] && p[2] >= min[2] && p[0] <= max[0] && p[1] <= max[1] &&
                p[2] <= max[2];
+    }
+    /// Distance from p to the box (0 inside it): a lower bound of the distance to any shape inside it.
+    double distanceTo(const Vec3d& p) const
+    {
+        double s = 0.0;
+        for (int a = 0; a < 3; ++a) {
+            const double d = std::max({min[a] - p[a], p[a] - max[a], 0.0});
+            s += d * d;
+        }
+        return std::sqrt(s);
     }
 };
 

@@ -168,7 +168,7 @@ void appendSurfaceGhosts(Particles& particles, const std::vector<Fab>& fabs, dou
                 for (int j = lo[1]; j < hi[1]; ++j)
                     for (int i = lo[0]; i < hi[0]; ++i) {
                         if (!wanted(i, j, k)) continue;
-                        const double dc = band.exactAt(i, j, k) ? band(i, j, k) : shape->signedDistance(spec.cellCenter(i, j, k));
+                        const double dc = band.exactOr(*shape, i, j, k);
                         if (dc > 0.87 * spec.dx || dc < -depth - 0.87 * spec.dx) continue;
                         // A cell whose centre lies deeper than `reach` inside and not within
                         // `reach` of the ghosts' depth holds ghosts at all its points: none is
@@ -337,7 +337,7 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
                 for (int j = lo[1]; j < hi[1]; ++j)
                     for (int i = lo[0]; i < hi[0]; ++i) {
                         // Far from the water the band may be coarse: the shape's own distance.
-                        const double dc = band0.exactAt(i, j, k) ? band0(i, j, k) : shape0.signedDistance(spec.cellCenter(i, j, k));
+                        const double dc = band0.exactOr(shape0, i, j, k);
                         if (std::abs(dc) > cellReach) continue;
                         // A shape that knows where its material is seeds the cell itself: the
                         // leaving points of a lattice its material carries exactly.

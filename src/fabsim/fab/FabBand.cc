@@ -11,21 +11,6 @@
 
 namespace fabsim::fab {
 
-namespace {
-
-/// Distance from x to the box (0 inside it); a lower bound of the distance to any shape inside it.
-double distanceToBox(const Aabb& box, const Vec3d& x)
-{
-    double s = 0.0;
-    for (int a = 0; a < 3; ++a) {
-        const double d = std::max({box.min[a] - x[a], x[a] - box.max[a], 0.0});
-        s += d * d;
-    }
-    return std::sqrt(s);
-}
-
-} // namespace
-
 void NearWater::build(const Particles& particles, const GridSpec& spec, int marginCells, std::span<const Aabb> boxes)
 {
     mSpec = spec;
@@ -84,8 +69,6 @@ bool NearWater::touches(const Vec3d& lo, const Vec3d& hi) const
     return false;
 }
 
-size_t NearWater::nearBlocks() const { return size_t(std::count(mNear.begin(), mNear.end(), uint8_t(1))); }
-
 bool FabBand::boundOf(const BoundaryField& shape, const Vec3i& lo, const Vec3i& hi, double& bound, size_t& queried) const
 {
     const double dx = mSpec.dx;
@@ -98,7 +81,7 @@ bool FabBand::boundOf(const BoundaryField& shape, const Vec3i& lo, const Vec3i& 
     }
     const double radius = std::sqrt(r2) * dx;
     const Vec3d centre = point(mid[0], mid[1], mid[2]);
-    const double outside = distanceToBox(mBox, centre);
+    const double outside = mBox.distanceTo(centre);
     if (outside > mWidth.outside + radius) {
         bound = outside - radius; // the distance to the box is 1-Lipschitz: no safety needed
         return true;

@@ -59,9 +59,6 @@ public:
     void build(const Particles& particles, const GridSpec& spec, int marginCells, std::span<const Aabb> boxes = {});
     /// True when the world box [lo, hi] touches a near block (clamped to the grid).
     bool touches(const Vec3d& lo, const Vec3d& hi) const;
-    /// Near blocks, of `blockCount`.
-    size_t nearBlocks() const;
-    size_t blockCount() const { return mNear.size(); }
 
 private:
     GridSpec mSpec;
@@ -118,9 +115,12 @@ public:
         return {std::min(first[0] + kTile, n[0]), std::min(first[1] + kTile, n[1]), std::min(first[2] + kTile, n[2])};
     }
     /// False at a point of a coarse tile: its value is interpolated, neither exact nor a bound.
-    bool exactAt(int i, int j, int k) const
+    bool exactAt(int i, int j, int k) const { return mCoarseTiles == 0 || !mCoarse[tileOf({i, j, k})]; }
+    /// The value at (i, j, k) where it is exact, else `shape`'s own there (the shape this band
+    /// samples): for the readers that need the value or the bound in coarse tiles too.
+    double exactOr(const BoundaryField& shape, int i, int j, int k) const
     {
-        return mCoarseTiles == 0 || !mCoarse[size_t(i / kTile) + size_t(mTiles[0]) * (size_t(j / kTile) + size_t(mTiles[1]) * size_t(k / kTile))];
+        return exactAt(i, j, k) ? mDistance(i, j, k) : shape.signedDistance(point(i, j, k));
     }
     /// Band tiles the last build (and refines) left coarse.
     size_t coarseTiles() const { return mCoarseTiles; }

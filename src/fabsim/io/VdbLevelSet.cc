@@ -285,70 +285,65 @@ openvdb::FloatGrid::Ptr sampleLevelSet(const Shape& shape, const Aabb& box, doub
     std::vector<float> distance(layer * size_t(n.z()));
     const int tiles[3] = {(n.x() + kTile - 1) / kTile, (n.y() + kTile - 1) / kTile, (n.z() + kTile - 1) / kTile};
     const auto at = [&](double i, double j, double k) { return Vec3d(lo.x() + i, lo.y() + j, lo.z() + k) * voxelSize; };
-    // A box of voxels [first, end) with squared half-diagonal r2 (voxels): its bound from the
-    // centre's query, or its blocks of 2^3 the same way, or its voxels queried.
     // Outside the shape's bounds the distance to them is a lower bound of the shape's: taken
     // where the shape's own value is less (high over a wave FAB, where its map folds and its
     // value is no distance, it may even be negative), and without a query for a box of voxels
     // that lies wholly farther out than the band.
     const Aabb bounds = shape.bounds();
-    const auto toBounds = [&](const Vec3d& x) {
-        double s = 0.0;
-        for (int a = 0; a < 3; ++a) {
-            const double o = std::max({bounds.min[a] - x[a], x[a] - bounds.max[a], 0.0});
-            s += o * o;
-        }
-        return std::sqrt(s);
-    };
     const auto distanceAt = [&](const Vec3d& x) {
-        const double outside = toBounds(x);
+        const double outside = bounds.distanceTo(x);
         return outside > 0.0 ? std::max(shape.signedDistance(x), outside) : shape.signedDistance(x);
     };
-    const auto sampleBox = [&](const int* first, const int* end, double r2, auto&& self) -> void {
-        double mid[3];
-        for (int a = 0; a < 3; ++a) mid[a] = 0.5 * (first[a] + end[a] - 1);
+    const auto index = [&](int i, int j, int k) { return size_t(k) * layer + size_t(j) * n.x() + i; };
+    // The voxels [first, end) all take the bound of one query at their centre (or of the
+    // distance to the shape's bounds) when it puts them past the band: true, and written.
+    const auto bounded = [&](const int* first, const int* end) {
+        double mid[3], r2 = 0.0;
+        for (int a = 0; a < 3; ++a) {
+            const double half = 0.5 * (end[a] - 1 - first[a]);
+            mid[a] = first[a] + half;
+            r2 += half * half;
+        }
         const Vec3d x = at(mid[0], mid[1], mid[2]);
-        const double outside = toBounds(x), radius = std::sqrt(r2) * voxelSize;
+        const double outside = bounds.distanceTo(x), radius = std::sqrt(r2) * voxelSize;
         const bool beyond = outside - radius >= double(background);
         const double centre = beyond ? outside : distanceAt(x);
         const double bound = beyond ? outside - radius : std::abs(centre) - kLipschitz * radius;
-        if (bound >= double(background)) {
-            for (int k = first[2]; k < end[2]; ++k)
-                for (int j = first[1]; j < end[1]; ++j)
-                    for (int i = first[0]; i < end[0]; ++i) distance[size_t(k) * layer + size_t(j) * n.x() + i] = float(std::copysign(bound, centre));
-            return;
-        }
-        if (end[0] - first[0] > 2 || end[1] - first[1] > 2 || end[2] - first[2] > 2) {
-            for (int bk = first[2]; bk < end[2]; bk += 2)
-                for (int bj = first[1]; bj < end[1]; bj += 2)
-                    for (int bi = first[0]; bi < end[0]; bi += 2) {
-                        const int blo[3] = {bi, bj, bk}, bhi[3] = {std::min(bi + 2, end[0]), std::min(bj + 2, end[1]), std::min(bk + 2, end[2])};
-                        double b2 = 0.0;
-                        for (int a = 0; a < 3; ++a) b2 += 0.25 * (bhi[a] - 1 - blo[a]) * (bhi[a] - 1 - blo[a]);
-                        self(blo, bhi, b2, self);
-                    }
-            return;
-        }
+        if (bound < double(background)) return false;
         for (int k = first[2]; k < end[2]; ++k)
             for (int j = first[1]; j < end[1]; ++j)
-                for (int i = first[0]; i < end[0]; ++i)
-                    distance[size_t(k) * layer + size_t(j) * n.x() + i] = float(distanceAt(at(i, j, k)));
+                for (int i = first[0]; i < end[0]; ++i) distance[index(i, j, k)] = float(std::copysign(bound, centre));
+        return true;
     };
+    const auto queried = [&](const int* first, const int* end) {
+        for (int k = first[2]; k < end[2]; ++k)
+            for (int j = first[1]; j < end[1]; ++j)
+                for (int i = first[0]; i < end[0]; ++i) distance[index(i, j, k)] = float(distanceAt(at(i, j, k)));
+    };
+    // Tiles of 4^3 voxels, then, in a tile not bounded whole, blocks of 2^3, then voxels.
     tbb::parallel_for(tbb::blocked_range<int>(0, tiles[2] * tiles[1]), [&](const tbb::blocked_range<int>& r) {
         for (int row = r.begin(); row < r.end(); ++row)
             for (int ti = 0; ti < tiles[0]; ++ti) {
                 const int first[3] = {ti * kTile, (row % tiles[1]) * kTile, (row / tiles[1]) * kTile};
                 const int end[3] = {std::min(first[0] + kTile, n.x()), std::min(first[1] + kTile, n.y()),
                                     std::min(first[2] + kTile, n.z())};
-                double r2 = 0.0;
-                for (int a = 0; a < 3; ++a) r2 += 0.25 * (end[a] - 1 - first[a]) * (end[a] - 1 - first[a]);
-                sampleBox(first, end, r2, sampleBox);
+                if (bounded(first, end)) continue;
+                if (end[0] - first[0] <= 2 && end[1] - first[1] <= 2 && end[2] - first[2] <= 2) {
+                    queried(first, end);
+                    continue;
+                }
+                for (int bk = first[2]; bk < end[2]; bk += 2)
+                    for (int bj = first[1]; bj < end[1]; bj += 2)
+                        for (int bi = first[0]; bi < end[0]; bi += 2) {
+                            const int lo[3] = {bi, bj, bk}, hi[3] = {std::min(bi + 2, end[0]), std::min(bj + 2, end[1]), std::min(bk + 2, end[2])};
+                            if (!bounded(lo, hi)) queried(lo, hi);
+                        }
             }
     });
     for (int k = 0; k < n.z(); ++k)
         for (int j = 0; j < n.y(); ++j)
             for (int i = 0; i < n.x(); ++i) {
-                const float d = distance[size_t(k) * layer + size_t(j) * n.x() + i];
+                const float d = distance[index(i, j, k)];
                 const Vec3i f = toFileIndex(up, {lo.x() + i, lo.y() + j, lo.z() + k});
                 const openvdb::Coord c(f[0], f[1], f[2]);
                 if (std::abs(d) < background) {

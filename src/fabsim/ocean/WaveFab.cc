@@ -298,15 +298,11 @@ public:
                            std::span<uint8_t> keeps) const override
     {
         std::fill(keeps.begin(), keeps.end(), uint8_t(0));
-        const auto* wave = dynamic_cast<const WaveMaterial*>(&material);
-        if (!wave || wave->ocean() != mOcean.get() || balls.empty()) return;
+        if (balls.empty() || !seedsFromLabels(material, t0, t1)) return;
         const RigidMotion& m = mLabelShape.motion;
         std::vector<Vec3d> pieces;
         if (!m.translationsOver(t0, t1, pieces)) return;
         const RigidState s0 = m.at(t0);
-        if (!inTheWater(mLabelShape, s0) || !inTheWater(mLabelShape, m.at(0.5 * (t0 + t1))) ||
-            !inTheWater(mLabelShape, m.at(t1)))
-            return;
         double shapeSpeed = 0.0;
         for (const Vec3d& v : pieces) shapeSpeed = std::max(shapeSpeed, length(v));
         // The reach covers leavingMaterial's slack too: it names labels within kLabelSlack of

@@ -93,8 +93,7 @@ const fab::NearWater* Simulation::nearWater()
 {
     if (mParams.fabExactFarField) return nullptr;
     if (mNearWaterValid) return &mNearWater;
-    const int layers = mParams.extrapolationLayers > 0 ? mParams.extrapolationLayers : int(std::ceil(mParams.cfl)) + 2;
-    mNearWater.build(mParticles, mParams.grid, int(std::ceil(mParams.surface.kernelRadius)) + layers + 2, mExactBoxes);
+    mNearWater.build(mParticles, mParams.grid, surface::kernelCells(mParams.surface) + extrapolationLayers() + 2, mExactBoxes);
     mNearWaterValid = true;
     return &mNearWater;
 }
@@ -138,8 +137,7 @@ StepReport Simulation::advance(double dt)
     report.dt = dt;
     StageTimes* times = &mTimes;
     const double tEnd = mTime + dt;
-    const int layers = mParams.extrapolationLayers > 0 ? mParams.extrapolationLayers
-                                                       : int(std::ceil(mParams.cfl)) + 2;
+    const int layers = extrapolationLayers();
     {
         // FAB shapes at the step's ends (level-set sequences build them here, SS17 Sec. 4.3; the
         // shape at tEnd is the next step's shape at its start; a wave FAB makes its inverse

@@ -23,6 +23,7 @@
 #include "fabsim/solver/Transfer.h"
 
 #include <array>
+#include <cmath>
 #include <functional>
 #include <optional>
 #include <string>
@@ -222,6 +223,11 @@ private:
     /// How deep the surface ghosts reach into a FAB, and the FABs' bands at the current time
     /// that cover it.
     double ghostDepth() const { return (mParams.surface.kernelRadius + 1.0) * mParams.grid.dx; }
+    /// The velocity extrapolation's rings after the projection (SimulationParams::extrapolationLayers).
+    int extrapolationLayers() const
+    {
+        return mParams.extrapolationLayers > 0 ? mParams.extrapolationLayers : int(std::ceil(mParams.cfl)) + 2;
+    }
     fab::FabBands ghostBands(StageTimes* times);
     /// Where the moving FABs' bands must be exact at the current step: the blocks within the
     /// particle surface's kernel, the extrapolation's layers and two cells of a simulated
