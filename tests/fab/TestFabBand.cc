@@ -466,6 +466,76 @@ TEST(FabBand, ClosedFacesReuseTheLastStepsEndVelocities)
     }
 }
 
+TEST(FabBand, ARasterisedRegionHoldsTheWholeGridsFacesAndLeavesTheRestAlone)
+{
+    // A moving scene rasterises its boundaries near the particles only (MacGrid::boundaryRegion):
+    // a wave window drifting over two waves and a turned cube with a spinning material that
+    // overlaps it, through regions that move between steps (layers and rows enter, leave and
+    // come back), with the face velocity memory. Inside each region every face must equal the
+    // whole grid's bit for bit (a layer the last region left out must not hand the memory's old
+    // velocities on as current); outside, nothing may be written; the corners everywhere.
+    const std::vector<ocean::StokesWave> waves{{{1, 0, 0}, 0.12, 4.0, 0.0}, {{0.6, 0.8, 0}, 0.06, 3.0, 0.52}};
+    auto train = std::make_shared<const ocean::WaveTrain>(waves);
+    const ShapePtr label = makeDifference(makeHalfSpace({0, 0, 0}, {0, 0, 1}), makeBox({1.5, 1.5, -10}, {3.5, 3.5, 10}));
+    const RigidMotion drift({Keyframe{0.0, {}, {}}, Keyframe{10.0, {3.0, 4.0, 0.0}, {}}}, Vec3d(0.0));
+    GridSpec spec;
+    spec.resolution = {24, 24, 16};
+    spec.dx = 0.05;
+    spec.origin = {3.2, 3.3, -0.45}; // around the window's corner at t = 1, (3.8, 3.9) m
+    const RigidMotion turn({Keyframe{0.0, {3.7, 3.8, -0.1}, Quat::fromAxisAngle(normalized(Vec3d(1, 2, 3)), 0.6)},
+                            Keyframe{2.0, {3.9, 3.7, -0.05}, Quat::fromAxisAngle(normalized(Vec3d(1, 2, 3)), 1.1)}},
+                           Vec3d(0.0));
+    std::vector<fab::Fab> fabs(2);
+    fabs[0].shape = ocean::makeWaveFabShape(train, {label, drift});
+    fabs[0].material = ocean::makeWaveMaterial(train, ocean::MaterialDepth::Orbital);
+    fabs[1].shape = fab::makeRigidFabShape({makeBox(Vec3d(-0.2), Vec3d(0.2)), turn});
+    fabs[1].material = fab::makeRigidVelocity({0.3, -0.2, 0.1}, {0.5, 1.0, -0.7}, Vec3d(3.7, 3.8, -0.1));
+    const std::vector<CellBox> regions{{{2, 3, 0}, {14, 17, 7}}, {{8, 0, 4}, {24, 12, 16}}, {{2, 3, 0}, {14, 17, 7}},
+                                       {{0, 5, 2}, {20, 24, 11}}, {{0, 0, 0}, {0, 0, 0}}, {{2, 3, 0}, {14, 17, 7}}};
+    std::vector<boundary::FaceVelocityMemory> memory(fabs.size());
+    size_t differing = 0, written = 0, compared = 0, cornersDiffering = 0;
+    for (size_t step = 0; step < regions.size(); ++step) {
+        const double t0 = 1.0 + 0.02 * double(step), t1 = t0 + 0.02;
+        const BoundaryList boundaries = fab::fabBoundaries(fabs, t0, t1);
+        std::vector<boundary::BoundarySamples> withMemory;
+        for (auto& m : memory) withMemory.push_back({nullptr, nullptr, &m});
+        MacGrid whole(spec), part(spec);
+        part.boundaryVelocity().resize(spec, 99.0);
+        for (int axis = 0; axis < 3; ++axis) {
+            part.openFraction()[axis].fill(0.25f);
+            part.prescribed()[axis].fill(7);
+        }
+        boundary::rasterize(boundaries, whole, nullptr, {});
+        boundary::rasterize(boundaries, part, nullptr, withMemory, &regions[step]);
+        EXPECT_EQ(part.boundaryRegion().lo, regions[step].lo);
+        EXPECT_EQ(part.boundaryRegion().hi, regions[step].hi);
+        for (int axis = 0; axis < 3; ++axis) {
+            const CellBox faces = regions[step].faces(axis);
+            for (size_t i = 0; i < whole.openFraction()[axis].count(); ++i) {
+                const Vec3i f = whole.openFraction()[axis].coordinates(i);
+                const float open = part.openFraction()[axis][i];
+                const uint8_t prescribed = part.prescribed()[axis][i];
+                const double ub = part.boundaryVelocity()[axis][i];
+                if (faces.contains(f[0], f[1], f[2])) {
+                    ++compared;
+                    differing += open != whole.openFraction()[axis][i] || prescribed != whole.prescribed()[axis][i] ||
+                                 std::bit_cast<uint64_t>(ub) != std::bit_cast<uint64_t>(whole.boundaryVelocityAt(axis, i));
+                } else {
+                    written += open != 0.25f || prescribed != 7 || ub != 99.0;
+                }
+            }
+        }
+        for (size_t n = 0; n < whole.solidPhi().count(); ++n)
+            cornersDiffering += whole.solidPhi()[n] != part.solidPhi()[n] || whole.solidOwner()[n] != part.solidOwner()[n];
+    }
+    std::printf("%zu faces compared in %zu regions: %zu differ, %zu written outside, %zu corners differ\n", compared,
+                regions.size(), differing, written, cornersDiffering);
+    EXPECT_GT(compared, 20000u);
+    EXPECT_EQ(differing, 0u);
+    EXPECT_EQ(written, 0u);
+    EXPECT_EQ(cornersDiffering, 0u);
+}
+
 TEST(FabBand, AWaveFabSeedsEachLeavingLabelOnce)
 {
     // A wave FAB on its own ocean names the labels it may give up over a step

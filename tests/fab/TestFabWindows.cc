@@ -179,3 +179,75 @@ TEST(FabWindow, TheLakeAwayFromTheWindowSeedsNothingAndIsNotVisited)
     // The lake's surface here (15 m^2) is 7.5x the window walls' (2 m^2).
     EXPECT_LT(2 * fastTemporaries, slowTemporaries);
 }
+
+TEST(FabWindow, TheBoundaryIsRasterisedNearTheWaterOnlyAndMovesNothing)
+{
+    // A moving scene rasterises its boundaries on the faces near the particles only
+    // (Simulation::boundaryReach): the lake window turning while it moves along a diagonal, and a
+    // pool in a larger domain pushed by a moving solid paddle, must move every particle exactly
+    // as with the faces rasterised over the whole grid, while the region stays a part of it.
+    const auto compare = [](const char* what, const std::function<Simulation(bool)>& make, int frames) {
+        Simulation near = make(false), far = make(true);
+        double largest = 0.0;
+        for (int f = 0; f < frames; ++f) {
+            const FrameReport a = near.advanceFrame([&](const StepReport&, double) {
+                const CellBox& r = near.grid().boundaryRegion();
+                const Vec3i size = r.size(), res = near.params().grid.resolution;
+                largest = std::max(largest, double(size[0]) * size[1] * size[2] / (double(res[0]) * res[1] * res[2]));
+            });
+            const FrameReport b = far.advanceFrame();
+            ASSERT_EQ(a.substeps, b.substeps) << what;
+            ASSERT_EQ(a.pressureIterations, b.pressureIterations) << what;
+        }
+        ASSERT_EQ(near.particles().size(), far.particles().size()) << what;
+        size_t differing = 0;
+        for (size_t p = 0; p < near.particles().size(); ++p)
+            differing += near.particles().position(p) != far.particles().position(p) ||
+                         near.particles().velocity(p) != far.particles().velocity(p);
+        std::printf("%s: %zu particles, %zu differ; the region is at most %.0f%% of the grid\n", what,
+                    near.particles().size(), differing, 100.0 * largest);
+        EXPECT_GT(near.particles().size(), 1000u) << what;
+        EXPECT_EQ(differing, 0u) << what;
+        EXPECT_LT(largest, 0.7) << what;
+        EXPECT_GT(largest, 0.0) << what;
+    };
+    const RigidMotion turnAndMove({Keyframe{0.0, {1.2, 1.0, 0.0}, Quat()},
+                                   Keyframe{4.0, {3.2, 2.4, 0.0}, Quat::fromAxisAngle({0, 0, 1}, 80.0 * kPi / 180.0)}},
+                                  Vec3d(0.0));
+    compare("lake window turning along (1, 0.7, 0)", [&](bool far) {
+        return testscenes::lakeWindow({64, 64, 16}, kDx, turnAndMove, false, kDepth, true,
+                                      [&](SimulationParams& p) { p.boundaryFarField = far; });
+    }, 8);
+    // A FAB moving through an empty domain as a kinematic solid does (material velocity = shape
+    // velocity, Fig. 6: it neither sources nor sinks): the cells its sphere holds at t but no
+    // longer at t + dt are liquid in the step's union (at t) and open (the boundary at t + dt),
+    // so over the whole grid they entered the pressure solve as unknowns with no particle near
+    // (and walls let them go in a second solve); the region holds none of them.
+    for (const bool far : {false, true}) {
+        SimulationParams params = testscenes::boxParams({32, 32, 32}, 1.0 / 32);
+        params.boundaryFarField = far;
+        const Vec3d velocity(0.5, 0.3, 0.2);
+        fab::Fab solid;
+        solid.name = "solid";
+        solid.shape = fab::makeRigidFabShape({makeSphere(Vec3d(0.0), 0.2), translation({0.4, 0.45, 0.5}, velocity, 10.0)});
+        solid.material = fab::makeConstantVelocity(velocity);
+        Simulation sim(params, {}, {solid});
+        const StepReport first = sim.advance(1.0 / 96);
+        std::printf("a FAB moving as a solid through an empty domain, %s: %zu unknowns at the last solve, %d CG iterations\n",
+                    far ? "faces everywhere" : "faces near the water", first.pressure.unknowns, first.pressure.iterations);
+        if (far) EXPECT_GT(first.pressure.iterations, 0) << "the test no longer sees the far field's unknowns";
+        else EXPECT_EQ(first.pressure.iterations, 0);
+        EXPECT_EQ(first.pressure.unknowns, 0u);
+        EXPECT_EQ(first.seeded, 0u);
+    }
+    compare("pool pushed by a paddle", [](bool far) {
+        SimulationParams params = testscenes::boxParams({64, 24, 24}, 1.0 / 24);
+        params.boundaryFarField = far;
+        const RigidMotion push({Keyframe{0.0, {0.15, 0.5, 0.3}, Quat()}, Keyframe{1.0, {0.55, 0.5, 0.3}, Quat::fromAxisAngle({0, 1, 0}, 0.3)}},
+                               Vec3d(0.0));
+        KinematicSolid paddle{"paddle", {makeBox({-0.04, -0.3, -0.3}, {0.04, 0.3, 0.3}), push}};
+        Simulation sim(params, {paddle}, {});
+        sim.addLiquid(*makeBox({0.2, 0.1, 0.0}, {0.8, 0.9, 0.3}), Vec3d(0.0));
+        return sim;
+    }, 8);
+}

@@ -28,6 +28,21 @@ struct CellBox {
             hi[a] = std::max(hi[a], to[a]);
         }
     }
+    /// Grown by n cells on each side and clipped to a grid of `res` cells (empty stays empty).
+    CellBox grown(int n, const Vec3i& res) const
+    {
+        if (empty()) return *this;
+        CellBox g;
+        for (int a = 0; a < 3; ++a) {
+            g.lo[a] = std::max(0, lo[a] - n);
+            g.hi[a] = std::min(res[a], hi[a] + n);
+        }
+        return g;
+    }
+    bool contains(int i, int j, int k) const
+    {
+        return i >= lo[0] && i < hi[0] && j >= lo[1] && j < hi[1] && k >= lo[2] && k < hi[2];
+    }
     /// The faces normal to `axis` of the box's cells: one more along the axis (none if empty).
     CellBox faces(int axis) const
     {

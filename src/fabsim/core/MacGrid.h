@@ -11,6 +11,7 @@
 #pragma once
 
 #include "fabsim/core/Array3.h"
+#include "fabsim/core/CellBox.h"
 #include "fabsim/core/Math.h"
 #include "fabsim/core/Shape.h"
 
@@ -125,6 +126,14 @@ public:
     /// 1 on faces of cells inside a FAB: their whole velocity is prescribed (the material's).
     FaceMask& prescribed() { return mPrescribed; }
     const FaceMask& prescribed() const { return mPrescribed; }
+    /// The cells whose faces hold the last rasterisation's boundary data (`openFraction`,
+    /// `prescribed`, `boundaryVelocity`): the whole grid, unless boundary::rasterize was given a
+    /// region (a moving scene's: the particles' box grown by the reach of the stages that read
+    /// those faces, Simulation::boundaryRegion). Beyond it those faces keep what an earlier
+    /// rasterisation wrote, and no stage reads them there. `solidPhi` and `solidOwner` are
+    /// current over the whole grid.
+    const CellBox& boundaryRegion() const { return mBoundaryRegion; }
+    void setBoundaryRegion(const CellBox& region) { mBoundaryRegion = region; }
     /// Signed distance to the union of solids at cell corners (negative inside), metres.
     Array3<double>& solidPhi() { return mSolidPhi; }
     const Array3<double>& solidPhi() const { return mSolidPhi; }
@@ -167,6 +176,7 @@ private:
     FaceMask mValid, mPrescribed, mWeighted;
     Array3<double> mSolidPhi, mLiquidPhi, mPressure;
     Array3<int16_t> mSolidOwner;
+    CellBox mBoundaryRegion;
 };
 
 } // namespace fabsim

@@ -250,11 +250,14 @@ bool anyClosesCells(const BoundaryList& boundaries)
 
 } // namespace
 
-void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times, std::span<const BoundarySamples> samples)
+void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times, std::span<const BoundarySamples> samples,
+               const CellBox* region)
 {
     ScopedStageTimer timer(times, Stage::Boundary);
     const GridSpec& spec = grid.spec();
     const double dx = spec.dx;
+    const CellBox cells = region ? region->grown(0, spec.resolution) : CellBox{Vec3i(0), spec.resolution};
+    grid.setBoundaryRegion(cells);
     Array3<double>& phi = grid.solidPhi();
     phi.fill(kFar);
     // Without boundaries every boundary velocity is zero and the field stays empty (a face field
@@ -298,7 +301,9 @@ void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times,
     // One sweep over the faces closes those of closed cells (as prescribeClosedCells) and cuts
     // the others: two sweeps over the grid's faces were most of this stage in a window whose
     // FAB covers the domain (bench/RESULTS.md, issue #9).
-    const Array3<int16_t> closer = closedCells(boundaries, spec, samples);
+    // A face of the region reads the cells either side: the region grown by one.
+    const CellBox sides = cells.grown(1, spec.resolution);
+    const Array3<int16_t> closer = closedCells(boundaries, spec, samples, &sides);
     const bool closing = anyClosesCells(boundaries);
     const std::vector<const double*> centresOf = sampledCentres(boundaries, samples);
     const double deep = kPrescribedDepth * dx;
@@ -308,18 +313,28 @@ void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times,
         Array3<float>& open = grid.openFraction()[axis];
         Array3<uint8_t>& prescribed = grid.prescribed()[axis];
         double* ub = none ? nullptr : grid.boundaryVelocity()[axis].data();
-        const Vec3i n = open.size();
+        const CellBox faces = cells.faces(axis);
         const int b1 = (axis + 1) % 3, b2 = (axis + 2) % 3;
         // A face's four corners, as offsets from its first node (the node of its own index).
         size_t cornerOffset[4];
         for (int c = 0; c < 4; ++c) cornerOffset[c] = (c & 1) * nodeStride[b1] + ((c >> 1) & 1) * nodeStride[b2];
-        parallelForLayers(n[2], [&](int k) {
+        // A memory's layers the region leaves out are forgotten: their faces are asked afresh
+        // when the region next holds them.
+        for (const BoundarySamples& sample : samples) {
+            if (!sample.memory) continue;
+            for (FaceVelocityMemory::Faces* kind : {&sample.memory->cut, &sample.memory->closed}) {
+                auto& layers = kind->layers[size_t(axis)];
+                for (size_t k = 0; k < layers.size(); ++k)
+                    if (int(k) < faces.lo[2] || int(k) >= faces.hi[2]) layers[k].clear();
+            }
+        }
+        parallelForLayers(faces.lo[2], faces.hi[2], [&](int k) {
             // The layer's cut faces (ascending) and the boundary nearest each, whose velocity
             // they take, asked a boundary at a time after the layer. A row at a time, through
             // pointers: the face's cells either side and its corners are fixed offsets.
             std::vector<size_t> cut, closedFaces;
             std::vector<int16_t> cutOwner, closedOwner;
-            for (int j = 0; j < n[1]; ++j) {
+            for (int j = faces.lo[1]; j < faces.hi[1]; ++j) {
                 const size_t row = open.index(0, j, k), firstNode = phi.index(0, j, k);
                 const double* corners = phi.data() + firstNode;
                 const int16_t* owners = owner.data() + firstNode;
@@ -329,7 +344,7 @@ void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times,
                 const FaceRowCells cells(closer, axis, j, k);
                 const ClosedFaceRow closedRow(cells, closer, centresOf, deep, open.data() + row, prescribedRow,
                                               ub ? ub + row : nullptr, row);
-                for (int i = 0; i < n[0]; ++i) {
+                for (int i = faces.lo[0]; i < faces.hi[0]; ++i) {
                     // Touches a closed cell (a domain wall's face too): closed, the owner's velocity.
                     if (closedRow.close(i, closedFaces, closedOwner)) continue;
                     prescribedRow[i] = 0;
@@ -375,21 +390,23 @@ void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times,
     }
 }
 
-Array3<int16_t> closedCells(const BoundaryList& boundaries, const GridSpec& spec, std::span<const BoundarySamples> samples)
+Array3<int16_t> closedCells(const BoundaryList& boundaries, const GridSpec& spec, std::span<const BoundarySamples> samples,
+                            const CellBox* within)
 {
     // Cells whose centre lies inside a cell-closing boundary (a FAB) are boundary cells [SS17
     // Sec. 4.1]; the first such boundary in the list owns the cell.
     Array3<int16_t> closer(spec.resolution, -1);
+    const CellBox box = within ? within->grown(0, spec.resolution) : CellBox{Vec3i(0), spec.resolution};
     for (size_t b = 0; b < boundaries.size(); ++b) {
         if (!boundaries[b]->closesCells()) continue;
         const BoundaryField& field = *boundaries[b];
         const Array3<double>* sampled = samples.empty() ? nullptr : samples[b].centres;
-        parallelForLayers(spec.resolution[2], [&](int k) {
-            for (int j = 0; j < spec.resolution[1]; ++j) {
+        parallelForLayers(box.lo[2], box.hi[2], [&](int k) {
+            for (int j = box.lo[1]; j < box.hi[1]; ++j) {
                 const size_t row = closer.index(0, j, k);
                 int16_t* c = closer.data() + row;
                 const double* given = sampled ? sampled->data() + row : nullptr;
-                for (int i = 0; i < spec.resolution[0]; ++i)
+                for (int i = box.lo[0]; i < box.hi[0]; ++i)
                     if (c[i] < 0 && (given ? given[i] : field.signedDistance(spec.cellCenter(i, j, k))) < 0.0)
                         c[i] = int16_t(b);
             }

@@ -57,14 +57,16 @@ struct BoundarySamples {
     FaceVelocityMemory* memory = nullptr; ///< read and rewritten by `rasterize`; null: none
 };
 
-/// `samples`: empty, or one entry per boundary.
+/// `samples`: empty, or one entry per boundary. `region` (null: the whole grid): the cells whose
+/// faces are rasterised; the others keep their values, and the grid records the region
+/// (MacGrid::boundaryRegion). The corners' distances and owners are set over the whole grid.
 void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times = nullptr,
-               std::span<const BoundarySamples> samples = {});
+               std::span<const BoundarySamples> samples = {}, const CellBox* region = nullptr);
 
 /// The cells whose centre is inside a cell-closing boundary: the index of the first such
-/// boundary, -1 elsewhere.
+/// boundary, -1 elsewhere (and outside `within`, when given).
 Array3<int16_t> closedCells(const BoundaryList& boundaries, const GridSpec& spec,
-                            std::span<const BoundarySamples> samples = {});
+                            std::span<const BoundarySamples> samples = {}, const CellBox* within = nullptr);
 /// Close every face of `closer`'s cells with their owner's velocity (`rasterize` calls
 /// `closedCells` and closes the same faces in its own sweep).
 /// With `samples`, a face between two cells more than kPrescribedDepth inside its owner (by the

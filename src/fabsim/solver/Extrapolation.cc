@@ -115,17 +115,18 @@ void applyBoundaryVelocity(MacGrid& grid, StageTimes* times)
         Array3<double>& u = grid.velocity()[axis];
         const Array3<float>& open = grid.openFraction()[axis];
         const auto ub = [&](int i, int j, int k) { return grid.boundaryVelocityAt(axis, u.index(i, j, k)); };
-        const Vec3i n = u.size();
+        // The faces whose boundary data are current (beyond, no stage reads u).
+        const CellBox faces = grid.boundaryRegion().faces(axis);
         const Array3<uint8_t>& prescribed = grid.prescribed()[axis];
         const double* given = grid.boundaryVelocity()[axis].count() ? grid.boundaryVelocity()[axis].data() : nullptr;
-        parallelForLayers(n[2], [&](int k) {
-            for (int j = 0; j < n[1]; ++j) {
+        parallelForLayers(faces.lo[2], faces.hi[2], [&](int k) {
+            for (int j = faces.lo[1]; j < faces.hi[1]; ++j) {
                 // A row through pointers; the faces a FAB closes take its velocity at once.
                 const size_t row = u.index(0, j, k);
                 const float* openRow = open.data() + row;
                 const uint8_t* prescribedRow = prescribed.data() + row;
                 double* uRow = u.data() + row;
-                for (int i = 0; i < n[0]; ++i) {
+                for (int i = faces.lo[0]; i < faces.hi[0]; ++i) {
                     if (openRow[i] > 0.0f) continue;
                     const Vec3i f(i, j, k);
                     if (f[axis] == 0 || f[axis] == spec.resolution[axis]) {

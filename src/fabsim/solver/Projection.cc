@@ -50,9 +50,12 @@ double cellDivergence(const MacGrid& grid, int i, int j, int k)
 double maxLiquidDivergence(const MacGrid& grid, const PoissonSystem* system)
 {
     const bool released = system && system->released.count() == grid.spec().cellCount();
+    const CellBox& region = grid.boundaryRegion(); // no unknown beyond it (buildSystem)
     return parallelMax<double>(0, grid.spec().cellCount(), 0.0, [&](size_t c) {
         const Vec3i ijk = grid.liquidPhi().coordinates(c);
-        if (grid.liquidPhi()[c] >= 0.0 || !hasOpenFace(grid, ijk[0], ijk[1], ijk[2])) return 0.0;
+        if (grid.liquidPhi()[c] >= 0.0 || !region.contains(ijk[0], ijk[1], ijk[2]) ||
+            !hasOpenFace(grid, ijk[0], ijk[1], ijk[2]))
+            return 0.0;
         if (released && system->released[c]) return 0.0;
         return std::abs(cellDivergence(grid, ijk[0], ijk[1], ijk[2]));
     });
@@ -66,18 +69,21 @@ void buildSystem(const MacGrid& grid, const Params& params, PoissonSystem& syste
     pressure::PoissonMatrix& A = system.matrix;
 
     // Natural ordering (x fastest): liquid cells with at least one open face, marked and
-    // counted per z-layer in parallel, then numbered from the layers' prefix sums.
+    // counted per z-layer in parallel, then numbered from the layers' prefix sums. Only cells
+    // of the boundary's region can be unknowns: beyond it the faces hold no current data, and
+    // its liquid is FAB material, whose cells the FAB closes (Simulation::boundaryRegion).
     row.resize(res, -1);
     const bool anyReleased = system.released.count() == row.count();
+    const CellBox& region = grid.boundaryRegion();
     std::vector<int32_t> layerStart(size_t(res[2]) + 1, 0);
     // Per layer, the unknowns' first i and j and one past their last.
     std::vector<std::array<int32_t, 4>> layerBox(size_t(res[2]), {res[0], res[1], 0, 0});
-    parallelForLayers(res[2], [&](int k) {
+    parallelForLayers(region.lo[2], region.hi[2], [&](int k) {
         int32_t count = 0;
         std::array<int32_t, 4>& box = layerBox[size_t(k)];
-        for (int j = 0; j < res[1]; ++j) {
+        for (int j = region.lo[1]; j < region.hi[1]; ++j) {
             const size_t line = row.index(0, j, k);
-            for (int i = 0; i < res[0]; ++i) {
+            for (int i = region.lo[0]; i < region.hi[0]; ++i) {
                 const size_t c = line + size_t(i);
                 const bool unknown = phi[c] < 0.0 && !(anyReleased && system.released[c]) && hasOpenFace(grid, i, j, k);
                 row[c] = unknown ? 0 : -1;

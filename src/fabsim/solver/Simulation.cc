@@ -218,7 +218,13 @@ StepReport Simulation::advance(double dt)
         mFaceMemory.resize(mFabs.size());
         for (size_t f = 0; f < mFabs.size(); ++f)
             samples.push_back({&nodesEnd[f]->values(), &bandsEnd[f]->values(), &mFaceMemory[f]});
-        boundary::rasterize(boundaries, mGrid, times, samples);
+        // A moving scene's faces where this step reads them: near the particles (a window in a
+        // large domain, or in a lake covering it, pays for its water here, not for the box). A
+        // static one's everywhere, once.
+        const Vec3i res = mParams.grid.resolution;
+        const CellBox region = moving && !mParams.boundaryFarField ? particleBox(mCellStart, res, boundaryReach())
+                                                                   : CellBox{Vec3i(0), res};
+        boundary::rasterize(boundaries, mGrid, times, samples, &region);
     }
     mBoundaryRasterised = true;
     report.pressure = projection::makeIncompressible(mGrid, dt, mParams.pressure, mPressureSolver, mPoisson, divergence,

@@ -59,6 +59,9 @@ struct SimulationParams {
     /// FAB bands exact at every tile, not only near the simulated water (fab::NearWater; far
     /// from it a moving FAB's band tiles are interpolated from their corners).
     bool fabExactFarField = false;
+    /// A moving scene's boundaries rasterised on every face each step, instead of near the
+    /// particles only (Simulation::boundaryReach; the same results: for tests).
+    bool boundaryFarField = false;
     double cfl = 1.0;                ///< max cells a particle may cross per substep
     /// `advanceFrame`'s substeps whose largest particle speed the CFL reads (1: the speed now; at
     /// most kSpeedMemory; substeps taken by `advance` alone are not recorded). A step that
@@ -223,6 +226,12 @@ private:
     /// How deep the surface ghosts reach into a FAB, and the FABs' bands at the current time
     /// that cover it.
     double ghostDepth() const { return (mParams.surface.kernelRadius + 1.0) * mParams.grid.dx; }
+    /// Cells past a particle's cell within which a step reads boundary faces: the liquid's cells
+    /// (the particle surface's kernel) with the pressure increment's two extrapolated layers past
+    /// them, and the faces a particle's path and stencil reach (the extrapolation's layers); one
+    /// more for the density correction's moves and one for the kernel's reach past a cell. A
+    /// moving scene rasterises its boundaries on these cells' faces only (MacGrid::boundaryRegion).
+    int boundaryReach() const { return std::max(surface::kernelCells(mParams.surface) + 2, extrapolationLayers()) + 2; }
     /// The velocity extrapolation's rings after the projection (SimulationParams::extrapolationLayers).
     int extrapolationLayers() const
     {
