@@ -13,6 +13,7 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <string>
 
 using namespace fabsim;
 using namespace fabsim::ocean;
@@ -353,4 +354,78 @@ TEST(InverseLattice, AWaveShapesSideHasTheSignOfItsDistance)
     }
     EXPECT_GT(inside, 2000);
     EXPECT_GT(near, 1000);
+}
+
+TEST(InverseLattice, AWaveShapesCheapBoundHasItsDistancesSignAndAtMostItsMagnitude)
+{
+    // DeformedShape::distanceBound answers deep in the water without inverting the map, for the
+    // tiles of a FAB's band far from its surface. Wherever it answers it must have the sign of the
+    // distance and at most its magnitude, with the lattice and with Newton: three waves off the
+    // axes (sum k a = 0.44), a finite-depth swell, and a band-limited JONSWAP sea, under a label
+    // window that is turned and moving.
+    SpectrumParams p;
+    p.windSpeed = 5.0;
+    p.fetch = 10000;
+    p.windDirection = 20;
+    p.tileSize = 32;
+    p.resolution = 64;
+    p.seed = 7;
+    p.minWavelength = 2.0;
+    const std::vector<std::pair<const char*, OceanMapPtr>> oceans{
+        {"three waves", std::make_shared<const WaveTrain>(std::vector<StokesWave>{wave(0.12, 4.0, 0.0), wave(0.06, 3.0, 60.0, 0.5),
+                                                                                  wave(0.05, 2.5, -45.0, 1.3)})},
+        {"swell over 2 m", std::make_shared<const WaveTrain>(std::vector<StokesWave>{wave(0.06, 2.0, 10.0)}, 2.0)},
+        {"JONSWAP", std::make_shared<const SpectralOcean>(p)}};
+    const RigidMotion drift({Keyframe{0.0, {3.0, 3.0, 0.0}, Quat::fromAxisAngle({0, 0, 1}, 0.3)},
+                             Keyframe{4.0, {5.0, 4.0, 0.0}, Quat::fromAxisAngle({0, 0, 1}, 0.9)}},
+                            Vec3d(0.0));
+    const MovingShape label{makeDifference(makeHalfSpace({0, 0, 0}, {0, 0, 1}), makeBox({-1.0, -0.8, -1.2}, {1.0, 0.8, 1.0})), drift};
+    const Aabb region{{0, 0, -3}, {8, 8, 0.75}};
+    for (const auto& [name, ocean] : oceans) {
+        const auto cache = std::make_shared<const InverseCache>(ocean, region, inverseLatticeSpacing(*ocean, 0.125));
+        const double t = 1.37;
+        const fab::BoundaryPtr withLattice = makeWaveFabShape(ocean, label, cache)->at(t), exact = makeWaveFabShape(ocean, label)->at(t);
+        std::mt19937_64 rng(5);
+        std::uniform_real_distribution<double> u(0.0, 1.0);
+        int answered = 0, wrong = 0, points = 0;
+        double tightest = 0.0;
+        for (int n = 0; n < 3000; ++n) {
+            const Vec3d x(0.5 + 7.0 * u(rng), 0.5 + 7.0 * u(rng), -1.95 + 2.65 * u(rng)); // above the swell's bed
+            for (const fab::BoundaryPtr& shape : {withLattice, exact}) {
+                ++points;
+                const double b = shape->distanceBound(x);
+                if (b == 0.0) continue;
+                const double d = shape->signedDistance(x);
+                ++answered;
+                wrong += (b < 0.0) != (d < 0.0) || std::abs(b) > std::abs(d);
+                tightest = std::max(tightest, std::abs(b) / std::abs(d));
+            }
+        }
+        // The map's bounds per depth, which the cheap bound rests on: at labels at h and below,
+        // |X - l| and |(J - I) v| for unit v stay within boundsBelow(h) (the JONSWAP sea's are
+        // the bounds over the water, measured: OceanMap::boundsBelow).
+        int beyond = 0;
+        for (int n = 0; n < 400; ++n) {
+            const double h = -1.9 * u(rng);
+            double displacement, slope;
+            ocean->boundsBelow(h, displacement, slope);
+            const Vec3d l(8.0 * u(rng), 8.0 * u(rng), h - 0.05 * u(rng));
+            Vec3d at;
+            Mat3d j;
+            ocean->evaluate(l, t, at, &j);
+            beyond += length(at - l) > displacement;
+            for (int m = 0; m < 8; ++m) {
+                const Vec3d v = normalized(Vec3d(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5));
+                beyond += length(j * v - v) > slope;
+            }
+        }
+        EXPECT_EQ(beyond, 0) << name;
+        std::printf("%s: a bound at %d of %d points, %d wrong, at most %.2f of the distance\n", name, answered, points, wrong,
+                    tightest);
+        EXPECT_EQ(wrong, 0) << name;
+        EXPECT_GT(answered, points / 5) << name; // the deep water answers
+        // A wave train's bounds decay with depth, so deep down the bound nears the distance; the
+        // spectrum's slope bound is the one over the water (1 - s = 0.43 here).
+        EXPECT_GT(tightest, std::string(name) == "JONSWAP" ? 0.4 : 0.9) << name;
+    }
 }

@@ -24,6 +24,12 @@ public:
     /// its magnitude: what an inside-or-outside test reads. A boundary whose distance costs more
     /// than its sign (a wave FAB normalises by the map's Jacobian) overrides it.
     virtual double sideOf(const Vec3d& xyz) const { return signedDistance(xyz); }
+    /// A bound of `signedDistance(xyz)` that costs less than it: a value with its sign and at
+    /// most its magnitude, or 0 where the boundary has none cheaper than the distance itself
+    /// (then ask that). A wave FAB's deep water answers without inverting its map
+    /// (ocean::DeformedShape); FabBand takes it for the bounds of tiles far from its surface.
+    /// Default: 0.
+    virtual double distanceBound(const Vec3d& /*xyz*/) const { return 0.0; }
     /// Velocity (m/s) that the boundary imposes on liquid faces it covers.
     virtual Vec3d velocity(const Vec3d& xyz) const = 0;
     /// `velocity` at a span of points (the boundary solve asks for whole layers of faces at once).

@@ -98,6 +98,7 @@ public:
     FabBoundary(const Fab& fab, double t0, double t1) : mFab(fab), mShape(fab.shape->at(t1)), mT0(t0), mT1(t1) {}
     double signedDistance(const Vec3d& x) const override { return mShape->signedDistance(x); }
     double sideOf(const Vec3d& x) const override { return mShape->sideOf(x); }
+    double distanceBound(const Vec3d& x) const override { return mShape->distanceBound(x); }
     Vec3d velocity(const Vec3d& x) const override
     {
         if (!mFab.material) return mShape->velocity(x);

@@ -86,9 +86,16 @@ bool FabBand::boundOf(const BoundaryField& shape, const Vec3i& lo, const Vec3i& 
         bound = outside - radius; // the distance to the box is 1-Lipschitz: no safety needed
         return true;
     }
+    const double reach = kLipschitz * radius;
+    // A cheaper bound of the distance where the shape has one (a wave FAB's deep water): it
+    // bounds the distance at the centre, and so the tile, as the distance would, more loosely.
+    if (const double cheap = shape.distanceBound(centre);
+        cheap != 0.0 && std::abs(cheap) - reach > (cheap > 0.0 ? mWidth.outside : mWidth.inside)) {
+        bound = std::copysign(std::abs(cheap) - reach, cheap);
+        return true;
+    }
     const double d = shape.signedDistance(centre);
     ++queried;
-    const double reach = kLipschitz * radius;
     if (d - reach <= mWidth.outside && d + reach >= -mWidth.inside) return false;
     bound = std::copysign(std::abs(d) - reach, d);
     return true;

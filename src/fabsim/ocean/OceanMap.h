@@ -49,6 +49,14 @@ public:
     /// Upper bound of |d displacement / d label| over the water (sum of k a for a wave train):
     /// below 1 the map cannot fold under the surface.
     virtual double slopeBound() const = 0;
+    /// Upper bounds of |displacement| and |d displacement / d label| over labels at height h <= 0
+    /// and below, where a map knows them per depth (a wave train: its terms decay with depth);
+    /// by default the bounds over the water.
+    virtual void boundsBelow(double /*h*/, double& displacement, double& slope) const
+    {
+        displacement = displacementBound();
+        slope = slopeBound();
+    }
     /// True when the map is the identity at all times (no waves).
     virtual bool isStill() const = 0;
     /// The largest wavenumber carried (rad/m; 0 without waves): what sets how finely the map

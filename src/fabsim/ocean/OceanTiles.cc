@@ -82,6 +82,17 @@ double OceanSum::slopeBound() const
     return s;
 }
 
+void OceanSum::boundsBelow(double h, double& displacement, double& slope) const
+{
+    displacement = slope = 0.0;
+    for (const OceanMapPtr& part : mParts) {
+        double d, s;
+        part->boundsBelow(h, d, s);
+        displacement += d;
+        slope += s;
+    }
+}
+
 double OceanSum::maxWavenumber() const
 {
     double k = 0.0;

@@ -204,6 +204,7 @@ public:
     }
     double signedDistance(const Vec3d& x) const override { return mShape.signedDistance(x); }
     double sideOf(const Vec3d& x) const override { return mShape.sideOf(x); }
+    double distanceBound(const Vec3d& x) const override { return mShape.distanceBound(x); }
     Vec3d velocity(const Vec3d& x) const override
     {
         const EvaluationTimer timer;
@@ -477,17 +478,30 @@ DeformedShape::DeformedShape(OceanMapPtr ocean, MovingShape labelShape, double t
       mLattice(std::move(lattice))
 {
     if (mLattice && mLattice->time() != t) throw InternalError("DeformedShape: the inverse lattice is of another time");
+    setDeepReach();
 }
 
 DeformedShape::DeformedShape(OceanMapPtr ocean, MovingShape labelShape, double t, InverseCachePtr cache, bool make)
     : mOcean(std::move(ocean)), mLabelShape(std::move(labelShape)), mState(mLabelShape.motion.at(t)), mTime(t)
 {
-    if (!cache) return;
-    checkSameOcean(mOcean, cache, "DeformedShape");
-    // The lattice the cache holds now, so that a shape handed to another thread (the outputs')
-    // never changes the cache the stages read; else, if `make`, the one its first query makes.
-    mLattice = cache->held(t);
-    if (!mLattice && make) mCache = std::move(cache);
+    if (cache) {
+        checkSameOcean(mOcean, cache, "DeformedShape");
+        // The lattice the cache holds now, so that a shape handed to another thread (the outputs')
+        // never changes the cache the stages read; else, if `make`, the one its first query makes.
+        mLattice = cache->held(t);
+        if (!mLattice && make) mCache = std::move(cache);
+    }
+    setDeepReach();
+}
+
+void DeformedShape::setDeepReach()
+{
+    double displacement, slope;
+    mOcean->boundsBelow(0.0, displacement, slope);
+    // x's label lies within the surface's displacement of x (with distanceBound's margin for the
+    // lattice's label error), a lattice node's within it of the node, a node within 2 H of x.
+    const double spacing = mCache ? mCache->spacing() : (mLattice ? mLattice->spacing() : 0.0);
+    mDeepReach = 1.1 * displacement + 1e-3 + 2.0 * spacing;
 }
 
 const InverseLattice* DeformedShape::lattice() const
@@ -550,6 +564,23 @@ double DeformedShape::sideOf(const Vec3d& x) const
     const OceanMap::Inversion r = mOcean->label(x, mTime);
     if (!r.converged) return std::max(x[2] - mOcean->surfaceHeight(x[0], x[1], mTime), 1e-6);
     return mLabelShape.distanceAndGradient(mState, r.label, g);
+}
+
+double DeformedShape::distanceBound(const Vec3d& x) const
+{
+    // No label of x or of a lattice node around it lies higher than this (mDeepReach).
+    const double top = x[2] + mDeepReach;
+    if (!(top <= 0.0)) return 0.0;
+    double displacement, slope;
+    mOcean->boundsBelow(top, displacement, slope);
+    if (!(slope < 0.9)) return 0.0;
+    // The lattice's label errs by about 1% of the amplitudes at 8 nodes per wavelength
+    // (InverseLattice.h): a tenth of the displacement and a millimetre cover it.
+    const double reach = 1.1 * displacement + 1e-3;
+    Vec3d g;
+    const double d = mLabelShape.distanceAndGradient(mState, x, g);
+    if (!(std::abs(d) > reach)) return 0.0;
+    return std::copysign((std::abs(d) - reach) * (1.0 - slope) * 0.99, d);
 }
 
 Aabb DeformedShape::bounds() const

@@ -62,6 +62,15 @@ public:
     /// by |J^{-T} grad|, a positive number), without the normalisation or the exact Jacobian
     /// near the zero level.
     double sideOf(const Vec3d& x) const override;
+    /// Deep in the water, without inverting the map: x's label l lies within the displacement
+    /// bound D of x, so the label shape's distance there is within D of its distance at x
+    /// itself; and |J^{-T} grad| <= |J^{-1}| <= 1 / (1 - s) below the surface (s the map's slope
+    /// bound; the lattice's J^{-1} is a convex mean of its nodes'). D and s are the map's bounds
+    /// at the highest label x or a lattice node around it can have (OceanMap::boundsBelow: a
+    /// wave train's decay with depth), which must lie under the still surface. Where the label
+    /// shape's distance at x passes D: (|d| - D) (1 - s) with d's sign, D taken with a margin for
+    /// the lattice's label error. Elsewhere 0.
+    double distanceBound(const Vec3d& x) const override;
     Aabb bounds() const override;
     /// The label of x at this shape's time (the lattice, or Newton; `x` itself if it does not converge).
     Vec3d labelOf(const Vec3d& x) const;
@@ -78,6 +87,8 @@ private:
     mutable std::mutex mLatticeMutex; ///< guards mLattice's making
     mutable std::atomic<const InverseLattice*> mLatticeTaken{nullptr};
     mutable std::shared_ptr<const InverseLattice> mLattice;
+    double mDeepReach = 0.0; ///< m: how much higher than x its label or a lattice node's can lie
+    void setDeepReach();
 };
 
 /// The FAB shape: `labelShape` deformed at every substep time. Its points move with the

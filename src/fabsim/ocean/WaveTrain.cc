@@ -88,6 +88,28 @@ WaveTrain::WaveTrain(std::vector<StokesWave> waves, double depth, double gravity
     mSteepnessSum += slope;
 }
 
+void WaveTrain::boundsBelow(double h, double& displacement, double& slope) const
+{
+    h = std::min(h, 0.0);
+    displacement = slope = 0.0;
+    for (size_t i = 0; i < mWaves.size(); ++i) {
+        double c, s;
+        depthFactors(i, h, c, s);
+        displacement += mWaves[i].amplitude * c;
+        slope += mK[i] * mWaves[i].amplitude * c;
+    }
+    for (const Self& self : mSelf) {
+        displacement += self.sigma * mDepth;
+        slope += self.sigma * (2.0 * mDepth * mK[self.i] + 1.0);
+    }
+    for (const Pair& pair : mPairs) {
+        double lift, rate;
+        pairBounds(pair, h, lift, rate);
+        displacement += lift;
+        slope += lift * (mK[pair.i] + mK[pair.j]) + rate;
+    }
+}
+
 void WaveTrain::pairBounds(const Pair& pair, double h, double& lift, double& rate) const
 {
     Phase a{}, b{};
