@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -217,6 +219,51 @@ TEST(WaveTrain, FiniteDepthOrbitsHaveTheLinearSemiAxes)
         EXPECT_NEAR(horizontal, a * std::cosh(k * (h + d)) / std::sinh(k * d), 1e-6 * a);
         EXPECT_NEAR(vertical, a * std::sinh(k * (h + d)) / std::sinh(k * d), 1e-6 * a + 1e-15);
     }
+}
+
+TEST(WaveTrain, DisplacementAndSlopeBoundsHoldInShallowWater)
+{
+    // At k d = 1 a wave's horizontal excursion at the surface is a coth(k d) = 1.31 a: the map's
+    // displacement and slope bounds (the CFL, the fold test, the bands' cheap bounds, the label
+    // regions) must carry that factor, as its bounds per depth do. Sampled over labels at and
+    // under the surface: one wave, whose excursion reaches the bound, and a plain and a
+    // volume-corrected sum of two waves off the axes, which must stay within theirs.
+    struct Case {
+        const char* name;
+        WaveTrain train;
+    };
+    const std::vector<Case> cases{
+        {"one wave", WaveTrain({wave(0.05, 2.0 * kPi, 30.0)}, 1.0)},
+        {"two waves", WaveTrain({wave(0.05, 2.0 * kPi, 30.0), wave(0.03, 4.0, -50.0, 0.7)}, 1.0, 9.81, false, Superposition::Linear)},
+        {"two waves, volume-corrected",
+         WaveTrain({wave(0.05, 2.0 * kPi, 30.0), wave(0.03, 4.0, -50.0, 0.7)}, 1.0, 9.81, false, Superposition::VolumeCorrected)}};
+    for (const Case& c : cases) {
+        std::mt19937_64 rng(3);
+        std::uniform_real_distribution<double> u(0.0, 1.0);
+        double displacement = 0.0, slope = 0.0, perDepth = 0.0;
+        for (int n = 0; n < 20000; ++n) {
+            const Vec3d l(20.0 * u(rng), 20.0 * u(rng), n % 2 ? 0.0 : -0.9 * u(rng));
+            Vec3d x;
+            Mat3d j;
+            c.train.evaluate(l, 0.37 + 3.0 * u(rng), x, &j);
+            const Vec3d v = normalized(Vec3d(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5));
+            displacement = std::max(displacement, length(x - l));
+            slope = std::max(slope, length(j * v - v));
+            double d, s;
+            c.train.boundsBelow(l[2], d, s);
+            perDepth = std::max({perDepth, length(x - l) / d, length(j * v - v) / s});
+        }
+        std::printf("%s, k d = 1: displacement %.4f m (bound %.4f, amplitudes %.4f), slope %.4f (bound %.4f), at most %.3f of "
+                    "the bounds per depth\n",
+                    c.name, displacement, c.train.displacementBound(), c.train.amplitudeSum(), slope, c.train.slopeBound(), perDepth);
+        EXPECT_LE(displacement, c.train.displacementBound() * (1.0 + 1e-12)) << c.name; // one wave reaches it
+        EXPECT_LE(slope, c.train.slopeBound() * (1.0 + 1e-12)) << c.name;
+        EXPECT_LE(perDepth, 1.0 + 1e-12) << c.name;
+    }
+    // One wave's excursion reaches a coth(k d), past its amplitude: the bound is that, not a.
+    const WaveTrain& one = cases[0].train;
+    EXPECT_NEAR(one.displacementBound(), 0.05 / std::tanh(1.0), 1e-12);
+    EXPECT_NEAR(one.slopeBound(), 0.05 / std::tanh(1.0), 1e-12);
 }
 
 TEST(WaveTrain, InverseMapRoundTripsAndDetectsFolding)

@@ -49,8 +49,13 @@ WaveTrain::WaveTrain(std::vector<StokesWave> waves, double depth, double gravity
         mOmega.push_back(dispersionOmega(mK.back(), depth, gravity));
         mBedReflection.push_back(std::isfinite(depth) ? std::exp(-2.0 * mK.back() * depth) : 0.0);
         mInverseDenominator.push_back(std::isfinite(depth) ? -1.0 / std::expm1(-2.0 * mK.back() * depth) : 1.0);
+        // The horizontal displacement's factor at the surface, C(0) = coth(k d) (1 in deep water):
+        // a wave moves a label by up to a C(0), and its Jacobian's part has norm up to k a C(0).
+        double c0, s0;
+        depthFactors(mK.size() - 1, 0.0, c0, s0);
         mAmplitudeSum += w.amplitude;
-        mSteepnessSum += mK.back() * w.amplitude;
+        mDisplacementSum += w.amplitude * c0;
+        mSteepnessSum += mK.back() * w.amplitude * c0;
     }
     if (superposition != Superposition::VolumeCorrected) return;
     for (uint32_t i = 0; i < mWaves.size(); ++i)

@@ -71,7 +71,7 @@ public:
     Vec3d velocity(const Vec3d& label, double t) const override;
     Mat3d velocityJacobian(const Vec3d& label, double t) const override;
     double maxSpeed(double hMax) const override;
-    double displacementBound() const override { return mAmplitudeSum + mCorrectionBound; }
+    double displacementBound() const override { return mDisplacementSum + mCorrectionBound; }
     double slopeBound() const override { return mSteepnessSum; }
     /// Each wave's a C(h) and k a C(h) (C >= S bounds both parts of its displacement and the
     /// norm of its Jacobian's part), with the corrections' bounds at h: rigorous at any depth.
@@ -125,7 +125,8 @@ private:
     std::vector<double> mBedReflection, mInverseDenominator; ///< e^{-2kd} and 1 / (1 - e^{-2kd})
     std::vector<Vec3d> mDir;
     double mDepth, mAmplitudeSum = 0.0;
-    double mSteepnessSum = 0.0; ///< sum of k a, and the volume correction's slope bound
+    double mDisplacementSum = 0.0; ///< sum of a C(0): a finite depth's horizontal excursion is a coth(k d)
+    double mSteepnessSum = 0.0; ///< sum of k a C(0), and the volume correction's slope bound
     double mCorrectionBound = 0.0; ///< bound of |dZ| over the water
 };
 
