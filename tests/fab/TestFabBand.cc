@@ -497,15 +497,23 @@ TEST(FabBand, ARasterisedRegionHoldsTheWholeGridsFacesAndLeavesTheRestAlone)
     for (size_t step = 0; step < regions.size(); ++step) {
         const double t0 = 1.0 + 0.02 * double(step), t1 = t0 + 0.02;
         const BoundaryList boundaries = fab::fabBoundaries(fabs, t0, t1);
-        std::vector<boundary::BoundarySamples> withMemory;
-        for (auto& m : memory) withMemory.push_back({nullptr, nullptr, &m});
+        // The solver's bands as the samples (so the closed cells and the deep faces come from the
+        // centres), the same for both grids.
+        std::vector<fab::FabBand> nodes(fabs.size()), centres(fabs.size());
+        std::vector<boundary::BoundarySamples> banded, withMemory;
+        for (size_t f = 0; f < fabs.size(); ++f) {
+            nodes[f].build(*boundaries[f], spec, fab::FabBand::Lattice::Nodes, {4.0 * spec.dx, 4.0 * spec.dx}, t1);
+            centres[f].build(*boundaries[f], spec, fab::FabBand::Lattice::CellCentres, {4.87 * spec.dx, 4.87 * spec.dx}, t1);
+            banded.push_back({&nodes[f].values(), &centres[f].values(), nullptr});
+            withMemory.push_back({&nodes[f].values(), &centres[f].values(), &memory[f]});
+        }
         MacGrid whole(spec), part(spec);
         part.boundaryVelocity().resize(spec, 99.0);
         for (int axis = 0; axis < 3; ++axis) {
             part.openFraction()[axis].fill(0.25f);
             part.prescribed()[axis].fill(7);
         }
-        boundary::rasterize(boundaries, whole, nullptr, {});
+        boundary::rasterize(boundaries, whole, nullptr, banded);
         boundary::rasterize(boundaries, part, nullptr, withMemory, &regions[step]);
         EXPECT_EQ(part.boundaryRegion().lo, regions[step].lo);
         EXPECT_EQ(part.boundaryRegion().hi, regions[step].hi);

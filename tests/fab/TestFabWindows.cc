@@ -218,6 +218,13 @@ TEST(FabWindow, TheBoundaryIsRasterisedNearTheWaterOnlyAndMovesNothing)
         return testscenes::lakeWindow({64, 64, 16}, kDx, turnAndMove, false, kDepth, true,
                                       [&](SimulationParams& p) { p.boundaryFarField = far; });
     }, 8);
+    // The same window in a lake whose material turns about the window's start (a material that
+    // is not uniform: the boundary's faces ask it, and keep their velocities for the next step).
+    compare("lake window in a turning lake", [&](bool far) {
+        return testscenes::lakeWindow({64, 64, 16}, kDx, turnAndMove, false, kDepth, true,
+                                      [&](SimulationParams& p) { p.boundaryFarField = far; },
+                                      fab::makeRigidVelocity(Vec3d(0.0), {0.0, 0.0, 0.15}, {1.2, 1.0, 0.0}));
+    }, 6);
     // A FAB moving through an empty domain as a kinematic solid does (material velocity = shape
     // velocity, Fig. 6: it neither sources nor sinks): the cells its sphere holds at t but no
     // longer at t + dt are liquid in the step's union (at t) and open (the boundary at t + dt),

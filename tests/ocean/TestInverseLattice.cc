@@ -401,18 +401,20 @@ TEST(InverseLattice, AWaveShapesCheapBoundHasItsDistancesSignAndAtMostItsMagnitu
                 tightest = std::max(tightest, std::abs(b) / std::abs(d));
             }
         }
-        // The map's bounds per depth, which the cheap bound rests on: at labels at h and below,
-        // |X - l| and |(J - I) v| for unit v stay within boundsBelow(h) (the JONSWAP sea's are
-        // the bounds over the water, measured: OceanMap::boundsBelow).
-        int beyond = 0;
-        for (int n = 0; n < 400; ++n) {
-            const double h = -1.9 * u(rng);
+        // The map's bounds per depth, which the cheap bound rests on: at labels with heights in
+        // [low, high], at any time, |X - l| and |(J - I) v| for unit v stay within
+        // boundsBetween(low, high) (the JONSWAP sea's are the bounds over the water, measured).
+        int beyond = 0, bounded = 0;
+        for (int n = 0; n < 2000; ++n) {
+            const double high = -2.0 * u(rng), low = high - 0.6 * u(rng);
             double displacement, slope;
-            ocean->boundsBelow(h, displacement, slope);
-            const Vec3d l(8.0 * u(rng), 8.0 * u(rng), h - 0.05 * u(rng));
+            ocean->boundsBetween(low, high, displacement, slope);
+            if (!std::isfinite(displacement)) continue; // under the swell's bed: none
+            ++bounded;
+            const Vec3d l(8.0 * u(rng), 8.0 * u(rng), low + (high - low) * u(rng));
             Vec3d at;
             Mat3d j;
-            ocean->evaluate(l, t, at, &j);
+            ocean->evaluate(l, 10.0 * u(rng), at, &j);
             beyond += length(at - l) > displacement;
             for (int m = 0; m < 8; ++m) {
                 const Vec3d v = normalized(Vec3d(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5));
@@ -420,6 +422,7 @@ TEST(InverseLattice, AWaveShapesCheapBoundHasItsDistancesSignAndAtMostItsMagnitu
             }
         }
         EXPECT_EQ(beyond, 0) << name;
+        EXPECT_GT(bounded, 1000) << name;
         std::printf("%s: a bound at %d of %d points, %d wrong, at most %.2f of the distance\n", name, answered, points, wrong,
                     tightest);
         EXPECT_EQ(wrong, 0) << name;

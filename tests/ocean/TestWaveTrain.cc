@@ -6,11 +6,10 @@
 
 #include <gtest/gtest.h>
 
-#include <random>
-
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <random>
 
 using namespace fabsim;
 using namespace fabsim::ocean;
@@ -237,6 +236,7 @@ TEST(WaveTrain, DisplacementAndSlopeBoundsHoldInShallowWater)
         {"two waves", WaveTrain({wave(0.05, 2.0 * kPi, 30.0), wave(0.03, 4.0, -50.0, 0.7)}, 1.0, 9.81, false, Superposition::Linear)},
         {"two waves, volume-corrected",
          WaveTrain({wave(0.05, 2.0 * kPi, 30.0), wave(0.03, 4.0, -50.0, 0.7)}, 1.0, 9.81, false, Superposition::VolumeCorrected)}};
+    double oneWaveReached = 0.0;
     for (const Case& c : cases) {
         std::mt19937_64 rng(3);
         std::uniform_real_distribution<double> u(0.0, 1.0);
@@ -250,7 +250,7 @@ TEST(WaveTrain, DisplacementAndSlopeBoundsHoldInShallowWater)
             displacement = std::max(displacement, length(x - l));
             slope = std::max(slope, length(j * v - v));
             double d, s;
-            c.train.boundsBelow(l[2], d, s);
+            c.train.boundsBetween(l[2], l[2], d, s);
             perDepth = std::max({perDepth, length(x - l) / d, length(j * v - v) / s});
         }
         std::printf("%s, k d = 1: displacement %.4f m (bound %.4f, amplitudes %.4f), slope %.4f (bound %.4f), at most %.3f of "
@@ -259,11 +259,18 @@ TEST(WaveTrain, DisplacementAndSlopeBoundsHoldInShallowWater)
         EXPECT_LE(displacement, c.train.displacementBound() * (1.0 + 1e-12)) << c.name; // one wave reaches it
         EXPECT_LE(slope, c.train.slopeBound() * (1.0 + 1e-12)) << c.name;
         EXPECT_LE(perDepth, 1.0 + 1e-12) << c.name;
+        if (&c == &cases[0]) oneWaveReached = displacement;
     }
     // One wave's excursion reaches a coth(k d), past its amplitude: the bound is that, not a.
     const WaveTrain& one = cases[0].train;
     EXPECT_NEAR(one.displacementBound(), 0.05 / std::tanh(1.0), 1e-12);
     EXPECT_NEAR(one.slopeBound(), 0.05 / std::tanh(1.0), 1e-12);
+    EXPECT_GT(oneWaveReached, 0.995 * one.displacementBound());
+    EXPECT_GT(oneWaveReached, 1.25 * one.amplitudeSum());
+    // Under the bed C grows again: no bound for labels there.
+    double d, s;
+    one.boundsBetween(-1.2, -0.5, d, s);
+    EXPECT_TRUE(std::isinf(d) && std::isinf(s));
 }
 
 TEST(WaveTrain, InverseMapRoundTripsAndDetectsFolding)

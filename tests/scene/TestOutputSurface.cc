@@ -126,3 +126,43 @@ TEST(OutputSurface, WrittenSurfaceIsContinuousAcrossTheSeamOfAStraightAndATurnin
     EXPECT_LT(straightInside, 0.1);
     EXPECT_LT(turningInside, 0.1);
 }
+
+TEST(OutputSurface, TheVelocityOnAMovingFabsSurfaceFarFromTheWaterIsItsMaterials)
+{
+    // A moving scene rasterises its boundaries near the particles only (MacGrid::boundaryRegion),
+    // so past that region the grid holds no FAB velocity: the written `vel` grid takes the FAB's
+    // material velocity there. A lake turning about z (a rigid material velocity) around a window
+    // moving along a diagonal: on the lake's surface past the region every voxel's velocity is
+    // the material's, and inside it the grid's.
+    const Vec3d axis(1.2, 1.0, 0.0);
+    const auto material = fab::makeRigidVelocity(Vec3d(0.0), {0.0, 0.0, 0.15}, axis);
+    const RigidMotion motion({Keyframe{0.0, {1.2, 1.0, 0.0}, Quat()}, Keyframe{10.0, {5.2, 3.8, 0.0}, Quat()}}, Vec3d(0.0));
+    Simulation sim = testscenes::lakeWindow({64, 64, 16}, 1.0 / 16, motion, false, 0.5, true, {}, material);
+    for (int s = 0; s < 6; ++s) sim.advance(1.0 / 96);
+    sim.updateSurface();
+    const Simulation::SurfaceBand band = sim.outputSurface(2);
+    const GridSpec& spec = sim.params().grid;
+    const CellBox region = sim.grid().boundaryRegion();
+    ASSERT_FALSE(region.covers(spec.resolution));
+    const CellBox inner = region.inner(spec.resolution);
+    size_t past = 0, within = 0, wrong = 0;
+    double worst = 0.0;
+    for (size_t n = 0; n < band.voxels.size(); ++n) {
+        const Vec3d x = band.origin + Vec3d(band.voxels[n][0], band.voxels[n][1], band.voxels[n][2]) * band.voxelSize;
+        const Vec3i c = spec.cellOf(x);
+        const Vec3d v = widen(band.velocity[n]);
+        if (inner.contains(c[0], c[1], c[2])) {
+            ++within;
+            continue;
+        }
+        ++past;
+        const Vec3d expected = material->velocity(x, sim.time());
+        const double error = length(v - expected);
+        worst = std::max(worst, error);
+        wrong += error > 1e-6;
+    }
+    std::printf("%zu voxels past the region (worst |v - m| %.2g m/s), %zu within it\n", past, worst, within);
+    EXPECT_GT(past, 1000u);
+    EXPECT_GT(within, 1000u);
+    EXPECT_EQ(wrong, 0u);
+}

@@ -1,11 +1,10 @@
 /// @brief Small simulation set-ups shared by the solver tests (analytic initial states).
 #pragma once
 
-#include <functional>
-
 #include "fabsim/solver/Simulation.h"
 
 #include <cmath>
+#include <functional>
 
 namespace fabsim::testscenes {
 
@@ -59,7 +58,8 @@ private:
 /// kinematic walls of Sec. 3), and the window's water seeded at rest.
 /// `shortcuts` false seeds the lake without FabShape::keepsMaterialNear (WithoutSeedingShortcuts).
 inline Simulation lakeWindow(const Vec3i& resolution, double dx, const RigidMotion& motion, bool naive = false,
-                             double depth = 0.5, bool shortcuts = true, const std::function<void(SimulationParams&)>& adjust = {})
+                             double depth = 0.5, bool shortcuts = true, const std::function<void(SimulationParams&)>& adjust = {},
+                             fab::MaterialVelocityPtr material = nullptr)
 {
     const ShapePtr water = makeIntersection({makeBox({-10, -10, -10}, {10, 10, 10}), makeHalfSpace({0, 0, depth}, {0, 0, 1})});
     const ShapePtr cavity = makeBox({-0.5, -0.5, -1.0}, {0.5, 0.5, 5.0});
@@ -67,7 +67,7 @@ inline Simulation lakeWindow(const Vec3i& resolution, double dx, const RigidMoti
     lake.name = "lake";
     lake.shape = fab::makeRigidFabShape({makeDifference(water, cavity), motion});
     if (!shortcuts) lake.shape = std::make_shared<WithoutSeedingShortcuts>(lake.shape);
-    lake.material = naive ? nullptr : fab::makeConstantVelocity(Vec3d(0.0));
+    lake.material = naive ? nullptr : material ? material : fab::makeConstantVelocity(Vec3d(0.0));
     SimulationParams params = boxParams(resolution, dx);
     if (adjust) adjust(params);
     Simulation sim(params, {}, {lake});

@@ -28,6 +28,21 @@ struct CellBox {
             hi[a] = std::max(hi[a], to[a]);
         }
     }
+    /// Every cell of a grid of `res` cells.
+    static CellBox whole(const Vec3i& res) { return {Vec3i(0), res}; }
+    /// Clipped to a grid of `res` cells.
+    CellBox clipped(const Vec3i& res) const { return grown(0, res); }
+    /// Its cells that are not on a side it shares with no wall of the grid of `res` cells: the
+    /// cells whose 3^3 neighbours it holds, or that lie against the grid's wall.
+    CellBox inner(const Vec3i& res) const
+    {
+        CellBox b = *this;
+        for (int a = 0; a < 3; ++a) {
+            if (b.lo[a] > 0) ++b.lo[a];
+            if (b.hi[a] < res[a]) --b.hi[a];
+        }
+        return b;
+    }
     /// Grown by n cells on each side and clipped to a grid of `res` cells (empty stays empty).
     CellBox grown(int n, const Vec3i& res) const
     {
@@ -39,6 +54,7 @@ struct CellBox {
         }
         return g;
     }
+    /// Whether cell (i, j, k) is one of the box's.
     bool contains(int i, int j, int k) const
     {
         return i >= lo[0] && i < hi[0] && j >= lo[1] && j < hi[1] && k >= lo[2] && k < hi[2];

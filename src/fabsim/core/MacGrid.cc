@@ -13,7 +13,7 @@ void MacGrid::reset(const GridSpec& spec)
     mBoundaryVelocity = FaceField(); // allocated by the boundary rasterisation when a boundary exists
     mValid.resize(spec);
     mPrescribed.resize(spec);
-    mBoundaryRegion = {Vec3i(0), spec.resolution};
+    mBoundaryRegion = CellBox::whole(spec.resolution);
     mSolidPhi.resize(spec.nodeResolution(), 1e30);
     mSolidOwner.resize(spec.nodeResolution(), -1);
     mLiquidPhi.resize(spec.resolution, 1e30);

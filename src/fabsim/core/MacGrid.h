@@ -129,10 +129,13 @@ public:
     /// The cells whose faces hold the last rasterisation's boundary data (`openFraction`,
     /// `prescribed`, `boundaryVelocity`): the whole grid, unless boundary::rasterize was given a
     /// region (a moving scene's: the particles' box grown by the reach of the stages that read
-    /// those faces, Simulation::boundaryRegion). Beyond it those faces keep what an earlier
-    /// rasterisation wrote, and no stage reads them there. `solidPhi` and `solidOwner` are
-    /// current over the whole grid.
+    /// those faces, Simulation::boundaryReach). Beyond it those faces keep what an earlier
+    /// rasterisation wrote: the stages read faces of its cells only (the projection's unknowns
+    /// lie in its inner cells, CellBox::inner, so their neighbours' faces are its own too), and
+    /// the written `vel` grid takes a FAB's material velocity past it. `solidPhi` and
+    /// `solidOwner` are current over the whole grid.
     const CellBox& boundaryRegion() const { return mBoundaryRegion; }
+    /// Set by boundary::rasterize.
     void setBoundaryRegion(const CellBox& region) { mBoundaryRegion = region; }
     /// Signed distance to the union of solids at cell corners (negative inside), metres.
     Array3<double>& solidPhi() { return mSolidPhi; }

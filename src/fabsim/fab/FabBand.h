@@ -151,8 +151,9 @@ private:
     bool planeTile(const BoundaryField& shape, const Vec3i& first, double reach, size_t& queried, size_t& kept);
     void exactTile(const BoundaryField& shape, const Vec3i& first, size_t& queried);
     void coarseTile(const BoundaryField& shape, const Vec3i& first, size_t& queried);
-    /// The bound a box of lattice points [lo, hi) takes from one query at its centre, or false
-    /// when the box may hold a point within the band.
+    /// The bound a box of lattice points [lo, hi) takes from the shape's cheap bound at its
+    /// centre (BoundaryField::distanceBound) where that decides it, else from one distance query
+    /// there; false when the box may hold a point within the band.
     bool boundOf(const BoundaryField& shape, const Vec3i& lo, const Vec3i& hi, double& bound, size_t& queried) const;
     void fill(const Vec3i& lo, const Vec3i& hi, double value);
     Vec3d point(double i, double j, double k) const { return mSpec.origin + Vec3d(i + mOffset, j + mOffset, k + mOffset) * mSpec.dx; }

@@ -58,7 +58,7 @@ OceanMap::Inversion invert(const OceanMap& map, const Vec3d& x, double t, double
         map.evaluate(x, t, at, &r.jacobian);
         residual = at - x;
     }
-    const bool foldFreeBelow = map.slopeBound() < 1.0; // det J >= 1 - sum k a e^{kh} > 0 for h <= 0
+    const bool foldFreeBelow = map.slopeBound() < 1.0; // det J >= 1 - |J - I| > 0 for h <= 0
     for (r.iterations = 0; r.iterations < 50; ++r.iterations) {
         const double size = length(residual);
         if (size <= tolerance) {

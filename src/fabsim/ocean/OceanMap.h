@@ -46,13 +46,13 @@ public:
     virtual double maxSpeed(double hMax) const = 0;
     /// No point of the surface is further than this from z = 0, and no label moves further.
     virtual double displacementBound() const = 0;
-    /// Upper bound of |d displacement / d label| over the water (sum of k a for a wave train):
-    /// below 1 the map cannot fold under the surface.
+    /// Upper bound of |d displacement / d label| over the water (sum of k a coth(k d) for a wave
+    /// train, its corrections' slopes added): below 1 the map cannot fold under the surface.
     virtual double slopeBound() const = 0;
-    /// Upper bounds of |displacement| and |d displacement / d label| over labels at height h <= 0
-    /// and below, where a map knows them per depth (a wave train: its terms decay with depth);
-    /// by default the bounds over the water.
-    virtual void boundsBelow(double /*h*/, double& displacement, double& slope) const
+    /// Upper bounds of |displacement| and |d displacement / d label| over labels with heights in
+    /// [low, high], where a map knows them per depth (a wave train: its terms decay with depth
+    /// down to its bed); infinite where it has none; by default the bounds over the water.
+    virtual void boundsBetween(double /*low*/, double /*high*/, double& displacement, double& slope) const
     {
         displacement = displacementBound();
         slope = slopeBound();

@@ -82,12 +82,12 @@ double OceanSum::slopeBound() const
     return s;
 }
 
-void OceanSum::boundsBelow(double h, double& displacement, double& slope) const
+void OceanSum::boundsBetween(double low, double high, double& displacement, double& slope) const
 {
     displacement = slope = 0.0;
     for (const OceanMapPtr& part : mParts) {
         double d, s;
-        part->boundsBelow(h, d, s);
+        part->boundsBetween(low, high, d, s);
         displacement += d;
         slope += s;
     }

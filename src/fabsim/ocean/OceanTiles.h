@@ -32,7 +32,7 @@ public:
     double maxSpeed(double hMax) const override;
     double displacementBound() const override;
     double slopeBound() const override;
-    void boundsBelow(double h, double& displacement, double& slope) const override;
+    void boundsBetween(double low, double high, double& displacement, double& slope) const override;
     bool isStill() const override;
     double maxWavenumber() const override;
     /// The lowest of the parts' (the sum's curvature is the parts' sum).

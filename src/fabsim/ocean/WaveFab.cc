@@ -42,7 +42,7 @@ void checkSameOcean(const OceanMapPtr& ocean, const InverseCachePtr& inverse, co
         throw InternalError(std::string(where) + ": the inverse lattice's cache belongs to another ocean");
 }
 
-/// Material speed bound: labels in the water only, h <= min(0, top of region + sum a).
+/// Material speed bound: labels in the water only, h <= min(0, top of region + displacement bound).
 double speedBound(const OceanMap& ocean, const Aabb& region)
 {
     return ocean.maxSpeed(std::min(0.0, region.max[2] + ocean.displacementBound()));
@@ -176,7 +176,7 @@ Vec3d shapeVelocity(const OceanMap& ocean, const MovingShape& labelShape, const 
 /// Labels of the points of a world region: within the map's largest displacement of it.
 Aabb labelRegion(const OceanMap& ocean, const Aabb& region) { return region.expanded(ocean.displacementBound()); }
 
-/// |J V| <= (1 + slope bound) |V| for labels in the water (sum k a for a wave train).
+/// |J V| <= (1 + slope bound) |V| for labels in the water (sum k a coth(k d) for a wave train).
 double shapeSpeedBound(const OceanMap& ocean, const MovingShape& labelShape, double t0, double t1, const Aabb& region)
 {
     const double carried =
@@ -494,14 +494,20 @@ DeformedShape::DeformedShape(OceanMapPtr ocean, MovingShape labelShape, double t
     setDeepReach();
 }
 
+namespace {
+/// How far a lattice-interpolated label can lie from x for a map that moves labels by at most
+/// `displacement`: the lattice's label error is at most 0.8% of the amplitudes at 8 nodes per
+/// wavelength and 6% at 4, the fewest a scene may ask (InverseLattice.h), so a tenth of the
+/// displacement and a millimetre (Newton's and the rounding's) cover it.
+double labelReach(double displacement) { return 1.1 * displacement + 1e-3; }
+} // namespace
+
 void DeformedShape::setDeepReach()
 {
-    double displacement, slope;
-    mOcean->boundsBelow(0.0, displacement, slope);
-    // x's label lies within the surface's displacement of x (with distanceBound's margin for the
-    // lattice's label error), a lattice node's within it of the node, a node within 2 H of x.
+    // x's label lies within labelReach of x, a lattice node's within it of the node, and the
+    // cell's nodes within 2 H of x. displacementBound is the largest over the water.
     const double spacing = mCache ? mCache->spacing() : (mLattice ? mLattice->spacing() : 0.0);
-    mDeepReach = 1.1 * displacement + 1e-3 + 2.0 * spacing;
+    mDeepReach = labelReach(mOcean->displacementBound()) + 2.0 * spacing;
 }
 
 const InverseLattice* DeformedShape::lattice() const
@@ -568,18 +574,20 @@ double DeformedShape::sideOf(const Vec3d& x) const
 
 double DeformedShape::distanceBound(const Vec3d& x) const
 {
-    // No label of x or of a lattice node around it lies higher than this (mDeepReach).
-    const double top = x[2] + mDeepReach;
+    // No label of x or of a lattice node around it lies higher than `top` or lower than `bottom`
+    // (mDeepReach), and those labels must be in the water, under the still surface.
+    const double top = x[2] + mDeepReach, bottom = x[2] - mDeepReach;
     if (!(top <= 0.0)) return 0.0;
     double displacement, slope;
-    mOcean->boundsBelow(top, displacement, slope);
-    if (!(slope < 0.9)) return 0.0;
-    // The lattice's label errs by about 1% of the amplitudes at 8 nodes per wavelength
-    // (InverseLattice.h): a tenth of the displacement and a millimetre cover it.
-    const double reach = 1.1 * displacement + 1e-3;
+    mOcean->boundsBetween(bottom, top, displacement, slope);
+    // Past s = 0.9 the bound would be a tenth of the distance or less (no tile it could decide
+    // is worth the query it saves), and the map nears its fold.
+    if (!(slope < 0.9) || !std::isfinite(displacement)) return 0.0;
+    const double reach = labelReach(displacement);
     Vec3d g;
     const double d = mLabelShape.distanceAndGradient(mState, x, g);
     if (!(std::abs(d) > reach)) return 0.0;
+    // 0.99: the rounding of the interpolated J^{-1} and of the normalisation.
     return std::copysign((std::abs(d) - reach) * (1.0 - slope) * 0.99, d);
 }
 

@@ -93,9 +93,13 @@ WaveTrain::WaveTrain(std::vector<StokesWave> waves, double depth, double gravity
     mSteepnessSum += slope;
 }
 
-void WaveTrain::boundsBelow(double h, double& displacement, double& slope) const
+void WaveTrain::boundsBetween(double low, double high, double& displacement, double& slope) const
 {
-    h = std::min(h, 0.0);
+    if (std::isfinite(mDepth) && !(low >= -mDepth)) {
+        displacement = slope = std::numeric_limits<double>::infinity();
+        return;
+    }
+    const double h = std::min(high, 0.0);
     displacement = slope = 0.0;
     for (size_t i = 0; i < mWaves.size(); ++i) {
         double c, s;

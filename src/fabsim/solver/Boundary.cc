@@ -256,7 +256,7 @@ void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times,
     ScopedStageTimer timer(times, Stage::Boundary);
     const GridSpec& spec = grid.spec();
     const double dx = spec.dx;
-    const CellBox cells = region ? region->grown(0, spec.resolution) : CellBox{Vec3i(0), spec.resolution};
+    const CellBox cells = region ? region->clipped(spec.resolution) : CellBox::whole(spec.resolution);
     grid.setBoundaryRegion(cells);
     Array3<double>& phi = grid.solidPhi();
     phi.fill(kFar);
@@ -396,7 +396,7 @@ Array3<int16_t> closedCells(const BoundaryList& boundaries, const GridSpec& spec
     // Cells whose centre lies inside a cell-closing boundary (a FAB) are boundary cells [SS17
     // Sec. 4.1]; the first such boundary in the list owns the cell.
     Array3<int16_t> closer(spec.resolution, -1);
-    const CellBox box = within ? within->grown(0, spec.resolution) : CellBox{Vec3i(0), spec.resolution};
+    const CellBox box = within ? within->clipped(spec.resolution) : CellBox::whole(spec.resolution);
     for (size_t b = 0; b < boundaries.size(); ++b) {
         if (!boundaries[b]->closesCells()) continue;
         const BoundaryField& field = *boundaries[b];

@@ -115,7 +115,8 @@ void applyBoundaryVelocity(MacGrid& grid, StageTimes* times)
         Array3<double>& u = grid.velocity()[axis];
         const Array3<float>& open = grid.openFraction()[axis];
         const auto ub = [&](int i, int j, int k) { return grid.boundaryVelocityAt(axis, u.index(i, j, k)); };
-        // The faces whose boundary data are current (beyond, no stage reads u).
+        // The faces whose boundary data are current (beyond, no stage reads u: the written `vel`
+        // grid takes a FAB's material velocity there, OutputSurface.cc).
         const CellBox faces = grid.boundaryRegion().faces(axis);
         const Array3<uint8_t>& prescribed = grid.prescribed()[axis];
         const double* given = grid.boundaryVelocity()[axis].count() ? grid.boundaryVelocity()[axis].data() : nullptr;

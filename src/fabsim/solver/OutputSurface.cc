@@ -8,7 +8,9 @@
 /// volume"), and capped by the domain box so that meshes close at the walls. The band also
 /// carries the grid velocity at each voxel (the `vel` grid, for motion blur): projected in the
 /// liquid, extrapolated into the air the band reaches (>= 3 cells, the band is 1.5), material
-/// velocity in FAB cells.
+/// velocity in FAB cells; past a moving scene's boundary region (MacGrid::boundaryRegion: the
+/// faces near its particles), where the grid holds no boundary velocity, the material velocity
+/// of the FAB nearest the voxel.
 #include "fabsim/solver/Simulation.h"
 
 #include "fabsim/core/Parallel.h"
@@ -171,8 +173,30 @@ Simulation::SurfaceBand Simulation::outputSurface(int refinement, const SurfaceD
         out.simulated.resize(points.size());
         out.fab.resize(points.size());
     }
+    const bool everywhere = mGrid.boundaryRegion().covers(res);
+    const CellBox sampled = mGrid.boundaryRegion().inner(res); // a point's trilinear faces are the region's
+    const auto velocityAt = [&](const Vec3d& x) {
+        const Vec3i c = spec.cellOf(x);
+        if (!withFabs || everywhere || sampled.contains(c[0], c[1], c[2])) return mGrid.sampleVelocity(x);
+        // The first FAB that holds x, else the nearest (the boundary's owner rule, Boundary.cc).
+        size_t owner = 0;
+        double closest = std::numeric_limits<double>::infinity();
+        for (size_t f = 0; f < shapes.size(); ++f) {
+            const double d = shapes[f]->signedDistance(x);
+            if (d < 0.0) {
+                owner = f;
+                break;
+            }
+            if (d < closest) {
+                closest = d;
+                owner = f;
+            }
+        }
+        const fab::Fab& fab = mFabs[owner];
+        return fab.material ? fab.material->velocity(x, mTime) : shapes[owner]->velocity(x);
+    };
     parallelFor(0, points.size(), [&](size_t n) {
-        const Vec3d v = mGrid.sampleVelocity(points[n]) + (detail ? detailVelocity[n] : Vec3d(0.0));
+        const Vec3d v = velocityAt(points[n]) + (detail ? detailVelocity[n] : Vec3d(0.0));
         out.velocity[n] = Vec3f(float(v[0]), float(v[1]), float(v[2]));
         // The cap stays on the walls: at the voxel, not where the detail moved it from.
         const Vec3i& vox = out.voxels[n];

@@ -50,7 +50,7 @@ double cellDivergence(const MacGrid& grid, int i, int j, int k)
 double maxLiquidDivergence(const MacGrid& grid, const PoissonSystem* system)
 {
     const bool released = system && system->released.count() == grid.spec().cellCount();
-    const CellBox& region = grid.boundaryRegion(); // no unknown beyond it (buildSystem)
+    const CellBox region = grid.boundaryRegion().inner(grid.spec().resolution); // no unknown beyond it (buildSystem)
     return parallelMax<double>(0, grid.spec().cellCount(), 0.0, [&](size_t c) {
         const Vec3i ijk = grid.liquidPhi().coordinates(c);
         if (grid.liquidPhi()[c] >= 0.0 || !region.contains(ijk[0], ijk[1], ijk[2]) ||
@@ -69,12 +69,16 @@ void buildSystem(const MacGrid& grid, const Params& params, PoissonSystem& syste
     pressure::PoissonMatrix& A = system.matrix;
 
     // Natural ordering (x fastest): liquid cells with at least one open face, marked and
-    // counted per z-layer in parallel, then numbered from the layers' prefix sums. Only cells
-    // of the boundary's region can be unknowns: beyond it the faces hold no current data, and
-    // its liquid is FAB material, whose cells the FAB closes (Simulation::boundaryRegion).
+    // counted per z-layer in parallel, then numbered from the layers' prefix sums. Only the
+    // inner cells of the boundary's region can be unknowns (MacGrid::boundaryRegion): their
+    // faces and their neighbours' faces hold current data. Past them the liquid is a FAB's:
+    // cells it closes, or cells a moving FAB held at t (the liquid union) but not at t + dt,
+    // with no particle within Simulation::boundaryReach; such a cell next to an unknown holds
+    // p = 0, as a released one does (over the whole grid these cells entered the solve,
+    // bench/RESULTS.md, issue #9).
     row.resize(res, -1);
     const bool anyReleased = system.released.count() == row.count();
-    const CellBox& region = grid.boundaryRegion();
+    const CellBox region = grid.boundaryRegion().inner(res);
     std::vector<int32_t> layerStart(size_t(res[2]) + 1, 0);
     // Per layer, the unknowns' first i and j and one past their last.
     std::vector<std::array<int32_t, 4>> layerBox(size_t(res[2]), {res[0], res[1], 0, 0});
@@ -144,8 +148,8 @@ void buildSystem(const MacGrid& grid, const Params& params, PoissonSystem& syste
                             }
                         } else if (phi(n[0], n[1], n[2]) >= 0.0) {
                             diag += w / ghostTheta(phi(i, j, k), phi(n[0], n[1], n[2]), params.minTheta);
-                        } else if (anyReleased && system.released(n[0], n[1], n[2])) {
-                            diag += w; // p = 0 at the released cell's centre
+                        } else if ((anyReleased && system.released(n[0], n[1], n[2])) || !region.contains(n[0], n[1], n[2])) {
+                            diag += w; // p = 0 at the released (or past the region) cell's centre
                         }
                     }
                 A.diag[r] = diag;

@@ -223,7 +223,7 @@ StepReport Simulation::advance(double dt)
         // static one's everywhere, once.
         const Vec3i res = mParams.grid.resolution;
         const CellBox region = moving && !mParams.boundaryFarField ? particleBox(mCellStart, res, boundaryReach())
-                                                                   : CellBox{Vec3i(0), res};
+                                                                   : CellBox::whole(res);
         boundary::rasterize(boundaries, mGrid, times, samples, &region);
     }
     mBoundaryRasterised = true;

@@ -228,10 +228,15 @@ private:
     double ghostDepth() const { return (mParams.surface.kernelRadius + 1.0) * mParams.grid.dx; }
     /// Cells past a particle's cell within which a step reads boundary faces: the liquid's cells
     /// (the particle surface's kernel) with the pressure increment's two extrapolated layers past
-    /// them, and the faces a particle's path and stencil reach (the extrapolation's layers); one
-    /// more for the density correction's moves and one for the kernel's reach past a cell. A
-    /// moving scene rasterises its boundaries on these cells' faces only (MacGrid::boundaryRegion).
-    int boundaryReach() const { return std::max(surface::kernelCells(mParams.surface) + 2, extrapolationLayers()) + 2; }
+    /// them, and the faces a particle's path and stencil reach (ceil(cfl) + 2, or the
+    /// extrapolation's layers if more); one more for the density correction's moves and one for
+    /// the kernel's reach past a cell. A moving scene rasterises its boundaries on the faces of the
+    /// particles' box grown by this (MacGrid::boundaryRegion).
+    int boundaryReach() const
+    {
+        const int path = std::max(int(std::ceil(mParams.cfl)) + 2, extrapolationLayers());
+        return std::max(surface::kernelCells(mParams.surface) + 2, path) + 2;
+    }
     /// The velocity extrapolation's rings after the projection (SimulationParams::extrapolationLayers).
     int extrapolationLayers() const
     {
