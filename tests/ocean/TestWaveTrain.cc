@@ -225,7 +225,7 @@ TEST(WaveTrain, DisplacementAndSlopeBoundsHoldInShallowWater)
     // At k d = 1 a wave's horizontal excursion at the surface is a coth(k d) = 1.31 a: the map's
     // displacement and slope bounds (the CFL, the fold test, the bands' cheap bounds, the label
     // regions) must carry that factor, as its bounds per depth do. Sampled over labels at and
-    // under the surface: one wave, whose excursion reaches the bound, and a plain and a
+    // under the surface, and under the bed: one wave, whose excursion reaches the bound, and a plain and a
     // volume-corrected sum of two waves off the axes, which must stay within theirs.
     struct Case {
         const char* name;
@@ -242,7 +242,7 @@ TEST(WaveTrain, DisplacementAndSlopeBoundsHoldInShallowWater)
         std::uniform_real_distribution<double> u(0.0, 1.0);
         double displacement = 0.0, slope = 0.0, perDepth = 0.0;
         for (int n = 0; n < 20000; ++n) {
-            const Vec3d l(20.0 * u(rng), 20.0 * u(rng), n % 2 ? 0.0 : -0.9 * u(rng));
+            const Vec3d l(20.0 * u(rng), 20.0 * u(rng), n % 2 ? 0.0 : -1.5 * u(rng)); // the bed at -1 m
             Vec3d x;
             Mat3d j;
             c.train.evaluate(l, 0.37 + 3.0 * u(rng), x, &j);
@@ -267,9 +267,10 @@ TEST(WaveTrain, DisplacementAndSlopeBoundsHoldInShallowWater)
     EXPECT_NEAR(one.slopeBound(), 0.05 / std::tanh(1.0), 1e-12);
     EXPECT_GT(oneWaveReached, 0.995 * one.displacementBound());
     EXPECT_GT(oneWaveReached, 1.25 * one.amplitudeSum());
-    // Under the bed C grows again: no bound for labels there.
+    // Under the bed C grows again, evenly (the samples above reach 0.5 m under it); farther under
+    // it than it lies deep there is no bound.
     double d, s;
-    one.boundsBetween(-1.2, -0.5, d, s);
+    one.boundsBetween(-2.5, -0.5, d, s);
     EXPECT_TRUE(std::isinf(d) && std::isinf(s));
 }
 

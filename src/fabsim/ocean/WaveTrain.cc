@@ -95,11 +95,17 @@ WaveTrain::WaveTrain(std::vector<StokesWave> waves, double depth, double gravity
 
 void WaveTrain::boundsBetween(double low, double high, double& displacement, double& slope) const
 {
-    if (std::isfinite(mDepth) && !(low >= -mDepth)) {
-        displacement = slope = std::numeric_limits<double>::infinity();
-        return;
+    // Every term grows with the label's distance from the bed (C and S S even about it, and the
+    // pairs' products and integrals too, taken in magnitude), and with h in deep water: the
+    // bound is the terms' at whichever end of [low, min(high, 0)] lies farther from the bed.
+    double h = std::min(high, 0.0);
+    if (std::isfinite(mDepth) && low < -mDepth) {
+        if (!(low >= -2.0 * mDepth)) { // farther under the bed than it is deep: no bound
+            displacement = slope = std::numeric_limits<double>::infinity();
+            return;
+        }
+        h = std::max(h, -2.0 * mDepth - low);
     }
-    const double h = std::min(high, 0.0);
     displacement = slope = 0.0;
     for (size_t i = 0; i < mWaves.size(); ++i) {
         double c, s;

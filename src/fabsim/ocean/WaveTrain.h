@@ -73,10 +73,11 @@ public:
     double maxSpeed(double hMax) const override;
     double displacementBound() const override { return mDisplacementSum + mCorrectionBound; }
     double slopeBound() const override { return mSteepnessSum; }
-    /// Each wave's a C(h) and k a C(h) at h = min(high, 0) (C >= S bounds both parts of its
-    /// displacement and the norm of its Jacobian's part; C falls with depth down to the bed),
-    /// with the corrections' bounds at h. Below the bed (low < -depth) C grows again and the
-    /// corrections' integrals are not bounded there: infinite.
+    /// Each wave's a C(h) and k a C(h) (C >= S bounds both parts of its displacement and the
+    /// norm of its Jacobian's part), with the corrections' bounds at h: h = min(high, 0), or,
+    /// where low lies under the bed, its mirror above the bed if that is higher (C falls with
+    /// depth down to the bed and grows again under it, evenly). Infinite where low lies farther
+    /// under the bed than the bed lies deep.
     void boundsBetween(double low, double high, double& displacement, double& slope) const override;
     bool isStill() const override { return mWaves.empty(); }
     double maxWavenumber() const override { return mK.empty() ? 0.0 : *std::max_element(mK.begin(), mK.end()); }
