@@ -95,9 +95,10 @@ WaveTrain::WaveTrain(std::vector<StokesWave> waves, double depth, double gravity
 
 void WaveTrain::boundsBetween(double low, double high, double& displacement, double& slope) const
 {
-    // Every term grows with the label's distance from the bed (C and S S even about it, and the
-    // pairs' products and integrals too, taken in magnitude), and with h in deep water: the
-    // bound is the terms' at whichever end of [low, min(high, 0)] lies farther from the bed.
+    // Every term grows with the label's height over the bed (and with h in deep water); under the
+    // bed the first-order terms are even about it (C and S cosh and sinh of k (h + d)) and the
+    // corrections vanish (addPairs): the bound is the terms' at whichever end of
+    // [low, min(high, 0)] lies farther from the bed, mirrored above it.
     double h = std::min(high, 0.0);
     if (std::isfinite(mDepth) && low < -mDepth) {
         if (!(low >= -2.0 * mDepth)) { // farther under the bed than it is deep: no bound
