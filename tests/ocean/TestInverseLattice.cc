@@ -404,13 +404,14 @@ TEST(InverseLattice, AWaveShapesCheapBoundHasItsDistancesSignAndAtMostItsMagnitu
         // The map's bounds per depth, which the cheap bound rests on: at labels with heights in
         // [low, high], at any time, |X - l| and |(J - I) v| for unit v stay within
         // boundsBetween(low, high) (the JONSWAP sea's are the bounds over the water, measured).
-        int beyond = 0, bounded = 0;
+        int beyond = 0, bounded = 0, underBed = 0;
         for (int n = 0; n < 2000; ++n) {
             const double high = -2.0 * u(rng), low = high - 0.6 * u(rng);
             double displacement, slope;
             ocean->boundsBetween(low, high, displacement, slope);
-            if (!std::isfinite(displacement)) continue; // under the swell's bed: none
+            ASSERT_TRUE(std::isfinite(displacement)) << name; // no interval here reaches 2 m under the bed
             ++bounded;
+            underBed += low < -2.0; // the swell's bed (the mirror's case)
             const Vec3d l(8.0 * u(rng), 8.0 * u(rng), low + (high - low) * u(rng));
             Vec3d at;
             Mat3d j;
@@ -422,7 +423,8 @@ TEST(InverseLattice, AWaveShapesCheapBoundHasItsDistancesSignAndAtMostItsMagnitu
             }
         }
         EXPECT_EQ(beyond, 0) << name;
-        EXPECT_GT(bounded, 1000) << name;
+        EXPECT_EQ(bounded, 2000) << name;
+        EXPECT_GT(underBed, 100) << name;
         std::printf("%s: a bound at %d of %d points, %d wrong, at most %.2f of the distance\n", name, answered, points, wrong,
                     tightest);
         EXPECT_EQ(wrong, 0) << name;

@@ -153,6 +153,7 @@ TEST(OutputSurface, TheVelocityOnAMovingFabsSurfaceFarFromTheWaterIsItsMaterials
         const Vec3d v = widen(band.velocity[n]);
         if (inner.contains(c[0], c[1], c[2])) {
             ++within;
+            wrong += length(v - sim.grid().sampleVelocity(x)) > 1e-6; // the grid's, as before
             continue;
         }
         ++past;

@@ -36,6 +36,7 @@ struct CellBox {
     /// cells whose 3^3 neighbours it holds, or that lie against the grid's wall.
     CellBox inner(const Vec3i& res) const
     {
+        if (empty()) return *this;
         CellBox b = *this;
         for (int a = 0; a < 3; ++a) {
             if (b.lo[a] > 0) ++b.lo[a];

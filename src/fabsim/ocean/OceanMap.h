@@ -50,8 +50,9 @@ public:
     /// train, its corrections' slopes added): below 1 the map cannot fold under the surface.
     virtual double slopeBound() const = 0;
     /// Upper bounds of |displacement| and |d displacement / d label| over labels with heights in
-    /// [low, high], where a map knows them per depth (a wave train: its terms decay with depth
-    /// down to its bed); infinite where it has none; by default the bounds over the water.
+    /// [low, min(high, 0)] (under the still surface: the caller keeps high <= 0), where a map
+    /// knows them per depth (a wave train: its terms decay with depth down to its bed); infinite
+    /// where it gives none; by default the bounds over the water.
     virtual void boundsBetween(double /*low*/, double /*high*/, double& displacement, double& slope) const
     {
         displacement = displacementBound();

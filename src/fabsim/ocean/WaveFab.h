@@ -67,7 +67,7 @@ public:
     /// itself; and |J^{-T} grad| <= |J^{-1}| <= 1 / (1 - s) below the surface (s the map's slope
     /// bound; the lattice's J^{-1} is a convex mean of its nodes'). D and s are the map's bounds
     /// over the labels x or a lattice node around it can have (OceanMap::boundsBetween: a wave
-    /// train's decay with depth, none under its bed), which must lie under the still surface. Where the label
+    /// train's decay with depth, mirrored under its bed), which must lie under the still surface. Where the label
     /// shape's distance at x passes D: (|d| - D) (1 - s) with d's sign, D taken with a margin for
     /// the lattice's label error. Elsewhere 0.
     double distanceBound(const Vec3d& x) const override;

@@ -178,10 +178,11 @@ Simulation::SurfaceBand Simulation::outputSurface(int refinement, const SurfaceD
     const auto velocityAt = [&](const Vec3d& x) {
         const Vec3i c = spec.cellOf(x);
         if (!withFabs || everywhere || sampled.contains(c[0], c[1], c[2])) return mGrid.sampleVelocity(x);
-        // The first FAB that holds x, else the nearest (the boundary's owner rule, Boundary.cc).
+        // The first FAB that holds x, else the nearest (the boundary's owner rule, Boundary.cc; a
+        // solid's interior past the region takes a FAB's too).
         size_t owner = 0;
         double closest = std::numeric_limits<double>::infinity();
-        for (size_t f = 0; f < shapes.size(); ++f) {
+        for (size_t f = 0; f < shapes.size() && shapes.size() > 1; ++f) {
             const double d = shapes[f]->signedDistance(x);
             if (d < 0.0) {
                 owner = f;

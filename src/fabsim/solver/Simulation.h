@@ -229,13 +229,14 @@ private:
     /// Cells past a particle's cell within which a step reads boundary faces: the liquid's cells
     /// (the particle surface's kernel) with the pressure increment's two extrapolated layers past
     /// them, and the faces a particle's path and stencil reach (ceil(cfl) + 2, or the
-    /// extrapolation's layers if more); one more for the density correction's moves and one for
-    /// the kernel's reach past a cell. A moving scene rasterises its boundaries on the faces of the
-    /// particles' box grown by this (MacGrid::boundaryRegion).
+    /// extrapolation's layers if more); the density correction's largest move (a cell at most by
+    /// default) and one cell for the kernel's reach past a cell. A moving scene rasterises its
+    /// boundaries on the faces of the particles' box grown by this (MacGrid::boundaryRegion).
     int boundaryReach() const
     {
         const int path = std::max(int(std::ceil(mParams.cfl)) + 2, extrapolationLayers());
-        return std::max(surface::kernelCells(mParams.surface) + 2, path) + 2;
+        const int moves = std::max(1, int(std::ceil(mParams.density.maxDisplacement)));
+        return std::max(surface::kernelCells(mParams.surface) + 2, path) + moves + 1;
     }
     /// The velocity extrapolation's rings after the projection (SimulationParams::extrapolationLayers).
     int extrapolationLayers() const
