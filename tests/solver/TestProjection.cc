@@ -1,9 +1,13 @@
 /// @brief Projection claims: divergence-free after the solve, hydrostatic rest, CG reports.
 #include "TestScenes.h"
 
+#include "fabsim/solver/Boundary.h"
 #include "fabsim/solver/Projection.h"
 
 #include <gtest/gtest.h>
+
+#include <bit>
+#include <cstdint>
 
 using namespace fabsim;
 
@@ -95,4 +99,70 @@ TEST(PressureSolver, Mic0PreconditionedCgSolvesAPoissonProblemAndReportsIt)
     const pressure::SolveReport capped = solver.solve(A, b, x, {1e-14, 3, pressure::PreconditionerKind::Ic0});
     EXPECT_FALSE(capped.converged);
     EXPECT_EQ(capped.iterations, 3);
+}
+
+TEST(Projection, LiquidPastTheBoundarysRegionHoldsZeroPressureAsAReleasedCellDoes)
+{
+    // A moving scene's unknowns lie in the inner cells of its boundary region
+    // (MacGrid::boundaryRegion); liquid past them (a FAB's, with no particle near) holds p = 0 at
+    // its centre. The system must be the one the whole grid gives with those cells released: the
+    // same unknowns, numbering, diagonal and couplings, bit for bit. A slab of liquid with a
+    // sloping free surface, cut by a region that leaves it on three sides.
+    GridSpec spec;
+    spec.resolution = {20, 14, 12};
+    spec.dx = 0.1;
+    MacGrid cut(spec), released(spec);
+    boundary::rasterize({}, cut);
+    boundary::rasterize({}, released);
+    for (MacGrid* g : {&cut, &released})
+        for (int k = 0; k < 12; ++k)
+            for (int j = 0; j < 14; ++j)
+                for (int i = 0; i < 20; ++i) {
+                    const double surface = 0.75 + 0.013 * i - 0.007 * j; // not on a cell boundary
+                    g->liquidPhi()(i, j, k) = (k + 0.5) * spec.dx - surface;
+                }
+    const CellBox region{{3, 2, 0}, {15, 11, 12}};
+    cut.setBoundaryRegion(region);
+    const CellBox inner = region.inner(spec.resolution);
+    projection::PoissonSystem a, b;
+    b.released.resize(spec.resolution, 0);
+    size_t past = 0;
+    for (int k = 0; k < 12; ++k)
+        for (int j = 0; j < 14; ++j)
+            for (int i = 0; i < 20; ++i)
+                if (released.liquidPhi()(i, j, k) < 0.0 && !inner.contains(i, j, k)) {
+                    b.released(i, j, k) = 1;
+                    ++past;
+                }
+    const projection::Params params;
+    projection::buildSystem(cut, params, a);
+    projection::buildSystem(released, params, b);
+    ASSERT_GT(a.matrix.size(), 500u);
+    ASSERT_EQ(a.matrix.size(), b.matrix.size());
+    size_t differing = 0, edge = 0;
+    for (size_t c = 0; c < a.row.count(); ++c) differing += a.row[c] != b.row[c];
+    for (size_t r = 0; r < a.matrix.size(); ++r) {
+        differing += std::bit_cast<uint64_t>(a.matrix.diag[r]) != std::bit_cast<uint64_t>(b.matrix.diag[r]);
+        differing += a.matrix.plus[r] != b.matrix.plus[r] || a.matrix.plusRow[r] != b.matrix.plusRow[r] ||
+                     a.matrix.minusRow[r] != b.matrix.minusRow[r];
+    }
+    // Unknowns next to liquid past the inner cells: where the p = 0 branch acts.
+    for (int k = 0; k < 12; ++k)
+        for (int j = 0; j < 14; ++j)
+            for (int i = 0; i < 20; ++i) {
+                if (a.row(i, j, k) < 0) continue;
+                for (int axis = 0; axis < 3; ++axis)
+                    for (int side = -1; side <= 1; side += 2) {
+                        Vec3i n(i, j, k);
+                        n[axis] += side;
+                        if (cut.liquidPhi().inBounds(n[0], n[1], n[2]) && cut.liquidPhi()(n[0], n[1], n[2]) < 0.0 &&
+                            !inner.contains(n[0], n[1], n[2]))
+                            ++edge;
+                    }
+            }
+    std::printf("%zu unknowns, %zu liquid cells past the region's inner cells, %zu faces to them; %zu differ\n",
+                a.matrix.size(), past, edge, differing);
+    EXPECT_GT(past, 200u);
+    EXPECT_GT(edge, 100u);
+    EXPECT_EQ(differing, 0u);
 }
