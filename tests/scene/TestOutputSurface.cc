@@ -133,11 +133,15 @@ TEST(OutputSurface, TheVelocityOnAMovingFabsSurfaceFarFromTheWaterIsItsMaterials
     // so past that region the grid holds no FAB velocity: the written `vel` grid takes the FAB's
     // material velocity there. A lake turning about z (a rigid material velocity) around a window
     // moving along a diagonal: on the lake's surface past the region every voxel's velocity is
-    // the material's, and inside it the grid's.
+    // the material's, and inside it the grid's; within a solid block moving through the lake's
+    // surface far from the window, the solid's (the boundary's owner rule: solids first).
     const Vec3d axis(1.2, 1.0, 0.0);
     const auto material = fab::makeRigidVelocity(Vec3d(0.0), {0.0, 0.0, 0.15}, axis);
     const RigidMotion motion({Keyframe{0.0, {1.2, 1.0, 0.0}, Quat()}, Keyframe{10.0, {5.2, 3.8, 0.0}, Quat()}}, Vec3d(0.0));
-    Simulation sim = testscenes::lakeWindow({64, 64, 16}, 1.0 / 16, motion, false, 0.5, true, {}, material);
+    const RigidMotion drift({Keyframe{0.0, {3.2, 3.0, 0.5}, Quat()}, Keyframe{10.0, {2.2, 3.5, 0.5}, Quat()}}, Vec3d(0.0));
+    const KinematicSolid block{"block", {makeBox(Vec3d(-0.25), Vec3d(0.25)), drift}};
+    Simulation sim = testscenes::lakeWindow({64, 64, 16}, 1.0 / 16, motion, false, 0.5, true, {}, material, {block});
+    const RigidBoundary solid(block.shape, 6.0 / 96);
     for (int s = 0; s < 6; ++s) sim.advance(1.0 / 96);
     sim.updateSurface();
     const Simulation::SurfaceBand band = sim.outputSurface(2);
@@ -145,7 +149,7 @@ TEST(OutputSurface, TheVelocityOnAMovingFabsSurfaceFarFromTheWaterIsItsMaterials
     const CellBox region = sim.grid().boundaryRegion();
     ASSERT_FALSE(region.covers(spec.resolution));
     const CellBox inner = region.inner(spec.resolution);
-    size_t past = 0, within = 0, wrong = 0;
+    size_t past = 0, within = 0, inSolid = 0, wrong = 0;
     double worst = 0.0;
     for (size_t n = 0; n < band.voxels.size(); ++n) {
         const Vec3d x = band.origin + Vec3d(band.voxels[n][0], band.voxels[n][1], band.voxels[n][2]) * band.voxelSize;
@@ -157,13 +161,17 @@ TEST(OutputSurface, TheVelocityOnAMovingFabsSurfaceFarFromTheWaterIsItsMaterials
             continue;
         }
         ++past;
-        const Vec3d expected = material->velocity(x, sim.time());
+        const bool solidHolds = solid.sideOf(x) < 0.0;
+        inSolid += solidHolds;
+        const Vec3d expected = solidHolds ? solid.velocity(x) : material->velocity(x, sim.time());
         const double error = length(v - expected);
         worst = std::max(worst, error);
         wrong += error > 1e-6;
     }
-    std::printf("%zu voxels past the region (worst |v - m| %.2g m/s), %zu within it\n", past, worst, within);
+    std::printf("%zu voxels past the region (worst |v - m| %.2g m/s; %zu in the solid), %zu within it\n", past, worst,
+                inSolid, within);
     EXPECT_GT(past, 1000u);
+    EXPECT_GT(inSolid, 50u);
     EXPECT_GT(within, 1000u);
     EXPECT_EQ(wrong, 0u);
 }

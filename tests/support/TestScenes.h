@@ -59,7 +59,7 @@ private:
 /// `shortcuts` false seeds the lake without FabShape::keepsMaterialNear (WithoutSeedingShortcuts).
 inline Simulation lakeWindow(const Vec3i& resolution, double dx, const RigidMotion& motion, bool naive = false,
                              double depth = 0.5, bool shortcuts = true, const std::function<void(SimulationParams&)>& adjust = {},
-                             fab::MaterialVelocityPtr material = nullptr)
+                             fab::MaterialVelocityPtr material = nullptr, std::vector<KinematicSolid> solids = {})
 {
     const ShapePtr water = makeIntersection({makeBox({-10, -10, -10}, {10, 10, 10}), makeHalfSpace({0, 0, depth}, {0, 0, 1})});
     const ShapePtr cavity = makeBox({-0.5, -0.5, -1.0}, {0.5, 0.5, 5.0});
@@ -70,7 +70,7 @@ inline Simulation lakeWindow(const Vec3i& resolution, double dx, const RigidMoti
     lake.material = naive ? nullptr : material ? material : fab::makeConstantVelocity(Vec3d(0.0));
     SimulationParams params = boxParams(resolution, dx);
     if (adjust) adjust(params);
-    Simulation sim(params, {}, {lake});
+    Simulation sim(params, std::move(solids), {lake});
     struct Placed final : Shape { // the window's water where the window starts
         const RigidMotion* motion;
         RigidState start;

@@ -174,12 +174,15 @@ Simulation::SurfaceBand Simulation::outputSurface(int refinement, const SurfaceD
         out.fab.resize(points.size());
     }
     const bool everywhere = mGrid.boundaryRegion().covers(res);
+    const BoundaryList solids = everywhere || !withFabs ? BoundaryList() : solidsAt(mTime);
     const CellBox sampled = mGrid.boundaryRegion().inner(res); // a point's trilinear faces are the region's
     const auto velocityAt = [&](const Vec3d& x) {
         const Vec3i c = spec.cellOf(x);
         if (!withFabs || everywhere || sampled.contains(c[0], c[1], c[2])) return mGrid.sampleVelocity(x);
-        // The first FAB that holds x, else the nearest (the boundary's owner rule, Boundary.cc; a
-        // solid's interior past the region takes a FAB's too).
+        // The boundary's owner rule (Boundary.cc): the first solid, then FAB, that holds x, else
+        // the nearest FAB.
+        for (const auto& solid : solids)
+            if (solid->sideOf(x) < 0.0) return solid->velocity(x);
         size_t owner = 0;
         double closest = std::numeric_limits<double>::infinity();
         for (size_t f = 0; f < shapes.size() && shapes.size() > 1; ++f) {
