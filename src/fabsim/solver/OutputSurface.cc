@@ -9,8 +9,8 @@
 /// carries the grid velocity at each voxel (the `vel` grid, for motion blur): projected in the
 /// liquid, extrapolated into the air the band reaches (>= 3 cells, the band is 1.5), material
 /// velocity in FAB cells; past a moving scene's boundary region (MacGrid::boundaryRegion: the
-/// faces near its particles), where the grid holds no boundary velocity, the material velocity
-/// of the FAB nearest the voxel.
+/// faces near its particles), where the grid holds no boundary velocity, the velocity of the
+/// boundary that holds the voxel (solids first), else the nearest FAB's material velocity.
 #include "fabsim/solver/Simulation.h"
 
 #include "fabsim/core/Parallel.h"
