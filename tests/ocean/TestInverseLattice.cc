@@ -26,6 +26,20 @@ StokesWave wave(double amplitude, double wavelength, double degrees, double phas
     return {{std::cos(r), std::sin(r), 0.0}, amplitude, wavelength, phase};
 }
 
+/// The JONSWAP window's sea (docs/ocean.md), band-limited at 2 m.
+std::shared_ptr<const SpectralOcean> jonswapWindowSea()
+{
+    SpectrumParams p;
+    p.windSpeed = 5.0;
+    p.fetch = 10000;
+    p.windDirection = 20;
+    p.tileSize = 32;
+    p.resolution = 64;
+    p.seed = 7;
+    p.minWavelength = 2.0;
+    return std::make_shared<const SpectralOcean>(p);
+}
+
 double maxAbs(const Vec3d& v) { return std::max({std::abs(v[0]), std::abs(v[1]), std::abs(v[2])}); }
 double maxAbs(const Mat3d& m)
 {
@@ -116,15 +130,7 @@ TEST(InverseLattice, LabelsAndVelocitiesConvergeAtThirdOrderOffTheAxes)
 TEST(InverseLattice, ASpectrumsLabelsStayWithinTheBoundOfItsShortestWave)
 {
     // The JONSWAP window's sea (docs/ocean.md), band-limited at 2 m, at the spacing the scene picks.
-    SpectrumParams p;
-    p.windSpeed = 5.0;
-    p.fetch = 10000;
-    p.windDirection = 20;
-    p.tileSize = 32;
-    p.resolution = 64;
-    p.seed = 7;
-    p.minWavelength = 2.0;
-    const auto sea = std::make_shared<const SpectralOcean>(p);
+    const auto sea = jonswapWindowSea();
     const double spacing = inverseLatticeSpacing(*sea, 0.125);
     EXPECT_NEAR(spacing, std::min(0.25, 2.0 * kPi / sea->maxWavenumber() / 8), 1e-12);
     const Errors e = measure(sea, 1.3, {{0.2, 0.4, -2.5}, {7.8, 7.6, 0.0}}, spacing, 3000, 2);
@@ -363,19 +369,11 @@ TEST(InverseLattice, AWaveShapesCheapBoundHasItsDistancesSignAndAtMostItsMagnitu
     // distance and at most its magnitude, with the lattice and with Newton: three waves off the
     // axes (sum k a = 0.44), a finite-depth swell, and a band-limited JONSWAP sea, under a label
     // window that is turned and moving.
-    SpectrumParams p;
-    p.windSpeed = 5.0;
-    p.fetch = 10000;
-    p.windDirection = 20;
-    p.tileSize = 32;
-    p.resolution = 64;
-    p.seed = 7;
-    p.minWavelength = 2.0;
     const std::vector<std::pair<const char*, OceanMapPtr>> oceans{
         {"three waves", std::make_shared<const WaveTrain>(std::vector<StokesWave>{wave(0.12, 4.0, 0.0), wave(0.06, 3.0, 60.0, 0.5),
                                                                                   wave(0.05, 2.5, -45.0, 1.3)})},
         {"swell over 2 m", std::make_shared<const WaveTrain>(std::vector<StokesWave>{wave(0.06, 2.0, 10.0)}, 2.0)},
-        {"JONSWAP", std::make_shared<const SpectralOcean>(p)}};
+        {"JONSWAP", jonswapWindowSea()}};
     const RigidMotion drift({Keyframe{0.0, {3.0, 3.0, 0.0}, Quat::fromAxisAngle({0, 0, 1}, 0.3)},
                              Keyframe{4.0, {5.0, 4.0, 0.0}, Quat::fromAxisAngle({0, 0, 1}, 0.9)}},
                             Vec3d(0.0));

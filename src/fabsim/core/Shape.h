@@ -69,8 +69,6 @@ public:
     /// A value with the sign of `signedDistance(xyz)`, zero where it is zero, no meaning in its
     /// magnitude (BoundaryField::sideOf).
     virtual double sideOf(const Vec3d& xyz) const { return signedDistance(xyz); }
-    /// A bound of `signedDistance(xyz)` that costs less than it (BoundaryField::distanceBound).
-    virtual double distanceBound(const Vec3d& /*xyz*/) const { return 0.0; }
     /// Box containing the inside of the shape (possibly infinite, e.g. a half-space).
     virtual Aabb bounds() const = 0;
     /// The shape within the ball of `radius` around `centre`: exact for the primitives and their

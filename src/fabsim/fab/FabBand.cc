@@ -40,11 +40,7 @@ void NearWater::build(const Particles& particles, const GridSpec& spec, int marg
         std::swap(marked, next);
     }
     for (const Aabb& box : boxes) {
-        Vec3i lo, hi;
-        for (int a = 0; a < 3; ++a) {
-            lo[a] = std::clamp(int(std::floor((box.min[a] - spec.origin[a]) / spec.dx)), 0, spec.resolution[a] - 1) / kBlock;
-            hi[a] = std::clamp(int(std::floor((box.max[a] - spec.origin[a]) / spec.dx)), 0, spec.resolution[a] - 1) / kBlock;
-        }
+        const Vec3i lo = spec.cellOf(box.min) / kBlock, hi = spec.cellOf(box.max) / kBlock;
         for (int k = lo[2]; k <= hi[2]; ++k)
             for (int j = lo[1]; j <= hi[1]; ++j)
                 for (int i = lo[0]; i <= hi[0]; ++i) marked[blockIndex({i, j, k})] = 1;
@@ -55,13 +51,7 @@ void NearWater::build(const Particles& particles, const GridSpec& spec, int marg
 bool NearWater::touches(const Vec3d& lo, const Vec3d& hi) const
 {
     if (mNear.empty()) return false;
-    int first[3], last[3];
-    for (int a = 0; a < 3; ++a) {
-        const int l = std::clamp(int(std::floor((lo[a] - mSpec.origin[a]) / mSpec.dx)), 0, mSpec.resolution[a] - 1);
-        const int h = std::clamp(int(std::floor((hi[a] - mSpec.origin[a]) / mSpec.dx)), 0, mSpec.resolution[a] - 1);
-        first[a] = l / kBlock;
-        last[a] = h / kBlock;
-    }
+    const Vec3i first = mSpec.cellOf(lo) / kBlock, last = mSpec.cellOf(hi) / kBlock;
     for (int k = first[2]; k <= last[2]; ++k)
         for (int j = first[1]; j <= last[1]; ++j)
             for (int i = first[0]; i <= last[0]; ++i)

@@ -70,7 +70,7 @@ public:
     /// train's decay with depth, mirrored under its bed), which must lie under the still surface. Where the label
     /// shape's distance at x passes D: (|d| - D) (1 - s) with d's sign, D taken with a margin for
     /// the lattice's label error. Elsewhere 0.
-    double distanceBound(const Vec3d& x) const override;
+    double distanceBound(const Vec3d& x) const;
     Aabb bounds() const override;
     /// The label of x at this shape's time (the lattice, or Newton; `x` itself if it does not converge).
     Vec3d labelOf(const Vec3d& x) const;

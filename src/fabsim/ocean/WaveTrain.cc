@@ -5,6 +5,7 @@
 
 #include "fabsim/core/Error.h"
 
+#include <array>
 #include <cmath>
 #include <cstdio>
 
@@ -108,11 +109,15 @@ void WaveTrain::boundsBetween(double low, double high, double& displacement, dou
         h = std::max(h, -2.0 * mDepth - low);
     }
     displacement = slope = 0.0;
+    // Each wave's factors once, for its own terms and its pairs' (a call per tile of a band: on
+    // the stack for up to 16 waves).
+    std::array<Phase, 16> few{};
+    std::vector<Phase> many(mWaves.size() > few.size() ? mWaves.size() : 0);
+    Phase* factors = many.empty() ? few.data() : many.data();
     for (size_t i = 0; i < mWaves.size(); ++i) {
-        double c, s;
-        depthFactors(i, h, c, s);
-        displacement += mWaves[i].amplitude * c;
-        slope += mK[i] * mWaves[i].amplitude * c;
+        depthFactors(i, h, factors[i].c, factors[i].s);
+        displacement += mWaves[i].amplitude * factors[i].c;
+        slope += mK[i] * mWaves[i].amplitude * factors[i].c;
     }
     for (const Self& self : mSelf) {
         displacement += self.sigma * mDepth;
@@ -120,7 +125,7 @@ void WaveTrain::boundsBetween(double low, double high, double& displacement, dou
     }
     for (const Pair& pair : mPairs) {
         double lift, rate;
-        pairBounds(pair, h, lift, rate);
+        pairBounds(pair, h, factors[pair.i], factors[pair.j], lift, rate);
         displacement += lift;
         slope += lift * (mK[pair.i] + mK[pair.j]) + rate;
     }
@@ -131,6 +136,11 @@ void WaveTrain::pairBounds(const Pair& pair, double h, double& lift, double& rat
     Phase a{}, b{};
     depthFactors(pair.i, h, a.c, a.s);
     depthFactors(pair.j, h, b.c, b.s);
+    pairBounds(pair, h, a, b, lift, rate);
+}
+
+void WaveTrain::pairBounds(const Pair& pair, double h, const Phase& a, const Phase& b, double& lift, double& rate) const
+{
     double ic, is;
     pairIntegrals(pair.i, pair.j, h, a, b, ic, is);
     lift = std::abs(pair.p) * ic + std::abs(pair.q) * is; // also bounds the one-frequency part

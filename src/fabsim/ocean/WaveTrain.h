@@ -111,6 +111,8 @@ private:
     /// Bounds of a pair's |dZ| (lift: |p| IC + |q| IS) and |d dZ / dh| (rate: |p| C C + |q| S S)
     /// at h, where both are largest over the labels below it.
     void pairBounds(const Pair& pair, double h, double& lift, double& rate) const;
+    /// The same from the pair's depth factors at h (a and b: C and S of its waves).
+    void pairBounds(const Pair& pair, double h, const Phase& a, const Phase& b, double& lift, double& rate) const;
     /// Adds the corrections' dZ (and d dZ / dl) to x (and the jacobian's last row), their
     /// d dZ / dt (and its gradient) to v (and g), at label l with the waves' phases there.
     void addPairs(const Vec3d& l, const Phase* phases, Vec3d* x, Mat3d* jacobian, Vec3d* v, Mat3d* g) const;

@@ -173,12 +173,12 @@ Simulation::SurfaceBand Simulation::outputSurface(int refinement, const SurfaceD
         out.simulated.resize(points.size());
         out.fab.resize(points.size());
     }
-    const bool everywhere = mGrid.boundaryRegion().covers(res);
-    const BoundaryList solids = everywhere || !withFabs ? BoundaryList() : solidsAt(mTime);
     const CellBox sampled = mGrid.boundaryRegion().inner(res); // a point's trilinear faces are the region's
+    const bool everywhere = !withFabs || sampled.covers(res);
+    const BoundaryList solids = everywhere ? BoundaryList() : solidsAt(mTime);
     const auto velocityAt = [&](const Vec3d& x) {
-        const Vec3i c = spec.cellOf(x);
-        if (!withFabs || everywhere || sampled.contains(c[0], c[1], c[2])) return mGrid.sampleVelocity(x);
+        if (everywhere) return mGrid.sampleVelocity(x);
+        if (const Vec3i c = spec.cellOf(x); sampled.contains(c[0], c[1], c[2])) return mGrid.sampleVelocity(x);
         // The boundary's owner rule (Boundary.cc): the first solid, then FAB, that holds x, else
         // the nearest FAB.
         for (const auto& solid : solids)

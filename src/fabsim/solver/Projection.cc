@@ -148,8 +148,11 @@ void buildSystem(const MacGrid& grid, const Params& params, PoissonSystem& syste
                             }
                         } else if (phi(n[0], n[1], n[2]) >= 0.0) {
                             diag += w / ghostTheta(phi(i, j, k), phi(n[0], n[1], n[2]), params.minTheta);
-                        } else if ((anyReleased && system.released(n[0], n[1], n[2])) || !region.contains(n[0], n[1], n[2])) {
-                            diag += w; // p = 0 at the released (or past the region) cell's centre
+                        } else {
+                            // Liquid across an open face and no unknown: released, or past the
+                            // region's inner cells (an inner one would have this open face). p = 0
+                            // at its centre.
+                            diag += w;
                         }
                     }
                 A.diag[r] = diag;
