@@ -9,10 +9,7 @@ using namespace fabsim;
 
 namespace {
 
-RigidMotion translation(const Vec3d& start, const Vec3d& velocity, double duration)
-{
-    return RigidMotion({Keyframe{0.0, start, Quat()}, Keyframe{duration, start + velocity * duration, Quat()}}, Vec3d(0.0));
-}
+using testscenes::translation;
 
 struct EmissionResult {
     double volume = 0;   ///< emitted simulated volume (particle count x particle volume), m^3

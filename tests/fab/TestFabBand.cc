@@ -781,9 +781,9 @@ TEST(FabBand, FarFromTheWaterATileIsCoarseAndRefinesToTheExactBand)
                         }
                         overBound += error > fab::FabBand::kLipschitz * bound + 1e-9 * c.spec.dx;
                     }
-            const bool refining = banded.needsRefining(later);
+            const std::vector<Vec3i> tiles = banded.tilesToRefine(later);
             const size_t coarseBefore = banded.coarseTiles();
-            banded.refine(c.field, later);
+            banded.refine(c.field, tiles);
             size_t refinedDiffering = 0, nearCoarse = 0;
             for (int k = 0; k < n[2]; ++k)
                 for (int j = 0; j < n[1]; ++j)
@@ -805,11 +805,11 @@ TEST(FabBand, FarFromTheWaterATileIsCoarseAndRefinesToTheExactBand)
             EXPECT_GT(coarsePoints, 0u);
             EXPECT_EQ(coarseNear, 0u);
             EXPECT_EQ(overBound, 0u);
-            EXPECT_TRUE(refining);
+            EXPECT_FALSE(tiles.empty());
             EXPECT_LT(banded.coarseTiles(), coarseBefore);
             EXPECT_EQ(nearCoarse, 0u);
             EXPECT_EQ(refinedDiffering, 0u);
-            EXPECT_FALSE(banded.needsRefining(later));
+            EXPECT_TRUE(banded.tilesToRefine(later).empty());
         }
     }
 }

@@ -78,10 +78,7 @@ LakeResult runLake(const Vec3i& resolution, const RigidMotion& motion, double T,
     return r;
 }
 
-RigidMotion translation(const Vec3d& start, const Vec3d& velocity, double duration)
-{
-    return RigidMotion({Keyframe{0.0, start, Quat()}, Keyframe{duration, start + velocity * duration, Quat()}}, Vec3d(0.0));
-}
+using testscenes::translation;
 
 RigidMotion turning(const Vec3d& centre, double degreesPerSecond, double duration)
 {

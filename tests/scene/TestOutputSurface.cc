@@ -134,22 +134,32 @@ TEST(OutputSurface, TheVelocityOnAMovingFabsSurfaceFarFromTheWaterIsItsMaterials
     // material velocity there. A lake turning about z (a rigid material velocity) around a window
     // moving along a diagonal: on the lake's surface past the region every voxel's velocity is
     // the material's, and inside it the grid's; within a solid block moving through the lake's
-    // surface far from the window, the solid's (the boundary's owner rule: solids first).
+    // surface far from the window, the solid's (the boundary's owner rule: solids first). A
+    // second FAB, a turned box sliding through the lake's surface with its own velocity (no
+    // material: a kinematic FAB, Fig. 6's m = s), after the lake in the list: where the lake
+    // holds a voxel the lake's material, where only the box does the box's, elsewhere the
+    // nearest one's.
     const Vec3d axis(1.2, 1.0, 0.0);
     const auto material = fab::makeRigidVelocity(Vec3d(0.0), {0.0, 0.0, 0.15}, axis);
     const RigidMotion motion({Keyframe{0.0, {1.2, 1.0, 0.0}, Quat()}, Keyframe{10.0, {5.2, 3.8, 0.0}, Quat()}}, Vec3d(0.0));
     const RigidMotion drift({Keyframe{0.0, {3.2, 3.0, 0.5}, Quat()}, Keyframe{10.0, {2.2, 3.5, 0.5}, Quat()}}, Vec3d(0.0));
     const KinematicSolid block{"block", {makeBox(Vec3d(-0.25), Vec3d(0.25)), drift}};
-    Simulation sim = testscenes::lakeWindow({64, 64, 16}, 1.0 / 16, motion, false, 0.5, true, {}, material, {block});
+    const Quat turned = Quat::fromAxisAngle(normalized(Vec3d(1, 2, 3)), 0.5);
+    const RigidMotion slide({Keyframe{0.0, {2.2, 2.6, 0.5}, turned}, Keyframe{10.0, {0.2, 3.6, 0.5}, turned}}, Vec3d(0.0));
+    fab::Fab pier;
+    pier.name = "pier";
+    pier.shape = fab::makeRigidFabShape({makeBox(Vec3d(-0.3), Vec3d(0.3)), slide});
+    Simulation sim = testscenes::lakeWindow({64, 64, 16}, 1.0 / 16, motion, false, 0.5, true, {}, material, {block}, {pier});
     const RigidBoundary solid(block.shape, 6.0 / 96);
     for (int s = 0; s < 6; ++s) sim.advance(1.0 / 96);
+    const fab::BoundaryPtr lake = sim.fabs()[0].shape->at(sim.time()), box = sim.fabs()[1].shape->at(sim.time());
     sim.updateSurface();
     const Simulation::SurfaceBand band = sim.outputSurface(2);
     const GridSpec& spec = sim.params().grid;
     const CellBox region = sim.grid().boundaryRegion();
     ASSERT_FALSE(region.covers(spec.resolution));
     const CellBox inner = region.inner(spec.resolution);
-    size_t past = 0, within = 0, inSolid = 0, wrong = 0;
+    size_t past = 0, within = 0, inSolid = 0, wrong = 0, inBox = 0, nearBox = 0;
     double worst = 0.0;
     for (size_t n = 0; n < band.voxels.size(); ++n) {
         const Vec3d x = band.origin + Vec3d(band.voxels[n][0], band.voxels[n][1], band.voxels[n][2]) * band.voxelSize;
@@ -163,15 +173,21 @@ TEST(OutputSurface, TheVelocityOnAMovingFabsSurfaceFarFromTheWaterIsItsMaterials
         ++past;
         const bool solidHolds = solid.sideOf(x) < 0.0;
         inSolid += solidHolds;
-        const Vec3d expected = solidHolds ? solid.velocity(x) : material->velocity(x, sim.time());
+        const double dLake = lake->signedDistance(x), dBox = box->signedDistance(x);
+        const bool boxOwns = !solidHolds && !(dLake < 0.0) && (dBox < 0.0 || dBox < dLake);
+        inBox += boxOwns && dBox < 0.0;
+        nearBox += boxOwns && !(dBox < 0.0);
+        const Vec3d expected = solidHolds ? solid.velocity(x) : boxOwns ? box->velocity(x) : material->velocity(x, sim.time());
         const double error = length(v - expected);
         worst = std::max(worst, error);
         wrong += error > 1e-6;
     }
-    std::printf("%zu voxels past the region (worst |v - m| %.2g m/s; %zu in the solid), %zu within it\n", past, worst,
-                inSolid, within);
+    std::printf("%zu voxels past the region (worst |v - m| %.2g m/s; %zu in the solid, %zu in the box FAB alone, %zu nearest "
+                "it), %zu within it\n", past, worst, inSolid, inBox, nearBox, within);
     EXPECT_GT(past, 1000u);
     EXPECT_GT(inSolid, 50u);
+    EXPECT_GT(inBox, 50u);
+    EXPECT_GT(nearBox, 50u);
     EXPECT_GT(within, 1000u);
     EXPECT_EQ(wrong, 0u);
 }

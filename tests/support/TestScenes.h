@@ -18,6 +18,12 @@ inline SimulationParams boxParams(const Vec3i& resolution, double dx)
     return p;
 }
 
+/// A motion from `start` at `velocity` (m/s), unturned, keyed at t = 0 and t = `duration` (s).
+inline RigidMotion translation(const Vec3d& start, const Vec3d& velocity, double duration)
+{
+    return RigidMotion({Keyframe{0.0, start, Quat()}, Keyframe{duration, start + velocity * duration, Quat()}}, Vec3d(0.0));
+}
+
 /// Advance `sim` by `duration` seconds in CFL substeps (frame loop), returning the frame reports.
 inline std::vector<FrameReport> runFor(Simulation& sim, double duration)
 {
@@ -57,9 +63,11 @@ private:
 /// lake minus the window) whose material holds still (or, `naive`, moves with the window: the
 /// kinematic walls of Sec. 3), and the window's water seeded at rest.
 /// `shortcuts` false seeds the lake without FabShape::keepsMaterialNear (WithoutSeedingShortcuts).
+/// `others` follow the lake in the FAB list.
 inline Simulation lakeWindow(const Vec3i& resolution, double dx, const RigidMotion& motion, bool naive = false,
                              double depth = 0.5, bool shortcuts = true, const std::function<void(SimulationParams&)>& adjust = {},
-                             fab::MaterialVelocityPtr material = nullptr, std::vector<KinematicSolid> solids = {})
+                             fab::MaterialVelocityPtr material = nullptr, std::vector<KinematicSolid> solids = {},
+                             std::vector<fab::Fab> others = {})
 {
     const ShapePtr water = makeIntersection({makeBox({-10, -10, -10}, {10, 10, 10}), makeHalfSpace({0, 0, depth}, {0, 0, 1})});
     const ShapePtr cavity = makeBox({-0.5, -0.5, -1.0}, {0.5, 0.5, 5.0});
@@ -70,7 +78,8 @@ inline Simulation lakeWindow(const Vec3i& resolution, double dx, const RigidMoti
     lake.material = naive ? nullptr : material ? material : fab::makeConstantVelocity(Vec3d(0.0));
     SimulationParams params = boxParams(resolution, dx);
     if (adjust) adjust(params);
-    Simulation sim(params, std::move(solids), {lake});
+    others.insert(others.begin(), lake);
+    Simulation sim(params, std::move(solids), std::move(others));
     struct Placed final : Shape { // the window's water where the window starts
         const RigidMotion* motion;
         RigidState start;

@@ -275,28 +275,25 @@ void FabBand::build(const BoundaryField& shape, const GridSpec& spec, Lattice la
     mBuilt = true;
 }
 
-bool FabBand::needsRefining(const NearWater& near) const
+std::vector<Vec3i> FabBand::tilesToRefine(const NearWater& near) const
 {
-    if (mCoarseTiles == 0) return false;
+    std::vector<Vec3i> tiles;
+    if (mCoarseTiles == 0) return tiles;
     for (const Vec3i& first : mBandTiles)
-        if (mCoarse[tileOf(first)] && touches(near, first)) return true;
-    return false;
+        if (mCoarse[tileOf(first)] && touches(near, first)) tiles.push_back(first);
+    return tiles;
 }
 
-void FabBand::refine(const BoundaryField& shape, const NearWater& near)
+void FabBand::refine(const BoundaryField& shape, std::span<const Vec3i> tiles)
 {
-    if (mCoarseTiles == 0) return;
-    std::vector<Vec3i> refined;
-    for (const Vec3i& first : mBandTiles)
-        if (mCoarse[tileOf(first)] && touches(near, first)) refined.push_back(first);
     std::atomic<size_t> queries{0};
-    parallelFor(0, refined.size(), [&](size_t b) {
+    parallelFor(0, tiles.size(), [&](size_t b) {
         size_t queried = 0, keptHere = 0;
-        if (!planeTile(shape, refined[b], mReach, queried, keptHere)) exactTile(shape, refined[b], queried);
-        mCoarse[tileOf(refined[b])] = 0;
+        if (!planeTile(shape, tiles[b], mReach, queried, keptHere)) exactTile(shape, tiles[b], queried);
+        mCoarse[tileOf(tiles[b])] = 0;
         queries.fetch_add(queried, std::memory_order_relaxed);
     }, 1);
-    mCoarseTiles -= refined.size();
+    mCoarseTiles -= tiles.size();
     mQueries += queries.load();
 }
 

@@ -82,10 +82,10 @@ public:
     /// `near`, only in the tiles it touches (elsewhere coarse: see above).
     void build(const BoundaryField& shape, const GridSpec& spec, Lattice lattice, Width width, double time,
                const NearWater* near = nullptr);
-    /// True when a coarse tile touches `near`; `refine` then builds those tiles exactly from
-    /// `shape` (the shape at `time()`).
-    bool needsRefining(const NearWater& near) const;
-    void refine(const BoundaryField& shape, const NearWater& near);
+    /// The coarse tiles (their first points) that `near` touches: `refine` builds them exactly
+    /// from `shape` (the shape at `time()`). Empty: nothing to refine (the shape need not be made).
+    std::vector<Vec3i> tilesToRefine(const NearWater& near) const;
+    void refine(const BoundaryField& shape, std::span<const Vec3i> tiles);
     /// Forget the samples (the next `covers` is false).
     void clear() { mBuilt = false; }
 

@@ -248,35 +248,22 @@ bool anyClosesCells(const BoundaryList& boundaries)
     return false;
 }
 
-} // namespace
-
-void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times, std::span<const BoundarySamples> samples,
-               const CellBox* region)
+/// The boundaries' distances at the grid's nodes (min over them) and which boundary a node
+/// belongs to, so face velocities come from the right object: the first in the list that
+/// contains it (solids, then FABs in scene order: the overlap rule of fab/Fab.h), else the
+/// nearest. Over the whole grid: `solid_phi()` reads it everywhere.
+void rasterizeCorners(const BoundaryList& boundaries, std::span<const BoundarySamples> samples, MacGrid& grid)
 {
-    ScopedStageTimer timer(times, Stage::Boundary);
     const GridSpec& spec = grid.spec();
-    const double dx = spec.dx;
-    const CellBox cells = region ? region->clipped(spec.resolution) : CellBox::whole(spec.resolution);
-    grid.setBoundaryRegion(cells);
     Array3<double>& phi = grid.solidPhi();
-    phi.fill(kFar);
-    // Without boundaries every boundary velocity is zero and the field stays empty (a face field
-    // of doubles less between steps; readers take an empty field as zero).
-    const bool none = boundaries.empty();
-    if (none)
-        grid.boundaryVelocity() = FaceField();
-    else if (grid.boundaryVelocity()[0].count() == 0)
-        grid.boundaryVelocity().resize(spec, 0.0);
-    // Which boundary a node belongs to, so face velocities come from the right object: the first
-    // in the list that contains it (solids, then FABs in scene order: the overlap rule of
-    // fab/Fab.h), else the nearest.
     Array3<int16_t>& owner = grid.solidOwner();
+    phi.fill(kFar);
     owner.fill(-1);
     for (size_t b = 0; b < boundaries.size(); ++b) {
         const BoundaryField& field = *boundaries[b];
         const Array3<double>* sampled = samples.empty() ? nullptr : samples[b].nodes;
         Vec3i lo, hi;
-        nodeRange(spec, field.bounds(), 3.0 * dx, lo, hi);
+        nodeRange(spec, field.bounds(), 3.0 * spec.dx, lo, hi);
         if (lo[0] >= hi[0] || lo[1] >= hi[1] || lo[2] >= hi[2]) continue;
         tbb::parallel_for(tbb::blocked_range<int>(lo[2], hi[2], 1), [&](const tbb::blocked_range<int>& r) {
             for (int k = r.begin(); k != r.end(); ++k)
@@ -295,6 +282,113 @@ void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times,
                 }
         });
     }
+}
+
+/// A memory's layers of `axis` faces that `faces` leaves out are forgotten: their faces are
+/// asked afresh when the region next holds them.
+void forgetLayersOutside(std::span<const BoundarySamples> samples, int axis, const CellBox& faces)
+{
+    for (const BoundarySamples& sample : samples) {
+        if (!sample.memory) continue;
+        for (FaceVelocityMemory::Faces* kind : {&sample.memory->cut, &sample.memory->closed}) {
+            auto& layers = kind->layers[size_t(axis)];
+            for (size_t k = 0; k < layers.size(); ++k)
+                if (int(k) < faces.lo[2] || int(k) >= faces.hi[2]) layers[k].clear();
+        }
+    }
+}
+
+/// What one sweep over a layer of `axis` faces reads (rasterize).
+struct FaceSweep {
+    const BoundaryList& boundaries;
+    std::span<const BoundarySamples> samples;
+    const GridSpec& spec;
+    const Array3<int16_t>& closer;
+    std::span<const double* const> centresOf;
+    const Array3<double>& phi;
+    const Array3<int16_t>& owner;
+    int axis;
+    CellBox faces;
+    bool closing;
+    size_t cornerOffset[4]; ///< a face's four corners, as offsets from its first node (the node of its own index)
+};
+
+/// Layer k of a sweep: closes the faces of closed cells with their owner's velocity (as
+/// prescribeClosedCells) and cuts the others by their corners' distances, asking each cut face's
+/// nearest boundary for its velocity. A row at a time, through pointers: the face's cells either
+/// side and its corners are fixed offsets. The layer's faces are asked a boundary at a time
+/// after the layer (ascending).
+void sweepFaceLayer(const FaceSweep& w, int k, Array3<float>& open, Array3<uint8_t>& prescribed, double* ub)
+{
+    const double dx = w.spec.dx, deep = kPrescribedDepth * dx;
+    std::vector<size_t> cut, closedFaces;
+    std::vector<int16_t> cutOwner, closedOwner;
+    for (int j = w.faces.lo[1]; j < w.faces.hi[1]; ++j) {
+        const size_t row = open.index(0, j, k), firstNode = w.phi.index(0, j, k);
+        const double* corners = w.phi.data() + firstNode;
+        const int16_t* owners = w.owner.data() + firstNode;
+        uint8_t* prescribedRow = prescribed.data() + row;
+        const bool wallRow = (w.axis == 1 && (j == 0 || j == w.spec.resolution[1])) ||
+                             (w.axis == 2 && (k == 0 || k == w.spec.resolution[2]));
+        const FaceRowCells cells(w.closer, w.axis, j, k);
+        const ClosedFaceRow closedRow(cells, w.closer, w.centresOf, deep, open.data() + row, prescribedRow,
+                                      ub ? ub + row : nullptr, row);
+        for (int i = w.faces.lo[0]; i < w.faces.hi[0]; ++i) {
+            // Touches a closed cell (a domain wall's face too): closed, the owner's velocity.
+            if (closedRow.close(i, closedFaces, closedOwner)) continue;
+            prescribedRow[i] = 0;
+            const size_t idx = row + size_t(i);
+            if (wallRow || (w.axis == 0 && (i == 0 || i == w.spec.resolution[0]))) {
+                open[idx] = 0.0; // closed domain wall
+                if (ub) ub[idx] = 0.0;
+                continue;
+            }
+            double corner[4];
+            int nearest = -1;
+            double nearestPhi = std::numeric_limits<double>::infinity();
+            for (int c = 0; c < 4; ++c) {
+                corner[c] = corners[size_t(i) + w.cornerOffset[c]];
+                if (corner[c] < nearestPhi) {
+                    nearestPhi = corner[c];
+                    nearest = owners[size_t(i) + w.cornerOffset[c]];
+                }
+            }
+            if (nearestPhi >= dx) {
+                open[idx] = 1.0;
+                if (ub) ub[idx] = 0.0;
+                continue;
+            }
+            open[idx] = float(1.0 - areaFractionInside(corner[0], corner[1], corner[2], corner[3]));
+            ub[idx] = 0.0; // nearestPhi < dx: some boundary exists, so ub does
+            if (nearest >= 0) {
+                cut.push_back(idx);
+                cutOwner.push_back(int16_t(nearest));
+            }
+        }
+    }
+    if (ub) layerVelocities(w.boundaries, w.samples, w.spec, open, w.axis, k, &FaceVelocityMemory::cut, cut, cutOwner, ub);
+    if (w.closing)
+        layerVelocities(w.boundaries, w.samples, w.spec, open, w.axis, k, &FaceVelocityMemory::closed, closedFaces,
+                        closedOwner, ub);
+}
+
+} // namespace
+
+void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times, std::span<const BoundarySamples> samples,
+               const CellBox* region)
+{
+    ScopedStageTimer timer(times, Stage::Boundary);
+    const GridSpec& spec = grid.spec();
+    const CellBox cells = region ? region->clipped(spec.resolution) : CellBox::whole(spec.resolution);
+    grid.setBoundaryRegion(cells);
+    // Without boundaries every boundary velocity is zero and the field stays empty (a face field
+    // of doubles less between steps; readers take an empty field as zero).
+    const bool none = boundaries.empty();
+    if (none)
+        grid.boundaryVelocity() = FaceField();
+    else if (grid.boundaryVelocity()[0].count() == 0)
+        grid.boundaryVelocity().resize(spec, 0.0);
+    rasterizeCorners(boundaries, samples, grid);
 
     // Cells a FAB closes first: their faces get the FAB's velocity below, so the fractional pass
     // skips them (each face's velocity is sampled once; a wave FAB inverts its map per sample).
@@ -304,84 +398,20 @@ void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times,
     // A face of the region reads the cells either side: the region grown by one.
     const CellBox sides = cells.grown(1, spec.resolution);
     const Array3<int16_t> closer = closedCells(boundaries, spec, samples, &sides);
-    const bool closing = anyClosesCells(boundaries);
     const std::vector<const double*> centresOf = sampledCentres(boundaries, samples);
-    const double deep = kPrescribedDepth * dx;
+    const bool closing = anyClosesCells(boundaries);
     sizeMemories(samples, grid);
-    const Vec3<size_t> nodeStride = phi.strides();
+    const Vec3<size_t> nodeStride = grid.solidPhi().strides();
     for (int axis = 0; axis < 3; ++axis) {
+        FaceSweep sweep{boundaries, samples, spec, closer, centresOf, grid.solidPhi(), grid.solidOwner(), axis,
+                        cells.faces(axis), closing, {}};
+        const int b1 = (axis + 1) % 3, b2 = (axis + 2) % 3;
+        for (int c = 0; c < 4; ++c) sweep.cornerOffset[c] = (c & 1) * nodeStride[b1] + ((c >> 1) & 1) * nodeStride[b2];
+        forgetLayersOutside(samples, axis, sweep.faces);
         Array3<float>& open = grid.openFraction()[axis];
         Array3<uint8_t>& prescribed = grid.prescribed()[axis];
         double* ub = none ? nullptr : grid.boundaryVelocity()[axis].data();
-        const CellBox faces = cells.faces(axis);
-        const int b1 = (axis + 1) % 3, b2 = (axis + 2) % 3;
-        // A face's four corners, as offsets from its first node (the node of its own index).
-        size_t cornerOffset[4];
-        for (int c = 0; c < 4; ++c) cornerOffset[c] = (c & 1) * nodeStride[b1] + ((c >> 1) & 1) * nodeStride[b2];
-        // A memory's layers the region leaves out are forgotten: their faces are asked afresh
-        // when the region next holds them.
-        for (const BoundarySamples& sample : samples) {
-            if (!sample.memory) continue;
-            for (FaceVelocityMemory::Faces* kind : {&sample.memory->cut, &sample.memory->closed}) {
-                auto& layers = kind->layers[size_t(axis)];
-                for (size_t k = 0; k < layers.size(); ++k)
-                    if (int(k) < faces.lo[2] || int(k) >= faces.hi[2]) layers[k].clear();
-            }
-        }
-        parallelForLayers(faces.lo[2], faces.hi[2], [&](int k) {
-            // The layer's cut faces (ascending) and the boundary nearest each, whose velocity
-            // they take, asked a boundary at a time after the layer. A row at a time, through
-            // pointers: the face's cells either side and its corners are fixed offsets.
-            std::vector<size_t> cut, closedFaces;
-            std::vector<int16_t> cutOwner, closedOwner;
-            for (int j = faces.lo[1]; j < faces.hi[1]; ++j) {
-                const size_t row = open.index(0, j, k), firstNode = phi.index(0, j, k);
-                const double* corners = phi.data() + firstNode;
-                const int16_t* owners = owner.data() + firstNode;
-                uint8_t* prescribedRow = prescribed.data() + row;
-                const bool wallRow = (axis == 1 && (j == 0 || j == spec.resolution[1])) ||
-                                     (axis == 2 && (k == 0 || k == spec.resolution[2]));
-                const FaceRowCells cells(closer, axis, j, k);
-                const ClosedFaceRow closedRow(cells, closer, centresOf, deep, open.data() + row, prescribedRow,
-                                              ub ? ub + row : nullptr, row);
-                for (int i = faces.lo[0]; i < faces.hi[0]; ++i) {
-                    // Touches a closed cell (a domain wall's face too): closed, the owner's velocity.
-                    if (closedRow.close(i, closedFaces, closedOwner)) continue;
-                    prescribedRow[i] = 0;
-                    const size_t idx = row + size_t(i);
-                    if (wallRow || (axis == 0 && (i == 0 || i == spec.resolution[0]))) {
-                        open[idx] = 0.0; // closed domain wall
-                        if (ub) ub[idx] = 0.0;
-                        continue;
-                    }
-                    double corner[4];
-                    int nearest = -1;
-                    double nearestPhi = std::numeric_limits<double>::infinity();
-                    for (int c = 0; c < 4; ++c) {
-                        corner[c] = corners[size_t(i) + cornerOffset[c]];
-                        if (corner[c] < nearestPhi) {
-                            nearestPhi = corner[c];
-                            nearest = owners[size_t(i) + cornerOffset[c]];
-                        }
-                    }
-                    if (nearestPhi >= dx) {
-                        open[idx] = 1.0;
-                        if (ub) ub[idx] = 0.0;
-                        continue;
-                    }
-                    open[idx] = float(1.0 - areaFractionInside(corner[0], corner[1], corner[2], corner[3]));
-                    ub[idx] = 0.0; // nearestPhi < dx: some boundary exists, so ub does
-                    if (nearest >= 0) {
-                        cut.push_back(idx);
-                        cutOwner.push_back(int16_t(nearest));
-                    }
-                }
-            }
-            if (ub) layerVelocities(boundaries, samples, spec, open, axis, k, &FaceVelocityMemory::cut, cut, cutOwner, ub);
-            if (closing)
-                layerVelocities(boundaries, samples, spec, open, axis, k, &FaceVelocityMemory::closed, closedFaces,
-                                closedOwner, ub);
-        });
+        parallelForLayers(sweep.faces.lo[2], sweep.faces.hi[2], [&](int k) { sweepFaceLayer(sweep, k, open, prescribed, ub); });
     }
     for (size_t b = 0; b < samples.size(); ++b) {
         if (!samples[b].memory) continue;

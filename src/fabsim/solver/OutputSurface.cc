@@ -44,9 +44,24 @@ Simulation::SurfaceBand Simulation::outputSurface(int refinement, const SurfaceD
     const double dx = spec.dx, band = 1.5 * dx;
     const bool withFabs = !mFabs.empty();
     const std::vector<fab::BoundaryPtr> shapes = fab::fabShapesAt(mFabs, mTime);
-    const auto fabDistance = [&](const Vec3d& x) {
-        double d = 1e30;
-        for (const auto& shape : shapes) d = std::min(d, shape->signedDistance(x));
+    // The FAB material's distance at x and, with `owner`, the FAB whose velocity x takes past
+    // the boundary's region: the boundary's owner rule (Boundary.cc), the first FAB that holds
+    // x, else the nearest.
+    const auto fabDistance = [&](const Vec3d& x, uint16_t* owner = nullptr) {
+        double d = 1e30, closest = std::numeric_limits<double>::infinity();
+        bool held = false;
+        for (size_t f = 0; f < shapes.size(); ++f) {
+            const double df = shapes[f]->signedDistance(x);
+            d = std::min(d, df);
+            if (!owner || held) continue;
+            if (df < 0.0) {
+                *owner = uint16_t(f);
+                held = true;
+            } else if (df < closest) {
+                closest = df;
+                *owner = uint16_t(f);
+            }
+        }
         return d;
     };
     // Cells near a zero level (of the particle surface, or of the FAB material), one cell more
@@ -135,7 +150,9 @@ Simulation::SurfaceBand Simulation::outputSurface(int refinement, const SurfaceD
     surface::sampleLiquidSdf(particles, cellStart, spec, mParams.surface, points, phi);
     correct(points, phi);
     std::vector<double> fab(withFabs ? points.size() : 0);
-    if (withFabs) parallelFor(0, points.size(), [&](size_t n) { fab[n] = fabDistance(points[n]); }, 256);
+    std::vector<uint16_t> owner(shapes.size() > 1 ? points.size() : 0, 0); // with one FAB, it
+    const auto ownerOf = [&](size_t n) { return owner.empty() ? nullptr : &owner[n]; };
+    if (withFabs) parallelFor(0, points.size(), [&](size_t n) { fab[n] = fabDistance(points[n], ownerOf(n)); }, 256);
     // With detail, the fields are sampled again where the detail moves a point from, for the
     // points within its reach (and two voxels) of a zero level: the others keep their sign and
     // a value within `bound` of the distance, and the detail (an ocean inversion per point)
@@ -155,7 +172,7 @@ Simulation::SurfaceBand Simulation::outputSurface(int refinement, const SurfaceD
             for (size_t m = first; m < first + count; ++m) {
                 from[m] -= offsets[m];
                 detailVelocity[moved[m]] = velocities[m];
-                if (withFabs) fab[moved[m]] = fabDistance(from[m]);
+                if (withFabs) fab[moved[m]] = fabDistance(from[m], ownerOf(moved[m]));
             }
         }, 1);
         std::vector<float> movedPhi; // `moved` keeps the points' order, so a cell's points stay together
@@ -176,31 +193,20 @@ Simulation::SurfaceBand Simulation::outputSurface(int refinement, const SurfaceD
     const CellBox sampled = mGrid.boundaryRegion().inner(res); // a point's trilinear faces are the region's
     const bool everywhere = !withFabs || sampled.covers(res);
     const BoundaryList solids = everywhere ? BoundaryList() : solidsAt(mTime);
-    const auto velocityAt = [&](const Vec3d& x) {
+    const auto velocityAt = [&](size_t n) {
+        const Vec3d& x = points[n];
         if (everywhere) return mGrid.sampleVelocity(x);
         if (const Vec3i c = spec.cellOf(x); sampled.contains(c[0], c[1], c[2])) return mGrid.sampleVelocity(x);
         // The boundary's owner rule (Boundary.cc): the first solid, then FAB, that holds x, else
-        // the nearest FAB.
+        // the nearest FAB (found with the FABs' distance above).
         for (const auto& solid : solids)
             if (solid->sideOf(x) < 0.0) return solid->velocity(x);
-        size_t owner = 0;
-        double closest = std::numeric_limits<double>::infinity();
-        for (size_t f = 0; f < shapes.size() && shapes.size() > 1; ++f) {
-            const double d = shapes[f]->signedDistance(x);
-            if (d < 0.0) {
-                owner = f;
-                break;
-            }
-            if (d < closest) {
-                closest = d;
-                owner = f;
-            }
-        }
-        const fab::Fab& fab = mFabs[owner];
-        return fab.material ? fab.material->velocity(x, mTime) : shapes[owner]->velocity(x);
+        const size_t f = owner.empty() ? 0 : owner[n];
+        const fab::Fab& fab = mFabs[f];
+        return fab.material ? fab.material->velocity(x, mTime) : shapes[f]->velocity(x);
     };
     parallelFor(0, points.size(), [&](size_t n) {
-        const Vec3d v = velocityAt(points[n]) + (detail ? detailVelocity[n] : Vec3d(0.0));
+        const Vec3d v = velocityAt(n) + (detail ? detailVelocity[n] : Vec3d(0.0));
         out.velocity[n] = Vec3f(float(v[0]), float(v[1]), float(v[2]));
         // The cap stays on the walls: at the voxel, not where the detail moved it from.
         const Vec3i& vox = out.voxels[n];

@@ -70,10 +70,11 @@ fab::FabBands Simulation::refreshBands(BandSlot slot, double t, const std::vecto
         const fab::NearWater* near = isStatic ? nullptr : nearWater();
         if (b.covers(lattice, width[f], t) || (isStatic && b.covers(lattice, width[f], b.time()))) {
             if (isStatic) b.retime(t);
-            if (near && b.needsRefining(*near)) {
-                ScopedStageTimer timer(times, Stage::FabBands);
-                b.refine(*mFabs[f].shape->at(t), *near);
-            }
+            if (near)
+                if (const std::vector<Vec3i> tiles = b.tilesToRefine(*near); !tiles.empty()) {
+                    ScopedStageTimer timer(times, Stage::FabBands);
+                    b.refine(*mFabs[f].shape->at(t), tiles);
+                }
             continue;
         }
         ScopedStageTimer timer(times, Stage::FabBands);
