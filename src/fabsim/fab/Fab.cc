@@ -455,17 +455,24 @@ void applyDamping(Particles& particles, const std::vector<Fab>& fabs, const Grid
         return f[0] >= 0.0 && f[1] >= 0.0 && f[2] >= 0.0 && f[0] < spec.resolution[0] && f[1] < spec.resolution[1] &&
                f[2] < spec.resolution[2];
     };
-    parallelFor(0, particles.size(), [&](size_t p) {
-        const Vec3d x = particles.position(p);
-        if (!inGrid(x)) return;
-        const Vec3i c = spec.cellOf(x);
-        bool anyZone = false;
-        for (size_t z = 0; z < damped.size() && !anyZone; ++z) anyZone = !outsideZone(z, c);
-        if (!anyZone) return;
-        for (int n = 0; n < 8; ++n)
-            std::atomic_ref<uint8_t>(needed(c[0] + (n & 1), c[1] + ((n >> 1) & 1), c[2] + (n >> 2)))
-                .store(1, std::memory_order_relaxed);
-    }, 4096);
+    // Particles are sorted by cell (the sort stage), so a run of them shares one: each run's
+    // cell is tested once.
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, particles.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
+        Vec3i last(-1);
+        for (size_t p = r.begin(); p != r.end(); ++p) {
+            const Vec3d x = particles.position(p);
+            if (!inGrid(x)) continue;
+            const Vec3i c = spec.cellOf(x);
+            if (c == last) continue;
+            last = c;
+            bool anyZone = false;
+            for (size_t z = 0; z < damped.size() && !anyZone; ++z) anyZone = !outsideZone(z, c);
+            if (!anyZone) continue;
+            for (int n = 0; n < 8; ++n)
+                std::atomic_ref<uint8_t>(needed(c[0] + (n & 1), c[1] + ((n >> 1) & 1), c[2] + (n >> 2)))
+                    .store(1, std::memory_order_relaxed);
+        }
+    });
     scratch.distance.resize(damped.size());
     for (size_t z = 0; z < damped.size(); ++z) {
         Array3<double>& distance = scratch.distance[z];
@@ -500,14 +507,21 @@ void applyDamping(Particles& particles, const std::vector<Fab>& fabs, const Grid
             zone.blend.clear();
             zone.x.clear();
         }
+        // Each zone's `outsideZone` for the last cell seen (a run of sorted particles shares it).
+        std::vector<uint8_t> outside(damped.size());
+        Vec3i last(-1);
         for (size_t p = r.begin(); p != r.end(); ++p) {
             const Vec3d x = particles.position(p);
             const bool interpolated = inGrid(x);
             const Vec3d at = spec.worldToIndex(x);
             const Vec3i cell = interpolated ? spec.cellOf(x) : Vec3i(0);
+            if (interpolated && cell != last) {
+                last = cell;
+                for (size_t z = 0; z < damped.size(); ++z) outside[z] = outsideZone(z, cell);
+            }
             for (size_t z = 0; z < damped.size(); ++z) {
                 const Damping& d = fabs[damped[z]].damping;
-                if (interpolated && outsideZone(z, cell)) continue;
+                if (interpolated && outside[z]) continue;
                 const double phi = interpolated ? scratch.distance[z].sampleLinear(at) : shapes[z]->signedDistance(x);
                 if (phi < 0.0 || phi >= d.width) continue;
                 const double s = 1.0 - phi / d.width; // 1 at the FAB surface, 0 at the zone's edge
