@@ -24,6 +24,7 @@ namespace {
 
 struct BandCheck {
     size_t points = 0, inBand = 0, mismatches = 0, wrongSign = 0, tooSmall = 0, notBelow = 0;
+    double nearestMismatch = std::numeric_limits<double>::infinity(); ///< |distance| of the nearest mismatch, m
     size_t queries = 0;
 };
 
@@ -49,7 +50,10 @@ BandCheck check(const BoundaryField& shape, const GridSpec& spec, fab::FabBand::
                     // around the point the plane's distance (FabBand.cc), the same to rounding.
                     const Vec3d x = spec.origin + Vec3d(i + offset, j + offset, k + offset) * spec.dx;
                     const bool plane = shape.localForm(x, side).kind == LocalForm::Kind::Plane;
-                    c.mismatches += plane ? std::abs(value - exact) > 1e-12 : value != exact;
+                    if (plane ? std::abs(value - exact) > 1e-12 : value != exact) {
+                        ++c.mismatches;
+                        c.nearestMismatch = std::min(c.nearestMismatch, std::abs(exact));
+                    }
                     continue;
                 }
                 c.wrongSign += (value < 0.0) != (exact < 0.0);
@@ -142,6 +146,25 @@ TEST(FabBand, WaveDeformedShapeIsExactInTheBandWithTheRightSignBeyond)
     spec.dx = 0.125;
     spec.origin = {0.0, 0.0, -2.25};
     expectExactBands(*shape->at(0.7), spec, false);
+    // At other times the sign holds everywhere, and values beyond the band stay beyond it. But
+    // exactness does not: in the air over the window the first-order distance is no distance.
+    // It jumps where the label shape's nearest feature changes (the window's x and y walls,
+    // whose normals J^{-T} stretches differently: 0.534 -> 0.711 m a cell apart at t = 0.7 s),
+    // and higher up the map's e^{kh} continuation folds (0.23 m read 0.5 m above still water
+    // over the window's middle). A block whose centre lies past such a jump is bounded while
+    // a point of it lies within the band: 0-9 points of 22,000 per band and time, the nearest
+    // 1.8 cells from the zero, all 0.125-0.5 m above still water over the window
+    // (bench/RESULTS.md, issue #8: a known defect of the band's Lipschitz premise there).
+    for (const double t : {0.1, 0.3, 0.5, 0.9, 1.1, 1.3, 1.7, 2.3}) {
+        const fab::BoundaryPtr at = shape->at(t);
+        for (const auto lattice : {fab::FabBand::Lattice::CellCentres, fab::FabBand::Lattice::Nodes}) {
+            const BandCheck c = check(*at, spec, lattice, {4.87 * spec.dx, 4.87 * spec.dx});
+            std::printf("t = %.1f s, lattice %d: %zu points in the band, %zu of them bounds (the nearest %.2f cells from the zero)\n",
+                        t, int(lattice), c.inBand, c.mismatches, c.mismatches ? c.nearestMismatch / spec.dx : 0.0);
+            EXPECT_EQ(c.wrongSign, 0u) << t;
+            EXPECT_EQ(c.tooSmall, 0u) << t;
+        }
+    }
 }
 
 TEST(FabBand, StaticFabBuildsItsBandsOnceAndMovingOneEveryStep)
