@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <tuple>
 
 using namespace fabsim;
 
@@ -227,4 +228,51 @@ TEST(Boundary, AreaFractionIsExactForPlanes)
     EXPECT_NEAR(boundary::areaFractionInside(-0.3, 0.7, -0.3, 0.7), 0.3, 1e-12);
     // phi = x + y - 1: the diagonal halves the square.
     EXPECT_NEAR(boundary::areaFractionInside(-1, 0, 0, 1), 0.5, 1e-12);
+}
+
+TEST(Shape, AMappedDistanceDoesNotJumpWhereTheNearestFeatureChanges)
+{
+    // A deformation's first-order distance (Shape::mappedDistance, what a wave FAB's shape
+    // takes: ocean/WaveFab.h). A window's box cut from the sea, as in the wave windows, and the
+    // union of two half-spaces (x < 0 or y < 0); m stretches x-gradients by 1.3 and y-gradients
+    // by 0.7 (J^{-T}) and shears them.
+    const ShapePtr window = makeDifference(makeHalfSpace({0, 0, 0}, {0, 0, 1}), makeBox({-1, -1, -5}, {1, 1, 5}));
+    const ShapePtr corner = makeUnion({makeHalfSpace({0, 0, 0}, {1, 0, 0}), makeHalfSpace({0, 0, 0}, {0, 1, 0})});
+    Mat3d m = Mat3d::identity();
+    m.m[0][0] = 1.3;
+    m.m[1][1] = 0.7;
+    m.m[0][2] = 0.2;
+    // With no deformation it is the distance.
+    for (const Vec3d& p : {Vec3d(0.3, 0.4, 0.5), Vec3d(0.9, -0.2, -0.3), Vec3d(1.5, 0.2, -0.4), Vec3d(-0.2, 0.7, 1.2)}) {
+        EXPECT_NEAR(window->mappedDistance(p, Mat3d::identity()), window->signedDistance(p), 1e-12);
+        EXPECT_NEAR(corner->mappedDistance(p, Mat3d::identity()), corner->signedDistance(p), 1e-12);
+    }
+    // Along lines across the box's diagonal (over the sea its x and y walls tie there, and each
+    // with the sea's level) and across the union's diagonal, the
+    // mapped distance moves by at most its slope bound times the step; the label distance over
+    // the norm of the nearest feature's mapped gradient alone jumps.
+    const double step = 1e-3;
+    const double slope = 1.0 / 0.7; // 1 / the smallest |m n| of the features' unit normals
+    for (const auto& [shape, from, to] : {std::tuple{window, Vec3d(0.2, 0.7, 0.5), Vec3d(0.7, 0.2, 0.5)},
+                                          std::tuple{corner, Vec3d(0.2, 0.7, 0.5), Vec3d(0.7, 0.2, 0.5)}}) {
+        double worstMapped = 0.0, worstNearest = 0.0;
+        double lastMapped = 0.0, lastNearest = 0.0;
+        const int n = int(std::lround(length(to - from) / step));
+        for (int s = 0; s <= n; ++s) {
+            const Vec3d p = from + (to - from) * (double(s) / n);
+            Vec3d g;
+            const double d = shape->distanceAndGradient(p, g);
+            const double mapped = shape->mappedDistance(p, m), nearest = d / length(m * g);
+            if (s > 0) {
+                worstMapped = std::max(worstMapped, std::abs(mapped - lastMapped));
+                worstNearest = std::max(worstNearest, std::abs(nearest - lastNearest));
+            }
+            lastMapped = mapped;
+            lastNearest = nearest;
+        }
+        const double h = length(to - from) / n;
+        std::printf("largest change over a step of %.2g m: mapped %.3g m, nearest feature's %.3g m\n", h, worstMapped, worstNearest);
+        EXPECT_LE(worstMapped, slope * h * (1.0 + 1e-9));
+        EXPECT_GT(worstNearest, 50.0 * slope * h); // the jump this removes
+    }
 }

@@ -137,30 +137,27 @@ TEST(FabBand, WaveDeformedShapeIsExactInTheBandWithTheRightSignBeyond)
     const ShapePtr window = makeBox({1.5, 1.5, -10}, {3.5, 3.5, 10});
     const MovingShape label{makeDifference(sea, window), {}};
     const fab::FabShapePtr shape = ocean::makeWaveFabShape(train, label);
-    // The water and 0.5 m of air (2.2 sums of amplitudes). Higher up the labels of air points
-    // reach h > 0.5 m, where sum k a e^{kh} passes 1 and the map folds: the deformed shape's
-    // value there is no distance (neighbours a cell apart differ by 0.7 m), so nothing can be
-    // bounded from a neighbour, and no stage reads it (the band is 4.87 cells).
+    // The water and 0.5 m of air (2.2 sums of amplitudes): the band's 4.87 cells over the crests.
     GridSpec spec;
     spec.resolution = {40, 40, 22};
     spec.dx = 0.125;
     spec.origin = {0.0, 0.0, -2.25};
     expectExactBands(*shape->at(0.7), spec, false);
-    // At other times the sign holds everywhere, and values beyond the band stay beyond it. But
-    // exactness does not: in the air over the window the first-order distance is no distance.
-    // It jumps where the label shape's nearest feature changes (the window's x and y walls,
-    // whose normals J^{-T} stretches differently: 0.534 -> 0.711 m a cell apart at t = 0.7 s),
-    // and higher up the map's e^{kh} continuation folds (0.23 m read 0.5 m above still water
-    // over the window's middle). A block whose centre lies past such a jump is bounded while
-    // a point of it lies within the band: 0-9 points of 22,000 per band and time, the nearest
-    // 1.8 cells from the zero, all 0.125-0.5 m above still water over the window
-    // (bench/RESULTS.md, issue #8: a known defect of the band's Lipschitz premise there).
+    // And at eight more times. The band's tiles are bounded from their centres with a
+    // 1.5-Lipschitz distance; in the air over the window that held at t = 0.7 s only, until the
+    // deformed distance mapped each feature of the label shape by its own normal (it jumped
+    // where the nearest feature changed: the window's x and y walls, 0.515 -> 0.809 m a cell
+    // apart) and the map continued to first order above the still surface (its e^{kh}
+    // continuation folded: 0.23 m read 0.5 m above still water over the window's middle).
+    // Before, 14 of these 16 bands held 1-9 bounds where the band is exact, the nearest 1.8
+    // cells from the zero (bench/RESULTS.md, issue #8).
     for (const double t : {0.1, 0.3, 0.5, 0.9, 1.1, 1.3, 1.7, 2.3}) {
         const fab::BoundaryPtr at = shape->at(t);
         for (const auto lattice : {fab::FabBand::Lattice::CellCentres, fab::FabBand::Lattice::Nodes}) {
             const BandCheck c = check(*at, spec, lattice, {4.87 * spec.dx, 4.87 * spec.dx});
             std::printf("t = %.1f s, lattice %d: %zu points in the band, %zu of them bounds (the nearest %.2f cells from the zero)\n",
                         t, int(lattice), c.inBand, c.mismatches, c.mismatches ? c.nearestMismatch / spec.dx : 0.0);
+            EXPECT_EQ(c.mismatches, 0u) << t;
             EXPECT_EQ(c.wrongSign, 0u) << t;
             EXPECT_EQ(c.tooSmall, 0u) << t;
         }

@@ -92,21 +92,21 @@ Errors measure(const OceanMapPtr& ocean, double t, const Aabb& region, double sp
 TEST(InverseLattice, LabelsAndVelocitiesConvergeAtThirdOrderOffTheAxes)
 {
     // One Gerstner wave at 30 degrees, a = 0.05 m, lambda = 2 m (ka = 0.157), in 3 m of water,
-    // sampled in the water and up to 0.25 m above it at H = lambda / 8 and lambda / 16 (higher,
-    // e^{kh} folds the continued map: those nodes do not converge and the lattice does not answer).
+    // sampled in the water and up to 0.25 m above it at H = lambda / 8 and lambda / 16 (the map
+    // continues to first order above the surface, WaveTrain.h).
     const double a = 0.05, lambda = 2.0, k = 2 * kPi / lambda, omega = dispersionOmega(k, 3.0, 9.81);
     const auto train = std::make_shared<const WaveTrain>(std::vector<StokesWave>{wave(a, lambda, 30.0, 0.4)}, 3.0);
     // The order is measured under z = -0.5 m (near the surface a coarse cell's top nodes sit
-    // higher, where e^{kh} is larger, than a fine one's, so the two max-norms compare different
-    // places); the errors near and above the surface are bounded separately.
+    // higher than a fine one's, and the map is only C1 across the surface, so the two max-norms
+    // compare different places); the errors near and above the surface are bounded separately.
     const Aabb region{{-1.3, -0.7, -1.5}, {1.9, 2.2, -0.5}};
     const Errors coarse = measure(train, 0.37, region, lambda / 8, 4000, 1);
     const Errors fine = measure(train, 0.37, region, lambda / 16, 4000, 1);
     const Errors air = measure(train, 0.37, {{-1.3, -0.7, -0.05}, {1.9, 2.2, 0.25}}, lambda / 8, 4000, 1);
     std::printf("near and above the surface: %d labels answered, error %.3g m\n", air.answered, air.label);
-    EXPECT_LT(air.label, 0.02 * a); // 1.8% of a measured: e^{kh} and the inverse's curvature grow toward the fold
-    EXPECT_GT(air.answered, 800);   // of 4000: the rest lie above ln 2 / k
-    // Cells across the surface (velocities) and above ln 2 / k = 0.22 m are left to the exact inverse.
+    EXPECT_LT(air.label, 0.02 * a); // 1.1% of a measured (1.8% when the map continued as e^{kh}, toward its fold)
+    EXPECT_EQ(air.answered, 4000);  // up to 2.5 / k = 0.80 m (951 answered under ln 2 / k, e^{kh}'s cap)
+    // Cells across the surface (velocities) are left to the exact velocity at the lattice's label.
     std::printf("answered %d labels, %d velocities of 4000 points\n", coarse.answered, coarse.velocities);
     ASSERT_GT(coarse.answered, 3300);
     ASSERT_GT(coarse.velocities, 2800);
@@ -142,10 +142,10 @@ TEST(InverseLattice, ASpectrumsLabelsStayWithinTheBoundOfItsShortestWave)
     EXPECT_LT(e.label, 0.004 * sea->displacementBound());
     EXPECT_LT(e.label, 0.005 * 0.125); // measured 0.0035 cells (0.43 mm) at dx = 0.125 m
     EXPECT_LT(above.label, 0.005 * 0.125);
-    // A spectrum continues its map linearly above h = 0 (SpectralOcean::latticeHeight), so the
-    // lattice answers labels up to 2.5 / k_max = 0.8 m above still water, where a wave train's
-    // would stop at ln 2 / k_max = 0.22 m: every point up to 0.2 m above it (a label over the
-    // deepest trough, 0.35 m, plus a lattice cell's height), and most up to 0.7 m.
+    // A spectrum continues its map linearly above h = 0 (OceanMap::latticeHeight), so the
+    // lattice answers labels up to 2.5 / k_max = 0.8 m above still water (an e^{kh}
+    // continuation's cap, ln 2 / k_max, would be 0.22 m): every point up to 0.2 m above it (a
+    // label over the deepest trough, 0.35 m, plus a lattice cell's height), and most up to 0.7 m.
     EXPECT_NEAR(sea->latticeHeight(), kLinearContinuationHeight / sea->maxWavenumber(), 1e-12);
     const Errors low = measure(sea, 1.3, {{0.2, 0.4, 0.0}, {7.8, 7.6, 0.2}}, spacing, 3000, 3);
     const Errors high = measure(sea, 1.3, {{0.2, 0.4, 0.2}, {7.8, 7.6, 0.7}}, spacing, 3000, 3);
@@ -224,15 +224,16 @@ TEST(InverseLattice, AWaveMaterialsBatchAnswersAsItsPointQueriesAcrossTheSurface
 TEST(InverseLattice, AnswersOnlyWhereItsInterpolationHolds)
 {
     const auto train = std::make_shared<const WaveTrain>(std::vector<StokesWave>{wave(0.05, 2.0, 0.0)});
-    // Nodes every 0.1 m from z = -1 to 0.2; the crest (+0.05 m) is at x = 0, the trough at x = 1.
-    const InverseLattice lattice(train, 0.0, {{0, 0, -1}, {2, 2, 0.2}}, 0.1);
+    // Nodes every 0.1 m from z = -1 to 1.2; the crest (+0.05 m) is at x = 0, the trough at x = 1.
+    const InverseLattice lattice(train, 0.0, {{0, 0, -1}, {2, 2, 1.2}}, 0.1);
     Vec3d l, v;
     EXPECT_FALSE(lattice.label({-0.1, 1.0, -0.5}, l));    // outside its region
     EXPECT_FALSE(lattice.velocity({0.05, 1.0, 0.02}, v)); // a cell across the surface (the crest's nodes at z = 0 are under it)
     EXPECT_TRUE(lattice.label({0.05, 1.0, 0.02}, l));     // the label needs no clamp
     EXPECT_TRUE(lattice.velocity({1.0, 1.0, -0.6}, v));
     EXPECT_TRUE(lattice.velocity({1.05, 1.0, 0.05}, v));  // above the trough: the surface's velocity
-    EXPECT_FALSE(lattice.label({1.05, 1.0, 0.15}, l));    // labels above ln 2 / k = 0.22 m
+    EXPECT_TRUE(lattice.label({1.05, 1.0, 0.45}, l));     // the map continues linearly above h = 0 ...
+    EXPECT_FALSE(lattice.label({1.05, 1.0, 0.9}, l));     // ... up to labels 2.5 / k = 0.80 m above it
     // Lazy: a label query fills one tile's labels, no velocities.
     const InverseLattice lazy(train, 0.0, {{0, 0, -1}, {2, 2, 0.2}}, 0.25);
     EXPECT_TRUE(lazy.label({0.3, 0.3, -0.7}, l));
@@ -269,7 +270,7 @@ TEST(InverseLattice, ValuesDoNotDependOnThreadsOrTheOrderOfQueries)
             ASSERT_EQ(va[n][c], vb[n][c]);
         }
     }
-    EXPECT_GT(answered, 16000u); // 16,999 measured: the rest lie above ln 2 / k or in cells of such nodes
+    EXPECT_EQ(answered, xs.size()); // all up to 0.3 m above still water (16,999 under ln 2 / k, e^{kh}'s cap)
     EXPECT_EQ(serial.labelNodes(), parallel.labelNodes());
 }
 

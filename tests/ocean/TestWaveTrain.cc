@@ -60,9 +60,11 @@ TEST(WaveTrain, SteepnessOverTheLimitIsAnInputErrorWithTheNumbers)
 
 TEST(WaveTrain, VelocityAndJacobianAreTheMapsDerivatives)
 {
-    // Three waves off the axes over finite depth: dX/dt and dX/dl against central differences.
+    // Three waves off the axes over finite depth: dX/dt and dX/dl against central differences,
+    // in the water, just under the surface (the map is C1 there, not C2: a central difference
+    // across h = 0 errs by its step) and in the air, where it continues to first order.
     const WaveTrain train({wave(0.03, 1.3, 20.0, 0.4), wave(0.02, 0.7, 115.0, 1.0), wave(0.01, 0.45, -60.0, 2.0)}, 0.8);
-    for (const Vec3d l : {Vec3d(0.1, 0.2, -0.05), Vec3d(-1.3, 0.7, -0.4), Vec3d(2.0, -0.3, 0.0)})
+    for (const Vec3d l : {Vec3d(0.1, 0.2, -0.05), Vec3d(-1.3, 0.7, -0.4), Vec3d(2.0, -0.3, -1e-5), Vec3d(0.6, 1.1, 0.2)})
         for (double t : {0.0, 0.37, 3.1}) {
             const double dt = 1e-6;
             const Vec3d fd = (train.position(l, t + dt) - train.position(l, t - dt)) / (2 * dt);
@@ -81,12 +83,12 @@ TEST(WaveTrain, VelocityAndJacobianAreTheMapsDerivatives)
 namespace {
 
 /// dX/dt, dX/dl and dV/dl of `train` against central differences at labels off the axes (in
-/// water 0.3 m deep or more),
+/// water 0.3 m deep or more, just under the surface, and in the air),
 /// returning the worst error of each (m/s, 1, 1/s).
 std::array<double, 3> derivativeErrors(const WaveTrain& train)
 {
     std::array<double, 3> worst{0, 0, 0};
-    for (const Vec3d l : {Vec3d(0.1, 0.2, -0.05), Vec3d(-1.3, 0.7, -0.25), Vec3d(2.0, -0.3, 0.0)})
+    for (const Vec3d l : {Vec3d(0.1, 0.2, -0.05), Vec3d(-1.3, 0.7, -0.25), Vec3d(2.0, -0.3, -1e-5), Vec3d(0.6, 1.1, 0.2)})
         for (double t : {0.0, 0.37, 3.1}) {
             const double dt = 1e-6;
             const Vec3d fd = (train.position(l, t + dt) - train.position(l, t - dt)) / (2 * dt);
@@ -335,7 +337,7 @@ TEST(WaveTrain, AirWithoutALabelIsFoundCheaply)
     int failed = 0, found = 0;
     for (int n = 0; n < 400; ++n) {
         Vec3d x(std::fmod(n * 0.618, 2.0), std::fmod(n * 0.377, 1.0), 0.0);
-        x[2] = train.surfaceHeight(x[0], x[1], 0.7) + 1e-3 + 0.2 * lambda * std::fmod(n * 0.123, 1.0);
+        x[2] = train.surfaceHeight(x[0], x[1], 0.7) + 1e-3 + 0.6 * lambda * std::fmod(n * 0.123, 1.0);
         const long before = counted.evaluations;
         const OceanMap::Inversion r = counted.label(x, 0.7);
         if (r.converged) {

@@ -47,7 +47,11 @@ std::string errorOf(const json& scene) { return testfiles::sceneError(scene, "."
 TEST(OceanScene, AnOceanFabIsTheLabelShapeDeformedByTheWavesWithTheWavesMaterial)
 {
     // Exact with the inverse lattice off; with it (the default: here H = 2 dx = lambda / 16) within
-    // its interpolation error, a thousandth of a cell and of the orbital speed a omega = 0.33 m/s.
+    // its interpolation error: 1.5 thousandths of a cell at the zero level (1.01e-3 dx measured;
+    // 0.92e-3 dx when the map continued as e^{kh} above the surface, which is smooth there: the
+    // first-order continuation is C1 across it, so the lattice's third-order interpolation is
+    // second order in the cells across the surface), and a thousandth of the orbital speed
+    // a omega = 0.33 m/s.
     json exactScene = swellScene();
     exactScene["oceans"][0]["inverse_lattice"] = {{"enabled", false}};
     const scene::Scene exact = scene::parseScene(exactScene, ".");
@@ -67,7 +71,7 @@ TEST(OceanScene, AnOceanFabIsTheLabelShapeDeformedByTheWavesWithTheWavesMaterial
         // outside the window, and the material there is the map's orbital velocity at the label.
         for (double x : {0.4, 1.3, 6.8, 7.5}) {
             const double eta = map.surfaceHeight(x, 0.1, t);
-            EXPECT_NEAR(shape->signedDistance({x, 0.1, eta}), 0.0, lattice ? 1e-3 * dx : 1e-6) << x;
+            EXPECT_NEAR(shape->signedDistance({x, 0.1, eta}), 0.0, lattice ? 1.5e-3 * dx : 1e-6) << x;
             EXPECT_LT(shape->signedDistance({x, 0.1, eta - 0.05}), 0.0) << x;
             EXPECT_GT(shape->signedDistance({x, 0.1, eta + 0.05}), 0.0) << x;
             const Vec3d p(x, 0.1, -0.3);

@@ -84,6 +84,11 @@ struct MovingShape {
         gradient = s.rotation * local;
         return d;
     }
+    /// Shape::mappedDistance at state `s`, `m` acting on world-space gradients.
+    double mappedDistance(const RigidState& s, const Vec3d& world, const Mat3d& m) const
+    {
+        return shape->mappedDistance(motion.toLocal(s, world), m * s.rotation);
+    }
     /// World-space box enclosing the shape at state `s` (the rotated local box).
     Aabb bounds(const RigidState& s) const;
 };

@@ -25,6 +25,14 @@ double Shape::distanceAndGradient(const Vec3d& p, Vec3d& gradient) const
     return signedDistance(p);
 }
 
+double Shape::mappedDistance(const Vec3d& p, const Mat3d& m) const
+{
+    Vec3d g;
+    const double d = distanceAndGradient(p, g);
+    const double n = length(m * g);
+    return n > 1e-12 ? d / n : d;
+}
+
 LocalForm LocalForm::complement() const
 {
     switch (kind) {
@@ -102,6 +110,20 @@ public:
         const int a = q[0] >= q[1] && q[0] >= q[2] ? 0 : q[1] >= q[2] ? 1 : 2; // the nearest face
         gradient[a] = std::copysign(1.0, r[a]);
         return q[a];
+    }
+    double mappedDistance(const Vec3d& p, const Mat3d& m) const override
+    {
+        const Vec3d r = p - mCenter;
+        const Vec3d q = cwiseAbs(r) - mHalf;
+        if (q[0] > 0.0 || q[1] > 0.0 || q[2] > 0.0) return Shape::mappedDistance(p, m); // outside: one nearest point
+        double best = -std::numeric_limits<double>::infinity();
+        for (int a = 0; a < 3; ++a) { // inside: the nearest face in the mapped metric
+            Vec3d e(0.0);
+            e[a] = std::copysign(1.0, r[a]);
+            const double n = length(m * e);
+            best = std::max(best, n > 1e-12 ? q[a] / n : q[a]);
+        }
+        return best;
     }
     Aabb bounds() const override { return {mCenter - mHalf, mCenter + mHalf}; }
     LocalForm localForm(const Vec3d& c, double radius) const override
@@ -222,6 +244,12 @@ public:
         }
         return d;
     }
+    double mappedDistance(const Vec3d& p, const Mat3d& m) const override
+    {
+        double d = std::numeric_limits<double>::infinity();
+        for (const auto& shape : mShapes) d = std::min(d, shape->mappedDistance(p, m));
+        return d;
+    }
     Aabb bounds() const override
     {
         Aabb b;
@@ -264,6 +292,12 @@ public:
         }
         return d;
     }
+    double mappedDistance(const Vec3d& p, const Mat3d& m) const override
+    {
+        double d = -std::numeric_limits<double>::infinity();
+        for (const auto& shape : mShapes) d = std::max(d, shape->mappedDistance(p, m));
+        return d;
+    }
     Aabb bounds() const override
     {
         Aabb b = Aabb::infinite();
@@ -296,6 +330,10 @@ public:
         const double a = mA->distanceAndGradient(p, ga), b = -mB->distanceAndGradient(p, gb);
         gradient = a >= b ? ga : gb * -1.0;
         return std::max(a, b);
+    }
+    double mappedDistance(const Vec3d& p, const Mat3d& m) const override
+    {
+        return std::max(mA->mappedDistance(p, m), -mB->mappedDistance(p, m));
     }
     Aabb bounds() const override { return mA->bounds(); }
     LocalForm localForm(const Vec3d& c, double radius) const override

@@ -98,6 +98,12 @@ public:
     /// central differences with steps of kGradientStep.
     virtual double distanceAndGradient(const Vec3d& xyz, Vec3d& gradient) const;
     static constexpr double kGradientStep = 1e-4; ///< m
+    /// The first-order distance of this shape mapped by a deformation whose inverse Jacobian's
+    /// transpose at `xyz` is `m` (gradients map as g -> m g): each primitive's distance over
+    /// |m g| of its own gradient, combined as the shape combines them, so that it does not jump
+    /// where the nearest feature changes (a CSG's branch, a box's face). By default the
+    /// distance over |m g| of its gradient.
+    virtual double mappedDistance(const Vec3d& xyz, const Mat3d& m) const;
 
     bool isInside(const Vec3d& xyz) const { return signedDistance(xyz) < 0.0; }
     /// Outward unit normal from a central difference of the distance with step h.

@@ -106,9 +106,9 @@ void InverseLattice::fillLabels(Tile& tile, const Vec3i& first) const
         const OceanMap::Inversion r = mOcean->label(x, mTime);
         const double det = determinant(r.jacobian);
         Tile::Label& out = tile.labels[n];
-        // Above the surface the continued map's curvature grows with h (as e^{kh} for a wave
-        // train) and the inverse turns nonlinear toward its fold: nodes higher than the map's
-        // latticeHeight are left to the exact inverse.
+        // Above the surface the continued map's curvature grows with h (as 1 + k h) and the
+        // inverse turns nonlinear toward its fold: nodes higher than the map's latticeHeight
+        // are left to the exact inverse.
         out.converged = r.converged && det > 1e-9 && r.label[2] <= mMaxHeight;
         if (!out.converged) continue;
         out.inverseJacobian = inverse(r.jacobian, det);

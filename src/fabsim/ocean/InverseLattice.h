@@ -21,13 +21,12 @@
 /// The lattice answers only where this holds; elsewhere the caller inverts exactly (`false`):
 /// outside its region, next to a node whose inversion did not converge (air above a steep
 /// trough) or whose label lies higher above the still surface than the map's `latticeHeight`
-/// (a wave train continues as e^{kh} and stops at ln 2 / k_max: higher, its inverse turns
-/// nonlinear toward the fold, and a cell above a steep wave erred by 25% in J^{-1}, measured;
-/// a spectral ocean continues linearly and reaches 2.5 / k_max), and, for the velocity (whose
-/// label is clamped to the water, h <= 0, WaveFab.cc), in a cell whose corners lie on both
-/// sides of the surface (the clamp's kink; the wave material then takes the exact velocity at
-/// the interpolated label). The label itself needs no clamp: the map continues smoothly above
-/// the surface.
+/// (2.5 / k_max: wave trains and spectra continue their maps to first order above h = 0, whose
+/// curvature grows as 1 + k h there), and, for the velocity (whose label is clamped to the
+/// water, h <= 0, WaveFab.cc), in a cell whose corners lie on both sides of the surface (the
+/// clamp's kink; the wave material then takes the exact velocity at the interpolated label).
+/// The label itself needs no clamp: the map continues above the surface, C1 across it (the
+/// interpolation is second order in the cells across the surface).
 ///
 /// Nodes are filled lazily in tiles of 4^3 (the labels and the velocities separately), on the
 /// first query that needs them, so a lattice costs what its queries reach: a FAB's bands, not

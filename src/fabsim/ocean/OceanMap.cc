@@ -24,7 +24,7 @@ Mat3d OceanMap::jacobian(const Vec3d& l, double t) const
 double OceanMap::latticeHeight() const
 {
     const double k = maxWavenumber();
-    return k > 0.0 ? std::log(2.0) / k : std::numeric_limits<double>::infinity();
+    return k > 0.0 ? kLinearContinuationHeight / k : std::numeric_limits<double>::infinity();
 }
 
 namespace {
@@ -45,7 +45,7 @@ OceanMap::Inversion invert(const OceanMap& map, const Vec3d& x, double t, double
     stoppedInAir = false;
     // Newton from one fixed-point step, l = x - D(x) (O((ka)^2) off instead of O(ka)), with
     // backtracking: a full step near a steep crest can overshoot into labels high above the
-    // surface, where e^{kh} makes the map fold. Position and Jacobian share one evaluation.
+    // surface, where the continued map folds. Position and Jacobian share one evaluation.
     OceanMap::Inversion r;
     Vec3d at;
     map.evaluate(x, t, at, nullptr);

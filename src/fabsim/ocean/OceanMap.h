@@ -42,7 +42,8 @@ public:
         v = velocity(label, t);
         g = velocityJacobian(label, t);
     }
-    /// Upper bound of the material speed for labels with h <= hMax.
+    /// Upper bound of the material speed for labels in the water with h <= hMax (the material
+    /// velocity's labels are clamped to h <= 0, WaveFab.cc; hMax above 0 counts as 0).
     virtual double maxSpeed(double hMax) const = 0;
     /// No point of the surface is further than this from z = 0, and no label moves further.
     virtual double displacementBound() const = 0;
@@ -66,8 +67,9 @@ public:
     /// How high above still water (label h, m) the map may be sampled by an inverse lattice
     /// (InverseLattice.h): above the surface each map continues its own way, and the
     /// continuation's curvature, which the lattice's interpolation error follows, grows with h.
-    /// The default, ln 2 / k_max, is where an e^{kh} continuation has doubled (a wave train's);
-    /// infinite without waves (an InverseLattice then stops at its spacing).
+    /// The default, kLinearContinuationHeight / k_max, is for a map continued to first order
+    /// above h = 0 (a wave train's and a spectrum's both are, ocean-waves P9); infinite without
+    /// waves (an InverseLattice then stops at its spacing).
     virtual double latticeHeight() const;
 
     Vec3d position(const Vec3d& label, double t) const;

@@ -563,10 +563,6 @@ double SpectralOcean::layerTolerance() const { return mImpl->layers.tolerance; }
 double SpectralOcean::expectedVariance() const { return mImpl->variance; }
 double SpectralOcean::minSurfaceJacobian() const { return mImpl->minJacobian; }
 double SpectralOcean::minWavenumber() const { return mImpl->kMin; }
-double SpectralOcean::latticeHeight() const
-{
-    return mImpl->kMax > 0.0 ? kLinearContinuationHeight / mImpl->kMax : std::numeric_limits<double>::infinity();
-}
 double SpectralOcean::maxWavenumber() const { return mImpl->kMax; }
 bool SpectralOcean::isStill() const { return mImpl->still; }
 

@@ -85,8 +85,6 @@ public:
     /// Smallest and largest |k| carried (rad/m).
     double minWavenumber() const;
     double maxWavenumber() const override;
-    /// kLinearContinuationHeight / k_max (OceanMap.h): above h = 0 the fields continue to first order.
-    double latticeHeight() const override;
     std::vector<SpectralComponent> components() const;
     /// Transform the fields of time t now (the first call at t does it anyway): for timing.
     void prepare(double t) const;

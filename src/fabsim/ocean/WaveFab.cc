@@ -27,15 +27,6 @@ Vec3d waterLabel(const OceanMap& ocean, const Vec3d& x, double t, const InverseL
     return l;
 }
 
-/// |J^{-T} g| (the norm of a label-space gradient g mapped to x), or nothing where J is singular.
-std::optional<double> mappedGradientNorm(const Mat3d& jacobian, const Vec3d& g)
-{
-    const Mat3d jt = jacobian.transposed();
-    const double det = determinant(jt);
-    if (!(det > 1e-9)) return std::nullopt;
-    return length(solve(jt, g, det));
-}
-
 void checkSameOcean(const OceanMapPtr& ocean, const InverseCachePtr& inverse, const char* where)
 {
     if (inverse && inverse->ocean() != ocean.get())
@@ -532,32 +523,41 @@ Vec3d DeformedShape::labelOf(const Vec3d& x) const
 double DeformedShape::signedDistance(const Vec3d& x) const
 {
     const EvaluationTimer timer;
-    // grad_x d = J^{-T} grad_l d, so |grad_x d| = |J^{-T} g|. From the lattice, the zero level
-    // moves by the label's error only; the normalisation takes the interpolated J^{-1} (second
-    // order: within 4% of |d| above a steep wave's surface, where J^{-1} varies as e^{2kh}),
-    // and near the zero level J exact at the label (one map evaluation).
+    // grad_x d = J^{-T} grad_l d, so |grad_x d| = |J^{-T} g|. Each of the label shape's features
+    // is mapped by its own normal (Shape::mappedDistance): a label distance over the norm of the
+    // nearest feature's gradient alone would jump where the nearest feature changes (a
+    // window's two walls, whose normals J^{-T} stretches differently), and FabBand's tiles
+    // assume a 1.5-Lipschitz distance. From the lattice, the zero level moves by the label's
+    // error only; the normalisation takes the interpolated J^{-1} (second order: within 4% of
+    // |d| above a steep wave's surface), and near the zero level J exact at the label (one map
+    // evaluation).
     Vec3d l, g;
     Mat3d inverseJacobian;
     const InverseLattice* lattice = this->lattice();
     if (lattice && lattice->label(x, l, &inverseJacobian)) {
+        Mat3d m = inverseJacobian.transposed();
         const double d = mLabelShape.distanceAndGradient(mState, l, g);
-        double norm = length(inverseJacobian.transposed() * g);
+        const double s = std::abs(d) / (lattice->spacing() * length(m * g));
         // Within a lattice cell of the zero level J exact at the label, blended into the
         // interpolated J^{-1} over the second half so that the distance stays continuous.
-        const double reach = lattice->spacing() * norm, s = std::abs(d) / reach;
-        if (s < 1.0)
-            if (const std::optional<double> exact = mappedGradientNorm(mOcean->jacobian(l, mTime), g)) {
+        if (s < 1.0) {
+            const Mat3d j = mOcean->jacobian(l, mTime);
+            if (const double det = determinant(j); det > 1e-9) {
+                const Mat3d exact = inverse(j, det).transposed();
                 const double w = std::clamp(2.0 * s - 1.0, 0.0, 1.0);
-                norm = (1.0 - w) * *exact + w * norm;
+                for (int r = 0; r < 3; ++r)
+                    for (int c = 0; c < 3; ++c) m.m[r][c] = (1.0 - w) * exact.m[r][c] + w * m.m[r][c];
             }
-        return norm > 1e-12 ? d / norm : d;
+        }
+        return mLabelShape.mappedDistance(mState, l, m);
     }
     const OceanMap::Inversion r = mOcean->label(x, mTime);
     if (!r.converged) // in the air above a steep trough: outside every shape within h <= 0
         return std::max(x[2] - mOcean->surfaceHeight(x[0], x[1], mTime), 1e-6);
-    const double d = mLabelShape.distanceAndGradient(mState, r.label, g);
-    const std::optional<double> norm = mappedGradientNorm(r.jacobian, g);
-    return norm && *norm > 1e-12 ? d / *norm : d;
+    // Each of the label shape's features mapped by its own normal, as above.
+    if (const double det = determinant(r.jacobian); det > 1e-9)
+        return mLabelShape.mappedDistance(mState, r.label, inverse(r.jacobian, det).transposed());
+    return mLabelShape.signedDistance(mState, r.label); // the map folds here: the sign only
 }
 
 double DeformedShape::sideOf(const Vec3d& x) const

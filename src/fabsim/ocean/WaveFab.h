@@ -42,8 +42,11 @@ fab::MaterialVelocityPtr makeWaveMaterial(OceanMapPtr ocean, MaterialDepth depth
 /// `labelShape` (signed distance in label coordinates (x0, y0, h), inside h <= 0: the water),
 /// carried through label space by its rigid motion (a window keyframed on the still sea) and
 /// deformed by the map at t. Points with no label (air above a steep trough) are outside.
-/// Distances are first order: the label distance over the norm of its gradient mapped by
-/// J^{-T}; exact on the zero level, which is all that decides inside and outside.
+/// Distances are first order: each feature of the label shape (a CSG's member, a box's face)
+/// takes its label distance over the norm of its own gradient mapped by J^{-T}, combined as
+/// the shape combines them (Shape::mappedDistance), so that the distance does not jump where
+/// the nearest feature changes; exact on the zero level, which is all that decides inside and
+/// outside.
 class DeformedShape final : public Shape {
 public:
     /// With `lattice` (the map's InverseLattice at t), labels come from it where it answers.

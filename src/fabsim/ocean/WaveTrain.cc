@@ -115,7 +115,7 @@ void WaveTrain::boundsBetween(double low, double high, double& displacement, dou
     std::vector<Phase> many(mWaves.size() > few.size() ? mWaves.size() : 0);
     Phase* factors = many.empty() ? few.data() : many.data();
     for (size_t i = 0; i < mWaves.size(); ++i) {
-        depthFactors(i, h, factors[i].c, factors[i].s);
+        continued(i, h, factors[i]);
         displacement += mWaves[i].amplitude * factors[i].c;
         slope += mK[i] * mWaves[i].amplitude * factors[i].c;
     }
@@ -134,8 +134,8 @@ void WaveTrain::boundsBetween(double low, double high, double& displacement, dou
 void WaveTrain::pairBounds(const Pair& pair, double h, double& lift, double& rate) const
 {
     Phase a{}, b{};
-    depthFactors(pair.i, h, a.c, a.s);
-    depthFactors(pair.j, h, b.c, b.s);
+    continued(pair.i, h, a);
+    continued(pair.j, h, b);
     pairBounds(pair, h, a, b, lift, rate);
 }
 
@@ -144,20 +144,20 @@ void WaveTrain::pairBounds(const Pair& pair, double h, const Phase& a, const Pha
     double ic, is;
     pairIntegrals(pair.i, pair.j, h, a, b, ic, is);
     lift = std::abs(pair.p) * ic + std::abs(pair.q) * is; // also bounds the one-frequency part
-    rate = std::abs(pair.p) * a.c * b.c + std::abs(pair.q) * a.s * b.s;
+    rate = std::abs(pair.p) * a.cb * b.cb + std::abs(pair.q) * a.sb * b.sb;
 }
 
 void WaveTrain::pairIntegrals(size_t i, size_t j, double h, const Phase& a, const Phase& b, double& ic, double& is) const
 {
     const double ki = mK[i], kj = mK[j];
     if (!std::isfinite(mDepth)) { // C = S = e^{kh}: the integrals from -inf are e^{(ki + kj) h} / (ki + kj)
-        ic = is = a.c * b.c / (ki + kj);
+        ic = is = a.cb * b.cb / (ki + kj);
         return;
     }
     if (std::abs(ki - kj) > 1e-7 * std::max(ki, kj)) {
         // d(C_i S_j)/dh = kj C_i C_j + ki S_i S_j and d(S_i C_j)/dh = ki C_i C_j + kj S_i S_j,
         // both 0 at the bed: IC and IS from them, from the stable depth factors.
-        const double cs = a.c * b.s, sc = a.s * b.c;
+        const double cs = a.cb * b.sb, sc = a.sb * b.cb;
         ic = (kj * cs - ki * sc) / (kj * kj - ki * ki);
         is = (ki * cs - kj * sc) / (ki * ki - kj * kj);
         return;
@@ -165,7 +165,7 @@ void WaveTrain::pairIntegrals(size_t i, size_t j, double h, const Phase& a, cons
     // Equal wavenumbers: the integrals of cosh^2 and sinh^2 of k (h + d), over sinh^2(k d).
     const double u = std::max(h + mDepth, 0.0);
     const double cosech = 2.0 * std::exp(-ki * mDepth) * mInverseDenominator[i]; // 1 / sinh(k d)
-    const double linear = u * cosech * cosech, product = a.c * a.s / ki;
+    const double linear = u * cosech * cosech, product = a.cb * a.sb / ki;
     ic = 0.5 * (product + linear);
     is = 0.5 * (product - linear);
 }
@@ -195,11 +195,17 @@ void WaveTrain::addPairs(const Vec3d& l, const Phase* ph, Vec3d* x, Mat3d* jacob
         const size_t i = pair.i, j = pair.j;
         const Phase& a = ph[i];
         const Phase& b = ph[j];
+        // Above h = 0 the integrals continue linearly, at their rates there (C C and S S).
+        const double below = std::min(l[2], 0.0), above = l[2] - below;
         double ic, is;
-        pairIntegrals(i, j, l[2], a, b, ic, is);
+        pairIntegrals(i, j, below, a, b, ic, is);
+        if (above > 0.0) {
+            ic += above * a.cb * b.cb;
+            is += above * a.sb * b.sb;
+        }
         // dZ = pc cc + qs ss (and d dZ / dh = pC cc + qS ss); for one frequency, only the part
         // in cos(th_i + th_j) = cc - ss: half of pc - qs on cc and minus that on ss.
-        double pc = pair.p * ic, qs = pair.q * is, pC = pair.p * a.c * b.c, qS = pair.q * a.s * b.s;
+        double pc = pair.p * ic, qs = pair.q * is, pC = pair.p * a.cb * b.cb, qS = pair.q * a.sb * b.sb;
         if (pair.sameFrequency) {
             pc = 0.5 * (pc - qs);
             qs = -pc;
@@ -230,7 +236,7 @@ void WaveTrain::addPairs(const Vec3d& l, const Phase* ph, Vec3d* x, Mat3d* jacob
 
 void WaveTrain::phases(const Vec3d& l, double t, Phase* out) const
 {
-    forEachWave(l, t, [&](size_t i, double c, double s, double sn, double cs) { out[i] = {c, s, sn, cs}; });
+    forEachWave(l, t, [&](size_t i, const Phase& f) { out[i] = f; });
 }
 
 template <typename Add, typename Pairs>
@@ -244,8 +250,16 @@ void WaveTrain::accumulate(const Vec3d& l, double t, Add&& add, Pairs&& pairs) c
     if (mWaves.size() > kOnStack) many.resize(mWaves.size());
     Phase* ph = mWaves.size() > kOnStack ? many.data() : onStack;
     phases(l, t, ph);
-    for (size_t i = 0; i < mWaves.size(); ++i) add(i, ph[i].c, ph[i].s, ph[i].sn, ph[i].cs);
+    for (size_t i = 0; i < mWaves.size(); ++i) add(i, ph[i]);
     pairs(static_cast<const Phase*>(ph));
+}
+
+void WaveTrain::continued(size_t i, double h, Phase& f) const
+{
+    const double below = std::min(h, 0.0), above = h - below;
+    depthFactors(i, below, f.cb, f.sb);
+    f.c = f.cb + above * mK[i] * f.sb;
+    f.s = f.sb + above * mK[i] * f.cb;
 }
 
 void WaveTrain::depthFactors(size_t i, double h, double& c, double& s) const
@@ -278,9 +292,11 @@ void WaveTrain::forEachWave(const Vec3d& l, double t, Visit&& visit) const
         }
         sinCos(theta, sines, cosines, count);
         for (size_t m = 0; m < count; ++m) {
-            double c, s;
-            depthFactors(first + m, l[2], c, s);
-            visit(first + m, c, s, sines[m], cosines[m]);
+            Phase f;
+            continued(first + m, l[2], f);
+            f.sn = sines[m];
+            f.cs = cosines[m];
+            visit(first + m, f);
         }
     }
 }
@@ -289,22 +305,22 @@ void WaveTrain::evaluate(const Vec3d& l, double t, Vec3d& x, Mat3d* jacobian) co
 {
     x = l;
     if (jacobian) *jacobian = Mat3d::identity();
-    const auto add = [&](size_t i, double c, double s, double sn, double cs) {
-        const double k = mK[i], a = mWaves[i].amplitude;
+    const auto add = [&](size_t i, const Phase& f) {
+        const double k = mK[i], a = mWaves[i].amplitude, c = f.c, s = f.s, sn = f.sn, cs = f.cs;
         const Vec3d& n = mDir[i];
         const double horizontal = -a * c * sn;
         x[0] += horizontal * n[0];
         x[1] += horizontal * n[1];
         x[2] += a * s * cs;
         if (!jacobian) return;
-        // d theta / d x0 = k n, dC / dh = k S, dS / dh = k C.
+        // d theta / d x0 = k n, dC / dh = k S, dS / dh = k C (at min(h, 0): Phase).
         Mat3d& j = *jacobian;
         for (int r = 0; r < 2; ++r) {
             for (int q = 0; q < 2; ++q) j.m[r][q] -= a * c * cs * k * n[r] * n[q];
-            j.m[r][2] -= a * k * s * sn * n[r];
+            j.m[r][2] -= a * k * f.sb * sn * n[r];
         }
         for (int q = 0; q < 2; ++q) j.m[2][q] -= a * s * sn * k * n[q];
-        j.m[2][2] += a * k * c * cs;
+        j.m[2][2] += a * k * f.cb * cs;
     };
     accumulate(l, t, add, [&](const Phase* ph) { addPairs(l, ph, &x, jacobian, nullptr, nullptr); });
 }
@@ -312,12 +328,12 @@ void WaveTrain::evaluate(const Vec3d& l, double t, Vec3d& x, Mat3d* jacobian) co
 Vec3d WaveTrain::velocity(const Vec3d& l, double t) const
 {
     Vec3d v(0.0);
-    const auto add = [&](size_t i, double c, double s, double sn, double cs) {
+    const auto add = [&](size_t i, const Phase& f) {
         const double aw = mWaves[i].amplitude * mOmega[i];
-        const double horizontal = aw * c * cs;
+        const double horizontal = aw * f.c * f.cs;
         v[0] += horizontal * mDir[i][0];
         v[1] += horizontal * mDir[i][1];
-        v[2] += aw * s * sn;
+        v[2] += aw * f.s * f.sn;
     };
     accumulate(l, t, add, [&](const Phase* ph) { addPairs(l, ph, nullptr, nullptr, &v, nullptr); });
     return v;
@@ -326,16 +342,16 @@ Vec3d WaveTrain::velocity(const Vec3d& l, double t) const
 Mat3d WaveTrain::velocityJacobian(const Vec3d& l, double t) const
 {
     Mat3d g;
-    const auto add = [&](size_t i, double c, double s, double sn, double cs) {
-        const double k = mK[i], aw = mWaves[i].amplitude * mOmega[i];
+    const auto add = [&](size_t i, const Phase& f) {
+        const double k = mK[i], aw = mWaves[i].amplitude * mOmega[i], c = f.c, s = f.s, sn = f.sn, cs = f.cs;
         const Vec3d& n = mDir[i];
-        // v = aw (C cos(theta) n, S sin(theta)).
+        // v = aw (C cos(theta) n, S sin(theta)); dC / dh = k S, dS / dh = k C at min(h, 0).
         for (int r = 0; r < 2; ++r) {
             for (int q = 0; q < 2; ++q) g.m[r][q] -= aw * c * sn * k * n[r] * n[q];
-            g.m[r][2] += aw * k * s * cs * n[r];
+            g.m[r][2] += aw * k * f.sb * cs * n[r];
         }
         for (int q = 0; q < 2; ++q) g.m[2][q] += aw * s * cs * k * n[q];
-        g.m[2][2] += aw * k * c * sn;
+        g.m[2][2] += aw * k * f.cb * sn;
     };
     accumulate(l, t, add, [&](const Phase* ph) { addPairs(l, ph, nullptr, nullptr, nullptr, &g); });
     return g;
@@ -343,8 +359,9 @@ Mat3d WaveTrain::velocityJacobian(const Vec3d& l, double t) const
 
 double WaveTrain::maxSpeed(double hMax) const
 {
+    // The material's labels lie in the water (h <= 0; WaveFab.cc clamps them).
     double speed = 0.0;
-    const double h = std::isfinite(mDepth) ? std::max(hMax, -mDepth) : hMax;
+    const double h = std::min(0.0, std::isfinite(mDepth) ? std::max(hMax, -mDepth) : hMax);
     for (size_t i = 0; i < mWaves.size(); ++i) {
         double c, s;
         depthFactors(i, h, c, s);

@@ -7,7 +7,9 @@
 ///     X(l, t) = x0 - sum_i a_i C_i(h) sin(theta_i) khat_i,   Z(l, t) = h + sum_i a_i S_i(h) cos(theta_i),
 /// with C = cosh(k(h + d)) / sinh(k d) and S = sinh(k(h + d)) / sinh(k d) over a bed at depth d
 /// (both e^{k h} in deep water): eq. (4) of [SS17] with the finite-depth orbits of linear
-/// theory [Dean & Dalrymple, Sec. 4]. omega^2 = g k tanh(k d). The map's time derivative is the
+/// theory [Dean & Dalrymple, Sec. 4]. Above the still surface (h > 0: the air, where Newton's
+/// trial labels and a FAB's distance go) C and S continue to first order from h = 0
+/// (ocean-waves P9; Phase). omega^2 = g k tanh(k d). The map's time derivative is the
 /// material velocity; its inverse (OceanMap::label) gives the label of an Eulerian point, so
 /// velocities can be sampled at grid points. Immutable and thread-safe.
 #pragma once
@@ -85,7 +87,7 @@ public:
 private:
     /// C_i(h) and S_i(h), stable for any k d (and deep water).
     void depthFactors(size_t i, double h, double& c, double& s) const;
-    /// visit(i, C_i(h), S_i(h), sin theta_i, cos theta_i) for every wave i at label l, time t.
+    /// visit(i, Phase) for every wave i at label l, time t.
     template <typename Visit>
     void forEachWave(const Vec3d& l, double t, Visit&& visit) const;
 
@@ -102,11 +104,18 @@ private:
         double sigma; ///< (k a)^2 / (2 sinh^2(k d))
     };
     bool corrected() const { return !mPairs.empty() || !mSelf.empty(); }
-    /// Per wave at one label and time: C, S, sin th, cos th (the pairs read them all).
+    /// Per wave at one label and time: C, S, sin th, cos th (the pairs read them all), and
+    /// cb, sb = C and S at min(h, 0). Above the still surface the map continues to first order
+    /// from h = 0 (ocean-waves P9: e^{kh} there amplifies short waves and folds the map a
+    /// fraction of a wavelength up): C = C(0) + h k S(0), S = S(0) + h k C(0), so dC / dh =
+    /// k sb and dS / dh = k cb at every h; under the surface c = cb and s = sb.
     struct Phase {
-        double c, s, sn, cs;
+        double c, s, cb, sb, sn, cs;
     };
-    /// IC and IS of waves i and j at h, stable for any k d, and equal wavenumbers.
+    /// Wave i's C, S, cb and sb at h (not sn and cs).
+    void continued(size_t i, double h, Phase& f) const;
+    /// IC and IS of waves i and j at h <= 0 (from a's and b's cb and sb there), stable for any
+    /// k d, and equal wavenumbers.
     void pairIntegrals(size_t i, size_t j, double h, const Phase& a, const Phase& b, double& ic, double& is) const;
     /// Bounds of a pair's |dZ| (lift: |p| IC + |q| IS) and |d dZ / dh| (rate: |p| C C + |q| S S)
     /// at h, where both are largest over the labels below it.
