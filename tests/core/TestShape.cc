@@ -244,8 +244,8 @@ TEST(Shape, AMappedDistanceDoesNotJumpWhereTheNearestFeatureChanges)
     m.m[0][2] = 0.2;
     // With no deformation it is the distance.
     for (const Vec3d& p : {Vec3d(0.3, 0.4, 0.5), Vec3d(0.9, -0.2, -0.3), Vec3d(1.5, 0.2, -0.4), Vec3d(-0.2, 0.7, 1.2)}) {
-        EXPECT_NEAR(window->mappedDistance(p, Mat3d::identity()), window->signedDistance(p), 1e-12);
-        EXPECT_NEAR(corner->mappedDistance(p, Mat3d::identity()), corner->signedDistance(p), 1e-12);
+        EXPECT_NEAR(window->mappedDistance(p, Mat3d::identity(), 0.0), window->signedDistance(p), 1e-12);
+        EXPECT_NEAR(corner->mappedDistance(p, Mat3d::identity(), 0.0), corner->signedDistance(p), 1e-12);
     }
     // Along lines across the box's diagonal (over the sea its x and y walls tie there, and each
     // with the sea's level) and across the union's diagonal, the
@@ -262,7 +262,7 @@ TEST(Shape, AMappedDistanceDoesNotJumpWhereTheNearestFeatureChanges)
             const Vec3d p = from + (to - from) * (double(s) / n);
             Vec3d g;
             const double d = shape->distanceAndGradient(p, g);
-            const double mapped = shape->mappedDistance(p, m), nearest = d / length(m * g);
+            const double mapped = shape->mappedDistance(p, m, 0.0), nearest = d / length(m * g);
             if (s > 0) {
                 worstMapped = std::max(worstMapped, std::abs(mapped - lastMapped));
                 worstNearest = std::max(worstNearest, std::abs(nearest - lastNearest));
@@ -274,5 +274,35 @@ TEST(Shape, AMappedDistanceDoesNotJumpWhereTheNearestFeatureChanges)
         std::printf("largest change over a step of %.2g m: mapped %.3g m, nearest feature's %.3g m\n", h, worstMapped, worstNearest);
         EXPECT_LE(worstMapped, slope * h * (1.0 + 1e-9));
         EXPECT_GT(worstNearest, 50.0 * slope * h); // the jump this removes
+    }
+}
+
+TEST(Shape, AMappedDistanceTurnsWithItsShapeAndOffsetsEachFeature)
+{
+    // A moving shape's mapped distance takes world-space gradients: a half-space turned by R
+    // maps its world normal R n, not R^T n. An offset shifts each feature before the mapping
+    // (min(d_i) - r = min(d_i - r), and max alike).
+    Mat3d m = Mat3d::identity();
+    m.m[0][0] = 1.3;
+    m.m[1][1] = 0.7;
+    m.m[0][2] = 0.2;
+    m.m[2][1] = -0.3;
+    const Vec3d localNormal = normalized(Vec3d(1, 2, 0.5));
+    const Quat turn = Quat::fromAxisAngle(normalized(Vec3d(1, -2, 3)), 0.9);
+    const MovingShape plane{makeHalfSpace(Vec3d(0.0), localNormal), RigidMotion({Keyframe{0.0, {0.2, -0.1, 0.3}, turn}}, Vec3d(0.0))};
+    const RigidState at = plane.motion.at(0.0);
+    for (const Vec3d& x : {Vec3d(0.5, 0.4, -0.2), Vec3d(-0.7, 0.1, 0.9)}) {
+        const double expected = plane.signedDistance(at, x) / length(m * (at.rotation * localNormal));
+        EXPECT_NEAR(plane.mappedDistance(at, x, m), expected, 1e-12);
+        EXPECT_GT(std::abs(plane.mappedDistance(at, x, m) - plane.signedDistance(at, x) / length(m * (at.rotation.transposed() * localNormal))),
+                  1e-3); // the other rotation would be told apart
+    }
+    const ShapePtr a = makeHalfSpace(Vec3d(0.0), {1, 0, 0}), b = makeHalfSpace(Vec3d(0.0), {0, 1, 0});
+    const ShapePtr grown = makeOffset(makeUnion({a, b}), 0.25), windowEroded = makeOffset(makeDifference(a, b), -0.1);
+    for (const Vec3d& x : {Vec3d(0.6, 0.3, 0.1), Vec3d(0.2, 0.9, -0.4), Vec3d(-0.3, 0.5, 0.2)}) {
+        const double na = length(m * Vec3d(1, 0, 0)), nb = length(m * Vec3d(0, 1, 0));
+        EXPECT_NEAR(grown->mappedDistance(x, m, 0.0), std::min((x[0] - 0.25) / na, (x[1] - 0.25) / nb), 1e-12);
+        EXPECT_NEAR(windowEroded->mappedDistance(x, m, 0.0), std::max((x[0] + 0.1) / na, (-x[1] + 0.1) / nb), 1e-12);
+        EXPECT_NEAR(grown->mappedDistance(x, Mat3d::identity(), 0.0), grown->signedDistance(x), 1e-12);
     }
 }

@@ -739,8 +739,9 @@ TEST(FabBand, FarFromTheWaterATileIsCoarseAndRefinesToTheExactBand)
         Vec3d water, moved; ///< a cluster of particles, and where it goes
         double zMax;        ///< the bound is checked below this height
     };
-    // Higher than 0.25 m over the still sea the window's map folds (sum k a e^{kh} nears 1) and
-    // its value is no distance (TheBoundaryFromTheNodeBandEqualsTheExactOne).
+    // Up to 0.25 m over the still sea: the cap dates from the map's e^{kh} continuation, which
+    // folded near 0.33 m for these waves; the first-order one folds near 0.64 m, and the cap
+    // was not raised (TheBoundaryFromTheNodeBandEqualsTheExactOne).
     const Case cases[] = {{"turned cube with a bite", cubeField, cubeSpec, {0.2, 0.3, 0.5}, {0.95, 0.85, 0.7}, 2.0},
                           {"wave window", *windowField, windowSpec, {2.5, 2.5, -0.5}, {4.5, 1.0, -0.2}, 0.25}};
     for (const Case& c : cases) {
@@ -1042,9 +1043,10 @@ TEST(FabBand, TheBoundaryFromTheNodeBandEqualsTheExactOne)
         spec.resolution = {40, 40, 22};
         spec.dx = 0.125;
         spec.origin = {0.0, 0.0, -2.25};
-        // Nodes up to 0.25 m above the still level: higher, the air's labels pass h = 0.33 m, where
-        // sum k a e^{kh} passes 1 and the map folds, so its value is no distance there (the faces
-        // still agree; FabBand.WaveDeformedShapeIsExactInTheBandWithTheRightSignBeyond).
+        // Nodes up to 0.25 m above the still level: the cap dates from the map's e^{kh}
+        // continuation, whose air labels passed h = 0.33 m higher up, where the map folded; the
+        // first-order continuation folds near 0.64 m, and the cap was not raised (the faces agree
+        // higher too; FabBand.WaveDeformedShapeIsExactInTheBandWithTheRightSignBeyond).
         compare({f}, spec, 0.7, 0.25);
     }
 }

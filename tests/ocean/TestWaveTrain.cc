@@ -326,10 +326,12 @@ private:
 
 TEST(WaveTrain, AirWithoutALabelIsFoundCheaply)
 {
-    // Over the trough of a steep wave (sum k a = 0.455) the h > 0 continuation folds, and points
-    // high enough in the air have no label. Newton gives up after 4 halvings from a label in the
-    // air (12 in the water): 6.6 map evaluations per failure, where 12 halvings took 20.9.
-    // Points that have a label still get it, to 1e-9.
+    // Over the trough of a steep wave (sum k a = 0.455) the h > 0 continuation folds (the
+    // first-order one higher than e^{kh} did: points up to 0.6 lambda over the surface are asked,
+    // 0.2 lambda sufficed before), and points high enough in the air have no label. Newton gives
+    // up after 4 halvings from a label in the air (12 in the water): 4.5 map evaluations per
+    // failure (6.6 under e^{kh}, where 12 halvings took 20.9). Points that have a label still get
+    // it, to 1e-9.
     const double lambda = 1.0;
     const WaveTrain train({wave(0.43 / (2 * kPi), lambda, 25.0), wave(0.004, 0.3, 140.0, 0.5)});
     const CountingMap counted(train);
@@ -352,7 +354,7 @@ TEST(WaveTrain, AirWithoutALabelIsFoundCheaply)
     std::printf("air over a steep wave: %d of 400 points have a label; %d fail after %.1f map evaluations each\n", found,
                 failed, perFailure);
     EXPECT_GT(failed, 40);
-    EXPECT_GT(found, 80); // 113 with 4 halvings and with 12
+    EXPECT_GT(found, 80); // 333 measured (113 under e^{kh}, 0.2 lambda up)
     EXPECT_LT(perFailure, 12.0);
     // Just under the surface, where an iterate can overshoot into the air, every point keeps
     // its label (searched again with 12 halvings when it stopped in the air).

@@ -159,7 +159,7 @@ TEST(OutputSurface, TheVelocityOnAMovingFabsSurfaceFarFromTheWaterIsItsMaterials
     const CellBox region = sim.grid().boundaryRegion();
     ASSERT_FALSE(region.covers(spec.resolution));
     const CellBox inner = region.inner(spec.resolution);
-    size_t past = 0, within = 0, inSolid = 0, wrong = 0, inBox = 0, nearBox = 0;
+    size_t past = 0, within = 0, inSolid = 0, wrong = 0, inBox = 0, nearBox = 0, inBoth = 0;
     double worst = 0.0;
     for (size_t n = 0; n < band.voxels.size(); ++n) {
         const Vec3d x = band.origin + Vec3d(band.voxels[n][0], band.voxels[n][1], band.voxels[n][2]) * band.voxelSize;
@@ -176,18 +176,20 @@ TEST(OutputSurface, TheVelocityOnAMovingFabsSurfaceFarFromTheWaterIsItsMaterials
         const double dLake = lake->signedDistance(x), dBox = box->signedDistance(x);
         const bool boxOwns = !solidHolds && !(dLake < 0.0) && (dBox < 0.0 || dBox < dLake);
         inBox += boxOwns && dBox < 0.0;
+        inBoth += !solidHolds && dLake < 0.0 && dBox < 0.0; // the first in the list, the lake, owns them
         nearBox += boxOwns && !(dBox < 0.0);
         const Vec3d expected = solidHolds ? solid.velocity(x) : boxOwns ? box->velocity(x) : material->velocity(x, sim.time());
         const double error = length(v - expected);
         worst = std::max(worst, error);
         wrong += error > 1e-6;
     }
-    std::printf("%zu voxels past the region (worst |v - m| %.2g m/s; %zu in the solid, %zu in the box FAB alone, %zu nearest "
-                "it), %zu within it\n", past, worst, inSolid, inBox, nearBox, within);
+    std::printf("%zu voxels past the region (worst |v - m| %.2g m/s; %zu in the solid, %zu in the box FAB alone, %zu in both "
+                "FABs, %zu nearest the box), %zu within it\n", past, worst, inSolid, inBox, inBoth, nearBox, within);
     EXPECT_GT(past, 1000u);
     EXPECT_GT(inSolid, 50u);
     EXPECT_GT(inBox, 50u);
     EXPECT_GT(nearBox, 50u);
+    EXPECT_GT(inBoth, 50u);
     EXPECT_GT(within, 1000u);
     EXPECT_EQ(wrong, 0u);
 }

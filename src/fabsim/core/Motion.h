@@ -87,7 +87,7 @@ struct MovingShape {
     /// Shape::mappedDistance at state `s`, `m` acting on world-space gradients.
     double mappedDistance(const RigidState& s, const Vec3d& world, const Mat3d& m) const
     {
-        return shape->mappedDistance(motion.toLocal(s, world), m * s.rotation);
+        return shape->mappedDistance(motion.toLocal(s, world), m * s.rotation, 0.0);
     }
     /// World-space box enclosing the shape at state `s` (the rotated local box).
     Aabb bounds(const RigidState& s) const;

@@ -25,10 +25,10 @@ double Shape::distanceAndGradient(const Vec3d& p, Vec3d& gradient) const
     return signedDistance(p);
 }
 
-double Shape::mappedDistance(const Vec3d& p, const Mat3d& m) const
+double Shape::mappedDistance(const Vec3d& p, const Mat3d& m, double shift) const
 {
     Vec3d g;
-    const double d = distanceAndGradient(p, g);
+    const double d = distanceAndGradient(p, g) - shift;
     const double n = length(m * g);
     return n > 1e-12 ? d / n : d;
 }
@@ -111,17 +111,17 @@ public:
         gradient[a] = std::copysign(1.0, r[a]);
         return q[a];
     }
-    double mappedDistance(const Vec3d& p, const Mat3d& m) const override
+    double mappedDistance(const Vec3d& p, const Mat3d& m, double shift) const override
     {
         const Vec3d r = p - mCenter;
         const Vec3d q = cwiseAbs(r) - mHalf;
-        if (q[0] > 0.0 || q[1] > 0.0 || q[2] > 0.0) return Shape::mappedDistance(p, m); // outside: one nearest point
+        if (q[0] > 0.0 || q[1] > 0.0 || q[2] > 0.0) return Shape::mappedDistance(p, m, shift); // outside: one nearest point
         double best = -std::numeric_limits<double>::infinity();
         for (int a = 0; a < 3; ++a) { // inside: the nearest face in the mapped metric
             Vec3d e(0.0);
             e[a] = std::copysign(1.0, r[a]);
             const double n = length(m * e);
-            best = std::max(best, n > 1e-12 ? q[a] / n : q[a]);
+            best = std::max(best, n > 1e-12 ? (q[a] - shift) / n : q[a] - shift);
         }
         return best;
     }
@@ -244,10 +244,10 @@ public:
         }
         return d;
     }
-    double mappedDistance(const Vec3d& p, const Mat3d& m) const override
+    double mappedDistance(const Vec3d& p, const Mat3d& m, double shift) const override
     {
         double d = std::numeric_limits<double>::infinity();
-        for (const auto& shape : mShapes) d = std::min(d, shape->mappedDistance(p, m));
+        for (const auto& shape : mShapes) d = std::min(d, shape->mappedDistance(p, m, shift));
         return d;
     }
     Aabb bounds() const override
@@ -292,10 +292,10 @@ public:
         }
         return d;
     }
-    double mappedDistance(const Vec3d& p, const Mat3d& m) const override
+    double mappedDistance(const Vec3d& p, const Mat3d& m, double shift) const override
     {
         double d = -std::numeric_limits<double>::infinity();
-        for (const auto& shape : mShapes) d = std::max(d, shape->mappedDistance(p, m));
+        for (const auto& shape : mShapes) d = std::max(d, shape->mappedDistance(p, m, shift));
         return d;
     }
     Aabb bounds() const override
@@ -331,9 +331,10 @@ public:
         gradient = a >= b ? ga : gb * -1.0;
         return std::max(a, b);
     }
-    double mappedDistance(const Vec3d& p, const Mat3d& m) const override
+    double mappedDistance(const Vec3d& p, const Mat3d& m, double shift) const override
     {
-        return std::max(mA->mappedDistance(p, m), -mB->mappedDistance(p, m));
+        // max(a, -b) - shift = max(a - shift, -(b + shift)).
+        return std::max(mA->mappedDistance(p, m, shift), -mB->mappedDistance(p, m, -shift));
     }
     Aabb bounds() const override { return mA->bounds(); }
     LocalForm localForm(const Vec3d& c, double radius) const override
@@ -362,6 +363,10 @@ public:
     double distanceAndGradient(const Vec3d& p, Vec3d& gradient) const override
     {
         return mShape->distanceAndGradient(p, gradient) - mDistance;
+    }
+    double mappedDistance(const Vec3d& p, const Mat3d& m, double shift) const override
+    {
+        return mShape->mappedDistance(p, m, shift + mDistance);
     }
     Aabb bounds() const override
     {

@@ -98,12 +98,13 @@ public:
     /// central differences with steps of kGradientStep.
     virtual double distanceAndGradient(const Vec3d& xyz, Vec3d& gradient) const;
     static constexpr double kGradientStep = 1e-4; ///< m
-    /// The first-order distance of this shape mapped by a deformation whose inverse Jacobian's
-    /// transpose at `xyz` is `m` (gradients map as g -> m g): each primitive's distance over
-    /// |m g| of its own gradient, combined as the shape combines them, so that it does not jump
-    /// where the nearest feature changes (a CSG's branch, a box's face). By default the
-    /// distance over |m g| of its gradient.
-    virtual double mappedDistance(const Vec3d& xyz, const Mat3d& m) const;
+    /// The first-order distance of this shape less `shift` (an offset's), mapped by a
+    /// deformation whose inverse Jacobian's transpose at `xyz` is `m` (gradients map as
+    /// g -> m g): each feature's distance less `shift` over |m g| of its own gradient, combined
+    /// as the shape combines them, so that it does not jump where the nearest feature changes (a
+    /// CSG's member, a box's face; an offset distributes over them). By default the distance
+    /// less `shift` over |m g| of its gradient.
+    virtual double mappedDistance(const Vec3d& xyz, const Mat3d& m, double shift) const;
 
     bool isInside(const Vec3d& xyz) const { return signedDistance(xyz) < 0.0; }
     /// Outward unit normal from a central difference of the distance with step h.

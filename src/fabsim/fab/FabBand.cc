@@ -1,6 +1,7 @@
 /// @brief A FAB's distance on a grid lattice, queried in its narrow band only (FabBand.h).
 #include "fabsim/fab/FabBand.h"
 
+#include "fabsim/core/Error.h"
 #include "fabsim/core/Parallel.h"
 #include "fabsim/core/Particles.h"
 
@@ -286,6 +287,8 @@ std::vector<Vec3i> FabBand::tilesToRefine(const NearWater& near) const
 
 void FabBand::refine(const BoundaryField& shape, std::span<const Vec3i> tiles)
 {
+    for (const Vec3i& first : tiles)
+        if (mCoarseTiles == 0 || !mCoarse[tileOf(first)]) throw InternalError("FabBand::refine: a tile that is not coarse (a stale tilesToRefine list)");
     std::atomic<size_t> queries{0};
     parallelFor(0, tiles.size(), [&](size_t b) {
         size_t queried = 0, keptHere = 0;

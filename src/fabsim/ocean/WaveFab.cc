@@ -6,7 +6,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <optional>
 #include <string>
 
 namespace fabsim::ocean {
@@ -531,24 +530,24 @@ double DeformedShape::signedDistance(const Vec3d& x) const
     // error only; the normalisation takes the interpolated J^{-1} (second order: within 4% of
     // |d| above a steep wave's surface), and near the zero level J exact at the label (one map
     // evaluation).
-    Vec3d l, g;
+    Vec3d l;
     Mat3d inverseJacobian;
     const InverseLattice* lattice = this->lattice();
     if (lattice && lattice->label(x, l, &inverseJacobian)) {
         Mat3d m = inverseJacobian.transposed();
-        const double d = mLabelShape.distanceAndGradient(mState, l, g);
-        const double s = std::abs(d) / (lattice->spacing() * length(m * g));
-        // Within a lattice cell of the zero level J exact at the label, blended into the
+        const double interpolated = mLabelShape.mappedDistance(mState, l, m);
+        // Within a lattice cell of the zero level (by the mapped distance itself, so that the
+        // blend's weight does not jump either) J exact at the label, blended into the
         // interpolated J^{-1} over the second half so that the distance stays continuous.
-        if (s < 1.0) {
-            const Mat3d j = mOcean->jacobian(l, mTime);
-            if (const double det = determinant(j); det > 1e-9) {
-                const Mat3d exact = inverse(j, det).transposed();
-                const double w = std::clamp(2.0 * s - 1.0, 0.0, 1.0);
-                for (int r = 0; r < 3; ++r)
-                    for (int c = 0; c < 3; ++c) m.m[r][c] = (1.0 - w) * exact.m[r][c] + w * m.m[r][c];
-            }
-        }
+        const double s = std::abs(interpolated) / lattice->spacing();
+        if (!(s < 1.0)) return interpolated;
+        const Mat3d j = mOcean->jacobian(l, mTime);
+        const double det = determinant(j);
+        if (!(det > 1e-9)) return interpolated;
+        const Mat3d exact = inverse(j, det).transposed();
+        const double w = std::clamp(2.0 * s - 1.0, 0.0, 1.0);
+        for (int r = 0; r < 3; ++r)
+            for (int c = 0; c < 3; ++c) m.m[r][c] = (1.0 - w) * exact.m[r][c] + w * m.m[r][c];
         return mLabelShape.mappedDistance(mState, l, m);
     }
     const OceanMap::Inversion r = mOcean->label(x, mTime);

@@ -61,9 +61,9 @@ public:
     {
     }
     double signedDistance(const Vec3d& x) const override;
-    /// The label shape's distance at x's label: the sign of `signedDistance` (which divides it
-    /// by |J^{-T} grad|, a positive number), without the normalisation or the exact Jacobian
-    /// near the zero level.
+    /// The label shape's distance at x's label: the sign of `signedDistance` (whose features
+    /// each divide their distance by a positive |J^{-T} n|, combined by the same min and max),
+    /// without the normalisation or the exact Jacobian near the zero level.
     double sideOf(const Vec3d& x) const override;
     /// Deep in the water, without inverting the map: x's label l lies within the displacement
     /// bound D of x, so the label shape's distance there is within D of its distance at x

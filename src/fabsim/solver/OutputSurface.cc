@@ -50,6 +50,7 @@ Simulation::SurfaceBand Simulation::outputSurface(int refinement, const SurfaceD
     const auto fabDistance = [&](const Vec3d& x, uint16_t* owner = nullptr) {
         double d = 1e30, closest = std::numeric_limits<double>::infinity();
         bool held = false;
+        if (owner) *owner = 0;
         for (size_t f = 0; f < shapes.size(); ++f) {
             const double df = shapes[f]->signedDistance(x);
             d = std::min(d, df);
