@@ -281,7 +281,9 @@ TEST(Shape, AMappedDistanceTurnsWithItsShapeAndOffsetsEachFeature)
 {
     // A moving shape's mapped distance takes world-space gradients: a half-space turned by R
     // maps its world normal R n, not R^T n. An offset shifts each feature before the mapping
-    // (min(d_i) - r = min(d_i - r), and max alike).
+    // (min(d_i) - r = min(d_i - r), and max alike, a difference's subtrahend by -r). At the
+    // first two points the feature nearest in the mapped metric is not the nearest one, so the
+    // nearest feature's value alone (an offset that forwarded nothing) would differ.
     Mat3d m = Mat3d::identity();
     m.m[0][0] = 1.3;
     m.m[1][1] = 0.7;
@@ -299,10 +301,23 @@ TEST(Shape, AMappedDistanceTurnsWithItsShapeAndOffsetsEachFeature)
     }
     const ShapePtr a = makeHalfSpace(Vec3d(0.0), {1, 0, 0}), b = makeHalfSpace(Vec3d(0.0), {0, 1, 0});
     const ShapePtr grown = makeOffset(makeUnion({a, b}), 0.25), windowEroded = makeOffset(makeDifference(a, b), -0.1);
-    for (const Vec3d& x : {Vec3d(0.6, 0.3, 0.1), Vec3d(0.2, 0.9, -0.4), Vec3d(-0.3, 0.5, 0.2)}) {
-        const double na = length(m * Vec3d(1, 0, 0)), nb = length(m * Vec3d(0, 1, 0));
+    const double na = length(m * Vec3d(1, 0, 0)), nb = length(m * Vec3d(0, 1, 0));
+    const auto nearestAlone = [&](const ShapePtr& s, const Vec3d& x) {
+        Vec3d g;
+        const double d = s->distanceAndGradient(x, g);
+        return d / length(m * g);
+    };
+    EXPECT_GT(std::abs(grown->mappedDistance({0.55, 0.45, 0.0}, m, 0.0) - nearestAlone(grown, {0.55, 0.45, 0.0})), 0.02);
+    EXPECT_GT(std::abs(windowEroded->mappedDistance({0.2, -0.1, 0.0}, m, 0.0) - nearestAlone(windowEroded, {0.2, -0.1, 0.0})), 0.02);
+    for (const Vec3d& x : {Vec3d(0.55, 0.45, 0.0), Vec3d(0.2, -0.1, 0.0), Vec3d(0.6, 0.3, 0.1), Vec3d(0.2, 0.9, -0.4), Vec3d(-0.3, 0.5, 0.2)}) {
         EXPECT_NEAR(grown->mappedDistance(x, m, 0.0), std::min((x[0] - 0.25) / na, (x[1] - 0.25) / nb), 1e-12);
         EXPECT_NEAR(windowEroded->mappedDistance(x, m, 0.0), std::max((x[0] + 0.1) / na, (-x[1] + 0.1) / nb), 1e-12);
         EXPECT_NEAR(grown->mappedDistance(x, Mat3d::identity(), 0.0), grown->signedDistance(x), 1e-12);
     }
+    // An offset box takes its nearest face alone (Shape.h): its value meets the outside's at
+    // the box's surface, where the faces' shifted values would not.
+    const ShapePtr eroded = makeOffset(makeBox({-1, -1, -1}, {1, 1, 1}), -0.1);
+    for (const Vec3d& x : {Vec3d(0.4, 0.3, 0.2), Vec3d(0.99, 0.95, 0.0)})
+        EXPECT_NEAR(eroded->mappedDistance(x, m, 0.0), nearestAlone(eroded, x), 1e-12);
+    EXPECT_NEAR(eroded->mappedDistance({1.0 - 1e-9, 0.95, 0.0}, m, 0.0), eroded->mappedDistance({1.0 + 1e-9, 0.95, 0.0}, m, 0.0), 1e-8);
 }

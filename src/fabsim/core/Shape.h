@@ -102,8 +102,9 @@ public:
     /// deformation whose inverse Jacobian's transpose at `xyz` is `m` (gradients map as
     /// g -> m g): each feature's distance less `shift` over |m g| of its own gradient, combined
     /// as the shape combines them, so that it does not jump where the nearest feature changes (a
-    /// CSG's member, a box's face; an offset distributes over them). By default the distance
-    /// less `shift` over |m g| of its gradient.
+    /// CSG's member, a box's face; an offset distributes over the members, but an offset box
+    /// takes its nearest face alone, whose value meets the outside's at its surface). By default
+    /// the distance less `shift` over |m g| of its gradient.
     virtual double mappedDistance(const Vec3d& xyz, const Mat3d& m, double shift) const;
 
     bool isInside(const Vec3d& xyz) const { return signedDistance(xyz) < 0.0; }

@@ -287,8 +287,11 @@ std::vector<Vec3i> FabBand::tilesToRefine(const NearWater& near) const
 
 void FabBand::refine(const BoundaryField& shape, std::span<const Vec3i> tiles)
 {
-    for (const Vec3i& first : tiles)
-        if (mCoarseTiles == 0 || !mCoarse[tileOf(first)]) throw InternalError("FabBand::refine: a tile that is not coarse (a stale tilesToRefine list)");
+    for (const Vec3i& first : tiles) { // each still coarse, and listed once (2: listed)
+        if (mCoarseTiles == 0 || mCoarse[tileOf(first)] != 1)
+            throw InternalError("FabBand::refine: a tile that is not coarse or is listed twice (a stale tilesToRefine list)");
+        mCoarse[tileOf(first)] = 2;
+    }
     std::atomic<size_t> queries{0};
     parallelFor(0, tiles.size(), [&](size_t b) {
         size_t queried = 0, keptHere = 0;

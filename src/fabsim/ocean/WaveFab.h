@@ -45,8 +45,8 @@ fab::MaterialVelocityPtr makeWaveMaterial(OceanMapPtr ocean, MaterialDepth depth
 /// Distances are first order: each feature of the label shape (a CSG's member, a box's face)
 /// takes its label distance over the norm of its own gradient mapped by J^{-T}, combined as
 /// the shape combines them (Shape::mappedDistance), so that the distance does not jump where
-/// the nearest feature changes; exact on the zero level, which is all that decides inside and
-/// outside.
+/// the nearest feature changes (an offset box maps its nearest face alone); exact on the zero
+/// level, which is all that decides inside and outside.
 class DeformedShape final : public Shape {
 public:
     /// With `lattice` (the map's InverseLattice at t), labels come from it where it answers.
