@@ -739,11 +739,11 @@ TEST(FabBand, FarFromTheWaterATileIsCoarseAndRefinesToTheExactBand)
         Vec3d water, moved; ///< a cluster of particles, and where it goes
         double zMax;        ///< the bound is checked below this height
     };
-    // Up to 0.25 m over the still sea: the cap dates from the map's e^{kh} continuation, which
-    // folded near 0.33 m for these waves; the first-order one folds near 0.64 m, and the cap
-    // was not raised (TheBoundaryFromTheNodeBandEqualsTheExactOne).
+    // Up to 0.5 m over the still sea, the domain's top: the map's first-order continuation
+    // folds near 0.64 m for these waves (its e^{kh} continuation folded near 0.33 m, and the
+    // check stopped at 0.25 m then; TheBoundaryFromTheNodeBandEqualsTheExactOne).
     const Case cases[] = {{"turned cube with a bite", cubeField, cubeSpec, {0.2, 0.3, 0.5}, {0.95, 0.85, 0.7}, 2.0},
-                          {"wave window", *windowField, windowSpec, {2.5, 2.5, -0.5}, {4.5, 1.0, -0.2}, 0.25}};
+                          {"wave window", *windowField, windowSpec, {2.5, 2.5, -0.5}, {4.5, 1.0, -0.2}, 0.5}};
     for (const Case& c : cases) {
         for (const auto lattice : {fab::FabBand::Lattice::CellCentres, fab::FabBand::Lattice::Nodes}) {
             const fab::FabBand::Width width{4.87 * c.spec.dx, 4.87 * c.spec.dx};
@@ -1043,11 +1043,11 @@ TEST(FabBand, TheBoundaryFromTheNodeBandEqualsTheExactOne)
         spec.resolution = {40, 40, 22};
         spec.dx = 0.125;
         spec.origin = {0.0, 0.0, -2.25};
-        // Nodes up to 0.25 m above the still level: the cap dates from the map's e^{kh}
-        // continuation, whose air labels passed h = 0.33 m higher up, where the map folded; the
-        // first-order continuation folds near 0.64 m, and the cap was not raised (the faces agree
-        // higher too; FabBand.WaveDeformedShapeIsExactInTheBandWithTheRightSignBeyond).
-        compare({f}, spec, 0.7, 0.25);
+        // Nodes up to 0.5 m above the still level, the domain's top: the map's first-order
+        // continuation folds near 0.64 m for these waves (its e^{kh} continuation folded near
+        // 0.33 m, and the comparison stopped at 0.25 m then;
+        // FabBand.WaveDeformedShapeIsExactInTheBandWithTheRightSignBeyond).
+        compare({f}, spec, 0.7, 0.5);
     }
 }
 
