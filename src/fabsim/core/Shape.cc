@@ -113,17 +113,14 @@ public:
     }
     double mappedDistance(const Vec3d& p, const Mat3d& m, double shift) const override
     {
-        const Vec3d r = p - mCenter;
-        const Vec3d q = cwiseAbs(r) - mHalf;
+        const Vec3d q = cwiseAbs(p - mCenter) - mHalf;
         // Outside: one nearest point. Offset (shift != 0): the nearest face alone as well, since
         // the faces' shifted values would part from the outside's at the box's surface near an
         // edge (each face's (q - shift) / |m n| against the nearest one's).
         if (q[0] > 0.0 || q[1] > 0.0 || q[2] > 0.0 || shift != 0.0) return Shape::mappedDistance(p, m, shift);
         double best = -std::numeric_limits<double>::infinity();
         for (int a = 0; a < 3; ++a) { // inside: the nearest face in the mapped metric
-            Vec3d e(0.0);
-            e[a] = std::copysign(1.0, r[a]);
-            const double n = length(m * e);
+            const double n = length(Vec3d(m.m[0][a], m.m[1][a], m.m[2][a])); // |m n| of the face's normal +-e_a
             best = std::max(best, n > 1e-12 ? q[a] / n : q[a]);
         }
         return best;

@@ -583,8 +583,7 @@ double DeformedShape::distanceBound(const Vec3d& x) const
     // is worth the query it saves), and the map nears its fold.
     if (!(slope < 0.9) || !std::isfinite(displacement)) return 0.0;
     const double reach = labelReach(displacement);
-    Vec3d g;
-    const double d = mLabelShape.distanceAndGradient(mState, x, g);
+    const double d = mLabelShape.signedDistance(mState, x);
     if (!(std::abs(d) > reach)) return 0.0;
     // 0.99: the rounding of the interpolated J^{-1} and of the normalisation.
     return std::copysign((std::abs(d) - reach) * (1.0 - slope) * 0.99, d);
