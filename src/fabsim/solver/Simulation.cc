@@ -48,6 +48,7 @@ void Simulation::restore(const SimulationState& state, Particles particles)
     mBoundaryRasterised = false;
     mSurfaceSource = {};
     mSurfaceShifts.clear();
+    mSheetCells.clear();
     for (Bands& b : mBands) b = Bands();
     mNearWaterValid = false;
     for (boundary::FaceVelocityMemory& m : mFaceMemory) m = {};
@@ -442,10 +443,11 @@ void markCellsNear(const std::vector<uint32_t>& cellStart, const Vec3i& n, int r
 
 } // namespace
 
-void Simulation::buildSurface(StageTimes* times, std::vector<surface::SurfaceShift>* shifts)
+void Simulation::buildSurface(StageTimes* times, std::vector<surface::SurfaceShift>* shifts,
+                              std::vector<uint32_t>* sheetCells)
 {
     if (mFabs.empty()) {
-        surface::buildLiquidSdf(mParticles, mCellStart, mGrid, mParams.surface, times, shifts);
+        surface::buildLiquidSdf(mParticles, mCellStart, mGrid, mParams.surface, times, shifts, sheetCells);
         return;
     }
     // The particles plus FAB material just inside the FABs, so the seam is not read as a hole;
@@ -464,7 +466,7 @@ void Simulation::buildSurface(StageTimes* times, std::vector<surface::SurfaceShi
         ScopedStageTimer timer(times, Stage::Sort);
         mSurfaceParticles.sortByCell(mParams.grid, mSurfaceCellStart);
     }
-    surface::buildLiquidSdf(mSurfaceParticles, mSurfaceCellStart, mGrid, mParams.surface, times, shifts);
+    surface::buildLiquidSdf(mSurfaceParticles, mSurfaceCellStart, mGrid, mParams.surface, times, shifts, sheetCells);
 }
 
 void Simulation::updateSurface(StageTimes* times)
@@ -480,7 +482,7 @@ void Simulation::updateSurface(StageTimes* times)
         transfer::particlesToGrid(mParticles, mCellStart, mGrid, mParams.transfer, nullptr);
         extrapolation::extrapolateVelocity(mGrid, int(std::ceil(mParams.cfl)) + 2, nullptr);
     }
-    buildSurface(times, &mSurfaceShifts);
+    buildSurface(times, &mSurfaceShifts, &mSheetCells);
     mParticlePhi = mGrid.liquidPhi();
     // The simulated volume excludes cells whose centre is inside a FAB (the ghosts fill them).
     const fab::FabBands bands = ghostBands(times);
