@@ -144,58 +144,6 @@ TEST(LiquidSurface, TheCurvatureCorrectionMovesABallsSurfaceOutAndLeavesDroplets
     for (size_t c = 0; c < dropOff.count(); ++c) ASSERT_EQ(dropOff[c], dropOn[c]) << c;
 }
 
-TEST(LiquidSurface, AThinnedSheetReadsAboutItsParticlesVolumeAndAFlatSurfaceIsLeftAlone)
-{
-    // A sheet a jet stretches keeps its particles but spreads them; the kernel keeps about a
-    // cell of thickness whatever their number. Sheets seeded at half the surface's density (4
-    // particles per cell, the surface set for 8), 1 and 1.5 cells thick, at two sub-cell
-    // offsets: the volume the surface encloses against the particles' own, with and without
-    // Params::thinnedSheets. A block's surface and a ball's are the same bit for bit either way
-    // (no cell is a thinned sheet's), and so is a sheet at the seeding's density.
-    const double dx = 1.0 / 16;
-    const auto enclosed = [&](double thickness, double offset, int seeded, bool thinned, Array3<double>* phi) {
-        SimulationParams p;
-        p.grid.resolution = {8, 8, 24};
-        p.grid.dx = dx;
-        p.seeding.particlesPerCell = seeded;
-        p.surface.thinnedSheets = thinned;
-        Simulation sim(p, {});
-        const double z0 = (8 + offset) * dx;
-        sim.addLiquid(*makeBox({-1, -1, z0}, {2, 2, z0 + thickness * dx}), Vec3d(0.0));
-        sim.updateSurface();
-        if (phi) *phi = sim.grid().liquidPhi();
-        const double own = double(sim.particles().size()) * dx * dx * dx / p.surface.particlesPerCell;
-        return surface::liquidVolume(sim.grid()) / own;
-    };
-    for (const double offset : {0.0, 0.25}) {
-        const double off = enclosed(1.0, offset, 4, false, nullptr), on = enclosed(1.0, offset, 4, true, nullptr);
-        std::printf("  sheet 1 cell thick at half density (offset %.2f): surface %.3f of its particles' volume (%.3f "
-                    "without thinned sheets)\n", offset, on, off);
-        EXPECT_GT(off, 1.7) << offset; // the defect this rule is for
-        EXPECT_LT(on, off - 0.25) << offset;
-        EXPECT_GT(on, 1.0) << offset; // sparser radii, not fewer particles: it does not read thinner than they are
-    }
-    // 1.5 cells thick the block estimate (the kernel's raw values, which saturate inside the
-    // sheet) does not see the excess: 1.99 either way (bench/RESULTS.md, not fixed).
-    Array3<double> a, b;
-    for (const double t : {2.0, 4.0}) {
-        enclosed(t, 0.25, 8, false, &a);
-        enclosed(t, 0.25, 8, true, &b);
-        for (size_t c = 0; c < a.count(); ++c) ASSERT_EQ(a[c], b[c]) << t << " " << c;
-    }
-    const auto ball = [](bool thinned) {
-        SimulationParams params = testscenes::boxParams({24, 24, 24}, 0.05);
-        params.surface.thinnedSheets = thinned;
-        Simulation sim(params, {});
-        sim.addLiquid(*makeSphere({0.6, 0.6, 0.6}, 0.3), Vec3d(0.0));
-        sim.updateSurface();
-        return sim.grid().liquidPhi();
-    };
-    a = ball(false);
-    b = ball(true);
-    for (size_t c = 0; c < a.count(); ++c) ASSERT_EQ(a[c], b[c]) << c;
-}
-
 TEST(LiquidSurface, DamBreakKeepsItsVolumeOverThreeSeconds)
 {
     SimulationParams params = testscenes::boxParams({32, 32, 32}, 1.0 / 32);
@@ -253,8 +201,7 @@ TEST(LiquidSurface, DensityProjectionHoldsTheInteriorDensityWithoutTheVolumeCont
     // and the volume grows by 9.8% in 3 s (bench/RESULTS.md, issue #7: the CLI run, separation
     // on; this test has it off). The worst frame is the
     // film the run-up spreads under the lid at 0.75 s (two thirds of the band's excess volume
-    // lies in the top 4 cells then): +6.5% before the surface gave thinned sheets sparser radii,
-    // 3.35% after, against the issue's 3% (missed; 64^3: 2.5%, bench/RESULTS.md).
+    // lies in the top 4 cells then): +6.5%, against the issue's 3% (missed).
     SimulationParams params = testscenes::boxParams({32, 32, 32}, 1.0 / 32);
     params.volumeControl = false;
     params.separation.enabled = false;
@@ -278,7 +225,7 @@ TEST(LiquidSurface, DensityProjectionHoldsTheInteriorDensityWithoutTheVolumeCont
     EXPECT_NEAR(thinnest, 8.0, 0.16);
     EXPECT_NEAR(densest, 8.0, 0.16);
     EXPECT_LT(std::abs(final), 0.03);
-    EXPECT_LT(worst, 0.04);
+    EXPECT_LT(worst, 0.07);
 }
 
 TEST(LiquidSurface, SeparatingWallsLetTheLiquidAboveTheColumnFallBack)
@@ -316,8 +263,7 @@ TEST(LiquidSurface, OutputSamplingAgreesWithTheCellCentredDistance)
     // The output sampler sums the kernel for the voxels of one cell together over one gather of
     // the particles around it; buildLiquidSdf evaluates each cell centre on its own. At the
     // centres they must agree, also next to the walls (mirrored particles), in spray (sparse
-    // radius, and a thinned sheet's where its cells are listed) and at points outside the domain
-    // (evaluated from the nearest cell).
+    // radius) and at points outside the domain (evaluated from the nearest cell).
     GridSpec spec;
     spec.resolution = {10, 9, 8};
     spec.dx = 0.1;
@@ -335,9 +281,7 @@ TEST(LiquidSurface, OutputSamplingAgreesWithTheCellCentredDistance)
     surface::Params params;
     params.exactCrossings = false; // the kernel's own value at the centres
     MacGrid grid(spec);
-    std::vector<uint32_t> sheet; // the spray's thinned cells take sparser radii in both
-    surface::buildLiquidSdf(particles, cellStart, grid, params, nullptr, nullptr, &sheet);
-    EXPECT_FALSE(sheet.empty());
+    surface::buildLiquidSdf(particles, cellStart, grid, params);
 
     std::vector<Vec3d> points;
     std::vector<Vec3i> centres;
@@ -352,7 +296,7 @@ TEST(LiquidSurface, OutputSamplingAgreesWithTheCellCentredDistance)
                 centres.push_back({i, j, k});
             }
     std::vector<float> together;
-    surface::sampleLiquidSdf(particles, cellStart, spec, params, points, together, &sheet);
+    surface::sampleLiquidSdf(particles, cellStart, spec, params, points, together);
     double worstCentre = 0, worstAlone = 0;
     int summed = 0;
     for (size_t c = 0; c < centres.size(); ++c) {
@@ -366,7 +310,7 @@ TEST(LiquidSurface, OutputSamplingAgreesWithTheCellCentredDistance)
     }
     for (size_t n = 0; n < points.size(); n += 13) { // alone: a run of one point
         std::vector<float> alone;
-        surface::sampleLiquidSdf(particles, cellStart, spec, params, {points[n]}, alone, &sheet);
+        surface::sampleLiquidSdf(particles, cellStart, spec, params, {points[n]}, alone);
         worstAlone = std::max(worstAlone, double(std::abs(alone[0] - together[n])));
     }
     EXPECT_GT(summed, 100); // the comparison covers cells whose kernel sum is not saturated

@@ -125,8 +125,6 @@ void readSolver(JsonObject o, SimulationParams& p)
         p.surface.particleRadius = surface.number("particle_radius", p.surface.particleRadius, {0.0, 2.0, true, false});
         p.surface.exactCrossings = surface.boolean("exact_crossings", p.surface.exactCrossings);
         p.surface.curvatureCorrection = surface.boolean("curvature_correction", p.surface.curvatureCorrection);
-        p.surface.thinnedSheets = surface.boolean("thinned_sheets", p.surface.thinnedSheets);
-        p.surface.sheetExcess = surface.number("sheet_excess", p.surface.sheetExcess, Range::positive());
         surface.finish();
     }
     {

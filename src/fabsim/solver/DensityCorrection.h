@@ -49,9 +49,8 @@ namespace fabsim::density {
 struct Params {
     /// Off by default (the volume controller is the default; bench/RESULTS.md, issue #7). Without
     /// the controller, on the 32^3 dam break it cuts the 3 s drift from +9.8% to +2.0% (worst
-    /// frame +5.3%: the film the run-up spreads under the lid; 3.15% since the surface gives
-    /// thinned sheets sparser radii, surface::Params::thinnedSheets), on the 64^3 one to +0.9%
-    /// (worst +3.7%; 2.49%), and the piston tank rises by its swept volume within -1.8% and +1.5% at
+    /// frame +5.3%: the film the run-up spreads under the lid), on the 64^3 one to +0.9%
+    /// (worst +3.7%), and the piston tank rises by its swept volume within -1.8% and +1.5% at
     /// dx = 1/32 and 1/64 (the controller: -5.4%; neither: -48%; the test asserts 2%). A deep
     /// standing wave keeps its frequency (-1.43% against -1.45% without it; the test asserts
     /// 2%). Scenes with FABs have no controller: this is their only volume correction.

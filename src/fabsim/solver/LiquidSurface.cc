@@ -17,16 +17,6 @@ namespace fabsim::surface {
 
 namespace {
 
-/// Fills of the 3^3 block (of 27 ppc) over which a cell's particles go from the sparse radius to
-/// the full one (particleRadii), and the same for a thinned sheet's cells (`thinnedSheetCells`),
-/// whose particles spread apart: measured on the 32^3 and 64^3 dam breaks, bench/RESULTS.md
-/// (issue #7, the particle surface of thinned sheets).
-constexpr double kSparseFill[2] = {0.12, 0.3};
-constexpr double kSheetFill[2] = {0.3, 0.6};
-/// A block holding particles for less than this fraction of its volume can be a thinned sheet:
-/// the blocks of a wave's surface cells hold more, also where its surface layer has thinned.
-constexpr double kSheetBlockFill = 1.0 / 3.0;
-
 /// Reflect an out-of-range cell index back into [0, n), flipping the coordinate `x` across
 /// the wall each time (so thin slabs one cell thick mirror repeatedly).
 inline int mirrorCell(int c, int n, double& x, double lo, double hi)
@@ -101,25 +91,6 @@ void boxSum(const Vec3i& res, int h, Value&& value, Array3<T>& sums, Array3<T>& 
     std::swap(sums, scratch);
 }
 
-/// The particles in the 3^3 cells around cell (i, j, k) of a grid shaped like `cells`, walls
-/// mirrored (the cell beyond a wall is the wall's own): along x the sorted particles' cell
-/// starts are a prefix sum, so a row of three cells is one difference.
-template <typename Cells>
-uint32_t particlesAround(const std::vector<uint32_t>& cellStart, const Cells& cells, int i, int j, int k)
-{
-    const int nx = cells.size()[0];
-    uint32_t sum = 0;
-    for (int dk = -1; dk <= 1; ++dk)
-        for (int dj = -1; dj <= 1; ++dj) {
-            const uint32_t* c = cellStart.data() + cells.mirroredIndex(0, j + dj, k + dk);
-            if (i > 0 && i + 1 < nx) sum += c[i + 2] - c[i - 1];
-            else if (nx == 1) sum += 3 * (c[1] - c[0]);
-            else if (i == 0) sum += 2 * (c[1] - c[0]) + (c[2] - c[1]);
-            else sum += 2 * (c[i + 1] - c[i]) + (c[i] - c[i - 1]); // i = nx - 1
-        }
-    return sum;
-}
-
 /// The radius (m) of the particles of each cell. A particle among many (a flat or curved free
 /// surface, the bulk) takes `particleRadius`, which puts the zero level of a layered block on its
 /// top. Sparse particles (spray, sheets one particle thick) take `sparseRadius` instead: with
@@ -127,29 +98,35 @@ uint32_t particlesAround(const std::vector<uint32_t>& cellStart, const Cells& ce
 /// thick twice its thickness, and the spray of a dam break measured +5.6% of the liquid volume
 /// at the dx / 4 sampling limit. Sparse = few particles in the 3^3 cells around (walls mirrored):
 /// fill f below 0.12 of 27 ppc takes the sparse radius, above 0.3 the full one, smoothly between
-/// (a flat surface's cells have f >= 0.5, a one-particle sheet 0.17). Cells listed in `sheet`
-/// (sorted; `sheetCells`) take the thresholds of a thinned sheet instead, 0.3 and 0.6.
+/// (a flat surface's cells have f >= 0.5, a one-particle sheet 0.17).
 void particleRadii(const std::vector<uint32_t>& cellStart, const GridSpec& spec, const Params& params,
-                   int particlesPerCell, const CellBox& active, Array3<float>& radius,
-                   const std::vector<uint32_t>* sheet = nullptr)
+                   int particlesPerCell, const CellBox& active, Array3<float>& radius)
 {
     // Only cells that hold particles read their radius (gatherCandidates), so only they sum
-    // their 3^3 block (particlesAround), a z-layer at a time. The sums are integers, as the
-    // separable box sum's were, so the radii are the same bit for bit, and a grid mostly empty
-    // (a window in a large domain) costs its particles' cells instead of five passes over every
-    // cell.
-    radius.resize(spec.resolution, 0.0f);
-    const double full = 27.0 * particlesPerCell;
-    const bool anySheet = sheet && !sheet->empty();
+    // their 3^3 block, a z-layer at a time: along x the sorted particles' cell starts are a
+    // prefix sum, so a row of three cells is one difference (walls mirrored: the cell beyond a
+    // wall is the wall's own). The sums are integers, as the separable box sum's were, so the
+    // radii are the same bit for bit, and a grid mostly empty (a window in a large domain)
+    // costs its particles' cells instead of five passes over every cell.
+    const Vec3i n = spec.resolution;
+    radius.resize(n, 0.0f);
+    const double full = 27.0 * particlesPerCell, lo = 0.12, hi = 0.3;
+    const auto rowOfThree = [&](size_t row, int i) -> uint32_t {
+        const uint32_t* c = cellStart.data() + row;
+        if (i > 0 && i + 1 < n[0]) return c[i + 2] - c[i - 1];
+        if (n[0] == 1) return 3 * (c[1] - c[0]);
+        if (i == 0) return 2 * (c[1] - c[0]) + (c[2] - c[1]);
+        return 2 * (c[i + 1] - c[i]) + (c[i] - c[i - 1]); // i = n - 1
+    };
     // Every particle's cell lies in `active`.
     parallelForLayers(active.lo[2], active.hi[2], [&](int k) {
         for (int j = active.lo[1]; j < active.hi[1]; ++j) {
             const size_t row = radius.index(0, j, k);
             for (int i = active.lo[0]; i < active.hi[0]; ++i) {
                 if (cellStart[row + size_t(i) + 1] == cellStart[row + size_t(i)]) continue;
-                const uint32_t sum = particlesAround(cellStart, radius, i, j, k);
-                const bool thinned = anySheet && std::binary_search(sheet->begin(), sheet->end(), uint32_t(row + size_t(i)));
-                const double lo = thinned ? kSheetFill[0] : kSparseFill[0], hi = thinned ? kSheetFill[1] : kSparseFill[1];
+                uint32_t sum = 0;
+                for (int dk = -1; dk <= 1; ++dk)
+                    for (int dj = -1; dj <= 1; ++dj) sum += rowOfThree(radius.mirroredIndex(0, j + dj, k + dk), i);
                 const double u = std::clamp((float(sum) / full - lo) / (hi - lo), 0.0, 1.0);
                 const double s = u * u * (3.0 - 2.0 * u);
                 radius[row + size_t(i)] =
@@ -157,36 +134,6 @@ void particleRadii(const std::vector<uint32_t>& cellStart, const GridSpec& spec,
             }
         }
     });
-}
-
-/// The cells of `active` whose surface encloses more than their particles (sheetCells in
-/// LiquidSurface.h): the particle-holding cells whose 3^3 block (walls mirrored) holds particles
-/// for under kSheetBlockFill of its volume and reads, by phi's cell-centred estimate
-/// clamp(1/2 - phi / dx, 0, 1) per cell, more than 1 + excess times that volume. Sorted.
-std::vector<uint32_t> thinnedSheetCells(const std::vector<uint32_t>& cellStart, const Array3<double>& phi,
-                                        const GridSpec& spec, int particlesPerCell, double excess, const CellBox& active)
-{
-    const double dx = spec.dx;
-    std::vector<std::vector<uint32_t>> layers(size_t(std::max(0, active.hi[2] - active.lo[2])));
-    parallelForLayers(active.lo[2], active.hi[2], [&](int k) {
-        std::vector<uint32_t>& found = layers[size_t(k - active.lo[2])];
-        for (int j = active.lo[1]; j < active.hi[1]; ++j)
-            for (int i = active.lo[0]; i < active.hi[0]; ++i) {
-                const size_t c = phi.index(i, j, k);
-                if (cellStart[c + 1] == cellStart[c]) continue;
-                const double held = double(particlesAround(cellStart, phi, i, j, k)) / particlesPerCell; // cell volumes
-                if (!(held < kSheetBlockFill * 27.0)) continue;
-                double enclosed = 0.0;
-                for (int dk = -1; dk <= 1; ++dk)
-                    for (int dj = -1; dj <= 1; ++dj)
-                        for (int di = -1; di <= 1; ++di)
-                            enclosed += std::clamp(0.5 - phi[phi.mirroredIndex(i + di, j + dj, k + dk)] / dx, 0.0, 1.0);
-                if (enclosed > (1.0 + excess) * held) found.push_back(uint32_t(c));
-            }
-    });
-    std::vector<uint32_t> cells;
-    for (const std::vector<uint32_t>& layer : layers) cells.insert(cells.end(), layer.begin(), layer.end());
-    return cells; // layers in z order, each in (j, i) order: sorted
 }
 
 /// Four floats to a vector register (GCC/Clang vector extensions).
@@ -468,11 +415,9 @@ int kernelCells(const Params& params)
 }
 
 void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cellStart, MacGrid& grid,
-                    const Params& params, StageTimes* times, std::vector<SurfaceShift>* shifts,
-                    std::vector<uint32_t>* sheetCells)
+                    const Params& params, StageTimes* times, std::vector<SurfaceShift>* shifts)
 {
     if (shifts) shifts->clear();
-    if (sheetCells) sheetCells->clear();
     ScopedStageTimer timer(times, Stage::Surface);
     const GridSpec& spec = grid.spec();
     const Vec3i res = spec.resolution;
@@ -509,10 +454,7 @@ void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cel
     // precision relative to the block's centre (1e-7 dx). The exact-crossing pass below
     // searches the zero on the edges whose ends' signs here differ, from the linear guess of
     // these values; with exactCrossings off, phi is these values.
-    // `only`: the blocks to sum (at block resolution, 2 cells), or all of them.
-    const auto sumBlocks = [&](const Array3<uint8_t>* only) {
     forEachBlock(res, active, [&](const Vec3i& first, const Vec3i& last, std::vector<Candidate>& cand) {
-        if (only && !(*only)(first[0] / 2, first[1] / 2, first[2] / 2)) return;
         Vec3d points[kLanes];
         Vec3i cells[kLanes];
         double values[kLanes];
@@ -543,31 +485,6 @@ void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cel
         else kernelDistances<false>(cand.data(), found, centre, points, nullptr, count, R, values, nullptr);
         for (int n = 0; n < count; ++n) phi(cells[n][0], cells[n][1], cells[n][2]) = float(values[n]); // single-precision sums
     });
-    };
-    sumBlocks(nullptr);
-    // Thinned sheets: their particles take sparser radii, and the blocks their kernels reach
-    // (h cells and the block's own) are summed again.
-    std::vector<uint32_t> sheet;
-    if (params.thinnedSheets)
-        sheet = thinnedSheetCells(cellStart, phi, spec, params.particlesPerCell, params.sheetExcess, active);
-    if (!sheet.empty()) {
-        particleRadii(cellStart, spec, params, params.particlesPerCell, active, radius, &sheet);
-        const Vec3i blocks((res[0] + 1) / 2, (res[1] + 1) / 2, (res[2] + 1) / 2);
-        Array3<uint8_t> reached(blocks, uint8_t(0));
-        for (const uint32_t c : sheet) {
-            const Vec3i cell = phi.coordinates(c);
-            Vec3i lo, hi;
-            for (int a = 0; a < 3; ++a) {
-                lo[a] = std::max(0, cell[a] - h) / 2;
-                hi[a] = std::min(res[a] - 1, cell[a] + h) / 2;
-            }
-            for (int k = lo[2]; k <= hi[2]; ++k)
-                for (int j = lo[1]; j <= hi[1]; ++j)
-                    for (int i = lo[0]; i <= hi[0]; ++i) reached(i, j, k) = 1;
-        }
-        sumBlocks(&reached);
-    }
-    if (sheetCells) *sheetCells = sheet;
     counts = Array3<uint16_t>();
     if (!params.exactCrossings) return;
     // The Zhu-Bridson function is a distance only outside the liquid (inside it saturates toward
@@ -659,12 +576,10 @@ void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cel
 }
 
 void sampleLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cellStart, const GridSpec& spec,
-                     const Params& params, const std::vector<Vec3d>& points, std::vector<float>& phi,
-                     const std::vector<uint32_t>* sheetCells)
+                     const Params& params, const std::vector<Vec3d>& points, std::vector<float>& phi)
 {
     Array3<float> radius;
-    particleRadii(cellStart, spec, params, params.particlesPerCell, particleBox(cellStart, spec.resolution, 0), radius,
-                  sheetCells);
+    particleRadii(cellStart, spec, params, params.particlesPerCell, particleBox(cellStart, spec.resolution, 0), radius);
     // As buildLiquidSdf: a point whose cell sees no particle within the kernel, or particles in
     // every cell of it, takes the saturated value without summing the kernel (an output band
     // along a FAB's walls lies mostly deep in the water).

@@ -47,21 +47,6 @@ struct Params {
     /// curvature bias (c kappa dx^2, c = 0.200 at R = 2), which otherwise flattens a small wave
     /// by 0.8% at 32 cells per wavelength and shrinks a sphere of 8 cells by 0.05 cells.
     bool curvatureCorrection = true;
-    /// A thin region whose particles have spread apart (a sheet a jet stretches, a film under a
-    /// lid) reads thicker than they are: the kernel keeps about a cell of thickness whatever
-    /// their number (a slab at half density reads twice its particles' volume). Its cells, the
-    /// particle-holding ones whose 3^3 block holds particles for under a third of its volume and
-    /// encloses more than 1 + `sheetExcess` times that (`sheetCells` of buildLiquidSdf), give
-    /// their particles the sparse radius up to a fill of 0.3 of the seeding instead of 0.12,
-    /// and the full one from 0.6 instead of 0.3, and the blocks their kernels reach are summed
-    /// again. The block's volume is estimated from the kernel's values at the cell centres
-    /// (clamp(1/2 - phi / dx, 0, 1) per cell), which saturate inside a sheet: a sheet a cell
-    /// thick at half density reads 1.19-1.55 of its particles' volume instead of 1.83-2.40,
-    /// one 1.5 cells thick still 1.99. On the 32^3 / 64^3 dam breaks without the volume
-    /// controller the worst frame's volume change falls from 5.30% / 3.76% to 3.15% / 2.49%;
-    /// waves, a flat surface and a ball keep their radii (bench/RESULTS.md, issue #7).
-    bool thinnedSheets = true;
-    double sheetExcess = 0.25;
 };
 
 /// The most cells the kernel may reach (h = ceil(kernelRadius)): what the particle gather's
@@ -72,23 +57,17 @@ constexpr int kMaxKernelCells = 6;
 int kernelCells(const Params& params);
 
 /// With `shifts`, the curvature correction's moves are listed too (the output surface, which
-/// samples the kernel function between cell centres, applies them interpolated); with
-/// `sheetCells`, the cells whose particles took a thinned sheet's radii (Params::thinnedSheets),
-/// sorted, for `sampleLiquidSdf`.
+/// samples the kernel function between cell centres, applies them interpolated).
 void buildLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cellStart, MacGrid& grid,
-                    const Params& params, StageTimes* times = nullptr, std::vector<SurfaceShift>* shifts = nullptr,
-                    std::vector<uint32_t>* sheetCells = nullptr);
+                    const Params& params, StageTimes* times = nullptr, std::vector<SurfaceShift>* shifts = nullptr);
 
 /// The same distance at arbitrary points (outputs sample it at dx / 2): `cellStart` bins the
 /// particles on `spec`. Points outside the domain are evaluated from the nearest cell.
 /// Consecutive points in one cell are summed together over one gather of the particles that
 /// can reach them, in single precision relative to the cell (within 1e-6 dx of the solver's
 /// distance; tested): list a cell's points together for speed.
-/// `sheetCells`: the thinned sheets' cells of the buildLiquidSdf whose surface this samples
-/// (none: every particle takes the usual radius).
 void sampleLiquidSdf(const Particles& particles, const std::vector<uint32_t>& cellStart, const GridSpec& spec,
-                     const Params& params, const std::vector<Vec3d>& points, std::vector<float>& phi,
-                     const std::vector<uint32_t>* sheetCells = nullptr);
+                     const Params& params, const std::vector<Vec3d>& points, std::vector<float>& phi);
 
 /// Fraction of cell `ijk` inside the zero level of the cell-centred distance `phi` (trilinear),
 /// integrated exactly along the cell's steepest axis on 4 x 4 lines.

@@ -148,7 +148,7 @@ Simulation::SurfaceBand Simulation::outputSurface(int refinement, const SurfaceD
         parallelFor(0, at.size(), [&](size_t n) { values[n] -= float(shiftAt(at[n])); }, 1024);
     };
     std::vector<float> phi;
-    surface::sampleLiquidSdf(particles, cellStart, spec, mParams.surface, points, phi, &mSheetCells);
+    surface::sampleLiquidSdf(particles, cellStart, spec, mParams.surface, points, phi);
     correct(points, phi);
     std::vector<double> fab(withFabs ? points.size() : 0);
     std::vector<uint16_t> owner(shapes.size() > 1 ? points.size() : 0, 0); // with one FAB, it
@@ -177,7 +177,7 @@ Simulation::SurfaceBand Simulation::outputSurface(int refinement, const SurfaceD
             }
         }, 1);
         std::vector<float> movedPhi; // `moved` keeps the points' order, so a cell's points stay together
-        surface::sampleLiquidSdf(particles, cellStart, spec, mParams.surface, from, movedPhi, &mSheetCells);
+        surface::sampleLiquidSdf(particles, cellStart, spec, mParams.surface, from, movedPhi);
         correct(from, movedPhi);
         for (size_t m = 0; m < moved.size(); ++m) {
             phi[moved[m]] = movedPhi[m];

@@ -48,7 +48,6 @@ void Simulation::restore(const SimulationState& state, Particles particles)
     mBoundaryRasterised = false;
     mSurfaceSource = {};
     mSurfaceShifts.clear();
-    mSheetCells.clear();
     for (Bands& b : mBands) b = Bands();
     mNearWaterValid = false;
     for (boundary::FaceVelocityMemory& m : mFaceMemory) m = {};
@@ -443,11 +442,10 @@ void markCellsNear(const std::vector<uint32_t>& cellStart, const Vec3i& n, int r
 
 } // namespace
 
-void Simulation::buildSurface(StageTimes* times, std::vector<surface::SurfaceShift>* shifts,
-                              std::vector<uint32_t>* sheetCells)
+void Simulation::buildSurface(StageTimes* times, std::vector<surface::SurfaceShift>* shifts)
 {
     if (mFabs.empty()) {
-        surface::buildLiquidSdf(mParticles, mCellStart, mGrid, mParams.surface, times, shifts, sheetCells);
+        surface::buildLiquidSdf(mParticles, mCellStart, mGrid, mParams.surface, times, shifts);
         return;
     }
     // The particles plus FAB material just inside the FABs, so the seam is not read as a hole;
@@ -466,7 +464,7 @@ void Simulation::buildSurface(StageTimes* times, std::vector<surface::SurfaceShi
         ScopedStageTimer timer(times, Stage::Sort);
         mSurfaceParticles.sortByCell(mParams.grid, mSurfaceCellStart);
     }
-    surface::buildLiquidSdf(mSurfaceParticles, mSurfaceCellStart, mGrid, mParams.surface, times, shifts, sheetCells);
+    surface::buildLiquidSdf(mSurfaceParticles, mSurfaceCellStart, mGrid, mParams.surface, times, shifts);
 }
 
 void Simulation::updateSurface(StageTimes* times)
@@ -482,7 +480,7 @@ void Simulation::updateSurface(StageTimes* times)
         transfer::particlesToGrid(mParticles, mCellStart, mGrid, mParams.transfer, nullptr);
         extrapolation::extrapolateVelocity(mGrid, int(std::ceil(mParams.cfl)) + 2, nullptr);
     }
-    buildSurface(times, &mSurfaceShifts, &mSheetCells);
+    buildSurface(times, &mSurfaceShifts);
     mParticlePhi = mGrid.liquidPhi();
     // The simulated volume excludes cells whose centre is inside a FAB (the ghosts fill them).
     const fab::FabBands bands = ghostBands(times);

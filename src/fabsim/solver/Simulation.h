@@ -213,8 +213,7 @@ private:
     uint64_t positionFingerprint() const;
     double volumeControlDivergence(double dt);
     /// Liquid phi from the particles (and, with FABs, FAB material just inside the seam).
-    void buildSurface(StageTimes* times, std::vector<surface::SurfaceShift>* shifts = nullptr,
-                      std::vector<uint32_t>* sheetCells = nullptr);
+    void buildSurface(StageTimes* times, std::vector<surface::SurfaceShift>* shifts = nullptr);
     /// Each FAB's band of `slot` at time t on `lattice`, exact within `width` (fab/FabBand.h):
     /// kept when it already covers that (the last step's end, or a FAB whose shape never moves),
     /// built otherwise. Returns the bands in FAB order.
@@ -269,7 +268,6 @@ private:
     Array3<uint8_t> mGhostScratch; ///< markCellsNear's, kept across steps
     Array3<double> mParticlePhi; ///< particle (and ghost) distance of the last updateSurface, before the FAB union
     std::vector<surface::SurfaceShift> mSurfaceShifts; ///< its curvature correction's moves (the output surface's too)
-    std::vector<uint32_t> mSheetCells; ///< its thinned sheets' cells (the output surface's too)
     /// Per FAB: its distance at the cell centres at the step's start and end, at the nodes at its end.
     struct Bands {
         fab::FabBand start, end, endNodes;
