@@ -285,7 +285,11 @@ void probeSheets(const Options& o)
             p.grid.resolution = {8, 8, 24};
             p.grid.dx = dx;
             p.surface.curvatureCorrection = o.curvature;
-            p.seeding.particlesPerCell = o.particlesPerCell; // the surface keeps 8: --ppc 4 is liquid spread to half density
+            // Simulation sets the surface's particles per cell to the seeding's, so --ppc 4 is a
+            // liquid seeded at 4 whose surface's radii are set for 4; "the particles' own" below
+            // counts 8 per cell. It is not an 8-per-cell liquid spread to half density (for that,
+            // bench/RESULTS.md, issue #7, 2026-12-25 sixth: particles placed directly).
+            p.seeding.particlesPerCell = o.particlesPerCell;
             p.seeding.jitter = o.jitter;
             Simulation sim(p, {});
             const double z0 = 8 * dx + offset * dx;
