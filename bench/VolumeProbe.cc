@@ -6,7 +6,8 @@
 /// lies between the centres, `fabsim_small_waves --sheets 1`).
 ///
 ///   fabsim_volume_probe [--cells 32] [--seconds 3] [--supersample 4] [--controller 0] [--density 1] [--threads 2]
-///                       [--density-strength 0.2] (--supersample 0: the cell-centred measure only)
+///                       [--density-strength 0.2] [--seed 1] (--supersample 0: the cell-centred measure only;
+///                       --seed: the seeding's jitter, for a figure's spread over seeds)
 #include "Usage.h"
 #include "fabsim/solver/Simulation.h"
 
@@ -114,9 +115,10 @@ Excess excessVolume(const Simulation& sim, const SortedParticles& sorted)
 int main(int argc, char** argv)
 {
     const char* usage = "fabsim_volume_probe: the dam break's volume, cell-centred and supersampled (issue #7).\n"
-        "  --cells 32 --seconds 3 --supersample 4 (0: none) --controller 0|1 --density 0|1 --density-strength 0.2 --threads 2\n";
+        "  --cells 32 --seconds 3 --supersample 4 (0: none) --controller 0|1 --density 0|1 --density-strength 0.2 --threads 2\n"
+        "  --seed 1 (the seeding's jitter: the worst frame's spread over seeds)\n";
     if (const int code = bench::checkUsage(argc, argv, usage); code >= 0) return code;
-    int cells = 32, S = 4, threads = 2;
+    int cells = 32, S = 4, threads = 2, seed = 1;
     double seconds = 3.0;
     bool controller = false, density = true;
     double strength = density::Params{}.strength;
@@ -130,13 +132,15 @@ int main(int argc, char** argv)
         else if (key == "--density") density = v != 0;
         else if (key == "--threads") threads = int(v);
         else if (key == "--density-strength") strength = v;
+        else if (key == "--seed") seed = int(v);
         else {
             std::fprintf(stderr, "fabsim_volume_probe: unknown option %s\n%s", argv[i], usage);
             return 2;
         }
     }
-    if (cells < 4 || S < 0 || seconds <= 0 || threads < 1) {
-        std::fprintf(stderr, "fabsim_volume_probe: --cells >= 4, --supersample >= 0, --seconds > 0, --threads >= 1\n%s", usage);
+    if (cells < 4 || S < 0 || seconds <= 0 || threads < 1 || seed < 0) {
+        std::fprintf(stderr, "fabsim_volume_probe: --cells >= 4, --supersample >= 0, --seconds > 0, --threads >= 1, --seed >= 0\n%s",
+                     usage);
         return 2;
     }
     tbb::global_control control(tbb::global_control::max_allowed_parallelism, size_t(threads));
@@ -146,6 +150,7 @@ int main(int argc, char** argv)
     p.volumeControl = controller;
     p.density.enabled = density;
     p.density.strength = strength;
+    p.seeding.seed = uint64_t(seed);
     Simulation sim(p, {});
     sim.addLiquid(*makeBox({0, 0, 0}, {0.4, 1, 0.6}), Vec3d(0.0));
     sim.updateSurface();
