@@ -12,6 +12,8 @@
 ///                      [--trace 1] (prints t and the mode over a after every step or frame)
 ///   fabsim_small_waves --probe-flat 1    the flat-surface error over one cell of sub-cell positions
 ///   fabsim_small_waves --initial 1       the initial surface column by column
+///   fabsim_small_waves --sheets 1|2      the surface's volume of thin sheets, seeded (1) or placed on
+///                                        the strata (2: --ppc 4 is half density)
 ///   fabsim_small_waves --first-step 1|2  omega^2 seen by the first step (2: per face level, per
 ///                                        column, and with the air faces' velocities exact)
 ///   fabsim_small_waves --transfer 1|2|3  a quarter period in, the z faces' transferred w against
@@ -274,8 +276,8 @@ void probeTransfer(const Options& o, int mode)
     }
 }
 
-/// Sheets of thickness t (cells) across the tank's width: the volume the particle surface
-/// encloses against the particles' own (N dx^3 / particles per cell) and the seeded box's.
+/// Sheets of thickness t (cells) across the tank's width, seeded: the volume the particle
+/// surface encloses against the particles' own (N dx^3 / 8 and N dx^3 / ppc) and the seeded box's.
 void probeSheets(const Options& o)
 {
     const double dx = 1.0 / 16;
@@ -286,19 +288,55 @@ void probeSheets(const Options& o)
             p.grid.dx = dx;
             p.surface.curvatureCorrection = o.curvature;
             // Simulation sets the surface's particles per cell to the seeding's, so --ppc 4 is a
-            // liquid seeded at 4 whose surface's radii are set for 4; "the particles' own" below
-            // counts 8 per cell. It is not an 8-per-cell liquid spread to half density (for that,
-            // bench/RESULTS.md, issue #7, 2026-12-25 sixth: particles placed directly).
+            // liquid seeded at 4 whose surface's radii are set for 4, not an 8-per-cell liquid
+            // spread to half density (that is --sheets 2).
             p.seeding.particlesPerCell = o.particlesPerCell;
             p.seeding.jitter = o.jitter;
             Simulation sim(p, {});
             const double z0 = 8 * dx + offset * dx;
             sim.addLiquid(*makeBox({-1, -1, z0}, {2, 2, z0 + t * dx}), Vec3d(0.0));
             sim.updateSurface();
-            const double own = double(sim.particles().size()) * dx * dx * dx / p.surface.particlesPerCell;
-            const double box = 0.5 * 0.5 * t * dx;
-            std::printf("  sheet %.1f cells thick (offset %.2f): %zu particles, surface volume %.4f of the particles' own, %.4f of the box\n", t,
-                        offset, sim.particles().size(), surface::liquidVolume(sim.grid()) / own, surface::liquidVolume(sim.grid()) / box);
+            const double cells = double(sim.particles().size()) * dx * dx * dx; // the particles at one per cell
+            const double volume = surface::liquidVolume(sim.grid()), box = 0.5 * 0.5 * t * dx;
+            std::printf("  sheet %.1f cells thick (offset %.2f): %zu particles, surface volume %.4f of N dx^3 / 8, %.4f of "
+                        "N dx^3 / %d, %.4f of the box\n", t, offset, sim.particles().size(), volume / (cells / 8.0),
+                        volume / (cells / o.particlesPerCell), o.particlesPerCell, volume / box);
+        }
+}
+
+/// Sheets of particles placed across the tank on the 2 x 2 x 2 strata of 8 per cell, every one
+/// (--ppc 8) or one in two in a checkerboard (--ppc 4: a liquid spread to half the surface's
+/// density, which seeding cannot make), 1, 2 and 4 cells thick on the centres' layer and a
+/// quarter cell above it: the surface's volume against the particles' own (N dx^3 / 8).
+void probePlacedSheets(const Options& o)
+{
+    if (o.particlesPerCell != 8 && o.particlesPerCell != 4) {
+        std::fprintf(stderr, "fabsim_small_waves: --sheets 2 takes --ppc 8 (every stratum) or 4 (one in two)\n");
+        return;
+    }
+    const double dx = 1.0 / 16;
+    GridSpec spec;
+    spec.resolution = {8, 8, 24};
+    spec.dx = dx;
+    for (const int layers : {1, 2, 4})
+        for (const double offset : {0.0, 0.25}) {
+            Particles particles;
+            particles.setOrigin(spec.origin);
+            for (int k = 0; k < 2 * layers; ++k)
+                for (int j = 0; j < 16; ++j)
+                    for (int i = 0; i < 16; ++i)
+                        if (o.particlesPerCell == 8 || (i + j + k) % 2 == 0)
+                            particles.append({(i + 0.5) * 0.5 * dx, (j + 0.5) * 0.5 * dx, (8 + offset + (k + 0.5) * 0.5) * dx},
+                                             Vec3d(0.0));
+            std::vector<uint32_t> cellStart;
+            particles.sortByCell(spec, cellStart);
+            surface::Params params; // 8 per cell
+            params.curvatureCorrection = o.curvature;
+            MacGrid grid(spec);
+            surface::buildLiquidSdf(particles, cellStart, grid, params);
+            const double own = double(particles.size()) * dx * dx * dx / params.particlesPerCell;
+            std::printf("  placed sheet %d cell(s) thick at %d per cell (offset %.2f): surface volume %.4f of the "
+                        "particles' own\n", layers, o.particlesPerCell, offset, surface::liquidVolume(grid) / own);
         }
 }
 
@@ -332,6 +370,8 @@ int main(int argc, char** argv)
         "  --trace 1        print t and the mode / a after every step or frame\n"
         "  --probe-flat 1   flat-surface error over one cell of sub-cell positions\n"
         "  --initial 1      the initial surface column by column\n"
+        "  --sheets 1|2     the surface's volume of thin sheets: seeded (1; --ppc seeds and sets the surface) or\n"
+        "                   placed on the strata (2; --ppc 4 spreads an 8-per-cell liquid to half density)\n"
         "  --first-step 1   omega^2 seen by the first step (2: also per face level, per column of the surface, and\n"
         "                   the particles' share with the air faces' velocities exact)\n"
         "  --curvature 1    the particle surface's curvature correction (surface::Params::curvatureCorrection)\n"
@@ -362,7 +402,7 @@ int main(int argc, char** argv)
         else if (key == "--initial") probe = std::atoi(v) != 0 ? 'i' : probe;
         else if (key == "--first-step") probe = std::atoi(v) == 2 ? 'F' : std::atoi(v) != 0 ? 'f' : probe;
         else if (key == "--transfer") probe = std::atoi(v) == 3 ? 'U' : std::atoi(v) == 2 ? 'T' : std::atoi(v) != 0 ? 't' : probe;
-        else if (key == "--sheets") probe = std::atoi(v) != 0 ? 's' : probe;
+        else if (key == "--sheets") probe = std::atoi(v) == 2 ? 'S' : std::atoi(v) != 0 ? 's' : probe;
         else if (key == "--probe-flat") probe = std::atoi(v) != 0 ? 'p' : probe;
         else if (key == "--exact") o.exact = std::atoi(v) != 0;
         else if (key == "--curvature") o.curvature = std::atoi(v) != 0;
@@ -386,6 +426,7 @@ int main(int argc, char** argv)
     if (probe == 'f' || probe == 'F') probeFirstStep(o, probe == 'F');
     if (probe == 'p') probeFlat(o);
     if (probe == 's') probeSheets(o);
+    if (probe == 'S') probePlacedSheets(o);
     if ((probe == 't' || probe == 'T' || probe == 'U') && !(o.stepsPerPeriod > 0)) {
         std::fprintf(stderr, "fabsim_small_waves: --transfer steps a quarter period at T / --steps; give --steps > 0\n");
         return 2;
