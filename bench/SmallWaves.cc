@@ -298,8 +298,9 @@ void probeSheets(const Options& o)
             sim.updateSurface();
             const double cells = double(sim.particles().size()) * dx * dx * dx; // the particles at one per cell
             const double volume = surface::liquidVolume(sim.grid()), box = 0.5 * 0.5 * t * dx;
-            std::printf("  sheet %.1f cells thick (offset %.2f): %zu particles, surface volume %.4f of N dx^3 / 8, %.4f of "
-                        "N dx^3 / %d, %.4f of the box\n", t, offset, sim.particles().size(), volume / (cells / 8.0),
+            const int seeding = surface::Params{}.particlesPerCell; // the default seeding's 8
+            std::printf("  sheet %.1f cells thick (offset %.2f): %zu particles, surface volume %.4f of N dx^3 / %d, %.4f of "
+                        "N dx^3 / %d, %.4f of the box\n", t, offset, sim.particles().size(), volume / (cells / seeding), seeding,
                         volume / (cells / o.particlesPerCell), o.particlesPerCell, volume / box);
         }
 }
@@ -310,10 +311,6 @@ void probeSheets(const Options& o)
 /// quarter cell above it: the surface's volume against the particles' own (N dx^3 / 8).
 void probePlacedSheets(const Options& o)
 {
-    if (o.particlesPerCell != 8 && o.particlesPerCell != 4) {
-        std::fprintf(stderr, "fabsim_small_waves: --sheets 2 takes --ppc 8 (every stratum) or 4 (one in two)\n");
-        return;
-    }
     const double dx = 1.0 / 16;
     GridSpec spec;
     spec.resolution = {8, 8, 24};
@@ -426,6 +423,10 @@ int main(int argc, char** argv)
     if (probe == 'f' || probe == 'F') probeFirstStep(o, probe == 'F');
     if (probe == 'p') probeFlat(o);
     if (probe == 's') probeSheets(o);
+    if (probe == 'S' && o.particlesPerCell != 8 && o.particlesPerCell != 4) {
+        std::fprintf(stderr, "fabsim_small_waves: --sheets 2 takes --ppc 8 (every stratum) or 4 (one in two)\n");
+        return 2;
+    }
     if (probe == 'S') probePlacedSheets(o);
     if ((probe == 't' || probe == 'T' || probe == 'U') && !(o.stepsPerPeriod > 0)) {
         std::fprintf(stderr, "fabsim_small_waves: --transfer steps a quarter period at T / --steps; give --steps > 0\n");

@@ -118,7 +118,7 @@ int main(int argc, char** argv)
         "  --cells 32 --seconds 3 --supersample 4 (0: none) --controller 0|1 --density 0|1 --density-strength 0.2 --threads 2\n"
         "  --seed 1 (the seeding's jitter: the worst frame's spread over seeds)\n";
     if (const int code = bench::checkUsage(argc, argv, usage); code >= 0) return code;
-    int cells = 32, S = 4, threads = 2, seed = 1;
+    int cells = 32, S = 4, threads = 2, seed = int(SimulationParams{}.seeding.seed);
     double seconds = 3.0;
     bool controller = false, density = true;
     double strength = density::Params{}.strength;

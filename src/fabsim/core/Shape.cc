@@ -25,12 +25,18 @@ double Shape::distanceAndGradient(const Vec3d& p, Vec3d& gradient) const
     return signedDistance(p);
 }
 
+namespace {
+
+/// A distance d over the norm n of its mapped gradient (d itself where n vanishes).
+double overNorm(double d, double n) { return n > 1e-12 ? d / n : d; }
+
+} // namespace
+
 double Shape::mappedDistance(const Vec3d& p, const Mat3d& m, double shift) const
 {
     Vec3d g;
     const double d = distanceAndGradient(p, g) - shift;
-    const double n = length(m * g);
-    return n > 1e-12 ? d / n : d;
+    return overNorm(d, length(m * g));
 }
 
 LocalForm LocalForm::complement() const
@@ -121,7 +127,7 @@ public:
         double best = -std::numeric_limits<double>::infinity();
         for (int a = 0; a < 3; ++a) { // inside: the nearest face in the mapped metric
             const double n = length(Vec3d(m.m[0][a], m.m[1][a], m.m[2][a])); // |m n| of the face's normal +-e_a
-            best = std::max(best, n > 1e-12 ? q[a] / n : q[a]);
+            best = std::max(best, overNorm(q[a], n));
         }
         return best;
     }

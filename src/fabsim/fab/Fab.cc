@@ -455,8 +455,8 @@ void applyDamping(Particles& particles, const std::vector<Fab>& fabs, const Grid
         return f[0] >= 0.0 && f[1] >= 0.0 && f[2] >= 0.0 && f[0] < spec.resolution[0] && f[1] < spec.resolution[1] &&
                f[2] < spec.resolution[2];
     };
-    // Particles are sorted by cell (the sort stage), so a run of them shares one: each run's
-    // cell is tested once.
+    // Particles are mostly sorted by cell (the sort precedes the density correction's small
+    // moves), so a run of them shares one: each run's cell is tested once (exact either way).
     tbb::parallel_for(tbb::blocked_range<size_t>(0, particles.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
         Vec3i last(-1);
         for (size_t p = r.begin(); p != r.end(); ++p) {

@@ -100,13 +100,6 @@ double OceanSum::maxWavenumber() const
     return k;
 }
 
-double OceanSum::latticeHeight() const
-{
-    double h = std::numeric_limits<double>::infinity();
-    for (const OceanMapPtr& part : mParts) h = std::min(h, part->latticeHeight());
-    return h;
-}
-
 bool OceanSum::isStill() const
 {
     for (const OceanMapPtr& part : mParts)

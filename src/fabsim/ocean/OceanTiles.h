@@ -35,8 +35,6 @@ public:
     void boundsBetween(double low, double high, double& displacement, double& slope) const override;
     bool isStill() const override;
     double maxWavenumber() const override;
-    /// The lowest of the parts' (the sum's curvature is the parts' sum).
-    double latticeHeight() const override;
 
 private:
     std::vector<OceanMapPtr> mParts;

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <string>
 
 namespace fabsim::ocean {
@@ -13,8 +14,8 @@ namespace fabsim::ocean {
 namespace {
 
 /// The label of x with h clamped to the water (h <= 0): above the surface the material is the
-/// surface's (e^{kh} would amplify short waves there, ocean-waves P9). From `lattice` (at t)
-/// where it answers, else Newton.
+/// surface's (the map's continuation above h = 0 places labels, it is no flow: its velocity would
+/// grow as 1 + k h there, ocean-waves P9). From `lattice` (at t) where it answers, else Newton.
 Vec3d waterLabel(const OceanMap& ocean, const Vec3d& x, double t, const InverseLattice* lattice = nullptr)
 {
     Vec3d l;
@@ -36,6 +37,14 @@ void checkSameOcean(const OceanMapPtr& ocean, const InverseCachePtr& inverse, co
 double speedBound(const OceanMap& ocean, const Aabb& region)
 {
     return ocean.maxSpeed(std::min(0.0, region.max[2] + ocean.displacementBound()));
+}
+
+/// J^{-T}, which maps a label-space normal to an Eulerian one, where J is regular (det > 1e-9).
+std::optional<Mat3d> inverseTransposed(const Mat3d& j)
+{
+    const double det = determinant(j);
+    if (!(det > 1e-9)) return std::nullopt;
+    return inverse(j, det).transposed();
 }
 
 class WaveMaterial final : public fab::MaterialVelocity {
@@ -541,21 +550,18 @@ double DeformedShape::signedDistance(const Vec3d& x) const
         // interpolated J^{-1} over the second half so that the distance stays continuous.
         const double s = std::abs(interpolated) / lattice->spacing();
         if (!(s < 1.0)) return interpolated;
-        const Mat3d j = mOcean->jacobian(l, mTime);
-        const double det = determinant(j);
-        if (!(det > 1e-9)) return interpolated;
-        const Mat3d exact = inverse(j, det).transposed();
+        const std::optional<Mat3d> exact = inverseTransposed(mOcean->jacobian(l, mTime));
+        if (!exact) return interpolated;
         const double w = std::clamp(2.0 * s - 1.0, 0.0, 1.0);
         for (int r = 0; r < 3; ++r)
-            for (int c = 0; c < 3; ++c) m.m[r][c] = (1.0 - w) * exact.m[r][c] + w * m.m[r][c];
+            for (int c = 0; c < 3; ++c) m.m[r][c] = (1.0 - w) * exact->m[r][c] + w * m.m[r][c];
         return mLabelShape.mappedDistance(mState, l, m);
     }
     const OceanMap::Inversion r = mOcean->label(x, mTime);
     if (!r.converged) // in the air above a steep trough: outside every shape within h <= 0
         return std::max(x[2] - mOcean->surfaceHeight(x[0], x[1], mTime), 1e-6);
     // Each of the label shape's features mapped by its own normal, as above.
-    if (const double det = determinant(r.jacobian); det > 1e-9)
-        return mLabelShape.mappedDistance(mState, r.label, inverse(r.jacobian, det).transposed());
+    if (const std::optional<Mat3d> m = inverseTransposed(r.jacobian)) return mLabelShape.mappedDistance(mState, r.label, *m);
     return mLabelShape.signedDistance(mState, r.label); // the map folds here: the sign only
 }
 
@@ -563,12 +569,12 @@ double DeformedShape::sideOf(const Vec3d& x) const
 {
     const EvaluationTimer timer;
     // The same label and label distance as signedDistance, so the same sign and the same zeros.
-    Vec3d l, g;
+    Vec3d l;
     const InverseLattice* lattice = this->lattice();
-    if (lattice && lattice->label(x, l)) return mLabelShape.distanceAndGradient(mState, l, g);
+    if (lattice && lattice->label(x, l)) return mLabelShape.signedDistance(mState, l);
     const OceanMap::Inversion r = mOcean->label(x, mTime);
     if (!r.converged) return std::max(x[2] - mOcean->surfaceHeight(x[0], x[1], mTime), 1e-6);
-    return mLabelShape.distanceAndGradient(mState, r.label, g);
+    return mLabelShape.signedDistance(mState, r.label);
 }
 
 double DeformedShape::distanceBound(const Vec3d& x) const

@@ -118,9 +118,10 @@ private:
     /// k d, and equal wavenumbers.
     void pairIntegrals(size_t i, size_t j, double h, const Phase& a, const Phase& b, double& ic, double& is) const;
     /// Bounds of a pair's |dZ| (lift: |p| IC + |q| IS) and |d dZ / dh| (rate: |p| C C + |q| S S)
-    /// at h, where both are largest over the labels below it.
+    /// at h <= 0 (pairIntegrals' domain), where both are largest over the labels below it.
     void pairBounds(const Pair& pair, double h, double& lift, double& rate) const;
-    /// The same from the pair's depth factors at h (a and b: C and S of its waves).
+    /// The same from the pair's depth factors at h <= 0 (a and b: its waves' phases, whose cb
+    /// and sb are read).
     void pairBounds(const Pair& pair, double h, const Phase& a, const Phase& b, double& lift, double& rate) const;
     /// Adds the corrections' dZ (and d dZ / dl) to x (and the jacobian's last row), their
     /// d dZ / dt (and its gradient) to v (and g), at label l with the waves' phases there.

@@ -151,7 +151,11 @@ Simulation::SurfaceBand Simulation::outputSurface(int refinement, const SurfaceD
     surface::sampleLiquidSdf(particles, cellStart, spec, mParams.surface, points, phi);
     correct(points, phi);
     std::vector<double> fab(withFabs ? points.size() : 0);
-    std::vector<uint16_t> owner(shapes.size() > 1 ? points.size() : 0, 0); // with one FAB, it
+    // Past the boundary's region a voxel takes the velocity of its FAB owner (velocityAt below):
+    // with one FAB, or a region over the whole grid, no owner is needed.
+    const CellBox sampled = mGrid.boundaryRegion().inner(res); // a point's trilinear faces are the region's
+    const bool everywhere = !withFabs || sampled.covers(res);
+    std::vector<uint16_t> owner(shapes.size() > 1 && !everywhere ? points.size() : 0, 0);
     const auto ownerOf = [&](size_t n) { return owner.empty() ? nullptr : &owner[n]; };
     if (withFabs) parallelFor(0, points.size(), [&](size_t n) { fab[n] = fabDistance(points[n], ownerOf(n)); }, 256);
     // With detail, the fields are sampled again where the detail moves a point from, for the
@@ -191,8 +195,6 @@ Simulation::SurfaceBand Simulation::outputSurface(int refinement, const SurfaceD
         out.simulated.resize(points.size());
         out.fab.resize(points.size());
     }
-    const CellBox sampled = mGrid.boundaryRegion().inner(res); // a point's trilinear faces are the region's
-    const bool everywhere = !withFabs || sampled.covers(res);
     const BoundaryList solids = everywhere ? BoundaryList() : solidsAt(mTime);
     const auto velocityAt = [&](size_t n) {
         const Vec3d& x = points[n];
