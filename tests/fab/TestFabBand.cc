@@ -15,6 +15,7 @@
 #include <algorithm>
 #include <bit>
 #include <cstdint>
+#include <cstdio>
 #include <atomic>
 #include <tuple>
 
@@ -35,7 +36,7 @@ BandCheck check(const BoundaryField& shape, const GridSpec& spec, fab::FabBand::
     band.build(shape, spec, lattice, width, 0.0);
     BandCheck c;
     c.queries = band.queries();
-    const Vec3i n = band.values().size();
+    const Vec3i n = band.size();
     const double offset = lattice == fab::FabBand::Lattice::Nodes ? 0.0 : 0.5;
     for (int k = 0; k < n[2]; ++k)
         for (int j = 0; j < n[1]; ++j)
@@ -524,8 +525,8 @@ TEST(FabBand, ARasterisedRegionHoldsTheWholeGridsFacesAndLeavesTheRestAlone)
         for (size_t f = 0; f < fabs.size(); ++f) {
             nodes[f].build(*boundaries[f], spec, fab::FabBand::Lattice::Nodes, {4.0 * spec.dx, 4.0 * spec.dx}, t1);
             centres[f].build(*boundaries[f], spec, fab::FabBand::Lattice::CellCentres, {4.87 * spec.dx, 4.87 * spec.dx}, t1);
-            banded.push_back({&nodes[f].values(), &centres[f].values(), nullptr});
-            withMemory.push_back({&nodes[f].values(), &centres[f].values(), &memory[f]});
+            banded.push_back({&nodes[f], &centres[f], nullptr});
+            withMemory.push_back({&nodes[f], &centres[f], &memory[f]});
         }
         MacGrid whole(spec), part(spec);
         part.boundaryVelocity().resize(spec, 99.0);
@@ -766,7 +767,7 @@ TEST(FabBand, FarFromTheWaterATileIsCoarseAndRefinesToTheExactBand)
             full.build(c.field, c.spec, lattice, width, 0.0);
             banded.build(c.field, c.spec, lattice, width, 0.0, &near);
             const size_t queried = banded.queries();
-            const Vec3i n = full.values().size();
+            const Vec3i n = full.size();
             const double offset = lattice == fab::FabBand::Lattice::Nodes ? 0.0 : 0.5;
             size_t exactDiffering = 0, coarsePoints = 0, coarseNear = 0, overBound = 0;
             double worst = 0.0, worstAtZero = 0.0;
@@ -981,7 +982,7 @@ TEST(FabBand, TheBoundaryFromTheNodeBandEqualsTheExactOne)
         for (size_t f = 0; f < fabs.size(); ++f) {
             nodes[f].build(*boundaries[f], spec, fab::FabBand::Lattice::Nodes, {4.0 * spec.dx, 4.0 * spec.dx}, t);
             centres[f].build(*boundaries[f], spec, fab::FabBand::Lattice::CellCentres, {4.87 * spec.dx, 4.87 * spec.dx}, t);
-            samples.push_back({&nodes[f].values(), &centres[f].values()});
+            samples.push_back({&nodes[f], &centres[f]});
         }
         MacGrid banded(spec), exact(spec);
         boundary::rasterize(boundaries, banded, nullptr, samples);
@@ -1084,16 +1085,67 @@ TEST(FabBand, ARebuiltBandEqualsAFreshOneWhereItsPlaneTilesAreKept)
             fab::FabBand fresh;
             fresh.build(field, spec, lattice, w, t);
             EXPECT_EQ(fresh.keptTiles(), 0u);
-            const Array3<double>& a = kept.values();
-            const Array3<double>& b = fresh.values();
-            ASSERT_EQ(a.size(), b.size());
-            for (size_t n = 0; n < a.count(); ++n) {
-                ++compared;
-                differing += std::bit_cast<uint64_t>(a[n]) != std::bit_cast<uint64_t>(b[n]);
-            }
+            const Vec3i n = kept.size();
+            ASSERT_EQ(n, fresh.size());
+            for (int k = 0; k < n[2]; ++k)
+                for (int j = 0; j < n[1]; ++j)
+                    for (int i = 0; i < n[0]; ++i) {
+                        ++compared;
+                        differing += std::bit_cast<uint64_t>(kept(i, j, k)) != std::bit_cast<uint64_t>(fresh(i, j, k));
+                    }
             EXPECT_EQ(kept.bandTiles(), fresh.bandTiles());
         }
         EXPECT_EQ(differing, 0u) << "lattice " << int(lattice) << ", of " << compared;
         EXPECT_GT(keptTiles, 100u) << "lattice " << int(lattice); // the skip is taken
+    }
+}
+
+TEST(FabBand, ItsRowsAndTheUnionReadItsPointsAndItHoldsItsBandNotTheLattice)
+{
+    // A lake minus a turned window: tiles that hold a bound, one plane (clamped near the window's
+    // walls or not), and queried or bounded values. The row reads and the union must give every
+    // point's value bit for bit. The same lake on a lattice four times larger (the same window)
+    // adds lake surface only, one plane: the band's memory must grow by the tile table's share
+    // alone, not by the 8 bytes a point a lattice of doubles held.
+    const Quat turn = Quat::fromAxisAngle(normalized(Vec3d(1, 2, 5)), 0.4);
+    const ShapePtr lake = makeDifference(makeIntersection({makeBox(Vec3d(-20.0), Vec3d(20.0)), makeHalfSpace({0, 0, 0.53}, {0, 0, 1})}),
+                                         makeBox({-0.6, -0.5, -1}, {0.6, 0.5, 5}));
+    const MovingShape moving{lake, RigidMotion({Keyframe{0.0, {2.0, 1.5, 0.0}, turn}}, Vec3d(0.0))};
+    const RigidBoundary field(moving, 0.0);
+    for (const auto lattice : {fab::FabBand::Lattice::CellCentres, fab::FabBand::Lattice::Nodes}) {
+        size_t bytes[2] = {}, points[2] = {};
+        for (int large = 0; large < 2; ++large) {
+            GridSpec spec;
+            spec.resolution = large ? Vec3i(192, 96, 18) : Vec3i(96, 48, 18); // partial tiles at the far ends
+            spec.dx = 1.0 / 16;
+            fab::FabBand band;
+            band.build(field, spec, lattice, {4.87 * spec.dx, 2.87 * spec.dx}, 0.0);
+            const Vec3i n = band.size();
+            size_t differing = 0;
+            std::vector<double> row(static_cast<size_t>(n[0]));
+            Array3<double> lowered(n, 0.25);
+            band.lowerTo(lowered);
+            for (int k = 0; k < n[2]; ++k)
+                for (int j = 0; j < n[1]; ++j) {
+                    // The whole row, and a part that starts and ends inside tiles.
+                    band.readRow(j, k, 0, n[0], row.data());
+                    for (int i = 0; i < n[0]; ++i) {
+                        ++points[large];
+                        differing += std::bit_cast<uint64_t>(row[size_t(i)]) != std::bit_cast<uint64_t>(band(i, j, k));
+                        differing += std::bit_cast<uint64_t>(lowered(i, j, k)) != std::bit_cast<uint64_t>(std::min(0.25, band(i, j, k)));
+                    }
+                    band.readRow(j, k, 5, n[0] - 3, row.data());
+                    for (int i = 5; i < n[0] - 3; ++i)
+                        differing += std::bit_cast<uint64_t>(row[size_t(i - 5)]) != std::bit_cast<uint64_t>(band(i, j, k));
+                }
+            EXPECT_EQ(differing, 0u) << "lattice " << int(lattice) << ", large " << large << ", of " << points[large];
+            EXPECT_GT(band.bandTiles().size(), large ? 1000u : 250u) << "lattice " << int(lattice); // the plane crosses it
+            bytes[large] = band.bytes();
+        }
+        const double perAddedPoint = double(bytes[1] - bytes[0]) / double(points[1] - points[0]);
+        std::printf("lattice %d: %zu points %zu bytes, %zu points %zu bytes: %.3f bytes per added point\n", int(lattice),
+                    points[0], bytes[0], points[1], bytes[1], perAddedPoint);
+        EXPECT_LT(perAddedPoint, 1.5) << "lattice " << int(lattice) << ": " << bytes[0] << " -> " << bytes[1] << " bytes";
+        EXPECT_LT(double(bytes[1]), 0.25 * 8.0 * double(points[1])) << "lattice " << int(lattice);
     }
 }

@@ -145,10 +145,7 @@ bool inEarlierFab(const std::vector<BoundaryPtr>& shapes, size_t fab, const Vec3
 void uniteWithFabs(const FabBands& centres, MacGrid& grid)
 {
     if (centres.empty()) return;
-    Array3<double>& phi = grid.liquidPhi();
-    parallelFor(0, phi.count(), [&](size_t c) {
-        for (const FabBand* band : centres) phi[c] = std::min(phi[c], (*band)[c]);
-    }, 8192);
+    for (const FabBand* band : centres) band->lowerTo(grid.liquidPhi());
 }
 
 void appendSurfaceGhosts(Particles& particles, const std::vector<Fab>& fabs, double t, const GridSpec& spec,
@@ -225,10 +222,9 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
     std::vector<uint8_t> remove(count, 0);
     std::vector<int32_t> owner(count, -1);
     const Aabb domain{spec.origin, spec.maxCorner()};
-    const Vec3i res = spec.resolution;
-    const auto nearFab = [&](const Vec3i& c, size_t n) {
+    const auto nearFab = [&](const Vec3i& c) {
         for (const FabBand* band : after)
-            if ((*band)[n] < spec.dx || !band->exactAt(c[0], c[1], c[2])) return true;
+            if ((*band)(c[0], c[1], c[2]) < spec.dx || !band->exactAt(c[0], c[1], c[2])) return true;
         return false;
     };
     parallelFor(0, count, [&](size_t p) {
@@ -239,7 +235,7 @@ MaterialSetReport updateMaterialSet(Particles& particles, const std::vector<Fab>
         }
         if (domain.contains(x)) {
             const Vec3i c = spec.cellOf(x);
-            if (!nearFab(c, size_t(c[0]) + size_t(res[0]) * (size_t(c[1]) + size_t(res[1]) * size_t(c[2])))) return;
+            if (!nearFab(c)) return;
         }
         owner[p] = containingFab(shapesAfter, x);
         remove[p] = owner[p] >= 0;

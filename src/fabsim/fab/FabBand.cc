@@ -1,6 +1,7 @@
 /// @brief A FAB's distance on a grid lattice, queried in its narrow band only (FabBand.h).
 #include "fabsim/fab/FabBand.h"
 
+#include "fabsim/core/Allocator.h"
 #include "fabsim/core/Error.h"
 #include "fabsim/core/Parallel.h"
 #include "fabsim/core/Particles.h"
@@ -92,11 +93,57 @@ bool FabBand::boundOf(const BoundaryField& shape, const Vec3i& lo, const Vec3i& 
     return true;
 }
 
-void FabBand::fill(const Vec3i& lo, const Vec3i& hi, double value)
+void FabBand::fill(const Tile& tile, const Vec3i& lo, const Vec3i& hi, double value)
 {
     for (int k = lo[2]; k < hi[2]; ++k)
         for (int j = lo[1]; j < hi[1]; ++j)
-            for (int i = lo[0]; i < hi[0]; ++i) mDistance(i, j, k) = value;
+            for (int i = lo[0]; i < hi[0]; ++i) valueAt(tile, i, j, k) = value;
+}
+
+void FabBand::readRow(int j, int k, int lo, int hi, double* out) const
+{
+    // The row's tiles are consecutive in the table, and its points at one offset in each tile.
+    const size_t rowTiles = size_t(mTiles[0]) * (size_t(j / kTile) + size_t(mTiles[1]) * size_t(k / kTile));
+    const size_t inTile = size_t(kTile) * (size_t(j % kTile) + size_t(kTile) * size_t(k % kTile));
+    const double dx = mSpec.dx;
+    const double y = mSpec.origin[1] + (j + mOffset) * dx, z = mSpec.origin[2] + (k + mOffset) * dx;
+    double* at = out - lo; // at[i]: point i's value
+    for (int i = lo; i < hi;) {
+        const Tile& t = mTileData[rowTiles + size_t(i / kTile)];
+        const int end = std::min(hi, (i / kTile + 1) * kTile);
+        switch (t.kind) {
+        case Tile::Kind::Bound: std::fill(at + i, at + end, t.value); break;
+        case Tile::Kind::Values: {
+            const double* values = mValues.data() + t.slot * kTilePoints + inTile;
+            for (int n = i; n < end; ++n) at[n] = values[n % kTile];
+            break;
+        }
+        case Tile::Kind::Plane: {
+            // planeValue's expression, its y and z products taken once for the row.
+            const double py = y * t.normal[1], pz = z * t.normal[2];
+            for (int n = i; n < end; ++n) {
+                const double x = mSpec.origin[0] + (n + mOffset) * dx;
+                const double d = x * t.normal[0] + py + pz - t.value;
+                at[n] = !t.clamp || std::abs(d) < 0.999 * t.reach ? d : planeValue(t, n, j, k);
+            }
+            break;
+        }
+        }
+        i = end;
+    }
+}
+
+void FabBand::lowerTo(Array3<double>& field) const
+{
+    if (field.size() != mSize) throw InternalError("FabBand::lowerTo: a field of another lattice");
+    parallelForLayers(0, mSize[2], [&](int k) {
+        std::vector<double> row(static_cast<size_t>(mSize[0]));
+        for (int j = 0; j < mSize[1]; ++j) {
+            readRow(j, k, 0, mSize[0], row.data());
+            double* f = field.data() + field.index(0, j, k);
+            for (int i = 0; i < mSize[0]; ++i) f[i] = std::min(f[i], row[size_t(i)]);
+        }
+    });
 }
 
 // A tile where the shape is one plane within the band's reach of every point (a lake's
@@ -106,37 +153,24 @@ void FabBand::fill(const Vec3i& lo, const Vec3i& hi, double value)
 // shape's is at least g in magnitude (Shape::localForm), so +-g bounds it there.
 bool FabBand::planeTile(const BoundaryField& shape, const Vec3i& first, double reach, size_t& queried, size_t& kept)
 {
-    const Vec3i end = tileEnd(first);
-    const Vec3d lo = point(first[0], first[1], first[2]), hi = point(end[0] - 1, end[1] - 1, end[2] - 1);
-    const Vec3d centre = 0.5 * (lo + hi);
-    const double halfDiagonal = 0.5 * length(hi - lo), radius = halfDiagonal + reach;
-    const LocalForm form = shape.localForm(centre, radius);
+    const Ball ball = ballOf(first, reach);
+    const LocalForm form = shape.localForm(ball.centre, ball.radius);
     if (form.kind != LocalForm::Kind::Plane) return false;
-    PlaneTile& held = mPlaneTiles[tileOf(first)];
+    Tile& held = mTileData[tileOf(first)];
+    ++queried;
     // The plane the tile's values came from last time (a lake's surface that its window
     // slides along): its values are these, bit for bit.
     if (held.holds(form, reach)) {
-        ++queried;
         ++kept;
         return true;
     }
-    held = {form.normal, form.offset, reach};
+    held.kind = Tile::Kind::Plane;
+    held.normal = form.normal;
+    held.value = form.offset;
+    held.reach = reach;
     // g >= reach at every point of the tile: where no point's plane distance can reach it
     // (the centre's plus the half diagonal, with a margin for rounding), nothing is clamped.
-    const bool clamp = std::abs(dot(centre, form.normal) - form.offset) + halfDiagonal >= 0.999 * reach;
-    for (int k = first[2]; k < end[2]; ++k)
-        for (int j = first[1]; j < end[1]; ++j)
-            for (int i = first[0]; i < end[0]; ++i) {
-                const Vec3d x = point(i, j, k);
-                const double d = dot(x, form.normal) - form.offset;
-                if (!clamp) {
-                    mDistance(i, j, k) = d;
-                    continue;
-                }
-                const double g = radius - length(x - centre);
-                mDistance(i, j, k) = std::clamp(d, -g, g);
-            }
-    ++queried;
+    held.clamp = std::abs(dot(ball.centre, form.normal) - form.offset) + ball.halfDiagonal >= 0.999 * reach;
     return true;
 }
 
@@ -145,7 +179,7 @@ bool FabBand::planeTile(const BoundaryField& shape, const Vec3i& first, double r
 void FabBand::exactTile(const BoundaryField& shape, const Vec3i& first, size_t& queried)
 {
     const Vec3i end = tileEnd(first);
-    mPlaneTiles[tileOf(first)].reach = -1.0;
+    const Tile& tile = valuesTile(first);
     for (int bk = first[2]; bk < end[2]; bk += 2)
         for (int bj = first[1]; bj < end[1]; bj += 2)
             for (int bi = first[0]; bi < end[0]; bi += 2) {
@@ -153,13 +187,13 @@ void FabBand::exactTile(const BoundaryField& shape, const Vec3i& first, size_t& 
                 const bool single = hi[0] - lo[0] == 1 && hi[1] - lo[1] == 1 && hi[2] - lo[2] == 1;
                 double bound;
                 if (!single && boundOf(shape, lo, hi, bound, queried)) {
-                    fill(lo, hi, bound);
+                    fill(tile, lo, hi, bound);
                     continue;
                 }
                 for (int k = lo[2]; k < hi[2]; ++k)
                     for (int j = lo[1]; j < hi[1]; ++j)
                         for (int i = lo[0]; i < hi[0]; ++i) {
-                            mDistance(i, j, k) = shape.signedDistance(point(i, j, k));
+                            valueAt(tile, i, j, k) = shape.signedDistance(point(i, j, k));
                             ++queried;
                         }
             }
@@ -170,7 +204,7 @@ void FabBand::exactTile(const BoundaryField& shape, const Vec3i& first, size_t& 
 void FabBand::coarseTile(const BoundaryField& shape, const Vec3i& first, size_t& queried)
 {
     const Vec3i end = tileEnd(first), last(end[0] - 1, end[1] - 1, end[2] - 1);
-    mPlaneTiles[tileOf(first)].reach = -1.0;
+    const Tile& tile = valuesTile(first);
     double corner[2][2][2] = {};
     for (int c = 0; c < 8; ++c) {
         const int a = c & 1, b = (c >> 1) & 1, e = c >> 2;
@@ -191,7 +225,7 @@ void FabBand::coarseTile(const BoundaryField& shape, const Vec3i& first, size_t&
                     const double w = (a ? wx : 1.0 - wx) * (b ? wy : 1.0 - wy) * (e ? wz : 1.0 - wz);
                     if (w != 0.0) v += w * corner[e][b][a];
                 }
-                mDistance(i, j, k) = v;
+                valueAt(tile, i, j, k) = v;
             }
         }
     }
@@ -204,11 +238,9 @@ void FabBand::build(const BoundaryField& shape, const GridSpec& spec, Lattice la
     mOffset = lattice == Lattice::Nodes ? 0.0 : 0.5;
     const Vec3i tiles((n[0] + kTile - 1) / kTile, (n[1] + kTile - 1) / kTile, (n[2] + kTile - 1) / kTile);
     const size_t tileCount = size_t(tiles[0]) * size_t(tiles[1]) * size_t(tiles[2]);
-    // The values a tile's plane left are those of this lattice of this grid only.
-    if (mDistance.size() != n || !mBuilt || mLattice != lattice || mSpec != spec) {
-        mDistance.resize(n);
-        mPlaneTiles.assign(tileCount, PlaneTile());
-    }
+    // The planes tiles hold are those of this lattice of this grid only.
+    if (mSize != n || !mBuilt || mLattice != lattice || mSpec != spec) mTileData.assign(tileCount, Tile());
+    mSize = n;
     mSpec = spec;
     mTiles = tiles;
     mBox = shape.bounds();
@@ -231,8 +263,11 @@ void FabBand::build(const BoundaryField& shape, const GridSpec& spec, Lattice la
             const Vec3i lo = firstOf(t), hi = tileEnd(lo);
             double bound;
             if (boundOf(shape, lo, hi, bound, queried)) {
-                fill(lo, hi, bound);
-                mPlaneTiles[t].reach = -1.0;
+                Tile& tile = mTileData[t];
+                tile.kind = Tile::Kind::Bound;
+                tile.value = bound;
+                tile.reach = -1.0;
+                tile.slot = kNoSlot;
             } else {
                 inBand[t] = 1;
             }
@@ -244,18 +279,34 @@ void FabBand::build(const BoundaryField& shape, const GridSpec& spec, Lattice la
     for (size_t t = 0; t < tileCount; ++t)
         if (inBand[t]) mBandTiles.push_back(firstOf(t));
 
-    // Pass 2: the band's tiles: one plane's, exact, or (far from the water) coarse.
+    // Pass 2: the band's tiles: one plane's, else (pass 3) exact or, far from the water, coarse.
     // Counted per chunk of 4 tiles and added once per chunk, as in pass 1: an atomic per tile (two
     // for a kept plane tile) on one shared line made this pass slower on two threads than on one
     // (bench/RESULTS.md, issue #9: the lake x4's fab_bands 1.77 ms per step on one thread, 2.52
     // on two).
     mReach = std::max(width.inside, width.outside) + 0.5 * spec.dx;
     std::atomic<size_t> kept{0}, coarse{0};
+    std::vector<uint8_t> notPlane(mBandTiles.size(), 0);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, mBandTiles.size(), 4), [&](const tbb::blocked_range<size_t>& r) {
-        size_t queried = 0, keptHere = 0, coarseHere = 0;
-        for (size_t b = r.begin(); b != r.end(); ++b) {
-            const Vec3i first = mBandTiles[b];
-            if (planeTile(shape, first, mReach, queried, keptHere)) continue;
+        size_t queried = 0, keptHere = 0;
+        for (size_t b = r.begin(); b != r.end(); ++b) notPlane[b] = !planeTile(shape, mBandTiles[b], mReach, queried, keptHere);
+        queries.fetch_add(queried, std::memory_order_relaxed);
+        kept.fetch_add(keptHere, std::memory_order_relaxed);
+    });
+    // Slots for the values of the tiles that are not a plane's, in band order.
+    std::vector<size_t> valued;
+    for (size_t b = 0; b < mBandTiles.size(); ++b) {
+        Tile& tile = mTileData[tileOf(mBandTiles[b])];
+        tile.slot = notPlane[b] ? uint32_t(valued.size()) : kNoSlot;
+        if (notPlane[b]) valued.push_back(b);
+    }
+    if (valued.size() >= size_t(kNoSlot) / kTilePoints) throw InternalError("FabBand: too many band tiles");
+    resizeFitted(mValues, valued.size() * kTilePoints);
+    // Pass 3: their values.
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, valued.size(), 4), [&](const tbb::blocked_range<size_t>& r) {
+        size_t queried = 0, coarseHere = 0;
+        for (size_t v = r.begin(); v != r.end(); ++v) {
+            const Vec3i first = mBandTiles[valued[v]];
             if (near && !touches(*near, first)) {
                 coarseTile(shape, first, queried);
                 mCoarse[tileOf(first)] = 1;
@@ -265,7 +316,6 @@ void FabBand::build(const BoundaryField& shape, const GridSpec& spec, Lattice la
             exactTile(shape, first, queried);
         }
         queries.fetch_add(queried, std::memory_order_relaxed);
-        kept.fetch_add(keptHere, std::memory_order_relaxed);
         coarse.fetch_add(coarseHere, std::memory_order_relaxed);
     });
     mQueries = queries.load();

@@ -22,6 +22,13 @@
 /// active set) for the stages that work in the band only; within them blocks of 2^3 points are
 /// bounded the same way, and the points of the rest are queried.
 ///
+/// Stored per tile, so a band costs memory for its band tiles, not for the lattice's box: every
+/// tile has a 48-byte entry in a table (0.75 bytes a point), a bounded tile keeps its bound
+/// there, a plane tile its plane (its values are computed when read, by the expression that
+/// gave them when they were stored), and only the other band tiles keep their kTile^3 values.
+/// A lake's band is mostly plane tiles. The dense lattice of doubles it replaces (8 bytes a
+/// point, three bands a FAB) was 28 bytes a cell of the lake x4 scene (bench/RESULTS.md, issue #9).
+///
 /// Only near the simulated water must the band be exact (`NearWater`): far from every particle
 /// (an ocean window's sea beyond its walls, a lake's far end) only the union, the closed cells
 /// and the face fractions read it, and their cells there touch no particle (the union's cells
@@ -36,9 +43,12 @@
 
 #include "fabsim/core/Array3.h"
 #include "fabsim/core/BoundaryField.h"
+#include "fabsim/core/Error.h"
 #include "fabsim/core/MacGrid.h"
 
+#include <algorithm>
 #include <bit>
+#include <cmath>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -101,9 +111,25 @@ public:
     /// that takes a plane's distance, FabBand.cc), a bound of the right sign beyond it (|value|
     /// greater than the width on its side); in a coarse tile (`exactAt` false) an interpolated
     /// value, neither.
-    double operator()(int i, int j, int k) const { return mDistance(i, j, k); }
-    double operator[](size_t n) const { return mDistance[n]; }
-    const Array3<double>& values() const { return mDistance; }
+    double operator()(int i, int j, int k) const
+    {
+        const Tile& t = mTileData[tileOf({i, j, k})];
+        switch (t.kind) {
+        case Tile::Kind::Bound: return t.value;
+        case Tile::Kind::Values: return mValues[t.slot * kTilePoints + localIndex(i, j, k)];
+        case Tile::Kind::Plane: break;
+        }
+        return planeValue(t, i, j, k);
+    }
+    /// The values of the points (lo .. hi - 1, j, k) into out[0 .. hi - lo): a row, read a tile's
+    /// run at a time.
+    void readRow(int j, int k, int lo, int hi, double* out) const;
+    /// field = min(field, this band) at every lattice point (`field` of the lattice's size).
+    void lowerTo(Array3<double>& field) const;
+    /// The lattice's points per axis.
+    const Vec3i& size() const { return mSize; }
+    /// Bytes the band holds (its tiles' table and the band tiles' values).
+    size_t bytes() const { return mTileData.capacity() * sizeof(Tile) + mValues.capacity() * sizeof(double); }
     const Width& width() const { return mWidth; }
     double time() const { return mTime; }
 
@@ -111,7 +137,7 @@ public:
     const std::vector<Vec3i>& bandTiles() const { return mBandTiles; }
     Vec3i tileEnd(const Vec3i& first) const
     {
-        const Vec3i n = mDistance.size();
+        const Vec3i& n = mSize;
         return {std::min(first[0] + kTile, n[0]), std::min(first[1] + kTile, n[1]), std::min(first[2] + kTile, n[2])};
     }
     /// False at a point of a coarse tile: its value is interpolated, neither exact nor a bound.
@@ -120,7 +146,7 @@ public:
     /// samples): for the readers that need the value or the bound in coarse tiles too.
     double exactOr(const BoundaryField& shape, int i, int j, int k) const
     {
-        return exactAt(i, j, k) ? mDistance(i, j, k) : shape.signedDistance(point(i, j, k));
+        return exactAt(i, j, k) ? (*this)(i, j, k) : shape.signedDistance(point(i, j, k));
     }
     /// Band tiles the last build (and refines) left coarse.
     size_t coarseTiles() const { return mCoarseTiles; }
@@ -131,20 +157,75 @@ public:
     size_t keptTiles() const { return mKeptTiles; }
 
 private:
-    /// The plane a tile's points took their distance from at the last build (FabBand.cc), so a
-    /// build that finds the same plane with the same reach leaves the tile's values as they are.
-    struct PlaneTile {
+    static constexpr int kTilePoints = kTile * kTile * kTile;
+    static constexpr uint32_t kNoSlot = ~uint32_t(0);
+
+    /// One tile of the lattice: what its points hold.
+    struct Tile {
+        enum class Kind : uint8_t {
+            Bound,  ///< every point the one bound `bound` (a tile wholly inside or outside)
+            Plane,  ///< the plane's distance, clamped to +-(radius - |x - centre|) if `clamp`
+            Values, ///< kTilePoints values at `slot` (queried, bounded in blocks, or coarse)
+        };
+        // The plane the tile's values came from at the last build (FabBand.cc), so a build that
+        // finds the same plane with the same reach leaves the tile as it is.
         Vec3d normal{0.0};
-        double offset = 0.0, reach = -1.0; ///< reach < 0: the tile holds no plane's values
+        double value = 0.0;                ///< Bound: the bound; Plane: the plane's offset
+        double reach = -1.0;               ///< the plane's reach; < 0: the tile holds no plane's values
+        uint32_t slot = kNoSlot;           ///< Values
+        Kind kind = Kind::Bound;
+        bool clamp = false;
         /// The values are this plane's at this reach: bit for bit (a -0 and a +0 component give
         /// values that differ in their sign bits).
         bool holds(const LocalForm& form, double atReach) const
         {
             const auto same = [](double x, double y) { return std::bit_cast<uint64_t>(x) == std::bit_cast<uint64_t>(y); };
-            return same(reach, atReach) && same(offset, form.offset) && same(normal[0], form.normal[0]) &&
-                   same(normal[1], form.normal[1]) && same(normal[2], form.normal[2]);
+            return kind == Kind::Plane && same(reach, atReach) && same(value, form.offset) &&
+                   same(normal[0], form.normal[0]) && same(normal[1], form.normal[1]) && same(normal[2], form.normal[2]);
         }
     };
+
+    static_assert(sizeof(Tile) == 48, "the table's entry size that the header's figures state");
+
+    /// The ball a plane tile's values are the plane's within (FabBand.cc): around the centre of
+    /// the tile's points, their half diagonal plus the reach.
+    struct Ball {
+        Vec3d centre;
+        double halfDiagonal, radius;
+    };
+    Ball ballOf(const Vec3i& first, double reach) const
+    {
+        const Vec3i end = tileEnd(first);
+        const Vec3d lo = point(first[0], first[1], first[2]), hi = point(end[0] - 1, end[1] - 1, end[2] - 1);
+        const double halfDiagonal = 0.5 * length(hi - lo);
+        return {0.5 * (lo + hi), halfDiagonal, halfDiagonal + reach};
+    }
+    /// A plane tile's value at (i, j, k). The clamp's g is at least the reach at every point of
+    /// the tile (FabBand.cc), so within 0.999 of it (a margin for g's rounding) d is returned
+    /// as the clamp would, without the ball.
+    double planeValue(const Tile& t, int i, int j, int k) const
+    {
+        const Vec3d x = point(i, j, k);
+        const double d = dot(x, t.normal) - t.value;
+        if (!t.clamp || std::abs(d) < 0.999 * t.reach) return d;
+        const Ball ball = ballOf({i / kTile * kTile, j / kTile * kTile, k / kTile * kTile}, t.reach);
+        const double g = ball.radius - length(x - ball.centre);
+        return std::clamp(d, -g, g);
+    }
+    static size_t localIndex(int i, int j, int k)
+    {
+        return size_t(unsigned(i) % kTile) + size_t(kTile) * (size_t(unsigned(j) % kTile) + size_t(kTile) * size_t(unsigned(k) % kTile));
+    }
+    double& valueAt(const Tile& t, int i, int j, int k) { return mValues[t.slot * kTilePoints + localIndex(i, j, k)]; }
+    /// The tile at `first` made a Values tile (holding no plane's values) in its slot.
+    const Tile& valuesTile(const Vec3i& first)
+    {
+        Tile& t = mTileData[tileOf(first)];
+        if (t.slot == kNoSlot) throw InternalError("FabBand: a band tile without its values' slot");
+        t.kind = Tile::Kind::Values;
+        t.reach = -1.0;
+        return t;
+    }
 
     /// A band tile's values: one plane's (true), or else from its points' queries within the
     /// band (blocks of 2^3 bounded as the tiles are).
@@ -155,7 +236,8 @@ private:
     /// centre (BoundaryField::distanceBound) where that decides it, else from one distance query
     /// there; false when the box may hold a point within the band.
     bool boundOf(const BoundaryField& shape, const Vec3i& lo, const Vec3i& hi, double& bound, size_t& queried) const;
-    void fill(const Vec3i& lo, const Vec3i& hi, double value);
+    /// A Values tile's points [lo, hi) set to `value`.
+    void fill(const Tile& tile, const Vec3i& lo, const Vec3i& hi, double value);
     Vec3d point(double i, double j, double k) const { return mSpec.origin + Vec3d(i + mOffset, j + mOffset, k + mOffset) * mSpec.dx; }
     size_t tileOf(const Vec3i& first) const
     {
@@ -170,7 +252,7 @@ private:
         return near.touches(point(first[0] - below, first[1] - below, first[2] - below), point(end[0] - 1, end[1] - 1, end[2] - 1));
     }
 
-    Array3<double> mDistance;
+    Vec3i mSize{0};  ///< the lattice's points per axis
     GridSpec mSpec; ///< the grid of the last build
     double mOffset = 0.5; ///< the lattice's offset from the grid's nodes, in cells
     Vec3i mTiles{0};
@@ -178,7 +260,8 @@ private:
     double mReach = 0.0; ///< a band tile's plane reach at the last build
     std::vector<uint8_t> mCoarse; ///< per tile of the lattice (x fastest): a coarse band tile
     size_t mCoarseTiles = 0;
-    std::vector<PlaneTile> mPlaneTiles; ///< per tile of the lattice (x fastest)
+    std::vector<Tile> mTileData;   ///< per tile of the lattice (x fastest)
+    std::vector<double> mValues;   ///< the Values tiles' points, kTilePoints per slot
     std::vector<Vec3i> mBandTiles;
     Lattice mLattice = Lattice::CellCentres;
     Width mWidth;

@@ -179,9 +179,6 @@ public:
     /// Face i's upper and lower cells' closer (-1 where the cell does not exist).
     int16_t upper(int i) const { return mUpperRow && i < mUpperCount ? mUpper[i] : int16_t(-1); }
     int16_t lower(int i) const { return mLowerRow && (mAxis != 0 || i > 0) ? mUpper[ptrdiff_t(i) - ptrdiff_t(mStep)] : int16_t(-1); }
-    /// The index of face i's upper cell in the cell grid (its lower cell: minus `step`).
-    size_t upperIndex(const Array3<int16_t>& closer, int i) const { return size_t(mUpper - closer.data()) + size_t(i); }
-    size_t step() const { return mStep; }
 
 private:
     const int16_t* mUpper;
@@ -198,10 +195,10 @@ private:
 /// to (faces, owners) to be asked. False where face i touches no closed cell (nothing is written).
 class ClosedFaceRow {
 public:
-    ClosedFaceRow(const FaceRowCells& cells, const Array3<int16_t>& closer, std::span<const double* const> centresOf,
-                  double deep, float* open, uint8_t* prescribed, double* ub, size_t row)
+    ClosedFaceRow(const FaceRowCells& cells, std::span<const fab::FabBand* const> centresOf, double deep, float* open,
+                  uint8_t* prescribed, double* ub, size_t row, int axis, int j, int k)
         : mCells(cells), mCentresOf(centresOf), mDeep(deep), mOpen(open), mPrescribed(prescribed), mUb(ub), mRow(row),
-          mFirstUpper(cells.upperIndex(closer, 0))
+          mAxis(axis), mJ(j), mK(k)
     {
     }
     bool close(int i, std::vector<size_t>& faces, std::vector<int16_t>& owners) const
@@ -211,9 +208,10 @@ public:
         if (owner < 0) return false;
         mOpen[i] = 0.0f;
         mPrescribed[i] = 1;
-        const double* centres = mCentresOf[size_t(owner)];
-        const size_t upperCell = mFirstUpper + size_t(i);
-        if (centres && a == owner && c == owner && centres[upperCell - mCells.step()] < -mDeep && centres[upperCell] < -mDeep) {
+        const fab::FabBand* centres = mCentresOf[size_t(owner)];
+        // Both cells exist here: face (i, j, k)'s upper cell is cell (i, j, k), its lower one a
+        // step down along the axis.
+        if (centres && a == owner && c == owner && lowerCellValue(*centres, i) < -mDeep && (*centres)(i, mJ, mK) < -mDeep) {
             mUb[i] = 0.0; // deep inside: nothing reads it
             return true;
         }
@@ -223,21 +221,28 @@ public:
     }
 
 private:
+    double lowerCellValue(const fab::FabBand& centres, int i) const
+    {
+        int c[3] = {i, mJ, mK};
+        --c[mAxis];
+        return centres(c[0], c[1], c[2]);
+    }
+
     const FaceRowCells& mCells;
-    std::span<const double* const> mCentresOf;
+    std::span<const fab::FabBand* const> mCentresOf;
     double mDeep;
     float* mOpen;
     uint8_t* mPrescribed;
     double* mUb;
-    size_t mRow, mFirstUpper;
+    size_t mRow;
+    int mAxis, mJ, mK;
 };
 
 /// Each boundary's sampled centre distances, or null (looked up once, not per face).
-std::vector<const double*> sampledCentres(const BoundaryList& boundaries, std::span<const BoundarySamples> samples)
+std::vector<const fab::FabBand*> sampledCentres(const BoundaryList& boundaries, std::span<const BoundarySamples> samples)
 {
-    std::vector<const double*> centresOf(boundaries.size(), nullptr);
-    for (size_t b = 0; b < samples.size() && b < boundaries.size(); ++b)
-        if (samples[b].centres) centresOf[b] = samples[b].centres->data();
+    std::vector<const fab::FabBand*> centresOf(boundaries.size(), nullptr);
+    for (size_t b = 0; b < samples.size() && b < boundaries.size(); ++b) centresOf[b] = samples[b].centres;
     return centresOf;
 }
 
@@ -261,17 +266,19 @@ void rasterizeCorners(const BoundaryList& boundaries, std::span<const BoundarySa
     owner.fill(-1);
     for (size_t b = 0; b < boundaries.size(); ++b) {
         const BoundaryField& field = *boundaries[b];
-        const Array3<double>* sampled = samples.empty() ? nullptr : samples[b].nodes;
+        const fab::FabBand* sampled = samples.empty() ? nullptr : samples[b].nodes;
         Vec3i lo, hi;
         nodeRange(spec, field.bounds(), 3.0 * spec.dx, lo, hi);
         if (lo[0] >= hi[0] || lo[1] >= hi[1] || lo[2] >= hi[2]) continue;
         tbb::parallel_for(tbb::blocked_range<int>(lo[2], hi[2], 1), [&](const tbb::blocked_range<int>& r) {
+            std::vector<double> values(sampled ? size_t(hi[0] - lo[0]) : 0); // a row of the band's
             for (int k = r.begin(); k != r.end(); ++k)
                 for (int j = lo[1]; j < hi[1]; ++j) {
                     const size_t row = phi.index(0, j, k);
                     double* p = phi.data() + row;
                     int16_t* o = owner.data() + row;
-                    const double* given = sampled ? sampled->data() + row : nullptr;
+                    if (sampled) sampled->readRow(j, k, lo[0], hi[0], values.data());
+                    const double* given = sampled ? values.data() - lo[0] : nullptr;
                     for (int i = lo[0]; i < hi[0]; ++i) {
                         const double d = given ? given[i] : field.signedDistance(spec.node(i, j, k));
                         if (d < p[i]) {
@@ -304,7 +311,7 @@ struct FaceSweep {
     std::span<const BoundarySamples> samples;
     const GridSpec& spec;
     const Array3<int16_t>& closer;
-    std::span<const double* const> centresOf;
+    std::span<const fab::FabBand* const> centresOf;
     const Array3<double>& phi;
     const Array3<int16_t>& owner;
     int axis;
@@ -331,8 +338,8 @@ void sweepFaceLayer(const FaceSweep& w, int k, Array3<float>& open, Array3<uint8
         const bool wallRow = (w.axis == 1 && (j == 0 || j == w.spec.resolution[1])) ||
                              (w.axis == 2 && (k == 0 || k == w.spec.resolution[2]));
         const FaceRowCells cells(w.closer, w.axis, j, k);
-        const ClosedFaceRow closedRow(cells, w.closer, w.centresOf, deep, open.data() + row, prescribedRow,
-                                      ub ? ub + row : nullptr, row);
+        const ClosedFaceRow closedRow(cells, w.centresOf, deep, open.data() + row, prescribedRow, ub ? ub + row : nullptr,
+                                      row, w.axis, j, k);
         for (int i = w.faces.lo[0]; i < w.faces.hi[0]; ++i) {
             // Touches a closed cell (a domain wall's face too): closed, the owner's velocity.
             if (closedRow.close(i, closedFaces, closedOwner)) continue;
@@ -398,7 +405,7 @@ void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times,
     // A face of the region reads the cells either side: the region grown by one.
     const CellBox sides = cells.grown(1, spec.resolution);
     const Array3<int16_t> closer = closedCells(boundaries, spec, samples, &sides);
-    const std::vector<const double*> centresOf = sampledCentres(boundaries, samples);
+    const std::vector<const fab::FabBand*> centresOf = sampledCentres(boundaries, samples);
     const bool closing = anyClosesCells(boundaries);
     sizeMemories(samples, grid);
     const Vec3<size_t> nodeStride = grid.solidPhi().strides();
@@ -430,12 +437,14 @@ Array3<int16_t> closedCells(const BoundaryList& boundaries, const GridSpec& spec
     for (size_t b = 0; b < boundaries.size(); ++b) {
         if (!boundaries[b]->closesCells()) continue;
         const BoundaryField& field = *boundaries[b];
-        const Array3<double>* sampled = samples.empty() ? nullptr : samples[b].centres;
+        const fab::FabBand* sampled = samples.empty() ? nullptr : samples[b].centres;
         parallelForLayers(box.lo[2], box.hi[2], [&](int k) {
+            std::vector<double> values(sampled ? size_t(box.hi[0] - box.lo[0]) : 0); // a row of the band's
             for (int j = box.lo[1]; j < box.hi[1]; ++j) {
                 const size_t row = closer.index(0, j, k);
                 int16_t* c = closer.data() + row;
-                const double* given = sampled ? sampled->data() + row : nullptr;
+                if (sampled) sampled->readRow(j, k, box.lo[0], box.hi[0], values.data());
+                const double* given = sampled ? values.data() - box.lo[0] : nullptr;
                 for (int i = box.lo[0]; i < box.hi[0]; ++i)
                     if (c[i] < 0 && (given ? given[i] : field.signedDistance(spec.cellCenter(i, j, k))) < 0.0)
                         c[i] = int16_t(b);
@@ -454,7 +463,7 @@ void prescribeClosedCells(const BoundaryList& boundaries, const Array3<int16_t>&
     if (!anyClosesCells(boundaries)) return;
     const double deep = kPrescribedDepth * spec.dx;
     sizeMemories(samples, grid); // a layer per z-layer of each face grid; another grid forgets them
-    const std::vector<const double*> centresOf = sampledCentres(boundaries, samples);
+    const std::vector<const fab::FabBand*> centresOf = sampledCentres(boundaries, samples);
     for (int axis = 0; axis < 3; ++axis) {
         Array3<float>& open = grid.openFraction()[axis];
         Array3<double>& ub = grid.boundaryVelocity()[axis];
@@ -467,8 +476,8 @@ void prescribeClosedCells(const BoundaryList& boundaries, const Array3<int16_t>&
             for (int j = 0; j < n[1]; ++j) {
                 const FaceRowCells cells(closer, axis, j, k);
                 const size_t row = open.index(0, j, k);
-                const ClosedFaceRow closedRow(cells, closer, centresOf, deep, open.data() + row, prescribed.data() + row,
-                                              ub.data() + row, row);
+                const ClosedFaceRow closedRow(cells, centresOf, deep, open.data() + row, prescribed.data() + row,
+                                              ub.data() + row, row, axis, j, k);
                 for (int i = 0; i < n[0]; ++i) closedRow.close(i, faces, owners);
             }
             layerVelocities(boundaries, samples, spec, open, axis, k, &FaceVelocityMemory::closed, faces, owners, ub.data());

@@ -12,6 +12,7 @@
 #include "fabsim/core/BoundaryField.h"
 #include "fabsim/core/MacGrid.h"
 #include "fabsim/core/Timing.h"
+#include "fabsim/fab/FabBand.h"
 
 #include <array>
 #include <limits>
@@ -52,8 +53,8 @@ struct FaceVelocityMemory {
 };
 
 struct BoundarySamples {
-    const Array3<double>* nodes = nullptr;
-    const Array3<double>* centres = nullptr;
+    const fab::FabBand* nodes = nullptr;   ///< on the grid's nodes
+    const fab::FabBand* centres = nullptr; ///< on its cell centres
     FaceVelocityMemory* memory = nullptr; ///< read and rewritten by `rasterize`; null: none
 };
 

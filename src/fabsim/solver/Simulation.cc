@@ -218,7 +218,7 @@ StepReport Simulation::advance(double dt)
         std::vector<boundary::BoundarySamples> samples(solids.size());
         mFaceMemory.resize(mFabs.size());
         for (size_t f = 0; f < mFabs.size(); ++f)
-            samples.push_back({&nodesEnd[f]->values(), &bandsEnd[f]->values(), &mFaceMemory[f]});
+            samples.push_back({nodesEnd[f], bandsEnd[f], &mFaceMemory[f]});
         // A moving scene's faces where this step reads them: near the particles (a window in a
         // large domain, or in a lake covering it, pays for its water here, not for the box). A
         // static one's everywhere, once.
@@ -489,10 +489,16 @@ void Simulation::updateSurface(StageTimes* times)
         ScopedStageTimer timer(times, Stage::FabSurface);
         const double half = 0.5 * mParams.grid.dx;
         // It raises phi only where phi < dx / 2, next to a particle, where the bands are exact.
-        parallelFor(0, phi.count(), [&](size_t c) {
-            for (const fab::FabBand* band : bands)
-                if ((*band)[c] < 0.0) phi[c] = std::max(phi[c], half);
-        }, 8192);
+        const Vec3i n = phi.size();
+        parallelForLayers(0, n[2], [&](int k) {
+            for (int j = 0; j < n[1]; ++j)
+                for (int i = 0; i < n[0]; ++i) {
+                    double& p = phi(i, j, k);
+                    if (p >= half) continue; // max(p, half) is p
+                    for (const fab::FabBand* band : bands)
+                        if ((*band)(i, j, k) < 0.0) p = std::max(p, half);
+                }
+        });
     }
     {
         ScopedStageTimer timer(times, Stage::Surface);
