@@ -107,24 +107,39 @@ void FabBand::readRow(int j, int k, int lo, int hi, double* out) const
     const size_t inTile = size_t(kTile) * (size_t(j % kTile) + size_t(kTile) * size_t(k % kTile));
     const double dx = mSpec.dx;
     const double y = mSpec.origin[1] + (j + mOffset) * dx, z = mSpec.origin[2] + (k + mOffset) * dx;
+    const double* xs = mPointX.data();
     double* at = out - lo; // at[i]: point i's value
     for (int i = lo; i < hi;) {
         const Tile& t = mTileData[rowTiles + size_t(i / kTile)];
         const int end = std::min(hi, (i / kTile + 1) * kTile);
         switch (t.kind) {
-        case Tile::Kind::Bound: std::fill(at + i, at + end, t.value); break;
+        case Tile::Kind::Bound:
+            for (int n = i; n < end; ++n) at[n] = t.value;
+            break;
         case Tile::Kind::Values: {
-            const double* values = mValues.data() + t.slot * kTilePoints + inTile;
-            for (int n = i; n < end; ++n) at[n] = values[n % kTile];
+            const double* values = mValues.data() + t.slot * kTilePoints + inTile - size_t(i / kTile * kTile);
+            for (int n = i; n < end; ++n) at[n] = values[n];
             break;
         }
         case Tile::Kind::Plane: {
-            // planeValue's expression, its y and z products taken once for the row.
-            const double py = y * t.normal[1], pz = z * t.normal[2];
+            // planeValue's expression (x from the lattice's table, the same sum), its y and z
+            // products taken once for the row; the clamp where it may act, after.
+            const double py = y * t.normal[1], pz = z * t.normal[2], n0 = t.normal[0], offset = t.value;
+            for (int n = i; n < end; ++n) at[n] = xs[n] * n0 + py + pz - offset;
+            if (!t.clamp) break;
+            bool any = false;
+            for (int n = i; n < end; ++n) any = any || !(std::abs(at[n]) < 0.999 * t.reach);
+            if (!any) break;
+            // g >= radius - (the farthest of the run's points from the centre): within 0.999 of
+            // that, the clamp leaves d as it is; the others take g itself.
+            const Ball ball = ballOf({i / kTile * kTile, j / kTile * kTile, k / kTile * kTile}, t.reach);
+            const double across = std::max(std::abs(xs[i] - ball.centre[0]), std::abs(xs[end - 1] - ball.centre[0]));
+            const double runG = ball.radius - std::sqrt(across * across + (y - ball.centre[1]) * (y - ball.centre[1]) +
+                                                        (z - ball.centre[2]) * (z - ball.centre[2]));
             for (int n = i; n < end; ++n) {
-                const double x = mSpec.origin[0] + (n + mOffset) * dx;
-                const double d = x * t.normal[0] + py + pz - t.value;
-                at[n] = !t.clamp || std::abs(d) < 0.999 * t.reach ? d : planeValue(t, n, j, k);
+                if (std::abs(at[n]) < 0.999 * runG) continue;
+                const double g = ball.radius - length(point(n, j, k) - ball.centre);
+                at[n] = std::clamp(at[n], -g, g);
             }
             break;
         }
@@ -242,6 +257,8 @@ void FabBand::build(const BoundaryField& shape, const GridSpec& spec, Lattice la
     if (mSize != n || !mBuilt || mLattice != lattice || mSpec != spec) mTileData.assign(tileCount, Tile());
     mSize = n;
     mSpec = spec;
+    mPointX.resize(size_t(n[0]));
+    for (int i = 0; i < n[0]; ++i) mPointX[size_t(i)] = point(i, 0, 0)[0];
     mTiles = tiles;
     mBox = shape.bounds();
     mWidth = width;

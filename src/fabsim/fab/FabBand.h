@@ -262,6 +262,7 @@ private:
     size_t mCoarseTiles = 0;
     std::vector<Tile> mTileData;   ///< per tile of the lattice (x fastest)
     std::vector<double> mValues;   ///< the Values tiles' points, kTilePoints per slot
+    std::vector<double> mPointX;   ///< point(i, 0, 0)[0] per i: the lattice's x coordinates
     std::vector<Vec3i> mBandTiles;
     Lattice mLattice = Lattice::CellCentres;
     Width mWidth;
