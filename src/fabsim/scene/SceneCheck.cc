@@ -180,9 +180,10 @@ SceneCheck checkScene(const Scene& scene)
     m.particleBytes = kBytesPerParticle * double(m.particles);
     for (const fab::Fab& f : scene.fabs) {
         if (isSequence(f)) m.fabBytes += kCachedSequenceFrames * 8.0 * double(m.cells) * sizeof(float);
-        // Its bands (cell centres at t and t + dt, nodes), at most: a tile table of 88 bytes per
-        // 64 points and 8 bytes per point of a band tile that is not one plane (fab/FabBand.h).
-        m.fabBytes += 3 * (8.0 + 88.0 / 64.0) * double(m.cells);
+        // Its bands (cell centres at t and t + dt, nodes), at most: a tile table of 48 bytes per
+        // 64 points, and 8 bytes per point of the band tiles that are not one plane
+        // (fab/FabBand.h), counted here as if every tile were one (a bound: a lake's hold less).
+        m.fabBytes += 3 * (8.0 + 48.0 / 64.0) * double(m.cells);
     }
     // The written surface: a narrow band (6 voxels) at dx / refinement over six times the
     // domain's horizontal area (a splash: the 48^3 dam break's surface VDB grows 7x from frame
