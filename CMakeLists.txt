@@ -77,6 +77,9 @@ add_library(fabsim_fab
   src/fabsim/fab/SampledVelocity.cc
   src/fabsim/fab/ShapeSequence.cc)
 target_link_libraries(fabsim_fab PUBLIC fabsim_core PRIVATE fabsim_warnings)
+# A band's plane values are computed in two places (FabBand::planeValue, FabBand::readRow) that must
+# round alike: no fused multiply-adds in one and not the other, whatever -march a build adds.
+set_source_files_properties(src/fabsim/fab/FabBand.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 
 # Waves and oceans; implements the fab interfaces (docs/ocean.md). The only place with FFTW.
 add_library(fabsim_ocean

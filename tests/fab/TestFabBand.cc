@@ -1119,9 +1119,40 @@ TEST(FabBand, ItsRowsAndTheUnionReadItsPointsAndItHoldsItsBandNotTheLattice)
             spec.resolution = large ? Vec3i(192, 96, 18) : Vec3i(96, 48, 18); // partial tiles at the far ends
             spec.dx = 1.0 / 16;
             fab::FabBand band;
-            band.build(field, spec, lattice, {4.87 * spec.dx, 2.87 * spec.dx}, 0.0);
+            const fab::FabBand::Width width{4.87 * spec.dx, 2.87 * spec.dx};
+            band.build(field, spec, lattice, width, 0.0);
             const Vec3i n = band.size();
             size_t differing = 0;
+            // The values the dense lattice stored in a plane tile, as its build wrote them: the
+            // plane's distance, clamped to +-(radius - |x - centre|) where the ball's edge may
+            // come within the reach; every band tile whose ball holds one plane is such a tile.
+            const double reach = std::max(width.inside, width.outside) + 0.5 * spec.dx;
+            const double offset = lattice == fab::FabBand::Lattice::Nodes ? 0.0 : 0.5;
+            const auto at = [&](int i, int j, int k) { return spec.origin + Vec3d(i + offset, j + offset, k + offset) * spec.dx; };
+            size_t planeTiles = 0, planePoints = 0, clamped = 0, fromTheDense = 0;
+            for (const Vec3i& first : band.bandTiles()) {
+                const Vec3i end = band.tileEnd(first);
+                const Vec3d lo = at(first[0], first[1], first[2]), hi = at(end[0] - 1, end[1] - 1, end[2] - 1);
+                const Vec3d centre = 0.5 * (lo + hi);
+                const double halfDiagonal = 0.5 * length(hi - lo), radius = halfDiagonal + reach;
+                const LocalForm form = field.localForm(centre, radius);
+                if (form.kind != LocalForm::Kind::Plane) continue;
+                ++planeTiles;
+                const bool clamp = std::abs(dot(centre, form.normal) - form.offset) + halfDiagonal >= 0.999 * reach;
+                for (int k = first[2]; k < end[2]; ++k)
+                    for (int j = first[1]; j < end[1]; ++j)
+                        for (int i = first[0]; i < end[0]; ++i) {
+                            const Vec3d x = at(i, j, k);
+                            const double d = dot(x, form.normal) - form.offset, g = radius - length(x - centre);
+                            const double dense = clamp ? std::clamp(d, -g, g) : d;
+                            ++planePoints;
+                            clamped += dense != d;
+                            fromTheDense += std::bit_cast<uint64_t>(dense) != std::bit_cast<uint64_t>(band(i, j, k));
+                        }
+            }
+            EXPECT_EQ(fromTheDense, 0u) << "lattice " << int(lattice) << ", large " << large << ", of " << planePoints;
+            EXPECT_GT(planeTiles, band.bandTiles().size() / 2) << "lattice " << int(lattice); // mostly the lake's plane
+            EXPECT_GT(clamped, 100u) << "lattice " << int(lattice); // the clamp is met
             std::vector<double> row(static_cast<size_t>(n[0]));
             Array3<double> lowered(n, 0.25);
             band.lowerTo(lowered);

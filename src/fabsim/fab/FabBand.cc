@@ -100,6 +100,16 @@ void FabBand::fill(const Tile& tile, const Vec3i& lo, const Vec3i& hi, double va
             for (int i = lo[0]; i < hi[0]; ++i) valueAt(tile, i, j, k) = value;
 }
 
+double FabBand::planeValue(const Tile& t, int i, int j, int k) const
+{
+    const Vec3d x = point(i, j, k);
+    const double d = dot(x, t.normal) - t.value;
+    if (!t.clamp || std::abs(d) < 0.999 * t.reach) return d;
+    const Ball ball = ballOf({i / kTile * kTile, j / kTile * kTile, k / kTile * kTile}, t.reach);
+    const double g = ball.radius - length(x - ball.centre);
+    return std::clamp(d, -g, g);
+}
+
 void FabBand::readRow(int j, int k, int lo, int hi, double* out) const
 {
     // The row's tiles are consecutive in the table, and its points at one offset in each tile.
@@ -108,38 +118,39 @@ void FabBand::readRow(int j, int k, int lo, int hi, double* out) const
     const double dx = mSpec.dx;
     const double y = mSpec.origin[1] + (j + mOffset) * dx, z = mSpec.origin[2] + (k + mOffset) * dx;
     const double* xs = mPointX.data();
-    double* at = out - lo; // at[i]: point i's value
     for (int i = lo; i < hi;) {
         const Tile& t = mTileData[rowTiles + size_t(i / kTile)];
-        const int end = std::min(hi, (i / kTile + 1) * kTile);
+        const int first = i / kTile * kTile, end = std::min(hi, first + kTile);
         switch (t.kind) {
         case Tile::Kind::Bound:
-            for (int n = i; n < end; ++n) at[n] = t.value;
+            for (int n = i; n < end; ++n) out[n - lo] = t.value;
             break;
         case Tile::Kind::Values: {
-            const double* values = mValues.data() + t.slot * kTilePoints + inTile - size_t(i / kTile * kTile);
-            for (int n = i; n < end; ++n) at[n] = values[n];
+            const double* values = mValues.data() + t.slot * kTilePoints + inTile; // the tile's row, from `first`
+            for (int n = i; n < end; ++n) out[n - lo] = values[n - first];
             break;
         }
         case Tile::Kind::Plane: {
-            // planeValue's expression (x from the lattice's table, the same sum), its y and z
-            // products taken once for the row; the clamp where it may act, after.
+            // planeValue's expression (x from the lattice's table, the same sum, this file built
+            // without contraction so that the two round alike), its y and z products taken once
+            // for the row; the clamp where it may act, after.
             const double py = y * t.normal[1], pz = z * t.normal[2], n0 = t.normal[0], offset = t.value;
-            for (int n = i; n < end; ++n) at[n] = xs[n] * n0 + py + pz - offset;
+            for (int n = i; n < end; ++n) out[n - lo] = xs[n] * n0 + py + pz - offset;
             if (!t.clamp) break;
             bool any = false;
-            for (int n = i; n < end; ++n) any = any || !(std::abs(at[n]) < 0.999 * t.reach);
+            for (int n = i; n < end; ++n) any = any || !(std::abs(out[n - lo]) < 0.999 * t.reach);
             if (!any) break;
             // g >= radius - (the farthest of the run's points from the centre): within 0.999 of
             // that, the clamp leaves d as it is; the others take g itself.
-            const Ball ball = ballOf({i / kTile * kTile, j / kTile * kTile, k / kTile * kTile}, t.reach);
+            const Ball ball = ballOf({first, j / kTile * kTile, k / kTile * kTile}, t.reach);
             const double across = std::max(std::abs(xs[i] - ball.centre[0]), std::abs(xs[end - 1] - ball.centre[0]));
             const double runG = ball.radius - std::sqrt(across * across + (y - ball.centre[1]) * (y - ball.centre[1]) +
                                                         (z - ball.centre[2]) * (z - ball.centre[2]));
             for (int n = i; n < end; ++n) {
-                if (std::abs(at[n]) < 0.999 * runG) continue;
+                double& d = out[n - lo];
+                if (std::abs(d) < 0.999 * runG) continue;
                 const double g = ball.radius - length(point(n, j, k) - ball.centre);
-                at[n] = std::clamp(at[n], -g, g);
+                d = std::clamp(d, -g, g);
             }
             break;
         }
@@ -249,12 +260,14 @@ void FabBand::coarseTile(const BoundaryField& shape, const Vec3i& first, size_t&
 void FabBand::build(const BoundaryField& shape, const GridSpec& spec, Lattice lattice, Width width, double time,
                     const NearWater* near)
 {
+    const bool wasBuilt = mBuilt;
+    mBuilt = false; // until this build is whole: one that throws leaves no band that `covers`
     const Vec3i n = lattice == Lattice::Nodes ? spec.nodeResolution() : spec.resolution;
     mOffset = lattice == Lattice::Nodes ? 0.0 : 0.5;
     const Vec3i tiles((n[0] + kTile - 1) / kTile, (n[1] + kTile - 1) / kTile, (n[2] + kTile - 1) / kTile);
     const size_t tileCount = size_t(tiles[0]) * size_t(tiles[1]) * size_t(tiles[2]);
-    // The planes tiles hold are those of this lattice of this grid only.
-    if (mSize != n || !mBuilt || mLattice != lattice || mSpec != spec) mTileData.assign(tileCount, Tile());
+    // The planes tiles hold are those of this lattice of this grid only (and of a whole build).
+    if (mSize != n || !wasBuilt || mLattice != lattice || mSpec != spec) mTileData.assign(tileCount, Tile());
     mSize = n;
     mSpec = spec;
     mPointX.resize(size_t(n[0]));

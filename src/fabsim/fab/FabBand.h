@@ -22,10 +22,11 @@
 /// active set) for the stages that work in the band only; within them blocks of 2^3 points are
 /// bounded the same way, and the points of the rest are queried.
 ///
-/// Stored per tile, so a band costs memory for its band tiles, not for the lattice's box: every
-/// tile has a 48-byte entry in a table (0.75 bytes a point), a bounded tile keeps its bound
-/// there, a plane tile its plane (its values are computed when read, by the expression that
-/// gave them when they were stored), and only the other band tiles keep their kTile^3 values.
+/// Stored per tile, so a band's values cost memory in its band tiles only: every tile of the
+/// lattice has a 48-byte entry in a table (0.75 bytes a point of whole tiles), a bounded tile
+/// keeps its bound there, a plane tile its plane (its values are computed when read, by the
+/// expression that gave them when they were stored), and only the other band tiles keep their
+/// kTile^3 values.
 /// A lake's band is mostly plane tiles. The dense lattice of doubles it replaces (8 bytes a
 /// point, three bands a FAB) was 28 bytes a cell of the lake x4 scene (bench/RESULTS.md, issue #9).
 ///
@@ -128,8 +129,12 @@ public:
     void lowerTo(Array3<double>& field) const;
     /// The lattice's points per axis.
     const Vec3i& size() const { return mSize; }
-    /// Bytes the band holds (its tiles' table and the band tiles' values).
-    size_t bytes() const { return mTileData.capacity() * sizeof(Tile) + mValues.capacity() * sizeof(double); }
+    /// Bytes the band holds (its tiles' table, the band tiles' values and lists).
+    size_t bytes() const
+    {
+        return mTileData.capacity() * sizeof(Tile) + mValues.capacity() * sizeof(double) + mCoarse.capacity() +
+               mBandTiles.capacity() * sizeof(Vec3i) + mPointX.capacity() * sizeof(double);
+    }
     const Width& width() const { return mWidth; }
     double time() const { return mTime; }
 
@@ -163,7 +168,7 @@ private:
     /// One tile of the lattice: what its points hold.
     struct Tile {
         enum class Kind : uint8_t {
-            Bound,  ///< every point the one bound `bound` (a tile wholly inside or outside)
+            Bound,  ///< every point the one bound `value` (a tile wholly inside or outside)
             Plane,  ///< the plane's distance, clamped to +-(radius - |x - centre|) if `clamp`
             Values, ///< kTilePoints values at `slot` (queried, bounded in blocks, or coarse)
         };
@@ -202,16 +207,9 @@ private:
     }
     /// A plane tile's value at (i, j, k). The clamp's g is at least the reach at every point of
     /// the tile (FabBand.cc), so within 0.999 of it (a margin for g's rounding) d is returned
-    /// as the clamp would, without the ball.
-    double planeValue(const Tile& t, int i, int j, int k) const
-    {
-        const Vec3d x = point(i, j, k);
-        const double d = dot(x, t.normal) - t.value;
-        if (!t.clamp || std::abs(d) < 0.999 * t.reach) return d;
-        const Ball ball = ballOf({i / kTile * kTile, j / kTile * kTile, k / kTile * kTile}, t.reach);
-        const double g = ball.radius - length(x - ball.centre);
-        return std::clamp(d, -g, g);
-    }
+    /// as the clamp would, without the ball. Out of line, in FabBand.cc with `readRow`: that file
+    /// is built without floating-point contraction, so the two give the same bits.
+    double planeValue(const Tile& t, int i, int j, int k) const;
     static size_t localIndex(int i, int j, int k)
     {
         return size_t(unsigned(i) % kTile) + size_t(kTile) * (size_t(unsigned(j) % kTile) + size_t(kTile) * size_t(unsigned(k) % kTile));

@@ -180,9 +180,10 @@ SceneCheck checkScene(const Scene& scene)
     m.particleBytes = kBytesPerParticle * double(m.particles);
     for (const fab::Fab& f : scene.fabs) {
         if (isSequence(f)) m.fabBytes += kCachedSequenceFrames * 8.0 * double(m.cells) * sizeof(float);
-        // Its bands (cell centres at t and t + dt, nodes), at most: a tile table of 48 bytes per
-        // 64 points, and 8 bytes per point of the band tiles that are not one plane
-        // (fab/FabBand.h), counted here as if every tile were one (a bound: a lake's hold less).
+        // Its bands (cell centres at t and t + dt, nodes), about: a tile table of 48 bytes per 64
+        // points, and 8 bytes per point of the band tiles that are not one plane (fab/FabBand.h),
+        // counted here as if every tile were one (a lake's hold about a quarter of it; partial
+        // tiles and the pool's growth slack can add some 30% on a small or thin grid).
         m.fabBytes += 3 * (8.0 + 48.0 / 64.0) * double(m.cells);
     }
     // The written surface: a narrow band (6 voxels) at dx / refinement over six times the

@@ -2,6 +2,7 @@
 #include "fabsim/solver/Boundary.h"
 
 #include "fabsim/core/Parallel.h"
+#include "fabsim/fab/FabBand.h"
 
 #include <limits>
 
@@ -278,9 +279,8 @@ void rasterizeCorners(const BoundaryList& boundaries, std::span<const BoundarySa
                     double* p = phi.data() + row;
                     int16_t* o = owner.data() + row;
                     if (sampled) sampled->readRow(j, k, lo[0], hi[0], values.data());
-                    const double* given = sampled ? values.data() - lo[0] : nullptr;
                     for (int i = lo[0]; i < hi[0]; ++i) {
-                        const double d = given ? given[i] : field.signedDistance(spec.node(i, j, k));
+                        const double d = sampled ? values[size_t(i - lo[0])] : field.signedDistance(spec.node(i, j, k));
                         if (d < p[i]) {
                             if (p[i] >= 0.0) o[i] = int16_t(b); // no earlier one contains it
                             p[i] = d;
@@ -444,9 +444,8 @@ Array3<int16_t> closedCells(const BoundaryList& boundaries, const GridSpec& spec
                 const size_t row = closer.index(0, j, k);
                 int16_t* c = closer.data() + row;
                 if (sampled) sampled->readRow(j, k, box.lo[0], box.hi[0], values.data());
-                const double* given = sampled ? values.data() - box.lo[0] : nullptr;
                 for (int i = box.lo[0]; i < box.hi[0]; ++i)
-                    if (c[i] < 0 && (given ? given[i] : field.signedDistance(spec.cellCenter(i, j, k))) < 0.0)
+                    if (c[i] < 0 && (sampled ? values[size_t(i - box.lo[0])] : field.signedDistance(spec.cellCenter(i, j, k))) < 0.0)
                         c[i] = int16_t(b);
             }
         });

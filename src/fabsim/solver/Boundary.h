@@ -12,13 +12,16 @@
 #include "fabsim/core/BoundaryField.h"
 #include "fabsim/core/MacGrid.h"
 #include "fabsim/core/Timing.h"
-#include "fabsim/fab/FabBand.h"
 
 #include <array>
 #include <limits>
 #include <span>
 #include <utility>
 #include <vector>
+
+namespace fabsim::fab {
+class FabBand;
+}
 
 namespace fabsim::boundary {
 
