@@ -471,7 +471,6 @@ TEST(FabBand, ClosedFacesReuseTheLastStepsEndVelocities)
             fabs[0].shape->at(1.09);
             fabs[0].shape->at(1.11);
             MacGrid alone(spec);
-            alone.boundaryVelocity().resize(spec, 0.0); // as rasterize sizes it before this pass
             const std::vector<boundary::BoundarySamples> withMemory{{nullptr, nullptr, &memory}};
             boundary::prescribeClosedCells(between, boundary::closedCells(between, spec), alone, withMemory);
             fabs[0].shape->at(1.13);
@@ -529,7 +528,6 @@ TEST(FabBand, ARasterisedRegionHoldsTheWholeGridsFacesAndLeavesTheRestAlone)
             withMemory.push_back({&nodes[f], &centres[f], &memory[f]});
         }
         MacGrid whole(spec), part(spec);
-        part.boundaryVelocity().resize(spec, 99.0);
         for (int axis = 0; axis < 3; ++axis) {
             part.openFraction()[axis].fill(0.25f);
             part.prescribed()[axis].fill(7);
@@ -544,13 +542,14 @@ TEST(FabBand, ARasterisedRegionHoldsTheWholeGridsFacesAndLeavesTheRestAlone)
                 const Vec3i f = whole.openFraction()[axis].coordinates(i);
                 const float open = part.openFraction()[axis][i];
                 const uint8_t prescribed = part.prescribed()[axis][i];
-                const double ub = part.boundaryVelocity()[axis][i];
+                const double ub = part.boundaryVelocityAt(axis, f[0], f[1], f[2]);
                 if (faces.contains(f[0], f[1], f[2])) {
                     ++compared;
                     differing += open != whole.openFraction()[axis][i] || prescribed != whole.prescribed()[axis][i] ||
-                                 std::bit_cast<uint64_t>(ub) != std::bit_cast<uint64_t>(whole.boundaryVelocityAt(axis, i));
+                                 std::bit_cast<uint64_t>(ub) != std::bit_cast<uint64_t>(whole.boundaryVelocityAt(axis, f[0], f[1], f[2]));
                 } else {
-                    written += open != 0.25f || prescribed != 7 || ub != 99.0;
+                    // The boundary velocity is held over the region's faces only: 0 beyond.
+                    written += open != 0.25f || prescribed != 7 || ub != 0.0;
                 }
             }
         }
@@ -1002,7 +1001,7 @@ TEST(FabBand, TheBoundaryFromTheNodeBandEqualsTheExactOne)
                                   centres[0](lo[0], lo[1], lo[2]) < -boundary::kPrescribedDepth * spec.dx &&
                                   centres[0](f[0], f[1], f[2]) < -boundary::kPrescribedDepth * spec.dx;
                 differing += a[i] != b[i] || banded.prescribed()[axis][i] != exact.prescribed()[axis][i] ||
-                             (!deep && banded.boundaryVelocityAt(axis, i) != exact.boundaryVelocityAt(axis, i));
+                             (!deep && banded.boundaryVelocityAt(axis, f[0], f[1], f[2]) != exact.boundaryVelocityAt(axis, f[0], f[1], f[2]));
             }
         }
         size_t nearDiffering = 0, wrongSign = 0;

@@ -115,13 +115,37 @@ public:
     /// Open (non-solid) fraction of each face in [0, 1] [Batty et al. 2007].
     FaceFractions& openFraction() { return mOpen; }
     const FaceFractions& openFraction() const { return mOpen; }
-    /// Velocity prescribed by the boundary (kinematic solid or FAB material velocity) per face;
-    /// empty (zero everywhere) while the scene has no boundary, see `boundaryVelocityAt`.
+    /// Velocity prescribed by the boundary (kinematic solid or FAB material velocity) per face,
+    /// held over the faces of `boundaryVelocityCells()` only (the last rasterisation's region:
+    /// a moving window in a large domain pays for its water's box), component `axis` indexed
+    /// from `boundaryVelocityCells().faces(axis).lo`; empty while the scene has no boundary.
+    /// Read it through `boundaryVelocityAt`, which gives 0 beyond the box and while it is empty.
     FaceField& boundaryVelocity() { return mBoundaryVelocity; }
     const FaceField& boundaryVelocity() const { return mBoundaryVelocity; }
-    double boundaryVelocityAt(int axis, size_t face) const
+    const CellBox& boundaryVelocityCells() const { return mBoundaryVelocityCells; }
+    /// Sizes the boundary velocity to the faces of `cells`: a box of another size is allocated
+    /// zero, one of the same size keeps its values where they are (the rasterisation writes
+    /// every face of its region); an empty box frees it.
+    void setBoundaryVelocityCells(const CellBox& cells);
+    double boundaryVelocityAt(int axis, int i, int j, int k) const
     {
-        return mBoundaryVelocity[axis].count() ? mBoundaryVelocity[axis][face] : 0.0;
+        const Array3<double>& a = mBoundaryVelocity[axis];
+        if (!a.count()) return 0.0;
+        const Vec3i lo = mBoundaryVelocityCells.faces(axis).lo;
+        const int li = i - lo[0], lj = j - lo[1], lk = k - lo[2];
+        return a.inBounds(li, lj, lk) ? a(li, lj, lk) : 0.0;
+    }
+    /// Row (j, k) of the `axis` component, from face `boundaryVelocityCells().faces(axis).lo[0]`
+    /// (the row must lie in the box).
+    double* boundaryVelocityRow(int axis, int j, int k)
+    {
+        const Vec3i lo = mBoundaryVelocityCells.faces(axis).lo;
+        return mBoundaryVelocity[axis].data() + mBoundaryVelocity[axis].index(0, j - lo[1], k - lo[2]);
+    }
+    const double* boundaryVelocityRow(int axis, int j, int k) const
+    {
+        const Vec3i lo = mBoundaryVelocityCells.faces(axis).lo;
+        return mBoundaryVelocity[axis].data() + mBoundaryVelocity[axis].index(0, j - lo[1], k - lo[2]);
     }
     /// 1 on faces of cells inside a FAB: their whole velocity is prescribed (the material's).
     FaceMask& prescribed() { return mPrescribed; }
@@ -179,7 +203,7 @@ private:
     FaceMask mValid, mPrescribed, mWeighted;
     Array3<double> mSolidPhi, mLiquidPhi, mPressure;
     Array3<int16_t> mSolidOwner;
-    CellBox mBoundaryRegion;
+    CellBox mBoundaryRegion, mBoundaryVelocityCells;
 };
 
 } // namespace fabsim

@@ -78,6 +78,27 @@ struct FaceBatch {
     std::vector<size_t> missingAt;
 };
 
+/// One component of the grid's boundary velocity, held over a box of faces
+/// (MacGrid::boundaryVelocityCells): rows and faces by their grid coordinates.
+struct BoxedFaces {
+    double* data = nullptr; ///< null: the scene has no boundary velocity
+    Vec3i lo{0}, size{0};
+    BoxedFaces() = default;
+    BoxedFaces(MacGrid& grid, int axis)
+    {
+        if (!grid.boundaryVelocity()[axis].count()) return;
+        data = grid.boundaryVelocity()[axis].data();
+        lo = grid.boundaryVelocityCells().faces(axis).lo;
+        size = grid.boundaryVelocity()[axis].size();
+    }
+    /// Row (j, k), from face lo[0]: face i of it is [i - lo[0]].
+    double* row(int j, int k) const
+    {
+        return data ? data + size_t(size[0]) * (size_t(j - lo[1]) + size_t(size[1]) * size_t(k - lo[2])) : nullptr;
+    }
+    double& at(const Vec3i& f) const { return row(f[1], f[2])[f[0] - lo[0]]; }
+};
+
 /// The `axis` components of `field`'s velocities at face centres `xs` (faces `faces`, ascending,
 /// of one z-layer) into `out`: through `kept` (a memory's list for this layer, at instant
 /// `keptTime`, or null) the step-mean velocity (early + late) / 2 takes the early values the
@@ -126,7 +147,7 @@ void faceVelocities(const BoundaryField& field, int axis, std::span<const size_t
 /// through that boundary's memory.
 void layerVelocities(const BoundaryList& boundaries, std::span<const BoundarySamples> samples, const GridSpec& spec,
                      const Array3<float>& open, int axis, int k, FaceVelocityMemory::Faces FaceVelocityMemory::*kind,
-                     std::span<const size_t> faces, std::span<const int16_t> owners, double* ub)
+                     std::span<const size_t> faces, std::span<const int16_t> owners, const BoxedFaces& ub)
 {
     std::vector<size_t> mine;
     std::vector<Vec3d> xs;
@@ -139,7 +160,7 @@ void layerVelocities(const BoundaryList& boundaries, std::span<const BoundarySam
         if (boundaries[b]->uniformVelocity(uniform)) { // no point to ask, nothing to keep
             if (kept) kept->clear();
             for (size_t f = 0; f < faces.size(); ++f)
-                if (owners[f] == int16_t(b)) ub[faces[f]] = uniform[axis];
+                if (owners[f] == int16_t(b)) ub.at(open.coordinates(faces[f])) = uniform[axis];
             continue;
         }
         mine.clear();
@@ -156,7 +177,7 @@ void layerVelocities(const BoundaryList& boundaries, std::span<const BoundarySam
         }
         out.resize(xs.size());
         faceVelocities(*boundaries[b], axis, mine, xs, memory ? memory->time : 0.0, kept, w, out);
-        for (size_t m = 0; m < mine.size(); ++m) ub[mine[m]] = out[m];
+        for (size_t m = 0; m < mine.size(); ++m) ub.at(open.coordinates(mine[m])) = out[m];
     }
 }
 
@@ -197,9 +218,9 @@ private:
 class ClosedFaceRow {
 public:
     ClosedFaceRow(const FaceRowCells& cells, std::span<const fab::FabBand* const> centresOf, double deep, float* open,
-                  uint8_t* prescribed, double* ub, size_t row, int axis, int j, int k)
-        : mCells(cells), mCentresOf(centresOf), mDeep(deep), mOpen(open), mPrescribed(prescribed), mUb(ub), mRow(row),
-          mAxis(axis), mJ(j), mK(k)
+                  uint8_t* prescribed, double* ub, int ubFirst, size_t row, int axis, int j, int k)
+        : mCells(cells), mCentresOf(centresOf), mDeep(deep), mOpen(open), mPrescribed(prescribed), mUb(ub),
+          mUbFirst(ubFirst), mRow(row), mAxis(axis), mJ(j), mK(k)
     {
     }
     bool close(int i, std::vector<size_t>& faces, std::vector<int16_t>& owners) const
@@ -213,7 +234,7 @@ public:
         // Both cells exist here: face (i, j, k)'s upper cell is cell (i, j, k), its lower one a
         // step down along the axis.
         if (centres && a == owner && c == owner && lowerCellValue(*centres, i) < -mDeep && (*centres)(i, mJ, mK) < -mDeep) {
-            mUb[i] = 0.0; // deep inside: nothing reads it
+            mUb[i - mUbFirst] = 0.0; // deep inside: nothing reads it
             return true;
         }
         faces.push_back(mRow + size_t(i));
@@ -234,7 +255,8 @@ private:
     double mDeep;
     float* mOpen;
     uint8_t* mPrescribed;
-    double* mUb;
+    double* mUb; ///< the row's boundary velocities from face mUbFirst
+    int mUbFirst;
     size_t mRow;
     int mAxis, mJ, mK;
 };
@@ -325,7 +347,7 @@ struct FaceSweep {
 /// nearest boundary for its velocity. A row at a time, through pointers: the face's cells either
 /// side and its corners are fixed offsets. The layer's faces are asked a boundary at a time
 /// after the layer (ascending).
-void sweepFaceLayer(const FaceSweep& w, int k, Array3<float>& open, Array3<uint8_t>& prescribed, double* ub)
+void sweepFaceLayer(const FaceSweep& w, int k, Array3<float>& open, Array3<uint8_t>& prescribed, const BoxedFaces& boxed)
 {
     const double dx = w.spec.dx, deep = kPrescribedDepth * dx;
     std::vector<size_t> cut, closedFaces;
@@ -338,8 +360,9 @@ void sweepFaceLayer(const FaceSweep& w, int k, Array3<float>& open, Array3<uint8
         const bool wallRow = (w.axis == 1 && (j == 0 || j == w.spec.resolution[1])) ||
                              (w.axis == 2 && (k == 0 || k == w.spec.resolution[2]));
         const FaceRowCells cells(w.closer, w.axis, j, k);
-        const ClosedFaceRow closedRow(cells, w.centresOf, deep, open.data() + row, prescribedRow, ub ? ub + row : nullptr,
-                                      row, w.axis, j, k);
+        double* const ub = boxed.row(j, k); // from face boxed.lo[0]: the region's first
+        const int first = boxed.lo[0];
+        const ClosedFaceRow closedRow(cells, w.centresOf, deep, open.data() + row, prescribedRow, ub, first, row, w.axis, j, k);
         for (int i = w.faces.lo[0]; i < w.faces.hi[0]; ++i) {
             // Touches a closed cell (a domain wall's face too): closed, the owner's velocity.
             if (closedRow.close(i, closedFaces, closedOwner)) continue;
@@ -347,7 +370,7 @@ void sweepFaceLayer(const FaceSweep& w, int k, Array3<float>& open, Array3<uint8
             const size_t idx = row + size_t(i);
             if (wallRow || (w.axis == 0 && (i == 0 || i == w.spec.resolution[0]))) {
                 open[idx] = 0.0; // closed domain wall
-                if (ub) ub[idx] = 0.0;
+                if (ub) ub[i - first] = 0.0;
                 continue;
             }
             double corner[4];
@@ -362,21 +385,21 @@ void sweepFaceLayer(const FaceSweep& w, int k, Array3<float>& open, Array3<uint8
             }
             if (nearestPhi >= dx) {
                 open[idx] = 1.0;
-                if (ub) ub[idx] = 0.0;
+                if (ub) ub[i - first] = 0.0;
                 continue;
             }
             open[idx] = float(1.0 - areaFractionInside(corner[0], corner[1], corner[2], corner[3]));
-            ub[idx] = 0.0; // nearestPhi < dx: some boundary exists, so ub does
+            ub[i - first] = 0.0; // nearestPhi < dx: some boundary exists, so ub does
             if (nearest >= 0) {
                 cut.push_back(idx);
                 cutOwner.push_back(int16_t(nearest));
             }
         }
     }
-    if (ub) layerVelocities(w.boundaries, w.samples, w.spec, open, w.axis, k, &FaceVelocityMemory::cut, cut, cutOwner, ub);
+    if (boxed.data) layerVelocities(w.boundaries, w.samples, w.spec, open, w.axis, k, &FaceVelocityMemory::cut, cut, cutOwner, boxed);
     if (w.closing)
         layerVelocities(w.boundaries, w.samples, w.spec, open, w.axis, k, &FaceVelocityMemory::closed, closedFaces,
-                        closedOwner, ub);
+                        closedOwner, boxed);
 }
 
 } // namespace
@@ -390,11 +413,9 @@ void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times,
     grid.setBoundaryRegion(cells);
     // Without boundaries every boundary velocity is zero and the field stays empty (a face field
     // of doubles less between steps; readers take an empty field as zero).
+    // With them it is held over the region's faces only, each of which the sweep below writes.
     const bool none = boundaries.empty();
-    if (none)
-        grid.boundaryVelocity() = FaceField();
-    else if (grid.boundaryVelocity()[0].count() == 0)
-        grid.boundaryVelocity().resize(spec, 0.0);
+    grid.setBoundaryVelocityCells(none ? CellBox() : cells);
     rasterizeCorners(boundaries, samples, grid);
 
     // Cells a FAB closes first: their faces get the FAB's velocity below, so the fractional pass
@@ -417,7 +438,7 @@ void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times,
         forgetLayersOutside(samples, axis, sweep.faces);
         Array3<float>& open = grid.openFraction()[axis];
         Array3<uint8_t>& prescribed = grid.prescribed()[axis];
-        double* ub = none ? nullptr : grid.boundaryVelocity()[axis].data();
+        const BoxedFaces ub(grid, axis);
         parallelForLayers(sweep.faces.lo[2], sweep.faces.hi[2], [&](int k) { sweepFaceLayer(sweep, k, open, prescribed, ub); });
     }
     for (size_t b = 0; b < samples.size(); ++b) {
@@ -463,9 +484,10 @@ void prescribeClosedCells(const BoundaryList& boundaries, const Array3<int16_t>&
     const double deep = kPrescribedDepth * spec.dx;
     sizeMemories(samples, grid); // a layer per z-layer of each face grid; another grid forgets them
     const std::vector<const fab::FabBand*> centresOf = sampledCentres(boundaries, samples);
+    grid.setBoundaryVelocityCells(CellBox::whole(spec.resolution)); // a pass over every face
     for (int axis = 0; axis < 3; ++axis) {
         Array3<float>& open = grid.openFraction()[axis];
-        Array3<double>& ub = grid.boundaryVelocity()[axis];
+        const BoxedFaces ub(grid, axis);
         Array3<uint8_t>& prescribed = grid.prescribed()[axis];
         const Vec3i n = open.size();
         parallelForLayers(n[2], [&](int k) {
@@ -476,10 +498,10 @@ void prescribeClosedCells(const BoundaryList& boundaries, const Array3<int16_t>&
                 const FaceRowCells cells(closer, axis, j, k);
                 const size_t row = open.index(0, j, k);
                 const ClosedFaceRow closedRow(cells, centresOf, deep, open.data() + row, prescribed.data() + row,
-                                              ub.data() + row, row, axis, j, k);
+                                              ub.row(j, k), 0, row, axis, j, k);
                 for (int i = 0; i < n[0]; ++i) closedRow.close(i, faces, owners);
             }
-            layerVelocities(boundaries, samples, spec, open, axis, k, &FaceVelocityMemory::closed, faces, owners, ub.data());
+            layerVelocities(boundaries, samples, spec, open, axis, k, &FaceVelocityMemory::closed, faces, owners, ub);
         });
     }
     for (size_t b = 0; b < samples.size(); ++b)

@@ -114,12 +114,11 @@ void applyBoundaryVelocity(MacGrid& grid, StageTimes* times)
     for (int axis = 0; axis < 3; ++axis) {
         Array3<double>& u = grid.velocity()[axis];
         const Array3<float>& open = grid.openFraction()[axis];
-        const auto ub = [&](int i, int j, int k) { return grid.boundaryVelocityAt(axis, u.index(i, j, k)); };
+        const auto ub = [&](int i, int j, int k) { return grid.boundaryVelocityAt(axis, i, j, k); };
         // The faces whose boundary data are current (beyond, no stage reads u: the written `vel`
         // grid takes a FAB's material velocity there, OutputSurface.cc).
         const CellBox faces = grid.boundaryRegion().faces(axis);
         const Array3<uint8_t>& prescribed = grid.prescribed()[axis];
-        const double* given = grid.boundaryVelocity()[axis].count() ? grid.boundaryVelocity()[axis].data() : nullptr;
         parallelForLayers(faces.lo[2], faces.hi[2], [&](int k) {
             for (int j = faces.lo[1]; j < faces.hi[1]; ++j) {
                 // A row through pointers; the faces a FAB closes take its velocity at once.
@@ -135,7 +134,7 @@ void applyBoundaryVelocity(MacGrid& grid, StageTimes* times)
                         continue;
                     }
                     if (prescribedRow[i]) { // inside a FAB: the material velocity
-                        uRow[i] = given ? given[row + size_t(i)] : 0.0;
+                        uRow[i] = ub(i, j, k);
                         continue;
                     }
                     const Vec3d x = spec.faceCenter(axis, i, j, k);

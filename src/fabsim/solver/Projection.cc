@@ -15,7 +15,7 @@ double openFlux(const MacGrid& grid, int axis, const Vec3i& f)
 {
     const size_t face = grid.openFraction()[axis].index(f[0], f[1], f[2]);
     const double w = grid.openFraction()[axis][face];
-    return w * grid.velocity()[axis][face] + (1.0 - w) * grid.boundaryVelocityAt(axis, face);
+    return w * grid.velocity()[axis][face] + (1.0 - w) * grid.boundaryVelocityAt(axis, f[0], f[1], f[2]);
 }
 
 double ghostTheta(double phiLiquid, double phiAir, double minTheta)
