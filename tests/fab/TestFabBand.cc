@@ -493,7 +493,8 @@ TEST(FabBand, ARasterisedRegionHoldsTheWholeGridsFacesAndLeavesTheRestAlone)
     // overlaps it, through regions that move between steps (layers and rows enter, leave and
     // come back), with the face velocity memory. Inside each region every face must equal the
     // whole grid's bit for bit (a layer the last region left out must not hand the memory's old
-    // velocities on as current); outside, nothing may be written; the corners everywhere.
+    // velocities on as current); outside, no open fraction or prescribed flag may be written
+    // (the boundary velocity is held over the region only); the corners everywhere.
     const std::vector<ocean::StokesWave> waves{{{1, 0, 0}, 0.12, 4.0, 0.0}, {{0.6, 0.8, 0}, 0.06, 3.0, 0.52}};
     auto train = std::make_shared<const ocean::WaveTrain>(waves);
     const ShapePtr label = makeDifference(makeHalfSpace({0, 0, 0}, {0, 0, 1}), makeBox({1.5, 1.5, -10}, {3.5, 3.5, 10}));
@@ -510,10 +511,14 @@ TEST(FabBand, ARasterisedRegionHoldsTheWholeGridsFacesAndLeavesTheRestAlone)
     fabs[0].material = ocean::makeWaveMaterial(train, ocean::MaterialDepth::Orbital);
     fabs[1].shape = fab::makeRigidFabShape({makeBox(Vec3d(-0.2), Vec3d(0.2)), turn});
     fabs[1].material = fab::makeRigidVelocity({0.3, -0.2, 0.1}, {0.5, 1.0, -0.7}, Vec3d(3.7, 3.8, -0.1));
-    const std::vector<CellBox> regions{{{2, 3, 0}, {14, 17, 7}}, {{8, 0, 4}, {24, 12, 16}}, {{2, 3, 0}, {14, 17, 7}},
-                                       {{0, 5, 2}, {20, 24, 11}}, {{0, 0, 0}, {0, 0, 0}}, {{2, 3, 0}, {14, 17, 7}}};
+    // The third region has the first one's size at another place: the boundary velocity's
+    // storage is kept, so each of its faces must be written afresh (the 99 below would show).
+    const std::vector<CellBox> regions{{{2, 3, 0}, {14, 17, 7}}, {{8, 0, 4}, {24, 12, 16}}, {{4, 5, 2}, {16, 19, 9}},
+                                       {{2, 3, 0}, {14, 17, 7}}, {{0, 5, 2}, {20, 24, 11}}, {{0, 0, 0}, {0, 0, 0}},
+                                       {{2, 3, 0}, {14, 17, 7}}};
     std::vector<boundary::FaceVelocityMemory> memory(fabs.size());
     size_t differing = 0, written = 0, compared = 0, cornersDiffering = 0;
+    MacGrid part(spec); // one grid over the steps, as the solver's
     for (size_t step = 0; step < regions.size(); ++step) {
         const double t0 = 1.0 + 0.02 * double(step), t1 = t0 + 0.02;
         const BoundaryList boundaries = fab::fabBoundaries(fabs, t0, t1);
@@ -527,10 +532,11 @@ TEST(FabBand, ARasterisedRegionHoldsTheWholeGridsFacesAndLeavesTheRestAlone)
             banded.push_back({&nodes[f], &centres[f], nullptr});
             withMemory.push_back({&nodes[f], &centres[f], &memory[f]});
         }
-        MacGrid whole(spec), part(spec);
+        MacGrid whole(spec);
         for (int axis = 0; axis < 3; ++axis) {
             part.openFraction()[axis].fill(0.25f);
             part.prescribed()[axis].fill(7);
+            part.boundaryVelocity()[axis].fill(99.0); // the last step's region: every face must be written
         }
         boundary::rasterize(boundaries, whole, nullptr, banded);
         boundary::rasterize(boundaries, part, nullptr, withMemory, &regions[step]);
@@ -548,8 +554,7 @@ TEST(FabBand, ARasterisedRegionHoldsTheWholeGridsFacesAndLeavesTheRestAlone)
                     differing += open != whole.openFraction()[axis][i] || prescribed != whole.prescribed()[axis][i] ||
                                  std::bit_cast<uint64_t>(ub) != std::bit_cast<uint64_t>(whole.boundaryVelocityAt(axis, f[0], f[1], f[2]));
                 } else {
-                    // The boundary velocity is held over the region's faces only: 0 beyond.
-                    written += open != 0.25f || prescribed != 7 || ub != 0.0;
+                    written += open != 0.25f || prescribed != 7;
                 }
             }
         }

@@ -1,6 +1,9 @@
 /// @brief Allocation of the MAC grid fields.
 #include "fabsim/core/MacGrid.h"
 
+#include <algorithm>
+#include <utility>
+
 namespace fabsim {
 
 void MacGrid::reset(const GridSpec& spec)
@@ -21,7 +24,7 @@ void MacGrid::reset(const GridSpec& spec)
     mPressure.resize(spec.resolution);
 }
 
-void MacGrid::setBoundaryVelocityCells(const CellBox& cells)
+void MacGrid::setBoundaryVelocityCells(const CellBox& cells, bool keep)
 {
     const CellBox box = cells.clipped(mSpec.resolution);
     if (box.empty()) {
@@ -29,11 +32,20 @@ void MacGrid::setBoundaryVelocityCells(const CellBox& cells)
         mBoundaryVelocityCells = CellBox();
         return;
     }
-    // A box of the same size keeps its storage (a moving region's faces are all written by the
-    // rasterisation that sets it); another size is allocated afresh, zero.
     for (int axis = 0; axis < 3; ++axis) {
         const CellBox faces = box.faces(axis);
-        if (mBoundaryVelocity[axis].size() != faces.hi - faces.lo) mBoundaryVelocity[axis].resize(faces.hi - faces.lo, 0.0);
+        Array3<double>& held = mBoundaryVelocity[axis];
+        if (held.count() && held.size() == faces.hi - faces.lo) continue;
+        // A new array (resize would keep the old capacity: the largest region so far).
+        Array3<double> fresh(faces.hi - faces.lo, 0.0);
+        if (keep && held.count()) {
+            const CellBox was = mBoundaryVelocityCells.faces(axis);
+            for (int k = std::max(faces.lo[2], was.lo[2]); k < std::min(faces.hi[2], was.hi[2]); ++k)
+                for (int j = std::max(faces.lo[1], was.lo[1]); j < std::min(faces.hi[1], was.hi[1]); ++j)
+                    for (int i = std::max(faces.lo[0], was.lo[0]); i < std::min(faces.hi[0], was.hi[0]); ++i)
+                        fresh(i - faces.lo[0], j - faces.lo[1], k - faces.lo[2]) = held(i - was.lo[0], j - was.lo[1], k - was.lo[2]);
+        }
+        held = std::move(fresh);
     }
     mBoundaryVelocityCells = box;
 }

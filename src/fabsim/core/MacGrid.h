@@ -118,34 +118,24 @@ public:
     /// Velocity prescribed by the boundary (kinematic solid or FAB material velocity) per face,
     /// held over the faces of `boundaryVelocityCells()` only (the last rasterisation's region:
     /// a moving window in a large domain pays for its water's box), component `axis` indexed
-    /// from `boundaryVelocityCells().faces(axis).lo`; empty while the scene has no boundary.
-    /// Read it through `boundaryVelocityAt`, which gives 0 beyond the box and while it is empty.
+    /// from `boundaryVelocityCells().lo` (the box's faces start at its cells' low corner);
+    /// empty while the scene has no boundary or the region no cell. Read it through
+    /// `boundaryVelocityAt`, which gives 0 beyond the box and while it is empty.
     FaceField& boundaryVelocity() { return mBoundaryVelocity; }
     const FaceField& boundaryVelocity() const { return mBoundaryVelocity; }
     const CellBox& boundaryVelocityCells() const { return mBoundaryVelocityCells; }
-    /// Sizes the boundary velocity to the faces of `cells`: a box of another size is allocated
-    /// zero, one of the same size keeps its values where they are (the rasterisation writes
-    /// every face of its region); an empty box frees it.
-    void setBoundaryVelocityCells(const CellBox& cells);
+    /// Holds the boundary velocity over the faces of `cells` (clipped; an empty box frees it).
+    /// A box of the same size keeps its storage and values where they lie (boundary::rasterize
+    /// writes every face of its region). Another size is allocated zero, and with `keep` takes
+    /// the old box's values where the two overlap (a pass that writes some faces only).
+    void setBoundaryVelocityCells(const CellBox& cells, bool keep = false);
     double boundaryVelocityAt(int axis, int i, int j, int k) const
     {
         const Array3<double>& a = mBoundaryVelocity[axis];
         if (!a.count()) return 0.0;
-        const Vec3i lo = mBoundaryVelocityCells.faces(axis).lo;
+        const Vec3i& lo = mBoundaryVelocityCells.lo;
         const int li = i - lo[0], lj = j - lo[1], lk = k - lo[2];
         return a.inBounds(li, lj, lk) ? a(li, lj, lk) : 0.0;
-    }
-    /// Row (j, k) of the `axis` component, from face `boundaryVelocityCells().faces(axis).lo[0]`
-    /// (the row must lie in the box).
-    double* boundaryVelocityRow(int axis, int j, int k)
-    {
-        const Vec3i lo = mBoundaryVelocityCells.faces(axis).lo;
-        return mBoundaryVelocity[axis].data() + mBoundaryVelocity[axis].index(0, j - lo[1], k - lo[2]);
-    }
-    const double* boundaryVelocityRow(int axis, int j, int k) const
-    {
-        const Vec3i lo = mBoundaryVelocityCells.faces(axis).lo;
-        return mBoundaryVelocity[axis].data() + mBoundaryVelocity[axis].index(0, j - lo[1], k - lo[2]);
     }
     /// 1 on faces of cells inside a FAB: their whole velocity is prescribed (the material's).
     FaceMask& prescribed() { return mPrescribed; }
@@ -153,8 +143,9 @@ public:
     /// The cells whose faces hold the last rasterisation's boundary data (`openFraction`,
     /// `prescribed`, `boundaryVelocity`): the whole grid, unless boundary::rasterize was given a
     /// region (a moving scene's: the particles' box grown by the reach of the stages that read
-    /// those faces, Simulation::boundaryReach). Beyond it those faces keep what an earlier
-    /// rasterisation wrote: the stages read faces of its cells only (the projection's unknowns
+    /// those faces, Simulation::boundaryReach). Beyond it the open fractions and prescribed flags
+    /// keep what an earlier rasterisation wrote and the boundary velocity is not held (reads 0):
+    /// the stages read faces of its cells only (the projection's unknowns
     /// lie in its inner cells, CellBox::inner, so their neighbours' faces are its own too), and
     /// the written `vel` grid takes a FAB's material velocity past it. `solidPhi` and
     /// `solidOwner` are current over the whole grid.

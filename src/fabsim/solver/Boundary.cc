@@ -484,7 +484,9 @@ void prescribeClosedCells(const BoundaryList& boundaries, const Array3<int16_t>&
     const double deep = kPrescribedDepth * spec.dx;
     sizeMemories(samples, grid); // a layer per z-layer of each face grid; another grid forgets them
     const std::vector<const fab::FabBand*> centresOf = sampledCentres(boundaries, samples);
-    grid.setBoundaryVelocityCells(CellBox::whole(spec.resolution)); // a pass over every face
+    // Its closed faces may lie anywhere: the whole grid, the values of the faces it does not
+    // close kept from the last rasterisation's region.
+    grid.setBoundaryVelocityCells(CellBox::whole(spec.resolution), true);
     for (int axis = 0; axis < 3; ++axis) {
         Array3<float>& open = grid.openFraction()[axis];
         const BoxedFaces ub(grid, axis);

@@ -62,8 +62,10 @@ struct BoundarySamples {
 };
 
 /// `samples`: empty, or one entry per boundary. `region` (null: the whole grid): the cells whose
-/// faces are rasterised; the others keep their values, and the grid records the region
-/// (MacGrid::boundaryRegion). The corners' distances and owners are set over the whole grid.
+/// faces are rasterised; the others keep their open fractions and prescribed flags, the grid
+/// holds the boundary velocity over the region's faces only (MacGrid::boundaryVelocityCells), and
+/// it records the region (MacGrid::boundaryRegion). The corners' distances and owners are set over
+/// the whole grid.
 void rasterize(const BoundaryList& boundaries, MacGrid& grid, StageTimes* times = nullptr,
                std::span<const BoundarySamples> samples = {}, const CellBox* region = nullptr);
 
