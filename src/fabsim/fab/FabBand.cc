@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <optional>
 #include <vector>
 
 namespace fabsim::fab {
@@ -105,19 +106,15 @@ double FabBand::planeValue(const Tile& t, int i, int j, int k) const
     const Vec3d x = point(i, j, k);
     const double d = dot(x, t.normal) - t.value;
     if (!t.clamp || std::abs(d) < 0.999 * t.reach) return d;
-    const Ball ball = ballOf({i / kTile * kTile, j / kTile * kTile, k / kTile * kTile}, t.reach);
-    const double g = ball.radius - length(x - ball.centre);
-    return std::clamp(d, -g, g);
+    return ballOf(tileFirst(i, j, k), t.reach).clamp(x, d);
 }
 
 void FabBand::readRow(int j, int k, int lo, int hi, double* out) const
 {
     // The row's tiles are consecutive in the table, and its points at one offset in each tile.
-    const size_t rowTiles = size_t(mTiles[0]) * (size_t(j / kTile) + size_t(mTiles[1]) * size_t(k / kTile));
-    const size_t inTile = size_t(kTile) * (size_t(j % kTile) + size_t(kTile) * size_t(k % kTile));
+    const size_t rowTiles = tileOf({0, j, k}), inTile = localIndex(0, j, k);
     const double dx = mSpec.dx;
     const double y = mSpec.origin[1] + (j + mOffset) * dx, z = mSpec.origin[2] + (k + mOffset) * dx;
-    const double* xs = mPointX.data();
     for (int i = lo; i < hi;) {
         const Tile& t = mTileData[rowTiles + size_t(i / kTile)];
         const int first = i / kTile * kTile, end = std::min(hi, first + kTile);
@@ -131,26 +128,18 @@ void FabBand::readRow(int j, int k, int lo, int hi, double* out) const
             break;
         }
         case Tile::Kind::Plane: {
-            // planeValue's expression (x from the lattice's table, the same sum, this file built
-            // without contraction so that the two round alike), its y and z products taken once
-            // for the row; the clamp where it may act, after.
+            // planeValue's expression (the same sum: this file is built without contraction, so
+            // the two round alike), its y and z products taken once for the row; the clamp where
+            // it may act, after, with the tile's ball made once.
             const double py = y * t.normal[1], pz = z * t.normal[2], n0 = t.normal[0], offset = t.value;
-            for (int n = i; n < end; ++n) out[n - lo] = xs[n] * n0 + py + pz - offset;
+            for (int n = i; n < end; ++n) out[n - lo] = (mSpec.origin[0] + (n + mOffset) * dx) * n0 + py + pz - offset;
             if (!t.clamp) break;
-            bool any = false;
-            for (int n = i; n < end; ++n) any = any || !(std::abs(out[n - lo]) < 0.999 * t.reach);
-            if (!any) break;
-            // g >= radius - (the farthest of the run's points from the centre): within 0.999 of
-            // that, the clamp leaves d as it is; the others take g itself.
-            const Ball ball = ballOf({first, j / kTile * kTile, k / kTile * kTile}, t.reach);
-            const double across = std::max(std::abs(xs[i] - ball.centre[0]), std::abs(xs[end - 1] - ball.centre[0]));
-            const double runG = ball.radius - std::sqrt(across * across + (y - ball.centre[1]) * (y - ball.centre[1]) +
-                                                        (z - ball.centre[2]) * (z - ball.centre[2]));
+            std::optional<Ball> ball;
             for (int n = i; n < end; ++n) {
                 double& d = out[n - lo];
-                if (std::abs(d) < 0.999 * runG) continue;
-                const double g = ball.radius - length(point(n, j, k) - ball.centre);
-                d = std::clamp(d, -g, g);
+                if (std::abs(d) < 0.999 * t.reach) continue;
+                if (!ball) ball = ballOf(tileFirst(n, j, k), t.reach);
+                d = ball->clamp(point(n, j, k), d);
             }
             break;
         }
@@ -270,8 +259,6 @@ void FabBand::build(const BoundaryField& shape, const GridSpec& spec, Lattice la
     if (mSize != n || !wasBuilt || mLattice != lattice || mSpec != spec) mTileData.assign(tileCount, Tile());
     mSize = n;
     mSpec = spec;
-    mPointX.resize(size_t(n[0]));
-    for (int i = 0; i < n[0]; ++i) mPointX[size_t(i)] = point(i, 0, 0)[0];
     mTiles = tiles;
     mBox = shape.bounds();
     mWidth = width;

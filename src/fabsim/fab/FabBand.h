@@ -133,7 +133,7 @@ public:
     size_t bytes() const
     {
         return mTileData.capacity() * sizeof(Tile) + mValues.capacity() * sizeof(double) + mCoarse.capacity() +
-               mBandTiles.capacity() * sizeof(Vec3i) + mPointX.capacity() * sizeof(double);
+               mBandTiles.capacity() * sizeof(Vec3i);
     }
     const Width& width() const { return mWidth; }
     double time() const { return mTime; }
@@ -197,7 +197,15 @@ private:
     struct Ball {
         Vec3d centre;
         double halfDiagonal, radius;
+        /// d clamped to +-(radius - |x - centre|): a plane tile's value at x where d is its plane's.
+        double clamp(const Vec3d& x, double d) const
+        {
+            const double g = radius - length(x - centre);
+            return std::clamp(d, -g, g);
+        }
     };
+    /// The first point of the tile that holds (i, j, k).
+    static Vec3i tileFirst(int i, int j, int k) { return {i / kTile * kTile, j / kTile * kTile, k / kTile * kTile}; }
     Ball ballOf(const Vec3i& first, double reach) const
     {
         const Vec3i end = tileEnd(first);
@@ -260,7 +268,6 @@ private:
     size_t mCoarseTiles = 0;
     std::vector<Tile> mTileData;   ///< per tile of the lattice (x fastest)
     std::vector<double> mValues;   ///< the Values tiles' points, kTilePoints per slot
-    std::vector<double> mPointX;   ///< point(i, 0, 0)[0] per i: the lattice's x coordinates
     std::vector<Vec3i> mBandTiles;
     Lattice mLattice = Lattice::CellCentres;
     Width mWidth;

@@ -70,7 +70,7 @@ public:
     /// The default, kLinearContinuationHeight / k_max, is for a map continued to first order
     /// above h = 0 (a wave train's and a spectrum's both are, ocean-waves P9); infinite without
     /// waves (an InverseLattice then stops at its spacing).
-    virtual double latticeHeight() const;
+    double latticeHeight() const;
 
     Vec3d position(const Vec3d& label, double t) const;
     Mat3d jacobian(const Vec3d& label, double t) const;

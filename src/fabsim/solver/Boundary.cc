@@ -88,7 +88,7 @@ struct BoxedFaces {
     {
         if (!grid.boundaryVelocity()[axis].count()) return;
         data = grid.boundaryVelocity()[axis].data();
-        lo = grid.boundaryVelocityCells().faces(axis).lo;
+        lo = grid.boundaryVelocityCells().lo; // the faces' low corner is the cells
         size = grid.boundaryVelocity()[axis].size();
     }
     /// Row (j, k), from face lo[0]: face i of it is [i - lo[0]].

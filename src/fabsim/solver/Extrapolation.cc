@@ -147,7 +147,8 @@ void applyBoundaryVelocity(MacGrid& grid, StageTimes* times)
                     }
                     const Vec3d normal = normalized(g);
                     const double tangential = 1.0 - normal[axis] * normal[axis];
-                    u(i, j, k) = ub(i, j, k) + (u(i, j, k) - ub(i, j, k)) * tangential;
+                    const double b = ub(i, j, k);
+                    uRow[i] = b + (uRow[i] - b) * tangential;
                 }
             }
         });

@@ -496,7 +496,10 @@ void Simulation::updateSurface(StageTimes* times)
                     double& p = phi(i, j, k);
                     if (p >= half) continue; // max(p, half) is p
                     for (const fab::FabBand* band : bands)
-                        if ((*band)(i, j, k) < 0.0) p = std::max(p, half);
+                        if ((*band)(i, j, k) < 0.0) {
+                            p = std::max(p, half); // once: the others' would not change it
+                            break;
+                        }
                 }
         });
     }
